@@ -1,0 +1,185 @@
+"""Build a Table: robot -> grid -> coefficients -> reduction, in bounded memory."""
+
+from __future__ import annotations
+
+import mmap
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import __version__, options
+from .coefficients import CoefficientSet
+from .dynamics import Dynamics
+from .errors import OptionError
+from .grid import Axis, Grid
+from .reduce import (
+    TABULATED,
+    JointEffects,
+    choose_dropped,
+    coefficient_weights,
+    joint_effects,
+    prune,
+    reference_values,
+    structural_independence,
+)
+from .robots import Robot
+from .table import Table
+
+DEFAULT_RESOLUTION = 16  # the memo's m: sections per joint
+DEFAULT_TOLERANCE = "0.1%"  # of each joint's effort limit (or peak torque without one)
+DEFAULT_MAX_MEMORY = 8 * 2**30  # [bytes] refuse larger builds unless --max-memory says so
+DTYPES = ("float32", "float64")
+MAX_SECTIONS = 100_000
+
+
+@dataclass(frozen=True)
+class BuildReport:
+    """What a build found, for the summary printed after it."""
+
+    effects: JointEffects
+    rnea_calls: int
+    rnea_seconds: float
+
+
+def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray) -> np.ndarray:
+    """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit)."""
+    text = str(spec).strip()
+    match = re.fullmatch(r"([^%]+)%", text)
+    value = options.to_float(match.group(1) if match else text, "--tolerance")
+    if value < 0:
+        raise OptionError(f"--tolerance {spec}: must be zero or positive")
+    if not match:
+        return np.full(robot.dof, value)
+    scale = np.array(
+        [j.effort if j.effort else max(float(p), 1e-12) for j, p in zip(robot.joints, peak)]
+    )
+    return value / 100.0 * scale
+
+
+def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, int]:
+    """--resolution M and JOINT=M values as {joint: sections}."""
+    default, named = options.per_joint(items, "--resolution", names, "elbow_joint=32")
+    out = {}
+    for name in names:
+        text = named.get(name, default if default is not None else str(DEFAULT_RESOLUTION))
+        try:
+            sections = int(text)
+        except ValueError:
+            raise OptionError(f"--resolution {text!r} is not a whole number of sections") from None
+        if not 1 <= sections <= MAX_SECTIONS:
+            raise OptionError(f"--resolution {name}={sections}: must be 1 to {MAX_SECTIONS} sections")
+        out[name] = sections
+    return out
+
+
+def build(
+    robot: Robot,
+    resolution: Sequence[str] = (),
+    tolerance: str = DEFAULT_TOLERANCE,
+    dtype: str = "float64",
+    max_memory: int = DEFAULT_MAX_MEMORY,
+    threads: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[Table, BuildReport]:
+    """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`."""
+    if dtype not in DTYPES:
+        raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
+    sections = parse_resolution(resolution, robot.joint_names)
+    dyn = Dynamics(robot, threads=threads)
+    cset = CoefficientSet(robot.dof)
+    effects = joint_effects(dyn, robot)
+    tol = parse_tolerance(tolerance, robot, effects.peak)
+    dropped = choose_dropped(robot, effects, structural_independence(robot), tol)
+    gone = {d.joint for d in dropped}
+    axes = tuple(
+        Axis.from_sections(i, j.lower, j.upper, sections[j.name], j.periodic)
+        for i, j in enumerate(robot.joints)
+        if i not in gone
+    )
+    grid = Grid(axes)
+    need = grid.size * cset.size * 8
+    if need > max_memory:
+        raise OptionError(
+            f"the table needs {_size(need)} while it is computed ({grid.size} nodes x "
+            f"{cset.size} coefficients in float64), over the {_size(max_memory)} limit; "
+            "lower --resolution, raise --tolerance, or allow it with --max-memory"
+        )
+    reference = reference_values(robot)
+    full = _allocate((grid.size, cset.size))
+    low = np.full(cset.size, np.inf)
+    high = np.full(cset.size, -np.inf)
+    angles = np.empty((dyn.chunk, robot.dof))
+    angles[:] = reference
+    for start in range(0, grid.size, dyn.chunk):
+        stop = min(grid.size, start + dyn.chunk)
+        block = angles[: stop - start]
+        block[:, grid.joints] = grid.node_values(start, stop)
+        out = dyn.evaluate(block, out=full[start:stop])
+        np.minimum(low, out.min(axis=0), out=low)  # while the chunk is still in cache
+        np.maximum(high, out.max(axis=0), out=high)
+        if progress is not None:
+            progress(stop, grid.size)
+    weights = coefficient_weights(robot)
+    budget = np.maximum(tol - sum((d.bound for d in dropped), np.zeros(robot.dof)), 0.0)
+    pruning = prune(low, high, weights, budget, effects.peak)
+    keep = np.flatnonzero(pruning.status == TABULATED)
+    data = _compact(full, keep, np.dtype(dtype)).reshape(grid.shape + (len(keep),))
+    table = Table(
+        robot=robot.name,
+        source=robot.source,
+        sha256=robot.sha256,
+        parameters=dict(robot.parameters),
+        locked=dict(robot.locked),
+        gravity=robot.gravity,
+        joints=robot.joints,
+        grid=grid,
+        reference=reference,
+        status=pruning.status,
+        constant=pruning.value,
+        cost=pruning.cost,
+        data=data,
+        dropped=tuple(dropped),
+        tolerance=tol,
+        tolerance_spec=str(tolerance),
+        cstab_version=__version__,
+    )
+    return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
+
+
+def _allocate(shape: tuple[int, int]) -> np.ndarray:
+    """A float64 array for the whole grid, on transparent huge pages where the OS offers them
+    (first-touch page faults are a large part of a big build's cost)."""
+    nbytes = int(np.prod(shape)) * 8
+    if nbytes < 64 * 2**20 or not hasattr(mmap, "MADV_HUGEPAGE"):
+        return np.empty(shape)
+    buffer = mmap.mmap(-1, nbytes)
+    buffer.madvise(mmap.MADV_HUGEPAGE)
+    return np.frombuffer(buffer, dtype=np.float64).reshape(shape)
+
+
+def _compact(full: np.ndarray, keep: np.ndarray, dtype: np.dtype, chunk: int = 4096) -> np.ndarray:
+    """Columns `keep` of `full` (N, K) as `dtype`, written into full's own buffer.
+
+    Row r's kept values land at or before where row r started, so each block can be
+    copied down in place: peak memory stays at the size of `full`.
+    """
+    rows, width = full.shape[0], len(keep)
+    dest = np.frombuffer(full.data, dtype=dtype, count=rows * width) if full.size else np.empty(0, dtype)
+    for s in range(0, rows, chunk):
+        e = min(rows, s + chunk)
+        block = full[s:e][:, keep].astype(dtype)
+        dest[s * width : e * width] = block.ravel()
+    out = dest[: rows * width].reshape(rows, width)
+    if out.nbytes < full.nbytes // 2:  # release the large buffer
+        out = out.copy()
+    return out
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if nbytes < 1024 or unit == "TiB":
+            return f"{nbytes:.1f} {unit}" if unit != "B" else f"{int(nbytes)} B"
+        nbytes /= 1024
+    return f"{nbytes:.1f} TiB"

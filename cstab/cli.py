@@ -1,0 +1,168 @@
+"""The `cstab` command line: a thin click layer over the library.
+
+Exit codes: 0 success, 1 error (bad input, failed build), 2 usage error, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import signal
+import sys
+from pathlib import Path
+
+import click
+
+from . import __version__
+from .errors import CstabError
+
+EXIT_CODES = "Exit codes: 0 success, 1 error, 2 usage error, 130 interrupted."
+
+
+class Context:
+    """Options every subcommand shares: how much to say on stderr."""
+
+    def __init__(self, verbose: int, quiet: bool):
+        self.verbose = verbose
+        self.quiet = quiet
+
+    def info(self, message: str) -> None:
+        if not self.quiet:
+            click.echo(message, err=True)
+
+    def debug(self, message: str) -> None:
+        if self.verbose and not self.quiet:
+            click.echo(message, err=True)
+
+    def warn(self, message: str) -> None:
+        click.echo(f"warning: {message}", err=True)
+
+    def progress(self, label: str, total: int):
+        """A progress callback (done, total), drawn only on a terminal and when not quiet."""
+        if self.quiet or not sys.stderr.isatty() or total <= 0:
+            return None, lambda: None
+        bar = click.progressbar(length=total, label=label, file=sys.stderr)
+        bar.__enter__()
+        state = {"done": 0}
+
+        def update(done: int, _total: int) -> None:
+            bar.update(done - state["done"])
+            state["done"] = done
+
+        return update, lambda: bar.__exit__(None, None, None)
+
+
+def library_errors(func):
+    """Turn CstabError into a one-line click error (exit 1) at this boundary only."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except CstabError as exc:
+            raise click.ClickException(str(exc)) from None
+
+    return wrapper
+
+
+def robot_options(func):
+    """Options that choose and shape the robot, shared by build and report."""
+    decorators = [
+        click.argument("robot"),
+        click.option("--param", "params", multiple=True, metavar="NAME=VALUE",
+                     help="Parameter of a built-in model, e.g. m2=1.5 (see `cstab robots`)."),
+        click.option("--lock", multiple=True, metavar="JOINT=VALUE",
+                     help="Fix a joint at VALUE [rad or m], removing it from the model."),
+        click.option("--range", "ranges", multiple=True, metavar="JOINT=LO:HI",
+                     help="Tabulate JOINT over [LO, HI] instead of its URDF limits."),
+        click.option("--max-velocity", multiple=True, metavar="[JOINT=]V",
+                     help="Velocity bound [rad/s or m/s] for error bounds; default: URDF limits."),
+        click.option("--max-acceleration", multiple=True, metavar="[JOINT=]A",
+                     help="Acceleration bound [rad/s² or m/s²]; default 10."),
+    ]
+    for decorator in reversed(decorators):
+        func = decorator(func)
+    return func
+
+
+def table_options(func):
+    """Options of the table engine, shared by build and report."""
+    decorators = [
+        click.option("--resolution", multiple=True, metavar="[JOINT=]M",
+                     help="Sections per joint (the memo's m), default 16; repeat as JOINT=M per joint."),
+        click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
+                     help="Per-joint budget for dropped joints and coefficients: N·m (or N), "
+                          "or a percentage of each joint's effort limit."),
+        click.option("--max-memory", default="8GiB", show_default=True, metavar="SIZE",
+                     help="Refuse builds that need more memory than this (e.g. 512MiB, 16GiB)."),
+        click.option("--threads", type=click.IntRange(min=1), default=None,
+                     help="Threads for Pinocchio's parallel RNEA; default: all cores."),
+    ]
+    for decorator in reversed(decorators):
+        func = decorator(func)
+    return func
+
+
+def parse_size(text: str, option: str) -> int:
+    """'256KiB', '1.5GiB', '1000' -> bytes."""
+    from .errors import OptionError
+
+    units = {"": 1, "b": 1, "k": 1000, "kb": 1000, "kib": 1024, "m": 1000**2, "mb": 1000**2,
+             "mib": 1024**2, "g": 1000**3, "gb": 1000**3, "gib": 1024**3, "tib": 1024**4}
+    raw = text.strip().lower().replace(" ", "")
+    number = raw.rstrip("abgikmt")
+    suffix = raw[len(number):]
+    try:
+        value = float(number)
+    except ValueError:
+        value = -1.0
+    if suffix not in units or value <= 0:
+        raise OptionError(f"{option} {text!r}: give a size such as 512MiB or 2GiB")
+    return int(value * units[suffix])
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]}, epilog=EXIT_CODES)
+@click.version_option(__version__, prog_name="cstab")
+@click.option("-v", "--verbose", count=True, help="Say more on stderr (timings, effects).")
+@click.option("-q", "--quiet", is_flag=True, help="Say nothing on stderr but errors and warnings.")
+@click.pass_context
+def cli(ctx: click.Context, verbose: int, quiet: bool) -> None:
+    """Configuration-space tables for robot inverse dynamics (Horn & Raibert, 1977).
+
+    T_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k: the coefficients
+    depend on the configuration q only, so cstab tabulates them over q.
+
+    \b
+    Typical use:
+      cstab robots                       list the robots cstab knows by name
+      cstab build ur5 -o ur5.h5          tabulate G, I, C for a UR5 (HDF5)
+      cstab build rod3 -o rod3.h         a C header for firmware
+      cstab inspect ur5.h5               what a table holds
+      cstab eval ur5.h5 --q ... --qd ... --qdd ...
+
+    Shell completion (bash): eval "$(_CSTAB_COMPLETE=bash_source cstab)"
+    (zsh: zsh_source, fish: fish_source).
+    """
+    ctx.obj = Context(verbose, quiet)
+
+
+def main() -> None:
+    """Console entry point: SIGTERM cleans up like Ctrl-C; Ctrl-C exits 130."""
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    try:
+        code = cli.main(prog_name="cstab", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("cstab: interrupted", err=True)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        click.echo("cstab: interrupted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+from . import commands  # noqa: E402,F401  (registers the subcommands)

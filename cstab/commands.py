@@ -1,0 +1,197 @@
+"""The subcommands: each parses options, calls library functions and prints the result."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .cli import cli, library_errors, parse_size, robot_options, table_options
+from .errors import OptionError
+from .grid import INTERPOLATIONS
+
+FORMATS = ("hdf5", "c")
+
+
+@cli.command()
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@library_errors
+def robots(fmt: str) -> None:
+    """List the robots that can be named (a URDF path works too).
+
+    Built-in models take --param NAME=VALUE; the others are example-robot-data's URDFs.
+    """
+    from .robots import robot_names
+    from .rods import rod_models
+
+    names = robot_names()
+    if fmt == "json":
+        models = rod_models()
+        out = {
+            name: {"description": desc}
+            | ({"parameters": {p.name: {"default": p.default, "unit": p.unit, "doc": p.doc}
+                               for p in models[name].params.values()}} if name in models else {})
+            for name, desc in names.items()
+        }
+        click.echo(json.dumps(out, indent=2))
+        return
+    width = max(len(n) for n in names)
+    for name, desc in names.items():
+        click.echo(f"{name:<{width}}  {desc}")
+    for model in rod_models().values():
+        params = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in model.params.values())
+        click.echo(f"\n{model.name} parameters: {params}")
+
+
+@cli.command()
+@robot_options
+@table_options
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Output file; default ROBOT.h5 (or NAME.h with --format c) here.")
+@click.option("--format", "fmt", type=click.Choice(FORMATS), default=None,
+              help="hdf5 (default) or c (a single-header C99 library); a .h suffix picks c.")
+@click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
+              help="Number type of an HDF5 table.")
+@click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
+              help="Number type of a C header (cstab_<name>_real).")
+@click.option("--name", default=None, help="C prefix of a header; default: the robot's name.")
+@click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
+              help="Interpolation compiled into a C header.")
+@click.option("--force", is_flag=True, help="Overwrite an existing output file.")
+@click.pass_obj
+@library_errors
+def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,
+          max_memory, threads, output, fmt, dtype, real, name, interp, force) -> None:
+    """Tabulate G, I, C of ROBOT over its configuration space and write the table.
+
+    ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
+    model (rod1, rod3); `cstab robots` lists them. Joints the dynamics do not depend on
+    are dropped (base axis parallel to gravity, symmetric last link, or measured), and
+    coefficients whose worst-case torque fits the per-joint --tolerance budget are
+    pruned or stored as constants. The summary gives the error bound per joint.
+    """
+    from . import build as engine
+    from .output import check_target
+    from .robots import load_robot
+    from .summary import summary_text
+
+    if fmt is None:
+        fmt = "c" if output is not None and output.suffix == ".h" else "hdf5"
+    if fmt == "c" and real == "float" and dtype == "float64":
+        dtype = "float64"  # the engine keeps float64; the header rounds once, to --real
+    bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
+    for message in bot.warnings:
+        ctx.warn(message)
+    if output is None:
+        stem = name or bot.name
+        output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
+    check_target(output, force)  # before the work, not after it
+    update, close = ctx.progress(f"tabulating {bot.name}", 1)
+    try:
+        table, report = engine.build(
+            bot, resolution, tolerance, dtype if fmt == "hdf5" else "float64",
+            parse_size(max_memory, "--max-memory"), threads, progress=update,
+        )
+    finally:
+        close()
+    ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
+    if fmt == "c":
+        from .cgen import generate
+        from .output import write_text
+
+        write_text(output, generate(table, name=name, real=real, interp=interp), force)
+    else:
+        from .hdf5 import write
+
+        write(table, output, force)
+    if not ctx.quiet:
+        click.echo(summary_text(table))
+        click.echo(f"wrote    {output}")
+
+
+@cli.command()
+@click.argument("table", type=click.Path(path_type=Path))
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@library_errors
+def inspect(table: Path, fmt: str) -> None:
+    """Summarize a table: robot, grid, dropped joints, coefficients, error bound, bytes."""
+    from .hdf5 import read
+    from .summary import summary, summary_text
+
+    t = read(table)
+    click.echo(json.dumps(summary(t), indent=2) if fmt == "json" else summary_text(t))
+
+
+def _vector(text: str | None, option: str, n: int) -> np.ndarray:
+    if text is None:
+        raise OptionError(f"{option} is missing: give {n} comma-separated values")
+    try:
+        values = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise OptionError(f"{option} {text!r}: not a comma-separated list of numbers") from None
+    if values.size != n:
+        raise OptionError(f"{option} has {values.size} values but the table has dof={n} joints")
+    return values
+
+
+def _read_states(path: Path, n: int) -> np.ndarray:
+    text = sys.stdin.read() if str(path) == "-" else _read_text(path)
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
+    states = np.empty((len(rows), 3 * n))
+    for line, row in enumerate(rows, start=1):
+        if len(row) != 3 * n:
+            raise OptionError(
+                f"{path}:{line}: {len(row)} values but a state of dof={n} needs {3 * n} "
+                f"(q1..q{n}, qd1..qd{n}, qdd1..qdd{n})"
+            )
+        try:
+            states[line - 1] = [float(c) for c in row]
+        except ValueError:
+            raise OptionError(f"{path}:{line}: not all values are numbers") from None
+    return states
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except FileNotFoundError:
+        raise OptionError(f"{path}: no such file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
+
+
+@cli.command(name="eval")
+@click.argument("table", type=click.Path(path_type=Path))
+@click.option("--q", "q", metavar="Q1,...,Qn", help="Joint positions [rad or m], all joints.")
+@click.option("--qd", metavar="V1,...,Vn", help="Joint velocities [rad/s or m/s].")
+@click.option("--qdd", metavar="A1,...,An", help="Joint accelerations [rad/s² or m/s²].")
+@click.option("--states", type=click.Path(path_type=Path), default=None,
+              help="CSV, one state per row: q1..qn, qd1..qdn, qdd1..qddn, no header ('-': stdin).")
+@click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["csv", "json"]), default="csv", show_default=True)
+@library_errors
+def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
+    """Torques [N·m or N] from a table: one CSV row of n torques per state, on stdout."""
+    from .hdf5 import read
+
+    t = read(table)
+    n = t.dof
+    if states is not None:
+        if q or qd or qdd:
+            raise OptionError("give either --states or --q/--qd/--qdd, not both")
+        data = _read_states(states, n)
+    else:
+        data = np.concatenate([_vector(q, "--q", n), _vector(qd, "--qd", n), _vector(qdd, "--qdd", n)])[None]
+    if not np.all(np.isfinite(data)):
+        raise OptionError("the states contain NaN or infinity")
+    tau = t.torque(data[:, :n], data[:, n : 2 * n], data[:, 2 * n :], interp=interp)
+    if fmt == "json":
+        click.echo(json.dumps({"joints": t.joint_names, "interp": interp, "torque": tau.tolist()}))
+    else:
+        for row in tau:
+            click.echo(",".join(repr(float(x)) for x in row))

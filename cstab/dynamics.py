@@ -1,0 +1,115 @@
+"""Batched G(q), I(q), C(q) from Pinocchio's multi-threaded RNEA, many configurations at once."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from .coefficients import CoefficientSet, pairs
+from .robots import Robot
+
+
+def default_threads() -> int:
+    """Threads for Pinocchio's parallel calls: the cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Dynamics:
+    """Inverse dynamics of a robot, evaluated in batches by `pinocchio.rneaInParallel`.
+
+    Coefficients come from probes of RNEA at each configuration q [rad or m]:
+    G = rnea(q, 0, 0); with gravity off, I e_j = rnea(q, 0, e_j), C_ijj = rnea(q, e_j, 0)_i
+    and C_ijk = rnea(q, e_j + e_k, 0)_i - C_ijj - C_ikk for j < k.
+    """
+
+    def __init__(self, robot: Robot, threads: int | None = None, chunk: int = 2048):
+        import pinocchio as pin
+
+        self.robot = robot
+        self.n = robot.dof
+        self.coefficients = CoefficientSet(self.n)
+        self.threads = threads or default_threads()
+        self.chunk = chunk
+        self._pool = pin.ModelPool(robot.model, self.threads)
+        weightless = robot.model.copy()
+        weightless.gravity = pin.Motion.Zero()
+        self._pool0 = pin.ModelPool(weightless, self.threads)
+        self._probes = self._probe_states()
+        self._block: tuple[np.ndarray, np.ndarray, int] | None = None
+        self._upper = np.triu_indices(self.n)
+        pair_list = pairs(self.n)
+        diagonal = {j: idx for idx, (j, k) in enumerate(pair_list) if j == k}
+        self._dj = np.array([diagonal[j] for j, _ in pair_list])
+        self._dk = np.array([diagonal[k] for _, k in pair_list])
+        self._off_diagonal = np.array([float(j != k) for j, k in pair_list])[None, :, None]
+        self.rnea_calls = 0  # RNEA evaluations made, for benchmarks
+        self.rnea_seconds = 0.0  # wall time spent inside Pinocchio [s]
+
+    def _probe_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """(v, a) of the weightless probes, each (n, P): n accelerations then the pairs."""
+        n = self.n
+        v = np.zeros((n, n + len(pairs(n))))
+        a = np.zeros_like(v)
+        a[np.arange(n), np.arange(n)] = 1.0
+        for p, (j, k) in enumerate(pairs(n)):
+            v[j, n + p] = 1.0
+            v[k, n + p] = 1.0
+        return v, a
+
+    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: bool = True) -> np.ndarray:
+        """Torques (n, N) [N·m or N] for configurations q (nq, N), v, a (n, N)."""
+        import pinocchio as pin
+
+        pool = self._pool if gravity else self._pool0
+        start = time.perf_counter()
+        tau = pin.rneaInParallel(
+            self.threads, pool, np.ascontiguousarray(q), np.ascontiguousarray(v), np.ascontiguousarray(a)
+        )
+        self.rnea_seconds += time.perf_counter() - start
+        self.rnea_calls += q.shape[1]
+        return np.asarray(tau).reshape(self.n, q.shape[1])
+
+    def torque(self, angles: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Exact torques (N, n) at joint values, velocities, accelerations (N, n)."""
+        q = self.robot.configuration(angles)
+        return self.rnea(q, qd.T, qdd.T).T
+
+    def evaluate(self, angles: np.ndarray, out: np.ndarray | None = None, progress=None) -> np.ndarray:
+        """All coefficients (N, K) in canonical order at joint values (N, n) [rad or m]."""
+        angles = np.atleast_2d(np.asarray(angles, dtype=float))
+        count = angles.shape[0]
+        if out is None:
+            out = np.empty((count, self.coefficients.size))
+        for start in range(0, count, self.chunk):
+            stop = min(count, start + self.chunk)
+            self._evaluate_chunk(angles[start:stop], out[start:stop])
+            if progress is not None:
+                progress(stop - start)
+        return out
+
+    def _evaluate_chunk(self, angles: np.ndarray, out: np.ndarray) -> None:
+        """Coefficients of one chunk; probes are probe-major: column = probe * m + node."""
+        n, m = self.n, angles.shape[0]
+        q = self.robot.configuration(angles)  # (nq, m)
+        big_v, big_a, p = self._probe_block(m)
+        tau = self.rnea(np.tile(q, (1, p)), big_v, big_a, gravity=False).reshape(n, p, m)
+        zero = big_v[:, :m] * 0.0
+        gravity = self.rnea(q, zero, zero, gravity=True)  # (n, m)
+        iu, ju = self._upper
+        quad = tau[:, n:, :]  # quad[i, pair, node]
+        coriolis = quad - self._off_diagonal * (quad[:, self._dj, :] + quad[:, self._dk, :])
+        stacked = np.concatenate([gravity, tau[iu, ju, :], coriolis.reshape(-1, m)])  # (K, m)
+        out[...] = stacked.T
+
+    def _probe_block(self, m: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Probe velocities and accelerations repeated for m nodes (cached per m)."""
+        if self._block is None or self._block[0].shape[1] != m * self._block[2]:
+            v_probe, a_probe = self._probes
+            p = v_probe.shape[1]
+            self._block = (np.repeat(v_probe, m, axis=1), np.repeat(a_probe, m, axis=1), p)
+        return self._block

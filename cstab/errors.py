@@ -1,0 +1,23 @@
+"""The one exception family of cstab: every error a user can cause is a CstabError."""
+
+from __future__ import annotations
+
+
+class CstabError(Exception):
+    """Base class: a problem with the user's input, described in one line with its fix."""
+
+
+class RobotError(CstabError):
+    """The robot argument or its URDF cannot be turned into a supported model."""
+
+
+class OptionError(CstabError):
+    """A command-line option or API argument has a bad value."""
+
+
+class TableError(CstabError):
+    """A table file is missing, corrupt, of another kind or of a newer schema."""
+
+
+class OutputError(CstabError):
+    """An output file cannot be written where it was asked for."""

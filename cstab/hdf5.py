@@ -1,0 +1,211 @@
+"""Write and read tables as HDF5 (layout: schemas/table.schema.json), byte-reproducibly."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TableError
+from .grid import Axis, Grid
+from .output import atomic_path
+from .reduce import DroppedJoint
+from .robots import Joint
+from .table import Table
+
+FORMAT = "cstab-table"
+SCHEMA_VERSION = 1
+
+
+def write(table: Table, path: Path, force: bool = False) -> None:
+    """Write `table` to `path` atomically; same table, same bytes (no timestamps)."""
+    import h5py
+
+    with atomic_path(Path(path), force) as tmp:
+        with h5py.File(tmp, "w", track_order=False) as f:
+            _write(f, table)
+
+
+def _group(parent, name: str):
+    """A subgroup created without modification times, so files are reproducible."""
+    import h5py
+
+    gcpl = h5py.h5p.create(h5py.h5p.GROUP_CREATE)
+    gcpl.set_obj_track_times(False)
+    gid = h5py.h5g.create(parent.id, name.encode(), gcpl=gcpl)
+    return h5py.Group(gid)
+
+
+def _dataset(group, name: str, value, dtype=None) -> None:
+    import h5py
+
+    if dtype == "str":
+        value = np.array(list(value), dtype=h5py.string_dtype("utf-8"))
+    group.create_dataset(name, data=np.asarray(value, dtype=dtype if dtype != "str" else None), track_times=False)
+
+
+def _write(f, t: Table) -> None:
+    f.attrs["format"] = FORMAT
+    f.attrs["schema_version"] = SCHEMA_VERSION
+    f.attrs["cstab_version"] = t.cstab_version
+    f.attrs["robot"] = t.robot
+    f.attrs["source"] = t.source
+    f.attrs["source_sha256"] = t.sha256
+    f.attrs["parameters"] = json.dumps(t.parameters, sort_keys=True)
+    f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
+    f.attrs["gravity"] = np.asarray(t.gravity, dtype=np.float64)
+    f.attrs["dof"] = t.dof
+    f.attrs["tolerance"] = t.tolerance_spec
+    f.attrs["dtype"] = t.data.dtype.name
+    j = _group(f, "joints")
+    _dataset(j, "name", t.joint_names, "str")
+    _dataset(j, "type", [x.type for x in t.joints], "str")
+    for key in ("lower", "upper", "velocity", "acceleration"):
+        _dataset(j, key, [getattr(x, key) for x in t.joints], np.float64)
+    _dataset(j, "periodic", [x.periodic for x in t.joints], np.uint8)
+    _dataset(j, "effort", [np.nan if x.effort is None else x.effort for x in t.joints], np.float64)
+    _dataset(j, "reference", t.reference, np.float64)
+    _dataset(j, "tolerance", t.tolerance, np.float64)
+    _dataset(j, "error_bound", t.error_bound, np.float64)
+    g = _group(f, "grid")
+    axes = t.grid.axes
+    _dataset(g, "joint", [a.joint for a in axes], np.int64)
+    _dataset(g, "lower", [a.lower for a in axes], np.float64)
+    _dataset(g, "upper", [a.upper for a in axes], np.float64)
+    _dataset(g, "nodes", [a.nodes for a in axes], np.int64)
+    _dataset(g, "periodic", [a.periodic for a in axes], np.uint8)
+    c = _group(f, "coefficients")
+    _dataset(c, "id", t.ids, np.int64)
+    _dataset(c, "status", t.status, np.uint8)
+    _dataset(c, "constant", t.constant, np.float64)
+    _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
+    mask = np.zeros((len(t.ids), t.dof), np.uint8)
+    mask[np.ix_(t.status == 0, t.grid.joints)] = 1
+    _dataset(c, "index_joints", mask, np.uint8)
+    d = _group(f, "dropped")
+    _dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
+    _dataset(d, "reason", [x.reason for x in t.dropped], "str")
+    _dataset(d, "bound", np.array([x.bound for x in t.dropped]).reshape(len(t.dropped), t.dof), np.float64)
+    _dataset(f, "data", t.data, t.data.dtype)
+
+
+def read(path: Path) -> Table:
+    """Read a table written by `write`, with one-line errors for anything else."""
+    import h5py
+
+    path = Path(path)
+    if not path.exists():
+        raise TableError(f"{path}: no such file")
+    if path.is_dir():
+        raise TableError(f"{path}: is a directory, not a table")
+    try:
+        is_hdf5 = h5py.is_hdf5(str(path))
+    except OSError as exc:
+        raise TableError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if not is_hdf5:
+        raise TableError(f"{path}: not an HDF5 file (cstab tables are written by `cstab build`)")
+    try:
+        with h5py.File(path, "r") as f:
+            return _read(f, path)
+    except TableError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        raise TableError(f"{path}: truncated or corrupt table ({exc})") from None
+
+
+def _read(f, path: Path) -> Table:
+    if f.attrs.get("format") != FORMAT:
+        raise TableError(f"{path}: an HDF5 file, but not a cstab table (no format={FORMAT!r} attribute)")
+    version = int(f.attrs.get("schema_version", -1))
+    if version > SCHEMA_VERSION:
+        raise TableError(
+            f"{path}: written with table schema {version} by a newer cstab; this cstab reads "
+            f"schema {SCHEMA_VERSION} (upgrade cstab)"
+        )
+    if version < 1:
+        raise TableError(f"{path}: bad schema_version {version}")
+    j = f["joints"]
+    strings = lambda ds: [s.decode() if isinstance(s, bytes) else str(s) for s in ds[()]]  # noqa: E731
+    effort = j["effort"][()]
+    joints = tuple(
+        Joint(
+            name=name,
+            type=kind,
+            lower=float(lo),
+            upper=float(hi),
+            periodic=bool(per),
+            velocity=float(vel),
+            acceleration=float(acc),
+            effort=None if np.isnan(eff) else float(eff),
+        )
+        for name, kind, lo, hi, per, vel, acc, eff in zip(
+            strings(j["name"]), strings(j["type"]), j["lower"][()], j["upper"][()],
+            j["periodic"][()], j["velocity"][()], j["acceleration"][()], effort,
+        )
+    )
+    g = f["grid"]
+    axes = tuple(
+        Axis(int(jt), float(lo), float(hi), int(nodes), bool(per))
+        for jt, lo, hi, nodes, per in zip(
+            g["joint"][()], g["lower"][()], g["upper"][()], g["nodes"][()], g["periodic"][()]
+        )
+    )
+    d = f["dropped"]
+    dropped = tuple(
+        DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
+        for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()])
+    )
+    c = f["coefficients"]
+    table = Table(
+        robot=str(f.attrs["robot"]),
+        source=str(f.attrs["source"]),
+        sha256=str(f.attrs["source_sha256"]),
+        parameters=json.loads(f.attrs["parameters"]),
+        locked=json.loads(f.attrs["locked"]),
+        gravity=np.asarray(f.attrs["gravity"], dtype=float),
+        joints=joints,
+        grid=Grid(axes),
+        reference=j["reference"][()],
+        status=c["status"][()].astype(np.int64),
+        constant=c["constant"][()],
+        cost=c["cost"][()],
+        data=f["data"][()],
+        dropped=dropped,
+        tolerance=j["tolerance"][()],
+        tolerance_spec=str(f.attrs["tolerance"]),
+        cstab_version=str(f.attrs["cstab_version"]),
+    )
+    n = table.dof
+    if not (np.array_equal(c["id"][()], table.ids) and table.data.shape == Grid(axes).shape + (table.counts["kept"],)):
+        raise TableError(f"{path}: inconsistent table (coefficient list or data shape does not match dof={n})")
+    return table
+
+
+def describe(path: Path) -> dict:
+    """The file's structure as plain data (attributes, datasets' dtype and shape), for schema checks."""
+    import h5py
+
+    out: dict = {"attrs": {}, "groups": {}, "datasets": {}}
+
+    def attrs(obj) -> dict:
+        res = {}
+        for key, value in obj.attrs.items():
+            if isinstance(value, bytes):
+                value = value.decode()
+            res[key] = value.tolist() if isinstance(value, np.ndarray) else (
+                value.item() if isinstance(value, np.generic) else value
+            )
+        return res
+
+    def visit(name: str, obj) -> None:
+        if isinstance(obj, h5py.Dataset):
+            kind = "string" if h5py.check_string_dtype(obj.dtype) else obj.dtype.name
+            out["datasets"][name] = {"dtype": kind, "shape": list(obj.shape)}
+        else:
+            out["groups"][name] = attrs(obj)
+
+    with h5py.File(path, "r") as f:
+        out["attrs"] = attrs(f)
+        f.visititems(visit)
+    return out

@@ -1,0 +1,20 @@
+"""Locate the data shipped with cstab (built-in robots, schemas, C templates)."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+_SOURCE_ROOT = Path(__file__).resolve().parent.parent
+
+
+def data_dir(name: str) -> Path:
+    """Directory of shipped data `name` ("robots", "schemas" or "templates").
+
+    An installed wheel carries them inside the package; a source checkout
+    (editable install) keeps robots/ and schemas/ at the top level.
+    """
+    installed = Path(str(resources.files("cstab") / name))
+    if installed.is_dir():
+        return installed
+    return _SOURCE_ROOT / name
