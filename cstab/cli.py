@@ -52,6 +52,23 @@ class Context:
         return update, lambda: bar.__exit__(None, None, None)
 
 
+def verbosity_options(func):
+    """-v/-q, accepted after the subcommand as well as before it."""
+
+    def set_verbose(ctx: click.Context, _param, value: int) -> None:
+        if value:
+            ctx.find_object(Context).verbose += value
+
+    def set_quiet(ctx: click.Context, _param, value: bool) -> None:
+        if value:
+            ctx.find_object(Context).quiet = True
+
+    func = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_quiet,
+                        help="Say nothing on stderr but errors and warnings.")(func)
+    return click.option("-v", "--verbose", count=True, expose_value=False, callback=set_verbose,
+                        help="Say more on stderr (timings, effects).")(func)
+
+
 def library_errors(func):
     """Turn CstabError into a one-line click error (exit 1) at this boundary only."""
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .cli import cli, library_errors, parse_size, robot_options, table_options
+from .cli import cli, library_errors, parse_size, robot_options, table_options, verbosity_options
 from .errors import OptionError
 from .grid import INTERPOLATIONS
 
@@ -63,6 +63,7 @@ def robots(fmt: str) -> None:
 @click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
               help="Interpolation compiled into a C header.")
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
+@verbosity_options
 @click.pass_obj
 @library_errors
 def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,

@@ -1,0 +1,98 @@
+"""Joint independence (structural and numerical), pruning budgets and error bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import exact, random_states, robot, table
+
+from cstab.build import build
+from cstab.reduce import CONSTANT, PRUNED, TABULATED, structural_independence
+from cstab.robots import load_robot
+
+SYMMETRIC_WRIST = """<?xml version="1.0"?>
+<robot name="wrist">
+  <link name="base"/>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="50" velocity="2"/>
+  </joint>
+  <link name="arm">
+    <inertial><origin xyz="0 0 0.3"/><mass value="2"/>
+      <inertia ixx="0.06" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.001"/></inertial>
+  </link>
+  <joint name="roll" type="revolute">
+    <parent link="arm"/><child link="disc"/><origin xyz="0 0 0.6"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="5" velocity="4"/>
+  </joint>
+  <link name="disc">
+    <inertial><origin xyz="0 0 0.05"/><mass value="0.5"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.003"/></inertial>
+  </link>
+</robot>
+"""
+
+
+def test_ur5_first_joint_is_structurally_independent():
+    t = table("ur5", ("3",), "0")
+    assert [d.name for d in t.dropped] == ["shoulder_pan_joint"]
+    assert t.dropped[0].reason == "base joint axis parallel to gravity"
+    assert np.max(t.dropped[0].bound) < 1e-9
+
+
+def test_symmetric_last_link_is_detected(tmp_path):
+    path = tmp_path / "wrist.urdf"
+    path.write_text(SYMMETRIC_WRIST)
+    r = load_robot(str(path))
+    assert structural_independence(r) == {1: "last link's mass is symmetric about its joint axis"}
+    t, _ = build(r, resolution=["8"], tolerance="0")
+    assert t.grid.joints == [0]
+    asym = SYMMETRIC_WRIST.replace('iyy="0.002"', 'iyy="0.0025"')
+    path.write_text(asym)
+    assert structural_independence(load_robot(str(path))) == {}
+
+
+def test_tilted_base_axis_is_dropped_numerically():
+    """so101's base axis is a hair off vertical: only the numerical test catches it."""
+    r = robot("so101")
+    assert 0 not in structural_independence(r)
+    t = table("so101", ("2",), "0.1%")
+    dropped = {d.name: d for d in t.dropped}
+    assert "shoulder_pan" in dropped and dropped["shoulder_pan"].reason.startswith("numerically")
+    assert 0 < np.max(dropped["shoulder_pan"].bound) < 1e-4
+
+
+def test_tolerance_zero_drops_only_exact_independence():
+    t = table("so101", ("2",), "0")
+    assert t.dropped == ()
+
+
+def test_error_bound_holds_within_the_tolerance_per_joint():
+    """The reduction's bound is within tolerance, and measured errors at nodes stay within the bound."""
+    t = table("ur5", ("6",), "0.5%")
+    assert np.all(t.error_bound <= t.tolerance * (1 + 1e-12))
+    assert t.counts["pruned"] > 20 and t.counts["constant"] >= 1
+    q, qd, qdd = random_states(robot("ur5"), 400, seed=10, on_nodes_of=t)
+    err = np.abs(t.torque(q, qd, qdd, "nearest") - exact("ur5", q, qd, qdd))
+    assert np.all(err.max(axis=0) <= t.error_bound + 1e-9)
+
+
+def test_pruned_costs_are_recorded_and_sum_to_the_bound():
+    t = table("ur5", ("6",), "0.5%")
+    dropped = sum(d.bound for d in t.dropped)
+    assert t.error_bound == pytest.approx(dropped + t.cost.sum(axis=0))
+    assert np.all(t.cost[t.status == TABULATED] == 0)
+    assert np.all(np.isnan(t.constant[t.status != CONSTANT]))
+    assert (t.status == PRUNED).sum() == t.counts["pruned"]
+
+
+def test_absolute_tolerance_is_per_joint_in_newton_metres():
+    t = table("rod3", ("8",), "0.5")
+    assert t.tolerance.tolist() == [0.5, 0.5, 0.5]
+    assert np.all(t.error_bound <= 0.5)
+
+
+def test_dropping_reduces_storage_against_the_memo_formula():
+    t = table("rod3", ("16",), "0")
+    assert t.memo_entries() == 30 * 16**3  # [n(n+1)(n+2)/2] m^n, n = 3
+    assert t.data.size == 17 * 16**2  # theta1 dropped; 17 coefficients vary
