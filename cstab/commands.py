@@ -83,13 +83,13 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
 
     if fmt is None:
         fmt = "c" if output is not None and output.suffix == ".h" else "hdf5"
-    if fmt == "c" and real == "float" and dtype == "float64":
-        dtype = "float64"  # the engine keeps float64; the header rounds once, to --real
     bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
     for message in bot.warnings:
         ctx.warn(message)
     if output is None:
-        stem = name or bot.name
+        from .cgen import c_name
+
+        stem = name or (c_name(bot.name) if fmt == "c" else bot.name)
         output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
     check_target(output, force)  # before the work, not after it
     update, close = ctx.progress(f"tabulating {bot.name}", 1)
@@ -102,10 +102,13 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         close()
     ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
     if fmt == "c":
-        from .cgen import generate
+        from .cgen import c_name, generate
         from .output import write_text
 
-        write_text(output, generate(table, name=name, real=real, interp=interp), force)
+        if name is None and c_name(bot.name) != bot.name:
+            ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
+                     f"cstab_{c_name(bot.name)} (set --name to choose)")
+        write_text(output, generate(table, name=name, real=real, interp=interp, filename=output.name), force)
     else:
         from .hdf5 import write
 

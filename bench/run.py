@@ -1,0 +1,183 @@
+"""`make bench`: speed and memory of cstab against its peers, as ratios measured side by side in one run.
+
+1. Building UR5 tables at M=16: total build time against the time of the Pinocchio
+   calls it needs (target <= 1.5x), and peak memory against the output's size.
+2. The generated C header (UR5, nearest and linear) against Pinocchio's C++ rnea on the
+   same states: ns per call and ratio (targets: nearest >= 5x faster, linear faster),
+   instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
+3. The Cortex-M4F flash size of a header, where arm-none-eabi-gcc is installed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from cstab.build import build  # noqa: E402
+from cstab.cgen import generate, operation_count  # noqa: E402
+from cstab.robots import erd_robots, load_robot  # noqa: E402
+
+ROUNDS = 3  # interleaved repetitions; the median is reported
+
+
+def cmeel_prefix() -> Path:
+    import pinocchio
+
+    path = Path(pinocchio.__file__).resolve()
+    for parent in path.parents:
+        if (parent / "cmeel.prefix").is_dir():
+            return parent / "cmeel.prefix"
+    raise SystemExit("cannot find Pinocchio's cmeel prefix (headers and libraries)")
+
+
+def bench_build(resolution: int = 16) -> dict:
+    """Build UR5 in a fresh process: wall time, time inside Pinocchio, peak RSS."""
+    code = f"""
+import json, resource, time
+from cstab.robots import load_robot
+from cstab.build import build
+robot = load_robot("ur5")
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+start = time.perf_counter()
+table, report = build(robot, resolution=["{resolution}"])
+total = time.perf_counter() - start
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(json.dumps(dict(total=total, rnea=report.rnea_seconds, calls=report.rnea_calls,
+                      nodes=table.grid.size, output=table.bytes, peak=peak, base=base)))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          cwd=HERE.parent)
+    return json.loads(done.stdout)
+
+
+def compile_rnea_peer(work: Path) -> Path:
+    prefix = cmeel_prefix()
+    defines = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+               "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+               "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "-DPINOCCHIO_WITH_URDFDOM",
+               "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3", "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
+               "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0"]
+    exe = work / "rnea_peer"
+    subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, f"-I{prefix}/include",
+                    f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"),
+                    f"-L{prefix}/lib", "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
+                    "-lboost_filesystem", f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], check=True)
+    return exe
+
+
+def compile_table(work: Path, header: str, tag: str, native: bool) -> Path:
+    (work / f"{tag}.h").write_text(header)
+    exe = work / f"table_{tag}{'_native' if native else ''}"
+    flags = ["-O3"] + (["-march=native"] if native else [])
+    subprocess.run(["cc", "-std=c99", *flags, f"-I{work}", f'-DCSTAB_HEADER="{tag}.h"',
+                    "-DCSTAB_UR5_IMPLEMENTATION", "-DPREFIX=cstab_ur5", "-DDOF=6",
+                    str(HERE / "table_bench.c"), "-o", str(exe)], check=True)
+    return exe
+
+
+def timed(cmd: list[str]) -> float:
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
+    return float(out[0])
+
+
+def instructions(cmd: list[str], function: str, calls: int, work: Path) -> float | None:
+    """Instructions per call inside `function` (callgrind); None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    out = work / "callgrind.out"
+    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                    f"--toggle-collect={function}", *cmd], capture_output=True, check=True)
+    for line in out.read_text().splitlines():
+        if line.startswith("summary:") or line.startswith("totals:"):
+            return int(line.split()[1]) / calls
+    return None
+
+
+def main() -> None:
+    print("cstab benchmarks (ratios measured side by side in this run; the machine is shared)")
+    print("\n== 1. building UR5 tables at M=16 (issue: build <= 1.5x its Pinocchio calls)")
+    b = bench_build()
+    print(f"nodes {b['nodes']:,}, RNEA evaluations {b['calls']:,}")
+    print(f"build {b['total']:.2f} s, inside Pinocchio {b['rnea']:.2f} s -> ratio {b['total'] / b['rnea']:.2f}x "
+          f"(target <= 1.5x)")
+    extra = b["peak"] - b["base"]
+    print(f"peak memory {b['peak'] / 2**20:,.0f} MiB ({extra / 2**20:,.0f} MiB above the interpreter with "
+          f"Pinocchio loaded) for an output of {b['output'] / 2**20:,.0f} MiB -> {extra / b['output']:.2f}x the output")
+
+    print("\n== 2. generated C header vs Pinocchio's C++ rnea, UR5, same states")
+    robot = load_robot("ur5")
+    rng = np.random.default_rng(0)
+    lower = np.array([j.lower for j in robot.joints])
+    upper = np.array([j.upper for j in robot.joints])
+    vel = np.array([j.velocity for j in robot.joints])
+    acc = np.array([j.acceleration for j in robot.joints])
+    count = 1000
+    states = np.hstack([rng.uniform(lower, upper, (count, 6)), rng.uniform(-vel, vel, (count, 6)),
+                        rng.uniform(-acc, acc, (count, 6))])
+    resolution = 4
+    table, _ = build(robot, resolution=[str(resolution)])
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        np.savetxt(work / "states.txt", states, fmt="%.17g")
+        st = str(work / "states.txt")
+        urdf = str(erd_robots()["ur5_robot"])
+        peer = compile_rnea_peer(work)
+        exes = {}
+        for interp in ("nearest", "linear"):
+            header = generate(table, name="ur5", interp=interp)
+            for native in (False, True):
+                exes[(interp, native)] = compile_table(work, header, interp, native)
+        times: dict = {key: [] for key in [*exes, "rnea"]}
+        for _ in range(ROUNDS):
+            times["rnea"].append(timed([str(peer), urdf, st, "300"]))
+            for key, exe in exes.items():
+                times[key].append(timed([str(exe), st, "300" if key[0] == "linear" else "3000"]))
+        rnea_ns = statistics.median(times["rnea"])
+        print(f"table: M={resolution}, {table.grid.size} nodes x {table.counts['kept']} coefficients, "
+              f"{table.bytes // 2:,} bytes as float; {count} random states in the joint ranges and state bounds")
+        print(f"{'method':<34}{'ns/call':>10}{'rnea/this':>11}{'instr/call':>12}")
+        rnea_instr = instructions([str(peer), urdf, st, "1"], "*rnea*", count, work)
+        print(f"{'Pinocchio rnea (C++, -O3)':<34}{rnea_ns:>10.1f}{1.0:>11.2f}{rnea_instr or float('nan'):>12,.0f}")
+        for (interp, native), exe in exes.items():
+            ns = statistics.median(times[(interp, native)])
+            label = f"cstab {interp} (C99, -O3{' -march=native' if native else ''})"
+            instr = None if native else instructions([str(exe), st, "1"], "cstab_ur5_torque", count, work)
+            instr_text = f"{instr:>12,.0f}" if instr else f"{'':>12}"
+            print(f"{label:<34}{ns:>10.1f}{rnea_ns / ns:>11.2f}{instr_text}")
+        n = robot.dof
+        print(f"memo's operations per cycle, n^2(n+3)/2 = {n * n * (n + 3) // 2} (n = {n}); emitted by cstab:")
+        for interp in ("nearest", "linear"):
+            ops = operation_count(table, interp)
+            print(f"  {interp:<8} {ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
+        print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
+
+        print("\n== 3. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
+        gcc = shutil.which("arm-none-eabi-gcc")
+        if gcc is None:
+            print("arm-none-eabi-gcc not installed: skipped (Debian package gcc-arm-none-eabi)")
+        else:
+            for interp in ("nearest", "linear"):
+                (work / "impl.c").write_text(f'#define CSTAB_UR5_IMPLEMENTATION\n#include "{interp}.h"\n')
+                obj = work / f"{interp}.o"
+                subprocess.run([gcc, "-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                                "-mfpu=fpv4-sp-d16", "-Os", f"-I{work}", "-c", str(work / "impl.c"), "-o", str(obj)],
+                               check=True)
+                size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True,
+                                      check=True).stdout.splitlines()[1].split()
+                print(f"  {interp:<8} text {int(size[0]):,} + data {int(size[1]):,} bytes")
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONHASHSEED", "0")
+    main()

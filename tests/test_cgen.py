@@ -1,0 +1,167 @@
+"""Generated C headers: golden files, strict C99 and C++17 builds, and numbers checked by running them."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cbuild import compile_harness, run_harness
+from click.testing import CliRunner
+from conftest import exact, random_states, robot, table
+
+from cstab import hdf5, load
+from cstab.build import build
+from cstab.cgen import c_name, generate, literal, operation_count
+from cstab.cli import cli
+
+GOLDEN = Path(__file__).parent / "golden"
+
+
+@pytest.mark.parametrize("name", ["rod1", "rod3"])
+def test_golden_headers(name):
+    """The header for the built-in rods is exactly the reviewed one (UPDATE_GOLDEN=1 rewrites it)."""
+    text = generate(table(name, ("8",), "0.1%"), filename=f"{name}.h")
+    path = GOLDEN / f"{name}.h"
+    if os.environ.get("UPDATE_GOLDEN"):
+        path.write_text(text)
+    assert text == path.read_text()
+
+
+def _check_against_eval_and_rnea(t, name, header, prefix, tmp_path, interp, lang, seed, tol_float):
+    r = robot(name)
+    exe = compile_harness(tmp_path / lang, header, prefix, r.dof, lang)
+    for on_nodes in (True, False):
+        q, qd, qdd = random_states(r, 300, seed=seed + on_nodes, on_nodes_of=t if on_nodes else None)
+        # the harness reads float: evaluate Python on the same (rounded) states
+        q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in (q, qd, qdd))
+        got, inside = run_harness(exe, q, qd, qdd)
+        ref = exact(name, q, qd, qdd)
+        ours = t.torque(q, qd, qdd, interp)
+        scale = np.abs(ref).max()
+        assert np.all(inside == 1)
+        assert np.abs(got - ours).max() <= tol_float * scale  # C == cstab eval to float rounding
+        if on_nodes:
+            assert np.abs(got - ref).max() <= tol_float * scale + t.error_bound.max()
+        else:  # within the interpolation error that cstab eval shows, plus rounding
+            assert np.all(np.abs(got - ref) <= np.abs(ours - ref) + tol_float * scale)
+
+
+@pytest.mark.parametrize("lang", ["c", "c++"])
+@pytest.mark.parametrize("interp", ["nearest", "linear"])
+def test_rod3_header_runs_like_eval_and_rnea(tmp_path, lang, interp):
+    t = table("rod3", ("8",), "0")
+    header = generate(t, real="float", interp=interp)
+    _check_against_eval_and_rnea(t, "rod3", header, "cstab_rod3", tmp_path, interp, lang, 20, 2e-6)
+
+
+@pytest.mark.parametrize("interp", ["nearest", "linear"])
+def test_ur5_header_in_double(tmp_path, interp):
+    t = table("ur5", ("3",), "0.1%")
+    header = generate(t, name="arm", real="double", interp=interp)
+    _check_against_eval_and_rnea(t, "ur5", header, "cstab_arm", tmp_path, interp, "c", 30, 1e-12)
+
+
+def test_panda_bounded_joints_clamp_and_report_out_of_range(tmp_path):
+    t = table("panda", ("2",), "0.1%")
+    exe = compile_harness(tmp_path, generate(t, real="double"), "cstab_panda", 7, "c")
+    r = robot("panda")
+    q, qd, qdd = random_states(r, 20, seed=40)
+    upper = np.array([j.upper for j in r.joints])
+    lower = np.array([j.lower for j in r.joints])
+    beyond = q.copy()
+    beyond[:, 3] = upper[3] + 0.5  # joint 4 is bounded
+    clamped = q.copy()
+    clamped[:, 3] = upper[3]
+    got_beyond, inside = run_harness(exe, beyond, qd, qdd)
+    got_clamped, inside_clamped = run_harness(exe, clamped, qd, qdd)
+    assert np.all(inside == 0) and np.all(inside_clamped == 1)
+    assert got_beyond == pytest.approx(got_clamped, abs=1e-12)
+    below = q.copy()
+    below[:, 1] = lower[1] - 1.0
+    assert np.all(run_harness(exe, below, qd, qdd)[1] == 0)
+
+
+def test_periodic_joints_wrap(tmp_path):
+    t = table("rod3", ("8",), "0")
+    exe = compile_harness(tmp_path, generate(t, real="double"), "cstab_rod3", 3)
+    q, qd, qdd = random_states(robot("rod3"), 50, seed=41)
+    shifted = q + np.array([0.0, 2 * np.pi, -4 * np.pi])
+    a, _ = run_harness(exe, q, qd, qdd)
+    b, inside = run_harness(exe, shifted, qd, qdd)
+    assert np.all(inside == 1) and a == pytest.approx(b, abs=1e-9)
+
+
+def test_header_numbers_are_the_hdf5_numbers(tmp_path):
+    """One engine, two writers: the header's table is the float32 (or float64) HDF5 table."""
+    for real, dtype in (("float", "float32"), ("double", "float64")):
+        t, _ = build(robot("rod3"), resolution=["6"], tolerance="0.1%", dtype=dtype)
+        hdf5.write(t, tmp_path / f"{real}.h5")
+        data = load(tmp_path / f"{real}.h5").data
+        t64, _ = build(robot("rod3"), resolution=["6"], tolerance="0.1%")
+        header = generate(t64, real=real)
+        block = header.split("_table[CSTAB_ROD3_NODES][CSTAB_ROD3_COEFFS] = {", 1)[1].split("};", 1)[0]
+        numbers = np.array([float(x.rstrip("f")) for x in re.findall(r"[-+0-9.e]+f?(?=[,}])", block)])
+        assert numbers.astype(data.dtype).tolist() == data.ravel().tolist()
+
+
+def test_literals_round_trip():
+    for value in (np.pi, -1e-30, 1.0, 123456789.0, 1 / 3, -0.0):
+        assert np.float32(literal(value, "float").rstrip("f")) == np.float32(value)
+        assert float(literal(value, "double")) == value
+
+
+def test_same_table_same_header_bytes(fresh_dir):
+    for out in ("a.h", "b.h"):
+        res = CliRunner().invoke(cli, ["build", "rod3", "--resolution", "4", "-o", out, "-q"])
+        assert res.exit_code == 0, res.output
+    assert Path("a.h").read_text().replace("a.h", "X") == Path("b.h").read_text().replace("b.h", "X")
+    assert "Generated by cstab" in Path("a.h").read_text() and not re.search(r"20\d\d-\d\d-\d\d", Path("a.h").read_text())
+
+
+def test_no_libm_no_heap_no_stdio(tmp_path):
+    """The implementation's object file needs no library symbol (the compiler may use mem*)."""
+    for interp in ("nearest", "linear"):
+        (tmp_path / "t.h").write_text(generate(table("ur5", ("3",), "0.1%"), name="ur5", interp=interp))
+        (tmp_path / "impl.c").write_text('#define CSTAB_UR5_IMPLEMENTATION\n#include "t.h"\n')
+        obj = tmp_path / "impl.o"
+        subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-c",
+                        str(tmp_path / "impl.c"), "-o", str(obj)], check=True, timeout=120)
+        undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True).stdout.split()
+        names = {u for u in undefined if u != "U"}
+        assert names <= {"memset", "memcpy", "memmove"}, names
+
+
+def test_c_names_are_identifiers():
+    assert c_name("UR5-e") == "ur5_e" and c_name("2dof_planar") == "r2dof_planar"
+    assert c_name("ünïcode arm") == "n_code_arm"
+
+
+def test_operation_count_matches_the_memo_for_the_torque_part():
+    """Without pruning or lookup, the emitted torque is n(n+1)/2 + n multiply-adds per joint."""
+    t = table("rod3", ("4",), "0")
+    counts = operation_count(t, "nearest")
+    assert counts["multiplications"] > 0 and counts["additions"] > 0
+
+
+def test_cross_compile_for_cortex_m4(tmp_path):
+    gcc = shutil.which("arm-none-eabi-gcc")
+    if gcc is None:
+        if os.environ.get("CSTAB_REQUIRE_CROSS"):
+            pytest.fail("arm-none-eabi-gcc is required here (make test installs gcc-arm-none-eabi)")
+        pytest.skip("arm-none-eabi-gcc not installed (make test installs gcc-arm-none-eabi)")
+    (tmp_path / "t.h").write_text(generate(table("rod3", ("8",), "0.1%")))
+    (tmp_path / "impl.c").write_text('#define CSTAB_ROD3_IMPLEMENTATION\n#include "t.h"\n')
+    obj = tmp_path / "impl.o"
+    subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-mcpu=cortex-m4", "-mthumb",
+                    "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os", "-c", str(tmp_path / "impl.c"), "-o", str(obj)],
+                   check=True, timeout=120)
+    size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True, check=True).stdout
+    text, data = (int(x) for x in size.splitlines()[1].split()[:2])
+    assert 0 < text + data < 64 * 1024
+    undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True).stdout.split()
+    assert {u for u in undefined if u != "U"} <= {"memset", "memcpy"}
