@@ -6,6 +6,7 @@
    same states: ns per call and ratio (targets: nearest >= 5x faster, linear faster),
    instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
 3. The Cortex-M4F flash size of a header, where arm-none-eabi-gcc is installed.
+4. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
 from __future__ import annotations
@@ -178,6 +179,17 @@ def main() -> None:
                 print(f"  {interp:<8} text {int(size[0]):,} + data {int(size[1]):,} bytes")
 
 
+def bench_report() -> None:
+    import time
+
+    print("\n== 4. cstab report ur5 --sweep 4,8,16 (target: under a minute on 2 cores)")
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "cstab", "report", "ur5", "--sweep", "4,8,16", "--format", "json", "-q"],
+                   check=True, capture_output=True, cwd=HERE.parent)
+    print(f"{time.perf_counter() - start:.1f} s")
+
+
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     main()
+    bench_report()

@@ -199,3 +199,82 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
     else:
         for row in tau:
             click.echo(",".join(repr(float(x)) for x in row))
+
+
+@cli.command()
+@robot_options
+@click.option("--resolution", "resolution", multiple=True, metavar="[JOINT=]M",
+              help="Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
+@click.option("--sweep", default=None, metavar="M1,M2,...",
+              help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
+@click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seeded random states at which every method's error is measured.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
+              help="Number type for the storage columns.")
+@click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
+              help="Reduction budget of the configuration-space table (as for build).")
+@click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
+              show_default=True)
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also draw storage against error (PNG or SVG; needs matplotlib).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, sweep, samples, seed,
+           real, tolerance, fmt, plot, force) -> None:
+    """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
+
+    Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
+    (cstab's table over q) and full calculation (Pinocchio's RNEA). Errors are measured
+    against RNEA at --samples seeded states; tables too large to build are evaluated
+    lazily, only where the samples need them.
+    """
+    from . import report as engine
+    from . import report_format
+    from .robots import load_robot
+
+    if sweep and resolution:
+        raise OptionError("give either --sweep or --resolution, not both")
+    plain, overrides = [], []
+    for item in resolution:
+        (overrides if "=" in item else plain).append(item)
+    try:
+        resolutions = [int(x) for x in sweep.split(",")] if sweep else [int(x) for x in plain] or [16]
+    except ValueError:
+        raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
+    if plot is not None:
+        from .output import check_target
+
+        check_target(plot, force)
+    bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
+    for message in bot.warnings:
+        ctx.warn(message)
+    steps = 2 * len(resolutions)
+    update, close = ctx.progress(f"report {bot.name}", steps)
+    state = {"done": 0}
+
+    def progress(message: str) -> None:
+        state["done"] += 1
+        ctx.debug(message)
+        if update:
+            update(state["done"], steps)
+
+    try:
+        data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress)
+    finally:
+        close()
+    if plot is not None:
+        from .output import atomic_path
+
+        with atomic_path(plot, force) as tmp:
+            report_format.plot(data, str(tmp.with_suffix(plot.suffix)))
+            tmp.with_suffix(plot.suffix).replace(tmp)
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(json.dumps(data, indent=2))
+    elif fmt == "csv":
+        click.echo(report_format.csv_text(data), nl=False)
+    else:
+        click.echo(report_format.text(data, markdown=fmt == "markdown"))

@@ -1,0 +1,144 @@
+"""Render a report (see report.py) as an aligned text table like figure 7, markdown, CSV or a plot."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+from .errors import OptionError
+from .report import METHODS
+
+TITLES = {
+    "full_lookup": "full table look-up",
+    "state_space": "state space",
+    "configuration_space": "configuration space",
+    "full_calculation": "full calculation",
+}
+EQUATIONS = {
+    "full_lookup": "F_i(q, qd, qdd)",
+    "state_space": "K_i(q,qd) + I_ij(q,qd) qdd_j",
+    "configuration_space": "G_i + I_ij qdd_j + C_ijk qd_j qd_k",
+    "full_calculation": "RNEA(q, qd, qdd)",
+}
+
+
+def _num(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.3g}"
+    return f"{x:,}" if abs(x) < 10**12 else f"{x:.3e}"
+
+
+def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
+    """(label, one cell per method) rows of one resolution's table."""
+    methods = [result["methods"][m] for m in METHODS]
+    memo = [m["memo"] for m in methods]
+    effort = any(e is not None for e in report["effort_limits"])
+
+    def ops(m, key):
+        value = m["operations_per_cycle"]
+        return _num(value[key]) if value else "-"
+
+    def rel(m):
+        values = [v for v in m["error"]["per_joint_max_relative"] if v is not None]
+        return f"{100 * max(values):.3g}%" if values else "-"
+
+    out = [
+        ("equation T_i =", [EQUATIONS[m] for m in METHODS]),
+        ("table dimensions (memo)", [_num(x["table_dimensions"]) for x in memo]),
+        ("table dimensions (cstab)", [_num(m["table_dimensions"]) for m in methods]),
+        ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) for x in memo]),
+        ("coefficients per node (cstab)", ["1 per joint", f"{report['dof'] + 1} per joint",
+                                           _num(methods[2]["coefficients_per_entry"]), "-"]),
+        ("entries (memo)", [_num(x["entries"]) for x in memo]),
+        ("entries (cstab)", [_num(m["entries"]) for m in methods]),
+        (f"bytes ({report['real']}, cstab)", [_num(m["bytes"]) for m in methods]),
+        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo]),
+        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo]),
+        ("multiplications/cycle (cstab)", [ops(m, "multiplications") for m in methods]),
+        ("additions/cycle (cstab)", [ops(m, "additions") for m in methods]),
+        ("interpolation", [m["error"]["interp"] or "exact" for m in methods]),
+        ("RMS torque error [N·m]", [_num(m["error"]["rms"]) for m in methods]),
+        ("max torque error [N·m]", [_num(m["error"]["max"]) for m in methods]),
+    ]
+    if effort:
+        out.append(("max error / effort limit", [rel(m) for m in methods]))
+    cs = methods[2]
+    near = cs["error_by_interp"]["nearest"]
+    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), ""]))
+    out.append(("build time [s], file [bytes]", ["", "", f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}", ""]))
+    return out
+
+
+def text(report: dict, markdown: bool = False) -> str:
+    """Aligned terminal table (methods as columns, as in figure 7), or GitHub markdown."""
+    blocks = [f"{report['robot']}: {report['dof']} joints, {report['samples']} seeded random states "
+              f"(seed {report['seed']}) in the joint ranges, velocity limits and acceleration bounds; "
+              f"errors against Pinocchio's rnea"]
+    for result in report["results"]:
+        table = rows(result, report)
+        header = [f"M = {result['resolution']}"] + [TITLES[m] for m in METHODS]
+        if markdown:
+            lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            lines += ["| " + " | ".join([label, *cells]) + " |" for label, cells in table]
+        else:
+            widths = [max(len(r[0]) for r in table + [(header[0], [])])]
+            widths += [max(len(header[i + 1]), *(len(r[1][i]) for r in table)) for i in range(4)]
+            fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+            lines = [fmt(header), "  ".join("-" * w for w in widths)]
+            lines += [fmt([label, *cells]) for label, cells in table]
+        blocks.append("\n".join(lines))
+    blocks.append("full look-up and state space are evaluated lazily (only the entries the samples touch), "
+                  "nearest node; full calculation counts: " + report["results"][0]["methods"]["full_calculation"]["operations_source"])
+    return "\n\n".join(blocks)
+
+
+def csv_text(report: dict) -> str:
+    """Long format: resolution, method, quantity, value."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["resolution", "method", "quantity", "value"])
+    for result in report["results"]:
+        for method in METHODS:
+            m = result["methods"][method]
+            for key in ("table_dimensions", "coefficients_per_entry", "entries", "bytes"):
+                w.writerow([result["resolution"], method, key, m[key]])
+            for key, value in (m["operations_per_cycle"] or {}).items():
+                w.writerow([result["resolution"], method, key, value])
+            for key in ("rms", "max"):
+                w.writerow([result["resolution"], method, f"error_{key}", m["error"][key]])
+            for key, value in m["memo"].items():
+                if isinstance(value, (int, float)) or value is None:
+                    w.writerow([result["resolution"], method, f"memo_{key}", value])
+    return out.getvalue()
+
+
+def plot(report: dict, path: str) -> None:
+    """Storage against max error for the swept resolutions, one curve per table method, log axes."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for method in METHODS[:3]:
+        points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])
+                  for r in report["results"]]
+        points = [p for p in points if p[0] > 0 and p[1] > 0]
+        if points:
+            ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=TITLES[method])
+            for b, e, m in points:
+                ax.annotate(f"M={m}", (b, e), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"table storage [bytes, {report['real']}]")
+    ax.set_ylabel("max torque error [N·m]")
+    ax.set_title(f"{report['robot']}: storage against error (full calculation: 0 bytes, exact)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,108 @@
+"""cstab report: the memo's formulas exactly, measured errors, agreement with cstab eval."""
+
+from __future__ import annotations
+
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from conftest import robot
+
+from cstab.cli import cli
+from cstab.report import memo_formulas, report, sample_states
+from cstab.resources import data_dir
+
+SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
+
+
+def independent_memo(n: int, m: int) -> dict:
+    """Figure 7 and the memo's text, written out again: dims, coefficients/joint, ops/joint."""
+    return {
+        "full_lookup": (3 * n, 1, 0, n * m ** (3 * n)),
+        "state_space": (2 * n, n + 1, n, n * (n + 1) * m ** (2 * n)),
+        "configuration_space": (n, n * (n + 1) // 2 + n + 1, n * (n + 1) // 2 + n, n * (n + 1) * (n + 2) // 2 * m**n),
+    }
+
+
+@pytest.mark.parametrize("n", [1, 3, 6])
+@pytest.mark.parametrize("m", [4, 16])
+def test_formula_columns_equal_the_memo(n, m):
+    formulas = memo_formulas(n, m, "double")
+    for method, (dims, coeffs, ops, entries) in independent_memo(n, m).items():
+        got = formulas[method]
+        assert got["table_dimensions"] == dims and got["coefficients_per_entry"] == coeffs
+        assert got["entries"] == entries and got["bytes"] == 8 * entries
+        assert got["operations_per_cycle"] == {"multiplications": n * ops, "additions": n * ops}
+    # the memo's totals: n^2(n+3)/2 operations, [n(n+1)(n+2)/2] m^n entries
+    assert formulas["configuration_space"]["operations_per_cycle"]["multiplications"] == n * n * (n + 3) // 2
+
+
+@pytest.fixture(scope="module")
+def rod3_report():
+    return report(robot("rod3"), sweep=(4, 8, 16), samples=400, seed=3)
+
+
+@pytest.fixture(scope="module")
+def ur5_report():
+    return report(robot("ur5"), sweep=(3, 6), samples=300, seed=4)
+
+
+@pytest.mark.parametrize("which", ["rod3_report", "ur5_report"])
+def test_report_is_valid_and_measured(which, request):
+    data = request.getfixturevalue(which)
+    jsonschema.validate(data, SCHEMA)
+    n = data["dof"]
+    for result in data["results"]:
+        methods = result["methods"]
+        assert list(methods) == ["full_lookup", "state_space", "configuration_space", "full_calculation"]
+        memo = independent_memo(n, result["resolution"])
+        for method, (dims, coeffs, _, entries) in memo.items():
+            assert methods[method]["memo"]["table_dimensions"] == dims
+            assert methods[method]["memo"]["entries"] == entries
+        assert methods["full_calculation"]["error"]["max"] == 0.0
+        assert methods["full_calculation"]["operations_per_cycle"]["multiplications"] == 150 * n - 48
+        assert methods["configuration_space"]["table_dimensions"] < n  # the base joint is dropped
+    first, last = data["results"][0]["methods"], data["results"][-1]["methods"]
+    for method in ("full_lookup", "state_space", "configuration_space"):
+        assert last[method]["error"]["max"] < first[method]["error"]["max"]
+        assert last[method]["error"]["rms"] < first[method]["error"]["rms"]
+
+
+def test_configuration_space_error_agrees_with_cstab_eval(fresh_dir, rod3_report):
+    """Build the same table with the CLI, evaluate the same states with `cstab eval`, compare."""
+    r = robot("rod3")
+    q, qd, qdd = sample_states(r, 400, seed=3)
+    np.savetxt("states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
+    runner = CliRunner()
+    res = runner.invoke(cli, ["build", "rod3", "--resolution", "16", "--dtype", "float32", "-o", "t.h5", "-q"])
+    assert res.exit_code == 0, res.output
+    from conftest import exact
+
+    ref = exact("rod3", q, qd, qdd)
+    section = rod3_report["results"][-1]["methods"]["configuration_space"]
+    for interp in ("nearest", "linear"):
+        out = runner.invoke(cli, ["eval", "t.h5", "--states", "states.csv", "--interp", interp]).output
+        tau = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
+        err = tau - ref
+        expected = section["error_by_interp"][interp]
+        assert np.abs(err).max() == pytest.approx(expected["max"], rel=1e-9)
+        assert np.sqrt(np.mean(err**2, axis=0)) == pytest.approx(expected["per_joint_rms"], rel=1e-9)
+
+
+def test_cli_formats_and_plot(fresh_dir):
+    runner = CliRunner()
+    args = ["report", "rod1", "--sweep", "4,8", "--samples", "50"]
+    text = runner.invoke(cli, args).output
+    assert "full table look-up" in text and "configuration space" in text and "M = 8" in text
+    md = runner.invoke(cli, [*args, "--format", "markdown"]).output
+    assert md.count("| M = ") == 2
+    csv = runner.invoke(cli, [*args, "--format", "csv"]).output.splitlines()
+    assert csv[0] == "resolution,method,quantity,value" and len(csv) > 40
+    res = runner.invoke(cli, [*args, "--format", "json", "--plot", "p.png", "-q"])
+    assert res.exit_code == 0, res.output
+    jsonschema.validate(json.loads(res.stdout), SCHEMA)
+    assert (fresh_dir / "p.png").read_bytes()[:4] == b"\x89PNG"
+    res = runner.invoke(cli, [*args, "--plot", "p.png"])
+    assert res.exit_code == 1 and "--force" in res.output
