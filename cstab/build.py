@@ -24,6 +24,7 @@ from .reduce import (
     reference_values,
     structural_independence,
 )
+from .output import human_size
 from .robots import Robot
 from .table import Table
 
@@ -69,7 +70,8 @@ def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, in
         except ValueError:
             raise OptionError(f"--resolution {text!r} is not a whole number of sections") from None
         if not 1 <= sections <= MAX_SECTIONS:
-            raise OptionError(f"--resolution {name}={sections}: must be 1 to {MAX_SECTIONS} sections")
+            given = f"{name}={text}" if name in named else text
+            raise OptionError(f"--resolution {given}: must be 1 to {MAX_SECTIONS} sections")
         out[name] = sections
     return out
 
@@ -82,8 +84,13 @@ def build(
     max_memory: int = DEFAULT_MAX_MEMORY,
     threads: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    before_compute: Callable[[int], None] | None = None,
 ) -> tuple[Table, BuildReport]:
-    """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`."""
+    """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`.
+
+    `before_compute(bytes)` is called with an upper bound of the output's size once the grid
+    is known and before the grid is computed.
+    """
     if dtype not in DTYPES:
         raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
     sections = parse_resolution(resolution, robot.joint_names)
@@ -102,10 +109,12 @@ def build(
     need = grid.size * cset.size * 8
     if need > max_memory:
         raise OptionError(
-            f"the table needs {_size(need)} while it is computed ({grid.size} nodes x "
-            f"{cset.size} coefficients in float64), over the {_size(max_memory)} limit; "
+            f"the table needs {human_size(need)} while it is computed ({grid.size} nodes x "
+            f"{cset.size} coefficients in float64), over the {human_size(max_memory)} limit; "
             "lower --resolution, raise --tolerance, or allow it with --max-memory"
         )
+    if before_compute is not None:  # e.g. a check that the output will fit on disk
+        before_compute(grid.size * cset.size * np.dtype(dtype).itemsize)
     reference = reference_values(robot)
     full = _allocate((grid.size, cset.size))
     low = np.full(cset.size, np.inf)
@@ -175,11 +184,3 @@ def _compact(full: np.ndarray, keep: np.ndarray, dtype: np.dtype, chunk: int = 4
     if out.nbytes < full.nbytes // 2:  # release the large buffer
         out = out.copy()
     return out
-
-
-def _size(nbytes: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
-        if nbytes < 1024 or unit == "TiB":
-            return f"{nbytes:.1f} {unit}" if unit != "B" else f"{int(nbytes)} B"
-        nbytes /= 1024
-    return f"{nbytes:.1f} TiB"

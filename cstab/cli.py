@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -179,6 +180,12 @@ def main() -> None:
         sys.exit(exc.exit_code)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
+    except Exception as exc:  # a bug, not bad input: one line, details with CSTAB_DEBUG=1
+        if os.environ.get("CSTAB_DEBUG"):
+            raise
+        click.echo(f"cstab: internal error: {exc.__class__.__name__}: {exc} "
+                   "(please report it; CSTAB_DEBUG=1 shows the traceback)", err=True)
+        sys.exit(1)
     sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -63,11 +63,13 @@ def robots(fmt: str) -> None:
 @click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
               help="Interpolation compiled into a C header.")
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
+@click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="How to print what was built (json: as `cstab inspect --format json`).")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,
-          max_memory, threads, output, fmt, dtype, real, name, interp, force) -> None:
+          max_memory, threads, output, fmt, dtype, real, name, interp, force, summary) -> None:
     """Tabulate G, I, C of ROBOT over its configuration space and write the table.
 
     ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
@@ -77,8 +79,9 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     pruned or stored as constants. The summary gives the error bound per joint.
     """
     from . import build as engine
-    from .output import check_target
+    from .output import check_space, check_target
     from .robots import load_robot
+    from .summary import summary as summary_data
     from .summary import summary_text
 
     if fmt is None:
@@ -97,6 +100,7 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         table, report = engine.build(
             bot, resolution, tolerance, dtype if fmt == "hdf5" else "float64",
             parse_size(max_memory, "--max-memory"), threads, progress=update,
+            before_compute=lambda nbytes: check_space(output, nbytes * (4 if fmt == "c" else 1)),
         )
     finally:
         close()
@@ -113,7 +117,9 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         from .hdf5 import write
 
         write(table, output, force)
-    if not ctx.quiet:
+    if summary == "json":
+        click.echo(json.dumps(summary_data(table) | {"output": str(output)}, indent=2))
+    elif not ctx.quiet:
         click.echo(summary_text(table))
         click.echo(f"wrote    {output}")
 

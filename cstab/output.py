@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,10 +19,13 @@ def check_target(path: Path, force: bool) -> None:
         raise OutputError(f"{path}: is a directory; give a file name for the output")
     if not parent.is_dir():
         raise OutputError(f"{path}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise OutputError(f"{path}: directory {parent} is not writable")
     if path.exists() and not force:
         raise OutputError(f"{path}: already exists; use --force to overwrite it")
+    try:  # os.access says yes to root even on read-only file systems: try for real
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write in {parent} ({exc.strerror})") from None
 
 
 @contextlib.contextmanager
@@ -30,7 +34,10 @@ def atomic_path(path: Path, force: bool = False) -> Iterator[Path]:
     path = Path(path)
     check_target(path, force)
     parent = path.parent if str(path.parent) else Path(".")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
     os.close(fd)
     tmp = Path(tmp_name)
     try:
@@ -39,10 +46,34 @@ def atomic_path(path: Path, force: bool = False) -> Iterator[Path]:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise OutputError(f"{path}: writing failed ({exc.strerror or exc}); nothing was written") from None
     except BaseException:  # KeyboardInterrupt and SystemExit included: leave nothing behind
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def check_space(path: Path, nbytes: int) -> None:
+    """Refuse early when the output directory has less free space than the output needs."""
+    parent = path.parent if str(path.parent) else Path(".")
+    free = shutil.disk_usage(parent).free
+    if nbytes > free:
+        raise OutputError(
+            f"{path}: the output needs about {human_size(nbytes)} but {parent} has "
+            f"{human_size(free)} free; lower --resolution, raise --tolerance, or write elsewhere with -o"
+        )
+
+
+def human_size(nbytes: float) -> str:
+    """1536 -> '1.5 KiB'."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if nbytes < 1024 or unit == "TiB":
+            return f"{int(nbytes)} B" if unit == "B" else f"{nbytes:.1f} {unit}"
+        nbytes /= 1024
+    return f"{nbytes:.1f} TiB"
 
 
 def write_text(path: Path, text: str, force: bool = False) -> None:

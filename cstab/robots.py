@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.metadata
 import math
+import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -211,10 +215,14 @@ def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
                 f"{source}: joint {joint.name} mimics {joint.mimic}; mimic joints are not "
                 f"supported (lock both, e.g. --lock {joint.mimic}=0 --lock {joint.name}=0)"
             )
-    try:
-        model = pin.buildModelFromXML(info.text)
-    except Exception as exc:  # Pinocchio's parser raises RuntimeError/ValueError with context
-        raise RobotError(f"{source}: Pinocchio cannot load it ({exc})") from None
+    with _captured_stderr() as said:
+        try:
+            model = pin.buildModelFromXML(info.model_text)
+        except Exception as exc:  # Pinocchio's parser raises RuntimeError/ValueError with context
+            model, failure = None, str(exc)
+    if model is None:
+        detail = next((line.split("Error:", 1)[1].strip() for line in said if "Error:" in line), failure)
+        raise RobotError(f"{source}: Pinocchio cannot load it ({detail})")
     if locks:
         q_ref = pin.neutral(model)
         ids = []
@@ -239,6 +247,27 @@ def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
     if model.nv == 0:
         raise RobotError(f"{source}: the robot has no movable joint left to tabulate")
     return model, dict(locks)
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Collect what C++ libraries (urdfdom) print on file descriptor 2 instead of showing it."""
+    lines: list[str] = []
+    try:
+        saved = os.dup(2)
+    except OSError:  # no usable stderr: nothing to capture
+        yield lines
+        return
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        sys.stderr.flush()
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            lines.extend(sink.read().decode("utf-8", "replace").splitlines())
 
 
 def _joints(model, info: UrdfInfo, ranges, max_velocity, max_acceleration) -> tuple[Joint, ...]:

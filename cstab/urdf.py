@@ -37,6 +37,7 @@ class UrdfInfo:
     name: str
     joints: dict[str, UrdfJoint]
     warnings: list[str] = field(default_factory=list)
+    model_text: str = ""  # the text Pinocchio loads: `text` with limits urdfdom insists on
 
 
 def read_urdf_text(path: Path) -> str:
@@ -85,7 +86,19 @@ def validate(text: str, origin: str, base_dir: Path | None = None) -> UrdfInfo:
         info.joints[joint.name] = _joint(joint, origin, info.warnings)
     _check_links(robot, origin, info)
     _check_meshes(robot, base_dir, info.warnings)
+    info.model_text = _for_pinocchio(root, text)
     return info
+
+
+def _for_pinocchio(root: ET.Element, text: str) -> str:
+    """URDF text urdfdom accepts: a revolute joint without <limit> gets a placeholder one
+    (cstab tabulates such joints over a full turn and never reads Pinocchio's limits)."""
+    changed = False
+    for joint in root.findall("joint"):
+        if joint.get("type") == "revolute" and joint.find("limit") is None:
+            ET.SubElement(joint, "limit", {"lower": "0", "upper": "0", "effort": "0", "velocity": "0"})
+            changed = True
+    return ET.tostring(root, encoding="unicode") if changed else text
 
 
 def _check_structure(root: ET.Element, origin: str) -> None:

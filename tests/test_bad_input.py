@@ -1,0 +1,189 @@
+"""Bad input: one clear line on stderr, a non-zero exit, no traceback, nothing half-written."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import h5py
+import pytest
+from click.testing import CliRunner
+
+from cstab.cli import cli
+from cstab.robots import erd_robots
+
+UR5 = erd_robots()["ur5_robot"].read_text()
+
+
+def mutate(old: str, new: str, count: int = 1, regex: bool = False) -> str:
+    text = re.sub(old, new, UR5, count=count, flags=re.S) if regex else UR5.replace(old, new, count)
+    assert text != UR5, old
+    return text
+
+
+URDF_CASES = {
+    "empty": ("", "the file is empty"),
+    "not_xml": ("this is not <xml", "not valid XML"),
+    "not_urdf": ('<?xml version="1.0"?><sdf><model/></sdf>', "not a URDF"),
+    "negative_mass": (mutate('<mass value="8.393"/>', '<mass value="-8.393"/>'), "mass -8.393"),
+    "massless_joint": (mutate(r'<link name="wrist_3_link">.*?</link>', '<link name="wrist_3_link"/>', regex=True)
+                       .replace('<link name="ee_link">', '<link name="ee_x">').replace('link="ee_link"', 'link="ee_x"'),
+                       "moves no mass"),
+    "not_positive_definite": (mutate('ixx="0.22689067591"', 'ixx="-1.0"'), "not positive semi-definite"),
+    "triangle_inequality": (mutate(r'(<link name="upper_arm_link">.*?<inertia )ixx="[^"]+"', r'\1ixx="5.0"', regex=True),
+                            "triangle inequality"),
+    "empty_range": (mutate('lower="-3.14159265359" upper="3.14159265359"', 'lower="1.0" upper="-1.0"'), "empty range"),
+    "zero_axis": (mutate('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>'), "zero axis"),
+    "duplicate_joint": (mutate('name="wrist_1_joint"', 'name="elbow_joint"'), "duplicate joint name"),
+    "duplicate_link": (UR5.replace("</robot>", '<link name="forearm_link"/></robot>'), "duplicate link name"),
+    "kinematic_loop": (UR5.replace("</robot>", '<joint name="loopy" type="fixed"><parent link="base_link"/>'
+                                   '<child link="wrist_3_link"/></joint></robot>'), "kinematic loop"),
+    "floating_base": (mutate('<joint name="shoulder_pan_joint" type="revolute">',
+                             '<joint name="shoulder_pan_joint" type="floating">'), "--lock shoulder_pan_joint"),
+    "planar": (mutate('<joint name="elbow_joint" type="revolute">', '<joint name="elbow_joint" type="planar">'),
+               "--lock elbow_joint"),
+    "mimic": (mutate('<joint name="elbow_joint" type="revolute">',
+                     '<joint name="elbow_joint" type="revolute"><mimic joint="shoulder_lift_joint"/>'), "mimics"),
+}
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+def assert_one_line_error(result, pattern: str, code: int = 1):
+    assert result.exit_code == code, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.startswith("Error")]
+    assert len(lines) == 1 and re.search(pattern, lines[0]), result.output
+
+
+@pytest.mark.parametrize("case", sorted(URDF_CASES))
+def test_bad_urdf_is_refused_clearly(fresh_dir, case):
+    text, pattern = URDF_CASES[case]
+    Path("bad.urdf").write_text(text)
+    result = invoke("build", "bad.urdf", "--resolution", "2", "-o", "out.h5")
+    assert_one_line_error(result, pattern)
+    assert not Path("out.h5").exists() and not list(fresh_dir.glob(".out.h5.*"))
+
+
+def test_bad_files(fresh_dir, monkeypatch):
+    assert_one_line_error(invoke("build", "missing.urdf"), "no such file")
+    Path("adir.urdf").mkdir()
+    assert_one_line_error(invoke("build", "adir.urdf"), "is a directory")
+    Path("secret.urdf").write_text(UR5)
+    original = Path.read_text
+
+    def deny(self, *args, **kwargs):
+        if self.name == "secret.urdf":
+            raise PermissionError(13, "Permission denied")
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "read_text", deny)  # as root, chmod cannot make a file unreadable
+    assert_one_line_error(invoke("build", "secret.urdf"), "permission denied")
+
+
+def test_warnings_not_errors(fresh_dir):
+    """A revolute joint without limits, missing meshes, a name that is not a C identifier: warn and build."""
+    text = UR5.replace('<limit effort="150.0" lower="-3.14159265359" upper="3.14159265359" velocity="3.15"/>', "", 1)
+    text = text.replace("package://example-robot-data/robots/ur_description/meshes/ur5/visual/base.dae",
+                        "meshes/missing.dae", 1)
+    text = re.sub(r'<robot name="[^"]*"', '<robot name="ur5-e arm"', text, count=1)
+    Path("arm.urdf").write_text(text)
+    result = invoke("build", "arm.urdf", "--resolution", "2", "-o", "arm.h")
+    assert result.exit_code == 0, result.output
+    assert "revolute without limits" in result.output
+    assert "mesh file(s) not found" in result.output
+    assert "not a C identifier" in result.output and "cstab_ur5_e_arm" in result.output
+    assert "cstab_ur5_e_arm_torque(" in Path("arm.h").read_text()
+
+
+@pytest.mark.parametrize("args,pattern", [
+    (["--resolution", "0"], r"--resolution 0: must be 1"),
+    (["--resolution", "-3"], r"must be 1 to"),
+    (["--resolution", "1000000"], r"must be 1 to 100000"),
+    (["--resolution", "x"], r"not a whole number"),
+    (["--resolution", "foo=3"], r"no joint 'foo'; valid joints: shoulder_pan_joint"),
+    (["--range", "foo=0:1"], r"no joint 'foo'"),
+    (["--range", "elbow_joint=2:1"], r"LO must be below HI"),
+    (["--range", "elbow_joint"], r"JOINT=LO:HI"),
+    (["--lock", "foo=0"], r"no joint 'foo'"),
+    (["--lock", "elbow_joint=9"], r"outside the joint's range"),
+    (["--lock", "elbow_joint"], r"JOINT=VALUE"),
+    (["--tolerance", "-1"], r"zero or positive"),
+    (["--tolerance", "abc"], r"not a number"),
+    (["--max-velocity", "0"], r"must be positive"),
+    (["--max-acceleration", "elbow_joint=nan"], r"not a finite number"),
+    (["--max-memory", "1MiB"], r"needs 1.2 GiB .* --max-memory"),
+    (["--max-memory", "lots"], r"give a size"),
+    (["--param", "m=1"], r"--param applies to the built-in models only"),
+])
+def test_bad_build_options(fresh_dir, args, pattern):
+    assert_one_line_error(invoke("build", "ur5", "-o", "t.h5", *args), pattern)
+    assert not Path("t.h5").exists()
+
+
+def test_bad_params_and_robot_names(fresh_dir):
+    assert_one_line_error(invoke("build", "rod3", "--param", "mass=1"), r"valid names: I1, m2")
+    assert_one_line_error(invoke("build", "rod3", "--param", "m2=-1"), r"must be positive")
+    assert_one_line_error(invoke("build", "rod3", "--param", "m2=heavy"), r"not a number")
+    assert_one_line_error(invoke("build", "nosuchrobot"), r"unknown robot 'nosuchrobot'.*ur5")
+
+
+def test_bad_outputs(fresh_dir):
+    assert_one_line_error(invoke("build", "rod1", "-o", "nodir/t.h5"), "does not exist")
+    assert_one_line_error(invoke("build", "rod1", "-o", "/proc/t.h5"), "cannot write")
+    Path("t.h5").write_text("precious")
+    assert_one_line_error(invoke("build", "rod1", "-o", "t.h5"), "--force")
+    assert Path("t.h5").read_text() == "precious"
+    Path("d.h5").mkdir()
+    assert_one_line_error(invoke("build", "rod1", "-o", "d.h5"), "is a directory", code=2)  # click: a usage error
+
+
+def test_bad_tables(fresh_dir):
+    Path("x.h5").write_text("not hdf5")
+    assert_one_line_error(invoke("inspect", "x.h5"), "not an HDF5 file")
+    with h5py.File("other.h5", "w") as f:
+        f["a"] = 1
+    assert_one_line_error(invoke("eval", "other.h5", "--q", "0"), "not a cstab table")
+    assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0
+    data = Path("t.h5").read_bytes()
+    Path("cut.h5").write_bytes(data[: len(data) // 3])
+    assert_one_line_error(invoke("inspect", "cut.h5"), "truncated or corrupt|not an HDF5")
+    Path("new.h5").write_bytes(data)
+    with h5py.File("new.h5", "a") as f:
+        f.attrs["schema_version"] = 7
+    assert_one_line_error(invoke("inspect", "new.h5"), "newer cstab")
+    with h5py.File("gutted.h5", "w") as f:
+        f.attrs["format"] = "cstab-table"
+        f.attrs["schema_version"] = 1
+    assert_one_line_error(invoke("inspect", "gutted.h5"), "truncated or corrupt")
+
+
+@pytest.mark.parametrize("args,pattern", [
+    (["--q", "0,0", "--qd", "0,0,0", "--qdd", "0,0,0"], r"has 2 values but the table has dof=3"),
+    (["--q", "0,0,nan", "--qd", "0,0,0", "--qdd", "0,0,0"], r"NaN or infinity"),
+    (["--q", "0,0,inf", "--qd", "0,0,0", "--qdd", "0,0,0"], r"NaN or infinity"),
+    (["--q", "0,a,0", "--qd", "0,0,0", "--qdd", "0,0,0"], r"not a comma-separated list"),
+    (["--q", "0,0,0"], r"--qd is missing"),
+])
+def test_bad_eval_states(fresh_dir, args, pattern):
+    assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0
+    assert_one_line_error(invoke("eval", "t.h5", *args), pattern)
+
+
+def test_bad_states_file(fresh_dir):
+    assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0
+    Path("s.csv").write_text("0,0,0,0,0,0,0,0,0\n1,2,3\n")
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "s.csv"), r"s.csv:2: 3 values .* needs 9")
+    Path("n.csv").write_text("0,0,0,0,0,0,0,0,nan\n")
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "n.csv"), r"NaN or infinity")
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "none.csv"), r"no such file")
+
+
+def test_usage_errors_exit_2():
+    result = invoke("build")
+    assert result.exit_code == 2 and "Missing argument" in result.output
+    assert invoke("build", "rod1", "--interp", "cubic").exit_code == 2
+    assert "Exit codes: 0 success, 1 error, 2 usage error" in invoke("--help").output
