@@ -7,7 +7,7 @@ import string
 
 import numpy as np
 
-from . import __version__
+from . import __version__, cgen_plan
 from .coefficients import C, G, I
 from .errors import OptionError
 from .grid import INTERPOLATIONS
@@ -63,10 +63,15 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
     name = check_name(name) if name else c_name(table.robot)
     p = f"cstab_{name}"
     P = f"CSTAB_{name.upper()}"
+    is_plan = getattr(table, "kind", "grid") == "plan"
     kept = int((table.status == TABULATED).sum())
-    axes = table.grid.axes
+    axes = () if is_plan else table.grid.axes
     itemsize = np.dtype(REALS[real][0]).itemsize
-    table_bytes = (table.grid.size * kept + table.counts["constant"]) * itemsize
+    if is_plan:
+        table_bytes = (table.terms + table.counts["constant"]) * itemsize
+        interp = "exact"
+    else:
+        table_bytes = (table.grid.size * kept + table.counts["constant"]) * itemsize
     fields = {
         "file": filename or f"{name}.h",
         "robot": table.robot,
@@ -75,8 +80,9 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "NAME": name.upper(),
         "name": name,
         "INTERP": interp.upper(),
-        "interp_doc": "multilinear interpolation between grid nodes" if interp == "linear"
-        else "nearest grid node, the memo's quantized look-up",
+        "interp_doc": {"linear": "multilinear interpolation between grid nodes",
+                       "nearest": "nearest grid node, the memo's quantized look-up",
+                       "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp],
         "dof": table.dof,
         "table_bytes": table_bytes,
         "real": real,
@@ -84,11 +90,12 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "lower": _list([j.lower for j in table.joints], real),
         "upper": _list([j.upper for j in table.joints], real),
         "periodic": _list([int(j.periodic) for j in table.joints]),
-        "grid": _grid(table, p, P, real, interp, kept) if kept and axes else "",
+        "grid": cgen_plan.helpers(table, p, real) if is_plan else (
+            _grid(table, p, P, real, interp, kept) if kept and axes else ""),
         "constants": _constants(table, p, real),
-        "table": _table(table, p, P, real, kept) if kept else "",
+        "table": "" if is_plan else (_table(table, p, P, real, kept) if kept else ""),
         "in_range": _in_range(table, p),
-        "lookup": _lookup(p, P, interp, kept, len(axes)),
+        "lookup": cgen_plan.lookup(table, p, real, literal) if is_plan else _lookup(p, P, interp, kept, len(axes)),
         "products": _products(table, p),
         "torques": _torques(table, p),
     }
@@ -108,8 +115,14 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
     rows.append(f"joints:       {t.dof}")
     for i, j in enumerate(t.joints):
         rows.append(f"  [{i}] {j.name} ({j.type}) [{j.lower:.6g}, {j.upper:.6g}]" + (" periodic" if j.periodic else ""))
-    grid = " x ".join(f"{t.joints[a.joint].name}:{a.nodes}" for a in t.grid.axes) or "none"
-    rows.append(f"grid:         {grid} = {t.grid.size} nodes")
+    if getattr(t, "kind", "grid") == "plan":
+        kinds = sorted({s for s in t.storage if s})
+        rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products, values as {', '.join(kinds) or '-'}")
+        rows.append("              (exact trigonometric expansion per coefficient, pruned to --max-error "
+                    f"{t.tolerance_spec})")
+    else:
+        grid = " x ".join(f"{t.joints[a.joint].name}:{a.nodes}" for a in t.grid.axes) or "none"
+        rows.append(f"grid:         {grid} = {t.grid.size} nodes")
     for d in t.dropped:
         rows.append(f"dropped:      {d.name}: {d.reason} (bound {np.max(d.bound):.3g})")
     c = t.counts
@@ -215,11 +228,12 @@ def _fast_literal(value: float, fmt: str, suffix: str) -> str:
     return text + suffix
 
 
-def _in_range(t: Table, p: str) -> str:
-    checks = [
-        f"    if (!(q[{a.joint}] >= {p}_lower[{a.joint}] && q[{a.joint}] <= {p}_upper[{a.joint}])) return 0;"
-        for a in t.grid.axes if not a.periodic
-    ]
+def _in_range(t, p: str) -> str:
+    if getattr(t, "kind", "grid") == "plan":
+        bounded = [b.joint for b in t.bases if not t.joints[b.joint].periodic]
+    else:
+        bounded = [a.joint for a in t.grid.axes if not a.periodic]
+    checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]
     body = checks or ["    (void)q;"]
     return "\n".join(body) + "\n    return 1;\n"
 
@@ -339,6 +353,10 @@ def operation_count(t: Table, interp: str) -> dict[str, int]:
     products = _products(t, "x").count(" = qd[")
     mul = products + (terms - g_terms)
     add = terms - rows_used
+    if getattr(t, "kind", "grid") == "plan":
+        plan_ops = cgen_plan.operation_count(t)
+        return {"multiplications": int(mul + plan_ops["multiplications"]),
+                "additions": int(add + plan_ops["additions"])}
     r, kept = len(t.grid.axes), int((t.status == TABULATED).sum())
     if kept and r:
         mul += r  # node coordinate u = (q - lower) * scale, per axis

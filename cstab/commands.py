@@ -63,13 +63,18 @@ def robots(fmt: str) -> None:
 @click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
               help="Interpolation compiled into a C header.")
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
+@click.option("--max-error", default=None, metavar="E",
+              help="Compile a plan instead of a grid: the smallest table whose torque error stays within E "
+                   "per joint (N·m or N, or a percentage of effort limits, e.g. 1%).")
+@click.option("--budget", default=None, metavar="SIZE",
+              help="With --max-error: refuse plans larger than SIZE (e.g. 256KiB), saying what fits.")
 @click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="How to print what was built (json: as `cstab inspect --format json`).")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,
-          max_memory, threads, output, fmt, dtype, real, name, interp, force, summary) -> None:
+          max_memory, threads, output, fmt, dtype, real, name, interp, force, max_error, budget, summary) -> None:
     """Tabulate G, I, C of ROBOT over its configuration space and write the table.
 
     ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
@@ -81,8 +86,6 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     from . import build as engine
     from .output import check_space, check_target
     from .robots import load_robot
-    from .summary import summary as summary_data
-    from .summary import summary_text
 
     if fmt is None:
         fmt = "c" if output is not None and output.suffix == ".h" else "hdf5"
@@ -95,6 +98,16 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         stem = name or (c_name(bot.name) if fmt == "c" else bot.name)
         output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
     check_target(output, force)  # before the work, not after it
+    if budget is not None and max_error is None:
+        raise OptionError("--budget goes with --max-error")
+    if max_error is not None:
+        from .compile import compile_plan
+
+        if resolution:
+            raise OptionError("--resolution does not apply to --max-error plans (they are exact per joint)")
+        table = compile_plan(bot, max_error, parse_size(budget, "--budget") if budget else None)
+        _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot)
+        return
     update, close = ctx.progress(f"tabulating {bot.name}", 1)
     try:
         table, report = engine.build(
@@ -105,6 +118,14 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     finally:
         close()
     ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
+    _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot)
+
+
+def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot) -> None:
+    """Write a Table or Plan as HDF5 or C, then print what was built."""
+    from .summary import summary as summary_data
+    from .summary import summary_text
+
     if fmt == "c":
         from .cgen import c_name, generate
         from .output import write_text

@@ -18,13 +18,17 @@ FORMAT = "cstab-table"
 SCHEMA_VERSION = 1
 
 
-def write(table: Table, path: Path, force: bool = False) -> None:
-    """Write `table` to `path` atomically; same table, same bytes (no timestamps)."""
+def write(table, path: Path, force: bool = False) -> None:
+    """Write a Table or Plan to `path` atomically; same table, same bytes (no timestamps)."""
     import h5py
 
     with atomic_path(Path(path), force) as tmp:
         with h5py.File(tmp, "w", track_order=False) as f:
-            _write(f, table)
+            _write_common(f, table)
+            if getattr(table, "kind", "grid") == "plan":
+                _write_plan(f, table)
+            else:
+                _write_grid(f, table)
 
 
 def _group(parent, name: str):
@@ -45,8 +49,10 @@ def _dataset(group, name: str, value, dtype=None) -> None:
     group.create_dataset(name, data=np.asarray(value, dtype=dtype if dtype != "str" else None), track_times=False)
 
 
-def _write(f, t: Table) -> None:
+def _write_common(f, t) -> None:
+    """Root attributes, joints, coefficient status and dropped joints: the same for both kinds."""
     f.attrs["format"] = FORMAT
+    f.attrs["kind"] = getattr(t, "kind", "grid")
     f.attrs["schema_version"] = SCHEMA_VERSION
     f.attrs["cstab_version"] = t.cstab_version
     f.attrs["robot"] = t.robot
@@ -57,7 +63,6 @@ def _write(f, t: Table) -> None:
     f.attrs["gravity"] = np.asarray(t.gravity, dtype=np.float64)
     f.attrs["dof"] = t.dof
     f.attrs["tolerance"] = t.tolerance_spec
-    f.attrs["dtype"] = t.data.dtype.name
     j = _group(f, "joints")
     _dataset(j, "name", t.joint_names, "str")
     _dataset(j, "type", [x.type for x in t.joints], "str")
@@ -68,6 +73,19 @@ def _write(f, t: Table) -> None:
     _dataset(j, "reference", t.reference, np.float64)
     _dataset(j, "tolerance", t.tolerance, np.float64)
     _dataset(j, "error_bound", t.error_bound, np.float64)
+    c = _group(f, "coefficients")
+    _dataset(c, "id", t.ids, np.int64)
+    _dataset(c, "status", t.status, np.uint8)
+    _dataset(c, "constant", t.constant, np.float64)
+    _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
+    d = _group(f, "dropped")
+    _dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
+    _dataset(d, "reason", [x.reason for x in t.dropped], "str")
+    _dataset(d, "bound", np.array([x.bound for x in t.dropped]).reshape(len(t.dropped), t.dof), np.float64)
+
+
+def _write_grid(f, t: Table) -> None:
+    f.attrs["dtype"] = t.data.dtype.name
     g = _group(f, "grid")
     axes = t.grid.axes
     _dataset(g, "joint", [a.joint for a in axes], np.int64)
@@ -75,19 +93,36 @@ def _write(f, t: Table) -> None:
     _dataset(g, "upper", [a.upper for a in axes], np.float64)
     _dataset(g, "nodes", [a.nodes for a in axes], np.int64)
     _dataset(g, "periodic", [a.periodic for a in axes], np.uint8)
-    c = _group(f, "coefficients")
-    _dataset(c, "id", t.ids, np.int64)
-    _dataset(c, "status", t.status, np.uint8)
-    _dataset(c, "constant", t.constant, np.float64)
-    _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
     mask = np.zeros((len(t.ids), t.dof), np.uint8)
     mask[np.ix_(t.status == 0, t.grid.joints)] = 1
-    _dataset(c, "index_joints", mask, np.uint8)
-    d = _group(f, "dropped")
-    _dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
-    _dataset(d, "reason", [x.reason for x in t.dropped], "str")
-    _dataset(d, "bound", np.array([x.bound for x in t.dropped]).reshape(len(t.dropped), t.dof), np.float64)
+    _dataset(f["coefficients"], "index_joints", mask, np.uint8)
     _dataset(f, "data", t.data, t.data.dtype)
+
+
+def _write_plan(f, p) -> None:
+    c = f["coefficients"]
+    _dataset(c, "storage", p.storage, "str")
+    _dataset(c, "scale", p.scale, np.float64)
+    mask = np.zeros((len(p.ids), p.dof), np.uint8)
+    for coef, row in zip(p.term_coefficient, p.term_alpha):
+        for axis, basis in enumerate(p.bases):
+            if p.alpha[row, axis]:
+                mask[coef, basis.joint] = 1
+    _dataset(c, "index_joints", mask, np.uint8)
+    g = _group(f, "plan")
+    g_bases = p.bases
+    _dataset(g, "basis_joint", [b.joint for b in g_bases], np.int64)
+    _dataset(g, "basis_kind", [b.kind for b in g_bases], "str")
+    _dataset(g, "basis_degree", [b.degree for b in g_bases], np.int64)
+    _dataset(g, "basis_lower", [b.lower for b in g_bases], np.float64)
+    _dataset(g, "basis_upper", [b.upper for b in g_bases], np.float64)
+    _dataset(g, "alpha", p.alpha.reshape(len(p.alpha), len(g_bases)), np.uint8)
+    _dataset(g, "term_coefficient", p.term_coefficient, np.int64)
+    _dataset(g, "term_alpha", p.term_alpha, np.int64)
+    _dataset(g, "term_value", p.value, np.float64)
+    _dataset(g, "measured_samples", p.measured.get("samples", [np.nan] * p.dof), np.float64)
+    _dataset(g, "measured_held_out", p.measured.get("held_out", [np.nan] * p.dof), np.float64)
+    f.attrs["uniform"] = json.dumps(p.uniform, sort_keys=True)
 
 
 def read(path: Path) -> Table:
@@ -125,6 +160,9 @@ def _read(f, path: Path) -> Table:
         )
     if version < 1:
         raise TableError(f"{path}: bad schema_version {version}")
+    kind = f.attrs.get("kind", "grid")
+    if kind not in ("grid", "plan"):
+        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads grid and plan)")
     j = f["joints"]
     strings = lambda ds: [s.decode() if isinstance(s, bytes) else str(s) for s in ds[()]]  # noqa: E731
     effort = j["effort"][()]
@@ -144,6 +182,8 @@ def _read(f, path: Path) -> Table:
             j["periodic"][()], j["velocity"][()], j["acceleration"][()], effort,
         )
     )
+    if kind == "plan":
+        return _read_plan(f, joints, strings)
     g = f["grid"]
     axes = tuple(
         Axis(int(jt), float(lo), float(hi), int(nodes), bool(per))
@@ -180,6 +220,33 @@ def _read(f, path: Path) -> Table:
     if not (np.array_equal(c["id"][()], table.ids) and table.data.shape == Grid(axes).shape + (table.counts["kept"],)):
         raise TableError(f"{path}: inconsistent table (coefficient list or data shape does not match dof={n})")
     return table
+
+
+def _read_plan(f, joints, strings):
+    from .plan import Plan
+    from .spectral import Basis
+
+    g = f["plan"]
+    bases = tuple(
+        Basis(int(jt), kind, int(deg), float(lo), float(hi))
+        for jt, kind, deg, lo, hi in zip(g["basis_joint"][()], strings(g["basis_kind"]), g["basis_degree"][()],
+                                         g["basis_lower"][()], g["basis_upper"][()])
+    )
+    d = f["dropped"]
+    c = f["coefficients"]
+    return Plan(
+        robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
+        parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
+        gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints, bases=bases,
+        reference=f["joints/reference"][()], alpha=g["alpha"][()].astype(np.int64).reshape(-1, len(bases)),
+        term_coefficient=g["term_coefficient"][()], term_alpha=g["term_alpha"][()], value=g["term_value"][()],
+        storage=strings(c["storage"]), scale=c["scale"][()], cost=c["cost"][()],
+        dropped=tuple(DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
+                      for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()])),
+        tolerance=f["joints/tolerance"][()], tolerance_spec=str(f.attrs["tolerance"]),
+        measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
+        uniform=json.loads(f.attrs["uniform"]), cstab_version=str(f.attrs["cstab_version"]),
+    )
 
 
 def describe(path: Path) -> dict:

@@ -8,10 +8,17 @@ from .coefficients import memo_entries_per_node
 from .table import Table
 
 
+def _is_plan(table) -> bool:
+    return getattr(table, "kind", "grid") == "plan"
+
+
 def summary(table: Table) -> dict:
-    """The `cstab inspect --format json` object for `table`."""
+    """The `cstab inspect --format json` object for a table or plan."""
     n = table.dof
-    sections = max([a.sections for a in table.grid.axes] or [1])
+    if _is_plan(table):
+        sections = int(table.uniform.get("sections", 1))
+    else:
+        sections = max([a.sections for a in table.grid.axes] or [1])
     memo_entries = memo_entries_per_node(n) * sections**n
     return {
         "robot": table.robot,
@@ -25,7 +32,8 @@ def summary(table: Table) -> dict:
              "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort}
             for j in table.joints
         ],
-        "grid": [
+        "kind": getattr(table, "kind", "grid"),
+        "grid": [] if _is_plan(table) else [
             {"joint": table.joints[a.joint].name, "lower": a.lower, "upper": a.upper,
              "nodes": a.nodes, "periodic": a.periodic}
             for a in table.grid.axes
@@ -38,11 +46,33 @@ def summary(table: Table) -> dict:
         "coefficients": table.counts | {"total": len(table.ids)},
         "error_bound": [float(b) for b in table.error_bound],
         "tolerance": [float(t) for t in table.tolerance],
-        "dtype": table.data.dtype.name,
+        "dtype": _storage(table),
         "bytes": table.bytes,
         "memo": {"sections": sections, "entries": memo_entries,
-                 "bytes": memo_entries * table.data.dtype.itemsize},
+                 "bytes": memo_entries * (4 if _is_plan(table) else table.data.dtype.itemsize)},
         "cstab_version": table.cstab_version,
+    } | ({"plan": _plan_summary(table)} if _is_plan(table) else {})
+
+
+def _storage(table) -> str:
+    if not _is_plan(table):
+        return table.data.dtype.name
+    kinds = sorted({s for s in table.storage if s})
+    return kinds[0] if len(kinds) == 1 else ("mixed" if kinds else "float32")
+
+
+def _plan_summary(plan) -> dict:
+    """What only plans have: terms, products, storage mix, measured errors, the memo's equivalent."""
+    joints_per = [int(plan.alpha[plan.term_alpha[plan.term_coefficient == c]].any(axis=0).sum())
+                  for c in sorted(set(plan.term_coefficient.tolist()))]
+    return {
+        "terms": plan.terms,
+        "products": int(len(plan.alpha)),
+        "storage": {k: plan.storage.count(k) for k in sorted({s for s in plan.storage if s})},
+        "joints_per_coefficient": {str(k): joints_per.count(k) for k in sorted(set(joints_per))},
+        "max_error": [float(x) for x in plan.tolerance],
+        "measured": plan.measured,
+        "uniform_equivalent": plan.uniform,
     }
 
 
@@ -63,9 +93,16 @@ def summary_text(table: Table) -> str:
         lines.append(
             f"  {d.name:<22} {d.reason} (measured bound {np.max(d.bound, initial=0.0):.3g})"
         )
-    grid = " x ".join(f"{g['joint']}:{g['nodes']}{'~' if g['periodic'] else ''}" for g in s["grid"])
-    lines.append(f"grid     {grid or '(no joint: every coefficient is constant)'} = {table.grid.size:,} nodes"
-                 + ("  (~ periodic)" if any(g["periodic"] for g in s["grid"]) else ""))
+    if _is_plan(table):
+        pl = s["plan"]
+        per = ", ".join(f"{v} on {k}" for k, v in pl["joints_per_coefficient"].items())
+        lines.append(f"plan     exact trigonometric expansion: {pl['terms']:,} terms over {pl['products']} basis "
+                     f"products; coefficients depending on k joints: {per}")
+        lines.append("         values as " + ", ".join(f"{k} ({v} coefficients)" for k, v in pl["storage"].items()))
+    else:
+        grid = " x ".join(f"{g['joint']}:{g['nodes']}{'~' if g['periodic'] else ''}" for g in s["grid"])
+        lines.append(f"grid     {grid or '(no joint: every coefficient is constant)'} = {table.grid.size:,} nodes"
+                     + ("  (~ periodic)" if any(g["periodic"] for g in s["grid"]) else ""))
     c = s["coefficients"]
     lines.append(
         f"coeffs   {c['total']} in all: {c['kept']} tabulated, {c['constant']} constant, "
@@ -78,8 +115,18 @@ def summary_text(table: Table) -> str:
         f"{memo_entries_per_node(s['dof'])} x {memo['sections']}^{s['dof']} = {memo['entries']:,} entries "
         f"= {memo['bytes']:,} bytes ({ratio:,.1f}x more)"
     )
-    lines.append("error    worst-case torque error of the reduction over the state bounds:")
     width = max(len(j.name) for j in table.joints)
+    if _is_plan(table):
+        m = s["plan"]["measured"]
+        lines.append("error    per joint: guaranteed bound | measured max on seeded and held-out states | target:")
+        for i, (j, bound, tol) in enumerate(zip(table.joints, s["error_bound"], s["tolerance"])):
+            lines.append(f"  {j.name:<{width}}  {bound:.3g} | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | "
+                         f"{tol:.3g} {unit(j.type)}")
+        u = s["plan"]["uniform_equivalent"]
+        lines.append(f"memo     a uniform grid reaching the same error (multilinear, O(h^2) law) needs m = "
+                     f"{u['sections']}: {u['bytes_float32']:,} bytes as float, {u['ratio_to_plan']:,.3g}x this plan")
+        return "\n".join(lines)
+    lines.append("error    worst-case torque error of the reduction over the state bounds:")
     for j, bound, tol in zip(table.joints, s["error_bound"], s["tolerance"]):
         lines.append(f"  {j.name:<{width}}  {bound:.3g} {unit(j.type)} (tolerance {tol:.3g})")
     return "\n".join(lines)

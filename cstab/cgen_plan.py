@@ -1,0 +1,129 @@
+"""C render helpers for plans (`cstab build --max-error --format c`): basis values, products, sums."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .reduce import TABULATED
+
+# sin and cos without libm: x = k·π/2 + r, |r| <= π/4 (π/2 in parts), then Cephes' minimax
+# polynomials for sinf/cosf (float) or sin/cos (double) on [-π/4, π/4].
+SINCOS = {
+    "float": """
+/* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three parts),
+   then minimax polynomials (Cephes sinf, cosf); accurate to float rounding for |x| < 1e5. */
+static void {p}_sincos(float x, float *s, float *c)
+{{
+    const int32_t k = (int32_t)(x * 0.636619772f + (x >= 0 ? 0.5f : -0.5f));
+    const float kf = (float)k;
+    const float r = ((x - kf * 1.5703125f) - kf * 4.837512969970703125e-4f) - kf * 7.54978995489188216e-8f;
+    const float z = r * r;
+    const float sr = r + r * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
+    const float cr = 1.0f - 0.5f * z + z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
+    switch (k & 3) {{
+    case 0: *s = sr; *c = cr; break;
+    case 1: *s = cr; *c = -sr; break;
+    case 2: *s = -sr; *c = -cr; break;
+    default: *s = -cr; *c = sr; break;
+    }}
+}}
+""",
+    "double": """
+/* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
+   then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
+static void {p}_sincos(double x, double *s, double *c)
+{{
+    const int32_t k = (int32_t)(x * 0.63661977236758134 + (x >= 0 ? 0.5 : -0.5));
+    const double kd = (double)k;
+    const double r = (x - kd * 1.57079632673412561417) - kd * 6.07710050650619224932e-11;
+    const double z = r * r;
+    const double sr = r + r * z * (-1.66666666666666307295e-1 + z * (8.33333333332211858878e-3
+        + z * (-1.98412698295895385996e-4 + z * (2.75573136213857245213e-6
+        + z * (-2.50507477628578072866e-8 + z * 1.58962301576546568060e-10)))));
+    const double cr = 1.0 - 0.5 * z + z * z * (4.16666666666665929218e-2 + z * (-1.38888888888730564116e-3
+        + z * (2.48015872888517045348e-5 + z * (-2.75573141792967388112e-7
+        + z * (2.08757008419747316778e-9 + z * -1.13585365213876817300e-11)))));
+    switch (k & 3) {{
+    case 0: *s = sr; *c = cr; break;
+    case 1: *s = cr; *c = -sr; break;
+    case 2: *s = -sr; *c = -cr; break;
+    default: *s = -cr; *c = sr; break;
+    }}
+}}
+""",
+}
+
+
+def helpers(plan, p: str, real: str) -> str:
+    """Static helpers a plan's torque needs: sincos when any revolute basis is used."""
+    trig = any(b.kind == "trig" and b.degree > 0 for b in plan.bases)
+    return SINCOS[real].format(p=p) if trig and len(plan.alpha) else ""
+
+
+def lookup(plan, p: str, real: str, literal) -> str:
+    """Body that fills c[] (tabulated coefficients, canonical order) from the plan's terms."""
+    status = plan.status
+    tab = np.flatnonzero(status == TABULATED)
+    if not len(tab):
+        return "    (void)q;\n"
+    lines = [f"    {p}_real c[{len(tab)}];"]
+    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    for a in used_axes:
+        b = plan.bases[a]
+        j, size = b.joint, b.size
+        lines.append(f"    {p}_real p{j}[{size}]; /* basis of joint {j}: {' '.join(b.names())} */")
+    for a in used_axes:
+        b = plan.bases[a]
+        j = b.joint
+        lines.append(f"    p{j}[0] = 1;")
+        if b.kind == "trig":
+            lines.append(f"    {p}_sincos(q[{j}], &p{j}[2], &p{j}[1]);")
+            for k in range(2, b.degree + 1):
+                c, s, pc, ps = 2 * k - 1, 2 * k, 2 * k - 3, 2 * k - 2
+                lines.append(f"    p{j}[{c}] = p{j}[{pc}] * p{j}[1] - p{j}[{ps}] * p{j}[2];")
+                lines.append(f"    p{j}[{s}] = p{j}[{ps}] * p{j}[1] + p{j}[{pc}] * p{j}[2];")
+        else:
+            mid, inv = literal(b.lower + b.upper, real), literal(1.0 / (b.upper - b.lower), real)
+            lines.append(f"    p{j}[1] = (2 * q[{j}] - {mid}) * {inv};")
+            lines.append(f"    if (!(p{j}[1] >= -1)) p{j}[1] = -1; /* clamped to the range, as grids are */")
+            lines.append(f"    if (p{j}[1] > 1) p{j}[1] = 1;")
+            for k in range(2, b.size):
+                lines.append(f"    p{j}[{k}] = 2 * p{j}[1] * p{j}[{k - 1}] - p{j}[{k - 2}];")
+    factors = [[f"p{plan.bases[a].joint}[{f}]" for a, f in enumerate(row) if f] for row in plan.alpha]
+    names = {}
+    for row, fs in enumerate(factors):
+        if len(fs) >= 2:
+            names[row] = f"b{row}"
+            lines.append(f"    const {p}_real b{row} = {' * '.join(fs)};")
+        elif len(fs) == 1:
+            names[row] = fs[0]
+    for col, coef in enumerate(tab):
+        sel = plan.term_coefficient == coef
+        parts = []
+        for value, row in zip(plan.value[sel], plan.term_alpha[sel]):
+            lit = literal(value, real)
+            parts.append(lit if row not in names else f"{lit} * {names[row]}")
+        name = plan.coefficients.name(*plan.ids[coef])
+        lines.append(f"    c[{col}] = " + "\n             + ".join(parts) + f"; /* {name} */")
+    return "\n".join(lines) + "\n"
+
+
+def operation_count(plan) -> dict[str, int]:
+    """Multiplications and additions per call of the emitted plan evaluation (sincos included)."""
+    tab = set(np.flatnonzero(plan.status == TABULATED).tolist())
+    mul = add = 0
+    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    for a in used_axes:
+        b = plan.bases[a]
+        if b.kind == "trig":
+            mul, add = mul + 14, add + 11  # one sincos: reduction and two polynomials
+            mul, add = mul + 4 * (b.degree - 1), add + 2 * (b.degree - 1)
+        else:
+            mul, add = mul + 2 + 2 * (b.size - 2), add + 1 + (b.size - 2)
+    for row in plan.alpha:
+        mul += max(0, int(np.count_nonzero(row)) - 1)
+    for coef in tab:
+        rows = plan.term_alpha[plan.term_coefficient == coef]
+        mul += int(sum(1 for r in rows if plan.alpha[r].any()))
+        add += len(rows) - 1
+    return {"multiplications": int(mul), "additions": int(add)}

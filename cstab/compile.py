@@ -1,0 +1,223 @@
+"""`cstab build --max-error`: the smallest plan whose torque error stays within a target per joint."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import __version__
+from .build import parse_tolerance
+from .coefficients import memo_entries_per_node
+from .dynamics import Dynamics
+from .errors import OptionError
+from .grid import Axis, Grid
+from .plan import Plan
+from .reduce import (
+    EXACT,
+    choose_dropped,
+    coefficient_weights,
+    joint_effects,
+    reference_values,
+    structural_independence,
+)
+from .report import sample_states
+from .robots import Robot
+from .spectral import STORAGE, bases_for, fit, multi_indices, quantize
+
+PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
+MAX_DEGREE = 4
+
+
+def compile_plan(
+    robot: Robot,
+    max_error: str,
+    budget: int | None = None,
+    samples: int = 2000,
+    seed: int = 0,
+    storage: Sequence[str] = STORAGE,
+) -> Plan:
+    """Compile `robot` to a Plan whose worst-case error is within `max_error` per joint.
+
+    max_error is N·m (or N) or a percentage of each joint's effort limit (of its peak
+    torque where the URDF has none), as for --tolerance. The bound is checked against
+    rnea on `samples` seeded states and as many held-out ones.
+    """
+    dyn = Dynamics(robot)
+    effects = joint_effects(dyn, robot)
+    target = parse_tolerance(max_error, robot, effects.peak)
+    if np.any(target <= 0):
+        raise OptionError(f"--max-error {max_error}: must be positive")
+    dropped = choose_dropped(robot, effects, structural_independence(robot), 0.5 * target)
+    gone = {d.joint for d in dropped}
+    reference = reference_values(robot)
+    weights = coefficient_weights(robot)  # (K, n)
+    left = target - sum((d.bound for d in dropped), np.zeros(robot.dof))
+    bases, coef = _exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
+                             left, seed)
+    alpha = multi_indices(bases)
+    rows, cols = np.nonzero(coef)
+    bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
+    keep = _prune(bound, PRUNE_SHARE * left, effects.peak)
+    cost = np.zeros_like(weights)
+    np.add.at(cost, cols[~keep], bound[~keep])
+    rows, cols = rows[keep], cols[keep]
+    values, kinds, scales, rounding = _choose_storage(coef, rows, cols, weights, left - cost.sum(axis=0), storage)
+    cost += rounding
+    order = np.lexsort((rows, cols))
+    rows, cols, values = rows[order], cols[order], values[order]
+    used = np.unique(rows)
+    remap = np.full(len(alpha), -1)
+    remap[used] = np.arange(len(used))
+    plan = Plan(
+        robot=robot.name, source=robot.source, sha256=robot.sha256, parameters=dict(robot.parameters),
+        locked=dict(robot.locked), gravity=robot.gravity, joints=robot.joints, bases=tuple(bases),
+        reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
+        term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
+        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={}, uniform={},
+        cstab_version=__version__,
+    )
+    if budget is not None and plan.bytes > budget:
+        best = _best_within(plan, bound[keep][order], budget)
+        raise OptionError(
+            f"--max-error {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
+            f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
+        )
+    plan.measured = _verify(plan, dyn, robot, samples, seed)
+    plan.uniform = _uniform_equivalent(robot, plan, samples, seed)
+    return plan
+
+
+def _exact_fit(dyn, robot, joints, reference, weights, left, seed):
+    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact."""
+    rng = np.random.default_rng(seed + 7919)
+    lower = np.array([j.lower for j in robot.joints])
+    upper = np.array([j.upper for j in robot.joints])
+    check = np.broadcast_to(reference, (256, robot.dof)).copy()
+    check[:, joints] = rng.uniform(lower[joints], upper[joints], (256, len(joints)))
+    truth = dyn.evaluate(check)
+    for degree in range(2, MAX_DEGREE + 1):
+        bases = bases_for(robot, joints, degree)
+        coef = fit(dyn, robot, bases, reference)
+        alpha = multi_indices(bases)
+        from .spectral import basis_products
+
+        approx = basis_products(bases, alpha, check) @ coef
+        miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
+        if np.all(miss <= 1e-6 * np.maximum(left, 1e-12)):
+            peak = np.abs(coef).max(axis=0, keepdims=True)
+            coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
+            return bases, coef
+    raise OptionError(
+        f"the coefficients are not trigonometric polynomials of degree <= {MAX_DEGREE} in the joint angles "
+        f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
+    )
+
+
+def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray) -> np.ndarray:
+    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget."""
+    keep = np.ones(len(bound), dtype=bool)
+    noise = EXACT * np.maximum(peak, 1e-300)
+    keep &= ~np.all(bound <= noise, axis=1)
+    left = budget - bound[~keep].sum(axis=0)
+    safe = np.where(budget > 0, budget, np.inf)
+    for t in np.argsort((bound / safe).max(axis=1), kind="stable"):
+        if keep[t] and np.all(bound[t] <= left):
+            keep[t] = False
+            left = left - bound[t]
+    return keep
+
+
+def _choose_storage(coef, rows, cols, weights, budget, storage):
+    """Per coefficient the smallest storage type whose rounding fits what is left of the budget."""
+    values = np.empty(len(rows))
+    kinds = [""] * coef.shape[1]
+    scales = np.ones(coef.shape[1])
+    rounding = np.zeros_like(weights)
+    left = np.maximum(budget, 0.0)
+    order = sorted(np.unique(cols), key=lambda c: -float(np.abs(coef[rows[cols == c], c]).max()))
+    for c in order:
+        sel = cols == c
+        exact = coef[rows[sel], c]
+        for kind in storage:
+            stored, scale = quantize(exact, kind)
+            err = np.abs(stored - exact).sum() * weights[c]
+            if np.all(err <= left) or kind == storage[-1]:
+                break
+        values[sel], kinds[c], scales[c] = stored, kind, scale
+        rounding[c] = err
+        left = np.maximum(left - err, 0.0)
+    return values, kinds, scales, rounding
+
+
+def _best_within(plan: Plan, bound: np.ndarray, budget: int) -> float:
+    """Worst-case error (largest joint) if only the most important terms that fit are kept."""
+    per_term = STORAGE_BYTES_MAX + 2
+    fixed = plan.bytes - sum(1 for _ in plan.value) * per_term
+    affordable = max(0, (budget - fixed) // per_term)
+    order = np.argsort(-bound.max(axis=1))
+    dropped = bound[order[affordable:]].sum(axis=0)
+    return float((plan.error_bound + dropped).max())
+
+
+STORAGE_BYTES_MAX = 4
+
+
+def _verify(plan: Plan, dyn: Dynamics, robot: Robot, samples: int, seed: int) -> dict[str, list[float]]:
+    """Max |error| per joint against rnea on seeded and held-out states; refuse if over target."""
+    out = {}
+    for name, s in (("samples", seed), ("held_out", seed + 1)):
+        q, qd, qdd = sample_states(robot, samples, s)
+        err = np.abs(plan.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
+        if np.any(err > plan.tolerance * (1 + 1e-9)):
+            worst = int(np.argmax(err / plan.tolerance))
+            raise OptionError(
+                f"internal check failed: the plan misses {robot.joints[worst].name}'s target "
+                f"({err[worst]:.3g} > {plan.tolerance[worst]:.3g}) on the {name} states"
+            )
+        out[name] = [float(x) for x in err]
+    return out
+
+
+def _lazy_linear(robot: Robot, dyn: Dynamics, sections: int, q, qd, qdd) -> np.ndarray:
+    """Torques from an exact uniform grid (multilinear), computing only the nodes the states touch."""
+    axes = tuple(
+        Axis.from_sections(i, j.lower, j.upper, sections, j.periodic)
+        for i, j in enumerate(robot.joints)
+        if i not in structural_independence(robot)
+    )
+    grid = Grid(axes)
+    stencil = list(grid.stencil(q, "linear"))
+    flat = np.concatenate([f for f, _ in stencil])
+    nodes, inverse = np.unique(flat, return_inverse=True)
+    angles = np.broadcast_to(reference_values(robot), (len(nodes), robot.dof)).copy()
+    coords = np.stack([(nodes // s) % a.nodes for a, s in zip(axes, grid.strides)], axis=1) if axes else None
+    for col, a in enumerate(axes):
+        angles[:, a.joint] = a.values()[coords[:, col]]
+    values = dyn.evaluate(angles)[inverse].reshape(len(stencil), len(q), -1)
+    weights = np.stack([w for _, w in stencil])[:, :, None]
+    coefficients = (values * weights).sum(axis=0)
+    return dyn.coefficients.torque(coefficients, dyn.coefficients.ids, qd, qdd)
+
+
+def _uniform_equivalent(robot: Robot, plan: Plan, samples: int, seed: int) -> dict:
+    """The memo's uniform grid (multilinear) reaching the same error: extrapolated by the O(h^2) law."""
+    q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
+    dyn = Dynamics(robot)
+    exact = dyn.torque(q, qd, qdd)
+    errors = {m: np.abs(_lazy_linear(robot, dyn, m, q, qd, qdd) - exact).max(axis=0) for m in (4, 8)}
+    achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
+    target = np.maximum(plan.tolerance, achieved)
+    ratio = errors[8] / np.maximum(target, 1e-300)
+    sections = int(max(8, math.ceil(8 * math.sqrt(max(1.0, float(ratio.max()))))))
+    n = robot.dof
+    entries = memo_entries_per_node(n) * sections**n
+    return {
+        "interp": "linear",
+        "sections": sections,
+        "entries": int(entries),
+        "bytes_float32": int(entries * 4),
+        "errors_at": {str(m): [float(x) for x in e] for m, e in errors.items()},
+        "ratio_to_plan": float(entries * 4 / max(plan.bytes, 1)),
+    }

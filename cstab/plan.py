@@ -1,0 +1,138 @@
+"""The Plan: a table compiled to a torque error target (`cstab build --max-error`), and torque()."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .coefficients import CoefficientSet
+from .errors import OptionError
+from .reduce import CONSTANT, TABULATED, DroppedJoint
+from .robots import Joint
+from .spectral import STORAGE_BYTES, Basis, basis_products
+
+CHUNK = 8192
+
+
+@dataclass
+class Plan:
+    """Each coefficient as a sparse sum of basis products over the joints it depends on.
+
+    term t contributes value[t] * prod_j phi_{alpha[term_alpha[t], j]}(q_j) to coefficient
+    term_coefficient[t] (canonical order). Values are stored as each coefficient's storage
+    type says (int16 with a scale, float16, float32); `value` holds them as read back.
+    """
+
+    robot: str
+    source: str
+    sha256: str
+    parameters: dict[str, float]
+    locked: dict[str, float]
+    gravity: np.ndarray
+    joints: tuple[Joint, ...]
+    bases: tuple[Basis, ...]
+    reference: np.ndarray  # (n,) value dropped joints were held at [rad or m]
+    alpha: np.ndarray  # (A, r) basis index per axis of each distinct product
+    term_coefficient: np.ndarray  # (T,) canonical coefficient index, sorted
+    term_alpha: np.ndarray  # (T,) row of alpha
+    value: np.ndarray  # (T,) stored values, read back as float64
+    storage: list[str]  # (K,) per coefficient: int16, float16, float32, float64 or "" (no term)
+    scale: np.ndarray  # (K,) int16 scale (value = stored * scale), 1 elsewhere
+    cost: np.ndarray  # (K, n) worst torque error per joint of pruning + rounding [N·m or N]
+    dropped: tuple[DroppedJoint, ...]
+    tolerance: np.ndarray  # (n,) the error target per joint [N·m or N]
+    tolerance_spec: str
+    measured: dict[str, list[float]]  # max |error| per joint on seeded states, vs rnea
+    uniform: dict  # the memo's uniform grid that reaches the same error (extrapolated)
+    cstab_version: str
+    _matrix: np.ndarray | None = field(default=None, repr=False)
+
+    kind = "plan"
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [j.name for j in self.joints]
+
+    @property
+    def coefficients(self) -> CoefficientSet:
+        return CoefficientSet(self.dof)
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self.coefficients.ids
+
+    @property
+    def status(self) -> np.ndarray:
+        """TABULATED (varies), CONSTANT (only the constant term) or PRUNED (no term), per coefficient."""
+        out = np.full(len(self.ids), 2)
+        constant_row = np.flatnonzero(~self.alpha.any(axis=1)) if len(self.alpha) else np.array([], int)
+        for c in np.unique(self.term_coefficient):
+            rows = self.term_alpha[self.term_coefficient == c]
+            out[c] = CONSTANT if len(rows) == 1 and rows[0] in constant_row else TABULATED
+        return out
+
+    @property
+    def constant(self) -> np.ndarray:
+        out = np.full(len(self.ids), np.nan)
+        status = self.status
+        for t, c in enumerate(self.term_coefficient):
+            if status[c] == CONSTANT:
+                out[c] = self.value[t]
+        return out
+
+    @property
+    def counts(self) -> dict[str, int]:
+        status = self.status
+        return {"kept": int((status == TABULATED).sum()), "constant": int((status == CONSTANT).sum()),
+                "pruned": int((status == 2).sum())}
+
+    @property
+    def terms(self) -> int:
+        return len(self.value)
+
+    @property
+    def bytes(self) -> int:
+        """Values in their storage types, a 2-byte product index per term, 2-byte offsets per
+        coefficient, one byte per axis of each distinct product, 8 bytes per int16 scale."""
+        values = sum(STORAGE_BYTES[self.storage[c]] for c in self.term_coefficient)
+        scales = 8 * sum(1 for s in self.storage if s == "int16")
+        return int(values + 2 * self.terms + 2 * (len(self.ids) + 1) + self.alpha.size + scales)
+
+    @property
+    def error_bound(self) -> np.ndarray:
+        return sum((d.bound for d in self.dropped), np.zeros(self.dof)) + self.cost.sum(axis=0)
+
+    def _values_matrix(self) -> np.ndarray:
+        if self._matrix is None:
+            m = np.zeros((len(self.alpha), len(self.ids)))
+            np.add.at(m, (self.term_alpha, self.term_coefficient), self.value)
+            self._matrix = m
+        return self._matrix
+
+    def coefficient_values(self, q: np.ndarray) -> np.ndarray:
+        """(N, K) every coefficient at joint values q (N, n) [rad or m]."""
+        return basis_products(list(self.bases), self.alpha, q) @ self._values_matrix()
+
+    def torque(self, q, qd, qdd, interp: str | None = None) -> np.ndarray:
+        """Torques [N·m or N] at states (n,) or (N, n); `interp` is accepted and ignored (exact)."""
+        single = np.ndim(q) == 1
+        arrays = []
+        for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")):
+            arr = np.atleast_2d(np.asarray(x, dtype=float))
+            if arr.ndim != 2 or arr.shape[1] != self.dof:
+                raise OptionError(f"{name} has shape {np.shape(x)} but the plan has dof={self.dof} joints")
+            if not np.all(np.isfinite(arr)):
+                raise OptionError(f"{name} contains NaN or infinity")
+            arrays.append(arr)
+        q, qd, qdd = arrays
+        out = np.empty_like(q)
+        ids = self.ids
+        for s in range(0, q.shape[0], CHUNK):
+            e = s + CHUNK
+            out[s:e] = self.coefficients.torque(self.coefficient_values(q[s:e]), ids, qd[s:e], qdd[s:e])
+        return out[0] if single else out

@@ -1,0 +1,122 @@
+"""Exact trigonometric plans: each coefficient as a sparse sum of basis products over its own joints.
+
+For a revolute joint every coefficient is a trigonometric polynomial of degree <= 2 in
+its angle (I and C come from products of two rotations, G from one), so five samples
+per turn determine it exactly: c(q) = sum_a A[a] prod_j phi_{a_j}(q_j) with phi in
+{1, cos q, sin q, cos 2q, sin 2q}. A prismatic joint enters as a polynomial of degree
+<= 2: phi in {1, u, 2u^2 - 1} (Chebyshev T0..T2) of u = its position scaled to [-1, 1].
+Every |phi| <= 1 in range, so dropping a term costs at most |A| times the coefficient's
+multiplier bound: the plan's error bound is a guarantee, not an estimate.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import OptionError
+
+STORAGE = ("int16", "float16", "float32", "float64")
+STORAGE_BYTES = {"int16": 2, "float16": 2, "float32": 4, "float64": 8}
+MAX_NODES = 2_000_000  # product-grid size refused beyond this (5^9)
+
+
+@dataclass(frozen=True)
+class Basis:
+    """The 1-D basis of one tabulated joint: (2d+1) trig functions or d+1 Chebyshev polynomials."""
+
+    joint: int
+    kind: str  # "trig" or "chebyshev"
+    degree: int
+    lower: float = -math.pi  # chebyshev: the range mapped to [-1, 1]
+    upper: float = math.pi
+
+    @property
+    def size(self) -> int:
+        return 2 * self.degree + 1 if self.kind == "trig" else self.degree + 1
+
+    def nodes(self) -> np.ndarray:
+        """Sample positions [rad or m] that determine a polynomial of this degree exactly."""
+        if self.kind == "trig":
+            return 2 * math.pi * np.arange(self.size) / self.size
+        u = np.cos(math.pi * np.arange(self.size)[::-1] / max(self.degree, 1)) if self.degree else np.zeros(1)
+        return self.lower + (u + 1) * 0.5 * (self.upper - self.lower)
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """(N, size) basis functions at positions x (N,)."""
+        x = np.asarray(x, dtype=float)
+        if self.kind == "trig":
+            cols = [np.ones_like(x)]
+            for k in range(1, self.degree + 1):
+                cols += [np.cos(k * x), np.sin(k * x)]
+            return np.stack(cols, axis=1)
+        u = np.clip((2 * x - self.lower - self.upper) / (self.upper - self.lower), -1.0, 1.0)
+        cols = [np.ones_like(u), u]
+        for _ in range(2, self.degree + 1):
+            cols.append(2 * u * cols[-1] - cols[-2])
+        return np.stack(cols[: self.size], axis=1)
+
+    def names(self) -> list[str]:
+        if self.kind == "trig":
+            return ["1"] + [f"{f}{k}" for k in range(1, self.degree + 1) for f in ("c", "s")]
+        return [f"T{k}" for k in range(self.size)]
+
+
+def bases_for(robot, joints: list[int], degree: int = 2) -> list[Basis]:
+    """Trig bases for revolute/continuous joints, Chebyshev for prismatic ones."""
+    out = []
+    for j in joints:
+        joint = robot.joints[j]
+        if joint.type == "prismatic":
+            out.append(Basis(j, "chebyshev", degree, joint.lower, joint.upper))
+        else:
+            out.append(Basis(j, "trig", degree))
+    return out
+
+
+def fit(dynamics, robot, bases: list[Basis], reference: np.ndarray) -> np.ndarray:
+    """(prod of basis sizes, K) expansion coefficients of every coefficient, from exact samples."""
+    shape = [b.size for b in bases]
+    nodes = math.prod(shape)
+    if nodes > MAX_NODES:
+        raise OptionError(
+            f"an exact plan over {len(bases)} joints needs {nodes:,} samples (over {MAX_NODES:,}); "
+            "lock or drop joints (--lock), or use a grid table (no --max-error)"
+        )
+    grid = np.array(list(itertools.product(*[b.nodes() for b in bases]))) if bases else np.zeros((1, 0))
+    angles = np.broadcast_to(reference, (len(grid), robot.dof)).copy()
+    for col, b in enumerate(bases):
+        angles[:, b.joint] = grid[:, col]
+    values = dynamics.evaluate(angles).reshape(shape + [-1])
+    for axis, b in enumerate(bases):  # solve the 1-D interpolation problem along each axis
+        inverse = np.linalg.inv(b.values(b.nodes()))
+        values = np.moveaxis(np.tensordot(inverse, values, axes=([1], [axis])), 0, axis)
+    return values.reshape(nodes, -1)
+
+
+def multi_indices(bases: list[Basis]) -> np.ndarray:
+    """(prod sizes, r) basis index of each axis for each row of fit()'s result."""
+    if not bases:
+        return np.zeros((1, 0), dtype=np.int64)
+    return np.array(list(itertools.product(*[range(b.size) for b in bases])), dtype=np.int64)
+
+
+def quantize(values: np.ndarray, storage: str) -> tuple[np.ndarray, float]:
+    """(values as stored, then read back as float64; scale for int16, else 1)."""
+    if storage == "int16":
+        peak = float(np.abs(values).max()) if values.size else 0.0
+        scale = peak / 32767 if peak > 0 else 1.0
+        return np.round(values / scale).astype(np.int16).astype(np.float64) * scale, scale
+    return values.astype(storage).astype(np.float64), 1.0
+
+
+def basis_products(bases: list[Basis], alpha: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N, len(alpha)) products prod_j phi_{alpha_j}(q_j) at joint values q (N, n)."""
+    out = np.ones((q.shape[0], len(alpha)))
+    for axis, b in enumerate(bases):
+        vals = b.values(q[:, b.joint])
+        out *= vals[:, alpha[:, axis]]
+    return out
