@@ -7,6 +7,8 @@
    instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
 3. The Cortex-M4F flash size of a header, where arm-none-eabi-gcc is installed.
 4. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
+5. UR5 compiled to --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
+   grid at the same error, its C evaluation faster than Pinocchio's C++ rnea).
 """
 
 from __future__ import annotations
@@ -162,6 +164,27 @@ def main() -> None:
             ops = operation_count(table, interp)
             print(f"  {interp:<8} {ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
         print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
+
+        print("\n== 5. UR5 plan at --max-error 1% of effort limits")
+        from cstab.compile import compile_plan
+
+        plan = compile_plan(robot, "1%")
+        u = plan.uniform
+        print(f"plan: {plan.terms} terms over {len(plan.alpha)} basis products, {plan.bytes:,} bytes "
+              f"(target <= {2**20:,}); worst measured error {100 * max(e / t for e, t in zip(plan.measured['held_out'], plan.tolerance)):.1f}% "
+              f"of the target on held-out states")
+        print(f"memo's uniform grid at the same error (multilinear, m = {u['sections']}): {u['bytes_float32']:,} bytes "
+              f"-> {u['ratio_to_plan']:.3g}x larger (target >= 20x)")
+        header = generate(plan, name="ur5", real="float")
+        exe_plan = compile_table(work, header, "plan", False)
+        plan_times = [timed([str(exe_plan), st, "3000"]) for _ in range(ROUNDS)]
+        rnea_times = [timed([str(peer), urdf, st, "300"]) for _ in range(ROUNDS)]
+        plan_ns, rnea_ns2 = statistics.median(plan_times), statistics.median(rnea_times)
+        instr = instructions([str(exe_plan), st, "1"], "cstab_ur5_torque", count, work)
+        ops = operation_count(plan, "exact")
+        print(f"C plan {plan_ns:.1f} ns/call vs rnea {rnea_ns2:.1f} ns/call -> {rnea_ns2 / plan_ns:.2f}x faster "
+              f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
+              f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
 
         print("\n== 3. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
         gcc = shutil.which("arm-none-eabi-gcc")

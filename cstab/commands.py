@@ -241,6 +241,8 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
               help="Number type for the storage columns.")
 @click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
               help="Reduction budget of the configuration-space table (as for build).")
+@click.option("--max-error", default="1%", show_default=True, metavar="E",
+              help="Target of the fifth column, cstab's compiled plan (as for build --max-error).")
 @click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
               show_default=True)
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -250,11 +252,12 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
 @click.pass_obj
 @library_errors
 def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, sweep, samples, seed,
-           real, tolerance, fmt, plot, force) -> None:
+           real, tolerance, max_error, fmt, plot, force) -> None:
     """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
 
     Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
-    (cstab's table over q) and full calculation (Pinocchio's RNEA). Errors are measured
+    (cstab's table over q) and full calculation (Pinocchio's RNEA), and a fifth column:
+    configuration_space_optimized, the plan `build --max-error` compiles. Errors are measured
     against RNEA at --samples seeded states; tables too large to build are evaluated
     lazily, only where the samples need them.
     """
@@ -278,7 +281,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
     bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
     for message in bot.warnings:
         ctx.warn(message)
-    steps = 2 * len(resolutions)
+    steps = 2 * len(resolutions) + 1
     update, close = ctx.progress(f"report {bot.name}", steps)
     state = {"done": 0}
 
@@ -289,7 +292,8 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
             update(state["done"], steps)
 
     try:
-        data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress)
+        data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
+                             max_error=max_error)
     finally:
         close()
     if plot is not None:

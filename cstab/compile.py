@@ -55,7 +55,7 @@ def compile_plan(
     weights = coefficient_weights(robot)  # (K, n)
     left = target - sum((d.bound for d in dropped), np.zeros(robot.dof))
     bases, coef = _exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
-                             left, seed)
+                             np.maximum(1e-6 * left, EXACT * effects.peak), seed)
     alpha = multi_indices(bases)
     rows, cols = np.nonzero(coef)
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
@@ -89,8 +89,9 @@ def compile_plan(
     return plan
 
 
-def _exact_fit(dyn, robot, joints, reference, weights, left, seed):
-    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact."""
+def _exact_fit(dyn, robot, joints, reference, weights, allowed, seed):
+    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact
+    (torque miss per joint within `allowed` [N·m or N])."""
     rng = np.random.default_rng(seed + 7919)
     lower = np.array([j.lower for j in robot.joints])
     upper = np.array([j.upper for j in robot.joints])
@@ -105,7 +106,7 @@ def _exact_fit(dyn, robot, joints, reference, weights, left, seed):
 
         approx = basis_products(bases, alpha, check) @ coef
         miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
-        if np.all(miss <= 1e-6 * np.maximum(left, 1e-12)):
+        if np.all(miss <= allowed):
             peak = np.abs(coef).max(axis=0, keepdims=True)
             coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
             return bases, coef

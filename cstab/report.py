@@ -18,6 +18,7 @@ from .grid import Axis
 from .robots import Robot
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
+OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
 ITEMSIZE = {"float": 4, "double": 8}
 RNEA_SOURCE = (
     "Luh, Walker & Paul, On-line computational scheme for mechanical manipulators, "
@@ -108,6 +109,7 @@ def report(
     tolerance: str = "0.1%",
     resolution_overrides: Sequence[str] = (),
     progress: Callable[[str], None] | None = None,
+    max_error: str = "1%",
 ) -> dict:
     """The report as plain data (layout: schemas/report.schema.json)."""
     if real not in ITEMSIZE:
@@ -118,6 +120,7 @@ def report(
     dyn = Dynamics(robot)
     q, qd, qdd = sample_states(robot, samples, seed)
     exact = dyn.torque(q, qd, qdd)
+    optimized = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
     results = []
     for m in sweep:
         if progress:
@@ -171,6 +174,7 @@ def report(
                 "memo": memo["full_calculation"],
             },
         }
+        methods[OPTIMIZED] = optimized | {"memo": memo["configuration_space"]}
         results.append({"resolution": m, "methods": methods})
     return {
         "robot": robot.name, "source": robot.source, "dof": n, "joints": robot.joint_names,
@@ -179,6 +183,32 @@ def report(
         "acceleration_bounds": [j.acceleration for j in robot.joints],
         "effort_limits": [j.effort for j in robot.joints],
         "results": results,
+    }
+
+
+def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> dict:
+    """The plan that `cstab build --max-error` compiles, measured like the other methods."""
+    from .cgen import operation_count
+    from .compile import compile_plan
+
+    if progress:
+        progress(f"compiling the plan for --max-error {max_error}")
+    start = time.perf_counter()
+    plan = compile_plan(robot, max_error)
+    seconds = time.perf_counter() - start
+    numbers = plan.terms + plan.counts["constant"]
+    return {
+        "table_dimensions": len({b.joint for b in plan.bases}),
+        "coefficients_per_entry": plan.counts["kept"],
+        "entries": int(numbers),
+        "bytes": int(plan.bytes),
+        "terms": plan.terms,
+        "max_error": plan.tolerance_spec,
+        "operations_per_cycle": operation_count(plan, "exact"),
+        "error": error_stats(plan.torque(q, qd, qdd), exact, robot, None),
+        "error_bound": [float(b) for b in plan.error_bound],
+        "build_seconds": seconds,
+        "uniform_equivalent": plan.uniform,
     }
 
 

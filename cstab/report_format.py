@@ -6,19 +6,23 @@ import csv
 import io
 
 from .errors import OptionError
-from .report import METHODS
+from .report import METHODS, OPTIMIZED
+
+COLUMNS = (*METHODS, OPTIMIZED)
 
 TITLES = {
     "full_lookup": "full table look-up",
     "state_space": "state space",
     "configuration_space": "configuration space",
     "full_calculation": "full calculation",
+    OPTIMIZED: "cstab plan (--max-error)",
 }
 EQUATIONS = {
     "full_lookup": "F_i(q, qd, qdd)",
     "state_space": "K_i(q,qd) + I_ij(q,qd) qdd_j",
     "configuration_space": "G_i + I_ij qdd_j + C_ijk qd_j qd_k",
     "full_calculation": "RNEA(q, qd, qdd)",
+    OPTIMIZED: "sum_t v_t prod_j phi(q_j) terms",
 }
 
 
@@ -32,7 +36,7 @@ def _num(x) -> str:
 
 def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
     """(label, one cell per method) rows of one resolution's table."""
-    methods = [result["methods"][m] for m in METHODS]
+    methods = [result["methods"][m] for m in COLUMNS]
     memo = [m["memo"] for m in methods]
     effort = any(e is not None for e in report["effort_limits"])
 
@@ -45,17 +49,18 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
         return f"{100 * max(values):.3g}%" if values else "-"
 
     out = [
-        ("equation T_i =", [EQUATIONS[m] for m in METHODS]),
+        ("equation T_i =", [EQUATIONS[m] for m in COLUMNS]),
         ("table dimensions (memo)", [_num(x["table_dimensions"]) for x in memo]),
         ("table dimensions (cstab)", [_num(m["table_dimensions"]) for m in methods]),
         ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) for x in memo]),
         ("coefficients per node (cstab)", ["1 per joint", f"{report['dof'] + 1} per joint",
-                                           _num(methods[2]["coefficients_per_entry"]), "-"]),
+                                           _num(methods[2]["coefficients_per_entry"]), "-",
+                                           f"{methods[4]['terms']:,} terms"]),
         ("entries (memo)", [_num(x["entries"]) for x in memo]),
         ("entries (cstab)", [_num(m["entries"]) for m in methods]),
         (f"bytes ({report['real']}, cstab)", [_num(m["bytes"]) for m in methods]),
-        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo]),
-        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo]),
+        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + [""]),
+        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + [""]),
         ("multiplications/cycle (cstab)", [ops(m, "multiplications") for m in methods]),
         ("additions/cycle (cstab)", [ops(m, "additions") for m in methods]),
         ("interpolation", [m["error"]["interp"] or "exact" for m in methods]),
@@ -66,8 +71,13 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
         out.append(("max error / effort limit", [rel(m) for m in methods]))
     cs = methods[2]
     near = cs["error_by_interp"]["nearest"]
-    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), ""]))
-    out.append(("build time [s], file [bytes]", ["", "", f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}", ""]))
+    opt = methods[4]
+    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", ""]))
+    out.append(("build time [s], file [bytes]", ["", "", f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}", "",
+                                                 f"{opt['build_seconds']:.2f} s"]))
+    out.append(("memo grid for the same error", ["", "", "", "",
+                                                 f"m={opt['uniform_equivalent']['sections']}: "
+                                                 f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x"]))
     return out
 
 
@@ -78,13 +88,13 @@ def text(report: dict, markdown: bool = False) -> str:
               f"errors against Pinocchio's rnea"]
     for result in report["results"]:
         table = rows(result, report)
-        header = [f"M = {result['resolution']}"] + [TITLES[m] for m in METHODS]
+        header = [f"M = {result['resolution']}"] + [TITLES[m] for m in COLUMNS]
         if markdown:
             lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
             lines += ["| " + " | ".join([label, *cells]) + " |" for label, cells in table]
         else:
             widths = [max(len(r[0]) for r in table + [(header[0], [])])]
-            widths += [max(len(header[i + 1]), *(len(r[1][i]) for r in table)) for i in range(4)]
+            widths += [max(len(header[i + 1]), *(len(r[1][i]) for r in table)) for i in range(len(COLUMNS))]
             fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
             lines = [fmt(header), "  ".join("-" * w for w in widths)]
             lines += [fmt([label, *cells]) for label, cells in table]
@@ -100,7 +110,7 @@ def csv_text(report: dict) -> str:
     w = csv.writer(out, lineterminator="\n")
     w.writerow(["resolution", "method", "quantity", "value"])
     for result in report["results"]:
-        for method in METHODS:
+        for method in COLUMNS:
             m = result["methods"][method]
             for key in ("table_dimensions", "coefficients_per_entry", "entries", "bytes"):
                 w.writerow([result["resolution"], method, key, m[key]])
@@ -124,7 +134,7 @@ def plot(report: dict, path: str) -> None:
     except ImportError:
         raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for method in METHODS[:3]:
+    for method in (*METHODS[:3], OPTIMIZED):
         points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])
                   for r in report["results"]]
         points = [p for p in points if p[0] > 0 and p[1] > 0]

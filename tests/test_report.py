@@ -49,6 +49,11 @@ def ur5_report():
     return report(robot("ur5"), sweep=(3, 6), samples=300, seed=4)
 
 
+def first_max(data) -> float:
+    """Worst table error at the coarsest resolution: the plan (1% target) must do far better."""
+    return data["results"][0]["methods"]["configuration_space"]["error"]["max"]
+
+
 @pytest.mark.parametrize("which", ["rod3_report", "ur5_report"])
 def test_report_is_valid_and_measured(which, request):
     data = request.getfixturevalue(which)
@@ -56,7 +61,9 @@ def test_report_is_valid_and_measured(which, request):
     n = data["dof"]
     for result in data["results"]:
         methods = result["methods"]
-        assert list(methods) == ["full_lookup", "state_space", "configuration_space", "full_calculation"]
+        assert list(methods) == ["full_lookup", "state_space", "configuration_space", "full_calculation",
+                                "configuration_space_optimized"]
+        assert methods["configuration_space_optimized"]["error"]["max"] < first_max(data)
         memo = independent_memo(n, result["resolution"])
         for method, (dims, coeffs, _, entries) in memo.items():
             assert methods[method]["memo"]["table_dimensions"] == dims

@@ -1,0 +1,154 @@
+"""Plans (`cstab build --max-error`): exact expansions, error targets met, both writers, budgets."""
+
+from __future__ import annotations
+
+import functools
+import json
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+from cbuild import compile_harness, run_harness
+from click.testing import CliRunner
+from closed_forms import rod3
+from conftest import exact, robot
+
+from cstab import hdf5, load
+from cstab.cgen import generate
+from cstab.cli import cli
+from cstab.compile import compile_plan
+from cstab.errors import OptionError
+from cstab.report import sample_states
+from cstab.resources import data_dir
+from cstab.robots import load_robot
+
+PRISMATIC = """<?xml version="1.0"?>
+<robot name="telescope">
+  <link name="base"/>
+  <joint name="swing" type="revolute"><parent link="base"/><child link="boom"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="80" velocity="2"/></joint>
+  <link name="boom"><inertial><origin xyz="0 0 0.2"/><mass value="2"/><inertia ixx="0.03" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.005"/></inertial></link>
+  <joint name="extend" type="prismatic"><parent link="boom"/><child link="slider"/><origin xyz="0 0 0.3"/><axis xyz="0 0.2 1"/>
+    <limit lower="0" upper="0.5" effort="300" velocity="0.5"/></joint>
+  <link name="slider"><inertial><origin xyz="0.05 0 0.1"/><mass value="1.5"/><inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.02" iyz="0" izz="0.003"/></inertial></link>
+  <joint name="wrist" type="revolute"><parent link="slider"/><child link="tool"/><origin xyz="0 0 0.2"/><axis xyz="1 0 0"/>
+    <limit lower="-2" upper="2" effort="20" velocity="3"/></joint>
+  <link name="tool"><inertial><origin xyz="0 0.05 0.05"/><mass value="0.5"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.002"/></inertial></link>
+</robot>
+"""
+
+
+@functools.cache
+def plan(name: str, target: str = "1%"):
+    return compile_plan(robot(name), target)
+
+
+@pytest.mark.parametrize("name", ["rod3", "ur5", "panda", "so101", "double_pendulum"])
+def test_plan_meets_its_target_on_fresh_states(name):
+    p = plan(name)
+    r = robot(name)
+    q, qd, qdd = sample_states(r, 1500, seed=12345)
+    err = np.abs(p.torque(q, qd, qdd) - exact(name, q, qd, qdd)).max(axis=0)
+    assert np.all(err <= p.tolerance) and np.all(err <= p.error_bound + 1e-9)
+    assert np.all(p.error_bound <= p.tolerance * (1 + 1e-12))
+
+
+def test_tight_target_is_exact_away_from_nodes():
+    """With a tiny target the expansion reproduces rnea at arbitrary states (no grid, no interpolation)."""
+    p = compile_plan(robot("ur5"), "1e-9")
+    q, qd, qdd = sample_states(robot("ur5"), 500, seed=99)
+    ref = exact("ur5", q, qd, qdd)
+    assert np.abs(p.torque(q, qd, qdd) - ref).max() <= 1e-9 * np.abs(ref).max() + 6e-9
+
+
+def test_rod3_plan_coefficients_equal_the_closed_forms():
+    p = compile_plan(robot("rod3"), "1e-10")
+    q = np.random.default_rng(5).uniform(-np.pi, np.pi, (50, 3))
+    values = p.coefficient_values(q)
+    names = [p.coefficients.name(*row) for row in p.ids]
+    truth = [rod3(a) for a in q]
+    for col, name in enumerate(names):
+        expected = [row.get(name, 0.0) for row in truth]
+        assert values[:, col] == pytest.approx(expected, abs=1e-9), name
+
+
+def test_prismatic_joints_use_chebyshev_bases(tmp_path):
+    path = tmp_path / "gantry.urdf"
+    path.write_text(PRISMATIC)
+    r = load_robot(str(path))
+    p = compile_plan(r, "0.5%")
+    assert {b.kind for b in p.bases} >= {"chebyshev", "trig"}
+    q, qd, qdd = sample_states(r, 1000, seed=3)
+    from cstab.dynamics import Dynamics
+
+    err = np.abs(p.torque(q, qd, qdd) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= p.tolerance)
+
+
+def test_ur5_plan_fits_a_microcontroller_and_beats_the_uniform_grid():
+    """Issue target: at 1% of effort limits, at most 1 MiB and at least 20x smaller than the memo's grid."""
+    p = plan("ur5")
+    assert p.bytes <= 2**20
+    assert p.uniform["bytes_float32"] >= 20 * p.bytes
+    assert p.uniform["sections"] >= 8
+
+
+def test_plan_files_round_trip_and_match_the_schema(tmp_path):
+    p = plan("ur5")
+    hdf5.write(p, tmp_path / "a.h5")
+    hdf5.write(p, tmp_path / "b.h5")
+    assert (tmp_path / "a.h5").read_bytes() == (tmp_path / "b.h5").read_bytes()
+    schema = json.loads((data_dir("schemas") / "plan.schema.json").read_text())
+    jsonschema.validate(hdf5.describe(tmp_path / "a.h5"), schema)
+    back = load(tmp_path / "a.h5")
+    q, qd, qdd = sample_states(robot("ur5"), 50, seed=8)
+    assert np.array_equal(back.torque(q, qd, qdd), p.torque(q, qd, qdd))
+    assert back.bytes == p.bytes and back.measured == p.measured
+
+
+@pytest.mark.parametrize("lang,real,rounding", [("c", "float", 3e-5), ("c++", "float", 3e-5), ("c", "double", 1e-12)])
+def test_plan_header_runs_and_meets_the_target(tmp_path, lang, real, rounding):
+    p = plan("ur5")
+    exe = compile_harness(tmp_path, generate(p, name="ur5", real=real), "cstab_ur5", 6, lang)
+    q, qd, qdd = sample_states(robot("ur5"), 400, seed=777)
+    q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in (q, qd, qdd))
+    got, inside = run_harness(exe, q, qd, qdd)
+    ours = p.torque(q, qd, qdd)
+    ref = exact("ur5", q, qd, qdd)
+    assert np.abs(got - ours).max() <= rounding * np.abs(ref).max()
+    assert np.all(np.abs(got - ref).max(axis=0) <= p.tolerance)
+    assert np.all(inside == 1)
+
+
+def test_plan_header_for_rod1_is_sin_exact(tmp_path):
+    """The header's own sincos (no libm): rod1's gravity torque -k sin q to double rounding, wide range."""
+    p = compile_plan(robot("rod1"), "1e-9")
+    exe = compile_harness(tmp_path, generate(p, real="double"), "cstab_rod1", 1)
+    q = np.linspace(-300.0, 300.0, 2001)[:, None]
+    zero = np.zeros_like(q)
+    got, _ = run_harness(exe, q, zero, zero)
+    assert got[:, 0] == pytest.approx(-(9.81 / 2) * np.sin(q[:, 0]), abs=1e-11)
+
+
+def test_budget_too_small_says_what_fits(fresh_dir):
+    with pytest.raises(OptionError, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
+        compile_plan(robot("ur5"), "1%", budget=1000)
+    res = CliRunner().invoke(cli, ["build", "ur5", "--max-error", "1%", "--budget", "1000B", "-o", "p.h5"])
+    assert res.exit_code == 1 and "raise --budget" in res.output and not Path("p.h5").exists()
+
+
+def test_cli_plan_build_inspect_eval(fresh_dir):
+    runner = CliRunner()
+    res = runner.invoke(cli, ["build", "rod3", "--max-error", "0.5%", "-o", "p.h5"])
+    assert res.exit_code == 0, res.output
+    assert "exact trigonometric expansion" in res.output and "guaranteed bound" in res.output
+    info = json.loads(runner.invoke(cli, ["inspect", "p.h5", "--format", "json"]).output)
+    jsonschema.validate(info, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    assert info["kind"] == "plan" and info["plan"]["terms"] > 0
+    out = runner.invoke(cli, ["eval", "p.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3"]).output
+    tau = np.array([float(x) for x in out.split(",")])
+    ref = exact("rod3", [[0.3, 0.8, -0.4]], [[0.5, -1, 2]], [[1, 0, -3]])[0]
+    assert np.all(np.abs(tau - ref) <= load("p.h5").tolerance)
+    assert runner.invoke(cli, ["build", "rod3", "--max-error", "1%", "--resolution", "4"]).exit_code == 1
+    assert runner.invoke(cli, ["build", "rod3", "--budget", "1KiB"]).exit_code == 1
