@@ -5,10 +5,10 @@
 2. The generated C header (UR5, nearest and linear) against Pinocchio's C++ rnea on the
    same states: ns per call and ratio (targets: nearest >= 5x faster, linear faster),
    instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
-3. The Cortex-M4F flash size of a header, where arm-none-eabi-gcc is installed.
-4. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
-5. UR5 compiled to --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
+3. UR5 compiled to --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
    grid at the same error, its C evaluation faster than Pinocchio's C++ rnea).
+4. The Cortex-M4F flash size of the headers, where arm-none-eabi-gcc is installed.
+5. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
 from __future__ import annotations
@@ -165,7 +165,7 @@ def main() -> None:
             print(f"  {interp:<8} {ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
         print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
 
-        print("\n== 5. UR5 plan at --max-error 1% of effort limits")
+        print("\n== 3. UR5 plan at --max-error 1% of effort limits")
         from cstab.compile import compile_plan
 
         plan = compile_plan(robot, "1%")
@@ -186,12 +186,12 @@ def main() -> None:
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
 
-        print("\n== 3. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
+        print("\n== 4. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
         gcc = shutil.which("arm-none-eabi-gcc")
         if gcc is None:
             print("arm-none-eabi-gcc not installed: skipped (Debian package gcc-arm-none-eabi)")
         else:
-            for interp in ("nearest", "linear"):
+            for interp in ("nearest", "linear", "plan"):
                 (work / "impl.c").write_text(f'#define CSTAB_UR5_IMPLEMENTATION\n#include "{interp}.h"\n')
                 obj = work / f"{interp}.o"
                 subprocess.run([gcc, "-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
@@ -205,7 +205,7 @@ def main() -> None:
 def bench_report() -> None:
     import time
 
-    print("\n== 4. cstab report ur5 --sweep 4,8,16 (target: under a minute on 2 cores)")
+    print("\n== 5. cstab report ur5 --sweep 4,8,16 (target: under a minute on 2 cores)")
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "cstab", "report", "ur5", "--sweep", "4,8,16", "--format", "json", "-q"],
                    check=True, capture_output=True, cwd=HERE.parent)

@@ -309,3 +309,90 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
         click.echo(report_format.csv_text(data), nl=False)
     else:
         click.echo(report_format.text(data, markdown=fmt == "markdown"))
+
+
+@cli.command()
+@robot_options
+@click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
+              help="Table or plan to use as the inverse system; default: a plan compiled to --max-error.")
+@click.option("--max-error", default="1%", show_default=True, metavar="E",
+              help="Target of the plan compiled when no --table is given.")
+@click.option("--trajectory", type=click.Path(path_type=Path), default=None,
+              help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
+                   "default: minimum-jerk moves of every joint out and back.")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Speed factor of the built-in moves (2 = twice as fast).")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s].")
+@click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
+              help="RK4 integration steps per control period.")
+@click.option("--omega", type=float, default=20.0, show_default=True,
+              help="Closed-loop bandwidth [rad/s]: pd servo frequency and the inverse controllers' double pole.")
+@click.option("--payload", type=float, default=0.0, show_default=True, help="Unmodelled mass on the last link [kg].")
+@click.option("--viscous", type=float, default=0.0, show_default=True, help="Unmodelled viscous friction [N·m·s/rad].")
+@click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m].")
+@click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
+              help="Comma-separated subset of pd, feedforward, inverse, exact.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Desired vs actual positions per joint and controller (PNG or SVG; needs matplotlib).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, table_path, max_error, trajectory,
+             speed, dt, substeps, omega, payload, viscous, coulomb, controllers, fmt, plot, force) -> None:
+    """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
+
+    Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
+    (figure 4: independent servos, gains from the inertia at a nominal pose), feedforward
+    (figure 9: table torque plus small PD), inverse (figure 10: errors fed into the table
+    inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
+    --payload and friction make the arm differ from the model, so feedback has work to do.
+    """
+    from . import simulate as sim
+    from . import simulate_report as rep
+    from .robots import load_robot
+
+    chosen = [c.strip() for c in controllers.split(",") if c.strip()]
+    for c in chosen:
+        if c not in sim.CONTROLLERS:
+            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS)}")
+    if not (dt > 0 and omega > 0):
+        raise OptionError("--dt and --omega must be positive")
+    if plot is not None:
+        from .output import check_target
+
+        check_target(plot, force)
+    bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
+    for message in bot.warnings:
+        ctx.warn(message)
+    if table_path is not None:
+        from .hdf5 import read
+
+        table = read(table_path)
+    else:
+        from .compile import compile_plan
+
+        ctx.info(f"no --table: using a plan compiled to --max-error {max_error}")
+        table = compile_plan(bot, max_error)
+    traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
+    plant = sim.make_plant(bot, payload, viscous, coulomb)
+    results = rep.run_all(bot, table, traj, plant, chosen, omega=omega, substeps=substeps)
+    setup = {"robot": bot.name, "table": str(table_path) if table_path else f"plan --max-error {max_error}",
+             "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
+             "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
+             "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}
+    if plot is not None:
+        from .output import atomic_path
+
+        with atomic_path(plot, force) as tmp:
+            target = tmp.with_suffix(plot.suffix)
+            rep.plot(results, bot, traj, str(target))
+            target.replace(tmp)
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(json.dumps({"setup": setup} | rep.public(results), indent=2))
+    elif fmt == "csv":
+        click.echo(rep.csv_text(results, bot), nl=False)
+    else:
+        click.echo(rep.text(results, bot, setup))

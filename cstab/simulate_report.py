@@ -1,0 +1,102 @@
+"""Run the four controllers of `cstab simulate` and render their results (text, CSV, JSON, plot)."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from .errors import OptionError
+from .simulate import CONTROLLERS, Plant, Trajectory, simulate
+
+
+def exact_inverse(robot):
+    """rnea at one state: Pinocchio's serial call (no thread pool for a single state)."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+
+    def inverse(q, qd, qdd):
+        return np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+
+    return inverse
+
+
+def table_inverse(table, robot):
+    """The table's torque at one state, after checking it was built for this robot."""
+    if list(table.joint_names) != robot.joint_names:
+        raise OptionError(
+            f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
+            "build the table from the same robot (and --lock options)"
+        )
+    return lambda q, qd, qdd: table.torque(q, qd, qdd)
+
+
+def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, **options) -> dict:
+    """Every controller on the same trajectory and plant; JSON-ready dict keyed by controller."""
+    inverse = table_inverse(table, robot)
+    exact = exact_inverse(robot)
+    out = {}
+    for name in controllers:
+        out[name] = simulate(robot, exact if name == "exact" else inverse, trajectory, plant, name, **options)
+    return out
+
+
+def public(results: dict) -> dict:
+    """Results without the time series (the JSON output)."""
+    return {k: {key: val for key, val in v.items() if not key.startswith("_")} for k, v in results.items()}
+
+
+def text(results: dict, robot, setup: dict) -> str:
+    lines = [f"{robot.name}: {setup['duration']:.2f} s trajectory ({setup['trajectory']}), control every "
+             f"{1000 * setup['dt']:g} ms, omega {setup['omega']:g} rad/s"
+             + (f", payload {setup['payload']:g} kg" if setup["payload"] else "")
+             + (f", friction {setup['viscous']:g} viscous / {setup['coulomb']:g} Coulomb" if setup["viscous"] or setup["coulomb"] else "")]
+    width = max(len(j) for j in robot.joint_names)
+    header = f"{'controller':<12}{'joint':<{width + 2}}{'rms error':>12}{'max error':>12}{'peak torque':>13}  effort"
+    lines += [header, "-" * len(header)]
+    for name, res in results.items():
+        for i, joint in enumerate(robot.joints):
+            unit = "m" if joint.type == "prismatic" else "rad"
+            flag = "EXCEEDED" if res["effort_exceeded"][i] else "ok"
+            lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>9.3g} {unit:<3}"
+                         f"{res['max'][i]:>8.3g} {unit:<3}{res['peak_torque'][i]:>10.3g}   {flag}")
+        if res["diverged"]:
+            lines.append(f"{'':<12}(diverged)")
+    return "\n".join(lines)
+
+
+def csv_text(results: dict, robot) -> str:
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["controller", "joint", "rms", "max", "peak_torque", "effort_exceeded"])
+    for name, res in results.items():
+        for i, joint in enumerate(robot.joint_names):
+            w.writerow([name, joint, res["rms"][i], res["max"][i], res["peak_torque"][i], res["effort_exceeded"][i]])
+    return out.getvalue()
+
+
+def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
+    """Desired against actual position, one panel per joint, one line per controller."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+    n = robot.dof
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1), sharex=True, squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(trajectory.t, trajectory.q[:, i], "k--", lw=1.5, label="desired")
+        for name, res in results.items():
+            ax.plot(trajectory.t, res["_actual"][:, i], lw=1, label=name)
+        ax.set_ylabel(robot.joint_names[i], fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=5, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{robot.name}: desired vs actual joint positions")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

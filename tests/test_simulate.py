@@ -1,0 +1,105 @@
+"""cstab simulate: pole placement with an exact inverse, table error bounds, pd against inverse with speed."""
+
+from __future__ import annotations
+
+import functools
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from click.testing import CliRunner
+from conftest import robot
+
+from cstab.cli import cli
+from cstab.compile import compile_plan
+from cstab.simulate import Trajectory, make_plant, point_to_point
+from cstab.simulate_report import exact_inverse, run_all, table_inverse
+
+
+@functools.cache
+def plan(name: str):
+    return compile_plan(robot(name), "1%")
+
+
+def test_exact_inverse_gives_the_chosen_second_order_system():
+    """Figure 10 with an exact inverse: e(t) = e0 (1 + w t) exp(-w t), the double pole at -w."""
+    r = robot("rod3")
+    omega, e0 = 10.0, np.array([0.0, 0.05, -0.08])
+    t = np.arange(0.0, 1.0, 1e-3)
+    target = np.tile([0.2, 0.6, -0.5], (len(t), 1))
+    traj = Trajectory(t, target, np.zeros_like(target), np.zeros_like(target))
+    from cstab.simulate import simulate
+
+    res = simulate(r, exact_inverse(r), traj, make_plant(r), "exact", omega=omega, q0=target[0] - e0)
+    expected = e0[None, :] * ((1 + omega * t) * np.exp(-omega * t))[:, None]
+    assert np.abs(res["_error"] - expected).max() <= 0.02 * np.abs(e0).max()
+
+
+def test_table_inverse_tracks_within_its_error_bound():
+    """|e_table - e_exact| <= max ||M^-1|| * (torque error bound) / w^2 (impulse response of 1/(s+w)^2)."""
+    r = robot("ur5")
+    p = plan("ur5")
+    traj = point_to_point(r, 1.0)
+    omega = 20.0
+    res = run_all(r, p, traj, make_plant(r), ("inverse", "exact"), omega=omega)
+    data = r.model.createData()
+    minv = max(np.abs(pin.computeMinverse(r.model, data, r.configuration(q[None])[:, 0])).sum(axis=1).max()
+               for q in traj.q[::50])
+    bound = minv * float(p.error_bound.max()) / omega**2
+    gap = np.abs(res["inverse"]["_error"] - res["exact"]["_error"]).max()
+    assert gap <= bound
+
+
+@pytest.mark.parametrize("name", ["rod3", "ur5"])
+def test_pd_degrades_with_speed_while_inverse_does_not(name):
+    r = robot(name)
+    out = {}
+    for speed in (0.5, 2.0):
+        res = run_all(r, plan(name), point_to_point(r, speed), make_plant(r), ("pd", "inverse"))
+        out[speed] = {c: max(v["max"]) for c, v in res.items()}
+    assert out[2.0]["pd"] > 3 * out[0.5]["pd"]
+    assert out[2.0]["inverse"] < 0.1 * out[2.0]["pd"]
+    assert out[0.5]["inverse"] < 0.1 * out[0.5]["pd"]
+
+
+def test_mismatch_is_left_to_feedback():
+    """With an unmodelled payload and friction the inverse controllers still beat the plain servo."""
+    r = robot("rod3")
+    res = run_all(r, plan("rod3"), point_to_point(r, 1.0), make_plant(r, payload=0.5, viscous=0.3, coulomb=0.2))
+    worst = {c: max(v["max"]) for c, v in res.items()}
+    assert worst["inverse"] < worst["pd"] and worst["exact"] < worst["pd"]
+    assert res["exact"]["rms"] != pytest.approx(
+        run_all(r, plan("rod3"), point_to_point(r, 1.0), make_plant(r), ("exact",))["exact"]["rms"])
+
+
+def test_cli_json_csv_plot_and_table_check(fresh_dir):
+    runner = CliRunner()
+    assert runner.invoke(cli, ["build", "rod3", "--resolution", "16", "-o", "t.h5", "-q"]).exit_code == 0
+    res = runner.invoke(cli, ["simulate", "rod3", "--table", "t.h5", "--speed", "2", "--format", "json",
+                              "--plot", "s.png", "-q"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert list(data) == ["setup", "pd", "feedforward", "inverse", "exact"]
+    for c in ("pd", "feedforward", "inverse", "exact"):
+        assert set(data[c]) == {"rms", "max", "peak_torque", "effort_exceeded", "diverged"}
+    assert (fresh_dir / "s.png").read_bytes()[:4] == b"\x89PNG"
+    csv = runner.invoke(cli, ["simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse"]).stdout
+    assert csv.splitlines()[0] == "controller,joint,rms,max,peak_torque,effort_exceeded" and len(csv.splitlines()) == 3
+    res = runner.invoke(cli, ["simulate", "rod1", "--table", "t.h5"])
+    assert res.exit_code == 1 and "not the robot's" in res.output
+    assert runner.invoke(cli, ["simulate", "rod1", "--controllers", "lqr"]).exit_code == 1
+
+
+def test_csv_trajectory(fresh_dir):
+    t = np.linspace(0, 1, 101)
+    q = np.stack([0.5 * np.sin(2 * np.pi * t)], axis=1)
+    np.savetxt("traj.csv", np.hstack([t[:, None], q]), delimiter=",")
+    res = CliRunner().invoke(cli, ["simulate", "rod1", "--trajectory", "traj.csv", "--format", "json", "-q"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["setup"]["duration"] == pytest.approx(1.0) and max(data["inverse"]["max"]) < max(data["pd"]["max"])
+    with open("bad.csv", "w") as f:
+        f.write("0,1\n0,2\n")
+    res = CliRunner().invoke(cli, ["simulate", "rod1", "--trajectory", "bad.csv"])
+    assert res.exit_code == 1 and "times must increase" in res.output or "need >= 3 rows" in res.output
