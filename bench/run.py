@@ -64,6 +64,28 @@ print(json.dumps(dict(total=total, rnea=report.rnea_seconds, calls=report.rnea_c
     return json.loads(done.stdout)
 
 
+PEER_DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+                "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+                "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "-DPINOCCHIO_WITH_URDFDOM",
+                "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3", "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
+                "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0"]
+
+
+def compile_codegen_peer(work: Path) -> Path | None:
+    """Pinocchio's CppADCodeGen RNEA (cmeel-cppad, cmeel-cppadcodegen); None if it does not build."""
+    prefix = cmeel_prefix()
+    exe = work / "codegen_peer"
+    done = subprocess.run(["c++", "-std=c++17", "-O2", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
+                           f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers",
+                           str(HERE / "codegen_peer.cpp"), f"-L{prefix}/lib", "-lpinocchio_parsers",
+                           "-lpinocchio_default", "-lurdfdom_model", "-lboost_filesystem", "-ldl",
+                           f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], capture_output=True, text=True)
+    if done.returncode != 0:
+        print("CppADCodeGen peer did not build:", done.stderr.strip().splitlines()[-1:] or "")
+        return None
+    return exe
+
+
 def compile_rnea_peer(work: Path) -> Path:
     prefix = cmeel_prefix()
     defines = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -89,8 +111,8 @@ def compile_table(work: Path, header: str, tag: str, native: bool) -> Path:
     return exe
 
 
-def timed(cmd: list[str]) -> float:
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
+def timed(cmd: list[str], cwd: Path | None = None) -> float:
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=cwd).stdout.split()
     return float(out[0])
 
 
@@ -136,14 +158,18 @@ def main() -> None:
         st = str(work / "states.txt")
         urdf = str(erd_robots()["ur5_robot"])
         peer = compile_rnea_peer(work)
+        print("compiling Pinocchio's CppADCodeGen RNEA (a few minutes, several GB of memory) ...", flush=True)
+        codegen = compile_codegen_peer(work)
         exes = {}
         for interp in ("nearest", "linear"):
             header = generate(table, name="ur5", interp=interp)
             for native in (False, True):
                 exes[(interp, native)] = compile_table(work, header, interp, native)
-        times: dict = {key: [] for key in [*exes, "rnea"]}
+        times: dict = {key: [] for key in [*exes, "rnea", "codegen"]}
         for _ in range(ROUNDS):
             times["rnea"].append(timed([str(peer), urdf, st, "300"]))
+            if codegen is not None:
+                times["codegen"].append(timed([str(codegen), urdf, st, "1000"], cwd=work))
             for key, exe in exes.items():
                 times[key].append(timed([str(exe), st, "300" if key[0] == "linear" else "3000"]))
         rnea_ns = statistics.median(times["rnea"])
@@ -152,6 +178,9 @@ def main() -> None:
         print(f"{'method':<34}{'ns/call':>10}{'rnea/this':>11}{'instr/call':>12}")
         rnea_instr = instructions([str(peer), urdf, st, "1"], "*rnea*", count, work)
         print(f"{'Pinocchio rnea (C++, -O3)':<34}{rnea_ns:>10.1f}{1.0:>11.2f}{rnea_instr or float('nan'):>12,.0f}")
+        if codegen is not None:
+            cg_ns = statistics.median(times["codegen"])
+            print(f"{'Pinocchio CppADCodeGen rnea':<34}{cg_ns:>10.1f}{rnea_ns / cg_ns:>11.2f}")
         for (interp, native), exe in exes.items():
             ns = statistics.median(times[(interp, native)])
             label = f"cstab {interp} (C99, -O3{' -march=native' if native else ''})"
@@ -185,6 +214,9 @@ def main() -> None:
         print(f"C plan {plan_ns:.1f} ns/call vs rnea {rnea_ns2:.1f} ns/call -> {rnea_ns2 / plan_ns:.2f}x faster "
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
+        if codegen is not None:
+            cg_ns2 = statistics.median([timed([str(codegen), urdf, st, "1000"], cwd=work) for _ in range(ROUNDS)])
+            print(f"vs CppADCodeGen rnea {cg_ns2:.1f} ns/call -> the plan takes {plan_ns / cg_ns2:.2f}x its time")
 
         print("\n== 4. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
         gcc = shutil.which("arm-none-eabi-gcc")
