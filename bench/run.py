@@ -88,11 +88,7 @@ def compile_codegen_peer(work: Path) -> Path | None:
 
 def compile_rnea_peer(work: Path) -> Path:
     prefix = cmeel_prefix()
-    defines = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
-               "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
-               "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "-DPINOCCHIO_WITH_URDFDOM",
-               "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3", "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
-               "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0"]
+    defines = PEER_DEFINES
     exe = work / "rnea_peer"
     subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, f"-I{prefix}/include",
                     f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"),
