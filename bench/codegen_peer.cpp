@@ -5,8 +5,7 @@
 #include <pinocchio/parsers/urdf.hpp>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <vector>
+#include "peer_states.hpp"
 
 // The generated function's output is protected: expose it.
 struct Rnea : pinocchio::CodeGenRNEA<double>
@@ -24,17 +23,8 @@ int main(int argc, char **argv)
     rnea.initLib();
     rnea.loadLib();
     const int n = model.nv;
-    std::ifstream in(argv[2]);
-    std::vector<Eigen::VectorXd> q, v, a;
-    for (;;) {
-        Eigen::VectorXd qi(n), vi(n), ai(n);
-        bool ok = true;
-        for (int i = 0; i < n && ok; ++i) ok = bool(in >> qi[i]);
-        for (int i = 0; i < n && ok; ++i) ok = bool(in >> vi[i]);
-        for (int i = 0; i < n && ok; ++i) ok = bool(in >> ai[i]);
-        if (!ok) break;
-        q.push_back(qi); v.push_back(vi); a.push_back(ai);
-    }
+    const PeerStates st = read_states(argv[2], n);
+    const auto &q = st.q, &v = st.v, &a = st.a;
     const int repeats = std::atoi(argv[3]);
     double sink = 0;
     auto start = std::chrono::steady_clock::now();

@@ -77,7 +77,7 @@ def compile_codegen_peer(work: Path) -> Path | None:
     exe = work / "codegen_peer"
     done = subprocess.run(["c++", "-std=c++17", "-O2", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
                            f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers",
-                           str(HERE / "codegen_peer.cpp"), f"-L{prefix}/lib", "-lpinocchio_parsers",
+                           str(HERE / "codegen_peer.cpp"), f"-I{HERE}", f"-L{prefix}/lib", "-lpinocchio_parsers",
                            "-lpinocchio_default", "-lurdfdom_model", "-lboost_filesystem", "-ldl",
                            f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], capture_output=True, text=True)
     if done.returncode != 0:
@@ -91,7 +91,7 @@ def compile_rnea_peer(work: Path) -> Path:
     defines = PEER_DEFINES
     exe = work / "rnea_peer"
     subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, f"-I{prefix}/include",
-                    f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"),
+                    f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"), f"-I{HERE}",
                     f"-L{prefix}/lib", "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
                     "-lboost_filesystem", f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], check=True)
     return exe

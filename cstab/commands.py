@@ -297,11 +297,9 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
     finally:
         close()
     if plot is not None:
-        from .output import atomic_path
+        from .output import write_figure
 
-        with atomic_path(plot, force) as tmp:
-            report_format.plot(data, str(tmp.with_suffix(plot.suffix)))
-            tmp.with_suffix(plot.suffix).replace(tmp)
+        write_figure(plot, force, lambda file: report_format.plot(data, file))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
         click.echo(json.dumps(data, indent=2))
@@ -383,12 +381,9 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
              "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}
     if plot is not None:
-        from .output import atomic_path
+        from .output import write_figure
 
-        with atomic_path(plot, force) as tmp:
-            target = tmp.with_suffix(plot.suffix)
-            rep.plot(results, bot, traj, str(target))
-            target.replace(tmp)
+        write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
         click.echo(json.dumps({"setup": setup} | rep.public(results), indent=2))

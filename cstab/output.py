@@ -80,3 +80,15 @@ def write_text(path: Path, text: str, force: bool = False) -> None:
     """Write `text` to `path` atomically (UTF-8, LF line ends)."""
     with atomic_path(path, force) as tmp:
         tmp.write_bytes(text.encode("utf-8"))
+
+
+def write_figure(path: Path, force: bool, draw) -> None:
+    """Atomically write a figure: draw(file) saves it, the suffix telling matplotlib the format."""
+    with atomic_path(Path(path), force) as tmp:
+        target = tmp.with_suffix(Path(path).suffix)
+        try:
+            draw(str(target))
+            target.replace(tmp)
+        finally:
+            with contextlib.suppress(FileNotFoundError):
+                target.unlink()

@@ -6,17 +6,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .coefficients import CoefficientSet
-from .errors import OptionError
 from .reduce import CONSTANT, TABULATED, DroppedJoint
 from .robots import Joint
 from .spectral import STORAGE_BYTES, Basis, basis_products
+from .table import CoefficientTable
 
 CHUNK = 8192
 
 
 @dataclass
-class Plan:
+class Plan(CoefficientTable):
     """Each coefficient as a sparse sum of basis products over the joints it depends on.
 
     term t contributes value[t] * prod_j phi_{alpha[term_alpha[t], j]}(q_j) to coefficient
@@ -49,22 +48,6 @@ class Plan:
     _matrix: np.ndarray | None = field(default=None, repr=False)
 
     kind = "plan"
-
-    @property
-    def dof(self) -> int:
-        return len(self.joints)
-
-    @property
-    def joint_names(self) -> list[str]:
-        return [j.name for j in self.joints]
-
-    @property
-    def coefficients(self) -> CoefficientSet:
-        return CoefficientSet(self.dof)
-
-    @property
-    def ids(self) -> np.ndarray:
-        return self.coefficients.ids
 
     @property
     def status(self) -> np.ndarray:
@@ -103,10 +86,6 @@ class Plan:
         scales = 8 * sum(1 for s in self.storage if s == "int16")
         return int(values + 2 * self.terms + 2 * (len(self.ids) + 1) + self.alpha.size + scales)
 
-    @property
-    def error_bound(self) -> np.ndarray:
-        return sum((d.bound for d in self.dropped), np.zeros(self.dof)) + self.cost.sum(axis=0)
-
     def _values_matrix(self) -> np.ndarray:
         if self._matrix is None:
             m = np.zeros((len(self.alpha), len(self.ids)))
@@ -121,15 +100,7 @@ class Plan:
     def torque(self, q, qd, qdd, interp: str | None = None) -> np.ndarray:
         """Torques [N·m or N] at states (n,) or (N, n); `interp` is accepted and ignored (exact)."""
         single = np.ndim(q) == 1
-        arrays = []
-        for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")):
-            arr = np.atleast_2d(np.asarray(x, dtype=float))
-            if arr.ndim != 2 or arr.shape[1] != self.dof:
-                raise OptionError(f"{name} has shape {np.shape(x)} but the plan has dof={self.dof} joints")
-            if not np.all(np.isfinite(arr)):
-                raise OptionError(f"{name} contains NaN or infinity")
-            arrays.append(arr)
-        q, qd, qdd = arrays
+        q, qd, qdd = self._checked(q, qd, qdd)
         out = np.empty_like(q)
         ids = self.ids
         for s in range(0, q.shape[0], CHUNK):

@@ -66,8 +66,23 @@ class Joint:
     effort: float | None  # [N·m or N] URDF effort limit, if any
 
 
+class HasJoints:
+    """Anything with `joints` (robot, table, plan): their count and names."""
+
+    joints: tuple[Joint, ...]
+
+    @property
+    def dof(self) -> int:
+        """Number of joints n (dropped and tabulated alike)."""
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [j.name for j in self.joints]
+
+
 @dataclass
-class Robot:
+class Robot(HasJoints):
     """A supported robot: its Pinocchio model, joints in model order, and provenance."""
 
     name: str
@@ -79,15 +94,6 @@ class Robot:
     joints: tuple[Joint, ...]
     urdf_text: str = field(repr=False)
     warnings: list[str] = field(default_factory=list)
-
-    @property
-    def dof(self) -> int:
-        """Number of joints n (dropped and tabulated alike)."""
-        return len(self.joints)
-
-    @property
-    def joint_names(self) -> list[str]:
-        return [j.name for j in self.joints]
 
     @property
     def gravity(self) -> np.ndarray:

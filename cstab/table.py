@@ -10,13 +10,48 @@ from .coefficients import CoefficientSet, memo_entries_per_node
 from .errors import OptionError
 from .grid import Grid
 from .reduce import CONSTANT, PRUNED, TABULATED, DroppedJoint
-from .robots import Joint
+from .robots import HasJoints, Joint
 
 CHUNK = 8192  # states evaluated at once
 
 
+class CoefficientTable(HasJoints):
+    """What tables and plans share: the coefficient set, the error bound, state checks."""
+
+    dropped: tuple[DroppedJoint, ...]
+    cost: np.ndarray
+
+    @property
+    def coefficients(self) -> CoefficientSet:
+        return CoefficientSet(self.dof)
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self.coefficients.ids
+
+    @property
+    def error_bound(self) -> np.ndarray:
+        """(n,) worst-case torque error of the reduction over the state bounds [N·m or N]."""
+        return sum((d.bound for d in self.dropped), np.zeros(self.dof)) + self.cost.sum(axis=0)
+
+    def _states(self, x, name: str) -> np.ndarray:
+        """x as (N, n) floats, or a one-line OptionError naming the problem."""
+        arr = np.atleast_2d(np.asarray(x, dtype=float))
+        if arr.ndim != 2 or arr.shape[1] != self.dof:
+            raise OptionError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
+        if not np.all(np.isfinite(arr)):
+            raise OptionError(f"{name} contains NaN or infinity")
+        return arr
+
+    def _checked(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, qd, qdd = (self._states(x, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+        if not q.shape == qd.shape == qdd.shape:
+            raise OptionError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
+        return q, qd, qdd
+
+
 @dataclass
-class Table:
+class Table(CoefficientTable):
     """A configuration-space table and everything needed to reproduce and trust it."""
 
     robot: str
@@ -37,27 +72,6 @@ class Table:
     tolerance_spec: str
     cstab_version: str
     _flat: np.ndarray | None = field(default=None, repr=False)
-
-    @property
-    def dof(self) -> int:
-        return len(self.joints)
-
-    @property
-    def coefficients(self) -> CoefficientSet:
-        return CoefficientSet(self.dof)
-
-    @property
-    def ids(self) -> np.ndarray:
-        return self.coefficients.ids
-
-    @property
-    def joint_names(self) -> list[str]:
-        return [j.name for j in self.joints]
-
-    @property
-    def error_bound(self) -> np.ndarray:
-        """(n,) worst-case torque error of the reduction over the state bounds [N·m or N]."""
-        return sum((d.bound for d in self.dropped), np.zeros(self.dof)) + self.cost.sum(axis=0)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -98,21 +112,10 @@ class Table:
     def torque(self, q, qd, qdd, interp: str = "linear") -> np.ndarray:
         """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n), from the table."""
         single = np.ndim(q) == 1
-        q, qd, qdd = (self._states(x, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
-        if not q.shape == qd.shape == qdd.shape:
-            raise OptionError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
+        q, qd, qdd = self._checked(q, qd, qdd)
         out = np.empty_like(q)
         for s in range(0, q.shape[0], CHUNK):
             e = s + CHUNK
             ids, values = self.coefficient_values(q[s:e], interp)
             out[s:e] = self.coefficients.torque(values, ids, qd[s:e], qdd[s:e])
         return out[0] if single else out
-
-    def _states(self, x, name: str) -> np.ndarray:
-        arr = np.atleast_2d(np.asarray(x, dtype=float))
-        if arr.ndim != 2 or arr.shape[1] != self.dof:
-            shape = np.shape(x)
-            raise OptionError(f"{name} has shape {shape} but the table has dof={self.dof} joints")
-        if not np.all(np.isfinite(arr)):
-            raise OptionError(f"{name} contains NaN or infinity")
-        return arr
