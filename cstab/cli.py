@@ -38,19 +38,26 @@ class Context:
     def warn(self, message: str) -> None:
         click.echo(f"warning: {message}", err=True)
 
-    def progress(self, label: str, total: int):
-        """A progress callback (done, total), drawn only on a terminal and when not quiet."""
-        if self.quiet or not sys.stderr.isatty() or total <= 0:
+    def progress(self, label: str, total: int | None = None):
+        """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
+        when not quiet; it is created at the first update, when the total is known."""
+        if self.quiet or not sys.stderr.isatty():
             return None, lambda: None
-        bar = click.progressbar(length=total, label=label, file=sys.stderr)
-        bar.__enter__()
-        state = {"done": 0}
+        state: dict = {"bar": None, "done": 0}
 
-        def update(done: int, _total: int) -> None:
-            bar.update(done - state["done"])
+        def update(done: int, total_now: int) -> None:
+            if state["bar"] is None:
+                state["bar"] = click.progressbar(length=max(1, total_now or total or 1), label=label,
+                                                 file=sys.stderr)
+                state["bar"].__enter__()
+            state["bar"].update(done - state["done"])
             state["done"] = done
 
-        return update, lambda: bar.__exit__(None, None, None)
+        def close() -> None:
+            if state["bar"] is not None:
+                state["bar"].__exit__(None, None, None)
+
+        return update, close
 
 
 def verbosity_options(func):

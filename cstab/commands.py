@@ -108,7 +108,7 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         table = compile_plan(bot, max_error, parse_size(budget, "--budget") if budget else None)
         _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot)
         return
-    update, close = ctx.progress(f"tabulating {bot.name}", 1)
+    update, close = ctx.progress(f"tabulating {bot.name}")
     try:
         table, report = engine.build(
             bot, resolution, tolerance, dtype if fmt == "hdf5" else "float64",
@@ -375,7 +375,11 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
         table = compile_plan(bot, max_error)
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     plant = sim.make_plant(bot, payload, viscous, coulomb)
-    results = rep.run_all(bot, table, traj, plant, chosen, omega=omega, substeps=substeps)
+    update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
+    try:
+        results = rep.run_all(bot, table, traj, plant, chosen, progress=update, omega=omega, substeps=substeps)
+    finally:
+        close()
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"plan --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,

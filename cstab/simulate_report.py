@@ -33,13 +33,16 @@ def table_inverse(table, robot):
     return lambda q, qd, qdd: table.torque(q, qd, qdd)
 
 
-def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, **options) -> dict:
-    """Every controller on the same trajectory and plant; JSON-ready dict keyed by controller."""
+def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, progress=None,
+            **options) -> dict:
+    """Every controller on the same trajectory and plant, keyed by controller; progress(done, total)."""
     inverse = table_inverse(table, robot)
     exact = exact_inverse(robot)
     out = {}
-    for name in controllers:
+    for done, name in enumerate(controllers, start=1):
         out[name] = simulate(robot, exact if name == "exact" else inverse, trajectory, plant, name, **options)
+        if progress is not None:
+            progress(done, len(controllers))
     return out
 
 
