@@ -81,6 +81,7 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "name": name,
         "INTERP": interp.upper(),
         "interp_doc": {"linear": "multilinear interpolation between grid nodes",
+                       "cubic": "tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis",
                        "nearest": "nearest grid node, the memo's quantized look-up",
                        "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp],
         "dof": table.dof,
@@ -167,6 +168,72 @@ def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:
         "    return u;",
         "}",
     ]
+    if interp == "cubic":
+        out += [
+            "",
+            f"/* Catmull-Rom nodes k[4] and weights w[4] around x on axis a; a bounded axis continues",
+            f"   past its ends with quadratic ghost nodes (f[-1] = 3 f[0] - 3 f[1] + f[2]), folded in. */",
+            f"static void {p}_cubic(int a, {p}_real x, int32_t k[4], {p}_real w[4])",
+            "{",
+            f"    const int32_t n = {p}_axis_nodes[a];",
+            f"    const {p}_real u = {p}_position(a, x);",
+            f"    const int periodic = {p}_axis_periodic[a];",
+            "    int32_t k0 = (int32_t)u, i;",
+            f"    {p}_real t, t2, t3;",
+            "    if (n < (periodic ? 3 : 4)) { /* too few nodes for a cubic: linear */",
+            "        int32_t k1 = 0;",
+            "        t = 0;",
+            "        if (n == 1) {",
+            "            k0 = 0;",
+            "        } else if (periodic) {",
+            "            if (k0 > n - 1) k0 = n - 1;",
+            "            k1 = k0 + 1 == n ? 0 : k0 + 1;",
+            f"            t = u - ({p}_real)k0;",
+            "        } else {",
+            "            if (k0 > n - 2) k0 = n - 2;",
+            "            k1 = k0 + 1;",
+            f"            t = u - ({p}_real)k0;",
+            "        }",
+            "        k[0] = k[1] = k0;",
+            "        k[2] = k[3] = k1;",
+            "        w[0] = w[3] = 0;",
+            "        w[1] = 1 - t;",
+            "        w[2] = t;",
+            "        return;",
+            "    }",
+            "    if (k0 > (periodic ? n - 1 : n - 2)) k0 = periodic ? n - 1 : n - 2;",
+            f"    t = u - ({p}_real)k0;",
+            "    t2 = t * t;",
+            "    t3 = t2 * t;",
+            "    w[0] = (-t3 + 2 * t2 - t) / 2;",
+            "    w[1] = (3 * t3 - 5 * t2 + 2) / 2;",
+            "    w[2] = (-3 * t3 + 4 * t2 + t) / 2;",
+            "    w[3] = (t3 - t2) / 2;",
+            "    for (i = 0; i < 4; ++i)",
+            "        k[i] = k0 - 1 + i;",
+            "    if (periodic) {",
+            "        for (i = 0; i < 4; ++i) {",
+            "            if (k[i] < 0) k[i] += n;",
+            "            if (k[i] >= n) k[i] -= n;",
+            "        }",
+            "        return;",
+            "    }",
+            "    if (k[0] < 0) {",
+            "        w[1] += 3 * w[0];",
+            "        w[2] -= 3 * w[0];",
+            "        w[3] += w[0];",
+            "        w[0] = 0;",
+            "        k[0] = 0;",
+            "    }",
+            "    if (k[3] > n - 1) {",
+            "        w[2] += 3 * w[3];",
+            "        w[1] -= 3 * w[3];",
+            "        w[0] += w[3];",
+            "        w[3] = 0;",
+            "        k[3] = n - 1;",
+            "    }",
+            "}",
+        ]
     if interp == "linear":
         out += [
             "",
@@ -256,39 +323,69 @@ def _lookup(p: str, P: str, interp: str, kept: int, axes: int) -> str:
             "    }",
             f"    c = {p}_table[node];",
         ]) + "\n"
-    return head + "\n".join([
-        f"    {p}_real c[{P}_COEFFS];",
-        f"    int32_t k0[{P}_AXES], k1[{P}_AXES], node[1u << {P}_AXES];",
-        f"    {p}_real t[{P}_AXES], weight[1u << {P}_AXES];",
-        "    uint32_t corner;",
-        "    int a, k;",
-        f"    for (a = 0; a < {P}_AXES; ++a)",
-        f"        {p}_bracket(a, q[{p}_axis_joint[a]], &k0[a], &k1[a], &t[a]);",
-        "    /* the 2^AXES corners of the cell around q: node index and multilinear weight */",
-        f"    for (corner = 0; corner < (1u << {P}_AXES); ++corner) {{",
-        "        int32_t n = 0;",
-        f"        {p}_real w = 1;",
-        f"        for (a = 0; a < {P}_AXES; ++a) {{",
-        f"            const int high = (int)((corner >> ({P}_AXES - 1 - a)) & 1u);",
-        f"            n += (high ? k1[a] : k0[a]) * {p}_axis_stride[a];",
-        "            w *= high ? t[a] : 1 - t[a];",
-        "        }",
-        "        node[corner] = n;",
-        "        weight[corner] = w;",
-        "    }",
-        "    /* multiply-adds over each corner's row: a plain loop that compilers vectorize",
+    if interp == "cubic":
+        corners = f"(1u << (2 * {P}_AXES))"
+        setup = [
+            f"    {p}_real c[{P}_COEFFS];",
+            f"    int32_t k[{P}_AXES][4], node[{corners}];",
+            f"    {p}_real w[{P}_AXES][4], weight[{corners}];",
+            "    uint32_t corner;",
+            "    int a, j;",
+            f"    for (a = 0; a < {P}_AXES; ++a)",
+            f"        {p}_cubic(a, q[{p}_axis_joint[a]], k[a], w[a]);",
+            "    /* the 4^AXES nodes around q: index and tensor-product Catmull-Rom weight */",
+            f"    for (corner = 0; corner < {corners}; ++corner) {{",
+            "        uint32_t rest = corner;",
+            "        int32_t n = 0;",
+            f"        {p}_real ww = 1;",
+            f"        for (a = {P}_AXES - 1; a >= 0; --a) {{",
+            "            const uint32_t d = rest & 3u;",
+            "            rest >>= 2;",
+            f"            n += k[a][d] * {p}_axis_stride[a];",
+            "            ww *= w[a][d];",
+            "        }",
+            "        node[corner] = n;",
+            "        weight[corner] = ww;",
+            "    }",
+        ]
+    else:
+        corners = f"(1u << {P}_AXES)"
+        setup = [
+            f"    {p}_real c[{P}_COEFFS];",
+            f"    int32_t k0[{P}_AXES], k1[{P}_AXES], node[{corners}];",
+            f"    {p}_real t[{P}_AXES], weight[{corners}];",
+            "    uint32_t corner;",
+            "    int a, j;",
+            f"    for (a = 0; a < {P}_AXES; ++a)",
+            f"        {p}_bracket(a, q[{p}_axis_joint[a]], &k0[a], &k1[a], &t[a]);",
+            "    /* the 2^AXES corners of the cell around q: node index and multilinear weight */",
+            f"    for (corner = 0; corner < {corners}; ++corner) {{",
+            "        int32_t n = 0;",
+            f"        {p}_real w = 1;",
+            f"        for (a = 0; a < {P}_AXES; ++a) {{",
+            f"            const int high = (int)((corner >> ({P}_AXES - 1 - a)) & 1u);",
+            f"            n += (high ? k1[a] : k0[a]) * {p}_axis_stride[a];",
+            "            w *= high ? t[a] : 1 - t[a];",
+            "        }",
+            "        node[corner] = n;",
+            "        weight[corner] = w;",
+            "    }",
+        ]
+    kernel = [
+        "    /* multiply-adds over each node's row: a plain loop that compilers vectorize",
         "       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */",
-        f"    for (k = 0; k < {P}_COEFFS; ++k)",
-        "        c[k] = 0;",
-        f"    for (corner = 0; corner < (1u << {P}_AXES); ++corner) {{",
+        f"    for (j = 0; j < {P}_COEFFS; ++j)",
+        "        c[j] = 0;",
+        f"    for (corner = 0; corner < {corners}; ++corner) {{",
         f"        const {p}_real *const row = {p}_table[node[corner]];",
-        f"        const {p}_real w = weight[corner];",
-        "        if (w == 0)",
-        "            continue; /* q lies on a face of the cell: this corner does not count */",
-        f"        for (k = 0; k < {P}_COEFFS; ++k)",
-        "            c[k] += w * row[k];",
+        f"        const {p}_real wc = weight[corner];",
+        "        if (wc == 0)",
+        "            continue; /* q lies on a face of the cell: this node does not count */",
+        f"        for (j = 0; j < {P}_COEFFS; ++j)",
+        "            c[j] += wc * row[j];",
         "    }",
-    ]) + "\n"
+    ]
+    return head + "\n".join(setup + kernel) + "\n"
 
 
 def _terms(t: Table) -> list[list[tuple[str, str | None, str]]]:
@@ -366,6 +463,12 @@ def operation_count(t: Table, interp: str) -> dict[str, int]:
             corners = 2**r
             mul += corners * (r + kept)  # corner weight products, then w * row[k]
             add += corners * (r + kept)  # 1 - t (or index adds), then c[k] += ...
+        elif interp == "cubic":
+            mul += r * 10  # t^2, t^3 and four weights per axis
+            add += r * 9
+            corners = 4**r
+            mul += corners * (r + kept)
+            add += corners * (r + kept)
         else:
             add += r  # u + 0.5
     return {"multiplications": int(mul), "additions": int(add)}

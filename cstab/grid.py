@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -10,7 +11,7 @@ import numpy as np
 
 from .errors import OptionError
 
-INTERPOLATIONS = ("nearest", "linear")
+INTERPOLATIONS = ("nearest", "linear", "cubic")
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,44 @@ class Axis:
         return k0, k0 + 1, u - k0
 
 
+    def cubic(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(nodes (N, 4), weights (N, 4)) of Catmull-Rom interpolation at x.
+
+        Periodic axes wrap; a bounded axis extends itself past its ends with quadratic ghost
+        nodes (f[-1] = 3 f[0] - 3 f[1] + f[2]), folded into the weights of real nodes.
+        """
+        if self.nodes < (3 if self.periodic else 4):  # too few nodes for a cubic: linear
+            k0, k1, t = self.bracket(x)
+            zero = np.zeros_like(t)
+            return np.stack([k0, k0, k1, k1], axis=1), np.stack([zero, 1 - t, t, zero], axis=1)
+        u = self.position(x)
+        if self.periodic:
+            k0 = np.floor(u).astype(np.int64) % self.nodes
+            t = u - np.floor(u)
+        else:
+            k0 = np.minimum(np.floor(u).astype(np.int64), self.nodes - 2)
+            t = u - k0
+        t2, t3 = t * t, t * t * t
+        w = np.stack([(-t3 + 2 * t2 - t) / 2, (3 * t3 - 5 * t2 + 2) / 2, (-3 * t3 + 4 * t2 + t) / 2, (t3 - t2) / 2], axis=1)
+        k = k0[:, None] + np.arange(-1, 3)[None, :]
+        if self.periodic:
+            return k % self.nodes, w
+        w = w.copy()
+        low = k[:, 0] < 0  # ghost below node 0: 3 f0 - 3 f1 + f2
+        w[low, 1] += 3 * w[low, 0]
+        w[low, 2] -= 3 * w[low, 0]
+        w[low, 3] += w[low, 0]
+        w[low, 0] = 0
+        k[low, 0] = 0
+        high = k[:, 3] > self.nodes - 1  # ghost above the last node
+        w[high, 2] += 3 * w[high, 3]
+        w[high, 1] -= 3 * w[high, 3]
+        w[high, 0] += w[high, 3]
+        w[high, 3] = 0
+        k[high, 3] = self.nodes - 1
+        return k, w
+
+
 @dataclass(frozen=True)
 class Grid:
     """The product of axes; data are stored C-order, last axis fastest, coefficients innermost."""
@@ -113,6 +152,16 @@ class Grid:
             for a, s in zip(self.axes, self.strides):
                 flat += a.nearest(q[:, a.joint]) * s
             yield flat, np.ones(count)
+            return
+        if interp == "cubic":
+            stencils = [a.cubic(q[:, a.joint]) for a in self.axes]
+            for digits in itertools.product(range(4), repeat=len(self.axes)):
+                flat = np.zeros(count, dtype=np.int64)
+                weight = np.ones(count)
+                for d, ((k, w), s) in enumerate(zip(stencils, self.strides)):
+                    flat += k[:, digits[d]] * s
+                    weight = weight * w[:, digits[d]]
+                yield flat, weight
             return
         brackets = [a.bracket(q[:, a.joint]) for a in self.axes]
         for corner in range(1 << len(self.axes)):

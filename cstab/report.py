@@ -143,8 +143,8 @@ def report(
         seconds = time.perf_counter() - start
         disk = _disk_bytes(table)
         config_err = {interp: error_stats(table.torque(q, qd, qdd, interp), exact, robot, interp)
-                      for interp in ("nearest", "linear")}
-        ops = {interp: operation_count(table, interp) for interp in ("nearest", "linear")}
+                      for interp in ("nearest", "linear", "cubic")}
+        ops = {interp: operation_count(table, interp) for interp in ("nearest", "linear", "cubic")}
         kept = table.counts["kept"]
         methods = {
             "full_lookup": _method(memo["full_lookup"], full, measured_ops=memo["full_lookup"]["operations_per_cycle"]),

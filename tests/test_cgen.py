@@ -52,14 +52,14 @@ def _check_against_eval_and_rnea(t, name, header, prefix, tmp_path, interp, lang
 
 
 @pytest.mark.parametrize("lang", ["c", "c++"])
-@pytest.mark.parametrize("interp", ["nearest", "linear"])
+@pytest.mark.parametrize("interp", ["nearest", "linear", "cubic"])
 def test_rod3_header_runs_like_eval_and_rnea(tmp_path, lang, interp):
     t = table("rod3", ("8",), "0")
     header = generate(t, real="float", interp=interp)
     _check_against_eval_and_rnea(t, "rod3", header, "cstab_rod3", tmp_path, interp, lang, 20, 2e-6)
 
 
-@pytest.mark.parametrize("interp", ["nearest", "linear"])
+@pytest.mark.parametrize("interp", ["nearest", "linear", "cubic"])
 def test_ur5_header_in_double(tmp_path, interp):
     t = table("ur5", ("3",), "0.1%")
     header = generate(t, name="arm", real="double", interp=interp)
@@ -165,3 +165,27 @@ def test_cross_compile_for_cortex_m4(tmp_path):
     assert 0 < text + data < 64 * 1024
     undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True).stdout.split()
     assert {u for u in undefined if u != "U"} <= {"memset", "memcpy"}
+
+
+def test_panda_cubic_header_with_bounded_axes_matches_eval(tmp_path):
+    """Cubic on bounded axes (quadratic ghost nodes at the ends), C against the Python evaluation."""
+    t = table("panda", ("4",), "0.1%")
+    exe = compile_harness(tmp_path, generate(t, real="double", interp="cubic"), "cstab_panda", 7)
+    q, qd, qdd = random_states(robot("panda"), 100, seed=42)
+    got, _ = run_harness(exe, q, qd, qdd)
+    assert got == pytest.approx(t.torque(q, qd, qdd, "cubic"), abs=1e-9 * np.abs(got).max())
+
+
+def test_c_matches_the_cstab_eval_command(fresh_dir):
+    """The compiled header and `cstab eval` on the same states file (float rounding apart)."""
+    runner = CliRunner()
+    assert runner.invoke(cli, ["build", "rod3", "--resolution", "8", "-o", "t.h5", "-q"]).exit_code == 0
+    assert runner.invoke(cli, ["build", "rod3", "--resolution", "8", "-o", "t.h", "-q"]).exit_code == 0
+    q, qd, qdd = random_states(robot("rod3"), 60, seed=43)
+    q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in (q, qd, qdd))
+    np.savetxt("s.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
+    out = runner.invoke(cli, ["eval", "t.h5", "--states", "s.csv"]).stdout
+    evald = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
+    exe = compile_harness(fresh_dir / "c", Path("t.h").read_text(), "cstab_rod3", 3)
+    got, _ = run_harness(exe, q, qd, qdd)
+    assert np.abs(got - evald).max() <= 2e-6 * np.abs(evald).max()

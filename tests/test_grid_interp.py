@@ -90,3 +90,24 @@ def test_per_joint_resolution_and_range_overrides():
     elbow = next(a for a in t.grid.axes if a.joint == 2)
     assert (elbow.lower, elbow.upper, elbow.nodes, elbow.periodic) == (-1.0, 1.0, 6, False)
     assert all(a.nodes == 3 for a in t.grid.axes if a.joint != 2)  # periodic: M nodes
+
+
+def test_cubic_error_shrinks_as_h_cubed():
+    """Catmull-Rom on rod3's periodic axes: doubling the resolution divides the error by about 8+."""
+    r = robot("rod3")
+    q, qd, qdd = random_states(r, 2000, seed=14)
+    ref = exact("rod3", q, qd, qdd)
+    errors = [np.abs(table("rod3", (str(m),), "0").torque(q, qd, qdd, "cubic") - ref).max() for m in (16, 32, 64)]
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((ratios > 7) & (ratios < 14)), (errors, ratios)
+
+
+def test_cubic_is_exact_at_nodes_and_handles_bounded_ends():
+    """Weights sum to one, nodes are reproduced, and a quadratic along a bounded axis is exact."""
+    axis = Axis.from_sections(0, -1.0, 2.0, 6, periodic=False)
+    x = np.concatenate([axis.values(), np.random.default_rng(1).uniform(-1, 2, 200)])
+    k, w = axis.cubic(x)
+    assert w.sum(axis=1) == pytest.approx(np.ones(len(x)))
+    f = lambda v: 1.5 * v**2 - v + 0.3  # noqa: E731
+    values = (w * f(axis.values())[k]).sum(axis=1)
+    assert values == pytest.approx(f(x), abs=1e-12)

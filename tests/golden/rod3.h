@@ -207,10 +207,10 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                           const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
-    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[1u << CSTAB_ROD3_AXES];
-    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[1u << CSTAB_ROD3_AXES];
+    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
+    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[(1u << CSTAB_ROD3_AXES)];
     uint32_t corner;
-    int a, k;
+    int a, j;
     for (a = 0; a < CSTAB_ROD3_AXES; ++a)
         cstab_rod3_bracket(a, q[cstab_rod3_axis_joint[a]], &k0[a], &k1[a], &t[a]);
     /* the 2^AXES corners of the cell around q: node index and multilinear weight */
@@ -225,17 +225,17 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
         node[corner] = n;
         weight[corner] = w;
     }
-    /* multiply-adds over each corner's row: a plain loop that compilers vectorize
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
        (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
-    for (k = 0; k < CSTAB_ROD3_COEFFS; ++k)
-        c[k] = 0;
+    for (j = 0; j < CSTAB_ROD3_COEFFS; ++j)
+        c[j] = 0;
     for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
         const cstab_rod3_real *const row = cstab_rod3_table[node[corner]];
-        const cstab_rod3_real w = weight[corner];
-        if (w == 0)
-            continue; /* q lies on a face of the cell: this corner does not count */
-        for (k = 0; k < CSTAB_ROD3_COEFFS; ++k)
-            c[k] += w * row[k];
+        const cstab_rod3_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 0; j < CSTAB_ROD3_COEFFS; ++j)
+            c[j] += wc * row[j];
     }
     const cstab_rod3_real v0_0 = qd[0] * qd[0];
     const cstab_rod3_real v0_1 = qd[0] * qd[1];
