@@ -110,6 +110,15 @@ def summary_text(table: Table) -> str:
     )
     memo = s["memo"]
     ratio = memo["bytes"] / max(s["bytes"], 1)
+    if not _is_plan(table):
+        nodes = 1
+        for j in table.joints:
+            sections = next((a.sections for a in table.grid.axes if table.joints[a.joint] is j), memo["sections"])
+            nodes *= sections if j.periodic else sections + 1
+        before = nodes * len(table.ids) * table.data.dtype.itemsize
+        lines.append(f"before   all {table.dof} joints x {len(table.ids)} coefficients (I and C symmetric halves "
+                     f"already): {before:,} bytes; after the reduction {s['bytes']:,} "
+                     f"({before / max(s['bytes'], 1):,.1f}x smaller)")
     lines.append(
         f"storage  {s['bytes']:,} bytes ({s['dtype']}); memo's [n(n+1)(n+2)/2] m^n = "
         f"{memo_entries_per_node(s['dof'])} x {memo['sections']}^{s['dof']} = {memo['entries']:,} entries "

@@ -185,5 +185,5 @@ def test_bad_states_file(fresh_dir):
 def test_usage_errors_exit_2():
     result = invoke("build")
     assert result.exit_code == 2 and "Missing argument" in result.output
-    assert invoke("build", "rod1", "--interp", "cubic").exit_code == 2
+    assert invoke("build", "rod1", "--interp", "quintic").exit_code == 2
     assert "Exit codes: 0 success, 1 error, 2 usage error" in invoke("--help").output
