@@ -59,26 +59,19 @@ def test_both_interpolations_reproduce_rnea_at_nodes(name, interp):
     assert np.all(np.abs(tau - ref) <= 1e-9 * scale)
 
 
-def test_linear_error_shrinks_as_h_squared():
-    """Doubling the resolution divides rod3's linear-interpolation error by about 4."""
+@pytest.mark.parametrize("interp,resolutions,low,high", [
+    ("nearest", (16, 32, 64), 1.6, 2.5),  # O(h)
+    ("linear", (8, 16, 32, 64), 3.3, 4.8),  # O(h^2)
+    ("cubic", (16, 32, 64), 7.0, 14.0),  # Catmull-Rom: O(h^3)
+])
+def test_error_shrinks_at_the_interpolation_order(interp, resolutions, low, high):
+    """Doubling rod3's resolution divides the error by 2, 4 or 8 (and a little more) by interpolation."""
     r = robot("rod3")
     q, qd, qdd = random_states(r, 2000, seed=8)
     ref = exact("rod3", q, qd, qdd)
-    errors = []
-    for m in (8, 16, 32, 64):
-        tau = table("rod3", (str(m),), "0").torque(q, qd, qdd, "linear")
-        errors.append(np.abs(tau - ref).max())
+    errors = [np.abs(table("rod3", (str(m),), "0").torque(q, qd, qdd, interp) - ref).max() for m in resolutions]
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all((ratios > 3.3) & (ratios < 4.8)), (errors, ratios)
-
-
-def test_nearest_error_shrinks_as_h():
-    r = robot("rod3")
-    q, qd, qdd = random_states(r, 2000, seed=9)
-    ref = exact("rod3", q, qd, qdd)
-    errors = [np.abs(table("rod3", (str(m),), "0").torque(q, qd, qdd, "nearest") - ref).max() for m in (16, 32, 64)]
-    ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all((ratios > 1.6) & (ratios < 2.5)), (errors, ratios)
+    assert np.all((ratios > low) & (ratios < high)), (errors, ratios)
 
 
 def test_per_joint_resolution_and_range_overrides():
@@ -90,16 +83,6 @@ def test_per_joint_resolution_and_range_overrides():
     elbow = next(a for a in t.grid.axes if a.joint == 2)
     assert (elbow.lower, elbow.upper, elbow.nodes, elbow.periodic) == (-1.0, 1.0, 6, False)
     assert all(a.nodes == 3 for a in t.grid.axes if a.joint != 2)  # periodic: M nodes
-
-
-def test_cubic_error_shrinks_as_h_cubed():
-    """Catmull-Rom on rod3's periodic axes: doubling the resolution divides the error by about 8+."""
-    r = robot("rod3")
-    q, qd, qdd = random_states(r, 2000, seed=14)
-    ref = exact("rod3", q, qd, qdd)
-    errors = [np.abs(table("rod3", (str(m),), "0").torque(q, qd, qdd, "cubic") - ref).max() for m in (16, 32, 64)]
-    ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all((ratios > 7) & (ratios < 14)), (errors, ratios)
 
 
 def test_cubic_is_exact_at_nodes_and_handles_bounded_ends():
