@@ -84,7 +84,7 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     pruned or stored as constants. The summary gives the error bound per joint.
     """
     from . import build as engine
-    from .output import check_space, check_target
+    from .output import check_target
     from .robots import load_robot
 
     if fmt is None:
@@ -113,12 +113,27 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
         table, report = engine.build(
             bot, resolution, tolerance, dtype if fmt == "hdf5" else "float64",
             parse_size(max_memory, "--max-memory"), threads, progress=update,
-            before_compute=lambda nbytes: check_space(output, nbytes * (4 if fmt == "c" else 1)),
+            before_compute=lambda nbytes: _check_output_size(output, fmt, nbytes),
         )
     finally:
         close()
     ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
     _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot)
+
+
+MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
+
+
+def _check_output_size(output: Path, fmt: str, nbytes: int) -> None:
+    """Before the grid is computed: room on disk, and a C header small enough to compile."""
+    from .output import check_space, human_size
+
+    if fmt == "c" and nbytes // 2 > MAX_HEADER_TABLE:  # nbytes counts float64; a header holds float
+        raise OptionError(
+            f"a C header for this grid would hold up to {human_size(nbytes // 2)} of numbers (limit "
+            f"{human_size(MAX_HEADER_TABLE)}); compile a plan with --max-error, or lower --resolution"
+        )
+    check_space(output, nbytes * (4 if fmt == "c" else 1))  # C text: about 4 characters per byte
 
 
 def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot) -> None:

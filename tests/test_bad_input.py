@@ -124,6 +124,12 @@ def test_bad_build_options(fresh_dir, args, pattern):
     assert not Path("t.h5").exists()
 
 
+def test_header_too_large_for_firmware_is_refused_before_the_work(fresh_dir):
+    result = invoke("build", "ur5", "-o", "ur5.h")
+    assert_one_line_error(result, r"C header .* would hold up to .* --max-error")
+    assert not Path("ur5.h").exists()
+
+
 def test_bad_params_and_robot_names(fresh_dir):
     assert_one_line_error(invoke("build", "rod3", "--param", "mass=1"), r"valid names: I1, m2")
     assert_one_line_error(invoke("build", "rod3", "--param", "m2=-1"), r"must be positive")
