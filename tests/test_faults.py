@@ -17,7 +17,10 @@ from cstab import load
 def start_build(out: Path, *extra: str) -> subprocess.Popen:
     # UR5 at M=12: ~250k nodes, several seconds of work: long enough to interrupt mid-build
     cmd = [sys.executable, "-m", "cstab", "build", "ur5", "--resolution", "12", "-o", str(out), "--force", *extra]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=out.parent)
+    # a background job of a non-interactive shell (as CI may be) inherits SIGINT ignored: restore
+    # the default, as a terminal gives it, so that Python installs its Ctrl-C handler
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=out.parent,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def wait_until_computing(proc: subprocess.Popen, seconds: float = 2.5) -> None:
