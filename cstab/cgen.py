@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import string
 
 import numpy as np
 
@@ -12,7 +11,7 @@ from .coefficients import C, G, I
 from .errors import OptionError
 from .grid import INTERPOLATIONS
 from .reduce import CONSTANT, TABULATED
-from .resources import data_dir
+from .resources import render
 from .table import Table
 
 REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
@@ -100,8 +99,7 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "products": _products(table, p),
         "torques": _torques(table, p),
     }
-    template = string.Template((data_dir("templates") / "header.h.in").read_text())
-    return template.substitute(fields)
+    return render("header.h.in", **fields)
 
 
 def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
@@ -135,131 +133,17 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
 
 
 def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:
+    """The grid's axes and the helpers the chosen interpolation needs."""
     axes = t.grid.axes
-    names = ", ".join(t.joints[a.joint].name for a in axes)
-    out = [
-        "",
-        f"#define {P}_AXES {len(axes)} /* tabulated joints: {names} */",
-        f"#define {P}_NODES {t.grid.size}",
-        f"#define {P}_COEFFS {kept} /* tabulated coefficients per node */",
-        "",
-        f"static const int32_t {p}_axis_joint[{P}_AXES] = {{{_list([a.joint for a in axes])}}};",
-        f"static const int32_t {p}_axis_nodes[{P}_AXES] = {{{_list([a.nodes for a in axes])}}};",
-        f"static const int32_t {p}_axis_stride[{P}_AXES] = {{{_list(t.grid.strides.tolist())}}};",
-        f"static const uint8_t {p}_axis_periodic[{P}_AXES] = {{{_list([int(a.periodic) for a in axes])}}};",
-        f"static const {p}_real {p}_axis_lower[{P}_AXES] = {{{_list([a.lower for a in axes], real)}}};",
-        f"/* nodes per unit of q: 1 / step [1/rad or 1/m] */",
-        f"static const {p}_real {p}_axis_scale[{P}_AXES] = {{{_list([1.0 / a.step for a in axes], real)}}};",
-        "",
-        f"/* Node coordinate of x on axis a: clamped to [0, nodes - 1], or wrapped to [0, nodes). */",
-        f"static {p}_real {p}_position(int a, {p}_real x)",
-        "{",
-        f"    const {p}_real n = ({p}_real){p}_axis_nodes[a];",
-        f"    {p}_real u = (x - {p}_axis_lower[a]) * {p}_axis_scale[a];",
-        f"    if ({p}_axis_periodic[a]) {{",
-        f"        if (!(u > ({p}_real)-1e7 && u < ({p}_real)1e7)) u = 0; /* NaN or absurd q */",
-        f"        u -= ({p}_real)(int32_t)(u / n) * n;",
-        "        if (u < 0) u += n;",
-        "        if (u >= n) u -= n;",
-        "    } else {",
-        "        if (!(u >= 0)) u = 0; /* below the range, or NaN */",
-        "        if (u > n - 1) u = n - 1;",
-        "    }",
-        "    return u;",
-        "}",
-    ]
-    if interp == "cubic":
-        out += [
-            "",
-            f"/* Catmull-Rom nodes k[4] and weights w[4] around x on axis a; a bounded axis continues",
-            f"   past its ends with quadratic ghost nodes (f[-1] = 3 f[0] - 3 f[1] + f[2]), folded in. */",
-            f"static void {p}_cubic(int a, {p}_real x, int32_t k[4], {p}_real w[4])",
-            "{",
-            f"    const int32_t n = {p}_axis_nodes[a];",
-            f"    const {p}_real u = {p}_position(a, x);",
-            f"    const int periodic = {p}_axis_periodic[a];",
-            "    int32_t k0 = (int32_t)u, i;",
-            f"    {p}_real t, t2, t3;",
-            "    if (n < (periodic ? 3 : 4)) { /* too few nodes for a cubic: linear */",
-            "        int32_t k1 = 0;",
-            "        t = 0;",
-            "        if (n == 1) {",
-            "            k0 = 0;",
-            "        } else if (periodic) {",
-            "            if (k0 > n - 1) k0 = n - 1;",
-            "            k1 = k0 + 1 == n ? 0 : k0 + 1;",
-            f"            t = u - ({p}_real)k0;",
-            "        } else {",
-            "            if (k0 > n - 2) k0 = n - 2;",
-            "            k1 = k0 + 1;",
-            f"            t = u - ({p}_real)k0;",
-            "        }",
-            "        k[0] = k[1] = k0;",
-            "        k[2] = k[3] = k1;",
-            "        w[0] = w[3] = 0;",
-            "        w[1] = 1 - t;",
-            "        w[2] = t;",
-            "        return;",
-            "    }",
-            "    if (k0 > (periodic ? n - 1 : n - 2)) k0 = periodic ? n - 1 : n - 2;",
-            f"    t = u - ({p}_real)k0;",
-            "    t2 = t * t;",
-            "    t3 = t2 * t;",
-            "    w[0] = (-t3 + 2 * t2 - t) / 2;",
-            "    w[1] = (3 * t3 - 5 * t2 + 2) / 2;",
-            "    w[2] = (-3 * t3 + 4 * t2 + t) / 2;",
-            "    w[3] = (t3 - t2) / 2;",
-            "    for (i = 0; i < 4; ++i)",
-            "        k[i] = k0 - 1 + i;",
-            "    if (periodic) {",
-            "        for (i = 0; i < 4; ++i) {",
-            "            if (k[i] < 0) k[i] += n;",
-            "            if (k[i] >= n) k[i] -= n;",
-            "        }",
-            "        return;",
-            "    }",
-            "    if (k[0] < 0) {",
-            "        w[1] += 3 * w[0];",
-            "        w[2] -= 3 * w[0];",
-            "        w[3] += w[0];",
-            "        w[0] = 0;",
-            "        k[0] = 0;",
-            "    }",
-            "    if (k[3] > n - 1) {",
-            "        w[2] += 3 * w[3];",
-            "        w[1] -= 3 * w[3];",
-            "        w[0] += w[3];",
-            "        w[3] = 0;",
-            "        k[3] = n - 1;",
-            "    }",
-            "}",
-        ]
-    if interp == "linear":
-        out += [
-            "",
-            f"/* Nodes k0, k1 on either side of x on axis a, and the fraction t of the way from k0. */",
-            f"static void {p}_bracket(int a, {p}_real x, int32_t *k0, int32_t *k1, {p}_real *t)",
-            "{",
-            f"    const int32_t n = {p}_axis_nodes[a];",
-            f"    const {p}_real u = {p}_position(a, x);",
-            "    int32_t k = (int32_t)u;",
-            "    if (n == 1) {",
-            "        *k0 = *k1 = 0;",
-            "        *t = 0;",
-            "        return;",
-            "    }",
-            f"    if ({p}_axis_periodic[a]) {{",
-            "        if (k > n - 1) k = n - 1;",
-            "        *k1 = k + 1 == n ? 0 : k + 1;",
-            "    } else {",
-            "        if (k > n - 2) k = n - 2;",
-            "        *k1 = k + 1;",
-            "    }",
-            "    *k0 = k;",
-            f"    *t = u - ({p}_real)k;",
-            "}",
-        ]
-    return "\n".join(out) + "\n"
+    text = render(
+        "grid.c.in", p=p, P=P, axes=len(axes), names=", ".join(t.joints[a.joint].name for a in axes),
+        nodes=t.grid.size, coeffs=kept,
+        axis_joint=_list([a.joint for a in axes]), axis_nodes=_list([a.nodes for a in axes]),
+        axis_stride=_list(t.grid.strides.tolist()), axis_periodic=_list([int(a.periodic) for a in axes]),
+        axis_lower=_list([a.lower for a in axes], real), axis_scale=_list([1.0 / a.step for a in axes], real),
+    )
+    helper = {"linear": "bracket.c.in", "cubic": "cubic.c.in"}.get(interp)
+    return text + (render(helper, p=p) if helper else "")
 
 
 def _constants(t: Table, p: str, real: str) -> str:
@@ -306,86 +190,17 @@ def _in_range(t, p: str) -> str:
 
 
 def _lookup(p: str, P: str, interp: str, kept: int, axes: int) -> str:
+    """Body that points c at (nearest) or fills c with (linear, cubic) the coefficients at q."""
     head = "" if kept and axes else "    (void)q;\n"
     if not kept:
         return head
     if not axes:
         return head + f"    const {p}_real *const c = {p}_table[0];\n"
     if interp == "nearest":
-        return head + "\n".join([
-            f"    const {p}_real *c;",
-            "    int32_t node = 0;",
-            "    int a;",
-            f"    for (a = 0; a < {P}_AXES; ++a) {{",
-            f"        int32_t k = (int32_t)({p}_position(a, q[{p}_axis_joint[a]]) + ({p}_real)0.5);",
-            f"        if (k >= {p}_axis_nodes[a]) k = {p}_axis_periodic[a] ? 0 : {p}_axis_nodes[a] - 1;",
-            f"        node += k * {p}_axis_stride[a];",
-            "    }",
-            f"    c = {p}_table[node];",
-        ]) + "\n"
-    if interp == "cubic":
-        corners = f"(1u << (2 * {P}_AXES))"
-        setup = [
-            f"    {p}_real c[{P}_COEFFS];",
-            f"    int32_t k[{P}_AXES][4], node[{corners}];",
-            f"    {p}_real w[{P}_AXES][4], weight[{corners}];",
-            "    uint32_t corner;",
-            "    int a, j;",
-            f"    for (a = 0; a < {P}_AXES; ++a)",
-            f"        {p}_cubic(a, q[{p}_axis_joint[a]], k[a], w[a]);",
-            "    /* the 4^AXES nodes around q: index and tensor-product Catmull-Rom weight */",
-            f"    for (corner = 0; corner < {corners}; ++corner) {{",
-            "        uint32_t rest = corner;",
-            "        int32_t n = 0;",
-            f"        {p}_real ww = 1;",
-            f"        for (a = {P}_AXES - 1; a >= 0; --a) {{",
-            "            const uint32_t d = rest & 3u;",
-            "            rest >>= 2;",
-            f"            n += k[a][d] * {p}_axis_stride[a];",
-            "            ww *= w[a][d];",
-            "        }",
-            "        node[corner] = n;",
-            "        weight[corner] = ww;",
-            "    }",
-        ]
-    else:
-        corners = f"(1u << {P}_AXES)"
-        setup = [
-            f"    {p}_real c[{P}_COEFFS];",
-            f"    int32_t k0[{P}_AXES], k1[{P}_AXES], node[{corners}];",
-            f"    {p}_real t[{P}_AXES], weight[{corners}];",
-            "    uint32_t corner;",
-            "    int a, j;",
-            f"    for (a = 0; a < {P}_AXES; ++a)",
-            f"        {p}_bracket(a, q[{p}_axis_joint[a]], &k0[a], &k1[a], &t[a]);",
-            "    /* the 2^AXES corners of the cell around q: node index and multilinear weight */",
-            f"    for (corner = 0; corner < {corners}; ++corner) {{",
-            "        int32_t n = 0;",
-            f"        {p}_real w = 1;",
-            f"        for (a = 0; a < {P}_AXES; ++a) {{",
-            f"            const int high = (int)((corner >> ({P}_AXES - 1 - a)) & 1u);",
-            f"            n += (high ? k1[a] : k0[a]) * {p}_axis_stride[a];",
-            "            w *= high ? t[a] : 1 - t[a];",
-            "        }",
-            "        node[corner] = n;",
-            "        weight[corner] = w;",
-            "    }",
-        ]
-    kernel = [
-        "    /* multiply-adds over each node's row: a plain loop that compilers vectorize",
-        "       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */",
-        f"    for (j = 0; j < {P}_COEFFS; ++j)",
-        "        c[j] = 0;",
-        f"    for (corner = 0; corner < {corners}; ++corner) {{",
-        f"        const {p}_real *const row = {p}_table[node[corner]];",
-        f"        const {p}_real wc = weight[corner];",
-        "        if (wc == 0)",
-        "            continue; /* q lies on a face of the cell: this node does not count */",
-        f"        for (j = 0; j < {P}_COEFFS; ++j)",
-        "            c[j] += wc * row[j];",
-        "    }",
-    ]
-    return head + "\n".join(setup + kernel) + "\n"
+        return head + render("lookup_nearest.c.in", p=p, P=P)
+    corners = f"(1u << (2 * {P}_AXES))" if interp == "cubic" else f"(1u << {P}_AXES)"
+    return (head + render(f"lookup_{interp}.c.in", p=p, P=P, corners=corners)
+            + render("multiply_add.c.in", p=p, P=P, corners=corners))
 
 
 def _terms(t: Table) -> list[list[tuple[str, str | None, str]]]:

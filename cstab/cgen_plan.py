@@ -5,59 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from .reduce import TABULATED
-
-# sin and cos without libm: x = k·π/2 + r, |r| <= π/4 (π/2 in parts), then Cephes' minimax
-# polynomials for sinf/cosf (float) or sin/cos (double) on [-π/4, π/4].
-SINCOS = {
-    "float": """
-/* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three parts),
-   then minimax polynomials (Cephes sinf, cosf); accurate to float rounding for |x| < 1e5. */
-static void {p}_sincos(float x, float *s, float *c)
-{{
-    const int32_t k = (int32_t)(x * 0.636619772f + (x >= 0 ? 0.5f : -0.5f));
-    const float kf = (float)k;
-    const float r = ((x - kf * 1.5703125f) - kf * 4.837512969970703125e-4f) - kf * 7.54978995489188216e-8f;
-    const float z = r * r;
-    const float sr = r + r * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
-    const float cr = 1.0f - 0.5f * z + z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
-    switch (k & 3) {{
-    case 0: *s = sr; *c = cr; break;
-    case 1: *s = cr; *c = -sr; break;
-    case 2: *s = -sr; *c = -cr; break;
-    default: *s = -cr; *c = sr; break;
-    }}
-}}
-""",
-    "double": """
-/* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
-   then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
-static void {p}_sincos(double x, double *s, double *c)
-{{
-    const int32_t k = (int32_t)(x * 0.63661977236758134 + (x >= 0 ? 0.5 : -0.5));
-    const double kd = (double)k;
-    const double r = (x - kd * 1.57079632673412561417) - kd * 6.07710050650619224932e-11;
-    const double z = r * r;
-    const double sr = r + r * z * (-1.66666666666666307295e-1 + z * (8.33333333332211858878e-3
-        + z * (-1.98412698295895385996e-4 + z * (2.75573136213857245213e-6
-        + z * (-2.50507477628578072866e-8 + z * 1.58962301576546568060e-10)))));
-    const double cr = 1.0 - 0.5 * z + z * z * (4.16666666666665929218e-2 + z * (-1.38888888888730564116e-3
-        + z * (2.48015872888517045348e-5 + z * (-2.75573141792967388112e-7
-        + z * (2.08757008419747316778e-9 + z * -1.13585365213876817300e-11)))));
-    switch (k & 3) {{
-    case 0: *s = sr; *c = cr; break;
-    case 1: *s = cr; *c = -sr; break;
-    case 2: *s = -sr; *c = -cr; break;
-    default: *s = -cr; *c = sr; break;
-    }}
-}}
-""",
-}
+from .resources import render
 
 
 def helpers(plan, p: str, real: str) -> str:
     """Static helpers a plan's torque needs: sincos when any revolute basis is used."""
     trig = any(b.kind == "trig" and b.degree > 0 for b in plan.bases)
-    return SINCOS[real].format(p=p) if trig and len(plan.alpha) else ""
+    # sin and cos without libm: x = k·π/2 + r, |r| <= π/4 (π/2 in parts), then Cephes' minimax
+    # polynomials for sinf/cosf (float) or sin/cos (double) on [-π/4, π/4]
+    return render(f"sincos_{real}.c.in", p=p) if trig and len(plan.alpha) else ""
 
 
 def lookup(plan, p: str, real: str, literal) -> str:

@@ -6,11 +6,9 @@ Exit codes: 0 success, 1 error (bad input, failed build), 2 usage error, 130 int
 from __future__ import annotations
 
 import functools
-import json
 import os
 import signal
 import sys
-from pathlib import Path
 
 import click
 

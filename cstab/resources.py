@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import string
 from importlib import resources
 from pathlib import Path
 
@@ -18,3 +19,8 @@ def data_dir(name: str) -> Path:
     if installed.is_dir():
         return installed
     return _SOURCE_ROOT / name
+
+
+def render(template: str, **fields: object) -> str:
+    """Fill a C template from templates/ (string.Template placeholders: ${p}, ${P}, ...)."""
+    return string.Template((data_dir("templates") / template).read_text()).substitute(fields)

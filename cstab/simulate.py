@@ -118,8 +118,9 @@ def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
     """Figure 4: alpha = I_jj omega^2, beta = 2 sqrt(alpha I_jj), I_jj at the nominal configuration."""
     from .reduce import reference_values
 
-    values = Dynamics(robot).evaluate(reference_values(robot)[None])[0]
-    ids = Dynamics(robot).coefficients.ids
+    dyn = Dynamics(robot)
+    values = dyn.evaluate(reference_values(robot)[None])[0]
+    ids = dyn.coefficients.ids
     inertia = np.array([values[(ids[:, 0] == 1) & (ids[:, 1] == j) & (ids[:, 2] == j)][0] for j in range(robot.dof)])
     alpha = inertia * omega**2
     return alpha, 2 * np.sqrt(alpha * inertia)
@@ -145,7 +146,6 @@ def simulate(
 
     if controller not in CONTROLLERS:
         raise OptionError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS)}")
-    dyn = Dynamics(robot)
     data = plant.model.createData()
     n = robot.dof
     alpha, beta = pd_gains(robot, omega)

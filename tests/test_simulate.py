@@ -14,7 +14,7 @@ from conftest import robot
 from cstab.cli import cli
 from cstab.compile import compile_plan
 from cstab.simulate import Trajectory, make_plant, point_to_point
-from cstab.simulate_report import exact_inverse, run_all, table_inverse
+from cstab.simulate_report import exact_inverse, run_all
 
 
 @functools.cache
