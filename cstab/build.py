@@ -12,7 +12,7 @@ import numpy as np
 from . import __version__, options
 from .coefficients import CoefficientSet
 from .dynamics import Dynamics
-from .errors import OptionError
+from .errors import OptionError, TooLargeError
 from .grid import Axis, Grid
 from .reduce import (
     TABULATED,
@@ -108,7 +108,7 @@ def build(
     grid = Grid(axes)
     need = grid.size * cset.size * 8
     if need > max_memory:
-        raise OptionError(
+        raise TooLargeError(
             f"the table needs {human_size(need)} while it is computed ({grid.size} nodes x "
             f"{cset.size} coefficients in float64), over the {human_size(max_memory)} limit; "
             "lower --resolution, raise --tolerance, or allow it with --max-memory"

@@ -258,6 +258,8 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
               help="Reduction budget of the configuration-space table (as for build).")
 @click.option("--max-error", default="1%", show_default=True, metavar="E",
               help="Target of the fifth column, cstab's compiled plan (as for build --max-error).")
+@click.option("--max-memory", default="8GiB", show_default=True, metavar="SIZE",
+              help="Configuration-space tables needing more are not built but evaluated lazily.")
 @click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
               show_default=True)
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -267,7 +269,7 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
 @click.pass_obj
 @library_errors
 def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, sweep, samples, seed,
-           real, tolerance, max_error, fmt, plot, force) -> None:
+           real, tolerance, max_error, max_memory, fmt, plot, force) -> None:
     """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
 
     Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
@@ -308,7 +310,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
 
     try:
         data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
-                             max_error=max_error)
+                             max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"))
     finally:
         close()
     if plot is not None:

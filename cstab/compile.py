@@ -7,12 +7,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import __version__
+from . import __version__, lazy
 from .build import parse_tolerance
 from .coefficients import memo_entries_per_node
 from .dynamics import Dynamics
 from .errors import OptionError
-from .grid import Axis, Grid
 from .plan import Plan
 from .reduce import (
     EXACT,
@@ -181,33 +180,14 @@ def _verify(plan: Plan, dyn: Dynamics, robot: Robot, samples: int, seed: int) ->
     return out
 
 
-def _lazy_linear(robot: Robot, dyn: Dynamics, sections: int, q, qd, qdd) -> np.ndarray:
-    """Torques from an exact uniform grid (multilinear), computing only the nodes the states touch."""
-    axes = tuple(
-        Axis.from_sections(i, j.lower, j.upper, sections, j.periodic)
-        for i, j in enumerate(robot.joints)
-        if i not in structural_independence(robot)
-    )
-    grid = Grid(axes)
-    stencil = list(grid.stencil(q, "linear"))
-    flat = np.concatenate([f for f, _ in stencil])
-    nodes, inverse = np.unique(flat, return_inverse=True)
-    angles = np.broadcast_to(reference_values(robot), (len(nodes), robot.dof)).copy()
-    coords = np.stack([(nodes // s) % a.nodes for a, s in zip(axes, grid.strides)], axis=1) if axes else None
-    for col, a in enumerate(axes):
-        angles[:, a.joint] = a.values()[coords[:, col]]
-    values = dyn.evaluate(angles)[inverse].reshape(len(stencil), len(q), -1)
-    weights = np.stack([w for _, w in stencil])[:, :, None]
-    coefficients = (values * weights).sum(axis=0)
-    return dyn.coefficients.torque(coefficients, dyn.coefficients.ids, qd, qdd)
-
-
 def _uniform_equivalent(robot: Robot, plan: Plan, samples: int, seed: int) -> dict:
     """The memo's uniform grid (multilinear) reaching the same error: extrapolated by the O(h^2) law."""
     q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
     dyn = Dynamics(robot)
     exact = dyn.torque(q, qd, qdd)
-    errors = {m: np.abs(_lazy_linear(robot, dyn, m, q, qd, qdd) - exact).max(axis=0) for m in (4, 8)}
+    dropped = set(structural_independence(robot))
+    errors = {m: np.abs(lazy.torque(robot, dyn, lazy.grid_for(robot, m, dropped), q, qd, qdd, "linear")
+                        - exact).max(axis=0) for m in (4, 8)}
     achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
     target = np.maximum(plan.tolerance, achieved)
     ratio = errors[8] / np.maximum(target, 1e-300)

@@ -15,6 +15,10 @@ class OptionError(CstabError):
     """A command-line option or API argument has a bad value."""
 
 
+class TooLargeError(OptionError):
+    """The table would need more memory than allowed (--max-memory)."""
+
+
 class TableError(CstabError):
     """A table file is missing, corrupt, of another kind or of a newer schema."""
 

@@ -13,7 +13,7 @@ import numpy as np
 from .build import build
 from .cgen import operation_count
 from .dynamics import Dynamics
-from .errors import OptionError
+from .errors import OptionError, TooLargeError
 from .grid import Axis
 from .robots import Robot
 
@@ -110,6 +110,7 @@ def report(
     resolution_overrides: Sequence[str] = (),
     progress: Callable[[str], None] | None = None,
     max_error: str = "1%",
+    max_memory: int | None = None,
 ) -> dict:
     """The report as plain data (layout: schemas/report.schema.json)."""
     if real not in ITEMSIZE:
@@ -137,36 +138,16 @@ def report(
         state_err = error_stats(tau_state, exact, robot, "nearest")
         if progress:
             progress(f"M={m}: building the configuration-space table")
-        start = time.perf_counter()
-        table, _ = build(robot, resolution=[str(m), *resolution_overrides], tolerance=tolerance,
-                         dtype="float32" if real == "float" else "float64")
-        seconds = time.perf_counter() - start
-        disk = _disk_bytes(table)
-        config_err = {interp: error_stats(table.torque(q, qd, qdd, interp), exact, robot, interp)
-                      for interp in ("nearest", "linear", "cubic")}
-        ops = {interp: operation_count(table, interp) for interp in ("nearest", "linear", "cubic")}
-        kept = table.counts["kept"]
+        try:
+            configuration = _built_configuration_space(robot, m, resolution_overrides, tolerance, real,
+                                                       q, qd, qdd, exact, max_memory)
+        except TooLargeError:  # evaluated lazily, like the other tables too large to build
+            configuration = _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact)
         methods = {
             "full_lookup": _method(memo["full_lookup"], full, measured_ops=memo["full_lookup"]["operations_per_cycle"]),
             "state_space": _method(memo["state_space"], state_err,
                                    measured_ops=memo["state_space"]["operations_per_cycle"]),
-            "configuration_space": {
-                "table_dimensions": len(table.grid.axes),
-                "coefficients_per_entry": kept,
-                "constants": table.counts["constant"],
-                "entries": int(table.data.size + table.counts["constant"]),
-                "bytes": int((table.data.size + table.counts["constant"]) * ITEMSIZE[real]),
-                "nodes": table.grid.size,
-                "dropped_joints": [d.name for d in table.dropped],
-                "operations_per_cycle": ops["linear"],
-                "operations_by_interp": ops,
-                "error": config_err["linear"],
-                "error_by_interp": config_err,
-                "error_bound": [float(b) for b in table.error_bound],
-                "build_seconds": seconds,
-                "file_bytes": disk,
-                "memo": memo["configuration_space"],
-            },
+            "configuration_space": configuration | {"memo": memo["configuration_space"]},
             "full_calculation": {
                 "table_dimensions": 0, "coefficients_per_entry": 0, "entries": 0, "bytes": 0,
                 "operations_per_cycle": rnea_operations(n), "operations_source": RNEA_SOURCE,
@@ -183,6 +164,55 @@ def report(
         "acceleration_bounds": [j.acceleration for j in robot.joints],
         "effort_limits": [j.effort for j in robot.joints],
         "results": results,
+    }
+
+
+INTERPS = ("nearest", "linear", "cubic")
+
+
+def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd, exact, max_memory) -> dict:
+    """cstab's reduced table at m sections: built, measured, written to disk to size it."""
+    start = time.perf_counter()
+    limit = {} if max_memory is None else {"max_memory": max_memory}
+    table, _ = build(robot, resolution=[str(m), *overrides], tolerance=tolerance,
+                     dtype="float32" if real == "float" else "float64", **limit)
+    seconds = time.perf_counter() - start
+    errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in INTERPS}
+    ops = {i: operation_count(table, i) for i in INTERPS}
+    numbers = int(table.data.size + table.counts["constant"])
+    return {
+        "table_dimensions": len(table.grid.axes), "coefficients_per_entry": table.counts["kept"],
+        "constants": table.counts["constant"], "entries": numbers, "bytes": numbers * ITEMSIZE[real],
+        "nodes": table.grid.size, "dropped_joints": [d.name for d in table.dropped], "built": True,
+        "operations_per_cycle": ops["linear"], "operations_by_interp": ops,
+        "error": errors["linear"], "error_by_interp": errors,
+        "error_bound": [float(b) for b in table.error_bound],
+        "build_seconds": seconds, "file_bytes": _disk_bytes(table),
+    }
+
+
+def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
+    """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
+    from types import SimpleNamespace
+
+    from . import lazy
+    from .reduce import TABULATED, structural_independence
+
+    dropped = structural_independence(robot)
+    grid = lazy.grid_for(robot, m, set(dropped))
+    cset = dyn.coefficients
+    shape = SimpleNamespace(ids=cset.ids, status=np.full(cset.size, TABULATED), coefficients=cset,
+                            dof=robot.dof, grid=grid)
+    errors = {i: error_stats(lazy.torque(robot, dyn, grid, q, qd, qdd, i), exact, robot, i)
+              for i in ("nearest", "linear")}
+    ops = {i: operation_count(shape, i) for i in INTERPS}
+    return {
+        "table_dimensions": len(grid.axes), "coefficients_per_entry": cset.size, "constants": 0,
+        "entries": int(grid.size * cset.size), "bytes": int(grid.size * cset.size * ITEMSIZE[real]),
+        "nodes": grid.size, "dropped_joints": [robot.joints[j].name for j in dropped], "built": False,
+        "operations_per_cycle": ops["linear"], "operations_by_interp": ops,
+        "error": errors["linear"], "error_by_interp": errors,
+        "error_bound": [0.0] * robot.dof, "build_seconds": None, "file_bytes": None,
     }
 
 

@@ -73,9 +73,11 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
     near = cs["error_by_interp"]["nearest"]
     opt = methods[4]
     out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", ""]))
-    out.append(("config. space, cubic: max", ["", "", _num(cs["error_by_interp"]["cubic"]["max"]), "", ""]))
-    out.append(("build time [s], file [bytes]", ["", "", f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}", "",
-                                                 f"{opt['build_seconds']:.2f} s"]))
+    cubic = cs["error_by_interp"].get("cubic")
+    out.append(("config. space, cubic: max", ["", "", _num(cubic["max"]) if cubic else "-", "", ""]))
+    built = (f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}" if cs["built"]
+             else "too large: evaluated lazily, unpruned")
+    out.append(("build time [s], file [bytes]", ["", "", built, "", f"{opt['build_seconds']:.2f} s"]))
     out.append(("memo grid for the same error", ["", "", "", "",
                                                  f"m={opt['uniform_equivalent']['sections']}: "
                                                  f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x"]))

@@ -113,3 +113,14 @@ def test_cli_formats_and_plot(fresh_dir):
     assert (fresh_dir / "p.png").read_bytes()[:4] == b"\x89PNG"
     res = runner.invoke(cli, [*args, "--plot", "p.png"])
     assert res.exit_code == 1 and "--force" in res.output
+
+
+def test_tables_too_large_to_build_are_measured_lazily():
+    """Beyond --max-memory the configuration-space table is evaluated at only the nodes the samples touch."""
+    data = report(robot("ur5"), sweep=(3, 6), samples=200, seed=5, max_memory=2**20)
+    jsonschema.validate(data, SCHEMA)
+    small, big = (r["methods"]["configuration_space"] for r in data["results"])
+    assert small["built"] and not big["built"] and big["file_bytes"] is None
+    assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
+    text = CliRunner().invoke(cli, ["report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB"]).stdout
+    assert "evaluated lazily" in text
