@@ -194,4 +194,4 @@ def main() -> None:
     sys.exit(code if isinstance(code, int) else 0)
 
 
-from . import commands  # noqa: E402,F401  (registers the subcommands)
+from . import commands, commands_analysis  # noqa: E402,F401  (registers the subcommands)

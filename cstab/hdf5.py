@@ -1,4 +1,4 @@
-"""Write and read tables as HDF5 (layout: schemas/table.schema.json), byte-reproducibly."""
+"""Write and read tables and plans as HDF5 (schemas/table.schema.json, plan.schema.json), reproducibly."""
 
 from __future__ import annotations
 

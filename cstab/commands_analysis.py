@@ -1,0 +1,182 @@
+"""The analysis subcommands (report, simulate): parse options, call the library, print."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from .cli import cli, library_errors, parse_size, robot_options, verbosity_options
+from .errors import OptionError
+
+
+@cli.command()
+@robot_options
+@click.option("--resolution", "resolution", multiple=True, metavar="[JOINT=]M",
+              help="Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
+@click.option("--sweep", default=None, metavar="M1,M2,...",
+              help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
+@click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seeded random states at which every method's error is measured.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
+              help="Number type for the storage columns.")
+@click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
+              help="Reduction budget of the configuration-space table (as for build).")
+@click.option("--max-error", default="1%", show_default=True, metavar="E",
+              help="Target of the fifth column, cstab's compiled plan (as for build --max-error).")
+@click.option("--max-memory", default="8GiB", show_default=True, metavar="SIZE",
+              help="Configuration-space tables needing more are not built but evaluated lazily.")
+@click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
+              show_default=True)
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also draw storage against error (PNG or SVG; needs matplotlib).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, sweep, samples, seed,
+           real, tolerance, max_error, max_memory, fmt, plot, force) -> None:
+    """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
+
+    Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
+    (cstab's table over q) and full calculation (Pinocchio's RNEA), and a fifth column:
+    configuration_space_optimized, the plan `build --max-error` compiles. Errors are measured
+    against RNEA at --samples seeded states; tables too large to build are evaluated
+    lazily, only where the samples need them.
+    """
+    from . import report as engine
+    from . import report_format
+    from .robots import load_robot
+
+    if sweep and resolution:
+        raise OptionError("give either --sweep or --resolution, not both")
+    plain, overrides = [], []
+    for item in resolution:
+        (overrides if "=" in item else plain).append(item)
+    try:
+        resolutions = [int(x) for x in sweep.split(",")] if sweep else [int(x) for x in plain] or [16]
+    except ValueError:
+        raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
+    if plot is not None:
+        from .output import check_target
+
+        check_target(plot, force)
+    bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
+    for message in bot.warnings:
+        ctx.warn(message)
+    steps = 2 * len(resolutions) + 1
+    update, close = ctx.progress(f"report {bot.name}", steps)
+    state = {"done": 0}
+
+    def progress(message: str) -> None:
+        state["done"] += 1
+        ctx.debug(message)
+        if update:
+            update(state["done"], steps)
+
+    try:
+        data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
+                             max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"))
+    finally:
+        close()
+    if plot is not None:
+        from .output import write_figure
+
+        write_figure(plot, force, lambda file: report_format.plot(data, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(json.dumps(data, indent=2))
+    elif fmt == "csv":
+        click.echo(report_format.csv_text(data), nl=False)
+    else:
+        click.echo(report_format.text(data, markdown=fmt == "markdown"))
+
+
+@cli.command()
+@robot_options
+@click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
+              help="Table or plan to use as the inverse system; default: a plan compiled to --max-error.")
+@click.option("--max-error", default="1%", show_default=True, metavar="E",
+              help="Target of the plan compiled when no --table is given.")
+@click.option("--trajectory", type=click.Path(path_type=Path), default=None,
+              help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
+                   "default: minimum-jerk moves of every joint out and back.")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Speed factor of the built-in moves (2 = twice as fast).")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s].")
+@click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
+              help="RK4 integration steps per control period.")
+@click.option("--omega", type=float, default=20.0, show_default=True,
+              help="Closed-loop bandwidth [rad/s]: pd servo frequency and the inverse controllers' double pole.")
+@click.option("--payload", type=float, default=0.0, show_default=True, help="Unmodelled mass on the last link [kg].")
+@click.option("--viscous", type=float, default=0.0, show_default=True, help="Unmodelled viscous friction [N·m·s/rad].")
+@click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m].")
+@click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
+              help="Comma-separated subset of pd, feedforward, inverse, exact.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Desired vs actual positions per joint and controller (PNG or SVG; needs matplotlib).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, table_path, max_error, trajectory,
+             speed, dt, substeps, omega, payload, viscous, coulomb, controllers, fmt, plot, force) -> None:
+    """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
+
+    Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
+    (figure 4: independent servos, gains from the inertia at a nominal pose), feedforward
+    (figure 9: table torque plus small PD), inverse (figure 10: errors fed into the table
+    inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
+    --payload and friction make the arm differ from the model, so feedback has work to do.
+    """
+    from . import simulate as sim
+    from . import simulate_report as rep
+    from .robots import load_robot
+
+    chosen = [c.strip() for c in controllers.split(",") if c.strip()]
+    for c in chosen:
+        if c not in sim.CONTROLLERS:
+            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS)}")
+    if not (dt > 0 and omega > 0):
+        raise OptionError("--dt and --omega must be positive")
+    if plot is not None:
+        from .output import check_target
+
+        check_target(plot, force)
+    bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
+    for message in bot.warnings:
+        ctx.warn(message)
+    if table_path is not None:
+        from .hdf5 import read
+
+        table = read(table_path)
+    else:
+        from .compile import compile_plan
+
+        ctx.info(f"no --table: using a plan compiled to --max-error {max_error}")
+        table = compile_plan(bot, max_error)
+    traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
+    plant = sim.make_plant(bot, payload, viscous, coulomb)
+    update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
+    try:
+        results = rep.run_all(bot, table, traj, plant, chosen, progress=update, omega=omega, substeps=substeps)
+    finally:
+        close()
+    setup = {"robot": bot.name, "table": str(table_path) if table_path else f"plan --max-error {max_error}",
+             "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
+             "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
+             "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}
+    if plot is not None:
+        from .output import write_figure
+
+        write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(json.dumps({"setup": setup} | rep.public(results), indent=2))
+    elif fmt == "csv":
+        click.echo(rep.csv_text(results, bot), nl=False)
+    else:
+        click.echo(rep.text(results, bot, setup))
