@@ -109,7 +109,6 @@ def summary_text(table: Table) -> str:
         f"{c['pruned']} pruned (zero or negligible)"
     )
     memo = s["memo"]
-    ratio = memo["bytes"] / max(s["bytes"], 1)
     if not _is_plan(table):
         nodes = 1
         for j in table.joints:
@@ -119,10 +118,11 @@ def summary_text(table: Table) -> str:
         lines.append(f"before   all {table.dof} joints x {len(table.ids)} coefficients (I and C symmetric halves "
                      f"already): {before:,} bytes; after the reduction {s['bytes']:,} "
                      f"({before / max(s['bytes'], 1):,.1f}x smaller)")
+    share = 100.0 * s["bytes"] / max(memo["bytes"], 1)
     lines.append(
-        f"storage  {s['bytes']:,} bytes ({s['dtype']}); memo's [n(n+1)(n+2)/2] m^n = "
+        f"storage  {s['bytes']:,} bytes ({s['dtype']}): {share:.3g}% of the memo's [n(n+1)(n+2)/2] m^n = "
         f"{memo_entries_per_node(s['dof'])} x {memo['sections']}^{s['dof']} = {memo['entries']:,} entries "
-        f"= {memo['bytes']:,} bytes ({ratio:,.1f}x more)"
+        f"= {memo['bytes']:,} bytes" + (" (bounded joints take m+1 nodes, the memo counts m)" if share > 100 else "")
     )
     width = max(len(j.name) for j in table.joints)
     if _is_plan(table):
