@@ -181,7 +181,7 @@ def _fast_literal(value: float, fmt: str, suffix: str) -> str:
 
 def _in_range(t, p: str) -> str:
     if getattr(t, "kind", "grid") == "plan":
-        bounded = [b.joint for b in t.bases if not t.joints[b.joint].periodic]
+        bounded = sorted({k for b in t.bases for k in b.joints if not t.joints[k].periodic})
     else:
         bounded = [a.joint for a in t.grid.axes if not a.periodic]
     checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]

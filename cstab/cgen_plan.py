@@ -27,13 +27,15 @@ def lookup(plan, p: str, real: str, literal) -> str:
     for a in used_axes:
         b = plan.bases[a]
         j, size = b.joint, b.size
-        lines.append(f"    {p}_real p{j}[{size}]; /* basis of joint {j}: {' '.join(b.names())} */")
+        of = " + ".join(f"q[{k}]" for k in b.joints)
+        lines.append(f"    {p}_real p{j}[{size}]; /* basis of {of}: {' '.join(b.names())} */")
     for a in used_axes:
         b = plan.bases[a]
         j = b.joint
         lines.append(f"    p{j}[0] = 1;")
         if b.kind == "trig":
-            lines.append(f"    {p}_sincos(q[{j}], &p{j}[2], &p{j}[1]);")
+            angle = " + ".join(f"q[{k}]" for k in b.joints)
+            lines.append(f"    {p}_sincos({angle}, &p{j}[2], &p{j}[1]);")
             for k in range(2, b.degree + 1):
                 c, s, pc, ps = 2 * k - 1, 2 * k, 2 * k - 3, 2 * k - 2
                 lines.append(f"    p{j}[{c}] = p{j}[{pc}] * p{j}[1] - p{j}[{ps}] * p{j}[2];")
@@ -72,7 +74,7 @@ def operation_count(plan) -> dict[str, int]:
     for a in used_axes:
         b = plan.bases[a]
         if b.kind == "trig":
-            mul, add = mul + 14, add + 11  # one sincos: reduction and two polynomials
+            mul, add = mul + 14, add + 11 + len(b.joints) - 1  # the angle, then one sincos
             mul, add = mul + 4 * (b.degree - 1), add + 2 * (b.degree - 1)
         else:
             mul, add = mul + 2 + 2 * (b.size - 2), add + 1 + (b.size - 2)

@@ -97,8 +97,8 @@ def _exact_fit(dyn, robot, joints, reference, weights, allowed, seed):
     check = np.broadcast_to(reference, (256, robot.dof)).copy()
     check[:, joints] = rng.uniform(lower[joints], upper[joints], (256, len(joints)))
     truth = dyn.evaluate(check)
-    for degree in range(2, MAX_DEGREE + 1):
-        bases = bases_for(robot, joints, degree)
+    for extra in range(0, MAX_DEGREE - 1):
+        bases = bases_for(robot, joints, extra)
         coef = fit(dyn, robot, bases, reference)
         alpha = multi_indices(bases)
         from .spectral import basis_products
@@ -110,7 +110,7 @@ def _exact_fit(dyn, robot, joints, reference, weights, allowed, seed):
             coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
             return bases, coef
     raise OptionError(
-        f"the coefficients are not trigonometric polynomials of degree <= {MAX_DEGREE} in the joint angles "
+        f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
         f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
     )
 

@@ -107,7 +107,7 @@ def _write_plan(f, p) -> None:
     for coef, row in zip(p.term_coefficient, p.term_alpha):
         for axis, basis in enumerate(p.bases):
             if p.alpha[row, axis]:
-                mask[coef, basis.joint] = 1
+                mask[coef, list(basis.joints)] = 1
     _dataset(c, "index_joints", mask, np.uint8)
     g = _group(f, "plan")
     g_bases = p.bases
@@ -116,6 +116,10 @@ def _write_plan(f, p) -> None:
     _dataset(g, "basis_degree", [b.degree for b in g_bases], np.int64)
     _dataset(g, "basis_lower", [b.lower for b in g_bases], np.float64)
     _dataset(g, "basis_upper", [b.upper for b in g_bases], np.float64)
+    sums = np.zeros((len(g_bases), p.dof), np.uint8)
+    for row, b in enumerate(g_bases):
+        sums[row, list(b.joints)] = 1
+    _dataset(g, "basis_sum", sums, np.uint8)
     _dataset(g, "alpha", p.alpha.reshape(len(p.alpha), len(g_bases)), np.uint8)
     _dataset(g, "term_coefficient", p.term_coefficient, np.int64)
     _dataset(g, "term_alpha", p.term_alpha, np.int64)
@@ -227,10 +231,12 @@ def _read_plan(f, joints, strings):
     from .spectral import Basis
 
     g = f["plan"]
+    sums = g["basis_sum"][()].reshape(len(g["basis_joint"]), len(joints))
     bases = tuple(
-        Basis(int(jt), kind, int(deg), float(lo), float(hi))
-        for jt, kind, deg, lo, hi in zip(g["basis_joint"][()], strings(g["basis_kind"]), g["basis_degree"][()],
-                                         g["basis_lower"][()], g["basis_upper"][()])
+        Basis(int(jt), kind, int(deg), float(lo), float(hi),
+              tuple(int(x) for x in np.flatnonzero(row)) if row.sum() > 1 else ())
+        for jt, kind, deg, lo, hi, row in zip(g["basis_joint"][()], strings(g["basis_kind"]), g["basis_degree"][()],
+                                              g["basis_lower"][()], g["basis_upper"][()], sums)
     )
     d = f["dropped"]
     c = f["coefficients"]

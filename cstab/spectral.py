@@ -26,13 +26,27 @@ MAX_NODES = 2_000_000  # product-grid size refused beyond this (5^9)
 
 @dataclass(frozen=True)
 class Basis:
-    """The 1-D basis of one tabulated joint: (2d+1) trig functions or d+1 Chebyshev polynomials."""
+    """The 1-D basis of one axis: (2d+1) trig functions or d+1 Chebyshev polynomials.
+
+    The axis is one joint's position, or (for a chain of parallel revolute joints) the sum
+    of the angles up to `joint` along the chain: the links' absolute angle in their plane,
+    in which the dynamics have far fewer terms (cos(q2 + q3) is one term, not two).
+    """
 
     joint: int
     kind: str  # "trig" or "chebyshev"
     degree: int
     lower: float = -math.pi  # chebyshev: the range mapped to [-1, 1]
     upper: float = math.pi
+    sum_of: tuple[int, ...] = ()  # joints whose angles add up to this axis; () means (joint,)
+
+    @property
+    def joints(self) -> tuple[int, ...]:
+        return self.sum_of or (self.joint,)
+
+    def angle(self, q: np.ndarray) -> np.ndarray:
+        """The axis coordinate at joint values q (N, n)."""
+        return q[:, list(self.joints)].sum(axis=1)
 
     @property
     def size(self) -> int:
@@ -65,16 +79,54 @@ class Basis:
         return [f"T{k}" for k in range(self.size)]
 
 
-def bases_for(robot, joints: list[int], degree: int = 2) -> list[Basis]:
-    """Trig bases for revolute/continuous joints, Chebyshev for prismatic ones."""
+def bases_for(robot, joints: list[int], extra: int = 0) -> list[Basis]:
+    """Trig bases for revolute joints (cumulative along parallel chains), Chebyshev for prismatic.
+
+    A plain revolute axis needs degree 2; a cumulative axis appears in two joints' angles and
+    needs degree 4, the chain's last axis 2. `extra` raises every degree (the fit's safety net).
+    """
+    chains = parallel_chains(robot, joints)
     out = []
     for j in joints:
         joint = robot.joints[j]
         if joint.type == "prismatic":
-            out.append(Basis(j, "chebyshev", degree, joint.lower, joint.upper))
-        else:
-            out.append(Basis(j, "trig", degree))
+            out.append(Basis(j, "chebyshev", 2 + extra, joint.lower, joint.upper))
+            continue
+        chain = next((c for c in chains if j in c), (j,))
+        prefix = chain[: chain.index(j) + 1]
+        last = j == chain[-1]
+        out.append(Basis(j, "trig", (2 if last else 4) + extra, sum_of=prefix if len(prefix) > 1 else ()))
     return out
+
+
+def parallel_chains(robot, joints: list[int]) -> list[tuple[int, ...]]:
+    """Runs of consecutive revolute joints (child of the previous) whose axes are parallel."""
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    chosen = set(joints)
+    chains: list[list[int]] = []
+    for j in joints:
+        jid = j + 1
+        parent = model.parents[jid] - 1
+        revolute = robot.joints[j].type != "prismatic"
+        if (revolute and parent in chosen and robot.joints[parent].type != "prismatic"
+                and _parallel(data, jid, parent + 1)):
+            for chain in chains:
+                if chain[-1] == parent:
+                    chain.append(j)
+                    break
+            else:
+                chains.append([parent, j])
+    return [tuple(c) for c in chains]
+
+
+def _parallel(data, a: int, b: int) -> bool:
+    """Are the axes of joints a and b parallel (as placed at the neutral configuration)?"""
+    axis = lambda jid: data.oMi[jid].rotation @ np.asarray(data.joints[jid].S).reshape(6)[3:]  # noqa: E731
+    return bool(np.linalg.norm(np.cross(axis(a), axis(b))) < 1e-9)
 
 
 def fit(dynamics, robot, bases: list[Basis], reference: np.ndarray) -> np.ndarray:
@@ -88,8 +140,10 @@ def fit(dynamics, robot, bases: list[Basis], reference: np.ndarray) -> np.ndarra
         )
     grid = np.array(list(itertools.product(*[b.nodes() for b in bases]))) if bases else np.zeros((1, 0))
     angles = np.broadcast_to(reference, (len(grid), robot.dof)).copy()
-    for col, b in enumerate(bases):
-        angles[:, b.joint] = grid[:, col]
+    if bases:  # axis coordinates -> joint values: invert the (cumulative) sums
+        joints = [b.joint for b in bases]
+        sums = np.array([[1.0 if j in b.joints else 0.0 for j in joints] for b in bases])
+        angles[:, joints] = grid @ np.linalg.inv(sums).T
     values = dynamics.evaluate(angles).reshape(shape + [-1])
     for axis, b in enumerate(bases):  # solve the 1-D interpolation problem along each axis
         inverse = np.linalg.inv(b.values(b.nodes()))
@@ -117,6 +171,6 @@ def basis_products(bases: list[Basis], alpha: np.ndarray, q: np.ndarray) -> np.n
     """(N, len(alpha)) products prod_j phi_{alpha_j}(q_j) at joint values q (N, n)."""
     out = np.ones((q.shape[0], len(alpha)))
     for axis, b in enumerate(bases):
-        vals = b.values(q[:, b.joint])
+        vals = b.values(b.angle(q))
         out *= vals[:, alpha[:, axis]]
     return out

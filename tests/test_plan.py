@@ -152,3 +152,15 @@ def test_cli_plan_build_inspect_eval(fresh_dir):
     assert np.all(np.abs(tau - ref) <= load("p.h5").tolerance)
     assert runner.invoke(cli, ["build", "rod3", "--max-error", "1%", "--resolution", "4"]).exit_code == 1
     assert runner.invoke(cli, ["build", "rod3", "--budget", "1KiB"]).exit_code == 1
+
+
+def test_parallel_chains_get_cumulative_axes():
+    """UR5's shoulder, elbow and wrist 1 turn about parallel axes: the plan uses q2, q2+q3, q2+q3+q4."""
+    from cstab.spectral import parallel_chains
+
+    r = robot("ur5")
+    assert parallel_chains(r, [1, 2, 3, 4, 5]) == [(1, 2, 3)]
+    sums = {b.joint: b.joints for b in plan("ur5").bases}
+    assert sums[1] == (1,) and sums[2] == (1, 2) and sums[3] == (1, 2, 3) and sums[4] == (4,)
+    assert plan("ur5").terms < 500  # against 855 in per-joint angles
+    assert parallel_chains(robot("panda"), list(range(1, 7))) == []
