@@ -106,17 +106,18 @@ def build(
         if i not in gone
     )
     grid = Grid(axes)
-    need = grid.size * cset.size * 8
+    need = grid.size * cset.size * np.dtype(dtype).itemsize
     if need > max_memory:
         raise TooLargeError(
             f"the table needs {human_size(need)} while it is computed ({grid.size} nodes x "
-            f"{cset.size} coefficients in float64), over the {human_size(max_memory)} limit; "
+            f"{cset.size} coefficients in {dtype}), over the {human_size(max_memory)} limit; "
             "lower --resolution, raise --tolerance, or allow it with --max-memory"
         )
     if before_compute is not None:  # e.g. a check that the output will fit on disk
         before_compute(grid.size * cset.size * np.dtype(dtype).itemsize)
     reference = reference_values(robot)
-    full = _allocate((grid.size, cset.size))
+    full = _allocate((grid.size, cset.size), np.dtype(dtype))
+    chunk = np.empty((dyn.chunk, cset.size)) if full.dtype != np.float64 else None
     low = np.full(cset.size, np.inf)
     high = np.full(cset.size, -np.inf)
     angles = np.empty((dyn.chunk, robot.dof))
@@ -125,9 +126,11 @@ def build(
         stop = min(grid.size, start + dyn.chunk)
         block = angles[: stop - start]
         block[:, grid.joints] = grid.node_values(start, stop)
-        out = dyn.evaluate(block, out=full[start:stop])
-        np.minimum(low, out.min(axis=0), out=low)  # while the chunk is still in cache
+        out = dyn.evaluate(block, out=full[start:stop] if chunk is None else chunk[: stop - start])
+        np.minimum(low, out.min(axis=0), out=low)  # in float64, while the chunk is still in cache
         np.maximum(high, out.max(axis=0), out=high)
+        if chunk is not None:
+            full[start:stop] = out  # rounded once to the output type: peak memory ~ the output
         if progress is not None:
             progress(stop, grid.size)
     weights = coefficient_weights(robot)
@@ -157,19 +160,19 @@ def build(
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
 
 
-def _allocate(shape: tuple[int, int]) -> np.ndarray:
-    """A float64 array for the whole grid, on transparent huge pages where the OS offers them
+def _allocate(shape: tuple[int, int], dtype: np.dtype) -> np.ndarray:
+    """An array for the whole grid, on transparent huge pages where the OS offers them
     (first-touch page faults are a large part of a big build's cost)."""
-    nbytes = int(np.prod(shape)) * 8
+    nbytes = int(np.prod(shape)) * dtype.itemsize
     if nbytes < 64 * 2**20 or not hasattr(mmap, "MADV_HUGEPAGE"):
-        return np.empty(shape)
+        return np.empty(shape, dtype)
     buffer = mmap.mmap(-1, nbytes)
     buffer.madvise(mmap.MADV_HUGEPAGE)
-    return np.frombuffer(buffer, dtype=np.float64).reshape(shape)
+    return np.frombuffer(buffer, dtype=dtype).reshape(shape)
 
 
 def _compact(full: np.ndarray, keep: np.ndarray, dtype: np.dtype, chunk: int = 4096) -> np.ndarray:
-    """Columns `keep` of `full` (N, K) as `dtype`, written into full's own buffer.
+    """Columns `keep` of `full` (N, K) as `dtype` (at most full's itemsize), in full's own buffer.
 
     Row r's kept values land at or before where row r started, so each block can be
     copied down in place: peak memory stays at the size of `full`.
