@@ -3,8 +3,7 @@
 // It generates and compiles its evaluation library in the current directory.
 #include <pinocchio/codegen/cppadcg-algo.hpp>
 #include <pinocchio/parsers/urdf.hpp>
-#include <chrono>
-#include <cstdio>
+#include <cstdlib>
 #include "peer_states.hpp"
 
 // The generated function's output is protected: expose it.
@@ -24,17 +23,9 @@ int main(int argc, char **argv)
     rnea.loadLib();
     const int n = model.nv;
     const PeerStates st = read_states(argv[2], n);
-    const auto &q = st.q, &v = st.v, &a = st.a;
-    const int repeats = std::atoi(argv[3]);
-    double sink = 0;
-    auto start = std::chrono::steady_clock::now();
-    for (int r = 0; r < repeats; ++r)
-        for (std::size_t s = 0; s < q.size(); ++s) {
-            rnea.evalFunction(q[s], v[s], a[s]);
-            sink += rnea.res[0];
-        }
-    auto stop = std::chrono::steady_clock::now();
-    const double ns = std::chrono::duration<double, std::nano>(stop - start).count();
-    std::printf("%.3f %.17g\n", ns / (double(repeats) * double(q.size())), sink);
+    time_per_call(st, std::atoi(argv[3]), [&](const Eigen::VectorXd &q, const Eigen::VectorXd &v, const Eigen::VectorXd &a) {
+        rnea.evalFunction(q, v, a);
+        return rnea.res[0];
+    });
     return 0;
 }

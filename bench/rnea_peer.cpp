@@ -2,8 +2,7 @@
 // Usage: rnea_peer ROBOT.urdf STATES.txt REPEATS  (states: 3n numbers per line: q, qd, qdd)
 #include <pinocchio/parsers/urdf.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
-#include <chrono>
-#include <cstdio>
+#include <cstdlib>
 #include "peer_states.hpp"
 
 int main(int argc, char **argv)
@@ -14,15 +13,8 @@ int main(int argc, char **argv)
     pinocchio::Data data(model);
     const int n = model.nv;
     const PeerStates st = read_states(argv[2], n);
-    const auto &q = st.q, &v = st.v, &a = st.a;
-    const int repeats = std::atoi(argv[3]);
-    double sink = 0;
-    auto start = std::chrono::steady_clock::now();
-    for (int r = 0; r < repeats; ++r)
-        for (std::size_t s = 0; s < q.size(); ++s)
-            sink += pinocchio::rnea(model, data, q[s], v[s], a[s])[0];
-    auto stop = std::chrono::steady_clock::now();
-    const double ns = std::chrono::duration<double, std::nano>(stop - start).count();
-    std::printf("%.3f %.17g\n", ns / (double(repeats) * double(q.size())), sink);
+    time_per_call(st, std::atoi(argv[3]), [&](const Eigen::VectorXd &q, const Eigen::VectorXd &v, const Eigen::VectorXd &a) {
+        return pinocchio::rnea(model, data, q, v, a)[0];
+    });
     return 0;
 }

@@ -11,6 +11,17 @@ from .cli import cli, library_errors, parse_size, robot_options, verbosity_optio
 from .errors import OptionError
 
 
+def plot_options(what: str):
+    """--plot FILE and --force, for the commands that can draw a figure."""
+
+    def decorate(func):
+        func = click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")(func)
+        return click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                            help=f"{what} (PNG or SVG; needs matplotlib).")(func)
+
+    return decorate
+
+
 @cli.command()
 @robot_options
 @click.option("--resolution", "resolution", multiple=True, metavar="[JOINT=]M",
@@ -30,9 +41,7 @@ from .errors import OptionError
               help="Configuration-space tables needing more are not built but evaluated lazily.")
 @click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
               show_default=True)
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Also draw storage against error (PNG or SVG; needs matplotlib).")
-@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@plot_options("Also draw storage against error")
 @verbosity_options
 @click.pass_obj
 @library_errors
@@ -116,9 +125,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
               help="Comma-separated subset of pd, feedforward, inverse, exact.")
 @click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Desired vs actual positions per joint and controller (PNG or SVG; needs matplotlib).")
-@click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")
+@plot_options("Desired vs actual positions per joint and controller")
 @verbosity_options
 @click.pass_obj
 @library_errors
