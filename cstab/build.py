@@ -13,7 +13,7 @@ from . import __version__, options
 from .coefficients import CoefficientSet
 from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
-from .grid import Axis, Grid
+from .grid import uniform
 from .reduce import (
     TABULATED,
     JointEffects,
@@ -100,12 +100,7 @@ def build(
     tol = parse_tolerance(tolerance, robot, effects.peak)
     dropped = choose_dropped(robot, effects, structural_independence(robot), tol)
     gone = {d.joint for d in dropped}
-    axes = tuple(
-        Axis.from_sections(i, j.lower, j.upper, sections[j.name], j.periodic)
-        for i, j in enumerate(robot.joints)
-        if i not in gone
-    )
-    grid = Grid(axes)
+    grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
     need = grid.size * cset.size * np.dtype(dtype).itemsize
     if need > max_memory:
         raise TooLargeError(

@@ -259,9 +259,10 @@ def _torques(t: Table, p: str) -> str:
 
 def operation_count(t: Table, interp: str) -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_torque."""
-    terms = sum(len(r) for r in _terms(t))
-    g_terms = sum(1 for r in _terms(t) for _, mult, _ in r if mult is None)
-    rows_used = sum(1 for r in _terms(t) if r)
+    rows = _terms(t)
+    terms = sum(len(r) for r in rows)
+    g_terms = sum(1 for r in rows for _, mult, _ in r if mult is None)
+    rows_used = sum(1 for r in rows if r)
     products = _products(t, "x").count(" = qd[")
     mul = products + (terms - g_terms)
     add = terms - rows_used

@@ -12,6 +12,7 @@ from .build import parse_tolerance
 from .coefficients import memo_entries_per_node
 from .dynamics import Dynamics
 from .errors import OptionError
+from .grid import uniform
 from .plan import Plan
 from .reduce import (
     EXACT,
@@ -23,7 +24,7 @@ from .reduce import (
 )
 from .report import sample_states
 from .robots import Robot
-from .spectral import STORAGE, bases_for, fit, multi_indices, quantize
+from .spectral import STORAGE, STORAGE_BYTES, basis_products, bases_for, fit, multi_indices, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
 MAX_DEGREE = 4
@@ -101,8 +102,6 @@ def _exact_fit(dyn, robot, joints, reference, weights, allowed, seed):
         bases = bases_for(robot, joints, extra)
         coef = fit(dyn, robot, bases, reference)
         alpha = multi_indices(bases)
-        from .spectral import basis_products
-
         approx = basis_products(bases, alpha, check) @ coef
         miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
         if np.all(miss <= allowed):
@@ -152,16 +151,20 @@ def _choose_storage(coef, rows, cols, weights, budget, storage):
 
 
 def _best_within(plan: Plan, bound: np.ndarray, budget: int) -> float:
-    """Worst-case error (largest joint) if only the most important terms that fit are kept."""
-    per_term = STORAGE_BYTES_MAX + 2
-    fixed = plan.bytes - sum(1 for _ in plan.value) * per_term
-    affordable = max(0, (budget - fixed) // per_term)
-    order = np.argsort(-bound.max(axis=1))
-    dropped = bound[order[affordable:]].sum(axis=0)
+    """Worst-case error (largest joint) keeping the most important terms that fit in `budget`.
+
+    `bound` (T, n) is in the plan's term order; each term costs its value in its coefficient's
+    storage type plus its 2-byte product index, the rest of the plan's bytes are fixed.
+    """
+    cost = np.array([STORAGE_BYTES[plan.storage[c]] + 2 for c in plan.term_coefficient])
+    left = budget - (plan.bytes - int(cost.sum()))
+    dropped = np.zeros(plan.dof)
+    for t in np.argsort(-bound.max(axis=1), kind="stable"):
+        if cost[t] <= left:
+            left -= cost[t]
+        else:
+            dropped += bound[t]
     return float((plan.error_bound + dropped).max())
-
-
-STORAGE_BYTES_MAX = 4
 
 
 def _verify(plan: Plan, dyn: Dynamics, robot: Robot, samples: int, seed: int) -> dict[str, list[float]]:
@@ -186,7 +189,7 @@ def _uniform_equivalent(robot: Robot, plan: Plan, samples: int, seed: int) -> di
     dyn = Dynamics(robot)
     exact = dyn.torque(q, qd, qdd)
     dropped = set(structural_independence(robot))
-    errors = {m: np.abs(lazy.torque(robot, dyn, lazy.grid_for(robot, m, dropped), q, qd, qdd, "linear")
+    errors = {m: np.abs(lazy.torque(robot, dyn, uniform(robot.joints, m, dropped), q, qd, qdd, "linear")
                         - exact).max(axis=0) for m in (4, 8)}
     achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
     target = np.maximum(plan.tolerance, achieved)

@@ -109,6 +109,17 @@ class Axis:
         return k, w
 
 
+def uniform(joints, sections, skip=()) -> Grid:
+    """The memo's grid over `joints` (anything with lower, upper, periodic) minus those in `skip`;
+    `sections` is one number for all joints or a sequence with one per joint."""
+    per_joint = [sections] * len(joints) if isinstance(sections, int) else list(sections)
+    return Grid(tuple(
+        Axis.from_sections(i, j.lower, j.upper, per_joint[i], j.periodic)
+        for i, j in enumerate(joints)
+        if i not in skip
+    ))
+
+
 @dataclass(frozen=True)
 class Grid:
     """The product of axes; data are stored C-order, last axis fastest, coefficients innermost."""

@@ -5,18 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .dynamics import Dynamics
-from .grid import Axis, Grid
+from .grid import Grid
 from .reduce import reference_values
 from .robots import Robot
-
-
-def grid_for(robot: Robot, sections: int, dropped: set[int]) -> Grid:
-    """The uniform grid of `sections` per joint over the joints not in `dropped`."""
-    return Grid(tuple(
-        Axis.from_sections(i, j.lower, j.upper, sections, j.periodic)
-        for i, j in enumerate(robot.joints)
-        if i not in dropped
-    ))
 
 
 def torque(robot: Robot, dyn: Dynamics, grid: Grid, q, qd, qdd, interp: str) -> np.ndarray:

@@ -14,7 +14,7 @@ from .build import build
 from .cgen import operation_count
 from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
-from .grid import Axis
+from .grid import Axis, uniform
 from .robots import Robot
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
@@ -86,8 +86,7 @@ def error_stats(tau: np.ndarray, exact: np.ndarray, robot: Robot, interp: str | 
 def _quantize(robot: Robot, m: int, q, qd, qdd, with_acceleration: bool):
     """Nearest nodes of an m-section grid over q (as cstab's), qd in ±v, qdd in ±a."""
     qn = np.empty_like(q)
-    for i, j in enumerate(robot.joints):
-        axis = Axis.from_sections(i, j.lower, j.upper, m, j.periodic)
+    for i, axis in enumerate(uniform(robot.joints, m).axes):
         qn[:, i] = axis.values()[axis.nearest(q[:, i])]
     def snap(x, bound):
         out = np.empty_like(x)
@@ -199,7 +198,7 @@ def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     from .reduce import TABULATED, structural_independence
 
     dropped = structural_independence(robot)
-    grid = lazy.grid_for(robot, m, set(dropped))
+    grid = uniform(robot.joints, m, set(dropped))
     cset = dyn.coefficients
     shape = SimpleNamespace(ids=cset.ids, status=np.full(cset.size, TABULATED), coefficients=cset,
                             dof=robot.dof, grid=grid)
@@ -218,7 +217,6 @@ def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
 
 def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> dict:
     """The plan that `cstab build --max-error` compiles, measured like the other methods."""
-    from .cgen import operation_count
     from .compile import compile_plan
 
     if progress:

@@ -104,21 +104,14 @@ class Robot(HasJoints):
         """Pinocchio configurations (nq, N), C-contiguous, from joint values (N, n) [rad or m]."""
         angles = np.atleast_2d(angles)
         q = np.empty((self.model.nq, angles.shape[0]))
-        for col, (row, kind) in enumerate(self._q_layout()):
+        for col, joint in enumerate(self.joints):
+            row, kind = self.model.idx_qs[col + 1], joint.type
             if kind == "continuous":
                 q[row] = np.cos(angles[:, col])
                 q[row + 1] = np.sin(angles[:, col])
             else:
                 q[row] = angles[:, col]
         return q
-
-    @cache  # noqa: B019 - robots are few and long-lived
-    def _q_layout(self) -> tuple[tuple[int, str], ...]:
-        return tuple(
-            (self.model.idx_qs[i + 1], joint.type) for i, joint in enumerate(self.joints)
-        )
-
-    __hash__ = object.__hash__
 
 
 @cache

@@ -110,10 +110,10 @@ def summary_text(table: Table) -> str:
     )
     memo = s["memo"]
     if not _is_plan(table):
+        axes = {a.joint: a for a in table.grid.axes}
         nodes = 1
-        for j in table.joints:
-            sections = next((a.sections for a in table.grid.axes if table.joints[a.joint] is j), memo["sections"])
-            nodes *= sections if j.periodic else sections + 1
+        for i, j in enumerate(table.joints):  # a dropped joint counted at the grid's resolution
+            nodes *= axes[i].nodes if i in axes else memo["sections"] + (0 if j.periodic else 1)
         before = nodes * len(table.ids) * table.data.dtype.itemsize
         lines.append(f"before   all {table.dof} joints x {len(table.ids)} coefficients (I and C symmetric halves "
                      f"already): {before:,} bytes; after the reduction {s['bytes']:,} "
