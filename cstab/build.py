@@ -44,13 +44,13 @@ class BuildReport:
     rnea_seconds: float
 
 
-def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray) -> np.ndarray:
+def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance") -> np.ndarray:
     """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit)."""
     text = str(spec).strip()
     match = re.fullmatch(r"([^%]+)%", text)
-    value = options.to_float(match.group(1) if match else text, "--tolerance")
+    value = options.to_float(match.group(1) if match else text, option)
     if value < 0:
-        raise OptionError(f"--tolerance {spec}: must be zero or positive")
+        raise OptionError(f"{option} {spec}: must be zero or positive")
     if not match:
         return np.full(robot.dof, value)
     scale = np.array(

@@ -6,7 +6,7 @@ import re
 
 import numpy as np
 
-from . import __version__, cgen_plan
+from . import __version__, cgen_compute, cgen_plan
 from .coefficients import C, G, I
 from .errors import OptionError
 from .grid import INTERPOLATIONS
@@ -62,7 +62,10 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
     name = check_name(name) if name else c_name(table.robot)
     p = f"cstab_{name}"
     P = f"CSTAB_{name.upper()}"
-    is_plan = getattr(table, "kind", "grid") == "plan"
+    kind = getattr(table, "kind", "grid")
+    if kind == "compute":
+        return _generate_compute(table, name, p, P, real, filename)
+    is_plan = kind == "plan"
     kept = int((table.status == TABULATED).sum())
     axes = () if is_plan else table.grid.axes
     itemsize = np.dtype(REALS[real][0]).itemsize
@@ -73,16 +76,17 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         table_bytes = (table.grid.size * kept + table.counts["constant"]) * itemsize
     fields = {
         "file": filename or f"{name}.h",
+        "title": "configuration-space table",
         "robot": table.robot,
         "version": __version__,
         "about": _about(table, real, interp, table_bytes),
         "NAME": name.upper(),
         "name": name,
         "INTERP": interp.upper(),
-        "interp_doc": {"linear": "multilinear interpolation between grid nodes",
+        "evaluation": _evaluation(name, {"linear": "multilinear interpolation between grid nodes",
                        "cubic": "tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis",
                        "nearest": "nearest grid node, the memo's quantized look-up",
-                       "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp],
+                       "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp]),
         "dof": table.dof,
         "table_bytes": table_bytes,
         "real": real,
@@ -98,6 +102,60 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "lookup": cgen_plan.lookup(table, p, real, literal) if is_plan else _lookup(p, P, interp, kept, len(axes)),
         "products": _products(table, p),
         "torques": _torques(table, p),
+    }
+    return render("header.h.in", **fields)
+
+
+def _evaluation(name: str, how: str) -> str:
+    """The header comment's paragraph on how torques are evaluated (tables and plans)."""
+    return (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
+            f" * coefficients looked up in the table ({how}).\n"
+            " * Out of range: a bounded joint outside the table's range is clamped to its\n"
+            f" * edge (cstab_{name}_in_range() says whether q is inside); periodic joints\n"
+            " * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).\n")
+
+
+def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str | None) -> str:
+    """The header of a computed form: the same skeleton, the body straight-line RNEA."""
+    ops = form.counts
+    bounded = [i for i, j in enumerate(form.joints) if not j.periodic and i not in {d.joint for d in form.dropped}]
+    checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]
+    rows = [f"robot:        {form.robot} ({form.source})", f"sha256:       {form.sha256}"]
+    if form.parameters:
+        rows.append("parameters:   " + ", ".join(f"{k}={v:g}" for k, v in form.parameters.items()))
+    if form.locked:
+        rows.append("locked:       " + ", ".join(f"{k}={v:g}" for k, v in form.locked.items()))
+    rows.append(f"joints:       {form.dof}")
+    for i, j in enumerate(form.joints):
+        rows.append(f"  [{i}] {j.name} ({j.type}) [{j.lower:.6g}, {j.upper:.6g}]" + (" periodic" if j.periodic else ""))
+    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
+                f"{ops['additions']} additions, straight-line;")
+    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
+    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    for d in form.dropped:
+        rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
+    rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
+    rows.append("              (pruning + rounding, derived, not sampled):")
+    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error(real))))
+    rows.append("storage:      no table; libm calls: none")
+    evaluation = (
+        " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
+        " * above holds for q within the ranges listed (a periodic joint: within that\n"
+        " * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not\n"
+        f" * clamped but computed as given (cstab_{name}_in_range() says whether q is\n"
+        " * inside); the own sine and cosine need |q| < 1e5 rad.\n"
+    )
+    fields = {
+        "file": filename or f"{name}.h", "title": "computed inverse dynamics", "robot": form.robot,
+        "version": __version__,
+        "about": "\n".join(f" * {row}".rstrip() for row in rows), "NAME": name.upper(), "name": name,
+        "INTERP": "EXACT", "evaluation": evaluation, "dof": form.dof, "table_bytes": 0, "real": real,
+        "joint_names": ", ".join(_c_string(n) for n in form.joint_names),
+        "lower": _list([j.lower for j in form.joints], real), "upper": _list([j.upper for j in form.joints], real),
+        "periodic": _list([int(j.periodic) for j in form.joints]),
+        "grid": cgen_compute.helpers(form, p, real), "constants": "", "table": "",
+        "in_range": "\n".join(checks or ["    (void)q;"]) + "\n    return 1;\n",
+        "lookup": cgen_compute.body(form, p, real, literal), "products": "", "torques": "",
     }
     return render("header.h.in", **fields)
 
@@ -257,8 +315,10 @@ def _torques(t: Table, p: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def operation_count(t: Table, interp: str) -> dict[str, int]:
+def operation_count(t: Table, interp: str, real: str = "float") -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_torque."""
+    if getattr(t, "kind", "grid") == "compute":
+        return cgen_compute.operation_count(t, real)
     rows = _terms(t)
     terms = sum(len(r) for r in rows)
     g_terms = sum(1 for r in rows for _, mult, _ in r if mult is None)
@@ -267,7 +327,7 @@ def operation_count(t: Table, interp: str) -> dict[str, int]:
     mul = products + (terms - g_terms)
     add = terms - rows_used
     if getattr(t, "kind", "grid") == "plan":
-        plan_ops = cgen_plan.operation_count(t)
+        plan_ops = cgen_plan.operation_count(t, real)
         return {"multiplications": int(mul + plan_ops["multiplications"]),
                 "additions": int(add + plan_ops["additions"])}
     r, kept = len(t.grid.axes), int((t.status == TABULATED).sum())

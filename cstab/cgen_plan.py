@@ -66,15 +66,18 @@ def lookup(plan, p: str, real: str, literal) -> str:
     return "\n".join(lines) + "\n"
 
 
-def operation_count(plan) -> dict[str, int]:
+def operation_count(plan, real: str = "float") -> dict[str, int]:
     """Multiplications and additions per call of the emitted plan evaluation (sincos included)."""
+    from .cgen_compute import SINCOS_OPERATIONS
+
     tab = set(np.flatnonzero(plan.status == TABULATED).tolist())
     mul = add = 0
     used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
     for a in used_axes:
         b = plan.bases[a]
         if b.kind == "trig":
-            mul, add = mul + 14, add + 11 + len(b.joints) - 1  # the angle, then one sincos
+            sincos = SINCOS_OPERATIONS[real]
+            mul, add = mul + sincos["multiplications"], add + sincos["additions"] + len(b.joints) - 1  # angle, sincos
             mul, add = mul + 4 * (b.degree - 1), add + 2 * (b.degree - 1)
         else:
             mul, add = mul + 2 + 2 * (b.size - 2), add + 1 + (b.size - 2)

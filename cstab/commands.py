@@ -68,13 +68,17 @@ def robots(fmt: str) -> None:
                    "per joint (N·m or N, or a percentage of effort limits, e.g. 1%).")
 @click.option("--budget", default=None, metavar="SIZE",
               help="With --max-error: refuse plans larger than SIZE (e.g. 256KiB), saying what fits.")
+@click.option("--method", type=click.Choice(["auto", "grid", "plan", "compute"]), default="auto", show_default=True,
+              help="The form to emit. auto: with --max-error the plan or the computed RNEA, whichever needs fewer "
+                   "operations per call; without it a grid. compute without --max-error: exact RNEA.")
 @click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="How to print what was built (json: as `cstab inspect --format json`).")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,
-          max_memory, threads, output, fmt, dtype, real, name, interp, force, max_error, budget, summary) -> None:
+          max_memory, threads, output, fmt, dtype, real, name, interp, force, max_error, budget, method,
+          summary) -> None:
     """Tabulate G, I, C of ROBOT over its configuration space and write the table.
 
     ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
@@ -100,13 +104,14 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     check_target(output, force)  # before the work, not after it
     if budget is not None and max_error is None:
         raise OptionError("--budget goes with --max-error")
-    if max_error is not None:
-        from .compile import compile_plan
+    if max_error is not None or method in ("plan", "compute"):
+        from .choose import choose, describe
 
         if resolution:
-            raise OptionError("--resolution does not apply to --max-error plans (they are exact per joint)")
-        table = compile_plan(bot, max_error, parse_size(budget, "--budget") if budget else None)
-        _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot)
+            raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
+        table, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method, real)
+        _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot,
+                             describe(candidates, real))
         return
     update, close = ctx.progress(f"tabulating {bot.name}")
     try:
@@ -136,8 +141,8 @@ def _check_output_size(output: Path, fmt: str, nbytes: int) -> None:
     check_space(output, nbytes * (4 if fmt == "c" else 1))  # C text: about 4 characters per byte
 
 
-def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot) -> None:
-    """Write a Table or Plan as HDF5 or C, then print what was built."""
+def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, summary, bot, choice=()) -> None:
+    """Write a form as HDF5 or C, then print what was built (and, after a choice, the candidates)."""
     from .summary import summary as summary_data
     from .summary import summary_text
 
@@ -157,6 +162,8 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
         click.echo(json.dumps(summary_data(table) | {"output": str(output)}, indent=2))
     elif not ctx.quiet:
         click.echo(summary_text(table))
+        for line in choice:
+            click.echo(line)
         click.echo(f"wrote    {output}")
 
 

@@ -22,8 +22,8 @@ from .reduce import (
     reference_values,
     structural_independence,
 )
-from .report import sample_states
 from .robots import Robot
+from .sampling import sample_states
 from .spectral import STORAGE, STORAGE_BYTES, basis_products, bases_for, fit, multi_indices, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
@@ -46,7 +46,7 @@ def compile_plan(
     """
     dyn = Dynamics(robot)
     effects = joint_effects(dyn, robot)
-    target = parse_tolerance(max_error, robot, effects.peak)
+    target = parse_tolerance(max_error, robot, effects.peak, "--max-error")
     if np.any(target <= 0):
         raise OptionError(f"--max-error {max_error}: must be positive")
     dropped = choose_dropped(robot, effects, structural_independence(robot), 0.5 * target)

@@ -1,4 +1,5 @@
-"""Write and read tables and plans as HDF5 (schemas/table.schema.json, plan.schema.json), reproducibly."""
+"""Write and read every form as HDF5 (schemas/table.schema.json, plan.schema.json,
+compute.schema.json), reproducibly."""
 
 from __future__ import annotations
 
@@ -24,11 +25,9 @@ def write(table, path: Path, force: bool = False) -> None:
 
     with atomic_path(Path(path), force) as tmp:
         with h5py.File(tmp, "w", track_order=False) as f:
-            _write_common(f, table)
-            if getattr(table, "kind", "grid") == "plan":
-                _write_plan(f, table)
-            else:
-                _write_grid(f, table)
+            kind = getattr(table, "kind", "grid")
+            _write_common(f, table, coefficients=kind != "compute")
+            {"plan": _write_plan, "compute": _write_compute, "grid": _write_grid}[kind](f, table)
 
 
 def _group(parent, name: str):
@@ -49,8 +48,8 @@ def _dataset(group, name: str, value, dtype=None) -> None:
     group.create_dataset(name, data=np.asarray(value, dtype=dtype if dtype != "str" else None), track_times=False)
 
 
-def _write_common(f, t) -> None:
-    """Root attributes, joints, coefficient status and dropped joints: the same for both kinds."""
+def _write_common(f, t, coefficients: bool = True) -> None:
+    """Root attributes, joints, coefficient status (tables and plans) and dropped joints."""
     f.attrs["format"] = FORMAT
     f.attrs["kind"] = getattr(t, "kind", "grid")
     f.attrs["schema_version"] = SCHEMA_VERSION
@@ -73,11 +72,12 @@ def _write_common(f, t) -> None:
     _dataset(j, "reference", t.reference, np.float64)
     _dataset(j, "tolerance", t.tolerance, np.float64)
     _dataset(j, "error_bound", t.error_bound, np.float64)
-    c = _group(f, "coefficients")
-    _dataset(c, "id", t.ids, np.int64)
-    _dataset(c, "status", t.status, np.uint8)
-    _dataset(c, "constant", t.constant, np.float64)
-    _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
+    if coefficients:
+        c = _group(f, "coefficients")
+        _dataset(c, "id", t.ids, np.int64)
+        _dataset(c, "status", t.status, np.uint8)
+        _dataset(c, "constant", t.constant, np.float64)
+        _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
     d = _group(f, "dropped")
     _dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
     _dataset(d, "reason", [x.reason for x in t.dropped], "str")
@@ -129,6 +129,26 @@ def _write_plan(f, p) -> None:
     f.attrs["uniform"] = json.dumps(p.uniform, sort_keys=True)
 
 
+def _write_compute(f, c) -> None:
+    f.attrs["frames"] = c.frames
+    g = _group(f, "compute")
+    prog = c.program
+    g.attrs["n_inputs"] = prog.n_inputs
+    _dataset(g, "op", prog.op, np.uint8)
+    _dataset(g, "arg0", prog.arg0, np.int32)
+    _dataset(g, "arg1", prog.arg1, np.int32)
+    _dataset(g, "constants", prog.constants, np.float64)
+    _dataset(g, "outputs", prog.outputs, np.int32)
+    _dataset(g, "offsets", c.offsets, np.float64)
+    _dataset(g, "inertial", c.inertial.reshape(c.dof, -1), np.float64)
+    _dataset(g, "pruned", c.pruned.reshape(c.dof, -1), np.uint8)
+    _dataset(g, "pruning_cost", c.pruning_cost, np.float64)
+    for real in sorted(c.rounding):
+        _dataset(g, f"rounding_{real}", c.rounding[real], np.float64)
+    _dataset(g, "measured_samples", c.measured.get("samples", [np.nan] * c.dof), np.float64)
+    _dataset(g, "measured_held_out", c.measured.get("held_out", [np.nan] * c.dof), np.float64)
+
+
 def read(path: Path) -> Table:
     """Read a table written by `write`, with one-line errors for anything else."""
     import h5py
@@ -165,8 +185,8 @@ def _read(f, path: Path) -> Table:
     if version < 1:
         raise TableError(f"{path}: bad schema_version {version}")
     kind = f.attrs.get("kind", "grid")
-    if kind not in ("grid", "plan"):
-        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads grid and plan)")
+    if kind not in ("grid", "plan", "compute"):
+        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads grid, plan and compute)")
     j = f["joints"]
     strings = lambda ds: [s.decode() if isinstance(s, bytes) else str(s) for s in ds[()]]  # noqa: E731
     effort = j["effort"][()]
@@ -188,6 +208,8 @@ def _read(f, path: Path) -> Table:
     )
     if kind == "plan":
         return _read_plan(f, joints, strings)
+    if kind == "compute":
+        return _read_compute(f, joints, strings)
     g = f["grid"]
     axes = tuple(
         Axis(int(jt), float(lo), float(hi), int(nodes), bool(per))
@@ -252,6 +274,37 @@ def _read_plan(f, joints, strings):
         tolerance=f["joints/tolerance"][()], tolerance_spec=str(f.attrs["tolerance"]),
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
         uniform=json.loads(f.attrs["uniform"]), cstab_version=str(f.attrs["cstab_version"]),
+    )
+
+
+def _dropped(f, joints, strings) -> tuple[DroppedJoint, ...]:
+    d = f["dropped"]
+    return tuple(DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
+                 for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()]))
+
+
+def _read_compute(f, joints, strings):
+    from .computation import Computation
+    from .program import Program
+
+    g = f["compute"]
+    n = len(joints)
+    program = Program(n_inputs=int(g.attrs["n_inputs"]), op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
+                      constants=g["constants"][()], outputs=g["outputs"][()])
+    if program.n_inputs != 4 * n or np.any(program.op > 3) or len({len(program.op), len(program.arg0),
+                                                                   len(program.arg1)}) != 1:
+        raise TableError(f"{f.filename}: inconsistent computed form (program does not fit dof={n})")
+    return Computation(
+        robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
+        parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
+        gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints, program=program,
+        frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
+        pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],
+        rounding={real: g[f"rounding_{real}"][()] for real in ("double", "float")},
+        dropped=_dropped(f, joints, strings), reference=f["joints/reference"][()],
+        tolerance=f["joints/tolerance"][()], tolerance_spec=str(f.attrs["tolerance"]),
+        measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
+        cstab_version=str(f.attrs["cstab_version"]),
     )
 
 

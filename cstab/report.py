@@ -16,6 +16,7 @@ from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
 from .grid import Axis, uniform
 from .robots import Robot
+from .sampling import sample_states
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
@@ -52,19 +53,6 @@ def memo_formulas(n: int, m: int, real: str = "float") -> dict[str, dict]:
 def rnea_operations(n: int) -> dict[str, int]:
     """Published operation count of recursive Newton-Euler for n revolute joints (RNEA_SOURCE)."""
     return {"multiplications": 150 * n - 48, "additions": 131 * n - 48}
-
-
-def sample_states(robot: Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Seeded states uniform in the joint ranges, velocity limits and acceleration bounds."""
-    if count < 1:
-        raise OptionError(f"--samples {count}: must be at least 1")
-    rng = np.random.default_rng(seed)
-    lower = np.array([j.lower for j in robot.joints])
-    upper = np.array([j.upper for j in robot.joints])
-    vel = np.array([j.velocity for j in robot.joints])
-    acc = np.array([j.acceleration for j in robot.joints])
-    return (rng.uniform(lower, upper, (count, robot.dof)), rng.uniform(-vel, vel, (count, robot.dof)),
-            rng.uniform(-acc, acc, (count, robot.dof)))
 
 
 def error_stats(tau: np.ndarray, exact: np.ndarray, robot: Robot, interp: str | None) -> dict:

@@ -13,7 +13,9 @@ def _is_plan(table) -> bool:
 
 
 def summary(table: Table) -> dict:
-    """The `cstab inspect --format json` object for a table or plan."""
+    """The `cstab inspect --format json` object for a table, plan or computed form."""
+    if getattr(table, "kind", "grid") == "compute":
+        return _compute_summary(table)
     n = table.dof
     if _is_plan(table):
         sections = int(table.uniform.get("sections", 1))
@@ -54,6 +56,63 @@ def summary(table: Table) -> dict:
     } | ({"plan": _plan_summary(table)} if _is_plan(table) else {})
 
 
+def _provenance(form) -> dict:
+    """What every form records of the robot it was made from."""
+    return {
+        "robot": form.robot, "source": form.source, "source_sha256": form.sha256,
+        "parameters": form.parameters, "locked": form.locked, "dof": form.dof,
+        "joints": [{"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper,
+                    "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort} for j in form.joints],
+    }
+
+
+def _compute_summary(form) -> dict:
+    from .cgen import operation_count
+
+    return _provenance(form) | {
+        "kind": "compute",
+        "dropped_joints": [{"joint": d.name, "reason": d.reason, "bound": 0.0, "bound_per_joint": [0.0] * form.dof}
+                           for d in form.dropped],
+        "error_bound": [float(b) for b in form.error_bound],
+        "certified_error": {"exact": [float(b) for b in form.certified_error("double")]},
+        "tolerance": [float(t) for t in form.tolerance],
+        "dtype": "float64",
+        "bytes": form.bytes,
+        "memo": {"sections": 0, "entries": 0, "bytes": 0},
+        "cstab_version": form.cstab_version,
+        "compute": {
+            "frames": form.frames,
+            "operations": form.counts,
+            "operations_with_sincos": {real: operation_count(form, "exact", real) for real in ("float", "double")},
+            "instructions": form.program.size,
+            "constants": int(form.program.constants.size),
+            "parameters_pruned": int(form.pruned.sum()),
+            "pruning_bound": [float(x) for x in form.pruning_cost],
+            "rounding_bound": {real: [float(x) for x in v] for real, v in sorted(form.rounding.items())},
+            "max_error": [float(x) for x in form.tolerance],
+            "measured": form.measured,
+        },
+    }
+
+
+def _compute_text(form, s: dict) -> list[str]:
+    c = s["compute"]
+    ops = c["operations"]
+    sin = c["operations_with_sincos"]["double"]
+    lines = [f"compute  recursive Newton-Euler for this robot, straight-line, in {c['frames']} frames: "
+             f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions "
+             f"({sin['multiplications'] + sin['additions']:,} operations with the header's sin and cos, in double)",
+             f"         inertial parameters regrouped exactly; {c['parameters_pruned']} pruned within the target"]
+    lines.append("error    per joint: certified bound (pruning + rounding in double; float) | measured max on seeded "
+                 "and held-out states | target:")
+    width = max(len(j.name) for j in form.joints)
+    m = c["measured"]
+    for i, j in enumerate(form.joints):
+        lines.append(f"  {j.name:<{width}}  {s['certified_error']['exact'][i]:.3g} ({form.certified_error('float')[i]:.3g}"
+                     f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
+    return lines
+
+
 def _storage(table) -> str:
     if not _is_plan(table):
         return table.data.dtype.name
@@ -83,6 +142,7 @@ def unit(kind: str) -> str:
 def summary_text(table: Table) -> str:
     """An aligned, human-readable description of `table`."""
     s = summary(table)
+    compute = s["kind"] == "compute"
     lines = [f"robot    {s['robot']} ({s['source']}, sha256 {s['source_sha256'][:12]}…), {s['dof']} joints"]
     if s["parameters"]:
         lines.append("params   " + ", ".join(f"{k}={v:g}" for k, v in s["parameters"].items()))
@@ -90,9 +150,10 @@ def summary_text(table: Table) -> str:
         lines.append("locked   " + ", ".join(f"{k}={v:g}" for k, v in s["locked"].items()))
     lines.append("dropped  " + ("none" if not s["dropped_joints"] else ""))
     for d in table.dropped:
-        lines.append(
-            f"  {d.name:<22} {d.reason} (measured bound {np.max(d.bound, initial=0.0):.3g})"
-        )
+        lines.append(f"  {d.name:<22} {d.reason} " + (f"(held at {table.reference[d.joint]:g}, exact)" if compute else
+                                                      f"(measured bound {np.max(d.bound, initial=0.0):.3g})"))
+    if compute:
+        return "\n".join(lines + _compute_text(table, s))
     if _is_plan(table):
         pl = s["plan"]
         per = ", ".join(f"{v} on {k}" for k, v in pl["joints_per_coefficient"].items())

@@ -19,7 +19,7 @@ from cstab.cgen import generate
 from cstab.cli import cli
 from cstab.compile import compile_plan
 from cstab.errors import OptionError
-from cstab.report import sample_states
+from cstab.sampling import sample_states
 from cstab.resources import data_dir
 from cstab.robots import load_robot
 
@@ -134,13 +134,13 @@ def test_plan_header_for_rod1_is_sin_exact(tmp_path):
 def test_budget_too_small_says_what_fits(fresh_dir):
     with pytest.raises(OptionError, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
         compile_plan(robot("ur5"), "1%", budget=1000)
-    res = CliRunner().invoke(cli, ["build", "ur5", "--max-error", "1%", "--budget", "1000B", "-o", "p.h5"])
+    res = CliRunner().invoke(cli, ["build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5"])
     assert res.exit_code == 1 and "raise --budget" in res.output and not Path("p.h5").exists()
 
 
 def test_cli_plan_build_inspect_eval(fresh_dir):
     runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--max-error", "0.5%", "-o", "p.h5"])
+    res = runner.invoke(cli, ["build", "rod3", "--max-error", "0.5%", "--method", "plan", "-o", "p.h5"])
     assert res.exit_code == 0, res.output
     assert "exact trigonometric expansion" in res.output and "guaranteed bound" in res.output
     info = json.loads(runner.invoke(cli, ["inspect", "p.h5", "--format", "json"]).output)

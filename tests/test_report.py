@@ -11,7 +11,8 @@ from click.testing import CliRunner
 from conftest import robot
 
 from cstab.cli import cli
-from cstab.report import memo_formulas, report, sample_states
+from cstab.report import memo_formulas, report
+from cstab.sampling import sample_states
 from cstab.resources import data_dir
 
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())

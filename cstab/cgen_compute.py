@@ -1,0 +1,86 @@
+"""C render helpers for the computed form (`cstab build --method compute`): straight-line RNEA."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .program import C_OPERATORS, NEG, Program
+from .resources import render
+
+
+# Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
+# reduction, the two minimax polynomials, and the branchless quadrant.
+SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
+                     "float": {"multiplications": 18, "additions": 13}}
+
+
+def trig_joints(form) -> list[int]:
+    """Joints whose cos or sin the program reads (each costs one sincos call)."""
+    used = _used_inputs(form.program)
+    return [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
+
+
+def operation_count(form, real: str) -> dict[str, int]:
+    """Operations per call of the emitted cstab_<name>_torque: the program, the sincos calls and
+    the angle offsets' additions."""
+    ops = form.program.counts()
+    joints = trig_joints(form)
+    offsets = sum(1 for i in joints if form.offsets[i] != 0.0)
+    return {"multiplications": ops["multiplications"] + len(joints) * SINCOS_OPERATIONS[real]["multiplications"],
+            "additions": ops["additions"] + offsets + len(joints) * SINCOS_OPERATIONS[real]["additions"]}
+
+
+def _input_names(form) -> list[str]:
+    """C names of the program's 4n inputs: c<i>, s<i> (or q[i]) per joint, then qd[i], qdd[i]."""
+    n = form.dof
+    names = []
+    for i, j in enumerate(form.joints):
+        names += [f"q[{i}]", "/* unused */"] if j.type == "prismatic" else [f"c{i}", f"s{i}"]
+    return names + [f"qd[{i}]" for i in range(n)] + [f"qdd[{i}]" for i in range(n)]
+
+
+def _used_inputs(program: Program) -> set[int]:
+    args = np.concatenate([program.arg0, program.arg1[program.op != NEG], program.outputs])
+    return {int(k) for k in args if 0 <= k < program.n_inputs}
+
+
+def helpers(form, p: str, real: str) -> str:
+    """The header's own sincos, when any joint angle is used."""
+    return render(f"sincos_{real}.c.in", p=p) if trig_joints(form) else ""
+
+
+def body(form, p: str, real: str, literal) -> str:
+    """cstab_<name>_torque's body: sin and cos of the angles (plus the frames' offsets), one
+    operation per line, tau."""
+    program = form.program
+    names = _input_names(form)
+    used = _used_inputs(program)
+    n = form.dof
+    lines = []
+    trig = trig_joints(form)
+    for i in trig:
+        offset = float(form.offsets[i])
+        angle = f"q[{i}]" if offset == 0.0 else f"q[{i}] + {literal(offset, real)}" if offset > 0 else \
+            f"q[{i}] - {literal(-offset, real)}"
+        lines.append(f"    {p}_real c{i}, s{i};")
+        lines.append(f"    {p}_sincos({angle}, &s{i}, &c{i});")
+    if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
+        lines.append("    (void)q;")
+    for what, start in (("qd", 2 * n), ("qdd", 3 * n)):
+        if not any(start + i in used for i in range(n)):
+            lines.append(f"    (void){what};")
+
+    def operand(k: int) -> str:
+        if k >= program.n_inputs:
+            return f"t{k - program.n_inputs}"
+        if k >= 0:
+            return names[k]
+        text = literal(program.constants[-1 - k], real)
+        return f"({text})" if text.startswith("-") else text
+
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
+        lines.append(f"    const {p}_real t{t} = {expr};")
+    for i, k in enumerate(program.outputs.tolist()):
+        lines.append(f"    tau[{i}] = {0 if k == Program.ZERO else operand(k)};")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,152 @@
+"""`cstab build --method compute`: figure 7's full calculation, generated and pruned to an error target.
+
+The robot's RNEA is written out symbolically (symbolic.py) with its constants folded and
+common subexpressions shared, then turned into a straight-line program (program.py).
+Inertial parameters whose worst-case effect (sensitivity.py) fits the per-joint budget are
+set to zero, largest savings first, as Armstrong, Khatib & Burdick (1986) simplified the
+PUMA's model by hand, with two guards: a body's spatial inertia stays positive definite
+(so the mass matrix does), and a part of the budget is kept for rounding in float. The
+result is checked against rnea on seeded and held-out states; a miss beyond the derived
+bound is an internal error, never a printed number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import __version__
+from .build import parse_tolerance
+from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
+from .dynamics import Dynamics
+from .errors import CstabError
+from .program import Program, from_casadi, rounding_bound
+from .regroup import regroup
+from .reduce import DroppedJoint, joint_effects, reference_values, structural_independence
+from .robots import Robot
+from .sampling import sample_states
+from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
+from .sensitivity import parameter_weights
+from .symbolic import rnea_expression
+
+ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
+
+
+def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> Program:
+    """The straight-line program of RNEA in these frames with these parameters, subexpressions shared."""
+    import casadi as ca
+
+    x, tau = rnea_expression(robot, chosen, parameters, held)
+    return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+
+
+def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
+    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
+    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
+    n = robot.dof
+    bounds = np.zeros(4 * n)
+    angle = np.zeros(4 * n)
+    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
+        if j.type == "prismatic":
+            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
+        else:
+            bounds[2 * i : 2 * i + 2] = 1.0
+            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
+        bounds[2 * n + i] = j.velocity
+        bounds[3 * n + i] = j.acceleration
+    return bounds, angle
+
+
+def rounding_errors(robot, program: Program, offsets: np.ndarray) -> dict[str, np.ndarray]:
+    """Per real type, the a-priori rounding bound (n,) of the program as the header evaluates it:
+    cos and sin of q + offset off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    bounds, angle = input_box(robot, offsets)
+    out = {}
+    for real, unit in UNIT_ROUNDOFF.items():
+        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+    return out
+
+
+def positive_definite(parameters: np.ndarray) -> bool:
+    """Is the spatial inertia of these 10 dynamic parameters positive definite?"""
+    import pinocchio as pin
+
+    matrix = np.asarray(pin.Inertia.FromDynamicParameters(np.asarray(parameters, dtype=float)).matrix())
+    return bool(np.linalg.eigvalsh(0.5 * (matrix + matrix.T)).min() > 0.0)
+
+
+def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kept parameters, cost (n,)): zero the parameters whose bound fits the budget, cheapest
+    first, never making a body's spatial inertia indefinite (nor dropping a body's mass)."""
+    out = parameters.copy()
+    cost_each = np.abs(parameters)[:, :, None] * weights  # (n, 10, n)
+    spent = np.zeros(budget.shape)
+    safe = np.where(budget > 0, budget, np.inf)
+    order = np.argsort((cost_each / safe).max(axis=2), axis=None, kind="stable")
+    for flat in order:
+        body, k = divmod(int(flat), PARAMETERS_PER_BODY)
+        if out[body, k] == 0.0 or k == 0 or np.any(spent + cost_each[body, k] > budget):
+            continue
+        trial = out[body].copy()
+        trial[k] = 0.0
+        if positive_definite(parameters[body]) and not positive_definite(trial):
+            continue
+        out[body] = trial
+        spent = spent + cost_each[body, k]
+    return out, spent
+
+
+def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
+    """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
+    Pinocchio's frames and in Denavit-Hartenberg ones, keeping the one with fewer operations."""
+    dyn = Dynamics(robot)
+    effects = joint_effects(dyn, robot)
+    target = parse_tolerance(max_error, robot, effects.peak, "--max-error")  # 0: exact, nothing pruned
+    reference = reference_values(robot)
+    held_joints = structural_independence(robot)
+    held = {j: float(reference[j]) for j in held_joints}
+    best = None
+    for convention in CONVENTIONS:
+        chosen = frames(robot, convention)
+        gravity = robot.gravity
+        exact = program_for(robot, chosen, regroup(chosen.links, chosen.parameters, gravity), held)
+        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen.offsets)["float"])
+        weights = parameter_weights(robot, chosen.links)
+        kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0))
+        program = program_for(robot, chosen, regroup(chosen.links, kept, gravity), held)
+        if best is None or program.size < best[2].size:
+            best = (chosen, kept, program, cost)
+    chosen, kept, program, cost = best
+    form = Computation(
+        robot=robot.name, source=robot.source, sha256=robot.sha256, parameters=dict(robot.parameters),
+        locked=dict(robot.locked), gravity=robot.gravity, joints=robot.joints, program=program,
+        frames=chosen.convention, offsets=chosen.offsets,
+        inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
+        rounding=rounding_errors(robot, program, chosen.offsets),
+        dropped=tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
+                      for j, reason in sorted(held_joints.items())),
+        reference=reference, tolerance=target, tolerance_spec=str(max_error), measured={},
+        cstab_version=__version__,
+    )
+    form.measured = verify(form, dyn, robot, samples, seed)
+    return form
+
+
+def verify(form, dyn: Dynamics, robot: Robot, samples: int, seed: int) -> dict[str, list[float]]:
+    """Max |error| per joint against rnea on seeded and held-out states. A miss beyond the
+    certified bound is a bug in cstab (not bad input), and is reported as one."""
+    out = {}
+    bound = form.certified_error("double")
+    for name, s in (("samples", seed), ("held_out", seed + 1)):
+        q, qd, qdd = sample_states(robot, samples, s)
+        err = np.abs(form.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
+        slack = 1e-12 * np.abs(dyn.torque(q, qd, qdd)).max(axis=0) + 1e-12  # rnea's own rounding
+        if np.any(err > bound + slack):
+            worst = int(np.argmax(err - bound))
+            raise CstabError(
+                f"internal error: the computed form misses {robot.joints[worst].name} by {err[worst]:.3g} on the "
+                f"{name} states, over its certified bound {bound[worst]:.3g}; please report it"
+            )
+        out[name] = [float(x) for x in err]
+    return out

@@ -1,0 +1,83 @@
+"""Derived worst-case bounds for the computed form: what dropping an inertial parameter can cost.
+
+The torques are linear in the bodies' dynamic parameters (m, m c, I_o per body), so
+setting parameter k of body j to zero changes joint i's torque by exactly pi_k Y_ik(q, qd,
+qdd). |Y_ik| is bounded here by propagating norm bounds through RNEA's recursions:
+rotations preserve lengths, so over every configuration, |qd| <= velocity and |qdd| <=
+acceleration,
+
+    |w_j| <= W_j, |v_j| <= V_j (linear), |dw_j| <= A_j, |a_j| <= L_j (linear, gravity included)
+
+follow from the parent's bounds, the placement offsets and the joint's own bounds. A
+parameter change delta of body j changes its force by delta (I a) + v x* (delta I v),
+whose linear and angular parts are bounded from these, and moving that force to an
+ancestor joint i adds at most |r_ij| times its linear part, where r_ij (the path between
+the two joint origins) is bounded by the placement offsets along it. Nothing is sampled.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .frames import PARAMETERS_PER_BODY, Link
+
+# Index of each dynamic parameter: m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz.
+MASS, FIRST_MOMENT, INERTIA = (0,), (1, 2, 3), (4, 5, 6, 7, 8, 9)
+
+
+def motion_bounds(robot, chain: tuple[Link, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(W, V, A, L) per body: bounds of |angular velocity| [rad/s], |linear velocity| [m/s],
+    |angular acceleration| [rad/s²] and |linear acceleration| [m/s², gravity included]."""
+    n = robot.dof
+    w, v, a, lin = (np.zeros(n) for _ in range(4))
+    g = float(np.linalg.norm(robot.gravity))
+    for i, (link, joint) in enumerate(zip(chain, robot.joints)):
+        if link.parent < 0:
+            pw, pv, pa, pl = 0.0, 0.0, 0.0, g
+        else:
+            p = link.parent
+            pw, pv, pa, pl = w[p], v[p], a[p], lin[p]
+        offset = float(np.linalg.norm(link.translation))
+        qd, qdd = joint.velocity, joint.acceleration
+        if link.prismatic:
+            offset += max(abs(joint.lower), abs(joint.upper))
+            w[i], a[i] = pw, pa
+            v[i] = pv + offset * pw + qd
+            lin[i] = pl + offset * pa + qdd + pw * qd
+        else:
+            w[i] = pw + qd
+            v[i] = pv + offset * pw
+            a[i] = pa + qdd + pw * qd
+            lin[i] = pl + offset * pa + v[i] * qd
+    return w, v, a, lin
+
+
+def force_bounds(w: float, v: float, a: float, lin: float) -> tuple[np.ndarray, np.ndarray]:
+    """(linear, angular) bounds (10,) of the force change per unit change of each parameter."""
+    f_lin = np.zeros(PARAMETERS_PER_BODY)
+    f_ang = np.zeros(PARAMETERS_PER_BODY)
+    f_lin[list(MASS)], f_ang[list(MASS)] = lin + w * v, v * v
+    f_lin[list(FIRST_MOMENT)], f_ang[list(FIRST_MOMENT)] = a + w * w, lin + 2 * w * v
+    f_ang[list(INERTIA)] = a + w * w  # a unit entry of a symmetric I_o has spectral norm 1
+    return f_lin, f_ang
+
+
+def parameter_weights(robot, chain: tuple[Link, ...]) -> np.ndarray:
+    """(n, 10, n): bound of |d tau_i / d pi_jk| over the state bounds, for body j, parameter k
+    (written in the frames of `chain`)."""
+    n = robot.dof
+    w, v, a, lin = motion_bounds(robot, chain)
+    out = np.zeros((n, PARAMETERS_PER_BODY, n))
+    for j in range(n):
+        f_lin, f_ang = force_bounds(w[j], v[j], a[j], lin[j])
+        reach = 0.0  # bound of the distance from joint i's origin to body j's origin
+        i, child = j, None
+        while i >= 0:
+            if child is not None:  # moving up from `child` to i: the child's placement offset
+                reach += float(np.linalg.norm(chain[child].translation))
+                if chain[child].prismatic:
+                    joint = robot.joints[child]
+                    reach += max(abs(joint.lower), abs(joint.upper))
+            out[j, :, i] = f_lin if chain[i].prismatic else f_ang + reach * f_lin
+            child, i = i, chain[i].parent
+    return out

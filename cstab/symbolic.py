@@ -1,0 +1,232 @@
+"""Recursive Newton-Euler inverse dynamics as a CasADi SX expression, specialised to one robot.
+
+Constants are folded while the expression is built: a product with an exact 0 or ±1 is
+never formed (frames.py makes placement entries within 1e-12 of 0 or ±1 exact). Common subexpressions are then
+shared by `casadi.cse`. The expression's inputs are, per joint i, x[2i], x[2i+1] =
+cos, sin of q_i + offset_i (revolute; the frames' angle offset) or q_i [m], unused (prismatic); then qd at 2n + i [rad/s or
+m/s] and qdd at 3n + i [rad/s² or m/s²]. Its outputs are the n torques [N·m or N].
+
+Joint i's frame sits at placement (R_p, p_p) in its parent's frame, then rotates about (or
+slides along) its unit axis u (frames.py chooses the frames). The gravity enters as the base's
+acceleration (-g), so every term of RNEA is here, including gravity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .frames import Frames, snap
+
+
+# Arithmetic on Python floats (constants, folded at once) and SX scalars alike.
+def _is_const(x) -> bool:
+    return isinstance(x, float)
+
+
+def add(a, b):
+    if _is_const(a) and a == 0.0:
+        return b
+    if _is_const(b) and b == 0.0:
+        return a
+    return a + b
+
+
+def neg(a):
+    return -a if not (_is_const(a) and a == 0.0) else 0.0
+
+
+def sub(a, b):
+    if _is_const(b) and b == 0.0:
+        return a
+    if _is_const(a) and a == 0.0:
+        return neg(b)
+    return a - b
+
+
+def mul(a, b):
+    for x, y in ((a, b), (b, a)):
+        if _is_const(x):
+            if x == 0.0:
+                return 0.0
+            if x == 1.0:
+                return y
+            if x == -1.0:
+                return neg(y)
+    return a * b
+
+
+def _sum(items):
+    out = 0.0
+    for x in items:
+        out = add(out, x)
+    return out
+
+
+def vadd(u, v):
+    return [add(a, b) for a, b in zip(u, v)]
+
+
+def vsub(u, v):
+    return [sub(a, b) for a, b in zip(u, v)]
+
+
+def scale(s, v):
+    return [mul(s, x) for x in v]
+
+
+def cross(u, v):
+    return [sub(mul(u[1], v[2]), mul(u[2], v[1])),
+            sub(mul(u[2], v[0]), mul(u[0], v[2])),
+            sub(mul(u[0], v[1]), mul(u[1], v[0]))]
+
+
+def dot(u, v):
+    return _sum(mul(a, b) for a, b in zip(u, v))
+
+
+def matvec(m, v):
+    """m (3x3 of floats or SX) times v."""
+    return [_sum(mul(m[r][c], v[c]) for c in range(3)) for r in range(3)]
+
+
+def transpose(m):
+    return [[m[c][r] for c in range(3)] for r in range(3)]
+
+
+def constant_matrix(m: np.ndarray):
+    return [[float(x) for x in row] for row in m]
+
+
+def joint_rotation(axis: np.ndarray, c, s):
+    """Rotation by the angle whose cosine and sine are (c, s) about unit `axis`:
+    Rodrigues' I + s K + (1 - c) K^2, with the exact zeros of K folded away."""
+    x, y, z = (float(a) for a in axis)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    kk = k @ k
+    one_minus_c = sub(1.0, c)
+    return [[add(add(float(r == col), mul(s, float(k[r, col]))), mul(one_minus_c, float(kk[r, col])))
+             for col in range(3)] for r in range(3)]
+
+
+def _rotation(axis, c, s):
+    """The joint rotation, its (1 - c) K^2 part written as c where the axis is a unit axis."""
+    x, y, z = (abs(float(a)) for a in axis)
+    if sorted((x, y, z)) == [0.0, 0.0, 1.0]:  # about a coordinate axis: only c and s appear
+        i = int(np.argmax([x, y, z]))
+        sign = float(np.sign(axis[i]))
+        m = [[1.0 if r == cc else 0.0 for cc in range(3)] for r in range(3)]
+        j, k = (i + 1) % 3, (i + 2) % 3
+        ss = mul(sign, s)
+        m[j][j], m[k][k], m[j][k], m[k][j] = c, c, neg(ss), ss
+        return m
+    return joint_rotation(axis, c, s)
+
+
+def body_force(params, v_lin, v_ang, a_lin, a_ang):
+    """f = I a + v x* (I v) of one body, with the products that cancel left out.
+
+    With I v = (m v - h x w, I_o w + h x v) and v x* F = (w x F_lin, w x F_ang + v x F_lin):
+    f_lin = m a - h x dw + w x (m v - h x w) and
+    f_ang = I_o dw + h x a + w x (I_o w + h x v) - v x (h x w), since v x (m v) = 0.
+    """
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = params
+    h = [hx, hy, hz]
+    io = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+    h_w = cross(h, v_ang)
+    f_lin = vadd(vsub(scale(m, a_lin), cross(h, a_ang)), cross(v_ang, vsub(scale(m, v_lin), h_w)))
+    spin = vadd(matvec(io, v_ang), cross(h, v_lin))
+    f_ang = vsub(vadd(vadd(matvec(io, a_ang), cross(h, a_lin)), cross(v_ang, spin)), cross(v_lin, h_w))
+    return f_lin, f_ang
+
+
+def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None):
+    """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
+    (n, 10) written in them.
+
+    Joints in `held` (index -> value [rad or m]) enter as that constant position: for a joint
+    the dynamics cannot depend on (reduce.structural_independence) this is exact, and its
+    rotation folds away.
+    """
+    import casadi as ca
+
+    n = robot.dof
+    x = ca.SX.sym("x", 4 * n)
+    held = held or {}
+
+    def position(i: int):
+        """(cos, sin) of joint i, or (q, None) for a prismatic one."""
+        if i in held:
+            value = float(held[i])
+            if robot.joints[i].type == "prismatic":
+                return value, None
+            angle = value + frames.links[i].offset
+            return float(snap(np.cos(angle))), float(snap(np.sin(angle)))
+        return x[2 * i], x[2 * i + 1]
+    chain = frames.links
+    gravity = [float(g) for g in snap(robot.gravity)]
+    vel_lin, vel_ang, acc_lin, acc_ang, f_lin, f_ang, rot = [], [], [], [], [], [], []
+    for i, link in enumerate(chain):
+        if link.parent < 0:
+            pv_lin, pv_ang = [0.0] * 3, [0.0] * 3
+            pa_lin, pa_ang = [-g for g in gravity], [0.0] * 3
+        else:
+            p = link.parent
+            pv_lin, pv_ang, pa_lin, pa_ang = vel_lin[p], vel_ang[p], acc_lin[p], acc_ang[p]
+        rp_t = constant_matrix(link.rotation.T)
+        pp = [float(t) for t in link.translation]
+        # the parent's motion in the placement frame: R_p^T (lin - p_p x ang), R_p^T ang
+        v_lin, v_ang = matvec(rp_t, vsub(pv_lin, cross(pp, pv_ang))), matvec(rp_t, pv_ang)
+        a_lin, a_ang = matvec(rp_t, vsub(pa_lin, cross(pp, pa_ang))), matvec(rp_t, pa_ang)
+        u = [float(a) for a in link.axis]
+        qd, qdd = x[2 * n + i], x[3 * n + i]
+        if link.prismatic:
+            r = None
+            t = scale(position(i)[0], u)  # the slide, in the placement frame
+            v_lin, a_lin = vsub(v_lin, cross(t, v_ang)), vsub(a_lin, cross(t, a_ang))
+            # v x (S qd) with S = (u, 0): (w x u qd, 0)
+            a_lin = vadd(vadd(a_lin, scale(qdd, u)), scale(qd, cross(v_ang, u)))
+            v_lin = vadd(v_lin, scale(qd, u))
+        else:
+            r = _rotation(link.axis, *position(i))
+            rt = transpose(r)
+            v_lin, v_ang, a_lin, a_ang = matvec(rt, v_lin), matvec(rt, v_ang), matvec(rt, a_lin), matvec(rt, a_ang)
+            # v x (S qd) with S = (0, u): (lin x u qd, ang x u qd); v's own S qd part drops out (u x u = 0)
+            a_lin = vadd(a_lin, scale(qd, cross(v_lin, u)))
+            a_ang = vadd(vadd(a_ang, scale(qdd, u)), scale(qd, cross(v_ang, u)))
+            v_ang = vadd(v_ang, scale(qd, u))
+        fl, fa = body_force([float(v) for v in parameters[i]], v_lin, v_ang, a_lin, a_ang)
+        vel_lin.append(v_lin), vel_ang.append(v_ang), acc_lin.append(a_lin), acc_ang.append(a_ang)
+        f_lin.append(fl), f_ang.append(fa), rot.append(r)
+    tau = [0.0] * n
+    for i in reversed(range(n)):
+        link = chain[i]
+        u = [float(a) for a in link.axis]
+        fl, fa = f_lin[i], f_ang[i]
+        tau[i] = dot(u, fl if link.prismatic else fa)
+        if link.parent < 0:
+            continue
+        if link.prismatic:
+            fa = vadd(fa, cross(scale(position(i)[0], u), fl))
+        else:
+            fl, fa = matvec(rot[i], fl), matvec(rot[i], fa)
+        rp = constant_matrix(link.rotation)
+        pl = matvec(rp, fl)
+        pa = vadd(matvec(rp, fa), cross([float(t) for t in link.translation], pl))
+        p = link.parent
+        f_lin[p], f_ang[p] = vadd(f_lin[p], pl), vadd(f_ang[p], pa)
+    out = ca.vertcat(*[ca.SX(t) if _is_const(t) else t for t in tau])
+    return x, out
+
+
+def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """(N, 4n) program inputs at states (N, n): cos/sin of q + offset (or q) pairs, qd, qdd."""
+    q = np.atleast_2d(q)
+    angle = q + np.asarray(offsets)
+    n = q.shape[1]
+    out = np.zeros((q.shape[0], 4 * n))
+    prismatic = np.array([j.type == "prismatic" for j in robot.joints])
+    out[:, 0 : 2 * n : 2] = np.where(prismatic, q, np.cos(angle))
+    out[:, 1 : 2 * n : 2] = np.where(prismatic, 0.0, np.sin(angle))
+    out[:, 2 * n : 3 * n] = qd
+    out[:, 3 * n :] = qdd
+    return out
