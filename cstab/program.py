@@ -43,12 +43,13 @@ class Program:
         mul = int(np.count_nonzero(self.op == MUL))
         return {"multiplications": mul, "additions": int(self.size - mul)}
 
-    def evaluate(self, inputs: np.ndarray) -> np.ndarray:
-        """(N, O) outputs for inputs (N, n_inputs), vectorized over the N rows."""
-        inputs = np.asarray(inputs, dtype=float)
+    def evaluate(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
+        """(N, O) outputs for inputs (N, n_inputs), vectorized over the N rows, every operation
+        rounded to `dtype` (float32 evaluates as a float C header does)."""
+        inputs = np.asarray(inputs, dtype=dtype)
         count = inputs.shape[0]
         values: list[np.ndarray] = list(inputs.T)
-        constants = self.constants
+        constants = self.constants.astype(dtype)
 
         def fetch(k: int):
             return values[k] if k >= 0 else constants[-1 - k]
@@ -63,7 +64,7 @@ class Program:
                 values.append(x * fetch(b))
             else:
                 values.append(-x)
-        out = np.zeros((count, len(self.outputs)))
+        out = np.zeros((count, len(self.outputs)), dtype=dtype)
         for col, k in enumerate(self.outputs.tolist()):
             if k != self.ZERO:
                 out[:, col] = fetch(k)
