@@ -1,7 +1,8 @@
 #define _POSIX_C_SOURCE 199309L
 /* Times a cstab header and Pinocchio's CppADCodeGen RNEA (its generated C source, linked in
    as it is) on the same states, in one program built with one set of flags.
-   Usage: compute_bench header|peer STATES PEER_STATES REPEATS
+   Usage: compute_bench header|peer|diff STATES PEER_STATES REPEATS
+   diff prints, per joint, the largest |header - peer| torque over the states.
    STATES holds 3n numbers per line (q, qd, qdd); PEER_STATES the same states as Pinocchio
    takes them (nq + 2n numbers: a continuous joint's q as cos, sin).
    Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n -DNQ=nq. */
@@ -54,7 +55,7 @@ int main(int argc, char **argv)
     double peer_tau[DOF];
     struct LangCAtomicFun none;
     if (argc != 5) {
-        fprintf(stderr, "usage: compute_bench header|peer STATES PEER_STATES REPEATS\n");
+        fprintf(stderr, "usage: compute_bench header|peer|diff STATES PEER_STATES REPEATS\n");
         return 2;
     }
     memset(&none, 0, sizeof none);
@@ -64,6 +65,26 @@ int main(int argc, char **argv)
     for (i = 0; i < count * 3 * DOF; ++i)
         states[i / (3 * DOF)][(i % (3 * DOF)) / DOF][i % DOF] = (REAL)raw[i];
     repeats = atoi(argv[4]);
+    if (strcmp(argv[1], "diff") == 0) {
+        double worst[DOF] = {0};
+        int j;
+        for (i = 0; i < count; ++i) {
+            const double *in[1];
+            double *out[1];
+            in[0] = peer_states[i];
+            out[0] = peer_tau;
+            rnea_forward_zero(in, out, none);
+            TORQUE(states[i][0], states[i][1], states[i][2], tau);
+            for (j = 0; j < DOF; ++j) {
+                const double d = (double)tau[j] - peer_tau[j];
+                if (d > worst[j] || -d > worst[j])
+                    worst[j] = d > 0 ? d : -d;
+            }
+        }
+        for (j = 0; j < DOF; ++j)
+            printf("%.17g%c", worst[j], j + 1 < DOF ? ' ' : '\n');
+        return 0;
+    }
     clock_gettime(CLOCK_MONOTONIC, &t0);
     if (strcmp(argv[1], "peer") == 0) {
         for (r = 0; r < repeats; ++r)

@@ -5,10 +5,14 @@
 2. The generated C header (UR5, nearest and linear) against Pinocchio's C++ rnea on the
    same states: ns per call and ratio (targets: nearest >= 5x faster, linear faster),
    instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
-3. UR5 compiled to --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
+3. UR5 plan at --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
    grid at the same error, its C evaluation faster than Pinocchio's C++ rnea).
-4. The Cortex-M4F flash size of the headers, where arm-none-eabi-gcc is installed.
-5. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
+4. Every arm's default firmware header (`cstab build ARM --max-error 1% --real double`)
+   against Pinocchio's CppADCodeGen RNEA, its generated C source compiled into the same
+   harness with the same flags, at -O2 and -O3 (target: >= 1.2x faster at -O2, within 1%
+   of each effort limit of it, <= 16 KB of Cortex-M4F flash, build < 60 s).
+5. The Cortex-M4F flash size of the UR5 grid and plan headers, where arm-none-eabi-gcc is installed.
+6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -71,17 +76,18 @@ PEER_DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE
                 "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0"]
 
 
-def compile_codegen_peer(work: Path) -> Path | None:
-    """Pinocchio's CppADCodeGen RNEA (cmeel-cppad, cmeel-cppadcodegen); None if it does not build."""
+def compile_codegen_sources(work: Path) -> Path | None:
+    """The program that writes Pinocchio's CppADCodeGen RNEA as C source (cmeel-cppad,
+    cmeel-cppadcodegen); None if it does not build."""
     prefix = cmeel_prefix()
-    exe = work / "codegen_peer"
-    done = subprocess.run(["c++", "-std=c++17", "-O2", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
+    exe = work / "codegen_sources"
+    done = subprocess.run(["c++", "-std=c++17", "-O1", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
                            f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers",
-                           str(HERE / "codegen_peer.cpp"), f"-I{HERE}", f"-L{prefix}/lib", "-lpinocchio_parsers",
+                           str(HERE / "codegen_sources.cpp"), f"-L{prefix}/lib", "-lpinocchio_parsers",
                            "-lpinocchio_default", "-lurdfdom_model", "-lboost_filesystem", "-ldl",
                            f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], capture_output=True, text=True)
     if done.returncode != 0:
-        print("CppADCodeGen peer did not build:", done.stderr.strip().splitlines()[-1:] or "")
+        print("CppADCodeGen source generator did not build:", done.stderr.strip().splitlines()[-1:] or "")
         return None
     return exe
 
@@ -154,18 +160,14 @@ def main() -> None:
         st = str(work / "states.txt")
         urdf = str(erd_robots()["ur5_robot"])
         peer = compile_rnea_peer(work)
-        print("compiling Pinocchio's CppADCodeGen RNEA (a few minutes, several GB of memory) ...", flush=True)
-        codegen = compile_codegen_peer(work)
         exes = {}
         for interp in ("nearest", "linear"):
             header = generate(table, name="ur5", interp=interp)
             for native in (False, True):
                 exes[(interp, native)] = compile_table(work, header, interp, native)
-        times: dict = {key: [] for key in [*exes, "rnea", "codegen"]}
+        times: dict = {key: [] for key in [*exes, "rnea"]}
         for _ in range(ROUNDS):
             times["rnea"].append(timed([str(peer), urdf, st, "300"]))
-            if codegen is not None:
-                times["codegen"].append(timed([str(codegen), urdf, st, "1000"], cwd=work))
             for key, exe in exes.items():
                 times[key].append(timed([str(exe), st, "300" if key[0] == "linear" else "3000"]))
         rnea_ns = statistics.median(times["rnea"])
@@ -174,9 +176,6 @@ def main() -> None:
         print(f"{'method':<34}{'ns/call':>10}{'rnea/this':>11}{'instr/call':>12}")
         rnea_instr = instructions([str(peer), urdf, st, "1"], "*rnea*", count, work)
         print(f"{'Pinocchio rnea (C++, -O3)':<34}{rnea_ns:>10.1f}{1.0:>11.2f}{rnea_instr or float('nan'):>12,.0f}")
-        if codegen is not None:
-            cg_ns = statistics.median(times["codegen"])
-            print(f"{'Pinocchio CppADCodeGen rnea':<34}{cg_ns:>10.1f}{rnea_ns / cg_ns:>11.2f}")
         for (interp, native), exe in exes.items():
             ns = statistics.median(times[(interp, native)])
             label = f"cstab {interp} (C99, -O3{' -march=native' if native else ''})"
@@ -200,7 +199,7 @@ def main() -> None:
               f"of the target on held-out states")
         print(f"memo's uniform grid at the same error (multilinear, m = {u['sections']}): {u['bytes_float32']:,} bytes "
               f"-> {u['ratio_to_plan']:.3g}x larger (target >= 20x)")
-        header = generate(plan, name="ur5", real="float")
+        header = generate(plan, name="ur5", real="float")  # the plan as the header evaluates it
         exe_plan = compile_table(work, header, "plan", False)
         plan_times = [timed([str(exe_plan), st, "3000"]) for _ in range(ROUNDS)]
         rnea_times = [timed([str(peer), urdf, st, "300"]) for _ in range(ROUNDS)]
@@ -210,11 +209,8 @@ def main() -> None:
         print(f"C plan {plan_ns:.1f} ns/call vs rnea {rnea_ns2:.1f} ns/call -> {rnea_ns2 / plan_ns:.2f}x faster "
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
-        if codegen is not None:
-            cg_ns2 = statistics.median([timed([str(codegen), urdf, st, "1000"], cwd=work) for _ in range(ROUNDS)])
-            print(f"vs CppADCodeGen rnea {cg_ns2:.1f} ns/call -> the plan takes {plan_ns / cg_ns2:.2f}x its time")
 
-        print("\n== 4. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
+        print("\n== 5. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
         gcc = shutil.which("arm-none-eabi-gcc")
         if gcc is None:
             print("arm-none-eabi-gcc not installed: skipped (Debian package gcc-arm-none-eabi)")
@@ -233,14 +229,100 @@ def main() -> None:
 def bench_report() -> None:
     import time
 
-    print("\n== 5. cstab report ur5 --sweep 4,8,16 (target: under a minute on 2 cores)")
+    print("\n== 6. cstab report ur5 --sweep 4,8,16 (target: under a minute on 2 cores)")
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "cstab", "report", "ur5", "--sweep", "4,8,16", "--format", "json", "-q"],
                    check=True, capture_output=True, cwd=HERE.parent)
     print(f"{time.perf_counter() - start:.1f} s")
 
 
+def arm_flash(work: Path, header: Path, macro: str) -> int | None:
+    """text + data bytes of a header's implementation for a Cortex-M4F (-Os); None without the compiler."""
+    gcc = shutil.which("arm-none-eabi-gcc")
+    if gcc is None:
+        return None
+    (work / "m4f.c").write_text(f'#define {macro}\n#include "{header.name}"\n')
+    obj = work / "m4f.o"
+    subprocess.run([gcc, "-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os",
+                    f"-I{header.parent}", "-c", str(work / "m4f.c"), "-o", str(obj)], check=True)
+    size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True,
+                          check=True).stdout.splitlines()[1].split()
+    return int(size[0]) + int(size[1])
+
+
+def bench_arms() -> None:
+    """Section 4: every arm's default header against CppADCodeGen's generated RNEA, side by side."""
+    from arms import ARMS, random_arm
+    from cstab.sampling import sample_states
+
+    print("\n== 4. default firmware header (--max-error 1%, double) vs CppADCodeGen's generated RNEA source")
+    print("   (both compiled into bench/compute_bench.c with the same flags; 1000 states in the joint ranges")
+    print("   and velocity limits; median of interleaved rounds; ratio = generated RNEA time / header time)")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
+        generator = compile_codegen_sources(work)
+        if generator is None:
+            return
+        arms = dict(ARMS)
+        for seed in (2026, 7):
+            path = work / f"random6_{seed}.urdf"
+            path.write_text(random_arm(6, seed))
+            arms[f"random6-{seed}"] = (str(path), ())
+        print(f"{'arm':<14}{'form':<9}{'ops':>6}{'build s':>9}{'-O2 ns':>8}{'peer':>7}{'ratio':>7}"
+              f"{'-O3 ns':>8}{'peer':>7}{'ratio':>7}{'max diff':>10}{'M4F flash':>11}")
+        for name, (arg, lock) in arms.items():
+            d = work / name
+            d.mkdir()
+            header = d / "arm.h"
+            locks = [x for item in lock for x in ("--lock", item)]
+            start = time.perf_counter()
+            done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%",
+                                   "--real", "double", "--name", "arm", "-o", str(header), "--summary", "json"],
+                                  capture_output=True, text=True, cwd=HERE.parent)
+            seconds = time.perf_counter() - start
+            if done.returncode != 0:
+                print(f"{name:<14}build failed: {done.stderr.strip()}")
+                continue
+            info = json.loads(done.stdout)
+            robot = load_robot(arg, lock=lock)
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
+            subprocess.run([str(generator), urdf, str(d), *lock], check=True, capture_output=True)
+            q, qd, qdd = sample_states(robot, 1000, 5)
+            np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
+            np.savetxt(d / "peer.txt", np.hstack([robot.configuration(q).T, qd, qdd]), fmt="%.17g")
+            (d / "impl.c").write_text('#define CSTAB_ARM_IMPLEMENTATION\n#include "arm.h"\n')
+            row = {}
+            for level in ("-O2", "-O3"):
+                exe = d / f"bench{level}"
+                subprocess.run(["cc", "-std=c99", level, f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
+                                f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "compute_bench.c"),
+                                str(d / "impl.c"), str(d / "rnea_forward_zero.c"), "-lm", "-o", str(exe)], check=True)
+                args = [str(d / "states.txt"), str(d / "peer.txt"), "1000"]
+                mine, peer = [], []
+                for _ in range(2 * ROUNDS + 1):
+                    mine.append(timed([str(exe), "header", *args]))
+                    peer.append(timed([str(exe), "peer", *args]))
+                row[level] = (statistics.median(mine), statistics.median(peer))
+                if level == "-O2":
+                    diff = np.array(subprocess.run([str(exe), "diff", *args], capture_output=True, text=True,
+                                                   check=True).stdout.split(), dtype=float)
+            effort = np.array([j.effort or np.inf for j in robot.joints])
+            flash = arm_flash(work, header, "CSTAB_ARM_IMPLEMENTATION")
+            ops = sum(info["compute"]["operations_with_sincos"]["double"].values()) if "compute" in info else "-"
+            cells = [f"{name:<14}{info['kind']:<9}{ops:>6}{seconds:>9.1f}"]
+            for level in ("-O2", "-O3"):
+                mine, peer = row[level]
+                cells.append(f"{mine:>8.1f}{peer:>7.1f}{peer / mine:>6.2f}x")
+            cells.append(f"{100 * (diff / effort).max():>9.3f}%{flash or float('nan'):>11,}")
+            print("".join(cells), flush=True)
+        print("targets: ratio >= 1.2x at -O2, max diff (of each effort limit) <= 1%, flash <= 16,384 bytes, "
+              "build < 60 s")
+
+
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
-    main()
-    bench_report()
+    sys.path.insert(0, str(HERE))
+    sections = {"tables": main, "arms": bench_arms, "report": bench_report}
+    for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
+        sections[name]()

@@ -106,9 +106,10 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
 @cli.command()
 @robot_options
 @click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
-              help="Table or plan to use as the inverse system; default: a plan compiled to --max-error.")
+              help="Table, plan or computed form to use as the inverse system; default: the form "
+                   "`build --max-error` chooses.")
 @click.option("--max-error", default="1%", show_default=True, metavar="E",
-              help="Target of the plan compiled when no --table is given.")
+              help="Target of the form compiled when no --table is given.")
 @click.option("--trajectory", type=click.Path(path_type=Path), default=None,
               help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
                    "default: minimum-jerk moves of every joint out and back.")
@@ -161,10 +162,10 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
 
         table = read(table_path)
     else:
-        from .compile import compile_plan
+        from .choose import choose
 
-        ctx.info(f"no --table: using a plan compiled to --max-error {max_error}")
-        table = compile_plan(bot, max_error)
+        table, _ = choose(bot, max_error, None)
+        ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     plant = sim.make_plant(bot, payload, viscous, coulomb)
     update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
@@ -172,7 +173,7 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
         results = rep.run_all(bot, table, traj, plant, chosen, progress=update, omega=omega, substeps=substeps)
     finally:
         close()
-    setup = {"robot": bot.name, "table": str(table_path) if table_path else f"plan --max-error {max_error}",
+    setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
              "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}

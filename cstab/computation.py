@@ -68,15 +68,18 @@ class Computation(CoefficientTable):
         """Numbers the program holds: its distinct constants, as float64."""
         return int(self.program.constants.size * 8)
 
-    def torque(self, q, qd, qdd, interp: str | None = None) -> np.ndarray:
-        """Torques [N·m or N] at states (n,) or (N, n); there is no interpolation (`interp` is ignored)."""
+    def torque(self, q, qd, qdd, interp: str | None = None, real: str = "double") -> np.ndarray:
+        """Torques [N·m or N] at states (n,) or (N, n); there is no interpolation (`interp` is ignored).
+        real="float" rounds every operation to float32, as a float C header computes."""
         single = np.ndim(q) == 1
         q, qd, qdd = self._checked(q, qd, qdd)
         q = np.where(self._held, self.reference, q)
+        dtype = np.float32 if real == "float" else np.float64
         out = np.empty_like(q)
         for s in range(0, q.shape[0], CHUNK):
             e = s + CHUNK
-            out[s:e] = self.program.evaluate(inputs(self, self.offsets, q[s:e], qd[s:e], qdd[s:e]))
+            x = inputs(self, self.offsets, q[s:e], qd[s:e], qdd[s:e])
+            out[s:e] = self.program.evaluate(x.astype(dtype), dtype=dtype)
         return out[0] if single else out
 
     @property

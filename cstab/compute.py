@@ -21,6 +21,7 @@ from .dynamics import Dynamics
 from .errors import CstabError
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
+from .rounding import rounding_bound as vector_rounding_bound
 from .reduce import DroppedJoint, joint_effects, reference_values, structural_independence
 from .robots import Robot
 from .sampling import sample_states
@@ -57,14 +58,18 @@ def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return bounds, angle
 
 
-def rounding_errors(robot, program: Program, offsets: np.ndarray) -> dict[str, np.ndarray]:
-    """Per real type, the a-priori rounding bound (n,) of the program as the header evaluates it:
-    cos and sin of q + offset off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
-    bounds, angle = input_box(robot, offsets)
+def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
+                    held: dict[int, float]) -> dict[str, np.ndarray]:
+    """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
+    the smaller of the flat program's running error bound and rounding.py's vector-norm bound.
+    cos and sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    bounds, angle = input_box(robot, chosen.offsets)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
         errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
-        out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+        flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+        norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
+        out[real] = np.minimum(flat, norms)
     return out
 
 
@@ -110,20 +115,22 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     for convention in CONVENTIONS:
         chosen = frames(robot, convention)
         gravity = robot.gravity
-        exact = program_for(robot, chosen, regroup(chosen.links, chosen.parameters, gravity), held)
-        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen.offsets)["float"])
+        regrouped = regroup(chosen.links, chosen.parameters, gravity)
+        exact = program_for(robot, chosen, regrouped, held)
+        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen, regrouped, held)["float"])
         weights = parameter_weights(robot, chosen.links)
         kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0))
-        program = program_for(robot, chosen, regroup(chosen.links, kept, gravity), held)
+        regrouped = regroup(chosen.links, kept, gravity)
+        program = program_for(robot, chosen, regrouped, held)
         if best is None or program.size < best[2].size:
-            best = (chosen, kept, program, cost)
-    chosen, kept, program, cost = best
+            best = (chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
+    chosen, kept, program, cost, rounding = best
     form = Computation(
         robot=robot.name, source=robot.source, sha256=robot.sha256, parameters=dict(robot.parameters),
         locked=dict(robot.locked), gravity=robot.gravity, joints=robot.joints, program=program,
         frames=chosen.convention, offsets=chosen.offsets,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
-        rounding=rounding_errors(robot, program, chosen.offsets),
+        rounding=rounding,
         dropped=tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
                       for j, reason in sorted(held_joints.items())),
         reference=reference, tolerance=target, tolerance_spec=str(max_error), measured={},

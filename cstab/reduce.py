@@ -24,6 +24,15 @@ class DroppedJoint:
     bound: np.ndarray  # (n,) [N·m or N] largest torque change as the joint sweeps its range
 
 
+def is_exact(dropped: DroppedJoint) -> bool:
+    """Was the joint dropped for a structural reason (the dynamics cannot depend on it), not
+    because a sampled effect fitted the budget?"""
+    return not dropped.reason.startswith(NUMERICAL)
+
+
+NUMERICAL = "numerically"
+
+
 @dataclass(frozen=True)
 class JointEffects:
     """Measured effect of sweeping each joint on every joint's torque."""
@@ -132,9 +141,9 @@ def choose_dropped(
         if np.all(noise) or np.all(used + effects.effect[j] <= tolerance):
             worst = float(effects.effect[j].max())
             reason = (
-                "numerically: no coefficient changes as it sweeps its range"
+                f"{NUMERICAL}: no coefficient changes as it sweeps its range"
                 if np.all(noise)
-                else f"numerically: sweeping it changes a torque by at most {worst:.3g}"
+                else f"{NUMERICAL}: sweeping it changes a torque by at most {worst:.3g}"
             )
             dropped.append(DroppedJoint(j, robot.joints[j].name, reason, effects.effect[j]))
             used = used + effects.effect[j]

@@ -16,10 +16,12 @@ from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
 from .grid import Axis, uniform
 from .robots import Robot
+from .reduce import is_exact
 from .sampling import sample_states
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
+COMPUTED = "full_calculation_optimized"  # cstab's computed form pruned to --max-error
 ITEMSIZE = {"float": 4, "double": 8}
 RNEA_SOURCE = (
     "Luh, Walker & Paul, On-line computational scheme for mechanical manipulators, "
@@ -109,6 +111,8 @@ def report(
     q, qd, qdd = sample_states(robot, samples, seed)
     exact = dyn.torque(q, qd, qdd)
     optimized = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
+    calculation = _computed(robot, "0", q, qd, qdd, exact, real)
+    computed = _computed(robot, max_error, q, qd, qdd, exact, real)
     results = []
     for m in sweep:
         if progress:
@@ -135,14 +139,13 @@ def report(
             "state_space": _method(memo["state_space"], state_err,
                                    measured_ops=memo["state_space"]["operations_per_cycle"]),
             "configuration_space": configuration | {"memo": memo["configuration_space"]},
-            "full_calculation": {
-                "table_dimensions": 0, "coefficients_per_entry": 0, "entries": 0, "bytes": 0,
-                "operations_per_cycle": rnea_operations(n), "operations_source": RNEA_SOURCE,
-                "error": error_stats(exact, exact, robot, None),
+            "full_calculation": calculation | {
+                "operations_formula": rnea_operations(n), "operations_source": RNEA_SOURCE,
                 "memo": memo["full_calculation"],
             },
         }
         methods[OPTIMIZED] = optimized | {"memo": memo["configuration_space"]}
+        methods[COMPUTED] = computed | {"memo": memo["full_calculation"]}
         results.append({"resolution": m, "methods": methods})
     return {
         "robot": robot.name, "source": robot.source, "dof": n, "joints": robot.joint_names,
@@ -151,6 +154,26 @@ def report(
         "acceleration_bounds": [j.acceleration for j in robot.joints],
         "effort_limits": [j.effort for j in robot.joints],
         "results": results,
+        "recommendation": recommend(max_error, np.array(computed["target"]), {OPTIMIZED: optimized, COMPUTED: computed}),
+    }
+
+
+def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
+    """The form to put in firmware for this robot and target [N·m or N per joint]: of the forms
+    whose derived bound meets it, the one with the fewest operations per call (as emitted)."""
+    meets = {name: form for name, form in forms.items() if form["certified_error"] is not None
+             and np.all(np.array(form["certified_error"]) <= target * (1 + 1e-12))}
+    if not meets:
+        return {"method": None, "reason": f"no form has a derived bound within --max-error {max_error}"}
+    name = min(meets, key=lambda k: sum(meets[k]["operations_per_cycle"].values()))
+    form = meets[name]
+    others = ", ".join(f"{k} {sum(v['operations_per_cycle'].values()):,}" for k, v in forms.items() if k != name)
+    return {
+        "method": name, "form": form["form"], "bytes": form["bytes"], "operations_per_cycle": form["operations_per_cycle"],
+        "max_error_measured": form["error"]["max"], "certified_error": form["certified_error"],
+        "reason": (f"fewest operations per call ({sum(form['operations_per_cycle'].values()):,}; {others}) among the "
+                   f"forms whose derived bound meets --max-error {max_error}; grid tables have no derived "
+                   "interpolation bound yet"),
     }
 
 
@@ -214,17 +237,38 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> dict:
     seconds = time.perf_counter() - start
     numbers = plan.terms + plan.counts["constant"]
     return {
+        "form": "plan",
+        # derived only where every dropped joint is exactly independent (measured drops are sampled)
+        "certified_error": [float(b) for b in plan.error_bound] if all(is_exact(d) for d in plan.dropped) else None,
         "table_dimensions": len({b.joint for b in plan.bases}),
         "coefficients_per_entry": plan.counts["kept"],
         "entries": int(numbers),
         "bytes": int(plan.bytes),
         "terms": plan.terms,
         "max_error": plan.tolerance_spec,
-        "operations_per_cycle": operation_count(plan, "exact"),
+        "operations_per_cycle": operation_count(plan, "exact", real),
         "error": error_stats(plan.torque(q, qd, qdd), exact, robot, None),
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
         "uniform_equivalent": plan.uniform,
+    }
+
+
+def _computed(robot, max_error, q, qd, qdd, exact, real) -> dict:
+    """The computed form (build --method compute), exact ("0") or pruned to --max-error, measured."""
+    from .compute import compile_computation
+
+    start = time.perf_counter()
+    form = compile_computation(robot, max_error)
+    seconds = time.perf_counter() - start
+    return {
+        "form": "compute", "table_dimensions": 0, "coefficients_per_entry": 0, "entries": 0,
+        "bytes": int(form.program.constants.size * ITEMSIZE[real]),
+        "operations_per_cycle": operation_count(form, "exact", real),
+        "operations_source_emitted": "counted from the straight-line C that cstab emits, sin and cos included",
+        "error": error_stats(form.torque(q, qd, qdd, real=real), exact, robot, None),
+        "certified_error": [float(b) for b in form.certified_error(real)],
+        "max_error": form.tolerance_spec, "target": [float(t) for t in form.tolerance], "build_seconds": seconds,
     }
 
 

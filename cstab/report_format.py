@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import csv
 import io
+import textwrap
 
 from .errors import OptionError
-from .report import METHODS, OPTIMIZED
+from .report import COMPUTED, METHODS, OPTIMIZED
 
-COLUMNS = (*METHODS, OPTIMIZED)
+COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
+PER_BLOCK = 3  # methods side by side in the text table, so that it fits 100 columns
+WIDTH = 100
 
 TITLES = {
     "full_lookup": "full table look-up",
@@ -16,13 +19,15 @@ TITLES = {
     "configuration_space": "configuration space",
     "full_calculation": "full calculation",
     OPTIMIZED: "cstab plan (--max-error)",
+    COMPUTED: "cstab computed (--max-error)",
 }
 EQUATIONS = {
     "full_lookup": "F_i(q, qd, qdd)",
     "state_space": "K_i(q,qd) + I_ij(q,qd) qdd_j",
-    "configuration_space": "G_i + I_ij qdd_j + C_ijk qd_j qd_k",
+    "configuration_space": "G + I qdd + C qd qd",
     "full_calculation": "RNEA(q, qd, qdd)",
-    OPTIMIZED: "sum_t v_t prod_j phi(q_j) terms",
+    OPTIMIZED: "sum_t v_t prod phi(q_j)",
+    COMPUTED: "RNEA, pruned",
 }
 
 
@@ -55,15 +60,17 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
         ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) for x in memo]),
         ("coefficients per node (cstab)", ["1 per joint", f"{report['dof'] + 1} per joint",
                                            _num(methods[2]["coefficients_per_entry"]), "-",
-                                           f"{methods[4]['terms']:,} terms"]),
+                                           f"{methods[4]['terms']:,} terms", "-"]),
         ("entries (memo)", [_num(x["entries"]) for x in memo]),
         ("entries (cstab)", [_num(m["entries"]) for m in methods]),
         (f"bytes ({report['real']}, cstab)", [_num(m["bytes"]) for m in methods]),
-        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + [""]),
-        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + [""]),
+        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + ["", ""]),
+        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + ["", ""]),
         ("multiplications/cycle (cstab)", [ops(m, "multiplications") for m in methods]),
         ("additions/cycle (cstab)", [ops(m, "additions") for m in methods]),
         ("interpolation", [m["error"]["interp"] or "exact" for m in methods]),
+        ("certified max error [N·m]", [_num(max(m["certified_error"])) if m.get("certified_error") else "-"
+                                       for m in methods]),
         ("RMS torque error [N·m]", [_num(m["error"]["rms"]) for m in methods]),
         ("max torque error [N·m]", [_num(m["error"]["max"]) for m in methods]),
     ]
@@ -72,39 +79,59 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
     cs = methods[2]
     near = cs["error_by_interp"]["nearest"]
     opt = methods[4]
-    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", ""]))
+    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", "", ""]))
     cubic = cs["error_by_interp"].get("cubic")
-    out.append(("config. space, cubic: max", ["", "", _num(cubic["max"]) if cubic else "-", "", ""]))
-    built = (f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,}" if cs["built"]
-             else "too large: evaluated lazily, unpruned")
-    out.append(("build time [s], file [bytes]", ["", "", built, "", f"{opt['build_seconds']:.2f} s"]))
+    out.append(("config. space, cubic: max", ["", "", _num(cubic["max"]) if cubic else "-", "", "", ""]))
+    built = (f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,} B" if cs["built"]
+             else "too large: lazily, unpruned")
+    out.append(("build time, file", ["", "", built, "", f"{opt['build_seconds']:.2f} s",
+                                     f"{methods[5]['build_seconds']:.2f} s"]))
     out.append(("memo grid for the same error", ["", "", "", "",
                                                  f"m={opt['uniform_equivalent']['sections']}: "
-                                                 f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x"]))
+                                                 f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x", ""]))
     return out
 
 
 def text(report: dict, markdown: bool = False) -> str:
     """Aligned terminal table (methods as columns, as in figure 7), or GitHub markdown."""
-    blocks = [f"{report['robot']}: {report['dof']} joints, {report['samples']} seeded random states "
-              f"(seed {report['seed']}) in the joint ranges, velocity limits and acceleration bounds; "
-              f"errors against Pinocchio's rnea"]
+    blocks = [textwrap.fill(f"{report['robot']}: {report['dof']} joints, {report['samples']} seeded random states "
+                            f"(seed {report['seed']}) in the joint ranges, velocity limits and acceleration bounds; "
+                            f"errors against Pinocchio's rnea", WIDTH)]
     for result in report["results"]:
         table = rows(result, report)
-        header = [f"M = {result['resolution']}"] + [TITLES[m] for m in COLUMNS]
         if markdown:
+            header = [f"M = {result['resolution']}"] + [TITLES[m] for m in COLUMNS]
             lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
             lines += ["| " + " | ".join([label, *cells]) + " |" for label, cells in table]
-        else:
-            widths = [max(len(r[0]) for r in table + [(header[0], [])])]
-            widths += [max(len(header[i + 1]), *(len(r[1][i]) for r in table)) for i in range(len(COLUMNS))]
+            blocks.append("\n".join(lines))
+            continue
+        for first in range(0, len(COLUMNS), PER_BLOCK):  # a few methods at a time: under 100 columns
+            cols = range(first, min(first + PER_BLOCK, len(COLUMNS)))
+            header = [f"M = {result['resolution']}"] + [TITLES[COLUMNS[i]] for i in cols]
+            part = [(label, [cells[i] for i in cols]) for label, cells in table if any(cells[i] for i in cols)]
+            widths = [max(len(r[0]) for r in part + [(header[0], [])])]
+            widths += [max(len(header[k + 1]), *(len(r[1][k]) for r in part)) for k in range(len(cols))]
             fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
             lines = [fmt(header), "  ".join("-" * w for w in widths)]
-            lines += [fmt([label, *cells]) for label, cells in table]
-        blocks.append("\n".join(lines))
-    blocks.append("full look-up and state space are evaluated lazily (only the entries the samples touch), "
-                  "nearest node; full calculation counts: " + report["results"][0]["methods"]["full_calculation"]["operations_source"])
+            lines += [fmt([label, *cells]) for label, cells in part]
+            blocks.append("\n".join(lines))
+    rec = report["recommendation"]
+    blocks.append("full look-up and state space are evaluated lazily (only the entries the samples touch),\n"
+                  "nearest node; full calculation: operations counted from the emitted C; the published RNEA\n"
+                  "count is " + _ops_text(report["results"][0]["methods"]["full_calculation"]["operations_formula"])
+                  + " (Luh, Walker & Paul 1980)")
+    if rec["method"] is None:
+        blocks.append(f"recommendation: none ({rec['reason']})")
+    else:
+        blocks.append(textwrap.fill(
+            f"recommendation: {TITLES[rec['method']]}: {_ops_text(rec['operations_per_cycle'])} per call, "
+            f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
+            f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
     return "\n\n".join(blocks)
+
+
+def _ops_text(ops: dict) -> str:
+    return f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions"
 
 
 def csv_text(report: dict) -> str:

@@ -11,6 +11,8 @@ from click.testing import CliRunner
 from conftest import robot
 
 from cstab.cli import cli
+from cstab.cgen import operation_count
+from cstab.compute import compile_computation
 from cstab.report import memo_formulas, report
 from cstab.sampling import sample_states
 from cstab.resources import data_dir
@@ -63,15 +65,25 @@ def test_report_is_valid_and_measured(which, request):
     for result in data["results"]:
         methods = result["methods"]
         assert list(methods) == ["full_lookup", "state_space", "configuration_space", "full_calculation",
-                                "configuration_space_optimized"]
+                                "configuration_space_optimized", "full_calculation_optimized"]
         assert methods["configuration_space_optimized"]["error"]["max"] < first_max(data)
         memo = independent_memo(n, result["resolution"])
         for method, (dims, coeffs, _, entries) in memo.items():
             assert methods[method]["memo"]["table_dimensions"] == dims
             assert methods[method]["memo"]["entries"] == entries
-        assert methods["full_calculation"]["error"]["max"] == 0.0
-        assert methods["full_calculation"]["operations_per_cycle"]["multiplications"] == 150 * n - 48
+        full = methods["full_calculation"]
+        assert np.all(np.array(full["error"]["per_joint_max"]) <= full["certified_error"])  # in --real float
+        assert full["operations_formula"]["multiplications"] == 150 * n - 48
+        emitted = operation_count(compile_computation(robot(data["robot"])), "exact", data["real"])
+        assert full["operations_per_cycle"] == emitted  # counted from the emitted C, not a formula
+        pruned = methods["full_calculation_optimized"]
+        assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
         assert methods["configuration_space"]["table_dimensions"] < n  # the base joint is dropped
+    rec = data["recommendation"]
+    meeting = {k: m for k, m in data["results"][0]["methods"].items() if k.endswith("_optimized")
+               and m["certified_error"] is not None and np.all(np.array(m["certified_error"]) <= np.array(
+                   data["results"][0]["methods"]["full_calculation_optimized"]["target"]))}
+    assert rec["method"] == min(meeting, key=lambda k: sum(meeting[k]["operations_per_cycle"].values()))
     first, last = data["results"][0]["methods"], data["results"][-1]["methods"]
     for method in ("full_lookup", "state_space", "configuration_space"):
         assert last[method]["error"]["max"] < first[method]["error"]["max"]
