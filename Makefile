@@ -6,7 +6,7 @@ CSTAB  := $(VENV)/bin/cstab
 STAMP  := $(VENV)/.cstab-installed
 BUILD  ?= build
 
-.PHONY: demo test bench fuzz clean venv cross
+.PHONY: demo test bench fuzz clean venv cross firmware
 
 venv: $(STAMP)
 
@@ -21,15 +21,23 @@ demo: $(STAMP)
 	$(CSTAB) inspect $(BUILD)/rod3.h5
 	$(CSTAB) eval $(BUILD)/rod3.h5 --q 0.3,0.8,-0.4 --qd 0.5,-1.0,2.0 --qdd 1.0,0.0,-3.0
 
-# The Cortex-M4F cross-compile check needs arm-none-eabi-gcc (Debian: gcc-arm-none-eabi).
+# The Cortex-M4F checks need arm-none-eabi-gcc and qemu-system-arm (Debian: gcc-arm-none-eabi,
+# libnewlib-arm-none-eabi, qemu-system-arm); installed here where we are root, else their tests skip.
+FIRMWARE_TOOLS := arm-none-eabi-gcc qemu-system-arm
 cross:
-	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { \
+	@missing=""; for t in $(FIRMWARE_TOOLS); do command -v $$t >/dev/null 2>&1 || missing="$$missing $$t"; done; \
+	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing gcc-arm-none-eabi for the Cortex-M4F check"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends gcc-arm-none-eabi >/dev/null; \
+	    echo "installing gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm for the Cortex-M4F checks"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+	      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm >/dev/null; \
 	  else \
-	    echo "note: arm-none-eabi-gcc is missing (apt-get install gcc-arm-none-eabi); its test is skipped" >&2; \
-	  fi; }
+	    echo "note:$$missing missing (apt-get install gcc-arm-none-eabi qemu-system-arm); their tests are skipped" >&2; \
+	  fi; fi
+
+# UR5 headers at 1% in float, one per form, run on an emulated Cortex-M4F against the host.
+firmware: $(STAMP) cross
+	$(PY) -m cstab.firmware ur5 --max-error 1%
 
 # pytest exits 5 when it collects no test: that is a failure here, not a pass.
 test: $(STAMP) cross

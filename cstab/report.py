@@ -110,9 +110,9 @@ def report(
     dyn = Dynamics(robot)
     q, qd, qdd = sample_states(robot, samples, seed)
     exact = dyn.torque(q, qd, qdd)
-    optimized = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
-    calculation = _computed(robot, "0", q, qd, qdd, exact, real)
-    computed = _computed(robot, max_error, q, qd, qdd, exact, real)
+    optimized, plan = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
+    calculation, _ = _computed(robot, "0", q, qd, qdd, exact, real)
+    computed, computation = _computed(robot, max_error, q, qd, qdd, exact, real)
     results = []
     for m in sweep:
         if progress:
@@ -155,7 +155,19 @@ def report(
         "effort_limits": [j.effort for j in robot.joints],
         "results": results,
         "recommendation": recommend(max_error, np.array(computed["target"]), {OPTIMIZED: optimized, COMPUTED: computed}),
+        "cortex_m4f": cortex_m4f({OPTIMIZED: plan, COMPUTED: computation}, real),
     }
+
+
+def cortex_m4f(forms: dict, real: str) -> dict:
+    """Each form's header run on an emulated Cortex-M4F (firmware.py), where the tools are installed."""
+    from .firmware import measure, missing_tools
+
+    missing = missing_tools()
+    if missing:
+        return {"measured": False, "reason": f"not measured: {', '.join(missing)} not installed "
+                                             "(Debian: gcc-arm-none-eabi, qemu-system-arm)", "forms": {}}
+    return {"measured": True, "reason": None, "forms": {name: measure(form, real=real) for name, form in forms.items()}}
 
 
 def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
@@ -226,7 +238,7 @@ def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     }
 
 
-def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> dict:
+def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dict, object]:
     """The plan that `cstab build --max-error` compiles, measured like the other methods."""
     from .compile import compile_plan
 
@@ -251,10 +263,10 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> dict:
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
         "uniform_equivalent": plan.uniform,
-    }
+    }, plan
 
 
-def _computed(robot, max_error, q, qd, qdd, exact, real) -> dict:
+def _computed(robot, max_error, q, qd, qdd, exact, real) -> tuple[dict, object]:
     """The computed form (build --method compute), exact ("0") or pruned to --max-error, measured."""
     from .compute import compile_computation
 
@@ -269,7 +281,7 @@ def _computed(robot, max_error, q, qd, qdd, exact, real) -> dict:
         "error": error_stats(form.torque(q, qd, qdd, real=real), exact, robot, None),
         "certified_error": [float(b) for b in form.certified_error(real)],
         "max_error": form.tolerance_spec, "target": [float(t) for t in form.tolerance], "build_seconds": seconds,
-    }
+    }, form
 
 
 def _method(memo: dict, error: dict, measured_ops: dict) -> dict:

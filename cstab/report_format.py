@@ -120,6 +120,16 @@ def text(report: dict, markdown: bool = False) -> str:
                   "nearest node; full calculation: operations counted from the emitted C; the published RNEA\n"
                   "count is " + _ops_text(report["results"][0]["methods"]["full_calculation"]["operations_formula"])
                   + " (Luh, Walker & Paul 1980)")
+    m4f = report["cortex_m4f"]
+    if not m4f["measured"]:
+        blocks.append(f"Cortex-M4F: {m4f['reason']}")
+    else:
+        lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
+                 "under -icount, flash = the header's symbols in the linked image):"]
+        for name, m in m4f["forms"].items():
+            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes "
+                         f"flash, max |target - host| {m['max_difference']:.3g}")
+        blocks.append("\n".join(lines))
     if rec["method"] is None:
         blocks.append(f"recommendation: none ({rec['reason']})")
     else:

@@ -9,16 +9,19 @@ from pathlib import Path
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
 
 
+_IN_CHECKOUT = {"firmware": "examples/firmware"}  # where a source checkout keeps what a wheel puts in cstab/
+
+
 def data_dir(name: str) -> Path:
-    """Directory of shipped data `name` ("robots", "schemas" or "templates").
+    """Directory of shipped data `name` ("robots", "schemas", "templates" or "firmware").
 
     An installed wheel carries them inside the package; a source checkout
-    (editable install) keeps robots/ and schemas/ at the top level.
+    (editable install) keeps robots/, schemas/ and examples/firmware/ at the top level.
     """
     installed = Path(str(resources.files("cstab") / name))
     if installed.is_dir():
         return installed
-    return _SOURCE_ROOT / name
+    return _SOURCE_ROOT / _IN_CHECKOUT.get(name, name)
 
 
 def render(template: str, **fields: object) -> str:

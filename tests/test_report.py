@@ -79,6 +79,15 @@ def test_report_is_valid_and_measured(which, request):
         pruned = methods["full_calculation_optimized"]
         assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
         assert methods["configuration_space"]["table_dimensions"] < n  # the base joint is dropped
+    from cstab.firmware import missing_tools
+
+    m4f = data["cortex_m4f"]
+    assert m4f["measured"] == (not missing_tools())
+    if m4f["measured"]:
+        assert set(m4f["forms"]) == {"configuration_space_optimized", "full_calculation_optimized"}
+        assert all(f["max_difference"] <= 1e-3 and f["instructions"] > 0 for f in m4f["forms"].values())
+    else:
+        assert "not installed" in m4f["reason"]
     rec = data["recommendation"]
     meeting = {k: m for k, m in data["results"][0]["methods"].items() if k.endswith("_optimized")
                and m["certified_error"] is not None and np.all(np.array(m["certified_error"]) <= np.array(

@@ -1,0 +1,37 @@
+"""Headers on an emulated Cortex-M4F (QEMU mps2-an386): the host's torques, instructions, flash."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from conftest import robot
+
+from cstab.compile import compile_plan
+from cstab.compute import compile_computation
+from cstab.firmware import measure, missing_tools
+
+
+@pytest.fixture(scope="module", autouse=True)
+def tools():
+    if missing_tools():
+        message = f"{', '.join(missing_tools())} missing (make test installs gcc-arm-none-eabi and qemu-system-arm)"
+        if os.environ.get("CSTAB_REQUIRE_CROSS"):
+            pytest.fail(message)
+        pytest.skip(message)
+
+
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_computed_ur5_header_runs_on_the_target(real):
+    """UR5 at 1%: the target's torques match `cstab eval` within 1e-3 N·m, in at most 2,500
+    instructions per call (float) and 16 KiB of flash."""
+    m = measure(compile_computation(robot("ur5"), "1%"), real=real, via_cli=True)
+    assert m["max_difference"] <= 1e-3
+    assert m["flash"] <= 16 * 1024
+    if real == "float":
+        assert 100 < m["instructions"] <= 2500
+
+
+def test_plan_header_runs_on_the_target():
+    m = measure(compile_plan(robot("rod3"), "1%"), count=16)
+    assert m["max_difference"] <= 1e-3 and m["instructions"] > 0 and 0 < m["flash"] <= 16 * 1024
