@@ -28,6 +28,18 @@ void rnea_forward_zero(double const *const *in, double *const *out, struct LangC
 static REAL states[MAX_STATES][3][DOF];
 static double peer_states[MAX_STATES][NQ + 2 * DOF];
 
+static struct LangCAtomicFun none;
+
+/* Pinocchio's generated RNEA at peer state i, into tau. */
+static void call_peer(int i, double *tau)
+{
+    const double *in[1];
+    double *out[1];
+    in[0] = peer_states[i];
+    out[0] = tau;
+    rnea_forward_zero(in, out, none);
+}
+
 static int read_rows(const char *path, int width, double *dest, int stride)
 {
     FILE *f = fopen(path, "r");
@@ -53,12 +65,10 @@ int main(int argc, char **argv)
     struct timespec t0, t1;
     REAL tau[DOF];
     double peer_tau[DOF];
-    struct LangCAtomicFun none;
     if (argc != 5) {
         fprintf(stderr, "usage: compute_bench header|peer|diff STATES PEER_STATES REPEATS\n");
         return 2;
     }
-    memset(&none, 0, sizeof none);
     count = read_rows(argv[2], 3 * DOF, raw, 3 * DOF);
     if (count <= 0 || read_rows(argv[3], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
         return 1;
@@ -69,11 +79,7 @@ int main(int argc, char **argv)
         double worst[DOF] = {0};
         int j;
         for (i = 0; i < count; ++i) {
-            const double *in[1];
-            double *out[1];
-            in[0] = peer_states[i];
-            out[0] = peer_tau;
-            rnea_forward_zero(in, out, none);
+            call_peer(i, peer_tau);
             TORQUE(states[i][0], states[i][1], states[i][2], tau);
             for (j = 0; j < DOF; ++j) {
                 const double d = (double)tau[j] - peer_tau[j];
@@ -89,11 +95,7 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "peer") == 0) {
         for (r = 0; r < repeats; ++r)
             for (i = 0; i < count; ++i) {
-                const double *in[1];
-                double *out[1];
-                in[0] = peer_states[i];
-                out[0] = peer_tau;
-                rnea_forward_zero(in, out, none);
+                call_peer(i, peer_tau);
                 sink += peer_tau[0];
             }
     } else {

@@ -7,11 +7,11 @@
    instructions per call (callgrind) beside the memo's n^2(n+3)/2 operations.
 3. UR5 plan at --max-error 1% (targets: <= 1 MiB, >= 20x smaller than the memo's uniform
    grid at the same error, its C evaluation faster than Pinocchio's C++ rnea).
-4. Every arm's default firmware header (`cstab build ARM --max-error 1% --real double`)
+4. The Cortex-M4F flash size of the UR5 grid and plan headers, where arm-none-eabi-gcc is installed.
+5. Every arm's default firmware header (`cstab build ARM --max-error 1% --real double`)
    against Pinocchio's CppADCodeGen RNEA, its generated C source compiled into the same
    harness with the same flags, at -O2 and -O3 (target: >= 1.2x faster at -O2, within 1%
    of each effort limit of it, <= 16 KB of Cortex-M4F flash, build < 60 s).
-5. The Cortex-M4F flash size of the UR5 grid and plan headers, where arm-none-eabi-gcc is installed.
 6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
@@ -210,7 +210,7 @@ def main() -> None:
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
 
-        print("\n== 5. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
+        print("\n== 4. Cortex-M4F flash (arm-none-eabi-gcc -Os)")
         gcc = shutil.which("arm-none-eabi-gcc")
         if gcc is None:
             print("arm-none-eabi-gcc not installed: skipped (Debian package gcc-arm-none-eabi)")
@@ -251,11 +251,11 @@ def arm_flash(work: Path, header: Path, macro: str) -> int | None:
 
 
 def bench_arms() -> None:
-    """Section 4: every arm's default header against CppADCodeGen's generated RNEA, side by side."""
+    """Section 5: every arm's default header against CppADCodeGen's generated RNEA, side by side."""
     from arms import ARMS, random_arm
     from cstab.sampling import sample_states
 
-    print("\n== 4. default firmware header (--max-error 1%, double) vs CppADCodeGen's generated RNEA source")
+    print("\n== 5. default firmware header (--max-error 1%, double) vs CppADCodeGen's generated RNEA source")
     print("   (both compiled into bench/compute_bench.c with the same flags; 1000 states in the joint ranges")
     print("   and velocity limits; median of interleaved rounds; ratio = generated RNEA time / header time)")
     with tempfile.TemporaryDirectory() as tmp:

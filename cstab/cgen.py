@@ -120,14 +120,7 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
     ops = form.counts
     bounded = [i for i, j in enumerate(form.joints) if not j.periodic and i not in {d.joint for d in form.dropped}]
     checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]
-    rows = [f"robot:        {form.robot} ({form.source})", f"sha256:       {form.sha256}"]
-    if form.parameters:
-        rows.append("parameters:   " + ", ".join(f"{k}={v:g}" for k, v in form.parameters.items()))
-    if form.locked:
-        rows.append("locked:       " + ", ".join(f"{k}={v:g}" for k, v in form.locked.items()))
-    rows.append(f"joints:       {form.dof}")
-    for i, j in enumerate(form.joints):
-        rows.append(f"  [{i}] {j.name} ({j.type}) [{j.lower:.6g}, {j.upper:.6g}]" + (" periodic" if j.periodic else ""))
+    rows = _provenance_rows(form)
     rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
                 f"{ops['additions']} additions, straight-line;")
     target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
@@ -160,11 +153,9 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
     return render("header.h.in", **fields)
 
 
-def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
-    rows = [
-        f"robot:        {t.robot} ({t.source})",
-        f"sha256:       {t.sha256}",
-    ]
+def _provenance_rows(t) -> list[str]:
+    """The header comment's first rows, the same for every form: robot, source, joints."""
+    rows = [f"robot:        {t.robot} ({t.source})", f"sha256:       {t.sha256}"]
     if t.parameters:
         rows.append("parameters:   " + ", ".join(f"{k}={v:g}" for k, v in t.parameters.items()))
     if t.locked:
@@ -172,6 +163,11 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
     rows.append(f"joints:       {t.dof}")
     for i, j in enumerate(t.joints):
         rows.append(f"  [{i}] {j.name} ({j.type}) [{j.lower:.6g}, {j.upper:.6g}]" + (" periodic" if j.periodic else ""))
+    return rows
+
+
+def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
+    rows = _provenance_rows(t)
     if getattr(t, "kind", "grid") == "plan":
         kinds = sorted({s for s in t.storage if s})
         rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products, values as {', '.join(kinds) or '-'}")
