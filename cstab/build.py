@@ -44,8 +44,14 @@ class BuildReport:
     rnea_seconds: float
 
 
-def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance") -> np.ndarray:
-    """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit)."""
+def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance",
+                    of_needed: bool = False) -> np.ndarray:
+    """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit).
+
+    With `of_needed` (--max-error), a percentage is of the smaller of the effort limit and the
+    torque the joint needs: `peak`, its largest torque over the state bounds at the sampled
+    configurations. A limit far above the need (so100's 35 N·m on joints that need 0.3-1.5)
+    would otherwise allow errors larger than the torques themselves."""
     text = str(spec).strip()
     match = re.fullmatch(r"([^%]+)%", text)
     value = options.to_float(match.group(1) if match else text, option)
@@ -56,6 +62,8 @@ def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--
     scale = np.array(
         [j.effort if j.effort else max(float(p), 1e-12) for j, p in zip(robot.joints, peak)]
     )
+    if of_needed:
+        scale = np.minimum(scale, np.maximum(peak, 1e-12))
     return value / 100.0 * scale
 
 

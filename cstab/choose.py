@@ -80,9 +80,24 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
     return fit[0].form, order
 
 
+def target_note(form) -> str | None:
+    """Which joints' percentage target was taken of the torque they need, not of their limit."""
+    spec = str(form.tolerance_spec).strip()
+    if not spec.endswith("%"):
+        return None
+    share = float(spec[:-1]) / 100.0
+    below = [(j, t / share) for j, t in zip(form.joints, form.tolerance)
+             if j.effort and t < share * j.effort * (1 - 1e-9)]
+    if not below:
+        return None
+    return (f"target   {spec} of the torque a joint needs where its effort limit is larger: "
+            + ", ".join(f"{j.name} needs {need:.3g} of {j.effort:g}" for j, need in below))
+
+
 def describe(candidates: list[Candidate], real: str) -> list[str]:
     """Lines for the build summary: the chosen form and the runners-up, with their counts."""
-    lines = []
+    note = target_note(candidates[0].form) if candidates and candidates[0].form is not None else None
+    lines = [note] if note else []
     for rank, c in enumerate(candidates):
         head = "form    " if rank == 0 else "        "
         if c.reason is None:

@@ -64,8 +64,9 @@ def robots(fmt: str) -> None:
               help="Interpolation compiled into a C header.")
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
 @click.option("--max-error", default=None, metavar="E",
-              help="Compile a plan instead of a grid: the smallest table whose torque error stays within E "
-                   "per joint (N·m or N, or a percentage of effort limits, e.g. 1%).")
+              help="Emit the form with the fewest operations whose torque error provably stays within E per "
+                   "joint: N·m (or N), or a percentage (e.g. 1%) of each joint's effort limit, or of the torque "
+                   "it needs where that is smaller.")
 @click.option("--budget", default=None, metavar="SIZE",
               help="With --max-error: refuse plans larger than SIZE (e.g. 256KiB), saying what fits.")
 @click.option("--method", type=click.Choice(["auto", "grid", "plan", "compute"]), default="auto", show_default=True,

@@ -46,7 +46,7 @@ def compile_plan(
     """
     dyn = Dynamics(robot)
     effects = joint_effects(dyn, robot)
-    target = parse_tolerance(max_error, robot, effects.peak, "--max-error")
+    target = parse_tolerance(max_error, robot, effects.peak, "--max-error", of_needed=True)
     if np.any(target <= 0):
         raise OptionError(f"--max-error {max_error}: must be positive")
     dropped = choose_dropped(robot, effects, structural_independence(robot), 0.5 * target)

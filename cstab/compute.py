@@ -29,6 +29,7 @@ from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .sensitivity import parameter_weights
 from .symbolic import rnea_expression
 
+AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
 
 
@@ -81,17 +82,20 @@ def positive_definite(parameters: np.ndarray) -> bool:
     return bool(np.linalg.eigvalsh(0.5 * (matrix + matrix.T)).min() > 0.0)
 
 
-def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.ndarray,
+                     links) -> tuple[np.ndarray, np.ndarray]:
     """(kept parameters, cost (n,)): zero the parameters whose bound fits the budget, cheapest
-    first, never making a body's spatial inertia indefinite (nor dropping a body's mass)."""
+    first, never making a body's spatial inertia indefinite, and never dropping a body's mass
+    or its inertia about its own joint axis (the joint's own term of the mass matrix)."""
     out = parameters.copy()
+    axial = {body: AXIAL[int(np.argmax(np.abs(link.axis)))] for body, link in enumerate(links)}
     cost_each = np.abs(parameters)[:, :, None] * weights  # (n, 10, n)
     spent = np.zeros(budget.shape)
     safe = np.where(budget > 0, budget, np.inf)
     order = np.argsort((cost_each / safe).max(axis=2), axis=None, kind="stable")
     for flat in order:
         body, k = divmod(int(flat), PARAMETERS_PER_BODY)
-        if out[body, k] == 0.0 or k == 0 or np.any(spent + cost_each[body, k] > budget):
+        if out[body, k] == 0.0 or k in (0, axial[body]) or np.any(spent + cost_each[body, k] > budget):
             continue
         trial = out[body].copy()
         trial[k] = 0.0
@@ -107,7 +111,7 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     Pinocchio's frames and in Denavit-Hartenberg ones, keeping the one with fewer operations."""
     dyn = Dynamics(robot)
     effects = joint_effects(dyn, robot)
-    target = parse_tolerance(max_error, robot, effects.peak, "--max-error")  # 0: exact, nothing pruned
+    target = parse_tolerance(max_error, robot, effects.peak, "--max-error", of_needed=True)  # 0: exact, nothing pruned
     reference = reference_values(robot)
     held_joints = structural_independence(robot)
     held = {j: float(reference[j]) for j in held_joints}
@@ -119,7 +123,7 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         exact = program_for(robot, chosen, regrouped, held)
         reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen, regrouped, held)["float"])
         weights = parameter_weights(robot, chosen.links)
-        kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0))
+        kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
         regrouped = regroup(chosen.links, kept, gravity)
         program = program_for(robot, chosen, regrouped, held)
         if best is None or program.size < best[2].size:
