@@ -11,14 +11,14 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .cli import cli, library_errors, parse_size, robot_options, table_options, verbosity_options
+from .cli_options import library_errors, parse_size, robot_options, table_options, verbosity_options
 from .errors import OptionError
 from .grid import INTERPOLATIONS
 
 FORMATS = ("hdf5", "c")
 
 
-@cli.command()
+@click.command()
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
 @library_errors
 def robots(fmt: str) -> None:
@@ -48,7 +48,7 @@ def robots(fmt: str) -> None:
         click.echo(f"\n{model.name} parameters: {params}")
 
 
-@cli.command()
+@click.command()
 @robot_options
 @table_options
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -168,7 +168,7 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
         click.echo(f"wrote    {output}")
 
 
-@cli.command()
+@click.command()
 @click.argument("table", type=click.Path(path_type=Path))
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
 @library_errors
@@ -219,7 +219,7 @@ def _read_text(path: Path) -> str:
         raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
 
 
-@cli.command(name="eval")
+@click.command(name="eval")
 @click.argument("table", type=click.Path(path_type=Path))
 @click.option("--q", "q", metavar="Q1,...,Qn", help="Joint positions [rad or m], all joints.")
 @click.option("--qd", metavar="V1,...,Vn", help="Joint velocities [rad/s or m/s].")

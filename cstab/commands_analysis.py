@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .cli import cli, library_errors, parse_size, robot_options, verbosity_options
+from .cli_options import library_errors, parse_size, robot_options, verbosity_options
 from .errors import OptionError
 
 
@@ -22,7 +22,7 @@ def plot_options(what: str):
     return decorate
 
 
-@cli.command()
+@click.command()
 @robot_options
 @click.option("--resolution", "resolution", multiple=True, metavar="[JOINT=]M",
               help="Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
@@ -103,7 +103,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
         click.echo(report_format.text(data, markdown=fmt == "markdown"))
 
 
-@cli.command()
+@click.command()
 @robot_options
 @click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
               help="Table, plan or computed form to use as the inverse system; default: the form "
