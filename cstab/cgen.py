@@ -136,7 +136,9 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
         " * above holds for q within the ranges listed (a periodic joint: within that\n"
         " * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not\n"
         f" * clamped but computed as given (cstab_{name}_in_range() says whether q is\n"
-        " * inside); the own sine and cosine need |q| < 1e5 rad.\n"
+        " * inside); the own sine and cosine need |q| < 1e5 rad. With\n"
+        f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
+        " * in the same order, are read from a table: far less code, slower.\n"
     )
     fields = {
         "file": filename or f"{name}.h", "title": "computed inverse dynamics", "robot": form.robot,
@@ -146,9 +148,10 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
         "joint_names": ", ".join(_c_string(n) for n in form.joint_names),
         "lower": _list([j.lower for j in form.joints], real), "upper": _list([j.upper for j in form.joints], real),
         "periodic": _list([int(j.periodic) for j in form.joints]),
-        "grid": cgen_compute.helpers(form, p, real), "constants": "", "table": "",
+        "grid": cgen_compute.helpers(form, p, real) + cgen_compute.tables(form, p, name.upper(), real, literal),
+        "constants": "", "table": "",
         "in_range": "\n".join(checks or ["    (void)q;"]) + "\n    return 1;\n",
-        "lookup": cgen_compute.body(form, p, real, literal), "products": "", "torques": "",
+        "lookup": cgen_compute.body(form, p, real, literal, name.upper()), "products": "", "torques": "",
     }
     return render("header.h.in", **fields)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .program import C_OPERATORS, NEG, Program
+from .program import C_OPERATORS, NEG, Program, slots
 from .resources import render
 
 
@@ -49,9 +49,51 @@ def helpers(form, p: str, real: str) -> str:
     return render(f"sincos_{real}.c.in", p=p) if trig_joints(form) else ""
 
 
-def body(form, p: str, real: str, literal) -> str:
-    """cstab_<name>_torque's body: sin and cos of the angles (plus the frames' offsets), one
-    operation per line, tau."""
+def _code(program: Program) -> tuple[list[tuple[int, int, int]], int]:
+    """Rows (destination | op << 14, operand, operand) of the compact table, and its slots."""
+    slot, count = slots(program)
+    if count >= 1 << 14 or len(program.constants) >= 1 << 15:
+        raise ValueError("program too large for the compact table")  # 16,384 live values: never seen
+
+    def ref(k: int) -> int:
+        return int(slot[k]) if k >= 0 else 0x8000 | (-1 - k)
+
+    rows = []
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        rows.append((int(slot[program.n_inputs + t]) | (op << 14), ref(a), 0 if op == NEG else ref(b)))
+    return rows, count
+
+
+def tables(form, p: str, name: str, real: str, literal) -> str:
+    """The compact evaluation's table and literals, compiled where CSTAB_<NAME>_COMPACT is 1."""
+    program = form.program
+    rows, count = _code(program)
+    code = ",\n".join(f"    {{{d}u, {a}u, {b}u}}" for d, a, b in rows) if rows else "    {0u, 0u, 0u}"
+    values = [literal(v, real) for v in program.constants] or [literal(0.0, real)]
+    return render("compact_tables.c.in", p=p, P=p.upper(), NAME=name, steps=max(len(rows), 1), slots=count,
+                  code=code, literals_count=len(values), literals=", ".join(values))
+
+
+def _compact(form, p: str, names: list[str], used: set[int]) -> str:
+    program = form.program
+    slot, _ = slots(program)
+    inputs = "".join(f"        v[{k}] = {names[k]};\n" for k in sorted(used))
+    outputs = []
+    for i, k in enumerate(program.outputs.tolist()):
+        if k == Program.ZERO:
+            outputs.append(f"        tau[{i}] = 0;")
+        elif k >= 0:
+            outputs.append(f"        tau[{i}] = v[{int(slot[k])}];")
+        else:
+            outputs.append(f"        tau[{i}] = {p}_literals[{-1 - k}];")
+    steps = "" if program.size else "        (void)t;\n"
+    return render("compact.c.in", p=p, P=p.upper(), inputs=inputs + steps, outputs="\n".join(outputs) + "\n")
+
+
+def body(form, p: str, real: str, literal, name: str) -> str:
+    """cstab_<name>_torque's body: sin and cos of the angles (plus the frames' offsets), then
+    one operation per line (or, where CSTAB_<NAME>_COMPACT is 1, the same operations read
+    from a table), then tau."""
     program = form.program
     names = _input_names(form)
     used = _used_inputs(program)
@@ -78,9 +120,13 @@ def body(form, p: str, real: str, literal) -> str:
         text = literal(program.constants[-1 - k], real)
         return f"({text})" if text.startswith("-") else text
 
+    lines.append(f"#if CSTAB_{name}_COMPACT")
+    lines.append(_compact(form, p, names, used).rstrip("\n"))
+    lines.append("#else")
     for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
         expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
         lines.append(f"    const {p}_real t{t} = {expr};")
     for i, k in enumerate(program.outputs.tolist()):
         lines.append(f"    tau[{i}] = {0 if k == Program.ZERO else operand(k)};")
+    lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
     return "\n".join(lines) + "\n"

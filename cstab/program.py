@@ -172,3 +172,40 @@ def rounding_bound(program: Program, input_bounds: np.ndarray, input_errors: np.
         if k != Program.ZERO:
             out[col] = fetch(k)[1]
     return out
+
+
+def slots(program: Program) -> tuple[np.ndarray, int]:
+    """(slot of every value, number of slots): inputs keep slots 0..n_inputs-1, and each
+    instruction's result takes the lowest slot free at that point (a value frees its slot
+    after its last use; outputs are never freed). For the compact C evaluation."""
+    size = program.n_inputs + program.size
+    last = np.full(size, -1)
+    for t, (a, b, op) in enumerate(zip(program.arg0.tolist(), program.arg1.tolist(), program.op.tolist())):
+        for k in (a, b) if op != NEG else (a,):
+            if k >= 0:
+                last[k] = t
+    last[[k for k in program.outputs.tolist() if k >= 0]] = program.size  # alive to the end
+    slot = np.empty(size, dtype=np.int64)
+    slot[: program.n_inputs] = np.arange(program.n_inputs)
+    free: list[int] = []
+    count = program.n_inputs
+    import heapq
+
+    expiring: dict[int, list[int]] = {}
+    for k in range(program.n_inputs):
+        if 0 <= last[k] < program.size:
+            expiring.setdefault(int(last[k]), []).append(k)
+    for t in range(program.size):
+        for k in expiring.pop(t, []):  # operands read for the last time at t: their slots are free for t's result
+            heapq.heappush(free, int(slot[k]))
+        value = program.n_inputs + t
+        if free:
+            slot[value] = heapq.heappop(free)
+        else:
+            slot[value] = count
+            count += 1
+        if 0 <= last[value] < program.size:
+            expiring.setdefault(int(last[value]), []).append(value)
+        elif last[value] < 0:  # never read (cannot happen in a CSE'd program): free at once
+            heapq.heappush(free, int(slot[value]))
+    return slot, count

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import subprocess
 from pathlib import Path
 
 import jsonschema
@@ -193,6 +194,30 @@ def test_header_compiles_strictly_and_agrees_with_rnea(tmp_path, real, lang):
     bounded = ~np.array([j.periodic for j in r.joints])
     inside = np.all((q[:, bounded] >= lower[bounded]) & (q[:, bounded] <= upper[bounded]), axis=1)
     assert np.array_equal(in_range.astype(bool), inside)
+
+
+@pytest.mark.parametrize("flags", [["-Os"], ["-O2", "-DCSTAB_CHAIN_COMPACT=1"]])
+def test_compact_evaluation_gives_the_same_bits(tmp_path, flags):
+    """The table-driven evaluation (default under -Os) performs the same operations in the same
+    order as the straight-line code: bit-identical torques, strict C99 and C++17."""
+    from cbuild import C_FLAGS, CXX_FLAGS, HARNESS
+
+    form, r = computed("chain", "1%"), subject("chain")
+    header = generate(form, name="chain", real="double")
+    straight = compile_harness(tmp_path / "straight", header, "cstab_chain", r.dof)
+    (tmp_path / "compact").mkdir()
+    (tmp_path / "compact" / "table.h").write_text(header)
+    (tmp_path / "compact" / "impl.c").write_text('#define CSTAB_CHAIN_IMPLEMENTATION\n#include "table.h"\n')
+    exe = tmp_path / "compact" / "harness"
+    defines = ['-DCSTAB_HEADER="table.h"', "-DPREFIX=cstab_chain", f"-DDOF={r.dof}", f"-I{tmp_path / 'compact'}"]
+    base = [f for f in C_FLAGS if not f.startswith("-O")]
+    subprocess.run(["cc", *base, *flags, *defines, str(tmp_path / "compact" / "impl.c"), str(HARNESS), "-o", str(exe)],
+                   check=True, capture_output=True, timeout=300)
+    cxx = [f for f in CXX_FLAGS if not f.startswith("-O")]
+    subprocess.run(["c++", *cxx, *flags, *defines, "-x", "c++", "-c", str(tmp_path / "compact" / "impl.c"), "-o",
+                    str(tmp_path / "compact" / "impl.o")], check=True, capture_output=True, timeout=300)
+    q, qd, qdd = adversarial_states(r, 100, seed=8)
+    assert np.array_equal(run_harness(exe, q, qd, qdd)[0], run_harness(straight, q, qd, qdd)[0])
 
 
 def test_golden_computed_header():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 
 import pytest
 from conftest import robot
@@ -35,3 +36,24 @@ def test_computed_ur5_header_runs_on_the_target(real):
 def test_plan_header_runs_on_the_target():
     m = measure(compile_plan(robot("rod3"), "1%"), count=16)
     assert m["max_difference"] <= 1e-3 and m["instructions"] > 0 and 0 < m["flash"] <= 16 * 1024
+
+
+def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
+    """A 5-joint chain's double header (soft double: every operation a call) under -Os: the
+    compact table evaluation keeps it within 16 KiB, smaller than the straight-line code."""
+    from test_compute import computed
+
+    from cstab.cgen import generate
+
+    (tmp_path / "arm.h").write_text(generate(computed("chain", "1%"), name="arm", real="double"))
+    sizes = {}
+    for compact in ("0", "1"):
+        (tmp_path / "m.c").write_text(f"#define CSTAB_ARM_COMPACT {compact}\n#define CSTAB_ARM_IMPLEMENTATION\n"
+                                      '#include "arm.h"\n')
+        subprocess.run(["arm-none-eabi-gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-mcpu=cortex-m4", "-mthumb",
+                        "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os", f"-I{tmp_path}", "-c", str(tmp_path / "m.c"),
+                        "-o", str(tmp_path / "m.o")], check=True, timeout=300)
+        size = subprocess.run(["arm-none-eabi-size", str(tmp_path / "m.o")], capture_output=True, text=True,
+                              check=True).stdout.splitlines()[1].split()
+        sizes[compact] = int(size[0]) + int(size[1])
+    assert sizes["1"] <= 16 * 1024 and sizes["1"] < sizes["0"]

@@ -26,7 +26,9 @@
  * above holds for q within the ranges listed (a periodic joint: within that
  * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not
  * clamped but computed as given (cstab_rod3_in_range() says whether q is
- * inside); the own sine and cosine need |q| < 1e5 rad.
+ * inside); the own sine and cosine need |q| < 1e5 rad. With
+ * CSTAB_ROD3_COMPACT defined as 1 (the default under -Os) the same operations,
+ * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
 #ifndef CSTAB_ROD3_H
@@ -96,6 +98,152 @@ static void cstab_rod3_sincos(double x, double *s, double *c)
     *c = a * cr - b * sr;
 }
 
+/* Compact evaluation (CSTAB_ROD3_COMPACT, by default under -Os): the program as a table.
+   Row t: destination slot | op << 14 (0 +, 1 -, 2 *, 3 negate), then two operands, each a
+   slot or 0x8000 | a literal's index. */
+#ifndef CSTAB_ROD3_COMPACT
+#if defined(__OPTIMIZE_SIZE__)
+#define CSTAB_ROD3_COMPACT 1
+#else
+#define CSTAB_ROD3_COMPACT 0
+#endif
+#endif
+#if CSTAB_ROD3_COMPACT
+#define CSTAB_ROD3_STEPS 128
+#define CSTAB_ROD3_SLOTS 31
+static const uint16_t cstab_rod3_code[CSTAB_ROD3_STEPS][3] = {
+    {32780u, 32768u, 9u},
+    {32781u, 32769u, 10u},
+    {32782u, 2u, 6u},
+    {32774u, 3u, 6u},
+    {32783u, 32769u, 6u},
+    {32784u, 32770u, 7u},
+    {15u, 15u, 16u},
+    {32784u, 14u, 15u},
+    {32785u, 32770u, 14u},
+    {32786u, 7u, 17u},
+    {16400u, 16u, 18u},
+    {13u, 13u, 16u},
+    {11u, 10u, 11u},
+    {32784u, 32771u, 11u},
+    {32786u, 4u, 14u},
+    {32787u, 5u, 6u},
+    {16402u, 18u, 19u},
+    {32787u, 4u, 6u},
+    {32788u, 5u, 14u},
+    {19u, 19u, 20u},
+    {32788u, 32771u, 19u},
+    {21u, 7u, 8u},
+    {32790u, 32772u, 21u},
+    {20u, 20u, 22u},
+    {32790u, 4u, 7u},
+    {32791u, 32773u, 22u},
+    {20u, 20u, 23u},
+    {32791u, 18u, 20u},
+    {32792u, 32772u, 18u},
+    {32793u, 32773u, 14u},
+    {24u, 24u, 25u},
+    {32793u, 21u, 24u},
+    {16407u, 23u, 25u},
+    {16u, 16u, 23u},
+    {32791u, 32773u, 18u},
+    {32790u, 22u, 23u},
+    {32793u, 32773u, 21u},
+    {32794u, 14u, 25u},
+    {16406u, 22u, 26u},
+    {16400u, 16u, 22u},
+    {32790u, 4u, 16u},
+    {32794u, 2u, 9u},
+    {32795u, 7u, 6u},
+    {16410u, 26u, 27u},
+    {32795u, 4u, 26u},
+    {32777u, 3u, 9u},
+    {32796u, 7u, 14u},
+    {9u, 9u, 28u},
+    {32796u, 5u, 9u},
+    {16411u, 27u, 28u},
+    {32796u, 8u, 19u},
+    {16411u, 27u, 28u},
+    {32796u, 32772u, 27u},
+    {32797u, 32773u, 26u},
+    {28u, 28u, 29u},
+    {32797u, 32771u, 21u},
+    {32798u, 21u, 29u},
+    {32788u, 19u, 20u},
+    {16404u, 30u, 20u},
+    {20u, 28u, 20u},
+    {32796u, 5u, 7u},
+    {32798u, 28u, 23u},
+    {20u, 20u, 30u},
+    {32798u, 5u, 20u},
+    {16406u, 22u, 30u},
+    {13u, 13u, 22u},
+    {32781u, 3u, 13u},
+    {32790u, 32770u, 26u},
+    {32798u, 32769u, 7u},
+    {32775u, 7u, 30u},
+    {32783u, 6u, 15u},
+    {16391u, 7u, 15u},
+    {7u, 22u, 7u},
+    {32783u, 5u, 16u},
+    {32784u, 4u, 20u},
+    {15u, 15u, 16u},
+    {32784u, 19u, 25u},
+    {32788u, 32773u, 27u},
+    {16400u, 16u, 20u},
+    {16399u, 15u, 16u},
+    {7u, 7u, 15u},
+    {32775u, 2u, 7u},
+    {7u, 13u, 7u},
+    {7u, 12u, 7u},
+    {32780u, 32769u, 9u},
+    {32781u, 32770u, 10u},
+    {12u, 12u, 13u},
+    {32781u, 32774u, 2u},
+    {12u, 12u, 13u},
+    {32774u, 6u, 17u},
+    {32781u, 14u, 30u},
+    {16390u, 6u, 13u},
+    {6u, 12u, 6u},
+    {32777u, 4u, 9u},
+    {32780u, 5u, 26u},
+    {9u, 9u, 12u},
+    {32780u, 8u, 18u},
+    {9u, 9u, 12u},
+    {32777u, 32771u, 9u},
+    {32780u, 32772u, 11u},
+    {9u, 9u, 12u},
+    {32770u, 32775u, 2u},
+    {2u, 2u, 10u},
+    {32770u, 4u, 2u},
+    {32771u, 32775u, 3u},
+    {32771u, 5u, 3u},
+    {16386u, 2u, 3u},
+    {32771u, 8u, 28u},
+    {16386u, 2u, 3u},
+    {32770u, 32773u, 2u},
+    {2u, 9u, 2u},
+    {32771u, 19u, 24u},
+    {32776u, 18u, 29u},
+    {16387u, 3u, 8u},
+    {2u, 2u, 3u},
+    {32771u, 28u, 25u},
+    {2u, 2u, 3u},
+    {32771u, 32773u, 11u},
+    {32776u, 19u, 23u},
+    {3u, 3u, 8u},
+    {32771u, 4u, 3u},
+    {32772u, 18u, 23u},
+    {32776u, 21u, 25u},
+    {4u, 4u, 8u},
+    {32772u, 5u, 4u},
+    {16387u, 3u, 4u},
+    {3u, 2u, 3u},
+    {3u, 6u, 3u}
+};
+static const cstab_rod3_real cstab_rod3_literals[8] = {0.1125, -0.10000000000000001, 1.3333333333333333, -0.025000000000000001, 0.33333333333333331, 0.5, 14.715, 9.8100000000000005};
+#endif
+
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
     (void)q;
@@ -109,6 +257,37 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
+#if CSTAB_ROD3_COMPACT
+    {
+        /* The same operations in the same order, read from a table: smaller code, slower. */
+        cstab_rod3_real v[CSTAB_ROD3_SLOTS];
+        int t;
+        v[2] = c1;
+        v[3] = s1;
+        v[4] = c2;
+        v[5] = s2;
+        v[6] = qd[0];
+        v[7] = qd[1];
+        v[8] = qd[2];
+        v[9] = qdd[0];
+        v[10] = qdd[1];
+        v[11] = qdd[2];
+        for (t = 0; t < CSTAB_ROD3_STEPS; ++t) {
+            const uint16_t d = cstab_rod3_code[t][0], a = cstab_rod3_code[t][1], b = cstab_rod3_code[t][2];
+            const cstab_rod3_real x = (a & 0x8000u) ? cstab_rod3_literals[a & 0x7FFFu] : v[a];
+            const cstab_rod3_real y = (b & 0x8000u) ? cstab_rod3_literals[b & 0x7FFFu] : v[b];
+            switch (d >> 14) {
+            case 0: v[d & 0x3FFFu] = x + y; break;
+            case 1: v[d & 0x3FFFu] = x - y; break;
+            case 2: v[d & 0x3FFFu] = x * y; break;
+            default: v[d & 0x3FFFu] = -x; break;
+            }
+        }
+        tau[0] = v[7];
+        tau[1] = v[3];
+        tau[2] = v[2];
+    }
+#else
     const cstab_rod3_real t0 = 0.1125 * qdd[0];
     const cstab_rod3_real t1 = (-0.10000000000000001) * qdd[1];
     const cstab_rod3_real t2 = c1 * qd[0];
@@ -240,6 +419,7 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
     tau[0] = t83;
     tau[1] = t127;
     tau[2] = t116;
+#endif /* CSTAB_ROD3_COMPACT */
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */
