@@ -68,12 +68,9 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
     is_plan = kind == "plan"
     kept = int((table.status == TABULATED).sum())
     axes = () if is_plan else table.grid.axes
-    itemsize = np.dtype(REALS[real][0]).itemsize
+    table_bytes = header_bytes(table, real)
     if is_plan:
-        table_bytes = (table.terms + table.counts["constant"]) * itemsize
         interp = "exact"
-    else:
-        table_bytes = (table.grid.size * kept + table.counts["constant"]) * itemsize
     fields = {
         "file": filename or f"{name}.h",
         "title": "configuration-space table",
@@ -106,6 +103,18 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
     return render("header.h.in", **fields)
 
 
+def header_bytes(table, real: str) -> int:
+    """Bytes of numbers a header of `table` holds in `real`: tabulated data and constants (grid),
+    term values and constants (plan), the program's constants (computed form)."""
+    itemsize = np.dtype(REALS[real][0]).itemsize
+    kind = getattr(table, "kind", "grid")
+    if kind == "compute":
+        return int(table.program.constants.size * itemsize)
+    if kind == "plan":
+        return int((table.terms + table.counts["constant"]) * itemsize)
+    return int((table.grid.size * int((table.status == TABULATED).sum()) + table.counts["constant"]) * itemsize)
+
+
 def _evaluation(name: str, how: str) -> str:
     """The header comment's paragraph on how torques are evaluated (tables and plans)."""
     return (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
@@ -130,7 +139,7 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
     rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + rounding, derived, not sampled):")
     rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error(real))))
-    rows.append("storage:      no table; libm calls: none")
+    rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
         " * above holds for q within the ranges listed (a periodic joint: within that\n"
@@ -144,7 +153,8 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
         "file": filename or f"{name}.h", "title": "computed inverse dynamics", "robot": form.robot,
         "version": __version__,
         "about": "\n".join(f" * {row}".rstrip() for row in rows), "NAME": name.upper(), "name": name,
-        "INTERP": "EXACT", "evaluation": evaluation, "dof": form.dof, "table_bytes": 0, "real": real,
+        "INTERP": "EXACT", "evaluation": evaluation, "dof": form.dof, "table_bytes": header_bytes(form, real),
+        "real": real,
         "joint_names": ", ".join(_c_string(n) for n in form.joint_names),
         "lower": _list([j.lower for j in form.joints], real), "upper": _list([j.upper for j in form.joints], real),
         "periodic": _list([int(j.periodic) for j in form.joints]),
@@ -173,9 +183,9 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
     rows = _provenance_rows(t)
     if getattr(t, "kind", "grid") == "plan":
         kinds = sorted({s for s in t.storage if s})
-        rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products, values as {', '.join(kinds) or '-'}")
-        rows.append("              (exact trigonometric expansion per coefficient, pruned to --max-error "
-                    f"{t.tolerance_spec})")
+        rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products (exact trigonometric expansion")
+        rows.append(f"              per coefficient, pruned to --max-error {t.tolerance_spec}); values rounded as "
+                    f"{', '.join(kinds) or '-'}, written here as {real}")
     else:
         grid = " x ".join(f"{t.joints[a.joint].name}:{a.nodes}" for a in t.grid.axes) or "none"
         rows.append(f"grid:         {grid} = {t.grid.size} nodes")
@@ -183,9 +193,13 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
         rows.append(f"dropped:      {d.name}: {d.reason} (bound {np.max(d.bound):.3g})")
     c = t.counts
     rows.append(f"coefficients: {c['kept']} tabulated, {c['constant']} constant, {c['pruned']} pruned")
-    rows.append("error bound:  reduction only, per joint [N·m or N], interpolation adds to it:")
+    if getattr(t, "kind", "grid") == "plan":
+        rows.append("error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:")
+    else:
+        rows.append("error bound:  reduction only, per joint [N·m or N], interpolation adds to it:")
     rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, t.error_bound)))
-    rows.append(f"storage:      {table_bytes} bytes of {real}; interpolation {interp}; libm calls: none")
+    rows.append(f"storage:      {table_bytes} bytes of {real} in this header (the HDF5 table may hold another type); "
+                f"evaluation {interp}; libm calls: none")
     return "\n".join(f" * {row}".rstrip() for row in rows)
 
 

@@ -16,6 +16,29 @@ from .errors import OptionError
 from .grid import INTERPOLATIONS
 
 FORMATS = ("hdf5", "c")
+SUFFIXES = {".h": "c", ".hpp": "c", ".hh": "c", ".c": "c", ".h5": "hdf5", ".hdf5": "hdf5"}
+STDOUT = Path("-")
+
+
+def output_format(output: Path | None, fmt: str | None) -> str:
+    """The output's format from --format and the file's suffix, refusing unknown or contradicting ones."""
+    if output == STDOUT:
+        if fmt == "hdf5":
+            raise OptionError("-o -: an HDF5 table cannot be written to stdout; give a file name such as -o arm.h5")
+        return "c"
+    implied = SUFFIXES.get(output.suffix.lower()) if output is not None else None
+    if output is not None and implied is None:
+        raise OptionError(f"-o {output}: unknown suffix {output.suffix or '(none)'!r}; use .h, .hpp or .c for a C header, "
+                          ".h5 or .hdf5 for an HDF5 table")
+    if fmt is not None and implied is not None and fmt != implied:
+        raise OptionError(f"--format {fmt} contradicts -o {output} (a {implied} file name)")
+    return fmt or implied or "hdf5"
+
+
+def _given(name: str) -> bool:
+    """Did the user set option `name` on the command line (not by its default)?"""
+    source = click.get_current_context().get_parameter_source(name)
+    return source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP")
 
 
 @click.command()
@@ -51,10 +74,11 @@ def robots(fmt: str) -> None:
 @click.command()
 @robot_options
 @table_options
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Output file; default ROBOT.h5 (or NAME.h with --format c) here.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path), default=None,
+              help="Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header to "
+                   "stdout; default ROBOT.h5 (or NAME.h with --format c) here.")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default=None,
-              help="hdf5 (default) or c (a single-header C99 library); a .h suffix picks c.")
+              help="hdf5 or c (a single-header C99 library); default: from the -o suffix, else hdf5.")
 @click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
               help="Number type of an HDF5 table.")
 @click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
@@ -92,8 +116,13 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
     from .output import check_target
     from .robots import load_robot
 
-    if fmt is None:
-        fmt = "c" if output is not None and output.suffix == ".h" else "hdf5"
+    fmt = output_format(output, fmt)
+    if fmt == "c" and _given("dtype"):
+        raise OptionError("--dtype sets an HDF5 table's number type; a C header's is --real")
+    if fmt == "hdf5" and _given("real") and max_error is None and method not in ("plan", "compute"):
+        raise OptionError("--real sets a C header's number type; an HDF5 table's is --dtype")
+    if fmt == "hdf5" and _given("interp"):
+        raise OptionError("--interp is compiled into C headers; an HDF5 table is interpolated at eval (--interp there)")
     bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
     for message in bot.warnings:
         ctx.warn(message)
@@ -102,7 +131,8 @@ def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, reso
 
         stem = name or (c_name(bot.name) if fmt == "c" else bot.name)
         output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
-    check_target(output, force)  # before the work, not after it
+    if output != STDOUT:
+        check_target(output, force)  # before the work, not after it
     if budget is not None and max_error is None:
         raise OptionError("--budget goes with --max-error")
     if max_error is not None or method in ("plan", "compute"):
@@ -148,13 +178,24 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
     from .summary import summary_text
 
     if fmt == "c":
-        from .cgen import c_name, generate
+        from .cgen import c_name, generate, header_bytes
         from .output import write_text
 
         if name is None and c_name(bot.name) != bot.name:
             ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
                      f"cstab_{c_name(bot.name)} (set --name to choose)")
-        write_text(output, generate(table, name=name, real=real, interp=interp, filename=output.name), force)
+        filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
+        text = generate(table, name=name, real=real, interp=interp, filename=filename)
+        if output == STDOUT:  # the header is the result: the summary goes to stderr
+            click.echo(text, nl=False)
+            if summary == "json":
+                click.echo(json.dumps(summary_data(table), indent=2), err=True)
+            elif not ctx.quiet:
+                click.echo("\n".join([summary_text(table), *choice]), err=True)
+            return
+        write_text(output, text, force)
+        choice = [*choice, f"header   {header_bytes(table, real):,} bytes of numbers as {real} (-o {output.name}, "
+                           f"--real {real})"]
     else:
         from .hdf5 import write
 

@@ -11,7 +11,7 @@
  * coefficients: 1 tabulated, 1 constant, 1 pruned
  * error bound:  reduction only, per joint [N·m or N], interpolation adds to it:
  *   theta 0
- * storage:      36 bytes of float; interpolation linear; libm calls: none
+ * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD1_IMPLEMENTATION

@@ -14,7 +14,7 @@
  * coefficients: 17 tabulated, 1 constant, 9 pruned
  * error bound:  reduction only, per joint [N·m or N], interpolation adds to it:
  *   theta1 3.34e-16, theta2 5.48e-15, theta3 3.42e-15
- * storage:      4356 bytes of float; interpolation linear; libm calls: none
+ * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION

@@ -15,7 +15,7 @@
  * error bound:  certified for double over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
  *   theta1 1.81e-12, theta2 5.3e-13, theta3 1.69e-13
- * storage:      no table; libm calls: none
+ * storage:      no table; 64 bytes of double constants in the code; libm calls: none
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -43,7 +43,7 @@ extern "C" {
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD3_INTERP_EXACT 1
-#define CSTAB_ROD3_TABLE_BYTES 0u /* tabulated data and constants */
+#define CSTAB_ROD3_TABLE_BYTES 64u /* tabulated data and constants */
 
 typedef double cstab_rod3_real;
 
