@@ -59,6 +59,9 @@ def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--
         raise OptionError(f"{option} {spec}: must be zero or positive")
     if not match:
         return np.full(robot.dof, value)
+    if value > 100:
+        raise OptionError(f"{option} {spec}: above 100% of a limit allows errors larger than the limit itself; "
+                          "give at most 100%")
     scale = np.array(
         [j.effort if j.effort else max(float(p), 1e-12) for j, p in zip(robot.joints, peak)]
     )

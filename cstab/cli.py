@@ -46,7 +46,12 @@ def main() -> None:
     """Console entry point: SIGTERM cleans up like Ctrl-C; Ctrl-C exits 130."""
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     try:
-        code = cli.main(prog_name="cstab", standalone_mode=False)
+        try:
+            code = cli.main(prog_name="cstab", standalone_mode=False)
+        except SystemExit as exc:  # click exits 1 when stdout's reader went away (EPIPE)
+            if type(sys.stdout).__name__.endswith("PacifyFlushWrapper"):  # `cstab robots | head -1`: not an error
+                sys.exit(0)
+            raise
     except click.exceptions.Abort:
         click.echo("cstab: interrupted", err=True)
         sys.exit(130)
@@ -58,6 +63,10 @@ def main() -> None:
         sys.exit(exc.exit_code)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
+    except BrokenPipeError:  # `cstab robots | head -1`: the reader has all it wanted
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        sys.exit(0)
     except Exception as exc:  # a bug, not bad input: one line, details with CSTAB_DEBUG=1
         if os.environ.get("CSTAB_DEBUG"):
             raise

@@ -83,16 +83,22 @@ def library_errors(func):
     return wrapper
 
 
+def _complete_robot(ctx, param, incomplete):
+    from .robots import complete_robot
+
+    return complete_robot(ctx, param, incomplete)
+
+
 def robot_options(func):
     """Options that choose and shape the robot, shared by build and report."""
     decorators = [
-        click.argument("robot"),
+        click.argument("robot", shell_complete=_complete_robot),
         click.option("--param", "params", multiple=True, metavar="NAME=VALUE",
                      help="Parameter of a built-in model, e.g. m2=1.5 (see `cstab robots`)."),
         click.option("--lock", multiple=True, metavar="JOINT=VALUE",
                      help="Fix a joint at VALUE [rad or m], removing it from the model."),
         click.option("--range", "ranges", multiple=True, metavar="JOINT=LO:HI",
-                     help="Tabulate JOINT over [LO, HI] instead of its URDF limits."),
+                     help="Range of JOINT [rad or m] for tables and error bounds, instead of its URDF limits."),
         click.option("--max-velocity", multiple=True, metavar="[JOINT=]V",
                      help="Velocity bound [rad/s or m/s] for error bounds; default: URDF limits."),
         click.option("--max-acceleration", multiple=True, metavar="[JOINT=]A",

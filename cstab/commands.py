@@ -41,13 +41,20 @@ def _given(name: str) -> bool:
     return source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP")
 
 
-@click.command()
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.command(short_help="List the robots cstab knows by name.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text, or json with each built-in model's parameters.")
 @library_errors
 def robots(fmt: str) -> None:
     """List the robots that can be named (a URDF path works too).
 
-    Built-in models take --param NAME=VALUE; the others are example-robot-data's URDFs.
+    Built-in models take --param NAME=VALUE; the others are example-robot-data's URDFs
+    (file stems and its loader names; robot_descriptions' NAME_description works too).
+
+    \b
+    Examples:
+      cstab robots
+      cstab robots --format json | jq 'keys'
     """
     from .robots import robot_names
     from .rods import rod_models
@@ -71,7 +78,7 @@ def robots(fmt: str) -> None:
         click.echo(f"\n{model.name} parameters: {params}")
 
 
-@click.command()
+@click.command(short_help="Tabulate or compile ROBOT; write HDF5 or a C header.")
 @robot_options
 @table_options
 @click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path), default=None,
@@ -104,13 +111,22 @@ def robots(fmt: str) -> None:
 def build(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, resolution, tolerance,
           max_memory, threads, output, fmt, dtype, real, name, interp, force, max_error, budget, method,
           summary) -> None:
-    """Tabulate G, I, C of ROBOT over its configuration space and write the table.
+    """Tabulate G, I, C of ROBOT over its configuration space, or compile it to an error
+    target (--max-error), and write HDF5 or a C header.
 
     ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
     model (rod1, rod3); `cstab robots` lists them. Joints the dynamics do not depend on
     are dropped (base axis parallel to gravity, symmetric last link, or measured), and
     coefficients whose worst-case torque fits the per-joint --tolerance budget are
-    pruned or stored as constants. The summary gives the error bound per joint.
+    pruned or stored as constants. With --max-error, the plan or the computed RNEA,
+    whichever needs fewer operations. The summary gives the error bound per joint.
+
+    \b
+    Examples:
+      cstab build rod3 -o rod3.h5
+      cstab build ur5 --resolution 8 -o ur5.h5
+      cstab build ur5 --max-error 1% -o ur5.h          # firmware: fewest operations within 1%
+      cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
     """
     from . import build as engine
     from .output import check_target
@@ -209,12 +225,20 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
         click.echo(f"wrote    {output}")
 
 
-@click.command()
+@click.command(short_help="Summarize a table, plan or computed form.")
 @click.argument("table", type=click.Path(path_type=Path))
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text, or json (schemas/inspect.schema.json).")
 @library_errors
 def inspect(table: Path, fmt: str) -> None:
-    """Summarize a table: robot, grid, dropped joints, coefficients, error bound, bytes."""
+    """Summarize TABLE (an HDF5 file from `cstab build`): robot, grid or form, dropped joints,
+    coefficients, error bound, bytes.
+
+    \b
+    Examples:
+      cstab inspect ur5.h5
+      cstab inspect ur5.h5 --format json
+    """
     from .hdf5 import read
     from .summary import summary, summary_text
 
@@ -224,7 +248,9 @@ def inspect(table: Path, fmt: str) -> None:
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
     if text is None:
-        raise OptionError(f"{option} is missing: give {n} comma-separated values")
+        if option == "--q":
+            raise OptionError(f"{option} is missing: give {n} comma-separated values")
+        return np.zeros(n)  # --qd and --qdd default to rest
     try:
         values = np.array([float(x) for x in text.split(",")])
     except ValueError:
@@ -236,7 +262,10 @@ def _vector(text: str | None, option: str, n: int) -> np.ndarray:
 
 def _read_states(path: Path, n: int) -> np.ndarray:
     text = sys.stdin.read() if str(path) == "-" else _read_text(path)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)
+            and not r[0].lstrip().startswith("#")]
+    if rows and not _numeric(rows[0]):  # a header row naming the columns
+        rows = rows[1:]
     states = np.empty((len(rows), 3 * n))
     for line, row in enumerate(rows, start=1):
         if len(row) != 3 * n:
@@ -251,6 +280,26 @@ def _read_states(path: Path, n: int) -> np.ndarray:
     return states
 
 
+def _numeric(row: list[str]) -> bool:
+    try:
+        [float(c) for c in row]
+    except ValueError:
+        return False
+    return True
+
+
+def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
+    """How many states lie outside the joint ranges (bounded joints) or the velocity and
+    acceleration bounds, where a form's error bound does not hold."""
+    lower = np.array([j.lower for j in t.joints])
+    upper = np.array([j.upper for j in t.joints])
+    bounded = ~np.array([j.periodic for j in t.joints])
+    vel = np.array([j.velocity for j in t.joints])
+    acc = np.array([j.acceleration for j in t.joints])
+    out = ((q < lower) | (q > upper)) & bounded | (np.abs(qd) > vel) | (np.abs(qdd) > acc)
+    return int(out.any(axis=1).sum())
+
+
 def _read_text(path: Path) -> str:
     try:
         return path.read_text()
@@ -260,18 +309,27 @@ def _read_text(path: Path) -> str:
         raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
 
 
-@click.command(name="eval")
+@click.command(name="eval", short_help="Torques from a table at given states.")
 @click.argument("table", type=click.Path(path_type=Path))
 @click.option("--q", "q", metavar="Q1,...,Qn", help="Joint positions [rad or m], all joints.")
-@click.option("--qd", metavar="V1,...,Vn", help="Joint velocities [rad/s or m/s].")
-@click.option("--qdd", metavar="A1,...,An", help="Joint accelerations [rad/s² or m/s²].")
+@click.option("--qd", metavar="V1,...,Vn", help="Joint velocities [rad/s or m/s]; default 0.")
+@click.option("--qdd", metavar="A1,...,An", help="Joint accelerations [rad/s² or m/s²]; default 0.")
 @click.option("--states", type=click.Path(path_type=Path), default=None,
-              help="CSV, one state per row: q1..qn, qd1..qdn, qdd1..qddn, no header ('-': stdin).")
-@click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True)
+              help="CSV, one state per row: q1..qn, qd1..qdn, qdd1..qddn; a first row of column names and "
+                   "lines starting with # are skipped ('-': stdin).")
+@click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
+              help="How a grid table interpolates between nodes (plans and computed forms are exact).")
 @click.option("--format", "fmt", type=click.Choice(["csv", "json"]), default="csv", show_default=True)
 @library_errors
 def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
-    """Torques [N·m or N] from a table: one CSV row of n torques per state, on stdout."""
+    """Torques [N·m or N] from TABLE: one CSV row of n torques per state, on stdout.
+
+    \b
+    Examples:
+      cstab eval ur5.h5 --q 0,-1,1,0,1,0                  # gravity torques (qd, qdd default 0)
+      cstab eval ur5.h5 --q 0,-1,1,0,1,0 --qd 0,1,0,0,0,0 --qdd 1,0,0,0,0,0
+      cstab eval ur5.h5 --states states.csv --interp nearest
+    """
     from .hdf5 import read
 
     t = read(table)
@@ -284,7 +342,12 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
         data = np.concatenate([_vector(q, "--q", n), _vector(qd, "--qd", n), _vector(qdd, "--qdd", n)])[None]
     if not np.all(np.isfinite(data)):
         raise OptionError("the states contain NaN or infinity")
-    tau = t.torque(data[:, :n], data[:, n : 2 * n], data[:, 2 * n :], interp=interp)
+    q, qd, qdd = data[:, :n], data[:, n : 2 * n], data[:, 2 * n :]
+    outside = _outside(t, q, qd, qdd)
+    if outside:
+        click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
+                   "acceleration bounds; the error bound does not cover them", err=True)
+    tau = t.torque(q, qd, qdd, interp=interp)
     if fmt == "json":
         click.echo(json.dumps({"joints": t.joint_names, "interp": interp, "torque": tau.tolist()}))
     else:

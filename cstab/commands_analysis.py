@@ -17,12 +17,12 @@ def plot_options(what: str):
     def decorate(func):
         func = click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")(func)
         return click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                            help=f"{what} (PNG or SVG; needs matplotlib).")(func)
+                            help=f"{what}: a .png, .svg or .pdf file.")(func)
 
     return decorate
 
 
-@click.command()
+@click.command(short_help="Figure 7 measured on ROBOT, and a recommendation.")
 @robot_options
 @click.option("--resolution", "resolution", multiple=True, metavar="[JOINT=]M",
               help="Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
@@ -30,7 +30,7 @@ def plot_options(what: str):
               help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
 @click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seeded random states at which every method's error is measured.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random states.")
 @click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
               help="Number type for the storage columns.")
 @click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
@@ -54,6 +54,12 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
     configuration_space_optimized, the plan `build --max-error` compiles. Errors are measured
     against RNEA at --samples seeded states; tables too large to build are evaluated
     lazily, only where the samples need them.
+
+    \b
+    Examples:
+      cstab report rod3
+      cstab report ur5 --sweep 4,8,16 --plot ur5.png
+      cstab report ur5 --format json > ur5.json
     """
     from . import report as engine
     from . import report_format
@@ -69,9 +75,9 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
     except ValueError:
         raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
     if plot is not None:
-        from .output import check_target
+        from .output import check_figure
 
-        check_target(plot, force)
+        check_figure(plot, force)
     bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
     for message in bot.warnings:
         ctx.warn(message)
@@ -103,7 +109,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
         click.echo(report_format.text(data, markdown=fmt == "markdown"))
 
 
-@click.command()
+@click.command(short_help="Closed-loop tracking with a table as inverse system.")
 @robot_options
 @click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
               help="Table, plan or computed form to use as the inverse system; default: the form "
@@ -139,6 +145,12 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
     (figure 9: table torque plus small PD), inverse (figure 10: errors fed into the table
     inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
     --payload and friction make the arm differ from the model, so feedback has work to do.
+
+    \b
+    Examples:
+      cstab simulate ur5
+      cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
+      cstab simulate ur5 --table ur5.h5 --format json
     """
     from . import simulate as sim
     from . import simulate_report as rep
@@ -151,9 +163,9 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
     if not (dt > 0 and omega > 0):
         raise OptionError("--dt and --omega must be positive")
     if plot is not None:
-        from .output import check_target
+        from .output import check_figure
 
-        check_target(plot, force)
+        check_figure(plot, force)
     bot = load_robot(robot, params, lock, ranges, max_velocity, max_acceleration)
     for message in bot.warnings:
         ctx.warn(message)

@@ -17,7 +17,7 @@ UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
 
 
-@dataclass
+@dataclass(repr=False)
 class Computation(CoefficientTable):
     """Inverse dynamics computed, not looked up: a straight-line program of + - * over cos q,
     sin q (or q, for prismatic joints), qd and qdd, with inertial parameters pruned to a target.

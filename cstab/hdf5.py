@@ -236,7 +236,7 @@ def _read(f, path: Path) -> Table:
         status=c["status"][()].astype(np.int64),
         constant=c["constant"][()],
         cost=c["cost"][()],
-        data=f["data"][()],
+        data=_mapped(f["data"], path),
         dropped=dropped,
         tolerance=j["tolerance"][()],
         tolerance_spec=str(f.attrs["tolerance"]),
@@ -275,6 +275,15 @@ def _read_plan(f, joints, strings):
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
         uniform=json.loads(f.attrs["uniform"]), cstab_version=str(f.attrs["cstab_version"]),
     )
+
+
+def _mapped(dataset, path: Path) -> np.ndarray:
+    """A contiguous, uncompressed dataset (what `write` makes) mapped from the file, so that
+    inspect and eval read only the rows they touch; anything else is read whole."""
+    offset = dataset.id.get_offset()
+    if offset is None or dataset.chunks is not None or dataset.compression is not None or not dataset.size:
+        return dataset[()]
+    return np.memmap(path, dtype=dataset.dtype, mode="r", offset=offset, shape=dataset.shape)
 
 
 def _dropped(f, joints, strings) -> tuple[DroppedJoint, ...]:

@@ -76,6 +76,21 @@ def human_size(nbytes: float) -> str:
     return f"{nbytes:.1f} TiB"
 
 
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def check_figure(path: Path, force: bool) -> None:
+    """Refuse, before any work, a --plot file that could not be written: its place, its suffix
+    (the figure's format) and matplotlib itself."""
+    check_target(path, force)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise OutputError(f"--plot {path}: give a file ending in {', '.join(FIGURE_SUFFIXES)} (the figure's format)")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise OutputError("--plot needs matplotlib: pip install matplotlib") from None
+
+
 def write_text(path: Path, text: str, force: bool = False) -> None:
     """Write `text` to `path` atomically (UTF-8, LF line ends)."""
     with atomic_path(path, force) as tmp:

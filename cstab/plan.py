@@ -14,7 +14,7 @@ from .table import CoefficientTable
 CHUNK = 8192
 
 
-@dataclass
+@dataclass(repr=False)
 class Plan(CoefficientTable):
     """Each coefficient as a sparse sum of basis products over the joints it depends on.
 

@@ -35,7 +35,22 @@ ALIASES = {
     "xarm7": "xarm7",
     "kinova": "kinova",
     "double_pendulum": "double_pendulum",
+    # example-robot-data's loader names (example_robot_data.load) where they differ from a file stem
+    "talos": "talos_reduced",
+    "talos_box": "talos_reduced_box",
+    "talos_arm": "talos_left_arm",
+    "talos_full": "talos_full_v2",
+    "talos_full_box": "talos_full_v2_box",
+    "ur3_limited": "ur3_joint_limited_robot",
+    "ur5_limited": "ur5_joint_limited_robot",
+    "ur10_limited": "ur10_joint_limited_robot",
+    "hyq": "hyq_no_sensors",
+    "anymal_kinova": "anymal-kinova",
+    "b1_z1": "b1-z1",
+    "solo8": "solo",
+    "g1": "g1_29dof_rev_1_0",
 }
+DESCRIPTION_SUFFIX = "_description"  # robot_descriptions' names: ur5_description is ur5
 _PIN_KINDS = {
     "JointModelRX": "revolute",
     "JointModelRY": "revolute",
@@ -141,6 +156,38 @@ def robot_names() -> dict[str, str]:
     return names
 
 
+def resolve_name(arg: str) -> str | None:
+    """The robot name `arg` means: exactly, in any case, or without robot_descriptions'
+    "_description" suffix; None if it names no robot."""
+    names = robot_names()
+    lower = {n.lower(): n for n in names}
+    for candidate in (arg, arg.removesuffix(DESCRIPTION_SUFFIX)):
+        if candidate in names:
+            return candidate
+        if candidate.lower() in lower:
+            return lower[candidate.lower()]
+    return None
+
+
+def unknown_robot(arg: str) -> str:
+    """One line: what was not found, the closest names, and where the full list is."""
+    import difflib
+
+    names = list(robot_names())
+    close = difflib.get_close_matches(arg.lower(), [n.lower() for n in names], n=3, cutoff=0.6)
+    by_lower = {n.lower(): n for n in names}
+    hint = f" (did you mean {' or '.join(by_lower[c] for c in close)}?)" if close else ""
+    return f"unknown robot {arg!r}{hint}: give a URDF path or a name (`cstab robots` lists all {len(names)})"
+
+
+def complete_robot(ctx, param, incomplete: str):
+    """Shell completion for ROBOT: robot names, then files."""
+    from click.shell_completion import CompletionItem
+
+    names = [CompletionItem(n) for n in robot_names() if n.startswith(incomplete)]
+    return names + [CompletionItem(incomplete, type="file")]
+
+
 def load_robot(
     arg: str,
     params: tuple[str, ...] | list[str] = (),
@@ -159,15 +206,16 @@ def load_robot(
         raise RobotError(
             f"--param applies to the built-in models only ({', '.join(models)}), not to {arg}"
         )
-    elif path.suffix.lower() in (".urdf", ".xml") or path.exists() or "/" in arg:
+    elif path.suffix.lower() in (".urdf", ".xml") or "/" in arg or (path.exists() and resolve_name(arg) is None):
         text, source, base_dir, name = read_urdf_text(path), str(path), path.parent, None
     else:
+        known = resolve_name(arg)
+        if known in models:
+            return load_robot(known, params, lock, ranges, max_velocity, max_acceleration)
+        if known is None:
+            raise RobotError(unknown_robot(arg))
         shipped = erd_robots()
-        stem = ALIASES.get(arg, arg)
-        if stem not in shipped:
-            valid = ", ".join(robot_names())
-            raise RobotError(f"unknown robot {arg!r}: give a URDF path or one of: {valid}")
-        path = shipped[stem]
+        path = shipped[ALIASES.get(known, known)]
         text, source, base_dir = read_urdf_text(path), f"example-robot-data:{path.name}", None
         name = arg
     info = validate(text, source, base_dir)

@@ -18,6 +18,10 @@ CHUNK = 8192  # states evaluated at once
 class CoefficientTable(HasJoints):
     """What tables and plans share: the coefficient set, the error bound, state checks."""
 
+    def __repr__(self) -> str:  # the arrays would print for pages
+        return (f"<cstab {getattr(self, 'kind', 'grid')} of {self.robot}: {self.dof} joints, {self.bytes:,} bytes, "
+                f"error bound {float(np.max(self.error_bound)):.3g}>")
+
     dropped: tuple[DroppedJoint, ...]
     cost: np.ndarray
 
@@ -50,7 +54,7 @@ class CoefficientTable(HasJoints):
         return q, qd, qdd
 
 
-@dataclass
+@dataclass(repr=False)
 class Table(CoefficientTable):
     """A configuration-space table and everything needed to reproduce and trust it."""
 

@@ -172,7 +172,7 @@ def test_bad_tables(fresh_dir):
     (["--q", "0,0,nan", "--qd", "0,0,0", "--qdd", "0,0,0"], r"NaN or infinity"),
     (["--q", "0,0,inf", "--qd", "0,0,0", "--qdd", "0,0,0"], r"NaN or infinity"),
     (["--q", "0,a,0", "--qd", "0,0,0", "--qdd", "0,0,0"], r"not a comma-separated list"),
-    (["--q", "0,0,0"], r"--qd is missing"),
+    (["--qd", "0,0,0"], r"--q is missing"),
 ])
 def test_bad_eval_states(fresh_dir, args, pattern):
     assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0

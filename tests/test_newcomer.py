@@ -1,0 +1,125 @@
+"""What a new user tries next (issue: README examples, defaults, names, formats, help), through the real CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cstab import load
+from cstab.cli import cli
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, list(args))
+
+
+@pytest.fixture
+def rod3_table(fresh_dir):
+    assert run("build", "rod3", "--resolution", "4", "-o", "t.h5", "-q").exit_code == 0
+    return fresh_dir / "t.h5"
+
+
+def test_eval_defaults_velocity_and_acceleration_to_rest(rod3_table):
+    res = run("eval", "t.h5", "--q", "0.3,0.8,-0.4")
+    assert res.exit_code == 0, res.output
+    tau = np.array([float(x) for x in res.output.split(",")])
+    assert tau == pytest.approx(load("t.h5").torque([0.3, 0.8, -0.4], [0, 0, 0], [0, 0, 0]), abs=1e-12)
+
+
+def test_states_csv_with_header_row_and_comments(rod3_table):
+    Path("s.csv").write_text("q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3\n# a comment\n0.3,0.8,-0.4,0,0,0,0,0,0\n")
+    res = run("eval", "t.h5", "--states", "s.csv")
+    assert res.exit_code == 0 and len(res.output.strip().splitlines()) == 1, res.output
+
+
+def test_eval_warns_with_the_count_of_states_outside_the_bounds(rod3_table):
+    Path("s.csv").write_text("0.3,0.8,-0.4,0,0,0,0,0,0\n0.3,0.8,-0.4,0,0,90,0,0,0\n0.3,0.8,-0.4,0,0,0,0,0,900\n")
+    res = CliRunner().invoke(cli, ["eval", "t.h5", "--states", "s.csv"])
+    assert res.exit_code == 0 and "2 of 3 states lie outside" in res.stderr and "outside" not in res.stdout
+
+
+def test_tolerance_above_100_percent_is_refused(fresh_dir):
+    res = run("build", "rod3", "--tolerance", "200%")
+    assert res.exit_code == 1 and "at most 100%" in res.output
+
+
+@pytest.mark.parametrize("name, suffix", [("rod3.txt", "unknown suffix"), ("rod3.hpp", None), ("rod3.hdf5", None)])
+def test_output_suffix_picks_or_refuses_the_format(fresh_dir, name, suffix):
+    res = run("build", "rod3", "--resolution", "4", "-o", name, "-q")
+    if suffix:
+        assert res.exit_code == 1 and suffix in res.output and not Path(name).exists()
+    else:
+        assert res.exit_code == 0
+        head = Path(name).read_bytes()[:8]
+        assert head.startswith(b"/*") == name.endswith(".hpp") and head.startswith(b"\x89HDF") == name.endswith(".hdf5")
+
+
+def test_format_contradicting_the_suffix_and_ignored_options_are_refused(fresh_dir):
+    assert "contradicts" in run("build", "rod3", "--format", "c", "-o", "x.h5").output
+    assert "--dtype sets an HDF5" in run("build", "rod3", "-o", "x.h", "--dtype", "float32").output
+    assert "--real sets a C header" in run("build", "rod3", "-o", "x.h5", "--real", "double").output
+    assert not list(Path(".").iterdir())
+
+
+def test_dash_writes_the_header_to_stdout(fresh_dir):
+    done = subprocess.run([sys.executable, "-m", "cstab", "build", "rod3", "--resolution", "4", "-o", "-"],
+                          capture_output=True, text=True, cwd=fresh_dir, timeout=120)
+    assert done.returncode == 0 and done.stdout.startswith("/*\n * rod3.h -- cstab")
+    assert "wrote" not in done.stdout and "grid" in done.stderr and not (fresh_dir / "-").exists()
+    assert "cannot be written to stdout" in run("build", "rod3", "-o", "-", "--format", "hdf5").output
+
+
+def test_robots_into_a_closed_pipe_exits_cleanly():
+    done = subprocess.run(f"set -o pipefail; {sys.executable} -m cstab robots | head -1", shell=True,
+                          executable="/bin/bash", capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.startswith("rod1") and "Error" not in done.stderr
+
+
+def test_unknown_name_suggests_the_closest(fresh_dir):
+    res = run("build", "ur55")
+    assert res.exit_code == 1 and "did you mean ur5?" in res.output and len(res.output) < 200
+
+
+@pytest.mark.parametrize("name", ["UR5", "ur5_description", "ur5_limited", "talos_arm"])
+def test_names_in_any_case_and_from_the_loaders(fresh_dir, name):
+    res = run("build", name, "--max-error", "1%", "--method", "compute", "-o", "x.h5", "-q")
+    assert res.exit_code == 0, res.output
+
+
+def test_a_directory_does_not_hide_a_robot_name(fresh_dir):
+    Path("ur5").mkdir()
+    assert run("build", "ur5", "--max-error", "1%", "--method", "compute", "-o", "x.h5", "-q").exit_code == 0
+
+
+def test_shell_completion_offers_robot_names():
+    done = subprocess.run([sys.executable, "-m", "cstab"], capture_output=True, text=True, timeout=120,
+                          env={"_CSTAB_COMPLETE": "bash_complete", "COMP_WORDS": "cstab build ur", "COMP_CWORD": "2",
+                               "PATH": "/usr/bin:/bin"})
+    assert "plain,ur5" in done.stdout.splitlines()
+
+
+@pytest.mark.parametrize("plot", ["r", "r.jpg"])
+def test_plot_suffix_is_checked_before_any_work(fresh_dir, plot):
+    res = run("report", "rod3", "--plot", plot)
+    assert res.exit_code == 1 and ".png, .svg, .pdf" in res.output and "Format" not in res.output
+
+
+def test_every_subcommand_shows_an_example_and_the_list_is_not_cut():
+    top = run("--help").output
+    assert "..." not in top.split("Commands:")[1]
+    for command in ("robots", "build", "inspect", "eval", "report", "simulate"):
+        text = run(command, "--help").output
+        assert "Examples:" in text and f"cstab {command}" in text, command
+    assert "Seed of the random states" in run("report", "--help").output
+    assert "interpolates between nodes" in run("eval", "--help").output
+    assert "Tabulate JOINT" not in run("simulate", "--help").output
+
+
+def test_repr_of_a_loaded_table_is_one_short_line(rod3_table):
+    text = repr(load("t.h5"))
+    assert text.startswith("<cstab grid of rod3") and len(text) < 120
