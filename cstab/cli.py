@@ -48,7 +48,7 @@ def main() -> None:
     try:
         try:
             code = cli.main(prog_name="cstab", standalone_mode=False)
-        except SystemExit as exc:  # click exits 1 when stdout's reader went away (EPIPE)
+        except SystemExit:  # click exits 1 when stdout's reader went away (EPIPE)
             if type(sys.stdout).__name__.endswith("PacifyFlushWrapper"):  # `cstab robots | head -1`: not an error
                 sys.exit(0)
             raise

@@ -6,6 +6,8 @@ The group (cli.py) imports the command modules, and they import this module, nev
 from __future__ import annotations
 
 import functools
+import json
+import math
 import sys
 
 import click
@@ -143,3 +145,27 @@ def parse_size(text: str, option: str) -> int:
     if suffix not in units or value <= 0:
         raise OptionError(f"{option} {text!r}: give a size such as 512MiB or 2GiB")
     return int(value * units[suffix])
+
+
+EXACT_INTEGERS = 2**53  # larger integers do not survive a JavaScript (double) JSON reader
+
+
+def _tidy(value):
+    """Floats to 15 significant digits (0.35, not 0.35000000000000003), integers beyond 2^53 as
+    floats, recursively; NaN and infinities as null."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return float(value) if abs(value) > EXACT_INTEGERS else value
+    if isinstance(value, float):
+        return float(f"{value:.15g}") if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _tidy(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_tidy(v) for v in value]
+    return value
+
+
+def to_json(data) -> str:
+    """The JSON cstab prints for people and programs (report, simulate, inspect, build --summary json)."""
+    return json.dumps(_tidy(data), indent=2)

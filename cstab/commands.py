@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .cli_options import library_errors, parse_size, robot_options, table_options, verbosity_options
+from .cli_options import library_errors, to_json, parse_size, robot_options, table_options, verbosity_options
 from .errors import OptionError
 from .grid import INTERPOLATIONS
 
@@ -205,7 +205,7 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
         if output == STDOUT:  # the header is the result: the summary goes to stderr
             click.echo(text, nl=False)
             if summary == "json":
-                click.echo(json.dumps(summary_data(table), indent=2), err=True)
+                click.echo(to_json(summary_data(table)), err=True)
             elif not ctx.quiet:
                 click.echo("\n".join([summary_text(table), *choice]), err=True)
             return
@@ -217,7 +217,7 @@ def _write_and_summarize(ctx, table, output, fmt, name, real, interp, force, sum
 
         write(table, output, force)
     if summary == "json":
-        click.echo(json.dumps(summary_data(table) | {"output": str(output)}, indent=2))
+        click.echo(to_json(summary_data(table) | {"output": str(output)}))
     elif not ctx.quiet:
         click.echo(summary_text(table))
         for line in choice:
@@ -243,7 +243,7 @@ def inspect(table: Path, fmt: str) -> None:
     from .summary import summary, summary_text
 
     t = read(table)
-    click.echo(json.dumps(summary(t), indent=2) if fmt == "json" else summary_text(t))
+    click.echo(to_json(summary(t)) if fmt == "json" else summary_text(t))
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import click
 
-from .cli_options import library_errors, parse_size, robot_options, verbosity_options
+from .cli_options import library_errors, to_json, parse_size, robot_options, verbosity_options
 from .errors import OptionError
 
 
@@ -102,7 +101,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
         write_figure(plot, force, lambda file: report_format.plot(data, file))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
-        click.echo(json.dumps(data, indent=2))
+        click.echo(to_json(data))
     elif fmt == "csv":
         click.echo(report_format.csv_text(data), nl=False)
     else:
@@ -195,7 +194,7 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
         write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
-        click.echo(json.dumps({"setup": setup} | rep.public(results), indent=2))
+        click.echo(to_json({"setup": setup} | rep.public(results)))
     elif fmt == "csv":
         click.echo(rep.csv_text(results, bot), nl=False)
     else:

@@ -149,6 +149,7 @@ def report(
         results.append({"resolution": m, "methods": methods})
     return {
         "robot": robot.name, "source": robot.source, "dof": n, "joints": robot.joint_names,
+        "joint_types": [j.type for j in robot.joints],
         "samples": samples, "seed": seed, "real": real, "tolerance": tolerance,
         "velocity_bounds": [j.velocity for j in robot.joints],
         "acceleration_bounds": [j.acceleration for j in robot.joints],

@@ -31,6 +31,11 @@ EQUATIONS = {
 }
 
 
+def _unit(report: dict) -> str:
+    """N·m, or N·m or N where the robot has prismatic joints."""
+    return "N·m or N" if any(t == "prismatic" for t in report.get("joint_types", [])) else "N·m"
+
+
 def _num(x) -> str:
     if x is None:
         return "-"
@@ -69,10 +74,10 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
         ("multiplications/cycle (cstab)", [ops(m, "multiplications") for m in methods]),
         ("additions/cycle (cstab)", [ops(m, "additions") for m in methods]),
         ("interpolation", [m["error"]["interp"] or "exact" for m in methods]),
-        ("certified max error [N·m]", [_num(max(m["certified_error"])) if m.get("certified_error") else "-"
+        (f"certified max error [{_unit(report)}]", [_num(max(m["certified_error"])) if m.get("certified_error") else "-"
                                        for m in methods]),
-        ("RMS torque error [N·m]", [_num(m["error"]["rms"]) for m in methods]),
-        ("max torque error [N·m]", [_num(m["error"]["max"]) for m in methods]),
+        (f"RMS torque error [{_unit(report)}]", [_num(m["error"]["rms"]) for m in methods]),
+        (f"max torque error [{_unit(report)}]", [_num(m["error"]["max"]) for m in methods]),
     ]
     if effort:
         out.append(("max error / effort limit", [rel(m) for m in methods]))
@@ -180,12 +185,14 @@ def plot(report: dict, path: str) -> None:
         points = [p for p in points if p[0] > 0 and p[1] > 0]
         if points:
             ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=TITLES[method])
+            if method == OPTIMIZED:  # the same plan at every M: one point, no M labels
+                continue
             for b, e, m in points:
                 ax.annotate(f"M={m}", (b, e), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"table storage [bytes, {report['real']}]")
-    ax.set_ylabel("max torque error [N·m]")
+    ax.set_ylabel(f"max torque error [{_unit(report)}]")
     ax.set_title(f"{report['robot']}: storage against error (full calculation: 0 bytes, exact)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()

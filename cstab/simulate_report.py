@@ -57,14 +57,15 @@ def text(results: dict, robot, setup: dict) -> str:
              + (f", payload {setup['payload']:g} kg" if setup["payload"] else "")
              + (f", friction {setup['viscous']:g} viscous / {setup['coulomb']:g} Coulomb" if setup["viscous"] or setup["coulomb"] else "")]
     width = max(len(j) for j in robot.joint_names)
-    header = f"{'controller':<12}{'joint':<{width + 2}}{'rms error':>12}{'max error':>12}{'peak torque':>13}  effort"
+    header = (f"{'controller':<12}{'joint':<{width + 2}}{'rms error':>14}{'max error':>14}{'peak torque':>16}"
+              "  effort")
     lines += [header, "-" * len(header)]
     for name, res in results.items():
         for i, joint in enumerate(robot.joints):
-            unit = "m" if joint.type == "prismatic" else "rad"
+            unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
             flag = "EXCEEDED" if res["effort_exceeded"][i] else "ok"
-            lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>9.3g} {unit:<3}"
-                         f"{res['max'][i]:>8.3g} {unit:<3}{res['peak_torque'][i]:>10.3g}   {flag}")
+            lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
+                         f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
         if res["diverged"]:
             lines.append(f"{'':<12}(diverged)")
     return "\n".join(lines)
@@ -90,16 +91,18 @@ def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
     except ImportError:
         raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
     n = robot.dof
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1.2), sharex=True, squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
-        ax.plot(trajectory.t, trajectory.q[:, i], "k--", lw=1.5, label="desired")
+        unit = "m" if robot.joints[i].type == "prismatic" else "rad"
         for name, res in results.items():
-            ax.plot(trajectory.t, res["_actual"][:, i], lw=1, label=name)
-        ax.set_ylabel(robot.joint_names[i], fontsize=8)
+            ax.plot(trajectory.t, res["_actual"][:, i] - trajectory.q[:, i], lw=1, label=name)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel(f"{robot.joint_names[i]}\nerror [{unit}]", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7, ncol=5, loc="upper right")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"{robot.name}: desired vs actual joint positions")
-    fig.tight_layout()
+    fig.suptitle(f"{robot.name}: tracking error (actual - desired) per joint")
+    fig.legend(handles, labels, fontsize=8, ncol=len(labels), loc="lower center", frameon=False)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))  # room below the panels for the legend: it covers no trace
     fig.savefig(path)
     plt.close(fig)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from .coefficients import memo_entries_per_node
@@ -30,7 +32,7 @@ def summary(table: Table) -> dict:
         "locked": table.locked,
         "dof": n,
         "joints": [
-            {"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper,
+            {"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper, "periodic": j.periodic,
              "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort}
             for j in table.joints
         ],
@@ -61,7 +63,7 @@ def _provenance(form) -> dict:
     return {
         "robot": form.robot, "source": form.source, "source_sha256": form.sha256,
         "parameters": form.parameters, "locked": form.locked, "dof": form.dof,
-        "joints": [{"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper,
+        "joints": [{"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper, "periodic": j.periodic,
                     "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort} for j in form.joints],
     }
 
@@ -148,6 +150,9 @@ def summary_text(table: Table) -> str:
         lines.append("params   " + ", ".join(f"{k}={v:g}" for k, v in s["parameters"].items()))
     if s["locked"]:
         lines.append("locked   " + ", ".join(f"{k}={v:g}" for k, v in s["locked"].items()))
+    lines.append(textwrap.fill("joints   " + ", ".join(
+        f"{j.name} {'periodic' if j.periodic else f'[{j.lower:.4g}, {j.upper:.4g}]'}" for j in table.joints),
+        100, subsequent_indent=" " * 9))
     lines.append("dropped  " + ("none" if not s["dropped_joints"] else ""))
     for d in table.dropped:
         lines.append(f"  {d.name:<22} {d.reason} " + (f"(held at {table.reference[d.joint]:g}, exact)" if compute else

@@ -123,3 +123,27 @@ def test_every_subcommand_shows_an_example_and_the_list_is_not_cut():
 def test_repr_of_a_loaded_table_is_one_short_line(rod3_table):
     text = repr(load("t.h5"))
     assert text.startswith("<cstab grid of rod3") and len(text) < 120
+
+
+def test_simulate_text_keeps_columns_apart_with_units(fresh_dir):
+    assert run("build", "rod1", "--max-error", "1%", "-o", "r.h5", "-q").exit_code == 0
+    res = run("simulate", "rod1", "--controllers", "pd,exact", "--table", "r.h5", "-q")
+    assert res.exit_code == 0, res.output
+    rows = [line for line in res.output.splitlines() if line.startswith(("pd", "exact"))]
+    assert rows and all(" rad " in r and " N·m " in r and "rad0" not in r for r in rows)
+
+
+def test_json_numbers_are_tidy():
+    from cstab.cli_options import to_json
+
+    text = to_json({"x": 0.1 * 3.5, "big": 2**60, "n": 3, "nan": float("nan")})
+    assert '"x": 0.35' in text and "0.35000000000000003" not in text
+    assert '"big": 1.152921504606847e+18' in text and '"n": 3' in text and '"nan": null' in text
+
+
+def test_inspect_says_periodic_instead_of_a_turn_of_limits(fresh_dir):
+    assert run("build", "ur5", "--max-error", "1%", "--method", "compute", "-o", "u.h5", "-q").exit_code == 0
+    text = run("inspect", "u.h5").output
+    assert "shoulder_pan_joint periodic" in text and "3.142" not in text
+    info = __import__("json").loads(run("inspect", "u.h5", "--format", "json").output)
+    assert all(j["periodic"] for j in info["joints"])
