@@ -6,7 +6,7 @@ CSTAB  := $(VENV)/bin/cstab
 STAMP  := $(VENV)/.cstab-installed
 BUILD  ?= build
 
-.PHONY: demo test bench fuzz clean venv cross firmware
+.PHONY: demo test bench fuzz clean venv cross firmware readme
 
 venv: $(STAMP)
 
@@ -34,6 +34,10 @@ cross:
 	  else \
 	    echo "note:$$missing missing (apt-get install gcc-arm-none-eabi qemu-system-arm); their tests are skipped" >&2; \
 	  fi; fi
+
+# Every command line of the README's Use section, run as written.
+readme: $(STAMP)
+	CSTAB_README=1 $(PY) -m pytest -q tests/test_readme.py
 
 # UR5 headers at 1% in float, one per form, run on an emulated Cortex-M4F against the host.
 firmware: $(STAMP) cross

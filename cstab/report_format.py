@@ -132,8 +132,8 @@ def text(report: dict, markdown: bool = False) -> str:
         lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
                  "under -icount, flash = the header's symbols in the linked image):"]
         for name, m in m4f["forms"].items():
-            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes "
-                         f"flash, max |target - host| {m['max_difference']:.3g}")
+            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash, "
+                         f"max |target - host| {m['max_difference']:.3g}")
         blocks.append("\n".join(lines))
     if rec["method"] is None:
         blocks.append(f"recommendation: none ({rec['reason']})")

@@ -146,3 +146,11 @@ def test_tables_too_large_to_build_are_measured_lazily():
     assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
     text = CliRunner().invoke(cli, ["report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB"]).stdout
     assert "evaluated lazily" in text
+
+
+def test_report_text_fits_100_columns(ur5_report):
+    from cstab.report_format import text
+
+    lines = text(ur5_report).splitlines()
+    assert max(len(line) for line in lines) <= 100, max(lines, key=len)
+    assert any(line.startswith("recommendation:") for line in lines)

@@ -1,0 +1,43 @@
+"""The README's Use section, run as written (`make readme`; CI runs it): outputs <= 256 MB, memory <= 4 GB."""
+
+from __future__ import annotations
+
+import os
+import re
+import resource
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+MAX_OUTPUT = 256 * 2**20  # [bytes]
+MAX_MEMORY = 4 * 2**30  # [bytes]
+
+pytestmark = pytest.mark.skipif(not os.environ.get("CSTAB_README"), reason="run by `make readme` (CSTAB_README=1)")
+
+
+def use_lines() -> list[str]:
+    """The indented command lines of the README's Use section, comments removed."""
+    section = README.read_text().split("## Use", 1)[1].split("\n### ", 1)[0]
+    lines = [line[4:] for line in section.splitlines() if line.startswith("    ") and line.strip()]
+    return [re.sub(r"\s+#\s.*$", "", line).rstrip() for line in lines]
+
+
+def test_every_use_line_runs_as_written(tmp_path):
+    lines = use_lines()
+    assert sum(line.startswith("cstab ") for line in lines) >= 12
+    bin_dir = Path(sys.executable).parent
+    env = os.environ | {"PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}
+    for line in lines:
+        assert shlex.split(line)[0] in ("cstab", "printf"), line
+        done = subprocess.run(line, shell=True, executable="/bin/bash", cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, f"{line}\n{done.stderr[-2000:]}"
+        for out in tmp_path.iterdir():
+            assert out.stat().st_size <= MAX_OUTPUT, (line, out.name, out.stat().st_size)
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024  # the largest child [bytes]
+    assert peak <= MAX_MEMORY, peak
+    assert (tmp_path / "ur5.png").stat().st_size > 0 and (tmp_path / "ur5_stdout.h").read_text().startswith("/*")
