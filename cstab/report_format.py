@@ -18,8 +18,8 @@ TITLES = {
     "state_space": "state space",
     "configuration_space": "configuration space",
     "full_calculation": "full calculation",
-    OPTIMIZED: "cstab plan (--max-error)",
-    COMPUTED: "cstab computed (--max-error)",
+    OPTIMIZED: "cstab plan",
+    COMPUTED: "cstab computed",
 }
 EQUATIONS = {
     "full_lookup": "F_i(q, qd, qdd)",
