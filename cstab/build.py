@@ -26,6 +26,7 @@ from .reduce import (
 )
 from .output import human_size
 from .robots import Robot
+from .certify import certify
 from .table import Table
 
 DEFAULT_RESOLUTION = 16  # the memo's m: sections per joint
@@ -163,7 +164,29 @@ def build(
         tolerance_spec=str(tolerance),
         cstab_version=__version__,
     )
+    table.certified = certify(table, dyn, robot)
+    table.measured = check_certified(table, dyn, robot)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
+
+
+def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 2000, seed: int = 0) -> dict:
+    """Max |error| per joint against rnea at seeded states, per certified mode; a miss beyond
+    the certified bound is a bug in cstab, reported as one."""
+    from .errors import CstabError
+    from .sampling import sample_states
+
+    q, qd, qdd = sample_states(robot, samples, seed)
+    truth = dyn.torque(q, qd, qdd)
+    slack = 1e-12 * np.abs(truth).max(axis=0) + 1e-12
+    out = {}
+    for mode, bound in table.certified.items():
+        err = np.abs(table.torque(q, qd, qdd, mode) - truth).max(axis=0)
+        if np.any(err > bound + slack):
+            worst = int(np.argmax(err - bound))
+            raise CstabError(f"internal error: the {mode} table misses {robot.joints[worst].name} by {err[worst]:.3g}, "
+                             f"over its certified bound {bound[worst]:.3g}; please report it")
+        out[mode] = [float(x) for x in err]
+    return out
 
 
 def _allocate(shape: tuple[int, int], dtype: np.dtype) -> np.ndarray:

@@ -193,11 +193,16 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
         rows.append(f"dropped:      {d.name}: {d.reason} (bound {np.max(d.bound):.3g})")
     c = t.counts
     rows.append(f"coefficients: {c['kept']} tabulated, {c['constant']} constant, {c['pruned']} pruned")
+    certified = getattr(t, "certified", {}).get(interp)
     if getattr(t, "kind", "grid") == "plan":
         rows.append("error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:")
+    elif certified is not None:
+        rows.append(f"error bound:  certified for {interp} interpolation over the ranges and state bounds, per joint")
+        rows.append("              [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):")
     else:
-        rows.append("error bound:  reduction only, per joint [N·m or N], interpolation adds to it:")
-    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, t.error_bound)))
+        rows.append("error bound:  reduction only, per joint [N·m or N]; interpolation adds to it (not bounded):")
+    bound = t.error_bound if certified is None else certified
+    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, bound)))
     rows.append(f"storage:      {table_bytes} bytes of {real} in this header (the HDF5 table may hold another type); "
                 f"evaluation {interp}; libm calls: none")
     return "\n".join(f" * {row}".rstrip() for row in rows)

@@ -24,10 +24,9 @@ from .reduce import (
 )
 from .robots import Robot
 from .sampling import sample_states
-from .spectral import STORAGE, STORAGE_BYTES, basis_products, bases_for, fit, multi_indices, quantize
+from .spectral import STORAGE, STORAGE_BYTES, exact_fit, multi_indices, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
-MAX_DEGREE = 4
 
 
 def compile_plan(
@@ -54,7 +53,7 @@ def compile_plan(
     reference = reference_values(robot)
     weights = coefficient_weights(robot)  # (K, n)
     left = target - sum((d.bound for d in dropped), np.zeros(robot.dof))
-    bases, coef = _exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
+    bases, coef = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
                              np.maximum(1e-6 * left, EXACT * effects.peak), seed)
     alpha = multi_indices(bases)
     rows, cols = np.nonzero(coef)
@@ -87,31 +86,6 @@ def compile_plan(
     plan.measured = _verify(plan, dyn, robot, samples, seed)
     plan.uniform = _uniform_equivalent(robot, plan, samples, seed)
     return plan
-
-
-def _exact_fit(dyn, robot, joints, reference, weights, allowed, seed):
-    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact
-    (torque miss per joint within `allowed` [N·m or N])."""
-    rng = np.random.default_rng(seed + 7919)
-    lower = np.array([j.lower for j in robot.joints])
-    upper = np.array([j.upper for j in robot.joints])
-    check = np.broadcast_to(reference, (256, robot.dof)).copy()
-    check[:, joints] = rng.uniform(lower[joints], upper[joints], (256, len(joints)))
-    truth = dyn.evaluate(check)
-    for extra in range(0, MAX_DEGREE - 1):
-        bases = bases_for(robot, joints, extra)
-        coef = fit(dyn, robot, bases, reference)
-        alpha = multi_indices(bases)
-        approx = basis_products(bases, alpha, check) @ coef
-        miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
-        if np.all(miss <= allowed):
-            peak = np.abs(coef).max(axis=0, keepdims=True)
-            coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
-            return bases, coef
-    raise OptionError(
-        f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
-        f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
-    )
 
 
 def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray) -> np.ndarray:

@@ -86,6 +86,9 @@ def _write_common(f, t, coefficients: bool = True) -> None:
 
 def _write_grid(f, t: Table) -> None:
     f.attrs["dtype"] = t.data.dtype.name
+    for mode in sorted(t.certified):
+        _dataset(f["joints"], f"certified_{mode}", t.certified[mode], np.float64)
+        _dataset(f["joints"], f"measured_{mode}", t.measured.get(mode, [np.nan] * t.dof), np.float64)
     g = _group(f, "grid")
     axes = t.grid.axes
     _dataset(g, "joint", [a.joint for a in axes], np.int64)
@@ -241,6 +244,8 @@ def _read(f, path: Path) -> Table:
         tolerance=j["tolerance"][()],
         tolerance_spec=str(f.attrs["tolerance"]),
         cstab_version=str(f.attrs["cstab_version"]),
+        certified={m: j[f"certified_{m}"][()] for m in ("linear", "nearest") if f"certified_{m}" in j},
+        measured={m: j[f"measured_{m}"][()].tolist() for m in ("linear", "nearest") if f"measured_{m}" in j},
     )
     n = table.dof
     if not (np.array_equal(c["id"][()], table.ids) and table.data.shape == Grid(axes).shape + (table.counts["kept"],)):

@@ -18,10 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import OptionError
+from .reduce import EXACT
 
 STORAGE = ("int16", "float16", "float32", "float64")
 STORAGE_BYTES = {"int16": 2, "float16": 2, "float32": 4, "float64": 8}
 MAX_NODES = 2_000_000  # product-grid size refused beyond this (5^9)
+MAX_DEGREE = 4  # exact_fit tries degrees 2 .. MAX_DEGREE - 1 above the structural one
 
 
 @dataclass(frozen=True)
@@ -79,13 +81,13 @@ class Basis:
         return [f"T{k}" for k in range(self.size)]
 
 
-def bases_for(robot, joints: list[int], extra: int = 0) -> list[Basis]:
+def bases_for(robot, joints: list[int], extra: int = 0, chains: bool = True) -> list[Basis]:
     """Trig bases for revolute joints (cumulative along parallel chains), Chebyshev for prismatic.
 
     A plain revolute axis needs degree 2; a cumulative axis appears in two joints' angles and
     needs degree 4, the chain's last axis 2. `extra` raises every degree (the fit's safety net).
     """
-    chains = parallel_chains(robot, joints)
+    chains = parallel_chains(robot, joints) if chains else []
     out = []
     for j in joints:
         joint = robot.joints[j]
@@ -174,3 +176,29 @@ def basis_products(bases: list[Basis], alpha: np.ndarray, q: np.ndarray) -> np.n
         vals = b.values(b.angle(q))
         out *= vals[:, alpha[:, axis]]
     return out
+
+
+def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: bool = True):
+    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact
+    (torque miss per joint within `allowed` [N·m or N]). `chains`: cumulative angles along
+    parallel chains (plans); without, every axis is one joint's own angle."""
+    rng = np.random.default_rng(seed + 7919)
+    lower = np.array([j.lower for j in robot.joints])
+    upper = np.array([j.upper for j in robot.joints])
+    check = np.broadcast_to(reference, (256, robot.dof)).copy()
+    check[:, joints] = rng.uniform(lower[joints], upper[joints], (256, len(joints)))
+    truth = dyn.evaluate(check)
+    for extra in range(0, MAX_DEGREE - 1):
+        bases = bases_for(robot, joints, extra, chains)
+        coef = fit(dyn, robot, bases, reference)
+        alpha = multi_indices(bases)
+        approx = basis_products(bases, alpha, check) @ coef
+        miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
+        if np.all(miss <= allowed):
+            peak = np.abs(coef).max(axis=0, keepdims=True)
+            coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
+            return bases, coef
+    raise OptionError(
+        f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
+        f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
+    )

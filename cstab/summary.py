@@ -7,6 +7,7 @@ import textwrap
 import numpy as np
 
 from .coefficients import memo_entries_per_node
+from .reduce import is_exact
 from .table import Table
 
 
@@ -55,7 +56,18 @@ def summary(table: Table) -> dict:
         "memo": {"sections": sections, "entries": memo_entries,
                  "bytes": memo_entries * (4 if _is_plan(table) else table.data.dtype.itemsize)},
         "cstab_version": table.cstab_version,
-    } | ({"plan": _plan_summary(table)} if _is_plan(table) else {})
+    } | ({"plan": _plan_summary(table)} if _is_plan(table) else {}) | _certified(table)
+
+
+def _certified(table) -> dict:
+    """{"certified_error": {mode: per-joint bound}} where the form has a derived bound."""
+    if _is_plan(table):
+        exact = all(is_exact(d) for d in table.dropped)
+        return {"certified_error": {"exact": [float(b) for b in table.error_bound]}} if exact else {}
+    if not table.certified:
+        return {}
+    return {"certified_error": {m: [float(b) for b in v] for m, v in sorted(table.certified.items())},
+            "measured_error": {m: [float(b) for b in v] for m, v in sorted(table.measured.items())}}
 
 
 def _provenance(form) -> dict:
@@ -201,7 +213,18 @@ def summary_text(table: Table) -> str:
         lines.append(f"memo     a uniform grid reaching the same error (multilinear, O(h^2) law) needs m = "
                      f"{u['sections']}: {u['bytes_float32']:,} bytes as float, {u['ratio_to_plan']:,.3g}x this plan")
         return "\n".join(lines)
-    lines.append("error    worst-case torque error of the reduction over the state bounds:")
+    if "certified_error" in s:
+        cert, meas = s["certified_error"], s["measured_error"]
+        lines.append("error    per joint: certified bound, nearest | linear (derived: interpolation, dropped joints,")
+        lines.append("         pruning, rounding) | measured max at 2000 seeded states, nearest | linear:")
+        for i, j in enumerate(table.joints):
+            lines.append(f"  {j.name:<{width}}  {cert['nearest'][i]:.3g} | {cert['linear'][i]:.3g} | "
+                         f"{meas['nearest'][i]:.3g} | {meas['linear'][i]:.3g} {unit(j.type)}")
+        lines.append("         (cubic interpolation has no derived bound; the reduction alone costs at most "
+                     + ", ".join(f"{b:.3g}" for b in s["error_bound"]) + ")")
+        return "\n".join(lines)
+    lines.append("error    worst-case torque error of the reduction over the state bounds (interpolation not bounded:")
+    lines.append("         no exact expansion of this robot's coefficients):")
     for j, bound, tol in zip(table.joints, s["error_bound"], s["tolerance"]):
         lines.append(f"  {j.name:<{width}}  {bound:.3g} {unit(j.type)} (tolerance {tol:.3g})")
     return "\n".join(lines)

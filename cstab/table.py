@@ -75,6 +75,8 @@ class Table(CoefficientTable):
     tolerance: np.ndarray  # (n,) [N·m or N]
     tolerance_spec: str
     cstab_version: str
+    certified: dict[str, np.ndarray] = field(default_factory=dict)  # mode -> (n,) derived bound [N·m or N]
+    measured: dict[str, list[float]] = field(default_factory=dict)  # mode -> max |error| per joint vs rnea
     _flat: np.ndarray | None = field(default=None, repr=False)
 
     @property

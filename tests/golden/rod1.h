@@ -9,8 +9,9 @@
  *   [0] theta (continuous) [-3.14159, 3.14159] periodic
  * grid:         theta:8 = 8 nodes
  * coefficients: 1 tabulated, 1 constant, 1 pruned
- * error bound:  reduction only, per joint [N·m or N], interpolation adds to it:
- *   theta 0
+ * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
+ *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
+ *   theta 0.378
  * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file

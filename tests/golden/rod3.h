@@ -12,8 +12,9 @@
  * grid:         theta2:8 x theta3:8 = 64 nodes
  * dropped:      theta1: base joint axis parallel to gravity (bound 0)
  * coefficients: 17 tabulated, 1 constant, 9 pruned
- * error bound:  reduction only, per joint [N·m or N], interpolation adds to it:
- *   theta1 3.34e-16, theta2 5.48e-15, theta3 3.42e-15
+ * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
+ *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
+ *   theta1 32.9, theta2 13, theta3 6.48
  * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file

@@ -1,0 +1,120 @@
+"""Certified errors hold at adversarial states, and are useful: on robots no other test names."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from test_compute import adversarial_states, chain, telescope
+
+from cstab.build import build
+from cstab.cli import cli
+from cstab.compute import compile_computation
+from cstab.dynamics import Dynamics
+from cstab.robots import load_robot
+
+# A 4-link planar arm on a base that rolls +-0.25 rad: its worst case needs the arm stretched.
+TILTING = """<?xml version="1.0"?>
+<robot name="tilting">
+  <link name="world"/>
+  <joint name="roll" type="revolute"><parent link="world"/><child link="base"/><axis xyz="1 0 0"/>
+    <limit lower="-0.25" upper="0.25" effort="200" velocity="0.01"/></joint>
+  <link name="base"><inertial><origin xyz="0 0 0.05"/><mass value="3"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+""" + "".join(
+    f"""  <joint name="pitch{i}" type="revolute"><parent link="{'base' if i == 1 else f'l{i - 1}'}"/><child link="l{i}"/>
+    <origin xyz="0 0 {0.1 if i == 1 else 0.3}"/><axis xyz="0 1 0"/><limit lower="-2.5" upper="2.5" effort="60" velocity="0.01"/></joint>
+  <link name="l{i}"><inertial><origin xyz="0.01 0 0.15"/><mass value="{2.0 - 0.3 * i}"/><inertia ixx="0.015" ixy="0" ixz="0" iyy="0.015" iyz="0" izz="0.002"/></inertial></link>
+""" for i in range(1, 5)) + "</robot>\n"
+
+
+@functools.cache
+def tilting():
+    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"cstab-test-tilting-{os.getpid()}.urdf"
+    path.write_text(TILTING)
+    return load_robot(str(path), max_acceleration=("0.01",))
+
+
+def stretched_states(r, count: int, seed: int):
+    """The arm straight (pitch joints at 0) or folded at the range ends, base at its extremes."""
+    rng = np.random.default_rng(seed)
+    q = np.zeros((count, r.dof))
+    q[:, 0] = rng.choice([r.joints[0].lower, r.joints[0].upper], count)
+    vel = np.array([j.velocity for j in r.joints])
+    acc = np.array([j.acceleration for j in r.joints])
+    sign = rng.choice([-1.0, 1.0], (count, 1))
+    return q, sign * vel, sign * acc
+
+
+def node_states(t, r, count: int, seed: int):
+    q, qd, qdd = adversarial_states(r, count, seed)
+    rng = np.random.default_rng(seed)
+    for axis in t.grid.axes:
+        q[:, axis.joint] = axis.values()[rng.integers(0, axis.nodes, len(q))]
+    return q, qd, qdd
+
+
+CASES = {"chain": (lambda: chain(7), "4", "0.1%"), "telescope": (telescope, "5", "0.1%"),
+         "tilting": (tilting, "4", "5%")}
+
+
+@functools.cache
+def table(case: str):
+    make, resolution, tolerance = CASES[case]
+    return build(make(), resolution=[resolution], tolerance=tolerance)[0]
+
+
+@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("mode", ["nearest", "linear"])
+def test_no_adversarial_state_beats_the_certified_bound(case, mode):
+    """Random states, range and velocity-box corners with aligned signs, grid nodes and (tilting)
+    the stretched arm: the table never errs beyond its certified bound, and the bound is useful:
+    the worst joint's measured error reaches at least 5% of it."""
+    t, r = table(case), CASES[case][0]()
+    bound = t.certified[mode]
+    q, qd, qdd = (np.vstack(x) for x in zip(adversarial_states(r, 1500, 1), node_states(t, r, 500, 2),
+                                             stretched_states(r, 300, 3)))
+    err = np.abs(t.torque(q, qd, qdd, mode) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= bound * (1 + 1e-9) + 1e-12)
+    worst = int(np.argmax(bound))
+    assert err[worst] >= 0.05 * bound[worst] or (err / bound).max() >= 0.05
+
+
+def test_dropped_joint_of_the_tilting_base_is_bounded_by_derivation():
+    """At 5% with tiny velocity bounds the base roll is dropped numerically; its derived bound
+    covers the stretched arm, where 48 random configurations had missed it."""
+    t, r = table("tilting"), tilting()
+    assert any(d.name == "roll" for d in t.dropped)
+    q, qd, qdd = stretched_states(r, 200, 5)
+    err = np.abs(t.torque(q, qd, qdd, "linear") - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= t.certified["linear"])
+
+
+def test_inspect_and_build_print_the_certified_bound(fresh_dir):
+    runner = CliRunner()
+    res = runner.invoke(cli, ["build", "rod3", "--resolution", "6", "-o", "t.h5"])
+    assert res.exit_code == 0 and "certified bound, nearest | linear" in res.output
+    info = json.loads(runner.invoke(cli, ["inspect", "t.h5", "--format", "json"]).output)
+    assert set(info["certified_error"]) == {"nearest", "linear"}
+    assert all(m <= c for m, c in zip(info["measured_error"]["linear"], info["certified_error"]["linear"]))
+
+
+def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
+    """so100 gives every joint 35 N·m of effort, where its wrist needs 0.01: 1% is taken of the
+    need, no joint's row vanishes, and with defaults inverse control tracks better than pd on
+    every joint, identically run to run."""
+    form = compile_computation(load_robot("so100"), "1%")
+    assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
+    q, qd, qdd = adversarial_states(load_robot("so100"), 200, 4)
+    assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)
+    runner = CliRunner()
+    args = ["simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q"]
+    first, second = runner.invoke(cli, args), runner.invoke(cli, args)
+    assert first.exit_code == 0 and first.output == second.output
+    data = json.loads(first.output)
+    assert not data["inverse"]["diverged"]
+    assert all(i < p for i, p in zip(data["inverse"]["rms"], data["pd"]["rms"]))
