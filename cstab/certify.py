@@ -97,3 +97,30 @@ def certify(table, dyn, robot) -> dict[str, np.ndarray]:
     rounding = unit * magnitude.sum(axis=0)
     reduction = table.cost.sum(axis=0)  # pruning and freezing, against the interpolant
     return {mode: (per_coefficient[mode] + rounding) @ weights + reduction for mode in MODES}
+
+
+def sections_needed(dyn, robot, target: np.ndarray) -> dict[str, int] | None:
+    """Per mode, the fewest sections per joint M (the memo's m, the same on every tabulated axis)
+    at which the interpolation part of the certified bound alone meets `target` (n,) [N·m or N]:
+    it falls as 1/M (nearest) and 1/M^2 (linear). None without an exact expansion."""
+    from .errors import OptionError
+    from .reduce import structural_independence
+
+    joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
+    try:
+        bases, alpha, coef = expansion(dyn, robot, joints)
+    except OptionError:
+        return None
+    weights = coefficient_weights(robot)
+    magnitude = np.abs(coef)
+    unit = {mode: np.zeros(coef.shape[1]) for mode in MODES}  # the bound at M = 1
+    for a, basis in enumerate(bases):
+        joint = robot.joints[basis.joint]
+        span = joint.upper - joint.lower
+        first = (derivative_factor(basis, 1)[alpha[:, a]][:, None] * magnitude).sum(axis=0)
+        second = (derivative_factor(basis, 2)[alpha[:, a]][:, None] * magnitude).sum(axis=0)
+        unit["nearest"] += 0.5 * span * first
+        unit["linear"] += span * span / 8.0 * second
+    safe = np.maximum(target, 1e-300)
+    need = {"nearest": (unit["nearest"] @ weights / safe).max(), "linear": np.sqrt((unit["linear"] @ weights / safe).max())}
+    return {mode: int(np.ceil(max(m, 1.0))) for mode, m in need.items()}

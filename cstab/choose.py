@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from .errors import OptionError
 
 METHODS = ("auto", "grid", "plan", "compute")
-GRID_REASON = "no derived bound for interpolation error, so it cannot promise --max-error"
+GRID_REASON = "builds with --resolution and --tolerance, not to an error target"
 
 
 @dataclass
@@ -75,7 +75,7 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
     if not fit:
         raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
     if method == "auto":
-        found.append(Candidate("grid", None, reason=GRID_REASON))
+        found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
     order = fit + [c for c in found if c.reason is not None]
     return fit[0].form, order
 
@@ -92,6 +92,26 @@ def target_note(form) -> str | None:
         return None
     return (f"target   {spec} of the torque a joint needs where its effort limit is larger: "
             + ", ".join(f"{j.name} needs {need:.3g} of {j.effort:g}" for j, need in below))
+
+
+def grid_reason(robot, target) -> str:
+    """Why no grid table is compiled for the target: the resolution its certified bound needs."""
+    from .certify import sections_needed
+    from .coefficients import CoefficientSet
+    from .dynamics import Dynamics
+    from .output import human_size
+
+    need = sections_needed(Dynamics(robot), robot, target)
+    if need is None:
+        return "no exact expansion of this robot's coefficients, so no certified grid"
+    axes = len([j for j in robot.joints])
+    size = CoefficientSet(robot.dof).size * 8
+    def amount(nbytes: float) -> str:
+        return human_size(int(nbytes)) if nbytes < 2**50 else f"{nbytes:.2g} bytes"
+
+    parts = [f"{mode} needs M = {m:,} per joint (up to {amount(size * float(m + 1) ** axes)})"
+             for mode, m in need.items()]
+    return "certified within the target, " + "; ".join(parts) + " (build it with --resolution M)"
 
 
 def describe(candidates: list[Candidate], real: str) -> list[str]:

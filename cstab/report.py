@@ -147,6 +147,7 @@ def report(
         methods[OPTIMIZED] = optimized | {"memo": memo["configuration_space"]}
         methods[COMPUTED] = computed | {"memo": memo["full_calculation"]}
         results.append({"resolution": m, "methods": methods})
+    grids = {f"configuration_space M={r['resolution']}": r["methods"]["configuration_space"] for r in results}
     return {
         "robot": robot.name, "source": robot.source, "dof": n, "joints": robot.joint_names,
         "joint_types": [j.type for j in robot.joints],
@@ -155,7 +156,8 @@ def report(
         "acceleration_bounds": [j.acceleration for j in robot.joints],
         "effort_limits": [j.effort for j in robot.joints],
         "results": results,
-        "recommendation": recommend(max_error, np.array(computed["target"]), {OPTIMIZED: optimized, COMPUTED: computed}),
+        "recommendation": recommend(max_error, np.array(computed["target"]),
+                                    {OPTIMIZED: optimized, COMPUTED: computed} | grids),
         "cortex_m4f": cortex_m4f({OPTIMIZED: plan, COMPUTED: computation}, real),
     }
 
@@ -174,19 +176,21 @@ def cortex_m4f(forms: dict, real: str) -> dict:
 def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
     """The form to put in firmware for this robot and target [N·m or N per joint]: of the forms
     whose derived bound meets it, the one with the fewest operations per call (as emitted)."""
-    meets = {name: form for name, form in forms.items() if form["certified_error"] is not None
+    meets = {name: form for name, form in forms.items() if form.get("certified_error") is not None
              and np.all(np.array(form["certified_error"]) <= target * (1 + 1e-12))}
     if not meets:
         return {"method": None, "reason": f"no form has a derived bound within --max-error {max_error}"}
     name = min(meets, key=lambda k: sum(meets[k]["operations_per_cycle"].values()))
     form = meets[name]
-    others = ", ".join(f"{k} {sum(v['operations_per_cycle'].values()):,}" for k, v in forms.items() if k != name)
+    others = ", ".join(f"{k} {sum(v['operations_per_cycle'].values()):,}" for k, v in forms.items()
+                       if k != name and v.get("certified_error") is not None)
+    unmet = [k for k in forms if k not in meets]
     return {
-        "method": name, "form": form["form"], "bytes": form["bytes"], "operations_per_cycle": form["operations_per_cycle"],
+        "method": name, "form": form.get("form", "grid"), "bytes": form["bytes"], "operations_per_cycle": form["operations_per_cycle"],
         "max_error_measured": form["error"]["max"], "certified_error": form["certified_error"],
         "reason": (f"fewest operations per call ({sum(form['operations_per_cycle'].values()):,}; {others}) among the "
-                   f"forms whose derived bound meets --max-error {max_error}; grid tables have no derived "
-                   "interpolation bound yet"),
+                   f"forms whose derived bound meets --max-error {max_error}"
+                   + (f"; not within it: {', '.join(unmet)}" if unmet else "")),
     }
 
 
@@ -210,6 +214,8 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
         "operations_per_cycle": ops["linear"], "operations_by_interp": ops,
         "error": errors["linear"], "error_by_interp": errors,
         "error_bound": [float(b) for b in table.error_bound],
+        "form": "grid",
+        "certified_error": [float(b) for b in table.certified["linear"]] if "linear" in table.certified else None,
         "build_seconds": seconds, "file_bytes": _disk_bytes(table),
     }
 

@@ -139,7 +139,7 @@ def text(report: dict, markdown: bool = False) -> str:
         blocks.append(f"recommendation: none ({rec['reason']})")
     else:
         blocks.append(textwrap.fill(
-            f"recommendation: {TITLES[rec['method']]}: {_ops_text(rec['operations_per_cycle'])} per call, "
+            f"recommendation: {TITLES.get(rec['method'], rec['method'])}: {_ops_text(rec['operations_per_cycle'])} per call, "
             f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
             f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
     return "\n\n".join(blocks)
