@@ -80,7 +80,6 @@ def certify(table, dyn, robot) -> dict[str, np.ndarray]:
     per_coefficient = {mode: np.zeros(coef.shape[1]) for mode in MODES}
     for joint, a in axis_of.items():
         basis = bases[a]
-        depends = alpha[:, a] != 0
         if joint not in steps:  # dropped: held at its reference value
             change = held_change(basis, robot.joints[joint], float(reference_values(robot)[joint]))
             moved = (change[alpha[:, a]][:, None] * magnitude).sum(axis=0)

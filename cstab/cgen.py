@@ -83,7 +83,8 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
         "evaluation": _evaluation(name, {"linear": "multilinear interpolation between grid nodes",
                        "cubic": "tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis",
                        "nearest": "nearest grid node, the memo's quantized look-up",
-                       "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp]),
+                       "exact": "no table: exact sums of basis products, a plan compiled by --max-error"}[interp],
+                                 plan=is_plan),
         "dof": table.dof,
         "table_bytes": table_bytes,
         "real": real,
@@ -115,8 +116,15 @@ def header_bytes(table, real: str) -> int:
     return int((table.grid.size * int((table.status == TABULATED).sum()) + table.counts["constant"]) * itemsize)
 
 
-def _evaluation(name: str, how: str) -> str:
+def _evaluation(name: str, how: str, plan: bool = False) -> str:
     """The header comment's paragraph on how torques are evaluated (tables and plans)."""
+    if plan:
+        return (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
+                f" * coefficients computed from the plan ({how}).\n"
+                " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
+                " * every angle), a prismatic one is clamped to its range, as in Python;\n"
+                f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
+                " * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.\n")
     return (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
             f" * coefficients looked up in the table ({how}).\n"
             " * Out of range: a bounded joint outside the table's range is clamped to its\n"

@@ -9,13 +9,14 @@ import numpy as np
 
 from . import __version__, lazy
 from .build import parse_tolerance
-from .coefficients import memo_entries_per_node
+from .coefficients import CoefficientSet, memo_entries_per_node
 from .dynamics import Dynamics
 from .errors import OptionError
 from .grid import uniform
 from .plan import Plan
 from .reduce import (
     EXACT,
+    diagonal_inertia,
     choose_dropped,
     coefficient_weights,
     joint_effects,
@@ -58,7 +59,8 @@ def compile_plan(
     alpha = multi_indices(bases)
     rows, cols = np.nonzero(coef)
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
-    keep = _prune(bound, PRUNE_SHARE * left, effects.peak)
+    diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
+    keep = _prune(bound, PRUNE_SHARE * left, effects.peak, protect=diagonal)  # I_ii's constant term stays
     cost = np.zeros_like(weights)
     np.add.at(cost, cols[~keep], bound[~keep])
     rows, cols = rows[keep], cols[keep]
@@ -88,15 +90,16 @@ def compile_plan(
     return plan
 
 
-def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray) -> np.ndarray:
-    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget."""
+def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray, protect: np.ndarray) -> np.ndarray:
+    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget;
+    `protect`ed terms (each joint's own mean inertia) always stay."""
     keep = np.ones(len(bound), dtype=bool)
     noise = EXACT * np.maximum(peak, 1e-300)
-    keep &= ~np.all(bound <= noise, axis=1)
+    keep &= ~np.all(bound <= noise, axis=1) | protect
     left = budget - bound[~keep].sum(axis=0)
     safe = np.where(budget > 0, budget, np.inf)
     for t in np.argsort((bound / safe).max(axis=1), kind="stable"):
-        if keep[t] and np.all(bound[t] <= left):
+        if keep[t] and not protect[t] and np.all(bound[t] <= left):
             keep[t] = False
             left = left - bound[t]
     return keep

@@ -271,7 +271,7 @@ def _read_plan(f, joints, strings):
         robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
         parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
         gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints, bases=bases,
-        reference=f["joints/reference"][()], alpha=g["alpha"][()].astype(np.int64).reshape(-1, len(bases)),
+        reference=f["joints/reference"][()], alpha=g["alpha"][()].astype(np.int64).reshape(len(g["alpha"]), len(bases)),
         term_coefficient=g["term_coefficient"][()], term_alpha=g["term_alpha"][()], value=g["term_value"][()],
         storage=strings(c["storage"]), scale=c["scale"][()], cost=c["cost"][()],
         dropped=tuple(DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))

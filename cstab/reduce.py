@@ -159,10 +159,18 @@ class Pruning:
     cost: np.ndarray  # (K, n) worst torque error per joint the choice adds [N·m or N]
 
 
+def diagonal_inertia(ids: np.ndarray) -> np.ndarray:
+    """(K,) True for the coefficients I_ii: each joint's own inertia, never pruned."""
+    ids = np.asarray(ids)
+    return (ids[:, 0] == 1) & (ids[:, 1] == ids[:, 2])
+
+
 def prune(
-    minimum: np.ndarray, maximum: np.ndarray, weights: np.ndarray, budget: np.ndarray, peak: np.ndarray
+    minimum: np.ndarray, maximum: np.ndarray, weights: np.ndarray, budget: np.ndarray, peak: np.ndarray,
+    keep: np.ndarray | None = None,
 ) -> Pruning:
-    """Drop or freeze coefficients (min/max over the grid) within a per-joint error budget."""
+    """Drop or freeze coefficients (min/max over the grid) within a per-joint error budget;
+    coefficients marked in `keep` (a joint's own inertia I_ii) may be frozen, never dropped."""
     size = len(minimum)
     magnitude = np.maximum(np.abs(minimum), np.abs(maximum))
     drop_cost = magnitude[:, None] * weights  # (K, n)
@@ -176,9 +184,12 @@ def prune(
     status[flat], cost[flat] = CONSTANT, const_cost[flat]
     left = budget - cost.sum(axis=0)
     safe = np.where(budget > 0, budget, np.inf)
+    protected = np.zeros(size, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     for action, costs in ((PRUNED, drop_cost), (CONSTANT, const_cost)):
         order = np.argsort((costs / safe).max(axis=1), kind="stable")
         for c in order:
+            if action == PRUNED and protected[c]:
+                continue
             if status[c] == TABULATED and np.all(costs[c] <= left):
                 status[c], cost[c] = action, costs[c]
                 left = left - costs[c]

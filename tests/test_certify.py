@@ -118,3 +118,23 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     data = json.loads(first.output)
     assert not data["inverse"]["diverged"]
     assert all(i < p for i, p in zip(data["inverse"]["rms"], data["pd"]["rms"]))
+
+
+def test_an_empty_plan_round_trips_and_keeps_each_joints_own_inertia(fresh_dir):
+    """A target larger than every torque prunes the plan to its diagonal inertias' mean terms:
+    they stay (no joint's row vanishes), and the file reads back and evaluates."""
+    runner = CliRunner()
+    res = runner.invoke(cli, ["build", "rod3", "--max-error", "1000", "--method", "plan", "-o", "p.h5"])
+    assert res.exit_code == 0, res.output
+    info = json.loads(runner.invoke(cli, ["inspect", "p.h5", "--format", "json"]).output)
+    assert info["coefficients"]["constant"] == 3  # I11, I22, I33
+    out = runner.invoke(cli, ["eval", "p.h5", "--q", "0,0,0", "--qdd", "1,1,1"])
+    assert out.exit_code == 0 and all(float(x) > 0 for x in out.output.split(","))
+
+
+def test_grid_tables_keep_a_positive_definite_mass_matrix():
+    """Each joint's own inertia is never pruned, and the build checks M(q) > 0 in both modes."""
+    from cstab.reduce import PRUNED, diagonal_inertia
+
+    t = table("chain")
+    assert not np.any(t.status[diagonal_inertia(t.ids)] == PRUNED)
