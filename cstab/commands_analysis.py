@@ -199,3 +199,8 @@ def simulate(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, t
         click.echo(rep.csv_text(results, bot), nl=False)
     else:
         click.echo(rep.text(results, bot, setup))
+    failed = [name for name in ("feedforward", "inverse") if name in results and results[name]["diverged"]]
+    if failed:
+        raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "
+                          f"{setup['table']} as inverse system (tracking error beyond 10 joint ranges or speed beyond "
+                          "100 velocity limits); check the table was built for this robot and its error bound")

@@ -126,6 +126,10 @@ def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
     return alpha, 2 * np.sqrt(alpha * inertia)
 
 
+PLAUSIBLE_ERROR = 10.0  # a tracking error beyond 10 joint ranges is a divergence, not an error
+PLAUSIBLE_SPEED = 100.0  # as is a speed of 100 times the velocity bound
+
+
 def simulate(
     robot: Robot,
     inverse: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
@@ -155,8 +159,10 @@ def simulate(
     dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
     q = (trajectory.q[0] if q0 is None else np.asarray(q0, float)).copy()
     v = trajectory.qd[0].copy() if q0 is None else np.zeros(n)
-    actual = np.empty_like(trajectory.q)
-    torque = np.empty_like(trajectory.q)
+    actual = np.full_like(trajectory.q, np.nan)  # rows after a divergence stay NaN
+    torque = np.full_like(trajectory.q, np.nan)
+    span = np.array([j.upper - j.lower for j in robot.joints])
+    speed = np.array([j.velocity for j in robot.joints])
 
     def accel(qq, vv, tau):
         net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
@@ -180,11 +186,12 @@ def simulate(
             a4 = accel(q + h * (v + 0.5 * h * a2), v + h * a3, tau)
             q = q + h * v + h * h / 6 * (a1 + a2 + a3)
             v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        if not np.all(np.isfinite(q)):
-            break
+        if not (np.all(np.isfinite(q)) and np.all(np.abs(q_des - q) <= PLAUSIBLE_ERROR * span)
+                and np.all(np.abs(v) <= PLAUSIBLE_SPEED * speed)):
+            break  # diverged: the arm left any plausible region (or the numbers their range)
     err = trajectory.q - actual
     effort = np.array([j.effort if j.effort else np.inf for j in robot.joints])
-    finite = np.all(np.isfinite(err))
+    finite = np.all(np.isfinite(err))  # False after a divergence: its rows are NaN
     peak = np.abs(torque).max(axis=0)
     return {
         "rms": [float(x) for x in np.sqrt(np.mean(err**2, axis=0))] if finite else [math.inf] * n,

@@ -138,3 +138,16 @@ def test_grid_tables_keep_a_positive_definite_mass_matrix():
 
     t = table("chain")
     assert not np.any(t.status[diagonal_inertia(t.ids)] == PRUNED)
+
+
+def test_a_diverging_inverse_controller_is_reported_and_fails(fresh_dir):
+    """An inverse system 400 times too heavy drives rod3 unstable: diverged is true, and simulate
+    exits 1 with a one-line reason (after printing the results)."""
+    runner = CliRunner()
+    build_args = ["build", "rod3", "--param", "m2=400", "--param", "m3=400", "--method", "compute", "-o", "heavy.h5"]
+    assert runner.invoke(cli, build_args).exit_code == 0
+    res = runner.invoke(cli, ["simulate", "rod3", "--table", "heavy.h5", "--controllers", "pd,inverse", "--format",
+                              "json", "-q"])
+    assert res.exit_code == 1 and "inverse controller diverged" in res.output
+    data = json.loads(res.stdout)
+    assert data["inverse"]["diverged"] and not data["pd"]["diverged"]
