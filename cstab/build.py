@@ -27,7 +27,7 @@ from .reduce import (
 )
 from .output import human_size
 from .robots import Robot
-from .certify import certify
+from .certify import certify, derived_effects, robot_expansion
 from .table import Table
 
 DEFAULT_RESOLUTION = 16  # the memo's m: sections per joint
@@ -109,8 +109,9 @@ def build(
     sections = parse_resolution(resolution, robot.joint_names)
     dyn = Dynamics(robot, threads=threads)
     cset = CoefficientSet(robot.dof)
-    effects = joint_effects(dyn, robot)
-    tol = parse_tolerance(tolerance, robot, effects.peak)
+    found = robot_expansion(dyn, robot)
+    effects = derived_effects(found, robot, joint_effects(dyn, robot))
+    tol = parse_tolerance(tolerance, robot, effects.peak, of_needed=True)
     dropped = choose_dropped(robot, effects, structural_independence(robot), tol)
     gone = {d.joint for d in dropped}
     grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
@@ -165,7 +166,7 @@ def build(
         tolerance_spec=str(tolerance),
         cstab_version=__version__,
     )
-    table.certified = certify(table, dyn, robot)
+    table.certified = certify(table, dyn, robot, found)
     table.measured = check_certified(table, dyn, robot)
     check_positive_definite(table, robot)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .reduce import coefficient_weights, is_exact, reference_values
+from .reduce import coefficient_weights, reference_values
 from .spectral import Basis, exact_fit, multi_indices
 
 MODES = ("nearest", "linear")
@@ -61,18 +61,44 @@ def expansion(dyn, robot, joints: list[int]):
     return bases, multi_indices(bases), coef
 
 
-def certify(table, dyn, robot) -> dict[str, np.ndarray]:
+def robot_expansion(dyn, robot):
+    """The expansion over every joint the dynamics may depend on, or None where there is none."""
+    from .errors import OptionError
+    from .reduce import structural_independence
+
+    joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
+    try:
+        return expansion(dyn, robot, joints)
+    except OptionError:
+        return None
+
+
+def derived_effects(found, robot, effects):
+    """`effects` with effect[j, i] replaced by the derived bound of holding joint j at its
+    reference over its whole range (0 for structurally independent joints); unchanged (sampled)
+    where there is no expansion."""
+    from dataclasses import replace
+
+    if found is None:
+        return effects
+    bases, alpha, coef = found
+    weights = coefficient_weights(robot)
+    reference = reference_values(robot)
+    effect = np.zeros((robot.dof, robot.dof))
+    for a, basis in enumerate(bases):
+        change = held_change(basis, robot.joints[basis.joint], float(reference[basis.joint]))
+        effect[basis.joint] = (change[alpha[:, a]][:, None] * np.abs(coef)).sum(axis=0) @ weights
+    return replace(effects, effect=effect, derived=True)
+
+
+def certify(table, dyn, robot, found=None) -> dict[str, np.ndarray]:
     """Per interpolation mode ("nearest", "linear"), the (n,) certified torque error bound
     [N·m or N] of `table` over the joint ranges and state bounds; {} where no exact expansion
-    is available (too many joints, or dynamics beyond the bases)."""
-    from .errors import OptionError
-
-    structural = {d.joint for d in table.dropped if is_exact(d)}
-    joints = [j for j in range(robot.dof) if j not in structural]
-    try:
-        bases, alpha, coef = expansion(dyn, robot, joints)
-    except OptionError:
+    is available (too many joints, or dynamics beyond the bases). `found`: robot_expansion's."""
+    found = robot_expansion(dyn, robot) if found is None else found
+    if found is None:
         return {}
+    bases, alpha, coef = found
     weights = coefficient_weights(robot)  # (K, n)
     magnitude = np.abs(coef)  # (A, K)
     axis_of = {b.joint: a for a, b in enumerate(bases)}

@@ -10,6 +10,7 @@ import numpy as np
 from . import __version__, lazy
 from .build import parse_tolerance
 from .coefficients import CoefficientSet, memo_entries_per_node
+from .certify import derived_effects, robot_expansion
 from .dynamics import Dynamics
 from .errors import OptionError
 from .grid import uniform
@@ -45,7 +46,7 @@ def compile_plan(
     rnea on `samples` seeded states and as many held-out ones.
     """
     dyn = Dynamics(robot)
-    effects = joint_effects(dyn, robot)
+    effects = derived_effects(robot_expansion(dyn, robot), robot, joint_effects(dyn, robot))
     target = parse_tolerance(max_error, robot, effects.peak, "--max-error", of_needed=True)
     if np.any(target <= 0):
         raise OptionError(f"--max-error {max_error}: must be positive")

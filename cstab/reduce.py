@@ -25,12 +25,13 @@ class DroppedJoint:
 
 
 def is_exact(dropped: DroppedJoint) -> bool:
-    """Was the joint dropped for a structural reason (the dynamics cannot depend on it), not
-    because a sampled effect fitted the budget?"""
+    """Is the dropped joint's bound derived (structural independence, or bounded from the exact
+    expansion), not the largest change seen at sampled configurations?"""
     return not dropped.reason.startswith(NUMERICAL)
 
 
-NUMERICAL = "numerically"
+NUMERICAL = "numerically"  # a sampled effect
+DERIVED = "bounded"  # an effect derived from the exact expansion (certify.derived_effects)
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class JointEffects:
     effect: np.ndarray  # (n, n): effect[j, i] [N·m or N], joint j swept, torque of joint i
     peak: np.ndarray  # (n,) largest torque bound seen at the sampled configurations
     samples: int
+    derived: bool = False  # effect is a derived bound over the whole range, not a sampled maximum
 
 
 def reference_values(robot: Robot) -> np.ndarray:
@@ -140,10 +142,12 @@ def choose_dropped(
         noise = effects.effect[j] <= EXACT * np.maximum(effects.peak, 1e-300)
         if np.all(noise) or np.all(used + effects.effect[j] <= tolerance):
             worst = float(effects.effect[j].max())
+            how = DERIVED if effects.derived else NUMERICAL
             reason = (
-                f"{NUMERICAL}: no coefficient changes as it sweeps its range"
+                f"{how}: no coefficient changes as it sweeps its range"
                 if np.all(noise)
-                else f"{NUMERICAL}: sweeping it changes a torque by at most {worst:.3g}"
+                else f"{how}: sweeping it changes a torque by at most {worst:.3g}"
+                + (" (derived from the exact expansion)" if effects.derived else " (largest seen at samples)")
             )
             dropped.append(DroppedJoint(j, robot.joints[j].name, reason, effects.effect[j]))
             used = used + effects.effect[j]

@@ -84,14 +84,25 @@ def test_no_adversarial_state_beats_the_certified_bound(case, mode):
     assert err[worst] >= 0.05 * bound[worst] or (err / bound).max() >= 0.05
 
 
-def test_dropped_joint_of_the_tilting_base_is_bounded_by_derivation():
-    """At 5% with tiny velocity bounds the base roll is dropped numerically; its derived bound
-    covers the stretched arm, where 48 random configurations had missed it."""
-    t, r = table("tilting"), tilting()
-    assert any(d.name == "roll" for d in t.dropped)
+def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
+    """The base roll's effect is bounded from the exact expansion over its whole range: the bound
+    covers the stretched arm, where 48 random configurations can miss the worst case; and the
+    tilting arm's plan (--max-error 1%, tiny velocity bounds) meets its bound there."""
+    from cstab.certify import derived_effects, robot_expansion
+    from cstab.compile import compile_plan
+    from cstab.reduce import joint_effects
+
+    r = tilting()
+    dyn = Dynamics(r)
+    derived = derived_effects(robot_expansion(dyn, r), r, joint_effects(dyn, r))
     q, qd, qdd = stretched_states(r, 200, 5)
-    err = np.abs(t.torque(q, qd, qdd, "linear") - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
-    assert np.all(err <= t.certified["linear"])
+    level = q.copy()
+    level[:, 0] = 0.0  # the roll's reference value
+    change = np.abs(dyn.torque(q, qd, qdd) - dyn.torque(level, qd, qdd)).max(axis=0)
+    assert derived.derived and np.all(change <= derived.effect[0] * (1 + 1e-9) + 1e-12)
+    plan = compile_plan(r, "1%")
+    err = np.abs(plan.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= plan.error_bound + 1e-12) and all(not d.reason.startswith("numerically") for d in plan.dropped)
 
 
 def test_inspect_and_build_print_the_certified_bound(fresh_dir):

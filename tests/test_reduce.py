@@ -53,12 +53,13 @@ def test_symmetric_last_link_is_detected(tmp_path):
 
 
 def test_tilted_base_axis_is_dropped_numerically():
-    """so101's base axis is a hair off vertical: only the numerical test catches it."""
+    """so101's base axis is a hair off vertical: only the numerical test catches it, with a bound
+    derived from the exact expansion (not sampled)."""
     r = robot("so101")
     assert 0 not in structural_independence(r)
     t = table("so101", ("2",), "0.1%")
     dropped = {d.name: d for d in t.dropped}
-    assert "shoulder_pan" in dropped and dropped["shoulder_pan"].reason.startswith("numerically")
+    assert "shoulder_pan" in dropped and dropped["shoulder_pan"].reason.startswith("bounded")
     assert 0 < np.max(dropped["shoulder_pan"].bound) < 1e-4
 
 
