@@ -257,7 +257,7 @@ def bench_arms() -> None:
 
     print("\n== 5. default firmware header (--max-error 1%, double) vs CppADCodeGen's generated RNEA source")
     print("   (both compiled into bench/compute_bench.c with the same flags; 1000 states in the joint ranges")
-    print("   and velocity limits; median of interleaved rounds; ratio = generated RNEA time / header time)")
+    print("   and velocity limits; fastest of 11 interleaved rounds; ratio = generated RNEA time / header time)")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
@@ -303,7 +303,7 @@ def bench_arms() -> None:
                 for _ in range(2 * ROUNDS + 1):
                     mine.append(timed([str(exe), "header", *args]))
                     peer.append(timed([str(exe), "peer", *args]))
-                row[level] = (statistics.median(mine), statistics.median(peer))
+                row[level] = (min(mine), min(peer))  # noise only adds time: the fastest round is the cost
                 if level == "-O2":
                     diff = np.array(subprocess.run([str(exe), "diff", *args], capture_output=True, text=True,
                                                    check=True).stdout.split(), dtype=float)
