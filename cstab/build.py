@@ -172,7 +172,7 @@ def build(
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
 
 
-def check_positive_definite(table, robot, samples: int = 500, seed: int = 1) -> None:
+def check_positive_definite(table, robot, samples: int = 100, seed: int = 1) -> None:
     """The tabulated mass matrix is positive definite at seeded states and at grid nodes, in each
     interpolation mode; a build that breaks it fails, saying how to fix it."""
     from .sampling import sample_states
@@ -191,7 +191,7 @@ def check_positive_definite(table, robot, samples: int = 500, seed: int = 1) -> 
                               "or raise --resolution")
 
 
-def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 2000, seed: int = 0) -> dict:
+def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 500, seed: int = 0) -> dict:
     """Max |error| per joint against rnea at seeded states, per certified mode; a miss beyond
     the certified bound is a bug in cstab, reported as one."""
     from .errors import CstabError

@@ -244,8 +244,8 @@ def _read(f, path: Path) -> Table:
         tolerance=j["tolerance"][()],
         tolerance_spec=str(f.attrs["tolerance"]),
         cstab_version=str(f.attrs["cstab_version"]),
-        certified={m: j[f"certified_{m}"][()] for m in ("linear", "nearest") if f"certified_{m}" in j},
-        measured={m: j[f"measured_{m}"][()].tolist() for m in ("linear", "nearest") if f"measured_{m}" in j},
+        certified={m: j[f"certified_{m}"][()] for m in ("cubic", "linear", "nearest") if f"certified_{m}" in j},
+        measured={m: j[f"measured_{m}"][()].tolist() for m in ("cubic", "linear", "nearest") if f"measured_{m}" in j},
     )
     n = table.dof
     if not (np.array_equal(c["id"][()], table.ids) and table.data.shape == Grid(axes).shape + (table.counts["kept"],)):

@@ -215,13 +215,13 @@ def summary_text(table: Table) -> str:
         return "\n".join(lines)
     if "certified_error" in s:
         cert, meas = s["certified_error"], s["measured_error"]
-        lines.append("error    per joint: certified bound, nearest | linear (derived: interpolation, dropped joints,")
-        lines.append("         pruning, rounding) | measured max at 2000 seeded states, nearest | linear:")
+        lines.append("error    per joint: certified bound, nearest | linear | cubic (derived: interpolation, dropped")
+        lines.append("         joints, pruning, rounding), then measured max at 500 seeded states in the same order:")
+        modes = ("nearest", "linear", "cubic")
         for i, j in enumerate(table.joints):
-            lines.append(f"  {j.name:<{width}}  {cert['nearest'][i]:.3g} | {cert['linear'][i]:.3g} | "
-                         f"{meas['nearest'][i]:.3g} | {meas['linear'][i]:.3g} {unit(j.type)}")
-        lines.append("         (cubic interpolation has no derived bound; the reduction alone costs at most "
-                     + ", ".join(f"{b:.3g}" for b in s["error_bound"]) + ")")
+            lines.append(f"  {j.name:<{width}}  " + " | ".join(f"{cert[m][i]:.3g}" for m in modes) + "   "
+                         + " | ".join(f"{meas[m][i]:.3g}" for m in modes) + f" {unit(j.type)}")
+        lines.append("         (the reduction alone costs at most " + ", ".join(f"{b:.3g}" for b in s["error_bound"]) + ")")
         return "\n".join(lines)
     lines.append("error    worst-case torque error of the reduction over the state bounds (interpolation not bounded:")
     lines.append("         no exact expansion of this robot's coefficients):")

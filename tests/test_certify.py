@@ -69,7 +69,7 @@ def table(case: str):
 
 
 @pytest.mark.parametrize("case", list(CASES))
-@pytest.mark.parametrize("mode", ["nearest", "linear"])
+@pytest.mark.parametrize("mode", ["nearest", "linear", "cubic"])
 def test_no_adversarial_state_beats_the_certified_bound(case, mode):
     """Random states, range and velocity-box corners with aligned signs, grid nodes and (tilting)
     the stretched arm: the table never errs beyond its certified bound, and the bound is useful:
@@ -108,9 +108,9 @@ def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
 def test_inspect_and_build_print_the_certified_bound(fresh_dir):
     runner = CliRunner()
     res = runner.invoke(cli, ["build", "rod3", "--resolution", "6", "-o", "t.h5"])
-    assert res.exit_code == 0 and "certified bound, nearest | linear" in res.output
+    assert res.exit_code == 0 and "certified bound, nearest | linear | cubic" in res.output
     info = json.loads(runner.invoke(cli, ["inspect", "t.h5", "--format", "json"]).output)
-    assert set(info["certified_error"]) == {"nearest", "linear"}
+    assert set(info["certified_error"]) == {"nearest", "linear", "cubic"}
     assert all(m <= c for m, c in zip(info["measured_error"]["linear"], info["certified_error"]["linear"]))
 
 

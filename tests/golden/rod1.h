@@ -11,7 +11,7 @@
  * coefficients: 1 tabulated, 1 constant, 1 pruned
  * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
- *   theta 0.378
+ *   theta 0.349
  * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file
