@@ -104,6 +104,35 @@ def generate(table: Table, name: str | None = None, real: str = "float", interp:
     return render("header.h.in", **fields)
 
 
+def header_rounding(table, real: str, interp: str) -> np.ndarray:
+    """(n,) bound of what computing in `real` adds [N·m or N]: every stored number rounds once
+    (relative u) and every operation once; a coefficient's value is a sum of at most S weighted
+    numbers (S = 2^r corners, 4^r for cubic, the terms of a plan), each at most its largest
+    magnitude times the interpolant's overshoot, and the torque sums its terms: so at most
+    (S + 3 + terms of the row) u per unit of sum_c max|c| times its worst multiplier."""
+    from .certify import CUBIC_LEBESGUE
+    from .reduce import coefficient_weights
+
+    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    cset = table.coefficients
+    size = np.zeros(len(table.ids))
+    if getattr(table, "kind", "grid") == "plan":
+        spread = np.bincount(table.term_coefficient, minlength=len(table.ids)).astype(float)
+        np.add.at(size, table.term_coefficient, np.abs(table.value))
+    else:
+        r = len(table.grid.axes)
+        spread = np.full(len(table.ids), float((4 if interp == "cubic" else 2) ** r))
+        over = CUBIC_LEBESGUE**r if interp == "cubic" else 1.0
+        tab = np.flatnonzero(table.status == TABULATED)
+        flat = np.asarray(table.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
+        size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
+        const = table.status == CONSTANT
+        size[const] = np.abs(table.constant[const])
+    weights = coefficient_weights(table)
+    terms = (weights > 0).sum(axis=0)  # (n,) terms per torque row
+    return (unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * (size @ weights)
+
+
 def header_bytes(table, real: str) -> int:
     """Bytes of numbers a header of `table` holds in `real`: tabulated data and constants (grid),
     term values and constants (plan), the program's constants (computed form)."""
@@ -209,8 +238,9 @@ def _about(t: Table, real: str, interp: str, table_bytes: int) -> str:
         rows.append("              [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):")
     else:
         rows.append("error bound:  reduction only, per joint [N·m or N]; interpolation adds to it (not bounded):")
-    bound = t.error_bound if certified is None else certified
+    bound = (t.error_bound if certified is None else certified) + header_rounding(t, real, interp)
     rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, bound)))
+    rows.append(f"              (with this header's own rounding in {real} included)")
     rows.append(f"storage:      {table_bytes} bytes of {real} in this header (the HDF5 table may hold another type); "
                 f"evaluation {interp}; libm calls: none")
     return "\n".join(f" * {row}".rstrip() for row in rows)

@@ -162,3 +162,19 @@ def test_a_diverging_inverse_controller_is_reported_and_fails(fresh_dir):
     assert res.exit_code == 1 and "inverse controller diverged" in res.output
     data = json.loads(res.stdout)
     assert data["inverse"]["diverged"] and not data["pd"]["diverged"]
+
+
+@pytest.mark.parametrize("interp", ["nearest", "linear", "cubic"])
+def test_float_header_stays_within_the_bound_it_prints(tmp_path, interp):
+    """The chain's grid header in float, compiled and run at adversarial states: within the
+    certified bound plus the header's own rounding, as its comment says."""
+    from cbuild import compile_harness, run_harness
+
+    from cstab.cgen import generate, header_rounding
+
+    t, r = table("chain"), chain(7)
+    exe = compile_harness(tmp_path, generate(t, name="chain", real="float", interp=interp), "cstab_chain", r.dof)
+    q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in adversarial_states(r, 300, 6))
+    tau, _ = run_harness(exe, q, qd, qdd)
+    err = np.abs(tau - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= t.certified[interp] + header_rounding(t, "float", interp))

@@ -12,6 +12,7 @@
  * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
  *   theta 0.349
+ *               (with this header's own rounding in float included)
  * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file

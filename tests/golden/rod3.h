@@ -15,6 +15,7 @@
  * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
  *   theta1 23.6, theta2 10.3, theta3 5.14
+ *               (with this header's own rounding in float included)
  * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  *
  * Use: in exactly one C or C++ file
