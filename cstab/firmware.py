@@ -62,7 +62,7 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
     work.mkdir(parents=True, exist_ok=True)
     (work / f"{NAME}.h").write_text(header)
     (work / "states.h").write_text(states_header(q, qd, qdd, real))
-    example = data_dir("firmware")
+    example = data_dir("firmware_example")
     make = ["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={work}"]
     subprocess.run(make, check=True, capture_output=True, text=True, timeout=300)
     done = subprocess.run(make + ["run"], check=True, capture_output=True, text=True, timeout=300)

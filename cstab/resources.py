@@ -9,11 +9,11 @@ from pathlib import Path
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
 
 
-_IN_CHECKOUT = {"firmware": "examples/firmware"}  # where a source checkout keeps what a wheel puts in cstab/
+_IN_CHECKOUT = {"firmware_example": "examples/firmware"}  # where a source checkout keeps what a wheel puts in cstab/
 
 
 def data_dir(name: str) -> Path:
-    """Directory of shipped data `name` ("robots", "schemas", "templates" or "firmware").
+    """Directory of shipped data `name` ("robots", "schemas", "templates" or "firmware_example").
 
     An installed wheel carries them inside the package; a source checkout
     (editable install) keeps robots/, schemas/ and examples/firmware/ at the top level.
