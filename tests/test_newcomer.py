@@ -147,3 +147,31 @@ def test_inspect_says_periodic_instead_of_a_turn_of_limits(fresh_dir):
     assert "shoulder_pan_joint periodic" in text and "3.142" not in text
     info = __import__("json").loads(run("inspect", "u.h5", "--format", "json").output)
     assert all(j["periodic"] for j in info["joints"])
+
+
+def test_build_and_header_agree_on_the_headers_storage(fresh_dir):
+    res = run("build", "rod3", "--resolution", "4", "-o", "r.h")
+    assert res.exit_code == 0
+    line = next(x for x in res.output.splitlines() if x.startswith("header "))
+    count = int(line.split()[1].replace(",", ""))
+    text = Path("r.h").read_text()
+    assert f"#define CSTAB_ROD3_TABLE_BYTES {count}u" in text and f"{count} bytes of float in this header" in text
+
+
+def test_json_output_through_the_cli_has_no_float_noise(fresh_dir):
+    import json
+
+    res = run("simulate", "rod1", "--controllers", "pd", "--dt", "0.0035", "--format", "json", "-q")
+    assert res.exit_code == 0 and '"dt": 0.0035' in res.output
+
+    def floats(value):
+        if isinstance(value, float):
+            yield value
+        elif isinstance(value, dict):
+            for v in value.values():
+                yield from floats(v)
+        elif isinstance(value, list):
+            for v in value:
+                yield from floats(v)
+
+    assert all(float(f"{x:.15g}") == x for x in floats(json.loads(res.output)))
