@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 
 from .coefficients import memo_entries_per_node
-from .reduce import is_exact
+from .reduce import DERIVED, is_exact
 from .table import Table
 
 
@@ -149,6 +149,16 @@ def _plan_summary(plan) -> dict:
     }
 
 
+def _drop_note(table, d, compute: bool) -> str:
+    """How a dropped joint's bound was found: exact (structure), derived, or sampled."""
+    if compute or not is_exact(d):
+        return (f"(held at {table.reference[d.joint]:g}, exact)" if compute
+                else f"(largest change seen at samples {np.max(d.bound, initial=0.0):.3g})")
+    if d.reason.startswith(DERIVED):
+        return ""
+    return f"(held at {table.reference[d.joint]:g}, exact)"
+
+
 def unit(kind: str) -> str:
     return "N" if kind == "prismatic" else "N·m"
 
@@ -167,8 +177,7 @@ def summary_text(table: Table) -> str:
         100, subsequent_indent=" " * 9))
     lines.append("dropped  " + ("none" if not s["dropped_joints"] else ""))
     for d in table.dropped:
-        lines.append(f"  {d.name:<22} {d.reason} " + (f"(held at {table.reference[d.joint]:g}, exact)" if compute else
-                                                      f"(measured bound {np.max(d.bound, initial=0.0):.3g})"))
+        lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(table, d, compute))
     if compute:
         return "\n".join(lines + _compute_text(table, s))
     if _is_plan(table):
@@ -215,9 +224,9 @@ def summary_text(table: Table) -> str:
         return "\n".join(lines)
     if "certified_error" in s:
         cert, meas = s["certified_error"], s["measured_error"]
-        lines.append("error    per joint: certified bound, nearest | linear | cubic (derived: interpolation, dropped")
+        modes = [m for m in ("nearest", "linear", "cubic") if m in cert and m in meas]
+        lines.append(f"error    per joint: certified bound, {' | '.join(modes)} (derived: interpolation, dropped")
         lines.append("         joints, pruning, rounding), then measured max at 500 seeded states in the same order:")
-        modes = ("nearest", "linear", "cubic")
         for i, j in enumerate(table.joints):
             lines.append(f"  {j.name:<{width}}  " + " | ".join(f"{cert[m][i]:.3g}" for m in modes) + "   "
                          + " | ".join(f"{meas[m][i]:.3g}" for m in modes) + f" {unit(j.type)}")
