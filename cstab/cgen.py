@@ -114,7 +114,6 @@ def header_rounding(table, real: str, interp: str) -> np.ndarray:
     from .reduce import coefficient_weights
 
     unit = float(np.finfo(REALS[real][0]).eps) / 2
-    cset = table.coefficients
     size = np.zeros(len(table.ids))
     if getattr(table, "kind", "grid") == "plan":
         spread = np.bincount(table.term_coefficient, minlength=len(table.ids)).astype(float)

@@ -111,16 +111,47 @@ def robot_options(func):
     return func
 
 
+# Options that more than one command takes: each declared once here, its default from one place.
+def tolerance_option(what: str = "Per-joint budget for dropped joints and coefficients"):
+    from .build import DEFAULT_TOLERANCE
+
+    return click.option("--tolerance", default=DEFAULT_TOLERANCE, show_default=True, metavar="T",
+                        help=f"{what}: N·m (or N), or a percentage of each joint's effort limit (or of the "
+                             "torque it needs, where smaller).")
+
+
+def max_memory_option(what: str = "Refuse builds that need more memory than this"):
+    from .build import DEFAULT_MAX_MEMORY
+
+    return click.option("--max-memory", default=f"{DEFAULT_MAX_MEMORY / 2**30:g}GiB", show_default=True, metavar="SIZE",
+                        help=f"{what} (e.g. 512MiB, 16GiB).")
+
+
+def max_error_option(what: str, default: str | None):
+    return click.option("--max-error", default=default, show_default=default is not None, metavar="E",
+                        help=f"{what}: N·m (or N) per joint, or a percentage (e.g. 1%) of each joint's effort "
+                             "limit, or of the torque it needs where smaller.")
+
+
+def real_option(what: str):
+    return click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
+                        help=what)
+
+
+def force_option(what: str):
+    return click.option("--force", is_flag=True, help=what)
+
+
+DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
+
+
 def table_options(func):
     """Options of the table engine, shared by build and report."""
     decorators = [
         click.option("--resolution", multiple=True, metavar="[JOINT=]M",
                      help="Sections per joint (the memo's m), default 16; repeat as JOINT=M per joint."),
-        click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
-                     help="Per-joint budget for dropped joints and coefficients: N·m (or N), "
-                          "or a percentage of each joint's effort limit."),
-        click.option("--max-memory", default="8GiB", show_default=True, metavar="SIZE",
-                     help="Refuse builds that need more memory than this (e.g. 512MiB, 16GiB)."),
+        tolerance_option(),
+        max_memory_option(),
         click.option("--threads", type=click.IntRange(min=1), default=None,
                      help="Threads for Pinocchio's parallel RNEA; default: all cores."),
     ]

@@ -11,7 +11,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .cli_options import library_errors, to_json, parse_size, robot_options, table_options, verbosity_options
+from .cli_options import (force_option, library_errors, max_error_option, parse_size, real_option, robot_options,
+                          table_options, to_json, verbosity_options)
 from .errors import OptionError
 from .grid import INTERPOLATIONS
 
@@ -88,16 +89,12 @@ def robots(fmt: str) -> None:
               help="hdf5 or c (a single-header C99 library); default: from the -o suffix, else hdf5.")
 @click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
               help="Number type of an HDF5 table.")
-@click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
-              help="Number type of a C header (cstab_<name>_real).")
+@real_option("Number type of a C header (cstab_<name>_real).")
 @click.option("--name", default=None, help="C prefix of a header; default: the robot's name.")
 @click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True,
               help="Interpolation compiled into a C header.")
-@click.option("--force", is_flag=True, help="Overwrite an existing output file.")
-@click.option("--max-error", default=None, metavar="E",
-              help="Emit the form with the fewest operations whose torque error provably stays within E per "
-                   "joint: N·m (or N), or a percentage (e.g. 1%) of each joint's effort limit, or of the torque "
-                   "it needs where that is smaller.")
+@force_option("Overwrite an existing output file.")
+@max_error_option("Emit the form with the fewest operations whose torque error provably stays within E", None)
 @click.option("--budget", default=None, metavar="SIZE",
               help="With --max-error: refuse plans larger than SIZE (e.g. 256KiB), saying what fits.")
 @click.option("--method", type=click.Choice(["auto", "grid", "plan", "compute"]), default="auto", show_default=True,

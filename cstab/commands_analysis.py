@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from .cli_options import library_errors, to_json, parse_size, robot_options, verbosity_options
+from .cli_options import (DEFAULT_MAX_ERROR, force_option, library_errors, max_error_option, max_memory_option,
+                          parse_size, real_option, robot_options, to_json, tolerance_option, verbosity_options)
 from .errors import OptionError
 
 
@@ -14,7 +15,7 @@ def plot_options(what: str):
     """--plot FILE and --force, for the commands that can draw a figure."""
 
     def decorate(func):
-        func = click.option("--force", is_flag=True, help="Overwrite an existing --plot file.")(func)
+        func = force_option("Overwrite an existing --plot file.")(func)
         return click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
                             help=f"{what}: a .png, .svg or .pdf file.")(func)
 
@@ -30,14 +31,10 @@ def plot_options(what: str):
 @click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seeded random states at which every method's error is measured.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random states.")
-@click.option("--real", type=click.Choice(["float", "double"]), default="float", show_default=True,
-              help="Number type for the storage columns.")
-@click.option("--tolerance", default="0.1%", show_default=True, metavar="T",
-              help="Reduction budget of the configuration-space table (as for build).")
-@click.option("--max-error", default="1%", show_default=True, metavar="E",
-              help="Target of the fifth column, cstab's compiled plan (as for build --max-error).")
-@click.option("--max-memory", default="8GiB", show_default=True, metavar="SIZE",
-              help="Configuration-space tables needing more are not built but evaluated lazily.")
+@real_option("Number type for the storage and operation columns.")
+@tolerance_option("Reduction budget of the configuration-space table (as for build)")
+@max_error_option("Target of cstab's plan and computed form (as for build --max-error)", DEFAULT_MAX_ERROR)
+@max_memory_option("Configuration-space tables needing more are not built but evaluated lazily")
 @click.option("--format", "fmt", type=click.Choice(["text", "markdown", "csv", "json"]), default="text",
               show_default=True)
 @plot_options("Also draw storage against error")
@@ -113,8 +110,7 @@ def report(ctx, robot, params, lock, ranges, max_velocity, max_acceleration, res
 @click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
               help="Table, plan or computed form to use as the inverse system; default: the form "
                    "`build --max-error` chooses.")
-@click.option("--max-error", default="1%", show_default=True, metavar="E",
-              help="Target of the form compiled when no --table is given.")
+@max_error_option("Target of the form compiled when no --table is given", DEFAULT_MAX_ERROR)
 @click.option("--trajectory", type=click.Path(path_type=Path), default=None,
               help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
                    "default: minimum-jerk moves of every joint out and back.")
