@@ -145,12 +145,11 @@ def certify(table, dyn, robot, found=None) -> dict[str, np.ndarray]:
     magnitude = np.abs(coef)  # (A, K)
     axis_of = {b.joint: a for a, b in enumerate(bases)}
     axis_by_joint = {ax.joint: ax for ax in table.grid.axes}
-    steps = {ax.joint: ax.step for ax in table.grid.axes}
     per_coefficient = {mode: np.zeros(coef.shape[1]) for mode in MODES}
     axes_1d = []
     for joint, a in axis_of.items():
         basis = bases[a]
-        if joint not in steps:  # dropped: held at its reference value
+        if joint not in axis_by_joint:  # dropped: held at its reference value
             change = held_change(basis, robot.joints[joint], float(reference_values(robot)[joint]))
             moved = (change[alpha[:, a]][:, None] * magnitude).sum(axis=0)
             for mode in MODES:
@@ -179,14 +178,10 @@ def sections_needed(dyn, robot, target: np.ndarray) -> dict[str, int] | None:
     """Per mode, the fewest sections per joint M (the memo's m, the same on every tabulated axis)
     at which the interpolation part of the certified bound alone meets `target` (n,) [N·m or N]:
     it falls as 1/M (nearest) and 1/M^2 (linear). None without an exact expansion."""
-    from .errors import OptionError
-    from .reduce import structural_independence
-
-    joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
-    try:
-        bases, alpha, coef = expansion(dyn, robot, joints)
-    except OptionError:
+    found = robot_expansion(dyn, robot)
+    if found is None:
         return None
+    bases, alpha, coef = found
     weights = coefficient_weights(robot)
     magnitude = np.abs(coef)
     unit = {mode: np.zeros(coef.shape[1]) for mode in MODES}  # the bound at M = 1

@@ -163,8 +163,6 @@ def _evaluation(name: str, how: str, plan: bool = False) -> str:
 def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str | None) -> str:
     """The header of a computed form: the same skeleton, the body straight-line RNEA."""
     ops = form.counts
-    bounded = [i for i, j in enumerate(form.joints) if not j.periodic and i not in {d.joint for d in form.dropped}]
-    checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]
     rows = _provenance_rows(form)
     rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
                 f"{ops['additions']} additions, straight-line;")
@@ -196,7 +194,7 @@ def _generate_compute(form, name: str, p: str, P: str, real: str, filename: str 
         "periodic": _list([int(j.periodic) for j in form.joints]),
         "grid": cgen_compute.helpers(form, p, real) + cgen_compute.tables(form, p, name.upper(), real, literal),
         "constants": "", "table": "",
-        "in_range": "\n".join(checks or ["    (void)q;"]) + "\n    return 1;\n",
+        "in_range": _in_range(form, p),
         "lookup": cgen_compute.body(form, p, real, literal, name.upper()), "products": "", "torques": "",
     }
     return render("header.h.in", **fields)
@@ -293,8 +291,13 @@ def _fast_literal(value: float, fmt: str, suffix: str) -> str:
 
 
 def _in_range(t, p: str) -> str:
-    if getattr(t, "kind", "grid") == "plan":
+    """Body of in_range(): true where every bounded joint the form reads lies in its range."""
+    kind = getattr(t, "kind", "grid")
+    if kind == "plan":
         bounded = sorted({k for b in t.bases for k in b.joints if not t.joints[k].periodic})
+    elif kind == "compute":
+        held = {d.joint for d in t.dropped}
+        bounded = [i for i, j in enumerate(t.joints) if not j.periodic and i not in held]
     else:
         bounded = [a.joint for a in t.grid.axes if not a.periodic]
     checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in bounded]

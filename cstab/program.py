@@ -9,6 +9,7 @@ the counts of the code cstab emits.
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,8 +190,6 @@ def slots(program: Program) -> tuple[np.ndarray, int]:
     slot[: program.n_inputs] = np.arange(program.n_inputs)
     free: list[int] = []
     count = program.n_inputs
-    import heapq
-
     expiring: dict[int, list[int]] = {}
     for k in range(program.n_inputs):
         if 0 <= last[k] < program.size:
