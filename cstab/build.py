@@ -3,31 +3,22 @@
 from __future__ import annotations
 
 import mmap
-import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import __version__, options
+from . import parse
 from .coefficients import CoefficientSet
 from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
 from .grid import uniform
-from .reduce import (
-    TABULATED,
-    diagonal_inertia,
-    JointEffects,
-    choose_dropped,
-    coefficient_weights,
-    joint_effects,
-    prune,
-    reference_values,
-    structural_independence,
-)
+from .reduce import TABULATED, JointEffects, coefficient_weights, diagonal_inertia, prune
+from .reduction import reduce_robot
 from .output import human_size
 from .robots import Robot
-from .certify import certify, derived_effects, robot_expansion
+from .certify import certify
+from .form import Provenance
 from .table import Table
 
 DEFAULT_RESOLUTION = 16  # the memo's m: sections per joint
@@ -46,35 +37,9 @@ class BuildReport:
     rnea_seconds: float
 
 
-def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance",
-                    of_needed: bool = False) -> np.ndarray:
-    """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit).
-
-    With `of_needed` (--max-error), a percentage is of the smaller of the effort limit and the
-    torque the joint needs: `peak`, its largest torque over the state bounds at the sampled
-    configurations. A limit far above the need (so100's 35 N·m on joints that need 0.3-1.5)
-    would otherwise allow errors larger than the torques themselves."""
-    text = str(spec).strip()
-    match = re.fullmatch(r"([^%]+)%", text)
-    value = options.to_float(match.group(1) if match else text, option)
-    if value < 0:
-        raise OptionError(f"{option} {spec}: must be zero or positive")
-    if not match:
-        return np.full(robot.dof, value)
-    if value > 100:
-        raise OptionError(f"{option} {spec}: above 100% of a limit allows errors larger than the limit itself; "
-                          "give at most 100%")
-    scale = np.array(
-        [j.effort if j.effort else max(float(p), 1e-12) for j, p in zip(robot.joints, peak)]
-    )
-    if of_needed:
-        scale = np.minimum(scale, np.maximum(peak, 1e-12))
-    return value / 100.0 * scale
-
-
 def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, int]:
     """--resolution M and JOINT=M values as {joint: sections}."""
-    default, named = options.per_joint(items, "--resolution", names, "elbow_joint=32")
+    default, named = parse.per_joint(items, "--resolution", names, "elbow_joint=32")
     out = {}
     for name in names:
         text = named.get(name, default if default is not None else str(DEFAULT_RESOLUTION))
@@ -107,12 +72,9 @@ def build(
     if dtype not in DTYPES:
         raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
     sections = parse_resolution(resolution, robot.joint_names)
-    dyn = Dynamics(robot, threads=threads)
+    step = reduce_robot(robot, tolerance, "--tolerance", threads=threads)
+    dyn, effects, tol, dropped, reference = step.dyn, step.effects, step.target, step.dropped, step.reference
     cset = CoefficientSet(robot.dof)
-    found = robot_expansion(dyn, robot)
-    effects = derived_effects(found, robot, joint_effects(dyn, robot))
-    tol = parse_tolerance(tolerance, robot, effects.peak, of_needed=True)
-    dropped = choose_dropped(robot, effects, structural_independence(robot), tol)
     gone = {d.joint for d in dropped}
     grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
     need = grid.size * cset.size * np.dtype(dtype).itemsize
@@ -124,7 +86,6 @@ def build(
         )
     if before_compute is not None:  # e.g. a check that the output will fit on disk
         before_compute(grid.size * cset.size * np.dtype(dtype).itemsize)
-    reference = reference_values(robot)
     full = _allocate((grid.size, cset.size), np.dtype(dtype))
     chunk = np.empty((dyn.chunk, cset.size)) if full.dtype != np.float64 else None
     low = np.full(cset.size, np.inf)
@@ -143,18 +104,12 @@ def build(
         if progress is not None:
             progress(stop, grid.size)
     weights = coefficient_weights(robot)
-    budget = np.maximum(tol - sum((d.bound for d in dropped), np.zeros(robot.dof)), 0.0)
+    budget = np.maximum(step.left, 0.0)
     pruning = prune(low, high, weights, budget, effects.peak, keep=diagonal_inertia(cset.ids))
     keep = np.flatnonzero(pruning.status == TABULATED)
     data = _compact(full, keep, np.dtype(dtype)).reshape(grid.shape + (len(keep),))
     table = Table(
-        robot=robot.name,
-        source=robot.source,
-        sha256=robot.sha256,
-        parameters=dict(robot.parameters),
-        locked=dict(robot.locked),
-        gravity=robot.gravity,
-        joints=robot.joints,
+        provenance=Provenance.of(robot),
         grid=grid,
         reference=reference,
         status=pruning.status,
@@ -164,9 +119,8 @@ def build(
         dropped=tuple(dropped),
         tolerance=tol,
         tolerance_spec=str(tolerance),
-        cstab_version=__version__,
     )
-    table.certified = certify(table, dyn, robot, found)
+    table.certified = certify(table, dyn, robot, step.expansion)
     table.measured = check_certified(table, dyn, robot)
     check_positive_definite(table, robot)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)

@@ -7,23 +7,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import __version__, lazy
-from .build import parse_tolerance
 from .coefficients import CoefficientSet, memo_entries_per_node
-from .certify import derived_effects, robot_expansion
 from .dynamics import Dynamics
 from .errors import OptionError
-from .grid import uniform
+from .form import Provenance
+from .lazy import LazyTable
 from .plan import Plan
-from .reduce import (
-    EXACT,
-    diagonal_inertia,
-    choose_dropped,
-    coefficient_weights,
-    joint_effects,
-    reference_values,
-    structural_independence,
-)
+from .reduce import EXACT, coefficient_weights, diagonal_inertia
+from .reduction import reduce_robot
 from .robots import Robot
 from .sampling import sample_states
 from .spectral import STORAGE, STORAGE_BYTES, exact_fit, multi_indices, quantize
@@ -45,16 +36,13 @@ def compile_plan(
     torque where the URDF has none), as for --tolerance. The bound is checked against
     rnea on `samples` seeded states and as many held-out ones.
     """
-    dyn = Dynamics(robot)
-    effects = derived_effects(robot_expansion(dyn, robot), robot, joint_effects(dyn, robot))
-    target = parse_tolerance(max_error, robot, effects.peak, "--max-error", of_needed=True)
+    step = reduce_robot(robot, max_error, "--max-error", drop_share=0.5)
+    dyn, effects, target, dropped, reference, left = (step.dyn, step.effects, step.target, step.dropped,
+                                                      step.reference, step.left)
     if np.any(target <= 0):
         raise OptionError(f"--max-error {max_error}: must be positive")
-    dropped = choose_dropped(robot, effects, structural_independence(robot), 0.5 * target)
     gone = {d.joint for d in dropped}
-    reference = reference_values(robot)
     weights = coefficient_weights(robot)  # (K, n)
-    left = target - sum((d.bound for d in dropped), np.zeros(robot.dof))
     bases, coef = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
                              np.maximum(1e-6 * left, EXACT * effects.peak), seed)
     alpha = multi_indices(bases)
@@ -73,12 +61,10 @@ def compile_plan(
     remap = np.full(len(alpha), -1)
     remap[used] = np.arange(len(used))
     plan = Plan(
-        robot=robot.name, source=robot.source, sha256=robot.sha256, parameters=dict(robot.parameters),
-        locked=dict(robot.locked), gravity=robot.gravity, joints=robot.joints, bases=tuple(bases),
+        provenance=Provenance.of(robot), bases=tuple(bases),
         reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
         term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
         dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={}, uniform={},
-        cstab_version=__version__,
     )
     if budget is not None and plan.bytes > budget:
         best = _best_within(plan, bound[keep][order], budget)
@@ -166,9 +152,8 @@ def _uniform_equivalent(robot: Robot, plan: Plan, samples: int, seed: int) -> di
     q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
     dyn = Dynamics(robot)
     exact = dyn.torque(q, qd, qdd)
-    dropped = set(structural_independence(robot))
-    errors = {m: np.abs(lazy.torque(robot, dyn, uniform(robot.joints, m, dropped), q, qd, qdd, "linear")
-                        - exact).max(axis=0) for m in (4, 8)}
+    errors = {m: np.abs(LazyTable.of(robot, dyn, m).torque(q, qd, qdd, "linear") - exact).max(axis=0)
+              for m in (4, 8)}
     achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
     target = np.maximum(plan.tolerance, achieved)
     ratio = errors[8] / np.maximum(target, 1e-300)

@@ -3,22 +3,22 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from .coefficients import C, G, I
+from .form import Form, Provenance, measured_field
 from .program import Program
 from .reduce import DroppedJoint
-from .robots import Joint
 from .symbolic import inputs
-from .table import CoefficientTable
 
-CHUNK = 8192
 UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
 
 
 @dataclass(repr=False)
-class Computation(CoefficientTable):
+class Computation(Form):
     """Inverse dynamics computed, not looked up: a straight-line program of + - * over cos q,
     sin q (or q, for prismatic joints), qd and qdd, with inertial parameters pruned to a target.
 
@@ -27,13 +27,7 @@ class Computation(CoefficientTable):
     (program.rounding_bound), both over every q and the state bounds.
     """
 
-    robot: str
-    source: str
-    sha256: str
-    parameters: dict[str, float]
-    locked: dict[str, float]
-    gravity: np.ndarray
-    joints: tuple[Joint, ...]
+    provenance: Provenance
     program: Program
     frames: str  # the body frames the program computes in: "pinocchio" or "dh" (frames.py)
     offsets: np.ndarray  # (n,) [rad] joint i's frame turns by q_i + offsets[i]
@@ -45,19 +39,19 @@ class Computation(CoefficientTable):
     reference: np.ndarray  # (n,) value dropped joints are held at [rad or m]
     tolerance: np.ndarray  # (n,) the error target [N·m or N]
     tolerance_spec: str
-    measured: dict[str, list[float]]  # max |error| per joint against rnea, seeded and held-out states
-    cstab_version: str
+    measured: dict[str, list[float]] = measured_field()  # max |error| per joint vs rnea, seeded and held-out
 
-    kind = "compute"
+    kind: ClassVar[str] = "compute"
+    modes: ClassVar[tuple[str, ...]] = ("double", "float")  # the real type every operation rounds to
 
     @property
     def cost(self) -> np.ndarray:
         """(1, n): the form's error apart from dropped joints, for the shared error_bound."""
         return (self.pruning_cost + self.rounding["double"])[None, :]
 
-    def certified_error(self, real: str = "double") -> np.ndarray:
-        """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `real`."""
-        return self.pruning_cost + self.rounding[real]
+    def certified_error(self, mode: str | None = None) -> np.ndarray:
+        """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
+        return self.pruning_cost + self.rounding[self.mode(mode)]
 
     @property
     def counts(self) -> dict[str, int]:
@@ -68,19 +62,50 @@ class Computation(CoefficientTable):
         """Numbers the program holds: its distinct constants, as float64."""
         return int(self.program.constants.size * 8)
 
-    def torque(self, q, qd, qdd, interp: str | None = None, real: str = "double") -> np.ndarray:
-        """Torques [N·m or N] at states (n,) or (N, n); there is no interpolation (`interp` is ignored).
-        real="float" rounds every operation to float32, as a float C header computes."""
-        single = np.ndim(q) == 1
-        q, qd, qdd = self._checked(q, qd, qdd)
+    @property
+    def stored_numbers(self) -> int:
+        return int(self.program.constants.size)
+
+    @property
+    def storage_type(self) -> str:
+        return "float64"
+
+    @property
+    def read_joints(self) -> list[int]:
+        held = {d.joint for d in self.dropped}
+        return [i for i in range(self.dof) if i not in held]
+
+    def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ids, values (N, K)): every coefficient at q, found by running the program at unit
+        velocities and accelerations (G at rest, I_ij from qdd = e_j, C_ijk from qd = e_j + e_k)."""
+        q = self._states(q, "q")
+        mode = self.mode(mode)
+        n, N = self.dof, q.shape[0]
+        zero, eye = np.zeros_like(q), np.eye(n)
+        run = lambda qd, qdd: self._torque(q, np.broadcast_to(qd, q.shape), np.broadcast_to(qdd, q.shape), mode)  # noqa: E731
+        gravity = run(zero, zero)
+        columns = {}
+        for part, i, j, k in self.ids.tolist():
+            if part == I and (I, j) not in columns:
+                columns[I, j] = run(zero, eye[j]) - gravity
+            if part == C and (C, j, k) not in columns:
+                diag = {m: columns.get((C, m, m)) for m in (j, k)}
+                for m in (j, k):
+                    if diag[m] is None:
+                        diag[m] = columns[C, m, m] = run(eye[m], zero) - gravity
+                if j != k:
+                    columns[C, j, k] = run(eye[j] + eye[k], zero) - gravity - diag[j] - diag[k]
+        values = np.empty((N, len(self.ids)))
+        for c, (part, i, j, k) in enumerate(self.ids.tolist()):
+            values[:, c] = (gravity if part == G else columns[I, j] if part == I else columns[C, j, k])[:, i]
+        return self.ids, values
+
+    def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
+        """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float")."""
         q = np.where(self._held, self.reference, q)
-        dtype = np.float32 if real == "float" else np.float64
-        out = np.empty_like(q)
-        for s in range(0, q.shape[0], CHUNK):
-            e = s + CHUNK
-            x = inputs(self, self.offsets, q[s:e], qd[s:e], qdd[s:e])
-            out[s:e] = self.program.evaluate(x.astype(dtype), dtype=dtype)
-        return out[0] if single else out
+        dtype = np.float32 if mode == "float" else np.float64
+        x = inputs(self, self.offsets, q, qd, qdd)
+        return self.program.evaluate(x.astype(dtype), dtype=dtype)
 
     @property
     def _held(self) -> np.ndarray:

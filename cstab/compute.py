@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import __version__
-from .build import parse_tolerance
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .dynamics import Dynamics
 from .errors import CstabError
+from .form import Provenance
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
-from .reduce import DroppedJoint, joint_effects, reference_values, structural_independence
+from .reduction import reduce_robot
 from .robots import Robot
 from .sampling import sample_states
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
@@ -109,12 +108,9 @@ def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.nda
 def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
     """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
     Pinocchio's frames and in Denavit-Hartenberg ones, keeping the one with fewer operations."""
-    dyn = Dynamics(robot)
-    effects = joint_effects(dyn, robot)
-    target = parse_tolerance(max_error, robot, effects.peak, "--max-error", of_needed=True)  # 0: exact, nothing pruned
-    reference = reference_values(robot)
-    held_joints = structural_independence(robot)
-    held = {j: float(reference[j]) for j in held_joints}
+    step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
+    dyn, target, reference = step.dyn, step.target, step.reference
+    held = {d.joint: float(reference[d.joint]) for d in step.dropped}
     best = None
     for convention in CONVENTIONS:
         chosen = frames(robot, convention)
@@ -130,15 +126,12 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
             best = (chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
     chosen, kept, program, cost, rounding = best
     form = Computation(
-        robot=robot.name, source=robot.source, sha256=robot.sha256, parameters=dict(robot.parameters),
-        locked=dict(robot.locked), gravity=robot.gravity, joints=robot.joints, program=program,
+        provenance=Provenance.of(robot), program=program,
         frames=chosen.convention, offsets=chosen.offsets,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
         rounding=rounding,
-        dropped=tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
-                      for j, reason in sorted(held_joints.items())),
-        reference=reference, tolerance=target, tolerance_spec=str(max_error), measured={},
-        cstab_version=__version__,
+        dropped=step.dropped,
+        reference=reference, tolerance=target, tolerance_spec=str(max_error),
     )
     form.measured = verify(form, dyn, robot, samples, seed)
     return form

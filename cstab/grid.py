@@ -77,17 +77,10 @@ class Axis:
         Periodic axes wrap; a bounded axis extends itself past its ends with quadratic ghost
         nodes (f[-1] = 3 f[0] - 3 f[1] + f[2]), folded into the weights of real nodes.
         """
+        k0, k1, t = self.bracket(x)
         if self.nodes < (3 if self.periodic else 4):  # too few nodes for a cubic: linear
-            k0, k1, t = self.bracket(x)
             zero = np.zeros_like(t)
             return np.stack([k0, k0, k1, k1], axis=1), np.stack([zero, 1 - t, t, zero], axis=1)
-        u = self.position(x)
-        if self.periodic:
-            k0 = np.floor(u).astype(np.int64) % self.nodes
-            t = u - np.floor(u)
-        else:
-            k0 = np.minimum(np.floor(u).astype(np.int64), self.nodes - 2)
-            t = u - k0
         t2, t3 = t * t, t * t * t
         w = np.stack([(-t3 + 2 * t2 - t) / 2, (3 * t3 - 5 * t2 + 2) / 2, (-3 * t3 + 4 * t2 + t) / 2, (t3 - t2) / 2], axis=1)
         k = k0[:, None] + np.arange(-1, 3)[None, :]

@@ -4,30 +4,35 @@ compute.schema.json), reproducibly."""
 from __future__ import annotations
 
 import json
+from functools import singledispatch
 from pathlib import Path
 
 import numpy as np
 
+from .computation import Computation
 from .errors import TableError
+from .form import Form, Provenance
 from .grid import Axis, Grid
 from .output import atomic_path
-from .reduce import DroppedJoint
+from .plan import Plan
+from .program import Program
+from .reduce import TABULATED, DroppedJoint
 from .robots import Joint
+from .spectral import Basis
 from .table import Table
 
 FORMAT = "cstab-table"
 SCHEMA_VERSION = 1
 
 
-def write(table, path: Path, force: bool = False) -> None:
-    """Write a Table or Plan to `path` atomically; same table, same bytes (no timestamps)."""
+def write(form: Form, path: Path, force: bool = False) -> None:
+    """Write any form to `path` atomically; same form, same bytes (no timestamps)."""
     import h5py
 
     with atomic_path(Path(path), force) as tmp:
         with h5py.File(tmp, "w", track_order=False) as f:
-            kind = getattr(table, "kind", "grid")
-            _write_common(f, table, coefficients=kind != "compute")
-            {"plan": _write_plan, "compute": _write_compute, "grid": _write_grid}[kind](f, table)
+            _write_common(f, form)
+            _write_form(form, f)
 
 
 def _group(parent, name: str):
@@ -48,10 +53,10 @@ def _dataset(group, name: str, value, dtype=None) -> None:
     group.create_dataset(name, data=np.asarray(value, dtype=dtype if dtype != "str" else None), track_times=False)
 
 
-def _write_common(f, t, coefficients: bool = True) -> None:
-    """Root attributes, joints, coefficient status (tables and plans) and dropped joints."""
+def _write_common(f, t: Form) -> None:
+    """Root attributes, joints and dropped joints: what every form has."""
     f.attrs["format"] = FORMAT
-    f.attrs["kind"] = getattr(t, "kind", "grid")
+    f.attrs["kind"] = t.kind
     f.attrs["schema_version"] = SCHEMA_VERSION
     f.attrs["cstab_version"] = t.cstab_version
     f.attrs["robot"] = t.robot
@@ -72,19 +77,33 @@ def _write_common(f, t, coefficients: bool = True) -> None:
     _dataset(j, "reference", t.reference, np.float64)
     _dataset(j, "tolerance", t.tolerance, np.float64)
     _dataset(j, "error_bound", t.error_bound, np.float64)
-    if coefficients:
-        c = _group(f, "coefficients")
-        _dataset(c, "id", t.ids, np.int64)
-        _dataset(c, "status", t.status, np.uint8)
-        _dataset(c, "constant", t.constant, np.float64)
-        _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
+
+
+def _write_dropped(f, t: Form) -> None:
     d = _group(f, "dropped")
     _dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
     _dataset(d, "reason", [x.reason for x in t.dropped], "str")
     _dataset(d, "bound", np.array([x.bound for x in t.dropped]).reshape(len(t.dropped), t.dof), np.float64)
 
 
-def _write_grid(f, t: Table) -> None:
+def _write_coefficients(f, t: Form) -> None:
+    """Coefficient status, constants and costs (grid tables and plans), then dropped joints."""
+    c = _group(f, "coefficients")
+    _dataset(c, "id", t.ids, np.int64)
+    _dataset(c, "status", t.status, np.uint8)
+    _dataset(c, "constant", t.constant, np.float64)
+    _dataset(c, "cost", t.cost.reshape(len(t.ids), t.dof), np.float64)
+    _write_dropped(f, t)
+
+
+@singledispatch
+def _write_form(form, f) -> None:
+    raise TypeError(f"cstab cannot write a {type(form).__name__} as HDF5")
+
+
+@_write_form.register
+def _write_grid(t: Table, f) -> None:
+    _write_coefficients(f, t)
     f.attrs["dtype"] = t.data.dtype.name
     for mode in sorted(t.certified):
         _dataset(f["joints"], f"certified_{mode}", t.certified[mode], np.float64)
@@ -97,12 +116,14 @@ def _write_grid(f, t: Table) -> None:
     _dataset(g, "nodes", [a.nodes for a in axes], np.int64)
     _dataset(g, "periodic", [a.periodic for a in axes], np.uint8)
     mask = np.zeros((len(t.ids), t.dof), np.uint8)
-    mask[np.ix_(t.status == 0, t.grid.joints)] = 1
+    mask[np.ix_(t.status == TABULATED, t.grid.joints)] = 1
     _dataset(f["coefficients"], "index_joints", mask, np.uint8)
     _dataset(f, "data", t.data, t.data.dtype)
 
 
-def _write_plan(f, p) -> None:
+@_write_form.register
+def _write_plan(p: Plan, f) -> None:
+    _write_coefficients(f, p)
     c = f["coefficients"]
     _dataset(c, "storage", p.storage, "str")
     _dataset(c, "scale", p.scale, np.float64)
@@ -132,7 +153,9 @@ def _write_plan(f, p) -> None:
     f.attrs["uniform"] = json.dumps(p.uniform, sort_keys=True)
 
 
-def _write_compute(f, c) -> None:
+@_write_form.register
+def _write_compute(c: Computation, f) -> None:
+    _write_dropped(f, c)
     f.attrs["frames"] = c.frames
     g = _group(f, "compute")
     prog = c.program
@@ -152,7 +175,7 @@ def _write_compute(f, c) -> None:
     _dataset(g, "measured_held_out", c.measured.get("held_out", [np.nan] * c.dof), np.float64)
 
 
-def read(path: Path) -> Table:
+def read(path: Path) -> Form:
     """Read a table written by `write`, with one-line errors for anything else."""
     import h5py
 
@@ -176,7 +199,7 @@ def read(path: Path) -> Table:
         raise TableError(f"{path}: truncated or corrupt table ({exc})") from None
 
 
-def _read(f, path: Path) -> Table:
+def _read(f, path: Path) -> Form:
     if f.attrs.get("format") != FORMAT:
         raise TableError(f"{path}: an HDF5 file, but not a cstab table (no format={FORMAT!r} attribute)")
     version = int(f.attrs.get("schema_version", -1))
@@ -188,31 +211,34 @@ def _read(f, path: Path) -> Table:
     if version < 1:
         raise TableError(f"{path}: bad schema_version {version}")
     kind = f.attrs.get("kind", "grid")
-    if kind not in ("grid", "plan", "compute"):
-        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads grid, plan and compute)")
+    if kind not in READERS:
+        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads {', '.join(READERS)})")
     j = f["joints"]
-    strings = lambda ds: [s.decode() if isinstance(s, bytes) else str(s) for s in ds[()]]  # noqa: E731
     effort = j["effort"][()]
     joints = tuple(
-        Joint(
-            name=name,
-            type=kind,
-            lower=float(lo),
-            upper=float(hi),
-            periodic=bool(per),
-            velocity=float(vel),
-            acceleration=float(acc),
-            effort=None if np.isnan(eff) else float(eff),
-        )
-        for name, kind, lo, hi, per, vel, acc, eff in zip(
-            strings(j["name"]), strings(j["type"]), j["lower"][()], j["upper"][()],
+        Joint(name=name, type=jtype, lower=float(lo), upper=float(hi), periodic=bool(per), velocity=float(vel),
+              acceleration=float(acc), effort=None if np.isnan(eff) else float(eff))
+        for name, jtype, lo, hi, per, vel, acc, eff in zip(
+            _strings(j["name"]), _strings(j["type"]), j["lower"][()], j["upper"][()],
             j["periodic"][()], j["velocity"][()], j["acceleration"][()], effort,
         )
     )
-    if kind == "plan":
-        return _read_plan(f, joints, strings)
-    if kind == "compute":
-        return _read_compute(f, joints, strings)
+    provenance = Provenance(
+        robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
+        parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
+        gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints,
+        cstab_version=str(f.attrs["cstab_version"]),
+    )
+    common = {"provenance": provenance, "reference": j["reference"][()], "dropped": _dropped(f, joints),
+              "tolerance": j["tolerance"][()], "tolerance_spec": str(f.attrs["tolerance"])}
+    return READERS[kind](f, path, common)
+
+
+def _strings(dataset) -> list[str]:
+    return [s.decode() if isinstance(s, bytes) else str(s) for s in dataset[()]]
+
+
+def _read_grid(f, path: Path, common: dict) -> Table:
     g = f["grid"]
     axes = tuple(
         Axis(int(jt), float(lo), float(hi), int(nodes), bool(per))
@@ -220,32 +246,17 @@ def _read(f, path: Path) -> Table:
             g["joint"][()], g["lower"][()], g["upper"][()], g["nodes"][()], g["periodic"][()]
         )
     )
-    d = f["dropped"]
-    dropped = tuple(
-        DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
-        for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()])
-    )
+    j = f["joints"]
     c = f["coefficients"]
     table = Table(
-        robot=str(f.attrs["robot"]),
-        source=str(f.attrs["source"]),
-        sha256=str(f.attrs["source_sha256"]),
-        parameters=json.loads(f.attrs["parameters"]),
-        locked=json.loads(f.attrs["locked"]),
-        gravity=np.asarray(f.attrs["gravity"], dtype=float),
-        joints=joints,
         grid=Grid(axes),
-        reference=j["reference"][()],
         status=c["status"][()].astype(np.int64),
         constant=c["constant"][()],
         cost=c["cost"][()],
         data=_mapped(f["data"], path),
-        dropped=dropped,
-        tolerance=j["tolerance"][()],
-        tolerance_spec=str(f.attrs["tolerance"]),
-        cstab_version=str(f.attrs["cstab_version"]),
         certified={m: j[f"certified_{m}"][()] for m in ("cubic", "linear", "nearest") if f"certified_{m}" in j},
         measured={m: j[f"measured_{m}"][()].tolist() for m in ("cubic", "linear", "nearest") if f"measured_{m}" in j},
+        **common,
     )
     n = table.dof
     if not (np.array_equal(c["id"][()], table.ids) and table.data.shape == Grid(axes).shape + (table.counts["kept"],)):
@@ -253,32 +264,23 @@ def _read(f, path: Path) -> Table:
     return table
 
 
-def _read_plan(f, joints, strings):
-    from .plan import Plan
-    from .spectral import Basis
-
+def _read_plan(f, path: Path, common: dict) -> Plan:
     g = f["plan"]
-    sums = g["basis_sum"][()].reshape(len(g["basis_joint"]), len(joints))
+    n = len(common["provenance"].joints)
+    sums = g["basis_sum"][()].reshape(len(g["basis_joint"]), n)
     bases = tuple(
         Basis(int(jt), kind, int(deg), float(lo), float(hi),
               tuple(int(x) for x in np.flatnonzero(row)) if row.sum() > 1 else ())
-        for jt, kind, deg, lo, hi, row in zip(g["basis_joint"][()], strings(g["basis_kind"]), g["basis_degree"][()],
+        for jt, kind, deg, lo, hi, row in zip(g["basis_joint"][()], _strings(g["basis_kind"]), g["basis_degree"][()],
                                               g["basis_lower"][()], g["basis_upper"][()], sums)
     )
-    d = f["dropped"]
     c = f["coefficients"]
     return Plan(
-        robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
-        parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
-        gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints, bases=bases,
-        reference=f["joints/reference"][()], alpha=g["alpha"][()].astype(np.int64).reshape(len(g["alpha"]), len(bases)),
+        bases=bases, alpha=g["alpha"][()].astype(np.int64).reshape(len(g["alpha"]), len(bases)),
         term_coefficient=g["term_coefficient"][()], term_alpha=g["term_alpha"][()], value=g["term_value"][()],
-        storage=strings(c["storage"]), scale=c["scale"][()], cost=c["cost"][()],
-        dropped=tuple(DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
-                      for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()])),
-        tolerance=f["joints/tolerance"][()], tolerance_spec=str(f.attrs["tolerance"]),
+        storage=_strings(c["storage"]), scale=c["scale"][()], cost=c["cost"][()],
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
-        uniform=json.loads(f.attrs["uniform"]), cstab_version=str(f.attrs["cstab_version"]),
+        uniform=json.loads(f.attrs["uniform"]), **common,
     )
 
 
@@ -291,35 +293,31 @@ def _mapped(dataset, path: Path) -> np.ndarray:
     return np.memmap(path, dtype=dataset.dtype, mode="r", offset=offset, shape=dataset.shape)
 
 
-def _dropped(f, joints, strings) -> tuple[DroppedJoint, ...]:
+def _dropped(f, joints) -> tuple[DroppedJoint, ...]:
     d = f["dropped"]
     return tuple(DroppedJoint(int(jt), joints[int(jt)].name, reason, np.asarray(bound))
-                 for jt, reason, bound in zip(d["joint"][()], strings(d["reason"]), d["bound"][()]))
+                 for jt, reason, bound in zip(d["joint"][()], _strings(d["reason"]), d["bound"][()]))
 
 
-def _read_compute(f, joints, strings):
-    from .computation import Computation
-    from .program import Program
-
+def _read_compute(f, path: Path, common: dict) -> Computation:
     g = f["compute"]
-    n = len(joints)
+    n = len(common["provenance"].joints)
     program = Program(n_inputs=int(g.attrs["n_inputs"]), op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
                       constants=g["constants"][()], outputs=g["outputs"][()])
     if program.n_inputs != 4 * n or np.any(program.op > 3) or len({len(program.op), len(program.arg0),
                                                                    len(program.arg1)}) != 1:
-        raise TableError(f"{f.filename}: inconsistent computed form (program does not fit dof={n})")
+        raise TableError(f"{path}: inconsistent computed form (program does not fit dof={n})")
     return Computation(
-        robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
-        parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
-        gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints, program=program,
+        program=program,
         frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
         pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],
         rounding={real: g[f"rounding_{real}"][()] for real in ("double", "float")},
-        dropped=_dropped(f, joints, strings), reference=f["joints/reference"][()],
-        tolerance=f["joints/tolerance"][()], tolerance_spec=str(f.attrs["tolerance"]),
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
-        cstab_version=str(f.attrs["cstab_version"]),
+        **common,
     )
+
+
+READERS = {"grid": _read_grid, "plan": _read_plan, "compute": _read_compute}  # by the file's `kind` attribute
 
 
 def describe(path: Path) -> dict:

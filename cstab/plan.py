@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from .reduce import CONSTANT, TABULATED, DroppedJoint
-from .robots import Joint
+from .form import Form, Provenance
+from .reduce import CONSTANT, PRUNED, TABULATED, DroppedJoint, is_exact
 from .spectral import STORAGE_BYTES, Basis, basis_products
-from .table import CoefficientTable
-
-CHUNK = 8192
 
 
 @dataclass(repr=False)
-class Plan(CoefficientTable):
+class Plan(Form):
     """Each coefficient as a sparse sum of basis products over the joints it depends on.
 
     term t contributes value[t] * prod_j phi_{alpha[term_alpha[t], j]}(q_j) to coefficient
@@ -23,13 +21,7 @@ class Plan(CoefficientTable):
     type says (int16 with a scale, float16, float32); `value` holds them as read back.
     """
 
-    robot: str
-    source: str
-    sha256: str
-    parameters: dict[str, float]
-    locked: dict[str, float]
-    gravity: np.ndarray
-    joints: tuple[Joint, ...]
+    provenance: Provenance
     bases: tuple[Basis, ...]
     reference: np.ndarray  # (n,) value dropped joints were held at [rad or m]
     alpha: np.ndarray  # (A, r) basis index per axis of each distinct product
@@ -44,15 +36,15 @@ class Plan(CoefficientTable):
     tolerance_spec: str
     measured: dict[str, list[float]]  # max |error| per joint on seeded states, vs rnea
     uniform: dict  # the memo's uniform grid that reaches the same error (extrapolated)
-    cstab_version: str
     _matrix: np.ndarray | None = field(default=None, repr=False)
 
-    kind = "plan"
+    kind: ClassVar[str] = "plan"
+    modes: ClassVar[tuple[str, ...]] = ("exact",)
 
     @property
     def status(self) -> np.ndarray:
         """TABULATED (varies), CONSTANT (only the constant term) or PRUNED (no term), per coefficient."""
-        out = np.full(len(self.ids), 2)
+        out = np.full(len(self.ids), PRUNED)
         constant_row = np.flatnonzero(~self.alpha.any(axis=1)) if len(self.alpha) else np.array([], int)
         for c in np.unique(self.term_coefficient):
             rows = self.term_alpha[self.term_coefficient == c]
@@ -72,7 +64,7 @@ class Plan(CoefficientTable):
     def counts(self) -> dict[str, int]:
         status = self.status
         return {"kept": int((status == TABULATED).sum()), "constant": int((status == CONSTANT).sum()),
-                "pruned": int((status == 2).sum())}
+                "pruned": int((status == PRUNED).sum())}
 
     @property
     def terms(self) -> int:
@@ -93,17 +85,27 @@ class Plan(CoefficientTable):
             self._matrix = m
         return self._matrix
 
-    def coefficient_values(self, q: np.ndarray) -> np.ndarray:
-        """(N, K) every coefficient at joint values q (N, n) [rad or m]."""
-        return basis_products(list(self.bases), self.alpha, q) @ self._values_matrix()
+    @property
+    def stored_numbers(self) -> int:
+        return int(self.terms + self.counts["constant"])
 
-    def torque(self, q, qd, qdd, interp: str | None = None) -> np.ndarray:
-        """Torques [N·m or N] at states (n,) or (N, n); `interp` is accepted and ignored (exact)."""
-        single = np.ndim(q) == 1
-        q, qd, qdd = self._checked(q, qd, qdd)
-        out = np.empty_like(q)
-        ids = self.ids
-        for s in range(0, q.shape[0], CHUNK):
-            e = s + CHUNK
-            out[s:e] = self.coefficients.torque(self.coefficient_values(q[s:e]), ids, qd[s:e], qdd[s:e])
-        return out[0] if single else out
+    @property
+    def storage_type(self) -> str:
+        kinds = sorted({s for s in self.storage if s})
+        return kinds[0] if len(kinds) == 1 else ("mixed" if kinds else "float32")
+
+    @property
+    def read_joints(self) -> list[int]:
+        return sorted({k for b in self.bases for k in b.joints})
+
+    def certified_error(self, mode: str | None = None) -> np.ndarray | None:
+        """The plan's bound is derived wherever every dropped joint's bound is (always, since
+        dropped joints are bounded by their exact expansion)."""
+        self.mode(mode)
+        return self.error_bound if all(is_exact(d) for d in self.dropped) else None
+
+    def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ids, values (N, K)): every coefficient at joint values q (N, n) [rad or m], exactly
+        as the plan's sums of basis products give them."""
+        self.mode(mode)
+        return self.ids, basis_products(list(self.bases), self.alpha, self._states(q, "q")) @ self._values_matrix()

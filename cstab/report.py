@@ -16,7 +16,6 @@ from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
 from .grid import Axis, uniform
 from .robots import Robot
-from .reduce import is_exact
 from .sampling import sample_states
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
@@ -206,7 +205,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
     seconds = time.perf_counter() - start
     errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in INTERPS}
     ops = {i: operation_count(table, i) for i in INTERPS}
-    numbers = int(table.data.size + table.counts["constant"])
+    numbers = table.stored_numbers
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": table.counts["kept"],
         "constants": table.counts["constant"], "entries": numbers, "bytes": numbers * ITEMSIZE[real],
@@ -215,30 +214,22 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
         "error": errors["linear"], "error_by_interp": errors,
         "error_bound": [float(b) for b in table.error_bound],
         "form": "grid",
-        "certified_error": [float(b) for b in table.certified["linear"]] if "linear" in table.certified else None,
+        "certified_error": None if table.certified_error("linear") is None else [float(b) for b in table.certified_error("linear")],
         "build_seconds": seconds, "file_bytes": _disk_bytes(table),
     }
 
 
 def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
-    from types import SimpleNamespace
+    from .lazy import LazyTable
 
-    from . import lazy
-    from .reduce import TABULATED, structural_independence
-
-    dropped = structural_independence(robot)
-    grid = uniform(robot.joints, m, set(dropped))
-    cset = dyn.coefficients
-    shape = SimpleNamespace(ids=cset.ids, status=np.full(cset.size, TABULATED), coefficients=cset,
-                            dof=robot.dof, grid=grid)
-    errors = {i: error_stats(lazy.torque(robot, dyn, grid, q, qd, qdd, i), exact, robot, i)
-              for i in ("nearest", "linear")}
-    ops = {i: operation_count(shape, i) for i in INTERPS}
+    table = LazyTable.of(robot, dyn, m)
+    errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in ("nearest", "linear")}
+    ops = {i: operation_count(table, i) for i in INTERPS}
     return {
-        "table_dimensions": len(grid.axes), "coefficients_per_entry": cset.size, "constants": 0,
-        "entries": int(grid.size * cset.size), "bytes": int(grid.size * cset.size * ITEMSIZE[real]),
-        "nodes": grid.size, "dropped_joints": [robot.joints[j].name for j in dropped], "built": False,
+        "table_dimensions": len(table.grid.axes), "coefficients_per_entry": len(table.ids), "constants": 0,
+        "entries": table.stored_numbers, "bytes": int(table.stored_numbers * ITEMSIZE[real]),
+        "nodes": table.grid.size, "dropped_joints": [d.name for d in table.dropped], "built": False,
         "operations_per_cycle": ops["linear"], "operations_by_interp": ops,
         "error": errors["linear"], "error_by_interp": errors,
         "error_bound": [0.0] * robot.dof, "build_seconds": None, "file_bytes": None,
@@ -258,7 +249,7 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dic
     return {
         "form": "plan",
         # derived only where every dropped joint is exactly independent (measured drops are sampled)
-        "certified_error": [float(b) for b in plan.error_bound] if all(is_exact(d) for d in plan.dropped) else None,
+        "certified_error": None if plan.certified_error() is None else [float(b) for b in plan.certified_error()],
         "table_dimensions": len({b.joint for b in plan.bases}),
         "coefficients_per_entry": plan.counts["kept"],
         "entries": int(numbers),
@@ -285,7 +276,7 @@ def _computed(robot, max_error, q, qd, qdd, exact, real) -> tuple[dict, object]:
         "bytes": int(form.program.constants.size * ITEMSIZE[real]),
         "operations_per_cycle": operation_count(form, "exact", real),
         "operations_source_emitted": "counted from the straight-line C that cstab emits, sin and cos included",
-        "error": error_stats(form.torque(q, qd, qdd, real=real), exact, robot, None),
+        "error": error_stats(form.torque(q, qd, qdd, real), exact, robot, None),
         "certified_error": [float(b) for b in form.certified_error(real)],
         "max_error": form.tolerance_spec, "target": [float(t) for t in form.tolerance], "build_seconds": seconds,
     }, form

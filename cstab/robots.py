@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import options
+from . import parse
 from .errors import RobotError
 from .rods import parse_params, rod_models
 from .urdf import UrdfInfo, read_urdf_text, validate
@@ -220,7 +220,7 @@ def load_robot(
         name = arg
     info = validate(text, source, base_dir)
     robot_name = name or info.name
-    model, locked = _pinocchio_model(info, source, options.parse_locks(lock))
+    model, locked = _pinocchio_model(info, source, parse.parse_locks(lock))
     joints = _joints(model, info, ranges, max_velocity, max_acceleration)
     return Robot(
         name=robot_name,
@@ -242,7 +242,7 @@ def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
     import pinocchio as pin
 
     movable = [j for j in info.joints.values() if j.type != "fixed"]
-    options.check_names(locks, [j.name for j in movable], "--lock")
+    parse.check_names(locks, [j.name for j in movable], "--lock")
     for joint in movable:
         if joint.name in locks:
             value = locks[joint.name]
@@ -320,9 +320,9 @@ def _captured_stderr():
 def _joints(model, info: UrdfInfo, ranges, max_velocity, max_acceleration) -> tuple[Joint, ...]:
     """Joints in model order, with tabulated ranges and state bounds."""
     names = [model.names[j] for j in range(1, model.njoints)]
-    range_over = options.parse_ranges(ranges, names)
-    vel_over = options.positive_per_joint(max_velocity, "--max-velocity", names, "elbow_joint=2.0")
-    acc_over = options.positive_per_joint(
+    range_over = parse.parse_ranges(ranges, names)
+    vel_over = parse.positive_per_joint(max_velocity, "--max-velocity", names, "elbow_joint=2.0")
+    acc_over = parse.positive_per_joint(
         max_acceleration, "--max-acceleration", names, "elbow_joint=5.0"
     )
     joints = []

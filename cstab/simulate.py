@@ -203,3 +203,38 @@ def simulate(
         "_torque": torque,
         "_error": err,
     }
+
+
+def exact_inverse(robot):
+    """rnea at one state: Pinocchio's serial call (no thread pool for a single state)."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+
+    def inverse(q, qd, qdd):
+        return np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+
+    return inverse
+
+
+def table_inverse(table, robot):
+    """The table's torque at one state, after checking it was built for this robot."""
+    if list(table.joint_names) != robot.joint_names:
+        raise OptionError(
+            f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
+            "build the table from the same robot (and --lock options)"
+        )
+    return lambda q, qd, qdd: table.torque(q, qd, qdd)
+
+
+def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, progress=None,
+            **options) -> dict:
+    """Every controller on the same trajectory and plant, keyed by controller; progress(done, total)."""
+    inverse = table_inverse(table, robot)
+    exact = exact_inverse(robot)
+    out = {}
+    for done, name in enumerate(controllers, start=1):
+        out[name] = simulate(robot, exact if name == "exact" else inverse, trajectory, plant, name, **options)
+        if progress is not None:
+            progress(done, len(controllers))
+    return out

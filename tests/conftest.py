@@ -11,6 +11,7 @@ import pytest
 from cstab.build import build
 from cstab.dynamics import Dynamics
 from cstab.robots import load_robot
+from cstab.sampling import sample_states
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 LOCKS = {"panda": ("panda_finger_joint1=0", "panda_finger_joint2=0")}
@@ -32,17 +33,48 @@ def exact(name: str, q, qd, qdd, params: tuple[str, ...] = ()) -> np.ndarray:
 
 
 def random_states(r, count: int, seed: int, on_nodes_of=None):
-    """Seeded states within the joint ranges and state bounds; optionally snapped to grid nodes."""
-    rng = np.random.default_rng(seed)
+    """Seeded states within the joint ranges and state bounds (cstab.sampling, as the library
+    measures); optionally with the table's axes snapped to its grid nodes."""
+    q, qd, qdd = sample_states(r, count, seed)
+    return (q if on_nodes_of is None else on_nodes(q, on_nodes_of, seed)), qd, qdd
+
+
+def on_nodes(q: np.ndarray, t, seed: int) -> np.ndarray:
+    """q with each of grid table t's axes moved to a seeded node."""
+    rng = np.random.default_rng(seed + 1)
+    q = q.copy()
+    for axis in t.grid.axes:
+        q[:, axis.joint] = axis.values()[rng.integers(0, axis.nodes, len(q))]
+    return q
+
+
+def adversarial_states(r, count: int, seed: int):
+    """Random states, plus range corners with velocity and acceleration corners of aligned signs."""
+    q, qd, qdd = sample_states(r, count, seed)
+    rng = np.random.default_rng(seed + 1)
     lower = np.array([j.lower for j in r.joints])
     upper = np.array([j.upper for j in r.joints])
-    q = rng.uniform(lower, upper, (count, r.dof))
-    if on_nodes_of is not None:
-        for axis in on_nodes_of.grid.axes:
-            q[:, axis.joint] = axis.values()[rng.integers(0, axis.nodes, count)]
     vel = np.array([j.velocity for j in r.joints])
     acc = np.array([j.acceleration for j in r.joints])
-    return q, rng.uniform(-vel, vel, (count, r.dof)), rng.uniform(-acc, acc, (count, r.dof))
+    corners = rng.integers(0, 2, (count, r.dof)).astype(bool)
+    signs = np.where(rng.integers(0, 2, (count, 1)).astype(bool), 1.0, -1.0)
+    q2 = np.where(corners, lower, upper)
+    return (np.vstack([q, q2]), np.vstack([qd, signs * vel * np.ones_like(q2)]),
+            np.vstack([qdd, signs * acc * np.ones_like(q2)]))
+
+
+def run_cli(*args, ok: bool = False, input: str | None = None):
+    """`cstab ARGS` through click's CliRunner, the one CLI runner of the tests (subprocess runs
+    are for signals, pipes and real exit codes); ok=True asserts exit 0 and lets a bug's
+    exception through with its traceback."""
+    from click.testing import CliRunner
+
+    from cstab.cli import cli
+
+    result = CliRunner().invoke(cli, [str(a) for a in args], input=input, catch_exceptions=not ok)
+    if ok:
+        assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
+    return result
 
 
 @pytest.fixture

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import h5py
 import pytest
-from click.testing import CliRunner
 
-from cstab.cli import cli
+from conftest import run_cli
+
 from cstab.robots import erd_robots
 
 UR5 = erd_robots()["ur5_robot"].read_text()
@@ -47,8 +47,7 @@ URDF_CASES = {
 }
 
 
-def invoke(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args])
+invoke = run_cli
 
 
 def assert_one_line_error(result, pattern: str, code: int = 1):

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from test_compute import adversarial_states, chain, telescope
+from conftest import adversarial_states, on_nodes
+from test_compute import chain, telescope
 
 from cstab.build import build
 from cstab.cli import cli
@@ -52,10 +53,7 @@ def stretched_states(r, count: int, seed: int):
 
 def node_states(t, r, count: int, seed: int):
     q, qd, qdd = adversarial_states(r, count, seed)
-    rng = np.random.default_rng(seed)
-    for axis in t.grid.axes:
-        q[:, axis.joint] = axis.values()[rng.integers(0, axis.nodes, len(q))]
-    return q, qd, qdd
+    return on_nodes(q, t, seed), qd, qdd
 
 
 CASES = {"chain": (lambda: chain(7), "4", "0.1%"), "telescope": (telescope, "5", "0.1%"),

@@ -8,18 +8,13 @@ import sys
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
-from conftest import exact, random_states, robot
+from conftest import exact, random_states, robot, run_cli
 
 from cstab import load
-from cstab.cli import cli
 
 
 def run(*args, ok=True):
-    result = CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
-    if ok:
-        assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
-    return result
+    return run_cli(*args, ok=ok)
 
 
 def test_robots_lists_builtins_and_example_robot_data():
@@ -73,7 +68,7 @@ def test_build_a_urdf_file_and_default_output_name(fresh_dir):
 def test_existing_output_needs_force(fresh_dir):
     run("build", "rod1", "-o", "t.h5", "-q")
     before = (fresh_dir / "t.h5").read_bytes()
-    res = CliRunner().invoke(cli, ["build", "rod1", "-o", "t.h5"])
+    res = run_cli(*["build", "rod1", "-o", "t.h5"])
     assert res.exit_code == 1 and "--force" in res.output
     assert (fresh_dir / "t.h5").read_bytes() == before
     run("build", "rod1", "-o", "t.h5", "--force", "-q")

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
 from click.testing import CliRunner
-from conftest import exact, robot
+from conftest import adversarial_states, exact, robot
 from test_plan import PRISMATIC
 
 from cstab import hdf5, load
@@ -82,21 +82,6 @@ def subject(name: str):
 @functools.cache
 def computed(name: str, max_error: str = "0"):
     return compile_computation(subject(name), max_error)
-
-
-def adversarial_states(r, count: int, seed: int):
-    """Random states, plus range corners with velocity and acceleration corners of aligned signs."""
-    q, qd, qdd = sample_states(r, count, seed)
-    rng = np.random.default_rng(seed + 1)
-    lower = np.array([j.lower for j in r.joints])
-    upper = np.array([j.upper for j in r.joints])
-    vel = np.array([j.velocity for j in r.joints])
-    acc = np.array([j.acceleration for j in r.joints])
-    corners = rng.integers(0, 2, (count, r.dof)).astype(bool)
-    signs = np.where(rng.integers(0, 2, (count, 1)).astype(bool), 1.0, -1.0)
-    q2 = np.where(corners, lower, upper)
-    return (np.vstack([q, q2]), np.vstack([qd, signs * vel * np.ones_like(q2)]),
-            np.vstack([qdd, signs * acc * np.ones_like(q2)]))
 
 
 @pytest.mark.parametrize("name", ROBOTS + ["chain", "telescope"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -16,16 +17,27 @@ from cstab import load
 
 def start_build(out: Path, *extra: str) -> subprocess.Popen:
     # UR5 at M=12: ~250k nodes, several seconds of work: long enough to interrupt mid-build
-    cmd = [sys.executable, "-m", "cstab", "build", "ur5", "--resolution", "12", "-o", str(out), "--force", *extra]
+    cmd = [sys.executable, "-m", "cstab", "build", "ur5", "--resolution", "12", "-o", str(out), "--force", "-v", *extra]
     # a background job of a non-interactive shell (as CI may be) inherits SIGINT ignored: restore
     # the default, as a terminal gives it, so that Python installs its Ctrl-C handler
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=out.parent,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
-def wait_until_computing(proc: subprocess.Popen, seconds: float = 2.5) -> None:
-    time.sleep(seconds)  # past start-up (imports, model, joint analysis): inside the grid loop
-    assert proc.poll() is None, proc.communicate()
+def wait_until_computing(proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    """Until the build says (with -v) that it is computing the grid: past start-up, in the loop."""
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.monotonic()))
+        line = proc.stderr.readline() if ready else ""
+        seen.append(line)
+        if "computing the grid" in line:
+            assert proc.poll() is None, proc.communicate()
+            return
+        if not line and proc.poll() is not None:
+            break
+    pytest.fail(f"the build never said it was computing the grid: {''.join(seen)!r}")
 
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 130)])

@@ -8,14 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+
+from conftest import run_cli
 
 from cstab import load
-from cstab.cli import cli
 
 
-def run(*args: str):
-    return CliRunner().invoke(cli, list(args))
+run = run_cli
 
 
 @pytest.fixture
@@ -39,7 +38,7 @@ def test_states_csv_with_header_row_and_comments(rod3_table):
 
 def test_eval_warns_with_the_count_of_states_outside_the_bounds(rod3_table):
     Path("s.csv").write_text("0.3,0.8,-0.4,0,0,0,0,0,0\n0.3,0.8,-0.4,0,0,90,0,0,0\n0.3,0.8,-0.4,0,0,0,0,0,900\n")
-    res = CliRunner().invoke(cli, ["eval", "t.h5", "--states", "s.csv"])
+    res = run_cli(*["eval", "t.h5", "--states", "s.csv"])
     assert res.exit_code == 0 and "2 of 3 states lie outside" in res.stderr and "outside" not in res.stdout
 
 
@@ -134,7 +133,7 @@ def test_simulate_text_keeps_columns_apart_with_units(fresh_dir):
 
 
 def test_json_numbers_are_tidy():
-    from cstab.cli_options import to_json
+    from cstab.cli.context import to_json
 
     text = to_json({"x": 0.1 * 3.5, "big": 2**60, "n": 3, "nan": float("nan")})
     assert '"x": 0.35' in text and "0.35000000000000003" not in text

@@ -12,7 +12,7 @@ import pytest
 from cbuild import compile_harness, run_harness
 from click.testing import CliRunner
 from closed_forms import rod3
-from conftest import exact, robot
+from conftest import exact, robot, run_cli
 
 from cstab import hdf5, load
 from cstab.cgen import generate
@@ -65,7 +65,7 @@ def test_tight_target_is_exact_away_from_nodes():
 def test_rod3_plan_coefficients_equal_the_closed_forms():
     p = compile_plan(robot("rod3"), "1e-10")
     q = np.random.default_rng(5).uniform(-np.pi, np.pi, (50, 3))
-    values = p.coefficient_values(q)
+    _, values = p.coefficient_values(q)
     names = [p.coefficients.name(*row) for row in p.ids]
     truth = [rod3(a) for a in q]
     for col, name in enumerate(names):
@@ -134,7 +134,7 @@ def test_plan_header_for_rod1_is_sin_exact(tmp_path):
 def test_budget_too_small_says_what_fits(fresh_dir):
     with pytest.raises(OptionError, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
         compile_plan(robot("ur5"), "1%", budget=1000)
-    res = CliRunner().invoke(cli, ["build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5"])
+    res = run_cli(*["build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5"])
     assert res.exit_code == 1 and "raise --budget" in res.output and not Path("p.h5").exists()
 
 

@@ -8,9 +8,10 @@ import jsonschema
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import robot
+from conftest import robot, run_cli
 
 from cstab.cli import cli
+from cstab.report_format import COLUMNS
 from cstab.cgen import operation_count
 from cstab.compute import compile_computation
 from cstab.report import memo_formulas, report
@@ -128,10 +129,27 @@ def test_cli_formats_and_plot(fresh_dir):
     md = runner.invoke(cli, [*args, "--format", "markdown"]).output
     assert md.count("| M = ") == 2
     csv = runner.invoke(cli, [*args, "--format", "csv"]).output.splitlines()
-    assert csv[0] == "resolution,method,quantity,value" and len(csv) > 40
+    assert csv[0] == "resolution,method,quantity,value"
     res = runner.invoke(cli, [*args, "--format", "json", "--plot", "p.png", "-q"])
     assert res.exit_code == 0, res.output
-    jsonschema.validate(json.loads(res.stdout), SCHEMA)
+    data = json.loads(res.stdout)
+    jsonschema.validate(data, SCHEMA)
+    # the CSV holds, row for row, what the JSON says of every method at every resolution
+    expected = set()
+    for result in data["results"]:
+        for method, m in result["methods"].items():
+            if method not in COLUMNS:
+                continue
+            rows = {k: m[k] for k in ("table_dimensions", "coefficients_per_entry", "entries", "bytes")}
+            rows |= dict(m["operations_per_cycle"] or {})
+            rows |= {f"error_{k}": m["error"][k] for k in ("rms", "max")}
+            rows |= {f"memo_{k}": v for k, v in m["memo"].items() if isinstance(v, (int, float)) or v is None}
+            expected |= {(str(result["resolution"]), method, k, v) for k, v in rows.items()}
+    got = {(r, m, k, v) for r, m, k, v in (line.split(",") for line in csv[1:])}
+    assert {(r, m, k) for r, m, k, _ in got} == {(r, m, k) for r, m, k, _ in expected}
+    values = {(r, m, k): v for r, m, k, v in got}
+    for r, m, k, v in expected:
+        assert values[r, m, k] == ("" if v is None else str(v)) or float(values[r, m, k]) == pytest.approx(v), (r, m, k)
     assert (fresh_dir / "p.png").read_bytes()[:4] == b"\x89PNG"
     res = runner.invoke(cli, [*args, "--plot", "p.png"])
     assert res.exit_code == 1 and "--force" in res.output
@@ -144,7 +162,7 @@ def test_tables_too_large_to_build_are_measured_lazily():
     small, big = (r["methods"]["configuration_space"] for r in data["results"])
     assert small["built"] and not big["built"] and big["file_bytes"] is None
     assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
-    text = CliRunner().invoke(cli, ["report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB"]).stdout
+    text = run_cli(*["report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB"]).stdout
     assert "evaluated lazily" in text
 
 

@@ -9,12 +9,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from click.testing import CliRunner
-from conftest import robot
+from conftest import robot, run_cli
 
 from cstab.cli import cli
 from cstab.compile import compile_plan
 from cstab.simulate import Trajectory, make_plant, point_to_point
-from cstab.simulate_report import exact_inverse, run_all
+from cstab.simulate import exact_inverse, run_all
 
 
 @functools.cache
@@ -95,11 +95,11 @@ def test_csv_trajectory(fresh_dir):
     t = np.linspace(0, 1, 101)
     q = np.stack([0.5 * np.sin(2 * np.pi * t)], axis=1)
     np.savetxt("traj.csv", np.hstack([t[:, None], q]), delimiter=",")
-    res = CliRunner().invoke(cli, ["simulate", "rod1", "--trajectory", "traj.csv", "--format", "json", "-q"])
+    res = run_cli(*["simulate", "rod1", "--trajectory", "traj.csv", "--format", "json", "-q"])
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert data["setup"]["duration"] == pytest.approx(1.0) and max(data["inverse"]["max"]) < max(data["pd"]["max"])
     with open("bad.csv", "w") as f:
         f.write("0,1\n0,2\n")
-    res = CliRunner().invoke(cli, ["simulate", "rod1", "--trajectory", "bad.csv"])
-    assert res.exit_code == 1 and "times must increase" in res.output or "need >= 3 rows" in res.output
+    res = run_cli(*["simulate", "rod1", "--trajectory", "bad.csv"])
+    assert res.exit_code == 1 and ("times must increase" in res.output or "need >= 3 rows" in res.output)

@@ -1,11 +1,51 @@
-"""C render helpers for plans (`cstab build --max-error --format c`): basis values, products, sums."""
+"""C for plans (`cstab build --method plan`): basis values, their products, and each coefficient's sum."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .reduce import TABULATED
-from .resources import render
+from ..plan import Plan
+from ..reduce import TABULATED
+from ..resources import render
+from . import sums
+from .compute import SINCOS_OPERATIONS
+from .grid import bound_rows, reduction_rows, rounding_bound
+from .header import literal, provenance_rows, skeleton
+
+
+def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None) -> str:
+    """The header of a plan: no table, exact sums of basis products."""
+    p = f"cstab_{name}"
+    evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
+                  " * coefficients computed from the plan (no table: exact sums of basis products, a plan compiled by --max-error).\n"
+                  " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
+                  " * every angle), a prismatic one is clamped to its range, as in Python;\n"
+                  f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
+                  " * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.\n")
+    return skeleton(
+        plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
+        evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
+        lookup=lookup(plan, p, real), products=sums.products(plan, p), torques=sums.torques(plan, p),
+    )
+
+
+def about(t: Plan, real: str) -> list[str]:
+    rows = provenance_rows(t)
+    kinds = sorted({s for s in t.storage if s})
+    rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products (exact trigonometric expansion")
+    rows.append(f"              per coefficient, pruned to --max-error {t.tolerance_spec}); values rounded as "
+                f"{', '.join(kinds) or '-'}, written here as {real}")
+    rows += reduction_rows(t)
+    rows.append("error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:")
+    return rows + bound_rows(t, t.error_bound + rounding(t, real), real, "exact")
+
+
+def rounding(t: Plan, real: str) -> np.ndarray:
+    """The plan's `rounding_bound`: S = the terms of each coefficient, each at most |value|."""
+    size = np.zeros(len(t.ids))
+    spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
+    np.add.at(size, t.term_coefficient, np.abs(t.value))
+    return rounding_bound(size, spread, t, real)
 
 
 def helpers(plan, p: str, real: str) -> str:
@@ -16,7 +56,7 @@ def helpers(plan, p: str, real: str) -> str:
     return render(f"sincos_{real}.c.in", p=p) if trig and len(plan.alpha) else ""
 
 
-def lookup(plan, p: str, real: str, literal) -> str:
+def lookup(plan, p: str, real: str) -> str:
     """Body that fills c[] (tabulated coefficients, canonical order) from the plan's terms."""
     status = plan.status
     tab = np.flatnonzero(status == TABULATED)
@@ -66,12 +106,11 @@ def lookup(plan, p: str, real: str, literal) -> str:
     return "\n".join(lines) + "\n"
 
 
-def operation_count(plan, real: str = "float") -> dict[str, int]:
+def operation_count(plan, interp: str = "exact", real: str = "float") -> dict[str, int]:
     """Multiplications and additions per call of the emitted plan evaluation (sincos included)."""
-    from .cgen_compute import SINCOS_OPERATIONS
-
     tab = set(np.flatnonzero(plan.status == TABULATED).tolist())
-    mul = add = 0
+    ops = sums.operation_count(plan)
+    mul, add = ops["multiplications"], ops["additions"]
     used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
     for a in used_axes:
         b = plan.bases[a]

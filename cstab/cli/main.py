@@ -1,4 +1,4 @@
-"""The `cstab` command line: a thin click layer over the library.
+"""The `cstab` group and its exit-code policy; the commands are added by the package (cli/__init__.py).
 
 Exit codes: 0 success, 1 error (bad input, failed build), 2 usage error, 130 interrupted.
 """
@@ -11,18 +11,18 @@ import sys
 
 import click
 
-from . import __version__
-from .cli_options import Context
+from ..version import __version__
+from .context import Context
+from .options import verbosity_options
 
 EXIT_CODES = "Exit codes: 0 success, 1 error, 2 usage error, 130 interrupted."
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]}, epilog=EXIT_CODES)
 @click.version_option(__version__, prog_name="cstab")
-@click.option("-v", "--verbose", count=True, help="Say more on stderr (timings, effects).")
-@click.option("-q", "--quiet", is_flag=True, help="Say nothing on stderr but errors and warnings.")
+@verbosity_options
 @click.pass_context
-def cli(ctx: click.Context, verbose: int, quiet: bool) -> None:
+def cli(ctx: click.Context) -> None:
     """Configuration-space tables for robot inverse dynamics (Horn & Raibert, 1977).
 
     T_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k: the coefficients
@@ -39,7 +39,7 @@ def cli(ctx: click.Context, verbose: int, quiet: bool) -> None:
     Shell completion (bash): eval "$(_CSTAB_COMPLETE=bash_source cstab)"
     (zsh: zsh_source, fish: fish_source).
     """
-    ctx.obj = Context(verbose, quiet)
+    ctx.ensure_object(Context)
 
 
 def main() -> None:
@@ -74,10 +74,3 @@ def main() -> None:
                    "(please report it; CSTAB_DEBUG=1 shows the traceback)", err=True)
         sys.exit(1)
     sys.exit(code if isinstance(code, int) else 0)
-
-
-from . import commands, commands_analysis  # noqa: E402  (the subcommands, registered on the group)
-
-for _command in (commands.robots, commands.build, commands.inspect, commands.eval_, commands_analysis.report,
-                 commands_analysis.simulate):
-    cli.add_command(_command)

@@ -1,11 +1,13 @@
-"""C render helpers for the computed form (`cstab build --method compute`): straight-line RNEA."""
+"""C for the computed form (`cstab build --method compute`): straight-line RNEA, or its compact table."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .program import C_OPERATORS, NEG, Program, slots
-from .resources import render
+from ..computation import Computation
+from ..program import C_OPERATORS, NEG, Program, slots
+from ..resources import render
+from .header import header_bytes, literal, provenance_rows, skeleton
 
 
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
@@ -14,13 +16,42 @@ SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
                      "float": {"multiplications": 18, "additions": 13}}
 
 
+def generate(form: Computation, name: str, real: str, interp: str, filename: str | None) -> str:
+    """The header of a computed form: the same skeleton, the body straight-line RNEA."""
+    p = f"cstab_{name}"
+    ops = form.counts
+    rows = provenance_rows(form)
+    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
+                f"{ops['additions']} additions, straight-line;")
+    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
+    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    for d in form.dropped:
+        rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
+    rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
+    rows.append("              (pruning + rounding, derived, not sampled):")
+    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error(real))))
+    rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
+    evaluation = (
+        " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
+        " * above holds for q within the ranges listed (a periodic joint: within that\n"
+        " * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not\n"
+        f" * clamped but computed as given (cstab_{name}_in_range() says whether q is\n"
+        " * inside); the own sine and cosine need |q| < 1e5 rad. With\n"
+        f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
+        " * in the same order, are read from a table: far less code, slower.\n"
+    )
+    return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
+                    evaluation=evaluation, grid=helpers(form, p, real) + tables(form, p, name.upper(), real),
+                    lookup=body(form, p, real, name.upper()))
+
+
 def trig_joints(form) -> list[int]:
     """Joints whose cos or sin the program reads (each costs one sincos call)."""
     used = _used_inputs(form.program)
     return [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
 
 
-def operation_count(form, real: str) -> dict[str, int]:
+def operation_count(form, interp: str = "exact", real: str = "float") -> dict[str, int]:
     """Operations per call of the emitted cstab_<name>_torque: the program, the sincos calls and
     the angle offsets' additions."""
     ops = form.program.counts()
@@ -64,7 +95,7 @@ def _code(program: Program) -> tuple[list[tuple[int, int, int]], int]:
     return rows, count
 
 
-def tables(form, p: str, name: str, real: str, literal) -> str:
+def tables(form, p: str, name: str, real: str) -> str:
     """The compact evaluation's table and literals, compiled where CSTAB_<NAME>_COMPACT is 1."""
     program = form.program
     rows, count = _code(program)
@@ -90,7 +121,7 @@ def _compact(form, p: str, names: list[str], used: set[int]) -> str:
     return render("compact.c.in", p=p, P=p.upper(), inputs=inputs + steps, outputs="\n".join(outputs) + "\n")
 
 
-def body(form, p: str, real: str, literal, name: str) -> str:
+def body(form, p: str, real: str, name: str) -> str:
     """cstab_<name>_torque's body: sin and cos of the angles (plus the frames' offsets), then
     one operation per line (or, where CSTAB_<NAME>_COMPACT is 1, the same operations read
     from a table), then tau."""

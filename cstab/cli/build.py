@@ -1,0 +1,153 @@
+"""`cstab build`: tabulate or compile a robot and write HDF5 or a C header."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..errors import OptionError
+from .context import library_errors, to_json
+from .options import verbosity_options, OutputSpec, RobotSpec, TableSpec, given, method_options, output_options, parse_size, \
+    robot_options, table_options
+
+SUFFIXES = {".h": "c", ".hpp": "c", ".hh": "c", ".c": "c", ".h5": "hdf5", ".hdf5": "hdf5"}
+STDOUT = Path("-")
+
+
+def output_format(output: Path | None, fmt: str | None) -> str:
+    """The output's format from --format and the file's suffix, refusing unknown or contradicting ones."""
+    if output == STDOUT:
+        if fmt == "hdf5":
+            raise OptionError("-o -: an HDF5 table cannot be written to stdout; give a file name such as -o arm.h5")
+        return "c"
+    implied = SUFFIXES.get(output.suffix.lower()) if output is not None else None
+    if output is not None and implied is None:
+        raise OptionError(f"-o {output}: unknown suffix {output.suffix or '(none)'!r}; use .h, .hpp or .c for a C header, "
+                          ".h5 or .hdf5 for an HDF5 table")
+    if fmt is not None and implied is not None and fmt != implied:
+        raise OptionError(f"--format {fmt} contradicts -o {output} (a {implied} file name)")
+    return fmt or implied or "hdf5"
+
+
+@click.command(short_help="Tabulate or compile ROBOT; write HDF5 or a C header.")
+@robot_options
+@table_options
+@output_options
+@method_options
+@verbosity_options
+@click.pass_obj
+@library_errors
+def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, budget, method) -> None:
+    """Tabulate G, I, C of ROBOT over its configuration space, or compile it to an error
+    target (--max-error), and write HDF5 or a C header.
+
+    ROBOT is a URDF file, an example-robot-data name (ur5, panda, ...) or a built-in
+    model (rod1, rod3); `cstab robots` lists them. Joints the dynamics do not depend on
+    are dropped (base axis parallel to gravity, symmetric last link, or measured), and
+    coefficients whose worst-case torque fits the per-joint --tolerance budget are
+    pruned or stored as constants. With --max-error, the plan or the computed RNEA,
+    whichever needs fewer operations. The summary gives the error bound per joint.
+
+    \b
+    Examples:
+      cstab build rod3 -o rod3.h5
+      cstab build ur5 --resolution 8 -o ur5.h5
+      cstab build ur5 --max-error 1% -o ur5.h          # firmware: fewest operations within 1%
+      cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
+    """
+    from .. import build as engine
+    from ..output import check_target
+
+    fmt = output_format(out.output, out.fmt)
+    if fmt == "c" and given("dtype"):
+        raise OptionError("--dtype sets an HDF5 table's number type; a C header's is --real")
+    if fmt == "hdf5" and given("real") and max_error is None and method not in ("plan", "compute"):
+        raise OptionError("--real sets a C header's number type; an HDF5 table's is --dtype")
+    if fmt == "hdf5" and given("interp"):
+        raise OptionError("--interp is compiled into C headers; an HDF5 table is interpolated at eval (--interp there)")
+    bot = robot.load(ctx)
+    output = out.output
+    if output is None:
+        from ..cgen import c_name
+
+        stem = out.name or (c_name(bot.name) if fmt == "c" else bot.name)
+        output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
+    if output != STDOUT:
+        check_target(output, out.force)  # before the work, not after it
+    if budget is not None and max_error is None:
+        raise OptionError("--budget goes with --max-error")
+    if max_error is not None or method in ("plan", "compute"):
+        from ..choose import choose, describe
+
+        if table.resolution:
+            raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
+        form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method, out.real)
+        _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real))
+        return
+    update, close = ctx.progress(f"tabulating {bot.name}")
+    try:
+        form, report = engine.build(
+            bot, table.resolution, table.tolerance, out.dtype if fmt == "hdf5" else "float64",
+            table.max_memory_bytes, table.threads, progress=update,
+            before_compute=lambda nbytes: _check_output_size(ctx, output, fmt, nbytes),
+        )
+    finally:
+        close()
+    ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
+    _write_and_summarize(ctx, form, output, fmt, out, bot)
+
+
+MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
+
+
+def _check_output_size(ctx, output: Path, fmt: str, nbytes: int) -> None:
+    """Before the grid is computed: room on disk, and a C header small enough to compile; then
+    says (with -v) that the grid is being computed."""
+    from ..output import check_space, human_size
+
+    if fmt == "c" and nbytes // 2 > MAX_HEADER_TABLE:  # nbytes counts float64; a header holds float
+        raise OptionError(
+            f"a C header for this grid would hold up to {human_size(nbytes // 2)} of numbers (limit "
+            f"{human_size(MAX_HEADER_TABLE)}); compile a plan with --max-error, or lower --resolution"
+        )
+    check_space(output, nbytes * (4 if fmt == "c" else 1))  # C text: about 4 characters per byte
+    ctx.debug(f"computing the grid: up to {human_size(nbytes)} of coefficients")
+
+
+def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bot, choice=()) -> None:
+    """Write a form as HDF5 or C, then print what was built (and, after a choice, the candidates)."""
+    from ..summary import summary as summary_data
+    from ..summary import summary_text
+
+    name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
+    if fmt == "c":
+        from ..cgen import c_name, generate, header_bytes
+        from ..output import write_text
+
+        if name is None and c_name(bot.name) != bot.name:
+            ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
+                     f"cstab_{c_name(bot.name)} (set --name to choose)")
+        filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
+        text = generate(table, name=name, real=real, interp=interp, filename=filename)
+        if output == STDOUT:  # the header is the result: the summary goes to stderr
+            click.echo(text, nl=False)
+            if summary == "json":
+                click.echo(to_json(summary_data(table)), err=True)
+            elif not ctx.quiet:
+                click.echo("\n".join([summary_text(table), *choice]), err=True)
+            return
+        write_text(output, text, force)
+        choice = [*choice, f"header   {header_bytes(table, real):,} bytes of numbers as {real} (-o {output.name}, "
+                           f"--real {real})"]
+    else:
+        from ..hdf5 import write
+
+        write(table, output, force)
+    if summary == "json":
+        click.echo(to_json(summary_data(table) | {"output": str(output)}))
+    elif not ctx.quiet:
+        click.echo(summary_text(table))
+        for line in choice:
+            click.echo(line)
+        click.echo(f"wrote    {output}")

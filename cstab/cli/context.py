@@ -1,0 +1,92 @@
+"""What every subcommand shares at run time: the stderr context, -v/-q, one-line errors, JSON output.
+
+Library errors (CstabError) become click errors here, at the command-line boundary only.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+
+import click
+
+from ..errors import CstabError
+
+
+class Context:
+    """Options every subcommand shares: how much to say on stderr."""
+
+    def __init__(self, verbose: int = 0, quiet: bool = False):
+        self.verbose = verbose
+        self.quiet = quiet
+
+    def info(self, message: str) -> None:
+        if not self.quiet:
+            click.echo(message, err=True)
+
+    def debug(self, message: str) -> None:
+        if self.verbose and not self.quiet:
+            click.echo(message, err=True)
+
+    def warn(self, message: str) -> None:
+        click.echo(f"warning: {message}", err=True)
+
+    def progress(self, label: str, total: int | None = None):
+        """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
+        when not quiet; it is created at the first update, when the total is known."""
+        if self.quiet or not sys.stderr.isatty():
+            return None, lambda: None
+        state: dict = {"bar": None, "done": 0}
+
+        def update(done: int, total_now: int) -> None:
+            if state["bar"] is None:
+                state["bar"] = click.progressbar(length=max(1, total_now or total or 1), label=label,
+                                                 file=sys.stderr)
+                state["bar"].__enter__()
+            state["bar"].update(done - state["done"])
+            state["done"] = done
+
+        def close() -> None:
+            if state["bar"] is not None:
+                state["bar"].__exit__(None, None, None)
+
+        return update, close
+
+
+def library_errors(func):
+    """Turn CstabError into a one-line click error (exit 1) at this boundary only."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except CstabError as exc:
+            raise click.ClickException(str(exc)) from None
+
+    return wrapper
+
+
+EXACT_INTEGERS = 2**53  # larger integers do not survive a JavaScript (double) JSON reader
+
+
+def _tidy(value):
+    """Floats to 15 significant digits (0.35, not 0.35000000000000003), integers beyond 2^53 as
+    floats, recursively; NaN and infinities as null."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return float(value) if abs(value) > EXACT_INTEGERS else value
+    if isinstance(value, float):
+        return float(f"{value:.15g}") if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _tidy(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_tidy(v) for v in value]
+    return value
+
+
+def to_json(data) -> str:
+    """The JSON cstab prints for people and programs (report, simulate, inspect, build --summary json)."""
+    return json.dumps(_tidy(data), indent=2)

@@ -1,0 +1,263 @@
+"""Every command-line option, declared once, with its default from one place; and the parameter
+objects the commands receive instead of long argument lists.
+
+A command stacks the decorators it takes. Groups of options that travel together arrive as
+one object: `robot_options` gives `robot: RobotSpec`, `table_options` gives `table: TableSpec`.
+Values are parsed by functions told the option's name, so errors name the option.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+
+from ..build import DEFAULT_MAX_MEMORY, DEFAULT_RESOLUTION, DEFAULT_TOLERANCE
+from ..errors import OptionError
+from ..grid import INTERPOLATIONS
+
+DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
+REALS = ("float", "double")
+METHODS = ("auto", "grid", "plan", "compute")
+
+
+def parse_size(text: str, option: str) -> int:
+    """'256KiB', '1.5GiB', '1000' -> bytes."""
+    units = {"": 1, "b": 1, "k": 1000, "kb": 1000, "kib": 1024, "m": 1000**2, "mb": 1000**2,
+             "mib": 1024**2, "g": 1000**3, "gb": 1000**3, "gib": 1024**3, "tib": 1024**4}
+    raw = text.strip().lower().replace(" ", "")
+    number = raw.rstrip("abgikmt")
+    suffix = raw[len(number):]
+    try:
+        value = float(number)
+    except ValueError:
+        value = -1.0
+    if suffix not in units or value <= 0:
+        raise OptionError(f"{option} {text!r}: give a size such as 512MiB or 2GiB")
+    return int(value * units[suffix])
+
+
+def given(name: str) -> bool:
+    """Did the user set option `name` on the command line (not by its default)?"""
+    source = click.get_current_context().get_parameter_source(name)
+    return source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP")
+
+
+def _stack(func, decorators):
+    for decorator in reversed(decorators):
+        func = decorator(func)
+    return func
+
+
+def _packed(names: tuple[str, ...], into: str, make):
+    """A decorator that takes the keyword arguments `names` out of a command's call and passes
+    them as one object `into`=make(**values)."""
+
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            kwargs[into] = make(**{n: kwargs.pop(n) for n in names})
+            return func(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+# --- the robot -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RobotSpec:
+    """ROBOT and the options that shape it (build, report, simulate)."""
+
+    name: str
+    params: tuple[str, ...]
+    lock: tuple[str, ...]
+    ranges: tuple[str, ...]
+    max_velocity: tuple[str, ...]
+    max_acceleration: tuple[str, ...]
+
+    def load(self, ctx):
+        """The Robot, its warnings said on stderr."""
+        from ..robots import load_robot
+
+        bot = load_robot(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
+        for message in bot.warnings:
+            ctx.warn(message)
+        return bot
+
+
+def _complete_robot(ctx, param, incomplete):
+    from ..robots import complete_robot
+
+    return complete_robot(ctx, param, incomplete)
+
+
+def robot_options(func):
+    """ROBOT, --param, --lock, --range, --max-velocity, --max-acceleration, as `robot: RobotSpec`."""
+    return _stack(_packed(("robot", "params", "lock", "ranges", "max_velocity", "max_acceleration"), "robot",
+                          lambda robot, **rest: RobotSpec(robot, **rest))(func), [
+        click.argument("robot", shell_complete=_complete_robot),
+        click.option("--param", "params", multiple=True, metavar="NAME=VALUE",
+                     help="Parameter of a built-in model, e.g. m2=1.5 (see `cstab robots`)."),
+        click.option("--lock", multiple=True, metavar="JOINT=VALUE",
+                     help="Fix a joint at VALUE [rad or m], removing it from the model."),
+        click.option("--range", "ranges", multiple=True, metavar="JOINT=LO:HI",
+                     help="Range of JOINT [rad or m] for tables and error bounds, instead of its URDF limits."),
+        click.option("--max-velocity", multiple=True, metavar="[JOINT=]V",
+                     help="Velocity bound [rad/s or m/s] for error bounds; default: URDF limits."),
+        click.option("--max-acceleration", multiple=True, metavar="[JOINT=]A",
+                     help="Acceleration bound [rad/s² or m/s²]; default 10."),
+    ])
+
+
+# --- options that more than one command takes ----------------------------------------------
+def resolution_option(what: str = f"Sections per joint (the memo's m), default {DEFAULT_RESOLUTION}; repeat as "
+                                  "JOINT=M per joint."):
+    return click.option("--resolution", multiple=True, metavar="[JOINT=]M", help=what)
+
+
+def tolerance_option(what: str = "Per-joint budget for dropped joints and coefficients"):
+    return click.option("--tolerance", default=DEFAULT_TOLERANCE, show_default=True, metavar="T",
+                        help=f"{what}: N·m (or N), or a percentage of each joint's effort limit (or of the "
+                             "torque it needs, where smaller).")
+
+
+def max_memory_option(what: str = "Refuse builds that need more memory than this"):
+    return click.option("--max-memory", default=f"{DEFAULT_MAX_MEMORY / 2**30:g}GiB", show_default=True, metavar="SIZE",
+                        help=f"{what} (e.g. 512MiB, 16GiB).")
+
+
+def max_error_option(what: str, default: str | None):
+    return click.option("--max-error", default=default, show_default=default is not None, metavar="E",
+                        help=f"{what}: N·m (or N) per joint, or a percentage (e.g. 1%) of each joint's effort "
+                             "limit, or of the torque it needs where smaller.")
+
+
+def real_option(what: str):
+    return click.option("--real", type=click.Choice(REALS), default="float", show_default=True, help=what)
+
+
+def interp_option(what: str):
+    return click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True, help=what)
+
+
+def force_option(what: str):
+    return click.option("--force", is_flag=True, help=what)
+
+
+FIRST = object()
+
+
+def format_option(choices: tuple[str, ...], what: str | None = None, default=FIRST):
+    """--format: each command's own choices, the first the default unless `default` says (None: none)."""
+    default = choices[0] if default is FIRST else default
+    return click.option("--format", "fmt", type=click.Choice(choices), default=default,
+                        show_default=default is not None, help=what)
+
+
+def verbosity_options(func):
+    """-v/-q, on the group and after any subcommand alike; they set the shared Context."""
+    from .context import Context
+
+    def set_verbose(ctx: click.Context, _param, value: int) -> None:
+        if value:
+            ctx.ensure_object(Context).verbose += value
+
+    def set_quiet(ctx: click.Context, _param, value: bool) -> None:
+        if value:
+            ctx.ensure_object(Context).quiet = True
+
+    func = click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=set_quiet,
+                        help="Say nothing on stderr but errors and warnings.")(func)
+    return click.option("-v", "--verbose", count=True, expose_value=False, callback=set_verbose,
+                        help="Say more on stderr (timings, effects).")(func)
+
+
+def plot_options(what: str):
+    """--plot FILE and --force, for the commands that can draw a figure."""
+
+    def decorate(func):
+        func = force_option("Overwrite an existing --plot file.")(func)
+        return click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                            help=f"{what}: a .png, .svg or .pdf file.")(func)
+
+    return decorate
+
+
+def table_path_argument(func):
+    return click.argument("table", type=click.Path(path_type=Path))(func)
+
+
+# --- the grid table's engine (build) -------------------------------------------------------
+@dataclass(frozen=True)
+class TableSpec:
+    """--resolution, --tolerance, --max-memory and --threads of a grid build."""
+
+    resolution: tuple[str, ...]
+    tolerance: str
+    max_memory: str
+    threads: int | None
+
+    @property
+    def max_memory_bytes(self) -> int:
+        return parse_size(self.max_memory, "--max-memory")
+
+
+def table_options(func):
+    """The grid engine's options, as `table: TableSpec`."""
+    return _stack(_packed(("resolution", "tolerance", "max_memory", "threads"), "table", TableSpec)(func), [
+        resolution_option(),
+        tolerance_option(),
+        max_memory_option(),
+        click.option("--threads", type=click.IntRange(min=1), default=None,
+                     help="Threads for Pinocchio's parallel RNEA; default: all cores."),
+    ])
+
+
+# --- what build writes ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class OutputSpec:
+    """Where and how `build` writes: file, format, number types, C prefix, interpolation."""
+
+    output: Path | None
+    fmt: str | None
+    dtype: str
+    real: str
+    name: str | None
+    interp: str
+    force: bool
+    summary: str
+
+
+def output_options(func):
+    """-o, --format, --dtype, --real, --name, --interp, --force, --summary, as `out: OutputSpec`."""
+    return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary"), "out",
+                          OutputSpec)(func), [
+        click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path), default=None,
+                     help="Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header "
+                          "to stdout; default ROBOT.h5 (or NAME.h with --format c) here."),
+        format_option(("hdf5", "c"), "hdf5 or c (a single-header C99 library); default: from the -o suffix, else "
+                      "hdf5.", default=None),
+        click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
+                     help="Number type of an HDF5 table."),
+        real_option("Number type of a C header (cstab_<name>_real)."),
+        click.option("--name", default=None, help="C prefix of a header; default: the robot's name."),
+        interp_option("Interpolation compiled into a C header."),
+        force_option("Overwrite an existing output file."),
+        click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
+                         help="How to print what was built (json: as `cstab inspect --format json`)."),
+    ])
+
+
+def method_options(func):
+    """--max-error, --budget and --method: which form build emits."""
+    return _stack(func, [
+        max_error_option("Emit the form with the fewest operations whose torque error provably stays within E", None),
+        click.option("--budget", default=None, metavar="SIZE",
+                     help="With --max-error: refuse plans larger than SIZE (e.g. 256KiB), saying what fits."),
+        click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True,
+                     help="The form to emit. auto: with --max-error the plan or the computed RNEA, whichever needs "
+                          "fewer operations per call; without it a grid. compute without --max-error: exact RNEA."),
+    ])

@@ -1,0 +1,88 @@
+"""`cstab report`: figure 7 of the memo measured on a robot, and a recommendation."""
+
+from __future__ import annotations
+
+import click
+
+from ..errors import OptionError
+from .context import library_errors, to_json
+from .options import (DEFAULT_MAX_ERROR, verbosity_options, RobotSpec, format_option, max_error_option, max_memory_option, parse_size,
+                      plot_options, real_option, resolution_option, robot_options, tolerance_option)
+
+
+@click.command(short_help="Figure 7 measured on ROBOT, and a recommendation.")
+@robot_options
+@resolution_option("Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
+@click.option("--sweep", default=None, metavar="M1,M2,...",
+              help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
+@click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seeded random states at which every method's error is measured.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random states.")
+@real_option("Number type for the storage and operation columns.")
+@tolerance_option("Reduction budget of the configuration-space table (as for build)")
+@max_error_option("Target of cstab's plan and computed form (as for build --max-error)", DEFAULT_MAX_ERROR)
+@max_memory_option("Configuration-space tables needing more are not built but evaluated lazily")
+@format_option(("text", "markdown", "csv", "json"))
+@plot_options("Also draw storage against error")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolerance, max_error, max_memory, fmt, plot,
+           force) -> None:
+    """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
+
+    Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
+    (cstab's table over q) and full calculation (Pinocchio's RNEA), and a fifth column:
+    configuration_space_optimized, the plan `build --max-error` compiles. Errors are measured
+    against RNEA at --samples seeded states; tables too large to build are evaluated
+    lazily, only where the samples need them.
+
+    \b
+    Examples:
+      cstab report rod3
+      cstab report ur5 --sweep 4,8,16 --plot ur5.png
+      cstab report ur5 --format json > ur5.json
+    """
+    from .. import report as engine
+    from .. import report_format
+
+    if sweep and resolution:
+        raise OptionError("give either --sweep or --resolution, not both")
+    plain, overrides = [], []
+    for item in resolution:
+        (overrides if "=" in item else plain).append(item)
+    try:
+        resolutions = [int(x) for x in sweep.split(",")] if sweep else [int(x) for x in plain] or [16]
+    except ValueError:
+        raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
+    if plot is not None:
+        from ..output import check_figure
+
+        check_figure(plot, force)
+    bot = robot.load(ctx)
+    steps = 2 * len(resolutions) + 1
+    update, close = ctx.progress(f"report {bot.name}", steps)
+    state = {"done": 0}
+
+    def progress(message: str) -> None:
+        state["done"] += 1
+        ctx.debug(message)
+        if update:
+            update(state["done"], steps)
+
+    try:
+        data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
+                             max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"))
+    finally:
+        close()
+    if plot is not None:
+        from ..output import write_figure
+
+        write_figure(plot, force, lambda file: report_format.plot(data, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(to_json(data))
+    elif fmt == "csv":
+        click.echo(report_format.csv_text(data), nl=False)
+    else:
+        click.echo(report_format.text(data, markdown=fmt == "markdown"))

@@ -1,0 +1,105 @@
+"""`cstab simulate`: closed-loop tracking with a form as the inverse system (memo figures 4, 9, 10)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..errors import OptionError
+from .context import library_errors, to_json
+from .options import verbosity_options, DEFAULT_MAX_ERROR, RobotSpec, format_option, max_error_option, plot_options, robot_options
+
+
+@click.command(short_help="Closed-loop tracking with a table as inverse system.")
+@robot_options
+@click.option("--table", "table_path", type=click.Path(path_type=Path), default=None,
+              help="Table, plan or computed form to use as the inverse system; default: the form "
+                   "`build --max-error` chooses.")
+@max_error_option("Target of the form compiled when no --table is given", DEFAULT_MAX_ERROR)
+@click.option("--trajectory", type=click.Path(path_type=Path), default=None,
+              help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
+                   "default: minimum-jerk moves of every joint out and back.")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Speed factor of the built-in moves (2 = twice as fast).")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s].")
+@click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
+              help="RK4 integration steps per control period.")
+@click.option("--omega", type=float, default=20.0, show_default=True,
+              help="Closed-loop bandwidth [rad/s]: pd servo frequency and the inverse controllers' double pole.")
+@click.option("--payload", type=float, default=0.0, show_default=True, help="Unmodelled mass on the last link [kg].")
+@click.option("--viscous", type=float, default=0.0, show_default=True, help="Unmodelled viscous friction [N·m·s/rad].")
+@click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m].")
+@click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
+              help="Comma-separated subset of pd, feedforward, inverse, exact.")
+@format_option(("text", "json", "csv"))
+@plot_options("Desired vs actual positions per joint and controller")
+@verbosity_options
+@click.pass_obj
+@library_errors
+def simulate(ctx, robot: RobotSpec, table_path, max_error, trajectory, speed, dt, substeps, omega, payload, viscous,
+             coulomb, controllers, fmt, plot, force) -> None:
+    """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
+
+    Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
+    (figure 4: independent servos, gains from the inertia at a nominal pose), feedforward
+    (figure 9: table torque plus small PD), inverse (figure 10: errors fed into the table
+    inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
+    --payload and friction make the arm differ from the model, so feedback has work to do.
+
+    \b
+    Examples:
+      cstab simulate ur5
+      cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
+      cstab simulate ur5 --table ur5.h5 --format json
+    """
+    from .. import simulate as sim
+    from .. import simulate_format as rep
+
+    chosen = [c.strip() for c in controllers.split(",") if c.strip()]
+    for c in chosen:
+        if c not in sim.CONTROLLERS:
+            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS)}")
+    if not (dt > 0 and omega > 0):
+        raise OptionError("--dt and --omega must be positive")
+    if plot is not None:
+        from ..output import check_figure
+
+        check_figure(plot, force)
+    bot = robot.load(ctx)
+    if table_path is not None:
+        from ..hdf5 import read
+
+        table = read(table_path)
+    else:
+        from ..choose import choose
+
+        table, _ = choose(bot, max_error, None)
+        ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
+    traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
+    plant = sim.make_plant(bot, payload, viscous, coulomb)
+    update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
+    try:
+        results = sim.run_all(bot, table, traj, plant, chosen, progress=update, omega=omega, substeps=substeps)
+    finally:
+        close()
+    setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
+             "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
+             "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
+             "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}
+    if plot is not None:
+        from ..output import write_figure
+
+        write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(to_json({"setup": setup} | rep.public(results)))
+    elif fmt == "csv":
+        click.echo(rep.csv_text(results, bot), nl=False)
+    else:
+        click.echo(rep.text(results, bot, setup))
+    failed = [name for name in ("feedforward", "inverse") if name in results and results[name]["diverged"]]
+    if failed:
+        raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "
+                          f"{setup['table']} as inverse system (tracking error beyond 10 joint ranges or speed beyond "
+                          "100 velocity limits); check the table was built for this robot and its error bound")

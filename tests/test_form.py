@@ -1,0 +1,66 @@
+"""One interface for every form: coefficient_values means the same for a grid, a lazy table, a
+plan and a computed form; torque() is written once; modes are checked once."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import robot, table
+
+from cstab.compile import compile_plan
+from cstab.compute import compile_computation
+from cstab.dynamics import Dynamics
+from cstab.errors import OptionError
+from cstab.form import Form
+from cstab.lazy import LazyTable
+from cstab.sampling import sample_states
+
+
+def _forms():
+    r = robot("rod3")
+    return {"grid": table("rod3", ("8",), "0"), "lazy": LazyTable.of(r, Dynamics(r), 8),
+            "plan": compile_plan(r, "1e-10"), "compute": compile_computation(r, "0")}
+
+
+FORMS = _forms()
+
+
+@pytest.mark.parametrize("kind", sorted(FORMS))
+def test_coefficient_values_through_the_shared_torque_sum_give_the_forms_torque(kind):
+    form = FORMS[kind]
+    assert isinstance(form, Form)
+    q, qd, qdd = sample_states(robot("rod3"), 30, seed=3)
+    ids, values = form.coefficient_values(q)
+    assert ids.shape == (values.shape[1], 4) and values.shape[0] == len(q)
+    tau = form.coefficients.torque(values, ids, qd, qdd)
+    assert np.allclose(tau, form.torque(q, qd, qdd), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["plan", "compute"])
+def test_exact_forms_give_the_exact_coefficients(kind):
+    """A plan at 1e-10 and the unpruned computed form hold every coefficient as Pinocchio computes it."""
+    r = robot("rod3")
+    q, _, _ = sample_states(r, 30, seed=4)
+    ids, values = FORMS[kind].coefficient_values(q)
+    dyn = Dynamics(r)
+    truth = dyn.evaluate(q)  # (N, K) canonical order
+    order = [int(np.flatnonzero((dyn.coefficients.ids == row).all(axis=1))[0]) for row in ids]
+    assert np.abs(values - truth[:, order]).max() <= 1e-9 * max(1.0, np.abs(truth).max())
+
+
+@pytest.mark.parametrize("kind,bad", [("grid", "exact"), ("plan", "cubic"), ("compute", "linear"), ("lazy", "float")])
+def test_a_mode_the_form_does_not_have_is_refused_naming_the_ones_it_has(kind, bad):
+    form = FORMS[kind]
+    q = np.zeros(form.dof)
+    with pytest.raises(OptionError, match=f"evaluates {form.modes[0]}"):
+        form.torque(q, q, q, bad)
+    assert np.array_equal(form.torque(q, q, q), form.torque(q, q, q, form.modes[0]))  # the default is the first
+
+
+@pytest.mark.parametrize("kind", sorted(FORMS))
+def test_every_form_says_what_it_stores_and_reads(kind):
+    form = FORMS[kind]
+    assert form.stored_numbers >= 0 and form.bytes >= 0 and isinstance(form.storage_type, str)
+    assert set(form.read_joints) <= set(range(form.dof))
+    assert 0 not in form.read_joints  # rod3's base joint is vertical: no form reads it
+    assert "\n" not in repr(form) and form.kind in repr(form)

@@ -1,0 +1,67 @@
+"""Golden headers of every kind (grid nearest/linear/cubic, plan, computed; float and double), each
+the reviewed text (UPDATE_GOLDEN=1 rewrites it) and each compiled as strict C99 and as C++17 and
+run against the form it was generated from, as cantools compiles its generated-C goldens."""
+
+from __future__ import annotations
+
+import functools
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cbuild import compile_harness, run_harness
+from conftest import robot, table
+
+from cstab.cgen import generate
+from cstab.compile import compile_plan
+from cstab.compute import compile_computation
+from cstab.sampling import sample_states
+
+GOLDEN = Path(__file__).parent / "golden"
+REL = {"float": 2e-5, "double": 1e-12}  # |C - Python| per unit of the largest torque, by the header's real type
+
+
+@functools.cache
+def form(kind: str):
+    r = robot("rod3")
+    if kind == "grid":
+        return table("rod3", ("8",), "0.1%")
+    return compile_plan(r, "1%") if kind == "plan" else compile_computation(r, "1%")
+
+
+CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]
+CASES += [(kind, "exact", real) for kind in ("plan", "compute") for real in ("float", "double")]
+
+
+def _name(kind: str, interp: str, real: str) -> str:
+    return f"rod3_{kind}_{interp}_{real}.h" if kind == "grid" else f"rod3_{kind}_{real}.h"
+
+
+def _text(kind: str, interp: str, real: str) -> str:
+    extra = {"interp": interp} if kind == "grid" else {}
+    return generate(form(kind), real=real, filename=_name(kind, interp, real), **extra)
+
+
+@pytest.mark.parametrize("kind,interp,real", CASES)
+def test_golden_header_is_the_reviewed_text(kind, interp, real):
+    path = GOLDEN / _name(kind, interp, real)
+    text = _text(kind, interp, real)
+    if os.environ.get("UPDATE_GOLDEN"):
+        path.write_text(text)
+    assert text == path.read_text()
+
+
+@pytest.mark.parametrize("lang", ["c", "c++"])
+@pytest.mark.parametrize("kind,interp,real", CASES)
+def test_golden_header_compiles_strictly_and_computes_what_its_form_computes(tmp_path, kind, interp, real, lang):
+    """The golden file itself, not a fresh one, compiled with -Werror and run at seeded states."""
+    f = form(kind)
+    exe = compile_harness(tmp_path, (GOLDEN / _name(kind, interp, real)).read_text(), "cstab_rod3", f.dof, lang)
+    q, qd, qdd = sample_states(robot("rod3"), 40, seed=11)
+    tau, inside = run_harness(exe, q, qd, qdd)
+    mode = interp if kind == "grid" else real if kind == "compute" else None
+    expected = f.torque(q, qd, qdd, mode)
+    scale = np.abs(expected).max()
+    assert np.abs(tau - expected).max() <= REL[real] * scale
+    assert inside.all()  # seeded states lie within the ranges
