@@ -112,3 +112,21 @@ class Computation(Form):
         held = np.zeros(self.dof, dtype=bool)
         held[[d.joint for d in self.dropped]] = True
         return held
+
+
+def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
+    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
+    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
+    n = robot.dof
+    bounds = np.zeros(4 * n)
+    angle = np.zeros(4 * n)
+    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
+        if j.type == "prismatic":
+            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
+        else:
+            bounds[2 * i : 2 * i + 2] = 1.0
+            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
+        bounds[2 * n + i] = j.velocity
+        bounds[3 * n + i] = j.acceleration
+    return bounds, angle

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
+from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation, input_box
 from .dynamics import Dynamics
 from .errors import CstabError
 from .form import Provenance
@@ -38,24 +38,6 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
 
     x, tau = rnea_expression(robot, chosen, parameters, held)
     return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
-
-
-def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
-    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
-    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
-    n = robot.dof
-    bounds = np.zeros(4 * n)
-    angle = np.zeros(4 * n)
-    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
-        if j.type == "prismatic":
-            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
-        else:
-            bounds[2 * i : 2 * i + 2] = 1.0
-            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
-        bounds[2 * n + i] = j.velocity
-        bounds[3 * n + i] = j.acceleration
-    return bounds, angle
 
 
 def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,

@@ -75,9 +75,12 @@ class Dynamics:
         return np.asarray(tau).reshape(self.n, q.shape[1])
 
     def torque(self, angles: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Exact torques (N, n) at joint values, velocities, accelerations (N, n)."""
+        """Exact torques (N, n) at joint values, velocities, accelerations (N, n), with the robot's
+        identified friction where it has one (cstab fit)."""
         q = self.robot.configuration(angles)
-        return self.rnea(q, qd.T, qdd.T).T
+        tau = self.rnea(q, qd.T, qdd.T).T
+        friction = getattr(self.robot, "friction", None)
+        return tau if friction is None else tau + friction.torque(qd)
 
     def evaluate(self, angles: np.ndarray, out: np.ndarray | None = None, progress=None) -> np.ndarray:
         """All coefficients (N, K) in canonical order at joint values (N, n) [rad or m]."""

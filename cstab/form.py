@@ -22,6 +22,7 @@ import numpy as np
 
 from .coefficients import CoefficientSet
 from .errors import OptionError
+from .friction import Friction
 from .reduce import PRUNED, DroppedJoint
 from .robots import HasJoints, Joint
 
@@ -40,6 +41,8 @@ class Provenance:
     gravity: np.ndarray  # (3,) [m/s²]
     joints: tuple[Joint, ...]  # in model order, with the ranges and state bounds the form covers
     cstab_version: str
+    friction: Friction | None = None  # an identified robot's joint friction, added to every torque
+    identified: object = None  # identify.Identification of a fitted robot: the fit's record
 
     @classmethod
     def of(cls, robot) -> "Provenance":
@@ -47,7 +50,7 @@ class Provenance:
         from .version import __version__
 
         return cls(robot.name, robot.source, robot.sha256, dict(robot.parameters), dict(robot.locked),
-                   robot.gravity, robot.joints, __version__)
+                   robot.gravity, robot.joints, __version__, robot.friction, robot.identified)
 
 
 class Form(HasJoints, ABC):
@@ -150,9 +153,12 @@ class Form(HasJoints, ABC):
         q, qd, qdd = self._checked(q, qd, qdd)
         mode = self.mode(mode)
         out = np.empty_like(q)
+        friction = self.provenance.friction
         for s in range(0, q.shape[0], CHUNK):
             e = s + CHUNK
             out[s:e] = self._torque(q[s:e], qd[s:e], qdd[s:e], mode)
+            if friction is not None:  # as the C header adds it: tau += (viscous qd + coulomb s(qd)) + offset
+                out[s:e] += friction.torque(qd[s:e])
         return out[0] if single else out
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:

@@ -4,6 +4,7 @@ compute.schema.json), reproducibly."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from functools import singledispatch
 from pathlib import Path
 
@@ -12,6 +13,8 @@ import numpy as np
 from .computation import Computation
 from .errors import TableError
 from .form import Form, Provenance
+from .friction import Friction
+from .identification import Identification
 from .grid import Axis, Grid
 from .output import atomic_path
 from .plan import Plan
@@ -77,6 +80,54 @@ def _write_common(f, t: Form) -> None:
     _dataset(j, "reference", t.reference, np.float64)
     _dataset(j, "tolerance", t.tolerance, np.float64)
     _dataset(j, "error_bound", t.error_bound, np.float64)
+    if t.provenance.friction is not None:
+        _write_friction(f, t.provenance.friction)
+    if t.provenance.identified is not None:
+        _write_fit(f, t.provenance.identified)
+
+
+def _write_friction(f, fr: Friction) -> None:
+    g = _group(f, "friction")
+    for key in ("viscous", "coulomb", "offset", "smoothing"):
+        _dataset(g, key, getattr(fr, key), np.float64)
+
+
+def _write_fit(f, fit: Identification) -> None:
+    """The identification record: the prior, the data, the residuals, the excitation."""
+    g = _group(f, "fit")
+    g.attrs["prior"] = json.dumps(fit.prior, sort_keys=True)
+    g.attrs["prior_sha256"] = fit.prior_sha256
+    g.attrs["log"] = fit.log
+    g.attrs["filtering"] = fit.filtering
+    g.attrs["holdout"] = fit.holdout
+    g.attrs["rows"] = json.dumps(fit.rows, sort_keys=True)
+    g.attrs["base_parameters"] = fit.base_parameters
+    g.attrs["condition"] = fit.condition
+    _dataset(g, "parameters", fit.parameters, np.float64)
+    for key in sorted(fit.rms):
+        _dataset(g, f"rms_{key}", fit.rms[key], np.float64)
+    _dataset(g, "unexcited", fit.unexcited, "str")
+
+
+def _read_friction(f) -> Friction | None:
+    if "friction" not in f:
+        return None
+    g = f["friction"]
+    return Friction(*(g[key][()] for key in ("viscous", "coulomb", "offset", "smoothing")))
+
+
+def _read_fit(f, friction: Friction | None) -> Identification | None:
+    if "fit" not in f:
+        return None
+    g = f["fit"]
+    return Identification(
+        prior=json.loads(g.attrs["prior"]), prior_sha256=str(g.attrs["prior_sha256"]), parameters=g["parameters"][()],
+        friction=friction, log=str(g.attrs["log"]), filtering=str(g.attrs["filtering"]),
+        holdout=float(g.attrs["holdout"]), rows=json.loads(g.attrs["rows"]),
+        rms={key[4:]: g[key][()].tolist() for key in g if key.startswith("rms_")},
+        base_parameters=int(g.attrs["base_parameters"]), condition=float(g.attrs["condition"]),
+        unexcited=_strings(g["unexcited"]),
+    )
 
 
 def _write_dropped(f, t: Form) -> None:
@@ -227,8 +278,10 @@ def _read(f, path: Path) -> Form:
         robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
         parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
         gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints,
-        cstab_version=str(f.attrs["cstab_version"]),
+        cstab_version=str(f.attrs["cstab_version"]), friction=_read_friction(f),
     )
+    if "fit" in f:
+        provenance = replace(provenance, identified=_read_fit(f, provenance.friction))
     common = {"provenance": provenance, "reference": j["reference"][()], "dropped": _dropped(f, joints),
               "tolerance": j["tolerance"][()], "tolerance_spec": str(f.attrs["tolerance"])}
     return READERS[kind](f, path, common)

@@ -23,7 +23,8 @@ from .errors import OptionError
 from .robots import Robot
 
 DEFAULT_WINDOW = 0.05  # [s] of the Savitzky-Golay filter
-JITTER = 0.25  # largest |dt - median dt| / median dt for filtered differentiation
+JITTER = 0.25  # largest |dt - median dt| / median dt before the log is resampled to a uniform rate
+GAP = 20.0  # a step this many times the median is a gap in the recording, not jitter
 
 
 @dataclass(frozen=True)
@@ -107,13 +108,20 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     if all(f"qdd{i}" in col for i in range(1, n + 1)):
         return Log(t, q, qd, stack("qdd"), tau, str(path), "qdd as recorded (no filtering)")
     median = float(np.median(step))
-    if np.max(np.abs(step - median)) > JITTER * median:
-        raise OptionError(f"--data {path}: time steps vary from {step.min():.3g} to {step.max():.3g} s; filtered "
-                          "differentiation needs a uniform rate: resample the log, or give qdd1..qdd{n} columns")
+    if step.max() > GAP * median:
+        k = int(np.argmax(step))
+        raise OptionError(f"{path}:{k + 3}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
+                          "median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
+    resampled = ""
+    if np.max(np.abs(step - median)) > JITTER * median:  # jitter: linear interpolation onto a uniform clock
+        uniform = t[0] + median * np.arange(int((t[-1] - t[0]) / median) + 1)
+        q, qd, tau = (np.stack([np.interp(uniform, t, x[:, i]) for i in range(n)], axis=1) for x in (q, qd, tau))
+        t = uniform
+        resampled = f"resampled linearly to a uniform {median:.3g} s (steps varied {step.min():.3g}-{step.max():.3g} s); "
     width = _window(window, median, len(t))
     smooth = lambda x: savitzky_golay(x, width, 0, median)  # noqa: E731
     qdd = savitzky_golay(qd, width, 1, median)
-    how = (f"qdd by a Savitzky-Golay derivative of qd (quadratic, {width} samples = {width * median:.3g} s); "
+    how = (f"{resampled}qdd by a Savitzky-Golay derivative of qd (quadratic, {width} samples = {width * median:.3g} s); "
            "q, qd and tau smoothed by the same zero-phase filter")
     return Log(t, smooth(q), smooth(qd), qdd, smooth(tau), str(path), how)
 
@@ -192,14 +200,14 @@ def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: 
     return t, q, qd, qdd
 
 
-def simulated_log(truth: Robot, friction, path: Path, seconds: float = 20.0, rate: float = 500.0, seed: int = 0,
+def simulated_log(truth: Robot, path: Path, seconds: float = 20.0, rate: float = 500.0, seed: int = 0,
                   noise: float = 0.01, accelerations: bool = True) -> np.ndarray:
-    """Write a log of `truth` (a robot whose parameters are known) with `friction` and Gaussian
+    """Write a log of `truth` (a robot whose parameters and friction are known) with Gaussian
     torque noise of `noise` times each joint's RMS torque; returns the noise-free torques (N, n)."""
     from .dynamics import Dynamics
 
     t, q, qd, qdd = excitation(truth, seconds, rate, seed)
-    clean = Dynamics(truth).torque(q, qd, qdd) + friction.torque(qd)
+    clean = Dynamics(truth).torque(q, qd, qdd)  # with the truth's friction
     rng = np.random.default_rng(seed + 1)
     tau = clean + noise * np.sqrt(np.mean(clean**2, axis=0)) * rng.normal(size=clean.shape)
     names = columns(truth.dof, accelerations)

@@ -109,6 +109,8 @@ class Robot(HasJoints):
     joints: tuple[Joint, ...]
     urdf_text: str = field(repr=False)
     warnings: list[str] = field(default_factory=list)
+    friction: object = None  # friction.Friction of an identified robot (cstab fit), else None
+    identified: object = None  # identify.Identification: how the fit found the parameters, else None
 
     @property
     def gravity(self) -> np.ndarray:

@@ -35,6 +35,7 @@ class Plant:
     model: object
     viscous: np.ndarray  # (n,) [N·m·s/rad or N·s/m]
     coulomb: np.ndarray  # (n,) [N·m or N]
+    friction: object = None  # a fitted robot's identified friction (friction.Friction): the arm has it too
 
 
 def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: float = 2.0) -> Trajectory:
@@ -111,7 +112,7 @@ def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb
         last = model.njoints - 1
         model.inertias[last] = model.inertias[last] + pin.Inertia.FromSphere(payload, 0.02)
     n = robot.dof
-    return Plant(model=model, viscous=np.full(n, viscous), coulomb=np.full(n, coulomb))
+    return Plant(model=model, viscous=np.full(n, viscous), coulomb=np.full(n, coulomb), friction=robot.friction)
 
 
 def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
@@ -166,6 +167,8 @@ def simulate(
 
     def accel(qq, vv, tau):
         net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
+        if plant.friction is not None:
+            net = net - plant.friction.torque(vv)
         return np.asarray(pin.aba(plant.model, data, robot.configuration(qq[None])[:, 0], vv, net))
 
     for k in range(len(t)):
@@ -206,13 +209,16 @@ def simulate(
 
 
 def exact_inverse(robot):
-    """rnea at one state: Pinocchio's serial call (no thread pool for a single state)."""
+    """rnea at one state (Pinocchio's serial call: no thread pool for a single state), with a
+    fitted robot's friction."""
     import pinocchio as pin
 
     data = robot.model.createData()
+    friction = robot.friction
 
     def inverse(q, qd, qdd):
-        return np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+        tau = np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+        return tau if friction is None else tau + friction.torque(qd)
 
     return inverse
 

@@ -22,13 +22,47 @@ def summary(form: Form) -> dict:
 
 
 def _provenance(form: Form) -> dict:
-    """What every form records of the robot it was made from."""
-    return {
+    """What every form records of the robot it was made from (and, for a fitted robot, how)."""
+    out = {
         "robot": form.robot, "source": form.source, "source_sha256": form.sha256,
         "parameters": form.parameters, "locked": form.locked, "dof": form.dof,
         "joints": [{"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper, "periodic": j.periodic,
                     "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort} for j in form.joints],
     }
+    friction, fit = form.provenance.friction, form.provenance.identified
+    if friction is not None:
+        out["friction"] = {k: [float(x) for x in getattr(friction, k)] for k in ("viscous", "coulomb", "offset",
+                                                                              "smoothing")}
+    if fit is not None:
+        out["fit"] = {k: v for k, v in fit.summary().items() if k != "friction"}
+    return out
+
+
+def _fit_lines(form: Form, s: dict) -> list[str]:
+    """A fitted robot: the data, the excitation, the residuals against the prior's and plain least
+    squares', and the friction, per joint."""
+    if "fit" not in s:
+        return []
+    f = s["fit"]
+    rms = f["rms"]
+    lines = [f"fit      {f['log']}: {f['rows']['train']:,} rows fitted, the last {f['rows']['held_out']:,} "
+             f"({100 * f['holdout']:g}%) held out; prior {f['prior'].get('robot')}",
+             textwrap.fill(f"         {f['filtering']}", 100, subsequent_indent=" " * 9),
+             f"         {f['base_parameters']} identifiable parameters, condition number {f['condition']:.3g}; "
+             f"weakly excited (kept near the prior): {', '.join(f['unexcited']) or 'none'}",
+             "         residual RMS per joint: fitted, training | held out; the prior's (no friction) | plain least",
+             "         squares', held out:"]
+    width = max(len(j.name) for j in form.joints)
+    for i, j in enumerate(form.joints):
+        lines.append(f"  {j.name:<{width}}  {rms['train'][i]:.3g} | {rms['held_out'][i]:.3g}; "
+                     f"{rms['prior_held_out'][i]:.3g} | {rms['least_squares_held_out'][i]:.3g} {unit(j.type)}")
+    fr = s["friction"]
+    lines.append("friction viscous, Coulomb (times qd/(|qd| + eps)) and offset, per joint, in every torque:")
+    for i, j in enumerate(form.joints):
+        speed = "m/s" if j.type == "prismatic" else "rad/s"
+        lines.append(f"  {j.name:<{width}}  {fr['viscous'][i]:.3g} {unit(j.type)}·s/{speed[:-2]}, "
+                     f"{fr['coulomb'][i]:.3g} {unit(j.type)} (eps {fr['smoothing'][i]:g} {speed}), {fr['offset'][i]:.3g} {unit(j.type)}")
+    return lines
 
 
 def _coefficient_summary(t: Form, sections: int, grid: list, itemsize: int) -> dict:
@@ -160,7 +194,7 @@ def summary_text(form: Form) -> str:
     lines.append("dropped  " + ("none" if not s["dropped_joints"] else ""))
     for d in form.dropped:
         lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(form, d))
-    return "\n".join(lines + _text(form, s))
+    return "\n".join(lines + _fit_lines(form, s) + _text(form, s))
 
 
 def _coefficient_lines(s: dict) -> list[str]:

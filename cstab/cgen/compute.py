@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..computation import Computation
+from ..computation import Computation, input_box
 from ..program import C_OPERATORS, NEG, Program, slots
 from ..resources import render
-from .header import header_bytes, literal, provenance_rows, skeleton
+from .header import friction_rounding, header_bytes, literal, provenance_rows, skeleton
 
 
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
@@ -29,7 +29,8 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
         rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
     rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + rounding, derived, not sampled):")
-    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error(real))))
+    bound = form.certified_error(real) + friction_rounding(form, real, output_magnitude(form))
+    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound)))
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
@@ -43,6 +44,17 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
                     evaluation=evaluation, grid=helpers(form, p, real) + tables(form, p, name.upper(), real),
                     lookup=body(form, p, real, name.upper()))
+
+
+def output_magnitude(form: Computation) -> np.ndarray:
+    """(n,) bound of |tau| without friction over the state bounds, from the program's magnitudes."""
+    from ..program import magnitudes
+
+    if form.provenance.friction is None:
+        return np.zeros(form.dof)
+    bound = magnitudes(form.program, input_box(form, form.offsets)[0])
+    fetch = lambda k: 0.0 if k == Program.ZERO else bound[k] if k >= 0 else abs(form.program.constants[-1 - k])  # noqa: E731
+    return np.array([fetch(k) for k in form.program.outputs.tolist()])
 
 
 def trig_joints(form) -> list[int]:

@@ -10,7 +10,7 @@ from ..reduce import CONSTANT, TABULATED
 from ..resources import render
 from ..table import Table
 from . import sums
-from .header import REALS, c_list, fast_literal, header_bytes, provenance_rows, skeleton
+from .header import REALS, c_list, fast_literal, friction_rounding, header_bytes, provenance_rows, skeleton
 
 HOW = {"linear": "multilinear interpolation between grid nodes",
        "cubic": "tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis",
@@ -77,7 +77,9 @@ def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str) -> np.nda
     unit = float(np.finfo(REALS[real][0]).eps) / 2
     weights = coefficient_weights(t)
     terms = (weights > 0).sum(axis=0)  # (n,) terms per torque row
-    return (unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * (size @ weights)
+    magnitude = size @ weights  # (n,) bound of |tau| without friction
+    return ((unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
+            + friction_rounding(t, real, magnitude))
 
 
 def rounding(t: Table, real: str, interp: str) -> np.ndarray:

@@ -101,6 +101,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
              products: str = "", torques: str = "") -> str:
     """templates/header.h.in filled: the slots every form fills alike, and the form's own."""
     p = f"cstab_{name}"
+    friction = form.provenance.friction
     return render(
         "header.h.in", file=filename or f"{name}.h", title=title, robot=form.robot, version=__version__,
         about=comment(about), NAME=name.upper(), name=name, INTERP=interp.upper(), evaluation=evaluation,
@@ -109,4 +110,19 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         lower=c_list([j.lower for j in form.joints], real), upper=c_list([j.upper for j in form.joints], real),
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
         in_range=in_range(form, p), lookup=lookup, products=products, torques=torques,
+        friction="" if friction is None else render(
+            "friction.c.in", p=p, P=p.upper(), viscous=c_list(friction.viscous, real),
+            coulomb=c_list(friction.coulomb, real), offset=c_list(friction.offset, real),
+            eps=c_list(friction.smoothing, real)),
     )
+
+
+def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarray:
+    """(n,) what adding the friction costs in `real` [N·m or N]: its own rounding, and the final
+    addition's, u |tau + tau_f| <= u (magnitude + |tau_f|), `magnitude` bounding |tau| without it."""
+    friction = form.provenance.friction
+    if friction is None:
+        return np.zeros(form.dof)
+    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    velocity = np.array([j.velocity for j in form.joints])
+    return friction.rounding(unit, velocity) + unit * (magnitude + friction.magnitude(velocity))

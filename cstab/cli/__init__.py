@@ -6,10 +6,11 @@ Library errors become click errors only at this boundary (context.library_errors
 
 from __future__ import annotations
 
-from . import build, evaluate, inspect, report, robots, simulate
+from . import build, evaluate, fit, inspect, report, robots, simulate
 from .main import cli, main
 
-for _command in (robots.robots, build.build, inspect.inspect, evaluate.eval_, report.report, simulate.simulate):
+for _command in (robots.robots, build.build, fit.fit, inspect.inspect, evaluate.eval_, report.report,
+                 simulate.simulate):
     cli.add_command(_command)
 
 __all__ = ["cli", "main"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import click
@@ -56,27 +57,57 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
       cstab build ur5 --max-error 1% -o ur5.h          # firmware: fewest operations within 1%
       cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
     """
-    from .. import build as engine
-    from ..output import check_target
-
-    fmt = output_format(out.output, out.fmt)
-    if fmt == "c" and given("dtype"):
-        raise OptionError("--dtype sets an HDF5 table's number type; a C header's is --real")
-    if fmt == "hdf5" and given("real") and max_error is None and method not in ("plan", "compute"):
-        raise OptionError("--real sets a C header's number type; an HDF5 table's is --dtype")
-    if fmt == "hdf5" and given("interp"):
-        raise OptionError("--interp is compiled into C headers; an HDF5 table is interpolated at eval (--interp there)")
+    fmt = Target.format_of(out, max_error, method, budget)
     bot = robot.load(ctx)
-    output = out.output
-    if output is None:
-        from ..cgen import c_name
+    emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
 
-        stem = out.name or (c_name(bot.name) if fmt == "c" else bot.name)
-        output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
-    if output != STDOUT:
-        check_target(output, out.force)  # before the work, not after it
-    if budget is not None and max_error is None:
-        raise OptionError("--budget goes with --max-error")
+
+@dataclass(frozen=True)
+class Target:
+    """Where a form goes and in which format, checked before any work is done."""
+
+    output: Path
+    fmt: str
+    out: OutputSpec
+
+    @staticmethod
+    def format_of(out: OutputSpec, max_error, method: str, budget) -> str:
+        """The output's format; refuses options that it would ignore."""
+        fmt = output_format(out.output, out.fmt)
+        if fmt == "c" and given("dtype"):
+            raise OptionError("--dtype sets an HDF5 table's number type; a C header's is --real")
+        if fmt == "hdf5" and given("real") and max_error is None and method not in ("plan", "compute"):
+            raise OptionError("--real sets a C header's number type; an HDF5 table's is --dtype")
+        if fmt == "hdf5" and given("interp"):
+            raise OptionError("--interp is compiled into C headers; an HDF5 table is interpolated at eval "
+                              "(--interp there)")
+        if budget is not None and max_error is None:
+            raise OptionError("--budget goes with --max-error")
+        return fmt
+
+    @classmethod
+    def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Target":
+        """The output file for robot `bot` (default: STEM.h5 or STEM.h here, STEM the robot's name);
+        an existing file without --force is refused before the work, not after it."""
+        from ..output import check_target
+
+        output = out.output
+        if output is None:
+            from ..cgen import c_name
+
+            stem = out.name or (c_name(stem or bot.name) if fmt == "c" else stem or bot.name)
+            output = Path(f"{stem}.h" if fmt == "c" else f"{stem}.h5")
+        if output != STDOUT:
+            check_target(output, out.force)
+        return cls(output, fmt, out)
+
+
+def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: str) -> None:
+    """Compile `bot` as build does (a grid, or the form --max-error and --method choose), write it
+    to `target` and print what was built."""
+    from .. import build as engine
+
+    output, fmt, out = target.output, target.fmt, target.out
     if max_error is not None or method in ("plan", "compute"):
         from ..choose import choose, describe
 

@@ -79,13 +79,19 @@ class RobotSpec:
     max_acceleration: tuple[str, ...]
 
     def load(self, ctx):
-        """The Robot, its warnings said on stderr."""
-        from ..robots import load_robot
+        """The Robot (or a fitted robot's file, identify.load_any), its warnings said on stderr."""
+        from ..identify import load_any
 
-        bot = load_robot(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
+        bot = load_any(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
         for message in bot.warnings:
             ctx.warn(message)
         return bot
+
+    def prior(self) -> dict:
+        """This robot as the prior of a fit: how to rebuild it."""
+        from ..identify import prior_spec
+
+        return prior_spec(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
 
 
 def _complete_robot(ctx, param, incomplete):

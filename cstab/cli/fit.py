@@ -1,0 +1,60 @@
+"""`cstab fit`: identify a robot's parameters and friction from its recorded motion, then compile the
+fitted robot as `build` does."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..motion import DEFAULT_WINDOW
+from .build import Target, emit
+from .context import library_errors
+from .options import (OutputSpec, RobotSpec, TableSpec, method_options, output_options, robot_options, table_options,
+                      verbosity_options)
+
+
+@click.command(short_help="Fit ROBOT to a log of its motion; compile the fitted robot.")
+@robot_options
+@click.option("--data", "data", required=True, type=click.Path(dir_okay=False, path_type=Path), metavar="LOG.csv",
+              help="The recorded motion: a header row naming t, q1..qn, qd1..qdn, tau1..taun and optionally "
+                   "qdd1..qddn [s, rad or m, /s, N·m or N, /s²]; lines starting with # are comments.")
+@click.option("--holdout", type=float, default=0.3, show_default=True,
+              help="Share of the log, at its end, held out of the fit to measure its prediction.")
+@click.option("--window", type=float, default=DEFAULT_WINDOW, show_default=True, metavar="SECONDS",
+              help="Savitzky-Golay window [s] for accelerations when the log has no qdd columns.")
+@table_options
+@output_options
+@method_options
+@verbosity_options
+@click.pass_obj
+@library_errors
+def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table: TableSpec, out: OutputSpec,
+        max_error, budget, method) -> None:
+    """Identify ROBOT's inertial parameters and joint friction (viscous, Coulomb, offset) from
+    a log of its own motion, then compile the fitted robot as `build` does and write it.
+
+    ROBOT (a URDF, a name or a built-in model) is the prior: its structure, and the values
+    kept where the data say nothing. Only identifiable combinations are fitted; every body
+    stays physically consistent, so the mass matrix stays positive definite. The summary
+    gives the residual RMS per joint on the fitted and the held-out data, the prior's and
+    plain least squares' on the held-out data, beside the form's certified error. The
+    fitted robot's HDF5 file is itself a ROBOT for build, report and simulate.
+
+    \b
+    Examples:
+      cstab fit panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --data log.csv -o panda_fit.h5
+      cstab fit ur5 --data ur5_log.csv --max-error 1% -o ur5_fit.h     # firmware, with friction
+      cstab inspect panda_fit.h5
+      cstab report panda_fit.h5
+    """
+    from ..identify import fit as identify
+    from ..motion import read_log
+
+    fmt = Target.format_of(out, max_error, method, budget)
+    prior = robot.load(ctx)
+    target = Target.named(out, fmt, prior, stem=f"{prior.name}_fit")
+    log = read_log(data, prior, window)
+    ctx.info(f"fitting {prior.name} to {data}: {len(log):,} rows; {log.filtering}")
+    fitted, _ = identify(prior, log, holdout, prior_spec=robot.prior(), progress=ctx.debug)
+    emit(ctx, fitted, target, table, max_error, budget, method)
