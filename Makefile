@@ -43,9 +43,10 @@ readme: $(STAMP)
 firmware: $(STAMP) cross
 	$(PY) -m cstab.firmware ur5 --max-error 1%
 
-# pytest exits 5 when it collects no test: that is a failure here, not a pass.
+# pytest exits 5 when it collects no test: that is a failure here, not a pass. Two workers
+# (CI has two cores): about 2 minutes instead of 3.
 test: $(STAMP) cross
-	$(PY) -m pytest -q tests; rc=$$?; \
+	$(PY) -m pytest -q -n 2 tests; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 # A longer, randomized fuzzing run than the one in `make test`.

@@ -195,8 +195,10 @@ def _solve(G: np.ndarray, g: np.ndarray, z0: np.ndarray, scale: np.ndarray, n: i
                              for p in z0[: 10 * n].reshape(n, 10)])
     kappa = REGULARIZATION  # the pull toward the prior, now in log-Cholesky terms: it keeps every body inside
 
+    target = np.r_[theta0, z0[10 * n:]]  # the prior, in log-Cholesky terms, and the prior's friction
+
     def cost(x, z):
-        return float(z @ G @ z - 2 * g @ z + kappa * np.sum((x[: 10 * n] - theta0) ** 2))
+        return float(z @ G @ z - 2 * g @ z + kappa * np.sum((x - target) ** 2))
 
     def point(x):
         return np.concatenate([np.concatenate([consistency.from_theta(x[10 * j: 10 * j + 10]) for j in range(n)]),
@@ -217,10 +219,10 @@ def _solve(G: np.ndarray, g: np.ndarray, z0: np.ndarray, scale: np.ndarray, n: i
     x = project(np.concatenate(start + [z[10 * n:]]))
     z = point(x)
     now, mu = cost(x, z), 1e-6
-    pull = np.r_[np.full(10 * n, kappa), np.zeros(3 * n)]
+    pull = np.full(13 * n, kappa)
     for _ in range(500):
         J = jac(x)
-        grad = J.T @ (G @ z - g) + pull * (x - np.r_[theta0, x[10 * n:]])
+        grad = J.T @ (G @ z - g) + pull * (x - target)
         hess = J.T @ G @ J + np.diag(pull)
         step = np.linalg.solve(hess + mu * np.diag(np.maximum(np.diag(hess), 1e-300)), -grad)
         trial = project(x + step)

@@ -205,18 +205,10 @@ def test_compact_evaluation_gives_the_same_bits(tmp_path, flags):
     assert np.array_equal(run_harness(exe, q, qd, qdd)[0], run_harness(straight, q, qd, qdd)[0])
 
 
-def test_golden_computed_header():
-    """rod3's exact computed header is the reviewed one (UPDATE_GOLDEN=1 rewrites it); it is compiled below."""
-    text = generate(computed("rod3"), real="double", filename="rod3_compute.h")
-    path = GOLDEN / "rod3_compute.h"
-    if os.environ.get("UPDATE_GOLDEN"):
-        path.write_text(text)
-    assert text == path.read_text()
-
-
-def test_golden_computed_header_compiles_and_runs(tmp_path):
+def test_golden_exact_computed_header_runs_like_rnea(tmp_path):
+    """tests/golden/rod3_compute_double.h (reviewed in test_golden.py) is RNEA itself, to 1e-10."""
     r = robot("rod3")
-    exe = compile_harness(tmp_path, (GOLDEN / "rod3_compute.h").read_text(), "cstab_rod3", r.dof)
+    exe = compile_harness(tmp_path, (GOLDEN / "rod3_compute_double.h").read_text(), "cstab_rod3", r.dof)
     q, qd, qdd = sample_states(r, 50, seed=4)
     tau, _ = run_harness(exe, q, qd, qdd)
     assert np.abs(tau - exact("rod3", q, qd, qdd)).max() <= 1e-10

@@ -159,7 +159,8 @@ def test_recorded_accelerations_are_used_as_given(tmp_path):
                   ok=True).output
     assert "qdd as recorded (no filtering)" in out
     rms = json.loads(run_cli("inspect", tmp_path / "f.h5", "--format", "json", ok=True).output)["fit"]["rms"]
-    assert max(rms["held_out"]) < 1e-3  # noise-free, exact accelerations: the truth, up to the solver
+    held, prior = np.array(rms["held_out"]), np.array(rms["prior_held_out"])
+    assert np.all(held <= 1e-3 * prior)  # noise-free, exact accelerations: the truth, up to the pull to the prior
 
 
 def _write(path: Path, header: list[str], rows: np.ndarray) -> Path:
@@ -228,3 +229,17 @@ def test_log_split_keeps_time_order():
     log = Log(t, t[:, None], t[:, None], t[:, None], t[:, None], "x", "")
     train, test = log.split(0.3)
     assert len(train) == 7 and len(test) == 3 and train.t[-1] < test.t[0]
+
+
+def test_directions_the_data_hardly_excite_are_reported_and_kept_at_the_prior(tmp_path):
+    """The last wrist barely moves: its friction is weakly excited and listed; the rest is still fitted."""
+    r = truth()
+    t, q, qd, qdd = excitation(r, 10, 100, seed=6)
+    q[:, 5], qd[:, 5], qdd[:, 5] = 1e-4 * np.sin(t), 1e-4 * np.cos(t), -1e-4 * np.sin(t)
+    tau = Dynamics(r).torque(q, qd, qdd)
+    log = _write(tmp_path / "log.csv", columns(6, True), np.hstack([t[:, None], q, qd, qdd, tau]))
+    run_cli("fit", "ur5", "--data", log, "--method", "compute", "-o", tmp_path / "f.h5", ok=True)
+    fit = json.loads(run_cli("inspect", tmp_path / "f.h5", "--format", "json", ok=True).output)["fit"]
+    assert fit["unexcited"] and all("joint 6" in d for d in fit["unexcited"])  # its friction, nothing else
+    assert fit["condition"] > 100  # worse conditioned than a full excitation, and still fitted
+    assert max(fit["rms"]["held_out"]) <= 1e-3 * max(fit["rms"]["prior_held_out"])

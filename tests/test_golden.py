@@ -27,7 +27,7 @@ def form(kind: str):
     r = robot("rod3")
     if kind == "grid":
         return table("rod3", ("8",), "0.1%")
-    return compile_plan(r, "1%") if kind == "plan" else compile_computation(r, "1%")
+    return compile_plan(r, "1%") if kind == "plan" else compile_computation(r, "0")  # exact: RNEA itself
 
 
 CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]

@@ -9,8 +9,8 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import verbosity_options, OutputSpec, RobotSpec, TableSpec, given, method_options, output_options, parse_size, \
-    robot_options, table_options
+from .options import (OutputSpec, RobotSpec, TableSpec, compile_options, given, parse_size, robot_options,
+                      verbosity_options)
 
 SUFFIXES = {".h": "c", ".hpp": "c", ".hh": "c", ".c": "c", ".h5": "hdf5", ".hdf5": "hdf5"}
 STDOUT = Path("-")
@@ -33,9 +33,7 @@ def output_format(output: Path | None, fmt: str | None) -> str:
 
 @click.command(short_help="Tabulate or compile ROBOT; write HDF5 or a C header.")
 @robot_options
-@table_options
-@output_options
-@method_options
+@compile_options
 @verbosity_options
 @click.pass_obj
 @library_errors

@@ -10,8 +10,7 @@ import click
 from ..motion import DEFAULT_WINDOW
 from .build import Target, emit
 from .context import library_errors
-from .options import (OutputSpec, RobotSpec, TableSpec, method_options, output_options, robot_options, table_options,
-                      verbosity_options)
+from .options import OutputSpec, RobotSpec, TableSpec, compile_options, robot_options, verbosity_options
 
 
 @click.command(short_help="Fit ROBOT to a log of its motion; compile the fitted robot.")
@@ -23,9 +22,7 @@ from .options import (OutputSpec, RobotSpec, TableSpec, method_options, output_o
               help="Share of the log, at its end, held out of the fit to measure its prediction.")
 @click.option("--window", type=float, default=DEFAULT_WINDOW, show_default=True, metavar="SECONDS",
               help="Savitzky-Golay window [s] for accelerations when the log has no qdd columns.")
-@table_options
-@output_options
-@method_options
+@compile_options
 @verbosity_options
 @click.pass_obj
 @library_errors

@@ -267,3 +267,9 @@ def method_options(func):
                      help="The form to emit. auto: with --max-error the plan or the computed RNEA, whichever needs "
                           "fewer operations per call; without it a grid. compute without --max-error: exact RNEA."),
     ])
+
+
+def compile_options(func):
+    """What build (and fit, after fitting) compile and write: table_options, output_options and
+    method_options."""
+    return _stack(func, [table_options, output_options, method_options])

@@ -10,7 +10,7 @@
  *   [1] theta2 (continuous) [-3.14159, 3.14159] periodic
  *   [2] theta3 (continuous) [-3.14159, 3.14159] periodic
  * computed:     recursive Newton-Euler for this robot, 77 multiplications + 51 additions, straight-line;
- *               0 inertial parameters pruned, target --max-error 1%
+ *               0 inertial parameters pruned, target exact (no --max-error)
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for double over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
