@@ -192,8 +192,10 @@ def main() -> None:
         print("\n== 3. UR5 plan at --max-error 1% of effort limits")
         from cstab.compile import compile_plan
 
+        from cstab.report import uniform_equivalent
+
         plan = compile_plan(robot, "1%")
-        u = plan.uniform
+        u = uniform_equivalent(robot, plan)
         print(f"plan: {plan.terms} terms over {len(plan.alpha)} basis products, {plan.bytes:,} bytes "
               f"(target <= {2**20:,}); worst measured error {100 * max(e / t for e, t in zip(plan.measured['held_out'], plan.tolerance)):.1f}% "
               f"of the target on held-out states")

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from .coefficients import CoefficientSet, memo_entries_per_node
+from .coefficients import CoefficientSet
 from .dynamics import Dynamics
 from .errors import OptionError
 from .form import Provenance
-from .lazy import LazyTable
 from .plan import Plan
 from .reduce import EXACT, coefficient_weights, diagonal_inertia
 from .reduction import reduce_robot
@@ -64,7 +62,7 @@ def compile_plan(
         provenance=Provenance.of(robot), bases=tuple(bases),
         reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
         term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
-        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={}, uniform={},
+        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={},
     )
     if budget is not None and plan.bytes > budget:
         best = _best_within(plan, bound[keep][order], budget)
@@ -73,7 +71,6 @@ def compile_plan(
             f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
         )
     plan.measured = _verify(plan, dyn, robot, samples, seed)
-    plan.uniform = _uniform_equivalent(robot, plan, samples, seed)
     return plan
 
 
@@ -145,26 +142,3 @@ def _verify(plan: Plan, dyn: Dynamics, robot: Robot, samples: int, seed: int) ->
             )
         out[name] = [float(x) for x in err]
     return out
-
-
-def _uniform_equivalent(robot: Robot, plan: Plan, samples: int, seed: int) -> dict:
-    """The memo's uniform grid (multilinear) reaching the same error: extrapolated by the O(h^2) law."""
-    q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
-    dyn = Dynamics(robot)
-    exact = dyn.torque(q, qd, qdd)
-    errors = {m: np.abs(LazyTable.of(robot, dyn, m).torque(q, qd, qdd, "linear") - exact).max(axis=0)
-              for m in (4, 8)}
-    achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
-    target = np.maximum(plan.tolerance, achieved)
-    ratio = errors[8] / np.maximum(target, 1e-300)
-    sections = int(max(8, math.ceil(8 * math.sqrt(max(1.0, float(ratio.max()))))))
-    n = robot.dof
-    entries = memo_entries_per_node(n) * sections**n
-    return {
-        "interp": "linear",
-        "sections": sections,
-        "entries": int(entries),
-        "bytes_float32": int(entries * 4),
-        "errors_at": {str(m): [float(x) for x in e] for m, e in errors.items()},
-        "ratio_to_plan": float(entries * 4 / max(plan.bytes, 1)),
-    }

@@ -201,7 +201,6 @@ def _write_plan(p: Plan, f) -> None:
     _dataset(g, "term_value", p.value, np.float64)
     _dataset(g, "measured_samples", p.measured.get("samples", [np.nan] * p.dof), np.float64)
     _dataset(g, "measured_held_out", p.measured.get("held_out", [np.nan] * p.dof), np.float64)
-    f.attrs["uniform"] = json.dumps(p.uniform, sort_keys=True)
 
 
 @_write_form.register
@@ -333,7 +332,7 @@ def _read_plan(f, path: Path, common: dict) -> Plan:
         term_coefficient=g["term_coefficient"][()], term_alpha=g["term_alpha"][()], value=g["term_value"][()],
         storage=_strings(c["storage"]), scale=c["scale"][()], cost=c["cost"][()],
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
-        uniform=json.loads(f.attrs["uniform"]), **common,
+        **common,
     )
 
 

@@ -35,7 +35,6 @@ class Plan(Form):
     tolerance: np.ndarray  # (n,) the error target per joint [N·m or N]
     tolerance_spec: str
     measured: dict[str, list[float]]  # max |error| per joint on seeded states, vs rnea
-    uniform: dict  # the memo's uniform grid that reaches the same error (extrapolated)
     _matrix: np.ndarray | None = field(default=None, repr=False)
 
     kind: ClassVar[str] = "plan"

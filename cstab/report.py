@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import time
@@ -12,9 +13,11 @@ import numpy as np
 
 from .build import build
 from .cgen import operation_count
+from .coefficients import memo_entries_per_node
 from .dynamics import Dynamics
 from .errors import OptionError, TooLargeError
 from .grid import Axis, uniform
+from .lazy import LazyTable
 from .robots import Robot
 from .sampling import sample_states
 
@@ -221,8 +224,6 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
 
 def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
-    from .lazy import LazyTable
-
     table = LazyTable.of(robot, dyn, m)
     errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in ("nearest", "linear")}
     ops = {i: operation_count(table, i) for i in INTERPS}
@@ -260,7 +261,7 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dic
         "error": error_stats(plan.torque(q, qd, qdd), exact, robot, None),
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
-        "uniform_equivalent": plan.uniform,
+        "uniform_equivalent": uniform_equivalent(robot, plan),
     }, plan
 
 
@@ -303,3 +304,27 @@ def _disk_bytes(table) -> int:
         path = Path(tmp) / "table.h5"
         write(table, path)
         return os.path.getsize(path)
+
+
+def uniform_equivalent(robot, plan, samples: int = 2000, seed: int = 0) -> dict:
+    """The memo's uniform grid (multilinear) reaching the plan's error: exact (unpruned) grids at m = 4
+    and 8 measured at seeded states, extrapolated to the target by the O(h^2) law."""
+    q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
+    dyn = Dynamics(robot)
+    exact = dyn.torque(q, qd, qdd)
+    errors = {m: np.abs(LazyTable.of(robot, dyn, m).torque(q, qd, qdd, "linear") - exact).max(axis=0)
+              for m in (4, 8)}
+    achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
+    target = np.maximum(plan.tolerance, achieved)
+    ratio = errors[8] / np.maximum(target, 1e-300)
+    sections = int(max(8, math.ceil(8 * math.sqrt(max(1.0, float(ratio.max()))))))
+    n = robot.dof
+    entries = memo_entries_per_node(n) * sections**n
+    return {
+        "interp": "linear",
+        "sections": sections,
+        "entries": int(entries),
+        "bytes_float32": int(entries * 4),
+        "errors_at": {str(m): [float(x) for x in e] for m, e in errors.items()},
+        "ratio_to_plan": float(entries * 4 / max(plan.bytes, 1)),
+    }

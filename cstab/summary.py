@@ -7,6 +7,7 @@ from functools import singledispatch
 
 import numpy as np
 
+from .build import DEFAULT_RESOLUTION
 from .cgen import operation_count
 from .coefficients import memo_entries_per_node
 from .computation import Computation
@@ -105,7 +106,7 @@ def _table_summary(t: Table) -> dict:
 @_summary.register
 def _plan_summary(plan: Plan) -> dict:
     """What only plans have: terms, products, storage mix, measured errors, the memo's equivalent."""
-    out = _coefficient_summary(plan, int(plan.uniform.get("sections", 1)), [], 4)
+    out = _coefficient_summary(plan, DEFAULT_RESOLUTION, [], 4)  # storage beside the memo's table at its m = 16
     joints_per = [int(plan.alpha[plan.term_alpha[plan.term_coefficient == c]].any(axis=0).sum())
                   for c in sorted(set(plan.term_coefficient.tolist()))]
     out["plan"] = {
@@ -115,7 +116,6 @@ def _plan_summary(plan: Plan) -> dict:
         "joints_per_coefficient": {str(k): joints_per.count(k) for k in sorted(set(joints_per))},
         "max_error": [float(x) for x in plan.tolerance],
         "measured": plan.measured,
-        "uniform_equivalent": plan.uniform,
     }
     bound = plan.certified_error()
     return out | ({"certified_error": {"exact": [float(b) for b in bound]}} if bound is not None else {})
@@ -233,9 +233,6 @@ def _plan_text(plan: Plan, s: dict) -> list[str]:
     for i, (j, bound, tol) in enumerate(zip(plan.joints, s["error_bound"], s["tolerance"])):
         lines.append(f"  {j.name:<{width}}  {bound:.3g} | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | "
                      f"{tol:.3g} {unit(j.type)}")
-    u = pl["uniform_equivalent"]
-    lines.append(f"memo     a uniform grid reaching the same error (multilinear, O(h^2) law) needs m = "
-                 f"{u['sections']}: {u['bytes_float32']:,} bytes as float, {u['ratio_to_plan']:,.3g}x this plan")
     return lines
 
 

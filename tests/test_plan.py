@@ -90,8 +90,11 @@ def test_ur5_plan_fits_a_microcontroller_and_beats_the_uniform_grid():
     """Issue target: at 1% of effort limits, at most 1 MiB and at least 20x smaller than the memo's grid."""
     p = plan("ur5")
     assert p.bytes <= 2**20
-    assert p.uniform["bytes_float32"] >= 20 * p.bytes
-    assert p.uniform["sections"] >= 8
+    from cstab.report import uniform_equivalent
+
+    u = uniform_equivalent(robot("ur5"), p)
+    assert u["bytes_float32"] >= 20 * p.bytes
+    assert u["sections"] >= 8
 
 
 def test_plan_files_round_trip_and_match_the_schema(tmp_path):
