@@ -111,7 +111,7 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     if step.max() > GAP * median:
         k = int(np.argmax(step))
         raise OptionError(f"{path}:{k + 3}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
-                          "median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
+                          f"median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
     resampled = ""
     if np.max(np.abs(step - median)) > JITTER * median:  # jitter: linear interpolation onto a uniform clock
         uniform = t[0] + median * np.arange(int((t[-1] - t[0]) / median) + 1)

@@ -181,6 +181,7 @@ def _log_rows(seconds: float = 4, rate: float = 100) -> tuple[list[str], np.ndar
     ("degrees", r"look like degrees"),
     ("still", r"excites too little: the condition number .* is (inf|[0-9.e+]+)"),
     ("short", r"a fit of 78 parameters needs many more"),
+    ("gap", r"log.csv:12: a gap of 1.01 s in the recording \(101x the median step\).*qdd1..qdd6 columns"),
 ])
 def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
     header, rows = _log_rows()
@@ -197,6 +198,8 @@ def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
         rows[:, 7:13] = 0.0
     elif case == "short":
         rows = rows[:60]
+    elif case == "gap":
+        rows[10:, 0] += 1.0
     result = run_cli("fit", "ur5", "--data", _write(tmp_path / "log.csv", header, rows), "-o", tmp_path / "f.h5")
     assert result.exit_code == 1, result.output
     lines = [line for line in result.output.splitlines() if line.startswith("Error")]
@@ -243,3 +246,15 @@ def test_directions_the_data_hardly_excite_are_reported_and_kept_at_the_prior(tm
     assert fit["unexcited"] and all("joint 6" in d for d in fit["unexcited"])  # its friction, nothing else
     assert fit["condition"] > 100  # worse conditioned than a full excitation, and still fitted
     assert max(fit["rms"]["held_out"]) <= 1e-3 * max(fit["rms"]["prior_held_out"])
+
+
+def test_jittery_time_steps_are_resampled_and_the_window_is_stated(tmp_path):
+    r = truth()
+    t, q, qd, qdd = excitation(r, 8, 200, seed=8)
+    t = t + np.random.default_rng(2).uniform(-0.4, 0.4, len(t)) / 200  # +-40% of the step
+    t[0] = 0.0
+    tau = Dynamics(r).torque(q, qd, qdd)
+    log = _write(tmp_path / "log.csv", columns(6, False), np.hstack([t[:, None], q, qd, tau]))
+    out = run_cli("fit", "ur5", "--data", log, "--window", "0.03", "--method", "compute", "-o", tmp_path / "f.h5",
+                  ok=True).output
+    assert "resampled linearly to a uniform 0.00499 s" in out and "7 samples = 0.0349 s" in out
