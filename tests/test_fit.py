@@ -181,6 +181,7 @@ def _log_rows(seconds: float = 4, rate: float = 100) -> tuple[list[str], np.ndar
     ("degrees", r"look like degrees"),
     ("still", r"excites too little: the condition number .* is (inf|[0-9.e+]+)"),
     ("short", r"a fit of 78 parameters needs many more"),
+    ("holdout", r"--holdout 1.5: give a fraction between 0 and 1"),
     ("gap", r"log.csv:12: a gap of 1.01 s in the recording \(101x the median step\).*qdd1..qdd6 columns"),
 ])
 def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
@@ -200,7 +201,9 @@ def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
         rows = rows[:60]
     elif case == "gap":
         rows[10:, 0] += 1.0
-    result = run_cli("fit", "ur5", "--data", _write(tmp_path / "log.csv", header, rows), "-o", tmp_path / "f.h5")
+    extra = ["--holdout", "1.5"] if case == "holdout" else []
+    result = run_cli("fit", "ur5", "--data", _write(tmp_path / "log.csv", header, rows), "-o", tmp_path / "f.h5",
+                     *extra)
     assert result.exit_code == 1, result.output
     lines = [line for line in result.output.splitlines() if line.startswith("Error")]
     assert len(lines) == 1 and "Traceback" not in result.output

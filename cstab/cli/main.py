@@ -34,6 +34,7 @@ def cli(ctx: click.Context) -> None:
       cstab build ur5 -o ur5.h5          tabulate G, I, C for a UR5 (HDF5)
       cstab build rod3 -o rod3.h         a C header for firmware
       cstab inspect ur5.h5               what a table holds
+      cstab fit ur5 --data log.csv       identify the robot from its own motion (parameters, friction)
       cstab eval ur5.h5 --q ... --qd ... --qdd ...
 
     Shell completion (bash): eval "$(_CSTAB_COMPLETE=bash_source cstab)"
