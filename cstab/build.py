@@ -20,6 +20,7 @@ from .robots import Robot
 from .certify import certify
 from .form import Provenance
 from .table import Table
+from .verify import check_against_rnea
 
 DEFAULT_RESOLUTION = 16  # the memo's m: sections per joint
 DEFAULT_TOLERANCE = "0.1%"  # of each joint's effort limit (or peak torque without one)
@@ -146,23 +147,10 @@ def check_positive_definite(table, robot, samples: int = 100, seed: int = 1) -> 
 
 
 def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 500, seed: int = 0) -> dict:
-    """Max |error| per joint against rnea at seeded states, per certified mode; a miss beyond
-    the certified bound is a bug in cstab, reported as one."""
-    from .errors import CstabError
-    from .sampling import sample_states
-
-    q, qd, qdd = sample_states(robot, samples, seed)
-    truth = dyn.torque(q, qd, qdd)
-    slack = 1e-12 * np.abs(truth).max(axis=0) + 1e-12
-    out = {}
-    for mode, bound in table.certified.items():
-        err = np.abs(table.torque(q, qd, qdd, mode) - truth).max(axis=0)
-        if np.any(err > bound + slack):
-            worst = int(np.argmax(err - bound))
-            raise CstabError(f"internal error: the {mode} table misses {robot.joints[worst].name} by {err[worst]:.3g}, "
-                             f"over its certified bound {bound[worst]:.3g}; please report it")
-        out[mode] = [float(x) for x in err]
-    return out
+    """Max |error| per joint against rnea at seeded states, per certified mode (verify.py)."""
+    return {mode: check_against_rnea(table, dyn, robot, bound, {"seeded": seed}, samples, mode,
+                                     f"{mode} table")["seeded"]
+            for mode, bound in table.certified.items()}
 
 
 def _allocate(shape: tuple[int, int], dtype: np.dtype) -> np.ndarray:

@@ -7,14 +7,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .coefficients import CoefficientSet
-from .dynamics import Dynamics
 from .errors import OptionError
 from .form import Provenance
 from .plan import Plan
 from .reduce import EXACT, coefficient_weights, diagonal_inertia
 from .reduction import reduce_robot
 from .robots import Robot
-from .sampling import sample_states
+from .verify import check_against_rnea
 from .spectral import STORAGE, STORAGE_BYTES, exact_fit, multi_indices, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
@@ -70,7 +69,8 @@ def compile_plan(
             f"--max-error {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
             f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
         )
-    plan.measured = _verify(plan, dyn, robot, samples, seed)
+    plan.measured = check_against_rnea(plan, dyn, robot, plan.tolerance, {"samples": seed, "held_out": seed + 1},
+                                       samples, what="plan")  # within its target (its bound is smaller)
     return plan
 
 
@@ -126,19 +126,3 @@ def _best_within(plan: Plan, bound: np.ndarray, budget: int) -> float:
         else:
             dropped += bound[t]
     return float((plan.error_bound + dropped).max())
-
-
-def _verify(plan: Plan, dyn: Dynamics, robot: Robot, samples: int, seed: int) -> dict[str, list[float]]:
-    """Max |error| per joint against rnea on seeded and held-out states; refuse if over target."""
-    out = {}
-    for name, s in (("samples", seed), ("held_out", seed + 1)):
-        q, qd, qdd = sample_states(robot, samples, s)
-        err = np.abs(plan.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
-        if np.any(err > plan.tolerance * (1 + 1e-9)):
-            worst = int(np.argmax(err / plan.tolerance))
-            raise OptionError(
-                f"internal check failed: the plan misses {robot.joints[worst].name}'s target "
-                f"({err[worst]:.3g} > {plan.tolerance[worst]:.3g}) on the {name} states"
-            )
-        out[name] = [float(x) for x in err]
-    return out

@@ -15,18 +15,16 @@ from __future__ import annotations
 import numpy as np
 
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation, input_box
-from .dynamics import Dynamics
-from .errors import CstabError
 from .form import Provenance
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
 from .reduction import reduce_robot
 from .robots import Robot
-from .sampling import sample_states
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .sensitivity import parameter_weights
 from .symbolic import rnea_expression
+from .verify import check_against_rnea
 
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
@@ -115,24 +113,6 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         dropped=step.dropped,
         reference=reference, tolerance=target, tolerance_spec=str(max_error),
     )
-    form.measured = verify(form, dyn, robot, samples, seed)
+    form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
+                                       {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
     return form
-
-
-def verify(form, dyn: Dynamics, robot: Robot, samples: int, seed: int) -> dict[str, list[float]]:
-    """Max |error| per joint against rnea on seeded and held-out states. A miss beyond the
-    certified bound is a bug in cstab (not bad input), and is reported as one."""
-    out = {}
-    bound = form.certified_error("double")
-    for name, s in (("samples", seed), ("held_out", seed + 1)):
-        q, qd, qdd = sample_states(robot, samples, s)
-        err = np.abs(form.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
-        slack = 1e-12 * np.abs(dyn.torque(q, qd, qdd)).max(axis=0) + 1e-12  # rnea's own rounding
-        if np.any(err > bound + slack):
-            worst = int(np.argmax(err - bound))
-            raise CstabError(
-                f"internal error: the computed form misses {robot.joints[worst].name} by {err[worst]:.3g} on the "
-                f"{name} states, over its certified bound {bound[worst]:.3g}; please report it"
-            )
-        out[name] = [float(x) for x in err]
-    return out

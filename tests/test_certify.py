@@ -9,12 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
-from conftest import adversarial_states, on_nodes
+from conftest import adversarial_states, on_nodes, run_cli
 from test_compute import chain, telescope
 
 from cstab.build import build
-from cstab.cli import cli
 from cstab.compute import compile_computation
 from cstab.dynamics import Dynamics
 from cstab.robots import load_robot
@@ -104,10 +102,9 @@ def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
 
 
 def test_inspect_and_build_print_the_certified_bound(fresh_dir):
-    runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--resolution", "6", "-o", "t.h5"])
+    res = run_cli("build", "rod3", "--resolution", "6", "-o", "t.h5")
     assert res.exit_code == 0 and "certified bound, nearest | linear | cubic" in res.output
-    info = json.loads(runner.invoke(cli, ["inspect", "t.h5", "--format", "json"]).output)
+    info = json.loads(run_cli("inspect", "t.h5", "--format", "json").output)
     assert set(info["certified_error"]) == {"nearest", "linear", "cubic"}
     assert all(m <= c for m, c in zip(info["measured_error"]["linear"], info["certified_error"]["linear"]))
 
@@ -120,9 +117,8 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
     q, qd, qdd = adversarial_states(load_robot("so100"), 200, 4)
     assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)
-    runner = CliRunner()
     args = ["simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q"]
-    first, second = runner.invoke(cli, args), runner.invoke(cli, args)
+    first, second = run_cli(*args), run_cli(*args)
     assert first.exit_code == 0 and first.output == second.output
     data = json.loads(first.output)
     assert not data["inverse"]["diverged"]
@@ -132,12 +128,11 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
 def test_an_empty_plan_round_trips_and_keeps_each_joints_own_inertia(fresh_dir):
     """A target larger than every torque prunes the plan to its diagonal inertias' mean terms:
     they stay (no joint's row vanishes), and the file reads back and evaluates."""
-    runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--max-error", "1000", "--method", "plan", "-o", "p.h5"])
+    res = run_cli("build", "rod3", "--max-error", "1000", "--method", "plan", "-o", "p.h5")
     assert res.exit_code == 0, res.output
-    info = json.loads(runner.invoke(cli, ["inspect", "p.h5", "--format", "json"]).output)
+    info = json.loads(run_cli("inspect", "p.h5", "--format", "json").output)
     assert info["coefficients"]["constant"] == 3  # I11, I22, I33
-    out = runner.invoke(cli, ["eval", "p.h5", "--q", "0,0,0", "--qdd", "1,1,1"])
+    out = run_cli("eval", "p.h5", "--q", "0,0,0", "--qdd", "1,1,1")
     assert out.exit_code == 0 and all(float(x) > 0 for x in out.output.split(","))
 
 
@@ -152,11 +147,10 @@ def test_grid_tables_keep_a_positive_definite_mass_matrix():
 def test_a_diverging_inverse_controller_is_reported_and_fails(fresh_dir):
     """An inverse system 400 times too heavy drives rod3 unstable: diverged is true, and simulate
     exits 1 with a one-line reason (after printing the results)."""
-    runner = CliRunner()
     build_args = ["build", "rod3", "--param", "m2=400", "--param", "m3=400", "--method", "compute", "-o", "heavy.h5"]
-    assert runner.invoke(cli, build_args).exit_code == 0
-    res = runner.invoke(cli, ["simulate", "rod3", "--table", "heavy.h5", "--controllers", "pd,inverse", "--format",
-                              "json", "-q"])
+    assert run_cli(*build_args).exit_code == 0
+    res = run_cli("simulate", "rod3", "--table", "heavy.h5", "--controllers", "pd,inverse", "--format",
+                              "json", "-q")
     assert res.exit_code == 1 and "inverse controller diverged" in res.output
     data = json.loads(res.stdout)
     assert data["inverse"]["diverged"] and not data["pd"]["diverged"]

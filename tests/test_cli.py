@@ -68,7 +68,7 @@ def test_build_a_urdf_file_and_default_output_name(fresh_dir):
 def test_existing_output_needs_force(fresh_dir):
     run("build", "rod1", "-o", "t.h5", "-q")
     before = (fresh_dir / "t.h5").read_bytes()
-    res = run_cli(*["build", "rod1", "-o", "t.h5"])
+    res = run_cli("build", "rod1", "-o", "t.h5")
     assert res.exit_code == 1 and "--force" in res.output
     assert (fresh_dir / "t.h5").read_bytes() == before
     run("build", "rod1", "-o", "t.h5", "--force", "-q")

@@ -12,14 +12,12 @@ import jsonschema
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
-from click.testing import CliRunner
-from conftest import adversarial_states, exact, robot
+from conftest import adversarial_states, exact, robot, run_cli
 from test_plan import PRISMATIC
 
 from cstab import hdf5, load
 from cstab.cgen import generate, operation_count
 from cstab.choose import choose
-from cstab.cli import cli
 from cstab.compute import compile_computation, program_for
 from cstab.dynamics import Dynamics
 from cstab.frames import CONVENTIONS, frames
@@ -248,19 +246,18 @@ def test_auto_picks_the_candidate_with_fewest_operations():
 
 
 def test_cli_build_inspect_eval_computed(fresh_dir):
-    runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--max-error", "1%", "-o", "auto.h5"])
+    res = run_cli("build", "rod3", "--max-error", "1%", "-o", "auto.h5")
     assert res.exit_code == 0 and "chosen:" in res.output and "runner-up:" in res.output, res.output
-    res = runner.invoke(cli, ["build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "r.h5"])
+    res = run_cli("build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "r.h5")
     assert res.exit_code == 0 and "certified bound" in res.output, res.output
-    info = json.loads(runner.invoke(cli, ["inspect", "r.h5", "--format", "json"]).output)
+    info = json.loads(run_cli("inspect", "r.h5", "--format", "json").output)
     jsonschema.validate(info, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     assert info["kind"] == "compute" and len(info["certified_error"]["exact"]) == 3
-    out = runner.invoke(cli, ["eval", "r.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3"]).output
+    out = run_cli("eval", "r.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3").output
     tau = np.array([float(x) for x in out.split(",")])
     ref = exact("rod3", [[0.3, 0.8, -0.4]], [[0.5, -1, 2]], [[1, 0, -3]])[0]
     assert np.all(np.abs(tau - ref) <= np.array(info["certified_error"]["exact"]) + 1e-12)
-    assert runner.invoke(cli, ["build", "rod3", "--method", "grid", "--max-error", "1%"]).exit_code == 1
-    assert runner.invoke(cli, ["build", "rod3", "--method", "plan"]).exit_code == 1
-    res = runner.invoke(cli, ["build", "rod3", "--method", "compute", "-o", "exact.h"])
+    assert run_cli("build", "rod3", "--method", "grid", "--max-error", "1%").exit_code == 1
+    assert run_cli("build", "rod3", "--method", "plan").exit_code == 1
+    res = run_cli("build", "rod3", "--method", "compute", "-o", "exact.h")
     assert res.exit_code == 0 and "exact (no --max-error)" in Path("exact.h").read_text()

@@ -38,7 +38,7 @@ def test_states_csv_with_header_row_and_comments(rod3_table):
 
 def test_eval_warns_with_the_count_of_states_outside_the_bounds(rod3_table):
     Path("s.csv").write_text("0.3,0.8,-0.4,0,0,0,0,0,0\n0.3,0.8,-0.4,0,0,90,0,0,0\n0.3,0.8,-0.4,0,0,0,0,0,900\n")
-    res = run_cli(*["eval", "t.h5", "--states", "s.csv"])
+    res = run_cli("eval", "t.h5", "--states", "s.csv")
     assert res.exit_code == 0 and "2 of 3 states lie outside" in res.stderr and "outside" not in res.stdout
 
 

@@ -10,13 +10,11 @@ import jsonschema
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
-from click.testing import CliRunner
 from closed_forms import rod3
 from conftest import exact, robot, run_cli
 
 from cstab import hdf5, load
 from cstab.cgen import generate
-from cstab.cli import cli
 from cstab.compile import compile_plan
 from cstab.errors import OptionError
 from cstab.sampling import sample_states
@@ -137,24 +135,23 @@ def test_plan_header_for_rod1_is_sin_exact(tmp_path):
 def test_budget_too_small_says_what_fits(fresh_dir):
     with pytest.raises(OptionError, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
         compile_plan(robot("ur5"), "1%", budget=1000)
-    res = run_cli(*["build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5"])
+    res = run_cli("build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5")
     assert res.exit_code == 1 and "raise --budget" in res.output and not Path("p.h5").exists()
 
 
 def test_cli_plan_build_inspect_eval(fresh_dir):
-    runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--max-error", "0.5%", "--method", "plan", "-o", "p.h5"])
+    res = run_cli("build", "rod3", "--max-error", "0.5%", "--method", "plan", "-o", "p.h5")
     assert res.exit_code == 0, res.output
     assert "exact trigonometric expansion" in res.output and "guaranteed bound" in res.output
-    info = json.loads(runner.invoke(cli, ["inspect", "p.h5", "--format", "json"]).output)
+    info = json.loads(run_cli("inspect", "p.h5", "--format", "json").output)
     jsonschema.validate(info, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     assert info["kind"] == "plan" and info["plan"]["terms"] > 0
-    out = runner.invoke(cli, ["eval", "p.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3"]).output
+    out = run_cli("eval", "p.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3").output
     tau = np.array([float(x) for x in out.split(",")])
     ref = exact("rod3", [[0.3, 0.8, -0.4]], [[0.5, -1, 2]], [[1, 0, -3]])[0]
     assert np.all(np.abs(tau - ref) <= load("p.h5").tolerance)
-    assert runner.invoke(cli, ["build", "rod3", "--max-error", "1%", "--resolution", "4"]).exit_code == 1
-    assert runner.invoke(cli, ["build", "rod3", "--budget", "1KiB"]).exit_code == 1
+    assert run_cli("build", "rod3", "--max-error", "1%", "--resolution", "4").exit_code == 1
+    assert run_cli("build", "rod3", "--budget", "1KiB").exit_code == 1
 
 
 def test_parallel_chains_get_cumulative_axes():

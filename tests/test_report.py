@@ -7,10 +7,8 @@ import json
 import jsonschema
 import numpy as np
 import pytest
-from click.testing import CliRunner
 from conftest import robot, run_cli
 
-from cstab.cli import cli
 from cstab.report_format import COLUMNS
 from cstab.cgen import operation_count
 from cstab.compute import compile_computation
@@ -105,15 +103,14 @@ def test_configuration_space_error_agrees_with_cstab_eval(fresh_dir, rod3_report
     r = robot("rod3")
     q, qd, qdd = sample_states(r, 400, seed=3)
     np.savetxt("states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
-    runner = CliRunner()
-    res = runner.invoke(cli, ["build", "rod3", "--resolution", "16", "--dtype", "float32", "-o", "t.h5", "-q"])
+    res = run_cli("build", "rod3", "--resolution", "16", "--dtype", "float32", "-o", "t.h5", "-q")
     assert res.exit_code == 0, res.output
     from conftest import exact
 
     ref = exact("rod3", q, qd, qdd)
     section = rod3_report["results"][-1]["methods"]["configuration_space"]
     for interp in ("nearest", "linear"):
-        out = runner.invoke(cli, ["eval", "t.h5", "--states", "states.csv", "--interp", interp]).output
+        out = run_cli("eval", "t.h5", "--states", "states.csv", "--interp", interp).output
         tau = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
         err = tau - ref
         expected = section["error_by_interp"][interp]
@@ -122,15 +119,14 @@ def test_configuration_space_error_agrees_with_cstab_eval(fresh_dir, rod3_report
 
 
 def test_cli_formats_and_plot(fresh_dir):
-    runner = CliRunner()
     args = ["report", "rod1", "--sweep", "4,8", "--samples", "50"]
-    text = runner.invoke(cli, args).output
+    text = run_cli(*args).output
     assert "full table look-up" in text and "configuration space" in text and "M = 8" in text
-    md = runner.invoke(cli, [*args, "--format", "markdown"]).output
+    md = run_cli(*args, "--format", "markdown").output
     assert md.count("| M = ") == 2
-    csv = runner.invoke(cli, [*args, "--format", "csv"]).output.splitlines()
+    csv = run_cli(*args, "--format", "csv").output.splitlines()
     assert csv[0] == "resolution,method,quantity,value"
-    res = runner.invoke(cli, [*args, "--format", "json", "--plot", "p.png", "-q"])
+    res = run_cli(*args, "--format", "json", "--plot", "p.png", "-q")
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     jsonschema.validate(data, SCHEMA)
@@ -151,7 +147,7 @@ def test_cli_formats_and_plot(fresh_dir):
     for r, m, k, v in expected:
         assert values[r, m, k] == ("" if v is None else str(v)) or float(values[r, m, k]) == pytest.approx(v), (r, m, k)
     assert (fresh_dir / "p.png").read_bytes()[:4] == b"\x89PNG"
-    res = runner.invoke(cli, [*args, "--plot", "p.png"])
+    res = run_cli(*args, "--plot", "p.png")
     assert res.exit_code == 1 and "--force" in res.output
 
 
@@ -162,7 +158,7 @@ def test_tables_too_large_to_build_are_measured_lazily():
     small, big = (r["methods"]["configuration_space"] for r in data["results"])
     assert small["built"] and not big["built"] and big["file_bytes"] is None
     assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
-    text = run_cli(*["report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB"]).stdout
+    text = run_cli("report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB").stdout
     assert "evaluated lazily" in text
 
 

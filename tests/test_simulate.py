@@ -8,10 +8,8 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from click.testing import CliRunner
 from conftest import robot, run_cli
 
-from cstab.cli import cli
 from cstab.compile import compile_plan
 from cstab.simulate import Trajectory, make_plant, point_to_point
 from cstab.simulate import exact_inverse, run_all
@@ -74,32 +72,31 @@ def test_mismatch_is_left_to_feedback():
 
 
 def test_cli_json_csv_plot_and_table_check(fresh_dir):
-    runner = CliRunner()
-    assert runner.invoke(cli, ["build", "rod3", "--resolution", "16", "-o", "t.h5", "-q"]).exit_code == 0
-    res = runner.invoke(cli, ["simulate", "rod3", "--table", "t.h5", "--speed", "2", "--format", "json",
-                              "--plot", "s.png", "-q"])
+    assert run_cli("build", "rod3", "--resolution", "16", "-o", "t.h5", "-q").exit_code == 0
+    res = run_cli("simulate", "rod3", "--table", "t.h5", "--speed", "2", "--format", "json",
+                              "--plot", "s.png", "-q")
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert list(data) == ["setup", "pd", "feedforward", "inverse", "exact"]
     for c in ("pd", "feedforward", "inverse", "exact"):
         assert set(data[c]) == {"rms", "max", "peak_torque", "effort_exceeded", "diverged"}
     assert (fresh_dir / "s.png").read_bytes()[:4] == b"\x89PNG"
-    csv = runner.invoke(cli, ["simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse"]).stdout
+    csv = run_cli("simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse").stdout
     assert csv.splitlines()[0] == "controller,joint,rms,max,peak_torque,effort_exceeded" and len(csv.splitlines()) == 3
-    res = runner.invoke(cli, ["simulate", "rod1", "--table", "t.h5"])
+    res = run_cli("simulate", "rod1", "--table", "t.h5")
     assert res.exit_code == 1 and "not the robot's" in res.output
-    assert runner.invoke(cli, ["simulate", "rod1", "--controllers", "lqr"]).exit_code == 1
+    assert run_cli("simulate", "rod1", "--controllers", "lqr").exit_code == 1
 
 
 def test_csv_trajectory(fresh_dir):
     t = np.linspace(0, 1, 101)
     q = np.stack([0.5 * np.sin(2 * np.pi * t)], axis=1)
     np.savetxt("traj.csv", np.hstack([t[:, None], q]), delimiter=",")
-    res = run_cli(*["simulate", "rod1", "--trajectory", "traj.csv", "--format", "json", "-q"])
+    res = run_cli("simulate", "rod1", "--trajectory", "traj.csv", "--format", "json", "-q")
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert data["setup"]["duration"] == pytest.approx(1.0) and max(data["inverse"]["max"]) < max(data["pd"]["max"])
     with open("bad.csv", "w") as f:
         f.write("0,1\n0,2\n")
-    res = run_cli(*["simulate", "rod1", "--trajectory", "bad.csv"])
+    res = run_cli("simulate", "rod1", "--trajectory", "bad.csv")
     assert res.exit_code == 1 and ("times must increase" in res.output or "need >= 3 rows" in res.output)

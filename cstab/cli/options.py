@@ -273,3 +273,52 @@ def compile_options(func):
     """What build (and fit, after fitting) compile and write: table_options, output_options and
     method_options."""
     return _stack(func, [table_options, output_options, method_options])
+
+
+# --- simulate: the motion and the arm ----------------------------------------------------------
+@dataclass(frozen=True)
+class MotionSpec:
+    """What `simulate` tracks and how: the trajectory, control period, integration, bandwidth."""
+
+    trajectory: Path | None
+    speed: float
+    dt: float  # [s]
+    substeps: int
+    omega: float  # [rad/s]
+
+
+def motion_options(func):
+    """--trajectory, --speed, --dt, --substeps, --omega, as `motion: MotionSpec`."""
+    return _stack(_packed(("trajectory", "speed", "dt", "substeps", "omega"), "motion", MotionSpec)(func), [
+        click.option("--trajectory", type=click.Path(path_type=Path), default=None,
+                     help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
+                          "default: minimum-jerk moves of every joint out and back."),
+        click.option("--speed", type=float, default=1.0, show_default=True,
+                     help="Speed factor of the built-in moves (2 = twice as fast)."),
+        click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s]."),
+        click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
+                     help="RK4 integration steps per control period."),
+        click.option("--omega", type=float, default=20.0, show_default=True,
+                     help="Closed-loop bandwidth [rad/s]: pd servo frequency and the inverse controllers' double "
+                          "pole."),
+    ])
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """What the simulated arm has that the model does not: a payload and friction."""
+
+    payload: float  # [kg]
+    viscous: float  # [N·m·s/rad]
+    coulomb: float  # [N·m]
+
+
+def plant_options(func):
+    """--payload, --viscous, --coulomb, as `plant: PlantSpec`."""
+    return _stack(_packed(("payload", "viscous", "coulomb"), "plant", PlantSpec)(func), [
+        click.option("--payload", type=float, default=0.0, show_default=True,
+                     help="Unmodelled mass on the last link [kg]."),
+        click.option("--viscous", type=float, default=0.0, show_default=True,
+                     help="Unmodelled viscous friction [N·m·s/rad]."),
+        click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m]."),
+    ])

@@ -6,8 +6,8 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import (DEFAULT_MAX_ERROR, verbosity_options, RobotSpec, format_option, max_error_option, max_memory_option, parse_size,
-                      plot_options, real_option, resolution_option, robot_options, tolerance_option)
+from .options import (DEFAULT_MAX_ERROR, format_option, max_error_option, max_memory_option, parse_size, plot_options,
+                      real_option, resolution_option, robot_options, RobotSpec, tolerance_option, verbosity_options)
 
 
 @click.command(short_help="Figure 7 measured on ROBOT, and a recommendation.")

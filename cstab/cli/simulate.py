@@ -8,7 +8,8 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import verbosity_options, DEFAULT_MAX_ERROR, RobotSpec, format_option, max_error_option, plot_options, robot_options
+from .options import (DEFAULT_MAX_ERROR, MotionSpec, PlantSpec, RobotSpec, format_option, max_error_option,
+                      motion_options, plant_options, plot_options, robot_options, verbosity_options)
 
 
 @click.command(short_help="Closed-loop tracking with a table as inverse system.")
@@ -17,19 +18,8 @@ from .options import verbosity_options, DEFAULT_MAX_ERROR, RobotSpec, format_opt
               help="Table, plan or computed form to use as the inverse system; default: the form "
                    "`build --max-error` chooses.")
 @max_error_option("Target of the form compiled when no --table is given", DEFAULT_MAX_ERROR)
-@click.option("--trajectory", type=click.Path(path_type=Path), default=None,
-              help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
-                   "default: minimum-jerk moves of every joint out and back.")
-@click.option("--speed", type=float, default=1.0, show_default=True,
-              help="Speed factor of the built-in moves (2 = twice as fast).")
-@click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s].")
-@click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
-              help="RK4 integration steps per control period.")
-@click.option("--omega", type=float, default=20.0, show_default=True,
-              help="Closed-loop bandwidth [rad/s]: pd servo frequency and the inverse controllers' double pole.")
-@click.option("--payload", type=float, default=0.0, show_default=True, help="Unmodelled mass on the last link [kg].")
-@click.option("--viscous", type=float, default=0.0, show_default=True, help="Unmodelled viscous friction [N·m·s/rad].")
-@click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m].")
+@motion_options
+@plant_options
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
               help="Comma-separated subset of pd, feedforward, inverse, exact.")
 @format_option(("text", "json", "csv"))
@@ -37,8 +27,8 @@ from .options import verbosity_options, DEFAULT_MAX_ERROR, RobotSpec, format_opt
 @verbosity_options
 @click.pass_obj
 @library_errors
-def simulate(ctx, robot: RobotSpec, table_path, max_error, trajectory, speed, dt, substeps, omega, payload, viscous,
-             coulomb, controllers, fmt, plot, force) -> None:
+def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers, fmt,
+             plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
@@ -55,6 +45,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, trajectory, speed, dt
     """
     from .. import simulate as sim
     from .. import simulate_format as rep
+
+    trajectory, speed, dt, substeps, omega = motion.trajectory, motion.speed, motion.dt, motion.substeps, motion.omega
 
     chosen = [c.strip() for c in controllers.split(",") if c.strip()]
     for c in chosen:
@@ -77,16 +69,16 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, trajectory, speed, dt
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
-    plant = sim.make_plant(bot, payload, viscous, coulomb)
+    arm = sim.make_plant(bot, plant.payload, plant.viscous, plant.coulomb)
     update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
     try:
-        results = sim.run_all(bot, table, traj, plant, chosen, progress=update, omega=omega, substeps=substeps)
+        results = sim.run_all(bot, table, traj, arm, chosen, progress=update, omega=omega, substeps=substeps)
     finally:
         close()
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
-             "payload": payload, "viscous": viscous, "coulomb": coulomb, "joints": bot.joint_names}
+             "payload": plant.payload, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names}
     if plot is not None:
         from ..output import write_figure
 
