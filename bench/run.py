@@ -35,6 +35,7 @@ sys.path.insert(0, str(HERE.parent))
 from cstab.build import build  # noqa: E402
 from cstab.cgen import generate, operation_count  # noqa: E402
 from cstab.robots import erd_robots, load_robot  # noqa: E402
+from cstab.sampling import sample_states  # noqa: E402
 
 ROUNDS = 3  # interleaved repetitions; the median is reported
 
@@ -144,14 +145,8 @@ def main() -> None:
 
     print("\n== 2. generated C header vs Pinocchio's C++ rnea, UR5, same states")
     robot = load_robot("ur5")
-    rng = np.random.default_rng(0)
-    lower = np.array([j.lower for j in robot.joints])
-    upper = np.array([j.upper for j in robot.joints])
-    vel = np.array([j.velocity for j in robot.joints])
-    acc = np.array([j.acceleration for j in robot.joints])
     count = 1000
-    states = np.hstack([rng.uniform(lower, upper, (count, 6)), rng.uniform(-vel, vel, (count, 6)),
-                        rng.uniform(-acc, acc, (count, 6))])
+    states = np.hstack(sample_states(robot, count, 0))  # the same seeded states as the library draws
     resolution = 4
     table, _ = build(robot, resolution=[str(resolution)])
     with tempfile.TemporaryDirectory() as tmp:
