@@ -122,9 +122,9 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
     lstsq = np.linalg.lstsq(A, b, rcond=None)[0]  # the unconstrained least-squares baseline
     fitted = with_parameters(prior, pi, friction)
     rms = {
-        "train": _rms(fitted, friction, train),
-        "held_out": _rms(fitted, friction, test),
-        "prior_held_out": _rms(prior, None, test),
+        "train": _rms(fitted, train),
+        "held_out": _rms(fitted, test),
+        "prior_held_out": _rms(prior, test),
         "least_squares_held_out": _linear_rms(prior, test, lstsq, base),
     }
     for body, p in enumerate(pi):
@@ -241,10 +241,9 @@ def _solve(G: np.ndarray, g: np.ndarray, z0: np.ndarray, scale: np.ndarray, n: i
     return z
 
 
-def _rms(robot: Robot, friction: Friction | None, log: Log) -> list[float]:
+def _rms(robot: Robot, log: Log) -> list[float]:
+    """Per joint, the RMS of what `robot` (with its friction, if it has one) misses of the log's torques."""
     predicted = Dynamics(robot).torque(log.q, log.qd, log.qdd)
-    if friction is not None and robot.friction is None:
-        predicted = predicted + friction.torque(log.qd)
     return [float(x) for x in np.sqrt(np.mean((predicted - log.tau) ** 2, axis=0))]
 
 
