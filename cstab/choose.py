@@ -73,6 +73,9 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
     found = [candidate(m, robot, max_error, budget, real) for m in methods]
     fit = sorted((c for c in found if c.reason is None), key=lambda c: c.total)
     if not fit:
+        reasons = {c.reason for c in found}
+        if len(reasons) == 1:  # the same for every form: bad input, said once
+            raise OptionError(reasons.pop())
         raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
     if method == "auto":
         found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))

@@ -117,6 +117,8 @@ def test_warnings_not_errors(fresh_dir):
     (["--max-memory", "1MiB"], r"needs 1.2 GiB .* --max-memory"),
     (["--max-memory", "lots"], r"give a size"),
     (["--param", "m=1"], r"--param applies to the built-in models only"),
+    (["--max-error", "abc"], r"^Error: --max-error: 'abc' is not a number$"),  # said once, not per form
+    (["--max-error", "200%"], r"^Error: --max-error 200%: above 100%"),
 ])
 def test_bad_build_options(fresh_dir, args, pattern):
     assert_one_line_error(invoke("build", "ur5", "-o", "t.h5", *args), pattern)
