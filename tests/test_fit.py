@@ -120,11 +120,12 @@ def test_eval_of_a_fitted_form_includes_its_friction(fitted):
         assert np.allclose(tau - rigid, form.provenance.friction.torque(qd[None])[0], atol=1e-9)
 
 
-@pytest.mark.parametrize("real", ["double", "float"])
-def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, real):
+@pytest.mark.parametrize("method,real", [("compute", "double"), ("compute", "float"), ("plan", "double")])
+def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, method, real):
     d, _, _ = fitted
     header = tmp_path / "ur5.h"
-    run_cli("build", d / "ur5_fit.h5", "--max-error", "1%", "--real", real, "-o", header, "-q", ok=True)
+    run_cli("build", d / "ur5_fit.h5", "--max-error", "1%", "--method", method, "--real", real, "-o", header, "-q",
+            ok=True)
     text = header.read_text()
     assert "joint friction identified by cstab fit" in text
     exe = compile_harness(tmp_path / "c", text, "cstab_ur5", 6)
@@ -133,10 +134,16 @@ def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, real):
 
     q, qd, qdd = sample_states(robot, 40, seed=2)
     tau, _ = run_harness(exe, q, qd, qdd)
-    expected = load(d / "ur5_fit.h5").torque(q, qd, qdd)
+    expected = load(d / "ur5_fit.h5").torque(q, qd, qdd) if method == "compute" else \
+        _plan_of(d, tmp_path).torque(q, qd, qdd)
     assert np.abs(tau - expected).max() <= (1e-9 if real == "double" else 2e-4) * np.abs(expected).max()
     if real == "double":
         assert np.abs(tau - Dynamics(robot).torque(q, qd, qdd)).max() <= 1.5 * 0.01 * np.abs(expected).max()
+
+
+def _plan_of(d: Path, tmp_path: Path):
+    run_cli("build", d / "ur5_fit.h5", "--max-error", "1%", "--method", "plan", "-o", tmp_path / "p.h5", "-q", ok=True)
+    return load(tmp_path / "p.h5")
 
 
 def test_a_fitted_robot_file_is_a_robot_for_build_report_and_simulate(fitted, tmp_path):
