@@ -34,5 +34,6 @@ class Identification:
         return {"prior": self.prior, "prior_sha256": self.prior_sha256, "log": self.log, "filtering": self.filtering,
                 "holdout": self.holdout, "rows": self.rows, "rms": self.rms, "base_parameters": self.base_parameters,
                 "condition": self.condition, "unexcited": self.unexcited,
+                "parameters": [[float(x) for x in body] for body in self.parameters],
                 "friction": {"viscous": self.friction.viscous.tolist(), "coulomb": self.friction.coulomb.tolist(),
                              "offset": self.friction.offset.tolist(), "smoothing": self.friction.smoothing.tolist()}}

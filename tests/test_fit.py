@@ -91,6 +91,8 @@ def test_fit_summary_states_the_filter_the_residuals_and_the_baselines(fitted):
     assert np.all(held <= 0.5 * prior)
     assert report["fit"]["condition"] < 1e4 and report["fit"]["unexcited"] == []
     assert set(report["friction"]) == {"viscous", "coulomb", "offset", "smoothing"}
+    assert all(consistency.consistent(np.array(p)) for p in report["fit"]["parameters"])
+    assert np.array(report["fit"]["parameters"]).shape == (6, 10)
     jsonschema.validate(report, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     text = run_cli("inspect", d / "ur5_fit.h5", ok=True).output
     assert "fit " in text and "friction" in text and "certified bound" in text  # beside the certified error
