@@ -55,19 +55,23 @@ def to_theta(pi: np.ndarray) -> np.ndarray:
     return np.concatenate([np.log(np.diag(U)), [U[i, j] for i, j in _UPPER]])
 
 
-def from_theta(theta: np.ndarray) -> np.ndarray:
-    """The 10 dynamic parameters of log-Cholesky parameters theta (always consistent)."""
+def _cholesky_factor(theta: np.ndarray) -> np.ndarray:
+    """U (4, 4), upper triangular with diagonal exp(theta[:4]) and theta[4:] above it."""
     U = np.diag(np.exp(theta[:4]))
     for value, (i, j) in zip(theta[4:], _UPPER):
         U[i, j] = value
+    return U
+
+
+def from_theta(theta: np.ndarray) -> np.ndarray:
+    """The 10 dynamic parameters of log-Cholesky parameters theta (always consistent)."""
+    U = _cholesky_factor(theta)
     return from_pseudo_inertia(U @ U.T)
 
 
 def jacobian(theta: np.ndarray) -> np.ndarray:
     """(10, 10) d pi / d theta, analytic: J = U U^T is bilinear in U, U linear in theta but the diagonal."""
-    U = np.diag(np.exp(theta[:4]))
-    for value, (i, j) in zip(theta[4:], _UPPER):
-        U[i, j] = value
+    U = _cholesky_factor(theta)
     out = np.empty((PER_BODY, PER_BODY))
     for k in range(PER_BODY):
         dU = np.zeros((4, 4))

@@ -79,7 +79,7 @@ class Dynamics:
         identified friction where it has one (cstab fit)."""
         q = self.robot.configuration(angles)
         tau = self.rnea(q, qd.T, qdd.T).T
-        friction = getattr(self.robot, "friction", None)
+        friction = self.robot.friction
         return tau if friction is None else tau + friction.torque(qd)
 
     def evaluate(self, angles: np.ndarray, out: np.ndarray | None = None, progress=None) -> np.ndarray:

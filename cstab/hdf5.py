@@ -4,7 +4,6 @@ compute.schema.json), reproducibly."""
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 from functools import singledispatch
 from pathlib import Path
 
@@ -273,14 +272,13 @@ def _read(f, path: Path) -> Form:
             j["periodic"][()], j["velocity"][()], j["acceleration"][()], effort,
         )
     )
+    friction = _read_friction(f)
     provenance = Provenance(
         robot=str(f.attrs["robot"]), source=str(f.attrs["source"]), sha256=str(f.attrs["source_sha256"]),
         parameters=json.loads(f.attrs["parameters"]), locked=json.loads(f.attrs["locked"]),
         gravity=np.asarray(f.attrs["gravity"], dtype=float), joints=joints,
-        cstab_version=str(f.attrs["cstab_version"]), friction=_read_friction(f),
+        cstab_version=str(f.attrs["cstab_version"]), friction=friction, identified=_read_fit(f, friction),
     )
-    if "fit" in f:
-        provenance = replace(provenance, identified=_read_fit(f, provenance.friction))
     common = {"provenance": provenance, "reference": j["reference"][()], "dropped": _dropped(f, joints),
               "tolerance": j["tolerance"][()], "tolerance_spec": str(f.attrs["tolerance"])}
     return READERS[kind](f, path, common)

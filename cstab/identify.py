@@ -97,12 +97,8 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
                           f"held out; a fit of {13 * n} parameters needs many more")
     say = progress or (lambda message: None)
     say(f"regressor at {len(train)} training states")
-    Y = regressor(prior, train)  # (N, n, 10n)
-    base = Friction.zero(n, SMOOTHING)
-    F = base.columns(train.qd)  # (N, n, 3n)
     weight = 1.0 / np.maximum(np.sqrt(np.mean(train.tau**2, axis=0)), 1e-9)  # (n,)
-    A = np.concatenate([Y, F], axis=2) * weight[None, :, None]
-    A = A.reshape(-1, 13 * n)
+    A = (_columns(prior, train) * weight[None, :, None]).reshape(-1, 13 * n)
     b = (train.tau * weight).reshape(-1)
     rows = len(b)
     G, g = A.T @ A / rows, A.T @ b / rows
@@ -118,6 +114,9 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
     say("fitting physically consistent parameters and friction")
     z = _solve(G, g, z0, _scales(prior_pi), n)
     pi = z[: 10 * n].reshape(n, 10)
+    for body, p in enumerate(pi):
+        if not consistency.consistent(p):
+            raise CstabError(f"internal error: body {body + 1} came out physically inconsistent; please report it")
     friction = Friction(z[10 * n: 11 * n], z[11 * n: 12 * n], z[12 * n:], np.full(n, SMOOTHING))
     lstsq = np.linalg.lstsq(A, b, rcond=None)[0]  # the unconstrained least-squares baseline
     fitted = with_parameters(prior, pi, friction)
@@ -125,11 +124,9 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
         "train": _rms(fitted, train),
         "held_out": _rms(fitted, test),
         "prior_held_out": _rms(prior, test),
-        "least_squares_held_out": _linear_rms(prior, test, lstsq, base),
+        "least_squares_held_out": [float(x) for x in np.sqrt(np.mean((_columns(prior, test) @ lstsq - test.tau) ** 2,
+                                                                     axis=0))],
     }
-    for body, p in enumerate(pi):
-        if not consistency.consistent(p):
-            raise CstabError(f"internal error: body {body + 1} came out physically inconsistent; please report it")
     record = Identification(
         prior=prior_spec or {"robot": prior.source}, prior_sha256=prior.sha256, parameters=pi, friction=friction,
         log=str(log.source), filtering=log.filtering, holdout=float(holdout),
@@ -191,11 +188,11 @@ def _solve(G: np.ndarray, g: np.ndarray, z0: np.ndarray, scale: np.ndarray, n: i
     if all(consistency.consistent(p, 1e-12) for p in bodies) and np.all(z[10 * n: 12 * n] >= 0):
         return z
 
-    theta0 = np.concatenate([consistency.to_theta(consistency.nearest_consistent(p, 1e-6))
-                             for p in z0[: 10 * n].reshape(n, 10)])
-    kappa = REGULARIZATION  # the pull toward the prior, now in log-Cholesky terms: it keeps every body inside
+    def thetas(pis: np.ndarray) -> np.ndarray:
+        return np.concatenate([consistency.to_theta(consistency.nearest_consistent(p, 1e-6)) for p in pis])
 
-    target = np.r_[theta0, z0[10 * n:]]  # the prior, in log-Cholesky terms, and the prior's friction
+    kappa = REGULARIZATION  # the pull toward the prior, now in log-Cholesky terms: it keeps every body inside
+    target = np.r_[thetas(z0[: 10 * n].reshape(n, 10)), z0[10 * n:]]  # the prior, and the prior's friction
 
     def cost(x, z):
         return float(z @ G @ z - 2 * g @ z + kappa * np.sum((x - target) ** 2))
@@ -215,8 +212,7 @@ def _solve(G: np.ndarray, g: np.ndarray, z0: np.ndarray, scale: np.ndarray, n: i
         x[10 * n: 12 * n] = np.maximum(x[10 * n: 12 * n], 0.0)  # viscous and Coulomb friction are not negative
         return x
 
-    start = [consistency.to_theta(consistency.nearest_consistent(p, 1e-6)) for p in bodies]
-    x = project(np.concatenate(start + [z[10 * n:]]))
+    x = project(np.r_[thetas(bodies), z[10 * n:]])
     z = point(x)
     now, mu = cost(x, z), 1e-6
     pull = np.full(13 * n, kappa)
@@ -247,9 +243,10 @@ def _rms(robot: Robot, log: Log) -> list[float]:
     return [float(x) for x in np.sqrt(np.mean((predicted - log.tau) ** 2, axis=0))]
 
 
-def _linear_rms(prior: Robot, log: Log, z: np.ndarray, base: Friction) -> list[float]:
-    A = np.concatenate([regressor(prior, log), base.columns(log.qd)], axis=2)
-    return [float(x) for x in np.sqrt(np.mean((A @ z - log.tau) ** 2, axis=0))]
+def _columns(robot: Robot, log: Log) -> np.ndarray:
+    """(N, n, 13n) the linear model's columns at the log's states: the joint-torque regressor, then
+    the friction terms (viscous, Coulomb, offset per joint): tau = columns @ (pi, phi)."""
+    return np.concatenate([regressor(robot, log), Friction.zero(robot.dof, SMOOTHING).columns(log.qd)], axis=2)
 
 
 FITTED_SUFFIXES = (".h5", ".hdf5")

@@ -11,8 +11,9 @@ import numpy as np
 from .dynamics import Dynamics
 from .form import Form, Provenance
 from .grid import Grid, uniform
-from .reduce import TABULATED, DroppedJoint, reference_values, structural_independence
+from .reduce import TABULATED, DroppedJoint, reference_values, structural_drops
 from .robots import Robot
+from .table import Table
 
 
 @dataclass(repr=False)
@@ -29,15 +30,13 @@ class LazyTable(Form):
     tolerance_spec: str = "0"
 
     kind: ClassVar[str] = "grid"
-    modes: ClassVar[tuple[str, ...]] = ("linear", "nearest", "cubic")
+    modes: ClassVar[tuple[str, ...]] = Table.modes
 
     @classmethod
     def of(cls, robot: Robot, dyn: Dynamics, sections: int) -> "LazyTable":
         """The memo's uniform table of `robot` at `sections` per joint, computed on demand."""
-        held = structural_independence(robot)
-        dropped = tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
-                        for j, reason in sorted(held.items()))
-        return cls(Provenance.of(robot), uniform(robot.joints, sections, set(held)), dyn,
+        dropped = structural_drops(robot)
+        return cls(Provenance.of(robot), uniform(robot.joints, sections, {d.joint for d in dropped}), dyn,
                    reference_values(robot), dropped, np.zeros(robot.dof))
 
     @property

@@ -125,6 +125,12 @@ def joint_effects(dynamics, robot: Robot, samples: int = 48, sweep: int = 9, see
     return JointEffects(effect=effect, peak=peak, samples=samples)
 
 
+def structural_drops(robot: Robot) -> tuple[DroppedJoint, ...]:
+    """The structurally independent joints as dropped joints: held at their reference, exactly (bound 0)."""
+    return tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
+                 for j, reason in sorted(structural_independence(robot).items()))
+
+
 def choose_dropped(
     robot: Robot, effects: JointEffects, structural: dict[int, str], tolerance: np.ndarray
 ) -> list[DroppedJoint]:

@@ -18,7 +18,8 @@ from . import parse
 from .certify import derived_effects, robot_expansion
 from .dynamics import Dynamics
 from .errors import OptionError
-from .reduce import DroppedJoint, JointEffects, choose_dropped, joint_effects, reference_values, structural_independence
+from .reduce import (DroppedJoint, JointEffects, choose_dropped, joint_effects, reference_values, structural_drops,
+                     structural_independence)
 from .robots import Robot
 
 
@@ -46,17 +47,14 @@ def reduce_robot(robot: Robot, spec: str, option: str, drop_share: float | None 
     None only the structurally independent joints are, exactly (a computed form holds them at
     their reference and needs no expansion)."""
     dyn = Dynamics(robot, threads=threads)
-    structural = structural_independence(robot)
     if drop_share is None:
         effects = joint_effects(dyn, robot)
         target = parse_tolerance(spec, robot, effects.peak, option, of_needed=True)
-        dropped = [DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
-                   for j, reason in sorted(structural.items())]
-        return Reduction(dyn, None, effects, target, tuple(dropped), reference_values(robot))
+        return Reduction(dyn, None, effects, target, structural_drops(robot), reference_values(robot))
     expansion = robot_expansion(dyn, robot)
     effects = derived_effects(expansion, robot, joint_effects(dyn, robot))
     target = parse_tolerance(spec, robot, effects.peak, option, of_needed=True)
-    dropped = choose_dropped(robot, effects, structural, drop_share * target)
+    dropped = choose_dropped(robot, effects, structural_independence(robot), drop_share * target)
     return Reduction(dyn, expansion, effects, target, tuple(dropped), reference_values(robot))
 
 
