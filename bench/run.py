@@ -32,10 +32,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from cstab.build import build  # noqa: E402
 from cstab.cgen import generate, operation_count  # noqa: E402
-from cstab.robots import erd_robots, load_robot  # noqa: E402
-from cstab.sampling import sample_states  # noqa: E402
+from cstab.forms.grid.build import build  # noqa: E402
+from cstab.model.robots import erd_robots, load_robot  # noqa: E402
+from cstab.model.sampling import sample_states  # noqa: E402
 
 ROUNDS = 3  # interleaved repetitions; the median is reported
 
@@ -54,8 +54,8 @@ def bench_build(resolution: int = 16) -> dict:
     """Build UR5 in a fresh process: wall time, time inside Pinocchio, peak RSS."""
     code = f"""
 import json, resource, time
-from cstab.robots import load_robot
-from cstab.build import build
+from cstab.model.robots import load_robot
+from cstab.forms.grid.build import build
 robot = load_robot("ur5")
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 start = time.perf_counter()
@@ -185,9 +185,8 @@ def main() -> None:
         print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
 
         print("\n== 3. UR5 plan at --max-error 1% of effort limits")
-        from cstab.compile import compile_plan
-
-        from cstab.report import uniform_equivalent
+        from cstab.analysis.report.measure import uniform_equivalent
+        from cstab.forms.plan.compile import compile_plan
 
         plan = compile_plan(robot, "1%")
         u = uniform_equivalent(robot, plan)
@@ -250,7 +249,8 @@ def arm_flash(work: Path, header: Path, macro: str) -> int | None:
 def bench_arms() -> None:
     """Section 5: every arm's default header against CppADCodeGen's generated RNEA, side by side."""
     from arms import ARMS, random_arm
-    from cstab.sampling import sample_states
+
+    from cstab.model.sampling import sample_states
 
     print("\n== 5. default firmware header (--max-error 1%, double) vs CppADCodeGen's generated RNEA source")
     print("   (both compiled into bench/compute_bench.c with the same flags; 1000 states in the joint ranges")

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from .version import __version__
-
 from .errors import CstabError, OptionError, OutputError, RobotError, TableError  # noqa: E402
+from .version import __version__
 
 
 def load(path):
     """Read a table written by `cstab build` (HDF5): `cstab.load(p).torque(q, qd, qdd)`."""
-    from .hdf5 import read
+    from .files.hdf5 import read
 
     return read(path)
 

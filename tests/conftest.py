@@ -8,10 +8,10 @@ import os
 import numpy as np
 import pytest
 
-from cstab.build import build
-from cstab.dynamics import Dynamics
-from cstab.robots import load_robot
-from cstab.sampling import sample_states
+from cstab.forms.grid.build import build
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
+from cstab.model.sampling import sample_states
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 LOCKS = {"panda": ("panda_finger_joint1=0", "panda_finger_joint2=0")}
@@ -33,7 +33,7 @@ def exact(name: str, q, qd, qdd, params: tuple[str, ...] = ()) -> np.ndarray:
 
 
 def random_states(r, count: int, seed: int, on_nodes_of=None):
-    """Seeded states within the joint ranges and state bounds (cstab.sampling, as the library
+    """Seeded states within the joint ranges and state bounds (cstab.model.sampling, as the library
     measures); optionally with the table's axes snapped to its grid nodes."""
     q, qd, qdd = sample_states(r, count, seed)
     return (q if on_nodes_of is None else on_nodes(q, on_nodes_of, seed)), qd, qdd

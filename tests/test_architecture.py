@@ -8,7 +8,7 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent / "cstab"
-FORMS = {"form.py", "table.py", "lazy.py", "plan.py", "computation.py"}
+FORMS = {"forms/base.py", "forms/grid/table.py", "forms/grid/lazy.py", "forms/plan/plan.py", "forms/computed/computation.py"}
 
 
 def _modules() -> dict[str, Path]:
@@ -69,7 +69,7 @@ def test_no_branch_on_a_forms_kind_outside_the_form_classes():
                          r"|\[['\"]kind['\"]\]\s*(?:==|!=)")
     offenders = []
     for name, path in _modules().items():
-        if path.name in FORMS:
+        if path.relative_to(ROOT).as_posix() in FORMS:
             continue
         for number, line in enumerate(path.read_text().splitlines(), 1):
             if pattern.search(line):
@@ -94,3 +94,132 @@ def test_every_module_opens_with_a_docstring():
     missing = [str(p.relative_to(ROOT.parent)) for p in ROOT.rglob("*.py")
                if p.name != "__main__.py" and ast.get_docstring(ast.parse(p.read_text())) is None]
     assert not missing, missing
+
+
+# --- the layout: a folder is a concept -------------------------------------------------------
+ASIDE = {"__init__.py", "__main__.py", "templates", "__pycache__"}
+FAMILIES = {"grid": ("table.py", "build.py", "c.py"), "plan": ("plan.py", "compile.py", "c.py"),
+            "computed": ("computation.py", "compile.py", "c.py")}  # class, compiler, C emitter
+
+
+def test_the_package_top_level_holds_at_most_twelve_entries():
+    entries = sorted(p.name for p in ROOT.iterdir() if p.name not in ASIDE and not p.name.startswith("."))
+    assert len(entries) <= 12, entries
+
+
+def test_no_folder_holds_more_than_twelve_modules():
+    crowded = {}
+    for folder in [ROOT, *(p for p in ROOT.rglob("*") if p.is_dir() and p.name != "__pycache__")]:
+        modules = [p.name for p in folder.glob("*.py") if p.name not in ASIDE]
+        if len(modules) > 12:
+            crowded[str(folder.relative_to(ROOT.parent))] = len(modules)
+    assert not crowded, crowded
+
+
+def test_no_two_modules_in_one_folder_are_variants_of_one_word():
+    def stem(name: str) -> str:  # compute/computation, reduce/reduction, report/report_format
+        word = name.split("_")[0]
+        for suffix in ("ation", "ition", "tion", "ing", "ion", "e", "s"):
+            if word.endswith(suffix) and len(word) - len(suffix) >= 4:
+                return word[: -len(suffix)]
+        return word
+
+    clashes = []
+    for folder in [ROOT, *(p for p in ROOT.rglob("*") if p.is_dir() and p.name != "__pycache__")]:
+        seen: dict[str, str] = {}
+        for p in sorted(folder.glob("*.py")):
+            if p.name in ASIDE:
+                continue
+            key = stem(p.stem)
+            if key in seen:
+                clashes.append(f"{folder.relative_to(ROOT.parent)}: {seen[key]} ~ {p.name}")
+            seen[key] = p.name
+    assert not clashes, clashes
+
+
+def test_each_form_family_keeps_its_class_compiler_and_c_emitter_in_its_own_folder():
+    from cstab.forms import FAMILIES as REGISTERED
+
+    assert set(REGISTERED) == set(FAMILIES)
+    for family, files in FAMILIES.items():
+        folder = ROOT / "forms" / family
+        missing = [f for f in files + ("hdf5.py", "summary.py", "__init__.py") if not (folder / f).exists()]
+        assert not missing, f"forms/{family} lacks {missing}"
+
+
+def test_no_module_outside_a_form_family_imports_a_form_class_to_dispatch_on_it():
+    """cgen/ and files/ know no form class: each family registers its parts with them."""
+    modules = _modules()
+    known = set(modules)
+    offenders = {m: sorted(t for t in _imports(m, p, known) if t.startswith("cstab.forms.") and t.count(".") >= 3)
+                 for m, p in modules.items() if m.startswith(("cstab.cgen", "cstab.files"))}
+    assert not {m: t for m, t in offenders.items() if t}, offenders
+
+
+def test_the_architecture_document_names_every_folder_and_how_to_add_a_form():
+    doc = (ROOT.parent / "docs" / "architecture.md").read_text()
+    folders = [p.name for p in ROOT.iterdir() if p.is_dir() and p.name not in ASIDE]
+    assert all(f"{name}/" in doc for name in folders), [n for n in folders if f"{n}/" not in doc]
+    assert "## Adding a form" in doc and "FAMILIES" in doc
+
+
+# --- the extension points: a form cstab does not know ------------------------------------------
+LIFT = """<?xml version="1.0"?>
+<robot name="lift">
+  <link name="base"/>
+  <link name="carriage">
+    <inertial><origin xyz="0 0 0.1"/><mass value="2.5"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="lift" type="prismatic">
+    <parent link="base"/><child link="carriage"/><axis xyz="0 0 1"/>
+    <limit lower="0" upper="0.5" effort="100" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_a_form_defined_in_the_tests_round_trips_through_hdf5_c_and_inspect(tmp_path):
+    import json
+
+    import numpy as np
+    import pinocchio as pin
+    from cbuild import compile_harness, run_harness
+    from conftest import run_cli
+    from gravity_form import Gravity
+
+    from cstab import load
+    from cstab.cgen import generate, operation_count
+    from cstab.files.hdf5 import write
+    from cstab.forms.base import Provenance
+    from cstab.model.robots import load_robot
+
+    urdf = tmp_path / "lift.urdf"
+    urdf.write_text(LIFT)
+    robot = load_robot(str(urdf))
+    q = np.array([[0.0], [0.2], [0.5]])
+    data = robot.model.createData()
+    truth = np.array([pin.computeGeneralizedGravity(robot.model, data, x).copy() for x in q])
+    assert np.allclose(truth, 2.5 * 9.81, rtol=1e-12)  # the lift's gravity does not depend on q
+    form = Gravity(provenance=Provenance.of(robot), dropped=(), reference=np.zeros(1), tolerance=np.zeros(1),
+                   tolerance_spec="0", g=truth[0])
+    zeros = np.zeros_like(q)
+    assert np.allclose(form.torque(q, zeros, zeros), truth, rtol=1e-15)
+
+    path = tmp_path / "lift.h5"  # HDF5: written and read back through the registered part
+    write(form, path)
+    back = load(path)
+    assert isinstance(back, Gravity) and np.array_equal(back.g, form.g)
+    assert back.joint_names == ["lift"] and back.sha256 == robot.sha256
+
+    header = generate(back, real="double")  # C: the registered emitter in the shared skeleton
+    assert operation_count(back) == {"multiplications": 0, "additions": 0}
+    for lang in ("c", "c++"):
+        exe = compile_harness(tmp_path / lang, header, "cstab_lift", 1, lang)
+        tau, inside = run_harness(exe, q, zeros, zeros)
+        assert np.allclose(tau, truth, rtol=1e-15) and inside.tolist() == [1, 1, 1]
+
+    text = run_cli("inspect", path, ok=True).output  # inspect: the registered summary, text and JSON
+    assert "robot    lift" in text and f"gravity  lift {truth[0, 0]:.6g} N" in text
+    s = json.loads(run_cli("inspect", path, "--format", "json", ok=True).output)
+    assert s["kind"] == "gravity" and s["robot"] == "lift" and np.isclose(s["gravity"][0], truth[0, 0], rtol=1e-12)

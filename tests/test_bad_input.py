@@ -7,10 +7,9 @@ from pathlib import Path
 
 import h5py
 import pytest
-
 from conftest import run_cli
 
-from cstab.robots import erd_robots
+from cstab.model.robots import erd_robots
 
 UR5 = erd_robots()["ur5_robot"].read_text()
 

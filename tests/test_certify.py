@@ -12,10 +12,10 @@ import pytest
 from conftest import adversarial_states, on_nodes, run_cli
 from test_compute import chain, telescope
 
-from cstab.build import build
-from cstab.compute import compile_computation
-from cstab.dynamics import Dynamics
-from cstab.robots import load_robot
+from cstab.forms.computed.compile import compile_computation
+from cstab.forms.grid.build import build
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
 
 # A 4-link planar arm on a base that rolls +-0.25 rad: its worst case needs the arm stretched.
 TILTING = """<?xml version="1.0"?>
@@ -84,9 +84,9 @@ def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
     """The base roll's effect is bounded from the exact expansion over its whole range: the bound
     covers the stretched arm, where 48 random configurations can miss the worst case; and the
     tilting arm's plan (--max-error 1%, tiny velocity bounds) meets its bound there."""
-    from cstab.certify import derived_effects, robot_expansion
-    from cstab.compile import compile_plan
-    from cstab.reduce import joint_effects
+    from cstab.forms.plan.compile import compile_plan
+    from cstab.reduce.derived import derived_effects, robot_expansion
+    from cstab.reduce.economies import joint_effects
 
     r = tilting()
     dyn = Dynamics(r)
@@ -138,7 +138,7 @@ def test_an_empty_plan_round_trips_and_keeps_each_joints_own_inertia(fresh_dir):
 
 def test_grid_tables_keep_a_positive_definite_mass_matrix():
     """Each joint's own inertia is never pruned, and the build checks M(q) > 0 in both modes."""
-    from cstab.reduce import PRUNED, diagonal_inertia
+    from cstab.reduce.economies import PRUNED, diagonal_inertia
 
     t = table("chain")
     assert not np.any(t.status[diagonal_inertia(t.ids)] == PRUNED)

@@ -11,11 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
-from conftest import exact, random_states, robot, table, run_cli
+from conftest import exact, random_states, robot, run_cli, table
 
-from cstab import hdf5, load
-from cstab.build import build
+from cstab import load
 from cstab.cgen import c_name, generate, literal, operation_count
+from cstab.files import hdf5
+from cstab.forms.grid.build import build
 
 GOLDEN = Path(__file__).parent / "golden"
 
@@ -143,8 +144,8 @@ def test_operation_count_matches_the_memo_for_the_torque_part():
     """Without pruning, the emitted torque is n(n+1)/2 + n multiply-adds per joint (the memo's
     count), plus the n(n+1)/2 velocity products once; nearest look-up adds one multiplication
     and two additions per grid axis."""
-    from cstab.dynamics import Dynamics
-    from cstab.lazy import LazyTable
+    from cstab.forms.grid.lazy import LazyTable
+    from cstab.model.dynamics import Dynamics
 
     r = robot("rod3")
     full = LazyTable.of(r, Dynamics(r), 4)  # every coefficient kept

@@ -56,7 +56,7 @@ def test_eval_states_csv_matches_the_python_api(fresh_dir):
 
 
 def test_build_a_urdf_file_and_default_output_name(fresh_dir):
-    from cstab.robots import erd_robots
+    from cstab.model.robots import erd_robots
 
     path = fresh_dir / "arm.urdf"
     path.write_text(erd_robots()["ur5_robot"].read_text())

@@ -15,18 +15,19 @@ from cbuild import compile_harness, run_harness
 from conftest import adversarial_states, exact, robot, run_cli
 from test_plan import PRISMATIC
 
-from cstab import hdf5, load
+from cstab import load
 from cstab.cgen import generate, operation_count
-from cstab.choose import choose
-from cstab.compute import compile_computation, program_for
-from cstab.dynamics import Dynamics
-from cstab.frames import CONVENTIONS, frames
-from cstab.regroup import regroup
+from cstab.files import hdf5
+from cstab.forms.choose import choose
+from cstab.forms.computed.compile import compile_computation, program_for
+from cstab.forms.computed.frames import CONVENTIONS, frames
+from cstab.forms.computed.regroup import regroup
+from cstab.forms.computed.sensitivity import parameter_weights
+from cstab.forms.computed.symbolic import inputs
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
+from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
-from cstab.robots import load_robot
-from cstab.sampling import sample_states
-from cstab.sensitivity import parameter_weights
-from cstab.symbolic import inputs
 
 GOLDEN = Path(__file__).parent / "golden"
 ROBOTS = ["rod3", "ur5", "panda", "kinova", "so100"]

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 from conftest import random_states, robot
 
-from cstab.coefficients import C, G, I, CoefficientSet
-from cstab.dynamics import Dynamics
+from cstab.model.coefficients import C, CoefficientSet, G, I
+from cstab.model.dynamics import Dynamics
 
 ROBOTS = ["rod1", "rod3", "ur5", "ur3", "ur10", "panda", "z1", "so101", "xarm7", "double_pendulum"]
 

@@ -8,9 +8,9 @@ import subprocess
 import pytest
 from conftest import robot
 
-from cstab.compile import compile_plan
-from cstab.compute import compile_computation
-from cstab.firmware import measure, missing_tools
+from cstab.analysis.firmware import measure, missing_tools
+from cstab.forms.computed.compile import compile_computation
+from cstab.forms.plan.compile import compile_plan
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -17,13 +17,14 @@ import pytest
 from cbuild import compile_harness, run_harness
 from conftest import run_cli
 
-from cstab import consistency, load
-from cstab.dynamics import Dynamics
-from cstab.friction import Friction
-from cstab.identify import body_parameters, load_fitted, with_parameters
-from cstab.motion import Log, columns, excitation, simulated_log
+from cstab import load
+from cstab.fit import consistency
+from cstab.fit.identify import body_parameters, load_fitted, with_parameters
+from cstab.fit.motion import Log, columns, excitation, simulated_log
+from cstab.model.dynamics import Dynamics
+from cstab.model.friction import Friction
+from cstab.model.robots import load_robot
 from cstab.resources import data_dir
-from cstab.robots import load_robot
 
 NOISE = 0.01  # of each joint's RMS torque
 
@@ -99,7 +100,7 @@ def test_fit_summary_states_the_filter_the_residuals_and_the_baselines(fitted):
 
 
 def test_fitted_form_writes_the_schema_and_reads_back_with_its_friction(fitted):
-    from cstab import hdf5
+    from cstab.files import hdf5
 
     d, _, _ = fitted
     form = load(d / "ur5_fit.h5")
@@ -132,7 +133,7 @@ def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, method
     assert "joint friction identified by cstab fit" in text
     exe = compile_harness(tmp_path / "c", text, "cstab_ur5", 6)
     robot = load_fitted(d / "ur5_fit.h5")
-    from cstab.sampling import sample_states
+    from cstab.model.sampling import sample_states
 
     q, qd, qdd = sample_states(robot, 40, seed=2)
     tau, _ = run_harness(exe, q, qd, qdd)

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from conftest import robot, table
 
-from cstab.compile import compile_plan
-from cstab.compute import compile_computation
-from cstab.dynamics import Dynamics
 from cstab.errors import OptionError
-from cstab.form import Form
-from cstab.lazy import LazyTable
-from cstab.sampling import sample_states
+from cstab.forms.base import Form
+from cstab.forms.computed.compile import compile_computation
+from cstab.forms.grid.lazy import LazyTable
+from cstab.forms.plan.compile import compile_plan
+from cstab.model.dynamics import Dynamics
+from cstab.model.sampling import sample_states
 
 
 def _forms():

@@ -14,11 +14,11 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cstab.build import build
-from cstab.dynamics import Dynamics
 from cstab.errors import CstabError
-from cstab.robots import erd_robots, load_robot
-from cstab.rods import rod_models
+from cstab.forms.grid.build import build
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import erd_robots, load_robot
+from cstab.model.rods import rod_models
 
 EXAMPLES = int(os.environ.get("CSTAB_FUZZ_EXAMPLES", "25"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("CSTAB_FUZZ_RANDOM"),

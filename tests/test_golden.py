@@ -14,9 +14,9 @@ from cbuild import compile_harness, run_harness
 from conftest import robot, table
 
 from cstab.cgen import generate
-from cstab.compile import compile_plan
-from cstab.compute import compile_computation
-from cstab.sampling import sample_states
+from cstab.forms.computed.compile import compile_computation
+from cstab.forms.plan.compile import compile_plan
+from cstab.model.sampling import sample_states
 
 GOLDEN = Path(__file__).parent / "golden"
 REL = {"float": 2e-5, "double": 1e-12}  # |C - Python| per unit of the largest torque, by the header's real type

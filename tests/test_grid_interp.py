@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import exact, random_states, robot, table
 
-from cstab.grid import Axis, Grid
+from cstab.forms.grid.axes import Axis, Grid
 
 
 def test_node_positions_follow_the_documented_formula():
@@ -75,8 +75,8 @@ def test_error_shrinks_at_the_interpolation_order(interp, resolutions, low, high
 
 
 def test_per_joint_resolution_and_range_overrides():
-    from cstab.build import build
-    from cstab.robots import load_robot
+    from cstab.forms.grid.build import build
+    from cstab.model.robots import load_robot
 
     r = load_robot("ur5", ranges=["elbow_joint=-1:1"])
     t, _ = build(r, resolution=["3", "elbow_joint=5"], tolerance="0")

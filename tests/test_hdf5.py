@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from conftest import random_states, robot, table
 
-from cstab import hdf5, load
+from cstab import load
 from cstab.errors import TableError
+from cstab.files import hdf5
+from cstab.files.summary import summary
 from cstab.resources import data_dir
-from cstab.summary import summary
 
 
 def schema(name: str) -> dict:
@@ -23,7 +24,7 @@ def schema(name: str) -> dict:
 
 @pytest.mark.parametrize("name,dtype", [("rod3", "float64"), ("ur5", "float32"), ("rod1", "float64")])
 def test_written_file_matches_the_schema(tmp_path, name, dtype):
-    from cstab.build import build
+    from cstab.forms.grid.build import build
 
     t, _ = build(robot(name), resolution=["3"], tolerance="0.1%", dtype=dtype)
     path = tmp_path / "t.h5"

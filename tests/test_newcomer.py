@@ -8,11 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import run_cli
 
 from cstab import load
-
 
 run = run_cli
 

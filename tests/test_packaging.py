@@ -26,7 +26,7 @@ def test_wheel_install_finds_package_data(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--quiet", "--target", str(target), str(wheel)],
                    check=True, timeout=300)
     env = dict(os.environ, PYTHONPATH=str(target))
-    code = ("import cstab, cstab.resources as r; from cstab.robots import load_robot;"
+    code = ("import cstab, cstab.resources as r; from cstab.model.robots import load_robot;"
             "assert 'site' in cstab.__file__; print(r.data_dir('schemas'));"
             "assert (r.data_dir('firmware_example') / 'main.c').is_file();"
             "print(load_robot('rod3').dof)")

@@ -13,13 +13,14 @@ from cbuild import compile_harness, run_harness
 from closed_forms import rod3
 from conftest import exact, robot, run_cli
 
-from cstab import hdf5, load
+from cstab import load
 from cstab.cgen import generate
-from cstab.compile import compile_plan
 from cstab.errors import OptionError
-from cstab.sampling import sample_states
+from cstab.files import hdf5
+from cstab.forms.plan.compile import compile_plan
+from cstab.model.robots import load_robot
+from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
-from cstab.robots import load_robot
 
 PRISMATIC = """<?xml version="1.0"?>
 <robot name="telescope">
@@ -78,7 +79,7 @@ def test_prismatic_joints_use_chebyshev_bases(tmp_path):
     p = compile_plan(r, "0.5%")
     assert {b.kind for b in p.bases} >= {"chebyshev", "trig"}
     q, qd, qdd = sample_states(r, 1000, seed=3)
-    from cstab.dynamics import Dynamics
+    from cstab.model.dynamics import Dynamics
 
     err = np.abs(p.torque(q, qd, qdd) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
     assert np.all(err <= p.tolerance)
@@ -88,7 +89,7 @@ def test_ur5_plan_fits_a_microcontroller_and_beats_the_uniform_grid():
     """Issue target: at 1% of effort limits, at most 1 MiB and at least 20x smaller than the memo's grid."""
     p = plan("ur5")
     assert p.bytes <= 2**20
-    from cstab.report import uniform_equivalent
+    from cstab.analysis.report.measure import uniform_equivalent
 
     u = uniform_equivalent(robot("ur5"), p)
     assert u["bytes_float32"] >= 20 * p.bytes
@@ -156,7 +157,7 @@ def test_cli_plan_build_inspect_eval(fresh_dir):
 
 def test_parallel_chains_get_cumulative_axes():
     """UR5's shoulder, elbow and wrist 1 turn about parallel axes: the plan uses q2, q2+q3, q2+q3+q4."""
-    from cstab.spectral import parallel_chains
+    from cstab.model.expansion import parallel_chains
 
     r = robot("ur5")
     assert parallel_chains(r, [1, 2, 3, 4, 5]) == [(1, 2, 3)]

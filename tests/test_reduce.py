@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import exact, random_states, robot, table
 
-from cstab.build import build
-from cstab.reduce import CONSTANT, PRUNED, TABULATED, structural_independence
-from cstab.robots import load_robot
+from cstab.forms.grid.build import build
+from cstab.model.robots import load_robot
+from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
 
 SYMMETRIC_WRIST = """<?xml version="1.0"?>
 <robot name="wrist">

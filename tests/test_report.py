@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from conftest import robot, run_cli
 
-from cstab.report_format import COLUMNS
+from cstab.analysis.report.measure import memo_formulas, report
+from cstab.analysis.report.render import COLUMNS
 from cstab.cgen import operation_count
-from cstab.compute import compile_computation
-from cstab.report import memo_formulas, report
-from cstab.sampling import sample_states
+from cstab.forms.computed.compile import compile_computation
+from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
 
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
@@ -78,7 +78,7 @@ def test_report_is_valid_and_measured(which, request):
         pruned = methods["full_calculation_optimized"]
         assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
         assert methods["configuration_space"]["table_dimensions"] < n  # the base joint is dropped
-    from cstab.firmware import missing_tools
+    from cstab.analysis.firmware import missing_tools
 
     m4f = data["cortex_m4f"]
     assert m4f["measured"] == (not missing_tools())
@@ -163,7 +163,7 @@ def test_tables_too_large_to_build_are_measured_lazily():
 
 
 def test_report_text_fits_100_columns(ur5_report):
-    from cstab.report_format import text
+    from cstab.analysis.report.render import text
 
     lines = text(ur5_report).splitlines()
     assert max(len(line) for line in lines) <= 100, max(lines, key=len)

@@ -8,7 +8,7 @@ from closed_forms import rod1, rod3, rod3_memo_printed, rod3_torque
 from conftest import exact, random_states, robot, table
 
 from cstab.errors import OptionError
-from cstab.robots import load_robot
+from cstab.model.robots import load_robot
 
 PARAMS = {"I1": 0.3, "m2": 2.0, "m3": 1.5, "l2": 0.7, "l3": 0.45, "delta2": 0.12, "delta3": -0.08}
 PARAM_ARGS = tuple(f"{k}={v}" for k, v in PARAMS.items())

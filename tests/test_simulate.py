@@ -10,9 +10,8 @@ import pinocchio as pin
 import pytest
 from conftest import robot, run_cli
 
-from cstab.compile import compile_plan
-from cstab.simulate import Trajectory, make_plant, point_to_point
-from cstab.simulate import exact_inverse, run_all
+from cstab.analysis.simulate.closed_loop import Trajectory, exact_inverse, make_plant, point_to_point, run_all
+from cstab.forms.plan.compile import compile_plan
 
 
 @functools.cache
@@ -27,7 +26,7 @@ def test_exact_inverse_gives_the_chosen_second_order_system():
     t = np.arange(0.0, 1.0, 1e-3)
     target = np.tile([0.2, 0.6, -0.5], (len(t), 1))
     traj = Trajectory(t, target, np.zeros_like(target), np.zeros_like(target))
-    from cstab.simulate import simulate
+    from cstab.analysis.simulate.closed_loop import simulate
 
     res = simulate(r, exact_inverse(r), traj, make_plant(r), "exact", omega=omega, q0=target[0] - e0)
     expected = e0[None, :] * ((1 + omega * t) * np.exp(-omega * t))[:, None]

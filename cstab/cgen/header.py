@@ -1,6 +1,6 @@
 """The header skeleton every form shares: names, literals, provenance rows, in_range(), the template.
 
-templates/header.h.in is the whole file; each form's module (grid.py, plan.py, compute.py)
+templates/header.h.in is the whole file; each form family's C emitter (cstab/forms/<family>/c.py)
 fills its form-specific slots, and `skeleton` fills the rest the same way for every form.
 """
 
@@ -10,12 +10,16 @@ import re
 
 import numpy as np
 
-from ..version import __version__
 from ..errors import OptionError
-from ..form import Form
+from ..forms.base import Form
 from ..resources import render
+from ..version import __version__
 
 REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
+# Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
+# reduction, the two minimax polynomials, and the branchless quadrant.
+SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
+                     "float": {"multiplications": 18, "additions": 13}}
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 

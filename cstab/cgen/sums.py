@@ -1,4 +1,5 @@
-"""The torque sum grids and plans share in C: tau_i = G_i + sum_j I_ij qdd_j + sum_{j<=k} C_ijk qd_j qd_k.
+"""What grids and plans share in C: the torque sum tau_i = G_i + sum_j I_ij qdd_j + sum_{j<=k} C_ijk qd_j qd_k,
+its rounding bound, and the header comment's reduction and bound rows.
 
 Coefficients come from c[] (tabulated, in canonical order) or from the constants array; the
 products qd_j qd_k are computed once. The operation count is taken from the same term list
@@ -9,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..coefficients import C, G, I
-from ..form import Form
-from ..reduce import CONSTANT, TABULATED
-from .header import c_list
+from ..forms.base import Form
+from ..model.coefficients import C, G, I
+from ..reduce.economies import CONSTANT, TABULATED, coefficient_weights
+from .header import REALS, c_list, friction_rounding, header_bytes
 
 
 def constants(t: Form, p: str, real: str) -> str:
@@ -91,3 +92,31 @@ def operation_count(t: Form) -> dict[str, int]:
     g_terms = sum(1 for r in rows for _, mult, _ in r if mult is None)
     rows_used = sum(1 for r in rows if r)
     return {"multiplications": len(velocity_products(t)) + count - g_terms, "additions": count - rows_used}
+
+
+def reduction_rows(t) -> list[str]:
+    """Dropped joints and coefficient counts (grids and plans)."""
+    rows = [f"dropped:      {d.name}: {d.reason} (bound {np.max(d.bound):.3g})" for d in t.dropped]
+    c = t.counts
+    return rows + [f"coefficients: {c['kept']} tabulated, {c['constant']} constant, {c['pruned']} pruned"]
+
+
+def bound_rows(t, bound: np.ndarray, real: str, interp: str) -> list[str]:
+    return ["  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, bound)),
+            f"              (with this header's own rounding in {real} included)",
+            f"storage:      {header_bytes(t, real)} bytes of {real} in this header (the HDF5 table may hold another "
+            f"type); evaluation {interp}; libm calls: none"]
+
+
+def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str) -> np.ndarray:
+    """(n,) bound of what computing in `real` adds [N·m or N]: every stored number rounds once
+    (relative u) and every operation once; a coefficient's value is a sum of at most S weighted
+    numbers (`spread`), each at most its largest magnitude (`size`) times the interpolant's
+    overshoot, and the torque sums its terms: so at most (S + 3 + terms of the row) u per unit
+    of sum_c max|c| times its worst multiplier."""
+    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    weights = coefficient_weights(t)
+    terms = (weights > 0).sum(axis=0)  # (n,) terms per torque row
+    magnitude = size @ weights  # (n,) bound of |tau| without friction
+    return ((unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
+            + friction_rounding(t, real, magnitude))

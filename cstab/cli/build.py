@@ -9,8 +9,16 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import (OutputSpec, RobotSpec, TableSpec, compile_options, given, parse_size, robot_options,
-                      verbosity_options)
+from .options import (
+    OutputSpec,
+    RobotSpec,
+    TableSpec,
+    compile_options,
+    given,
+    parse_size,
+    robot_options,
+    verbosity_options,
+)
 
 SUFFIXES = {".h": "c", ".hpp": "c", ".hh": "c", ".c": "c", ".h5": "hdf5", ".hdf5": "hdf5"}
 STDOUT = Path("-")
@@ -87,7 +95,7 @@ class Target:
     def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Target":
         """The output file for robot `bot` (default: STEM.h5 or STEM.h here, STEM the robot's name);
         an existing file without --force is refused before the work, not after it."""
-        from ..output import check_target
+        from ..files.output import check_target
 
         output = out.output
         if output is None:
@@ -103,11 +111,11 @@ class Target:
 def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: str) -> None:
     """Compile `bot` as build does (a grid, or the form --max-error and --method choose), write it
     to `target` and print what was built."""
-    from .. import build as engine
+    from ..forms.grid import build as engine
 
     output, fmt, out = target.output, target.fmt, target.out
     if max_error is not None or method in ("plan", "compute"):
-        from ..choose import choose, describe
+        from ..forms.choose import choose, describe
 
         if table.resolution:
             raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
@@ -133,7 +141,8 @@ MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this 
 def _check_output_size(ctx, output: Path, fmt: str, nbytes: int) -> None:
     """Before the grid is computed: room on disk, and a C header small enough to compile; then
     says (with -v) that the grid is being computed."""
-    from ..output import check_space, human_size
+    from ..files.output import check_space
+    from ..units import human_size
 
     if fmt == "c" and nbytes // 2 > MAX_HEADER_TABLE:  # nbytes counts float64; a header holds float
         raise OptionError(
@@ -146,13 +155,13 @@ def _check_output_size(ctx, output: Path, fmt: str, nbytes: int) -> None:
 
 def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bot, choice=()) -> None:
     """Write a form as HDF5 or C, then print what was built (and, after a choice, the candidates)."""
-    from ..summary import summary as summary_data
-    from ..summary import summary_text
+    from ..files.summary import summary as summary_data
+    from ..files.summary import summary_text
 
     name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
     if fmt == "c":
         from ..cgen import c_name, generate, header_bytes
-        from ..output import write_text
+        from ..files.output import write_text
 
         if name is None and c_name(bot.name) != bot.name:
             ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
@@ -170,7 +179,7 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
         choice = [*choice, f"header   {header_bytes(table, real):,} bytes of numbers as {real} (-o {output.name}, "
                            f"--real {real})"]
     else:
-        from ..hdf5 import write
+        from ..files.hdf5 import write
 
         write(table, output, force)
     if summary == "json":

@@ -99,7 +99,7 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --qd 0,1,0,0,0,0 --qdd 1,0,0,0,0,0
       cstab eval ur5.h5 --states states.csv --interp nearest
     """
-    from ..hdf5 import read
+    from ..files.hdf5 import read
 
     t = read(table)
     n = t.dof

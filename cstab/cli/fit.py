@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..motion import DEFAULT_WINDOW
+from ..fit.motion import DEFAULT_WINDOW
 from .build import Target, emit
 from .context import library_errors
 from .options import OutputSpec, RobotSpec, TableSpec, compile_options, robot_options, verbosity_options
@@ -45,8 +45,8 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table:
       cstab inspect panda_fit.h5
       cstab report panda_fit.h5
     """
-    from ..identify import fit as identify
-    from ..motion import read_log
+    from ..fit.identify import fit as identify
+    from ..fit.motion import read_log
 
     fmt = Target.format_of(out, max_error, method, budget)
     prior = robot.load(ctx)

@@ -23,8 +23,8 @@ def inspect(table: Path, fmt: str) -> None:
       cstab inspect ur5.h5
       cstab inspect ur5.h5 --format json
     """
-    from ..hdf5 import read
-    from ..summary import summary, summary_text
+    from ..files.hdf5 import read
+    from ..files.summary import summary, summary_text
 
     t = read(table)
     click.echo(to_json(summary(t)) if fmt == "json" else summary_text(t))

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import click
 
-from ..build import DEFAULT_MAX_MEMORY, DEFAULT_RESOLUTION, DEFAULT_TOLERANCE
 from ..errors import OptionError
-from ..grid import INTERPOLATIONS
+from ..forms.grid.axes import INTERPOLATIONS
+from ..forms.grid.build import DEFAULT_MAX_MEMORY, DEFAULT_RESOLUTION, DEFAULT_TOLERANCE
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 REALS = ("float", "double")
@@ -80,7 +80,7 @@ class RobotSpec:
 
     def load(self, ctx):
         """The Robot (or a fitted robot's file, identify.load_any), its warnings said on stderr."""
-        from ..identify import load_any
+        from ..fit.identify import load_any
 
         bot = load_any(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
         for message in bot.warnings:
@@ -89,13 +89,13 @@ class RobotSpec:
 
     def prior(self) -> dict:
         """This robot as the prior of a fit: how to rebuild it."""
-        from ..identify import prior_spec
+        from ..fit.identify import prior_spec
 
         return prior_spec(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
 
 
 def _complete_robot(ctx, param, incomplete):
-    from ..robots import complete_robot
+    from ..model.robots import complete_robot
 
     return complete_robot(ctx, param, incomplete)
 

@@ -6,8 +6,20 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import (DEFAULT_MAX_ERROR, format_option, max_error_option, max_memory_option, parse_size, plot_options,
-                      real_option, resolution_option, robot_options, RobotSpec, tolerance_option, verbosity_options)
+from .options import (
+    DEFAULT_MAX_ERROR,
+    RobotSpec,
+    format_option,
+    max_error_option,
+    max_memory_option,
+    parse_size,
+    plot_options,
+    real_option,
+    resolution_option,
+    robot_options,
+    tolerance_option,
+    verbosity_options,
+)
 
 
 @click.command(short_help="Figure 7 measured on ROBOT, and a recommendation.")
@@ -43,8 +55,8 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
       cstab report ur5 --sweep 4,8,16 --plot ur5.png
       cstab report ur5 --format json > ur5.json
     """
-    from .. import report as engine
-    from .. import report_format
+    from ..analysis.report import measure as engine
+    from ..analysis.report import render
 
     if sweep and resolution:
         raise OptionError("give either --sweep or --resolution, not both")
@@ -56,7 +68,7 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
     except ValueError:
         raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
     if plot is not None:
-        from ..output import check_figure
+        from ..files.output import check_figure
 
         check_figure(plot, force)
     bot = robot.load(ctx)
@@ -76,13 +88,13 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
     finally:
         close()
     if plot is not None:
-        from ..output import write_figure
+        from ..files.output import write_figure
 
-        write_figure(plot, force, lambda file: report_format.plot(data, file))
+        write_figure(plot, force, lambda file: render.plot(data, file))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
         click.echo(to_json(data))
     elif fmt == "csv":
-        click.echo(report_format.csv_text(data), nl=False)
+        click.echo(render.csv_text(data), nl=False)
     else:
-        click.echo(report_format.text(data, markdown=fmt == "markdown"))
+        click.echo(render.text(data, markdown=fmt == "markdown"))

@@ -24,8 +24,8 @@ def robots(fmt: str) -> None:
       cstab robots
       cstab robots --format json | jq 'keys'
     """
-    from ..robots import robot_names
-    from ..rods import rod_models
+    from ..model.robots import robot_names
+    from ..model.rods import rod_models
 
     names = robot_names()
     if fmt == "json":

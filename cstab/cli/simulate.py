@@ -8,8 +8,19 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors, to_json
-from .options import (DEFAULT_MAX_ERROR, MotionSpec, PlantSpec, RobotSpec, format_option, max_error_option,
-                      motion_options, plant_options, plot_options, robot_options, verbosity_options)
+from .options import (
+    DEFAULT_MAX_ERROR,
+    MotionSpec,
+    PlantSpec,
+    RobotSpec,
+    format_option,
+    max_error_option,
+    motion_options,
+    plant_options,
+    plot_options,
+    robot_options,
+    verbosity_options,
+)
 
 
 @click.command(short_help="Closed-loop tracking with a table as inverse system.")
@@ -43,8 +54,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
       cstab simulate ur5 --table ur5.h5 --format json
     """
-    from .. import simulate as sim
-    from .. import simulate_format as rep
+    from ..analysis.simulate import closed_loop as sim
+    from ..analysis.simulate import render as rep
 
     trajectory, speed, dt, substeps, omega = motion.trajectory, motion.speed, motion.dt, motion.substeps, motion.omega
 
@@ -55,16 +66,16 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     if not (dt > 0 and omega > 0):
         raise OptionError("--dt and --omega must be positive")
     if plot is not None:
-        from ..output import check_figure
+        from ..files.output import check_figure
 
         check_figure(plot, force)
     bot = robot.load(ctx)
     if table_path is not None:
-        from ..hdf5 import read
+        from ..files.hdf5 import read
 
         table = read(table_path)
     else:
-        from ..choose import choose
+        from ..forms.choose import choose
 
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
@@ -80,7 +91,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
              "payload": plant.payload, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names}
     if plot is not None:
-        from ..output import write_figure
+        from ..files.output import write_figure
 
         write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
         ctx.info(f"wrote {plot}")

@@ -1,0 +1,201 @@
+"""Render a report (see measure.py) as an aligned text table like figure 7, markdown, CSV or a plot."""
+
+from __future__ import annotations
+
+import csv
+import io
+import textwrap
+
+from ...errors import OptionError
+from .measure import COMPUTED, METHODS, OPTIMIZED
+
+COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
+PER_BLOCK = 3  # methods side by side in the text table, so that it fits 100 columns
+WIDTH = 100
+
+TITLES = {
+    "full_lookup": "full table look-up",
+    "state_space": "state space",
+    "configuration_space": "configuration space",
+    "full_calculation": "full calculation",
+    OPTIMIZED: "cstab plan",
+    COMPUTED: "cstab computed",
+}
+EQUATIONS = {
+    "full_lookup": "F_i(q, qd, qdd)",
+    "state_space": "K_i(q,qd) + I_ij(q,qd) qdd_j",
+    "configuration_space": "G + I qdd + C qd qd",
+    "full_calculation": "RNEA(q, qd, qdd)",
+    OPTIMIZED: "sum_t v_t prod phi(q_j)",
+    COMPUTED: "RNEA, pruned",
+}
+
+
+def _unit(report: dict) -> str:
+    """N·m, or N·m or N where the robot has prismatic joints."""
+    return "N·m or N" if any(t == "prismatic" for t in report.get("joint_types", [])) else "N·m"
+
+
+def _num(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.3g}"
+    return f"{x:,}" if abs(x) < 10**12 else f"{x:.3e}"
+
+
+def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
+    """(label, one cell per method) rows of one resolution's table."""
+    methods = [result["methods"][m] for m in COLUMNS]
+    memo = [m["memo"] for m in methods]
+    effort = any(e is not None for e in report["effort_limits"])
+
+    def ops(m, key):
+        value = m["operations_per_cycle"]
+        return _num(value[key]) if value else "-"
+
+    def rel(m):
+        values = [v for v in m["error"]["per_joint_max_relative"] if v is not None]
+        return f"{100 * max(values):.3g}%" if values else "-"
+
+    out = [
+        ("equation T_i =", [EQUATIONS[m] for m in COLUMNS]),
+        ("table dimensions (memo)", [_num(x["table_dimensions"]) for x in memo]),
+        ("table dimensions (cstab)", [_num(m["table_dimensions"]) for m in methods]),
+        ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) for x in memo]),
+        ("coefficients per node (cstab)", ["1 per joint", f"{report['dof'] + 1} per joint",
+                                           _num(methods[2]["coefficients_per_entry"]), "-",
+                                           f"{methods[4]['terms']:,} terms", "-"]),
+        ("entries (memo)", [_num(x["entries"]) for x in memo]),
+        ("entries (cstab)", [_num(m["entries"]) for m in methods]),
+        (f"bytes ({report['real']}, cstab)", [_num(m["bytes"]) for m in methods]),
+        ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + ["", ""]),
+        ("additions/cycle (memo)", [ops(x, "additions") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + ["", ""]),
+        ("multiplications/cycle (cstab)", [ops(m, "multiplications") for m in methods]),
+        ("additions/cycle (cstab)", [ops(m, "additions") for m in methods]),
+        ("interpolation", [m["error"]["interp"] or "exact" for m in methods]),
+        (f"certified max error [{_unit(report)}]", [_num(max(m["certified_error"])) if m.get("certified_error") else "-"
+                                       for m in methods]),
+        (f"RMS torque error [{_unit(report)}]", [_num(m["error"]["rms"]) for m in methods]),
+        (f"max torque error [{_unit(report)}]", [_num(m["error"]["max"]) for m in methods]),
+    ]
+    if effort:
+        out.append(("max error / effort limit", [rel(m) for m in methods]))
+    cs = methods[2]
+    near = cs["error_by_interp"]["nearest"]
+    opt = methods[4]
+    out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", "", ""]))
+    cubic = cs["error_by_interp"].get("cubic")
+    out.append(("config. space, cubic: max", ["", "", _num(cubic["max"]) if cubic else "-", "", "", ""]))
+    built = (f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,} B" if cs["built"]
+             else "too large: lazily, unpruned")
+    out.append(("build time, file", ["", "", built, "", f"{opt['build_seconds']:.2f} s",
+                                     f"{methods[5]['build_seconds']:.2f} s"]))
+    out.append(("memo grid for the same error", ["", "", "", "",
+                                                 f"m={opt['uniform_equivalent']['sections']}: "
+                                                 f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x", ""]))
+    return out
+
+
+def text(report: dict, markdown: bool = False) -> str:
+    """Aligned terminal table (methods as columns, as in figure 7), or GitHub markdown."""
+    blocks = [textwrap.fill(f"{report['robot']}: {report['dof']} joints, {report['samples']} seeded random states "
+                            f"(seed {report['seed']}) in the joint ranges, velocity limits and acceleration bounds; "
+                            f"errors against Pinocchio's rnea", WIDTH)]
+    for result in report["results"]:
+        table = rows(result, report)
+        if markdown:
+            header = [f"M = {result['resolution']}"] + [TITLES[m] for m in COLUMNS]
+            lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            lines += ["| " + " | ".join([label, *cells]) + " |" for label, cells in table]
+            blocks.append("\n".join(lines))
+            continue
+        for first in range(0, len(COLUMNS), PER_BLOCK):  # a few methods at a time: under 100 columns
+            cols = range(first, min(first + PER_BLOCK, len(COLUMNS)))
+            header = [f"M = {result['resolution']}"] + [TITLES[COLUMNS[i]] for i in cols]
+            part = [(label, [cells[i] for i in cols]) for label, cells in table if any(cells[i] for i in cols)]
+            widths = [max(len(r[0]) for r in part + [(header[0], [])])]
+            widths += [max(len(header[k + 1]), *(len(r[1][k]) for r in part)) for k in range(len(cols))]
+            fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+            lines = [fmt(header), "  ".join("-" * w for w in widths)]
+            lines += [fmt([label, *cells]) for label, cells in part]
+            blocks.append("\n".join(lines))
+    rec = report["recommendation"]
+    blocks.append("full look-up and state space are evaluated lazily (only the entries the samples touch),\n"
+                  "nearest node; full calculation: operations counted from the emitted C; the published RNEA\n"
+                  "count is " + _ops_text(report["results"][0]["methods"]["full_calculation"]["operations_formula"])
+                  + " (Luh, Walker & Paul 1980)")
+    m4f = report["cortex_m4f"]
+    if not m4f["measured"]:
+        blocks.append(f"Cortex-M4F: {m4f['reason']}")
+    else:
+        lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
+                 "under -icount, flash = the header's symbols in the linked image):"]
+        for name, m in m4f["forms"].items():
+            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash, "
+                         f"max |target - host| {m['max_difference']:.3g}")
+        blocks.append("\n".join(lines))
+    if rec["method"] is None:
+        blocks.append(f"recommendation: none ({rec['reason']})")
+    else:
+        blocks.append(textwrap.fill(
+            f"recommendation: {TITLES.get(rec['method'], rec['method'])}: {_ops_text(rec['operations_per_cycle'])} per call, "
+            f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
+            f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
+    return "\n\n".join(blocks)
+
+
+def _ops_text(ops: dict) -> str:
+    return f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions"
+
+
+def csv_text(report: dict) -> str:
+    """Long format: resolution, method, quantity, value."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["resolution", "method", "quantity", "value"])
+    for result in report["results"]:
+        for method in COLUMNS:
+            m = result["methods"][method]
+            for key in ("table_dimensions", "coefficients_per_entry", "entries", "bytes"):
+                w.writerow([result["resolution"], method, key, m[key]])
+            for key, value in (m["operations_per_cycle"] or {}).items():
+                w.writerow([result["resolution"], method, key, value])
+            for key in ("rms", "max"):
+                w.writerow([result["resolution"], method, f"error_{key}", m["error"][key]])
+            for key, value in m["memo"].items():
+                if isinstance(value, (int, float)) or value is None:
+                    w.writerow([result["resolution"], method, f"memo_{key}", value])
+    return out.getvalue()
+
+
+def plot(report: dict, path: str) -> None:
+    """Storage against max error for the swept resolutions, one curve per table method, log axes."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for method in (*METHODS[:3], OPTIMIZED):
+        points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])
+                  for r in report["results"]]
+        points = [p for p in points if p[0] > 0 and p[1] > 0]
+        if points:
+            ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=TITLES[method])
+            if method == OPTIMIZED:  # the same plan at every M: one point, no M labels
+                continue
+            for b, e, m in points:
+                ax.annotate(f"M={m}", (b, e), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"table storage [bytes, {report['real']}]")
+    ax.set_ylabel(f"max torque error [{_unit(report)}]")
+    ax.set_title(f"{report['robot']}: storage against error (full calculation: 0 bytes, exact)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

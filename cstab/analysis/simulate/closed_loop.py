@@ -1,0 +1,246 @@
+"""Closed-loop tracking with table-based inverse dynamics (memo figures 4, 9 and 10), on Pinocchio's aba."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import OptionError
+from ...model.dynamics import Dynamics
+from ...model.robots import Robot
+
+CONTROLLERS = ("pd", "feedforward", "inverse", "exact")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Desired q(t), qd(t), qdd(t) sampled at the control instants t [s]."""
+
+    t: np.ndarray  # (N,)
+    q: np.ndarray  # (N, n) [rad or m]
+    qd: np.ndarray  # (N, n)
+    qdd: np.ndarray  # (N, n)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The simulated arm: Pinocchio model with optional payload and friction the controllers do not know."""
+
+    model: object
+    viscous: np.ndarray  # (n,) [N·m·s/rad or N·s/m]
+    coulomb: np.ndarray  # (n,) [N·m or N]
+    friction: object = None  # a fitted robot's identified friction (friction.Friction): the arm has it too
+
+
+def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: float = 2.0) -> Trajectory:
+    """Minimum-jerk moves of every joint out and back across its range, each `move / speed` seconds."""
+    if not speed > 0:
+        raise OptionError(f"--speed {speed}: must be positive")
+    span = move / speed
+    t = np.arange(0.0, 2 * span + 0.5 / speed + dt / 2, dt)
+    start, end = [], []
+    for j in robot.joints:
+        if j.periodic:
+            centre, half = 0.5 * (j.lower + j.upper), 1.0
+        else:
+            centre, half = 0.5 * (j.lower + j.upper), 0.3 * (j.upper - j.lower)
+        start.append(centre - half)
+        end.append(centre + half)
+    start, end = np.array(start), np.array(end)
+    q = np.empty((len(t), robot.dof))
+    qd = np.empty_like(q)
+    qdd = np.empty_like(q)
+    for k, time in enumerate(t):
+        if time <= span:
+            s, sd, sdd, sign, base = *_min_jerk(time / span), 1.0, start
+        elif time <= 2 * span:
+            s, sd, sdd, sign, base = *_min_jerk((time - span) / span), -1.0, end
+        else:
+            s, sd, sdd, sign, base = 0.0, 0.0, 0.0, 1.0, start
+        q[k] = base + sign * s * (end - start)
+        qd[k] = sign * sd / span * (end - start)
+        qdd[k] = sign * sdd / span**2 * (end - start)
+    return Trajectory(t, q, qd, qdd)
+
+
+def _min_jerk(x: float) -> tuple[float, float, float]:
+    x = min(max(x, 0.0), 1.0)
+    return 10 * x**3 - 15 * x**4 + 6 * x**5, 30 * x**2 - 60 * x**3 + 30 * x**4, 60 * x - 180 * x**2 + 120 * x**3
+
+
+def from_csv(path: Path, robot: Robot, dt: float) -> Trajectory:
+    """Rows t, q1..qn [, qd1..qdn, qdd1..qddn]; missing derivatives by central differences; resampled at dt."""
+    try:
+        rows = [r for r in csv.reader(io.StringIO(Path(path).read_text())) if r and r[0].strip()]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
+    n = robot.dof
+    try:
+        data = np.array([[float(x) for x in r] for r in rows if not r[0].strip().startswith("#")])
+    except ValueError:
+        raise OptionError(f"{path}: not all values are numbers (no header line, please)") from None
+    if data.ndim != 2 or data.shape[1] not in (1 + n, 1 + 3 * n) or len(data) < 3:
+        raise OptionError(f"{path}: need >= 3 rows of t, q1..q{n} (or t, q, qd, qdd: {1 + 3 * n} columns)")
+    if not np.all(np.isfinite(data)) or np.any(np.diff(data[:, 0]) <= 0):
+        raise OptionError(f"{path}: times must increase and values be finite")
+    t = np.arange(data[0, 0], data[-1, 0] + dt / 2, dt)
+    q = np.stack([np.interp(t, data[:, 0], data[:, 1 + i]) for i in range(n)], axis=1)
+    if data.shape[1] == 1 + 3 * n:
+        qd = np.stack([np.interp(t, data[:, 0], data[:, 1 + n + i]) for i in range(n)], axis=1)
+        qdd = np.stack([np.interp(t, data[:, 0], data[:, 1 + 2 * n + i]) for i in range(n)], axis=1)
+    else:
+        qd = np.gradient(q, t, axis=0)
+        qdd = np.gradient(qd, t, axis=0)
+    return Trajectory(t, q, qd, qdd)
+
+
+def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb: float = 0.0) -> Plant:
+    """Pinocchio's model with `payload` [kg] at the last joint's origin and friction on every joint."""
+    import pinocchio as pin
+
+    for name, value in (("--payload", payload), ("--viscous", viscous), ("--coulomb", coulomb)):
+        if not (math.isfinite(value) and value >= 0):
+            raise OptionError(f"{name} {value}: must be zero or positive")
+    model = robot.model.copy()
+    if payload > 0:
+        last = model.njoints - 1
+        model.inertias[last] = model.inertias[last] + pin.Inertia.FromSphere(payload, 0.02)
+    n = robot.dof
+    return Plant(model=model, viscous=np.full(n, viscous), coulomb=np.full(n, coulomb), friction=robot.friction)
+
+
+def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    """Figure 4: alpha = I_jj omega^2, beta = 2 sqrt(alpha I_jj), I_jj at the nominal configuration."""
+    from ...reduce.economies import reference_values
+
+    dyn = Dynamics(robot)
+    values = dyn.evaluate(reference_values(robot)[None])[0]
+    ids = dyn.coefficients.ids
+    inertia = np.array([values[(ids[:, 0] == 1) & (ids[:, 1] == j) & (ids[:, 2] == j)][0] for j in range(robot.dof)])
+    alpha = inertia * omega**2
+    return alpha, 2 * np.sqrt(alpha * inertia)
+
+
+PLAUSIBLE_ERROR = 10.0  # a tracking error beyond 10 joint ranges is a divergence, not an error
+PLAUSIBLE_SPEED = 100.0  # as is a speed of 100 times the velocity bound
+
+
+def simulate(
+    robot: Robot,
+    inverse: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+    trajectory: Trajectory,
+    plant: Plant,
+    controller: str,
+    omega: float = 20.0,
+    feedback_share: float = 0.25,
+    substeps: int = 4,
+    q0: np.ndarray | None = None,
+) -> dict:
+    """Run one controller along the trajectory; return actual q, torques and their errors.
+
+    inverse(q, qd, qdd) -> torques is the table (or, for "exact", rnea). Control is held
+    constant over each control period and the plant integrated with RK4 `substeps` times.
+    """
+    import pinocchio as pin
+
+    if controller not in CONTROLLERS:
+        raise OptionError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS)}")
+    data = plant.model.createData()
+    n = robot.dof
+    alpha, beta = pd_gains(robot, omega)
+    small_alpha, small_beta = pd_gains(robot, omega * feedback_share)
+    poles_alpha, poles_beta = omega**2, 2 * omega  # s^2 + beta s + alpha with a double pole at -omega
+    t = trajectory.t
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    q = (trajectory.q[0] if q0 is None else np.asarray(q0, float)).copy()
+    v = trajectory.qd[0].copy() if q0 is None else np.zeros(n)
+    actual = np.full_like(trajectory.q, np.nan)  # rows after a divergence stay NaN
+    torque = np.full_like(trajectory.q, np.nan)
+    span = np.array([j.upper - j.lower for j in robot.joints])
+    speed = np.array([j.velocity for j in robot.joints])
+
+    def accel(qq, vv, tau):
+        net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
+        if plant.friction is not None:
+            net = net - plant.friction.torque(vv)
+        return np.asarray(pin.aba(plant.model, data, robot.configuration(qq[None])[:, 0], vv, net))
+
+    for k in range(len(t)):
+        qd_des, q_des, qdd_des = trajectory.qd[k], trajectory.q[k], trajectory.qdd[k]
+        e, ed = q_des - q, qd_des - v
+        if controller == "pd":  # figure 4: the servo alone
+            tau = alpha * e + beta * ed
+        elif controller == "feedforward":  # figure 9: inverse torque plus small corrections
+            tau = inverse(q, v, qdd_des) + small_alpha * e + small_beta * ed
+        else:  # figure 10: errors fed into the inverse system
+            tau = inverse(q, v, qdd_des + poles_beta * ed + poles_alpha * e)
+        actual[k], torque[k] = q, tau
+        h = dt / substeps
+        for _ in range(substeps):
+            a1 = accel(q, v, tau)
+            a2 = accel(q + 0.5 * h * v, v + 0.5 * h * a1, tau)
+            a3 = accel(q + 0.5 * h * (v + 0.5 * h * a1), v + 0.5 * h * a2, tau)
+            a4 = accel(q + h * (v + 0.5 * h * a2), v + h * a3, tau)
+            q = q + h * v + h * h / 6 * (a1 + a2 + a3)
+            v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        if not (np.all(np.isfinite(q)) and np.all(np.abs(q_des - q) <= PLAUSIBLE_ERROR * span)
+                and np.all(np.abs(v) <= PLAUSIBLE_SPEED * speed)):
+            break  # diverged: the arm left any plausible region (or the numbers their range)
+    err = trajectory.q - actual
+    effort = np.array([j.effort if j.effort else np.inf for j in robot.joints])
+    finite = np.all(np.isfinite(err))  # False after a divergence: its rows are NaN
+    peak = np.abs(torque).max(axis=0)
+    return {
+        "rms": [float(x) for x in np.sqrt(np.mean(err**2, axis=0))] if finite else [math.inf] * n,
+        "max": [float(x) for x in np.abs(err).max(axis=0)] if finite else [math.inf] * n,
+        "peak_torque": [float(x) for x in peak],
+        "effort_exceeded": [bool(p > e) for p, e in zip(peak, effort)],
+        "diverged": not finite,
+        "_actual": actual,
+        "_torque": torque,
+        "_error": err,
+    }
+
+
+def exact_inverse(robot):
+    """rnea at one state (Pinocchio's serial call: no thread pool for a single state), with a
+    fitted robot's friction."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    friction = robot.friction
+
+    def inverse(q, qd, qdd):
+        tau = np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+        return tau if friction is None else tau + friction.torque(qd)
+
+    return inverse
+
+
+def table_inverse(table, robot):
+    """The table's torque at one state, after checking it was built for this robot."""
+    if list(table.joint_names) != robot.joint_names:
+        raise OptionError(
+            f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
+            "build the table from the same robot (and --lock options)"
+        )
+    return lambda q, qd, qdd: table.torque(q, qd, qdd)
+
+
+def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, progress=None,
+            **options) -> dict:
+    """Every controller on the same trajectory and plant, keyed by controller; progress(done, total)."""
+    inverse = table_inverse(table, robot)
+    exact = exact_inverse(robot)
+    out = {}
+    for done, name in enumerate(controllers, start=1):
+        out[name] = simulate(robot, exact if name == "exact" else inverse, trajectory, plant, name, **options)
+        if progress is not None:
+            progress(done, len(controllers))
+    return out

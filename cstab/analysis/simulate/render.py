@@ -1,0 +1,71 @@
+"""Render the results of `cstab simulate` (text, CSV, JSON, plot); closed_loop.py runs the controllers."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+from ...errors import OptionError
+from .closed_loop import Trajectory
+
+
+def public(results: dict) -> dict:
+    """Results without the time series (the JSON output)."""
+    return {k: {key: val for key, val in v.items() if not key.startswith("_")} for k, v in results.items()}
+
+
+def text(results: dict, robot, setup: dict) -> str:
+    lines = [f"{robot.name}: {setup['duration']:.2f} s trajectory ({setup['trajectory']}), control every "
+             f"{1000 * setup['dt']:g} ms, omega {setup['omega']:g} rad/s"
+             + (f", payload {setup['payload']:g} kg" if setup["payload"] else "")
+             + (f", friction {setup['viscous']:g} viscous / {setup['coulomb']:g} Coulomb" if setup["viscous"] or setup["coulomb"] else "")]
+    width = max(len(j) for j in robot.joint_names)
+    header = (f"{'controller':<12}{'joint':<{width + 2}}{'rms error':>14}{'max error':>14}{'peak torque':>16}"
+              "  effort")
+    lines += [header, "-" * len(header)]
+    for name, res in results.items():
+        for i, joint in enumerate(robot.joints):
+            unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
+            flag = "EXCEEDED" if res["effort_exceeded"][i] else "ok"
+            lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
+                         f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
+        if res["diverged"]:
+            lines.append(f"{'':<12}(diverged)")
+    return "\n".join(lines)
+
+
+def csv_text(results: dict, robot) -> str:
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["controller", "joint", "rms", "max", "peak_torque", "effort_exceeded"])
+    for name, res in results.items():
+        for i, joint in enumerate(robot.joint_names):
+            w.writerow([name, joint, res["rms"][i], res["max"][i], res["peak_torque"][i], res["effort_exceeded"][i]])
+    return out.getvalue()
+
+
+def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
+    """Desired against actual position, one panel per joint, one line per controller."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+    n = robot.dof
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1.2), sharex=True, squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        unit = "m" if robot.joints[i].type == "prismatic" else "rad"
+        for name, res in results.items():
+            ax.plot(trajectory.t, res["_actual"][:, i] - trajectory.q[:, i], lw=1, label=name)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel(f"{robot.joint_names[i]}\nerror [{unit}]", fontsize=8)
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{robot.name}: tracking error (actual - desired) per joint")
+    fig.legend(handles, labels, fontsize=8, ncol=len(labels), loc="lower center", frameon=False)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))  # room below the panels for the legend: it covers no trace
+    fig.savefig(path)
+    plt.close(fig)

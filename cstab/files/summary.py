@@ -1,0 +1,151 @@
+"""Describe any form for people (text) and programs (JSON, layout in schemas/inspect.schema.json).
+
+What every form shares is written here (provenance, dropped joints, fit record, coefficients and
+storage for grids and plans); each form family registers its own part (cstab/forms/<family>/summary.py).
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Callable
+from functools import singledispatch
+
+import numpy as np
+
+from ..forms import load_families
+from ..forms.base import Form
+from ..model.coefficients import memo_entries_per_node
+from ..reduce.economies import DERIVED, is_exact
+
+
+def summary(form: Form) -> dict:
+    """The `cstab inspect --format json` object for any form."""
+    load_families()
+    return _summary.dispatch(type(form))(form)
+
+
+def provenance(form: Form) -> dict:
+    """What every form records of the robot it was made from (and, for a fitted robot, how)."""
+    out = {
+        "robot": form.robot, "source": form.source, "source_sha256": form.sha256,
+        "parameters": form.parameters, "locked": form.locked, "dof": form.dof,
+        "joints": [{"name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper, "periodic": j.periodic,
+                    "velocity": j.velocity, "acceleration": j.acceleration, "effort": j.effort} for j in form.joints],
+    }
+    friction, fit = form.provenance.friction, form.provenance.identified
+    if friction is not None:
+        out["friction"] = {k: [float(x) for x in getattr(friction, k)] for k in ("viscous", "coulomb", "offset",
+                                                                              "smoothing")}
+    if fit is not None:
+        out["fit"] = {k: v for k, v in fit.summary().items() if k != "friction"}
+    return out
+
+
+def _fit_lines(form: Form, s: dict) -> list[str]:
+    """A fitted robot: the data, the excitation, the residuals against the prior's and plain least
+    squares', and the friction, per joint."""
+    if "fit" not in s:
+        return []
+    f = s["fit"]
+    rms = f["rms"]
+    lines = [f"fit      {f['log']}: {f['rows']['train']:,} rows fitted, the last {f['rows']['held_out']:,} "
+             f"({100 * f['holdout']:g}%) held out; prior {f['prior'].get('robot')}",
+             textwrap.fill(f"         {f['filtering']}", 100, subsequent_indent=" " * 9),
+             f"         {f['base_parameters']} identifiable parameters, condition number {f['condition']:.3g}; "
+             f"weakly excited (kept near the prior): {', '.join(f['unexcited']) or 'none'}",
+             "         residual RMS per joint: fitted, training | held out; the prior's (no friction) | plain least",
+             "         squares', held out:"]
+    width = max(len(j.name) for j in form.joints)
+    for i, j in enumerate(form.joints):
+        lines.append(f"  {j.name:<{width}}  {rms['train'][i]:.3g} | {rms['held_out'][i]:.3g}; "
+                     f"{rms['prior_held_out'][i]:.3g} | {rms['least_squares_held_out'][i]:.3g} {unit(j.type)}")
+    fr = s["friction"]
+    lines.append("friction viscous, Coulomb (times qd/(|qd| + eps)) and offset, per joint, in every torque:")
+    for i, j in enumerate(form.joints):
+        speed = "m/s" if j.type == "prismatic" else "rad/s"
+        lines.append(f"  {j.name:<{width}}  {fr['viscous'][i]:.3g} {unit(j.type)}·s/{speed[:-2]}, "
+                     f"{fr['coulomb'][i]:.3g} {unit(j.type)} (eps {fr['smoothing'][i]:g} {speed}), {fr['offset'][i]:.3g} {unit(j.type)}")
+    return lines
+
+
+def coefficient_summary(t: Form, sections: int, grid: list, itemsize: int) -> dict:
+    """What grids and plans share: coefficients, dropped joints, bounds, storage against the memo's."""
+    memo_entries = memo_entries_per_node(t.dof) * sections**t.dof
+    return provenance(t) | {
+        "kind": t.kind,
+        "grid": grid,
+        "dropped_joints": [
+            {"joint": d.name, "reason": d.reason, "bound": float(np.max(d.bound, initial=0.0)),
+             "bound_per_joint": [float(b) for b in d.bound]}
+            for d in t.dropped
+        ],
+        "coefficients": t.counts | {"total": len(t.ids)},
+        "error_bound": [float(b) for b in t.error_bound],
+        "tolerance": [float(x) for x in t.tolerance],
+        "dtype": t.storage_type,
+        "bytes": t.bytes,
+        "memo": {"sections": sections, "entries": memo_entries, "bytes": memo_entries * itemsize},
+        "cstab_version": t.cstab_version,
+    }
+
+
+_summary = singledispatch(lambda form: _indescribable(form))
+_text = singledispatch(lambda form, s: _indescribable(form))
+
+
+def register(cls: type, summary: Callable, text: Callable) -> None:
+    """The inspect part of the form class `cls`: `summary(form) -> dict`, its `inspect --format json`
+    object (schemas/inspect.schema.json; `provenance` and `coefficient_summary` give the shared
+    keys), and `text(form, s) -> list[str]`, the lines `inspect` prints after the shared ones."""
+    _summary.register(cls, summary)
+    _text.register(cls, text)
+
+
+def _indescribable(form):
+    raise TypeError(f"cstab cannot describe a {type(form).__name__}")
+
+
+def _drop_note(form: Form, d) -> str:
+    """How a dropped joint's bound was found: exact (structure), derived, or sampled."""
+    if not is_exact(d):
+        return f"(largest change seen at samples {np.max(d.bound, initial=0.0):.3g})"
+    if d.reason.startswith(DERIVED):
+        return ""
+    return f"(held at {form.reference[d.joint]:g}, exact)"
+
+
+def unit(kind: str) -> str:
+    return "N" if kind == "prismatic" else "N·m"
+
+
+def summary_text(form: Form) -> str:
+    """An aligned, human-readable description of `form`."""
+    s = summary(form)
+    lines = [f"robot    {s['robot']} ({s['source']}, sha256 {s['source_sha256'][:12]}…), {s['dof']} joints"]
+    if s["parameters"]:
+        lines.append("params   " + ", ".join(f"{k}={v:g}" for k, v in s["parameters"].items()))
+    if s["locked"]:
+        lines.append("locked   " + ", ".join(f"{k}={v:g}" for k, v in s["locked"].items()))
+    lines.append(textwrap.fill("joints   " + ", ".join(
+        f"{j.name} {'periodic' if j.periodic else f'[{j.lower:.4g}, {j.upper:.4g}]'}" for j in form.joints),
+        100, subsequent_indent=" " * 9))
+    lines.append("dropped  " + ("none" if not form.dropped else ""))
+    for d in form.dropped:
+        lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(form, d))
+    return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s))
+
+
+def coefficient_lines(s: dict) -> list[str]:
+    c = s["coefficients"]
+    return [f"coeffs   {c['total']} in all: {c['kept']} tabulated, {c['constant']} constant, "
+            f"{c['pruned']} pruned (zero or negligible)"]
+
+
+def storage_line(s: dict) -> str:
+    memo = s["memo"]
+    share = 100.0 * s["bytes"] / max(memo["bytes"], 1)
+    return (f"storage  {s['bytes']:,} bytes ({s['dtype']}): {share:.3g}% of the memo's [n(n+1)(n+2)/2] m^n = "
+            f"{memo_entries_per_node(s['dof'])} x {memo['sections']}^{s['dof']} = {memo['entries']:,} entries "
+            f"= {memo['bytes']:,} bytes" + (" (bounded joints take m+1 nodes, the memo counts m)" if share > 100 else ""))
+
+

@@ -1,0 +1,220 @@
+"""Recorded motion: a robot's log of t, q, qd, tau (and maybe qdd), read, checked and filtered.
+
+The CSV has a header row naming its columns: `t`, `q1..qn`, `qd1..qdn`, `tau1..taun`, and
+optionally `qdd1..qddn` [s, rad or m, rad/s or m/s, N·m or N, rad/s² or m/s²]; lines that
+start with `#` are comments. Without qdd columns the accelerations are estimated by a
+Savitzky-Golay derivative of qd (a zero-phase local quadratic fit), and q, qd and tau are
+smoothed by the same filter so that every signal has the same delay: none.
+
+`simulated_log` makes such a log from a robot whose parameters are known, for tests.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import OptionError
+from ..model.robots import Robot
+
+DEFAULT_WINDOW = 0.05  # [s] of the Savitzky-Golay filter
+JITTER = 0.25  # largest |dt - median dt| / median dt before the log is resampled to a uniform rate
+GAP = 20.0  # a step this many times the median is a gap in the recording, not jitter
+
+
+@dataclass(frozen=True)
+class Log:
+    """A robot's recorded motion, filtered as `filtering` says."""
+
+    t: np.ndarray  # (N,) [s]
+    q: np.ndarray  # (N, n) [rad or m]
+    qd: np.ndarray  # (N, n) [rad/s or m/s]
+    qdd: np.ndarray  # (N, n) [rad/s² or m/s²]
+    tau: np.ndarray  # (N, n) measured torques [N·m or N]
+    source: str  # the file it came from
+    filtering: str  # how qdd was found (measured, or the filter)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def split(self, holdout: float) -> tuple["Log", "Log"]:
+        """(first 1 - holdout, last holdout) in time: training and held-out data."""
+        cut = int(round(len(self) * (1.0 - holdout)))
+        return self.part(slice(0, cut)), self.part(slice(cut, len(self)))
+
+    def part(self, rows: slice) -> "Log":
+        return Log(self.t[rows], self.q[rows], self.qd[rows], self.qdd[rows], self.tau[rows], self.source,
+                   self.filtering)
+
+
+def columns(n: int, accelerations: bool) -> list[str]:
+    names = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
+    if accelerations:
+        names += [f"qdd{i}" for i in range(1, n + 1)]
+    return names + [f"tau{i}" for i in range(1, n + 1)]
+
+
+def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
+    """The log at `path` for `robot`, checked; one-line OptionErrors name what is wrong and where."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise OptionError(f"--data {path}: no such file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise OptionError(f"--data {path}: cannot be read ({exc.__class__.__name__})") from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)
+            and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise OptionError(f"--data {path}: no rows")
+    header = [c.strip().lower() for c in rows[0]]
+    n = robot.dof
+    wanted = columns(n, accelerations=False)
+    missing = [c for c in wanted if c not in header]
+    if missing:
+        raise OptionError(f"--data {path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+                          f"(a header row names t, q1..q{n}, qd1..qd{n}, tau1..tau{n} and optionally qdd1..qdd{n} "
+                          f"for the {n} joints of {robot.name})")
+    data = np.empty((len(rows) - 1, len(header)))
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise OptionError(f"{path}:{line}: {len(row)} values under {len(header)} column names")
+        try:
+            data[line - 2] = [float(c) for c in row]
+        except ValueError:
+            raise OptionError(f"{path}:{line}: not all values are numbers") from None
+    bad = ~np.isfinite(data)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise OptionError(f"{path}:{r + 2}: {header[c]} is {data[r, c]} ({int(bad.any(axis=1).sum())} rows with NaN "
+                          "or infinity); drop or interpolate them first")
+    col = {name: data[:, header.index(name)] for name in header}
+    t = col["t"]
+    if len(t) < 3:
+        raise OptionError(f"--data {path}: {len(t)} rows; a fit needs many more")
+    step = np.diff(t)
+    if np.any(step <= 0):
+        k = int(np.argmax(step <= 0))
+        raise OptionError(f"{path}:{k + 3}: time {t[k + 1]:g} s does not increase (previous row {t[k]:g} s); "
+                          "sort the log by time and drop repeated rows")
+    stack = lambda prefix: np.stack([col[f"{prefix}{i}"] for i in range(1, n + 1)], axis=1)  # noqa: E731
+    q, qd, tau = stack("q"), stack("qd"), stack("tau")
+    _check_units(path, robot, q, qd)
+    if all(f"qdd{i}" in col for i in range(1, n + 1)):
+        return Log(t, q, qd, stack("qdd"), tau, str(path), "qdd as recorded (no filtering)")
+    median = float(np.median(step))
+    if step.max() > GAP * median:
+        k = int(np.argmax(step))
+        raise OptionError(f"{path}:{k + 3}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
+                          f"median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
+    resampled = ""
+    if np.max(np.abs(step - median)) > JITTER * median:  # jitter: linear interpolation onto a uniform clock
+        uniform = t[0] + median * np.arange(int((t[-1] - t[0]) / median) + 1)
+        q, qd, tau = (np.stack([np.interp(uniform, t, x[:, i]) for i in range(n)], axis=1) for x in (q, qd, tau))
+        t = uniform
+        resampled = f"resampled linearly to a uniform {median:.3g} s (steps varied {step.min():.3g}-{step.max():.3g} s); "
+    width = _window(window, median, len(t))
+    smooth = lambda x: savitzky_golay(x, width, 0, median)  # noqa: E731
+    qdd = savitzky_golay(qd, width, 1, median)
+    how = (f"{resampled}qdd by a Savitzky-Golay derivative of qd (quadratic, {width} samples = {width * median:.3g} s); "
+           "q, qd and tau smoothed by the same zero-phase filter")
+    return Log(t, smooth(q), smooth(qd), qdd, smooth(tau), str(path), how)
+
+
+def _window(seconds: float, dt: float, rows: int) -> int:
+    width = max(5, int(round(seconds / dt)) | 1)
+    if width > rows:
+        raise OptionError(f"the log has {rows} rows, fewer than the filter's {width}; record longer or give qdd columns")
+    return width
+
+
+def _check_units(path: Path, robot: Robot, q: np.ndarray, qd: np.ndarray) -> None:
+    """Refuse positions or velocities that read as degrees: a revolute joint outside its range
+    (by 0.2 rad) whose values in radians would fit, or velocities 57x the joint's limit."""
+    for i, j in enumerate(robot.joints):
+        if j.type == "prismatic":
+            continue
+        low, high = float(q[:, i].min()), float(q[:, i].max())
+        outside = low < j.lower - 0.2 or high > j.upper + 0.2
+        if outside and not j.periodic:
+            scaled = (math.radians(low), math.radians(high))
+            hint = ("; the values look like degrees: give radians" if j.lower - 0.2 <= scaled[0] and scaled[1] <= j.upper + 0.2
+                    else "; check the joint order and units")
+            raise OptionError(f"--data {path}: q{i + 1} ({j.name}) spans [{low:.4g}, {high:.4g}] beyond its range "
+                              f"[{j.lower:.4g}, {j.upper:.4g}] rad{hint}")
+        if j.periodic and high - low > 4 * math.pi * 10:
+            raise OptionError(f"--data {path}: q{i + 1} ({j.name}) spans {high - low:.4g}: the values look like "
+                              "degrees; give radians")
+        fastest = float(np.abs(qd[:, i]).max())
+        if j.velocity and fastest > 20 * j.velocity:
+            raise OptionError(f"--data {path}: qd{i + 1} ({j.name}) reaches {fastest:.4g}, {fastest / j.velocity:.0f}x "
+                              f"its limit {j.velocity:.4g} rad/s; the values look like degrees/s: give rad/s")
+
+
+def savitzky_golay(x: np.ndarray, width: int, deriv: int, dt: float) -> np.ndarray:
+    """x (N, ...) smoothed (deriv 0) or differentiated (deriv 1) by a quadratic fit over `width`
+    samples centred on each one (the first and last width/2 rows from the end windows)."""
+    half = width // 2
+    offsets = np.arange(-half, half + 1, dtype=float)
+    vander = np.vander(offsets, 3, increasing=True)  # 1, k, k^2
+    pinv = np.linalg.pinv(vander)  # (3, width): polynomial coefficients from samples
+    x = np.asarray(x, dtype=float)
+    flat = x.reshape(len(x), -1)
+    out = np.empty_like(flat)
+    weights = pinv[deriv] / dt**deriv  # value (a0) or slope (a1) at the centre
+    for c in range(flat.shape[1]):
+        out[half: len(x) - half, c] = np.convolve(flat[:, c], weights[::-1], mode="valid")
+    for rows, centre in ((range(0, half), half), (range(len(x) - half, len(x)), len(x) - half - 1)):
+        coef = pinv @ flat[centre - half: centre + half + 1]  # (3, cols)
+        for r in rows:
+            k = r - centre
+            out[r] = (coef[1] + 2 * coef[2] * k) / dt if deriv else coef[0] + coef[1] * k + coef[2] * k * k
+    return out.reshape(x.shape)
+
+
+def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: int = 5):
+    """(t, q, qd, qdd): a sum of sinusoids per joint (Swevers' finite Fourier series) within 70% of
+    each range (2 rad about 0 for a periodic joint) and 70% of each velocity limit."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds, 1.0 / rate)
+    n = robot.dof
+    q, qd, qdd = (np.zeros((len(t), n)) for _ in range(3))
+    base = 2 * np.pi / min(seconds, 10.0)
+    for i, j in enumerate(robot.joints):
+        mid, half = (0.0, 2.0) if j.periodic else (0.5 * (j.lower + j.upper), 0.5 * (j.upper - j.lower))
+        k = np.arange(1, harmonics + 1)
+        a, phase = rng.normal(size=harmonics) / k, rng.uniform(0, 2 * np.pi, harmonics)
+        arg = np.outer(t, k * base) + phase
+        shape = np.sin(arg) @ a
+        amp = 0.7 * half / np.abs(shape).max()
+        speed = np.abs(np.cos(arg) @ (a * k * base)).max() * amp
+        scale = min(1.0, 0.7 * j.velocity / speed) if j.velocity else 1.0
+        q[:, i] = mid + scale * amp * shape
+        qd[:, i] = scale * amp * (np.cos(arg) @ (a * k * base))
+        qdd[:, i] = -scale * amp * (np.sin(arg) @ (a * (k * base) ** 2))
+    return t, q, qd, qdd
+
+
+def simulated_log(truth: Robot, path: Path, seconds: float = 20.0, rate: float = 500.0, seed: int = 0,
+                  noise: float = 0.01, accelerations: bool = True) -> np.ndarray:
+    """Write a log of `truth` (a robot whose parameters and friction are known) with Gaussian
+    torque noise of `noise` times each joint's RMS torque; returns the noise-free torques (N, n)."""
+    from ..model.dynamics import Dynamics
+
+    t, q, qd, qdd = excitation(truth, seconds, rate, seed)
+    clean = Dynamics(truth).torque(q, qd, qdd)  # with the truth's friction
+    rng = np.random.default_rng(seed + 1)
+    tau = clean + noise * np.sqrt(np.mean(clean**2, axis=0)) * rng.normal(size=clean.shape)
+    names = columns(truth.dof, accelerations)
+    data = np.hstack([t[:, None], q, qd] + ([qdd] if accelerations else []) + [tau])
+    with open(path, "w") as f:
+        f.write(f"# simulated log of {truth.name}: {seconds:g} s at {rate:g} Hz, torque noise {noise:g} x RMS\n")
+        f.write(",".join(names) + "\n")
+        for row in data:
+            f.write(",".join(repr(float(x)) for x in row) + "\n")
+    return clean

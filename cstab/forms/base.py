@@ -1,0 +1,186 @@
+"""The compiled form: what every form (grid table, lazy table, plan, computed RNEA) is and does.
+
+A form maps a state (q, qd, qdd) to torques through coefficients that depend on q alone:
+
+    tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k   [N·m or N]
+
+`Form` holds what they share and writes it once: the provenance of the robot the form was
+made from, state checks, the torque loop, the error bound and the mode check. Each form
+says how it gets its coefficients (`coefficient_values`), what it stores (`bytes`,
+`stored_numbers`, `storage_type`), which joints it reads (`read_joints`) and which error
+it certifies (`certified_error`). Writers (hdf5, cgen, summary, report, simulate) dispatch
+on the form's class once, never on a `kind` string.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import OptionError
+from ..model.coefficients import CoefficientSet
+from ..model.friction import Friction
+from ..model.robots import HasJoints, Joint
+from ..reduce.economies import PRUNED, DroppedJoint
+
+CHUNK = 8192  # states evaluated at once
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """The robot a form was made from, as every form records it (HDF5 root attributes)."""
+
+    robot: str  # the robot's name
+    source: str  # URDF path, "example-robot-data:<file>" or "builtin:<name>"
+    sha256: str  # of the URDF text the model was built from
+    parameters: dict[str, float]  # a built-in model's parameters
+    locked: dict[str, float]  # joints fixed at a value [rad or m]
+    gravity: np.ndarray  # (3,) [m/s²]
+    joints: tuple[Joint, ...]  # in model order, with the ranges and state bounds the form covers
+    cstab_version: str
+    friction: Friction | None = None  # an identified robot's joint friction, added to every torque
+    identified: object = None  # identify.Identification of a fitted robot: the fit's record
+
+    @classmethod
+    def of(cls, robot) -> "Provenance":
+        """The provenance of a `Robot` as this cstab builds it."""
+        from ..version import __version__
+
+        return cls(robot.name, robot.source, robot.sha256, dict(robot.parameters), dict(robot.locked),
+                   robot.gravity, robot.joints, __version__, robot.friction, robot.identified)
+
+
+class Form(HasJoints, ABC):
+    """A compiled form of a robot's inverse dynamics. Subclasses are dataclasses whose first
+    field is `provenance`; `dropped` and `reference` say which joints are held, and where."""
+
+    kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
+    modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
+
+    provenance: Provenance
+    dropped: tuple[DroppedJoint, ...]
+    reference: np.ndarray  # (n,) value a dropped joint is held at [rad or m]
+    tolerance: np.ndarray  # (n,) the budget or target per joint [N·m or N]
+    tolerance_spec: str
+    cost: np.ndarray  # (K, n) worst torque error each reduction adds [N·m or N] (a field or a property)
+
+    # --- provenance, read through -------------------------------------------------------------
+    robot = property(lambda self: self.provenance.robot)
+    source = property(lambda self: self.provenance.source)
+    sha256 = property(lambda self: self.provenance.sha256)
+    parameters = property(lambda self: self.provenance.parameters)
+    locked = property(lambda self: self.provenance.locked)
+    gravity = property(lambda self: self.provenance.gravity)
+    joints = property(lambda self: self.provenance.joints)
+    cstab_version = property(lambda self: self.provenance.cstab_version)
+
+    def __repr__(self) -> str:  # the arrays would print for pages
+        return (f"<cstab {self.kind} of {self.robot}: {self.dof} joints, {self.bytes:,} bytes, "
+                f"error bound {float(np.max(self.error_bound)):.3g}>")
+
+    # --- what each form says ------------------------------------------------------------------
+    @property
+    @abstractmethod
+    def bytes(self) -> int:
+        """Storage of the numbers the form needs, in its own storage types [bytes]."""
+
+    @property
+    @abstractmethod
+    def stored_numbers(self) -> int:
+        """How many numbers a C header of the form holds (each in the header's real type)."""
+
+    @property
+    @abstractmethod
+    def storage_type(self) -> str:
+        """The number type of what is stored: float64, float32, or a plan's storage mix."""
+
+    @property
+    @abstractmethod
+    def counts(self) -> dict[str, int]:
+        """What the form is made of: coefficients kept/constant/pruned, or a program's operations."""
+
+    @property
+    @abstractmethod
+    def read_joints(self) -> list[int]:
+        """Joints whose value the form reads (a dropped joint is not read), in order."""
+
+    @abstractmethod
+    def certified_error(self, mode: str | None = None) -> np.ndarray | None:
+        """(n,) derived worst-case torque error per joint [N·m or N] in `mode` (an interpolation,
+        or a real type for a computed form), or None where the form has no derived bound."""
+
+    @abstractmethod
+    def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ids (k, 4), values (N, k)) of the coefficients that are not pruned, at q (N, n)."""
+
+    # --- written once -------------------------------------------------------------------------
+    @property
+    def coefficients(self) -> CoefficientSet:
+        return CoefficientSet(self.dof)
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self.coefficients.ids
+
+    @property
+    def error_bound(self) -> np.ndarray:
+        """(n,) worst-case torque error of the reduction over the state bounds [N·m or N]."""
+        return sum((d.bound for d in self.dropped), np.zeros(self.dof)) + self.cost.sum(axis=0)
+
+    @property
+    def bounded_joints(self) -> list[int]:
+        """Joints the form reads whose range is bounded (what in_range() checks)."""
+        return [j for j in self.read_joints if not self.joints[j].periodic]
+
+    def live(self) -> np.ndarray:
+        """(K,) bool: coefficients that are not pruned, canonical order."""
+        return self.status != PRUNED
+
+    def mode(self, mode: str | None) -> str:
+        """`mode`, or the form's default, or a one-line OptionError naming the modes it has."""
+        if mode is None:
+            return self.modes[0]
+        if mode not in self.modes:
+            raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
+        return mode
+
+    def torque(self, q, qd, qdd, mode: str | None = None) -> np.ndarray:
+        """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n)."""
+        single = np.ndim(q) == 1
+        q, qd, qdd = self._checked(q, qd, qdd)
+        mode = self.mode(mode)
+        out = np.empty_like(q)
+        friction = self.provenance.friction
+        for s in range(0, q.shape[0], CHUNK):
+            e = s + CHUNK
+            out[s:e] = self._torque(q[s:e], qd[s:e], qdd[s:e], mode)
+            if friction is not None:  # as the C header adds it: tau += (viscous qd + coulomb s(qd)) + offset
+                out[s:e] += friction.torque(qd[s:e])
+        return out[0] if single else out
+
+    def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
+        ids, values = self.coefficient_values(q, mode)
+        return self.coefficients.torque(values, ids, qd, qdd)
+
+    def _states(self, x, name: str) -> np.ndarray:
+        """x as (N, n) floats, or a one-line OptionError naming the problem."""
+        arr = np.atleast_2d(np.asarray(x, dtype=float))
+        if arr.ndim != 2 or arr.shape[1] != self.dof:
+            raise OptionError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
+        if not np.all(np.isfinite(arr)):
+            raise OptionError(f"{name} contains NaN or infinity")
+        return arr
+
+    def _checked(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, qd, qdd = (self._states(x, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+        if not q.shape == qd.shape == qdd.shape:
+            raise OptionError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
+        return q, qd, qdd
+
+
+def measured_field():
+    """A dataclass field for measured errors: mode or state set -> max |error| per joint."""
+    return field(default_factory=dict)

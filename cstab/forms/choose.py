@@ -1,0 +1,134 @@
+"""Store or compute? Compile every form that can meet the error target and keep the one with the
+fewest operations, counted from the code each would emit.
+
+Candidates are the plan (plan/compile.py: coefficients as exact trigonometric expansions) and the
+computed form (computed/compile.py: RNEA specialised and pruned). Grid tables are not candidates for
+--max-error under auto: a grid certified within the target is far larger than a plan or computed
+form (the build summary says which M each interpolation mode would need, `grid_reason`).
+A candidate that cannot be compiled, or that exceeds --budget, says why instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..errors import OptionError
+
+METHODS = ("auto", "grid", "plan", "compute")
+GRID_REASON = "builds with --resolution and --tolerance, not to an error target"
+
+
+@dataclass
+class Candidate:
+    """One form considered: its operations per call, bytes, and why it lost (or None)."""
+
+    method: str
+    form: object | None
+    operations: dict[str, int] = field(default_factory=dict)
+    bytes: int | None = None
+    reason: str | None = None
+
+    @property
+    def total(self) -> int:
+        return sum(self.operations.values()) if self.operations else 0
+
+
+def candidate(method: str, robot, max_error: str, budget: int | None, real: str) -> Candidate:
+    """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
+    from ..cgen import operation_count
+
+    try:
+        if method == "plan":
+            from .plan.compile import compile_plan
+
+            form = compile_plan(robot, max_error, budget)
+        else:
+            from .computed.compile import compile_computation
+
+            form = compile_computation(robot, max_error)
+    except OptionError as exc:
+        return Candidate(method, None, reason=str(exc))
+    found = Candidate(method, form, operation_count(form, "exact", real), form.bytes)
+    if method == "compute" and max_error != "0" and (form.certified_error(real) > form.tolerance).any():
+        worst = float((form.certified_error(real) - form.tolerance).max() + form.tolerance.max())
+        found.reason = (f"its certified error in {real} (up to {worst:.3g}, rounding included) exceeds the target; "
+                        "raise --max-error or use --real double")
+    elif budget is not None and form.bytes > budget:
+        found.reason = f"needs {form.bytes:,} bytes, over --budget {budget:,}"
+    return found
+
+
+def choose(robot, max_error: str | None, budget: int | None, method: str = "auto",
+           real: str = "float") -> tuple[object, list[Candidate]]:
+    """(chosen form, every candidate in order of operations) for `cstab build --max-error`."""
+    if method not in METHODS:
+        raise OptionError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
+    if method == "grid":
+        raise OptionError("--method grid builds a table with --resolution and --tolerance; "
+                          f"it takes no --max-error ({GRID_REASON})")
+    if max_error is None:
+        if method != "compute":
+            raise OptionError(f"--method {method} needs --max-error, e.g. --max-error 1%")
+        max_error = "0"
+    methods = ["plan", "compute"] if method == "auto" else [method]
+    found = [candidate(m, robot, max_error, budget, real) for m in methods]
+    fit = sorted((c for c in found if c.reason is None), key=lambda c: c.total)
+    if not fit:
+        reasons = {c.reason for c in found}
+        if len(reasons) == 1:  # the same for every form: bad input, said once
+            raise OptionError(reasons.pop())
+        raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
+    if method == "auto":
+        found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
+    order = fit + [c for c in found if c.reason is not None]
+    return fit[0].form, order
+
+
+def target_note(form) -> str | None:
+    """Which joints' percentage target was taken of the torque they need, not of their limit."""
+    spec = str(form.tolerance_spec).strip()
+    if not spec.endswith("%"):
+        return None
+    share = float(spec[:-1]) / 100.0
+    below = [(j, t / share) for j, t in zip(form.joints, form.tolerance)
+             if j.effort and t < share * j.effort * (1 - 1e-9)]
+    if not below:
+        return None
+    return (f"target   {spec} of the torque a joint needs where its effort limit is larger: "
+            + ", ".join(f"{j.name} needs {need:.3g} of {j.effort:g}" for j, need in below))
+
+
+def grid_reason(robot, target) -> str:
+    """Why no grid table is compiled for the target: the resolution its certified bound needs."""
+    from ..model.coefficients import CoefficientSet
+    from ..model.dynamics import Dynamics
+    from ..units import human_size
+    from .grid.certify import sections_needed
+
+    need = sections_needed(Dynamics(robot), robot, target)
+    if need is None:
+        return "no exact expansion of this robot's coefficients, so no certified grid"
+    axes = len([j for j in robot.joints])
+    size = CoefficientSet(robot.dof).size * 8
+    def amount(nbytes: float) -> str:
+        return human_size(int(nbytes)) if nbytes < 2**50 else f"{nbytes:.2g} bytes"
+
+    parts = [f"{mode} needs M = {m:,} per joint (up to {amount(size * float(m + 1) ** axes)})"
+             for mode, m in need.items()]
+    return "certified within the target, " + "; ".join(parts) + " (build it with --resolution M)"
+
+
+def describe(candidates: list[Candidate], real: str) -> list[str]:
+    """Lines for the build summary: the chosen form and the runners-up, with their counts."""
+    note = target_note(candidates[0].form) if candidates and candidates[0].form is not None else None
+    lines = [note] if note else []
+    for rank, c in enumerate(candidates):
+        head = "form    " if rank == 0 else "        "
+        if c.reason is None:
+            ops = c.operations
+            tag = "chosen" if rank == 0 else "runner-up"
+            lines.append(f"{head} {tag}: {c.method:<8}{c.total:>9,} operations per call ({ops['multiplications']:,} "
+                         f"multiplications + {ops['additions']:,} additions, in {real}), {c.bytes:,} bytes")
+        else:
+            lines.append(f"{head} not:    {c.method:<8} {c.reason}")
+    return lines

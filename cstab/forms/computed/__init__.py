@@ -1,0 +1,20 @@
+"""The computed form, figure 7's full calculation: recursive Newton-Euler specialised to one robot
+as a straight-line program (`cstab build --method compute`).
+
+computation.py the Computation; compile.py its compiler (frames.py body frames, symbolic.py the
+CasADi RNEA, regroup.py regrouped parameters, sensitivity.py what pruning a parameter costs,
+rounding.py and program.py the straight-line program and its rounding bounds); c.py, hdf5.py
+and summary.py its C header, HDF5 part and inspect part, registered below.
+"""
+
+from __future__ import annotations
+
+from ...cgen import register as register_c
+from ...files.hdf5 import register as register_hdf5
+from ...files.summary import register as register_summary
+from . import c, hdf5, summary
+from .computation import Computation
+
+register_c(Computation, generate=c.generate, operation_count=c.operation_count)
+register_hdf5(Computation, "compute", hdf5.write, hdf5.read)
+register_summary(Computation, summary.summary, summary.text)

@@ -1,0 +1,118 @@
+"""`cstab build --method compute`: figure 7's full calculation, generated and pruned to an error target.
+
+The robot's RNEA is written out symbolically (symbolic.py) with its constants folded and
+common subexpressions shared, then turned into a straight-line program (program.py).
+Inertial parameters whose worst-case effect (sensitivity.py) fits the per-joint budget are
+set to zero, largest savings first, as Armstrong, Khatib & Burdick (1986) simplified the
+PUMA's model by hand, with two guards: a body's spatial inertia stays positive definite
+(so the mass matrix does), and a part of the budget is kept for rounding in float. The
+result is checked against rnea on seeded and held-out states; a miss beyond the derived
+bound is an internal error, never a printed number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...model.robots import Robot
+from ...reduce.step import reduce_robot
+from ..base import Provenance
+from ..verify import check_against_rnea
+from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation, input_box
+from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
+from .program import Program, from_casadi, rounding_bound
+from .regroup import regroup
+from .rounding import rounding_bound as vector_rounding_bound
+from .sensitivity import parameter_weights
+from .symbolic import rnea_expression
+
+AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
+ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
+
+
+def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> Program:
+    """The straight-line program of RNEA in these frames with these parameters, subexpressions shared."""
+    import casadi as ca
+
+    x, tau = rnea_expression(robot, chosen, parameters, held)
+    return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+
+
+def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
+                    held: dict[int, float]) -> dict[str, np.ndarray]:
+    """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
+    the smaller of the flat program's running error bound and rounding.py's vector-norm bound.
+    cos and sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    bounds, angle = input_box(robot, chosen.offsets)
+    out = {}
+    for real, unit in UNIT_ROUNDOFF.items():
+        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+        norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
+        out[real] = np.minimum(flat, norms)
+    return out
+
+
+def positive_definite(parameters: np.ndarray) -> bool:
+    """Is the spatial inertia of these 10 dynamic parameters positive definite?"""
+    import pinocchio as pin
+
+    matrix = np.asarray(pin.Inertia.FromDynamicParameters(np.asarray(parameters, dtype=float)).matrix())
+    return bool(np.linalg.eigvalsh(0.5 * (matrix + matrix.T)).min() > 0.0)
+
+
+def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.ndarray,
+                     links) -> tuple[np.ndarray, np.ndarray]:
+    """(kept parameters, cost (n,)): zero the parameters whose bound fits the budget, cheapest
+    first, never making a body's spatial inertia indefinite, and never dropping a body's mass
+    or its inertia about its own joint axis (the joint's own term of the mass matrix)."""
+    out = parameters.copy()
+    axial = {body: AXIAL[int(np.argmax(np.abs(link.axis)))] for body, link in enumerate(links)}
+    cost_each = np.abs(parameters)[:, :, None] * weights  # (n, 10, n)
+    spent = np.zeros(budget.shape)
+    safe = np.where(budget > 0, budget, np.inf)
+    order = np.argsort((cost_each / safe).max(axis=2), axis=None, kind="stable")
+    for flat in order:
+        body, k = divmod(int(flat), PARAMETERS_PER_BODY)
+        if out[body, k] == 0.0 or k in (0, axial[body]) or np.any(spent + cost_each[body, k] > budget):
+            continue
+        trial = out[body].copy()
+        trial[k] = 0.0
+        if positive_definite(parameters[body]) and not positive_definite(trial):
+            continue
+        out[body] = trial
+        spent = spent + cost_each[body, k]
+    return out, spent
+
+
+def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
+    """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
+    Pinocchio's frames and in Denavit-Hartenberg ones, keeping the one with fewer operations."""
+    step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
+    dyn, target, reference = step.dyn, step.target, step.reference
+    held = {d.joint: float(reference[d.joint]) for d in step.dropped}
+    best = None
+    for convention in CONVENTIONS:
+        chosen = frames(robot, convention)
+        gravity = robot.gravity
+        regrouped = regroup(chosen.links, chosen.parameters, gravity)
+        exact = program_for(robot, chosen, regrouped, held)
+        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen, regrouped, held)["float"])
+        weights = parameter_weights(robot, chosen.links)
+        kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
+        regrouped = regroup(chosen.links, kept, gravity)
+        program = program_for(robot, chosen, regrouped, held)
+        if best is None or program.size < best[2].size:
+            best = (chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
+    chosen, kept, program, cost, rounding = best
+    form = Computation(
+        provenance=Provenance.of(robot), program=program,
+        frames=chosen.convention, offsets=chosen.offsets,
+        inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
+        rounding=rounding,
+        dropped=step.dropped,
+        reference=reference, tolerance=target, tolerance_spec=str(max_error),
+    )
+    form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
+                                       {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
+    return form

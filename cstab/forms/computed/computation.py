@@ -1,0 +1,132 @@
+"""The Computation: figure 7's full calculation as a form, RNEA specialised to one robot, and torque()."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ...model.coefficients import C, G, I
+from ...reduce.economies import DroppedJoint
+from ..base import Form, Provenance, measured_field
+from .program import Program
+from .symbolic import inputs
+
+UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
+SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
+
+
+@dataclass(repr=False)
+class Computation(Form):
+    """Inverse dynamics computed, not looked up: a straight-line program of + - * over cos q,
+    sin q (or q, for prismatic joints), qd and qdd, with inertial parameters pruned to a target.
+
+    Its error is certified, not sampled: `cost` bounds what pruning the parameters costs
+    (sensitivity.py) and `rounding[real]` what evaluating it in that number type costs
+    (program.rounding_bound), both over every q and the state bounds.
+    """
+
+    provenance: Provenance
+    program: Program
+    frames: str  # the body frames the program computes in: "pinocchio" or "dh" (frames.py)
+    offsets: np.ndarray  # (n,) [rad] joint i's frame turns by q_i + offsets[i]
+    inertial: np.ndarray  # (n, 10) dynamic parameters in those frames, before regrouping (pruned ones are 0)
+    pruned: np.ndarray  # (n, 10) bool: parameters set to zero within the target
+    pruning_cost: np.ndarray  # (n,) worst torque error per joint of the pruning [N·m or N]
+    rounding: dict[str, np.ndarray]  # real type -> (n,) worst rounding error per joint [N·m or N]
+    dropped: tuple[DroppedJoint, ...]  # joints the dynamics cannot depend on, held at 0 (exactly)
+    reference: np.ndarray  # (n,) value dropped joints are held at [rad or m]
+    tolerance: np.ndarray  # (n,) the error target [N·m or N]
+    tolerance_spec: str
+    measured: dict[str, list[float]] = measured_field()  # max |error| per joint vs rnea, seeded and held-out
+
+    kind: ClassVar[str] = "compute"
+    modes: ClassVar[tuple[str, ...]] = ("double", "float")  # the real type every operation rounds to
+
+    @property
+    def cost(self) -> np.ndarray:
+        """(1, n): the form's error apart from dropped joints, for the shared error_bound."""
+        return (self.pruning_cost + self.rounding["double"])[None, :]
+
+    def certified_error(self, mode: str | None = None) -> np.ndarray:
+        """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
+        return self.pruning_cost + self.rounding[self.mode(mode)]
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return self.program.counts()
+
+    @property
+    def bytes(self) -> int:
+        """Numbers the program holds: its distinct constants, as float64."""
+        return int(self.program.constants.size * 8)
+
+    @property
+    def stored_numbers(self) -> int:
+        return int(self.program.constants.size)
+
+    @property
+    def storage_type(self) -> str:
+        return "float64"
+
+    @property
+    def read_joints(self) -> list[int]:
+        held = {d.joint for d in self.dropped}
+        return [i for i in range(self.dof) if i not in held]
+
+    def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ids, values (N, K)): every coefficient at q, found by running the program at unit
+        velocities and accelerations (G at rest, I_ij from qdd = e_j, C_ijk from qd = e_j + e_k)."""
+        q = self._states(q, "q")
+        mode = self.mode(mode)
+        n, N = self.dof, q.shape[0]
+        zero, eye = np.zeros_like(q), np.eye(n)
+        run = lambda qd, qdd: self._torque(q, np.broadcast_to(qd, q.shape), np.broadcast_to(qdd, q.shape), mode)  # noqa: E731
+        gravity = run(zero, zero)
+        columns = {}
+        for part, i, j, k in self.ids.tolist():
+            if part == I and (I, j) not in columns:
+                columns[I, j] = run(zero, eye[j]) - gravity
+            if part == C and (C, j, k) not in columns:
+                diag = {m: columns.get((C, m, m)) for m in (j, k)}
+                for m in (j, k):
+                    if diag[m] is None:
+                        diag[m] = columns[C, m, m] = run(eye[m], zero) - gravity
+                if j != k:
+                    columns[C, j, k] = run(eye[j] + eye[k], zero) - gravity - diag[j] - diag[k]
+        values = np.empty((N, len(self.ids)))
+        for c, (part, i, j, k) in enumerate(self.ids.tolist()):
+            values[:, c] = (gravity if part == G else columns[I, j] if part == I else columns[C, j, k])[:, i]
+        return self.ids, values
+
+    def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
+        """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float")."""
+        q = np.where(self._held, self.reference, q)
+        dtype = np.float32 if mode == "float" else np.float64
+        x = inputs(self, self.offsets, q, qd, qdd)
+        return self.program.evaluate(x.astype(dtype), dtype=dtype)
+
+    @property
+    def _held(self) -> np.ndarray:
+        held = np.zeros(self.dof, dtype=bool)
+        held[[d.joint for d in self.dropped]] = True
+        return held
+
+
+def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
+    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
+    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
+    n = robot.dof
+    bounds = np.zeros(4 * n)
+    angle = np.zeros(4 * n)
+    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
+        if j.type == "prismatic":
+            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
+        else:
+            bounds[2 * i : 2 * i + 2] = 1.0
+            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
+        bounds[2 * n + i] = j.velocity
+        bounds[3 * n + i] = j.acceleration
+    return bounds, angle

@@ -1,0 +1,185 @@
+"""Body frames for the computed form: Pinocchio's joint frames, or modified Denavit-Hartenberg ones.
+
+The torques do not depend on which frame each body's quantities are written in, but the
+number of operations does: RNEA turns every velocity, acceleration and force through each
+joint's placement (R_p, p_p), and a dense R_p costs 9 multiplications where Rx(alpha)
+costs 4. In the modified Denavit-Hartenberg convention (Craig) body i's frame has z along
+joint i's axis and x along the common normal to its first child's axis, so the placement of
+a child is Rx(alpha) Tx(a) Rz(theta + q) Tz(d): the rotation Rz(theta) joins the joint's
+own rotation as an angle offset, and R_p = Rx(alpha). cstab builds both and keeps the
+shorter program (compile.py). Entries within SNAP of 0 or ±1 are made exact (URDF rotations
+such as rpy="1.5708 0 0" print 6e-17 for 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SNAP = 1e-12  # placement entries this close to 0 or ±1 are taken as exact
+PARAMETERS_PER_BODY = 10  # Pinocchio's dynamic parameters: m, m c (3), I at the frame origin (6)
+CONVENTIONS = ("pinocchio", "dh")
+
+
+@dataclass(frozen=True)
+class Link:
+    """One body as RNEA sees it: the placement of its frame in its parent's, and its joint."""
+
+    parent: int  # index of the parent body, -1 for the base
+    prismatic: bool
+    axis: np.ndarray  # (3,) unit joint axis in the body frame
+    rotation: np.ndarray  # (3, 3) placement rotation R_p in the parent frame
+    translation: np.ndarray  # (3,) placement translation p_p [m]
+    offset: float = 0.0  # [rad] the joint turns by q + offset about its axis (revolute only)
+
+
+@dataclass(frozen=True)
+class Frames:
+    """A choice of body frames, and the bodies' dynamic parameters (n, 10) written in them."""
+
+    convention: str
+    links: tuple[Link, ...]
+    parameters: np.ndarray  # m [kg], m c [kg·m], I_o (xx, xy, yy, xz, yz, zz) [kg·m²] about each origin
+
+    @property
+    def offsets(self) -> np.ndarray:
+        return np.array([link.offset for link in self.links])
+
+
+def snap(values) -> np.ndarray:
+    """Entries within SNAP of 0, 1 or -1 made exact."""
+    out = np.array(values, dtype=float)
+    for target in (0.0, 1.0, -1.0):
+        out[np.abs(out - target) <= SNAP] = target
+    return out
+
+
+def skew(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+_INERTIA_INDEX = ((4, 5, 7), (5, 6, 8), (7, 8, 9))  # I_o[r][c] -> parameter index
+
+
+def to_matrix(p: np.ndarray) -> np.ndarray:
+    """6x6 spatial inertia (Pinocchio's order: linear, then angular) of 10 dynamic parameters."""
+    h = p[1:4]
+    inertia = np.array([[p[_INERTIA_INDEX[r][c]] for c in range(3)] for r in range(3)])
+    return np.block([[p[0] * np.eye(3), -skew(h)], [skew(h), inertia]])
+
+
+def from_matrix(m: np.ndarray) -> np.ndarray:
+    """The 10 dynamic parameters of a 6x6 spatial inertia matrix."""
+    out = np.zeros(PARAMETERS_PER_BODY)
+    out[0] = m[0, 0]
+    out[1:4] = (m[5, 1], m[3, 2], m[4, 0])  # skew(h) in the angular-linear block
+    for r in range(3):
+        for c in range(r, 3):
+            out[_INERTIA_INDEX[r][c]] = m[3 + r, 3 + c]
+    return out
+
+
+def express(p: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Parameters of an inertia given in frame B, written in frame A, where B sits at
+    (rotation, translation) in A: X^-T I X^-1 with X B's motion transform into A."""
+    x = np.block([[rotation, skew(translation) @ rotation], [np.zeros((3, 3)), rotation]])
+    inverse = np.linalg.inv(x)
+    return from_matrix(inverse.T @ to_matrix(p) @ inverse)
+
+
+def _joint_data(robot):
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    out = []
+    for idx, joint in enumerate(robot.joints):
+        jid = idx + 1
+        motion = np.asarray(data.joints[jid].S).reshape(6)
+        prismatic = joint.type == "prismatic"
+        axis = motion[:3] if prismatic else motion[3:]
+        out.append((int(model.parents[jid]) - 1, prismatic, axis / np.linalg.norm(axis), data.oMi[jid],
+                    model.jointPlacements[jid], np.asarray(model.inertias[jid].toDynamicParameters())))
+    return out
+
+
+def pinocchio_frames(robot) -> Frames:
+    """The joint frames of Pinocchio's model, as the URDF places them."""
+    links, params = [], []
+    for parent, prismatic, axis, _, placement, p in _joint_data(robot):
+        links.append(Link(parent, prismatic, snap(axis), snap(placement.rotation), snap(placement.translation)))
+        params.append(p)
+    return Frames("pinocchio", tuple(links), np.array(params))
+
+
+def _closest(o1, d1, o2, d2) -> tuple[np.ndarray, np.ndarray] | None:
+    """Closest points of two lines o + t d (unit d), or None where they are parallel."""
+    w = o1 - o2
+    b = float(d1 @ d2)
+    denom = 1.0 - b * b
+    if denom < 1e-12:
+        return None
+    t1 = (b * float(d2 @ w) - float(d1 @ w)) / denom
+    t2 = (float(d2 @ w) - b * float(d1 @ w)) / denom
+    return o1 + t1 * d1, o2 + t2 * d2
+
+
+def _unit_perpendicular(v: np.ndarray, z: np.ndarray) -> np.ndarray | None:
+    v = v - (v @ z) * z
+    norm = np.linalg.norm(v)
+    return v / norm if norm > 1e-9 else None
+
+
+def dh_frames(robot) -> Frames:
+    """Modified Denavit-Hartenberg frames: z along each joint's axis, x along the common normal
+    to the first child's axis (or as close to the parent's x as possible where there is none)."""
+    data = _joint_data(robot)
+    n = len(data)
+    lines = [(np.asarray(om.translation), np.asarray(om.rotation) @ axis) for _, _, axis, om, _, _ in data]
+    child = [next((c for c in range(n) if data[c][0] == i), None) for i in range(n)]
+    poses: list[tuple[np.ndarray, np.ndarray]] = []  # world (rotation, origin) of each new frame at q = 0
+    for i in range(n):
+        parent = data[i][0]
+        parent_rot, parent_origin = poses[parent] if parent >= 0 else (np.eye(3), np.zeros(3))
+        point, z = lines[i]
+        near = point + ((parent_origin - point) @ z) * z  # on axis i, closest to the parent's origin
+        origin, x = near, None
+        if child[i] is not None:
+            c_point, c_z = lines[child[i]]
+            pair = _closest(point, z, c_point, c_z)
+            if pair is not None:
+                origin = pair[0]
+                x = _unit_perpendicular(pair[1] - pair[0], z)
+                if x is None:  # the axes intersect
+                    x = np.cross(z, c_z) / np.linalg.norm(np.cross(z, c_z))
+            else:  # parallel axes: the normal through the point nearest the parent's origin
+                x = _unit_perpendicular(c_point - near, z)
+        if x is None:
+            x = _unit_perpendicular(parent_rot[:, 0], z)
+        if x is None:
+            x = _unit_perpendicular(parent_rot[:, 1], z)
+        poses.append((np.column_stack([x, np.cross(z, x), z]), origin))
+    links, params = [], []
+    for i, (parent, prismatic, axis, om, _, p) in enumerate(data):
+        parent_rot, parent_origin = poses[parent] if parent >= 0 else (np.eye(3), np.zeros(3))
+        rot, origin = poses[i]
+        rotation = parent_rot.T @ rot
+        translation = parent_rot.T @ (origin - parent_origin)
+        offset = 0.0
+        alpha = np.arctan2(-rotation[1, 2], rotation[2, 2])
+        rx = np.array([[1, 0, 0], [0, np.cos(alpha), -np.sin(alpha)], [0, np.sin(alpha), np.cos(alpha)]])
+        rest = rx.T @ rotation  # Rz(theta) where the convention holds
+        if not prismatic and abs(rotation[0, 2]) < 1e-9 and abs(rest[2, 2] - 1.0) < 1e-9:
+            offset = float(np.arctan2(rest[1, 0], rest[0, 0]))
+            rotation = rx
+        links.append(Link(parent, prismatic, np.array([0.0, 0.0, 1.0]), snap(rotation), snap(translation), offset))
+        # the body's parameters, given in its Pinocchio frame (at om in the world), in the new frame
+        joint_rot, joint_origin = np.asarray(om.rotation), np.asarray(om.translation)
+        params.append(express(p, rot.T @ joint_rot, rot.T @ (joint_origin - origin)))
+    return Frames("dh", tuple(links), np.array(params))
+
+
+def frames(robot, convention: str) -> Frames:
+    return {"pinocchio": pinocchio_frames, "dh": dh_frames}[convention](robot)

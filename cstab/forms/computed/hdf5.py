@@ -1,0 +1,52 @@
+"""The computed form's part of an HDF5 file (schemas/compute.schema.json): the straight-line
+program, joint offsets, inertial parameters, pruning and rounding bounds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import TableError
+from ...files.hdf5 import dataset, group, write_dropped
+from .computation import Computation
+from .program import Program
+
+
+def write(c: Computation, f) -> None:
+    write_dropped(f, c)
+    f.attrs["frames"] = c.frames
+    g = group(f, "compute")
+    prog = c.program
+    g.attrs["n_inputs"] = prog.n_inputs
+    dataset(g, "op", prog.op, np.uint8)
+    dataset(g, "arg0", prog.arg0, np.int32)
+    dataset(g, "arg1", prog.arg1, np.int32)
+    dataset(g, "constants", prog.constants, np.float64)
+    dataset(g, "outputs", prog.outputs, np.int32)
+    dataset(g, "offsets", c.offsets, np.float64)
+    dataset(g, "inertial", c.inertial.reshape(c.dof, -1), np.float64)
+    dataset(g, "pruned", c.pruned.reshape(c.dof, -1), np.uint8)
+    dataset(g, "pruning_cost", c.pruning_cost, np.float64)
+    for real in sorted(c.rounding):
+        dataset(g, f"rounding_{real}", c.rounding[real], np.float64)
+    dataset(g, "measured_samples", c.measured.get("samples", [np.nan] * c.dof), np.float64)
+    dataset(g, "measured_held_out", c.measured.get("held_out", [np.nan] * c.dof), np.float64)
+
+
+def read(f, path: Path, common: dict) -> Computation:
+    g = f["compute"]
+    n = len(common["provenance"].joints)
+    program = Program(n_inputs=int(g.attrs["n_inputs"]), op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
+                      constants=g["constants"][()], outputs=g["outputs"][()])
+    if program.n_inputs != 4 * n or np.any(program.op > 3) or len({len(program.op), len(program.arg0),
+                                                                   len(program.arg1)}) != 1:
+        raise TableError(f"{path}: inconsistent computed form (program does not fit dof={n})")
+    return Computation(
+        program=program,
+        frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
+        pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],
+        rounding={real: g[f"rounding_{real}"][()] for real in ("double", "float")},
+        measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
+        **common,
+    )

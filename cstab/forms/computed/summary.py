@@ -1,0 +1,52 @@
+"""The computed form's part of `cstab inspect`: operations, pruning and rounding bounds, errors."""
+
+from __future__ import annotations
+
+from ...cgen import operation_count
+from ...files.summary import provenance, unit
+from .computation import Computation
+
+
+def summary(form: Computation) -> dict:
+    return provenance(form) | {
+        "kind": "compute",
+        "dropped_joints": [{"joint": d.name, "reason": d.reason, "bound": 0.0, "bound_per_joint": [0.0] * form.dof}
+                           for d in form.dropped],
+        "error_bound": [float(b) for b in form.error_bound],
+        "certified_error": {"exact": [float(b) for b in form.certified_error("double")]},
+        "tolerance": [float(t) for t in form.tolerance],
+        "dtype": form.storage_type,
+        "bytes": form.bytes,
+        "memo": {"sections": 0, "entries": 0, "bytes": 0},
+        "cstab_version": form.cstab_version,
+        "compute": {
+            "frames": form.frames,
+            "operations": form.counts,
+            "operations_with_sincos": {real: operation_count(form, "exact", real) for real in ("float", "double")},
+            "instructions": form.program.size,
+            "constants": int(form.program.constants.size),
+            "parameters_pruned": int(form.pruned.sum()),
+            "pruning_bound": [float(x) for x in form.pruning_cost],
+            "rounding_bound": {real: [float(x) for x in v] for real, v in sorted(form.rounding.items())},
+            "max_error": [float(x) for x in form.tolerance],
+            "measured": form.measured,
+        },
+    }
+
+
+def text(form: Computation, s: dict) -> list[str]:
+    c = s["compute"]
+    ops = c["operations"]
+    sin = c["operations_with_sincos"]["double"]
+    lines = [f"compute  recursive Newton-Euler for this robot, straight-line, in {c['frames']} frames: "
+             f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions "
+             f"({sin['multiplications'] + sin['additions']:,} operations with the header's sin and cos, in double)",
+             f"         inertial parameters regrouped exactly; {c['parameters_pruned']} pruned within the target"]
+    lines.append("error    per joint: certified bound (pruning + rounding in double; float) | measured max on seeded "
+                 "and held-out states | target:")
+    width = max(len(j.name) for j in form.joints)
+    m = c["measured"]
+    for i, j in enumerate(form.joints):
+        lines.append(f"  {j.name:<{width}}  {s['certified_error']['exact'][i]:.3g} ({form.certified_error('float')[i]:.3g}"
+                     f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
+    return lines

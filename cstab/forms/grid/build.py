@@ -1,0 +1,182 @@
+"""Build a Table: robot -> grid -> coefficients -> reduction, in bounded memory."""
+
+from __future__ import annotations
+
+import mmap
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import OptionError, TooLargeError
+from ...model import per_joint
+from ...model.coefficients import MEMO_SECTIONS, CoefficientSet
+from ...model.dynamics import Dynamics
+from ...model.robots import Robot
+from ...reduce.economies import TABULATED, JointEffects, coefficient_weights, diagonal_inertia, prune
+from ...reduce.step import reduce_robot
+from ...units import human_size
+from ..base import Provenance
+from ..verify import check_against_rnea
+from .axes import uniform
+from .certify import certify
+from .table import Table
+
+DEFAULT_RESOLUTION = MEMO_SECTIONS  # the memo's m: sections per joint
+DEFAULT_TOLERANCE = "0.1%"  # of each joint's effort limit (or peak torque without one)
+DEFAULT_MAX_MEMORY = 8 * 2**30  # [bytes] refuse larger builds unless --max-memory says so
+DTYPES = ("float32", "float64")
+MAX_SECTIONS = 100_000
+
+
+@dataclass(frozen=True)
+class BuildReport:
+    """What a build found, for the summary printed after it."""
+
+    effects: JointEffects
+    rnea_calls: int
+    rnea_seconds: float
+
+
+def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, int]:
+    """--resolution M and JOINT=M values as {joint: sections}."""
+    default, named = per_joint.per_joint(items, "--resolution", names, "elbow_joint=32")
+    out = {}
+    for name in names:
+        text = named.get(name, default if default is not None else str(DEFAULT_RESOLUTION))
+        try:
+            sections = int(text)
+        except ValueError:
+            raise OptionError(f"--resolution {text!r} is not a whole number of sections") from None
+        if not 1 <= sections <= MAX_SECTIONS:
+            given = f"{name}={text}" if name in named else text
+            raise OptionError(f"--resolution {given}: must be 1 to {MAX_SECTIONS} sections")
+        out[name] = sections
+    return out
+
+
+def build(
+    robot: Robot,
+    resolution: Sequence[str] = (),
+    tolerance: str = DEFAULT_TOLERANCE,
+    dtype: str = "float64",
+    max_memory: int = DEFAULT_MAX_MEMORY,
+    threads: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    before_compute: Callable[[int], None] | None = None,
+) -> tuple[Table, BuildReport]:
+    """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`.
+
+    `before_compute(bytes)` is called with an upper bound of the output's size once the grid
+    is known and before the grid is computed.
+    """
+    if dtype not in DTYPES:
+        raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
+    sections = parse_resolution(resolution, robot.joint_names)
+    step = reduce_robot(robot, tolerance, "--tolerance", threads=threads)
+    dyn, effects, tol, dropped, reference = step.dyn, step.effects, step.target, step.dropped, step.reference
+    cset = CoefficientSet(robot.dof)
+    gone = {d.joint for d in dropped}
+    grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
+    need = grid.size * cset.size * np.dtype(dtype).itemsize
+    if need > max_memory:
+        raise TooLargeError(
+            f"the table needs {human_size(need)} while it is computed ({grid.size} nodes x "
+            f"{cset.size} coefficients in {dtype}), over the {human_size(max_memory)} limit; "
+            "lower --resolution, raise --tolerance, or allow it with --max-memory"
+        )
+    if before_compute is not None:  # e.g. a check that the output will fit on disk
+        before_compute(grid.size * cset.size * np.dtype(dtype).itemsize)
+    full = _allocate((grid.size, cset.size), np.dtype(dtype))
+    chunk = np.empty((dyn.chunk, cset.size)) if full.dtype != np.float64 else None
+    low = np.full(cset.size, np.inf)
+    high = np.full(cset.size, -np.inf)
+    angles = np.empty((dyn.chunk, robot.dof))
+    angles[:] = reference
+    for start in range(0, grid.size, dyn.chunk):
+        stop = min(grid.size, start + dyn.chunk)
+        block = angles[: stop - start]
+        block[:, grid.joints] = grid.node_values(start, stop)
+        out = dyn.evaluate(block, out=full[start:stop] if chunk is None else chunk[: stop - start])
+        np.minimum(low, out.min(axis=0), out=low)  # in float64, while the chunk is still in cache
+        np.maximum(high, out.max(axis=0), out=high)
+        if chunk is not None:
+            full[start:stop] = out  # rounded once to the output type: peak memory ~ the output
+        if progress is not None:
+            progress(stop, grid.size)
+    weights = coefficient_weights(robot)
+    budget = np.maximum(step.left, 0.0)
+    pruning = prune(low, high, weights, budget, effects.peak, keep=diagonal_inertia(cset.ids))
+    keep = np.flatnonzero(pruning.status == TABULATED)
+    data = _compact(full, keep, np.dtype(dtype)).reshape(grid.shape + (len(keep),))
+    table = Table(
+        provenance=Provenance.of(robot),
+        grid=grid,
+        reference=reference,
+        status=pruning.status,
+        constant=pruning.value,
+        cost=pruning.cost,
+        data=data,
+        dropped=tuple(dropped),
+        tolerance=tol,
+        tolerance_spec=str(tolerance),
+    )
+    table.certified = certify(table, dyn, robot, step.expansion)
+    table.measured = check_certified(table, dyn, robot)
+    check_positive_definite(table, robot)
+    return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
+
+
+def check_positive_definite(table, robot, samples: int = 100, seed: int = 1) -> None:
+    """The tabulated mass matrix is positive definite at seeded states and at grid nodes, in each
+    interpolation mode; a build that breaks it fails, saying how to fix it."""
+    from ...model.sampling import sample_states
+
+    q, _, _ = sample_states(robot, samples, seed)
+    zero = np.zeros_like(q)
+    for mode in ("nearest", "linear"):
+        base = table.torque(q, zero, zero, mode)
+        columns = np.stack([table.torque(q, zero, np.broadcast_to(np.eye(robot.dof)[j], q.shape), mode) - base
+                            for j in range(robot.dof)], axis=2)  # (N, i, j): M_ij
+        smallest = np.linalg.eigvalsh(0.5 * (columns + np.swapaxes(columns, 1, 2))).min(axis=1)
+        if np.any(smallest <= 0):
+            worst = int(np.argmin(smallest))
+            raise OptionError(f"the table's mass matrix is not positive definite ({mode}, smallest eigenvalue "
+                              f"{smallest[worst]:.3g} at q = {np.round(q[worst], 3).tolist()}); lower --tolerance "
+                              "or raise --resolution")
+
+
+def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 500, seed: int = 0) -> dict:
+    """Max |error| per joint against rnea at seeded states, per certified mode (verify.py)."""
+    return {mode: check_against_rnea(table, dyn, robot, bound, {"seeded": seed}, samples, mode,
+                                     f"{mode} table")["seeded"]
+            for mode, bound in table.certified.items()}
+
+
+def _allocate(shape: tuple[int, int], dtype: np.dtype) -> np.ndarray:
+    """An array for the whole grid, on transparent huge pages where the OS offers them
+    (first-touch page faults are a large part of a big build's cost)."""
+    nbytes = int(np.prod(shape)) * dtype.itemsize
+    if nbytes < 64 * 2**20 or not hasattr(mmap, "MADV_HUGEPAGE"):
+        return np.empty(shape, dtype)
+    buffer = mmap.mmap(-1, nbytes)
+    buffer.madvise(mmap.MADV_HUGEPAGE)
+    return np.frombuffer(buffer, dtype=dtype).reshape(shape)
+
+
+def _compact(full: np.ndarray, keep: np.ndarray, dtype: np.dtype, chunk: int = 4096) -> np.ndarray:
+    """Columns `keep` of `full` (N, K) as `dtype` (at most full's itemsize), in full's own buffer.
+
+    Row r's kept values land at or before where row r started, so each block can be
+    copied down in place: peak memory stays at the size of `full`.
+    """
+    rows, width = full.shape[0], len(keep)
+    dest = np.frombuffer(full.data, dtype=dtype, count=rows * width) if full.size else np.empty(0, dtype)
+    for s in range(0, rows, chunk):
+        e = min(rows, s + chunk)
+        block = full[s:e][:, keep].astype(dtype)
+        dest[s * width : e * width] = block.ravel()
+    out = dest[: rows * width].reshape(rows, width)
+    if out.nbytes < full.nbytes // 2:  # release the large buffer
+        out = out.copy()
+    return out

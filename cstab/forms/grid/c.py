@@ -1,0 +1,136 @@
+"""C for grid tables: the table itself, its axes, and nearest, multilinear or Catmull-Rom look-up."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...cgen import sums
+from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
+from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
+from ...errors import OptionError
+from ...reduce.economies import CONSTANT, TABULATED
+from ...resources import render
+from .axes import INTERPOLATIONS
+from .table import Table
+
+HOW = {"linear": "multilinear interpolation between grid nodes",
+       "cubic": "tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis",
+       "nearest": "nearest grid node, the memo's quantized look-up"}
+
+
+def generate(t: Table, name: str, real: str, interp: str, filename: str | None) -> str:
+    """The header of a grid table, evaluated by `interp`."""
+    if interp not in INTERPOLATIONS:
+        raise OptionError(f"--interp {interp!r}: choose one of {', '.join(INTERPOLATIONS)}")
+    p, P = f"cstab_{name}", f"CSTAB_{name.upper()}"
+    kept, axes = t.counts["kept"], t.grid.axes
+    evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
+                  f" * coefficients looked up in the table ({HOW[interp]}).\n"
+                  " * Out of range: a bounded joint outside the table's range is clamped to its\n"
+                  f" * edge (cstab_{name}_in_range() says whether q is inside); periodic joints\n"
+                  " * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).\n")
+    return skeleton(
+        t, name, real, filename, title="configuration-space table", about=about(t, real, interp),
+        interp=interp, evaluation=evaluation,
+        grid=_grid(t, p, P, real, interp, kept) if kept and axes else "",
+        constants=sums.constants(t, p, real), table=_table(t, p, P, real, kept) if kept else "",
+        lookup=_lookup(p, P, interp, kept, len(axes)), products=sums.products(t, p), torques=sums.torques(t, p),
+    )
+
+
+def about(t: Table, real: str, interp: str) -> list[str]:
+    rows = provenance_rows(t)
+    grid = " x ".join(f"{t.joints[a.joint].name}:{a.nodes}" for a in t.grid.axes) or "none"
+    rows.append(f"grid:         {grid} = {t.grid.size} nodes")
+    rows += reduction_rows(t)
+    certified = t.certified.get(interp)
+    if certified is not None:
+        rows.append(f"error bound:  certified for {interp} interpolation over the ranges and state bounds, per joint")
+        rows.append("              [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):")
+    else:
+        rows.append("error bound:  reduction only, per joint [N·m or N]; interpolation adds to it (not bounded):")
+    bound = (t.error_bound if certified is None else certified) + rounding(t, real, interp)
+    return rows + bound_rows(t, bound, real, interp)
+
+
+def rounding(t: Table, real: str, interp: str) -> np.ndarray:
+    """The grid's `rounding_bound`: S = 2^r corners (4^r for cubic, with its Lebesgue constant)."""
+    from .certify import CUBIC_LEBESGUE
+
+    size = np.zeros(len(t.ids))
+    r = len(t.grid.axes)
+    spread = np.full(len(t.ids), float((4 if interp == "cubic" else 2) ** r))
+    over = CUBIC_LEBESGUE**r if interp == "cubic" else 1.0
+    tab = np.flatnonzero(t.status == TABULATED)
+    flat = np.asarray(t.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
+    size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
+    const = t.status == CONSTANT
+    size[const] = np.abs(t.constant[const])
+    return rounding_bound(size, spread, t, real)
+
+
+def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:
+    """The grid's axes and the helpers the chosen interpolation needs."""
+    axes = t.grid.axes
+    text = render(
+        "grid.c.in", p=p, P=P, axes=len(axes), names=", ".join(t.joints[a.joint].name for a in axes),
+        nodes=t.grid.size, coeffs=kept,
+        axis_joint=c_list([a.joint for a in axes]), axis_nodes=c_list([a.nodes for a in axes]),
+        axis_stride=c_list(t.grid.strides.tolist()), axis_periodic=c_list([int(a.periodic) for a in axes]),
+        axis_lower=c_list([a.lower for a in axes], real), axis_scale=c_list([1.0 / a.step for a in axes], real),
+    )
+    helpers = {"linear": ["bracket.c.in"], "cubic": ["bracket.c.in", "cubic.c.in"]}.get(interp, [])
+    return text + "".join(render(helper, p=p) for helper in helpers)  # one bracket, which cubic uses too
+
+
+def _table(t: Table, p: str, P: str, real: str, kept: int) -> str:
+    kind, fmt, suffix = REALS[real]
+    idx = np.flatnonzero(t.status == TABULATED)
+    names = " ".join(t.coefficients.name(*t.ids[i]) for i in idx)
+    rows = t.data.reshape(t.grid.size, kept).astype(kind)
+    lines = ["    {" + ", ".join(fast_literal(x, fmt, suffix) for x in row.tolist()) + "}," for row in rows]
+    nodes = f"{P}_NODES" if t.grid.axes else "1"
+    coeffs = f"{P}_COEFFS" if t.grid.axes else str(kept)
+    return (
+        f"\n/* The table, one row per grid node (C order, last axis fastest), all of a node's\n"
+        f"   coefficients together: {names} */\n"
+        f"static const {p}_real {p}_table[{nodes}][{coeffs}] = {{\n" + "\n".join(lines) + "\n};\n"
+    )
+
+
+def _lookup(p: str, P: str, interp: str, kept: int, axes: int) -> str:
+    """Body that points c at (nearest) or fills c with (linear, cubic) the coefficients at q."""
+    head = "" if kept and axes else "    (void)q;\n"
+    if not kept:
+        return head
+    if not axes:
+        return head + f"    const {p}_real *const c = {p}_table[0];\n"
+    if interp == "nearest":
+        return head + render("lookup_nearest.c.in", p=p, P=P)
+    corners = f"(1u << (2 * {P}_AXES))" if interp == "cubic" else f"(1u << {P}_AXES)"
+    return (head + render(f"lookup_{interp}.c.in", p=p, P=P, corners=corners)
+            + render("multiply_add.c.in", p=p, P=P, corners=corners))
+
+
+def operation_count(t, interp: str, real: str = "float") -> dict[str, int]:
+    """Multiplications and additions per call of the emitted cstab_<name>_torque (grid or lazy table)."""
+    ops = sums.operation_count(t)
+    mul, add = ops["multiplications"], ops["additions"]
+    r, kept = len(t.grid.axes), t.counts["kept"]
+    if kept and r:
+        mul += r  # node coordinate u = (q - lower) * scale, per axis
+        add += r  # the subtraction q - lower
+        if interp == "linear":
+            add += r  # t = u - k
+            corners = 2**r
+            mul += corners * (r + kept)  # corner weight products, then w * row[k]
+            add += corners * (r + kept)  # 1 - t (or index adds), then c[k] += ...
+        elif interp == "cubic":
+            mul += r * 10  # t^2, t^3 and four weights per axis
+            add += r * 9
+            corners = 4**r
+            mul += corners * (r + kept)
+            add += corners * (r + kept)
+        else:
+            add += r  # u + 0.5
+    return {"multiplications": int(mul), "additions": int(add)}

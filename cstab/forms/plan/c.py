@@ -1,0 +1,128 @@
+"""C for plans (`cstab build --method plan`): basis values, their products, and each coefficient's sum."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...cgen import sums
+from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
+from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
+from ...reduce.economies import TABULATED
+from ...resources import render
+from .plan import Plan
+
+
+def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None) -> str:
+    """The header of a plan: no table, exact sums of basis products."""
+    p = f"cstab_{name}"
+    evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
+                  " * coefficients computed from the plan (no table: exact sums of basis products, a plan compiled by --max-error).\n"
+                  " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
+                  " * every angle), a prismatic one is clamped to its range, as in Python;\n"
+                  f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
+                  " * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.\n")
+    return skeleton(
+        plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
+        evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
+        lookup=lookup(plan, p, real), products=sums.products(plan, p), torques=sums.torques(plan, p),
+    )
+
+
+def about(t: Plan, real: str) -> list[str]:
+    rows = provenance_rows(t)
+    kinds = sorted({s for s in t.storage if s})
+    rows.append(f"plan:         {t.terms} terms over {len(t.alpha)} basis products (exact trigonometric expansion")
+    rows.append(f"              per coefficient, pruned to --max-error {t.tolerance_spec}); values rounded as "
+                f"{', '.join(kinds) or '-'}, written here as {real}")
+    rows += reduction_rows(t)
+    rows.append("error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:")
+    return rows + bound_rows(t, t.error_bound + rounding(t, real), real, "exact")
+
+
+def rounding(t: Plan, real: str) -> np.ndarray:
+    """The plan's `rounding_bound`: S = the terms of each coefficient, each at most |value|."""
+    size = np.zeros(len(t.ids))
+    spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
+    np.add.at(size, t.term_coefficient, np.abs(t.value))
+    return rounding_bound(size, spread, t, real)
+
+
+def helpers(plan, p: str, real: str) -> str:
+    """Static helpers a plan's torque needs: sincos when any revolute basis is used."""
+    trig = any(b.kind == "trig" and b.degree > 0 for b in plan.bases)
+    # sin and cos without libm: x = k·π/2 + r, |r| <= π/4 (π/2 in parts), then Cephes' minimax
+    # polynomials for sinf/cosf (float) or sin/cos (double) on [-π/4, π/4]
+    return render(f"sincos_{real}.c.in", p=p) if trig and len(plan.alpha) else ""
+
+
+def lookup(plan, p: str, real: str) -> str:
+    """Body that fills c[] (tabulated coefficients, canonical order) from the plan's terms."""
+    status = plan.status
+    tab = np.flatnonzero(status == TABULATED)
+    if not len(tab):
+        return "    (void)q;\n"
+    lines = [f"    {p}_real c[{len(tab)}];"]
+    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    for a in used_axes:
+        b = plan.bases[a]
+        j, size = b.joint, b.size
+        of = " + ".join(f"q[{k}]" for k in b.joints)
+        lines.append(f"    {p}_real p{j}[{size}]; /* basis of {of}: {' '.join(b.names())} */")
+    for a in used_axes:
+        b = plan.bases[a]
+        j = b.joint
+        lines.append(f"    p{j}[0] = 1;")
+        if b.kind == "trig":
+            angle = " + ".join(f"q[{k}]" for k in b.joints)
+            lines.append(f"    {p}_sincos({angle}, &p{j}[2], &p{j}[1]);")
+            for k in range(2, b.degree + 1):
+                c, s, pc, ps = 2 * k - 1, 2 * k, 2 * k - 3, 2 * k - 2
+                lines.append(f"    p{j}[{c}] = p{j}[{pc}] * p{j}[1] - p{j}[{ps}] * p{j}[2];")
+                lines.append(f"    p{j}[{s}] = p{j}[{ps}] * p{j}[1] + p{j}[{pc}] * p{j}[2];")
+        else:
+            mid, inv = literal(b.lower + b.upper, real), literal(1.0 / (b.upper - b.lower), real)
+            lines.append(f"    p{j}[1] = (2 * q[{j}] - {mid}) * {inv};")
+            lines.append(f"    if (!(p{j}[1] >= -1)) p{j}[1] = -1; /* clamped to the range, as grids are */")
+            lines.append(f"    if (p{j}[1] > 1) p{j}[1] = 1;")
+            for k in range(2, b.size):
+                lines.append(f"    p{j}[{k}] = 2 * p{j}[1] * p{j}[{k - 1}] - p{j}[{k - 2}];")
+    factors = [[f"p{plan.bases[a].joint}[{f}]" for a, f in enumerate(row) if f] for row in plan.alpha]
+    names = {}
+    for row, fs in enumerate(factors):
+        if len(fs) >= 2:
+            names[row] = f"b{row}"
+            lines.append(f"    const {p}_real b{row} = {' * '.join(fs)};")
+        elif len(fs) == 1:
+            names[row] = fs[0]
+    for col, coef in enumerate(tab):
+        sel = plan.term_coefficient == coef
+        parts = []
+        for value, row in zip(plan.value[sel], plan.term_alpha[sel]):
+            lit = literal(value, real)
+            parts.append(lit if row not in names else f"{lit} * {names[row]}")
+        name = plan.coefficients.name(*plan.ids[coef])
+        lines.append(f"    c[{col}] = " + "\n             + ".join(parts) + f"; /* {name} */")
+    return "\n".join(lines) + "\n"
+
+
+def operation_count(plan, interp: str = "exact", real: str = "float") -> dict[str, int]:
+    """Multiplications and additions per call of the emitted plan evaluation (sincos included)."""
+    tab = set(np.flatnonzero(plan.status == TABULATED).tolist())
+    ops = sums.operation_count(plan)
+    mul, add = ops["multiplications"], ops["additions"]
+    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    for a in used_axes:
+        b = plan.bases[a]
+        if b.kind == "trig":
+            sincos = SINCOS_OPERATIONS[real]
+            mul, add = mul + sincos["multiplications"], add + sincos["additions"] + len(b.joints) - 1  # angle, sincos
+            mul, add = mul + 4 * (b.degree - 1), add + 2 * (b.degree - 1)
+        else:
+            mul, add = mul + 2 + 2 * (b.size - 2), add + 1 + (b.size - 2)
+    for row in plan.alpha:
+        mul += max(0, int(np.count_nonzero(row)) - 1)
+    for coef in tab:
+        rows = plan.term_alpha[plan.term_coefficient == coef]
+        mul += int(sum(1 for r in rows if plan.alpha[r].any()))
+        add += len(rows) - 1
+    return {"multiplications": int(mul), "additions": int(add)}

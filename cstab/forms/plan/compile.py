@@ -1,0 +1,129 @@
+"""`cstab build --max-error`: the smallest plan whose torque error stays within a target per joint."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ...errors import OptionError
+from ...model.coefficients import CoefficientSet
+from ...model.expansion import EXACT, exact_fit, multi_indices
+from ...model.robots import Robot
+from ...reduce.economies import coefficient_weights, diagonal_inertia
+from ...reduce.step import reduce_robot
+from ..base import Provenance
+from ..verify import check_against_rnea
+from .plan import Plan
+from .storage import STORAGE, STORAGE_BYTES, quantize
+
+PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
+
+
+def compile_plan(
+    robot: Robot,
+    max_error: str,
+    budget: int | None = None,
+    samples: int = 2000,
+    seed: int = 0,
+    storage: Sequence[str] = STORAGE,
+) -> Plan:
+    """Compile `robot` to a Plan whose worst-case error is within `max_error` per joint.
+
+    max_error is N·m (or N) or a percentage of each joint's effort limit (of its peak
+    torque where the URDF has none), as for --tolerance. The bound is checked against
+    rnea on `samples` seeded states and as many held-out ones.
+    """
+    step = reduce_robot(robot, max_error, "--max-error", drop_share=0.5)
+    dyn, effects, target, dropped, reference, left = (step.dyn, step.effects, step.target, step.dropped,
+                                                      step.reference, step.left)
+    if np.any(target <= 0):
+        raise OptionError(f"--max-error {max_error}: must be positive")
+    gone = {d.joint for d in dropped}
+    weights = coefficient_weights(robot)  # (K, n)
+    bases, coef = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
+                             np.maximum(1e-6 * left, EXACT * effects.peak), seed)
+    alpha = multi_indices(bases)
+    rows, cols = np.nonzero(coef)
+    bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
+    diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
+    keep = _prune(bound, PRUNE_SHARE * left, effects.peak, protect=diagonal)  # I_ii's constant term stays
+    cost = np.zeros_like(weights)
+    np.add.at(cost, cols[~keep], bound[~keep])
+    rows, cols = rows[keep], cols[keep]
+    values, kinds, scales, rounding = _choose_storage(coef, rows, cols, weights, left - cost.sum(axis=0), storage)
+    cost += rounding
+    order = np.lexsort((rows, cols))
+    rows, cols, values = rows[order], cols[order], values[order]
+    used = np.unique(rows)
+    remap = np.full(len(alpha), -1)
+    remap[used] = np.arange(len(used))
+    plan = Plan(
+        provenance=Provenance.of(robot), bases=tuple(bases),
+        reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
+        term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
+        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={},
+    )
+    if budget is not None and plan.bytes > budget:
+        best = _best_within(plan, bound[keep][order], budget)
+        raise OptionError(
+            f"--max-error {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
+            f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
+        )
+    plan.measured = check_against_rnea(plan, dyn, robot, plan.tolerance, {"samples": seed, "held_out": seed + 1},
+                                       samples, what="plan")  # within its target (its bound is smaller)
+    return plan
+
+
+def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray, protect: np.ndarray) -> np.ndarray:
+    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget;
+    `protect`ed terms (each joint's own mean inertia) always stay."""
+    keep = np.ones(len(bound), dtype=bool)
+    noise = EXACT * np.maximum(peak, 1e-300)
+    keep &= ~np.all(bound <= noise, axis=1) | protect
+    left = budget - bound[~keep].sum(axis=0)
+    safe = np.where(budget > 0, budget, np.inf)
+    for t in np.argsort((bound / safe).max(axis=1), kind="stable"):
+        if keep[t] and not protect[t] and np.all(bound[t] <= left):
+            keep[t] = False
+            left = left - bound[t]
+    return keep
+
+
+def _choose_storage(coef, rows, cols, weights, budget, storage):
+    """Per coefficient the smallest storage type whose rounding fits what is left of the budget."""
+    values = np.empty(len(rows))
+    kinds = [""] * coef.shape[1]
+    scales = np.ones(coef.shape[1])
+    rounding = np.zeros_like(weights)
+    left = np.maximum(budget, 0.0)
+    order = sorted(np.unique(cols), key=lambda c: -float(np.abs(coef[rows[cols == c], c]).max()))
+    for c in order:
+        sel = cols == c
+        exact = coef[rows[sel], c]
+        for kind in storage:
+            stored, scale = quantize(exact, kind)
+            err = np.abs(stored - exact).sum() * weights[c]
+            if np.all(err <= left) or kind == storage[-1]:
+                break
+        values[sel], kinds[c], scales[c] = stored, kind, scale
+        rounding[c] = err
+        left = np.maximum(left - err, 0.0)
+    return values, kinds, scales, rounding
+
+
+def _best_within(plan: Plan, bound: np.ndarray, budget: int) -> float:
+    """Worst-case error (largest joint) keeping the most important terms that fit in `budget`.
+
+    `bound` (T, n) is in the plan's term order; each term costs its value in its coefficient's
+    storage type plus its 2-byte product index, the rest of the plan's bytes are fixed.
+    """
+    cost = np.array([STORAGE_BYTES[plan.storage[c]] + 2 for c in plan.term_coefficient])
+    left = budget - (plan.bytes - int(cost.sum()))
+    dropped = np.zeros(plan.dof)
+    for t in np.argsort(-bound.max(axis=1), kind="stable"):
+        if cost[t] <= left:
+            left -= cost[t]
+        else:
+            dropped += bound[t]
+    return float((plan.error_bound + dropped).max())

@@ -1,0 +1,98 @@
+"""Parse per-joint option values (`VALUE` or `JOINT=VALUE`) into checked dicts."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+from ..errors import OptionError
+
+
+def split_assignment(item: str, option: str, example: str) -> tuple[str | None, str]:
+    """`JOINT=VALUE` -> (JOINT, VALUE); a bare `VALUE` -> (None, VALUE)."""
+    name, sep, value = item.partition("=")
+    if not sep:
+        return None, item.strip()
+    if not name.strip():
+        raise OptionError(f"{option} {item!r}: missing joint name before '=' (e.g. {example})")
+    return name.strip(), value.strip()
+
+
+def check_names(names: Iterable[str], valid: Sequence[str], option: str) -> None:
+    """Refuse joint names that the robot does not have, listing the valid ones."""
+    for name in names:
+        if name not in valid:
+            raise OptionError(
+                f"{option}: the robot has no joint {name!r}; valid joints: {', '.join(valid)}"
+            )
+
+
+def to_float(text: str, option: str) -> float:
+    """A finite float from option text, or a one-line OptionError."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(f"{option}: {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise OptionError(f"{option}: {text!r} is not a finite number")
+    return value
+
+
+def per_joint(
+    items: Sequence[str], option: str, valid: Sequence[str], example: str
+) -> tuple[str | None, dict[str, str]]:
+    """Split values of a repeatable option: (value for all joints or None, {joint: value})."""
+    default: str | None = None
+    named: dict[str, str] = {}
+    for item in items:
+        name, value = split_assignment(item, option, example)
+        if name is None:
+            default = value
+        else:
+            named[name] = value
+    check_names(named, valid, option)
+    return default, named
+
+
+def positive_per_joint(
+    items: Sequence[str], option: str, valid: Sequence[str], example: str
+) -> dict[str, float]:
+    """{joint: positive float} for each joint named or covered by a bare value."""
+    default, named = per_joint(items, option, valid, example)
+    values: dict[str, float] = {}
+    for joint in valid:
+        text = named.get(joint, default)
+        if text is None:
+            continue
+        value = to_float(text, option)
+        if value <= 0:
+            raise OptionError(f"{option} {joint}={text}: must be positive")
+        values[joint] = value
+    return values
+
+
+def parse_ranges(items: Sequence[str], valid: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """--range JOINT=LO:HI values as {joint: (lo, hi)} [rad or m]."""
+    ranges: dict[str, tuple[float, float]] = {}
+    for item in items:
+        name, value = split_assignment(item, "--range", "elbow_joint=-1.5:1.5")
+        lo, sep, hi = value.partition(":")
+        if name is None or not sep:
+            raise OptionError(f"--range {item!r} must have the form JOINT=LO:HI, e.g. elbow_joint=-1.5:1.5")
+        low, high = to_float(lo, "--range"), to_float(hi, "--range")
+        if low >= high:
+            raise OptionError(f"--range {item!r}: LO must be below HI")
+        ranges[name] = (low, high)
+    check_names(ranges, valid, "--range")
+    return ranges
+
+
+def parse_locks(items: Sequence[str]) -> dict[str, float]:
+    """--lock JOINT=VALUE values as {joint: value} [rad or m]; names checked later."""
+    locks: dict[str, float] = {}
+    for item in items:
+        name, value = split_assignment(item, "--lock", "panda_finger_joint1=0")
+        if name is None:
+            raise OptionError(f"--lock {item!r} must have the form JOINT=VALUE, e.g. panda_finger_joint1=0")
+        locks[name] = to_float(value, "--lock")
+    return locks

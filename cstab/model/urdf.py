@@ -1,0 +1,238 @@
+"""Read and validate a URDF with yourdfpy: joint limits, mass properties, structure."""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import RobotError
+
+SUPPORTED = ("revolute", "continuous", "prismatic")
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """What cstab needs of one URDF joint, before any defaults are applied."""
+
+    name: str
+    type: str  # URDF type: revolute, continuous, prismatic, fixed, floating, planar
+    lower: float | None  # [rad or m]; None where the URDF gives no range
+    upper: float | None
+    velocity: float | None  # [rad/s or m/s]; None where absent or zero
+    effort: float | None  # [N·m or N]; None where absent or zero
+    mimic: str | None  # the joint this one mimics
+
+
+@dataclass
+class UrdfInfo:
+    """A validated URDF: its text, name, joints and the warnings it raised."""
+
+    text: str
+    name: str
+    joints: dict[str, UrdfJoint]
+    warnings: list[str] = field(default_factory=list)
+    model_text: str = ""  # the text Pinocchio loads: `text` with limits urdfdom insists on
+
+
+def read_urdf_text(path: Path) -> str:
+    """Text of the URDF file at `path`, with one-line errors for unusable files."""
+    if not path.exists():
+        raise RobotError(f"{path}: no such file (give a URDF path, or a name from `cstab robots`)")
+    if path.is_dir():
+        raise RobotError(f"{path}: is a directory, not a URDF file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except PermissionError:
+        raise RobotError(f"{path}: permission denied") from None
+    except UnicodeDecodeError:
+        raise RobotError(f"{path}: not a text file (a URDF is UTF-8 XML)") from None
+    if not text.strip():
+        raise RobotError(f"{path}: the file is empty")
+    return text
+
+
+def validate(text: str, origin: str, base_dir: Path | None = None) -> UrdfInfo:
+    """Parse and check URDF `text` (from `origin`, for messages); raise RobotError if unusable."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotError(f"{origin}: not valid XML ({exc})") from None
+    if root.tag != "robot":
+        raise RobotError(f"{origin}: not a URDF (root element is <{root.tag}>, expected <robot>)")
+    _check_structure(root, origin)
+    import yourdfpy  # slow import, kept out of `cstab --help`
+
+    logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)  # it logs what we report
+
+    try:
+        urdf = yourdfpy.URDF.load(
+            io.BytesIO(text.encode("utf-8")),
+            build_scene_graph=False,
+            load_meshes=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
+    except Exception as exc:  # yourdfpy raises bare exceptions on malformed elements
+        raise RobotError(f"{origin}: not a valid URDF ({exc})") from None
+    robot = urdf.robot
+    info = UrdfInfo(text=text, name=robot.name or "robot", joints={})
+    for joint in robot.joints:
+        info.joints[joint.name] = _joint(joint, origin, info.warnings)
+    _check_links(robot, origin, info)
+    _check_meshes(robot, base_dir, info.warnings)
+    info.model_text = _for_pinocchio(root, text)
+    return info
+
+
+def _for_pinocchio(root: ET.Element, text: str) -> str:
+    """URDF text urdfdom accepts: a revolute joint without <limit> gets a placeholder one
+    (cstab tabulates such joints over a full turn and never reads Pinocchio's limits)."""
+    changed = False
+    for joint in root.findall("joint"):
+        if joint.get("type") == "revolute" and joint.find("limit") is None:
+            ET.SubElement(joint, "limit", {"lower": "0", "upper": "0", "effort": "0", "velocity": "0"})
+            changed = True
+    return ET.tostring(root, encoding="unicode") if changed else text
+
+
+def _check_structure(root: ET.Element, origin: str) -> None:
+    """Duplicate names, dangling references and kinematic loops."""
+    for tag in ("link", "joint"):
+        names = [e.get("name") for e in root.findall(tag)]
+        dupes = sorted({n for n in names if names.count(n) > 1 and n is not None})
+        if dupes:
+            raise RobotError(f"{origin}: duplicate {tag} name(s) {', '.join(dupes)}")
+    links = {e.get("name") for e in root.findall("link")}
+    parent_of: dict[str, str] = {}
+    for joint in root.findall("joint"):
+        name = joint.get("name")
+        parent = joint.find("parent")
+        child = joint.find("child")
+        if parent is None or child is None:
+            raise RobotError(f"{origin}: joint {name} lacks a <parent> or <child> element")
+        p, c = parent.get("link"), child.get("link")
+        for link in (p, c):
+            if link not in links:
+                raise RobotError(f"{origin}: joint {name} refers to undefined link {link!r}")
+        if c in parent_of:
+            raise RobotError(
+                f"{origin}: kinematic loop: link {c} is the child of both joints "
+                f"{parent_of[c]} and {name} (cstab handles serial chains and trees only)"
+            )
+        parent_of[c] = name
+    child_links = set(parent_of)
+    roots = sorted(links - child_links)
+    if not roots:
+        raise RobotError(f"{origin}: kinematic loop: every link has a parent joint")
+    if len(roots) > 1:
+        raise RobotError(f"{origin}: links {', '.join(roots)} are not connected to one tree")
+
+
+def _joint(joint, origin: str, warnings: list[str]) -> UrdfJoint:
+    """UrdfJoint from a yourdfpy joint, refusing zero axes and empty ranges."""
+    kind = joint.type
+    limit = joint.limit
+    lower = upper = velocity = effort = None
+    if limit is not None:
+        lower = None if limit.lower is None else float(limit.lower)
+        upper = None if limit.upper is None else float(limit.upper)
+        velocity = float(limit.velocity) if limit.velocity else None
+        effort = float(limit.effort) if limit.effort else None
+    if kind in ("revolute", "prismatic", "continuous", "planar"):
+        axis = np.asarray(joint.axis if joint.axis is not None else [1.0, 0.0, 0.0], float)
+        if not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-12:
+            raise RobotError(f"{origin}: joint {joint.name} has a zero axis {axis.tolist()}")
+    if kind == "revolute":
+        if lower is None or upper is None or (lower == 0.0 and upper == 0.0):
+            warnings.append(
+                f"joint {joint.name} is revolute without limits; tabulating one full turn "
+                f"as for a continuous joint (set --range {joint.name}=LO:HI to change)"
+            )
+            kind, lower, upper = "continuous", None, None
+    if kind == "continuous":
+        lower = upper = None
+    if kind in ("revolute", "prismatic"):
+        if lower is None or upper is None:
+            raise RobotError(
+                f"{origin}: joint {joint.name} ({kind}) has no position limits; "
+                f"give them with --range {joint.name}=LO:HI"
+            )
+        if not (math.isfinite(lower) and math.isfinite(upper)) or lower >= upper:
+            raise RobotError(
+                f"{origin}: joint {joint.name} has an empty range [{lower}, {upper}]; "
+                f"fix its <limit> or use --range {joint.name}=LO:HI or --lock {joint.name}=VALUE"
+            )
+    mimic = joint.mimic.joint if joint.mimic is not None else None
+    return UrdfJoint(joint.name, kind, lower, upper, velocity, effort, mimic)
+
+
+def _check_links(robot, origin: str, info: UrdfInfo) -> None:
+    """Masses and inertias: physically valid, and every moving joint carries mass."""
+    mass: dict[str, float] = {}
+    for link in robot.links:
+        inertial = link.inertial
+        if inertial is None or inertial.mass is None:
+            mass[link.name] = 0.0
+            continue
+        m = float(inertial.mass)
+        if not math.isfinite(m) or m < 0:
+            raise RobotError(f"{origin}: link {link.name} has mass {m}; masses must be >= 0 [kg]")
+        mass[link.name] = m
+        inertia = np.asarray(inertial.inertia if inertial.inertia is not None else np.zeros((3, 3)))
+        if not np.all(np.isfinite(inertia)):
+            raise RobotError(f"{origin}: link {link.name} has a non-finite inertia")
+        eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+        scale = max(float(np.abs(eig).max()), 1e-30)
+        if eig.min() < -1e-9 * scale:
+            raise RobotError(
+                f"{origin}: link {link.name} has an inertia that is not positive "
+                f"semi-definite (principal moments {np.round(eig, 9).tolist()} [kg·m²])"
+            )
+        for a in range(3):
+            if eig[a] > eig[(a + 1) % 3] + eig[(a + 2) % 3] + 1e-9 * scale:
+                raise RobotError(
+                    f"{origin}: link {link.name} violates the triangle inequality of inertia: "
+                    f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
+                )
+    children: dict[str, list[tuple[str, str]]] = {}
+    for joint in robot.joints:
+        children.setdefault(joint.parent, []).append((joint.name, joint.child))
+
+    def subtree_mass(link: str) -> float:
+        return mass[link] + sum(subtree_mass(child) for _, child in children.get(link, []))
+
+    for joint in robot.joints:
+        if info.joints[joint.name].type == "fixed":
+            continue
+        if subtree_mass(joint.child) <= 0.0:
+            raise RobotError(
+                f"{origin}: joint {joint.name} moves no mass (link {joint.child} and its "
+                f"children have no <inertial> or zero mass); give them mass or --lock {joint.name}=VALUE"
+            )
+        if mass[joint.child] == 0.0:
+            info.warnings.append(f"link {joint.child} has no mass; treated as massless")
+
+
+def _check_meshes(robot, base_dir: Path | None, warnings: list[str]) -> None:
+    """Warn (only) about mesh files that are not there: dynamics do not need them."""
+    if base_dir is None:
+        return
+    missing = set()
+    for link in robot.links:
+        for item in list(link.visuals) + list(link.collisions):
+            mesh = getattr(item.geometry, "mesh", None) if item.geometry is not None else None
+            if mesh is None or not mesh.filename or "://" in mesh.filename:
+                continue
+            if not (base_dir / mesh.filename).exists():
+                missing.add(mesh.filename)
+    if missing:
+        warnings.append(
+            f"{len(missing)} mesh file(s) not found (e.g. {sorted(missing)[0]}); "
+            "meshes are not needed for dynamics"
+        )

@@ -1,0 +1,207 @@
+"""The memo's economies: drop joints the dynamics do not depend on, prune negligible coefficients."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.coefficients import CoefficientSet
+from ..model.expansion import EXACT
+from ..model.robots import Robot
+
+TABULATED, CONSTANT, PRUNED = 0, 1, 2
+STATUS_NAMES = ("tabulated", "constant", "pruned")
+
+
+@dataclass(frozen=True)
+class DroppedJoint:
+    """A joint the table does not index: why, and its worst torque change per joint."""
+
+    joint: int
+    name: str
+    reason: str
+    bound: np.ndarray  # (n,) [N·m or N] largest torque change as the joint sweeps its range
+
+
+def is_exact(dropped: DroppedJoint) -> bool:
+    """Is the dropped joint's bound derived (structural independence, or bounded from the exact
+    expansion), not the largest change seen at sampled configurations?"""
+    return not dropped.reason.startswith(NUMERICAL)
+
+
+NUMERICAL = "numerically"  # a sampled effect
+DERIVED = "bounded"  # an effect derived from the exact expansion (derived.derived_effects)
+
+
+@dataclass(frozen=True)
+class JointEffects:
+    """Measured effect of sweeping each joint on every joint's torque."""
+
+    effect: np.ndarray  # (n, n): effect[j, i] [N·m or N], joint j swept, torque of joint i
+    peak: np.ndarray  # (n,) largest torque bound seen at the sampled configurations
+    samples: int
+    derived: bool = False  # effect is a derived bound over the whole range, not a sampled maximum
+
+
+def reference_values(robot: Robot) -> np.ndarray:
+    """Value [rad or m] at which a dropped joint is held: 0 if in range, else mid-range."""
+    return np.array(
+        [0.0 if j.lower <= 0.0 <= j.upper else 0.5 * (j.lower + j.upper) for j in robot.joints]
+    )
+
+
+def state_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(velocity, acceleration) bounds (n,) [rad/s, rad/s² or m/s, m/s²]."""
+    return (
+        np.array([j.velocity for j in robot.joints]),
+        np.array([j.acceleration for j in robot.joints]),
+    )
+
+
+def coefficient_weights(robot: Robot) -> np.ndarray:
+    """(K, n): torque of joint i per unit of coefficient c at the worst state in the bounds."""
+    cset = CoefficientSet(robot.dof)
+    fbound = cset.feature_bounds(*state_bounds(robot))
+    return cset.contribution_bounds(cset.ids, np.ones(cset.size), fbound)
+
+
+def structural_independence(robot: Robot) -> dict[int, str]:
+    """Joints the dynamics cannot depend on, from the model's structure alone."""
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    gravity = robot.gravity
+    found: dict[int, str] = {}
+    children = {model.parents[j] for j in range(1, model.njoints)}
+    for idx, joint in enumerate(robot.joints):
+        jid = idx + 1
+        motion = np.asarray(data.joints[jid].S).reshape(6)
+        if model.parents[jid] == 0:
+            if joint.type == "prismatic":
+                found[idx] = "prismatic base joint: moving the whole arm along it changes no coefficient"
+                continue
+            axis = model.jointPlacements[jid].rotation @ motion[3:]
+            if np.linalg.norm(np.cross(axis, gravity)) <= 1e-9 * max(np.linalg.norm(gravity), 1.0):
+                found[idx] = "base joint axis parallel to gravity"
+                continue
+        if jid not in children and joint.type != "prismatic":
+            if _symmetric_about(model.inertias[jid], motion[3:]):
+                found[idx] = "last link's mass is symmetric about its joint axis"
+    return found
+
+
+def _symmetric_about(inertia, axis: np.ndarray) -> bool:
+    """Is a spatial inertia unchanged by rotation about `axis` through the joint origin?"""
+    axis = axis / np.linalg.norm(axis)
+    com = np.asarray(inertia.lever)
+    rot = np.asarray(inertia.inertia)  # about the centre of mass
+    scale = max(float(np.trace(rot)), 1e-30)
+    length = max(float(np.linalg.norm(com)), 1e-30)
+    skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    com_on_axis = np.linalg.norm(np.cross(com, axis)) <= 1e-9 * max(length, 1.0)
+    return bool(com_on_axis and np.abs(rot @ skew - skew @ rot).max() <= 1e-9 * scale)
+
+
+def joint_effects(dynamics, robot: Robot, samples: int = 48, sweep: int = 9, seed: int = 0) -> JointEffects:
+    """Largest torque change [N·m or N] when each joint sweeps its range, others random."""
+    n = robot.dof
+    rng = np.random.default_rng(seed)
+    lower = np.array([j.lower for j in robot.joints])
+    upper = np.array([j.upper for j in robot.joints])
+    ref = reference_values(robot)
+    base = rng.uniform(lower, upper, (samples, n))
+    configs = np.repeat(base[None, :, None, :], n, axis=0).repeat(sweep + 1, axis=2)
+    for j, joint in enumerate(robot.joints):
+        configs[j, :, 0, j] = ref[j]
+        configs[j, :, 1:, j] = np.linspace(joint.lower, joint.upper, sweep, endpoint=not joint.periodic)
+    values = dynamics.evaluate(configs.reshape(-1, n)).reshape(n, samples, sweep + 1, -1)
+    weights = coefficient_weights(robot)
+    change = np.abs(values[:, :, 1:, :] - values[:, :, :1, :]) @ weights  # (n, s, sweep, n)
+    effect = change.max(axis=(1, 2))
+    peak = (np.abs(values) @ weights).max(axis=(0, 1, 2))
+    return JointEffects(effect=effect, peak=peak, samples=samples)
+
+
+def structural_drops(robot: Robot) -> tuple[DroppedJoint, ...]:
+    """The structurally independent joints as dropped joints: held at their reference, exactly (bound 0)."""
+    return tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
+                 for j, reason in sorted(structural_independence(robot).items()))
+
+
+def choose_dropped(
+    robot: Robot, effects: JointEffects, structural: dict[int, str], tolerance: np.ndarray
+) -> list[DroppedJoint]:
+    """Structurally independent joints, then those whose measured effect fits the budget."""
+    dropped = [
+        DroppedJoint(j, robot.joints[j].name, reason, effects.effect[j]) for j, reason in structural.items()
+    ]
+    used = sum((d.bound for d in dropped), np.zeros(robot.dof))
+    safe_tol = np.where(tolerance > 0, tolerance, np.inf)
+    order = sorted(
+        (j for j in range(robot.dof) if j not in structural),
+        key=lambda j: float((effects.effect[j] / safe_tol).max()),
+    )
+    for j in order:
+        noise = effects.effect[j] <= EXACT * np.maximum(effects.peak, 1e-300)
+        if np.all(noise) or np.all(used + effects.effect[j] <= tolerance):
+            worst = float(effects.effect[j].max())
+            how = DERIVED if effects.derived else NUMERICAL
+            reason = (
+                f"{how}: no coefficient changes as it sweeps its range"
+                if np.all(noise)
+                else f"{how}: sweeping it changes a torque by at most {worst:.3g}"
+                + (" (derived from the exact expansion)" if effects.derived else " (largest seen at samples)")
+            )
+            dropped.append(DroppedJoint(j, robot.joints[j].name, reason, effects.effect[j]))
+            used = used + effects.effect[j]
+    return sorted(dropped, key=lambda d: d.joint)
+
+
+@dataclass(frozen=True)
+class Pruning:
+    """What happens to each coefficient, and what it costs."""
+
+    status: np.ndarray  # (K,) TABULATED, CONSTANT or PRUNED
+    value: np.ndarray  # (K,) stored constant (mid-range) where CONSTANT, else NaN
+    cost: np.ndarray  # (K, n) worst torque error per joint the choice adds [N·m or N]
+
+
+def diagonal_inertia(ids: np.ndarray) -> np.ndarray:
+    """(K,) True for the coefficients I_ii: each joint's own inertia, never pruned."""
+    ids = np.asarray(ids)
+    return (ids[:, 0] == 1) & (ids[:, 1] == ids[:, 2])
+
+
+def prune(
+    minimum: np.ndarray, maximum: np.ndarray, weights: np.ndarray, budget: np.ndarray, peak: np.ndarray,
+    keep: np.ndarray | None = None,
+) -> Pruning:
+    """Drop or freeze coefficients (min/max over the grid) within a per-joint error budget;
+    coefficients marked in `keep` (a joint's own inertia I_ii) may be frozen, never dropped."""
+    size = len(minimum)
+    magnitude = np.maximum(np.abs(minimum), np.abs(maximum))
+    drop_cost = magnitude[:, None] * weights  # (K, n)
+    const_cost = 0.5 * (maximum - minimum)[:, None] * weights
+    noise = EXACT * np.maximum(peak, 1e-300)
+    status = np.full(size, TABULATED)
+    cost = np.zeros_like(drop_cost)
+    zero = np.all(drop_cost <= noise, axis=1)
+    status[zero], cost[zero] = PRUNED, drop_cost[zero]
+    flat = ~zero & np.all(const_cost <= noise, axis=1)
+    status[flat], cost[flat] = CONSTANT, const_cost[flat]
+    left = budget - cost.sum(axis=0)
+    safe = np.where(budget > 0, budget, np.inf)
+    protected = np.zeros(size, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
+    for action, costs in ((PRUNED, drop_cost), (CONSTANT, const_cost)):
+        order = np.argsort((costs / safe).max(axis=1), kind="stable")
+        for c in order:
+            if action == PRUNED and protected[c]:
+                continue
+            if status[c] == TABULATED and np.all(costs[c] <= left):
+                status[c], cost[c] = action, costs[c]
+                left = left - costs[c]
+    value = np.where(status == CONSTANT, 0.5 * (minimum + maximum), np.nan)
+    return Pruning(status=status, value=value, cost=cost)
