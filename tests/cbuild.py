@@ -35,3 +35,40 @@ def run_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tu
     done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=120)
     rows = np.array([[float(x) for x in line.split(",")] for line in done.stdout.strip().splitlines()])
     return rows[:, :-1], rows[:, -1].astype(int)
+
+
+PARTS_HARNESS = Path(__file__).parent / "c" / "parts_harness.c"
+PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
+
+
+def compile_parts_harness(directory: Path, header: str, prefix: str, dof: int, lang: str = "c",
+                          parts=PARTS, flags: tuple[str, ...] = ()) -> Path:
+    """The parts harness against a header holding `parts` (the others print as nan)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "table.h").write_text(header)
+    macro = prefix.upper() + "_IMPLEMENTATION"
+    (directory / "impl.c").write_text(f'#define {macro}\n#include "table.h"\n')
+    exe = directory / f"parts_{lang}"
+    compiler, base = (shutil.which("cc") or "cc", C_FLAGS) if lang == "c" else (shutil.which("c++") or "c++", CXX_FLAGS)
+    lang_flag = ["-x", "c"] if lang == "c" else ["-x", "c++"]
+    have = [f"-DHAS_{p.upper()}" for p in parts] + [f"-DHAVE_{p.upper()}={int(p in parts)}" for p in PARTS]
+    defines = ['-DCSTAB_HEADER="table.h"', f"-DPREFIX={prefix}", f"-DDOF={dof}", f"-I{directory}", *have]
+    subprocess.run([compiler, *base, *flags, *defines, *lang_flag, str(directory / "impl.c"), str(PARTS_HARNESS),
+                    "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
+    return exe
+
+
+def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, np.ndarray]:
+    """Part -> values printed by the parts harness: (N, n) vectors, (N, n, n) matrices."""
+    states = np.hstack([q, qd, qdd])
+    text = "\n".join(" ".join(repr(float(x)) for x in row) for row in states) + "\n"
+    done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=120)
+    rows = np.array([[float(x) for x in line.split(",")] for line in done.stdout.strip().splitlines()])
+    n, out, at = q.shape[1], {}, 0
+    for part in PARTS:
+        size = n * n if part.endswith("matrix") else n
+        block = rows[:, at : at + size]
+        out[part] = block.reshape(-1, n, n) if size == n * n else block
+        at += size
+    out["in_range"] = rows[:, -1].astype(int)
+    return out

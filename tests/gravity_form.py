@@ -14,8 +14,10 @@ import numpy as np
 
 from cstab.cgen import register as register_c
 from cstab.cgen.header import c_list, skeleton
-from cstab.files.hdf5 import dataset, group, register as register_hdf5, write_dropped
-from cstab.files.summary import provenance, register as register_summary, unit
+from cstab.files.hdf5 import dataset, group, write_dropped
+from cstab.files.hdf5 import register as register_hdf5
+from cstab.files.summary import provenance, unit
+from cstab.files.summary import register as register_summary
 from cstab.forms.base import Form, Provenance
 from cstab.model.coefficients import G
 from cstab.reduce.economies import DroppedJoint
@@ -51,13 +53,13 @@ class Gravity(Form):
         return self.ids[self.ids[:, 0] == G], np.tile(self.g, (len(q), 1))
 
 
-def generate(form: Gravity, name: str, real: str, interp: str, filename: str | None) -> str:
+def generate(form: Gravity, name: str, real: str, interp: str, filename: str | None, parts) -> str:
     p = f"cstab_{name}"
     torques = f"    static const {real} g[{form.dof}] = {{{c_list(form.g, real)}}};\n    size_t i;\n"
     torques += "    (void)q; (void)qd; (void)qdd;\n"
     torques += f"    for (i = 0; i < {form.dof}; ++i) tau[i] = g[i];\n"
     return skeleton(form, name, real, filename, title="gravity-only form", about=[f"gravity of {form.robot}"],
-                    interp="exact", evaluation=" * tau = G, constant.\n", torques=torques.replace("p_", p))
+                    interp="exact", evaluation=" * tau = G, constant.\n", bodies={"torque": torques})
 
 
 def write(form: Gravity, f) -> None:
@@ -77,7 +79,7 @@ def text(form: Gravity, s: dict) -> list[str]:
     return ["gravity  " + ", ".join(f"{j.name} {g:.6g} {unit(j.type)}" for j, g in zip(form.joints, s["gravity"]))]
 
 
-register_c(Gravity, generate=generate, operation_count=lambda form, interp, real: {"multiplications": 0,
+register_c(Gravity, generate=generate, operation_count=lambda form, interp, real, part: {"multiplications": 0,
                                                                                     "additions": 0})
 register_hdf5(Gravity, "gravity", write, read)
 register_summary(Gravity, summary, text)

@@ -40,20 +40,24 @@ def test_plan_header_runs_on_the_target():
 
 def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
     """A 5-joint chain's double header (soft double: every operation a call) under -Os: the
-    compact table evaluation keeps it within 16 KiB, smaller than the straight-line code."""
+    compact table evaluation keeps its torque within 16 KiB, smaller than the straight-line code;
+    with every part (--parts default) the compact header is smaller than the straight-line one too."""
     from test_compute import computed
 
     from cstab.cgen import generate
 
-    (tmp_path / "arm.h").write_text(generate(computed("chain", "1%"), name="arm", real="double"))
     sizes = {}
-    for compact in ("0", "1"):
-        (tmp_path / "m.c").write_text(f"#define CSTAB_ARM_COMPACT {compact}\n#define CSTAB_ARM_IMPLEMENTATION\n"
-                                      '#include "arm.h"\n')
-        subprocess.run(["arm-none-eabi-gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-mcpu=cortex-m4", "-mthumb",
-                        "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os", f"-I{tmp_path}", "-c", str(tmp_path / "m.c"),
-                        "-o", str(tmp_path / "m.o")], check=True, timeout=300)
-        size = subprocess.run(["arm-none-eabi-size", str(tmp_path / "m.o")], capture_output=True, text=True,
-                              check=True).stdout.splitlines()[1].split()
-        sizes[compact] = int(size[0]) + int(size[1])
-    assert sizes["1"] <= 16 * 1024 and sizes["1"] < sizes["0"]
+    for parts in (("torque",), None):
+        (tmp_path / "arm.h").write_text(generate(computed("chain", "1%"), name="arm", real="double",
+                                                 **({"parts": parts} if parts else {})))
+        for compact in ("0", "1"):
+            (tmp_path / "m.c").write_text(f"#define CSTAB_ARM_COMPACT {compact}\n#define CSTAB_ARM_IMPLEMENTATION\n"
+                                          '#include "arm.h"\n')
+            subprocess.run(["arm-none-eabi-gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-mcpu=cortex-m4",
+                            "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os", f"-I{tmp_path}", "-c",
+                            str(tmp_path / "m.c"), "-o", str(tmp_path / "m.o")], check=True, timeout=300)
+            size = subprocess.run(["arm-none-eabi-size", str(tmp_path / "m.o")], capture_output=True, text=True,
+                                  check=True).stdout.splitlines()[1].split()
+            sizes[parts, compact] = int(size[0]) + int(size[1])
+    assert sizes[("torque",), "1"] <= 16 * 1024 and sizes[("torque",), "1"] < sizes[("torque",), "0"]
+    assert sizes[None, "1"] < sizes[None, "0"], sizes

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.coefficients import PARTS
 from ..resources import data_dir
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm", "make")
@@ -30,13 +31,20 @@ NAME = "arm"  # the --name the example's main.c includes
 LOOP_INSTRUCTIONS = 200_000  # main.c's calibration loop
 
 
+LABELS = {"tau": "torque"}  # main.c's line labels of the parts that are not named as the part
+
+
 @dataclass(frozen=True)
 class Result:
     """What one header did on the target."""
 
-    torque: np.ndarray  # (N, n) [N·m or N] computed on the target
-    instructions: float  # per call of cstab_<name>_torque
+    parts: dict[str, np.ndarray]  # part -> (N, n) or (N, n, n) values computed on the target
+    instructions: dict[str, float]  # part -> instructions per call of cstab_<name>_<part>
     flash: int  # [bytes] text + data of the header's symbols in the linked image
+
+    @property
+    def torque(self) -> np.ndarray:
+        return self.parts["torque"]
 
 
 def missing_tools() -> list[str]:
@@ -69,38 +77,60 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
     rows = [line.split() for line in (done.stdout + done.stderr).splitlines()]  # semihosting writes to stderr
     words = 1 if real == "float" else 2
     fmt = "<" + ("f" if real == "float" else "d")
-    torque = []
-    for row in (r for r in rows if r and r[0] == "tau"):
-        raw = [int(x, 16) for x in row[1:]]
-        torque.append([struct.unpack(fmt, struct.pack("<" + "I" * words, *raw[k:k + words]))[0]
-                       for k in range(0, len(raw), words)])
+    n = q.shape[1]
+    values: dict[str, list] = {}
+    ticks: dict[str, int] = {}
+    for row in rows:
+        if row and row[0] == "part_ticks":
+            ticks[LABELS.get(row[1], row[1])] = int(row[2], 16)
+        elif row and row[0] not in ("ticks",) and all(_is_hex(x) for x in row[1:]) and len(row) > 1:
+            raw = [int(x, 16) for x in row[1:]]
+            values.setdefault(LABELS.get(row[0], row[0]), []).append(
+                [struct.unpack(fmt, struct.pack("<" + "I" * words, *raw[k:k + words]))[0]
+                 for k in range(0, len(raw), words)])
     timing = next(([int(x, 16) for x in r[1:]] for r in rows if r and r[0] == "ticks"), None)
-    if timing is None or len(torque) != len(q):
-        raise RuntimeError(f"the firmware printed no timing or too few torques: {(done.stdout + done.stderr)[-300:]!r}")
-    instructions = (timing[0] - timing[1]) * (LOOP_INSTRUCTIONS / timing[2]) / timing[3]
+    if timing is None or not values or any(len(v) != len(q) for v in values.values()) or set(values) != set(ticks):
+        raise RuntimeError(f"the firmware printed no timing or too few values: {(done.stdout + done.stderr)[-300:]!r}")
+    parts = {part: np.array(v).reshape(len(q), n, n) if part.endswith("matrix") else np.array(v)
+             for part, v in values.items()}
+    instructions = {part: (t - timing[1]) * (LOOP_INSTRUCTIONS / timing[2]) / timing[3] for part, t in ticks.items()}
     symbols = subprocess.run(["arm-none-eabi-nm", "--print-size", str(work / "fw.elf")], capture_output=True,
                              text=True, check=True).stdout.splitlines()
     flash = sum(int(parts[1], 16) for parts in (line.split() for line in symbols)
                 if len(parts) == 4 and parts[3].startswith(f"cstab_{NAME}_") and parts[2].lower() in "trd")
-    return Result(np.array(torque), float(instructions), int(flash))
+    return Result(parts, instructions, int(flash))
 
 
-def host_eval(form, q, qd, qdd, work: Path) -> np.ndarray:
-    """The torques `cstab eval` prints for the form (written as HDF5) at the states."""
+def _is_hex(text: str) -> bool:
+    try:
+        int(text, 16)
+    except ValueError:
+        return False
+    return True
+
+
+def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
+    """What `cstab eval --quantity PART` prints for the form (written as HDF5) at the states."""
     from ..files.hdf5 import write
 
     work.mkdir(parents=True, exist_ok=True)
-    write(form, work / "form.h5", force=True)
+    if not (work / "form.h5").exists():
+        write(form, work / "form.h5", force=True)
     np.savetxt(work / "states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
     done = subprocess.run([sys.executable, "-m", "cstab", "eval", str(work / "form.h5"), "--states",
-                           str(work / "states.csv")], capture_output=True, text=True, check=True, timeout=300)
-    return np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()])
+                           str(work / "states.csv"), "--quantity", part.replace("_", "-")],
+                          capture_output=True, text=True, check=True, timeout=300)
+    values = np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()])
+    n = q.shape[1]
+    return values.reshape(len(q), n, n) if part.endswith("matrix") else values
 
 
-def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: bool = False) -> dict:
-    """Run the form's header on the target at seeded states: max |target - host| [N·m or N],
-    instructions per call and flash bytes. The host is `cstab eval` (via_cli) or the same call
-    in this process."""
+def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: bool = False,
+            parts: tuple[str, ...] = ("torque",)) -> dict:
+    """Run the form's header (holding `parts`) on the target at seeded states: max |target - host|
+    of the torque [N·m or N], instructions per call and flash bytes; per part too (`parts_measured`:
+    instructions and max |target - host| of each). The host is `cstab eval` (via_cli) or the same
+    call in this process."""
     from ..cgen import generate
     from ..model.sampling import sample_states
 
@@ -108,10 +138,18 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
     kind = np.float32 if real == "float" else np.float64
     q, qd, qdd = (x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
     with tempfile.TemporaryDirectory() as tmp:
-        result = run(generate(form, name=NAME, real=real), q, qd, qdd, real, Path(tmp) / "fw")
-        host = host_eval(form, q, qd, qdd, Path(tmp) / "host") if via_cli else form.torque(q, qd, qdd)
-    return {"max_difference": float(np.abs(result.torque - host).max()), "instructions": result.instructions,
-            "flash": result.flash, "real": real, "states": count}
+        result = run(generate(form, name=NAME, real=real, parts=parts), q, qd, qdd, real, Path(tmp) / "fw")
+        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part) if via_cli else _host(form, part, q, qd, qdd)
+                for part in parts}
+    measured = {part: {"instructions": result.instructions[part],
+                       "max_difference": float(np.abs(result.parts[part] - host[part]).max())} for part in parts}
+    first = parts[0]
+    return {"max_difference": measured[first]["max_difference"], "instructions": measured[first]["instructions"],
+            "flash": result.flash, "real": real, "states": count, "parts_measured": measured}
+
+
+def _host(form, part: str, q, qd, qdd) -> np.ndarray:
+    return form.torque(q, qd, qdd) if part == "torque" else form.part(part, q, qd)
 
 
 def check(robot, max_error: str, real: str = "float") -> list[str]:
@@ -122,9 +160,11 @@ def check(robot, max_error: str, real: str = "float") -> list[str]:
     forms = [(c.method, c.form) for c in candidates if c.form is not None] + [(f"default ({chosen.kind})", chosen)]
     lines = []
     for label, form in forms:
-        m = measure(form, real=real, via_cli=True)
+        m = measure(form, real=real, via_cli=True, parts=PARTS)
         lines.append(f"target cortex-m4f {robot.name} {label}: max |target - host| {m['max_difference']:.3g} N·m, "
-                     f"{m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash")
+                     f"{m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash (all parts)")
+        lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
+                                                f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()))
     return lines
 
 

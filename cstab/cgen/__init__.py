@@ -13,10 +13,12 @@ from functools import singledispatch
 
 import numpy as np
 
+from ..errors import OptionError
 from ..forms import load_families
+from ..model.coefficients import PARTS
 from .header import REALS, c_name, check_name, check_real, header_bytes, literal
 
-__all__ = ["REALS", "c_name", "check_name", "generate", "header_bytes", "header_rounding", "literal",
+__all__ = ["REALS", "c_name", "check_name", "check_parts", "generate", "header_bytes", "header_rounding", "literal",
            "operation_count", "register"]
 
 _GENERATE = singledispatch(lambda form, *args: _unsupported(form))
@@ -27,8 +29,9 @@ _ROUNDING = singledispatch(lambda form, *args: _unsupported(form))
 def register(cls: type, *, generate: Callable | None = None, operation_count: Callable | None = None,
              rounding: Callable | None = None) -> None:
     """The C emitter of the form class `cls` (its subclasses too): `generate(form, name, real, interp,
-    filename) -> str`, `operation_count(form, interp, real) -> dict` and, for forms whose header
-    rounding is bounded apart from the form, `rounding(form, real, interp) -> (n,) [N·m or N]`."""
+    filename, parts) -> str` (a function for each of `parts`, model.coefficients.PARTS),
+    `operation_count(form, interp, real, part) -> dict` and, for forms whose header rounding is
+    bounded apart from the form, `rounding(form, real, interp, part) -> (n,) [N·m or N]`."""
     for table, fn in ((_GENERATE, generate), (_OPERATIONS, operation_count), (_ROUNDING, rounding)):
         if fn is not None:
             table.register(cls, fn)
@@ -39,20 +42,29 @@ def _unsupported(form):
 
 
 def generate(form, name: str | None = None, real: str = "float", interp: str = "linear",
-             filename: str | None = None) -> str:
-    """The whole header for `form`: C99, freestanding, byte-reproducible. `interp` is a grid's."""
+             filename: str | None = None, parts: tuple[str, ...] = PARTS) -> str:
+    """The whole header for `form`: C99, freestanding, byte-reproducible, with a function for each
+    of `parts` (model.coefficients.PARTS, all by default). `interp` is a grid's."""
     check_real(real)
+    check_parts(parts)
     load_families()
-    return _GENERATE(form, check_name(name) if name else c_name(form.robot), real, interp, filename)
+    return _GENERATE(form, check_name(name) if name else c_name(form.robot), real, interp, filename, tuple(parts))
 
 
-def operation_count(form, interp: str = "linear", real: str = "float") -> dict[str, int]:
-    """Multiplications and additions per call of the emitted cstab_<name>_torque."""
+def check_parts(parts) -> None:
+    unknown = [part for part in parts if part not in PARTS]
+    if unknown or not parts:
+        raise OptionError(f"--parts {','.join(parts)}: choose among {', '.join(PARTS)}")
+
+
+def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:
+    """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
-    return _OPERATIONS(form, interp, real)
+    return _OPERATIONS(form, interp, real, part)
 
 
-def header_rounding(form, real: str, interp: str) -> np.ndarray:
-    """(n,) derived bound of what computing a grid or plan header in `real` adds [N·m or N]."""
+def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.ndarray:
+    """(n,) derived bound of what computing a grid or plan header's `part` in `real` adds [N·m or N,
+    or the part's per-row measure]."""
     load_families()
-    return _ROUNDING(form, real, interp)
+    return _ROUNDING(form, real, interp, part)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import OptionError
 from ..forms.base import Form
+from ..model.coefficients import PART_UNITS, PARTS
 from ..resources import render
 from ..version import __version__
 
@@ -100,24 +101,87 @@ def in_range(t: Form, p: str) -> str:
     return "\n".join(body) + "\n    return 1;\n"
 
 
+# What each part's function computes, and its arguments after the name (R: the real type).
+SIGNATURES = {
+    "torque": ("Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]\n"
+               "   and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_{NAME}_DOF entries.",
+               ("const R q[]", "const R qd[]", "const R qdd[]", "R tau[]")),
+    "gravity": ("Gravity torques g = G(q) [N·m or N]: what holds the arm still at q.",
+                ("const R q[]", "R g[]")),
+    "mass_matrix": ("Mass matrix M(q) [kg·m² or kg]: CSTAB_{NAME}_DOF * CSTAB_{NAME}_DOF entries, row-major,\n"
+                    "   full and symmetric (M[i * DOF + j] = M[j * DOF + i]).",
+                    ("const R q[]", "R M[]")),
+    "coriolis": ("Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:\n"
+                 "   tau = M qdd + c + g (+ friction, for a fitted robot).",
+                 ("const R q[]", "const R qd[]", "R cor[]")),
+    "coriolis_matrix": ("Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel\n"
+                        "   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),\n"
+                        "   so C qd = c and C + C^T = dM/dt.",
+                        ("const R q[]", "const R qd[]", "R C[]")),
+    "friction": ("Joint friction [N·m or N] identified by cstab fit, at velocities qd; torque() adds it,\n"
+                 "   the other parts do not.", ("const R qd[]", "R f[]")),
+}
+
+
+def signature(p: str, part: str, end: str) -> str:
+    """`void p_part(args)` wrapped below 100 columns, the continuation under the first argument."""
+    args = [a.replace("R ", f"{p}_real ") for a in SIGNATURES[part][1]]
+    head = f"void {p}_{part}("
+    lines, line = [], head
+    for k, arg in enumerate(args):
+        piece = arg + (", " if k < len(args) - 1 else ")" + end)
+        if len(line) + len(piece.rstrip()) > 100 and line != head:
+            lines.append(line.rstrip())
+            line = " " * len(head)
+        line += piece
+    return "\n".join(lines + [line])
+
+
+def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[str]:
+    """The header comment's rows of each part's certified bound (the torque's has its own rows)."""
+    parts = [part for part in parts if part in PARTS[1:]]
+    if not parts:
+        return []
+    if bounds is None:
+        return ["parts:        " + ", ".join(parts) + ": not bounded (no exact expansion of the coefficients)"]
+    rows = ["parts:        certified per row over the ranges and state bounds, this header's rounding included:"]
+    for part in parts:
+        rows.append(f"  {part} [{PART_UNITS[part]}]:")
+        rows.append("    " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bounds[part])))
+    return rows
+
+
 def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: str, about: list[str],
-             interp: str, evaluation: str, grid: str = "", constants: str = "", table: str = "", lookup: str = "",
-             products: str = "", torques: str = "") -> str:
-    """templates/header.h.in filled: the slots every form fills alike, and the form's own."""
+             interp: str, evaluation: str, bodies: dict[str, str], part_bounds: dict[str, np.ndarray] | None = None,
+             grid: str = "", constants: str = "", table: str = "") -> str:
+    """templates/header.h.in filled: the slots every form fills alike, and the form's own: the
+    body of each part's function in `bodies` (model.coefficients.PARTS order; the torque gets the
+    friction of a fitted robot added, and a fitted robot gets its friction function), and the
+    parts' certified bounds in the comment (`part_bounds`, part -> (n,), or None: not bounded)."""
     p = f"cstab_{name}"
+    about = about + part_rows(form, part_bounds, bodies)
     friction = form.provenance.friction
+    bodies = dict(bodies)
+    if friction is not None:
+        fields = dict(p=p, P=p.upper(), viscous=c_list(friction.viscous, real), coulomb=c_list(friction.coulomb, real),
+                      offset=c_list(friction.offset, real), eps=c_list(friction.smoothing, real))
+        if "torque" in bodies:
+            bodies["torque"] += render("friction.c.in", **fields)
+        bodies["friction"] = render("friction_part.c.in", **fields)
+    declarations, definitions = [], []
+    for part, body in bodies.items():
+        about_part = SIGNATURES[part][0].replace("{NAME}", name.upper())
+        declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
+        definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
+    parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies)
     return render(
         "header.h.in", file=filename or f"{name}.h", title=title, robot=form.robot, version=__version__,
         about=comment(about), NAME=name.upper(), name=name, INTERP=interp.upper(), evaluation=evaluation,
-        dof=form.dof, table_bytes=header_bytes(form, real), real=real,
+        dof=form.dof, table_bytes=header_bytes(form, real), real=real, parts=parts,
         joint_names=", ".join(c_string(n) for n in form.joint_names),
         lower=c_list([j.lower for j in form.joints], real), upper=c_list([j.upper for j in form.joints], real),
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
-        in_range=in_range(form, p), lookup=lookup, products=products, torques=torques,
-        friction="" if friction is None else render(
-            "friction.c.in", p=p, P=p.upper(), viscous=c_list(friction.viscous, real),
-            coulomb=c_list(friction.coulomb, real), offset=c_list(friction.offset, real),
-            eps=c_list(friction.smoothing, real)),
+        in_range=in_range(form, p), declarations="\n".join(declarations), definitions="\n".join(definitions),
     )
 
 

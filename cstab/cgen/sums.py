@@ -12,8 +12,8 @@ import numpy as np
 
 from ..forms.base import Form
 from ..model.coefficients import C, G, I
-from ..reduce.economies import CONSTANT, TABULATED, coefficient_weights
-from .header import REALS, c_list, friction_rounding, header_bytes
+from ..reduce.economies import CONSTANT, TABULATED, coefficient_weights, state_bounds
+from .header import REALS, c_list, friction_rounding, header_bytes, literal
 
 
 def constants(t: Form, p: str, real: str) -> str:
@@ -108,15 +108,99 @@ def bound_rows(t, bound: np.ndarray, real: str, interp: str) -> list[str]:
             f"type); evaluation {interp}; libm calls: none"]
 
 
-def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str) -> np.ndarray:
-    """(n,) bound of what computing in `real` adds [N·m or N]: every stored number rounds once
-    (relative u) and every operation once; a coefficient's value is a sum of at most S weighted
-    numbers (`spread`), each at most its largest magnitude (`size`) times the interpolant's
-    overshoot, and the torque sums its terms: so at most (S + 3 + terms of the row) u per unit
-    of sum_c max|c| times its worst multiplier."""
+def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str = "torque") -> np.ndarray:
+    """(n,) bound of what computing in `real` adds [N·m or N] (or the part's per-row measure,
+    model.coefficients.PART_UNITS): every stored number rounds once (relative u) and every
+    operation once; a coefficient's value is a sum of at most S weighted numbers (`spread`),
+    each at most its largest magnitude (`size`) times the interpolant's overshoot, and the
+    part sums its terms: so at most (S + 3 + terms of the row) u per unit of sum_c max|c|
+    times its worst multiplier."""
     unit = float(np.finfo(REALS[real][0]).eps) / 2
-    weights = coefficient_weights(t)
-    terms = (weights > 0).sum(axis=0)  # (n,) terms per torque row
-    magnitude = size @ weights  # (n,) bound of |tau| without friction
-    return ((unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
-            + friction_rounding(t, real, magnitude))
+    if part == "torque":
+        weights = coefficient_weights(t)
+    else:
+        velocity, acceleration = state_bounds(t)
+        weights = t.coefficients.part_weights(part, velocity, acceleration)
+    terms = (weights > 0).sum(axis=0)  # (n,) terms per row
+    magnitude = size @ weights  # (n,) bound of the row without friction
+    out = (unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
+    return out + friction_rounding(t, real, magnitude) if part == "torque" else out
+
+
+# --- the model's parts from the same coefficients (model.coefficients.PARTS) ----------------------
+def sources(t: Form, p: str) -> dict[int, str]:
+    """Coefficient position -> its C expression: c[col] (tabulated, the col-th in canonical order)
+    or p_constants[k]; pruned coefficients have none (they are 0)."""
+    out, col, const = {}, 0, 0
+    for pos, status in enumerate(t.status.tolist()):
+        if status == TABULATED:
+            out[pos] = f"c[{col}]"
+            col += 1
+        elif status == CONSTANT:
+            out[pos] = f"{p}_constants[{const}]"
+            const += 1
+    return out
+
+
+def columns(t: Form, kinds: tuple[int, ...]) -> tuple[int, int]:
+    """[lo, hi): the tabulated columns holding coefficients of `kinds` (contiguous: canonical order
+    is G, then I, then C)."""
+    tab = t.ids[t.status == TABULATED, 0]
+    inside = np.flatnonzero(np.isin(tab, kinds))
+    return (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
+
+
+def part_body(t: Form, part: str, p: str, real: str) -> str:
+    """What a part's function does after its coefficients are in c[]: assemble g, M, c or C."""
+    n, src = t.dof, sources(t, p)
+    ids = t.ids.tolist()
+    half = literal(0.5, real)
+    lines = []
+    if part == "gravity":
+        g = {i: src.get(pos) for pos, (kind, i, _, _) in enumerate(ids) if kind == G}
+        lines += [f"    g[{i}] = {g[i] or 0};" for i in range(n)]
+    elif part == "mass_matrix":
+        m = {(i, j): src.get(pos) for pos, (kind, i, j, _) in enumerate(ids) if kind == I}
+        for i in range(n):
+            for j in range(i, n):
+                lines.append(f"    M[{i * n + j}] = {m[i, j] or 0};")
+                if i != j:
+                    lines.append(f"    M[{j * n + i}] = M[{i * n + j}];")
+    else:
+        live = [(pos, i, j, k) for pos, (kind, i, j, k) in enumerate(ids) if kind == C and pos in src]
+        if not live:
+            lines.append("    (void)qd;")
+        if part == "coriolis":
+            pairs = sorted({(j, k) for _, _, j, k in live})
+            lines += [f"    const {p}_real v{j}_{k} = qd[{j}] * qd[{k}];" for j, k in pairs]
+            for i in range(n):
+                row = [f"{src[pos]} * v{j}_{k}" for pos, r, j, k in live if r == i]
+                lines.append(f"    cor[{i}] = " + (" + ".join(row) if row else "0") + ";")
+        else:
+            entries: dict[tuple[int, int], list[str]] = {}
+            for pos, i, j, k in live:
+                if j == k:
+                    entries.setdefault((i, j), []).append(f"{src[pos]} * qd[{j}]")
+                    continue
+                lines.append(f"    const {p}_real h{pos} = {half} * {src[pos]}; /* Gamma_{i + 1}{j + 1}{k + 1} */")
+                entries.setdefault((i, j), []).append(f"h{pos} * qd[{k}]")
+                entries.setdefault((i, k), []).append(f"h{pos} * qd[{j}]")
+            for i in range(n):
+                for j in range(n):
+                    lines.append(f"    C[{i * n + j}] = " + (" + ".join(entries.get((i, j), [])) or "0") + ";")
+    return "".join(line + "\n" for line in lines)
+
+
+def part_operations(t: Form, part: str) -> dict[str, int]:
+    """Multiplications and additions of part_body as emitted (the lookup apart)."""
+    ids = t.ids.tolist()
+    live = [(i, j, k) for (kind, i, j, k), ok in zip(ids, t.live()) if kind == C and ok]
+    if part in ("gravity", "mass_matrix"):
+        return {"multiplications": 0, "additions": 0}
+    if part == "coriolis":
+        rows = len({i for i, _, _ in live})
+        return {"multiplications": len({(j, k) for _, j, k in live}) + len(live), "additions": len(live) - rows}
+    halves = sum(1 for _, j, k in live if j != k)
+    terms = len(live) + halves  # C_ijj once, C_ijk (j < k) twice
+    entries = len({(i, j) for i, j, _ in live} | {(i, k) for i, _, k in live})
+    return {"multiplications": halves + terms, "additions": terms - entries}

@@ -87,6 +87,9 @@ class Target:
         if fmt == "hdf5" and given("interp"):
             raise OptionError("--interp is compiled into C headers; an HDF5 table is interpolated at eval "
                               "(--interp there)")
+        if fmt == "hdf5" and given("parts"):
+            raise OptionError("--parts chooses a C header's functions; an HDF5 file holds every part "
+                              "(eval --quantity reads any)")
         if budget is not None and max_error is None:
             raise OptionError("--budget goes with --max-error")
         return fmt
@@ -167,7 +170,7 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
             ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
                      f"cstab_{c_name(bot.name)} (set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
-        text = generate(table, name=name, real=real, interp=interp, filename=filename)
+        text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
         if output == STDOUT:  # the header is the result: the summary goes to stderr
             click.echo(text, nl=False)
             if summary == "json":

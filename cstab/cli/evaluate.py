@@ -15,6 +15,8 @@ from ..errors import OptionError
 from .context import library_errors
 from .options import format_option, given, interp_option, table_path_argument
 
+QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
+
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
     if text is None:
@@ -88,15 +90,21 @@ def _read_text(path: Path) -> str:
               help="CSV, one state per row: q1..qn, qd1..qdn, qdd1..qddn; a first row of column names and "
                    "lines starting with # are skipped ('-': stdin).")
 @interp_option("How a grid table interpolates between nodes (plans and computed forms are exact).")
+@click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
+              help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
+                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
+                   "n*n values a row, row-major.")
 @format_option(("csv", "json"))
 @library_errors
-def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
-    """Torques [N·m or N] from TABLE: one CSV row of n torques per state, on stdout.
+def eval_(table: Path, q, qd, qdd, states, interp: str, quantity: str, fmt: str) -> None:
+    """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
+    per state, on stdout.
 
     \b
     Examples:
       cstab eval ur5.h5 --q 0,-1,1,0,1,0                  # gravity torques (qd, qdd default 0)
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --qd 0,1,0,0,0,0 --qdd 1,0,0,0,0,0
+      cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity mass-matrix
       cstab eval ur5.h5 --states states.csv --interp nearest
     """
     from ..files.hdf5 import read
@@ -117,9 +125,13 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, fmt: str) -> None:
         click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
                    "acceleration bounds; the error bound does not cover them", err=True)
     mode = t.mode(interp if given("interp") else None)  # a plan or computed form has no interpolation to choose
-    tau = t.torque(q, qd, qdd, mode)
-    if fmt == "json":
-        click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "torque": tau.tolist()}))
+    part = quantity.replace("-", "_")
+    if part == "torque":
+        values = t.torque(q, qd, qdd, mode)
     else:
-        for row in tau:
+        values = t.part(part, q, qd, mode)
+    if fmt == "json":
+        click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "quantity": part, part: values.tolist()}))
+    else:
+        for row in values.reshape(len(values), -1):
             click.echo(",".join(repr(float(x)) for x in row))

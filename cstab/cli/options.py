@@ -235,11 +235,23 @@ class OutputSpec:
     interp: str
     force: bool
     summary: str
+    parts: tuple[str, ...]  # the header's functions (model.coefficients.PARTS)
+
+
+def parse_parts(ctx, param, value: str) -> tuple[str, ...]:
+    """--parts torque,gravity,...: the model's parts a header holds, in PARTS order."""
+    from ..model.coefficients import PARTS
+
+    names = [x.strip().replace("-", "_") for x in value.split(",") if x.strip()]
+    unknown = [x for x in names if x not in PARTS]
+    if unknown or not names:
+        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(PARTS)}")
+    return tuple(part for part in PARTS if part in names)
 
 
 def output_options(func):
-    """-o, --format, --dtype, --real, --name, --interp, --force, --summary, as `out: OutputSpec`."""
-    return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary"), "out",
+    """-o, --format, --dtype, --real, --name, --interp, --force, --summary, --parts, as `out: OutputSpec`."""
+    return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary", "parts"), "out",
                           OutputSpec)(func), [
         click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path), default=None,
                      help="Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header "
@@ -254,6 +266,10 @@ def output_options(func):
         force_option("Overwrite an existing output file."),
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
                          help="How to print what was built (json: as `cstab inspect --format json`)."),
+        click.option("--parts", default="torque,gravity,mass_matrix,coriolis,coriolis_matrix", show_default=True,
+                     callback=parse_parts, metavar="PART,...",
+                     help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
+                          "(firmware that needs only gravity: --parts gravity)."),
     ])
 
 

@@ -68,7 +68,7 @@ def _write_common(f, t: Form) -> None:
     f.attrs["source_sha256"] = t.sha256
     f.attrs["parameters"] = json.dumps(t.parameters, sort_keys=True)
     f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
-    f.attrs["gravity"] = np.asarray(t.gravity, dtype=np.float64)
+    f.attrs["gravity"] = np.asarray(t.gravity_vector, dtype=np.float64)
     f.attrs["dof"] = t.dof
     f.attrs["tolerance"] = t.tolerance_spec
     j = group(f, "joints")

@@ -14,14 +14,27 @@ import numpy as np
 
 from ..forms import load_families
 from ..forms.base import Form
-from ..model.coefficients import memo_entries_per_node
+from ..model.coefficients import PART_UNITS, PARTS, memo_entries_per_node
 from ..reduce.economies import DERIVED, is_exact
 
 
 def summary(form: Form) -> dict:
-    """The `cstab inspect --format json` object for any form."""
+    """The `cstab inspect --format json` object for any form: the family's part, then each part's
+    certified bound per mode and operations per call (schemas/inspect.schema.json)."""
+    from ..cgen import operation_count
+
     load_families()
-    return _summary.dispatch(type(form))(form)
+    out = _summary.dispatch(type(form))(form)
+    bounds = {mode: form.certified_parts(mode) for mode in form.modes}
+    bounds = {mode: b for mode, b in bounds.items() if b is not None}
+    if bounds:
+        out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()}
+                                        for part in PARTS}
+    try:
+        out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part) for part in PARTS}
+    except (KeyError, TypeError):  # a form without part programs (an older file), or no C emitter
+        pass
+    return out
 
 
 def provenance(form: Form) -> dict:
@@ -132,7 +145,21 @@ def summary_text(form: Form) -> str:
     lines.append("dropped  " + ("none" if not form.dropped else ""))
     for d in form.dropped:
         lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(form, d))
-    return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s))
+    return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s) + _part_lines(form, s))
+
+
+def _part_lines(form: Form, s: dict) -> list[str]:
+    """Each part of the dynamics: operations per call of its C function, and its certified bound."""
+    ops, bounds = s.get("operations_parts"), s.get("certified_error_parts")
+    if not ops:
+        return []
+    mode = form.modes[0]
+    lines = [f"parts    operations per call (float) and the largest certified bound per row ({mode}):"]
+    for part in PARTS:
+        count = ops[part]["multiplications"] + ops[part]["additions"]
+        bound = f"{max(bounds[part][mode]):.3g} [{PART_UNITS[part]}]" if bounds and mode in bounds[part] else "not bounded"
+        lines.append(f"  {part:<16} {count:>7,}   {bound}")
+    return lines
 
 
 def coefficient_lines(s: dict) -> list[str]:

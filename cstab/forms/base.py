@@ -21,7 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import OptionError
-from ..model.coefficients import CoefficientSet
+from ..model.coefficients import MATRIX_PARTS, PARTS, CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
 from ..reduce.economies import PRUNED, DroppedJoint
@@ -73,7 +73,7 @@ class Form(HasJoints, ABC):
     sha256 = property(lambda self: self.provenance.sha256)
     parameters = property(lambda self: self.provenance.parameters)
     locked = property(lambda self: self.provenance.locked)
-    gravity = property(lambda self: self.provenance.gravity)
+    gravity_vector = property(lambda self: self.provenance.gravity)  # (3,) [m/s²] in the base frame
     joints = property(lambda self: self.provenance.joints)
     cstab_version = property(lambda self: self.provenance.cstab_version)
 
@@ -164,6 +164,92 @@ class Form(HasJoints, ABC):
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
         ids, values = self.coefficient_values(q, mode)
         return self.coefficients.torque(values, ids, qd, qdd)
+
+    # --- the model's parts (model.coefficients.PARTS), friction apart --------------------------
+    def gravity(self, q, mode: str | None = None) -> np.ndarray:
+        """G(q) [N·m or N] at q, (n,) or (N, n)."""
+        return self.part("gravity", q, None, mode)
+
+    def mass_matrix(self, q, mode: str | None = None) -> np.ndarray:
+        """M(q), (n, n) or (N, n, n), symmetric [kg·m² or kg]."""
+        return self.part("mass_matrix", q, None, mode)
+
+    def coriolis(self, q, qd, mode: str | None = None) -> np.ndarray:
+        """c(q, qd) = sum_{j<=k} C_ijk qd_j qd_k [N·m or N], (n,) or (N, n)."""
+        return self.part("coriolis", q, qd, mode)
+
+    def coriolis_matrix(self, q, qd, mode: str | None = None) -> np.ndarray:
+        """The Christoffel matrix C(q, qd), (n, n) or (N, n, n): C qd = c, C + C^T = dM/dt."""
+        return self.part("coriolis_matrix", q, qd, mode)
+
+    def friction(self, qd) -> np.ndarray:
+        """A fitted robot's joint friction [N·m or N] at qd ((n,) or (N, n)); 0 without friction.
+        torque() includes it; the other parts do not."""
+        single = np.ndim(qd) == 1
+        qd = self._states(qd, "qd")
+        fr = self.provenance.friction
+        out = np.zeros_like(qd) if fr is None else fr.torque(qd)
+        return out[0] if single else out
+
+    def part(self, part: str, q, qd=None, mode: str | None = None) -> np.ndarray:
+        """One of PARTS at states q (and qd for the Coriolis parts; qdd only for the torque,
+        which has its own call), each (n,) or (N, n)."""
+        if part not in PARTS[1:]:
+            raise OptionError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
+        single = np.ndim(q) == 1
+        q = self._states(q, "q")
+        qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
+        if qd.shape != q.shape:
+            raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
+        mode = self.mode(mode)
+        shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
+        out = np.empty(shape)
+        for s in range(0, q.shape[0], CHUNK):
+            out[s : s + CHUNK] = self._part(part, q[s : s + CHUNK], qd[s : s + CHUNK], mode)
+        return out[0] if single else out
+
+    def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
+        """The part from the coefficients; a form with its own code for the part overrides this."""
+        ids, values = self.coefficient_values(q, mode)
+        algebra = self.coefficients
+        if part in ("gravity", "mass_matrix"):
+            return getattr(algebra, part)(values, ids)
+        return getattr(algebra, part)(values, ids, qd)
+
+    def certified_parts(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
+        """Part -> (n,) derived bound per row of what the form's part may differ from the robot's
+        (model.coefficients.PART_UNITS: |error| for the vectors, sum_j |error_ij| for the
+        matrices), over the ranges and the state bounds; None without a derived bound."""
+        errors = self.coefficient_errors(mode)
+        if errors is None:
+            return None
+        velocity = np.array([j.velocity for j in self.joints])
+        acceleration = np.array([j.acceleration for j in self.joints])
+        out = {"torque": self.certified_error(mode)}
+        for part in PARTS[1:]:
+            out[part] = errors @ self.coefficients.part_weights(part, velocity, acceleration) + self._dropped_part(part)
+        return out
+
+    def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
+        """(K,) derived bound of |error| of each coefficient over the ranges (canonical order), all
+        causes but dropped joints included; None where the form has none (the default)."""
+        return None
+
+    def _dropped_part(self, part: str) -> np.ndarray:
+        """(n,) what the dropped joints cost `part`. Their bounds are torque bounds, sums over
+        coefficients of |change| times the coefficient's torque weight (G: 1, I_ij: |qdd_j|,
+        C_ijk: |qd_j qd_k|, at the state bounds), so the part's own weights bound it through
+        their largest ratio to the torque's: 1 for gravity and the Coriolis vector, 1 / min
+        |qdd| for the mass matrix, max (qd_j + qd_k) / (2 qd_j qd_k) for the Coriolis matrix."""
+        torque = sum((d.bound for d in self.dropped), np.zeros(self.dof))
+        velocity = np.array([j.velocity for j in self.joints])
+        acceleration = np.array([j.acceleration for j in self.joints])
+        if part == "mass_matrix":
+            return torque / max(float(acceleration.min()), 1e-300)
+        if part == "coriolis_matrix":
+            v = np.maximum(velocity, 1e-300)
+            return torque * float((0.5 * (v[:, None] + v[None, :]) / (v[:, None] * v[None, :])).max())
+        return torque
 
     def _states(self, x, name: str) -> np.ndarray:
         """x as (N, n) floats, or a one-line OptionError naming the problem."""

@@ -205,3 +205,10 @@ def prune(
                 left = left - costs[c]
     value = np.where(status == CONSTANT, 0.5 * (minimum + maximum), np.nan)
     return Pruning(status=status, value=value, cost=cost)
+
+
+def per_coefficient_cost(cost: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(K,) what each coefficient's pruning or freezing changes it by, from its torque cost (K, n),
+    which is that change times the coefficient's torque weights (prune)."""
+    safe = np.where(weights > 0, weights, np.inf)
+    return np.max(np.where(weights > 0, cost / safe, 0.0), axis=1, initial=0.0)

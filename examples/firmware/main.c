@@ -1,6 +1,7 @@
-/* A bare-metal check of a cstab header on a Cortex-M4F: torques at fixed states, printed
-   exactly (IEEE-754 bits, in hex) over semihosting, and instructions per call counted by
-   SysTick under QEMU's -icount. Generate the header and the states first, e.g.
+/* A bare-metal check of a cstab header on a Cortex-M4F: torques (and every other part the
+   header holds: gravity, mass matrix, Coriolis vector and matrix) at fixed states, printed
+   exactly (IEEE-754 bits, in hex) over semihosting, and instructions per call of each counted
+   by SysTick under QEMU's -icount. Generate the header and the states first, e.g.
        cstab build ur5 --max-error 1% --name arm -o arm.h
    Any robot works the same way: the header is named arm by --name arm. */
 #define CSTAB_ARM_IMPLEMENTATION /* in exactly one file, as the README shows */
@@ -14,25 +15,63 @@
 #define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
 #define REPEATS 20
 
+#define N_MATRIX (CSTAB_ARM_DOF * CSTAB_ARM_DOF)
+
 typedef void (*torque_fn)(const cstab_arm_real[], const cstab_arm_real[], const cstab_arm_real[], cstab_arm_real[]);
 
-static void empty(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
-                  cstab_arm_real tau[])
+/* Each part called as the torque is (q, qd, qdd, out), so one timer serves them all: the torque
+   directly, the others through a wrapper that the compiler may inline them into (a few
+   instructions of call overhead, beyond the empty baseline's, at most). */
+#ifdef CSTAB_ARM_HAS_GRAVITY
+static void gravity_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                         cstab_arm_real out[])
 {
-    (void)q, (void)qd, (void)qdd, (void)tau;
+    (void)qd, (void)qdd;
+    cstab_arm_gravity(q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_MASS_MATRIX
+static void mass_matrix_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                             cstab_arm_real out[])
+{
+    (void)qd, (void)qdd;
+    cstab_arm_mass_matrix(q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_CORIOLIS
+static void coriolis_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                          cstab_arm_real out[])
+{
+    (void)qdd;
+    cstab_arm_coriolis(q, qd, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_CORIOLIS_MATRIX
+static void coriolis_matrix_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                                 cstab_arm_real out[])
+{
+    (void)qdd;
+    cstab_arm_coriolis_matrix(q, qd, out);
+}
+#endif
+
+static void empty(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                  cstab_arm_real out[])
+{
+    (void)q, (void)qd, (void)qdd, (void)out;
 }
 
 /* SysTick ticks (counting down at the processor clock) spent calling f on every state REPEATS times. */
 static uint32_t time_calls(volatile torque_fn f)
 {
-    cstab_arm_real tau[CSTAB_ARM_DOF];
+    cstab_arm_real out[N_MATRIX];
     uint32_t start, stop;
     int r, k;
     SYST_CVR = 0;
     start = SYST_CVR;
     for (r = 0; r < REPEATS; ++r)
         for (k = 0; k < N_STATES; ++k)
-            f(states[k][0], states[k][1], states[k][2], tau);
+            f(states[k][0], states[k][1], states[k][2], out);
     stop = SYST_CVR;
     return (start - stop) & 0xFFFFFFu;
 }
@@ -59,28 +98,55 @@ static void print_line(const char *label, const uint32_t *values, int count)
     semihost_write("\n");
 }
 
-int main(void)
+/* The part's outputs at every state, a line each ("<label> <hex words>"), then its ticks. */
+static void check_part(const char *label, torque_fn f, int count)
 {
     union { cstab_arm_real real; uint32_t bits[2]; } word;
-    uint32_t bits[2 * CSTAB_ARM_DOF], timing[4];
-    cstab_arm_real tau[CSTAB_ARM_DOF];
+    uint32_t bits[2 * N_MATRIX], ticks;
+    cstab_arm_real out[N_MATRIX];
     int k, j, w = (int)(sizeof(cstab_arm_real) / 4);
     for (k = 0; k < N_STATES; ++k) {
-        cstab_arm_torque(states[k][0], states[k][1], states[k][2], tau);
-        for (j = 0; j < CSTAB_ARM_DOF; ++j) {
-            word.real = tau[j];
+        f(states[k][0], states[k][1], states[k][2], out);
+        for (j = 0; j < count; ++j) {
+            word.real = out[j];
             bits[w * j] = word.bits[0];
             if (w == 2)
                 bits[2 * j + 1] = word.bits[1];
         }
-        print_line("tau", bits, w * CSTAB_ARM_DOF);
+        print_line(label, bits, w * count);
     }
+    ticks = time_calls(f);
+    semihost_write("part_ticks ");
+    semihost_write(label);
+    semihost_write(" ");
+    semihost_hex(ticks);
+    semihost_write("\n");
+}
+
+int main(void)
+{
+    uint32_t timing[4];
     SYST_RVR = 0xFFFFFFu;
     SYST_CSR = 5u; /* processor clock, enabled, no interrupt */
-    timing[0] = time_calls(cstab_arm_torque);
+#ifdef CSTAB_ARM_HAS_TORQUE
+    check_part("tau", cstab_arm_torque, CSTAB_ARM_DOF);
+#endif
+#ifdef CSTAB_ARM_HAS_GRAVITY
+    check_part("gravity", gravity_part, CSTAB_ARM_DOF);
+#endif
+#ifdef CSTAB_ARM_HAS_MASS_MATRIX
+    check_part("mass_matrix", mass_matrix_part, N_MATRIX);
+#endif
+#ifdef CSTAB_ARM_HAS_CORIOLIS
+    check_part("coriolis", coriolis_part, CSTAB_ARM_DOF);
+#endif
+#ifdef CSTAB_ARM_HAS_CORIOLIS_MATRIX
+    check_part("coriolis_matrix", coriolis_matrix_part, N_MATRIX);
+#endif
+    timing[0] = 0;
     timing[1] = time_calls(empty);
     timing[2] = time_loop(100000u);
     timing[3] = (uint32_t)REPEATS * N_STATES;
-    print_line("ticks", timing, 4); /* torque calls, empty calls, 200000 instructions, calls */
+    print_line("ticks", timing, 4); /* (unused), empty calls, 200000 instructions, calls */
     return 0;
 }

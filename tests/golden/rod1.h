@@ -14,6 +14,15 @@
  *   theta 0.349
  *               (with this header's own rounding in float included)
  * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
+ * parts:        certified per row over the ranges and state bounds, this header's rounding included:
+ *   gravity [N·m or N]:
+ *     theta 0.348
+ *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
+ *     theta 0.000133
+ *   coriolis [N·m or N]:
+ *     theta 0
+ *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
+ *     theta 0
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD1_IMPLEMENTATION
@@ -40,6 +49,11 @@ extern "C" {
 #define CSTAB_ROD1_DOF 1 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD1_INTERP_LINEAR 1
 #define CSTAB_ROD1_TABLE_BYTES 36u /* tabulated data and constants */
+#define CSTAB_ROD1_HAS_TORQUE 1
+#define CSTAB_ROD1_HAS_GRAVITY 1
+#define CSTAB_ROD1_HAS_MASS_MATRIX 1
+#define CSTAB_ROD1_HAS_CORIOLIS 1
+#define CSTAB_ROD1_HAS_CORIOLIS_MATRIX 1
 
 typedef float cstab_rod1_real;
 
@@ -54,7 +68,25 @@ extern const uint8_t cstab_rod1_periodic[CSTAB_ROD1_DOF];
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD1_DOF entries. */
 void cstab_rod1_torque(const cstab_rod1_real q[], const cstab_rod1_real qd[],
-                          const cstab_rod1_real qdd[], cstab_rod1_real tau[]);
+                       const cstab_rod1_real qdd[], cstab_rod1_real tau[]);
+
+/* Gravity torques g = G(q) [N·m or N]: what holds the arm still at q. */
+void cstab_rod1_gravity(const cstab_rod1_real q[], cstab_rod1_real g[]);
+
+/* Mass matrix M(q) [kg·m² or kg]: CSTAB_ROD1_DOF * CSTAB_ROD1_DOF entries, row-major,
+   full and symmetric (M[i * DOF + j] = M[j * DOF + i]). */
+void cstab_rod1_mass_matrix(const cstab_rod1_real q[], cstab_rod1_real M[]);
+
+/* Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:
+   tau = M qdd + c + g (+ friction, for a fitted robot). */
+void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                         cstab_rod1_real cor[]);
+
+/* Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel
+   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),
+   so C qd = c and C + C^T = dM/dt. */
+void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                                cstab_rod1_real C[]);
 
 /* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
 int cstab_rod1_in_range(const cstab_rod1_real q[]);
@@ -147,7 +179,7 @@ int cstab_rod1_in_range(const cstab_rod1_real q[])
 }
 
 void cstab_rod1_torque(const cstab_rod1_real q[], const cstab_rod1_real qd[],
-                          const cstab_rod1_real qdd[], cstab_rod1_real tau[])
+                       const cstab_rod1_real qdd[], cstab_rod1_real tau[])
 {
     cstab_rod1_real c[CSTAB_ROD1_COEFFS];
     int32_t k0[CSTAB_ROD1_AXES], k1[CSTAB_ROD1_AXES], node[(1u << CSTAB_ROD1_AXES)];
@@ -183,6 +215,64 @@ void cstab_rod1_torque(const cstab_rod1_real q[], const cstab_rod1_real qd[],
     (void)qd;
     tau[0] = c[0] /* G1 */
            + cstab_rod1_constants[0] * qdd[0]; /* I11 */
+}
+
+void cstab_rod1_gravity(const cstab_rod1_real q[], cstab_rod1_real g[])
+{
+    cstab_rod1_real c[CSTAB_ROD1_COEFFS];
+    int32_t k0[CSTAB_ROD1_AXES], k1[CSTAB_ROD1_AXES], node[(1u << CSTAB_ROD1_AXES)];
+    cstab_rod1_real t[CSTAB_ROD1_AXES], weight[(1u << CSTAB_ROD1_AXES)];
+    uint32_t corner;
+    int a, j;
+    for (a = 0; a < CSTAB_ROD1_AXES; ++a)
+        cstab_rod1_bracket(a, q[cstab_rod1_axis_joint[a]], &k0[a], &k1[a], &t[a]);
+    /* the 2^AXES corners of the cell around q: node index and multilinear weight */
+    for (corner = 0; corner < (1u << CSTAB_ROD1_AXES); ++corner) {
+        int32_t n = 0;
+        cstab_rod1_real w = 1;
+        for (a = 0; a < CSTAB_ROD1_AXES; ++a) {
+            const int high = (int)((corner >> (CSTAB_ROD1_AXES - 1 - a)) & 1u);
+            n += (high ? k1[a] : k0[a]) * cstab_rod1_axis_stride[a];
+            w *= high ? t[a] : 1 - t[a];
+        }
+        node[corner] = n;
+        weight[corner] = w;
+    }
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
+       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
+    for (j = 0; j < 1; ++j)
+        c[j] = 0;
+    for (corner = 0; corner < (1u << CSTAB_ROD1_AXES); ++corner) {
+        const cstab_rod1_real *const row = cstab_rod1_table[node[corner]];
+        const cstab_rod1_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 0; j < 1; ++j)
+            c[j] += wc * row[j];
+    }
+    g[0] = c[0];
+}
+
+void cstab_rod1_mass_matrix(const cstab_rod1_real q[], cstab_rod1_real M[])
+{
+    (void)q;
+    M[0] = cstab_rod1_constants[0];
+}
+
+void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                         cstab_rod1_real cor[])
+{
+    (void)q;
+    (void)qd;
+    cor[0] = 0;
+}
+
+void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                                cstab_rod1_real C[])
+{
+    (void)q;
+    (void)qd;
+    C[0] = 0;
 }
 
 #endif /* CSTAB_ROD1_IMPLEMENTATION */

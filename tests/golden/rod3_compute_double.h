@@ -16,6 +16,15 @@
  *               (pruning + rounding, derived, not sampled):
  *   theta1 1.81e-12, theta2 5.3e-13, theta3 1.69e-13
  * storage:      no table; 64 bytes of double constants in the code; libm calls: none
+ * parts:        certified per row over the ranges and state bounds, this header's rounding included:
+ *   gravity [N·m or N]:
+ *     theta1 0, theta2 4.02e-14, theta3 2.16e-14
+ *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
+ *     theta1 1.68e-14, theta2 2.22e-15, theta3 6.49e-16
+ *   coriolis [N·m or N]:
+ *     theta1 1.56e-12, theta2 4.36e-13, theta3 1.28e-13
+ *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
+ *     theta1 4.43e-13, theta2 1.35e-13, theta3 4.06e-14
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -44,6 +53,11 @@ extern "C" {
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 64u /* tabulated data and constants */
+#define CSTAB_ROD3_HAS_TORQUE 1
+#define CSTAB_ROD3_HAS_GRAVITY 1
+#define CSTAB_ROD3_HAS_MASS_MATRIX 1
+#define CSTAB_ROD3_HAS_CORIOLIS 1
+#define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
 
 typedef double cstab_rod3_real;
 
@@ -58,7 +72,25 @@ extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+
+/* Gravity torques g = G(q) [N·m or N]: what holds the arm still at q. */
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[]);
+
+/* Mass matrix M(q) [kg·m² or kg]: CSTAB_ROD3_DOF * CSTAB_ROD3_DOF entries, row-major,
+   full and symmetric (M[i * DOF + j] = M[j * DOF + i]). */
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[]);
+
+/* Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:
+   tau = M qdd + c + g (+ friction, for a fitted robot). */
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[]);
+
+/* Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel
+   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),
+   so C qd = c and C + C^T = dM/dt. */
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[]);
 
 /* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
@@ -243,6 +275,357 @@ static const uint16_t cstab_rod3_code[CSTAB_ROD3_STEPS][3] = {
 };
 static const cstab_rod3_real cstab_rod3_literals[8] = {0.1125, -0.10000000000000001, 1.3333333333333333, -0.025000000000000001, 0.33333333333333331, 0.5, 14.715, 9.8100000000000005};
 #endif
+#if CSTAB_ROD3_COMPACT
+#define CSTAB_ROD3_GRAVITY_STEPS 8
+#define CSTAB_ROD3_GRAVITY_SLOTS 13
+static const uint16_t cstab_rod3_gravity_code[CSTAB_ROD3_GRAVITY_STEPS][3] = {
+    {32780u, 32768u, 2u},
+    {32770u, 32770u, 2u},
+    {32770u, 4u, 2u},
+    {32771u, 32770u, 3u},
+    {32771u, 5u, 3u},
+    {16386u, 2u, 3u},
+    {32770u, 32769u, 2u},
+    {3u, 12u, 2u}
+};
+static const cstab_rod3_real cstab_rod3_gravity_literals[3] = {14.715, 0.5, 9.8100000000000005};
+#endif
+#if CSTAB_ROD3_COMPACT
+#define CSTAB_ROD3_MASS_MATRIX_STEPS 28
+#define CSTAB_ROD3_MASS_MATRIX_SLOTS 16
+static const uint16_t cstab_rod3_mass_matrix_code[CSTAB_ROD3_MASS_MATRIX_STEPS][3] = {
+    {32780u, 32769u, 2u},
+    {32781u, 4u, 2u},
+    {32782u, 5u, 3u},
+    {16397u, 13u, 14u},
+    {32782u, 32770u, 13u},
+    {32783u, 32771u, 2u},
+    {14u, 14u, 15u},
+    {32783u, 4u, 14u},
+    {32781u, 32771u, 13u},
+    {13u, 15u, 13u},
+    {12u, 12u, 13u},
+    {32780u, 2u, 12u},
+    {32781u, 5u, 14u},
+    {32781u, 3u, 13u},
+    {16396u, 12u, 13u},
+    {12u, 32768u, 12u},
+    {32781u, 32773u, 4u},
+    {14u, 32772u, 13u},
+    {32782u, 3u, 14u},
+    {32773u, 32773u, 5u},
+    {32770u, 2u, 5u},
+    {5u, 14u, 2u},
+    {32771u, 3u, 13u},
+    {2u, 3u, 2u},
+    {32771u, 32771u, 4u},
+    {4u, 32770u, 3u},
+    {3u, 4u, 3u},
+    {3u, 32769u, 3u}
+};
+static const cstab_rod3_real cstab_rod3_mass_matrix_literals[6] = {0.1125, 1.3333333333333333, 0.33333333333333331, 0.5, -0.10000000000000001, -0.025000000000000001};
+#endif
+#if CSTAB_ROD3_COMPACT
+#define CSTAB_ROD3_CORIOLIS_STEPS 102
+#define CSTAB_ROD3_CORIOLIS_SLOTS 31
+static const uint16_t cstab_rod3_coriolis_code[CSTAB_ROD3_CORIOLIS_STEPS][3] = {
+    {32780u, 2u, 6u},
+    {32774u, 3u, 6u},
+    {32781u, 32768u, 6u},
+    {32782u, 32769u, 7u},
+    {13u, 13u, 14u},
+    {32782u, 12u, 13u},
+    {32783u, 32769u, 12u},
+    {32784u, 7u, 15u},
+    {16398u, 14u, 16u},
+    {32784u, 4u, 12u},
+    {32785u, 5u, 6u},
+    {16400u, 16u, 17u},
+    {32785u, 4u, 6u},
+    {32786u, 5u, 12u},
+    {17u, 17u, 18u},
+    {32786u, 32770u, 17u},
+    {19u, 7u, 8u},
+    {32788u, 32771u, 19u},
+    {18u, 18u, 20u},
+    {32788u, 4u, 7u},
+    {32789u, 32772u, 20u},
+    {18u, 18u, 21u},
+    {32789u, 16u, 18u},
+    {32790u, 32771u, 16u},
+    {32791u, 32772u, 12u},
+    {22u, 22u, 23u},
+    {32791u, 19u, 22u},
+    {16405u, 21u, 23u},
+    {32791u, 32772u, 16u},
+    {32788u, 20u, 23u},
+    {32792u, 32772u, 19u},
+    {32793u, 12u, 24u},
+    {16404u, 20u, 25u},
+    {16404u, 21u, 20u},
+    {32789u, 4u, 20u},
+    {32793u, 32770u, 19u},
+    {32794u, 19u, 25u},
+    {32786u, 17u, 18u},
+    {16402u, 26u, 18u},
+    {32794u, 7u, 12u},
+    {32795u, 5u, 26u},
+    {32796u, 7u, 6u},
+    {32797u, 4u, 28u},
+    {27u, 27u, 29u},
+    {32797u, 8u, 17u},
+    {27u, 27u, 29u},
+    {32797u, 32771u, 27u},
+    {32798u, 32772u, 28u},
+    {29u, 29u, 30u},
+    {16402u, 18u, 29u},
+    {32797u, 5u, 7u},
+    {32798u, 29u, 23u},
+    {18u, 18u, 30u},
+    {32798u, 5u, 18u},
+    {16405u, 21u, 30u},
+    {14u, 14u, 21u},
+    {32771u, 3u, 14u},
+    {32782u, 32768u, 7u},
+    {32775u, 7u, 14u},
+    {32781u, 6u, 13u},
+    {16391u, 7u, 13u},
+    {32781u, 32769u, 28u},
+    {16391u, 7u, 13u},
+    {32781u, 5u, 20u},
+    {32786u, 4u, 18u},
+    {13u, 13u, 18u},
+    {32786u, 32772u, 27u},
+    {32788u, 17u, 24u},
+    {18u, 18u, 20u},
+    {16397u, 13u, 18u},
+    {7u, 7u, 13u},
+    {32770u, 2u, 7u},
+    {2u, 3u, 2u},
+    {32771u, 32768u, 26u},
+    {32774u, 6u, 15u},
+    {32775u, 12u, 14u},
+    {16390u, 6u, 7u},
+    {3u, 3u, 6u},
+    {32774u, 4u, 26u},
+    {32775u, 5u, 28u},
+    {16390u, 6u, 7u},
+    {32775u, 8u, 16u},
+    {6u, 6u, 7u},
+    {32774u, 32770u, 6u},
+    {32775u, 8u, 29u},
+    {32775u, 32772u, 7u},
+    {16390u, 6u, 7u},
+    {32775u, 17u, 22u},
+    {32776u, 16u, 25u},
+    {16391u, 7u, 8u},
+    {6u, 6u, 7u},
+    {32775u, 29u, 24u},
+    {6u, 6u, 7u},
+    {32775u, 17u, 23u},
+    {32772u, 4u, 7u},
+    {32775u, 16u, 23u},
+    {32776u, 19u, 24u},
+    {7u, 7u, 8u},
+    {32773u, 5u, 7u},
+    {16388u, 4u, 5u},
+    {4u, 6u, 4u},
+    {3u, 3u, 4u}
+};
+static const cstab_rod3_real cstab_rod3_coriolis_literals[5] = {-0.10000000000000001, 1.3333333333333333, -0.025000000000000001, 0.33333333333333331, 0.5};
+#endif
+#if CSTAB_ROD3_COMPACT
+#define CSTAB_ROD3_CORIOLIS_MATRIX_STEPS 185
+#define CSTAB_ROD3_CORIOLIS_MATRIX_SLOTS 37
+static const uint16_t cstab_rod3_coriolis_matrix_code[CSTAB_ROD3_CORIOLIS_MATRIX_STEPS][3] = {
+    {32780u, 3u, 6u},
+    {32781u, 32769u, 12u},
+    {32782u, 32770u, 7u},
+    {13u, 13u, 14u},
+    {32782u, 13u, 2u},
+    {32774u, 2u, 6u},
+    {32783u, 32769u, 3u},
+    {32784u, 6u, 15u},
+    {14u, 14u, 16u},
+    {32784u, 32770u, 2u},
+    {32785u, 7u, 16u},
+    {16398u, 14u, 17u},
+    {32785u, 4u, 12u},
+    {32786u, 5u, 6u},
+    {19u, 17u, 18u},
+    {32788u, 32771u, 19u},
+    {21u, 7u, 8u},
+    {32790u, 32772u, 21u},
+    {20u, 20u, 22u},
+    {32790u, 4u, 7u},
+    {32791u, 32768u, 22u},
+    {20u, 20u, 23u},
+    {32791u, 4u, 2u},
+    {32792u, 5u, 3u},
+    {16407u, 23u, 24u},
+    {32792u, 20u, 23u},
+    {32793u, 4u, 6u},
+    {32794u, 5u, 12u},
+    {16409u, 25u, 26u},
+    {32794u, 4u, 3u},
+    {32795u, 5u, 2u},
+    {26u, 26u, 27u},
+    {32795u, 32771u, 26u},
+    {32796u, 25u, 27u},
+    {24u, 24u, 28u},
+    {32796u, 32772u, 23u},
+    {32797u, 32768u, 2u},
+    {28u, 28u, 29u},
+    {32797u, 21u, 28u},
+    {16408u, 24u, 29u},
+    {32797u, 32768u, 23u},
+    {32790u, 22u, 29u},
+    {32798u, 32768u, 21u},
+    {32799u, 30u, 2u},
+    {16406u, 22u, 31u},
+    {16406u, 24u, 22u},
+    {32792u, 4u, 22u},
+    {32799u, 5u, 7u},
+    {32800u, 31u, 29u},
+    {32788u, 20u, 26u},
+    {32795u, 19u, 27u},
+    {20u, 20u, 27u},
+    {32795u, 7u, 2u},
+    {32801u, 5u, 27u},
+    {32802u, 7u, 3u},
+    {32803u, 4u, 34u},
+    {33u, 33u, 35u},
+    {32803u, 8u, 26u},
+    {33u, 33u, 35u},
+    {32803u, 32772u, 33u},
+    {32804u, 32768u, 34u},
+    {35u, 35u, 36u},
+    {20u, 20u, 35u},
+    {16404u, 32u, 20u},
+    {32800u, 5u, 20u},
+    {16408u, 24u, 32u},
+    {14u, 14u, 24u},
+    {32782u, 3u, 14u},
+    {32790u, 5u, 22u},
+    {32788u, 4u, 20u},
+    {20u, 22u, 20u},
+    {32790u, 32768u, 33u},
+    {32792u, 30u, 26u},
+    {22u, 22u, 24u},
+    {16404u, 20u, 22u},
+    {32781u, 13u, 3u},
+    {32783u, 12u, 15u},
+    {13u, 13u, 15u},
+    {32783u, 32770u, 34u},
+    {13u, 13u, 15u},
+    {16397u, 20u, 13u},
+    {32781u, 2u, 13u},
+    {13u, 14u, 13u},
+    {32781u, 32768u, 13u},
+    {32782u, 32768u, 4u},
+    {14u, 32772u, 14u},
+    {32783u, 25u, 14u},
+    {32788u, 32772u, 25u},
+    {32790u, 32768u, 6u},
+    {20u, 20u, 22u},
+    {16399u, 15u, 20u},
+    {32792u, 32768u, 25u},
+    {32800u, 24u, 4u},
+    {16406u, 32u, 22u},
+    {16399u, 15u, 22u},
+    {32790u, 4u, 15u},
+    {32800u, 32773u, 21u},
+    {32782u, 19u, 14u},
+    {16398u, 32u, 14u},
+    {17u, 18u, 17u},
+    {32786u, 32772u, 17u},
+    {32801u, 32768u, 12u},
+    {18u, 18u, 33u},
+    {16398u, 14u, 18u},
+    {32786u, 24u, 5u},
+    {14u, 14u, 18u},
+    {32786u, 5u, 14u},
+    {16402u, 22u, 18u},
+    {32786u, 3u, 18u},
+    {32790u, 32774u, 7u},
+    {32801u, 32770u, 12u},
+    {16406u, 22u, 33u},
+    {16406u, 22u, 33u},
+    {32783u, 5u, 15u},
+    {32782u, 4u, 14u},
+    {14u, 15u, 14u},
+    {16398u, 14u, 17u},
+    {14u, 22u, 14u},
+    {32782u, 2u, 14u},
+    {14u, 18u, 14u},
+    {32782u, 32768u, 14u},
+    {32783u, 32772u, 19u},
+    {16401u, 32u, 15u},
+    {16399u, 17u, 15u},
+    {32785u, 4u, 15u},
+    {16401u, 17u, 19u},
+    {32785u, 2u, 17u},
+    {32783u, 5u, 15u},
+    {32783u, 3u, 15u},
+    {16399u, 17u, 15u},
+    {32783u, 32768u, 15u},
+    {32785u, 32769u, 27u},
+    {32774u, 32770u, 6u},
+    {32771u, 6u, 3u},
+    {32774u, 12u, 16u},
+    {3u, 3u, 6u},
+    {32774u, 32769u, 7u},
+    {32770u, 6u, 2u},
+    {16386u, 3u, 2u},
+    {2u, 17u, 2u},
+    {32771u, 4u, 27u},
+    {32774u, 5u, 34u},
+    {16387u, 3u, 6u},
+    {32774u, 8u, 23u},
+    {3u, 3u, 6u},
+    {32771u, 32771u, 3u},
+    {32774u, 20u, 26u},
+    {32775u, 19u, 28u},
+    {6u, 6u, 7u},
+    {32775u, 32771u, 21u},
+    {32775u, 7u, 23u},
+    {16390u, 6u, 7u},
+    {3u, 3u, 6u},
+    {32774u, 24u, 26u},
+    {32775u, 19u, 29u},
+    {6u, 6u, 7u},
+    {32772u, 4u, 6u},
+    {32774u, 24u, 23u},
+    {32775u, 25u, 29u},
+    {6u, 6u, 7u},
+    {32774u, 5u, 6u},
+    {16388u, 4u, 6u},
+    {4u, 3u, 4u},
+    {2u, 2u, 4u},
+    {32770u, 32768u, 2u},
+    {32772u, 32771u, 25u},
+    {32774u, 8u, 5u},
+    {32774u, 32768u, 6u},
+    {16390u, 4u, 6u},
+    {16390u, 6u, 4u},
+    {32775u, 30u, 5u},
+    {32776u, 32768u, 31u},
+    {7u, 7u, 8u},
+    {6u, 6u, 7u},
+    {32773u, 5u, 21u},
+    {16391u, 6u, 5u},
+    {32775u, 32768u, 7u},
+    {16396u, 4u, 8u},
+    {16388u, 12u, 4u},
+    {4u, 4u, 8u},
+    {16389u, 4u, 5u},
+    {32773u, 32768u, 5u},
+    {32771u, 32768u, 3u},
+    {32774u, 32768u, 6u},
+    {32772u, 32768u, 4u}
+};
+static const cstab_rod3_real cstab_rod3_coriolis_matrix_literals[7] = {0.5, -0.10000000000000001, 1.3333333333333333, -0.025000000000000001, 0.33333333333333331, -0.050000000000000003, -0.20000000000000001};
+#endif
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
@@ -251,7 +634,7 @@ int cstab_rod3_in_range(const cstab_rod3_real q[])
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[])
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
@@ -419,6 +802,506 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
     tau[0] = t83;
     tau[1] = t127;
     tau[2] = t116;
+#endif /* CSTAB_ROD3_COMPACT */
+}
+
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
+{
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+#if CSTAB_ROD3_COMPACT
+    {
+        /* The same operations in the same order, read from a table: smaller code, slower. */
+        cstab_rod3_real v[CSTAB_ROD3_GRAVITY_SLOTS];
+        int t;
+        v[2] = c1;
+        v[3] = s1;
+        v[4] = c2;
+        v[5] = s2;
+        for (t = 0; t < CSTAB_ROD3_GRAVITY_STEPS; ++t) {
+            const uint16_t d = cstab_rod3_gravity_code[t][0], a = cstab_rod3_gravity_code[t][1], b = cstab_rod3_gravity_code[t][2];
+            const cstab_rod3_real x = (a & 0x8000u) ? cstab_rod3_gravity_literals[a & 0x7FFFu] : v[a];
+            const cstab_rod3_real y = (b & 0x8000u) ? cstab_rod3_gravity_literals[b & 0x7FFFu] : v[b];
+            switch (d >> 14) {
+            case 0: v[d & 0x3FFFu] = x + y; break;
+            case 1: v[d & 0x3FFFu] = x - y; break;
+            case 2: v[d & 0x3FFFu] = x * y; break;
+            default: v[d & 0x3FFFu] = -x; break;
+            }
+        }
+        g[0] = 0;
+        g[1] = v[3];
+        g[2] = v[2];
+    }
+#else
+    const cstab_rod3_real t0 = 14.715 * c1;
+    const cstab_rod3_real t1 = 9.8100000000000005 * c1;
+    const cstab_rod3_real t2 = c2 * t1;
+    const cstab_rod3_real t3 = 9.8100000000000005 * s1;
+    const cstab_rod3_real t4 = s2 * t3;
+    const cstab_rod3_real t5 = t2 - t4;
+    const cstab_rod3_real t6 = 0.5 * t5;
+    const cstab_rod3_real t7 = t0 + t6;
+    g[0] = 0;
+    g[1] = t7;
+    g[2] = t6;
+#endif /* CSTAB_ROD3_COMPACT */
+}
+
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
+{
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+#if CSTAB_ROD3_COMPACT
+    {
+        /* The same operations in the same order, read from a table: smaller code, slower. */
+        cstab_rod3_real v[CSTAB_ROD3_MASS_MATRIX_SLOTS];
+        int t;
+        v[2] = c1;
+        v[3] = s1;
+        v[4] = c2;
+        v[5] = s2;
+        for (t = 0; t < CSTAB_ROD3_MASS_MATRIX_STEPS; ++t) {
+            const uint16_t d = cstab_rod3_mass_matrix_code[t][0], a = cstab_rod3_mass_matrix_code[t][1], b = cstab_rod3_mass_matrix_code[t][2];
+            const cstab_rod3_real x = (a & 0x8000u) ? cstab_rod3_mass_matrix_literals[a & 0x7FFFu] : v[a];
+            const cstab_rod3_real y = (b & 0x8000u) ? cstab_rod3_mass_matrix_literals[b & 0x7FFFu] : v[b];
+            switch (d >> 14) {
+            case 0: v[d & 0x3FFFu] = x + y; break;
+            case 1: v[d & 0x3FFFu] = x - y; break;
+            case 2: v[d & 0x3FFFu] = x * y; break;
+            default: v[d & 0x3FFFu] = -x; break;
+            }
+        }
+        M[0] = v[12];
+        M[1] = v[5];
+        M[2] = v[2];
+        M[4] = v[3];
+        M[5] = v[4];
+        M[8] = cstab_rod3_mass_matrix_literals[2];
+    }
+#else
+    const cstab_rod3_real t0 = 1.3333333333333333 * c1;
+    const cstab_rod3_real t1 = c2 * c1;
+    const cstab_rod3_real t2 = s2 * s1;
+    const cstab_rod3_real t3 = t1 - t2;
+    const cstab_rod3_real t4 = 0.33333333333333331 * t3;
+    const cstab_rod3_real t5 = 0.5 * c1;
+    const cstab_rod3_real t6 = t4 + t5;
+    const cstab_rod3_real t7 = c2 * t6;
+    const cstab_rod3_real t8 = 0.5 * t3;
+    const cstab_rod3_real t9 = t7 + t8;
+    const cstab_rod3_real t10 = t0 + t9;
+    const cstab_rod3_real t11 = c1 * t10;
+    const cstab_rod3_real t12 = s2 * t6;
+    const cstab_rod3_real t13 = s1 * t12;
+    const cstab_rod3_real t14 = t11 - t13;
+    const cstab_rod3_real t15 = 0.1125 + t14;
+    const cstab_rod3_real t16 = (-0.025000000000000001) * c2;
+    const cstab_rod3_real t17 = (-0.10000000000000001) + t16;
+    const cstab_rod3_real t18 = s1 * t17;
+    const cstab_rod3_real t19 = (-0.025000000000000001) * s2;
+    const cstab_rod3_real t20 = c1 * t19;
+    const cstab_rod3_real t21 = t18 + t20;
+    const cstab_rod3_real t22 = s1 * t16;
+    const cstab_rod3_real t23 = t22 + t20;
+    const cstab_rod3_real t24 = 0.5 * c2;
+    const cstab_rod3_real t25 = 0.33333333333333331 + t24;
+    const cstab_rod3_real t26 = t25 + t24;
+    const cstab_rod3_real t27 = 1.3333333333333333 + t26;
+    M[0] = t15;
+    M[1] = t21;
+    M[2] = t23;
+    M[4] = t27;
+    M[5] = t25;
+    M[8] = 0.33333333333333331;
+#endif /* CSTAB_ROD3_COMPACT */
+    M[3] = M[1];
+    M[6] = M[2];
+    M[7] = M[5];
+}
+
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[])
+{
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+#if CSTAB_ROD3_COMPACT
+    {
+        /* The same operations in the same order, read from a table: smaller code, slower. */
+        cstab_rod3_real v[CSTAB_ROD3_CORIOLIS_SLOTS];
+        int t;
+        v[2] = c1;
+        v[3] = s1;
+        v[4] = c2;
+        v[5] = s2;
+        v[6] = qd[0];
+        v[7] = qd[1];
+        v[8] = qd[2];
+        for (t = 0; t < CSTAB_ROD3_CORIOLIS_STEPS; ++t) {
+            const uint16_t d = cstab_rod3_coriolis_code[t][0], a = cstab_rod3_coriolis_code[t][1], b = cstab_rod3_coriolis_code[t][2];
+            const cstab_rod3_real x = (a & 0x8000u) ? cstab_rod3_coriolis_literals[a & 0x7FFFu] : v[a];
+            const cstab_rod3_real y = (b & 0x8000u) ? cstab_rod3_coriolis_literals[b & 0x7FFFu] : v[b];
+            switch (d >> 14) {
+            case 0: v[d & 0x3FFFu] = x + y; break;
+            case 1: v[d & 0x3FFFu] = x - y; break;
+            case 2: v[d & 0x3FFFu] = x * y; break;
+            default: v[d & 0x3FFFu] = -x; break;
+            }
+        }
+        cor[0] = v[2];
+        cor[1] = v[3];
+        cor[2] = v[6];
+    }
+#else
+    const cstab_rod3_real t0 = c1 * qd[0];
+    const cstab_rod3_real t1 = s1 * qd[0];
+    const cstab_rod3_real t2 = (-0.10000000000000001) * t1;
+    const cstab_rod3_real t3 = 1.3333333333333333 * qd[1];
+    const cstab_rod3_real t4 = t2 + t3;
+    const cstab_rod3_real t5 = t0 * t4;
+    const cstab_rod3_real t6 = 1.3333333333333333 * t0;
+    const cstab_rod3_real t7 = qd[1] * t6;
+    const cstab_rod3_real t8 = t5 - t7;
+    const cstab_rod3_real t9 = c2 * t0;
+    const cstab_rod3_real t10 = s2 * t1;
+    const cstab_rod3_real t11 = t9 - t10;
+    const cstab_rod3_real t12 = c2 * t1;
+    const cstab_rod3_real t13 = s2 * t0;
+    const cstab_rod3_real t14 = t12 + t13;
+    const cstab_rod3_real t15 = (-0.025000000000000001) * t14;
+    const cstab_rod3_real t16 = qd[1] + qd[2];
+    const cstab_rod3_real t17 = 0.33333333333333331 * t16;
+    const cstab_rod3_real t18 = t15 + t17;
+    const cstab_rod3_real t19 = c2 * qd[1];
+    const cstab_rod3_real t20 = 0.5 * t19;
+    const cstab_rod3_real t21 = t18 + t20;
+    const cstab_rod3_real t22 = t11 * t21;
+    const cstab_rod3_real t23 = 0.33333333333333331 * t11;
+    const cstab_rod3_real t24 = 0.5 * t0;
+    const cstab_rod3_real t25 = t23 + t24;
+    const cstab_rod3_real t26 = t16 * t25;
+    const cstab_rod3_real t27 = t22 - t26;
+    const cstab_rod3_real t28 = 0.5 * t11;
+    const cstab_rod3_real t29 = t19 * t28;
+    const cstab_rod3_real t30 = 0.5 * t16;
+    const cstab_rod3_real t31 = t0 * t30;
+    const cstab_rod3_real t32 = t29 - t31;
+    const cstab_rod3_real t33 = t27 - t32;
+    const cstab_rod3_real t34 = c2 * t33;
+    const cstab_rod3_real t35 = (-0.025000000000000001) * t16;
+    const cstab_rod3_real t36 = t16 * t35;
+    const cstab_rod3_real t37 = t14 * t21;
+    const cstab_rod3_real t38 = t36 - t37;
+    const cstab_rod3_real t39 = qd[1] * t0;
+    const cstab_rod3_real t40 = s2 * t39;
+    const cstab_rod3_real t41 = qd[1] * t1;
+    const cstab_rod3_real t42 = c2 * t41;
+    const cstab_rod3_real t43 = t40 + t42;
+    const cstab_rod3_real t44 = qd[2] * t14;
+    const cstab_rod3_real t45 = t43 + t44;
+    const cstab_rod3_real t46 = 0.33333333333333331 * t45;
+    const cstab_rod3_real t47 = 0.5 * t41;
+    const cstab_rod3_real t48 = t46 + t47;
+    const cstab_rod3_real t49 = t38 - t48;
+    const cstab_rod3_real t50 = s2 * qd[1];
+    const cstab_rod3_real t51 = t50 * t28;
+    const cstab_rod3_real t52 = t49 + t51;
+    const cstab_rod3_real t53 = s2 * t52;
+    const cstab_rod3_real t54 = t34 - t53;
+    const cstab_rod3_real t55 = t8 + t54;
+    const cstab_rod3_real t56 = s1 * t55;
+    const cstab_rod3_real t57 = (-0.10000000000000001) * qd[1];
+    const cstab_rod3_real t58 = qd[1] * t57;
+    const cstab_rod3_real t59 = t1 * t4;
+    const cstab_rod3_real t60 = t58 - t59;
+    const cstab_rod3_real t61 = 1.3333333333333333 * t41;
+    const cstab_rod3_real t62 = t60 - t61;
+    const cstab_rod3_real t63 = s2 * t33;
+    const cstab_rod3_real t64 = c2 * t52;
+    const cstab_rod3_real t65 = t63 + t64;
+    const cstab_rod3_real t66 = 0.5 * t45;
+    const cstab_rod3_real t67 = t14 * t30;
+    const cstab_rod3_real t68 = t66 + t67;
+    const cstab_rod3_real t69 = t65 - t68;
+    const cstab_rod3_real t70 = t62 + t69;
+    const cstab_rod3_real t71 = c1 * t70;
+    const cstab_rod3_real t72 = t56 + t71;
+    const cstab_rod3_real t73 = (-0.10000000000000001) * t39;
+    const cstab_rod3_real t74 = t1 * t6;
+    const cstab_rod3_real t75 = t0 * t57;
+    const cstab_rod3_real t76 = t74 - t75;
+    const cstab_rod3_real t77 = t73 + t76;
+    const cstab_rod3_real t78 = c2 * t39;
+    const cstab_rod3_real t79 = s2 * t41;
+    const cstab_rod3_real t80 = t78 - t79;
+    const cstab_rod3_real t81 = qd[2] * t11;
+    const cstab_rod3_real t82 = t80 + t81;
+    const cstab_rod3_real t83 = (-0.025000000000000001) * t82;
+    const cstab_rod3_real t84 = qd[2] * t50;
+    const cstab_rod3_real t85 = 0.5 * t84;
+    const cstab_rod3_real t86 = t83 - t85;
+    const cstab_rod3_real t87 = t14 * t25;
+    const cstab_rod3_real t88 = t11 * t35;
+    const cstab_rod3_real t89 = t87 - t88;
+    const cstab_rod3_real t90 = t86 + t89;
+    const cstab_rod3_real t91 = t50 * t30;
+    const cstab_rod3_real t92 = t90 + t91;
+    const cstab_rod3_real t93 = t14 * t28;
+    const cstab_rod3_real t94 = c2 * t93;
+    const cstab_rod3_real t95 = t11 * t28;
+    const cstab_rod3_real t96 = t16 * t30;
+    const cstab_rod3_real t97 = t95 + t96;
+    const cstab_rod3_real t98 = s2 * t97;
+    const cstab_rod3_real t99 = t94 - t98;
+    const cstab_rod3_real t100 = t92 + t99;
+    const cstab_rod3_real t101 = t77 + t100;
+    cor[0] = t72;
+    cor[1] = t101;
+    cor[2] = t92;
+#endif /* CSTAB_ROD3_COMPACT */
+}
+
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[])
+{
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+#if CSTAB_ROD3_COMPACT
+    {
+        /* The same operations in the same order, read from a table: smaller code, slower. */
+        cstab_rod3_real v[CSTAB_ROD3_CORIOLIS_MATRIX_SLOTS];
+        int t;
+        v[2] = c1;
+        v[3] = s1;
+        v[4] = c2;
+        v[5] = s2;
+        v[6] = qd[0];
+        v[7] = qd[1];
+        v[8] = qd[2];
+        for (t = 0; t < CSTAB_ROD3_CORIOLIS_MATRIX_STEPS; ++t) {
+            const uint16_t d = cstab_rod3_coriolis_matrix_code[t][0], a = cstab_rod3_coriolis_matrix_code[t][1], b = cstab_rod3_coriolis_matrix_code[t][2];
+            const cstab_rod3_real x = (a & 0x8000u) ? cstab_rod3_coriolis_matrix_literals[a & 0x7FFFu] : v[a];
+            const cstab_rod3_real y = (b & 0x8000u) ? cstab_rod3_coriolis_matrix_literals[b & 0x7FFFu] : v[b];
+            switch (d >> 14) {
+            case 0: v[d & 0x3FFFu] = x + y; break;
+            case 1: v[d & 0x3FFFu] = x - y; break;
+            case 2: v[d & 0x3FFFu] = x * y; break;
+            default: v[d & 0x3FFFu] = -x; break;
+            }
+        }
+        C[0] = v[13];
+        C[1] = v[14];
+        C[2] = v[15];
+        C[3] = v[2];
+        C[4] = v[7];
+        C[5] = v[5];
+        C[6] = v[3];
+        C[7] = v[6];
+        C[8] = v[4];
+    }
+#else
+    const cstab_rod3_real t0 = s1 * qd[0];
+    const cstab_rod3_real t1 = (-0.10000000000000001) * t0;
+    const cstab_rod3_real t2 = 1.3333333333333333 * qd[1];
+    const cstab_rod3_real t3 = t1 + t2;
+    const cstab_rod3_real t4 = t3 * c1;
+    const cstab_rod3_real t5 = c1 * qd[0];
+    const cstab_rod3_real t6 = (-0.10000000000000001) * s1;
+    const cstab_rod3_real t7 = t5 * t6;
+    const cstab_rod3_real t8 = t4 + t7;
+    const cstab_rod3_real t9 = 1.3333333333333333 * c1;
+    const cstab_rod3_real t10 = qd[1] * t9;
+    const cstab_rod3_real t11 = t8 - t10;
+    const cstab_rod3_real t12 = c2 * t0;
+    const cstab_rod3_real t13 = s2 * t5;
+    const cstab_rod3_real t14 = t12 + t13;
+    const cstab_rod3_real t15 = (-0.025000000000000001) * t14;
+    const cstab_rod3_real t16 = qd[1] + qd[2];
+    const cstab_rod3_real t17 = 0.33333333333333331 * t16;
+    const cstab_rod3_real t18 = t15 + t17;
+    const cstab_rod3_real t19 = c2 * qd[1];
+    const cstab_rod3_real t20 = 0.5 * t19;
+    const cstab_rod3_real t21 = t18 + t20;
+    const cstab_rod3_real t22 = c2 * c1;
+    const cstab_rod3_real t23 = s2 * s1;
+    const cstab_rod3_real t24 = t22 - t23;
+    const cstab_rod3_real t25 = t21 * t24;
+    const cstab_rod3_real t26 = c2 * t5;
+    const cstab_rod3_real t27 = s2 * t0;
+    const cstab_rod3_real t28 = t26 - t27;
+    const cstab_rod3_real t29 = c2 * s1;
+    const cstab_rod3_real t30 = s2 * c1;
+    const cstab_rod3_real t31 = t29 + t30;
+    const cstab_rod3_real t32 = (-0.025000000000000001) * t31;
+    const cstab_rod3_real t33 = t28 * t32;
+    const cstab_rod3_real t34 = t25 + t33;
+    const cstab_rod3_real t35 = 0.33333333333333331 * t24;
+    const cstab_rod3_real t36 = 0.5 * c1;
+    const cstab_rod3_real t37 = t35 + t36;
+    const cstab_rod3_real t38 = t16 * t37;
+    const cstab_rod3_real t39 = t34 - t38;
+    const cstab_rod3_real t40 = 0.5 * t24;
+    const cstab_rod3_real t41 = t19 * t40;
+    const cstab_rod3_real t42 = 0.5 * t16;
+    const cstab_rod3_real t43 = t42 * c1;
+    const cstab_rod3_real t44 = t41 - t43;
+    const cstab_rod3_real t45 = t39 - t44;
+    const cstab_rod3_real t46 = c2 * t45;
+    const cstab_rod3_real t47 = s2 * qd[1];
+    const cstab_rod3_real t48 = t47 * t40;
+    const cstab_rod3_real t49 = t21 * t31;
+    const cstab_rod3_real t50 = t14 * t32;
+    const cstab_rod3_real t51 = t49 + t50;
+    const cstab_rod3_real t52 = qd[1] * c1;
+    const cstab_rod3_real t53 = s2 * t52;
+    const cstab_rod3_real t54 = qd[1] * s1;
+    const cstab_rod3_real t55 = c2 * t54;
+    const cstab_rod3_real t56 = t53 + t55;
+    const cstab_rod3_real t57 = qd[2] * t31;
+    const cstab_rod3_real t58 = t56 + t57;
+    const cstab_rod3_real t59 = 0.33333333333333331 * t58;
+    const cstab_rod3_real t60 = 0.5 * t54;
+    const cstab_rod3_real t61 = t59 + t60;
+    const cstab_rod3_real t62 = t51 + t61;
+    const cstab_rod3_real t63 = t48 - t62;
+    const cstab_rod3_real t64 = s2 * t63;
+    const cstab_rod3_real t65 = t46 - t64;
+    const cstab_rod3_real t66 = t11 + t65;
+    const cstab_rod3_real t67 = s1 * t66;
+    const cstab_rod3_real t68 = s2 * t45;
+    const cstab_rod3_real t69 = c2 * t63;
+    const cstab_rod3_real t70 = t68 + t69;
+    const cstab_rod3_real t71 = 0.5 * t58;
+    const cstab_rod3_real t72 = t42 * t31;
+    const cstab_rod3_real t73 = t71 + t72;
+    const cstab_rod3_real t74 = t70 - t73;
+    const cstab_rod3_real t75 = t3 * s1;
+    const cstab_rod3_real t76 = t0 * t6;
+    const cstab_rod3_real t77 = t75 + t76;
+    const cstab_rod3_real t78 = 1.3333333333333333 * t54;
+    const cstab_rod3_real t79 = t77 + t78;
+    const cstab_rod3_real t80 = t74 - t79;
+    const cstab_rod3_real t81 = c1 * t80;
+    const cstab_rod3_real t82 = t67 + t81;
+    const cstab_rod3_real t83 = 0.5 * t82;
+    const cstab_rod3_real t84 = 0.5 * c2;
+    const cstab_rod3_real t85 = 0.33333333333333331 + t84;
+    const cstab_rod3_real t86 = t28 * t85;
+    const cstab_rod3_real t87 = 0.33333333333333331 * t28;
+    const cstab_rod3_real t88 = 0.5 * t5;
+    const cstab_rod3_real t89 = t87 + t88;
+    const cstab_rod3_real t90 = t86 - t89;
+    const cstab_rod3_real t91 = 0.5 * t28;
+    const cstab_rod3_real t92 = t91 * c2;
+    const cstab_rod3_real t93 = t92 - t88;
+    const cstab_rod3_real t94 = t90 - t93;
+    const cstab_rod3_real t95 = c2 * t94;
+    const cstab_rod3_real t96 = (-0.050000000000000003) * t16;
+    const cstab_rod3_real t97 = t14 * t85;
+    const cstab_rod3_real t98 = t96 - t97;
+    const cstab_rod3_real t99 = t13 + t12;
+    const cstab_rod3_real t100 = 0.33333333333333331 * t99;
+    const cstab_rod3_real t101 = 0.5 * t0;
+    const cstab_rod3_real t102 = t100 + t101;
+    const cstab_rod3_real t103 = t98 - t102;
+    const cstab_rod3_real t104 = t91 * s2;
+    const cstab_rod3_real t105 = t103 + t104;
+    const cstab_rod3_real t106 = s2 * t105;
+    const cstab_rod3_real t107 = t95 - t106;
+    const cstab_rod3_real t108 = s1 * t107;
+    const cstab_rod3_real t109 = (-0.20000000000000001) * qd[1];
+    const cstab_rod3_real t110 = 1.3333333333333333 * t0;
+    const cstab_rod3_real t111 = t109 - t110;
+    const cstab_rod3_real t112 = t111 - t110;
+    const cstab_rod3_real t113 = s2 * t94;
+    const cstab_rod3_real t114 = c2 * t105;
+    const cstab_rod3_real t115 = t113 + t114;
+    const cstab_rod3_real t116 = t115 - t99;
+    const cstab_rod3_real t117 = t112 + t116;
+    const cstab_rod3_real t118 = c1 * t117;
+    const cstab_rod3_real t119 = t108 + t118;
+    const cstab_rod3_real t120 = 0.5 * t119;
+    const cstab_rod3_real t121 = 0.33333333333333331 * t14;
+    const cstab_rod3_real t122 = t96 - t121;
+    const cstab_rod3_real t123 = t122 - t121;
+    const cstab_rod3_real t124 = c2 * t123;
+    const cstab_rod3_real t125 = t124 - t14;
+    const cstab_rod3_real t126 = c1 * t125;
+    const cstab_rod3_real t127 = s2 * t123;
+    const cstab_rod3_real t128 = s1 * t127;
+    const cstab_rod3_real t129 = t126 - t128;
+    const cstab_rod3_real t130 = 0.5 * t129;
+    const cstab_rod3_real t131 = (-0.10000000000000001) * t52;
+    const cstab_rod3_real t132 = 1.3333333333333333 * t5;
+    const cstab_rod3_real t133 = t132 * s1;
+    const cstab_rod3_real t134 = t0 * t9;
+    const cstab_rod3_real t135 = t133 + t134;
+    const cstab_rod3_real t136 = (-0.10000000000000001) * qd[1];
+    const cstab_rod3_real t137 = t136 * c1;
+    const cstab_rod3_real t138 = t135 - t137;
+    const cstab_rod3_real t139 = t131 + t138;
+    const cstab_rod3_real t140 = c2 * t52;
+    const cstab_rod3_real t141 = s2 * t54;
+    const cstab_rod3_real t142 = t140 - t141;
+    const cstab_rod3_real t143 = qd[2] * t24;
+    const cstab_rod3_real t144 = t142 + t143;
+    const cstab_rod3_real t145 = (-0.025000000000000001) * t144;
+    const cstab_rod3_real t146 = t89 * t31;
+    const cstab_rod3_real t147 = t14 * t37;
+    const cstab_rod3_real t148 = t146 + t147;
+    const cstab_rod3_real t149 = (-0.025000000000000001) * t16;
+    const cstab_rod3_real t150 = t149 * t24;
+    const cstab_rod3_real t151 = t148 - t150;
+    const cstab_rod3_real t152 = t145 + t151;
+    const cstab_rod3_real t153 = t91 * t31;
+    const cstab_rod3_real t154 = t14 * t40;
+    const cstab_rod3_real t155 = t153 + t154;
+    const cstab_rod3_real t156 = c2 * t155;
+    const cstab_rod3_real t157 = t91 * t24;
+    const cstab_rod3_real t158 = t28 * t40;
+    const cstab_rod3_real t159 = t157 + t158;
+    const cstab_rod3_real t160 = s2 * t159;
+    const cstab_rod3_real t161 = t156 - t160;
+    const cstab_rod3_real t162 = t152 + t161;
+    const cstab_rod3_real t163 = t139 + t162;
+    const cstab_rod3_real t164 = 0.5 * t163;
+    const cstab_rod3_real t165 = (-0.025000000000000001) * t28;
+    const cstab_rod3_real t166 = qd[2] * s2;
+    const cstab_rod3_real t167 = 0.5 * t166;
+    const cstab_rod3_real t168 = t165 - t167;
+    const cstab_rod3_real t169 = t168 - t165;
+    const cstab_rod3_real t170 = t42 * s2;
+    const cstab_rod3_real t171 = 0.5 * t47;
+    const cstab_rod3_real t172 = t170 + t171;
+    const cstab_rod3_real t173 = t169 + t172;
+    const cstab_rod3_real t174 = s2 * t16;
+    const cstab_rod3_real t175 = t173 - t174;
+    const cstab_rod3_real t176 = 0.5 * t175;
+    const cstab_rod3_real t177 = t165 - t171;
+    const cstab_rod3_real t178 = t177 - t165;
+    const cstab_rod3_real t179 = t178 + t171;
+    const cstab_rod3_real t180 = t179 - t174;
+    const cstab_rod3_real t181 = 0.5 * t180;
+    const cstab_rod3_real t182 = 0.5 * t152;
+    const cstab_rod3_real t183 = 0.5 * t173;
+    const cstab_rod3_real t184 = 0.5 * t179;
+    C[0] = t83;
+    C[1] = t120;
+    C[2] = t130;
+    C[3] = t164;
+    C[4] = t176;
+    C[5] = t181;
+    C[6] = t182;
+    C[7] = t183;
+    C[8] = t184;
 #endif /* CSTAB_ROD3_COMPACT */
 }
 

@@ -17,6 +17,15 @@
  *   theta1 23.6, theta2 10.3, theta3 5.14
  *               (with this header's own rounding in double included)
  * storage:      8712 bytes of double in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
+ * parts:        certified per row over the ranges and state bounds, this header's rounding included:
+ *   gravity [N·m or N]:
+ *     theta1 1.74e-16, theta2 2.44, theta3 1.39
+ *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
+ *     theta1 0.622, theta2 0.123, theta3 0.0433
+ *   coriolis [N·m or N]:
+ *     theta1 17.4, theta2 6.62, theta3 3.31
+ *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
+ *     theta1 5.54, theta2 2.11, theta3 1.05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -43,6 +52,11 @@ extern "C" {
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD3_INTERP_LINEAR 1
 #define CSTAB_ROD3_TABLE_BYTES 8712u /* tabulated data and constants */
+#define CSTAB_ROD3_HAS_TORQUE 1
+#define CSTAB_ROD3_HAS_GRAVITY 1
+#define CSTAB_ROD3_HAS_MASS_MATRIX 1
+#define CSTAB_ROD3_HAS_CORIOLIS 1
+#define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
 
 typedef double cstab_rod3_real;
 
@@ -57,7 +71,25 @@ extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+
+/* Gravity torques g = G(q) [N·m or N]: what holds the arm still at q. */
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[]);
+
+/* Mass matrix M(q) [kg·m² or kg]: CSTAB_ROD3_DOF * CSTAB_ROD3_DOF entries, row-major,
+   full and symmetric (M[i * DOF + j] = M[j * DOF + i]). */
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[]);
+
+/* Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:
+   tau = M qdd + c + g (+ friction, for a fitted robot). */
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[]);
+
+/* Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel
+   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),
+   so C qd = c and C + C^T = dM/dt. */
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[]);
 
 /* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
@@ -206,7 +238,7 @@ int cstab_rod3_in_range(const cstab_rod3_real q[])
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[])
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
@@ -266,6 +298,182 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
            + cstab_rod3_constants[0] * qdd[2] /* I33 */
            + c[15] * v0_0 /* C311 */
            + c[16] * v1_1; /* C322 */
+}
+
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
+{
+    cstab_rod3_real c[CSTAB_ROD3_COEFFS];
+    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
+    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[(1u << CSTAB_ROD3_AXES)];
+    uint32_t corner;
+    int a, j;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a)
+        cstab_rod3_bracket(a, q[cstab_rod3_axis_joint[a]], &k0[a], &k1[a], &t[a]);
+    /* the 2^AXES corners of the cell around q: node index and multilinear weight */
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        int32_t n = 0;
+        cstab_rod3_real w = 1;
+        for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+            const int high = (int)((corner >> (CSTAB_ROD3_AXES - 1 - a)) & 1u);
+            n += (high ? k1[a] : k0[a]) * cstab_rod3_axis_stride[a];
+            w *= high ? t[a] : 1 - t[a];
+        }
+        node[corner] = n;
+        weight[corner] = w;
+    }
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
+       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
+    for (j = 0; j < 2; ++j)
+        c[j] = 0;
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        const cstab_rod3_real *const row = cstab_rod3_table[node[corner]];
+        const cstab_rod3_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 0; j < 2; ++j)
+            c[j] += wc * row[j];
+    }
+    g[0] = 0;
+    g[1] = c[0];
+    g[2] = c[1];
+}
+
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
+{
+    cstab_rod3_real c[CSTAB_ROD3_COEFFS];
+    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
+    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[(1u << CSTAB_ROD3_AXES)];
+    uint32_t corner;
+    int a, j;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a)
+        cstab_rod3_bracket(a, q[cstab_rod3_axis_joint[a]], &k0[a], &k1[a], &t[a]);
+    /* the 2^AXES corners of the cell around q: node index and multilinear weight */
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        int32_t n = 0;
+        cstab_rod3_real w = 1;
+        for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+            const int high = (int)((corner >> (CSTAB_ROD3_AXES - 1 - a)) & 1u);
+            n += (high ? k1[a] : k0[a]) * cstab_rod3_axis_stride[a];
+            w *= high ? t[a] : 1 - t[a];
+        }
+        node[corner] = n;
+        weight[corner] = w;
+    }
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
+       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
+    for (j = 2; j < 7; ++j)
+        c[j] = 0;
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        const cstab_rod3_real *const row = cstab_rod3_table[node[corner]];
+        const cstab_rod3_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 2; j < 7; ++j)
+            c[j] += wc * row[j];
+    }
+    M[0] = c[2];
+    M[1] = c[3];
+    M[3] = M[1];
+    M[2] = c[4];
+    M[6] = M[2];
+    M[4] = c[5];
+    M[5] = c[6];
+    M[7] = M[5];
+    M[8] = cstab_rod3_constants[0];
+}
+
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[])
+{
+    cstab_rod3_real c[CSTAB_ROD3_COEFFS];
+    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
+    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[(1u << CSTAB_ROD3_AXES)];
+    uint32_t corner;
+    int a, j;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a)
+        cstab_rod3_bracket(a, q[cstab_rod3_axis_joint[a]], &k0[a], &k1[a], &t[a]);
+    /* the 2^AXES corners of the cell around q: node index and multilinear weight */
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        int32_t n = 0;
+        cstab_rod3_real w = 1;
+        for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+            const int high = (int)((corner >> (CSTAB_ROD3_AXES - 1 - a)) & 1u);
+            n += (high ? k1[a] : k0[a]) * cstab_rod3_axis_stride[a];
+            w *= high ? t[a] : 1 - t[a];
+        }
+        node[corner] = n;
+        weight[corner] = w;
+    }
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
+       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
+    for (j = 7; j < 17; ++j)
+        c[j] = 0;
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        const cstab_rod3_real *const row = cstab_rod3_table[node[corner]];
+        const cstab_rod3_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 7; j < 17; ++j)
+            c[j] += wc * row[j];
+    }
+    const cstab_rod3_real v0_0 = qd[0] * qd[0];
+    const cstab_rod3_real v0_1 = qd[0] * qd[1];
+    const cstab_rod3_real v0_2 = qd[0] * qd[2];
+    const cstab_rod3_real v1_1 = qd[1] * qd[1];
+    const cstab_rod3_real v1_2 = qd[1] * qd[2];
+    const cstab_rod3_real v2_2 = qd[2] * qd[2];
+    cor[0] = c[7] * v0_1 + c[8] * v0_2 + c[9] * v1_1 + c[10] * v1_2 + c[11] * v2_2;
+    cor[1] = c[12] * v0_0 + c[13] * v1_2 + c[14] * v2_2;
+    cor[2] = c[15] * v0_0 + c[16] * v1_1;
+}
+
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[])
+{
+    cstab_rod3_real c[CSTAB_ROD3_COEFFS];
+    int32_t k0[CSTAB_ROD3_AXES], k1[CSTAB_ROD3_AXES], node[(1u << CSTAB_ROD3_AXES)];
+    cstab_rod3_real t[CSTAB_ROD3_AXES], weight[(1u << CSTAB_ROD3_AXES)];
+    uint32_t corner;
+    int a, j;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a)
+        cstab_rod3_bracket(a, q[cstab_rod3_axis_joint[a]], &k0[a], &k1[a], &t[a]);
+    /* the 2^AXES corners of the cell around q: node index and multilinear weight */
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        int32_t n = 0;
+        cstab_rod3_real w = 1;
+        for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+            const int high = (int)((corner >> (CSTAB_ROD3_AXES - 1 - a)) & 1u);
+            n += (high ? k1[a] : k0[a]) * cstab_rod3_axis_stride[a];
+            w *= high ? t[a] : 1 - t[a];
+        }
+        node[corner] = n;
+        weight[corner] = w;
+    }
+    /* multiply-adds over each node's row: a plain loop that compilers vectorize
+       (the skip of zero weights also keeps GCC -O3 from unroll-and-jamming it) */
+    for (j = 7; j < 17; ++j)
+        c[j] = 0;
+    for (corner = 0; corner < (1u << CSTAB_ROD3_AXES); ++corner) {
+        const cstab_rod3_real *const row = cstab_rod3_table[node[corner]];
+        const cstab_rod3_real wc = weight[corner];
+        if (wc == 0)
+            continue; /* q lies on a face of the cell: this node does not count */
+        for (j = 7; j < 17; ++j)
+            c[j] += wc * row[j];
+    }
+    const cstab_rod3_real h10 = 0.5 * c[7]; /* Gamma_112 */
+    const cstab_rod3_real h11 = 0.5 * c[8]; /* Gamma_113 */
+    const cstab_rod3_real h13 = 0.5 * c[10]; /* Gamma_123 */
+    const cstab_rod3_real h19 = 0.5 * c[13]; /* Gamma_223 */
+    C[0] = h10 * qd[1] + h11 * qd[2];
+    C[1] = h10 * qd[0] + c[9] * qd[1] + h13 * qd[2];
+    C[2] = h11 * qd[0] + h13 * qd[1] + c[11] * qd[2];
+    C[3] = c[12] * qd[0];
+    C[4] = h19 * qd[2];
+    C[5] = h19 * qd[1] + c[14] * qd[2];
+    C[6] = c[15] * qd[0];
+    C[7] = c[16] * qd[1];
+    C[8] = 0;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

@@ -17,6 +17,15 @@
  *   theta1 87.4, theta2 45.4, theta3 22.7
  *               (with this header's own rounding in float included)
  * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation nearest; libm calls: none
+ * parts:        certified per row over the ranges and state bounds, this header's rounding included:
+ *   gravity [N·m or N]:
+ *     theta1 5.11e-16, theta2 13.1, theta3 7.51
+ *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
+ *     theta1 2.34, theta2 0.651, theta3 0.23
+ *   coriolis [N·m or N]:
+ *     theta1 64, theta2 25.7, theta3 12.9
+ *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
+ *     theta1 20.4, theta2 8.19, theta3 4.1
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -43,6 +52,11 @@ extern "C" {
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD3_INTERP_NEAREST 1
 #define CSTAB_ROD3_TABLE_BYTES 4356u /* tabulated data and constants */
+#define CSTAB_ROD3_HAS_TORQUE 1
+#define CSTAB_ROD3_HAS_GRAVITY 1
+#define CSTAB_ROD3_HAS_MASS_MATRIX 1
+#define CSTAB_ROD3_HAS_CORIOLIS 1
+#define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
 
 typedef float cstab_rod3_real;
 
@@ -57,7 +71,25 @@ extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+
+/* Gravity torques g = G(q) [N·m or N]: what holds the arm still at q. */
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[]);
+
+/* Mass matrix M(q) [kg·m² or kg]: CSTAB_ROD3_DOF * CSTAB_ROD3_DOF entries, row-major,
+   full and symmetric (M[i * DOF + j] = M[j * DOF + i]). */
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[]);
+
+/* Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:
+   tau = M qdd + c + g (+ friction, for a fitted robot). */
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[]);
+
+/* Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel
+   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),
+   so C qd = c and C + C^T = dM/dt. */
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[]);
 
 /* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
@@ -184,7 +216,7 @@ int cstab_rod3_in_range(const cstab_rod3_real q[])
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[])
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     const cstab_rod3_real *c;
     int32_t node = 0;
@@ -222,6 +254,94 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
            + cstab_rod3_constants[0] * qdd[2] /* I33 */
            + c[15] * v0_0 /* C311 */
            + c[16] * v1_1; /* C322 */
+}
+
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
+{
+    const cstab_rod3_real *c;
+    int32_t node = 0;
+    int a;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+        int32_t k = (int32_t)(cstab_rod3_position(a, q[cstab_rod3_axis_joint[a]]) + (cstab_rod3_real)0.5);
+        if (k >= cstab_rod3_axis_nodes[a]) k = cstab_rod3_axis_periodic[a] ? 0 : cstab_rod3_axis_nodes[a] - 1;
+        node += k * cstab_rod3_axis_stride[a];
+    }
+    c = cstab_rod3_table[node];
+    g[0] = 0;
+    g[1] = c[0];
+    g[2] = c[1];
+}
+
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
+{
+    const cstab_rod3_real *c;
+    int32_t node = 0;
+    int a;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+        int32_t k = (int32_t)(cstab_rod3_position(a, q[cstab_rod3_axis_joint[a]]) + (cstab_rod3_real)0.5);
+        if (k >= cstab_rod3_axis_nodes[a]) k = cstab_rod3_axis_periodic[a] ? 0 : cstab_rod3_axis_nodes[a] - 1;
+        node += k * cstab_rod3_axis_stride[a];
+    }
+    c = cstab_rod3_table[node];
+    M[0] = c[2];
+    M[1] = c[3];
+    M[3] = M[1];
+    M[2] = c[4];
+    M[6] = M[2];
+    M[4] = c[5];
+    M[5] = c[6];
+    M[7] = M[5];
+    M[8] = cstab_rod3_constants[0];
+}
+
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[])
+{
+    const cstab_rod3_real *c;
+    int32_t node = 0;
+    int a;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+        int32_t k = (int32_t)(cstab_rod3_position(a, q[cstab_rod3_axis_joint[a]]) + (cstab_rod3_real)0.5);
+        if (k >= cstab_rod3_axis_nodes[a]) k = cstab_rod3_axis_periodic[a] ? 0 : cstab_rod3_axis_nodes[a] - 1;
+        node += k * cstab_rod3_axis_stride[a];
+    }
+    c = cstab_rod3_table[node];
+    const cstab_rod3_real v0_0 = qd[0] * qd[0];
+    const cstab_rod3_real v0_1 = qd[0] * qd[1];
+    const cstab_rod3_real v0_2 = qd[0] * qd[2];
+    const cstab_rod3_real v1_1 = qd[1] * qd[1];
+    const cstab_rod3_real v1_2 = qd[1] * qd[2];
+    const cstab_rod3_real v2_2 = qd[2] * qd[2];
+    cor[0] = c[7] * v0_1 + c[8] * v0_2 + c[9] * v1_1 + c[10] * v1_2 + c[11] * v2_2;
+    cor[1] = c[12] * v0_0 + c[13] * v1_2 + c[14] * v2_2;
+    cor[2] = c[15] * v0_0 + c[16] * v1_1;
+}
+
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[])
+{
+    const cstab_rod3_real *c;
+    int32_t node = 0;
+    int a;
+    for (a = 0; a < CSTAB_ROD3_AXES; ++a) {
+        int32_t k = (int32_t)(cstab_rod3_position(a, q[cstab_rod3_axis_joint[a]]) + (cstab_rod3_real)0.5);
+        if (k >= cstab_rod3_axis_nodes[a]) k = cstab_rod3_axis_periodic[a] ? 0 : cstab_rod3_axis_nodes[a] - 1;
+        node += k * cstab_rod3_axis_stride[a];
+    }
+    c = cstab_rod3_table[node];
+    const cstab_rod3_real h10 = 0.5f * c[7]; /* Gamma_112 */
+    const cstab_rod3_real h11 = 0.5f * c[8]; /* Gamma_113 */
+    const cstab_rod3_real h13 = 0.5f * c[10]; /* Gamma_123 */
+    const cstab_rod3_real h19 = 0.5f * c[13]; /* Gamma_223 */
+    C[0] = h10 * qd[1] + h11 * qd[2];
+    C[1] = h10 * qd[0] + c[9] * qd[1] + h13 * qd[2];
+    C[2] = h11 * qd[0] + h13 * qd[1] + c[11] * qd[2];
+    C[3] = c[12] * qd[0];
+    C[4] = h19 * qd[2];
+    C[5] = h19 * qd[1] + c[14] * qd[2];
+    C[6] = c[15] * qd[0];
+    C[7] = c[16] * qd[1];
+    C[8] = 0;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

@@ -17,6 +17,15 @@
  *   theta1 0.247, theta2 0.000673, theta3 0.000136
  *               (with this header's own rounding in float included)
  * storage:      156 bytes of float in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
+ * parts:        certified per row over the ranges and state bounds, this header's rounding included:
+ *   gravity [N·m or N]:
+ *     theta1 7.86e-16, theta2 0.000157, theta3 1.46e-06
+ *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
+ *     theta1 2.14e-05, theta2 2.89e-05, theta3 5.95e-06
+ *   coriolis [N·m or N]:
+ *     theta1 0.247, theta2 0.000184, theta3 6.1e-05
+ *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
+ *     theta1 0.0787, theta2 5.86e-05, theta3 1.94e-05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -44,6 +53,11 @@ extern "C" {
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 156u /* tabulated data and constants */
+#define CSTAB_ROD3_HAS_TORQUE 1
+#define CSTAB_ROD3_HAS_GRAVITY 1
+#define CSTAB_ROD3_HAS_MASS_MATRIX 1
+#define CSTAB_ROD3_HAS_CORIOLIS 1
+#define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
 
 typedef float cstab_rod3_real;
 
@@ -58,7 +72,25 @@ extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[]);
+
+/* Gravity torques g = G(q) [N·m or N]: what holds the arm still at q. */
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[]);
+
+/* Mass matrix M(q) [kg·m² or kg]: CSTAB_ROD3_DOF * CSTAB_ROD3_DOF entries, row-major,
+   full and symmetric (M[i * DOF + j] = M[j * DOF + i]). */
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[]);
+
+/* Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:
+   tau = M qdd + c + g (+ friction, for a fitted robot). */
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[]);
+
+/* Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel
+   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),
+   so C qd = c and C + C^T = dM/dt. */
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[]);
 
 /* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
@@ -104,7 +136,7 @@ int cstab_rod3_in_range(const cstab_rod3_real q[])
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
-                          const cstab_rod3_real qdd[], cstab_rod3_real tau[])
+                       const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
@@ -189,6 +221,182 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
            + cstab_rod3_constants[0] * qdd[2] /* I33 */
            + c[15] * v0_0 /* C311 */
            + c[16] * v1_1; /* C322 */
+}
+
+void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
+{
+    cstab_rod3_real c[17];
+    cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
+    cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
+    p1[0] = 1;
+    cstab_rod3_sincos(q[1], &p1[2], &p1[1]);
+    p1[3] = p1[1] * p1[1] - p1[2] * p1[2];
+    p1[4] = p1[2] * p1[1] + p1[1] * p1[2];
+    p1[5] = p1[3] * p1[1] - p1[4] * p1[2];
+    p1[6] = p1[4] * p1[1] + p1[3] * p1[2];
+    p1[7] = p1[5] * p1[1] - p1[6] * p1[2];
+    p1[8] = p1[6] * p1[1] + p1[5] * p1[2];
+    p2[0] = 1;
+    cstab_rod3_sincos(q[1] + q[2], &p2[2], &p2[1]);
+    p2[3] = p2[1] * p2[1] - p2[2] * p2[2];
+    p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
+    c[0] = -4.90485048f * p2[2]
+             + -14.7150002f * p1[2]; /* G2 */
+    c[1] = -4.90500021f * p2[2]; /* G3 */
+    g[0] = 0;
+    g[1] = c[0];
+    g[2] = c[1];
+}
+
+void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
+{
+    cstab_rod3_real c[17];
+    cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
+    cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
+    p1[0] = 1;
+    cstab_rod3_sincos(q[1], &p1[2], &p1[1]);
+    p1[3] = p1[1] * p1[1] - p1[2] * p1[2];
+    p1[4] = p1[2] * p1[1] + p1[1] * p1[2];
+    p1[5] = p1[3] * p1[1] - p1[4] * p1[2];
+    p1[6] = p1[4] * p1[1] + p1[3] * p1[2];
+    p1[7] = p1[5] * p1[1] - p1[6] * p1[2];
+    p1[8] = p1[6] * p1[1] + p1[5] * p1[2];
+    p2[0] = 1;
+    cstab_rod3_sincos(q[1] + q[2], &p2[2], &p2[1]);
+    p2[3] = p2[1] * p2[1] - p2[2] * p2[2];
+    p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
+    const cstab_rod3_real b6 = p1[1] * p2[1];
+    const cstab_rod3_real b10 = p1[2] * p2[2];
+    c[2] = 0.94582963f
+             + -0.166661575f * p2[3]
+             + 1.0f * b10
+             + -0.666676819f * p1[3]; /* I11 */
+    c[3] = -0.0250007622f * p2[1]
+             + -0.100000001f * p1[1]; /* I12 */
+    c[4] = -0.0250000004f * p2[1]; /* I13 */
+    c[5] = 1.66666663f
+             + 0.999989808f * b6
+             + 0.999989808f * b10; /* I22 */
+    c[6] = 0.33333841f
+             + 0.5f * b6
+             + 0.5f * b10; /* I23 */
+    M[0] = c[2];
+    M[1] = c[3];
+    M[3] = M[1];
+    M[2] = c[4];
+    M[6] = M[2];
+    M[4] = c[5];
+    M[5] = c[6];
+    M[7] = M[5];
+    M[8] = cstab_rod3_constants[0];
+}
+
+void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                         cstab_rod3_real cor[])
+{
+    cstab_rod3_real c[17];
+    cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
+    cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
+    p1[0] = 1;
+    cstab_rod3_sincos(q[1], &p1[2], &p1[1]);
+    p1[3] = p1[1] * p1[1] - p1[2] * p1[2];
+    p1[4] = p1[2] * p1[1] + p1[1] * p1[2];
+    p1[5] = p1[3] * p1[1] - p1[4] * p1[2];
+    p1[6] = p1[4] * p1[1] + p1[3] * p1[2];
+    p1[7] = p1[5] * p1[1] - p1[6] * p1[2];
+    p1[8] = p1[6] * p1[1] + p1[5] * p1[2];
+    p2[0] = 1;
+    cstab_rod3_sincos(q[1] + q[2], &p2[2], &p2[1]);
+    p2[3] = p2[1] * p2[1] - p2[2] * p2[2];
+    p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
+    const cstab_rod3_real b7 = p1[1] * p2[2];
+    const cstab_rod3_real b9 = p1[2] * p2[1];
+    c[7] = 0.333343506f * p2[4]
+             + 0.999989808f * b7
+             + 0.999989808f * b9
+             + 1.33333337f * p1[4]; /* C112 */
+    c[8] = 0.333323151f * p2[4]
+             + 1.0f * b9; /* C113 */
+    c[9] = 0.100000001f * p1[2]; /* C122 */
+    c[10] = 0.0500000007f * p2[2]; /* C123 */
+    c[11] = 0.0250000004f * p2[2]; /* C133 */
+    c[12] = -0.166671753f * p2[4]
+             + -0.499994904f * b7
+             + -0.499994904f * b9
+             + -0.666666687f * p1[4]; /* C211 */
+    c[13] = -1.0f * b7
+             + 1.0f * b9; /* C223 */
+    c[14] = -0.5f * b7
+             + 0.5f * b9; /* C233 */
+    c[15] = -0.166661575f * p2[4]
+             + -0.5f * b9; /* C311 */
+    c[16] = 0.5f * b7
+             + -0.5f * b9; /* C322 */
+    const cstab_rod3_real v0_0 = qd[0] * qd[0];
+    const cstab_rod3_real v0_1 = qd[0] * qd[1];
+    const cstab_rod3_real v0_2 = qd[0] * qd[2];
+    const cstab_rod3_real v1_1 = qd[1] * qd[1];
+    const cstab_rod3_real v1_2 = qd[1] * qd[2];
+    const cstab_rod3_real v2_2 = qd[2] * qd[2];
+    cor[0] = c[7] * v0_1 + c[8] * v0_2 + c[9] * v1_1 + c[10] * v1_2 + c[11] * v2_2;
+    cor[1] = c[12] * v0_0 + c[13] * v1_2 + c[14] * v2_2;
+    cor[2] = c[15] * v0_0 + c[16] * v1_1;
+}
+
+void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                cstab_rod3_real C[])
+{
+    cstab_rod3_real c[17];
+    cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
+    cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
+    p1[0] = 1;
+    cstab_rod3_sincos(q[1], &p1[2], &p1[1]);
+    p1[3] = p1[1] * p1[1] - p1[2] * p1[2];
+    p1[4] = p1[2] * p1[1] + p1[1] * p1[2];
+    p1[5] = p1[3] * p1[1] - p1[4] * p1[2];
+    p1[6] = p1[4] * p1[1] + p1[3] * p1[2];
+    p1[7] = p1[5] * p1[1] - p1[6] * p1[2];
+    p1[8] = p1[6] * p1[1] + p1[5] * p1[2];
+    p2[0] = 1;
+    cstab_rod3_sincos(q[1] + q[2], &p2[2], &p2[1]);
+    p2[3] = p2[1] * p2[1] - p2[2] * p2[2];
+    p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
+    const cstab_rod3_real b7 = p1[1] * p2[2];
+    const cstab_rod3_real b9 = p1[2] * p2[1];
+    c[7] = 0.333343506f * p2[4]
+             + 0.999989808f * b7
+             + 0.999989808f * b9
+             + 1.33333337f * p1[4]; /* C112 */
+    c[8] = 0.333323151f * p2[4]
+             + 1.0f * b9; /* C113 */
+    c[9] = 0.100000001f * p1[2]; /* C122 */
+    c[10] = 0.0500000007f * p2[2]; /* C123 */
+    c[11] = 0.0250000004f * p2[2]; /* C133 */
+    c[12] = -0.166671753f * p2[4]
+             + -0.499994904f * b7
+             + -0.499994904f * b9
+             + -0.666666687f * p1[4]; /* C211 */
+    c[13] = -1.0f * b7
+             + 1.0f * b9; /* C223 */
+    c[14] = -0.5f * b7
+             + 0.5f * b9; /* C233 */
+    c[15] = -0.166661575f * p2[4]
+             + -0.5f * b9; /* C311 */
+    c[16] = 0.5f * b7
+             + -0.5f * b9; /* C322 */
+    const cstab_rod3_real h10 = 0.5f * c[7]; /* Gamma_112 */
+    const cstab_rod3_real h11 = 0.5f * c[8]; /* Gamma_113 */
+    const cstab_rod3_real h13 = 0.5f * c[10]; /* Gamma_123 */
+    const cstab_rod3_real h19 = 0.5f * c[13]; /* Gamma_223 */
+    C[0] = h10 * qd[1] + h11 * qd[2];
+    C[1] = h10 * qd[0] + c[9] * qd[1] + h13 * qd[2];
+    C[2] = h11 * qd[0] + h13 * qd[1] + c[11] * qd[2];
+    C[3] = c[12] * qd[0];
+    C[4] = h19 * qd[2];
+    C[5] = h19 * qd[1] + c[14] * qd[2];
+    C[6] = c[15] * qd[0];
+    C[7] = c[16] * qd[1];
+    C[8] = 0;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

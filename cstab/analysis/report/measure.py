@@ -16,7 +16,7 @@ from ...errors import OptionError, TooLargeError
 from ...forms.grid.axes import Axis, uniform
 from ...forms.grid.build import build
 from ...forms.grid.lazy import LazyTable
-from ...model.coefficients import memo_entries_per_node
+from ...model.coefficients import PARTS, memo_entries_per_node
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 from ...model.sampling import sample_states
@@ -115,7 +115,7 @@ def report(
     optimized, plan = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
     calculation, _ = _computed(robot, "0", q, qd, qdd, exact, real)
     computed, computation = _computed(robot, max_error, q, qd, qdd, exact, real)
-    results = []
+    results, grid_forms = [], {}
     for m in sweep:
         if progress:
             progress(f"M={m}: full look-up and state space (lazily, at the sampled states)")
@@ -132,8 +132,8 @@ def report(
         if progress:
             progress(f"M={m}: building the configuration-space table")
         try:
-            configuration = _built_configuration_space(robot, m, resolution_overrides, tolerance, real,
-                                                       q, qd, qdd, exact, max_memory)
+            configuration, grid_forms[f"configuration_space M={m}"] = _built_configuration_space(
+                robot, m, resolution_overrides, tolerance, real, q, qd, qdd, exact, max_memory)
         except TooLargeError:  # evaluated lazily, like the other tables too large to build
             configuration = _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact)
         methods = {
@@ -160,6 +160,8 @@ def report(
         "results": results,
         "recommendation": recommend(max_error, np.array(computed["target"]),
                                     {OPTIMIZED: optimized, COMPUTED: computed} | grids),
+        "parts": parts_table(robot, np.array(computed["target"]), {OPTIMIZED: (plan, "exact"), COMPUTED: (computation, real)}
+                             | {name: (form, "linear") for name, form in grid_forms.items()}, real),
         "cortex_m4f": cortex_m4f({OPTIMIZED: plan, COMPUTED: computation}, real),
     }
 
@@ -199,6 +201,36 @@ def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dic
 INTERPS = ("nearest", "linear", "cubic")
 
 
+def part_targets(robot, target: np.ndarray) -> dict[str, np.ndarray]:
+    """Part -> (n,) the target of each part's per-row measure, from the torque's [N·m or N]: the
+    same for gravity and the Coriolis vector; for the matrices, the target over the largest
+    acceleration (mass matrix: sum_j |dM_ij| times |qdd| within it) or velocity (Coriolis matrix)."""
+    acceleration = max(j.acceleration for j in robot.joints)
+    velocity = max(j.velocity for j in robot.joints)
+    return {"torque": target, "gravity": target, "mass_matrix": target / acceleration, "coriolis": target,
+            "coriolis_matrix": target / velocity}
+
+
+def parts_table(robot, target: np.ndarray, forms: dict[str, tuple], real: str) -> dict:
+    """The parts x forms table: operations per call of each part's C function (in `real`) and its
+    certified bound per row (the form's evaluation in that mode), and per part the form with the
+    fewest operations among those whose bound meets the part's target (part_targets)."""
+    targets = part_targets(robot, target)
+    table = {}
+    for name, (form, mode) in forms.items():
+        bounds = form.certified_parts(mode)
+        table[name] = {part: {"operations": operation_count(form, mode, real, part),
+                              "certified_error": None if bounds is None else [float(b) for b in bounds[part]]}
+                       for part in PARTS}
+    best = {}
+    for part in PARTS:
+        meets = [name for name, row in table.items() if row[part]["certified_error"] is not None
+                 and np.all(np.array(row[part]["certified_error"]) <= targets[part] * (1 + 1e-12))]
+        best[part] = min(meets, key=lambda k: sum(table[k][part]["operations"].values())) if meets else None
+    return {"forms": table, "targets": {part: [float(t) for t in v] for part, v in targets.items()},
+            "recommendation": best}
+
+
 def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd, exact, max_memory) -> dict:
     """cstab's reduced table at m sections: built, measured, written to disk to size it."""
     start = time.perf_counter()
@@ -219,7 +251,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
         "form": "grid",
         "certified_error": None if table.certified_error("linear") is None else [float(b) for b in table.certified_error("linear")],
         "build_seconds": seconds, "file_bytes": _disk_bytes(table),
-    }
+    }, table
 
 
 def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:

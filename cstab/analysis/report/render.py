@@ -125,6 +125,8 @@ def text(report: dict, markdown: bool = False) -> str:
                   "nearest node; full calculation: operations counted from the emitted C; the published RNEA\n"
                   "count is " + _ops_text(report["results"][0]["methods"]["full_calculation"]["operations_formula"])
                   + " (Luh, Walker & Paul 1980)")
+    if "parts" in report:
+        blocks.append(parts_text(report))
     m4f = report["cortex_m4f"]
     if not m4f["measured"]:
         blocks.append(f"Cortex-M4F: {m4f['reason']}")
@@ -143,6 +145,36 @@ def text(report: dict, markdown: bool = False) -> str:
             f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
             f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
     return "\n\n".join(blocks)
+
+
+def parts_text(report: dict) -> str:
+    """The parts x forms table: operations per call | the largest certified bound per row (x: over
+    the part's target), and the form to use per part where it is not the torque's."""
+    parts = report["parts"]
+    names = list(parts["forms"])
+    header = ["part"] + [TITLES.get(n, n.replace("configuration_space", "grid")) for n in names]
+    table = []
+    for part in parts["targets"]:
+        cells = []
+        for name in names:
+            row = parts["forms"][name][part]
+            ops = sum(row["operations"].values())
+            bound = row["certified_error"]
+            over = bound is not None and any(b > t * (1 + 1e-12) for b, t in zip(bound, parts["targets"][part]))
+            cells.append(f"{ops:,} | " + ("-" if bound is None else f"{max(bound):.2g}" + (" x" if over else "")))
+        table.append([part, *cells])
+    widths = [max(len(r[k]) for r in [header, *table]) for k in range(len(header))]
+    lines = ["parts of the dynamics: operations per call of each C function | largest certified bound per row",
+             "(x: over the part's target; mass matrix: sum_j |dM_ij|, Coriolis matrix: sum_j |dC_ij|):",
+             "  ".join(h.ljust(w) if k == 0 else h.rjust(w) for k, (h, w) in enumerate(zip(header, widths))),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(row, widths))) for row in table]
+    best = parts["recommendation"]
+    differ = [f"{part}: {TITLES.get(best[part], best[part]) if best[part] else 'none within its target'}"
+              for part in best if part != "torque" and best[part] != best["torque"]]
+    if differ:
+        lines.append(textwrap.fill("per part, where the winner differs from the torque's: " + "; ".join(differ), WIDTH))
+    return "\n".join(lines)
 
 
 def _ops_text(ops: dict) -> str:

@@ -5,13 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 from ...cgen.header import SINCOS_OPERATIONS, friction_rounding, header_bytes, literal, provenance_rows, skeleton
+from ...errors import OptionError
+from ...model.coefficients import PARTS
 from ...resources import render
 from .computation import Computation, input_box
 from .program import C_OPERATORS, NEG, Program, slots
 
 
-def generate(form: Computation, name: str, real: str, interp: str, filename: str | None) -> str:
-    """The header of a computed form: the same skeleton, the body straight-line RNEA."""
+def generate(form: Computation, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+    """The header of a computed form: the same skeleton, the torque straight-line RNEA, and each
+    other part of `parts` its own straight-line program (compile.part_programs)."""
     p = f"cstab_{name}"
     ops = form.counts
     rows = provenance_rows(form)
@@ -35,9 +38,15 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
         f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
         " * in the same order, are read from a table: far less code, slower.\n"
     )
+    parts = [part for part in PARTS if part in parts]
+    missing = [part for part in parts if part != "torque" and part not in form.parts]
+    if missing:
+        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                          "rebuild it, or give --parts torque")
+    bodies = {part: body(form, part, p, real, name.upper()) for part in parts}
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
-                    evaluation=evaluation, grid=helpers(form, p, real) + tables(form, p, name.upper(), real),
-                    lookup=body(form, p, real, name.upper()))
+                    evaluation=evaluation, grid=helpers(form, p, real, parts) + tables(form, p, name.upper(), real, parts),
+                    bodies=bodies, part_bounds=form.certified_parts(real))
 
 
 def output_magnitude(form: Computation) -> np.ndarray:
@@ -51,17 +60,18 @@ def output_magnitude(form: Computation) -> np.ndarray:
     return np.array([fetch(k) for k in form.program.outputs.tolist()])
 
 
-def trig_joints(form) -> list[int]:
-    """Joints whose cos or sin the program reads (each costs one sincos call)."""
-    used = _used_inputs(form.program)
+def trig_joints(form, program: Program | None = None) -> list[int]:
+    """Joints whose cos or sin the program (the torque's, or a part's) reads: each costs one sincos call."""
+    used = _used_inputs(form.program if program is None else program)
     return [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
 
 
-def operation_count(form, interp: str = "exact", real: str = "float") -> dict[str, int]:
-    """Operations per call of the emitted cstab_<name>_torque: the program, the sincos calls and
-    the angle offsets' additions."""
-    ops = form.program.counts()
-    joints = trig_joints(form)
+def operation_count(form, interp: str = "exact", real: str = "float", part: str = "torque") -> dict[str, int]:
+    """Operations per call of the emitted cstab_<name>_<part> (the torque by default): the program,
+    the sincos calls and the angle offsets' additions."""
+    program = form.program if part == "torque" else form.parts[part]
+    ops = program.counts()
+    joints = trig_joints(form, program)
     offsets = sum(1 for i in joints if form.offsets[i] != 0.0)
     return {"multiplications": ops["multiplications"] + len(joints) * SINCOS_OPERATIONS[real]["multiplications"],
             "additions": ops["additions"] + offsets + len(joints) * SINCOS_OPERATIONS[real]["additions"]}
@@ -81,9 +91,11 @@ def _used_inputs(program: Program) -> set[int]:
     return {int(k) for k in args if 0 <= k < program.n_inputs}
 
 
-def helpers(form, p: str, real: str) -> str:
-    """The header's own sincos, when any joint angle is used."""
-    return render(f"sincos_{real}.c.in", p=p) if trig_joints(form) else ""
+def helpers(form, p: str, real: str, parts=PARTS) -> str:
+    """The header's own sincos, when any part the header holds uses a joint angle."""
+    programs = [form.program if part == "torque" else form.parts.get(part) for part in parts]
+    used = any(trig_joints(form, prog) for prog in programs if prog is not None)
+    return render(f"sincos_{real}.c.in", p=p) if used else ""
 
 
 def _code(program: Program) -> tuple[list[tuple[int, int, int]], int]:
@@ -101,54 +113,100 @@ def _code(program: Program) -> tuple[list[tuple[int, int, int]], int]:
     return rows, count
 
 
-def tables(form, p: str, name: str, real: str) -> str:
-    """The compact evaluation's table and literals, compiled where CSTAB_<NAME>_COMPACT is 1."""
-    program = form.program
-    rows, count = _code(program)
-    code = ",\n".join(f"    {{{d}u, {a}u, {b}u}}" for d, a, b in rows) if rows else "    {0u, 0u, 0u}"
-    values = [literal(v, real) for v in program.constants] or [literal(0.0, real)]
-    return render("compact_tables.c.in", p=p, P=p.upper(), NAME=name, steps=max(len(rows), 1), slots=count,
-                  code=code, literals_count=len(values), literals=", ".join(values))
+def tables(form, p: str, name: str, real: str, parts=PARTS) -> str:
+    """The compact evaluation's switch, and each part's table and literals, compiled where
+    CSTAB_<NAME>_COMPACT is 1."""
+    out = render("compact_switch.c.in", NAME=name)
+    for part in parts:
+        program = _program(form, part)
+        rows, count = _code(program)
+        code = ",\n".join(f"    {{{d}u, {a}u, {b}u}}" for d, a, b in rows) if rows else "    {0u, 0u, 0u}"
+        values = [literal(v, real) for v in program.constants] or [literal(0.0, real)]
+        q = _tagged(p, part)
+        out += render("compact_tables.c.in", p=p, q=q, Q=q.upper(), NAME=name, steps=max(len(rows), 1), slots=count,
+                      code=code, literals_count=len(values), literals=", ".join(values))
+    return out
 
 
-def _compact(form, p: str, names: list[str], used: set[int]) -> str:
-    program = form.program
+def _tagged(p: str, part: str) -> str:
+    """The prefix of a part's compact tables: p_code for the torque, p_gravity_code, ..."""
+    return p if part == "torque" else f"{p}_{part}"
+
+
+def _program(form, part: str) -> Program:
+    return form.program if part == "torque" else form.parts[part]
+
+
+OUTPUT = {"torque": "tau", "gravity": "g", "mass_matrix": "M", "coriolis": "cor", "coriolis_matrix": "C"}
+
+
+def _targets(part: str, n: int) -> tuple[list[str], list[str]]:
+    """(the C lvalue of each program output, the lines after them): the mass matrix's upper
+    triangle, mirrored into its lower one."""
+    if part != "mass_matrix":
+        size = n * n if part == "coriolis_matrix" else n
+        return [f"{OUTPUT[part]}[{k}]" for k in range(size)], []
+    upper = [(i, j) for i in range(n) for j in range(i, n)]
+    return [f"M[{i * n + j}]" for i, j in upper], [f"    M[{j * n + i}] = M[{i * n + j}];" for i, j in upper if i != j]
+
+
+def _compact(program: Program, p: str, q: str, names: list[str], used: set[int], targets: list[str]) -> str:
     slot, _ = slots(program)
     inputs = "".join(f"        v[{k}] = {names[k]};\n" for k in sorted(used))
     outputs = []
-    for i, k in enumerate(program.outputs.tolist()):
+    for target, k in zip(targets, program.outputs.tolist()):
         if k == Program.ZERO:
-            outputs.append(f"        tau[{i}] = 0;")
+            outputs.append(f"        {target} = 0;")
         elif k >= 0:
-            outputs.append(f"        tau[{i}] = v[{int(slot[k])}];")
+            outputs.append(f"        {target} = v[{int(slot[k])}];")
         else:
-            outputs.append(f"        tau[{i}] = {p}_literals[{-1 - k}];")
+            outputs.append(f"        {target} = {q}_literals[{-1 - k}];")
     steps = "" if program.size else "        (void)t;\n"
-    return render("compact.c.in", p=p, P=p.upper(), inputs=inputs + steps, outputs="\n".join(outputs) + "\n")
+    return render("compact.c.in", p=p, q=q, Q=q.upper(), inputs=inputs + steps,
+                  outputs="\n".join(outputs) + "\n")
 
 
-def body(form, p: str, real: str, name: str) -> str:
-    """cstab_<name>_torque's body: sin and cos of the angles (plus the frames' offsets), then
-    one operation per line (or, where CSTAB_<NAME>_COMPACT is 1, the same operations read
-    from a table), then tau."""
-    program = form.program
+def body(form, part: str, p: str, real: str, name: str) -> str:
+    """cstab_<name>_<part>'s body: sin and cos of the angles its program reads (plus the frames'
+    offsets), then one operation per line (or, where CSTAB_<NAME>_COMPACT is 1, the same
+    operations read from a table), then the part's outputs (the torque's tau, ...)."""
+    program = _program(form, part)
     names = _input_names(form)
     used = _used_inputs(program)
     n = form.dof
     lines = []
-    trig = trig_joints(form)
+    trig = trig_joints(form, program)
     for i in trig:
-        offset = float(form.offsets[i])
-        angle = f"q[{i}]" if offset == 0.0 else f"q[{i}] + {literal(offset, real)}" if offset > 0 else \
-            f"q[{i}] - {literal(-offset, real)}"
-        lines.append(f"    {p}_real c{i}, s{i};")
-        lines.append(f"    {p}_sincos({angle}, &s{i}, &c{i});")
+        lines += _sincos(form, p, real, i)
     if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
         lines.append("    (void)q;")
-    for what, start in (("qd", 2 * n), ("qdd", 3 * n)):
+    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
+              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
+    for what, start in inputs:
         if not any(start + i in used for i in range(n)):
             lines.append(f"    (void){what};")
+    operand = _operand(program, names, real)
+    targets, after = _targets(part, n)
+    lines.append(f"#if CSTAB_{name}_COMPACT")
+    lines.append(_compact(program, p, _tagged(p, part), names, used, targets).rstrip("\n"))
+    lines.append("#else")
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
+        lines.append(f"    const {p}_real t{t} = {expr};")
+    for target, k in zip(targets, program.outputs.tolist()):
+        lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
+    lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
+    return "\n".join(lines + after) + "\n"
 
+
+def _sincos(form, p: str, real: str, i: int) -> list[str]:
+    offset = float(form.offsets[i])
+    angle = f"q[{i}]" if offset == 0.0 else f"q[{i}] + {literal(offset, real)}" if offset > 0 else \
+        f"q[{i}] - {literal(-offset, real)}"
+    return [f"    {p}_real c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
+
+
+def _operand(program: Program, names: list[str], real: str):
     def operand(k: int) -> str:
         if k >= program.n_inputs:
             return f"t{k - program.n_inputs}"
@@ -156,14 +214,4 @@ def body(form, p: str, real: str, name: str) -> str:
             return names[k]
         text = literal(program.constants[-1 - k], real)
         return f"({text})" if text.startswith("-") else text
-
-    lines.append(f"#if CSTAB_{name}_COMPACT")
-    lines.append(_compact(form, p, names, used).rstrip("\n"))
-    lines.append("#else")
-    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
-        expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
-        lines.append(f"    const {p}_real t{t} = {expr};")
-    for i, k in enumerate(program.outputs.tolist()):
-        lines.append(f"    tau[{i}] = {0 if k == Program.ZERO else operand(k)};")
-    lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
-    return "\n".join(lines) + "\n"
+    return operand

@@ -23,7 +23,7 @@ from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
-from .sensitivity import parameter_weights
+from .sensitivity import parameter_weights, part_weights
 from .symbolic import rnea_expression
 
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
@@ -36,6 +36,68 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
 
     x, tau = rnea_expression(robot, chosen, parameters, held)
     return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+
+
+def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, Program]:
+    """Each part of the model (model.coefficients.PARTS but the torque) as its own straight-line
+    program over the same 4n inputs: gravity is RNEA at rest; the mass matrix the Jacobian of
+    RNEA without gravity or velocity in qdd, its upper triangle row by row (i <= j); the Coriolis
+    vector RNEA without gravity or acceleration; the Christoffel matrix half the Jacobian of that
+    vector in qd, n x n row by row (c is quadratic in qd: dc/dqd = 2 C). Constants fold as each
+    expression is built, so a part computes only what it needs."""
+    import casadi as ca
+
+    n = robot.dof
+
+    def program(name: str, x, out) -> Program:
+        return from_casadi(ca.Function(name, [x], [ca.cse(ca.densify(out))]))
+
+    x, g = rnea_expression(robot, chosen, parameters, held, velocity=False, acceleration=False)
+    out = {"gravity": program("gravity", x, g)}
+    x, tau = rnea_expression(robot, chosen, parameters, held, velocity=False, gravity=False)
+    jac = ca.jacobian(tau, x[3 * n :])
+    out["mass_matrix"] = program("mass_matrix", x, ca.vertcat(*[jac[i, j] for i in range(n) for j in range(i, n)]))
+    x, c = rnea_expression(robot, chosen, parameters, held, acceleration=False, gravity=False)
+    out["coriolis"] = program("coriolis", x, c)
+    jac = ca.jacobian(c, x[2 * n : 3 * n])
+    out["coriolis_matrix"] = program("coriolis_matrix", x, ca.vertcat(*[0.5 * jac[i, j] for i in range(n)
+                                                                        for j in range(n)]))
+    return out
+
+
+def part_rows(part: str, n: int) -> np.ndarray:
+    """(outputs,) the row of each output of a part program: for the matrices, the row sums of
+    the per-row measures take an upper-triangle entry into row i and row j."""
+    if part == "mass_matrix":
+        return np.array([(i, j) for i in range(n) for j in range(i, n)])
+    if part == "coriolis_matrix":
+        return np.array([(i, i) for i in range(n) for _ in range(n)])
+    return np.array([(i, i) for i in range(n)])
+
+
+def row_measure(part: str, n: int, per_output: np.ndarray) -> np.ndarray:
+    """(n,) the part's per-row measure from a bound per output (vectors: the output itself;
+    matrices: sum_j over the row, an off-diagonal M_ij counting in rows i and j)."""
+    out = np.zeros(n)
+    for (i, j), b in zip(part_rows(part, n).tolist(), per_output):
+        out[i] += b
+        if part == "mass_matrix" and i != j:
+            out[j] += b
+    return out
+
+
+def part_rounding(robot, programs: dict[str, Program], offsets: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
+    """Part -> real -> (n,) derived rounding bound of the part's program (the flat running error
+    bound), in the part's per-row measure."""
+    bounds, angle = input_box(robot, offsets)
+    out = {}
+    for part, prog in programs.items():
+        out[part] = {}
+        for real, unit in UNIT_ROUNDOFF.items():
+            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            flat = rounding_bound(prog, bounds, errors, unit, constants_rounded=real == "float")
+            out[part][real] = row_measure(part, robot.dof, flat)
+    return out
 
 
 def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
@@ -105,11 +167,16 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         if best is None or program.size < best[2].size:
             best = (chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
     chosen, kept, program, cost, rounding = best
+    regrouped = regroup(chosen.links, kept, robot.gravity)
+    parts = part_programs(robot, chosen, regrouped, held)
+    removed = np.abs(chosen.parameters - kept)  # (n, 10) what pruning took away
+    part_pruning = {part: np.einsum("jk,jki->i", removed, w) for part, w in part_weights(robot, chosen.links).items()}
     form = Computation(
         provenance=Provenance.of(robot), program=program,
         frames=chosen.convention, offsets=chosen.offsets,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
         rounding=rounding,
+        parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen.offsets),
         dropped=step.dropped,
         reference=reference, tolerance=target, tolerance_spec=str(max_error),
     )

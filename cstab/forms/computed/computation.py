@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
 
-from ...model.coefficients import C, G, I
+from ...model.coefficients import PARTS, C, G, I
 from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
 from .program import Program
@@ -40,6 +40,9 @@ class Computation(Form):
     tolerance: np.ndarray  # (n,) the error target [N·m or N]
     tolerance_spec: str
     measured: dict[str, list[float]] = measured_field()  # max |error| per joint vs rnea, seeded and held-out
+    parts: dict[str, Program] = field(default_factory=dict)  # part -> its own program (compile.part_programs)
+    part_pruning: dict[str, np.ndarray] = field(default_factory=dict)  # part -> (n,) pruning bound, per-row measure
+    part_rounding: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> real -> (n,)
 
     kind: ClassVar[str] = "compute"
     modes: ClassVar[tuple[str, ...]] = ("double", "float")  # the real type every operation rounds to
@@ -99,6 +102,35 @@ class Computation(Form):
         for c, (part, i, j, k) in enumerate(self.ids.tolist()):
             values[:, c] = (gravity if part == G else columns[I, j] if part == I else columns[C, j, k])[:, i]
         return self.ids, values
+
+    def certified_parts(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
+        """Part -> (n,) derived bound in the part's per-row measure: what pruning the parameters
+        costs the part (sensitivity.part_weights) plus its own program's rounding in `mode`."""
+        mode = self.mode(mode)
+        if not self.parts:
+            return None
+        out = {"torque": self.certified_error(mode)}
+        for part in PARTS[1:]:
+            out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
+        return out
+
+    def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
+        """The part by its own program, every operation rounded to `mode`; from the torque
+        program's probes (coefficient_values) for a form stored without part programs."""
+        if part not in self.parts:
+            return super()._part(part, q, qd, mode)
+        q = np.where(self._held, self.reference, q)
+        dtype = np.float32 if mode == "float" else np.float64
+        x = inputs(self, self.offsets, q, qd, np.zeros_like(q))
+        values = self.parts[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64)
+        n = self.dof
+        if part == "mass_matrix":
+            out = np.zeros((len(q), n, n))
+            i, j = np.triu_indices(n)
+            out[:, i, j] = values
+            out[:, j, i] = values
+            return out
+        return values.reshape(len(q), n, n) if part == "coriolis_matrix" else values
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
         """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float")."""

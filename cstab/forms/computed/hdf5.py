@@ -9,6 +9,7 @@ import numpy as np
 
 from ...errors import TableError
 from ...files.hdf5 import dataset, group, write_dropped
+from ...model.coefficients import PARTS
 from .computation import Computation
 from .program import Program
 
@@ -17,13 +18,16 @@ def write(c: Computation, f) -> None:
     write_dropped(f, c)
     f.attrs["frames"] = c.frames
     g = group(f, "compute")
-    prog = c.program
-    g.attrs["n_inputs"] = prog.n_inputs
-    dataset(g, "op", prog.op, np.uint8)
-    dataset(g, "arg0", prog.arg0, np.int32)
-    dataset(g, "arg1", prog.arg1, np.int32)
-    dataset(g, "constants", prog.constants, np.float64)
-    dataset(g, "outputs", prog.outputs, np.int32)
+    g.attrs["n_inputs"] = c.program.n_inputs
+    _write_program(g, c.program)
+    if c.parts:
+        parts = group(g, "parts")
+        for part in PARTS[1:]:
+            h = group(parts, part)
+            _write_program(h, c.parts[part])
+            dataset(h, "pruning", c.part_pruning[part], np.float64)
+            for real in sorted(c.part_rounding[part]):
+                dataset(h, f"rounding_{real}", c.part_rounding[part][real], np.float64)
     dataset(g, "offsets", c.offsets, np.float64)
     dataset(g, "inertial", c.inertial.reshape(c.dof, -1), np.float64)
     dataset(g, "pruned", c.pruned.reshape(c.dof, -1), np.uint8)
@@ -34,15 +38,39 @@ def write(c: Computation, f) -> None:
     dataset(g, "measured_held_out", c.measured.get("held_out", [np.nan] * c.dof), np.float64)
 
 
+def _write_program(g, prog: Program) -> None:
+    dataset(g, "op", prog.op, np.uint8)
+    dataset(g, "arg0", prog.arg0, np.int32)
+    dataset(g, "arg1", prog.arg1, np.int32)
+    dataset(g, "constants", prog.constants, np.float64)
+    dataset(g, "outputs", prog.outputs, np.int32)
+
+
+def _read_program(g, n_inputs: int, outputs: int, path: Path, what: str) -> Program:
+    program = Program(n_inputs=n_inputs, op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
+                      constants=g["constants"][()], outputs=g["outputs"][()])
+    n = n_inputs // 4
+    if n_inputs % 4 or np.any(program.op > 3) or len({len(program.op), len(program.arg0), len(program.arg1)}) != 1 \
+            or len(program.outputs) != outputs:
+        raise TableError(f"{path}: inconsistent computed form ({what} program does not fit dof={n})")
+    return program
+
+
 def read(f, path: Path, common: dict) -> Computation:
     g = f["compute"]
     n = len(common["provenance"].joints)
-    program = Program(n_inputs=int(g.attrs["n_inputs"]), op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
-                      constants=g["constants"][()], outputs=g["outputs"][()])
-    if program.n_inputs != 4 * n or np.any(program.op > 3) or len({len(program.op), len(program.arg0),
-                                                                   len(program.arg1)}) != 1:
+    if int(g.attrs["n_inputs"]) != 4 * n:
         raise TableError(f"{path}: inconsistent computed form (program does not fit dof={n})")
+    program = _read_program(g, 4 * n, n, path, "torque")
+    sizes = {"gravity": n, "mass_matrix": n * (n + 1) // 2, "coriolis": n, "coriolis_matrix": n * n}
+    parts, pruning, rounding = {}, {}, {}
+    for part in PARTS[1:] if "parts" in g else ():  # files of cstab before the parts have the torque only
+        h = g["parts"][part]
+        parts[part] = _read_program(h, 4 * n, sizes[part], path, part)
+        pruning[part] = h["pruning"][()]
+        rounding[part] = {real: h[f"rounding_{real}"][()] for real in ("double", "float")}
     return Computation(
+        parts=parts, part_pruning=pruning, part_rounding=rounding,
         program=program,
         frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
         pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],

@@ -25,12 +25,18 @@ from .frames import PARAMETERS_PER_BODY, Link
 MASS, FIRST_MOMENT, INERTIA = (0,), (1, 2, 3), (4, 5, 6, 7, 8, 9)
 
 
-def motion_bounds(robot, chain: tuple[Link, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def motion_bounds(robot, chain: tuple[Link, ...], velocity: np.ndarray | None = None,
+                  acceleration: np.ndarray | None = None,
+                  gravity: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(W, V, A, L) per body: bounds of |angular velocity| [rad/s], |linear velocity| [m/s],
-    |angular acceleration| [rad/s²] and |linear acceleration| [m/s², gravity included]."""
+    |angular acceleration| [rad/s²] and |linear acceleration| [m/s², gravity included], for
+    |qd| <= velocity and |qdd| <= acceleration (default: the robot's state bounds)."""
     n = robot.dof
     w, v, a, lin = (np.zeros(n) for _ in range(4))
-    g = float(np.linalg.norm(robot.gravity))
+    g = float(np.linalg.norm(robot.gravity)) if gravity else 0.0
+    velocity = np.array([j.velocity for j in robot.joints]) if velocity is None else np.asarray(velocity, float)
+    acceleration = (np.array([j.acceleration for j in robot.joints]) if acceleration is None
+                    else np.asarray(acceleration, float))
     for i, (link, joint) in enumerate(zip(chain, robot.joints)):
         if link.parent < 0:
             pw, pv, pa, pl = 0.0, 0.0, 0.0, g
@@ -38,7 +44,7 @@ def motion_bounds(robot, chain: tuple[Link, ...]) -> tuple[np.ndarray, np.ndarra
             p = link.parent
             pw, pv, pa, pl = w[p], v[p], a[p], lin[p]
         offset = float(np.linalg.norm(link.translation))
-        qd, qdd = joint.velocity, joint.acceleration
+        qd, qdd = float(velocity[i]), float(acceleration[i])
         if link.prismatic:
             offset += max(abs(joint.lower), abs(joint.upper))
             w[i], a[i] = pw, pa
@@ -62,11 +68,13 @@ def force_bounds(w: float, v: float, a: float, lin: float) -> tuple[np.ndarray, 
     return f_lin, f_ang
 
 
-def parameter_weights(robot, chain: tuple[Link, ...]) -> np.ndarray:
-    """(n, 10, n): bound of |d tau_i / d pi_jk| over the state bounds, for body j, parameter k
-    (written in the frames of `chain`)."""
+def parameter_weights(robot, chain: tuple[Link, ...], velocity: np.ndarray | None = None,
+                      acceleration: np.ndarray | None = None, gravity: bool = True) -> np.ndarray:
+    """(n, 10, n): bound of |d tau_i / d pi_jk| over the state bounds (or |qd| <= velocity,
+    |qdd| <= acceleration, with or without gravity), for body j, parameter k (written in the
+    frames of `chain`)."""
     n = robot.dof
-    w, v, a, lin = motion_bounds(robot, chain)
+    w, v, a, lin = motion_bounds(robot, chain, velocity, acceleration, gravity)
     out = np.zeros((n, PARAMETERS_PER_BODY, n))
     for j in range(n):
         f_lin, f_ang = force_bounds(w[j], v[j], a[j], lin[j])
@@ -81,3 +89,21 @@ def parameter_weights(robot, chain: tuple[Link, ...]) -> np.ndarray:
             out[j, :, i] = f_lin if chain[i].prismatic else f_ang + reach * f_lin
             child, i = i, chain[i].parent
     return out
+
+
+def part_weights(robot, chain: tuple[Link, ...]) -> dict[str, np.ndarray]:
+    """Part -> (n, 10, n) bound of how much parameter k of body j moves row i of the part's
+    measure (model.coefficients.PART_UNITS), from the torque's bounds at the part's states:
+    gravity is rnea(q, 0, 0); sum_j |dM_ij| the most |dM qdd|_i reaches for |qdd_j| <= 1 without
+    gravity; the Coriolis vector rnea(q, qd, 0) without gravity; and sum_j |dC_ij| at |qd| <= V,
+    the most |dC(qd) x|_i for |x_j| <= 1, which is the bilinear form Gamma(x, qd) =
+    (c(x + qd) - c(x - qd)) / 4, so at most half the Coriolis vector's bound at |qd| <= 1 + V."""
+    n = robot.dof
+    zero, one = np.zeros(n), np.ones(n)
+    velocity = np.array([j.velocity for j in robot.joints])
+    return {
+        "gravity": parameter_weights(robot, chain, zero, zero, gravity=True),
+        "mass_matrix": parameter_weights(robot, chain, zero, one, gravity=False),
+        "coriolis": parameter_weights(robot, chain, velocity, zero, gravity=False),
+        "coriolis_matrix": 0.5 * parameter_weights(robot, chain, 1.0 + velocity, zero, gravity=False),
+    }

@@ -139,9 +139,13 @@ def body_force(params, v_lin, v_ang, a_lin, a_ang):
     return f_lin, f_ang
 
 
-def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None):
+def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
+                    velocity: bool = True, acceleration: bool = True, gravity: bool = True):
     """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
-    (n, 10) written in them.
+    (n, 10) written in them. Without `velocity` (or `acceleration`) qd (or qdd) is held at an
+    exact 0, and without `gravity` the base does not accelerate: the parts of the dynamics,
+    gravity G(q) = rnea(q, 0, 0), M(q) qdd = rnea(q, 0, qdd) - G and c = rnea(q, qd, 0) - G,
+    each folded to its own, shorter expression.
 
     Joints in `held` (index -> value [rad or m]) enter as that constant position: for a joint
     the dynamics cannot depend on (reduce.structural_independence) this is exact, and its
@@ -163,7 +167,7 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
             return float(snap(np.cos(angle))), float(snap(np.sin(angle)))
         return x[2 * i], x[2 * i + 1]
     chain = frames.links
-    gravity = [float(g) for g in snap(robot.gravity)]
+    gravity = [float(g) for g in snap(robot.gravity)] if gravity else [0.0] * 3
     vel_lin, vel_ang, acc_lin, acc_ang, f_lin, f_ang, rot = [], [], [], [], [], [], []
     for i, link in enumerate(chain):
         if link.parent < 0:
@@ -178,7 +182,8 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
         v_lin, v_ang = matvec(rp_t, vsub(pv_lin, cross(pp, pv_ang))), matvec(rp_t, pv_ang)
         a_lin, a_ang = matvec(rp_t, vsub(pa_lin, cross(pp, pa_ang))), matvec(rp_t, pa_ang)
         u = [float(a) for a in link.axis]
-        qd, qdd = x[2 * n + i], x[3 * n + i]
+        qd = x[2 * n + i] if velocity else 0.0
+        qdd = x[3 * n + i] if acceleration else 0.0
         if link.prismatic:
             r = None
             t = scale(position(i)[0], u)  # the slide, in the placement frame

@@ -121,7 +121,7 @@ def build(
         tolerance=tol,
         tolerance_spec=str(tolerance),
     )
-    table.certified = certify(table, dyn, robot, step.expansion)
+    table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
     table.measured = check_certified(table, dyn, robot)
     check_positive_definite(table, robot)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)

@@ -8,6 +8,7 @@ from ...cgen import sums
 from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...errors import OptionError
+from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import CONSTANT, TABULATED
 from ...resources import render
 from .axes import INTERPOLATIONS
@@ -18,8 +19,8 @@ HOW = {"linear": "multilinear interpolation between grid nodes",
        "nearest": "nearest grid node, the memo's quantized look-up"}
 
 
-def generate(t: Table, name: str, real: str, interp: str, filename: str | None) -> str:
-    """The header of a grid table, evaluated by `interp`."""
+def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+    """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
     if interp not in INTERPOLATIONS:
         raise OptionError(f"--interp {interp!r}: choose one of {', '.join(INTERPOLATIONS)}")
     p, P = f"cstab_{name}", f"CSTAB_{name.upper()}"
@@ -34,8 +35,24 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None) 
         interp=interp, evaluation=evaluation,
         grid=_grid(t, p, P, real, interp, kept) if kept and axes else "",
         constants=sums.constants(t, p, real), table=_table(t, p, P, real, kept) if kept else "",
-        lookup=_lookup(p, P, interp, kept, len(axes)), products=sums.products(t, p), torques=sums.torques(t, p),
+        bodies={part: _body(t, part, p, P, real, interp) for part in PARTS if part in parts},
+        part_bounds=part_bounds(t, real, interp),
     )
+
+
+def part_bounds(t: Table, real: str, interp: str) -> dict[str, np.ndarray] | None:
+    """Part -> (n,) certified bound of the header's part: the table's, plus the header's rounding in `real`."""
+    bounds = t.certified_parts(interp)
+    return None if bounds is None else {part: b + rounding(t, real, interp, part) for part, b in bounds.items()}
+
+
+def _body(t: Table, part: str, p: str, P: str, real: str, interp: str) -> str:
+    """A part's function body: look up the coefficients it needs (its columns only), then sum."""
+    axes = len(t.grid.axes)
+    if part == "torque":
+        return _lookup(p, P, interp, t.counts["kept"], axes) + sums.products(t, p) + sums.torques(t, p)
+    lo, hi = sums.columns(t, PART_KINDS[part])
+    return _lookup(p, P, interp, hi - lo, axes, lo, hi) + sums.part_body(t, part, p, real)
 
 
 def about(t: Table, real: str, interp: str) -> list[str]:
@@ -53,8 +70,8 @@ def about(t: Table, real: str, interp: str) -> list[str]:
     return rows + bound_rows(t, bound, real, interp)
 
 
-def rounding(t: Table, real: str, interp: str) -> np.ndarray:
-    """The grid's `rounding_bound`: S = 2^r corners (4^r for cubic, with its Lebesgue constant)."""
+def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarray:
+    """The grid's `rounding_bound` of `part`: S = 2^r corners (4^r for cubic, with its Lebesgue constant)."""
     from .certify import CUBIC_LEBESGUE
 
     size = np.zeros(len(t.ids))
@@ -66,7 +83,7 @@ def rounding(t: Table, real: str, interp: str) -> np.ndarray:
     size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
     const = t.status == CONSTANT
     size[const] = np.abs(t.constant[const])
-    return rounding_bound(size, spread, t, real)
+    return rounding_bound(size, spread, t, real, part)
 
 
 def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:
@@ -98,8 +115,9 @@ def _table(t: Table, p: str, P: str, real: str, kept: int) -> str:
     )
 
 
-def _lookup(p: str, P: str, interp: str, kept: int, axes: int) -> str:
-    """Body that points c at (nearest) or fills c with (linear, cubic) the coefficients at q."""
+def _lookup(p: str, P: str, interp: str, kept: int, axes: int, lo: int = 0, hi: int | None = None) -> str:
+    """Body that points c at (nearest) or fills c with (linear, cubic) the coefficients at q:
+    all of them, or the columns [lo, hi) that a part reads."""
     head = "" if kept and axes else "    (void)q;\n"
     if not kept:
         return head
@@ -108,15 +126,20 @@ def _lookup(p: str, P: str, interp: str, kept: int, axes: int) -> str:
     if interp == "nearest":
         return head + render("lookup_nearest.c.in", p=p, P=P)
     corners = f"(1u << (2 * {P}_AXES))" if interp == "cubic" else f"(1u << {P}_AXES)"
+    bounds = {"lo": lo, "hi": f"{P}_COEFFS" if hi is None else hi}
     return (head + render(f"lookup_{interp}.c.in", p=p, P=P, corners=corners)
-            + render("multiply_add.c.in", p=p, P=P, corners=corners))
+            + render("multiply_add.c.in", p=p, P=P, corners=corners, **bounds))
 
 
-def operation_count(t, interp: str, real: str = "float") -> dict[str, int]:
-    """Multiplications and additions per call of the emitted cstab_<name>_torque (grid or lazy table)."""
-    ops = sums.operation_count(t)
+def operation_count(t, interp: str, real: str = "float", part: str = "torque") -> dict[str, int]:
+    """Multiplications and additions per call of the emitted cstab_<name>_<part> (grid or lazy table)."""
+    if part == "torque":
+        ops, kept = sums.operation_count(t), t.counts["kept"]
+    else:
+        lo, hi = sums.columns(t, PART_KINDS[part])
+        ops, kept = sums.part_operations(t, part), hi - lo
     mul, add = ops["multiplications"], ops["additions"]
-    r, kept = len(t.grid.axes), t.counts["kept"]
+    r = len(t.grid.axes)
     if kept and r:
         mul += r  # node coordinate u = (q - lower) * scale, per axis
         add += r  # the subtraction q - lower

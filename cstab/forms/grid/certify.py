@@ -25,7 +25,7 @@ import numpy as np
 
 from ...model.expansion import Basis, derivative_factor, held_change
 from ...reduce.derived import robot_expansion
-from ...reduce.economies import coefficient_weights, reference_values
+from ...reduce.economies import coefficient_weights, per_coefficient_cost, reference_values
 
 MODES = ("nearest", "linear", "cubic")
 
@@ -71,13 +71,15 @@ def one_dimensional(axis, basis: Basis, samples: int = 20_001) -> dict[str, tupl
     return out
 
 
-def certify(table, dyn, robot, found=None) -> dict[str, np.ndarray]:
-    """Per interpolation mode ("nearest", "linear", "cubic"), the (n,) certified torque error bound
-    [N·m or N] of `table` over the joint ranges and state bounds; {} where no exact expansion
-    is available (too many joints, or dynamics beyond the bases). `found`: robot_expansion's."""
+def certify(table, dyn, robot, found=None) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Per interpolation mode ("nearest", "linear", "cubic"): the (n,) certified torque error bound
+    [N·m or N] of `table` over the joint ranges and state bounds, and the (K,) bound of each
+    coefficient's own error (what the model's parts are bounded from, Form.certified_parts);
+    ({}, {}) where no exact expansion is available (too many joints, or dynamics beyond the
+    bases). `found`: robot_expansion's."""
     found = robot_expansion(dyn, robot) if found is None else found
     if found is None:
-        return {}
+        return {}, {}
     bases, alpha, coef = found
     weights = coefficient_weights(robot)  # (K, n)
     magnitude = np.abs(coef)  # (A, K)
@@ -109,7 +111,10 @@ def certify(table, dyn, robot, found=None) -> dict[str, np.ndarray]:
     spread = CUBIC_LEBESGUE ** len(table.grid.axes)
     out = {mode: (per_coefficient[mode] + rounding) @ weights + reduction for mode in ("nearest", "linear")}
     out["cubic"] = (per_coefficient["cubic"] + spread * rounding) @ weights + spread * reduction
-    return out
+    reduced = per_coefficient_cost(table.cost, weights)
+    each = {mode: per_coefficient[mode] + rounding + reduced for mode in ("nearest", "linear")}
+    each["cubic"] = per_coefficient["cubic"] + spread * (rounding + reduced)
+    return out, each
 
 
 def sections_needed(dyn, robot, target: np.ndarray) -> dict[str, int] | None:

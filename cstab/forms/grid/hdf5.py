@@ -19,6 +19,8 @@ def write(t: Table, f) -> None:
     f.attrs["dtype"] = t.data.dtype.name
     for mode in sorted(t.certified):
         dataset(f["joints"], f"certified_{mode}", t.certified[mode], np.float64)
+    for mode in sorted(t.coefficient_bounds):
+        dataset(f["coefficients"], f"certified_{mode}", t.coefficient_bounds[mode], np.float64)
         dataset(f["joints"], f"measured_{mode}", t.measured.get(mode, [np.nan] * t.dof), np.float64)
     g = group(f, "grid")
     axes = t.grid.axes
@@ -51,6 +53,7 @@ def read(f, path: Path, common: dict) -> Table:
         data=mapped(f["data"], path),
         certified={m: j[f"certified_{m}"][()] for m in ("cubic", "linear", "nearest") if f"certified_{m}" in j},
         measured={m: j[f"measured_{m}"][()].tolist() for m in ("cubic", "linear", "nearest") if f"measured_{m}" in j},
+        coefficient_bounds={m: c[f"certified_{m}"][()] for m in ("cubic", "linear", "nearest") if f"certified_{m}" in c},
         **common,
     )
     n = table.dof

@@ -29,6 +29,7 @@ class Table(Form):
     tolerance_spec: str
     certified: dict[str, np.ndarray] = field(default_factory=dict)  # mode -> (n,) derived bound [N·m or N]
     measured: dict[str, list[float]] = measured_field()  # mode -> max |error| per joint vs rnea
+    coefficient_bounds: dict[str, np.ndarray] = field(default_factory=dict)  # mode -> (K,) per coefficient
     _flat: np.ndarray | None = field(default=None, repr=False)
 
     kind: ClassVar[str] = "grid"
@@ -61,6 +62,9 @@ class Table(Form):
 
     def certified_error(self, mode: str | None = None) -> np.ndarray | None:
         return self.certified.get(self.mode(mode))
+
+    def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
+        return self.coefficient_bounds.get(self.mode(mode))
 
     def memo_entries(self, sections: int | None = None) -> int:
         """The memo's [n(n+1)(n+2)/2] m^n entries for this robot at m sections per joint."""

@@ -15,6 +15,6 @@ from . import c, hdf5, summary
 from .plan import Plan
 
 register_c(Plan, generate=c.generate, operation_count=c.operation_count,
-           rounding=lambda form, real, interp: c.rounding(form, real))
+           rounding=lambda form, real, interp, part: c.rounding(form, real, part))
 register_hdf5(Plan, "plan", hdf5.write, hdf5.read)
 register_summary(Plan, summary.summary, summary.text)

@@ -7,13 +7,14 @@ import numpy as np
 from ...cgen import sums
 from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
+from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
 from ...resources import render
 from .plan import Plan
 
 
-def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None) -> str:
-    """The header of a plan: no table, exact sums of basis products."""
+def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+    """The header of a plan: no table, exact sums of basis products; a function for each of `parts`."""
     p = f"cstab_{name}"
     evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
                   " * coefficients computed from the plan (no table: exact sums of basis products, a plan compiled by --max-error).\n"
@@ -24,8 +25,22 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
     return skeleton(
         plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
         evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
-        lookup=lookup(plan, p, real), products=sums.products(plan, p), torques=sums.torques(plan, p),
+        bodies={part: _body(plan, part, p, real) for part in PARTS if part in parts},
+        part_bounds=part_bounds(plan, real),
     )
+
+
+def part_bounds(plan: Plan, real: str) -> dict[str, np.ndarray] | None:
+    """Part -> (n,) certified bound of the header's part: the plan's, plus the header's rounding in `real`."""
+    bounds = plan.certified_parts()
+    return None if bounds is None else {part: b + rounding(plan, real, part) for part, b in bounds.items()}
+
+
+def _body(plan: Plan, part: str, p: str, real: str) -> str:
+    """A part's function body: the coefficients it needs from their terms, then the part's sum."""
+    if part == "torque":
+        return lookup(plan, p, real) + sums.products(plan, p) + sums.torques(plan, p)
+    return lookup(plan, p, real, PART_KINDS[part]) + sums.part_body(plan, part, p, real)
 
 
 def about(t: Plan, real: str) -> list[str]:
@@ -39,12 +54,12 @@ def about(t: Plan, real: str) -> list[str]:
     return rows + bound_rows(t, t.error_bound + rounding(t, real), real, "exact")
 
 
-def rounding(t: Plan, real: str) -> np.ndarray:
-    """The plan's `rounding_bound`: S = the terms of each coefficient, each at most |value|."""
+def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
+    """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|."""
     size = np.zeros(len(t.ids))
     spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
     np.add.at(size, t.term_coefficient, np.abs(t.value))
-    return rounding_bound(size, spread, t, real)
+    return rounding_bound(size, spread, t, real, part)
 
 
 def helpers(plan, p: str, real: str) -> str:
@@ -55,14 +70,19 @@ def helpers(plan, p: str, real: str) -> str:
     return render(f"sincos_{real}.c.in", p=p) if trig and len(plan.alpha) else ""
 
 
-def lookup(plan, p: str, real: str) -> str:
-    """Body that fills c[] (tabulated coefficients, canonical order) from the plan's terms."""
+def lookup(plan, p: str, real: str, kinds: tuple[int, ...] | None = None) -> str:
+    """Body that fills c[] (tabulated coefficients, canonical order) from the plan's terms: all
+    of them, or those of `kinds` (a part's), with only the basis products these read."""
     status = plan.status
     tab = np.flatnonzero(status == TABULATED)
-    if not len(tab):
+    wanted = [col for col, coef in enumerate(tab) if kinds is None or plan.ids[coef, 0] in kinds]
+    if not wanted:
         return "    (void)q;\n"
     lines = [f"    {p}_real c[{len(tab)}];"]
-    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    rows = sorted({int(r) for col in wanted for r in plan.term_alpha[plan.term_coefficient == tab[col]]})
+    used_axes = sorted({a for r in rows for a in np.flatnonzero(plan.alpha[r])})
+    if not used_axes:
+        lines.append("    (void)q;")
     for a in used_axes:
         b = plan.bases[a]
         j, size = b.joint, b.size
@@ -89,12 +109,15 @@ def lookup(plan, p: str, real: str) -> str:
     factors = [[f"p{plan.bases[a].joint}[{f}]" for a, f in enumerate(row) if f] for row in plan.alpha]
     names = {}
     for row, fs in enumerate(factors):
+        if row not in rows:
+            continue
         if len(fs) >= 2:
             names[row] = f"b{row}"
             lines.append(f"    const {p}_real b{row} = {' * '.join(fs)};")
         elif len(fs) == 1:
             names[row] = fs[0]
-    for col, coef in enumerate(tab):
+    for col in wanted:
+        coef = tab[col]
         sel = plan.term_coefficient == coef
         parts = []
         for value, row in zip(plan.value[sel], plan.term_alpha[sel]):
@@ -105,12 +128,17 @@ def lookup(plan, p: str, real: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def operation_count(plan, interp: str = "exact", real: str = "float") -> dict[str, int]:
-    """Multiplications and additions per call of the emitted plan evaluation (sincos included)."""
+def operation_count(plan, interp: str = "exact", real: str = "float", part: str = "torque") -> dict[str, int]:
+    """Multiplications and additions per call of the emitted plan evaluation of `part` (sincos included)."""
     tab = set(np.flatnonzero(plan.status == TABULATED).tolist())
-    ops = sums.operation_count(plan)
+    if part == "torque":
+        ops = sums.operation_count(plan)
+    else:
+        tab = {c for c in tab if plan.ids[c, 0] in PART_KINDS[part]}
+        ops = sums.part_operations(plan, part)
     mul, add = ops["multiplications"], ops["additions"]
-    used_axes = sorted({a for row in plan.alpha for a in np.flatnonzero(row)})
+    rows = sorted({int(r) for c in tab for r in plan.term_alpha[plan.term_coefficient == c]})
+    used_axes = sorted({a for r in rows for a in np.flatnonzero(plan.alpha[r])})
     for a in used_axes:
         b = plan.bases[a]
         if b.kind == "trig":
@@ -119,8 +147,8 @@ def operation_count(plan, interp: str = "exact", real: str = "float") -> dict[st
             mul, add = mul + 4 * (b.degree - 1), add + 2 * (b.degree - 1)
         else:
             mul, add = mul + 2 + 2 * (b.size - 2), add + 1 + (b.size - 2)
-    for row in plan.alpha:
-        mul += max(0, int(np.count_nonzero(row)) - 1)
+    for row in rows:
+        mul += max(0, int(np.count_nonzero(plan.alpha[row])) - 1)
     for coef in tab:
         rows = plan.term_alpha[plan.term_coefficient == coef]
         mul += int(sum(1 for r in rows if plan.alpha[r].any()))

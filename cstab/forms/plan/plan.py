@@ -8,7 +8,15 @@ from typing import ClassVar
 import numpy as np
 
 from ...model.expansion import Basis, basis_products
-from ...reduce.economies import CONSTANT, PRUNED, TABULATED, DroppedJoint, is_exact
+from ...reduce.economies import (
+    CONSTANT,
+    PRUNED,
+    TABULATED,
+    DroppedJoint,
+    coefficient_weights,
+    is_exact,
+    per_coefficient_cost,
+)
 from ..base import Form, Provenance
 from .storage import STORAGE_BYTES
 
@@ -103,6 +111,12 @@ class Plan(Form):
         dropped joints are bounded by their exact expansion)."""
         self.mode(mode)
         return self.error_bound if all(is_exact(d) for d in self.dropped) else None
+
+    def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
+        """(K,) each coefficient's pruned terms and storage rounding, from its torque cost."""
+        if self.certified_error(mode) is None:
+            return None
+        return per_coefficient_cost(self.cost, coefficient_weights(self))
 
     def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(ids, values (N, K)): every coefficient at joint values q (N, n) [rad or m], exactly
