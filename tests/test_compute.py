@@ -213,15 +213,19 @@ def test_golden_exact_computed_header_runs_like_rnea(tmp_path):
     assert np.abs(tau - exact("rod3", q, qd, qdd)).max() <= 1e-10
 
 
-def test_operation_count_is_what_the_header_emits():
-    """One C line per program instruction and one sincos call per angle the count charges for."""
+@pytest.mark.parametrize("part", ["torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix"])
+def test_operation_count_is_what_the_header_emits(part):
+    """One C line per program instruction and one sincos call per angle the count charges for,
+    for each part's function."""
     form = computed("ur5", "1%")
-    body = generate(form, name="ur5", real="double").split("void cstab_ur5_torque(")[-1]
-    assert body.count("const cstab_ur5_real t") == form.program.size
-    ops = operation_count(form, "exact", "double")
+    body = generate(form, name="ur5", real="double").split(f"void cstab_ur5_{part}(")[-1].split("\n}\n")[0]
+    program = form.program if part == "torque" else form.parts[part]
+    assert body.count("const cstab_ur5_real t") == program.size
+    ops = operation_count(form, "exact", "double", part)
     calls = body.count("cstab_ur5_sincos(q[")
-    assert ops["multiplications"] == form.counts["multiplications"] + 23 * calls
-    assert sum(ops.values()) < 150 * 6 - 48 + 131 * 6 - 48  # fewer than Luh-Walker-Paul's RNEA count
+    assert ops["multiplications"] == program.counts()["multiplications"] + 23 * calls
+    if part == "torque":
+        assert sum(ops.values()) < 150 * 6 - 48 + 131 * 6 - 48  # fewer than Luh-Walker-Paul's RNEA count
 
 
 def test_hdf5_round_trip_schema_and_reproducible_bytes(tmp_path):

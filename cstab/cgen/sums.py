@@ -108,13 +108,15 @@ def bound_rows(t, bound: np.ndarray, real: str, interp: str) -> list[str]:
             f"type); evaluation {interp}; libm calls: none"]
 
 
-def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str = "torque") -> np.ndarray:
+def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str = "torque",
+                   moved: np.ndarray | None = None) -> np.ndarray:
     """(n,) bound of what computing in `real` adds [N·m or N] (or the part's per-row measure,
     model.coefficients.PART_UNITS): every stored number rounds once (relative u) and every
     operation once; a coefficient's value is a sum of at most S weighted numbers (`spread`),
     each at most its largest magnitude (`size`) times the interpolant's overshoot, and the
     part sums its terms: so at most (S + 3 + terms of the row) u per unit of sum_c max|c|
-    times its worst multiplier."""
+    times its worst multiplier; `moved` (K,) adds what each coefficient's value moves when the
+    header's rounding of q moves where it is read (a grid's node coordinate)."""
     unit = float(np.finfo(REALS[real][0]).eps) / 2
     if part == "torque":
         weights = coefficient_weights(t)
@@ -124,6 +126,8 @@ def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str
     terms = (weights > 0).sum(axis=0)  # (n,) terms per row
     magnitude = size @ weights  # (n,) bound of the row without friction
     out = (unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
+    if moved is not None:
+        out = out + moved @ weights
     return out + friction_rounding(t, real, magnitude) if part == "torque" else out
 
 

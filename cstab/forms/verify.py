@@ -31,3 +31,34 @@ def check_against_rnea(form, dyn, robot, bound: np.ndarray, sets: dict[str, int]
                              f"{name.replace('_', '-')} states, over its bound {bound[worst]:.3g}; please report it")
         out[name] = [float(x) for x in err]
     return out
+
+
+def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = None, what: str = "form",
+                definite: bool = True) -> None:
+    """Each part of the dynamics (gravity, mass matrix, Coriolis vector and matrix) against rnea's
+    exact coefficients at `samples` seeded states, within the part's derived bound
+    (Form.certified_parts), and (`definite`) the mass matrix positive definite there; a miss
+    raises an internal error naming the part and the joint. Nothing to check without a derived
+    bound. Grids prove their mass matrix positive definite at every node instead (a cubic
+    interpolant, whose weights can be negative, need not stay so between nodes)."""
+    from ..model.coefficients import MATRIX_PARTS, PARTS
+
+    bounds = form.certified_parts(mode)
+    if bounds is None:
+        return
+    q, qd, _ = sample_states(robot, samples, seed)
+    values, ids, algebra = dyn.evaluate(q), dyn.coefficients.ids, dyn.coefficients
+    for part in PARTS[1:]:
+        truth = getattr(algebra, part)(values, ids) if part in ("gravity", "mass_matrix") else \
+            getattr(algebra, part)(values, ids, qd)
+        err = np.abs(form.part(part, q, qd, mode) - truth)
+        err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+        slack = SLACK * np.abs(truth).max() + SLACK
+        if np.any(err > bounds[part] + slack):
+            worst = int(np.argmax(err - bounds[part]))
+            raise CstabError(f"internal error: the {what}'s {part} misses row {robot.joints[worst].name} by "
+                             f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}; please report it")
+    smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode)).min(axis=1) if definite else np.ones(1)
+    if np.any(smallest <= 0):
+        raise CstabError(f"internal error: the {what}'s mass matrix is not positive definite at a seeded state "
+                         f"(smallest eigenvalue {smallest.min():.3g}); please report it")

@@ -168,9 +168,12 @@ def basis_products(bases: list[Basis], alpha: np.ndarray, q: np.ndarray) -> np.n
 
 
 def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: bool = True):
-    """Fit degree 2, and raise the degree until held-out samples show the expansion is exact
-    (torque miss per joint within `allowed` [N·m or N]). `chains`: cumulative angles along
-    parallel chains (plans); without, every axis is one joint's own angle."""
+    """(bases, coef (A, K), zeroed (K,)): fit degree 2, and raise the degree until held-out samples
+    show the expansion is exact (torque miss per joint within `allowed` [N·m or N]); terms within
+    EXACT of a coefficient's largest are the fit's rounding noise and set to 0, and `zeroed` is
+    the sum of their |values|, what that can move each coefficient (every basis function is
+    bounded by 1). `chains`: cumulative angles along parallel chains (plans); without, every
+    axis is one joint's own angle."""
     rng = np.random.default_rng(seed + 7919)
     lower = np.array([j.lower for j in robot.joints])
     upper = np.array([j.upper for j in robot.joints])
@@ -185,8 +188,10 @@ def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: boo
         miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
         if np.all(miss <= allowed):
             peak = np.abs(coef).max(axis=0, keepdims=True)
-            coef[np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)] = 0.0  # rounding noise of the fit
-            return bases, coef
+            noise = np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)  # rounding noise of the fit
+            zeroed = np.where(noise, np.abs(coef), 0.0).sum(axis=0)
+            coef[noise] = 0.0
+            return bases, coef, zeroed
     raise OptionError(
         f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
         f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"

@@ -14,13 +14,14 @@ from .economies import coefficient_weights, reference_values, structural_indepen
 
 
 def expansion(dyn, robot, joints: list[int]):
-    """(bases, alpha, coef) of every coefficient over `joints` (others at their reference)."""
+    """(bases, alpha, coef, zeroed) of every coefficient over `joints` (others at their reference);
+    zeroed (K,) bounds what the expansion leaves out of each coefficient (exact_fit)."""
     reference = reference_values(robot)
     weights = coefficient_weights(robot)
     peak = np.abs(dyn.evaluate(reference[None, :])).max() + 1e-300
-    bases, coef = exact_fit(dyn, robot, joints, reference, weights, np.full(robot.dof, 1e-9 * peak), seed=0,
-                            chains=False)
-    return bases, multi_indices(bases), coef
+    bases, coef, zeroed = exact_fit(dyn, robot, joints, reference, weights, np.full(robot.dof, 1e-9 * peak), seed=0,
+                                    chains=False)
+    return bases, multi_indices(bases), coef, zeroed
 
 
 def robot_expansion(dyn, robot):
@@ -38,11 +39,12 @@ def derived_effects(found, robot, effects):
     where there is no expansion."""
     if found is None:
         return effects
-    bases, alpha, coef = found
+    bases, alpha, coef, zeroed = found
     weights = coefficient_weights(robot)
     reference = reference_values(robot)
     effect = np.zeros((robot.dof, robot.dof))
     for a, basis in enumerate(bases):
         change = held_change(basis, robot.joints[basis.joint], float(reference[basis.joint]))
-        effect[basis.joint] = (change[alpha[:, a]][:, None] * np.abs(coef)).sum(axis=0) @ weights
+        moved = (change[alpha[:, a]][:, None] * np.abs(coef)).sum(axis=0) + 2 * zeroed  # what the fit left out too
+        effect[basis.joint] = moved @ weights
     return replace(effects, effect=effect, derived=True)

@@ -34,7 +34,7 @@ int main(void)
             qd[i] = (REAL)x[DOF + i];
             qdd[i] = (REAL)x[2 * DOF + i];
         }
-        (void)qdd;
+        (void)qd, (void)qdd;
 #ifdef HAS_TORQUE
         CAT(PREFIX, _torque)(q, qd, qdd, tau);
 #endif

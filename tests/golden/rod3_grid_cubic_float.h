@@ -19,13 +19,13 @@
  * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation cubic; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 1.37e-16, theta2 0.371, theta3 0.202
+ *     theta1 1.37e-16, theta2 0.372, theta3 0.202
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 0.243, theta2 0.0242, theta3 0.00838
+ *     theta1 0.243, theta2 0.0244, theta3 0.00841
  *   coriolis [N·m or N]:
- *     theta1 6.95, theta2 2.45, theta3 1.22
+ *     theta1 6.96, theta2 2.46, theta3 1.22
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 2.21, theta2 0.781, theta3 0.389
+ *     theta1 2.21, theta2 0.782, theta3 0.39
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION

@@ -19,7 +19,7 @@
  * storage:      312 bytes of double in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.86e-16, theta2 0.00015, theta3 2.72e-15
+ *     theta1 7.86e-16, theta2 0.00015, theta3 7.86e-15
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 1.97e-05, theta2 2.62e-05, theta3 5.09e-06
  *   coriolis [N·m or N]:

@@ -17,7 +17,7 @@ import numpy as np
 from ...model.robots import Robot
 from ...reduce.step import reduce_robot
 from ..base import Provenance
-from ..verify import check_against_rnea
+from ..verify import check_against_rnea, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation, input_box
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .program import Program, from_casadi, rounding_bound
@@ -182,4 +182,6 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     )
     form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
                                        {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
+    for real in ("double", "float"):
+        check_parts(form, dyn, robot, 200, seed + 2, real, what="computed form")
     return form

@@ -10,14 +10,14 @@ import numpy as np
 
 from ...errors import OptionError, TooLargeError
 from ...model import per_joint
-from ...model.coefficients import MEMO_SECTIONS, CoefficientSet
+from ...model.coefficients import MEMO_SECTIONS, CoefficientSet, I
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
-from ...reduce.economies import TABULATED, JointEffects, coefficient_weights, diagonal_inertia, prune
+from ...reduce.economies import CONSTANT, TABULATED, JointEffects, coefficient_weights, diagonal_inertia, prune
 from ...reduce.step import reduce_robot
 from ...units import human_size
 from ..base import Provenance
-from ..verify import check_against_rnea
+from ..verify import check_against_rnea, check_parts
 from .axes import uniform
 from .certify import certify
 from .table import Table
@@ -107,6 +107,16 @@ def build(
     weights = coefficient_weights(robot)
     budget = np.maximum(step.left, 0.0)
     pruning = prune(low, high, weights, budget, effects.peak, keep=diagonal_inertia(cset.ids))
+    if indefinite_node(full, pruning, cset.ids, robot.dof) is not None:  # pruning broke M somewhere:
+        pruning = prune(low, high, weights, budget, effects.peak, keep=cset.ids[:, 0] == I)  # keep all of I
+        found = indefinite_node(full, pruning, cset.ids, robot.dof)
+        if found is not None:
+            node, smallest = found
+            q = {robot.joints[a.joint].name: round(float(a.values()[k]), 3)
+                 for a, k in zip(grid.axes, np.unravel_index(node, grid.shape))}
+            raise OptionError(f"the table's mass matrix is not positive definite at grid node {q} (smallest "
+                              f"eigenvalue {smallest:.3g}) even with every inertia coefficient kept; lower "
+                              "--tolerance or raise --resolution")
     keep = np.flatnonzero(pruning.status == TABULATED)
     data = _compact(full, keep, np.dtype(dtype)).reshape(grid.shape + (len(keep),))
     table = Table(
@@ -123,27 +133,34 @@ def build(
     )
     table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
     table.measured = check_certified(table, dyn, robot)
-    check_positive_definite(table, robot)
+    for mode in table.coefficient_bounds:  # M is positive definite at every node (indefinite_node) already
+        check_parts(table, dyn, robot, 200, 2, mode, what=f"{mode} table", definite=False)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
 
 
-def check_positive_definite(table, robot, samples: int = 100, seed: int = 1) -> None:
-    """The tabulated mass matrix is positive definite at seeded states and at grid nodes, in each
-    interpolation mode; a build that breaks it fails, saying how to fix it."""
-    from ...model.sampling import sample_states
-
-    q, _, _ = sample_states(robot, samples, seed)
-    zero = np.zeros_like(q)
-    for mode in ("nearest", "linear"):
-        base = table.torque(q, zero, zero, mode)
-        columns = np.stack([table.torque(q, zero, np.broadcast_to(np.eye(robot.dof)[j], q.shape), mode) - base
-                            for j in range(robot.dof)], axis=2)  # (N, i, j): M_ij
-        smallest = np.linalg.eigvalsh(0.5 * (columns + np.swapaxes(columns, 1, 2))).min(axis=1)
+def indefinite_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: int = 65536):
+    """(node, smallest eigenvalue) of the first grid node whose mass matrix, as `pruning` leaves
+    it (tabulated, frozen or 0), is not positive definite, or None: M positive definite at every
+    node is M positive definite everywhere under nearest and linear interpolation, whose
+    interpolant is a convex combination of node matrices."""
+    inertia = np.flatnonzero(ids[:, 0] == I)
+    tabulated = [k for k in inertia if pruning.status[k] == TABULATED]
+    fixed = np.zeros((n, n))
+    for k in inertia:
+        if pruning.status[k] == CONSTANT:
+            i, j = ids[k, 1:3]
+            fixed[i, j] = fixed[j, i] = pruning.value[k]
+    for start in range(0, len(full), chunk):
+        block = np.asarray(full[start : start + chunk][:, tabulated], dtype=np.float64)
+        m = np.broadcast_to(fixed, (len(block), n, n)).copy()
+        for col, k in enumerate(tabulated):
+            i, j = ids[k, 1:3]
+            m[:, i, j] = m[:, j, i] = block[:, col]
+        smallest = np.linalg.eigvalsh(m).min(axis=1)
         if np.any(smallest <= 0):
             worst = int(np.argmin(smallest))
-            raise OptionError(f"the table's mass matrix is not positive definite ({mode}, smallest eigenvalue "
-                              f"{smallest[worst]:.3g} at q = {np.round(q[worst], 3).tolist()}); lower --tolerance "
-                              "or raise --resolution")
+            return start + worst, float(smallest[worst])
+    return None
 
 
 def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 500, seed: int = 0) -> dict:

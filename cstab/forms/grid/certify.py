@@ -80,7 +80,7 @@ def certify(table, dyn, robot, found=None) -> tuple[dict[str, np.ndarray], dict[
     found = robot_expansion(dyn, robot) if found is None else found
     if found is None:
         return {}, {}
-    bases, alpha, coef = found
+    bases, alpha, coef, zeroed = found
     weights = coefficient_weights(robot)  # (K, n)
     magnitude = np.abs(coef)  # (A, K)
     axis_of = {b.joint: a for a, b in enumerate(bases)}
@@ -105,10 +105,14 @@ def certify(table, dyn, robot, found=None) -> tuple[dict[str, np.ndarray], dict[
     # the stored numbers' rounding (float32 or float64) and float64 evaluation, on |c| <= sum |A|
     unit = float(np.finfo(table.data.dtype).eps) / 2 + 64 * 2.0**-53
     rounding = unit * magnitude.sum(axis=0)
+    spread = CUBIC_LEBESGUE ** len(table.grid.axes)
+    # what the expansion left out (|r| <= zeroed): r itself, its interpolant (at most the
+    # Lebesgue constant times it), and its change where dropped joints are held (twice it)
+    for mode in MODES:
+        per_coefficient[mode] += (3.0 + (spread if mode == "cubic" else 1.0)) * zeroed
     reduction = table.cost.sum(axis=0)  # pruning and freezing, against the interpolant
     # Catmull-Rom can overshoot its nodes: the node-based pruning costs and the rounding are
-    # carried through at most its Lebesgue constant per axis
-    spread = CUBIC_LEBESGUE ** len(table.grid.axes)
+    # carried through at most its Lebesgue constant per axis (spread)
     out = {mode: (per_coefficient[mode] + rounding) @ weights + reduction for mode in ("nearest", "linear")}
     out["cubic"] = (per_coefficient["cubic"] + spread * rounding) @ weights + spread * reduction
     reduced = per_coefficient_cost(table.cost, weights)
@@ -124,7 +128,7 @@ def sections_needed(dyn, robot, target: np.ndarray) -> dict[str, int] | None:
     found = robot_expansion(dyn, robot)
     if found is None:
         return None
-    bases, alpha, coef = found
+    bases, alpha, coef, _ = found
     weights = coefficient_weights(robot)
     magnitude = np.abs(coef)
     unit = {mode: np.zeros(coef.shape[1]) for mode in MODES}  # the bound at M = 1

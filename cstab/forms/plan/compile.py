@@ -13,7 +13,7 @@ from ...model.robots import Robot
 from ...reduce.economies import coefficient_weights, diagonal_inertia
 from ...reduce.step import reduce_robot
 from ..base import Provenance
-from ..verify import check_against_rnea
+from ..verify import check_against_rnea, check_parts
 from .plan import Plan
 from .storage import STORAGE, STORAGE_BYTES, quantize
 
@@ -41,14 +41,14 @@ def compile_plan(
         raise OptionError(f"--max-error {max_error}: must be positive")
     gone = {d.joint for d in dropped}
     weights = coefficient_weights(robot)  # (K, n)
-    bases, coef = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
-                             np.maximum(1e-6 * left, EXACT * effects.peak), seed)
+    bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
+                                    np.maximum(1e-6 * left, EXACT * effects.peak), seed)
     alpha = multi_indices(bases)
     rows, cols = np.nonzero(coef)
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
     diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
     keep = _prune(bound, PRUNE_SHARE * left, effects.peak, protect=diagonal)  # I_ii's constant term stays
-    cost = np.zeros_like(weights)
+    cost = zeroed[:, None] * weights  # what the fit left out as its rounding noise (exact_fit)
     np.add.at(cost, cols[~keep], bound[~keep])
     rows, cols = rows[keep], cols[keep]
     values, kinds, scales, rounding = _choose_storage(coef, rows, cols, weights, left - cost.sum(axis=0), storage)
@@ -72,6 +72,7 @@ def compile_plan(
         )
     plan.measured = check_against_rnea(plan, dyn, robot, plan.tolerance, {"samples": seed, "held_out": seed + 1},
                                        samples, what="plan")  # within its target (its bound is smaller)
+    check_parts(plan, dyn, robot, 200, seed + 2, what="plan")
     return plan
 
 
