@@ -12,6 +12,9 @@
    against Pinocchio's CppADCodeGen RNEA, its generated C source compiled into the same
    harness with the same flags, at -O2 and -O3 (target: >= 1.2x faster at -O2, within 1%
    of each effort limit of it, <= 16 KB of Cortex-M4F flash, build < 60 s).
+   Then each part of the same header (gravity, mass matrix, Coriolis vector) against CppADCodeGen's
+   generated source of the same quantity (computeGeneralizedGravity; crba; nonLinearEffects with
+   gravity off), in bench/parts_bench.c, the same way (target: >= 1.2x faster at -O2).
 6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
@@ -266,8 +269,9 @@ def bench_arms() -> None:
             path = work / f"random6_{seed}.urdf"
             path.write_text(random_arm(6, seed))
             arms[f"random6-{seed}"] = (str(path), ())
+        parts_rows = []
         print(f"{'arm':<14}{'form':<9}{'ops':>6}{'build s':>9}{'-O2 ns':>8}{'peer':>7}{'ratio':>7}"
-              f"{'-O3 ns':>8}{'peer':>7}{'ratio':>7}{'max diff':>10}{'M4F flash':>11}")
+              f"{'-O3 ns':>8}{'peer':>7}{'ratio':>7}{'max diff':>10}{'M4F flash':>11}{'all parts':>11}")
         for name, (arg, lock) in arms.items():
             d = work / name
             d.mkdir()
@@ -304,17 +308,67 @@ def bench_arms() -> None:
                 if level == "-O2":
                     diff = np.array(subprocess.run([str(exe), "diff", *args], capture_output=True, text=True,
                                                    check=True).stdout.split(), dtype=float)
+            parts_rows.append((name, bench_parts(d, robot, args)))
             effort = np.array([j.effort or np.inf for j in robot.joints])
-            flash = arm_flash(work, header, "CSTAB_ARM_IMPLEMENTATION")
+            flash_all = arm_flash(work, header, "CSTAB_ARM_IMPLEMENTATION")
+            torque_only = d / "torque.h"  # the same form, the torque alone (--parts torque)
+            subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
+                            "double", "--name", "arm", "-o", str(torque_only), "--parts", "torque", "-q"],
+                           check=True, capture_output=True, cwd=HERE.parent)
+            flash = arm_flash(work, torque_only, "CSTAB_ARM_IMPLEMENTATION")
             ops = sum(info["compute"]["operations_with_sincos"]["double"].values()) if "compute" in info else "-"
             cells = [f"{name:<14}{info['kind']:<9}{ops:>6}{seconds:>9.1f}"]
             for level in ("-O2", "-O3"):
                 mine, peer = row[level]
                 cells.append(f"{mine:>8.1f}{peer:>7.1f}{peer / mine:>6.2f}x")
-            cells.append(f"{100 * (diff / effort).max():>9.3f}%{flash or float('nan'):>11,}")
+            cells.append(f"{100 * (diff / effort).max():>9.3f}%{flash or float('nan'):>11,}"
+                         f"{flash_all or float('nan'):>11,}")
             print("".join(cells), flush=True)
-        print("targets: ratio >= 1.2x at -O2, max diff (of each effort limit) <= 1%, flash <= 16,384 bytes, "
-              "build < 60 s")
+        print("targets: ratio >= 1.2x at -O2, max diff (of each effort limit) <= 1%, flash (--parts torque) "
+              "<= 16,384 bytes, build < 60 s")
+        print("\n   parts of the same headers vs CppADCodeGen's generated source of the same quantity (double;")
+        print("   peers: computeGeneralizedGravity, crba (upper triangle), nonLinearEffects with gravity off;")
+        print("   ratio = peer time / header time; max diff per row: |dg|, sum_j |dM_ij| [kg·m²], |dc|)")
+        print(f"{'arm':<14}{'part':<13}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}{'-O3 ns':>8}{'peer':>8}{'ratio':>7}"
+              f"{'max diff':>11}")
+        for name, rows in parts_rows:
+            for part, row in rows.items():
+                cells = [f"{name:<14}{part:<13}"]
+                for level in ("-O2", "-O3"):
+                    mine, peer = row[level]
+                    cells.append(f"{mine:>8.1f}{peer:>8.1f}{peer / mine:>6.2f}x")
+                cells.append(f"{row['diff']:>11.3g}")
+                print("".join(cells), flush=True)
+        print("target: every part >= 1.2x faster than its peer at -O2")
+
+
+PART_PEERS = {"gravity": "gravity", "mass_matrix": "crba", "coriolis": "coriolis"}
+
+
+def bench_parts(d: Path, robot, args: list[str]) -> dict:
+    """Each part of d/arm.h against its CppADCodeGen peer (in d, from codegen_sources) at -O2 and
+    -O3: part -> {level: (fastest header ns, fastest peer ns), "diff": largest row difference}."""
+    out = {}
+    sources = [str(d / f"{peer}_forward_zero.c") for peer in PART_PEERS.values()]
+    exes = {}
+    for level in ("-O2", "-O3"):
+        exes[level] = d / f"parts{level}"
+        subprocess.run(["cc", "-std=c99", level, f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
+                        f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "parts_bench.c"),
+                        str(d / "impl.c"), *sources, "-lm", "-o", str(exes[level])], check=True)
+    for part in PART_PEERS:
+        row = {}
+        for level, exe in exes.items():
+            mine, peer = [], []
+            for _ in range(2 * ROUNDS + 1):
+                mine.append(timed([str(exe), "header", part, *args]))
+                peer.append(timed([str(exe), "peer", part, *args]))
+            row[level] = (min(mine), min(peer))
+        diff = subprocess.run([str(exes["-O2"]), "diff", part, *args], capture_output=True, text=True,
+                              check=True).stdout.split()
+        row["diff"] = float(max(float(x) for x in diff))
+        out[part] = row
+    return out
 
 
 if __name__ == "__main__":

@@ -61,3 +61,13 @@ def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
             sizes[parts, compact] = int(size[0]) + int(size[1])
     assert sizes[("torque",), "1"] <= 16 * 1024 and sizes[("torque",), "1"] < sizes[("torque",), "0"]
     assert sizes[None, "1"] < sizes[None, "0"], sizes
+
+
+def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_counted():
+    from cstab.model.coefficients import PARTS
+
+    m = measure(compile_plan(robot("rod3"), "1%"), count=8, parts=PARTS)
+    assert set(m["parts_measured"]) == set(PARTS)
+    for p in m["parts_measured"].values():
+        assert p["instructions"] > 0 and p["max_difference"] <= 1e-3
+    assert m["parts_measured"]["gravity"]["instructions"] < m["parts_measured"]["torque"]["instructions"]

@@ -163,9 +163,9 @@ def test_the_header_comment_prints_each_parts_certified_bound():
 
 
 def test_eval_quantity_prints_each_part_as_the_library_computes_it(tmp_path):
-    f, r = form("plan"), arm("plan")
     from cstab.files.hdf5 import write
 
+    f = form("plan")
     write(f, tmp_path / "rod3.h5")
     q, qd = "0.3,0.8,-0.4", "0.5,-1.0,2.0"
     qv, qdv = np.array([[0.3, 0.8, -0.4]]), np.array([[0.5, -1.0, 2.0]])
@@ -205,3 +205,27 @@ def test_inspect_json_keys_each_parts_bound_by_mode_and_counts_its_operations(tm
     assert set(c["certified_error_parts"]["mass_matrix"]) == {"double", "float"}
     text = run_cli("inspect", tmp_path / "g.h5", ok=True).output
     assert "parts    operations per call" in text and "mass_matrix" in text
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "chain"])
+def test_the_default_header_at_one_percent_has_every_part_within_the_target(name):
+    """`cstab build ARM --max-error 1%`'s form: every part's certified bound in float (the default
+    header's real type) within the 1% target (the mass matrix: sum_j |dM_ij| times the largest
+    acceleration bound), and the parts as measured against Pinocchio within those bounds."""
+    from cstab.forms.choose import choose
+
+    r = subject(name)
+    chosen, _ = choose(r, "1%", None, "auto", "float")
+    mode = "float" if chosen.kind == "compute" else None
+    bounds = chosen.certified_parts(mode)
+    if chosen.kind != "compute":
+        bounds = {p: b + header_rounding(chosen, "float", "exact", p) for p, b in bounds.items()}
+    target = chosen.tolerance
+    acc = max(j.acceleration for j in r.joints)
+    assert np.all(bounds["gravity"] <= target) and np.all(bounds["coriolis"] <= target)
+    assert np.all(bounds["mass_matrix"] * acc <= target) and np.all(bounds["torque"] <= target)
+    q, qd, _ = adversarial_states(r, 20, 16)
+    want = truth(r, q, qd)
+    for part in ("gravity", "mass_matrix", "coriolis"):
+        got = chosen.part(part, q, qd if part == "coriolis" else None, mode)
+        assert np.all(row_error(part, got, want[part]).max(axis=0) <= bounds[part] + SLACK * (1 + np.abs(want[part]).max()))

@@ -11,8 +11,10 @@ from conftest import robot, run_cli
 
 from cstab.analysis.report.measure import memo_formulas, report
 from cstab.analysis.report.render import COLUMNS
+from cstab.analysis.report.render import text as report_text
 from cstab.cgen import operation_count
 from cstab.forms.computed.compile import compile_computation
+from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
 
@@ -168,3 +170,25 @@ def test_report_text_fits_100_columns(ur5_report):
     lines = text(ur5_report).splitlines()
     assert max(len(line) for line in lines) <= 100, max(lines, key=len)
     assert any(line.startswith("recommendation:") for line in lines)
+
+
+def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(rod3_report):
+    """parts x forms: each part's operations as its C function is emitted, its certified bound as
+    the form gives it, and per part the cheapest form whose bound meets the part's target."""
+    from cstab.model.coefficients import PARTS
+
+    parts = rod3_report["parts"]
+    assert set(parts["forms"]) == {"configuration_space_optimized", "full_calculation_optimized",
+                                   "configuration_space M=4", "configuration_space M=8", "configuration_space M=16"}
+    plan = compile_plan(robot("rod3"), "1%")
+    for part in PARTS:
+        assert parts["forms"]["configuration_space_optimized"][part]["operations"] == \
+            operation_count(plan, "exact", "float", part)
+        assert parts["forms"]["configuration_space_optimized"][part]["certified_error"] == \
+            pytest.approx(plan.certified_parts()[part].tolist(), rel=1e-12)
+        meets = [name for name, row in parts["forms"].items() if row[part]["certified_error"] is not None
+                 and np.all(np.array(row[part]["certified_error"]) <= np.array(parts["targets"][part]) * (1 + 1e-12))]
+        best = min(meets, key=lambda k: sum(parts["forms"][k][part]["operations"].values())) if meets else None
+        assert parts["recommendation"][part] == best
+    text = report_text(rod3_report)
+    assert "parts of the dynamics" in text and all(f"\n{part} " in text for part in PARTS)

@@ -11,6 +11,7 @@
  *   [2] theta3 (continuous) [-3.14159, 3.14159] periodic
  * computed:     recursive Newton-Euler for this robot, 77 multiplications + 51 additions, straight-line;
  *               0 inertial parameters pruned, target exact (no --max-error)
+ * programs:     each part its own, straight-line: gravity 8, mass_matrix 31, coriolis 102, coriolis_matrix 185 operations
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for float over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
@@ -20,7 +21,7 @@
  *   gravity [N·m or N]:
  *     theta1 0, theta2 2.36e-05, theta3 1.28e-05
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 9.33e-06, theta2 1.41e-06, theta3 4.21e-07
+ *     theta1 9.21e-06, theta2 1.24e-06, theta3 4.21e-07
  *   coriolis [N·m or N]:
  *     theta1 0.000857, theta2 0.000241, theta3 7.09e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
@@ -287,24 +288,27 @@ static const uint16_t cstab_rod3_gravity_code[CSTAB_ROD3_GRAVITY_STEPS][3] = {
 static const cstab_rod3_real cstab_rod3_gravity_literals[3] = {14.7150002f, 0.5f, 9.81000042f};
 #endif
 #if CSTAB_ROD3_COMPACT
-#define CSTAB_ROD3_MASS_MATRIX_STEPS 28
-#define CSTAB_ROD3_MASS_MATRIX_SLOTS 16
+#define CSTAB_ROD3_MASS_MATRIX_STEPS 31
+#define CSTAB_ROD3_MASS_MATRIX_SLOTS 15
 static const uint16_t cstab_rod3_mass_matrix_code[CSTAB_ROD3_MASS_MATRIX_STEPS][3] = {
-    {32780u, 32769u, 2u},
-    {32781u, 4u, 2u},
-    {32782u, 5u, 3u},
-    {16397u, 13u, 14u},
-    {32782u, 32770u, 13u},
-    {32783u, 32771u, 2u},
-    {14u, 14u, 15u},
-    {32783u, 4u, 14u},
-    {32781u, 32771u, 13u},
-    {13u, 15u, 13u},
-    {12u, 12u, 13u},
-    {32780u, 2u, 12u},
-    {32781u, 5u, 14u},
+    {32780u, 32769u, 5u},
+    {32781u, 12u, 5u},
     {32781u, 3u, 13u},
-    {16396u, 12u, 13u},
+    {32780u, 12u, 4u},
+    {32782u, 32770u, 5u},
+    {12u, 12u, 14u},
+    {32782u, 2u, 12u},
+    {16397u, 13u, 14u},
+    {32781u, 13u, 3u},
+    {32782u, 32769u, 4u},
+    {32782u, 14u, 4u},
+    {14u, 14u, 4u},
+    {14u, 32771u, 14u},
+    {32782u, 2u, 14u},
+    {32780u, 3u, 12u},
+    {16396u, 14u, 12u},
+    {32780u, 12u, 2u},
+    {12u, 13u, 12u},
     {12u, 32768u, 12u},
     {32781u, 32773u, 4u},
     {14u, 32772u, 13u},
@@ -314,12 +318,12 @@ static const uint16_t cstab_rod3_mass_matrix_code[CSTAB_ROD3_MASS_MATRIX_STEPS][
     {5u, 14u, 2u},
     {32771u, 3u, 13u},
     {2u, 3u, 2u},
-    {32771u, 32771u, 4u},
-    {4u, 32770u, 3u},
-    {3u, 4u, 3u},
-    {3u, 32769u, 3u}
+    {3u, 32769u, 4u},
+    {3u, 32771u, 3u},
+    {32772u, 32770u, 4u},
+    {4u, 32769u, 4u}
 };
-static const cstab_rod3_real cstab_rod3_mass_matrix_literals[6] = {0.112499997f, 1.33333337f, 0.333333343f, 0.5f, -0.100000001f, -0.0250000004f};
+static const cstab_rod3_real cstab_rod3_mass_matrix_literals[6] = {0.112499997f, 0.333333343f, 0.5f, 1.33333337f, -0.100000001f, -0.0250000004f};
 #endif
 #if CSTAB_ROD3_COMPACT
 #define CSTAB_ROD3_CORIOLIS_STEPS 102
@@ -877,42 +881,45 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
         M[2] = v[2];
         M[4] = v[3];
         M[5] = v[4];
-        M[8] = cstab_rod3_mass_matrix_literals[2];
+        M[8] = cstab_rod3_mass_matrix_literals[1];
     }
 #else
-    const cstab_rod3_real t0 = 1.33333337f * c1;
-    const cstab_rod3_real t1 = c2 * c1;
-    const cstab_rod3_real t2 = s2 * s1;
-    const cstab_rod3_real t3 = t1 - t2;
-    const cstab_rod3_real t4 = 0.333333343f * t3;
-    const cstab_rod3_real t5 = 0.5f * c1;
-    const cstab_rod3_real t6 = t4 + t5;
-    const cstab_rod3_real t7 = c2 * t6;
-    const cstab_rod3_real t8 = 0.5f * t3;
-    const cstab_rod3_real t9 = t7 + t8;
-    const cstab_rod3_real t10 = t0 + t9;
-    const cstab_rod3_real t11 = c1 * t10;
-    const cstab_rod3_real t12 = s2 * t6;
-    const cstab_rod3_real t13 = s1 * t12;
-    const cstab_rod3_real t14 = t11 - t13;
-    const cstab_rod3_real t15 = 0.112499997f + t14;
-    const cstab_rod3_real t16 = (-0.0250000004f) * c2;
-    const cstab_rod3_real t17 = (-0.100000001f) + t16;
-    const cstab_rod3_real t18 = s1 * t17;
-    const cstab_rod3_real t19 = (-0.0250000004f) * s2;
-    const cstab_rod3_real t20 = c1 * t19;
-    const cstab_rod3_real t21 = t18 + t20;
-    const cstab_rod3_real t22 = s1 * t16;
-    const cstab_rod3_real t23 = t22 + t20;
-    const cstab_rod3_real t24 = 0.5f * c2;
-    const cstab_rod3_real t25 = 0.333333343f + t24;
-    const cstab_rod3_real t26 = t25 + t24;
-    const cstab_rod3_real t27 = 1.33333337f + t26;
-    M[0] = t15;
-    M[1] = t21;
-    M[2] = t23;
-    M[4] = t27;
-    M[5] = t25;
+    const cstab_rod3_real t0 = 0.333333343f * s2;
+    const cstab_rod3_real t1 = t0 * s2;
+    const cstab_rod3_real t2 = s1 * t1;
+    const cstab_rod3_real t3 = t0 * c2;
+    const cstab_rod3_real t4 = 0.5f * s2;
+    const cstab_rod3_real t5 = t3 + t4;
+    const cstab_rod3_real t6 = c1 * t5;
+    const cstab_rod3_real t7 = t2 - t6;
+    const cstab_rod3_real t8 = t7 * s1;
+    const cstab_rod3_real t9 = 0.333333343f * c2;
+    const cstab_rod3_real t10 = t9 * c2;
+    const cstab_rod3_real t11 = t10 + c2;
+    const cstab_rod3_real t12 = 1.33333337f + t11;
+    const cstab_rod3_real t13 = c1 * t12;
+    const cstab_rod3_real t14 = s1 * t5;
+    const cstab_rod3_real t15 = t13 - t14;
+    const cstab_rod3_real t16 = t15 * c1;
+    const cstab_rod3_real t17 = t8 + t16;
+    const cstab_rod3_real t18 = 0.112499997f + t17;
+    const cstab_rod3_real t19 = (-0.0250000004f) * c2;
+    const cstab_rod3_real t20 = (-0.100000001f) + t19;
+    const cstab_rod3_real t21 = s1 * t20;
+    const cstab_rod3_real t22 = (-0.0250000004f) * s2;
+    const cstab_rod3_real t23 = c1 * t22;
+    const cstab_rod3_real t24 = t21 + t23;
+    const cstab_rod3_real t25 = s1 * t19;
+    const cstab_rod3_real t26 = t25 + t23;
+    const cstab_rod3_real t27 = 0.333333343f + c2;
+    const cstab_rod3_real t28 = 1.33333337f + t27;
+    const cstab_rod3_real t29 = 0.5f * c2;
+    const cstab_rod3_real t30 = 0.333333343f + t29;
+    M[0] = t18;
+    M[1] = t24;
+    M[2] = t26;
+    M[4] = t28;
+    M[5] = t30;
     M[8] = 0.333333343f;
 #endif /* CSTAB_ROD3_COMPACT */
     M[3] = M[1];

@@ -22,6 +22,10 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
                 f"{ops['additions']} additions, straight-line;")
     target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
     rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    own = [part for part in PARTS[1:] if part in parts and part in form.parts]
+    if own:
+        rows.append("programs:     each part its own, straight-line: " + ", ".join(
+            f"{part} {sum(form.parts[part].counts().values())}" for part in own) + " operations")
     for d in form.dropped:
         rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
     rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")

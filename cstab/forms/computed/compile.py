@@ -24,7 +24,7 @@ from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
 from .sensitivity import parameter_weights, part_weights
-from .symbolic import rnea_expression
+from .symbolic import crba_expression, rnea_expression
 
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
@@ -40,8 +40,8 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
 
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, Program]:
     """Each part of the model (model.coefficients.PARTS but the torque) as its own straight-line
-    program over the same 4n inputs: gravity is RNEA at rest; the mass matrix the Jacobian of
-    RNEA without gravity or velocity in qdd, its upper triangle row by row (i <= j); the Coriolis
+    program over the same 4n inputs: gravity is RNEA at rest; the mass matrix the composite-rigid-
+    body algorithm (symbolic.crba_expression), its upper triangle row by row (i <= j); the Coriolis
     vector RNEA without gravity or acceleration; the Christoffel matrix half the Jacobian of that
     vector in qd, n x n row by row (c is quadratic in qd: dc/dqd = 2 C). Constants fold as each
     expression is built, so a part computes only what it needs."""
@@ -54,9 +54,8 @@ def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: di
 
     x, g = rnea_expression(robot, chosen, parameters, held, velocity=False, acceleration=False)
     out = {"gravity": program("gravity", x, g)}
-    x, tau = rnea_expression(robot, chosen, parameters, held, velocity=False, gravity=False)
-    jac = ca.jacobian(tau, x[3 * n :])
-    out["mass_matrix"] = program("mass_matrix", x, ca.vertcat(*[jac[i, j] for i in range(n) for j in range(i, n)]))
+    x, upper = crba_expression(robot, chosen, parameters, held)
+    out["mass_matrix"] = program("mass_matrix", x, upper)
     x, c = rnea_expression(robot, chosen, parameters, held, acceleration=False, gravity=False)
     out["coriolis"] = program("coriolis", x, c)
     jac = ca.jacobian(c, x[2 * n : 3 * n])

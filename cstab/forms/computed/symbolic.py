@@ -139,6 +139,107 @@ def body_force(params, v_lin, v_ang, a_lin, a_ang):
     return f_lin, f_ang
 
 
+def _positions(robot, frames: Frames, x, held: dict[int, float]):
+    """position(i): (cos, sin) of joint i + its frame's offset, or (q, None) for a prismatic one;
+    a held joint's as constants."""
+    def position(i: int):
+        if i in held:
+            value = float(held[i])
+            if robot.joints[i].type == "prismatic":
+                return value, None
+            angle = value + frames.links[i].offset
+            return float(snap(np.cos(angle))), float(snap(np.sin(angle)))
+        return x[2 * i], x[2 * i + 1]
+    return position
+
+
+def to_parent(link, position, rotation, fl, fa):
+    """A spatial force (fl, fa) in a body's frame, moved to its parent's frame: through the
+    joint (the slide, or the joint rotation `rotation`) and then the constant placement."""
+    u = [float(a) for a in link.axis]
+    if link.prismatic:
+        fa = vadd(fa, cross(scale(position[0], u), fl))
+    else:
+        fl, fa = matvec(rotation, fl), matvec(rotation, fa)
+    rp = constant_matrix(link.rotation)
+    pl = matvec(rp, fl)
+    return pl, vadd(matvec(rp, fa), cross([float(t) for t in link.translation], pl))
+
+
+def _sym(m):
+    """A symmetric 3x3 (list of rows) from its upper triangle, folded constants kept."""
+    return [[m[min(r, c)][max(r, c)] for c in range(3)] for r in range(3)]
+
+
+def rotate_inertia(r, io):
+    """R Io R^T for symmetric Io (the upper triangle computed, mirrored)."""
+    a = [[_sum(mul(r[i][k], io[k][j]) for k in range(3)) for j in range(3)] for i in range(3)]
+    return _sym([[_sum(mul(a[i][k], r[j][k]) for k in range(3)) if j >= i else 0.0 for j in range(3)]
+                 for i in range(3)])
+
+
+def shift_inertia(io, m, h, p):
+    """Io about a point moved by constant-or-symbolic p, with h the first moment about the old
+    origin (in the new axes): Io - [p]x[h]x - [h]x[p]x - m [p]x^2
+    = Io + 2 (p.h) 1 - h p^T - p h^T + m (|p|^2 1 - p p^T)."""
+    ph, pp = dot(p, h), dot(p, p)
+    return _sym([[add(io[i][j], add(
+        sub(mul(2.0, ph) if i == j else 0.0, add(mul(h[i], p[j]), mul(p[i], h[j]))),
+        mul(m, sub(pp if i == j else 0.0, mul(p[i], p[j]))))) if j >= i else 0.0 for j in range(3)] for i in range(3)])
+
+
+def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None):
+    """(x, upper): SX input vector (4n, as rnea_expression's) and the mass matrix's upper triangle
+    (n(n+1)/2, row by row) by the composite-rigid-body algorithm in `frames`: each body's
+    composite inertia (m, h = m c, Io about its origin) gathered into its parent's frame, then
+    M_ii = S_i^T Ic_i S_i and, moving f = Ic_i S_i up the chain, M_ji = S_j^T f."""
+    import casadi as ca
+
+    n = robot.dof
+    x = ca.SX.sym("x", 4 * n)
+    position = _positions(robot, frames, x, held or {})
+    chain = frames.links
+    composite = []
+    for i in range(n):
+        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (float(v) for v in parameters[i])
+        composite.append([m, [hx, hy, hz], [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]])
+    rot = [None if link.prismatic else _rotation(link.axis, *position(i)) for i, link in enumerate(chain)]
+    for i in reversed(range(n)):  # Ic_parent += Ic_i, moved through the joint and the placement
+        link = chain[i]
+        if link.parent < 0:
+            continue
+        m, h, io = composite[i]
+        if link.prismatic:
+            t = scale(position(i)[0], [float(a) for a in link.axis])
+            io, h = shift_inertia(io, m, h, t), vadd(h, scale(m, t))
+        else:
+            io, h = rotate_inertia(rot[i], io), matvec(rot[i], h)
+        rp, pp = constant_matrix(link.rotation), [float(t) for t in link.translation]
+        io, h = rotate_inertia(rp, io), matvec(rp, h)
+        io, h = shift_inertia(io, m, h, pp), vadd(h, scale(m, pp))
+        parent = composite[link.parent]
+        parent[0] = add(parent[0], m)
+        parent[1] = vadd(parent[1], h)
+        parent[2] = [[add(a, b) for a, b in zip(ra, rb)] for ra, rb in zip(parent[2], io)]
+    upper = {}
+    for i, link in enumerate(chain):
+        m, h, io = composite[i]
+        u = [float(a) for a in link.axis]
+        if link.prismatic:  # S = (u, 0): f = (m u, h x u)
+            fl, fa = scale(m, u), cross(h, u)
+        else:  # S = (0, u): f = (-h x u, Io u)
+            fl, fa = cross(u, h), matvec(io, u)
+        upper[i, i] = dot(u, fl if link.prismatic else fa)
+        j = i
+        while chain[j].parent >= 0:
+            fl, fa = to_parent(chain[j], position(j), rot[j], fl, fa)
+            j = chain[j].parent
+            uj = [float(a) for a in chain[j].axis]
+            upper[min(i, j), max(i, j)] = dot(uj, fl if chain[j].prismatic else fa)
+    out = [upper.get((i, j), 0.0) for i in range(n) for j in range(i, n)]
+    return x, ca.vertcat(*[ca.SX(v) if _is_const(v) else v for v in out])
+
+
 def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
                     velocity: bool = True, acceleration: bool = True, gravity: bool = True):
     """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
@@ -155,17 +256,7 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
 
     n = robot.dof
     x = ca.SX.sym("x", 4 * n)
-    held = held or {}
-
-    def position(i: int):
-        """(cos, sin) of joint i, or (q, None) for a prismatic one."""
-        if i in held:
-            value = float(held[i])
-            if robot.joints[i].type == "prismatic":
-                return value, None
-            angle = value + frames.links[i].offset
-            return float(snap(np.cos(angle))), float(snap(np.sin(angle)))
-        return x[2 * i], x[2 * i + 1]
+    position = _positions(robot, frames, x, held or {})
     chain = frames.links
     gravity = [float(g) for g in snap(robot.gravity)] if gravity else [0.0] * 3
     vel_lin, vel_ang, acc_lin, acc_ang, f_lin, f_ang, rot = [], [], [], [], [], [], []
@@ -210,13 +301,7 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
         tau[i] = dot(u, fl if link.prismatic else fa)
         if link.parent < 0:
             continue
-        if link.prismatic:
-            fa = vadd(fa, cross(scale(position(i)[0], u), fl))
-        else:
-            fl, fa = matvec(rot[i], fl), matvec(rot[i], fa)
-        rp = constant_matrix(link.rotation)
-        pl = matvec(rp, fl)
-        pa = vadd(matvec(rp, fa), cross([float(t) for t in link.translation], pl))
+        pl, pa = to_parent(link, position(i), rot[i], fl, fa)
         p = link.parent
         f_lin[p], f_ang[p] = vadd(f_lin[p], pl), vadd(f_ang[p], pa)
     out = ca.vertcat(*[ca.SX(t) if _is_const(t) else t for t in tau])

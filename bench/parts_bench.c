@@ -1,0 +1,143 @@
+#define _POSIX_C_SOURCE 199309L
+/* Times one part of the dynamics from a cstab header and from Pinocchio's CppADCodeGen source of
+   the same quantity (bench/codegen_sources.cpp), on the same states, in one program built with
+   one set of flags.
+   Usage: parts_bench header|peer|diff PART STATES PEER_STATES REPEATS
+   PART is gravity (peer: computeGeneralizedGravity), mass_matrix (peer: CRBA, M's upper triangle)
+   or coriolis (peer: nonLinearEffects with gravity off). diff prints, per row, the largest
+   |header - peer| over the states (the mass matrix: sum_j |dM_ij|, on the upper triangle mirrored).
+   STATES and PEER_STATES as for compute_bench.c. Built with -DCSTAB_HEADER="x.h"
+   -DPREFIX=cstab_x -DDOF=n -DNQ=nq. */
+#include CSTAB_HEADER
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define REAL CAT(PREFIX, _real)
+#define MAX_STATES 2048
+#define N_UPPER (DOF * (DOF + 1) / 2)
+
+struct LangCAtomicFun {
+    void *libModel;
+    int (*forward)(void *, int, int, int, const void *, void *);
+    int (*reverse)(void *, int, int, const void *, void *, const void *);
+};
+void gravity_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void crba_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void coriolis_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+
+static REAL states[MAX_STATES][3][DOF];
+static double peer_states[MAX_STATES][NQ + 2 * DOF];
+static struct LangCAtomicFun none;
+
+enum { GRAVITY, MASS_MATRIX, CORIOLIS };
+
+/* The peer's value at state i into out (n, or M's upper triangle), q (and v) from peer_states. */
+static void call_peer(int part, int i, double *out)
+{
+    const double *in[1];
+    double *res[1];
+    in[0] = peer_states[i];
+    res[0] = out;
+    if (part == GRAVITY)
+        gravity_forward_zero(in, res, none);
+    else if (part == MASS_MATRIX)
+        crba_forward_zero(in, res, none);
+    else
+        coriolis_forward_zero(in, res, none);
+}
+
+static void call_header(int part, int i, REAL *out)
+{
+    if (part == GRAVITY)
+        CAT(PREFIX, _gravity)(states[i][0], out);
+    else if (part == MASS_MATRIX)
+        CAT(PREFIX, _mass_matrix)(states[i][0], out);
+    else
+        CAT(PREFIX, _coriolis)(states[i][0], states[i][1], out);
+}
+
+static int read_rows(const char *path, int width, double *dest, int stride)
+{
+    FILE *f = fopen(path, "r");
+    int count = 0, i;
+    if (!f)
+        return -1;
+    while (count < MAX_STATES) {
+        for (i = 0; i < width; ++i)
+            if (fscanf(f, "%lf", &dest[count * stride + i]) != 1)
+                goto done;
+        ++count;
+    }
+done:
+    fclose(f);
+    return count;
+}
+
+int main(int argc, char **argv)
+{
+    static double raw[MAX_STATES * 3 * DOF];
+    int count, i, r, repeats, part;
+    double sink = 0, ns;
+    struct timespec t0, t1;
+    REAL mine[DOF * DOF];
+    double peer[DOF * DOF];
+    if (argc != 6) {
+        fprintf(stderr, "usage: parts_bench header|peer|diff PART STATES PEER_STATES REPEATS\n");
+        return 2;
+    }
+    part = strcmp(argv[2], "gravity") == 0 ? GRAVITY : strcmp(argv[2], "mass_matrix") == 0 ? MASS_MATRIX : CORIOLIS;
+    count = read_rows(argv[3], 3 * DOF, raw, 3 * DOF);
+    if (count <= 0 || read_rows(argv[4], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
+        return 1;
+    for (i = 0; i < count * 3 * DOF; ++i)
+        states[i / (3 * DOF)][(i % (3 * DOF)) / DOF][i % DOF] = (REAL)raw[i];
+    repeats = atoi(argv[5]);
+    if (strcmp(argv[1], "diff") == 0) {
+        double worst[DOF] = {0};
+        int j, k;
+        for (i = 0; i < count; ++i) {
+            call_peer(part, i, peer);
+            call_header(part, i, mine);
+            for (j = 0; j < DOF; ++j) {
+                double row = 0;
+                if (part == MASS_MATRIX) {
+                    for (k = 0; k < DOF; ++k) {
+                        const int a = j < k ? j : k, b = j < k ? k : j;
+                        const double d = (double)mine[j * DOF + k] - peer[a * DOF - a * (a - 1) / 2 + (b - a)];
+                        row += d > 0 ? d : -d;
+                    }
+                } else {
+                    const double d = (double)mine[j] - peer[j];
+                    row = d > 0 ? d : -d;
+                }
+                if (row > worst[j])
+                    worst[j] = row;
+            }
+        }
+        for (j = 0; j < DOF; ++j)
+            printf("%.17g%c", worst[j], j + 1 < DOF ? ' ' : '\n');
+        return 0;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    if (strcmp(argv[1], "peer") == 0) {
+        for (r = 0; r < repeats; ++r)
+            for (i = 0; i < count; ++i) {
+                call_peer(part, i, peer);
+                sink += peer[0];
+            }
+    } else {
+        for (r = 0; r < repeats; ++r)
+            for (i = 0; i < count; ++i) {
+                call_header(part, i, mine);
+                sink += (double)mine[0];
+            }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
+    printf("%.3f %.17g\n", ns / ((double)repeats * count), sink);
+    return 0;
+}
