@@ -54,7 +54,6 @@ class Gravity(Form):
 
 
 def generate(form: Gravity, name: str, real: str, interp: str, filename: str | None, parts) -> str:
-    p = f"cstab_{name}"
     torques = f"    static const {real} g[{form.dof}] = {{{c_list(form.g, real)}}};\n    size_t i;\n"
     torques += "    (void)q; (void)qd; (void)qdd;\n"
     torques += f"    for (i = 0; i < {form.dof}; ++i) tau[i] = g[i];\n"
