@@ -1,8 +1,11 @@
 #define _POSIX_C_SOURCE 199309L
-/* Times a cstab header and Pinocchio's CppADCodeGen RNEA (its generated C source, linked in
-   as it is) on the same states, in one program built with one set of flags.
-   Usage: compute_bench header|peer|diff STATES PEER_STATES REPEATS
-   diff prints, per joint, the largest |header - peer| torque over the states.
+/* Times one quantity from a cstab header and from Pinocchio's CppADCodeGen source of the same
+   quantity (bench/codegen_sources.cpp, linked in as it is) on the same states, in one program
+   built with one set of flags.
+   Usage: compute_bench header|peer|diff PART STATES PEER_STATES REPEATS
+   PART is torque (peer: rnea), gravity (computeGeneralizedGravity), mass_matrix (crba, M's upper
+   triangle) or coriolis (nonLinearEffects with gravity off). diff prints, per row, the largest
+   |header - peer| over the states (the mass matrix: sum_j |dM_ij|, the upper triangle mirrored).
    STATES holds 3n numbers per line (q, qd, qdd); PEER_STATES the same states as Pinocchio
    takes them (nq + 2n numbers: a continuous joint's q as cos, sin).
    Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n -DNQ=nq. */
@@ -15,7 +18,6 @@
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 #define REAL CAT(PREFIX, _real)
-#define TORQUE CAT(PREFIX, _torque)
 #define MAX_STATES 2048
 
 struct LangCAtomicFun {
@@ -23,21 +25,40 @@ struct LangCAtomicFun {
     int (*forward)(void *, int, int, int, const void *, void *);
     int (*reverse)(void *, int, int, const void *, void *, const void *);
 };
+typedef void (*generated_fn)(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void rnea_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void gravity_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void crba_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void coriolis_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+
+enum { TORQUE, GRAVITY, MASS_MATRIX, CORIOLIS };
+static const char *const NAMES[] = {"torque", "gravity", "mass_matrix", "coriolis"};
+static const generated_fn PEERS[] = {rnea_forward_zero, gravity_forward_zero, crba_forward_zero, coriolis_forward_zero};
 
 static REAL states[MAX_STATES][3][DOF];
 static double peer_states[MAX_STATES][NQ + 2 * DOF];
-
 static struct LangCAtomicFun none;
 
-/* Pinocchio's generated RNEA at peer state i, into tau. */
-static void call_peer(int i, double *tau)
+/* The peer's value at peer state i into out (n values, or M's upper triangle). */
+static void call_peer(int part, int i, double *out)
 {
     const double *in[1];
-    double *out[1];
+    double *res[1];
     in[0] = peer_states[i];
-    out[0] = tau;
-    rnea_forward_zero(in, out, none);
+    res[0] = out;
+    PEERS[part](in, res, none);
+}
+
+static void call_header(int part, int i, REAL *out)
+{
+    if (part == TORQUE)
+        CAT(PREFIX, _torque)(states[i][0], states[i][1], states[i][2], out);
+    else if (part == GRAVITY)
+        CAT(PREFIX, _gravity)(states[i][0], out);
+    else if (part == MASS_MATRIX)
+        CAT(PREFIX, _mass_matrix)(states[i][0], out);
+    else
+        CAT(PREFIX, _coriolis)(states[i][0], states[i][1], out);
 }
 
 static int read_rows(const char *path, int width, double *dest, int stride)
@@ -57,34 +78,55 @@ done:
     return count;
 }
 
+/* Row j of the part's difference: |d| for vectors, sum_k |dM_jk| for the mass matrix. */
+static double row_difference(int part, int j, const REAL *mine, const double *peer)
+{
+    double row = 0;
+    int k;
+    if (part != MASS_MATRIX) {
+        const double d = (double)mine[j] - peer[j];
+        return d > 0 ? d : -d;
+    }
+    for (k = 0; k < DOF; ++k) {
+        const int a = j < k ? j : k, b = j < k ? k : j; /* upper triangle, row by row */
+        const double d = (double)mine[j * DOF + k] - peer[a * DOF - a * (a - 1) / 2 + (b - a)];
+        row += d > 0 ? d : -d;
+    }
+    return row;
+}
+
 int main(int argc, char **argv)
 {
     static double raw[MAX_STATES * 3 * DOF];
-    int count, i, r, repeats;
+    int count, i, r, repeats, part;
     double sink = 0, ns;
     struct timespec t0, t1;
-    REAL tau[DOF];
-    double peer_tau[DOF];
-    if (argc != 5) {
-        fprintf(stderr, "usage: compute_bench header|peer|diff STATES PEER_STATES REPEATS\n");
+    REAL mine[DOF * DOF];
+    double peer[DOF * DOF];
+    if (argc != 6) {
+        fprintf(stderr, "usage: compute_bench header|peer|diff PART STATES PEER_STATES REPEATS\n");
         return 2;
     }
-    count = read_rows(argv[2], 3 * DOF, raw, 3 * DOF);
-    if (count <= 0 || read_rows(argv[3], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
+    for (part = 0; part < 4 && strcmp(argv[2], NAMES[part]) != 0; ++part)
+        ;
+    if (part == 4)
+        return 2;
+    count = read_rows(argv[3], 3 * DOF, raw, 3 * DOF);
+    if (count <= 0 || read_rows(argv[4], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
         return 1;
     for (i = 0; i < count * 3 * DOF; ++i)
         states[i / (3 * DOF)][(i % (3 * DOF)) / DOF][i % DOF] = (REAL)raw[i];
-    repeats = atoi(argv[4]);
+    repeats = atoi(argv[5]);
     if (strcmp(argv[1], "diff") == 0) {
         double worst[DOF] = {0};
         int j;
         for (i = 0; i < count; ++i) {
-            call_peer(i, peer_tau);
-            TORQUE(states[i][0], states[i][1], states[i][2], tau);
+            call_peer(part, i, peer);
+            call_header(part, i, mine);
             for (j = 0; j < DOF; ++j) {
-                const double d = (double)tau[j] - peer_tau[j];
-                if (d > worst[j] || -d > worst[j])
-                    worst[j] = d > 0 ? d : -d;
+                const double row = row_difference(part, j, mine, peer);
+                if (row > worst[j])
+                    worst[j] = row;
             }
         }
         for (j = 0; j < DOF; ++j)
@@ -95,14 +137,14 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "peer") == 0) {
         for (r = 0; r < repeats; ++r)
             for (i = 0; i < count; ++i) {
-                call_peer(i, peer_tau);
-                sink += peer_tau[0];
+                call_peer(part, i, peer);
+                sink += peer[0];
             }
     } else {
         for (r = 0; r < repeats; ++r)
             for (i = 0; i < count; ++i) {
-                TORQUE(states[i][0], states[i][1], states[i][2], tau);
-                sink += (double)tau[0];
+                call_header(part, i, mine);
+                sink += (double)mine[0];
             }
     }
     clock_gettime(CLOCK_MONOTONIC, &t1);

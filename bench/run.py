@@ -14,7 +14,7 @@
    of each effort limit of it, <= 16 KB of Cortex-M4F flash, build < 60 s).
    Then each part of the same header (gravity, mass matrix, Coriolis vector) against CppADCodeGen's
    generated source of the same quantity (computeGeneralizedGravity; crba; nonLinearEffects with
-   gravity off), in bench/parts_bench.c, the same way (target: >= 1.2x faster at -O2).
+   gravity off), in the same harness, the same way (target: >= 1.2x faster at -O2).
 6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 """
 
@@ -293,22 +293,11 @@ def bench_arms() -> None:
             np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
             np.savetxt(d / "peer.txt", np.hstack([robot.configuration(q).T, qd, qdd]), fmt="%.17g")
             (d / "impl.c").write_text('#define CSTAB_ARM_IMPLEMENTATION\n#include "arm.h"\n')
-            row = {}
-            for level in ("-O2", "-O3"):
-                exe = d / f"bench{level}"
-                subprocess.run(["cc", "-std=c99", level, f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
-                                f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "compute_bench.c"),
-                                str(d / "impl.c"), str(d / "rnea_forward_zero.c"), "-lm", "-o", str(exe)], check=True)
-                args = [str(d / "states.txt"), str(d / "peer.txt"), "1000"]
-                mine, peer = [], []
-                for _ in range(2 * ROUNDS + 1):
-                    mine.append(timed([str(exe), "header", *args]))
-                    peer.append(timed([str(exe), "peer", *args]))
-                row[level] = (min(mine), min(peer))  # noise only adds time: the fastest round is the cost
-                if level == "-O2":
-                    diff = np.array(subprocess.run([str(exe), "diff", *args], capture_output=True, text=True,
-                                                   check=True).stdout.split(), dtype=float)
-            parts_rows.append((name, bench_parts(d, robot, args)))
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "1000"]
+            timings = bench_parts(d, robot, args)  # the torque and each part, -O2 and -O3, one harness
+            row = timings.pop("torque")
+            diff = row["diff_rows"]
+            parts_rows.append((name, timings))
             effort = np.array([j.effort or np.inf for j in robot.joints])
             flash_all = arm_flash(work, header, "CSTAB_ARM_IMPLEMENTATION")
             torque_only = d / "torque.h"  # the same form, the torque alone (--parts torque)
@@ -342,31 +331,32 @@ def bench_arms() -> None:
         print("target: every part >= 1.2x faster than its peer at -O2")
 
 
-PART_PEERS = {"gravity": "gravity", "mass_matrix": "crba", "coriolis": "coriolis"}
+PEERS = {"torque": "rnea", "gravity": "gravity", "mass_matrix": "crba", "coriolis": "coriolis"}
 
 
 def bench_parts(d: Path, robot, args: list[str]) -> dict:
-    """Each part of d/arm.h against its CppADCodeGen peer (in d, from codegen_sources) at -O2 and
-    -O3: part -> {level: (fastest header ns, fastest peer ns), "diff": largest row difference}."""
-    out = {}
-    sources = [str(d / f"{peer}_forward_zero.c") for peer in PART_PEERS.values()]
+    """The torque and each part of d/arm.h against its CppADCodeGen peer (in d, from
+    codegen_sources) in bench/compute_bench.c at -O2 and -O3: part -> {level: (fastest header
+    ns, fastest peer ns), "diff": the largest row difference, "diff_rows": per row}."""
+    sources = [str(d / f"{peer}_forward_zero.c") for peer in PEERS.values()]
     exes = {}
     for level in ("-O2", "-O3"):
-        exes[level] = d / f"parts{level}"
+        exes[level] = d / f"bench{level}"
         subprocess.run(["cc", "-std=c99", level, f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
-                        f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "parts_bench.c"),
+                        f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "compute_bench.c"),
                         str(d / "impl.c"), *sources, "-lm", "-o", str(exes[level])], check=True)
-    for part in PART_PEERS:
+    out = {}
+    for part in PEERS:
         row = {}
         for level, exe in exes.items():
             mine, peer = [], []
             for _ in range(2 * ROUNDS + 1):
                 mine.append(timed([str(exe), "header", part, *args]))
                 peer.append(timed([str(exe), "peer", part, *args]))
-            row[level] = (min(mine), min(peer))
-        diff = subprocess.run([str(exes["-O2"]), "diff", part, *args], capture_output=True, text=True,
-                              check=True).stdout.split()
-        row["diff"] = float(max(float(x) for x in diff))
+            row[level] = (min(mine), min(peer))  # noise only adds time: the fastest round is the cost
+        rows = np.array(subprocess.run([str(exes["-O2"]), "diff", part, *args], capture_output=True, text=True,
+                                       check=True).stdout.split(), dtype=float)
+        row["diff"], row["diff_rows"] = float(rows.max()), rows
         out[part] = row
     return out
 

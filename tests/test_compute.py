@@ -5,13 +5,12 @@ from __future__ import annotations
 import functools
 import json
 import os
-import subprocess
 from pathlib import Path
 
 import jsonschema
 import numpy as np
 import pytest
-from cbuild import compile_harness, run_harness
+from cbuild import PARTS, compile_harness, run_harness, run_parts_harness
 from conftest import adversarial_states, exact, robot, run_cli
 from test_plan import PRISMATIC
 
@@ -183,25 +182,16 @@ def test_header_compiles_strictly_and_agrees_with_rnea(tmp_path, real, lang):
 @pytest.mark.parametrize("flags", [["-Os"], ["-O2", "-DCSTAB_CHAIN_COMPACT=1"]])
 def test_compact_evaluation_gives_the_same_bits(tmp_path, flags):
     """The table-driven evaluation (default under -Os) performs the same operations in the same
-    order as the straight-line code: bit-identical torques, strict C99 and C++17."""
-    from cbuild import C_FLAGS, CXX_FLAGS, HARNESS
-
+    order as the straight-line code: bit-identical torques and parts, strict C99 and C++17."""
     form, r = computed("chain", "1%"), subject("chain")
     header = generate(form, name="chain", real="double")
-    straight = compile_harness(tmp_path / "straight", header, "cstab_chain", r.dof)
-    (tmp_path / "compact").mkdir()
-    (tmp_path / "compact" / "table.h").write_text(header)
-    (tmp_path / "compact" / "impl.c").write_text('#define CSTAB_CHAIN_IMPLEMENTATION\n#include "table.h"\n')
-    exe = tmp_path / "compact" / "harness"
-    defines = ['-DCSTAB_HEADER="table.h"', "-DPREFIX=cstab_chain", f"-DDOF={r.dof}", f"-I{tmp_path / 'compact'}"]
-    base = [f for f in C_FLAGS if not f.startswith("-O")]
-    subprocess.run(["cc", *base, *flags, *defines, str(tmp_path / "compact" / "impl.c"), str(HARNESS), "-o", str(exe)],
-                   check=True, capture_output=True, timeout=300)
-    cxx = [f for f in CXX_FLAGS if not f.startswith("-O")]
-    subprocess.run(["c++", *cxx, *flags, *defines, "-x", "c++", "-c", str(tmp_path / "compact" / "impl.c"), "-o",
-                    str(tmp_path / "compact" / "impl.o")], check=True, capture_output=True, timeout=300)
+    straight = compile_harness(tmp_path / "straight", header, "cstab_chain", r.dof, parts=PARTS)
     q, qd, qdd = adversarial_states(r, 100, seed=8)
-    assert np.array_equal(run_harness(exe, q, qd, qdd)[0], run_harness(straight, q, qd, qdd)[0])
+    want = run_parts_harness(straight, q, qd, qdd)
+    for lang in ("c", "c++"):
+        exe = compile_harness(tmp_path / f"compact_{lang}", header, "cstab_chain", r.dof, lang, PARTS, tuple(flags))
+        got = run_parts_harness(exe, q, qd, qdd)
+        assert all(np.array_equal(got[part], want[part]) for part in PARTS)  # every part, compact too
 
 
 def test_golden_exact_computed_header_runs_like_rnea(tmp_path):

@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from cbuild import compile_parts_harness, run_parts_harness
+from cbuild import compile_harness, run_parts_harness
 from conftest import adversarial_states, robot, run_cli, table
 from test_compute import computed, subject
 
@@ -127,7 +127,7 @@ def test_each_part_of_the_header_computes_what_python_computes(tmp_path, kind, i
     f, r = form(kind), arm(kind)
     name = "rod3" if kind in ("grid", "plan") else "chain"
     header = generate(f, name=name, real=real, interp=interp if kind == "grid" else "linear")
-    exe = compile_parts_harness(tmp_path, header, f"cstab_{name}", r.dof, lang)
+    exe = compile_harness(tmp_path, header, f"cstab_{name}", r.dof, lang, PARTS)
     q, qd, qdd = adversarial_states(r, 25, 14)
     kind32 = np.float32 if real == "float" else np.float64
     q, qd, qdd = (x.astype(kind32).astype(np.float64) for x in (q, qd, qdd))
@@ -148,10 +148,10 @@ def test_a_gravity_only_header_holds_gravity_alone_and_computes_the_same(tmp_pat
     assert "cstab_chain_torque(" not in only and "cstab_chain_mass_matrix(" not in only
     assert "void cstab_chain_gravity(" in only and "CSTAB_CHAIN_HAS_GRAVITY 1" in only and len(only) < len(full) / 3
     q, qd, qdd = adversarial_states(r, 10, 15)
-    a = run_parts_harness(compile_parts_harness(tmp_path / "full", full, "cstab_chain", r.dof), q, qd, qdd)
-    b = run_parts_harness(compile_parts_harness(tmp_path / "only", only, "cstab_chain", r.dof, parts=("gravity",)),
-                          q, qd, qdd)
-    assert np.array_equal(a["gravity"], b["gravity"]) and np.isnan(b["torque"]).all()
+    a = run_parts_harness(compile_harness(tmp_path / "full", full, "cstab_chain", r.dof, parts=PARTS), q, qd, qdd)
+    b = run_parts_harness(compile_harness(tmp_path / "only", only, "cstab_chain", r.dof, parts=("gravity",)),
+                          q, qd, qdd, ("gravity",))
+    assert np.array_equal(a["gravity"], b["gravity"]) and set(b) == {"gravity", "in_range"}
 
 
 def test_the_header_comment_prints_each_parts_certified_bound():

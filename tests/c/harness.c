@@ -1,17 +1,24 @@
-/* Test harness: reads states (3n numbers each: q, qd, qdd) from stdin and prints
-   n torques and in_range per state. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... */
+/* Test harness: reads states (3n numbers each: q, qd, qdd) from stdin and prints, per state,
+   one line of the parts the build names (-DHAS_TORQUE, -DHAS_GRAVITY, ...; in this order:
+   torque n, gravity n, mass matrix n*n, Coriolis vector n, Coriolis matrix n*n values), then
+   in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. */
 #include CSTAB_HEADER
 #include <stdio.h>
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 #define REAL CAT(PREFIX, _real)
-#define TORQUE CAT(PREFIX, _torque)
-#define IN_RANGE CAT(PREFIX, _in_range)
+
+static void print(const REAL *x, int count)
+{
+    int i;
+    for (i = 0; i < count; ++i)
+        printf("%.17g,", (double)x[i]);
+}
 
 int main(void)
 {
-    REAL q[DOF], qd[DOF], qdd[DOF], tau[DOF];
+    REAL q[DOF], qd[DOF], qdd[DOF], out[DOF * DOF];
     double x[3 * DOF];
     int i;
     for (;;) {
@@ -23,9 +30,27 @@ int main(void)
             qd[i] = (REAL)x[DOF + i];
             qdd[i] = (REAL)x[2 * DOF + i];
         }
-        TORQUE(q, qd, qdd, tau);
-        for (i = 0; i < DOF; ++i)
-            printf("%.17g,", (double)tau[i]);
-        printf("%d\n", IN_RANGE(q));
+        (void)qd, (void)qdd, (void)out;
+#ifdef HAS_TORQUE
+        CAT(PREFIX, _torque)(q, qd, qdd, out);
+        print(out, DOF);
+#endif
+#ifdef HAS_GRAVITY
+        CAT(PREFIX, _gravity)(q, out);
+        print(out, DOF);
+#endif
+#ifdef HAS_MASS_MATRIX
+        CAT(PREFIX, _mass_matrix)(q, out);
+        print(out, DOF * DOF);
+#endif
+#ifdef HAS_CORIOLIS
+        CAT(PREFIX, _coriolis)(q, qd, out);
+        print(out, DOF);
+#endif
+#ifdef HAS_CORIOLIS_MATRIX
+        CAT(PREFIX, _coriolis_matrix)(q, qd, out);
+        print(out, DOF * DOF);
+#endif
+        printf("%d\n", CAT(PREFIX, _in_range)(q));
     }
 }
