@@ -14,6 +14,7 @@ CXX_FLAGS = ["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O2"]
 
 
 PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
+PRINTED = PARTS + ("friction",)  # the harness's order; friction: a fitted robot's header only
 
 
 def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: str = "c", parts=("torque",),
@@ -44,7 +45,7 @@ def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
     done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=120)
     rows = np.array([[float(x) for x in line.split(",")] for line in done.stdout.strip().splitlines()])
     n, out, at = q.shape[1], {}, 0
-    for part in (p for p in PARTS if p in parts):
+    for part in (p for p in PRINTED if p in parts):
         size = n * n if part.endswith("matrix") else n
         block = rows[:, at : at + size]
         out[part] = block.reshape(-1, n, n) if size == n * n else block

@@ -14,7 +14,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from cbuild import compile_harness, run_harness
+from cbuild import compile_harness, run_parts_harness
 from conftest import run_cli
 
 from cstab import load
@@ -131,14 +131,19 @@ def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, method
             ok=True)
     text = header.read_text()
     assert "joint friction identified by cstab fit" in text
-    exe = compile_harness(tmp_path / "c", text, "cstab_ur5", 6)
+    exe = compile_harness(tmp_path / "c", text, "cstab_ur5", 6, parts=("torque", "gravity", "friction"))
     robot = load_fitted(d / "ur5_fit.h5")
     from cstab.model.sampling import sample_states
 
     q, qd, qdd = sample_states(robot, 40, seed=2)
-    tau, _ = run_harness(exe, q, qd, qdd)
-    expected = load(d / "ur5_fit.h5").torque(q, qd, qdd) if method == "compute" else \
-        _plan_of(d, tmp_path).torque(q, qd, qdd)
+    out = run_parts_harness(exe, q, qd, qdd, ("torque", "gravity", "friction"))
+    tau = out["torque"]
+    friction = load(d / "ur5_fit.h5").friction(qd)  # its own function; the torque adds it, gravity does not
+    assert np.abs(out["friction"] - friction).max() <= (1e-12 if real == "double" else 1e-5) * np.abs(friction).max()
+    form = load(d / "ur5_fit.h5") if method == "compute" else _plan_of(d, tmp_path)
+    gravity = form.gravity(q)
+    assert np.abs(out["gravity"] - gravity).max() <= (1e-9 if real == "double" else 2e-4) * np.abs(gravity).max()
+    expected = form.torque(q, qd, qdd)
     assert np.abs(tau - expected).max() <= (1e-9 if real == "double" else 2e-4) * np.abs(expected).max()
     if real == "double":
         assert np.abs(tau - Dynamics(robot).torque(q, qd, qdd)).max() <= 1.5 * 0.01 * np.abs(expected).max()

@@ -1,6 +1,7 @@
 /* Test harness: reads states (3n numbers each: q, qd, qdd) from stdin and prints, per state,
    one line of the parts the build names (-DHAS_TORQUE, -DHAS_GRAVITY, ...; in this order:
-   torque n, gravity n, mass matrix n*n, Coriolis vector n, Coriolis matrix n*n values), then
+   torque n, gravity n, mass matrix n*n, Coriolis vector n, Coriolis matrix n*n, a fitted robot's
+   friction n values), then
    in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. */
 #include CSTAB_HEADER
 #include <stdio.h>
@@ -50,6 +51,10 @@ int main(void)
 #ifdef HAS_CORIOLIS_MATRIX
         CAT(PREFIX, _coriolis_matrix)(q, qd, out);
         print(out, DOF * DOF);
+#endif
+#ifdef HAS_FRICTION
+        CAT(PREFIX, _friction)(qd, out);
+        print(out, DOF);
 #endif
         printf("%d\n", CAT(PREFIX, _in_range)(q));
     }
