@@ -48,7 +48,7 @@ def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
     for part in (p for p in PRINTED if p in parts):
         size = n * n if part.endswith("matrix") else n
         block = rows[:, at : at + size]
-        out[part] = block.reshape(-1, n, n) if size == n * n else block
+        out[part] = block.reshape(-1, n, n) if part.endswith("matrix") else block
         at += size
     out["in_range"] = rows[:, -1].astype(int)
     return out

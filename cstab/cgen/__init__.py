@@ -18,8 +18,8 @@ from ..forms import load_families
 from ..model.coefficients import PARTS
 from .header import REALS, c_name, check_name, check_real, header_bytes, literal
 
-__all__ = ["REALS", "c_name", "check_name", "check_parts", "generate", "header_bytes", "header_rounding", "literal",
-           "operation_count", "register"]
+__all__ = ["REALS", "c_name", "check_name", "check_parts", "generate", "header_bound", "header_bytes",
+           "header_rounding", "literal", "operation_count", "register"]
 
 _GENERATE = singledispatch(lambda form, *args: _unsupported(form))
 _OPERATIONS = singledispatch(lambda form, *args: _unsupported(form))
@@ -68,3 +68,18 @@ def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.nd
     or the part's per-row measure]."""
     load_families()
     return _ROUNDING(form, real, interp, part)
+
+
+def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
+    """(n,) the certified torque error of `form`'s header in `real` [N·m or N]: the form's bound in
+    the mode the header evaluates (a grid's interpolation, a plan's exact sums, a computed form's
+    real type) plus, where the form bounds its header's rounding apart, that rounding; None
+    where the form has no derived bound."""
+    load_families()
+    mode = real if real in form.modes else interp if interp in form.modes else None
+    bound = form.certified_error(mode)
+    if bound is None:
+        return None
+    if _ROUNDING.dispatch(type(form)) is not _ROUNDING.dispatch(object):
+        bound = bound + _ROUNDING(form, real, form.mode(mode), "torque")
+    return bound

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..errors import OptionError
 
 METHODS = ("auto", "grid", "plan", "compute")
@@ -35,7 +37,7 @@ class Candidate:
 
 def candidate(method: str, robot, max_error: str, budget: int | None, real: str) -> Candidate:
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
-    from ..cgen import operation_count
+    from ..cgen import header_bound, operation_count
 
     try:
         if method == "plan":
@@ -49,10 +51,14 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
     except OptionError as exc:
         return Candidate(method, None, reason=str(exc))
     found = Candidate(method, form, operation_count(form, "exact", real), form.bytes)
-    if method == "compute" and max_error != "0" and (form.certified_error(real) > form.tolerance).any():
-        worst = float((form.certified_error(real) - form.tolerance).max() + form.tolerance.max())
-        found.reason = (f"its certified error in {real} (up to {worst:.3g}, rounding included) exceeds the target; "
-                        "raise --max-error or use --real double")
+    bound = header_bound(form, real, "exact")
+    if max_error != "0" and bound is None:
+        found.reason = "its error has no derived bound (a joint was dropped by sampling), so no target can be promised"
+    elif max_error != "0" and (bound > form.tolerance).any():  # one rule for every form: the header's bound
+        worst = int(np.argmax(bound / np.maximum(form.tolerance, 1e-300)))
+        found.reason = (f"its certified error in {real} ({bound[worst]:.3g} on {form.joints[worst].name}, rounding "
+                        f"included) exceeds the target {form.tolerance[worst]:.3g}; raise --max-error"
+                        + (" or use --real double" if real == "float" else ""))
     elif budget is not None and form.bytes > budget:
         found.reason = f"needs {form.bytes:,} bytes, over --budget {budget:,}"
     return found
@@ -105,6 +111,8 @@ def grid_reason(robot, target) -> str:
     from ..units import human_size
     from .grid.certify import sections_needed
 
+    if not np.all(np.asarray(target) > 0):
+        return "an exact target (0) needs an infinitely fine grid: a grid interpolates, it is never exact"
     need = sections_needed(Dynamics(robot), robot, target)
     if need is None:
         return "no exact expansion of this robot's coefficients, so no certified grid"
@@ -113,7 +121,10 @@ def grid_reason(robot, target) -> str:
     def amount(nbytes: float) -> str:
         return human_size(int(nbytes)) if nbytes < 2**50 else f"{nbytes:.2g} bytes"
 
-    parts = [f"{mode} needs M = {m:,} per joint (up to {amount(size * float(m + 1) ** axes)})"
+    def grid_bytes(m: int) -> float:  # as a float, without overflow (10^308 bytes and beyond: inf)
+        return float(np.exp(min(np.log(size) + axes * np.log(m + 1.0), 709.0)))
+
+    parts = [f"{mode} needs M = {m:,} per joint (up to {amount(grid_bytes(m))})"
              for mode, m in need.items()]
     return "certified within the target, " + "; ".join(parts) + " (build it with --resolution M)"
 

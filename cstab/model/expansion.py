@@ -167,12 +167,13 @@ def basis_products(bases: list[Basis], alpha: np.ndarray, q: np.ndarray) -> np.n
     return out
 
 
-def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: bool = True):
+def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: bool = True, zero_noise: bool = True):
     """(bases, coef (A, K), zeroed (K,)): fit degree 2, and raise the degree until held-out samples
     show the expansion is exact (torque miss per joint within `allowed` [N·m or N]); terms within
     EXACT of a coefficient's largest are the fit's rounding noise and set to 0, and `zeroed` is
     the sum of their |values|, what that can move each coefficient (every basis function is
-    bounded by 1). `chains`: cumulative angles along parallel chains (plans); without, every
+    bounded by 1); without `zero_noise` they are kept (a plan prunes them with the other terms,
+    at their cost). `chains`: cumulative angles along parallel chains (plans); without, every
     axis is one joint's own angle."""
     rng = np.random.default_rng(seed + 7919)
     lower = np.array([j.lower for j in robot.joints])
@@ -188,7 +189,7 @@ def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: boo
         miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
         if np.all(miss <= allowed):
             peak = np.abs(coef).max(axis=0, keepdims=True)
-            noise = np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)  # rounding noise of the fit
+            noise = (np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)) & zero_noise  # the fit's rounding noise
             zeroed = np.where(noise, np.abs(coef), 0.0).sum(axis=0)
             coef[noise] = 0.0
             return bases, coef, zeroed

@@ -42,13 +42,13 @@ def compile_plan(
     gone = {d.joint for d in dropped}
     weights = coefficient_weights(robot)  # (K, n)
     bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
-                                    np.maximum(1e-6 * left, EXACT * effects.peak), seed)
+                                    np.maximum(1e-6 * left, EXACT * effects.peak), seed, zero_noise=False)
     alpha = multi_indices(bases)
     rows, cols = np.nonzero(coef)
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
     diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
-    keep = _prune(bound, PRUNE_SHARE * left, effects.peak, protect=diagonal)  # I_ii's constant term stays
-    cost = zeroed[:, None] * weights  # what the fit left out as its rounding noise (exact_fit)
+    keep = _prune(bound, PRUNE_SHARE * left, protect=diagonal)  # I_ii's constant term stays
+    cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
     np.add.at(cost, cols[~keep], bound[~keep])
     rows, cols = rows[keep], cols[keep]
     values, kinds, scales, rounding = _choose_storage(coef, rows, cols, weights, left - cost.sum(axis=0), storage)
@@ -70,19 +70,24 @@ def compile_plan(
             f"--max-error {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
             f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
         )
-    plan.measured = check_against_rnea(plan, dyn, robot, plan.tolerance, {"samples": seed, "held_out": seed + 1},
-                                       samples, what="plan")  # within its target (its bound is smaller)
+    bound = plan.error_bound  # derived; with a joint dropped by sampling, its sampled part
+    if np.any(bound > target * (1 + 1e-12)):
+        worst = int(np.argmax(bound / target))
+        raise OptionError(f"--max-error {max_error}: the plan's bound reaches {bound[worst]:.3g} on "
+                          f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise --max-error")
+    plan.measured = check_against_rnea(plan, dyn, robot, bound, {"samples": seed, "held_out": seed + 1}, samples,
+                                       what="plan")  # its own bound, which the target holds
     check_parts(plan, dyn, robot, 200, seed + 2, what="plan")
     return plan
 
 
-def _prune(bound: np.ndarray, budget: np.ndarray, peak: np.ndarray, protect: np.ndarray) -> np.ndarray:
-    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget;
-    `protect`ed terms (each joint's own mean inertia) always stay."""
+def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.ndarray:
+    """Keep-mask over terms: drop the cheapest while each joint's total stays within budget (the
+    fit's rounding noise first, as the cheapest, but only within the budget too: at a target
+    below the noise the noise terms are the model); `protect`ed terms (each joint's own mean
+    inertia) always stay."""
     keep = np.ones(len(bound), dtype=bool)
-    noise = EXACT * np.maximum(peak, 1e-300)
-    keep &= ~np.all(bound <= noise, axis=1) | protect
-    left = budget - bound[~keep].sum(axis=0)
+    left = budget.copy()
     safe = np.where(budget > 0, budget, np.inf)
     for t in np.argsort((bound / safe).max(axis=1), kind="stable"):
         if keep[t] and not protect[t] and np.all(bound[t] <= left):
