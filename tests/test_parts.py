@@ -211,11 +211,12 @@ def test_inspect_json_keys_each_parts_bound_by_mode_and_counts_its_operations(tm
 def test_the_default_header_at_one_percent_has_every_part_within_the_target(name):
     """`cstab build ARM --max-error 1%`'s form: every part's certified bound in float (the default
     header's real type) within the 1% target (the mass matrix: sum_j |dM_ij| times the largest
-    acceleration bound), and the parts as measured against Pinocchio within those bounds."""
+    acceleration bound), and the parts as measured against Pinocchio within those bounds. (Panda's
+    default is its computed form, its plan being 23,000 terms: compiled here directly, in a second.)"""
     from cstab.forms.choose import choose
 
     r = subject(name)
-    chosen, _ = choose(r, "1%", None, "auto", "float")
+    chosen = computed("panda", "1%") if name == "panda" else choose(r, "1%", None, "auto", "float")[0]
     mode = "float" if chosen.kind == "compute" else None
     bounds = chosen.certified_parts(mode)
     if chosen.kind != "compute":

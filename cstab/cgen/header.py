@@ -6,6 +6,7 @@ fills its form-specific slots, and `skeleton` fills the rest the same way for ev
 
 from __future__ import annotations
 
+import hashlib
 import re
 
 import numpy as np
@@ -174,7 +175,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
     parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies)
-    return render(
+    text = render(
         "header.h.in", file=filename or f"{name}.h", title=title, robot=form.robot, version=__version__,
         about=comment(about), NAME=name.upper(), name=name, INTERP=interp.upper(), evaluation=evaluation,
         dof=form.dof, table_bytes=header_bytes(form, real), real=real, parts=parts,
@@ -182,7 +183,11 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         lower=c_list([j.lower for j in form.joints], real), upper=c_list([j.upper for j in form.joints], real),
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
         in_range=in_range(form, p), declarations="\n".join(declarations), definitions="\n".join(definitions),
+        digest="@DIGEST@",
     )
+    file = filename or f"{name}.h"  # the same header under another file name is the same header
+    digest = hashlib.sha256(text.replace(file, "@FILE@").encode()).hexdigest()[:12].upper()
+    return text.replace("@DIGEST@", digest)
 
 
 def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarray:

@@ -167,8 +167,9 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
         from ..files.output import write_text
 
         if name is None and c_name(bot.name) != bot.name:
-            ctx.warn(f"robot name {bot.name!r} is not a C identifier; the header uses prefix "
-                     f"cstab_{c_name(bot.name)} (set --name to choose)")
+            what = "is not a C identifier" if c_name(bot.name) != bot.name.lower() else "is not lower case"
+            ctx.warn(f"robot name {bot.name!r} {what}; the header uses prefix cstab_{c_name(bot.name)} "
+                     "(set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
         text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
         if output == STDOUT:  # the header is the result: the summary goes to stderr

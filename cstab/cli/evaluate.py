@@ -66,6 +66,7 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
     lower = np.array([j.lower for j in t.joints])
     upper = np.array([j.upper for j in t.joints])
     bounded = ~np.array([j.periodic for j in t.joints])
+    bounded[t.bounded_joints] = True  # a plan's or computed form's periodic joints: its bound holds in the range
     vel = np.array([j.velocity for j in t.joints])
     acc = np.array([j.acceleration for j in t.joints])
     out = ((q < lower) | (q > upper)) & bounded | (np.abs(qd) > vel) | (np.abs(qdd) > acc)

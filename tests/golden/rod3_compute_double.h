@@ -34,15 +34,19 @@
  *
  * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound
  * above holds for q within the ranges listed (a periodic joint: within that
- * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not
- * clamped but computed as given (cstab_rod3_in_range() says whether q is
- * inside); the own sine and cosine need |q| < 1e5 rad. With
+ * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,
+ * |qdd| within the state bounds. Outside the ranges q is not clamped but computed
+ * as given; cstab_rod3_in_range() says whether q is inside, periodic joints too. With
  * CSTAB_ROD3_COMPACT defined as 1 (the default under -Os) the same operations,
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_51BAAD825B89)
+#error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
+#endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
+#define CSTAB_ROD3_HEADER_51BAAD825B89 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -633,7 +637,8 @@ static const cstab_rod3_real cstab_rod3_coriolis_matrix_literals[7] = {0.5, -0.1
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    (void)q;
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
     return 1;
 }
 

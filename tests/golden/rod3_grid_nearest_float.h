@@ -39,8 +39,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_DD891D2E6B89)
+#error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
+#endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
+#define CSTAB_ROD3_HEADER_DD891D2E6B89 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

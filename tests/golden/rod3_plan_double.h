@@ -19,7 +19,7 @@
  * storage:      312 bytes of double in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.86e-16, theta2 0.00015, theta3 7.86e-15
+ *     theta1 7.86e-16, theta2 0.00015, theta3 1.45e-14
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 1.97e-05, theta2 2.62e-05, theta3 5.09e-06
  *   coriolis [N·m or N]:
@@ -37,11 +37,16 @@
  * Out of range: a revolute joint is evaluated as given (the expansion holds at
  * every angle), a prismatic one is clamped to its range, as in Python;
  * cstab_rod3_in_range() says whether q lies in the ranges the error bound
- * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.
+ * covers, periodic joints too (the own sine and cosine's error grows with |q|:
+ * wrap q first); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_023625ABE90F)
+#error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
+#endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
+#define CSTAB_ROD3_HEADER_023625ABE90F 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -135,7 +140,8 @@ static const cstab_rod3_real cstab_rod3_constants[1] = {0.33333333333333331};
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    (void)q;
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
     return 1;
 }
 

@@ -14,18 +14,18 @@
  * dropped:      theta1: base joint axis parallel to gravity (bound 0)
  * coefficients: 17 tabulated, 1 constant, 9 pruned
  * error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:
- *   theta1 0.247, theta2 0.000673, theta3 0.000136
+ *   theta1 0.247, theta2 0.000781, theta3 0.000173
  *               (with this header's own rounding in float included)
  * storage:      156 bytes of float in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.86e-16, theta2 0.000157, theta3 1.46e-06
+ *     theta1 7.86e-16, theta2 0.000168, theta3 5.05e-06
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 2.14e-05, theta2 2.89e-05, theta3 5.95e-06
+ *     theta1 2.34e-05, theta2 3.28e-05, theta3 7.25e-06
  *   coriolis [N·m or N]:
- *     theta1 0.247, theta2 0.000184, theta3 6.1e-05
+ *     theta1 0.247, theta2 0.000241, theta3 8.14e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 0.0787, theta2 5.86e-05, theta3 1.94e-05
+ *     theta1 0.0787, theta2 7.66e-05, theta3 2.59e-05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -37,11 +37,16 @@
  * Out of range: a revolute joint is evaluated as given (the expansion holds at
  * every angle), a prismatic one is clamped to its range, as in Python;
  * cstab_rod3_in_range() says whether q lies in the ranges the error bound
- * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.
+ * covers, periodic joints too (the own sine and cosine's error grows with |q|:
+ * wrap q first); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_7269EB17CB16)
+#error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
+#endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
+#define CSTAB_ROD3_HEADER_7269EB17CB16 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -131,7 +136,8 @@ static const cstab_rod3_real cstab_rod3_constants[1] = {0.333333343f};
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    (void)q;
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
     return 1;
 }
 

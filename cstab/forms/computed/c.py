@@ -36,9 +36,9 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
         " * above holds for q within the ranges listed (a periodic joint: within that\n"
-        " * turn) and |qd|, |qdd| within the state bounds. Outside the ranges q is not\n"
-        f" * clamped but computed as given (cstab_{name}_in_range() says whether q is\n"
-        " * inside); the own sine and cosine need |q| < 1e5 rad. With\n"
+        " * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,\n"
+        " * |qdd| within the state bounds. Outside the ranges q is not clamped but computed\n"
+        f" * as given; cstab_{name}_in_range() says whether q is inside, periodic joints too. With\n"
         f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
         " * in the same order, are read from a table: far less code, slower.\n"
     )

@@ -74,6 +74,12 @@ class Computation(Form):
         return "float64"
 
     @property
+    def bounded_joints(self) -> list[int]:
+        """Every joint the form reads, periodic ones too: the bound holds within the ranges
+        (the header's own sine and cosine lose accuracy as |q| grows), so in_range() checks them."""
+        return self.read_joints
+
+    @property
     def read_joints(self) -> list[int]:
         held = {d.joint for d in self.dropped}
         return [i for i in range(self.dof) if i not in held]

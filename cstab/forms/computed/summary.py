@@ -13,7 +13,9 @@ def summary(form: Computation) -> dict:
         "dropped_joints": [{"joint": d.name, "reason": d.reason, "bound": 0.0, "bound_per_joint": [0.0] * form.dof}
                            for d in form.dropped],
         "error_bound": [float(b) for b in form.error_bound],
-        "certified_error": {"exact": [float(b) for b in form.certified_error("double")]},
+        # by the form's modes (its real types); "exact", the double bound, as files before read it
+        "certified_error": {mode: [float(b) for b in form.certified_error(mode)] for mode in form.modes}
+                           | {"exact": [float(b) for b in form.certified_error("double")]},
         "tolerance": [float(t) for t in form.tolerance],
         "dtype": form.storage_type,
         "bytes": form.bytes,
@@ -47,6 +49,6 @@ def text(form: Computation, s: dict) -> list[str]:
     width = max(len(j.name) for j in form.joints)
     m = c["measured"]
     for i, j in enumerate(form.joints):
-        lines.append(f"  {j.name:<{width}}  {s['certified_error']['exact'][i]:.3g} ({form.certified_error('float')[i]:.3g}"
+        lines.append(f"  {j.name:<{width}}  {s['certified_error']['double'][i]:.3g} ({s['certified_error']['float'][i]:.3g}"
                      f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
     return lines

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...cgen import sums
-from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
+from ...cgen.header import REALS, SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
@@ -21,7 +21,8 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
                   " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
                   " * every angle), a prismatic one is clamped to its range, as in Python;\n"
                   f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
-                  " * covers; dropped joints are not read. The own sine and cosine need |q| < 1e5 rad.\n")
+                  " * covers, periodic joints too (the own sine and cosine's error grows with |q|:\n"
+                  " * wrap q first); dropped joints are not read.\n")
     return skeleton(
         plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
         evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
@@ -55,11 +56,28 @@ def about(t: Plan, real: str) -> list[str]:
 
 
 def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
-    """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|."""
+    """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|;
+    and the basis values' own error where q is read: the header's sincos of an angle of size
+    at most a (the ranges' ends, summed along a chain) is off by (SINCOS_ULPS + a) u, and each
+    step of the recurrence to cos kx, sin kx adds 3 u to it (Chebyshev terms: 3 u a step), so
+    a product of basis values is off by at most the sum of its factors' errors (|values| <= 1)."""
+    from ..computed.computation import SINCOS_ULPS
+
     size = np.zeros(len(t.ids))
     spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
     np.add.at(size, t.term_coefficient, np.abs(t.value))
-    return rounding_bound(size, spread, t, real, part)
+    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    error = []  # per axis, per basis function: the bound of its value's error
+    for b in t.bases:
+        angle = sum(max(abs(t.joints[j].lower), abs(t.joints[j].upper)) for j in (b.joints or (b.joint,)))
+        k = np.arange(b.size) if b.kind != "trig" else np.array([0] + [m for m in range(1, b.degree + 1) for _ in (0, 1)])
+        first = (SINCOS_ULPS + angle + 2) * unit if b.kind == "trig" else 4 * unit
+        error.append(np.where(k > 0, first + 3 * unit * np.maximum(k - 1, 0), 0.0))
+    term_error = np.array([sum(error[a][f] for a, f in enumerate(row) if f) for row in t.alpha]) if len(t.alpha) \
+        else np.zeros(0)
+    moved = np.zeros(len(t.ids))
+    np.add.at(moved, t.term_coefficient, np.abs(t.value) * term_error[t.term_alpha] if len(t.value) else 0.0)
+    return rounding_bound(size, spread, t, real, part, moved)
 
 
 def helpers(plan, p: str, real: str) -> str:

@@ -103,6 +103,12 @@ class Plan(Form):
         return kinds[0] if len(kinds) == 1 else ("mixed" if kinds else "float32")
 
     @property
+    def bounded_joints(self) -> list[int]:
+        """Every joint the form reads, periodic ones too: the bound holds within the ranges
+        (the header's own sine and cosine lose accuracy as |q| grows), so in_range() checks them."""
+        return self.read_joints
+
+    @property
     def read_joints(self) -> list[int]:
         return sorted({k for b in self.bases for k in b.joints})
 

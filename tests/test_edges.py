@@ -1,0 +1,116 @@
+"""Every printed number true at the edges (issue: truth at the edges): bounds never below what
+cstab measures, one rule for every form's candidacy, no overflow at an exact target, the mass
+matrix positive definite at every grid node, a computed form's bounds keyed by its modes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import robot, run_cli, table
+
+from cstab.cgen import header_bound
+from cstab.forms.plan.compile import compile_plan
+from cstab.model.coefficients import I
+
+
+def test_a_float_header_whose_bound_exceeds_a_tiny_target_is_not_a_candidate(fresh_dir):
+    res = run_cli("build", "ur5", "--max-error", "1e-9", "-o", "ur5.h")
+    assert res.exit_code == 1 and "Traceback" not in res.output
+    assert "plan: its certified error in float" in res.output and "compute: its certified error in float" in res.output
+    assert not (fresh_dir / "ur5.h").exists()
+
+
+def test_a_plan_at_a_tiny_target_prints_a_bound_above_what_it_measures_and_within_the_target():
+    plan = compile_plan(robot("ur5"), "1e-9")
+    bound = header_bound(plan, "double", "exact")
+    measured = np.maximum(plan.measured["samples"], plan.measured["held_out"])
+    assert np.all(measured <= plan.certified_error()) and np.all(bound <= plan.tolerance)
+
+
+def test_an_exact_target_builds_and_says_why_no_grid(fresh_dir):
+    res = run_cli("build", "ur5", "--max-error", "0", "-o", "ur5.h5")
+    assert res.exit_code == 0, res.output
+    assert "an exact target (0) needs an infinitely fine grid" in res.output
+
+
+def test_pruning_never_leaves_an_indefinite_mass_matrix_at_any_grid_node():
+    """so101 at M = 8 pruned I_01 and I_03 into 3 indefinite nodes of 59,049; now every node's
+    M is positive definite, so everywhere under nearest and linear look-up."""
+    t = table("so101", ("8",), "0.1%")
+    n = t.dof
+    rows = np.asarray(t.data).reshape(t.grid.size, -1)
+    tab = np.flatnonzero(t.status == 0)
+    m = np.zeros((t.grid.size, n, n))
+    for col, k in enumerate(tab):
+        kind, i, j, _ = t.ids[k]
+        if kind == I:
+            m[:, i, j] = m[:, j, i] = rows[:, col]
+    for k in np.flatnonzero((t.status == 1) & (t.ids[:, 0] == I)):
+        _, i, j, _ = t.ids[k]
+        m[:, i, j] = m[:, j, i] = t.constant[k]
+    assert np.linalg.eigvalsh(m).min() > 0
+
+
+def test_a_computed_forms_certified_error_is_keyed_by_its_modes(fresh_dir):
+    run_cli("build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "c.h5", ok=True)
+    s = json.loads(run_cli("inspect", "c.h5", "--format", "json", ok=True).output)
+    assert set(s["certified_error"]) == {"double", "float", "exact"}
+    assert s["certified_error"]["exact"] == s["certified_error"]["double"]
+    assert all(f > d for f, d in zip(s["certified_error"]["float"], s["certified_error"]["double"]) if d > 0)
+
+
+@pytest.mark.parametrize("kind", ["compute", "plan"])
+def test_a_computed_or_plan_header_says_a_periodic_joint_far_out_is_outside_its_bound(tmp_path, kind):
+    """At |q| near 1000 rad the float header's own sine and cosine were off beyond the printed bound
+    while in_range() said 1: now in_range() is 0 there, and within the range the bound holds."""
+    from cbuild import compile_harness, run_harness
+
+    from cstab.cgen import generate
+    from cstab.forms.computed.compile import compile_computation
+
+    r = robot("ur5")
+    f = compile_computation(r, "1%") if kind == "compute" else compile_plan(r, "1%")
+    exe = compile_harness(tmp_path, generate(f, name="ur5", real="float"), "cstab_ur5", r.dof)
+    q, qd, qdd = (np.full((3, 6), 0.3) for _ in range(3))
+    q[1, 1] = 1000.0
+    q[2, 1] = -3.0
+    tau, inside = run_harness(exe, q, qd, qdd)
+    assert inside.tolist() == [1, 0, 1]
+    within = np.abs(tau[[0, 2]] - f.torque(q[[0, 2]], qd[[0, 2]], qdd[[0, 2]]))
+    assert np.all(within <= header_bound(f, "float", "exact"))
+    from cstab.files.hdf5 import write
+
+    write(f, tmp_path / "f.h5")
+    res = run_cli("eval", tmp_path / "f.h5", "--q", "0,1000,0,0,0,0")
+    assert res.exit_code == 0 and "outside the joint ranges" in res.output
+
+
+def test_two_different_headers_of_one_prefix_in_one_translation_unit_are_an_error(tmp_path):
+    import subprocess
+
+    from cstab.cgen import generate
+    from cstab.forms.computed.compile import compile_computation
+
+    r = robot("rod3")
+    (tmp_path / "a.h").write_text(generate(compile_computation(r, "1%")))
+    (tmp_path / "b.h").write_text(generate(compile_plan(r, "1%")))
+    (tmp_path / "twice.c").write_text('#include "a.h"\n#include "a.h"\nint main(void) { return 0; }\n')
+    (tmp_path / "both.c").write_text('#include "a.h"\n#include "b.h"\nint main(void) { return 0; }\n')
+    ok = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-c", "twice.c"], cwd=tmp_path, capture_output=True)
+    bad = subprocess.run(["cc", "-std=c99", "-c", "both.c"], cwd=tmp_path, capture_output=True, text=True)
+    assert ok.returncode == 0
+    assert bad.returncode != 0 and "two different cstab headers with the prefix cstab_rod3" in bad.stderr
+    assert "another --name" in bad.stderr
+
+
+def test_a_robot_name_that_is_an_identifier_is_not_called_one_that_is_not(tmp_path):
+    urdf = tmp_path / "UR.urdf"
+    urdf.write_text('<?xml version="1.0"?><robot name="UR5"><link name="a"/><link name="b"><inertial><mass value="1"/>'
+                    '<origin xyz="0.1 0 0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'
+                    '</inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+                    '<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>')
+    out = run_cli("build", urdf, "--max-error", "1%", "-o", tmp_path / "u.h", ok=True).output
+    assert "robot name 'UR5' is not lower case; the header uses prefix cstab_ur5" in out
+    assert "not a C identifier" not in out
