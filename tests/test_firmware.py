@@ -71,3 +71,31 @@ def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_coun
     for p in m["parts_measured"].values():
         assert p["instructions"] > 0 and p["max_difference"] <= 1e-3
     assert m["parts_measured"]["gravity"]["instructions"] < m["parts_measured"]["torque"]["instructions"]
+
+
+def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tmp_path):
+    """make, its cc1 and qemu die with the timeout (none left running), as one FirmwareError."""
+    import shutil
+
+    from cstab.analysis.firmware import FirmwareError, run
+    from cstab.cgen import generate
+    from cstab.model.sampling import sample_states
+
+    form = compile_plan(robot("rod3"), "1%")
+    q, qd, qdd = sample_states(form, 4, 0)
+    with pytest.raises(FirmwareError, match="took over"):
+        run(generate(form, name="arm"), q, qd, qdd, "float", tmp_path / "fw", timeout=0.05)
+    if shutil.which("pgrep"):
+        left = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True).stdout.split()
+        assert not left
+
+
+def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped():
+    from conftest import run_cli
+
+    from cstab.analysis.report import measure as engine
+
+    failed = engine.cortex_m4f({"plan": compile_plan(robot("rod3"), "1%")}, "float", timeout=0.05)
+    assert failed["measured"] is False and failed["reason"].startswith("skipped: ") and "took over" in failed["reason"]
+    out = run_cli("report", "rod1", "--resolution", "4", "--samples", "50", "--target", "none", ok=True).output
+    assert "Cortex-M4F: skipped (--target none)" in out and "recommendation:" in out and "configuration" in out

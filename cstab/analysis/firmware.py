@@ -13,7 +13,9 @@ firmware` runs).
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
 import struct
 import subprocess
 import sys
@@ -23,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import CstabError
 from ..model.coefficients import PARTS
 from ..resources import data_dir
 
@@ -65,15 +68,39 @@ def states_header(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str) -> 
             f"static const cstab_{NAME}_real states[N_STATES][3][CSTAB_{NAME.upper()}_DOF] = {{\n{body}\n}};\n")
 
 
-def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, work: Path) -> Result:
-    """Build the example around `header` (generated with --name arm) and run it on the states."""
+TIMEOUT = 300.0  # [s] for building or running one header, beyond which the whole process group is killed
+
+
+class FirmwareError(CstabError):
+    """Building or running a header on the emulated target failed or took too long."""
+
+
+def _run(cmd: list[str], timeout: float) -> subprocess.CompletedProcess:
+    """`cmd` in its own process group: on a timeout the group is killed (make's cc1 and qemu with
+    it, none left running), then FirmwareError; a failure is a FirmwareError too."""
+    process = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise FirmwareError(f"{' '.join(cmd[:2])} took over {timeout:.0f} s (stopped)") from None
+    if process.returncode != 0:
+        raise FirmwareError(f"{' '.join(cmd[:2])} failed: {(err or out).strip().splitlines()[-1:] or ['']}")
+    return subprocess.CompletedProcess(cmd, process.returncode, out, err)
+
+
+def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, work: Path,
+        timeout: float = TIMEOUT) -> Result:
+    """Build the example around `header` (generated with --name arm) and run it on the states,
+    each step within `timeout` seconds."""
     work.mkdir(parents=True, exist_ok=True)
     (work / f"{NAME}.h").write_text(header)
     (work / "states.h").write_text(states_header(q, qd, qdd, real))
     example = data_dir("firmware_example")
     make = ["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={work}"]
-    subprocess.run(make, check=True, capture_output=True, text=True, timeout=300)
-    done = subprocess.run(make + ["run"], check=True, capture_output=True, text=True, timeout=300)
+    _run(make, timeout)
+    done = _run(make + ["run"], timeout)
     rows = [line.split() for line in (done.stdout + done.stderr).splitlines()]  # semihosting writes to stderr
     words = 1 if real == "float" else 2
     fmt = "<" + ("f" if real == "float" else "d")
@@ -90,7 +117,7 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
                  for k in range(0, len(raw), words)])
     timing = next(([int(x, 16) for x in r[1:]] for r in rows if r and r[0] == "ticks"), None)
     if timing is None or not values or any(len(v) != len(q) for v in values.values()) or set(values) != set(ticks):
-        raise RuntimeError(f"the firmware printed no timing or too few values: {(done.stdout + done.stderr)[-300:]!r}")
+        raise FirmwareError(f"the firmware printed no timing or too few values: {(done.stdout + done.stderr)[-300:]!r}")
     parts = {part: np.array(v).reshape(len(q), n, n) if part.endswith("matrix") else np.array(v)
              for part, v in values.items()}
     instructions = {part: (t - timing[1]) * (LOOP_INSTRUCTIONS / timing[2]) / timing[3] for part, t in ticks.items()}
@@ -126,7 +153,7 @@ def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
 
 
 def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: bool = False,
-            parts: tuple[str, ...] = ("torque",)) -> dict:
+            parts: tuple[str, ...] = ("torque",), timeout: float = TIMEOUT) -> dict:
     """Run the form's header (holding `parts`) on the target at seeded states: max |target - host|
     of the torque [N·m or N], instructions per call and flash bytes; per part too (`parts_measured`:
     instructions and max |target - host| of each). The host is `cstab eval` (via_cli) or the same
@@ -138,7 +165,7 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
     kind = np.float32 if real == "float" else np.float64
     q, qd, qdd = (x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
     with tempfile.TemporaryDirectory() as tmp:
-        result = run(generate(form, name=NAME, real=real, parts=parts), q, qd, qdd, real, Path(tmp) / "fw")
+        result = run(generate(form, name=NAME, real=real, parts=parts), q, qd, qdd, real, Path(tmp) / "fw", timeout)
         host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part) if via_cli else _host(form, part, q, qd, qdd)
                 for part in parts}
     measured = {part: {"instructions": result.instructions[part],

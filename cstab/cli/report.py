@@ -34,13 +34,16 @@ from .options import (
 @tolerance_option("Reduction budget of the configuration-space table (as for build)")
 @max_error_option("Target of cstab's plan and computed form (as for build --max-error)", DEFAULT_MAX_ERROR)
 @max_memory_option("Configuration-space tables needing more are not built but evaluated lazily")
+@click.option("--target", type=click.Choice(["cortex-m4f", "none"]), default="cortex-m4f", show_default=True,
+              help="Run the forms' headers on an emulated Cortex-M4F (where arm-none-eabi-gcc and qemu are "
+                   "installed; skipped with the reason if it fails or takes over 2 minutes a form), or none.")
 @format_option(("text", "markdown", "csv", "json"))
 @plot_options("Also draw storage against error")
 @verbosity_options
 @click.pass_obj
 @library_errors
-def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolerance, max_error, max_memory, fmt, plot,
-           force) -> None:
+def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolerance, max_error, max_memory, target,
+           fmt, plot, force) -> None:
     """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
 
     Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
@@ -84,7 +87,7 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
 
     try:
         data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
-                             max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"))
+                             max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"), target=target)
     finally:
         close()
     if plot is not None:

@@ -102,8 +102,13 @@ def report(
     progress: Callable[[str], None] | None = None,
     max_error: str = "1%",
     max_memory: int | None = None,
+    target: str = "cortex-m4f",
 ) -> dict:
-    """The report as plain data (layout: schemas/report.schema.json)."""
+    """The report as plain data (layout: schemas/report.schema.json). `target`: "cortex-m4f" to run
+    the forms' headers on the emulated MCU (an optional section: a failure or a timeout skips it,
+    saying why), or "none"."""
+    if target not in TARGETS:
+        raise OptionError(f"--target {target!r}: choose one of {', '.join(TARGETS)}")
     if real not in ITEMSIZE:
         raise OptionError(f"--real {real!r}: choose float or double")
     if not sweep or any(m < 1 for m in sweep):
@@ -162,19 +167,27 @@ def report(
                                     {OPTIMIZED: optimized, COMPUTED: computed} | grids),
         "parts": parts_table(robot, np.array(computed["target"]), {OPTIMIZED: (plan, "exact"), COMPUTED: (computation, real)}
                              | {name: (form, "linear") for name, form in grid_forms.items()}, real),
-        "cortex_m4f": cortex_m4f({OPTIMIZED: plan, COMPUTED: computation}, real),
+        "cortex_m4f": cortex_m4f({OPTIMIZED: plan, COMPUTED: computation}, real) if target == "cortex-m4f" else
+        {"measured": False, "reason": "skipped (--target none)", "forms": {}},
     }
 
 
-def cortex_m4f(forms: dict, real: str) -> dict:
+TARGETS = ("cortex-m4f", "none")
+
+
+def cortex_m4f(forms: dict, real: str, timeout: float = 120.0) -> dict:
     """Each form's header run on an emulated Cortex-M4F (firmware.py), where the tools are installed."""
-    from ..firmware import measure, missing_tools
+    from ..firmware import FirmwareError, measure, missing_tools
 
     missing = missing_tools()
     if missing:
         return {"measured": False, "reason": f"not measured: {', '.join(missing)} not installed "
                                              "(Debian: gcc-arm-none-eabi, qemu-system-arm)", "forms": {}}
-    return {"measured": True, "reason": None, "forms": {name: measure(form, real=real) for name, form in forms.items()}}
+    try:
+        return {"measured": True, "reason": None,
+                "forms": {name: measure(form, real=real, timeout=timeout) for name, form in forms.items()}}
+    except FirmwareError as exc:  # an optional section: the report keeps its tables
+        return {"measured": False, "reason": f"skipped: {exc}", "forms": {}}
 
 
 def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
