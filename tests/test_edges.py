@@ -114,3 +114,28 @@ def test_a_robot_name_that_is_an_identifier_is_not_called_one_that_is_not(tmp_pa
     out = run_cli("build", urdf, "--max-error", "1%", "-o", tmp_path / "u.h", ok=True).output
     assert "robot name 'UR5' is not lower case; the header uses prefix cstab_ur5" in out
     assert "not a C identifier" not in out
+
+
+@pytest.mark.parametrize("name,link", [("tiago_no_hand", "base_antenna_left_link"), ("hyq", "lf_foot")])
+def test_robots_with_a_bad_inertia_where_it_does_not_matter_load_with_a_warning(name, link):
+    """tiago's antennas (fixed to the base, not positive semi-definite) are no part of any
+    dynamics a table holds; hyq's feet (a placeholder inertia 1e-4 below the robot's, positive
+    semi-definite) cannot make a mass matrix indefinite: both load, saying so."""
+    from cstab.model.robots import load_robot
+
+    r = load_robot(name)
+    assert any(link in w and ("ignored" in w or "placeholder" in w) for w in r.warnings), r.warnings
+    q = np.zeros((1, r.dof))
+    from cstab.model.dynamics import Dynamics
+
+    dyn = Dynamics(r)
+    m = dyn.coefficients.mass_matrix(dyn.evaluate(q), dyn.coefficients.ids)
+    assert np.linalg.eigvalsh(m).min() > 0
+
+
+def test_a_floating_base_robot_is_said_to_be_held_fixed_at_its_base():
+    from cstab.model.robots import load_robot
+
+    talos = load_robot("talos")
+    assert any("floating-base robot" in w and "leg_left_1_joint" in w for w in talos.warnings)
+    assert not any("floating-base" in w for w in load_robot("ur5").warnings + load_robot("kinova").warnings)

@@ -85,6 +85,7 @@ def validate(text: str, origin: str, base_dir: Path | None = None) -> UrdfInfo:
     for joint in robot.joints:
         info.joints[joint.name] = _joint(joint, origin, info.warnings)
     _check_links(robot, origin, info)
+    _check_root(robot, info)
     _check_meshes(robot, base_dir, info.warnings)
     info.model_text = _for_pinocchio(root, text)
     return info
@@ -172,9 +173,54 @@ def _joint(joint, origin: str, warnings: list[str]) -> UrdfJoint:
     return UrdfJoint(joint.name, kind, lower, upper, velocity, effort, mimic)
 
 
+PLACEHOLDER = 1e-4  # of the robot's largest inertia entry: a triangle-inequality excess below is a placeholder's
+
+
+def _static_links(robot, info: UrdfInfo) -> set[str]:
+    """Links that no moving joint moves: the root and what is fixed to it through fixed joints only."""
+    child_of = {joint.child: joint for joint in robot.joints}
+    static = set()
+    for link in robot.links:
+        name, moved = link.name, False
+        while name in child_of:
+            joint = child_of[name]
+            if info.joints[joint.name].type != "fixed":
+                moved = True
+                break
+            name = joint.parent
+        if not moved:
+            static.add(link.name)
+    return static
+
+
+def _check_root(robot, info: UrdfInfo) -> None:
+    """Say so when the robot looks like a floating-base one (legs, a humanoid): two or more chains
+    of three or more moving joints hang from its base, which cstab holds fixed to the world."""
+    static = _static_links(robot, info)
+    children: dict[str, list] = {}
+    for joint in robot.joints:
+        children.setdefault(joint.parent, []).append(joint)
+
+    def depth(joint) -> int:
+        own = int(info.joints[joint.name].type != "fixed")
+        return own + max([depth(j) for j in children.get(joint.child, [])] or [0])
+
+    chains = [j.name for j in robot.joints if j.parent in static and info.joints[j.name].type != "fixed"
+              and depth(j) >= 3]
+    if len(chains) >= 2:
+        info.warnings.append(f"{len(chains)} chains of joints ({', '.join(chains[:4])}{', ...' if len(chains) > 4 else ''}) "
+                             "hang from the base: a floating-base robot (legs, a humanoid) is treated here as fixed "
+                             "to the world at its base, and every form holds that fixed-base robot's dynamics")
+
+
 def _check_links(robot, origin: str, info: UrdfInfo) -> None:
-    """Masses and inertias: physically valid, and every moving joint carries mass."""
+    """Masses and inertias: physically valid where a joint moves them (a link fixed to the base
+    is not part of any dynamics a table holds: warned about and ignored), and every moving joint
+    carries mass."""
     mass: dict[str, float] = {}
+    static = _static_links(robot, info)
+    largest = max([float(np.abs(np.asarray(link.inertial.inertia)).max()) for link in robot.links
+                   if link.inertial is not None and link.inertial.inertia is not None] + [1e-30])
     for link in robot.links:
         inertial = link.inertial
         if inertial is None or inertial.mass is None:
@@ -190,16 +236,22 @@ def _check_links(robot, origin: str, info: UrdfInfo) -> None:
         eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         scale = max(float(np.abs(eig).max()), 1e-30)
         if eig.min() < -1e-9 * scale:
-            raise RobotError(
-                f"{origin}: link {link.name} has an inertia that is not positive "
-                f"semi-definite (principal moments {np.round(eig, 9).tolist()} [kg·m²])"
-            )
-        for a in range(3):
-            if eig[a] > eig[(a + 1) % 3] + eig[(a + 2) % 3] + 1e-9 * scale:
-                raise RobotError(
-                    f"{origin}: link {link.name} violates the triangle inequality of inertia: "
-                    f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
-                )
+            problem = (f"has an inertia that is not positive semi-definite (principal moments "
+                       f"{np.round(eig, 9).tolist()} [kg·m²])")
+            if link.name not in static:
+                raise RobotError(f"{origin}: link {link.name} {problem}")
+            info.warnings.append(f"link {link.name} {problem}; no joint moves it (it is fixed to the base), "
+                                 "so it is ignored")
+            continue
+        excess = max(eig[a] - eig[(a + 1) % 3] - eig[(a + 2) % 3] for a in range(3))
+        if excess > 1e-9 * scale:
+            moments = f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
+            if excess > PLACEHOLDER * largest and link.name not in static:
+                raise RobotError(f"{origin}: link {link.name} violates the triangle inequality of inertia: {moments}")
+            # a placeholder far below the robot's inertias (hyq's feet): no body has it, but it is
+            # positive semi-definite, so every mass matrix stays positive definite; used as given
+            info.warnings.append(f"link {link.name} violates the triangle inequality of inertia ({moments}), by "
+                                 f"{excess:.2g}, a placeholder: used as given")
     children: dict[str, list[tuple[str, str]]] = {}
     for joint in robot.joints:
         children.setdefault(joint.parent, []).append((joint.name, joint.child))

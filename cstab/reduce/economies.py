@@ -113,15 +113,16 @@ def joint_effects(dynamics, robot: Robot, samples: int = 48, sweep: int = 9, see
     upper = np.array([j.upper for j in robot.joints])
     ref = reference_values(robot)
     base = rng.uniform(lower, upper, (samples, n))
-    configs = np.repeat(base[None, :, None, :], n, axis=0).repeat(sweep + 1, axis=2)
-    for j, joint in enumerate(robot.joints):
-        configs[j, :, 0, j] = ref[j]
-        configs[j, :, 1:, j] = np.linspace(joint.lower, joint.upper, sweep, endpoint=not joint.periodic)
-    values = dynamics.evaluate(configs.reshape(-1, n)).reshape(n, samples, sweep + 1, -1)
     weights = coefficient_weights(robot)
-    change = np.abs(values[:, :, 1:, :] - values[:, :, :1, :]) @ weights  # (n, s, sweep, n)
-    effect = change.max(axis=(1, 2))
-    peak = (np.abs(values) @ weights).max(axis=(0, 1, 2))
+    effect, peak = np.zeros((n, n)), np.zeros(n)
+    for j, joint in enumerate(robot.joints):  # a joint at a time: memory ~ samples x sweep x coefficients
+        configs = np.repeat(base[:, None, :], sweep + 1, axis=1)
+        configs[:, 0, j] = ref[j]
+        configs[:, 1:, j] = np.linspace(joint.lower, joint.upper, sweep, endpoint=not joint.periodic)
+        values = dynamics.evaluate(configs.reshape(-1, n)).reshape(samples, sweep + 1, -1)
+        change = np.abs(values[:, 1:, :] - values[:, :1, :]) @ weights  # (s, sweep, n)
+        effect[j] = change.max(axis=(0, 1))
+        peak = np.maximum(peak, (np.abs(values) @ weights).max(axis=(0, 1)))
     return JointEffects(effect=effect, peak=peak, samples=samples)
 
 
