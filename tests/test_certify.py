@@ -149,8 +149,8 @@ def test_a_diverging_inverse_controller_is_reported_and_fails(fresh_dir):
     exits 1 with a one-line reason (after printing the results)."""
     build_args = ["build", "rod3", "--param", "m2=400", "--param", "m3=400", "--method", "compute", "-o", "heavy.h5"]
     assert run_cli(*build_args).exit_code == 0
-    res = run_cli("simulate", "rod3", "--table", "heavy.h5", "--controllers", "pd,inverse", "--format",
-                              "json", "-q")
+    res = run_cli("simulate", "rod3", "--table", "heavy.h5", "--force", "--controllers", "pd,inverse", "--format",
+                  "json", "-q")  # --force: a table of another (heavier) rod3, on purpose
     assert res.exit_code == 1 and "inverse controller diverged" in res.output
     data = json.loads(res.stdout)
     assert data["inverse"]["diverged"] and not data["pd"]["diverged"]

@@ -139,3 +139,49 @@ def test_a_floating_base_robot_is_said_to_be_held_fixed_at_its_base():
     talos = load_robot("talos")
     assert any("floating-base robot" in w and "leg_left_1_joint" in w for w in talos.warnings)
     assert not any("floating-base" in w for w in load_robot("ur5").warnings + load_robot("kinova").warnings)
+
+
+def test_simulate_refuses_a_table_built_for_another_robot_unless_forced(fresh_dir):
+    run_cli("build", "rod3", "--max-error", "1%", "-o", "rod3.h5", ok=True)
+    res = run_cli("simulate", "rod3", "--param", "m2=2", "--table", "rod3.h5")
+    assert res.exit_code == 1 and "was built for rod3" in res.output and "--force uses it anyway" in res.output
+
+
+def test_simulate_refuses_a_trajectory_in_degrees(fresh_dir):
+    t = np.linspace(0, 2, 50)
+    degrees = np.column_stack([30 * np.sin(t), 90 + 20 * np.sin(t), -45 + 0 * t, -30 + 0 * t, 0 * t, 20 + 0 * t])
+    np.savetxt(fresh_dir / "deg.csv", np.column_stack([t, degrees]), delimiter=",")
+    res = run_cli("simulate", "so100", "--trajectory", "deg.csv")
+    assert res.exit_code == 1 and "--trajectory" in res.output and "degrees" in res.output
+
+
+def test_simulate_refuses_a_control_period_the_loop_cannot_be_stable_at_and_never_prints_nan_as_ok():
+    res = run_cli("simulate", "rod3", "--dt", "0.5")
+    assert res.exit_code == 1 and "the largest dt is 0.025 s" in res.output and "Traceback" not in res.output
+    from cstab.analysis.simulate.render import text
+    from cstab.model.robots import load_robot
+
+    r = load_robot("rod1")
+    res = {"pd": {"rms": [np.nan], "max": [np.nan], "peak_torque": [np.nan], "effort_exceeded": [False],
+                  "diverged": True}}
+    setup = {"robot": "rod1", "table": "t", "trajectory": "x", "duration": 1.0, "dt": 1e-3, "substeps": 4,
+             "omega": 20.0, "payload": 0.0, "viscous": 0.0, "coulomb": 0.0, "joints": r.joint_names}
+    out = text(res, r, setup)
+    assert " ok" not in out and "diverged" in out
+
+
+def test_a_fit_whose_prior_misses_far_more_than_the_fit_warns_of_another_robot():
+    from cstab.cli.fit import warn_if_another_robot
+    from cstab.model.robots import load_robot
+
+    said = []
+
+    class Ctx:
+        def warn(self, message):
+            said.append(message)
+
+    r = load_robot("rod3")
+    warn_if_another_robot(Ctx(), r, {"prior_held_out": [0.1, 38.9, 1.0], "held_out": [0.1, 0.42, 0.9]})
+    assert len(said) == 1 and "theta2" in said[0] and "another robot" in said[0]
+    warn_if_another_robot(Ctx(), r, {"prior_held_out": [0.5, 2.0, 1.0], "held_out": [0.1, 0.42, 0.9]})
+    assert len(said) == 1

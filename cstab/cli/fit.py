@@ -54,4 +54,20 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table:
     log = read_log(data, prior, window)
     ctx.info(f"fitting {prior.name} to {data}: {len(log):,} rows; {log.filtering}")
     fitted, _ = identify(prior, log, holdout, prior_spec=robot.prior(), progress=ctx.debug)
+    warn_if_another_robot(ctx, prior, fitted.identified.rms)
     emit(ctx, fitted, target, table, max_error, budget, method)
+
+
+MISMATCH = 20.0  # the prior's held-out residual over the fit's, beyond which the log may be another robot's
+
+
+def warn_if_another_robot(ctx, prior, rms: dict) -> None:
+    """Warn where the prior misses the held-out data by far more than the fit does: a log of
+    another robot (or joints in another order) fits too, but the prior says it is not this one."""
+    ratio = [p / max(f, 1e-12) for p, f in zip(rms["prior_held_out"], rms["held_out"])]
+    worst = max(range(len(ratio)), key=ratio.__getitem__)
+    if ratio[worst] > MISMATCH:
+        j = prior.joints[worst]
+        ctx.warn(f"the prior {prior.name} misses the held-out data by {rms['prior_held_out'][worst]:.3g} RMS on "
+                 f"{j.name} where the fit misses by {rms['held_out'][worst]:.3g} ({ratio[worst]:.0f}x): the log may be "
+                 "of another robot, or its joints in another order")

@@ -22,6 +22,8 @@ from .options import (
     verbosity_options,
 )
 
+STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega * dt < 1; half that, kept
+
 
 @click.command(short_help="Closed-loop tracking with a table as inverse system.")
 @robot_options
@@ -65,21 +67,33 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
             raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS)}")
     if not (dt > 0 and omega > 0):
         raise OptionError("--dt and --omega must be positive")
+    if omega * dt > STABLE_OMEGA_DT:
+        raise OptionError(f"--dt {dt:g}: the controllers' sampled double pole at -omega ({omega:g} rad/s) is unstable "
+                          f"from omega * dt = 1 on (the arm's inertia varies: cstab keeps omega * dt <= "
+                          f"{STABLE_OMEGA_DT:g}); the largest dt is {STABLE_OMEGA_DT / omega:.3g} s, or lower --omega")
     if plot is not None:
         from ..files.output import check_figure
 
         check_figure(plot, force)
     bot = robot.load(ctx)
+    traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     if table_path is not None:
         from ..files.hdf5 import read
 
         table = read(table_path)
+        if table.sha256 != bot.sha256 and table.joint_names == bot.joint_names and not force:  # (names: run_all)
+            def named(name, parameters, source, sha):
+                values = ", ".join(f"{k}={v:g}" for k, v in parameters.items())
+                return f"{name}{f' ({values})' if values else ''} ({source}, sha256 {sha[:12]}…)"
+
+            raise OptionError(f"--table {table_path} was built for {named(table.robot, table.parameters, table.source, table.sha256)}, "
+                              f"not for {named(bot.name, bot.parameters, bot.source, bot.sha256)}: its dynamics are "
+                              "another arm's; --force uses it anyway")
     else:
         from ..forms.choose import choose
 
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
-    traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     arm = sim.make_plant(bot, plant.payload, plant.viscous, plant.coulomb)
     update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
     try:

@@ -104,7 +104,7 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
                           "sort the log by time and drop repeated rows")
     stack = lambda prefix: np.stack([col[f"{prefix}{i}"] for i in range(1, n + 1)], axis=1)  # noqa: E731
     q, qd, tau = stack("q"), stack("qd"), stack("tau")
-    _check_units(path, robot, q, qd)
+    check_units(path, robot, q, qd)
     if all(f"qdd{i}" in col for i in range(1, n + 1)):
         return Log(t, q, qd, stack("qdd"), tau, str(path), "qdd as recorded (no filtering)")
     median = float(np.median(step))
@@ -133,7 +133,7 @@ def _window(seconds: float, dt: float, rows: int) -> int:
     return width
 
 
-def _check_units(path: Path, robot: Robot, q: np.ndarray, qd: np.ndarray) -> None:
+def check_units(path: Path, robot: Robot, q: np.ndarray, qd: np.ndarray, option: str = "--data") -> None:
     """Refuse positions or velocities that read as degrees: a revolute joint outside its range
     (by 0.2 rad) whose values in radians would fit, or velocities 57x the joint's limit."""
     for i, j in enumerate(robot.joints):
@@ -145,14 +145,14 @@ def _check_units(path: Path, robot: Robot, q: np.ndarray, qd: np.ndarray) -> Non
             scaled = (math.radians(low), math.radians(high))
             hint = ("; the values look like degrees: give radians" if j.lower - 0.2 <= scaled[0] and scaled[1] <= j.upper + 0.2
                     else "; check the joint order and units")
-            raise OptionError(f"--data {path}: q{i + 1} ({j.name}) spans [{low:.4g}, {high:.4g}] beyond its range "
+            raise OptionError(f"{option} {path}: q{i + 1} ({j.name}) spans [{low:.4g}, {high:.4g}] beyond its range "
                               f"[{j.lower:.4g}, {j.upper:.4g}] rad{hint}")
         if j.periodic and high - low > 4 * math.pi * 10:
-            raise OptionError(f"--data {path}: q{i + 1} ({j.name}) spans {high - low:.4g}: the values look like "
+            raise OptionError(f"{option} {path}: q{i + 1} ({j.name}) spans {high - low:.4g}: the values look like "
                               "degrees; give radians")
         fastest = float(np.abs(qd[:, i]).max())
         if j.velocity and fastest > 20 * j.velocity:
-            raise OptionError(f"--data {path}: qd{i + 1} ({j.name}) reaches {fastest:.4g}, {fastest / j.velocity:.0f}x "
+            raise OptionError(f"{option} {path}: qd{i + 1} ({j.name}) reaches {fastest:.4g}, {fastest / j.velocity:.0f}x "
                               f"its limit {j.velocity:.4g} rad/s; the values look like degrees/s: give rad/s")
 
 

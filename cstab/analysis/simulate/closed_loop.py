@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import OptionError
+from ...fit.motion import check_units
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 
@@ -89,6 +90,8 @@ def from_csv(path: Path, robot: Robot, dt: float) -> Trajectory:
         raise OptionError(f"{path}: need >= 3 rows of t, q1..q{n} (or t, q, qd, qdd: {1 + 3 * n} columns)")
     if not np.all(np.isfinite(data)) or np.any(np.diff(data[:, 0]) <= 0):
         raise OptionError(f"{path}: times must increase and values be finite")
+    check_units(Path(path), robot, data[:, 1 : 1 + n], np.gradient(data[:, 1 : 1 + n], data[:, 0], axis=0)
+                if data.shape[1] == 1 + n else data[:, 1 + n : 1 + 2 * n], "--trajectory")
     t = np.arange(data[0, 0], data[-1, 0] + dt / 2, dt)
     q = np.stack([np.interp(t, data[:, 0], data[:, 1 + i]) for i in range(n)], axis=1)
     if data.shape[1] == 1 + 3 * n:

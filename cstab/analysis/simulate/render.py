@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import io
 
+import numpy as np
+
 from ...errors import OptionError
 from .closed_loop import Trajectory
 
@@ -26,7 +28,8 @@ def text(results: dict, robot, setup: dict) -> str:
     for name, res in results.items():
         for i, joint in enumerate(robot.joints):
             unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
-            flag = "EXCEEDED" if res["effort_exceeded"][i] else "ok"
+            flag = ("diverged" if not np.isfinite(res["peak_torque"][i]) else
+                    "EXCEEDED" if res["effort_exceeded"][i] else "ok")  # nan is never ok
             lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
                          f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
         if res["diverged"]:
