@@ -59,6 +59,7 @@ class Form(HasJoints, ABC):
 
     kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
+    computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 
     provenance: Provenance
     dropped: tuple[DroppedJoint, ...]
@@ -132,8 +133,10 @@ class Form(HasJoints, ABC):
 
     @property
     def bounded_joints(self) -> list[int]:
-        """Joints the form reads whose range is bounded (what in_range() checks)."""
-        return [j for j in self.read_joints if not self.joints[j].periodic]
+        """Joints the form reads whose range its bound needs (what in_range() checks): the bounded
+        ones; and the periodic ones too for a form that computes with its own sine and cosine
+        (plans, computed forms: their error grows with |q|, so the bound holds within the range)."""
+        return [j for j in self.read_joints if self.computes_angles or not self.joints[j].periodic]
 
     def live(self) -> np.ndarray:
         """(K,) bool: coefficients that are not pruned, canonical order."""

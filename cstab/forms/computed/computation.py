@@ -45,6 +45,7 @@ class Computation(Form):
     part_rounding: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> real -> (n,)
 
     kind: ClassVar[str] = "compute"
+    computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
     modes: ClassVar[tuple[str, ...]] = ("double", "float")  # the real type every operation rounds to
 
     @property
@@ -72,12 +73,6 @@ class Computation(Form):
     @property
     def storage_type(self) -> str:
         return "float64"
-
-    @property
-    def bounded_joints(self) -> list[int]:
-        """Every joint the form reads, periodic ones too: the bound holds within the ranges
-        (the header's own sine and cosine lose accuracy as |q| grows), so in_range() checks them."""
-        return self.read_joints
 
     @property
     def read_joints(self) -> list[int]:

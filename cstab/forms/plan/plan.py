@@ -47,6 +47,7 @@ class Plan(Form):
     _matrix: np.ndarray | None = field(default=None, repr=False)
 
     kind: ClassVar[str] = "plan"
+    computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
     modes: ClassVar[tuple[str, ...]] = ("exact",)
 
     @property
@@ -101,12 +102,6 @@ class Plan(Form):
     def storage_type(self) -> str:
         kinds = sorted({s for s in self.storage if s})
         return kinds[0] if len(kinds) == 1 else ("mixed" if kinds else "float32")
-
-    @property
-    def bounded_joints(self) -> list[int]:
-        """Every joint the form reads, periodic ones too: the bound holds within the ranges
-        (the header's own sine and cosine lose accuracy as |q| grows), so in_range() checks them."""
-        return self.read_joints
 
     @property
     def read_joints(self) -> list[int]:
