@@ -181,8 +181,8 @@ def test_bad_eval_states(fresh_dir, args, pattern):
 
 def test_bad_states_file(fresh_dir):
     assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0
-    Path("s.csv").write_text("0,0,0,0,0,0,0,0,0\n1,2,3\n")
-    assert_one_line_error(invoke("eval", "t.h5", "--states", "s.csv"), r"s.csv:2: 3 values .* needs 9")
+    Path("s.csv").write_text("0,0,0,0,0,0,0,0,0\n1,2,3,4\n")  # q alone (3) or q, qd (6) would be fine
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "s.csv"), r"s.csv:2: 4 values .* has 3, 6 or 9")
     Path("n.csv").write_text("0,0,0,0,0,0,0,0,nan\n")
     assert_one_line_error(invoke("eval", "t.h5", "--states", "n.csv"), r"NaN or infinity")
     assert_one_line_error(invoke("eval", "t.h5", "--states", "none.csv"), r"no such file")

@@ -172,3 +172,39 @@ def test_json_output_through_the_cli_has_no_float_noise(fresh_dir):
                 yield from floats(v)
 
     assert all(float(f"{x:.15g}") == x for x in floats(json.loads(res.output)))
+
+
+def test_eval_states_take_q_alone_or_q_and_qd_with_the_rest_at_rest(fresh_dir):
+    """One rule with --q/--qd/--qdd: rows of n, 2n or 3n values, the missing ones 0."""
+    run_cli("build", "rod3", "--max-error", "1%", "-o", "rod3.h5", ok=True)
+    (fresh_dir / "q.csv").write_text("q1,q2,q3\n0.3,0.8,-0.4\n")
+    (fresh_dir / "qqd.csv").write_text("0.3,0.8,-0.4,0.5,-1.0,2.0\n")
+    only_q = run_cli("eval", "rod3.h5", "--states", "q.csv", ok=True).output
+    assert only_q == run_cli("eval", "rod3.h5", "--q", "0.3,0.8,-0.4", ok=True).output
+    with_qd = run_cli("eval", "rod3.h5", "--states", "qqd.csv", ok=True).output
+    assert with_qd == run_cli("eval", "rod3.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1.0,2.0", ok=True).output
+    (fresh_dir / "bad.csv").write_text("1,2,3,4\n")
+    bad = run_cli("eval", "rod3.h5", "--states", "bad.csv")
+    assert bad.exit_code == 1 and "has 3, 6 or 9" in bad.output
+
+
+def test_python_torque_defaults_qd_and_qdd_to_rest_like_the_cli():
+    import numpy as np
+    from conftest import table
+
+    t = table("rod3", ("4",))
+    q = np.array([[0.3, 0.8, -0.4]])
+    assert np.array_equal(t.torque(q), t.torque(q, np.zeros_like(q), np.zeros_like(q)))
+    assert np.array_equal(t.torque(q), t.gravity(q))
+
+
+def test_inspect_or_eval_of_a_header_says_headers_are_for_c(fresh_dir):
+    run_cli("build", "rod3", "--max-error", "1%", "-o", "rod3.h", ok=True)
+    for cmd in (["inspect", "rod3.h"], ["eval", "rod3.h", "--q", "0,0,0"]):
+        res = run_cli(*cmd)
+        assert res.exit_code == 1 and "a C header, for firmware" in res.output and "rod3.h5" in res.output
+
+
+def test_report_help_names_its_columns_as_they_are():
+    out = run_cli("report", "--help", ok=True).output
+    assert "fifth" not in out and "two more" in out

@@ -38,15 +38,15 @@ def _read_states(path: Path, n: int) -> np.ndarray:
             and not r[0].lstrip().startswith("#")]
     if rows and not _numeric(rows[0]):  # a header row naming the columns
         rows = rows[1:]
-    states = np.empty((len(rows), 3 * n))
+    states = np.zeros((len(rows), 3 * n))  # q only, or q and qd: the rest at rest, as --qd and --qdd default
     for line, row in enumerate(rows, start=1):
-        if len(row) != 3 * n:
+        if len(row) not in (n, 2 * n, 3 * n):
             raise OptionError(
-                f"{path}:{line}: {len(row)} values but a state of dof={n} needs {3 * n} "
-                f"(q1..q{n}, qd1..qd{n}, qdd1..qdd{n})"
+                f"{path}:{line}: {len(row)} values but a state of dof={n} has {n}, {2 * n} or {3 * n} "
+                f"(q1..q{n}[, qd1..qd{n}[, qdd1..qdd{n}]]; the others 0)"
             )
         try:
-            states[line - 1] = [float(c) for c in row]
+            states[line - 1, : len(row)] = [float(c) for c in row]
         except ValueError:
             raise OptionError(f"{path}:{line}: not all values are numbers") from None
     return states
@@ -88,8 +88,9 @@ def _read_text(path: Path) -> str:
 @click.option("--qd", metavar="V1,...,Vn", help="Joint velocities [rad/s or m/s]; default 0.")
 @click.option("--qdd", metavar="A1,...,An", help="Joint accelerations [rad/s² or m/s²]; default 0.")
 @click.option("--states", type=click.Path(path_type=Path), default=None,
-              help="CSV, one state per row: q1..qn, qd1..qdn, qdd1..qddn; a first row of column names and "
-                   "lines starting with # are skipped ('-': stdin).")
+              help="CSV, one state per row: q1..qn[, qd1..qdn[, qdd1..qddn]] (missing velocities and "
+                   "accelerations are 0); a first row of column names and lines starting with # are skipped "
+                   "('-': stdin).")
 @interp_option("How a grid table interpolates between nodes (plans and computed forms are exact).")
 @click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "

@@ -47,10 +47,11 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
     """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
 
     Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
-    (cstab's table over q) and full calculation (Pinocchio's RNEA), and a fifth column:
-    configuration_space_optimized, the plan `build --max-error` compiles. Errors are measured
-    against RNEA at --samples seeded states; tables too large to build are evaluated
-    lazily, only where the samples need them.
+    (cstab's table over q) and full calculation (cstab's exact computed RNEA), and two more
+    columns: the plan and the pruned computed form that `build --max-error` compiles; then
+    the parts of the dynamics per form, and a recommendation. Errors are measured against
+    RNEA at --samples seeded states; tables too large to build are evaluated lazily, only
+    where the samples need them.
 
     \b
     Examples:

@@ -179,6 +179,9 @@ def read(path: Path) -> Form:
     except OSError as exc:
         raise TableError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     if not is_hdf5:
+        if path.suffix.lower() in (".h", ".hpp", ".c"):
+            raise TableError(f"{path}: a C header, for firmware; inspect and eval read the HDF5 form (cstab build "
+                             f"... -o {path.with_suffix('.h5').name})")
         raise TableError(f"{path}: not an HDF5 file (cstab tables are written by `cstab build`)")
     try:
         with h5py.File(path, "r") as f:

@@ -150,9 +150,12 @@ class Form(HasJoints, ABC):
             raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
         return mode
 
-    def torque(self, q, qd, qdd, mode: str | None = None) -> np.ndarray:
-        """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n)."""
+    def torque(self, q, qd=None, qdd=None, mode: str | None = None) -> np.ndarray:
+        """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n); qd and qdd default to 0
+        (rest: the gravity torques), as on the command line."""
         single = np.ndim(q) == 1
+        qd = np.zeros_like(np.asarray(q, dtype=float)) if qd is None else qd
+        qdd = np.zeros_like(np.asarray(q, dtype=float)) if qdd is None else qdd
         q, qd, qdd = self._checked(q, qd, qdd)
         mode = self.mode(mode)
         out = np.empty_like(q)
