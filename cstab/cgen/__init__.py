@@ -64,8 +64,9 @@ def operation_count(form, interp: str = "linear", real: str = "float", part: str
 
 
 def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.ndarray:
-    """(n,) derived bound of what computing a grid or plan header's `part` in `real` adds [N·m or N,
-    or the part's per-row measure]."""
+    """(n,) derived bound of what a header's `part` in `real` adds to the form's own bound [N·m or N,
+    or the part's per-row measure]: its rounding for grids and plans (evaluated in float64 in
+    Python), a fitted robot's friction rounding for computed forms (rounded as the header already)."""
     load_families()
     return _ROUNDING(form, real, interp, part)
 
@@ -73,7 +74,7 @@ def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.nd
 def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
     """(n,) the certified torque error of `form`'s header in `real` [N·m or N]: the form's bound in
     the mode the header evaluates (a grid's interpolation, a plan's exact sums, a computed form's
-    real type) plus, where the form bounds its header's rounding apart, that rounding; None
+    real type) plus what the header adds to it (header_rounding), where the form says; None
     where the form has no derived bound."""
     load_families()
     mode = real if real in form.modes else interp if interp in form.modes else None

@@ -24,7 +24,7 @@ from ..errors import OptionError
 from ..model.coefficients import MATRIX_PARTS, PARTS, CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
-from ..reduce.economies import PRUNED, DroppedJoint
+from ..reduce.economies import PRUNED, DroppedJoint, state_bounds
 
 CHUNK = 8192  # states evaluated at once
 
@@ -217,10 +217,7 @@ class Form(HasJoints, ABC):
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
         """The part from the coefficients; a form with its own code for the part overrides this."""
         ids, values = self.coefficient_values(q, mode)
-        algebra = self.coefficients
-        if part in ("gravity", "mass_matrix"):
-            return getattr(algebra, part)(values, ids)
-        return getattr(algebra, part)(values, ids, qd)
+        return self.coefficients.part(part, values, ids, qd)
 
     def certified_parts(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
         """Part -> (n,) derived bound per row of what the form's part may differ from the robot's
@@ -229,8 +226,7 @@ class Form(HasJoints, ABC):
         errors = self.coefficient_errors(mode)
         if errors is None:
             return None
-        velocity = np.array([j.velocity for j in self.joints])
-        acceleration = np.array([j.acceleration for j in self.joints])
+        velocity, acceleration = state_bounds(self)
         out = {"torque": self.certified_error(mode)}
         for part in PARTS[1:]:
             out[part] = errors @ self.coefficients.part_weights(part, velocity, acceleration) + self._dropped_part(part)
@@ -248,8 +244,7 @@ class Form(HasJoints, ABC):
         their largest ratio to the torque's: 1 for gravity and the Coriolis vector, 1 / min
         |qdd| for the mass matrix, max (qd_j + qd_k) / (2 qd_j qd_k) for the Coriolis matrix."""
         torque = sum((d.bound for d in self.dropped), np.zeros(self.dof))
-        velocity = np.array([j.velocity for j in self.joints])
-        acceleration = np.array([j.acceleration for j in self.joints])
+        velocity, acceleration = state_bounds(self)
         if part == "mass_matrix":
             return torque / max(float(acceleration.min()), 1e-300)
         if part == "coriolis_matrix":

@@ -47,10 +47,9 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if bounds is None:
         return
     q, qd, _ = sample_states(robot, samples, seed)
-    values, ids, algebra = dyn.evaluate(q), dyn.coefficients.ids, dyn.coefficients
+    values, ids = dyn.evaluate(q), dyn.coefficients.ids
     for part in PARTS[1:]:
-        truth = getattr(algebra, part)(values, ids) if part in ("gravity", "mass_matrix") else \
-            getattr(algebra, part)(values, ids, qd)
+        truth = dyn.coefficients.part(part, values, ids, qd)
         err = np.abs(form.part(part, q, qd, mode) - truth)
         err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
         slack = SLACK * np.abs(truth).max() + SLACK

@@ -132,6 +132,13 @@ class CoefficientSet:
                 out[:, i, k] += 0.5 * values[:, p] * qd[:, j]
         return out
 
+    def part(self, part: str, values: np.ndarray, ids: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """One of PARTS but the torque from coefficient values (N, len(ids)) at velocities qd (N, n)
+        (which gravity and the mass matrix do not read)."""
+        if part in ("gravity", "mass_matrix"):
+            return getattr(self, part)(values, ids)
+        return getattr(self, part)(values, ids, qd)
+
     def part_weights(self, part: str, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
         """(K, n): how much an error of 1 in each coefficient can change row i of `part`'s measure
         (PART_UNITS) at the worst state with |qd| <= velocity, |qdd| <= acceleration."""

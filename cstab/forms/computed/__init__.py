@@ -15,6 +15,6 @@ from ...files.summary import register as register_summary
 from . import c, hdf5, summary
 from .computation import Computation
 
-register_c(Computation, generate=c.generate, operation_count=c.operation_count)
+register_c(Computation, generate=c.generate, operation_count=c.operation_count, rounding=c.rounding)
 register_hdf5(Computation, "compute", hdf5.write, hdf5.read)
 register_summary(Computation, summary.summary, summary.text)

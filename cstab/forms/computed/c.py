@@ -30,7 +30,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
         rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
     rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + rounding, derived, not sampled):")
-    bound = form.certified_error(real) + friction_rounding(form, real, output_magnitude(form))
+    bound = form.certified_error(real) + rounding(form, real, interp)
     rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound)))
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
@@ -53,6 +53,13 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
                     bodies=bodies, part_bounds=form.certified_parts(real))
 
 
+def rounding(form: Computation, real: str, interp: str = "exact", part: str = "torque") -> np.ndarray:
+    """(n,) what the header's `part` adds in `real` beyond the form's own certified error in
+    that real type (which rounds every operation already): a fitted robot's friction, added to
+    the torque alone."""
+    return friction_rounding(form, real, output_magnitude(form)) if part == "torque" else np.zeros(form.dof)
+
+
 def output_magnitude(form: Computation) -> np.ndarray:
     """(n,) bound of |tau| without friction over the state bounds, from the program's magnitudes."""
     from .program import magnitudes
@@ -73,7 +80,7 @@ def trig_joints(form, program: Program | None = None) -> list[int]:
 def operation_count(form, interp: str = "exact", real: str = "float", part: str = "torque") -> dict[str, int]:
     """Operations per call of the emitted cstab_<name>_<part> (the torque by default): the program,
     the sincos calls and the angle offsets' additions."""
-    program = form.program if part == "torque" else form.parts[part]
+    program = _program(form, part)
     ops = program.counts()
     joints = trig_joints(form, program)
     offsets = sum(1 for i in joints if form.offsets[i] != 0.0)
