@@ -81,3 +81,22 @@ def run_cli(*args, ok: bool = False, input: str | None = None):
 def fresh_dir(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+def eval_values(text: str, joints=None) -> np.ndarray:
+    """(rows, values) of `cstab eval`'s CSV output, under its header row of joint names (checked
+    against `joints` where given)."""
+    lines = text.strip().splitlines()
+    header = lines[0].split(",")
+    assert not any(_number(c) for c in header), lines[0]
+    if joints is not None:
+        assert header == list(joints) or header == [f"{a}:{b}" for a in joints for b in joints], header
+    return np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+
+
+def _number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -113,7 +113,7 @@ def test_warnings_not_errors(fresh_dir):
     (["--tolerance", "abc"], r"not a number"),
     (["--max-velocity", "0"], r"must be positive"),
     (["--max-acceleration", "elbow_joint=nan"], r"not a finite number"),
-    (["--max-memory", "1MiB"], r"needs 1.2 GiB .* --max-memory"),
+    (["--max-memory", "1MiB", "--resolution", "16"], r"needs 1.2 GiB .* --max-memory"),
     (["--max-memory", "lots"], r"give a size"),
     (["--param", "m=1"], r"--param applies to the built-in models only"),
     (["--max-error", "abc"], r"^Error: --max-error: 'abc' is not a number$"),  # said once, not per form
@@ -125,7 +125,7 @@ def test_bad_build_options(fresh_dir, args, pattern):
 
 
 def test_header_too_large_for_firmware_is_refused_before_the_work(fresh_dir):
-    result = invoke("build", "ur5", "-o", "ur5.h")
+    result = invoke("build", "ur5", "-o", "ur5.h", "--resolution", "16")
     assert_one_line_error(result, r"C header .* would hold up to .* --max-error")
     assert not Path("ur5.h").exists()
 
@@ -182,7 +182,9 @@ def test_bad_eval_states(fresh_dir, args, pattern):
 def test_bad_states_file(fresh_dir):
     assert invoke("build", "rod3", "-o", "t.h5", "-q", "--resolution", "4").exit_code == 0
     Path("s.csv").write_text("0,0,0,0,0,0,0,0,0\n1,2,3,4\n")  # q alone (3) or q, qd (6) would be fine
-    assert_one_line_error(invoke("eval", "t.h5", "--states", "s.csv"), r"s.csv:2: 4 values .* has 3, 6 or 9")
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "s.csv"), r"s.csv:2: 4 values where line 1 has 9")
+    Path("w.csv").write_text("# a comment\n1,2,3,4\n")
+    assert_one_line_error(invoke("eval", "t.h5", "--states", "w.csv"), r"w.csv:2: 4 values \(expected 3, 6 or 9: q1")
     Path("n.csv").write_text("0,0,0,0,0,0,0,0,nan\n")
     assert_one_line_error(invoke("eval", "t.h5", "--states", "n.csv"), r"NaN or infinity")
     assert_one_line_error(invoke("eval", "t.h5", "--states", "none.csv"), r"no such file")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import adversarial_states, on_nodes, run_cli
+from conftest import adversarial_states, eval_values, on_nodes, run_cli
 from test_compute import chain, telescope
 
 from cstab.forms.computed.compile import compile_computation
@@ -133,7 +133,7 @@ def test_an_empty_plan_round_trips_and_keeps_each_joints_own_inertia(fresh_dir):
     info = json.loads(run_cli("inspect", "p.h5", "--format", "json").output)
     assert info["coefficients"]["constant"] == 3  # I11, I22, I33
     out = run_cli("eval", "p.h5", "--q", "0,0,0", "--qdd", "1,1,1")
-    assert out.exit_code == 0 and all(float(x) > 0 for x in out.output.split(","))
+    assert out.exit_code == 0 and all(x > 0 for x in eval_values(out.output)[0])
 
 
 def test_grid_tables_keep_a_positive_definite_mass_matrix():

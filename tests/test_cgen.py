@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
-from conftest import exact, random_states, robot, run_cli, table
+from conftest import eval_values, exact, random_states, robot, run_cli, table
 
 from cstab import load
 from cstab.cgen import c_name, generate, literal, operation_count
@@ -193,7 +193,7 @@ def test_c_matches_the_cstab_eval_command(fresh_dir):
     q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in (q, qd, qdd))
     np.savetxt("s.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
     out = run_cli("eval", "t.h5", "--states", "s.csv").stdout
-    evald = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
+    evald = eval_values(out)
     exe = compile_harness(fresh_dir / "c", Path("t.h").read_text(), "cstab_rod3", 3)
     got, _ = run_harness(exe, q, qd, qdd)
     assert np.abs(got - evald).max() <= 2e-6 * np.abs(evald).max()

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from conftest import exact, random_states, robot, run_cli
+from conftest import eval_values, exact, random_states, robot, run_cli
 
 from cstab import load
 
@@ -28,7 +29,7 @@ def test_robots_lists_builtins_and_example_robot_data():
 def test_build_inspect_eval_rod3(fresh_dir):
     out = run("build", "rod3", "-o", "rod3.h5", "--param", "m2=2", "--tolerance", "0").output
     assert "theta1" in out and "parallel to gravity" in out and "wrote" in out
-    assert "30 x 16^3" in out  # the memo's storage formula
+    assert re.search(r"30 x \d+\^3", out)  # the memo's storage formula, at the M chosen
     info = json.loads(run("inspect", "rod3.h5", "--format", "json").output)
     assert info["robot"] == "rod3" and info["parameters"]["m2"] == 2.0
     assert [g["joint"] for g in info["grid"]] == ["theta2", "theta3"]
@@ -39,7 +40,7 @@ def test_build_inspect_eval_rod3(fresh_dir):
     for a, b, c in zip(q, qd, qdd):
         res = run("eval", "rod3.h5", "--q", ",".join(map(str, a.tolist())), "--qd", ",".join(map(str, b.tolist())),
                   "--qdd", ",".join(map(str, c.tolist())))
-        lines.append([float(x) for x in res.output.strip().split(",")])
+        lines.append(list(eval_values(res.output)[0]))
     ref = exact("rod3", q, qd, qdd, ("m2=2",))
     assert np.array(lines) == pytest.approx(ref, abs=1e-9 * np.abs(ref).max())
 
@@ -51,7 +52,7 @@ def test_eval_states_csv_matches_the_python_api(fresh_dir):
     np.savetxt("states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
     for interp in ("nearest", "linear"):
         out = run("eval", "ur5.h5", "--states", "states.csv", "--interp", interp).output
-        got = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
+        got = eval_values(out)
         assert got == pytest.approx(t.torque(q, qd, qdd, interp), rel=1e-15, abs=1e-12)
 
 
@@ -82,7 +83,7 @@ def test_subprocess_end_to_end(fresh_dir):
     assert "dropped" in done.stdout
     done = subprocess.run(exe + ["eval", "r.h5", "--q", "0,0,0", "--qd", "0,0,0", "--qdd", "0,0,0"],
                           capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0 and [float(x) for x in done.stdout.split(",")] == pytest.approx([0, 0, 0], abs=1e-12)
+    assert done.returncode == 0 and list(eval_values(done.stdout)[0]) == pytest.approx([0, 0, 0], abs=1e-12)
     done = subprocess.run(exe + ["eval", "missing.h5", "--q", "0"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1 and "Traceback" not in done.stderr
     assert done.stderr.strip().count("\n") == 0 and "no such file" in done.stderr

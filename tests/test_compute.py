@@ -11,7 +11,7 @@ import jsonschema
 import numpy as np
 import pytest
 from cbuild import PARTS, compile_harness, run_harness, run_parts_harness
-from conftest import adversarial_states, exact, robot, run_cli
+from conftest import adversarial_states, eval_values, exact, robot, run_cli
 from test_plan import PRISMATIC
 
 from cstab import load
@@ -249,10 +249,10 @@ def test_cli_build_inspect_eval_computed(fresh_dir):
     jsonschema.validate(info, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     assert info["kind"] == "compute" and len(info["certified_error"]["exact"]) == 3
     out = run_cli("eval", "r.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3").output
-    tau = np.array([float(x) for x in out.split(",")])
+    tau = eval_values(out)[0]
     ref = exact("rod3", [[0.3, 0.8, -0.4]], [[0.5, -1, 2]], [[1, 0, -3]])[0]
     assert np.all(np.abs(tau - ref) <= np.array(info["certified_error"]["exact"]) + 1e-12)
-    assert run_cli("build", "rod3", "--method", "grid", "--max-error", "1%").exit_code == 1
+    assert run_cli("build", "rod3", "--method", "grid", "--max-error", "0").exit_code == 1  # a grid is never exact
     assert run_cli("build", "rod3", "--method", "plan").exit_code == 1
     res = run_cli("build", "rod3", "--method", "compute", "-o", "exact.h")
     assert res.exit_code == 0 and "exact (no --max-error)" in Path("exact.h").read_text()

@@ -15,12 +15,13 @@ import jsonschema
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_parts_harness
-from conftest import run_cli
+from conftest import eval_values, run_cli
 
 from cstab import load
 from cstab.fit import consistency
+from cstab.fit.excitation import excitation, simulated_log
 from cstab.fit.identify import body_parameters, load_fitted, with_parameters
-from cstab.fit.motion import Log, columns, excitation, simulated_log
+from cstab.fit.motion import Log, columns
 from cstab.model.dynamics import Dynamics
 from cstab.model.friction import Friction
 from cstab.model.robots import load_robot
@@ -118,7 +119,7 @@ def test_eval_of_a_fitted_form_includes_its_friction(fitted):
     for qd in (np.full(6, 0.8), np.full(6, -0.8)):
         out = run_cli("eval", d / "ur5_fit.h5", "--q", ",".join(map(str, q)), "--qd", ",".join(map(str, qd)),
                       ok=True).output
-        tau = np.array([float(x) for x in out.split(",")])
+        tau = eval_values(out)[0]
         rigid = form.torque(q, qd, np.zeros(6)) - form.provenance.friction.torque(qd[None])[0]
         assert np.allclose(tau - rigid, form.provenance.friction.torque(qd[None])[0], atol=1e-9)
 
@@ -208,7 +209,7 @@ def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
     elif case == "nan":
         rows[7, 3] = math.nan
     elif case == "degrees":
-        rows[:, 1:7] = np.degrees(rows[:, 1:7]) * 2  # beyond the +-2 pi of the UR5's joints even as radians/57
+        rows[:, 1:7] = np.degrees(rows[:, 1:7]) * 8  # spans over 40 pi: degrees on a periodic joint
     elif case == "still":
         rows[:, 1:7] = rows[0, 1:7]
         rows[:, 7:13] = 0.0

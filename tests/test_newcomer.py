@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import eval_values, run_cli
 
 from cstab import load
 
@@ -24,14 +24,15 @@ def rod3_table(fresh_dir):
 def test_eval_defaults_velocity_and_acceleration_to_rest(rod3_table):
     res = run("eval", "t.h5", "--q", "0.3,0.8,-0.4")
     assert res.exit_code == 0, res.output
-    tau = np.array([float(x) for x in res.output.split(",")])
+    tau = eval_values(res.output)[0]
     assert tau == pytest.approx(load("t.h5").torque([0.3, 0.8, -0.4], [0, 0, 0], [0, 0, 0]), abs=1e-12)
 
 
 def test_states_csv_with_header_row_and_comments(rod3_table):
     Path("s.csv").write_text("q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3\n# a comment\n0.3,0.8,-0.4,0,0,0,0,0,0\n")
     res = run("eval", "t.h5", "--states", "s.csv")
-    assert res.exit_code == 0 and len(res.output.strip().splitlines()) == 1, res.output
+    lines = res.output.strip().splitlines()
+    assert res.exit_code == 0 and lines[0] == "theta1,theta2,theta3" and len(lines) == 2, res.output
 
 
 def test_eval_warns_with_the_count_of_states_outside_the_bounds(rod3_table):
@@ -185,7 +186,7 @@ def test_eval_states_take_q_alone_or_q_and_qd_with_the_rest_at_rest(fresh_dir):
     assert with_qd == run_cli("eval", "rod3.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1.0,2.0", ok=True).output
     (fresh_dir / "bad.csv").write_text("1,2,3,4\n")
     bad = run_cli("eval", "rod3.h5", "--states", "bad.csv")
-    assert bad.exit_code == 1 and "has 3, 6 or 9" in bad.output
+    assert bad.exit_code == 1 and "expected 3, 6 or 9" in bad.output
 
 
 def test_python_torque_defaults_qd_and_qdd_to_rest_like_the_cli():

@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from cbuild import compile_harness, run_parts_harness
-from conftest import adversarial_states, robot, run_cli, table
+from conftest import adversarial_states, eval_values, robot, run_cli, table
 from test_compute import computed, subject
 
 from cstab.cgen import generate, header_rounding
@@ -172,7 +172,7 @@ def test_eval_quantity_prints_each_part_as_the_library_computes_it(tmp_path):
     for quantity, want in (("gravity", f.gravity(qv)), ("mass-matrix", f.mass_matrix(qv)),
                            ("coriolis", f.coriolis(qv, qdv)), ("coriolis-matrix", f.coriolis_matrix(qv, qdv))):
         out = run_cli("eval", tmp_path / "rod3.h5", "--q", q, "--qd", qd, "--quantity", quantity, ok=True).output
-        assert np.array_equal(np.array([float(x) for x in out.split(",")]), want.reshape(-1))
+        assert np.array_equal(eval_values(out)[0], want.reshape(-1))
         data = json.loads(run_cli("eval", tmp_path / "rod3.h5", "--q", q, "--qd", qd, "--quantity", quantity,
                                   "--format", "json", ok=True).output)
         key = quantity.replace("-", "_")

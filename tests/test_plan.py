@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
 from closed_forms import rod3
-from conftest import exact, robot, run_cli
+from conftest import eval_values, exact, robot, run_cli
 
 from cstab import load
 from cstab.cgen import generate
@@ -148,7 +148,7 @@ def test_cli_plan_build_inspect_eval(fresh_dir):
     jsonschema.validate(info, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     assert info["kind"] == "plan" and info["plan"]["terms"] > 0
     out = run_cli("eval", "p.h5", "--q", "0.3,0.8,-0.4", "--qd", "0.5,-1,2", "--qdd", "1,0,-3").output
-    tau = np.array([float(x) for x in out.split(",")])
+    tau = eval_values(out)[0]
     ref = exact("rod3", [[0.3, 0.8, -0.4]], [[0.5, -1, 2]], [[1, 0, -3]])[0]
     assert np.all(np.abs(tau - ref) <= load("p.h5").tolerance)
     assert run_cli("build", "rod3", "--max-error", "1%", "--resolution", "4").exit_code == 1

@@ -7,7 +7,7 @@ import json
 import jsonschema
 import numpy as np
 import pytest
-from conftest import robot, run_cli
+from conftest import eval_values, robot, run_cli
 
 from cstab.analysis.report.measure import memo_formulas, report
 from cstab.analysis.report.render import COLUMNS
@@ -113,7 +113,7 @@ def test_configuration_space_error_agrees_with_cstab_eval(fresh_dir, rod3_report
     section = rod3_report["results"][-1]["methods"]["configuration_space"]
     for interp in ("nearest", "linear"):
         out = run_cli("eval", "t.h5", "--states", "states.csv", "--interp", interp).output
-        tau = np.array([[float(x) for x in line.split(",")] for line in out.strip().splitlines()])
+        tau = eval_values(out)
         err = tau - ref
         expected = section["error_by_interp"][interp]
         assert np.abs(err).max() == pytest.approx(expected["max"], rel=1e-9)

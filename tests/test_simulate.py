@@ -10,7 +10,13 @@ import pinocchio as pin
 import pytest
 from conftest import robot, run_cli
 
-from cstab.analysis.simulate.closed_loop import Trajectory, exact_inverse, make_plant, point_to_point, run_all
+from cstab.analysis.simulate.closed_loop import (
+    Trajectory,
+    exact_inverse,
+    make_plant,
+    point_to_point,
+    run_all,
+)
 from cstab.forms.plan.compile import compile_plan
 
 
@@ -81,7 +87,11 @@ def test_cli_json_csv_plot_and_table_check(fresh_dir):
         assert set(data[c]) == {"rms", "max", "peak_torque", "effort_exceeded", "diverged"}
     assert (fresh_dir / "s.png").read_bytes()[:4] == b"\x89PNG"
     csv = run_cli("simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse").stdout
-    assert csv.splitlines()[0] == "controller,joint,rms,max,peak_torque,effort_exceeded" and len(csv.splitlines()) == 3
+    rows = csv.splitlines()
+    assert rows[0] == ("controller,joint,rms_error,max_error,error_unit,peak_torque,torque_unit,effort_limit,"
+                       "status") and len(rows) == 3
+    assert all(r.split(",")[4] == "rad" and r.split(",")[6] == "N·m" and r.split(",")[-1] in ("ok", "EXCEEDED")
+               for r in rows[1:])
     res = run_cli("simulate", "rod1", "--table", "t.h5")
     assert res.exit_code == 1 and "not the robot's" in res.output
     assert run_cli("simulate", "rod1", "--controllers", "lqr").exit_code == 1

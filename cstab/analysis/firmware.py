@@ -147,7 +147,7 @@ def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
     done = subprocess.run([sys.executable, "-m", "cstab", "eval", str(work / "form.h5"), "--states",
                            str(work / "states.csv"), "--quantity", part.replace("_", "-")],
                           capture_output=True, text=True, check=True, timeout=300)
-    values = np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()])
+    values = np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()[1:]])  # under the header
     n = q.shape[1]
     return values.reshape(len(q), n, n) if part.endswith("matrix") else values
 

@@ -117,6 +117,9 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
     from ..forms.grid import build as engine
 
     output, fmt, out = target.output, target.fmt, target.out
+    if method == "grid" and max_error is not None:
+        _certified_grid(ctx, bot, target, table, max_error)
+        return
     if max_error is not None or method in ("plan", "compute"):
         from ..forms.choose import choose, describe
 
@@ -131,11 +134,38 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
             bot, table.resolution, table.tolerance, out.dtype if fmt == "hdf5" else "float64",
             table.max_memory_bytes, table.threads, progress=update,
             before_compute=lambda nbytes: _check_output_size(ctx, output, fmt, nbytes),
+            max_size=table.max_size_bytes,
         )
     finally:
         close()
     ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
     _write_and_summarize(ctx, form, output, fmt, out, bot)
+    if report.chosen_resolution is not None and not ctx.quiet and out.summary != "json":
+        from ..units import human_size
+
+        ctx.info(f"resolution M = {report.chosen_resolution}: the largest (up to 32) whose file fits --max-size "
+                 f"{human_size(table.max_size_bytes)}; set it with --resolution M. For a small certified form "
+                 "(a plan or computed RNEA), build with --max-error 1%.")
+
+
+def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) -> None:
+    """--method grid --max-error E: the grid whose certified bound (in the header's --interp) meets E."""
+    from ..forms.grid import build as engine
+
+    output, fmt, out = target.output, target.fmt, target.out
+    if table.resolution:
+        raise OptionError("--method grid --max-error E derives M from E; give --resolution without --max-error")
+    update, close = ctx.progress(f"tabulating {bot.name}")
+    try:
+        form, report = engine.certified_build(
+            bot, max_error, out.interp, out.dtype if fmt == "hdf5" else "float64", table.max_memory_bytes,
+            table.threads, progress=update, before_compute=lambda nbytes: _check_output_size(ctx, output, fmt, nbytes))
+    finally:
+        close()
+    _write_and_summarize(ctx, form, output, fmt, out, bot)
+    if not ctx.quiet and out.summary != "json":
+        ctx.info(f"resolution M = {report.chosen_resolution}: derived so that the certified {out.interp} bound meets "
+                 f"--max-error {max_error} on every joint")
 
 
 MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import sys
 from pathlib import Path
 
 import click
@@ -13,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, given, interp_option, table_path_argument
+from .options import format_option, interp_option, table_path_argument
 
 QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
 
@@ -33,31 +30,24 @@ def _vector(text: str | None, option: str, n: int) -> np.ndarray:
 
 
 def _read_states(path: Path, n: int) -> np.ndarray:
-    text = sys.stdin.read() if str(path) == "-" else _read_text(path)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)
-            and not r[0].lstrip().startswith("#")]
-    if rows and not _numeric(rows[0]):  # a header row naming the columns
-        rows = rows[1:]
-    states = np.zeros((len(rows), 3 * n))  # q only, or q and qd: the rest at rest, as --qd and --qdd default
-    for line, row in enumerate(rows, start=1):
-        if len(row) not in (n, 2 * n, 3 * n):
-            raise OptionError(
-                f"{path}:{line}: {len(row)} values but a state of dof={n} has {n}, {2 * n} or {3 * n} "
-                f"(q1..q{n}[, qd1..qd{n}[, qdd1..qdd{n}]]; the others 0)"
-            )
-        try:
-            states[line - 1, : len(row)] = [float(c) for c in row]
-        except ValueError:
-            raise OptionError(f"{path}:{line}: not all values are numbers") from None
+    """(rows, 3n) states from a CSV (schemas/csv.md): columns q1..qn[, qd1..qdn[, qdd1..qddn]] by
+    name under a header, else by position; missing velocities and accelerations are 0, as --qd
+    and --qdd default."""
+    from ..files.columns import names, read_rows
+
+    rows = read_rows(path, "--states", (n, 2 * n, 3 * n), f": q1..q{n}[, qd1..qd{n}[, qdd1..qdd{n}]]; the others 0")
+    states = np.zeros((len(rows.data), 3 * n))
+    if rows.header is None:
+        states[:, : rows.data.shape[1]] = rows.data
+        return states
+    if not rows.has(*names("q", n)):
+        missing = [c for c in names("q", n) if c not in rows.header]
+        raise OptionError(f"{path}: the header names no column {', '.join(missing)} (q1..q{n}[, qd1..qd{n}"
+                          f"[, qdd1..qdd{n}]]; or give no header and the columns in that order)")
+    for k, prefix in enumerate(("q", "qd", "qdd")):
+        if rows.has(*names(prefix, n)):
+            states[:, k * n : (k + 1) * n] = rows.block(prefix, n)
     return states
-
-
-def _numeric(row: list[str]) -> bool:
-    try:
-        [float(c) for c in row]
-    except ValueError:
-        return False
-    return True
 
 
 def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
@@ -73,15 +63,6 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
     return int(out.any(axis=1).sum())
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text()
-    except FileNotFoundError:
-        raise OptionError(f"{path}: no such file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
-
-
 @click.command(name="eval", short_help="Torques from a table at given states.")
 @table_path_argument
 @click.option("--q", "q", metavar="Q1,...,Qn", help="Joint positions [rad or m], all joints.")
@@ -89,18 +70,22 @@ def _read_text(path: Path) -> str:
 @click.option("--qdd", metavar="A1,...,An", help="Joint accelerations [rad/s² or m/s²]; default 0.")
 @click.option("--states", type=click.Path(path_type=Path), default=None,
               help="CSV, one state per row: q1..qn[, qd1..qdn[, qdd1..qddn]] (missing velocities and "
-                   "accelerations are 0); a first row of column names and lines starting with # are skipped "
-                   "('-': stdin).")
-@interp_option("How a grid table interpolates between nodes (plans and computed forms are exact).")
+                   "accelerations are 0); an optional header row names the columns (q1, qd1, ...); lines "
+                   "starting with # are comments ('-': stdin).")
+@click.option("--mode", default=None, metavar="MODE",
+              help="The form's evaluation mode: a grid's interpolation (nearest, linear, cubic), a plan's exact, a "
+                   "computed form's real type (double, float: every operation rounded as a float header does); "
+                   "default: the form's first (`cstab inspect` lists them).")
+@interp_option("How a grid table interpolates between nodes: --mode for grids.", default=None)
 @click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
                    "n*n values a row, row-major.")
 @format_option(("csv", "json"))
 @library_errors
-def eval_(table: Path, q, qd, qdd, states, interp: str, quantity: str, fmt: str) -> None:
+def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, fmt: str) -> None:
     """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
-    per state, on stdout.
+    per state, on stdout, under a header row of the joint names (ROW:COLUMN pairs for a matrix).
 
     \b
     Examples:
@@ -108,6 +93,7 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, quantity: str, fmt: str)
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --qd 0,1,0,0,0,0 --qdd 1,0,0,0,0,0
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity mass-matrix
       cstab eval ur5.h5 --states states.csv --interp nearest
+      cstab eval ur5_compute.h5 --q 0,-1,1,0,1,0 --mode float   # a computed form as a float header computes
     """
     from ..files.hdf5 import read
 
@@ -126,7 +112,14 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, quantity: str, fmt: str)
     if outside:
         click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
                    "acceleration bounds; the error bound does not cover them", err=True)
-    mode = t.mode(interp if given("interp") else None)  # a plan or computed form has no interpolation to choose
+    if interp is not None:
+        if mode is not None and mode != interp:
+            raise OptionError(f"--interp {interp} and --mode {mode}: give one (--interp is --mode for grids)")
+        if interp not in t.modes:
+            raise OptionError(f"--interp {interp}: a {t.kind} form does not interpolate; its modes are "
+                              f"{', '.join(t.modes)} (--mode)")
+        mode = interp
+    mode = t.mode(mode)
     part = quantity.replace("-", "_")
     if part == "torque":
         values = t.torque(q, qd, qdd, mode)
@@ -135,5 +128,13 @@ def eval_(table: Path, q, qd, qdd, states, interp: str, quantity: str, fmt: str)
     if fmt == "json":
         click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "quantity": part, part: values.tolist()}))
     else:
-        for row in values.reshape(len(values), -1):
-            click.echo(",".join(repr(float(x)) for x in row))
+        from ..files.columns import csv_text
+
+        click.echo(csv_text(output_columns(t.joint_names, part), values.reshape(len(values), -1)), nl=False)
+
+
+def output_columns(joints: list[str], part: str) -> list[str]:
+    """eval's CSV header: the joint names, or ROW:COLUMN joint pairs of a matrix (row-major)."""
+    if part.endswith("matrix"):
+        return [f"{a}:{b}" for a in joints for b in joints]
+    return list(joints)

@@ -16,8 +16,9 @@ from .options import OutputSpec, RobotSpec, TableSpec, compile_options, robot_op
 @click.command(short_help="Fit ROBOT to a log of its motion; compile the fitted robot.")
 @robot_options
 @click.option("--data", "data", required=True, type=click.Path(dir_okay=False, path_type=Path), metavar="LOG.csv",
-              help="The recorded motion: a header row naming t, q1..qn, qd1..qdn, tau1..taun and optionally "
-                   "qdd1..qddn [s, rad or m, /s, N·m or N, /s²]; lines starting with # are comments.")
+              help="The recorded motion: columns t, q1..qn, qd1..qdn, tau1..taun and optionally qdd1..qddn [s, "
+                   "rad or m, /s, N·m or N, /s²], named by an optional header row (without one: t, q, qd[, qdd], "
+                   "tau in order); lines starting with # are comments. `cstab excite --simulate` writes one.")
 @click.option("--holdout", type=float, default=0.3, show_default=True,
               help="Share of the log, at its end, held out of the fit to measure its prediction.")
 @click.option("--window", type=float, default=DEFAULT_WINDOW, show_default=True, metavar="SECONDS",

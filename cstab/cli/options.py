@@ -16,9 +16,10 @@ import click
 
 from ..errors import OptionError
 from ..forms.grid.axes import INTERPOLATIONS
-from ..forms.grid.build import DEFAULT_MAX_MEMORY, DEFAULT_RESOLUTION, DEFAULT_TOLERANCE
+from ..forms.grid.build import DEFAULT_MAX_MEMORY, DEFAULT_MAX_SIZE, DEFAULT_TOLERANCE, MAX_AUTO_SECTIONS
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
+DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
 REALS = ("float", "double")
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -119,8 +120,8 @@ def robot_options(func):
 
 
 # --- options that more than one command takes ----------------------------------------------
-def resolution_option(what: str = f"Sections per joint (the memo's m), default {DEFAULT_RESOLUTION}; repeat as "
-                                  "JOINT=M per joint."):
+def resolution_option(what: str = f"Sections per joint (the memo's m); default: the largest M (up to "
+                                  f"{MAX_AUTO_SECTIONS}) whose file fits --max-size. Repeat as JOINT=M per joint."):
     return click.option("--resolution", multiple=True, metavar="[JOINT=]M", help=what)
 
 
@@ -145,8 +146,19 @@ def real_option(what: str):
     return click.option("--real", type=click.Choice(REALS), default="float", show_default=True, help=what)
 
 
-def interp_option(what: str):
-    return click.option("--interp", type=click.Choice(INTERPOLATIONS), default="linear", show_default=True, help=what)
+def interp_option(what: str, default: str | None = "linear"):
+    return click.option("--interp", type=click.Choice(INTERPOLATIONS), default=default,
+                        show_default=default is not None, help=what)
+
+
+def seed_option(what: str):
+    return click.option("--seed", type=int, default=0, show_default=True, help=what)
+
+
+def output_option(what: str, required: bool = False):
+    """-o/--output: a file, or '-' for stdout."""
+    return click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path),
+                        default=None, required=required, help=what)
 
 
 def force_option(what: str):
@@ -199,24 +211,37 @@ def table_path_argument(func):
 # --- the grid table's engine (build) -------------------------------------------------------
 @dataclass(frozen=True)
 class TableSpec:
-    """--resolution, --tolerance, --max-memory and --threads of a grid build."""
+    """--resolution, --tolerance, --max-memory, --max-size and --threads of a grid build."""
 
     resolution: tuple[str, ...]
     tolerance: str
     max_memory: str
+    max_size: str
     threads: int | None
 
     @property
     def max_memory_bytes(self) -> int:
         return parse_size(self.max_memory, "--max-memory")
 
+    @property
+    def max_size_bytes(self) -> int | None:
+        """The file size that chooses M, where no plain --resolution M is given (else None)."""
+        if any("=" not in item for item in self.resolution):
+            if given("max_size"):
+                raise OptionError("--max-size chooses M where --resolution M is not given; give one or the other")
+            return None
+        return parse_size(self.max_size, "--max-size")
+
 
 def table_options(func):
     """The grid engine's options, as `table: TableSpec`."""
-    return _stack(_packed(("resolution", "tolerance", "max_memory", "threads"), "table", TableSpec)(func), [
+    return _stack(_packed(("resolution", "tolerance", "max_memory", "max_size", "threads"), "table", TableSpec)(func), [
         resolution_option(),
         tolerance_option(),
         max_memory_option(),
+        click.option("--max-size", default=f"{DEFAULT_MAX_SIZE // 2**20}MiB", show_default=True, metavar="SIZE",
+                     help="Without --resolution: the largest file the grid may be (up to 256MiB; larger grids need "
+                          "an explicit --resolution)."),
         click.option("--threads", type=click.IntRange(min=1), default=None,
                      help="Threads for Pinocchio's parallel RNEA; default: all cores."),
     ])
@@ -253,9 +278,8 @@ def output_options(func):
     """-o, --format, --dtype, --real, --name, --interp, --force, --summary, --parts, as `out: OutputSpec`."""
     return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary", "parts"), "out",
                           OutputSpec)(func), [
-        click.option("-o", "--output", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path), default=None,
-                     help="Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header "
-                          "to stdout; default ROBOT.h5 (or NAME.h with --format c) here."),
+        output_option("Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header "
+                      "to stdout; default ROBOT.h5 (or NAME.h with --format c) here."),
         format_option(("hdf5", "c"), "hdf5 or c (a single-header C99 library); default: from the -o suffix, else "
                       "hdf5.", default=None),
         click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
@@ -307,7 +331,8 @@ def motion_options(func):
     """--trajectory, --speed, --dt, --substeps, --omega, as `motion: MotionSpec`."""
     return _stack(_packed(("trajectory", "speed", "dt", "substeps", "omega"), "motion", MotionSpec)(func), [
         click.option("--trajectory", type=click.Path(path_type=Path), default=None,
-                     help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (no header); "
+                     help="CSV of desired q(t): rows t, q1..qn [, qd1..qdn, qdd1..qddn] (an optional header row names them, "
+                          "as `cstab excite` writes); "
                           "default: minimum-jerk moves of every joint out and back."),
         click.option("--speed", type=float, default=1.0, show_default=True,
                      help="Speed factor of the built-in moves (2 = twice as fast)."),

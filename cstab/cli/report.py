@@ -8,6 +8,7 @@ from ..errors import OptionError
 from .context import library_errors, to_json
 from .options import (
     DEFAULT_MAX_ERROR,
+    DEFAULT_REPORT_RESOLUTION,
     RobotSpec,
     format_option,
     max_error_option,
@@ -17,6 +18,7 @@ from .options import (
     real_option,
     resolution_option,
     robot_options,
+    seed_option,
     tolerance_option,
     verbosity_options,
 )
@@ -24,12 +26,13 @@ from .options import (
 
 @click.command(short_help="Figure 7 measured on ROBOT, and a recommendation.")
 @robot_options
-@resolution_option("Sections per joint for a single resolution (default 16); JOINT=M overrides one joint.")
+@resolution_option(f"Sections per joint for a single resolution (default {DEFAULT_REPORT_RESOLUTION}: seconds on a "
+                   "laptop; larger M on request); JOINT=M overrides one joint.")
 @click.option("--sweep", default=None, metavar="M1,M2,...",
               help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
 @click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seeded random states at which every method's error is measured.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random states.")
+@seed_option("Seed of the random states.")
 @real_option("Number type for the storage and operation columns.")
 @tolerance_option("Reduction budget of the configuration-space table (as for build)")
 @max_error_option("Target of cstab's plan and computed form (as for build --max-error)", DEFAULT_MAX_ERROR)
@@ -68,7 +71,7 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
     for item in resolution:
         (overrides if "=" in item else plain).append(item)
     try:
-        resolutions = [int(x) for x in sweep.split(",")] if sweep else [int(x) for x in plain] or [16]
+        resolutions = [int(x) for x in sweep.split(",")] if sweep else [int(x) for x in plain] or [DEFAULT_REPORT_RESOLUTION]
     except ValueError:
         raise OptionError(f"--sweep {sweep!r}: give whole numbers separated by commas, e.g. 4,8,16") from None
     if plot is not None:

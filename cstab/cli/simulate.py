@@ -36,7 +36,7 @@ STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega 
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
               help="Comma-separated subset of pd, feedforward, inverse, exact.")
 @format_option(("text", "json", "csv"))
-@plot_options("Desired vs actual positions per joint and controller")
+@plot_options("Tracking error (actual - desired position) per joint and controller, against time")
 @verbosity_options
 @click.pass_obj
 @library_errors

@@ -1,18 +1,17 @@
 """Recorded motion: a robot's log of t, q, qd, tau (and maybe qdd), read, checked and filtered.
 
-The CSV has a header row naming its columns: `t`, `q1..qn`, `qd1..qdn`, `tau1..taun`, and
-optionally `qdd1..qddn` [s, rad or m, rad/s or m/s, N·m or N, rad/s² or m/s²]; lines that
-start with `#` are comments. Without qdd columns the accelerations are estimated by a
+The CSV (schemas/csv.md) has columns `t`, `q1..qn`, `qd1..qdn`, `tau1..taun`, and optionally
+`qdd1..qddn` [s, rad or m, rad/s or m/s, N·m or N, rad/s² or m/s²], named by an optional
+header row (without one: t, q, qd[, qdd], tau in that order); lines that start with `#` are
+comments. Without qdd columns the accelerations are estimated by a
 Savitzky-Golay derivative of qd (a zero-phase local quadratic fit), and q, qd and tau are
 smoothed by the same filter so that every signal has the same delay: none.
 
-`simulated_log` makes such a log from a robot whose parameters are known, for tests.
+`excitation.py` makes the motion to record, and such a log from a robot whose parameters are known.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,38 +60,23 @@ def columns(n: int, accelerations: bool) -> list[str]:
 
 def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     """The log at `path` for `robot`, checked; one-line OptionErrors name what is wrong and where."""
+    from ..files.columns import read_rows
+
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise OptionError(f"--data {path}: no such file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise OptionError(f"--data {path}: cannot be read ({exc.__class__.__name__})") from None
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)
-            and not r[0].lstrip().startswith("#")]
-    if not rows:
-        raise OptionError(f"--data {path}: no rows")
-    header = [c.strip().lower() for c in rows[0]]
     n = robot.dof
-    wanted = columns(n, accelerations=False)
-    missing = [c for c in wanted if c not in header]
-    if missing:
-        raise OptionError(f"--data {path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
-                          f"(a header row names t, q1..q{n}, qd1..qd{n}, tau1..tau{n} and optionally qdd1..qdd{n} "
-                          f"for the {n} joints of {robot.name})")
-    data = np.empty((len(rows) - 1, len(header)))
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise OptionError(f"{path}:{line}: {len(row)} values under {len(header)} column names")
-        try:
-            data[line - 2] = [float(c) for c in row]
-        except ValueError:
-            raise OptionError(f"{path}:{line}: not all values are numbers") from None
-    bad = ~np.isfinite(data)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
-        raise OptionError(f"{path}:{r + 2}: {header[c]} is {data[r, c]} ({int(bad.any(axis=1).sum())} rows with NaN "
-                          "or infinity); drop or interpolate them first")
+    layout = (f": t, q1..q{n}, qd1..qd{n}, tau1..tau{n}, or t, q, qd, qdd1..qdd{n}, tau without a header, "
+              f"for the {n} joints of {robot.name}")
+    rows = read_rows(path, "--data", (1 + 3 * n, 1 + 4 * n), layout)
+    if rows.header is None:  # by position: t, q, qd[, qdd], tau
+        header = columns(n, accelerations=rows.data.shape[1] == 1 + 4 * n)
+    else:
+        header = rows.header
+        missing = [c for c in columns(n, accelerations=False) if c not in header]
+        if missing:
+            raise OptionError(f"--data {path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+                              f"(a header row names t, q1..q{n}, qd1..qd{n}, tau1..tau{n} and optionally "
+                              f"qdd1..qdd{n} for the {n} joints of {robot.name})")
+    data = rows.data
     col = {name: data[:, header.index(name)] for name in header}
     t = col["t"]
     if len(t) < 3:
@@ -100,7 +84,7 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     step = np.diff(t)
     if np.any(step <= 0):
         k = int(np.argmax(step <= 0))
-        raise OptionError(f"{path}:{k + 3}: time {t[k + 1]:g} s does not increase (previous row {t[k]:g} s); "
+        raise OptionError(f"{path}:{rows.lines[k + 1]}: time {t[k + 1]:g} s does not increase (previous row {t[k]:g} s); "
                           "sort the log by time and drop repeated rows")
     stack = lambda prefix: np.stack([col[f"{prefix}{i}"] for i in range(1, n + 1)], axis=1)  # noqa: E731
     q, qd, tau = stack("q"), stack("qd"), stack("tau")
@@ -110,7 +94,7 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     median = float(np.median(step))
     if step.max() > GAP * median:
         k = int(np.argmax(step))
-        raise OptionError(f"{path}:{k + 3}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
+        raise OptionError(f"{path}:{rows.lines[k + 1]}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
                           f"median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
     resampled = ""
     if np.max(np.abs(step - median)) > JITTER * median:  # jitter: linear interpolation onto a uniform clock
@@ -175,46 +159,3 @@ def savitzky_golay(x: np.ndarray, width: int, deriv: int, dt: float) -> np.ndarr
             k = r - centre
             out[r] = (coef[1] + 2 * coef[2] * k) / dt if deriv else coef[0] + coef[1] * k + coef[2] * k * k
     return out.reshape(x.shape)
-
-
-def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: int = 5):
-    """(t, q, qd, qdd): a sum of sinusoids per joint (Swevers' finite Fourier series) within 70% of
-    each range (2 rad about 0 for a periodic joint) and 70% of each velocity limit."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(0.0, seconds, 1.0 / rate)
-    n = robot.dof
-    q, qd, qdd = (np.zeros((len(t), n)) for _ in range(3))
-    base = 2 * np.pi / min(seconds, 10.0)
-    for i, j in enumerate(robot.joints):
-        mid, half = (0.0, 2.0) if j.periodic else (0.5 * (j.lower + j.upper), 0.5 * (j.upper - j.lower))
-        k = np.arange(1, harmonics + 1)
-        a, phase = rng.normal(size=harmonics) / k, rng.uniform(0, 2 * np.pi, harmonics)
-        arg = np.outer(t, k * base) + phase
-        shape = np.sin(arg) @ a
-        amp = 0.7 * half / np.abs(shape).max()
-        speed = np.abs(np.cos(arg) @ (a * k * base)).max() * amp
-        scale = min(1.0, 0.7 * j.velocity / speed) if j.velocity else 1.0
-        q[:, i] = mid + scale * amp * shape
-        qd[:, i] = scale * amp * (np.cos(arg) @ (a * k * base))
-        qdd[:, i] = -scale * amp * (np.sin(arg) @ (a * (k * base) ** 2))
-    return t, q, qd, qdd
-
-
-def simulated_log(truth: Robot, path: Path, seconds: float = 20.0, rate: float = 500.0, seed: int = 0,
-                  noise: float = 0.01, accelerations: bool = True) -> np.ndarray:
-    """Write a log of `truth` (a robot whose parameters and friction are known) with Gaussian
-    torque noise of `noise` times each joint's RMS torque; returns the noise-free torques (N, n)."""
-    from ..model.dynamics import Dynamics
-
-    t, q, qd, qdd = excitation(truth, seconds, rate, seed)
-    clean = Dynamics(truth).torque(q, qd, qdd)  # with the truth's friction
-    rng = np.random.default_rng(seed + 1)
-    tau = clean + noise * np.sqrt(np.mean(clean**2, axis=0)) * rng.normal(size=clean.shape)
-    names = columns(truth.dof, accelerations)
-    data = np.hstack([t[:, None], q, qd] + ([qdd] if accelerations else []) + [tau])
-    with open(path, "w") as f:
-        f.write(f"# simulated log of {truth.name}: {seconds:g} s at {rate:g} Hz, torque noise {noise:g} x RMS\n")
-        f.write(",".join(names) + "\n")
-        for row in data:
-            f.write(",".join(repr(float(x)) for x in row) + "\n")
-    return clean

@@ -126,6 +126,20 @@ class Form(HasJoints, ABC):
     def ids(self) -> np.ndarray:
         return self.coefficients.ids
 
+    def coefficient_torque(self, ids: np.ndarray, values: np.ndarray, qd=None, qdd=None) -> np.ndarray:
+        """Torques [N·m or N] G + I qdd + C qd qd from what `coefficient_values(q)` returns, in its
+        order: `ids, values = form.coefficient_values(q)`, then `form.coefficient_torque(ids,
+        values, qd, qdd)`; qd and qdd (n,) or (N, n) [rad/s, rad/s² or m/s, m/s²] default to 0.
+        A fitted robot's friction is not a coefficient: `torque` adds it."""
+        values = np.asarray(values, dtype=float)
+        single = values.ndim == 1
+        values = np.atleast_2d(values)
+        rest = np.zeros((values.shape[0], self.dof))
+        qd = rest if qd is None else np.broadcast_to(np.atleast_2d(np.asarray(qd, dtype=float)), rest.shape)
+        qdd = rest if qdd is None else np.broadcast_to(np.atleast_2d(np.asarray(qdd, dtype=float)), rest.shape)
+        out = self.coefficients.torque(values, np.asarray(ids), qd, qdd)
+        return out[0] if single else out
+
     @property
     def error_bound(self) -> np.ndarray:
         """(n,) worst-case torque error of the reduction over the state bounds [N·m or N]."""

@@ -11,14 +11,14 @@
  * coefficients: 1 tabulated, 1 constant, 1 pruned
  * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
- *   theta 0.349
+ *   theta 0.347
  *               (with this header's own rounding in float included)
  * storage:      36 bytes of float in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta 0.348
+ *     theta 0.347
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta 0.000133
+ *     theta 1.19e-07
  *   coriolis [N·m or N]:
  *     theta 0
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
@@ -36,12 +36,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_37E4D99EBC1E)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_F173A9348851)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_37E4D99EBC1E 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_F173A9348851 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

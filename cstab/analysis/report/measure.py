@@ -25,6 +25,19 @@ METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculatio
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
 COMPUTED = "full_calculation_optimized"  # cstab's computed form pruned to --max-error
 ITEMSIZE = {"float": 4, "double": 8}
+TITLES = {
+    "full_lookup": "full table look-up",
+    "state_space": "state space",
+    "configuration_space": "configuration space",
+    "full_calculation": "full calculation",
+    OPTIMIZED: "cstab plan",
+    COMPUTED: "cstab computed",
+}
+
+
+def title(name: str) -> str:
+    """A form's name as the report prints it ("configuration_space M=8": "grid M=8")."""
+    return TITLES.get(name) or name.replace("configuration_space", "grid")
 RNEA_SOURCE = (
     "Luh, Walker & Paul, On-line computational scheme for mechanical manipulators, "
     "J. Dyn. Sys., Meas., Control 102(2):69-76, 1980: 150n-48 multiplications, 131n-48 additions"
@@ -93,7 +106,7 @@ def _quantize(robot: Robot, m: int, q, qd, qdd, with_acceleration: bool):
 
 def report(
     robot: Robot,
-    sweep: Sequence[int] = (16,),
+    sweep: Sequence[int] = (8,),
     samples: int = 1000,
     seed: int = 0,
     real: str = "float",
@@ -199,7 +212,7 @@ def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dic
         return {"method": None, "reason": f"no form has a derived bound within --max-error {max_error}"}
     name = min(meets, key=lambda k: sum(meets[k]["operations_per_cycle"].values()))
     form = meets[name]
-    others = ", ".join(f"{k} {sum(v['operations_per_cycle'].values()):,}" for k, v in forms.items()
+    others = ", ".join(f"{title(k)} {sum(v['operations_per_cycle'].values()):,}" for k, v in forms.items()
                        if k != name and v.get("certified_error") is not None)
     unmet = [k for k in forms if k not in meets]
     return {
@@ -207,7 +220,7 @@ def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dic
         "max_error_measured": form["error"]["max"], "certified_error": form["certified_error"],
         "reason": (f"fewest operations per call ({sum(form['operations_per_cycle'].values()):,}; {others}) among the "
                    f"forms whose derived bound meets --max-error {max_error}"
-                   + (f"; not within it: {', '.join(unmet)}" if unmet else "")),
+                   + (f"; not within it: {', '.join(map(title, unmet))}" if unmet else "")),
     }
 
 

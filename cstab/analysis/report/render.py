@@ -7,20 +7,13 @@ import io
 import textwrap
 
 from ...errors import OptionError
-from .measure import COMPUTED, METHODS, OPTIMIZED
+from .measure import COMPUTED, METHODS, OPTIMIZED, TITLES, title
 
 COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
-PER_BLOCK = 3  # methods side by side in the text table, so that it fits 100 columns
+PER_M = COLUMNS[:3]  # the tables, one block per resolution
+SHARED = COLUMNS[3:]  # the computed forms and the plan: the same at every M, printed once
 WIDTH = 100
 
-TITLES = {
-    "full_lookup": "full table look-up",
-    "state_space": "state space",
-    "configuration_space": "configuration space",
-    "full_calculation": "full calculation",
-    OPTIMIZED: "cstab plan",
-    COMPUTED: "cstab computed",
-}
 EQUATIONS = {
     "full_lookup": "F_i(q, qd, qdd)",
     "state_space": "K_i(q,qd) + I_ij(q,qd) qdd_j",
@@ -48,6 +41,7 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
     """(label, one cell per method) rows of one resolution's table."""
     methods = [result["methods"][m] for m in COLUMNS]
     memo = [m["memo"] for m in methods]
+    memo[COLUMNS.index(OPTIMIZED)] = {}  # the memo's table for the plan depends on M: its own row says which m
     effort = any(e is not None for e in report["effort_limits"])
 
     def ops(m, key):
@@ -60,13 +54,13 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
 
     out = [
         ("equation T_i =", [EQUATIONS[m] for m in COLUMNS]),
-        ("table dimensions (memo)", [_num(x["table_dimensions"]) for x in memo]),
+        ("table dimensions (memo)", [_num(x["table_dimensions"]) if x else "" for x in memo]),
         ("table dimensions (cstab)", [_num(m["table_dimensions"]) for m in methods]),
-        ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) for x in memo]),
+        ("coefficients per entry (memo)", [_num(x["coefficients_per_entry"]) if x else "" for x in memo]),
         ("coefficients per node (cstab)", ["1 per joint", f"{report['dof'] + 1} per joint",
                                            _num(methods[2]["coefficients_per_entry"]), "-",
                                            f"{methods[4]['terms']:,} terms", "-"]),
-        ("entries (memo)", [_num(x["entries"]) for x in memo]),
+        ("entries (memo)", [_num(x["entries"]) if x else "" for x in memo]),
         ("entries (cstab)", [_num(m["entries"]) for m in methods]),
         (f"bytes ({report['real']}, cstab)", [_num(m["bytes"]) for m in methods]),
         ("multiplications/cycle (memo)", [ops(x, "multiplications") if x.get("operations_per_cycle") else "order n^3" for x in memo[:4]] + ["", ""]),
@@ -102,24 +96,8 @@ def text(report: dict, markdown: bool = False) -> str:
     blocks = [textwrap.fill(f"{report['robot']}: {report['dof']} joints, {report['samples']} seeded random states "
                             f"(seed {report['seed']}) in the joint ranges, velocity limits and acceleration bounds; "
                             f"errors against Pinocchio's rnea", WIDTH)]
-    for result in report["results"]:
-        table = rows(result, report)
-        if markdown:
-            header = [f"M = {result['resolution']}"] + [TITLES[m] for m in COLUMNS]
-            lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-            lines += ["| " + " | ".join([label, *cells]) + " |" for label, cells in table]
-            blocks.append("\n".join(lines))
-            continue
-        for first in range(0, len(COLUMNS), PER_BLOCK):  # a few methods at a time: under 100 columns
-            cols = range(first, min(first + PER_BLOCK, len(COLUMNS)))
-            header = [f"M = {result['resolution']}"] + [TITLES[COLUMNS[i]] for i in cols]
-            part = [(label, [cells[i] for i in cols]) for label, cells in table if any(cells[i] for i in cols)]
-            widths = [max(len(r[0]) for r in part + [(header[0], [])])]
-            widths += [max(len(header[k + 1]), *(len(r[1][k]) for r in part)) for k in range(len(cols))]
-            fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
-            lines = [fmt(header), "  ".join("-" * w for w in widths)]
-            lines += [fmt([label, *cells]) for label, cells in part]
-            blocks.append("\n".join(lines))
+    blocks += [_block(report["results"][0], report, SHARED, "any M", markdown)]
+    blocks += [_block(result, report, PER_M, f"M = {result['resolution']}", markdown) for result in report["results"]]
     rec = report["recommendation"]
     blocks.append("full look-up and state space are evaluated lazily (only the entries the samples touch),\n"
                   "nearest node; full calculation: operations counted from the emitted C; the published RNEA\n"
@@ -141,10 +119,27 @@ def text(report: dict, markdown: bool = False) -> str:
         blocks.append(f"recommendation: none ({rec['reason']})")
     else:
         blocks.append(textwrap.fill(
-            f"recommendation: {TITLES.get(rec['method'], rec['method'])}: {_ops_text(rec['operations_per_cycle'])} per call, "
+            f"recommendation: {title(rec['method'])}: {_ops_text(rec['operations_per_cycle'])} per call, "
             f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
             f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
     return "\n\n".join(blocks)
+
+
+def _block(result: dict, report: dict, columns: tuple[str, ...], label: str, markdown: bool) -> str:
+    """One table: the rows (labels) of `columns`, as aligned text (under 100 columns) or markdown."""
+    index = [COLUMNS.index(c) for c in columns]
+    part = [(name, [cells[i] for i in index]) for name, cells in rows(result, report) if any(cells[i] for i in index)]
+    header = [label] + [TITLES[c] for c in columns]
+    if markdown:
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        return "\n".join(lines + ["| " + " | ".join([name, *cells]) + " |" for name, cells in part])
+    widths = [max(len(r[0]) for r in part + [(header[0], [])])]
+    widths += [max(len(header[k + 1]), *(len(r[1][k]) for r in part)) for k in range(len(columns))]
+
+    def line(cells):
+        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line([n, *c]) for n, c in part)])
 
 
 def parts_text(report: dict) -> str:
@@ -152,7 +147,7 @@ def parts_text(report: dict) -> str:
     the part's target), and the form to use per part where it is not the torque's."""
     parts = report["parts"]
     names = list(parts["forms"])
-    header = ["part"] + [TITLES.get(n, n.replace("configuration_space", "grid")) for n in names]
+    header = ["part"] + [title(n) for n in names]
     table = []
     for part in parts["targets"]:
         cells = []
@@ -170,7 +165,7 @@ def parts_text(report: dict) -> str:
              "  ".join("-" * w for w in widths)]
     lines += ["  ".join(c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(row, widths))) for row in table]
     best = parts["recommendation"]
-    differ = [f"{part}: {TITLES.get(best[part], best[part]) if best[part] else 'none within its target'}"
+    differ = [f"{part}: {title(best[part]) if best[part] else 'none within its target'}"
               for part in best if part != "torque" and best[part] != best["torque"]]
     if differ:
         lines.append(textwrap.fill("per part, where the winner differs from the torque's: " + "; ".join(differ), WIDTH))
@@ -202,7 +197,9 @@ def csv_text(report: dict) -> str:
 
 
 def plot(report: dict, path: str) -> None:
-    """Storage against max error for the swept resolutions, one curve per table method, log axes."""
+    """Storage against max measured error, log axes: one curve per table method over the swept
+    resolutions, and one point each for the plan, the full calculation and the recommended
+    computed form (the same at every M), each labelled with its operations per call."""
     try:
         import matplotlib
 
@@ -211,23 +208,35 @@ def plot(report: dict, path: str) -> None:
     except ImportError:
         raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for method in (*METHODS[:3], OPTIMIZED):
+    for method in METHODS[:3]:
         points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])
                   for r in report["results"]]
         points = [p for p in points if p[0] > 0 and p[1] > 0]
         if points:
             ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=TITLES[method])
-            if method == OPTIMIZED:  # the same plan at every M: one point, no M labels
-                continue
             for b, e, m in points:
                 ax.annotate(f"M={m}", (b, e), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    shared = report["results"][0]["methods"]
+    floor = []  # forms whose measured error is 0: drawn at the axis' floor, said in the legend
+    for method, marker in ((OPTIMIZED, "s"), ("full_calculation", "D"), (COMPUTED, "*")):
+        m = shared[method]
+        ops = sum((m["operations_per_cycle"] or {}).values())
+        x, y = max(m["bytes"], 1), m["error"]["max"]
+        label = f"{TITLES[method]} ({ops:,} operations, {m['bytes']:,} B)"
+        if y <= 0:
+            floor.append((x, label, marker))
+            continue
+        ax.plot([x], [y], marker, markersize=9, label=label)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(f"table storage [bytes, {report['real']}]")
-    ax.set_ylabel(f"max torque error [{_unit(report)}]")
-    ax.set_title(f"{report['robot']}: storage against error (full calculation: 0 bytes, exact)")
+    low = ax.get_ylim()[0]
+    for x, label, marker in floor:
+        ax.plot([x], [low], marker, markersize=9, label=f"{label}: error 0 measured")
+    ax.set_xlabel(f"storage [bytes, {report['real']}]")
+    ax.set_ylabel(f"max torque error measured [{_unit(report)}]")
+    ax.set_title(f"{report['robot']}: storage against error, {report['samples']} seeded states")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -76,17 +74,24 @@ def _min_jerk(x: float) -> tuple[float, float, float]:
 
 
 def from_csv(path: Path, robot: Robot, dt: float) -> Trajectory:
-    """Rows t, q1..qn [, qd1..qdn, qdd1..qddn]; missing derivatives by central differences; resampled at dt."""
-    try:
-        rows = [r for r in csv.reader(io.StringIO(Path(path).read_text())) if r and r[0].strip()]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise OptionError(f"{path}: cannot be read ({exc.__class__.__name__})") from None
+    """Rows t, q1..qn [, qd1..qdn, qdd1..qddn] (schemas/csv.md: an optional header names them);
+    missing derivatives by central differences; resampled at dt."""
+    from ...files.columns import names, read_rows
+
     n = robot.dof
-    try:
-        data = np.array([[float(x) for x in r] for r in rows if not r[0].strip().startswith("#")])
-    except ValueError:
-        raise OptionError(f"{path}: not all values are numbers (no header line, please)") from None
-    if data.ndim != 2 or data.shape[1] not in (1 + n, 1 + 3 * n) or len(data) < 3:
+    rows = read_rows(path, "--trajectory", (1 + n, 1 + 3 * n), f": t, q1..q{n}[, qd1..qd{n}, qdd1..qdd{n}]")
+    if rows.header is None:
+        data = rows.data
+    else:
+        if not rows.has("t", *names("q", n)):
+            missing = [c for c in ("t", *names("q", n)) if c not in rows.header]
+            raise OptionError(f"--trajectory {path}: the header names no column {', '.join(missing)} "
+                              f"(t, q1..q{n}[, qd1..qd{n}, qdd1..qdd{n}])")
+        blocks = [rows.column("t")[:, None], rows.block("q", n)]
+        if rows.has(*names("qd", n), *names("qdd", n)):
+            blocks += [rows.block("qd", n), rows.block("qdd", n)]
+        data = np.hstack(blocks)
+    if len(data) < 3:
         raise OptionError(f"{path}: need >= 3 rows of t, q1..q{n} (or t, q, qd, qdd: {1 + 3 * n} columns)")
     if not np.all(np.isfinite(data)) or np.any(np.diff(data[:, 0]) <= 0):
         raise OptionError(f"{path}: times must increase and values be finite")

@@ -28,8 +28,7 @@ def text(results: dict, robot, setup: dict) -> str:
     for name, res in results.items():
         for i, joint in enumerate(robot.joints):
             unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
-            flag = ("diverged" if not np.isfinite(res["peak_torque"][i]) else
-                    "EXCEEDED" if res["effort_exceeded"][i] else "ok")  # nan is never ok
+            flag = status(res, i)
             lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
                          f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
         if res["diverged"]:
@@ -37,18 +36,33 @@ def text(results: dict, robot, setup: dict) -> str:
     return "\n".join(lines)
 
 
+def status(res: dict, i: int) -> str:
+    """ok, EXCEEDED (the effort limit) or diverged: one word per controller and joint (nan is never ok)."""
+    return ("diverged" if not np.isfinite(res["peak_torque"][i]) else
+            "EXCEEDED" if res["effort_exceeded"][i] else "ok")
+
+
 def csv_text(results: dict, robot) -> str:
+    """One row per controller and joint under a header row; units in their own columns."""
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
-    w.writerow(["controller", "joint", "rms", "max", "peak_torque", "effort_exceeded"])
+    w.writerow(["controller", "joint", "rms_error", "max_error", "error_unit", "peak_torque", "torque_unit",
+                "effort_limit", "status"])
     for name, res in results.items():
-        for i, joint in enumerate(robot.joint_names):
-            w.writerow([name, joint, res["rms"][i], res["max"][i], res["peak_torque"][i], res["effort_exceeded"][i]])
+        for i, joint in enumerate(robot.joints):
+            unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
+            w.writerow([name, joint.name, res["rms"][i], res["max"][i], unit, res["peak_torque"][i], force,
+                        "" if joint.effort is None else joint.effort, status(res, i)])
     return out.getvalue()
 
 
+STYLES = ("-", "--", ":", "-.")  # a controller's line style: one under another stays visible
+WIDTHS = (2.4, 1.6, 1.2, 1.0)
+
+
 def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
-    """Desired against actual position, one panel per joint, one line per controller."""
+    """Tracking error (actual - desired position) against time, one panel per joint, one line per
+    controller, each in its own style and width so that equal traces (inverse under exact) show."""
     try:
         import matplotlib
 
@@ -60,8 +74,9 @@ def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1.2), sharex=True, squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
         unit = "m" if robot.joints[i].type == "prismatic" else "rad"
-        for name, res in results.items():
-            ax.plot(trajectory.t, res["_actual"][:, i] - trajectory.q[:, i], lw=1, label=name)
+        for k, (name, res) in enumerate(results.items()):
+            ax.plot(trajectory.t, res["_actual"][:, i] - trajectory.q[:, i], STYLES[k % len(STYLES)],
+                    lw=WIDTHS[k % len(WIDTHS)], label=name, zorder=10 - k)
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_ylabel(f"{robot.joint_names[i]}\nerror [{unit}]", fontsize=8)
         ax.grid(alpha=0.3)

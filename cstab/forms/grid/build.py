@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import mmap
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -27,6 +28,9 @@ DEFAULT_TOLERANCE = "0.1%"  # of each joint's effort limit (or peak torque witho
 DEFAULT_MAX_MEMORY = 8 * 2**30  # [bytes] refuse larger builds unless --max-memory says so
 DTYPES = ("float32", "float64")
 MAX_SECTIONS = 100_000
+DEFAULT_MAX_SIZE = 64 * 2**20  # [bytes] the file a build without --resolution may write
+EXPLICIT_SIZE = 256 * 2**20  # [bytes] beyond this a grid needs an explicit --resolution
+MAX_AUTO_SECTIONS = 32  # the finest grid chosen without --resolution
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,7 @@ class BuildReport:
     effects: JointEffects
     rnea_calls: int
     rnea_seconds: float
+    chosen_resolution: int | None = None  # M chosen to fit max_size (no --resolution given), else None
 
 
 def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, int]:
@@ -64,19 +69,30 @@ def build(
     threads: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     before_compute: Callable[[int], None] | None = None,
+    max_size: int | None = None,
 ) -> tuple[Table, BuildReport]:
     """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`.
 
     `before_compute(bytes)` is called with an upper bound of the output's size once the grid
-    is known and before the grid is computed.
+    is known and before the grid is computed. With `max_size` [bytes] and no plain M in
+    `resolution` (JOINT=M items still apply), M is the largest (up to MAX_AUTO_SECTIONS) whose
+    table fits `max_size` before pruning, an upper bound of the file; the report says which.
     """
     if dtype not in DTYPES:
         raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
-    sections = parse_resolution(resolution, robot.joint_names)
+    auto = max_size is not None and all("=" in item for item in resolution)
+    if auto and max_size > EXPLICIT_SIZE:
+        raise OptionError(f"--max-size {human_size(max_size)}: a grid over {human_size(EXPLICIT_SIZE)} needs an "
+                          "explicit --resolution M")
     step = reduce_robot(robot, tolerance, "--tolerance", threads=threads)
     dyn, effects, tol, dropped, reference = step.dyn, step.effects, step.target, step.dropped, step.reference
     cset = CoefficientSet(robot.dof)
     gone = {d.joint for d in dropped}
+    chosen = None
+    if auto:
+        chosen = fitting_resolution(robot, resolution, gone, cset.size * np.dtype(dtype).itemsize, max_size)
+        resolution = (str(chosen), *resolution)
+    sections = parse_resolution(resolution, robot.joint_names)
     grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
     need = grid.size * cset.size * np.dtype(dtype).itemsize
     if need > max_memory:
@@ -135,7 +151,19 @@ def build(
     table.measured = check_certified(table, dyn, robot)
     for mode in table.coefficient_bounds:  # M is positive definite at every node (indefinite_node) already
         check_parts(table, dyn, robot, 200, 2, mode, what=f"{mode} table", definite=False)
-    return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds)
+    return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds, chosen)
+
+
+def fitting_resolution(robot: Robot, overrides: Sequence[str], gone: set[int], node_bytes: int, max_size: int) -> int:
+    """The largest M <= MAX_AUTO_SECTIONS whose grid (JOINT=M `overrides` kept) of `node_bytes`
+    a node fits `max_size` [bytes]; refuses where even M = 1 does not."""
+    names = robot.joint_names
+    for m in range(MAX_AUTO_SECTIONS, 0, -1):
+        sections = parse_resolution((str(m), *overrides), names)
+        if uniform(robot.joints, [sections[n] for n in names], gone).size * node_bytes <= max_size:
+            return m
+    raise OptionError(f"even M = 1 needs more than --max-size {human_size(max_size)} for {robot.name}'s table; "
+                      "give --resolution M, or compile a small certified form with --max-error 1%")
 
 
 def indefinite_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: int = 65536):
@@ -197,3 +225,54 @@ def _compact(full: np.ndarray, keep: np.ndarray, dtype: np.dtype, chunk: int = 4
     if out.nbytes < full.nbytes // 2:  # release the large buffer
         out = out.copy()
     return out
+
+
+GRID_SHARE = 0.8  # of the target the interpolation may take in a certified grid; the rest: pruning, rounding
+GROWTH = 1.25  # M grows by this where a grid's certified bound still misses the target
+TRIES = 4
+
+
+def certified_build(robot: Robot, max_error: str, interp: str = "linear", dtype: str = "float64",
+                    max_memory: int = DEFAULT_MAX_MEMORY, threads: int | None = None,
+                    progress: Callable[[int, int], None] | None = None,
+                    before_compute: Callable[[int], None] | None = None) -> tuple[Table, BuildReport]:
+    """The grid whose certified `interp` bound meets --max-error `max_error` per joint: M from the
+    derived need of the interpolation (GRID_SHARE of the target, sections_needed), the reduction
+    budget a tenth of the target, M raised where the whole bound still misses. Refuses, naming
+    the M needed, where that grid is over `max_memory` [bytes]."""
+    from ..choose import grid_reason
+    from .certify import sections_needed
+
+    step = reduce_robot(robot, max_error, "--max-error")
+    target = step.target
+    if not np.all(target > 0):
+        raise OptionError("--method grid --max-error 0: a grid interpolates, it is never exact; give a target > 0")
+    need = sections_needed(step.dyn, robot, GRID_SHARE * target)
+    if need is None:
+        raise OptionError(f"--method grid: {grid_reason(robot, target)}")
+    sections = need["nearest" if interp == "nearest" else "linear"]
+    tolerance = _scaled(max_error, 0.1)
+    for _ in range(TRIES):
+        if sections > MAX_SECTIONS:
+            break
+        try:
+            table, report = build(robot, (str(sections),), tolerance, dtype, max_memory, threads, progress,
+                                  before_compute)
+        except TooLargeError:
+            raise OptionError(f"--method grid --max-error {max_error}: {grid_reason(robot, target)}; at M = "
+                              f"{sections:,} that is over --max-memory {human_size(max_memory)}: use --method auto "
+                              "(a plan or computed form) or raise --max-memory") from None
+        bound = table.certified_error(interp)
+        if bound is not None and np.all(bound <= target * (1 + 1e-12)):
+            return table, dataclasses.replace(report, chosen_resolution=sections)
+        sections = int(np.ceil(sections * GROWTH))
+    raise OptionError(f"--method grid --max-error {max_error}: no grid up to M = {sections:,} certified within the "
+                      "target; use --method auto")
+
+
+def _scaled(spec: str, share: float) -> str:
+    """A --max-error spec ("1%", "0.5") times `share`, as a --tolerance spec of the same kind."""
+    text = str(spec).strip()
+    if text.endswith("%"):
+        return f"{float(text[:-1]) * share:.6g}%"
+    return f"{float(text) * share:.6g}"

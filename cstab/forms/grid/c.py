@@ -74,10 +74,10 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     """The grid's `rounding_bound` of `part`: S = 2^r corners (4^r for cubic, with its Lebesgue
     constant); and where q is read: the node coordinate u = (q - lower) * scale, |u| <= nodes,
     rounds by at most unit (3 |u| + |lower| scale) (two operations and the rounded lower and
-    scale), which moves the interpolant by its slope per node (certify.LIPSCHITZ: 2, or 6 for
+    scale), which moves the interpolant by its slope per node (certify.NODE_SLOPE: 2, or 6 for
     Catmull-Rom, per unit of the largest node value; nearest, which may then read the
     neighbouring node, is counted as linear) for each axis."""
-    from .certify import CUBIC_LEBESGUE, LIPSCHITZ
+    from .certify import CUBIC_LEBESGUE, NODE_SLOPE
 
     size = np.zeros(len(t.ids))
     r = len(t.grid.axes)
@@ -89,7 +89,7 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     unit = float(np.finfo(REALS[real][0]).eps) / 2
     coordinate = sum(unit * (3 * a.nodes + abs(a.lower) / a.step) + unit for a in t.grid.axes)
     moved = np.zeros(len(t.ids))
-    moved[tab] = size[tab] * LIPSCHITZ["cubic" if interp == "cubic" else "linear"] * coordinate
+    moved[tab] = size[tab] * NODE_SLOPE["cubic" if interp == "cubic" else "linear"] * coordinate
     const = t.status == CONSTANT
     size[const] = np.abs(t.constant[const])
     return rounding_bound(size, spread, t, real, part, moved)

@@ -43,16 +43,24 @@ def _catmull_rom_lebesgue(samples: int = 200_001) -> float:
 
 
 CUBIC_LEBESGUE = _catmull_rom_lebesgue()
-# bounds of the interpolant's slope times the step, per unit of node values (nearest: flat in a
-# cell; linear: one step between nodes within 2; Catmull-Rom: sum |w'(t)| <= 3, ghosts included)
-LIPSCHITZ = {"nearest": 0.0, "linear": 2.0, "cubic": 6.0}
+# bounds of the interpolant's slope in units of max |phi'| (nearest: flat in a cell; linear: a
+# difference quotient of phi, at most max |phi'| by the mean value theorem; Catmull-Rom: its
+# weights' slopes sum to 0 and to at most 3/h in size, ghosts included, and act on node values
+# within 3h of each other, which differ by at most 3h max |phi'|: 9)
+LIPSCHITZ = {"nearest": 0.0, "linear": 1.0, "cubic": 9.0}
+# the interpolant's slope times the step, per unit of the largest node value (what a rounded
+# node coordinate moves it by, forms/grid/c.py): one step between nodes within 2 (linear), and
+# sum |w'(t)| <= 3 on nodes within 2 of each other in size (Catmull-Rom, ghosts included)
+NODE_SLOPE = {"nearest": 0.0, "linear": 2.0, "cubic": 6.0}
 
 
 def one_dimensional(axis, basis: Basis, samples: int = 20_001) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per mode, (max |phi_k - L phi_k|, max |L phi_k|) over the axis for each basis function,
     where L is the axis's own 1-D interpolation of the function's node values (grid.Axis):
-    the largest value at `samples` evenly spaced points, plus the most the difference can grow
-    between neighbours (slopes: |phi'| <= derivative_factor, |(L phi)'| <= LIPSCHITZ[mode] / h)."""
+    the largest value at `samples` (at least 40 per cell) evenly spaced points, plus the most the
+    difference can grow between neighbours (slopes: |phi'| <= derivative_factor, |(L phi)'| <= the
+    smaller of LIPSCHITZ[mode] max |phi'| and NODE_SLOPE[mode] / h, as |phi| <= 1)."""
+    samples = max(samples, 40 * axis.nodes + 1)
     span = 2 * np.pi if axis.periodic else axis.upper - axis.lower
     x = axis.lower + np.linspace(0.0, span, samples)
     spacing = span / (samples - 1)
@@ -66,7 +74,7 @@ def one_dimensional(axis, basis: Basis, samples: int = 20_001) -> dict[str, tupl
     idx, w = axis.cubic(x)
     cubic = (w[:, :, None] * nodes[idx]).sum(axis=1)
     for mode, approx in (("nearest", nearest), ("linear", linear), ("cubic", cubic)):
-        margin = spacing * (slope + LIPSCHITZ[mode] / axis.step) / 2
+        margin = spacing * (slope + np.minimum(LIPSCHITZ[mode] * slope, NODE_SLOPE[mode] / axis.step)) / 2
         out[mode] = (np.abs(exact - approx).max(axis=0) + margin, np.abs(approx).max(axis=0) + margin)
     return out
 
