@@ -110,7 +110,7 @@ def test_plot_suffix_is_checked_before_any_work(fresh_dir, plot):
 def test_every_subcommand_shows_an_example_and_the_list_is_not_cut():
     top = run("--help").output
     assert "..." not in top.split("Commands:")[1]
-    for command in ("robots", "build", "inspect", "eval", "report", "simulate"):
+    for command in ("robots", "build", "excite", "fit", "inspect", "eval", "report", "simulate"):
         text = run(command, "--help").output
         assert "Examples:" in text and f"cstab {command}" in text, command
     assert "Seed of the random states" in run("report", "--help").output

@@ -19,11 +19,16 @@ MAX_MEMORY = 4 * 2**30  # [bytes]
 pytestmark = pytest.mark.skipif(not os.environ.get("CSTAB_README"), reason="run by `make readme` (CSTAB_README=1)")
 
 
-def use_lines() -> list[str]:
-    """The indented command lines of the README's Use section, comments removed."""
-    section = README.read_text().split("## Use", 1)[1].split("\n### ", 1)[0]
+def section_lines(start: str, end: str = "\n### ") -> list[str]:
+    """The indented command lines of the README's section from `start` to `end`, comments removed."""
+    section = README.read_text().split(start, 1)[1].split(end, 1)[0]
     lines = [line[4:] for line in section.splitlines() if line.startswith("    ") and line.strip()]
     return [re.sub(r"\s+#\s.*$", "", line).rstrip() for line in lines]
+
+
+def use_lines() -> list[str]:
+    """The Use section's lines, then the fit section's (its log made by `cstab excite --simulate`)."""
+    return section_lines("## Use") + section_lines("### Fitting to measured motion", "\n* **The log**")
 
 
 def test_every_use_line_runs_as_written(tmp_path):
@@ -41,3 +46,23 @@ def test_every_use_line_runs_as_written(tmp_path):
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024  # the largest child [bytes]
     assert peak <= MAX_MEMORY, peak
     assert (tmp_path / "ur5.png").stat().st_size > 0 and (tmp_path / "ur5_stdout.h").read_text().startswith("/*")
+    check_numbers(tmp_path, env)
+
+
+def check_numbers(work: Path, env: dict) -> None:
+    """The README's figures of what its lines made: UR5's default grid (M, size) and its
+    certified and measured errors on the base joint."""
+    import json
+
+    text = README.read_text()
+    m, size = re.search(r"largest M that fits 64 MiB: M = (\d+), (\d+) MB", text).groups()
+    data = json.loads(subprocess.run(["cstab", "inspect", "ur5.h5", "--format", "json"], cwd=work, env=env,
+                                     capture_output=True, text=True, check=True).stdout)
+    assert {a["nodes"] - (0 if a["periodic"] else 1) for a in data["grid"]} == {int(m)}
+    assert round((work / "ur5.h5").stat().st_size / 1e6) == int(size)
+    claim = re.search(r"On UR5 at M = 8: certified\s+([\d.]+) / ([\d.]+) / ([\d.]+) N·m on the base joint "
+                      r"\(nearest / linear / cubic\) against ([\d.]+) /\s+([\d.]+) / ([\d.]+) N·m measured", text)
+    modes = ("nearest", "linear", "cubic")
+    said = [float(x) for x in claim.groups()]
+    got = [data["certified_error"][mode][0] for mode in modes] + [data["measured_error"][mode][0] for mode in modes]
+    assert all(abs(a - b) <= 0.051 * max(abs(b), 1e-9) for a, b in zip(said, got)), (said, got)

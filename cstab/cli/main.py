@@ -31,9 +31,10 @@ def cli(ctx: click.Context) -> None:
     \b
     Typical use:
       cstab robots                       list the robots cstab knows by name
-      cstab build ur5 -o ur5.h5          tabulate G, I, C for a UR5 (HDF5)
+      cstab build ur5 -o ur5.h5          tabulate G, I, C for a UR5 (HDF5, the M that fits 64 MiB)
       cstab build rod3 -o rod3.h         a C header for firmware
       cstab inspect ur5.h5               what a table holds
+      cstab excite ur5 -o traj.csv       the motion to record for a fit (--simulate: its log)
       cstab fit ur5 --data log.csv       identify the robot from its own motion (parameters, friction)
       cstab eval ur5.h5 --q ... --qd ... --qdd ...
 
