@@ -35,6 +35,8 @@ def test_build_without_resolution_fits_max_size_and_says_so(fresh_dir):
     t = load("t.h5")
     assert {a.sections for a in t.grid.axes} == {m} and Path("t.h5").stat().st_size <= 2**20
     assert run_cli("build", "rod3", "-o", "u.h5", "--resolution", "4", "--max-size", "1MiB").exit_code == 1
+    header = run_cli("build", "rod3", "-o", "t.h", "--max-size", "256KiB")
+    assert header.exit_code == 0 and Path("t.h").stat().st_size <= 256 * 1024  # a header's printed numbers
     big = run_cli("build", "rod3", "-o", "u.h5", "--max-size", "300MiB")
     assert big.exit_code == 1 and "needs an explicit --resolution" in big.output and not Path("u.h5").exists()
 

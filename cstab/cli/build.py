@@ -134,7 +134,7 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
             bot, table.resolution, table.tolerance, out.dtype if fmt == "hdf5" else "float64",
             table.max_memory_bytes, table.threads, progress=update,
             before_compute=lambda nbytes: _check_output_size(ctx, output, fmt, nbytes),
-            max_size=table.max_size_bytes,
+            max_size=table.max_size_bytes, number_bytes=HEADER_NUMBER_BYTES[out.real] if fmt == "c" else None,
         )
     finally:
         close()
@@ -168,6 +168,7 @@ def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) 
                  f"--max-error {max_error} on every joint")
 
 
+HEADER_NUMBER_BYTES = {"float": 16, "double": 26}  # a number printed in a C header, with its comma and space
 MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
 
 

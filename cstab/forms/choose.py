@@ -4,7 +4,8 @@ fewest operations, counted from the code each would emit.
 Candidates are the plan (plan/compile.py: coefficients as exact trigonometric expansions) and the
 computed form (computed/compile.py: RNEA specialised and pruned). Grid tables are not candidates for
 --max-error under auto: a grid certified within the target is far larger than a plan or computed
-form (the build summary says which M each interpolation mode would need, `grid_reason`).
+form (the build summary says which M each interpolation mode would need, `grid_reason`);
+`--method grid --max-error E` builds that grid where it fits (grid/build.certified_build).
 A candidate that cannot be compiled, or that exceeds --budget, says why instead.
 """
 
@@ -17,7 +18,6 @@ import numpy as np
 from ..errors import OptionError
 
 METHODS = ("auto", "grid", "plan", "compute")
-GRID_REASON = "builds with --resolution and --tolerance, not to an error target"
 
 
 @dataclass
@@ -70,8 +70,8 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
     if method not in METHODS:
         raise OptionError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
     if method == "grid":
-        raise OptionError("--method grid builds a table with --resolution and --tolerance; "
-                          f"it takes no --max-error ({GRID_REASON})")
+        raise OptionError("a grid is not chosen among the forms: forms.grid.build.certified_build builds the grid "
+                          "certified within --max-error (`cstab build --method grid --max-error E`)")
     if max_error is None:
         if method != "compute":
             raise OptionError(f"--method {method} needs --max-error, e.g. --max-error 1%")

@@ -70,13 +70,15 @@ def build(
     progress: Callable[[int, int], None] | None = None,
     before_compute: Callable[[int], None] | None = None,
     max_size: int | None = None,
+    number_bytes: int | None = None,
 ) -> tuple[Table, BuildReport]:
     """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`.
 
     `before_compute(bytes)` is called with an upper bound of the output's size once the grid
     is known and before the grid is computed. With `max_size` [bytes] and no plain M in
     `resolution` (JOINT=M items still apply), M is the largest (up to MAX_AUTO_SECTIONS) whose
-    table fits `max_size` before pruning, an upper bound of the file; the report says which.
+    table fits `max_size` before pruning, an upper bound of the file (`number_bytes` a stored
+    number: the dtype's size in HDF5, its printed length in a C header); the report says which.
     """
     if dtype not in DTYPES:
         raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
@@ -90,7 +92,8 @@ def build(
     gone = {d.joint for d in dropped}
     chosen = None
     if auto:
-        chosen = fitting_resolution(robot, resolution, gone, cset.size * np.dtype(dtype).itemsize, max_size)
+        chosen = fitting_resolution(robot, resolution, gone, cset.size * (number_bytes or np.dtype(dtype).itemsize),
+                                    max_size)
         resolution = (str(chosen), *resolution)
     sections = parse_resolution(resolution, robot.joint_names)
     grid = uniform(robot.joints, [sections[j.name] for j in robot.joints], gone)
