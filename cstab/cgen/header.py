@@ -21,7 +21,10 @@ REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
 # reduction, the two minimax polynomials, and the branchless quadrant.
 SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
-                     "float": {"multiplications": 18, "additions": 13}}
+                     "float": {"multiplications": 18, "additions": 13},
+                     # integer (templates/sincos_fixed32.c.in): phase, theta, theta^2; sin; cos; quadrant
+                     "fixed32": {"multiplications": 13, "additions": 14}}
+ITEMSIZE = {"float": 4, "double": 8, "fixed32": 4}  # [bytes] of a stored number, per --real
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
@@ -38,8 +41,8 @@ def check_name(name: str) -> str:
 
 
 def check_real(real: str) -> None:
-    if real not in REALS:
-        raise OptionError(f"--real {real!r}: choose float or double")
+    if real not in ITEMSIZE:
+        raise OptionError(f"--real {real!r}: choose float, double or fixed32")
 
 
 def literal(value: float, real: str) -> str:
@@ -75,7 +78,7 @@ def c_list(values, real: str | None = None) -> str:
 def header_bytes(form: Form, real: str) -> int:
     """Bytes of numbers a header of `form` holds in `real`: tabulated data and constants (grid),
     term values and constants (plan), the program's constants (computed form)."""
-    return int(form.stored_numbers * np.dtype(REALS[real][0]).itemsize)
+    return int(form.stored_numbers * ITEMSIZE[real])
 
 
 def provenance_rows(t: Form) -> list[str]:
@@ -154,7 +157,8 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
 
 def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: str, about: list[str],
              interp: str, evaluation: str, bodies: dict[str, str], part_bounds: dict[str, np.ndarray] | None = None,
-             grid: str = "", constants: str = "", table: str = "") -> str:
+             grid: str = "", constants: str = "", table: str = "", macros: str = "",
+             bounds_frac: int | None = None) -> str:
     """templates/header.h.in filled: the slots every form fills alike, and the form's own: the
     body of each part's function in `bodies` (model.coefficients.PARTS order; the torque gets the
     friction of a fitted robot added, and a fitted robot gets its friction function), and the
@@ -174,13 +178,19 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         about_part = SIGNATURES[part][0].replace("{NAME}", name.upper())
         declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
-    parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies)
+    parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies) + macros
+    if real == "fixed32":  # the ranges as int32 in q's binary point: in_range() compares integers
+        lower = ", ".join(f"INT32_C({int(np.floor(j.lower * 2.0**bounds_frac + 0.5))})" for j in form.joints)
+        upper = ", ".join(f"INT32_C({int(np.floor(j.upper * 2.0**bounds_frac + 0.5))})" for j in form.joints)
+    else:
+        lower = c_list([j.lower for j in form.joints], real)
+        upper = c_list([j.upper for j in form.joints], real)
     text = render(
         "header.h.in", file=filename or f"{name}.h", title=title, robot=form.robot, version=__version__,
         about=comment(about), NAME=name.upper(), name=name, INTERP=interp.upper(), evaluation=evaluation,
-        dof=form.dof, table_bytes=header_bytes(form, real), real=real, parts=parts,
+        dof=form.dof, table_bytes=header_bytes(form, real), real="int32_t" if real == "fixed32" else real, parts=parts,
         joint_names=", ".join(c_string(n) for n in form.joint_names),
-        lower=c_list([j.lower for j in form.joints], real), upper=c_list([j.upper for j in form.joints], real),
+        lower=lower, upper=upper,
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
         in_range=in_range(form, p), declarations="\n".join(declarations), definitions="\n".join(definitions),
         digest="@DIGEST@",

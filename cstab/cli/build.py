@@ -92,6 +92,10 @@ class Target:
                               "(eval --quantity reads any)")
         if budget is not None and max_error is None:
             raise OptionError("--budget goes with --max-error")
+        if given("real") and out.real == "fixed32" and (method in ("grid", "plan") or (max_error is None and
+                                                                                       method != "compute")):
+            raise OptionError("--real fixed32 is emitted for computed forms only: add --max-error E (or --method "
+                              "compute)")
         return fmt
 
     @classmethod

@@ -20,7 +20,7 @@ from ..forms.grid.build import DEFAULT_MAX_MEMORY, DEFAULT_MAX_SIZE, DEFAULT_TOL
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
-REALS = ("float", "double")
+REALS = ("float", "double", "fixed32")
 METHODS = ("auto", "grid", "plan", "compute")
 
 
@@ -142,8 +142,8 @@ def max_error_option(what: str, default: str | None):
                              "limit, or of the torque it needs where smaller.")
 
 
-def real_option(what: str):
-    return click.option("--real", type=click.Choice(REALS), default="float", show_default=True, help=what)
+def real_option(what: str, choices: tuple[str, ...] = REALS):
+    return click.option("--real", type=click.Choice(choices), default="float", show_default=True, help=what)
 
 
 def interp_option(what: str, default: str | None = "linear"):
@@ -284,7 +284,8 @@ def output_options(func):
                       "hdf5.", default=None),
         click.option("--dtype", type=click.Choice(["float32", "float64"]), default="float64", show_default=True,
                      help="Number type of an HDF5 table."),
-        real_option("Number type of a C header (cstab_<name>_real)."),
+        real_option("Number type of a C header (cstab_<name>_real); fixed32: int32 fixed point with a binary point "
+                    "per value, for MCUs without an FPU (computed forms)."),
         click.option("--name", default=None, help="C prefix of a header; default: the robot's name."),
         interp_option("Interpolation compiled into a C header."),
         force_option("Overwrite an existing output file."),

@@ -33,7 +33,7 @@ from .options import (
 @click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seeded random states at which every method's error is measured.")
 @seed_option("Seed of the random states.")
-@real_option("Number type for the storage and operation columns.")
+@real_option("Number type for the storage and operation columns.", ("float", "double"))
 @tolerance_option("Reduction budget of the configuration-space table (as for build)")
 @max_error_option("Target of cstab's plan and computed form (as for build --max-error)", DEFAULT_MAX_ERROR)
 @max_memory_option("Configuration-space tables needing more are not built but evaluated lazily")

@@ -39,6 +39,9 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
     from ..cgen import header_bound, operation_count
 
+    if real == "fixed32" and method != "compute":
+        return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
+                                               "float or double)")
     try:
         if method == "plan":
             from .plan.compile import compile_plan
@@ -50,6 +53,9 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
             form = compile_computation(robot, max_error)
     except OptionError as exc:
         return Candidate(method, None, reason=str(exc))
+    if real not in form.modes and real == "fixed32":
+        return Candidate(method, None, reason="--real fixed32: a fitted robot's friction (its smooth sign divides) is "
+                                              "not in fixed point; use --real float or double")
     found = Candidate(method, form, operation_count(form, "exact", real), form.bytes)
     bound = header_bound(form, real, "exact")
     if max_error != "0" and bound is None:

@@ -9,12 +9,16 @@ from ...errors import OptionError
 from ...model.coefficients import PARTS
 from ...resources import render
 from .computation import Computation, input_box
-from .program import C_OPERATORS, NEG, Program, slots
+from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
+from .program import C_OPERATORS, MUL, NEG, Program, slots
 
 
 def generate(form: Computation, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
     """The header of a computed form: the same skeleton, the torque straight-line RNEA, and each
-    other part of `parts` its own straight-line program (compile.part_programs)."""
+    other part of `parts` its own straight-line program (compile.part_programs); in int32 only
+    for --real fixed32 (fixed.py)."""
+    if real == "fixed32":
+        return generate_fixed(form, name, filename, parts)
     p = f"cstab_{name}"
     ops = form.counts
     rows = provenance_rows(form)
@@ -226,3 +230,116 @@ def _operand(program: Program, names: list[str], real: str):
         text = literal(program.constants[-1 - k], real)
         return f"({text})" if text.startswith("-") else text
     return operand
+
+
+# --- fixed32: the same programs in int32 (fixed.py) -------------------------------------------
+ARRAYS = {"torque": "TAU", "gravity": "G", "mass_matrix": "M", "coriolis": "COR", "coriolis_matrix": "C"}
+
+
+def generate_fixed(form: Computation, name: str, filename: str | None, parts=PARTS) -> str:
+    """The fixed32 header: every array int32 in its documented binary point (CSTAB_<NAME>_<ARRAY>_FRAC:
+    real value = integer 2^-FRAC), every operation in integers, no float or double in any function."""
+    from .fixed import fixed_plan, formats
+
+    fmt = formats(form)
+    p, P = f"cstab_{name}", name.upper()
+    parts = [part for part in PARTS if part in parts]
+    missing = [part for part in parts if part != "torque" and part not in form.parts]
+    if missing:
+        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                          "rebuild it, or give --parts torque")
+    plans = {part: fixed_plan(form, part) for part in parts}
+    ops = form.counts
+    rows = provenance_rows(form)
+    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
+                f"{ops['additions']} additions, straight-line, in 32-bit fixed point;")
+    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
+    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    for d in form.dropped:
+        rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
+    rows.append("fixed point:  every value an int32 with its own binary point from its derived bound, products")
+    rows.append("              in 64 bits; no overflow anywhere in the ranges and state bounds (proven from")
+    rows.append("              the bounds, not sampled); arrays: real value = integer * 2^-FRAC, with")
+    rows.append(f"              q FRAC {fmt.q}, qd {fmt.qd}, qdd {fmt.qdd}; " + ", ".join(
+        f"{OUTPUT[part]} {plans[part].out_frac}" for part in parts) + " (CSTAB_" + P + "_<ARRAY>_FRAC)")
+    rows.append("error bound:  certified for fixed32 over the ranges and state bounds, per joint [N·m or N]")
+    rows.append("              (pruning + quantization, sine and cosine included, derived, not sampled;")
+    rows.append("              inputs rounded to nearest in their binary point):")
+    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error("fixed32"))))
+    rows.append(f"storage:      no table; {4 * form.stored_numbers} bytes of int32 constants in the code; libm calls: none")
+    evaluation = (
+        " * tau = rnea(q, qd, qdd), computed in integers only: int32 values, int64 products, shifts.\n"
+        f" * Every array is int32 in its binary point CSTAB_{P}_<ARRAY>_FRAC (q, qd, qdd in; tau, g,\n"
+        f" * M, cor, C out): real = integer * 2^-FRAC. On a host, CSTAB_{P}_TO_FIXED(x, FRAC) and\n"
+        f" * CSTAB_{P}_FROM_FIXED(v, FRAC) convert (macros: they use double only where a host calls\n"
+        " * them). The bound holds for q within the ranges listed and |qd|, |qdd| within the state\n"
+        " * bounds (a periodic joint's angle wraps exactly, any int32 q); right shifts of negative\n"
+        " * values must be arithmetic (checked when compiled).\n"
+    )
+    macros = "".join([f"#define CSTAB_{P}_Q_FRAC {fmt.q} /* q[i] = round(q_i [rad or m] * 2^{fmt.q}) */\n",
+                      f"#define CSTAB_{P}_QD_FRAC {fmt.qd}\n", f"#define CSTAB_{P}_QDD_FRAC {fmt.qdd}\n"]
+                     + [f"#define CSTAB_{P}_{ARRAYS[part]}_FRAC {plans[part].out_frac}\n" for part in parts]
+                     + [f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * (double)(1LL << (frac)) + "
+                        "((x) < 0 ? -0.5 : 0.5))) /* hosts */\n",
+                        f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / (double)(1LL << (frac))) /* hosts */\n"])
+    bodies = {part: fixed_body(form, part, p, plans[part], fmt) for part in parts}
+    programs = [_program(form, part) for part in parts]
+    trig = any(trig_joints(form, prog) for prog in programs)
+    angle = fmt.angle
+    helper = render("sincos_fixed32.c.in", p=p, frac=fmt.q, m=angle.m, K=angle.K, error=f"{angle.error:.2g}",
+                    two_pi=TWO_PI_Q30, s1=SIN_COEF[0], s2=SIN_COEF[1], s3=SIN_COEF[2], s4=SIN_COEF[3],
+                    c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4]) if trig else ""
+    return skeleton(form, name, "fixed32", filename, title="computed inverse dynamics, 32-bit fixed point",
+                    about=rows, interp="exact", evaluation=evaluation, grid=helper, bodies=bodies,
+                    part_bounds=form.certified_parts("fixed32"), macros=macros, bounds_frac=fmt.q)
+
+
+def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
+    """cstab_<name>_<part>'s body in int32: the integer sincos of the angles its program reads, one
+    operation per line with its shifts (fixed.py's plan), the outputs in the array's binary point."""
+    program = _program(form, part)
+    names = _input_names(form)
+    used = _used_inputs(program)
+    n = form.dof
+    lines = []
+    trig = trig_joints(form, program)
+    for i in trig:
+        offset = int(fmt.offsets[i])
+        angle = f"q[{i}]" if offset == 0 else f"q[{i}] + INT32_C({offset})" if offset > 0 else \
+            f"q[{i}] - INT32_C({-offset})"
+        lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
+    if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
+        lines.append("    (void)q;")
+    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
+              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
+    for what, start in inputs:
+        if not any(start + i in used for i in range(n)):
+            lines.append(f"    (void){what};")
+
+    def operand(k: int, shift: int = 0) -> str:
+        if k < 0:
+            return f"INT32_C({int(fixed.const_int[-1 - k]) >> shift})"
+        text = f"t{k - program.n_inputs}" if k >= program.n_inputs else names[k]
+        return f"({text} >> {shift})" if shift else text
+
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        if op == NEG:
+            expr = f"-{operand(a)}"
+        elif op == MUL:
+            expr = f"(int32_t)(((int64_t){operand(a)} * {operand(b)}) >> {int(fixed.shift0[t])})"
+        else:
+            s0, s1 = int(fixed.shift0[t]), int(fixed.shift1[t])
+            left = None if s0 < 0 else operand(a, s0)
+            right = None if s1 < 0 else operand(b, s1)
+            sign = C_OPERATORS[op]
+            expr = (f"{left} {sign} {right}" if left and right else left if left else
+                    f"{'-' if sign == '-' else ''}{right}" if right else "INT32_C(0)")
+        lines.append(f"    const int32_t t{t} = {expr};")
+    targets, after = _targets(part, n)
+    for target, k in zip(targets, program.outputs.tolist()):
+        if k == Program.ZERO:
+            lines.append(f"    {target} = 0;")
+        else:
+            shift = fixed.operand_frac(k) - fixed.out_frac
+            lines.append(f"    {target} = {operand(k, shift)};")
+    return "\n".join(lines + after) + "\n"

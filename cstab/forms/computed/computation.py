@@ -46,7 +46,12 @@ class Computation(Form):
 
     kind: ClassVar[str] = "compute"
     computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
-    modes: ClassVar[tuple[str, ...]] = ("double", "float")  # the real type every operation rounds to
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """The real types every operation rounds to: double, float, and fixed32 (int32 with a
+        binary point per value, fixed.py) where the robot has no fitted friction."""
+        return ("double", "float") if self.provenance.friction is not None else ("double", "float", "fixed32")
 
     @property
     def cost(self) -> np.ndarray:
@@ -55,7 +60,12 @@ class Computation(Form):
 
     def certified_error(self, mode: str | None = None) -> np.ndarray:
         """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
-        return self.pruning_cost + self.rounding[self.mode(mode)]
+        mode = self.mode(mode)
+        if mode == "fixed32":
+            from .fixed import fixed_plan
+
+            return self.pruning_cost + fixed_plan(self, "torque").error
+        return self.pruning_cost + self.rounding[mode]
 
     @property
     def counts(self) -> dict[str, int]:
@@ -112,7 +122,13 @@ class Computation(Form):
             return None
         out = {"torque": self.certified_error(mode)}
         for part in PARTS[1:]:
-            out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
+            if mode == "fixed32":
+                from .compile import row_measure
+                from .fixed import fixed_plan
+
+                out[part] = self.part_pruning[part] + row_measure(part, self.dof, fixed_plan(self, part).error)
+            else:
+                out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
         return out
 
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
@@ -121,9 +137,14 @@ class Computation(Form):
         if part not in self.parts:
             return super()._part(part, q, qd, mode)
         q = np.where(self._held, self.reference, q)
-        dtype = np.float32 if mode == "float" else np.float64
-        x = inputs(self, self.offsets, q, qd, np.zeros_like(q))
-        values = self.parts[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64)
+        if mode == "fixed32":
+            from .fixed import run
+
+            values = run(self, part, q, qd, np.zeros_like(q))
+        else:
+            dtype = np.float32 if mode == "float" else np.float64
+            x = inputs(self, self.offsets, q, qd, np.zeros_like(q))
+            values = self.parts[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64)
         n = self.dof
         if part == "mass_matrix":
             out = np.zeros((len(q), n, n))
@@ -134,8 +155,13 @@ class Computation(Form):
         return values.reshape(len(q), n, n) if part == "coriolis_matrix" else values
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
-        """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float")."""
+        """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float"),
+        or as the fixed32 header computes it, bit for bit ("fixed32")."""
         q = np.where(self._held, self.reference, q)
+        if mode == "fixed32":
+            from .fixed import run
+
+            return run(self, "torque", q, qd, qdd)
         dtype = np.float32 if mode == "float" else np.float64
         x = inputs(self, self.offsets, q, qd, qdd)
         return self.program.evaluate(x.astype(dtype), dtype=dtype)

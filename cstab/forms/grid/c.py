@@ -21,6 +21,9 @@ HOW = {"linear": "multilinear interpolation between grid nodes",
 
 def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
     """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
+    if real == "fixed32":
+        raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
+                          "choice, which then compiles only those)")
     if interp not in INTERPOLATIONS:
         raise OptionError(f"--interp {interp!r}: choose one of {', '.join(INTERPOLATIONS)}")
     p, P = f"cstab_{name}", f"CSTAB_{name.upper()}"
