@@ -190,7 +190,6 @@ def test_eval_states_take_q_alone_or_q_and_qd_with_the_rest_at_rest(fresh_dir):
 
 
 def test_python_torque_defaults_qd_and_qdd_to_rest_like_the_cli():
-    import numpy as np
     from conftest import table
 
     t = table("rod3", ("4",))
