@@ -43,6 +43,8 @@ readme: $(STAMP)
 # UR5 headers at 1% in float, one per form, run on an emulated Cortex-M4F against the host.
 firmware: $(STAMP) cross
 	$(PY) -m cstab.analysis.firmware ur5 --max-error 1%
+	$(PY) -m cstab.analysis.firmware ur5 --max-error 1% --target cortex-m3 --real fixed32
+	$(PY) -m cstab.analysis.firmware ur5 --max-error 1% --target cortex-m3 --real float
 
 # pytest exits 5 when it collects no test: that is a failure here, not a pass. Two workers
 # (CI has two cores): about 2 minutes instead of 3.

@@ -235,6 +235,34 @@ def bench_report() -> None:
     print(f"{time.perf_counter() - start:.1f} s")
 
 
+def bench_cortex_m3() -> None:
+    """fixed32 against float and double headers of the same computed forms on QEMU's mps2-an385
+    (Cortex-M3, no FPU: float and double by libgcc's soft-float routines), at 1%, every part."""
+    from cstab.analysis.firmware import measure, missing_tools
+    from cstab.forms.computed.compile import compile_computation
+    from cstab.model.coefficients import PARTS
+    from cstab.model.robots import load_robot
+
+    print("\n== 7. Cortex-M3 (QEMU mps2-an385, no FPU): fixed32 vs float vs double, computed form at 1% "
+          "(target: fixed32 <= 0.25x float's instructions)")
+    if missing_tools():
+        print(f"skipped: {', '.join(missing_tools())} missing")
+        return
+    arms = {"ur5": (), "panda": ("panda_finger_joint1=0", "panda_finger_joint2=0"), "kinova": ()}
+    print("| arm | real | torque instructions/call | ratio to float | flash (all parts) | certified max error | "
+          "max |target - host| | soft-float routines |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, lock in arms.items():
+        form = compile_computation(load_robot(name, lock=lock), "1%")
+        rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=PARTS)
+                for real in ("fixed32", "float", "double")}
+        for real, m in rows.items():
+            ratio = m["instructions"] / rows["float"]["instructions"]
+            print(f"| {name} | {real} | {m['instructions']:,.0f} | {ratio:.2f}x | {m['flash']:,} B | "
+                  f"{form.certified_error(real).max():.3g} N·m | {m['max_difference']:.2g} | "
+                  f"{len(m['float_helpers'])} |")
+
+
 def arm_flash(work: Path, header: Path, macro: str) -> int | None:
     """text + data bytes of a header's implementation for a Cortex-M4F (-Os); None without the compiler."""
     gcc = shutil.which("arm-none-eabi-gcc")
@@ -364,6 +392,6 @@ def bench_parts(d: Path, robot, args: list[str]) -> dict:
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.path.insert(0, str(HERE))
-    sections = {"tables": main, "arms": bench_arms, "report": bench_report}
+    sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()

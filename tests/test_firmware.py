@@ -99,3 +99,18 @@ def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped()
     assert failed["measured"] is False and failed["reason"].startswith("skipped: ") and "took over" in failed["reason"]
     out = run_cli("report", "rod1", "--resolution", "4", "--samples", "50", "--target", "none", ok=True).output
     assert "Cortex-M4F: skipped (--target none)" in out and "recommendation:" in out and "configuration" in out
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_float(name):
+    """--real fixed32 at 1% on QEMU's mps2-an385 (Cortex-M3, no FPU): every part bit for bit the
+    host's fixed32 evaluation (`cstab eval --mode fixed32`), no __aeabi_f*/__aeabi_d* routine in the
+    image, and at most 0.25x the instructions of the float header (soft float) of the same form."""
+    from cstab.model.coefficients import PARTS
+
+    form = compile_computation(robot(name), "1%")
+    fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)
+    soft = measure(form, count=16, real="float", target="cortex-m3")
+    assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]
+    assert fixed["float_helpers"] == [] and any(h.startswith("__aeabi_f") for h in soft["float_helpers"])
+    assert fixed["instructions"] <= 0.25 * soft["instructions"], (fixed["instructions"], soft["instructions"])

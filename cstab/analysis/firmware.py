@@ -1,19 +1,23 @@
-"""Run a header on an emulated Cortex-M4F (QEMU's mps2-an386): torques against the host, instructions, flash.
+"""Run a header on an emulated MCU: torques against the host, instructions, flash.
 
-The bare-metal example in examples/firmware (startup, linker script, main.c) is built with
-arm-none-eabi-gcc -O2 around the header and run under qemu-system-arm with -icount, where
-virtual time advances one step per instruction: SysTick then counts instructions, and
-main.c calibrates ticks against a loop of known length. Torques come back as IEEE-754 bits
-over semihosting and are compared with the host's evaluation of the same form at the same
-(float-rounded) states. Flash is the size of the linked image's cstab_<name>_ symbols.
+Targets: QEMU's mps2-an386 (Cortex-M4F, hard float) and mps2-an385 (Cortex-M3: no FPU, float
+and double by libgcc's soft-float routines, fixed32 in integers). The bare-metal example in
+examples/firmware (startup, linker script, main.c) is built with arm-none-eabi-gcc -O2 around the
+header and run under qemu-system-arm with -icount, where virtual time advances one step per
+instruction: SysTick then counts instructions, and main.c calibrates ticks against a loop of
+known length. Results come back as raw bits (IEEE-754, or int32 for fixed32) over semihosting
+and are compared with the host's evaluation of the same form at the same (rounded) states; a
+fixed32 header is compared with the host's fixed32 evaluation, bit for bit. Flash is the size of
+the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed.
 
-`python -m cstab.analysis.firmware ROBOT [--max-error E]` prints one line per form (what `make
-firmware` runs).
+`python -m cstab.analysis.firmware ROBOT [--max-error E] [--target cortex-m3] [--real fixed32]`
+prints one line per form (what `make firmware` runs).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import struct
@@ -30,6 +34,8 @@ from ..model.coefficients import PARTS
 from ..resources import data_dir
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm", "make")
+TARGETS = ("cortex-m4f", "cortex-m3")
+SOFT_FLOAT = re.compile(r"^(__aeabi_(?:[fd]\w*|\w*2[fd]\w*)|__\w+[sd]f\d)$")  # libgcc's float and double routines
 NAME = "arm"  # the --name the example's main.c includes
 LOOP_INSTRUCTIONS = 200_000  # main.c's calibration loop
 
@@ -44,6 +50,7 @@ class Result:
     parts: dict[str, np.ndarray]  # part -> (N, n) or (N, n, n) values computed on the target
     instructions: dict[str, float]  # part -> instructions per call of cstab_<name>_<part>
     flash: int  # [bytes] text + data of the header's symbols in the linked image
+    float_helpers: tuple[str, ...] = ()  # soft-float routines linked (__aeabi_fadd, __aeabi_dmul, ...)
 
     @property
     def torque(self) -> np.ndarray:
@@ -55,11 +62,13 @@ def missing_tools() -> list[str]:
 
 
 def states_header(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str) -> str:
-    """states.h for main.c: the states as the header's real type."""
+    """states.h for main.c: the states as the header's real type (fixed32: the integers given)."""
     suffix = "f" if real == "float" else ""
     kind = np.float32 if real == "float" else np.float64
 
     def row(values) -> str:
+        if real == "fixed32":
+            return "{" + ", ".join(f"INT32_C({int(v)})" for v in values) + "}"
         return "{" + ", ".join(f"{float(kind(v))!r}{suffix}" for v in values) + "}"
 
     body = ",\n".join("    {" + ", ".join(row(x[k]) for x in (q, qd, qdd)) + "}" for k in range(len(q)))
@@ -91,19 +100,22 @@ def _run(cmd: list[str], timeout: float) -> subprocess.CompletedProcess:
 
 
 def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, work: Path,
-        timeout: float = TIMEOUT) -> Result:
-    """Build the example around `header` (generated with --name arm) and run it on the states,
+        timeout: float = TIMEOUT, target: str = "cortex-m4f") -> Result:
+    """Build the example around `header` (generated with --name arm) for `target` and run it on the
+    states (fixed32: integers in the header's binary points; its results come back as integers),
     each step within `timeout` seconds."""
+    if target not in TARGETS:
+        raise CstabError(f"--target {target!r}: choose one of {', '.join(TARGETS)}")
     work.mkdir(parents=True, exist_ok=True)
     (work / f"{NAME}.h").write_text(header)
     (work / "states.h").write_text(states_header(q, qd, qdd, real))
     example = data_dir("firmware_example")
-    make = ["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={work}"]
+    make = ["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={work}", f"TARGET={target}"]
     _run(make, timeout)
     done = _run(make + ["run"], timeout)
     rows = [line.split() for line in (done.stdout + done.stderr).splitlines()]  # semihosting writes to stderr
-    words = 1 if real == "float" else 2
-    fmt = "<" + ("f" if real == "float" else "d")
+    words = 2 if real == "double" else 1
+    fmt = "<" + {"float": "f", "double": "d", "fixed32": "i"}[real]
     n = q.shape[1]
     values: dict[str, list] = {}
     ticks: dict[str, int] = {}
@@ -125,7 +137,8 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
                              text=True, check=True).stdout.splitlines()
     flash = sum(int(parts[1], 16) for parts in (line.split() for line in symbols)
                 if len(parts) == 4 and parts[3].startswith(f"cstab_{NAME}_") and parts[2].lower() in "trd")
-    return Result(parts, instructions, int(flash))
+    helpers = sorted({line.split()[-1] for line in symbols if line.split() and SOFT_FLOAT.match(line.split()[-1])})
+    return Result(parts, instructions, int(flash), tuple(helpers))
 
 
 def _is_hex(text: str) -> bool:
@@ -136,8 +149,8 @@ def _is_hex(text: str) -> bool:
     return True
 
 
-def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
-    """What `cstab eval --quantity PART` prints for the form (written as HDF5) at the states."""
+def host_eval(form, q, qd, qdd, work: Path, part: str = "torque", mode: str | None = None) -> np.ndarray:
+    """What `cstab eval --quantity PART [--mode MODE]` prints for the form (written as HDF5) at the states."""
     from ..files.hdf5 import write
 
     work.mkdir(parents=True, exist_ok=True)
@@ -145,7 +158,8 @@ def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
         write(form, work / "form.h5", force=True)
     np.savetxt(work / "states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
     done = subprocess.run([sys.executable, "-m", "cstab", "eval", str(work / "form.h5"), "--states",
-                           str(work / "states.csv"), "--quantity", part.replace("_", "-")],
+                           str(work / "states.csv"), "--quantity", part.replace("_", "-"),
+                           *(["--mode", mode] if mode else [])],
                           capture_output=True, text=True, check=True, timeout=300)
     values = np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()[1:]])  # under the header
     n = q.shape[1]
@@ -153,33 +167,45 @@ def host_eval(form, q, qd, qdd, work: Path, part: str = "torque") -> np.ndarray:
 
 
 def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: bool = False,
-            parts: tuple[str, ...] = ("torque",), timeout: float = TIMEOUT) -> dict:
-    """Run the form's header (holding `parts`) on the target at seeded states: max |target - host|
+            parts: tuple[str, ...] = ("torque",), timeout: float = TIMEOUT, target: str = "cortex-m4f") -> dict:
+    """Run the form's header (holding `parts`) on `target` at seeded states: max |target - host|
     of the torque [N·m or N], instructions per call and flash bytes; per part too (`parts_measured`:
-    instructions and max |target - host| of each). The host is `cstab eval` (via_cli) or the same
-    call in this process."""
+    instructions and max |target - host| of each), and the soft-float helpers linked. The host is
+    `cstab eval` (via_cli) or the same call in this process; for fixed32 in mode fixed32, so the
+    difference is 0 when target and host agree bit for bit."""
     from ..cgen import generate
     from ..model.sampling import sample_states
 
     q, qd, qdd = sample_states(form, count, seed)
-    kind = np.float32 if real == "float" else np.float64
-    q, qd, qdd = (x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
+    mode, scale, given = None, {}, (q, qd, qdd)
+    if real == "fixed32":
+        from ..forms.computed.fixed import fixed_plan, formats, to_fixed
+
+        fmt = formats(form)
+        given = tuple(to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
+        q, qd, qdd = (x / 2.0**f for x, f in zip(given, (fmt.q, fmt.qd, fmt.qdd)))  # what the integers mean
+        mode, scale = "fixed32", {part: 2.0 ** -fixed_plan(form, part).out_frac for part in parts}
+    else:
+        kind = np.float32 if real == "float" else np.float64
+        q, qd, qdd = given = tuple(x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
     with tempfile.TemporaryDirectory() as tmp:
-        result = run(generate(form, name=NAME, real=real, parts=parts), q, qd, qdd, real, Path(tmp) / "fw", timeout)
-        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part) if via_cli else _host(form, part, q, qd, qdd)
-                for part in parts}
+        result = run(generate(form, name=NAME, real=real, parts=parts), *given, real, Path(tmp) / "fw", timeout, target)
+        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli
+                else _host(form, part, q, qd, qdd, mode) for part in parts}
     measured = {part: {"instructions": result.instructions[part],
-                       "max_difference": float(np.abs(result.parts[part] - host[part]).max())} for part in parts}
+                       "max_difference": float(np.abs(result.parts[part] * scale.get(part, 1.0) - host[part]).max())}
+                for part in parts}
     first = parts[0]
     return {"max_difference": measured[first]["max_difference"], "instructions": measured[first]["instructions"],
-            "flash": result.flash, "real": real, "states": count, "parts_measured": measured}
+            "flash": result.flash, "real": real, "states": count, "parts_measured": measured, "target": target,
+            "float_helpers": list(result.float_helpers)}
 
 
-def _host(form, part: str, q, qd, qdd) -> np.ndarray:
-    return form.torque(q, qd, qdd) if part == "torque" else form.part(part, q, qd)
+def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
+    return form.torque(q, qd, qdd, mode) if part == "torque" else form.part(part, q, qd, mode)
 
 
-def check(robot, max_error: str, real: str = "float") -> list[str]:
+def check(robot, max_error: str, real: str = "float", target: str = "cortex-m4f") -> list[str]:
     """One line per form cstab can emit for the robot at the target: target against `cstab eval`."""
     from ..forms.choose import choose
 
@@ -187,9 +213,12 @@ def check(robot, max_error: str, real: str = "float") -> list[str]:
     forms = [(c.method, c.form) for c in candidates if c.form is not None] + [(f"default ({chosen.kind})", chosen)]
     lines = []
     for label, form in forms:
-        m = measure(form, real=real, via_cli=True, parts=PARTS)
-        lines.append(f"target cortex-m4f {robot.name} {label}: max |target - host| {m['max_difference']:.3g} N·m, "
-                     f"{m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash (all parts)")
+        m = measure(form, real=real, via_cli=True, parts=PARTS, target=target)
+        helpers = (f"soft-float helpers linked: {', '.join(m['float_helpers'])}" if m["float_helpers"]
+                   else "no soft-float helper linked")
+        lines.append(f"target {target} {robot.name} {label} ({real}): max |target - host| {m['max_difference']:.3g} "
+                     f"N·m, {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash (all parts); "
+                     f"{helpers}")
         lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
                                                 f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()))
     return lines
@@ -203,13 +232,14 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="python -m cstab.analysis.firmware", description=__doc__.split("\n")[0])
     parser.add_argument("robot")
     parser.add_argument("--max-error", default="1%")
-    parser.add_argument("--real", default="float", choices=("float", "double"))
+    parser.add_argument("--real", default="float", choices=("float", "double", "fixed32"))
+    parser.add_argument("--target", default="cortex-m4f", choices=TARGETS)
     args = parser.parse_args(argv)
     if missing_tools():
         print(f"cstab.analysis.firmware: missing {', '.join(missing_tools())} (Debian: gcc-arm-none-eabi, qemu-system-arm)",
               file=sys.stderr)
         return 1
-    for line in check(load_robot(args.robot), args.max_error, args.real):
+    for line in check(load_robot(args.robot), args.max_error, args.real, args.target):
         print(line, flush=True)
     return 0
 

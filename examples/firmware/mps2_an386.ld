@@ -1,4 +1,4 @@
-/* mps2-an386: 4 MiB of code memory at 0 (the "flash"), 4 MiB of data memory at 0x20000000. */
+/* mps2-an386 and mps2-an385 alike: 4 MiB of code memory at 0 (the "flash"), 4 MiB of data memory at 0x20000000. */
 MEMORY
 {
     FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M

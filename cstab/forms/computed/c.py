@@ -297,12 +297,19 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
 def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     """cstab_<name>_<part>'s body in int32: the integer sincos of the angles its program reads, one
     operation per line with its shifts (fixed.py's plan), the outputs in the array's binary point."""
+    from .fixed import live
+
     program = _program(form, part)
     names = _input_names(form)
-    used = _used_inputs(program)
+    alive = live(program, fixed)
+    reads = [int(k) for t in np.flatnonzero(alive) for k, s in
+             ((program.arg0[t], 0 if program.op[t] in (NEG, MUL) else fixed.shift0[t]),
+              (program.arg1[t], -1 if program.op[t] == NEG else 0 if program.op[t] == MUL else fixed.shift1[t]))
+             if s >= 0]
+    used = {k for k in reads + program.outputs.tolist() if 0 <= k < program.n_inputs}
     n = form.dof
     lines = []
-    trig = trig_joints(form, program)
+    trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
     for i in trig:
         offset = int(fmt.offsets[i])
         angle = f"q[{i}]" if offset == 0 else f"q[{i}] + INT32_C({offset})" if offset > 0 else \
@@ -323,6 +330,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
         return f"({text} >> {shift})" if shift else text
 
     for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        if not alive[t]:
+            continue
         if op == NEG:
             expr = f"-{operand(a)}"
         elif op == MUL:

@@ -33,7 +33,8 @@ from .program import ADD, MUL, NEG, SUB, Program, magnitudes
 
 HEAD = 30  # a value's bound times 2^f stays <= 2^HEAD
 MAX_FRAC = 62
-MAX_SHIFT = 62
+MAX_SHIFT = 62  # of an int64 product
+MAX_OPERAND_SHIFT = 31  # of an int32 operand of a sum (C: a shift by 32 or more is undefined)
 LIMIT = 2.0**31  # int32
 
 # the integer sincos: Taylor coefficients in Q30 (sin: theta (1 + S3 u + ...), cos: 1 + C2 u + ...)
@@ -183,7 +184,7 @@ def plan(program: Program, bounds: np.ndarray, input_frac: np.ndarray, input_err
             for which, (bx, ex, fx) in enumerate(((ba, ea, fa), (bb, eb, fb))):
                 s = fx - f
                 shifts = shift0 if which == 0 else shift1
-                if s > MAX_SHIFT:  # below the result's last bit by far: left out, its size in the error
+                if s > MAX_OPERAND_SHIFT:  # below the result's last bit by far: left out, its size in the error
                     shifts[t] = -1
                     total += bx + ex
                 else:
@@ -204,6 +205,24 @@ def plan(program: Program, bounds: np.ndarray, input_frac: np.ndarray, input_err
         _, e, f = fetch(k)
         error[col] = e + (2.0**-out_frac if f > out_frac else 0.0)
     return Fixed(frac, const_frac, const_int, shift0, shift1, int(out_frac), error)
+
+
+def live(program: Program, fixed: Fixed) -> np.ndarray:
+    """(T,) bool: the instructions an output still reads once the operands below their sum's last
+    bit are left out (the header emits only these)."""
+    n_in = program.n_inputs
+    needed = np.zeros(n_in + program.size, dtype=bool)
+    needed[[k for k in program.outputs.tolist() if k >= 0]] = True
+    for t in range(program.size - 1, -1, -1):
+        if not needed[n_in + t]:
+            continue
+        op, a, b = int(program.op[t]), int(program.arg0[t]), int(program.arg1[t])
+        reads = [a] if op == NEG else [a, b] if op == MUL else \
+            [k for k, s in ((a, fixed.shift0[t]), (b, fixed.shift1[t])) if s >= 0]
+        for k in reads:
+            if k >= 0:
+                needed[k] = True
+    return needed[n_in:]
 
 
 def evaluate(program: Program, fixed: Fixed, inputs: np.ndarray) -> np.ndarray:
