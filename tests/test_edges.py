@@ -56,7 +56,7 @@ def test_pruning_never_leaves_an_indefinite_mass_matrix_at_any_grid_node():
 def test_a_computed_forms_certified_error_is_keyed_by_its_modes(fresh_dir):
     run_cli("build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "c.h5", ok=True)
     s = json.loads(run_cli("inspect", "c.h5", "--format", "json", ok=True).output)
-    assert set(s["certified_error"]) == {"double", "float", "exact"}
+    assert set(s["certified_error"]) == {"double", "float", "fixed32", "exact"}
     assert s["certified_error"]["exact"] == s["certified_error"]["double"]
     assert all(f > d for f, d in zip(s["certified_error"]["float"], s["certified_error"]["double"]) if d > 0)
 

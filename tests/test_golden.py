@@ -19,7 +19,7 @@ from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
 
 GOLDEN = Path(__file__).parent / "golden"
-REL = {"float": 2e-5, "double": 1e-12}  # |C - Python| per unit of the largest torque, by the header's real type
+REL = {"float": 2e-5, "double": 1e-12, "fixed32": 0.0}  # |C - Python| per unit of the largest torque, by real type
 
 
 @functools.cache
@@ -32,6 +32,7 @@ def form(kind: str):
 
 CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]
 CASES += [(kind, "exact", real) for kind in ("plan", "compute") for real in ("float", "double")]
+CASES += [("compute", "exact", "fixed32")]
 
 
 def _name(kind: str, interp: str, real: str) -> str:
@@ -59,7 +60,16 @@ def test_golden_header_compiles_strictly_and_computes_what_its_form_computes(tmp
     f = form(kind)
     exe = compile_harness(tmp_path, (GOLDEN / _name(kind, interp, real)).read_text(), "cstab_rod3", f.dof, lang)
     q, qd, qdd = sample_states(robot("rod3"), 40, seed=11)
-    tau, inside = run_harness(exe, q, qd, qdd)
+    if real == "fixed32":  # integer states in, integer torques out: bit for bit the host's fixed32 program
+        from cstab.forms.computed.fixed import fixed_plan, formats, to_fixed
+
+        fmt = formats(f)
+        ints = [to_fixed(x, k) for x, k in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd))]
+        tau, inside = run_harness(exe, *ints)
+        tau = tau * 2.0 ** -fixed_plan(f, "torque").out_frac
+        q, qd, qdd = (x / 2.0**k for x, k in zip(ints, (fmt.q, fmt.qd, fmt.qdd)))
+    else:
+        tau, inside = run_harness(exe, q, qd, qdd)
     mode = interp if kind == "grid" else real if kind == "compute" else None
     expected = f.torque(q, qd, qdd, mode)
     scale = np.abs(expected).max()

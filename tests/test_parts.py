@@ -202,7 +202,7 @@ def test_inspect_json_keys_each_parts_bound_by_mode_and_counts_its_operations(tm
     assert s["certified_error_parts"]["torque"]["linear"] == pytest.approx(t.certified["linear"].tolist(), rel=1e-12)
     assert s["operations_parts"]["gravity"]["multiplications"] < s["operations_parts"]["torque"]["multiplications"]
     c = summary(form("compute:chain"))
-    assert set(c["certified_error_parts"]["mass_matrix"]) == {"double", "float"}
+    assert set(c["certified_error_parts"]["mass_matrix"]) == {"double", "float", "fixed32"}
     text = run_cli("inspect", tmp_path / "g.h5", ok=True).output
     assert "parts    operations per call" in text and "mass_matrix" in text
 

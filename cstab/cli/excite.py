@@ -8,7 +8,15 @@ import click
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import RobotSpec, force_option, given, output_option, robot_options, seed_option, verbosity_options
+from .options import (
+    RobotSpec,
+    force_option,
+    given,
+    output_option,
+    robot_options,
+    seed_option,
+    verbosity_options,
+)
 
 
 def _friction(ctx, param, value: str | None) -> tuple[float, float]:
@@ -57,7 +65,13 @@ def excite(ctx, robot: RobotSpec, output: Path, seconds, rate, seed, harmonics, 
       cstab fit ur5 --data ur5_log.csv --max-error 1% -o ur5_fit.h
     """
     from ..files.output import check_target, write_text
-    from ..fit.excitation import excitation, log_text, simulated_torques, trajectory_text, with_friction
+    from ..fit.excitation import (
+        excitation,
+        log_text,
+        simulated_torques,
+        trajectory_text,
+        with_friction,
+    )
 
     if not simulate and (given("noise") or given("friction")):
         raise OptionError("--noise and --friction shape a simulated log: add --simulate")

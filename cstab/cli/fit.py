@@ -10,7 +10,14 @@ import click
 from ..fit.motion import DEFAULT_WINDOW
 from .build import Target, emit
 from .context import library_errors
-from .options import OutputSpec, RobotSpec, TableSpec, compile_options, robot_options, verbosity_options
+from .options import (
+    OutputSpec,
+    RobotSpec,
+    TableSpec,
+    compile_options,
+    robot_options,
+    verbosity_options,
+)
 
 
 @click.command(short_help="Fit ROBOT to a log of its motion; compile the fitted robot.")

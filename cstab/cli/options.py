@@ -16,7 +16,12 @@ import click
 
 from ..errors import OptionError
 from ..forms.grid.axes import INTERPOLATIONS
-from ..forms.grid.build import DEFAULT_MAX_MEMORY, DEFAULT_MAX_SIZE, DEFAULT_TOLERANCE, MAX_AUTO_SECTIONS
+from ..forms.grid.build import (
+    DEFAULT_MAX_MEMORY,
+    DEFAULT_MAX_SIZE,
+    DEFAULT_TOLERANCE,
+    MAX_AUTO_SECTIONS,
+)
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop

@@ -36,12 +36,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_F173A9348851)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_7459799A9B61)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_F173A9348851 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_7459799A9B61 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -64,7 +64,8 @@ typedef float cstab_rod1_real;
 /* Joint names, in the order of q, qd, qdd and tau. */
 extern const char *const cstab_rod1_joint_names[CSTAB_ROD1_DOF];
 
-/* Range of each joint in the table [rad or m]; a periodic joint wraps every (upper - lower). */
+/* Range of each joint in the table [rad or m; in a fixed32 header, in q's binary point]; a periodic joint
+   wraps every (upper - lower). */
 extern const cstab_rod1_real cstab_rod1_lower[CSTAB_ROD1_DOF];
 extern const cstab_rod1_real cstab_rod1_upper[CSTAB_ROD1_DOF];
 extern const uint8_t cstab_rod1_periodic[CSTAB_ROD1_DOF];

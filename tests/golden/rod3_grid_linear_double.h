@@ -39,12 +39,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_2763E4A3FEBB)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_8BBBF02446C9)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_2763E4A3FEBB 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_8BBBF02446C9 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -67,7 +67,8 @@ typedef double cstab_rod3_real;
 /* Joint names, in the order of q, qd, qdd and tau. */
 extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 
-/* Range of each joint in the table [rad or m]; a periodic joint wraps every (upper - lower). */
+/* Range of each joint in the table [rad or m; in a fixed32 header, in q's binary point]; a periodic joint
+   wraps every (upper - lower). */
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];

@@ -4,13 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...cgen.header import SINCOS_OPERATIONS, friction_rounding, header_bytes, literal, provenance_rows, skeleton
+from ...cgen.header import (
+    SINCOS_OPERATIONS,
+    friction_rounding,
+    header_bytes,
+    literal,
+    provenance_rows,
+    skeleton,
+)
 from ...errors import OptionError
 from ...model.coefficients import PARTS
 from ...resources import render
-from .computation import Computation, input_box
+from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
+from .symbolic import input_box
 
 
 def generate(form: Computation, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:

@@ -18,13 +18,13 @@ from ...model.robots import Robot
 from ...reduce.step import reduce_robot
 from ..base import Provenance
 from ..verify import check_against_rnea, check_parts
-from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation, input_box
+from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
 from .sensitivity import parameter_weights, part_weights
-from .symbolic import crba_expression, rnea_expression
+from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
@@ -61,27 +61,6 @@ def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: di
     jac = ca.jacobian(c, x[2 * n : 3 * n])
     out["coriolis_matrix"] = program("coriolis_matrix", x, ca.vertcat(*[0.5 * jac[i, j] for i in range(n)
                                                                         for j in range(n)]))
-    return out
-
-
-def part_rows(part: str, n: int) -> np.ndarray:
-    """(outputs,) the row of each output of a part program: for the matrices, the row sums of
-    the per-row measures take an upper-triangle entry into row i and row j."""
-    if part == "mass_matrix":
-        return np.array([(i, j) for i in range(n) for j in range(i, n)])
-    if part == "coriolis_matrix":
-        return np.array([(i, i) for i in range(n) for _ in range(n)])
-    return np.array([(i, i) for i in range(n)])
-
-
-def row_measure(part: str, n: int, per_output: np.ndarray) -> np.ndarray:
-    """(n,) the part's per-row measure from a bound per output (vectors: the output itself;
-    matrices: sum_j over the row, an off-diagonal M_ij counting in rows i and j)."""
-    out = np.zeros(n)
-    for (i, j), b in zip(part_rows(part, n).tolist(), per_output):
-        out[i] += b
-        if part == "mass_matrix" and i != j:
-            out[j] += b
     return out
 
 

@@ -10,8 +10,9 @@ import numpy as np
 from ...model.coefficients import PARTS, C, G, I
 from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
+from .fixed import fixed_plan, run
 from .program import Program
-from .symbolic import inputs
+from .symbolic import inputs, row_measure
 
 UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
@@ -62,8 +63,6 @@ class Computation(Form):
         """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
         mode = self.mode(mode)
         if mode == "fixed32":
-            from .fixed import fixed_plan
-
             return self.pruning_cost + fixed_plan(self, "torque").error
         return self.pruning_cost + self.rounding[mode]
 
@@ -123,9 +122,6 @@ class Computation(Form):
         out = {"torque": self.certified_error(mode)}
         for part in PARTS[1:]:
             if mode == "fixed32":
-                from .compile import row_measure
-                from .fixed import fixed_plan
-
                 out[part] = self.part_pruning[part] + row_measure(part, self.dof, fixed_plan(self, part).error)
             else:
                 out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
@@ -138,8 +134,6 @@ class Computation(Form):
             return super()._part(part, q, qd, mode)
         q = np.where(self._held, self.reference, q)
         if mode == "fixed32":
-            from .fixed import run
-
             values = run(self, part, q, qd, np.zeros_like(q))
         else:
             dtype = np.float32 if mode == "float" else np.float64
@@ -159,8 +153,6 @@ class Computation(Form):
         or as the fixed32 header computes it, bit for bit ("fixed32")."""
         q = np.where(self._held, self.reference, q)
         if mode == "fixed32":
-            from .fixed import run
-
             return run(self, "torque", q, qd, qdd)
         dtype = np.float32 if mode == "float" else np.float64
         x = inputs(self, self.offsets, q, qd, qdd)
@@ -171,21 +163,3 @@ class Computation(Form):
         held = np.zeros(self.dof, dtype=bool)
         held[[d.joint for d in self.dropped]] = True
         return held
-
-
-def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
-    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
-    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
-    n = robot.dof
-    bounds = np.zeros(4 * n)
-    angle = np.zeros(4 * n)
-    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
-        if j.type == "prismatic":
-            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
-        else:
-            bounds[2 * i : 2 * i + 2] = 1.0
-            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
-        bounds[2 * n + i] = j.velocity
-        bounds[3 * n + i] = j.acceleration
-    return bounds, angle

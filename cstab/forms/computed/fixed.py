@@ -30,6 +30,7 @@ import numpy as np
 
 from ...errors import CstabError, OptionError
 from .program import ADD, MUL, NEG, SUB, Program, magnitudes
+from .symbolic import input_box
 
 HEAD = 30  # a value's bound times 2^f stays <= 2^HEAD
 MAX_FRAC = 62
@@ -323,8 +324,6 @@ def program_inputs(form, fmt: Formats, q, qd, qdd) -> np.ndarray:
 
 def fixed_plan(form, part: str) -> Fixed:
     """The fixed-point plan of the form's `part` program (cached on the form)."""
-    from .computation import input_box
-
     cache = form.__dict__.setdefault("_fixed_plans", {})
     if part not in cache:
         refuse_friction(form)

@@ -320,3 +320,42 @@ def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.nd
     out[:, 2 * n : 3 * n] = qd
     out[:, 3 * n :] = qdd
     return out
+
+
+def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
+    |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
+    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
+    n = robot.dof
+    bounds = np.zeros(4 * n)
+    angle = np.zeros(4 * n)
+    for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
+        if j.type == "prismatic":
+            bounds[2 * i] = max(abs(j.lower), abs(j.upper))
+        else:
+            bounds[2 * i : 2 * i + 2] = 1.0
+            angle[2 * i : 2 * i + 2] = max(abs(j.lower + offset), abs(j.upper + offset))
+        bounds[2 * n + i] = j.velocity
+        bounds[3 * n + i] = j.acceleration
+    return bounds, angle
+
+
+def part_rows(part: str, n: int) -> np.ndarray:
+    """(outputs,) the row of each output of a part program: for the matrices, the row sums of
+    the per-row measures take an upper-triangle entry into row i and row j."""
+    if part == "mass_matrix":
+        return np.array([(i, j) for i in range(n) for j in range(i, n)])
+    if part == "coriolis_matrix":
+        return np.array([(i, i) for i in range(n) for _ in range(n)])
+    return np.array([(i, i) for i in range(n)])
+
+
+def row_measure(part: str, n: int, per_output: np.ndarray) -> np.ndarray:
+    """(n,) the part's per-row measure from a bound per output (vectors: the output itself;
+    matrices: sum_j over the row, an off-diagonal M_ij counting in rows i and j)."""
+    out = np.zeros(n)
+    for (i, j), b in zip(part_rows(part, n).tolist(), per_output):
+        out[i] += b
+        if part == "mass_matrix" and i != j:
+            out[j] += b
+    return out

@@ -14,7 +14,14 @@ from ...model import per_joint
 from ...model.coefficients import MEMO_SECTIONS, CoefficientSet, I
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
-from ...reduce.economies import CONSTANT, TABULATED, JointEffects, coefficient_weights, diagonal_inertia, prune
+from ...reduce.economies import (
+    CONSTANT,
+    TABULATED,
+    JointEffects,
+    coefficient_weights,
+    diagonal_inertia,
+    prune,
+)
 from ...reduce.step import reduce_robot
 from ...units import human_size
 from ..base import Provenance

@@ -25,7 +25,11 @@ import numpy as np
 
 from ...model.expansion import Basis, derivative_factor, held_change
 from ...reduce.derived import robot_expansion
-from ...reduce.economies import coefficient_weights, per_coefficient_cost, reference_values
+from ...reduce.economies import (
+    coefficient_weights,
+    per_coefficient_cost,
+    reference_values,
+)
 
 MODES = ("nearest", "linear", "cubic")
 

@@ -10,7 +10,12 @@ import numpy as np
 
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
-from ...reduce.economies import TABULATED, DroppedJoint, reference_values, structural_drops
+from ...reduce.economies import (
+    TABULATED,
+    DroppedJoint,
+    reference_values,
+    structural_drops,
+)
 from ..base import Form, Provenance
 from .axes import Grid, uniform
 from .table import Table

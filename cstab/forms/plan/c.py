@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ...cgen import sums
-from ...errors import OptionError
 from ...cgen.header import REALS, SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
+from ...errors import OptionError
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
 from ...resources import render
