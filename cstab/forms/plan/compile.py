@@ -89,8 +89,17 @@ def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.nda
     keep = np.ones(len(bound), dtype=bool)
     left = budget.copy()
     safe = np.where(budget > 0, budget, np.inf)
-    for t in np.argsort((bound / safe).max(axis=1), kind="stable"):
-        if keep[t] and not protect[t] and np.all(bound[t] <= left):
+    order = np.argsort((bound / safe).max(axis=1), kind="stable")
+    order = order[~protect[order]]
+    # the greedy, exactly (the same subtractions in the same order), fast: the leading run of terms
+    # that each fit what the ones before left, at once; then only the terms that still fit
+    steps = np.subtract.accumulate(np.vstack([left[None, :], bound[order]]), axis=0)  # left after each drop
+    fits = np.all(bound[order] <= steps[:-1], axis=1)
+    run = len(order) if fits.all() else int(np.argmin(fits))
+    keep[order[:run]] = False
+    left = steps[run].copy()
+    for t in order[run:][np.all(bound[order[run:]] <= left, axis=1)]:  # left only shrinks: the rest never fit
+        if np.all(bound[t] <= left):
             keep[t] = False
             left = left - bound[t]
     return keep
