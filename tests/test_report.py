@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import jsonschema
 import numpy as np
@@ -192,3 +193,31 @@ def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(ro
         assert parts["recommendation"][part] == best
     text = report_text(rod3_report)
     assert "parts of the dynamics" in text and all(f"\n{part} " in text for part in PARTS)
+
+
+def test_error_sweep_reports_operations_certified_and_measured_error_per_target(fresh_dir):
+    """report --error-sweep: per target, the computed form and the plan as build emits them: the
+    operations counted from their C, a certified bound within the target and above the error
+    measured against rnea, and operations that never grow with the target."""
+    res = run_cli("report", "rod3", "--error-sweep", "0,1%,10%", "--samples", "200", "--format", "json",
+                  "--plot", "s.png")
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    jsonschema.validate(data, json.loads((Path(__file__).parent.parent / "schemas" / "error-sweep.schema.json")
+                                         .read_text()))
+    assert [row["target"] for row in data["targets"]] == ["0", "1%", "10%"]
+    assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: must be positive"}
+    assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), "exact", "float")
+                                           .values())
+    for kind in ("compute", "plan"):
+        rows = [row["forms"][kind] for row in data["targets"] if row["forms"][kind]["compiled"]]
+        ops = [f["total_operations"] for f in rows]
+        assert ops == sorted(ops, reverse=True)
+        for f in rows:
+            assert np.all(np.array(f["measured_error"]) <= np.array(f["certified_error"]))
+            assert np.all(np.array(f["certified_error"]) <= np.array(f["target_error"]) + 1e-12) or \
+                max(f["target_error"]) == 0
+    assert (fresh_dir / "s.png").read_bytes()[:4] == b"\x89PNG"
+    text = run_cli("report", "rod3", "--error-sweep", "1%", "--samples", "50", ok=True).stdout
+    assert "of exact" in text and "compute" in text and "plan" in text
+    assert "belong to figure 7" in run_cli("report", "rod3", "--error-sweep", "1%", "--sweep", "4").output

@@ -11,6 +11,7 @@ from .options import (
     DEFAULT_REPORT_RESOLUTION,
     RobotSpec,
     format_option,
+    given,
     max_error_option,
     max_memory_option,
     parse_size,
@@ -30,6 +31,9 @@ from .options import (
                    "laptop; larger M on request); JOINT=M overrides one joint.")
 @click.option("--sweep", default=None, metavar="M1,M2,...",
               help="Several resolutions, e.g. 4,8,16,32 (instead of --resolution M).")
+@click.option("--error-sweep", default=None, metavar="E1,E2,...",
+              help="Instead of figure 7: what each --max-error buys, e.g. 0,0.1%,1%,5%,10%: operations per call, "
+                   "certified and measured error of the computed form and the plan per target (--plot draws them).")
 @click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seeded random states at which every method's error is measured.")
 @seed_option("Seed of the random states.")
@@ -45,8 +49,8 @@ from .options import (
 @verbosity_options
 @click.pass_obj
 @library_errors
-def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolerance, max_error, max_memory, target,
-           fmt, plot, force) -> None:
+def report(ctx, robot: RobotSpec, resolution, sweep, error_sweep, samples, seed, real, tolerance, max_error, max_memory,
+           target, fmt, plot, force) -> None:
     """Figure 7 of the memo, measured on ROBOT: storage, operations and error of the four methods.
 
     Full table look-up (over q, qd, qdd), state space (over q, qd), configuration space
@@ -61,12 +65,21 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
       cstab report rod3
       cstab report ur5 --sweep 4,8,16 --plot ur5.png
       cstab report ur5 --format json > ur5.json
+      cstab report ur5 --error-sweep 0,0.1%,1%,5%,10% --plot ur5_sweep.png
     """
     from ..analysis.report import measure as engine
     from ..analysis.report import render
 
     if sweep and resolution:
         raise OptionError("give either --sweep or --resolution, not both")
+    if error_sweep is not None:
+        clash = [f"--{name.replace('_', '-')}" for name in ("sweep", "resolution", "max_error", "target", "tolerance",
+                                                             "max_memory") if given(name)]
+        if clash:
+            raise OptionError(f"--error-sweep compiles the computed form and the plan per target; {', '.join(clash)} "
+                              "belong to figure 7's report")
+        _error_sweep(ctx, robot, error_sweep, samples, seed, real, fmt, plot, force)
+        return
     plain, overrides = [], []
     for item in resolution:
         (overrides if "=" in item else plain).append(item)
@@ -105,3 +118,40 @@ def report(ctx, robot: RobotSpec, resolution, sweep, samples, seed, real, tolera
         click.echo(render.csv_text(data), nl=False)
     else:
         click.echo(render.text(data, markdown=fmt == "markdown"))
+
+
+def _error_sweep(ctx, robot: RobotSpec, targets: str, samples: int, seed: int, real: str, fmt: str, plot, force) -> None:
+    """report --error-sweep: the table (or JSON, CSV) of analysis/report/sweep.py, and its plot."""
+    from ..analysis.report import sweep as engine
+
+    items = engine.parse_targets(targets)
+    if plot is not None:
+        from ..files.output import check_figure
+
+        check_figure(plot, force)
+    bot = robot.load(ctx)
+    steps = 2 * len(items)
+    update, close = ctx.progress(f"error sweep {bot.name}", steps)
+    state = {"done": 0}
+
+    def progress(message: str) -> None:
+        state["done"] += 1
+        ctx.debug(message)
+        if update:
+            update(state["done"], steps)
+
+    try:
+        data = engine.sweep(bot, items, samples, seed, real, progress)
+    finally:
+        close()
+    if plot is not None:
+        from ..files.output import write_figure
+
+        write_figure(plot, force, lambda file: engine.plot(data, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(to_json(data))
+    elif fmt == "csv":
+        click.echo(engine.csv_text(data), nl=False)
+    else:
+        click.echo(engine.text(data, markdown=fmt == "markdown"))
