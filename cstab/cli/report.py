@@ -93,31 +93,14 @@ def report(ctx, robot: RobotSpec, resolution, sweep, error_sweep, samples, seed,
         check_figure(plot, force)
     bot = robot.load(ctx)
     steps = 2 * len(resolutions) + 1
-    update, close = ctx.progress(f"report {bot.name}", steps)
-    state = {"done": 0}
-
-    def progress(message: str) -> None:
-        state["done"] += 1
-        ctx.debug(message)
-        if update:
-            update(state["done"], steps)
+    progress, close = _counted(ctx, f"report {bot.name}", steps)
 
     try:
         data = engine.report(bot, resolutions, samples, seed, real, tolerance, overrides, progress=progress,
                              max_error=max_error, max_memory=parse_size(max_memory, "--max-memory"), target=target)
     finally:
         close()
-    if plot is not None:
-        from ..files.output import write_figure
-
-        write_figure(plot, force, lambda file: render.plot(data, file))
-        ctx.info(f"wrote {plot}")
-    if fmt == "json":
-        click.echo(to_json(data))
-    elif fmt == "csv":
-        click.echo(render.csv_text(data), nl=False)
-    else:
-        click.echo(render.text(data, markdown=fmt == "markdown"))
+    _print(ctx, data, render, fmt, plot, force)
 
 
 def _error_sweep(ctx, robot: RobotSpec, targets: str, samples: int, seed: int, real: str, fmt: str, plot, force) -> None:
@@ -131,7 +114,33 @@ def _error_sweep(ctx, robot: RobotSpec, targets: str, samples: int, seed: int, r
         check_figure(plot, force)
     bot = robot.load(ctx)
     steps = 2 * len(items)
-    update, close = ctx.progress(f"error sweep {bot.name}", steps)
+    progress, close = _counted(ctx, f"error sweep {bot.name}", steps)
+
+    try:
+        data = engine.sweep(bot, items, samples, seed, real, progress)
+    finally:
+        close()
+    _print(ctx, data, engine, fmt, plot, force)
+
+
+def _print(ctx, data: dict, render, fmt: str, plot, force: bool) -> None:
+    """The plot (where asked) and the report on stdout, by `render`'s plot, text and csv_text."""
+    if plot is not None:
+        from ..files.output import write_figure
+
+        write_figure(plot, force, lambda file: render.plot(data, file))
+        ctx.info(f"wrote {plot}")
+    if fmt == "json":
+        click.echo(to_json(data))
+    elif fmt == "csv":
+        click.echo(render.csv_text(data), nl=False)
+    else:
+        click.echo(render.text(data, markdown=fmt == "markdown"))
+
+
+def _counted(ctx, label: str, steps: int):
+    """(progress(message), close()): a progress bar of `steps` steps, each message said with -v."""
+    update, close = ctx.progress(label, steps)
     state = {"done": 0}
 
     def progress(message: str) -> None:
@@ -140,18 +149,4 @@ def _error_sweep(ctx, robot: RobotSpec, targets: str, samples: int, seed: int, r
         if update:
             update(state["done"], steps)
 
-    try:
-        data = engine.sweep(bot, items, samples, seed, real, progress)
-    finally:
-        close()
-    if plot is not None:
-        from ..files.output import write_figure
-
-        write_figure(plot, force, lambda file: engine.plot(data, file))
-        ctx.info(f"wrote {plot}")
-    if fmt == "json":
-        click.echo(to_json(data))
-    elif fmt == "csv":
-        click.echo(engine.csv_text(data), nl=False)
-    else:
-        click.echo(engine.text(data, markdown=fmt == "markdown"))
+    return progress, close

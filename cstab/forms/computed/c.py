@@ -28,12 +28,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     if real == "fixed32":
         return generate_fixed(form, name, filename, parts)
     p = f"cstab_{name}"
-    ops = form.counts
-    rows = provenance_rows(form)
-    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
-                f"{ops['additions']} additions, straight-line;")
-    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
-    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    rows = _about(form, "straight-line;")
     own = [part for part in PARTS[1:] if part in parts and part in form.parts]
     if own:
         rows.append("programs:     each part its own, straight-line: " + ", ".join(
@@ -63,6 +58,17 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
                     evaluation=evaluation, grid=helpers(form, p, real, parts) + tables(form, p, name.upper(), real, parts),
                     bodies=bodies, part_bounds=form.certified_parts(real))
+
+
+def _about(form: Computation, arithmetic: str) -> list[str]:
+    """The header comment's first rows: provenance, the program's operations, the pruning."""
+    ops = form.counts
+    rows = provenance_rows(form)
+    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
+                f"{ops['additions']} additions, {arithmetic}")
+    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
+    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    return rows
 
 
 def rounding(form: Computation, real: str, interp: str = "exact", part: str = "torque") -> np.ndarray:
@@ -201,13 +207,7 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
     trig = trig_joints(form, program)
     for i in trig:
         lines += _sincos(form, p, real, i)
-    if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
-        lines.append("    (void)q;")
-    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
-              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
-    for what, start in inputs:
-        if not any(start + i in used for i in range(n)):
-            lines.append(f"    (void){what};")
+    lines += _unused_arguments(form, part, used, trig)
     operand = _operand(program, names, real)
     targets, after = _targets(part, n)
     lines.append(f"#if CSTAB_{name}_COMPACT")
@@ -220,6 +220,20 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
         lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
     lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
     return "\n".join(lines + after) + "\n"
+
+
+def _unused_arguments(form, part: str, used: set[int], trig: list[int]) -> list[str]:
+    """`(void)q;` and the like for the function's arguments its program does not read."""
+    n = form.dof
+    lines = []
+    if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
+        lines.append("    (void)q;")
+    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
+              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
+    for what, start in inputs:
+        if not any(start + i in used for i in range(n)):
+            lines.append(f"    (void){what};")
+    return lines
 
 
 def _sincos(form, p: str, real: str, i: int) -> list[str]:
@@ -257,12 +271,7 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
         raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
                           "rebuild it, or give --parts torque")
     plans = {part: fixed_plan(form, part) for part in parts}
-    ops = form.counts
-    rows = provenance_rows(form)
-    rows.append(f"computed:     recursive Newton-Euler for this robot, {ops['multiplications']} multiplications + "
-                f"{ops['additions']} additions, straight-line, in 32-bit fixed point;")
-    target = "exact (no --max-error)" if form.tolerance_spec == "0" else f"--max-error {form.tolerance_spec}"
-    rows.append(f"              {int(form.pruned.sum())} inertial parameters pruned, target {target}")
+    rows = _about(form, "straight-line, in 32-bit fixed point;")
     for d in form.dropped:
         rows.append(f"dropped:      {d.name}: {d.reason} (held at {form.reference[d.joint]:g}, exact)")
     rows.append("fixed point:  every value an int32 with its own binary point from its derived bound, products")
@@ -323,13 +332,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
         angle = f"q[{i}]" if offset == 0 else f"q[{i}] + INT32_C({offset})" if offset > 0 else \
             f"q[{i}] - INT32_C({-offset})"
         lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
-    if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
-        lines.append("    (void)q;")
-    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
-              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
-    for what, start in inputs:
-        if not any(start + i in used for i in range(n)):
-            lines.append(f"    (void){what};")
+    lines += _unused_arguments(form, part, used, trig)
 
     def operand(k: int, shift: int = 0) -> str:
         if k < 0:
