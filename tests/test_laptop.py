@@ -32,6 +32,8 @@ def test_build_without_resolution_fits_max_size_and_says_so(fresh_dir):
     assert res.exit_code == 0, res.output
     m = int(re.search(r"resolution M = (\d+): the largest", res.stderr).group(1))
     assert "--max-error 1%" in res.stderr and "certified bound" in res.stdout
+    said = float(re.search(r"certified within ([\d.e+-]+) N·m or N \(linear", res.stderr).group(1))
+    assert said == pytest.approx(max(load("t.h5").certified_error("linear")), rel=1e-2)
     t = load("t.h5")
     assert {a.sections for a in t.grid.axes} == {m} and Path("t.h5").stat().st_size <= 2**20
     assert run_cli("build", "rod3", "-o", "u.h5", "--resolution", "4", "--max-size", "1MiB").exit_code == 1
