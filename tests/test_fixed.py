@@ -93,3 +93,9 @@ def test_build_eval_inspect_with_fixed32(fresh_dir):
         bad = run_cli("build", "ur5", "--real", "fixed32", "-o", "x.h", *args)
         assert bad.exit_code == 1 and pattern in bad.output
     assert "computed forms only" in run_cli("build", "ur5", "--real", "fixed32", "-o", "x.h").output
+
+
+def test_a_target_below_the_fixed32_bound_is_refused_with_what_it_would_need(fresh_dir):
+    res = run_cli("build", "ur5", "--max-error", "1e-7", "--method", "compute", "--real", "fixed32", "-o", "x.h")
+    assert res.exit_code == 1 and re.search(r"certified error in fixed32 \([\d.e+-]+ on \w+", res.output)
+    assert "exceeds the target" in res.output
