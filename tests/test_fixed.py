@@ -15,7 +15,7 @@ from test_compute import chain
 
 from cstab.cgen import generate
 from cstab.forms.computed.compile import compile_computation
-from cstab.forms.computed.fixed import Angle, formats, sincos, to_fixed
+from cstab.forms.computed.fixed import Angle, fixed_plan, formats, sincos, to_fixed
 from cstab.forms.verify import check_parts
 from cstab.model.dynamics import Dynamics
 
@@ -39,18 +39,20 @@ def test_integer_sincos_stays_within_its_derived_error(frac, largest):
     assert worst <= angle.error < 2e-8
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "chain"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "chain", "so101"])
 def test_fixed32_certified_error_holds_against_rnea_at_random_and_corner_states(name):
     r, f = form(name)
     q, qd, qdd = adversarial_states(r, 300, 5)
     err = np.abs(f.torque(q, qd, qdd, "fixed32") - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
     bound = f.certified_error("fixed32")
     assert np.all(err <= bound) and np.all(bound <= f.tolerance)
+    # every part's outputs as the header writes them: those far below their array's last bit are 0
+    assert all(np.all(fixed_plan(f, part).error >= 0) for part in PARTS)
     assert np.all(bound - f.pruning_cost <= f.rounding["float"] * 10)  # quantization: float's size or less
     check_parts(f, Dynamics(r), r, 200, 3, "fixed32", definite=True)  # each part within its bound, M > 0
 
 
-@pytest.mark.parametrize("name, lang", [("ur5", "c"), ("chain", "c"), ("panda", "c++")])
+@pytest.mark.parametrize("name, lang", [("ur5", "c"), ("chain", "c"), ("panda", "c++"), ("so101", "c")])
 def test_fixed32_header_is_bit_exact_with_the_host(tmp_path, name, lang):
     r, f = form(name)
     header = generate(f, name="fx", real="fixed32")

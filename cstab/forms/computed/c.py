@@ -323,7 +323,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
              ((program.arg0[t], 0 if program.op[t] in (NEG, MUL) else fixed.shift0[t]),
               (program.arg1[t], -1 if program.op[t] == NEG else 0 if program.op[t] == MUL else fixed.shift1[t]))
              if s >= 0]
-    used = {k for k in reads + program.outputs.tolist() if 0 <= k < program.n_inputs}
+    used = {k for k in reads + [k for k, gone in zip(program.outputs.tolist(), fixed.out_dropped) if not gone]
+            if 0 <= k < program.n_inputs}
     n = form.dof
     lines = []
     trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
@@ -356,8 +357,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
                     f"{'-' if sign == '-' else ''}{right}" if right else "INT32_C(0)")
         lines.append(f"    const int32_t t{t} = {expr};")
     targets, after = _targets(part, n)
-    for target, k in zip(targets, program.outputs.tolist()):
-        if k == Program.ZERO:
+    for target, k, gone in zip(targets, program.outputs.tolist(), fixed.out_dropped):
+        if k == Program.ZERO or gone:
             lines.append(f"    {target} = 0;")
         else:
             shift = fixed.operand_frac(k) - fixed.out_frac

@@ -137,6 +137,7 @@ class Fixed:
     shift1: np.ndarray  # (T,) right shift of operand 1 (add, sub), or -1: dropped
     out_frac: int  # the output array's binary point
     error: np.ndarray  # (O,) bound of |fixed output - exact output| [the output's unit]
+    out_dropped: np.ndarray  # (O,) bool: outputs more than 31 bits below the array's point, written as 0
 
     def operand_frac(self, k: int) -> int:
         return int(self.frac[k]) if k >= 0 else int(self.const_frac[-1 - k])
@@ -200,12 +201,16 @@ def plan(program: Program, bounds: np.ndarray, input_frac: np.ndarray, input_err
     out_frac = min([fetch(k)[2] for k in outs] + [HEAD]) if outs else HEAD
     out_frac = min(out_frac, min((frac_bits(fetch(k)[0] + fetch(k)[1]) for k in outs), default=HEAD))
     error = np.zeros(len(program.outputs))
+    dropped = np.zeros(len(program.outputs), dtype=bool)
     for col, k in enumerate(program.outputs.tolist()):
         if k == Program.ZERO:
             continue
-        _, e, f = fetch(k)
-        error[col] = e + (2.0**-out_frac if f > out_frac else 0.0)
-    return Fixed(frac, const_frac, const_int, shift0, shift1, int(out_frac), error)
+        b, e, f = fetch(k)
+        if k >= 0 and f - out_frac > MAX_OPERAND_SHIFT:  # below the array's last bit: 0, its size the error
+            dropped[col], error[col] = True, b + e
+        else:
+            error[col] = e + (2.0**-out_frac if f > out_frac else 0.0)
+    return Fixed(frac, const_frac, const_int, shift0, shift1, int(out_frac), error, dropped)
 
 
 def live(program: Program, fixed: Fixed) -> np.ndarray:
@@ -213,7 +218,7 @@ def live(program: Program, fixed: Fixed) -> np.ndarray:
     bit are left out (the header emits only these)."""
     n_in = program.n_inputs
     needed = np.zeros(n_in + program.size, dtype=bool)
-    needed[[k for k in program.outputs.tolist() if k >= 0]] = True
+    needed[[k for k, gone in zip(program.outputs.tolist(), fixed.out_dropped) if k >= 0 and not gone]] = True
     for t in range(program.size - 1, -1, -1):
         if not needed[n_in + t]:
             continue
@@ -250,7 +255,7 @@ def evaluate(program: Program, fixed: Fixed, inputs: np.ndarray) -> np.ndarray:
             values.append(left + right if op == ADD else left - right)
     out = np.zeros((inputs.shape[0], len(program.outputs)), dtype=np.int64)
     for col, k in enumerate(program.outputs.tolist()):
-        if k != Program.ZERO:
+        if k != Program.ZERO and not fixed.out_dropped[col]:
             out[:, col] = fetch(k) >> (fixed.operand_frac(k) - fixed.out_frac)
     return out
 
