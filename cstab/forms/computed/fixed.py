@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import CstabError, OptionError
-from .program import ADD, MUL, NEG, SUB, Program, magnitudes
+from .program import ADD, MUL, NEG, Program, magnitudes
 from .symbolic import input_box
 
 HEAD = 30  # a value's bound times 2^f stays <= 2^HEAD
@@ -354,5 +354,3 @@ def refuse_friction(form) -> None:
         raise OptionError("--real fixed32: a fitted robot's friction (its smooth sign divides) is not in fixed "
                           "point; use --real float or double")
 
-
-__all__ = ["ADD", "SUB", "Angle", "Fixed", "evaluate", "plan", "sincos"]
