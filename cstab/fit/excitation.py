@@ -10,6 +10,7 @@ and friction: what a fit should recover.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -57,8 +58,6 @@ def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: 
 
 def with_friction(robot: Robot, viscous: float, coulomb: float) -> Robot:
     """`robot` with viscous [N·m·s/rad] and Coulomb [N·m] friction added on every joint."""
-    import dataclasses
-
     if not (viscous >= 0 and coulomb >= 0):
         raise OptionError(f"--friction {viscous:g},{coulomb:g}: viscous and Coulomb friction must be >= 0")
     base = robot.friction or Friction.zero(robot.dof)

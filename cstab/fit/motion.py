@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OptionError
+from ..files.columns import names, read_rows
 from ..model.robots import Robot
 
 DEFAULT_WINDOW = 0.05  # [s] of the Savitzky-Golay filter
@@ -52,16 +53,12 @@ class Log:
 
 
 def columns(n: int, accelerations: bool) -> list[str]:
-    names = ["t"] + [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
-    if accelerations:
-        names += [f"qdd{i}" for i in range(1, n + 1)]
-    return names + [f"tau{i}" for i in range(1, n + 1)]
+    """A log's column names in their headerless order: t, q, qd[, qdd], tau."""
+    return ["t", *names("q", n), *names("qd", n), *(names("qdd", n) if accelerations else []), *names("tau", n)]
 
 
 def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     """The log at `path` for `robot`, checked; one-line OptionErrors name what is wrong and where."""
-    from ..files.columns import read_rows
-
     path = Path(path)
     n = robot.dof
     layout = (f": t, q1..q{n}, qd1..qd{n}, tau1..tau{n}, or t, q, qd, qdd1..qdd{n}, tau without a header, "

@@ -318,13 +318,9 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
 
     program = _program(form, part)
     names = _input_names(form)
-    alive = live(program, fixed)
-    reads = [int(k) for t in np.flatnonzero(alive) for k, s in
-             ((program.arg0[t], 0 if program.op[t] in (NEG, MUL) else fixed.shift0[t]),
-              (program.arg1[t], -1 if program.op[t] == NEG else 0 if program.op[t] == MUL else fixed.shift1[t]))
-             if s >= 0]
-    used = {k for k in reads + [k for k, gone in zip(program.outputs.tolist(), fixed.out_dropped) if not gone]
-            if 0 <= k < program.n_inputs}
+    needed = live(program, fixed)
+    used = set(np.flatnonzero(needed[: program.n_inputs]).tolist())
+    alive = needed[program.n_inputs:]
     n = form.dof
     lines = []
     trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]

@@ -198,8 +198,7 @@ def plan(program: Program, bounds: np.ndarray, input_frac: np.ndarray, input_err
         if (size[v] + err[v]) * 2.0 ** frac[v] >= LIMIT:
             raise CstabError(f"fixed32: value {v} could overflow (bound {size[v]:.3g}, error {err[v]:.3g})")
     outs = [k for k in program.outputs.tolist() if k != Program.ZERO]
-    out_frac = min([fetch(k)[2] for k in outs] + [HEAD]) if outs else HEAD
-    out_frac = min(out_frac, min((frac_bits(fetch(k)[0] + fetch(k)[1]) for k in outs), default=HEAD))
+    out_frac = min([HEAD] + [min(f, frac_bits(b + e)) for b, e, f in map(fetch, outs)])
     error = np.zeros(len(program.outputs))
     dropped = np.zeros(len(program.outputs), dtype=bool)
     for col, k in enumerate(program.outputs.tolist()):
@@ -214,8 +213,8 @@ def plan(program: Program, bounds: np.ndarray, input_frac: np.ndarray, input_err
 
 
 def live(program: Program, fixed: Fixed) -> np.ndarray:
-    """(T,) bool: the instructions an output still reads once the operands below their sum's last
-    bit are left out (the header emits only these)."""
+    """(inputs + T,) bool: the inputs and instructions an output still reads once the operands
+    below their sum's (or the output's) last bit are left out (the header emits only these)."""
     n_in = program.n_inputs
     needed = np.zeros(n_in + program.size, dtype=bool)
     needed[[k for k, gone in zip(program.outputs.tolist(), fixed.out_dropped) if k >= 0 and not gone]] = True
@@ -228,7 +227,7 @@ def live(program: Program, fixed: Fixed) -> np.ndarray:
         for k in reads:
             if k >= 0:
                 needed[k] = True
-    return needed[n_in:]
+    return needed
 
 
 def evaluate(program: Program, fixed: Fixed, inputs: np.ndarray) -> np.ndarray:
