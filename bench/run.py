@@ -248,12 +248,22 @@ def bench_cortex_m3() -> None:
     if missing_tools():
         print(f"skipped: {', '.join(missing_tools())} missing")
         return
-    arms = {"ur5": (), "panda": ("panda_finger_joint1=0", "panda_finger_joint2=0"), "kinova": ()}
+    import tempfile
+
+    from arms import random_arm
+
+    arms = {"ur5": ("ur5", ()), "panda": ("panda", ("panda_finger_joint1=0", "panda_finger_joint2=0")),
+            "kinova": ("kinova", ())}
+    work = Path(tempfile.mkdtemp(prefix="cstab-m3-"))
+    for seed in (2026, 7):  # seeded chains no test names
+        path = work / f"random6_{seed}.urdf"
+        path.write_text(random_arm(6, seed))
+        arms[f"random 6-joint chain (seed {seed})"] = (str(path), ())
     print("| arm | real | torque instructions/call | ratio to float | flash (all parts) | certified max error | "
           "max |target - host| | soft-float routines |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, lock in arms.items():
-        form = compile_computation(load_robot(name, lock=lock), "1%")
+    for name, (robot_arg, lock) in arms.items():
+        form = compile_computation(load_robot(robot_arg, lock=lock), "1%")
         rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=PARTS)
                 for real in ("fixed32", "float", "double")}
         for real, m in rows.items():
