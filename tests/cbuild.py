@@ -18,9 +18,9 @@ PRINTED = PARTS + ("friction",)  # the harness's order; friction: a fitted robot
 
 
 def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: str = "c", parts=("torque",),
-                    flags: tuple[str, ...] = ("-O2",)) -> Path:
+                    flags: tuple[str, ...] = ("-O2",), loaded: bool = False) -> Path:
     """Two translation units: impl (with CSTAB_<NAME>_IMPLEMENTATION, the header included twice:
-    harmless) and the harness (without), printing `parts`."""
+    harmless) and the harness (without), printing `parts` (their _loaded functions, with `loaded`)."""
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "table.h").write_text(header)
     macro = prefix.upper() + "_IMPLEMENTATION"
@@ -30,17 +30,18 @@ def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: s
     base = [f for f in base if not f.startswith("-O")]
     lang_flag = ["-x", "c"] if lang == "c" else ["-x", "c++"]
     defines = ['-DCSTAB_HEADER="table.h"', f"-DPREFIX={prefix}", f"-DDOF={dof}", f"-I{directory}",
-               *(f"-DHAS_{p.upper()}" for p in parts)]
+               *(f"-DHAS_{p.upper()}" for p in parts), *(["-DLOADED"] if loaded else [])]
     subprocess.run([compiler, *base, *flags, *defines, *lang_flag, str(directory / "impl.c"), str(HARNESS), "-o",
                     str(exe)], check=True, capture_output=True, text=True, timeout=300)
     return exe
 
 
 def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                      parts=PARTS) -> dict[str, np.ndarray]:
+                      parts=PARTS, load: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Part -> values printed by a harness built with `parts`: (N, n) vectors, (N, n, n) matrices;
-    and "in_range" (N,)."""
-    states = np.hstack([q, qd, qdd])
+    and "in_range" (N,). With `load` ((N, 10) payloads, a harness built `loaded`), also
+    "payload_in_range" (N,)."""
+    states = np.hstack([q, qd, qdd] + ([] if load is None else [np.broadcast_to(load, (len(q), 10))]))
     text = "\n".join(" ".join(repr(float(x)) for x in row) for row in states) + "\n"
     done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=120)
     rows = np.array([[float(x) for x in line.split(",")] for line in done.stdout.strip().splitlines()])
@@ -50,6 +51,9 @@ def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
         block = rows[:, at : at + size]
         out[part] = block.reshape(-1, n, n) if part.endswith("matrix") else block
         at += size
+    if load is not None:
+        out["payload_in_range"] = rows[:, -1].astype(int)
+        rows = rows[:, :-1]
     out["in_range"] = rows[:, -1].astype(int)
     return out
 

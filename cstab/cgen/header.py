@@ -127,9 +127,23 @@ SIGNATURES = {
 }
 
 
+LOADED = "_loaded"  # suffix of a part's function that carries a payload (build --payload)
+
+
+def loaded_signature(part: str) -> tuple[str, tuple[str, ...]]:
+    """A loaded part's comment and arguments: the plain part's, the load before the output."""
+    about, args = SIGNATURES[part]
+    return (f"As cstab_{{name}}_{part}, carrying the load *load on the payload frame (cstab_{{name}}_payload).",
+            args[:-1] + ("const P *load",) + args[-1:])
+
+
+def _signature(part: str) -> tuple[str, tuple[str, ...]]:
+    return loaded_signature(part[: -len(LOADED)]) if part.endswith(LOADED) else SIGNATURES[part]
+
+
 def signature(p: str, part: str, end: str) -> str:
     """`void p_part(args)` wrapped below 100 columns, the continuation under the first argument."""
-    args = [a.replace("R ", f"{p}_real ") for a in SIGNATURES[part][1]]
+    args = [a.replace("R ", f"{p}_real ").replace("P ", f"{p}_payload ") for a in _signature(part)[1]]
     head = f"void {p}_{part}("
     lines, line = [], head
     for k, arg in enumerate(args):
@@ -158,11 +172,13 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
 def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: str, about: list[str],
              interp: str, evaluation: str, bodies: dict[str, str], part_bounds: dict[str, np.ndarray] | None = None,
              grid: str = "", constants: str = "", table: str = "", macros: str = "",
-             bounds_frac: int | None = None) -> str:
+             bounds_frac: int | None = None, payload: object = None) -> str:
     """templates/header.h.in filled: the slots every form fills alike, and the form's own: the
     body of each part's function in `bodies` (model.coefficients.PARTS order; the torque gets the
     friction of a fitted robot added, and a fitted robot gets its friction function), and the
-    parts' certified bounds in the comment (`part_bounds`, part -> (n,), or None: not bounded)."""
+    parts' certified bounds in the comment (`part_bounds`, part -> (n,), or None: not bounded).
+    With `payload` (a PayloadSpec; bodies then hold <part>_loaded functions) the header has the
+    load's struct and cstab_<name>_payload_in_range()."""
     p = f"cstab_{name}"
     about = about + part_rows(form, part_bounds, bodies)
     friction = form.provenance.friction
@@ -175,9 +191,15 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         bodies["friction"] = render("friction_part.c.in", **fields)
     declarations, definitions = [], []
     for part, body in bodies.items():
-        about_part = SIGNATURES[part][0].replace("{NAME}", name.upper())
+        about_part = _signature(part)[0].replace("{NAME}", name.upper()).replace("{name}", name)
         declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
+    load = ""
+    if payload is not None:
+        load, check = payload_struct(p, name, real, payload)
+        declarations.append(f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
+                            f"int {p}_payload_in_range(const {p}_payload *load);\n")
+        definitions.append(check)
     parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies) + macros
     if real == "fixed32":  # the ranges as int32 in q's binary point: in_range() compares integers
         lower = ", ".join(f"INT32_C({int(np.floor(j.lower * 2.0**bounds_frac + 0.5))})" for j in form.joints)
@@ -192,6 +214,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         joint_names=", ".join(c_string(n) for n in form.joint_names),
         lower=lower, upper=upper,
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
+        payload=load,
         in_range=in_range(form, p), declarations="\n".join(declarations), definitions="\n".join(definitions),
         digest="@DIGEST@",
     )
@@ -209,3 +232,38 @@ def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarra
     unit = float(np.finfo(REALS[real][0]).eps) / 2
     velocity = np.array([j.velocity for j in form.joints])
     return friction.rounding(unit, velocity) + unit * (magnitude + friction.magnitude(velocity))
+
+
+def payload_struct(p: str, name: str, real: str, spec) -> tuple[str, str]:
+    """(the load's typedef and its box's macros, the definition of p_payload_in_range()): the box of
+    model.payload.PayloadSpec, its positive semi-definiteness by the principal minors, with a
+    relative slack of a few roundings of the check itself."""
+    P = name.upper()
+    slack = literal(1e-5 if real == "float" else 1e-12, real)
+    zero = literal(0.0, real)
+    typedef = (
+        f"/* The load carried on {spec.frame} (cstab build --payload): mass [kg]; com [m] in {spec.frame}'s frame;\n"
+        f"   inertia [kg·m²] about the com in {spec.frame}'s axes: xx, xy, yy, xz, yz, zz. The loaded functions'\n"
+        f"   bounds hold inside the box {p}_payload_in_range() checks: mass <= CSTAB_{P}_PAYLOAD_MAX_MASS,\n"
+        f"   |com| <= CSTAB_{P}_PAYLOAD_RADIUS, inertia positive semi-definite with trace <= 2 mass R². */\n"
+        f"typedef struct {{\n    {p}_real mass;\n    {p}_real com[3];\n    {p}_real inertia[6];\n}} {p}_payload;\n"
+        f"#define CSTAB_{P}_PAYLOAD_MAX_MASS {literal(spec.max_mass, real)} /* [kg] */\n"
+        f"#define CSTAB_{P}_PAYLOAD_RADIUS {literal(spec.radius, real)} /* [m] */\n"
+    )
+    check = (
+        f"int {p}_payload_in_range(const {p}_payload *load)\n{{\n"
+        f"    const {p}_real m = load->mass, r2 = CSTAB_{P}_PAYLOAD_RADIUS * CSTAB_{P}_PAYLOAD_RADIUS;\n"
+        f"    const {p}_real *c = load->com, *i = load->inertia; /* xx, xy, yy, xz, yz, zz */\n"
+        f"    const {p}_real trace = i[0] + i[2] + i[5];\n"
+        f"    const {p}_real tol = {slack} * trace * trace;\n"
+        f"    if (!(m >= {zero} && m <= CSTAB_{P}_PAYLOAD_MAX_MASS)) return 0;\n"
+        f"    if (!(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] <= r2)) return 0;\n"
+        f"    if (!(trace <= 2 * m * r2)) return 0;\n"
+        f"    if (!(i[0] >= {zero} && i[2] >= {zero} && i[5] >= {zero})) return 0; /* principal minors >= 0 */\n"
+        f"    if (!(i[0] * i[2] - i[1] * i[1] >= -tol && i[0] * i[5] - i[3] * i[3] >= -tol &&\n"
+        f"          i[2] * i[5] - i[4] * i[4] >= -tol)) return 0;\n"
+        f"    if (!(i[0] * (i[2] * i[5] - i[4] * i[4]) - i[1] * (i[1] * i[5] - i[4] * i[3]) +\n"
+        f"          i[3] * (i[1] * i[4] - i[2] * i[3]) >= -tol * trace)) return 0;\n"
+        f"    return 1;\n}}\n"
+    )
+    return typedef, check

@@ -11,11 +11,13 @@ from ..errors import OptionError
 from .context import library_errors, to_json
 from .options import (
     OutputSpec,
+    PayloadOptions,
     RobotSpec,
     TableSpec,
     compile_options,
     given,
     parse_size,
+    payload_options,
     robot_options,
     verbosity_options,
 )
@@ -42,10 +44,12 @@ def output_format(output: Path | None, fmt: str | None) -> str:
 @click.command(short_help="Tabulate or compile ROBOT; write HDF5 or a C header.")
 @robot_options
 @compile_options
+@payload_options
 @verbosity_options
 @click.pass_obj
 @library_errors
-def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, budget, method) -> None:
+def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, budget, method,
+          payload: PayloadOptions) -> None:
     """Tabulate G, I, C of ROBOT over its configuration space, or compile it to an error
     target (--max-error), and write HDF5 or a C header.
 
@@ -62,10 +66,24 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
       cstab build ur5 --resolution 8 -o ur5.h5
       cstab build ur5 --max-error 1% -o ur5.h          # firmware: fewest operations within 1%
       cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
+      cstab build ur5 --max-error 1% --payload tool0 --payload-mass 5 -o ur5.h   # + torque_loaded(..., load)
     """
     fmt = Target.format_of(out, max_error, method, budget)
-    bot = robot.load(ctx)
+    if payload.link is not None:
+        check_payload_method(max_error, method, out)
+    bot = payload.attach(robot.load(ctx))
     emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
+
+
+def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
+    """--payload goes with a computed form in float or double: refuse what cannot carry it."""
+    if method in ("grid", "plan") or (max_error is None and method != "compute"):
+        raise OptionError("--payload: a load known at run time is an input of computed forms only (grids and plans "
+                          "would store its 10 coefficient sets, which cstab does not build); give --max-error E or "
+                          "--method compute")
+    if out.real == "fixed32":
+        raise OptionError("--payload: the loaded functions are computed in float or double; use --real float or "
+                          "double, or build without --payload")
 
 
 @dataclass(frozen=True)

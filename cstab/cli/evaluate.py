@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, interp_option, table_path_argument
+from .options import format_option, interp_option, payload_option, table_path_argument
 
 QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
 
@@ -81,9 +81,12 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
                    "n*n values a row, row-major.")
+@payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
+                "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
+                "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]", dest="load", default=None)
 @format_option(("csv", "json"))
 @library_errors
-def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, fmt: str) -> None:
+def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, load, fmt: str) -> None:
     """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
     per state, on stdout, under a header row of the joint names (ROW:COLUMN pairs for a matrix).
 
@@ -94,6 +97,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity mass-matrix
       cstab eval ur5.h5 --states states.csv --interp nearest
       cstab eval ur5_compute.h5 --q 0,-1,1,0,1,0 --mode float   # a computed form as a float header computes
+      cstab eval ur5_tool.h5 --q 0,-1,1,0,1,0 --payload 2,0,0,0.05  # built with --payload tool0: 2 kg on it
     """
     from ..files.hdf5 import read
 
@@ -120,11 +124,21 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
                               f"{', '.join(t.modes)} (--mode)")
         mode = interp
     mode = t.mode(mode)
+    payload = None
+    if load is not None:
+        from ..model.payload import Payload
+
+        payload = Payload.parse(load)
+        if t.payload is None:
+            raise OptionError(f"--payload: {table} was built without --payload LINK, so it takes no load; rebuild it "
+                              "with --payload LINK --max-error E")
+        if not t.payload_in_range(payload):
+            click.echo(f"warning: {t.payload.describe(payload)}", err=True)
     part = quantity.replace("-", "_")
     if part == "torque":
-        values = t.torque(q, qd, qdd, mode)
+        values = t.torque(q, qd, qdd, mode, payload)
     else:
-        values = t.part(part, q, qd, mode)
+        values = t.part(part, q, qd, mode, payload)
     if fmt == "json":
         click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "quantity": part, part: values.tolist()}))
     else:

@@ -125,6 +125,12 @@ def robot_options(func):
 
 
 # --- options that more than one command takes ----------------------------------------------
+def payload_option(what: str, metavar: str, dest: str = "payload", **kwargs):
+    """--payload: a load on the last moving body, as each command takes it: build and fit a LINK
+    (the frame the load rides on), eval a load (MASS,CX,CY,CZ[,...]), simulate a mass."""
+    return click.option("--payload", dest, metavar=metavar, help=what, **kwargs)
+
+
 def resolution_option(what: str = f"Sections per joint (the memo's m); default: the largest M (up to "
                                   f"{MAX_AUTO_SECTIONS}) whose file fits --max-size. Repeat as JOINT=M per joint."):
     return click.option("--resolution", multiple=True, metavar="[JOINT=]M", help=what)
@@ -321,6 +327,47 @@ def compile_options(func):
     return _stack(func, [table_options, output_options, method_options])
 
 
+# --- a payload known at run time ---------------------------------------------------------------
+@dataclass(frozen=True)
+class PayloadOptions:
+    """--payload LINK, --payload-mass, --payload-offset: the load a computed form takes as an input."""
+
+    link: str | None
+    max_mass: float
+    radius: float
+
+    def attach(self, bot):
+        """`bot` with its payload spec (model.payload.PayloadSpec), or as it is without --payload;
+        --payload-mass or --payload-offset alone are refused."""
+        from dataclasses import replace
+
+        from ..model.payload import payload_spec
+
+        if self.link is None:
+            for option in ("payload_mass", "payload_offset"):
+                if given(option):
+                    raise OptionError(f"--{option.replace('_', '-')} sizes the box of --payload LINK: give --payload too")
+            return bot
+        return replace(bot, payload=payload_spec(bot, self.link, self.max_mass, self.radius))
+
+
+def payload_options(func):
+    """--payload, --payload-mass, --payload-offset, as `payload: PayloadOptions`."""
+    from ..model.payload import DEFAULT_MAX_MASS, DEFAULT_RADIUS
+
+    return _stack(_packed(("payload", "payload_mass", "payload_offset"), "payload",
+                          lambda payload, payload_mass, payload_offset: PayloadOptions(payload, payload_mass,
+                                                                                       payload_offset))(func), [
+        payload_option("A load known only at run time, on LINK (a link or frame on the last moving body, e.g. "
+                       "tool0): the header gets <part>_loaded functions taking it, certified over the box below "
+                       "(computed forms: give --max-error E or --method compute).", "LINK", default=None),
+        click.option("--payload-mass", type=float, default=DEFAULT_MAX_MASS, show_default=True, metavar="MAX",
+                     help="The box: loads of mass up to MAX [kg]."),
+        click.option("--payload-offset", type=float, default=DEFAULT_RADIUS, show_default=True, metavar="R",
+                     help="The box: com within R [m] of LINK's origin, inertia of a body within R of its com."),
+    ])
+
+
 # --- simulate: the motion and the arm ----------------------------------------------------------
 @dataclass(frozen=True)
 class MotionSpec:
@@ -363,8 +410,8 @@ class PlantSpec:
 def plant_options(func):
     """--payload, --viscous, --coulomb, as `plant: PlantSpec`."""
     return _stack(_packed(("payload", "viscous", "coulomb"), "plant", PlantSpec)(func), [
-        click.option("--payload", type=float, default=0.0, show_default=True,
-                     help="Unmodelled mass on the last link [kg]."),
+        payload_option("Unmodelled mass on the last link [kg] (a sphere at the last joint's origin).", "M",
+                       type=float, default=0.0, show_default=True),
         click.option("--viscous", type=float, default=0.0, show_default=True,
                      help="Unmodelled viscous friction [N·m·s/rad]."),
         click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m]."),

@@ -35,13 +35,17 @@ STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega 
 @plant_options
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
               help="Comma-separated subset of pd, feedforward, inverse, exact.")
+@click.option("--payload-known", is_flag=True,
+              help="Run the model-based controllers again with their inverse system knowing the --payload "
+                   "(figure 10 with a known load: the form's torque_loaded, built with --payload on the last joint; "
+                   "rnea with the load for exact), and print both cases.")
 @format_option(("text", "json", "csv"))
 @plot_options("Tracking error (actual - desired position) per joint and controller, against time")
 @verbosity_options
 @click.pass_obj
 @library_errors
-def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers, fmt,
-             plot, force) -> None:
+def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers,
+             payload_known, fmt, plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
@@ -55,6 +59,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5
       cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
       cstab simulate ur5 --table ur5.h5 --format json
+      cstab simulate ur5 --payload 3 --payload-known     # unknown and known load, side by side
     """
     from ..analysis.simulate import closed_loop as sim
     from ..analysis.simulate import render as rep
@@ -75,6 +80,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         from ..files.output import check_figure
 
         check_figure(plot, force)
+    if payload_known and not plant.payload > 0:
+        raise OptionError("--payload-known tells the controllers the --payload mass: give --payload M (M > 0 kg)")
     bot = robot.load(ctx)
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     if table_path is not None:
@@ -89,21 +96,36 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
             raise OptionError(f"--table {table_path} was built for {named(table.robot, table.parameters, table.source, table.sha256)}, "
                               f"not for {named(bot.name, bot.parameters, bot.source, bot.sha256)}: its dynamics are "
                               "another arm's; --force uses it anyway")
+        if payload_known and table.payload is None:
+            raise OptionError(f"--payload-known: --table {table_path} takes no load; build it with --payload LINK "
+                              "(a frame on the last moving body) --max-error E")
     else:
-        from ..forms.choose import choose
+        from dataclasses import replace
 
+        from ..forms.choose import choose
+        from ..model.payload import payload_spec
+
+        if payload_known:  # the form takes the load on the last joint's own frame, the box up to the plant's mass
+            bot = replace(bot, payload=payload_spec(bot, bot.model.names[bot.model.njoints - 1], plant.payload))
         table, _ = choose(bot, max_error, None)
-        ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}")
+        ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}"
+                 + (f", with the load as an input on {table.payload.frame}" if payload_known else ""))
     arm = sim.make_plant(bot, plant.payload, plant.viscous, plant.coulomb)
-    update, close = ctx.progress(f"simulating {bot.name}", len(chosen))
+    load = sim.plant_load(table.payload, plant.payload) if payload_known else None
+    if load is not None and not table.payload_in_range(load):
+        ctx.warn(table.payload.describe(load))
+    update, close = ctx.progress(f"simulating {bot.name}", len(chosen) + (len(chosen) - ("pd" in chosen)
+                                                                          if payload_known else 0))
     try:
-        results = sim.run_all(bot, table, traj, arm, chosen, progress=update, omega=omega, substeps=substeps)
+        results = sim.run_all(bot, table, traj, arm, chosen, progress=update, load=load, omega=omega,
+                              substeps=substeps)
     finally:
         close()
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
-             "payload": plant.payload, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names}
+             "payload": plant.payload, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names,
+             "payload_known": (f"{plant.payload:g} kg on {table.payload.frame}" if payload_known else None)}
     if plot is not None:
         from ..files.output import write_figure
 
@@ -115,7 +137,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         click.echo(rep.csv_text(results, bot), nl=False)
     else:
         click.echo(rep.text(results, bot, setup))
-    failed = [name for name in ("feedforward", "inverse") if name in results and results[name]["diverged"]]
+    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse")
+              and results[name]["diverged"]]
     if failed:
         raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "
                           f"{setup['table']} as inverse system (tracking error beyond 10 joint ranges or speed beyond "

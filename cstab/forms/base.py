@@ -58,6 +58,7 @@ class Form(HasJoints, ABC):
     field is `provenance`; `dropped` and `reference` say which joints are held, and where."""
 
     kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
+    payload = None  # model.payload.PayloadSpec of a form that takes a load as an input (build --payload)
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
     computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 
@@ -164,19 +165,23 @@ class Form(HasJoints, ABC):
             raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
         return mode
 
-    def torque(self, q, qd=None, qdd=None, mode: str | None = None) -> np.ndarray:
+    def torque(self, q, qd=None, qdd=None, mode: str | None = None, payload=None) -> np.ndarray:
         """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n); qd and qdd default to 0
-        (rest: the gravity torques), as on the command line."""
+        (rest: the gravity torques), as on the command line. `payload` (model.payload.Payload)
+        is the load carried, for a form built with one (`payload_in_range` says if it is inside
+        the certified box)."""
         single = np.ndim(q) == 1
         qd = np.zeros_like(np.asarray(q, dtype=float)) if qd is None else qd
         qdd = np.zeros_like(np.asarray(q, dtype=float)) if qdd is None else qdd
         q, qd, qdd = self._checked(q, qd, qdd)
         mode = self.mode(mode)
+        load = self._load(payload, mode)
         out = np.empty_like(q)
         friction = self.provenance.friction
         for s in range(0, q.shape[0], CHUNK):
             e = s + CHUNK
-            out[s:e] = self._torque(q[s:e], qd[s:e], qdd[s:e], mode)
+            out[s:e] = (self._torque(q[s:e], qd[s:e], qdd[s:e], mode) if load is None else
+                        self._loaded("torque", q[s:e], qd[s:e], qdd[s:e], mode, load))
             if friction is not None:  # as the C header adds it: tau += (viscous qd + coulomb s(qd)) + offset
                 out[s:e] += friction.torque(qd[s:e])
         return out[0] if single else out
@@ -185,22 +190,53 @@ class Form(HasJoints, ABC):
         ids, values = self.coefficient_values(q, mode)
         return self.coefficients.torque(values, ids, qd, qdd)
 
+    # --- a payload known at run time (build --payload) ------------------------------------------
+    def payload_in_range(self, payload) -> bool:
+        """Is the load inside the box the form's loaded error bound covers?"""
+        from ..model.payload import as_payload
+
+        return self._payload_spec().contains(as_payload(payload))
+
+    def certified_loaded(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
+        """Part -> (n,) derived bound (the part's per-row measure) of the loaded parts, over the
+        ranges, the state bounds and the whole payload box; None for a form without a payload."""
+        return None
+
+    def _payload_spec(self):
+        if self.payload is None:
+            raise OptionError(f"this {self.kind} form takes no payload: build it with --payload LINK "
+                              "(computed forms take the load as an input)")
+        return self.payload
+
+    def _load(self, payload, mode: str) -> np.ndarray | None:
+        """The load's 10 numbers (payload.Payload.vector), or None without one."""
+        if payload is None:
+            return None
+        from ..model.payload import as_payload
+
+        self._payload_spec()
+        return as_payload(payload).vector
+
+    def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
+        """`part` with the load, at states of one chunk: forms that take a payload override this."""
+        raise OptionError(f"this {self.kind} form takes no payload")
+
     # --- the model's parts (model.coefficients.PARTS), friction apart --------------------------
-    def gravity(self, q, mode: str | None = None) -> np.ndarray:
+    def gravity(self, q, mode: str | None = None, payload=None) -> np.ndarray:
         """G(q) [N·m or N] at q, (n,) or (N, n)."""
-        return self.part("gravity", q, None, mode)
+        return self.part("gravity", q, None, mode, payload)
 
-    def mass_matrix(self, q, mode: str | None = None) -> np.ndarray:
+    def mass_matrix(self, q, mode: str | None = None, payload=None) -> np.ndarray:
         """M(q), (n, n) or (N, n, n), symmetric [kg·m² or kg]."""
-        return self.part("mass_matrix", q, None, mode)
+        return self.part("mass_matrix", q, None, mode, payload)
 
-    def coriolis(self, q, qd, mode: str | None = None) -> np.ndarray:
+    def coriolis(self, q, qd, mode: str | None = None, payload=None) -> np.ndarray:
         """c(q, qd) = sum_{j<=k} C_ijk qd_j qd_k [N·m or N], (n,) or (N, n)."""
-        return self.part("coriolis", q, qd, mode)
+        return self.part("coriolis", q, qd, mode, payload)
 
-    def coriolis_matrix(self, q, qd, mode: str | None = None) -> np.ndarray:
+    def coriolis_matrix(self, q, qd, mode: str | None = None, payload=None) -> np.ndarray:
         """The Christoffel matrix C(q, qd), (n, n) or (N, n, n): C qd = c, C + C^T = dM/dt."""
-        return self.part("coriolis_matrix", q, qd, mode)
+        return self.part("coriolis_matrix", q, qd, mode, payload)
 
     def friction(self, qd) -> np.ndarray:
         """A fitted robot's joint friction [N·m or N] at qd ((n,) or (N, n)); 0 without friction.
@@ -211,9 +247,10 @@ class Form(HasJoints, ABC):
         out = np.zeros_like(qd) if fr is None else fr.torque(qd)
         return out[0] if single else out
 
-    def part(self, part: str, q, qd=None, mode: str | None = None) -> np.ndarray:
+    def part(self, part: str, q, qd=None, mode: str | None = None, payload=None) -> np.ndarray:
         """One of PARTS at states q (and qd for the Coriolis parts; qdd only for the torque,
-        which has its own call), each (n,) or (N, n)."""
+        which has its own call), each (n,) or (N, n); with `payload` (a form built with one),
+        carrying that load."""
         if part not in PARTS[1:]:
             raise OptionError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
         single = np.ndim(q) == 1
@@ -222,10 +259,13 @@ class Form(HasJoints, ABC):
         if qd.shape != q.shape:
             raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
+        load = self._load(payload, mode)
         shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
         out = np.empty(shape)
         for s in range(0, q.shape[0], CHUNK):
-            out[s : s + CHUNK] = self._part(part, q[s : s + CHUNK], qd[s : s + CHUNK], mode)
+            e = s + CHUNK
+            out[s:e] = (self._part(part, q[s:e], qd[s:e], mode) if load is None else
+                        self._loaded(part, q[s:e], qd[s:e], np.zeros_like(q[s:e]), mode, load))
         return out[0] if single else out
 
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:

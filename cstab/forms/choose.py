@@ -39,6 +39,10 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
     from ..cgen import header_bound, operation_count
 
+    if robot.payload is not None and method != "compute":
+        return Candidate(method, None, reason="a payload known at run time is an input of computed forms only (a plan "
+                                               "would store the load's 10 coefficient sets, which cstab does not "
+                                               "build)")
     if real == "fixed32" and method != "compute":
         return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
                                                "float or double)")
@@ -65,9 +69,23 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
         found.reason = (f"its certified error in {real} ({bound[worst]:.3g} on {form.joints[worst].name}, rounding "
                         f"included) exceeds the target {form.tolerance[worst]:.3g}; raise --max-error"
                         + (" or use --real double" if real == "float" else ""))
+    elif max_error != "0" and form.payload is not None and (loaded_bound(form, real) > form.tolerance).any():
+        bound = loaded_bound(form, real)
+        worst = int(np.argmax(bound / np.maximum(form.tolerance, 1e-300)))
+        found.reason = (f"its loaded torque's certified error in {real} ({bound[worst]:.3g} on "
+                        f"{form.joints[worst].name}, over the whole payload box) exceeds the target "
+                        f"{form.tolerance[worst]:.3g}; lower --payload-mass or raise --max-error"
+                        + (" or use --real double" if real == "float" else ""))
     elif budget is not None and form.bytes > budget:
         found.reason = f"needs {form.bytes:,} bytes, over --budget {budget:,}"
     return found
+
+
+def loaded_bound(form, real: str) -> np.ndarray:
+    """(n,) the certified error of the header's torque_loaded in `real` over the payload box."""
+    from ..cgen import header_rounding
+
+    return form.certified_loaded(real)["torque"] + header_rounding(form, real, "exact", "torque")
 
 
 def choose(robot, max_error: str | None, budget: int | None, method: str = "auto",
@@ -90,7 +108,7 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
         if len(reasons) == 1:  # the same for every form: bad input, said once
             raise OptionError(reasons.pop())
         raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
-    if method == "auto":
+    if method == "auto" and robot.payload is None:
         found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
     order = fit + [c for c in found if c.reason is not None]
     return fit[0].form, order

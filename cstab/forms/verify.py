@@ -61,3 +61,39 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if np.any(smallest <= 0):
         raise CstabError(f"internal error: the {what}'s mass matrix is not positive definite at a seeded state "
                          f"(smallest eigenvalue {smallest.min():.3g}); please report it")
+
+
+def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,
+                 what: str = "form") -> list[float]:
+    """Each loaded part (`form.certified_loaded`) against rnea, crba and the Coriolis probes of the
+    robot with the load attached (payload.attached), for `payloads` seeded loads in the form's
+    payload box (its corners first) at `samples` seeded states each; a miss beyond the part's
+    derived bound raises an internal error. Returns max |torque error| per joint."""
+    from dataclasses import replace
+
+    from ..model.coefficients import MATRIX_PARTS, PARTS
+    from ..model.dynamics import Dynamics
+    from ..model.payload import attached, sample_payloads
+
+    bounds = form.certified_loaded(mode)
+    worst = np.zeros(form.dof)
+    for k, load in enumerate(sample_payloads(form.payload, payloads, seed)):
+        truth_dyn = Dynamics(replace(robot, model=attached(robot, form.payload, load)), threads=1)
+        q, qd, qdd = sample_states(robot, samples, seed + 1 + k)
+        values, ids = truth_dyn.evaluate(q), truth_dyn.coefficients.ids
+        for part in PARTS:
+            if part == "torque":
+                truth = truth_dyn.torque(q, qd, qdd)
+                err = np.abs(form.torque(q, qd, qdd, mode, payload=load) - truth).max(axis=0)
+                worst = np.maximum(worst, err)
+            else:
+                truth = truth_dyn.coefficients.part(part, values, ids, qd)
+                err = np.abs(form.part(part, q, qd, mode, payload=load) - truth)
+                err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+            slack = SLACK * np.abs(truth).max() + SLACK
+            if np.any(err > bounds[part] + slack):
+                j = int(np.argmax(err - bounds[part]))
+                raise CstabError(f"internal error: the {what}'s loaded {part} misses row {robot.joints[j].name} by "
+                                 f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
+                                 f"{bounds[part][j]:.3g}; please report it")
+    return [float(x) for x in worst]

@@ -21,23 +21,26 @@ def split_assignment(item: str, option: str, example: str) -> tuple[str | None, 
 LISTED = 10  # joint names an error lists before "and N more"
 
 
+def suggest(name: str, valid: Sequence[str], what: str = "joints") -> str:
+    """'did you mean A or B?' for the closest valid names, else the valid ones (at most LISTED)."""
+    import difflib
+
+    inside = [v for v in valid if name.lower() in v.lower()]
+    close = (inside + [v for v in difflib.get_close_matches(name, list(valid), n=3, cutoff=0.6)
+                       if v not in inside])[:3]
+    if close:
+        return f"did you mean {' or '.join(close)}?"
+    more = len(valid) - LISTED
+    return f"valid {what}: " + ", ".join(valid[:LISTED]) + (f" and {more} more (the URDF lists them all)"
+                                                             if more > 0 else "")
+
+
 def check_names(names: Iterable[str], valid: Sequence[str], option: str) -> None:
     """Refuse joint names that the robot does not have: the closest valid ones (did you mean),
     else the valid ones, at most LISTED of them."""
-    import difflib
-
     for name in names:
         if name not in valid:
-            inside = [v for v in valid if name.lower() in v.lower()]
-            close = (inside + [v for v in difflib.get_close_matches(name, list(valid), n=3, cutoff=0.6)
-                               if v not in inside])[:3]
-            if close:
-                hint = f"did you mean {' or '.join(close)}?"
-            else:
-                more = len(valid) - LISTED
-                hint = "valid joints: " + ", ".join(valid[:LISTED]) + (f" and {more} more (the URDF "
-                                                                        "lists them all)" if more > 0 else "")
-            raise OptionError(f"{option}: the robot has no joint {name!r}; {hint}")
+            raise OptionError(f"{option}: the robot has no joint {name!r}; {suggest(name, valid)}")
 
 
 def to_float(text: str, option: str) -> float:

@@ -111,6 +111,7 @@ class Robot(HasJoints):
     warnings: list[str] = field(default_factory=list)
     friction: object = None  # friction.Friction of an identified robot (cstab fit), else None
     identified: object = None  # identify.Identification: how the fit found the parameters, else None
+    payload: object = None  # payload.PayloadSpec: the load a form takes as an input (build --payload), else None
 
     @property
     def gravity(self) -> np.ndarray:

@@ -87,7 +87,8 @@ def structural_independence(robot: Robot) -> dict[int, str]:
             if np.linalg.norm(np.cross(axis, gravity)) <= 1e-9 * max(np.linalg.norm(gravity), 1.0):
                 found[idx] = "base joint axis parallel to gravity"
                 continue
-        if jid not in children and joint.type != "prismatic":
+        carries_load = robot.payload is not None and robot.payload.joint == idx  # a load need not be symmetric
+        if jid not in children and joint.type != "prismatic" and not carries_load:
             if _symmetric_about(model.inertias[jid], motion[3:]):
                 found[idx] = "last link's mass is symmetric about its joint axis"
     return found

@@ -56,13 +56,31 @@ def reduce_robot(robot: Robot, spec: str, option: str, drop_share: float | None 
     dyn = Dynamics(robot, threads=threads)
     if drop_share is None:
         effects = joint_effects(dyn, robot)
-        target = parse_tolerance(spec, robot, effects.peak, option, of_needed=True)
+        target = parse_tolerance(spec, robot, needed(robot, effects, threads), option, of_needed=True)
         return Reduction(dyn, None, effects, target, structural_drops(robot), reference_values(robot))
     expansion = robot_expansion(dyn, robot)
     effects = derived_effects(expansion, robot, joint_effects(dyn, robot))
     target = parse_tolerance(spec, robot, effects.peak, option, of_needed=True)
     dropped = choose_dropped(robot, effects, structural_independence(robot), drop_share * target)
     return Reduction(dyn, expansion, effects, target, tuple(dropped), reference_values(robot))
+
+
+def needed(robot: Robot, effects: JointEffects, threads: int | None = None) -> np.ndarray:
+    """(n,) the torque each joint needs [N·m or N], the base of a percentage target: its largest
+    over the state bounds at the sampled configurations, and for a robot carrying a payload
+    (build --payload) the largest of that and the same with the box's largest mass at R from
+    LINK's origin along each of LINK's axes: a percentage is of the work the arm is built for."""
+    if robot.payload is None:
+        return effects.peak
+    from dataclasses import replace
+
+    from ..model.payload import Payload, attached
+
+    spec, peak = robot.payload, effects.peak
+    for axis in np.eye(3):
+        loaded = replace(robot, model=attached(robot, spec, Payload(spec.max_mass, tuple(spec.radius * axis))))
+        peak = np.maximum(peak, joint_effects(Dynamics(loaded, threads=threads), loaded).peak)
+    return peak
 
 
 def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance",

@@ -2,13 +2,24 @@
    one line of the parts the build names (-DHAS_TORQUE, -DHAS_GRAVITY, ...; in this order:
    torque n, gravity n, mass matrix n*n, Coriolis vector n, Coriolis matrix n*n, a fitted robot's
    friction n values), then
-   in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. */
+   in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. With -DLOADED each state has 10
+   more numbers, a payload (mass, com, inertia), and the parts are their _loaded functions, with
+   payload_in_range printed last. */
 #include CSTAB_HEADER
 #include <stdio.h>
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 #define REAL CAT(PREFIX, _real)
+#ifdef LOADED
+#define LOAD 10
+#define PART(name) CAT(CAT(PREFIX, name), _loaded)
+#define WITH_LOAD(...) (__VA_ARGS__, &load, out)
+#else
+#define LOAD 0
+#define PART(name) CAT(PREFIX, name)
+#define WITH_LOAD(...) (__VA_ARGS__, out)
+#endif
 
 static void print(const REAL *x, int count)
 {
@@ -20,10 +31,13 @@ static void print(const REAL *x, int count)
 int main(void)
 {
     REAL q[DOF], qd[DOF], qdd[DOF], out[DOF * DOF];
-    double x[3 * DOF];
+    double x[3 * DOF + LOAD + 1];
     int i;
+#ifdef LOADED
+    CAT(PREFIX, _payload) load;
+#endif
     for (;;) {
-        for (i = 0; i < 3 * DOF; ++i)
+        for (i = 0; i < 3 * DOF + LOAD; ++i)
             if (scanf("%lf", &x[i]) != 1)
                 return 0;
         for (i = 0; i < DOF; ++i) {
@@ -32,30 +46,42 @@ int main(void)
             qdd[i] = (REAL)x[2 * DOF + i];
         }
         (void)qd, (void)qdd, (void)out;
+#ifdef LOADED
+        load.mass = (REAL)x[3 * DOF];
+        for (i = 0; i < 3; ++i)
+            load.com[i] = (REAL)x[3 * DOF + 1 + i];
+        for (i = 0; i < 6; ++i)
+            load.inertia[i] = (REAL)x[3 * DOF + 4 + i];
+#endif
 #ifdef HAS_TORQUE
-        CAT(PREFIX, _torque)(q, qd, qdd, out);
+        PART(_torque) WITH_LOAD(q, qd, qdd);
         print(out, DOF);
 #endif
 #ifdef HAS_GRAVITY
-        CAT(PREFIX, _gravity)(q, out);
+        PART(_gravity) WITH_LOAD(q);
         print(out, DOF);
 #endif
 #ifdef HAS_MASS_MATRIX
-        CAT(PREFIX, _mass_matrix)(q, out);
+        PART(_mass_matrix) WITH_LOAD(q);
         print(out, DOF * DOF);
 #endif
 #ifdef HAS_CORIOLIS
-        CAT(PREFIX, _coriolis)(q, qd, out);
+        PART(_coriolis) WITH_LOAD(q, qd);
         print(out, DOF);
 #endif
 #ifdef HAS_CORIOLIS_MATRIX
-        CAT(PREFIX, _coriolis_matrix)(q, qd, out);
+        PART(_coriolis_matrix) WITH_LOAD(q, qd);
         print(out, DOF * DOF);
 #endif
 #ifdef HAS_FRICTION
         CAT(PREFIX, _friction)(qd, out);
         print(out, DOF);
 #endif
+#ifdef LOADED
+        printf("%d,", CAT(PREFIX, _in_range)(q));
+        printf("%d\n", CAT(PREFIX, _payload_in_range)(&load));
+#else
         printf("%d\n", CAT(PREFIX, _in_range)(q));
+#endif
     }
 }

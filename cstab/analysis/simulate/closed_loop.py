@@ -108,6 +108,19 @@ def from_csv(path: Path, robot: Robot, dt: float) -> Trajectory:
     return Trajectory(t, q, qd, qdd)
 
 
+SPHERE = 0.02  # [m] radius of the simulated payload: a solid sphere at the last joint's origin
+
+
+def plant_load(spec, mass: float):
+    """The simulated payload (a solid sphere of `mass` [kg] at the last joint's origin) as the
+    load a form built with `spec` (model.payload.PayloadSpec) takes: com and inertia in LINK's frame."""
+    from ...model.payload import Payload
+
+    moment = 0.4 * mass * SPHERE**2  # a sphere's inertia is the same in any axes
+    com = -np.asarray(spec.rotation).T @ np.asarray(spec.translation)  # the joint's origin, seen from LINK
+    return Payload(mass, tuple(com), (moment, 0.0, moment, 0.0, 0.0, moment))
+
+
 def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb: float = 0.0) -> Plant:
     """Pinocchio's model with `payload` [kg] at the last joint's origin and friction on every joint."""
     import pinocchio as pin
@@ -118,7 +131,7 @@ def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb
     model = robot.model.copy()
     if payload > 0:
         last = model.njoints - 1
-        model.inertias[last] = model.inertias[last] + pin.Inertia.FromSphere(payload, 0.02)
+        model.inertias[last] = model.inertias[last] + pin.Inertia.FromSphere(payload, SPHERE)
     n = robot.dof
     return Plant(model=model, viscous=np.full(n, viscous), coulomb=np.full(n, coulomb), friction=robot.friction)
 
@@ -216,39 +229,52 @@ def simulate(
     }
 
 
-def exact_inverse(robot):
+def exact_inverse(robot, model=None):
     """rnea at one state (Pinocchio's serial call: no thread pool for a single state), with a
-    fitted robot's friction."""
+    fitted robot's friction; of `model` (the robot's with a known load) where given."""
     import pinocchio as pin
 
-    data = robot.model.createData()
+    model = robot.model if model is None else model
+    data = model.createData()
     friction = robot.friction
 
     def inverse(q, qd, qdd):
-        tau = np.asarray(pin.rnea(robot.model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+        tau = np.asarray(pin.rnea(model, data, robot.configuration(q[None])[:, 0], qd, qdd))
         return tau if friction is None else tau + friction.torque(qd)
 
     return inverse
 
 
-def table_inverse(table, robot):
-    """The table's torque at one state, after checking it was built for this robot."""
+def table_inverse(table, robot, load=None):
+    """The table's torque at one state (carrying `load`, a Payload, where given), after checking
+    it was built for this robot."""
     if list(table.joint_names) != robot.joint_names:
         raise OptionError(
             f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
             "build the table from the same robot (and --lock options)"
         )
-    return lambda q, qd, qdd: table.torque(q, qd, qdd)
+    return lambda q, qd, qdd: table.torque(q, qd, qdd, payload=load)
+
+
+KNOWN = "+load"  # suffix of a controller whose inverse system knows the payload (simulate --payload-known)
 
 
 def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, progress=None,
-            **options) -> dict:
-    """Every controller on the same trajectory and plant, keyed by controller; progress(done, total)."""
-    inverse = table_inverse(table, robot)
-    exact = exact_inverse(robot)
+            load=None, **options) -> dict:
+    """Every controller on the same trajectory and plant, keyed by controller; progress(done, total).
+    With `load` (the plant's payload as the table takes it, plant_load), the model-based ones run
+    again with their inverse system knowing it: <controller>+load (the table's loaded torque; rnea
+    with the load attached for exact)."""
+    from ...model.payload import attached
+
+    runs = [(name, table_inverse(table, robot), exact_inverse(robot)) for name in controllers]
+    if load is not None:
+        known = exact_inverse(robot, attached(robot, table.payload, load))
+        runs += [(name + KNOWN, table_inverse(table, robot, load), known) for name in controllers if name != "pd"]
     out = {}
-    for done, name in enumerate(controllers, start=1):
-        out[name] = simulate(robot, exact if name == "exact" else inverse, trajectory, plant, name, **options)
+    for done, (name, inverse, exact) in enumerate(runs, start=1):
+        controller = name.removesuffix(KNOWN)
+        out[name] = simulate(robot, exact if controller == "exact" else inverse, trajectory, plant, controller, **options)
         if progress is not None:
-            progress(done, len(controllers))
+            progress(done, len(runs))
     return out

@@ -21,18 +21,22 @@ def text(results: dict, robot, setup: dict) -> str:
              f"{1000 * setup['dt']:g} ms, omega {setup['omega']:g} rad/s"
              + (f", payload {setup['payload']:g} kg" if setup["payload"] else "")
              + (f", friction {setup['viscous']:g} viscous / {setup['coulomb']:g} Coulomb" if setup["viscous"] or setup["coulomb"] else "")]
+    if setup.get("payload_known"):
+        lines.append(f"<controller>+load: the same controller, its inverse system knowing the payload ("
+                     f"{setup['payload_known']})")
     width = max(len(j) for j in robot.joint_names)
-    header = (f"{'controller':<12}{'joint':<{width + 2}}{'rms error':>14}{'max error':>14}{'peak torque':>16}"
+    left = max([12] + [len(name) + 2 for name in results])
+    header = (f"{'controller':<{left}}{'joint':<{width + 2}}{'rms error':>14}{'max error':>14}{'peak torque':>16}"
               "  effort")
     lines += [header, "-" * len(header)]
     for name, res in results.items():
         for i, joint in enumerate(robot.joints):
             unit, force = ("m", "N") if joint.type == "prismatic" else ("rad", "N·m")
             flag = status(res, i)
-            lines.append(f"{name if i == 0 else '':<12}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
+            lines.append(f"{name if i == 0 else '':<{left}}{joint.name:<{width + 2}}{res['rms'][i]:>10.3g} {unit:<3}"
                          f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
         if res["diverged"]:
-            lines.append(f"{'':<12}(diverged)")
+            lines.append(f"{'':<{left}}(diverged)")
     return "\n".join(lines)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...cgen.header import (
+    LOADED,
     SINCOS_OPERATIONS,
     friction_rounding,
     header_bytes,
@@ -28,6 +29,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     if real == "fixed32":
         return generate_fixed(form, name, filename, parts)
     p = f"cstab_{name}"
+    loaded = [f"{part}{LOADED}" for part in PARTS if part in parts and part in form.loaded]
     rows = _about(form, "straight-line;")
     own = [part for part in PARTS[1:] if part in parts and part in form.parts]
     if own:
@@ -39,6 +41,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     rows.append("              (pruning + rounding, derived, not sampled):")
     bound = form.certified_error(real) + rounding(form, real, interp)
     rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound)))
+    rows += _payload_rows(form, real, loaded)
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
@@ -54,10 +57,35 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     if missing:
         raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
                           "rebuild it, or give --parts torque")
-    bodies = {part: body(form, part, p, real, name.upper()) for part in parts}
+    functions = parts + loaded
+    bodies = {part: body(form, part, p, real, name.upper()) for part in functions}
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
-                    evaluation=evaluation, grid=helpers(form, p, real, parts) + tables(form, p, name.upper(), real, parts),
-                    bodies=bodies, part_bounds=form.certified_parts(real))
+                    evaluation=evaluation, grid=helpers(form, p, real, functions) + tables(form, p, name.upper(), real,
+                                                                                         functions),
+                    bodies=bodies, part_bounds=form.certified_parts(real), payload=form.payload if loaded else None)
+
+
+def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
+    """The header comment's rows of the loaded functions: the payload frame, the box, and each
+    loaded part's certified bound over the whole box."""
+    if not loaded:
+        return []
+    spec = form.payload
+    bounds = form.certified_loaded(real)
+    plain = {"torque": form.certified_error(real), **(form.certified_parts(real) or {})}
+    ops = {part: sum(operation_count(form, "exact", real, part).values()) for part in ("torque", f"torque{LOADED}")}
+    rows = [f"payload:      on {spec.frame} (the body of joint {form.joints[spec.joint].name}); the <part>_loaded "
+            "functions take it as",
+            f"              cstab_<name>_payload; certified over the box mass <= {spec.max_mass:g} kg, |com| <= "
+            f"{spec.radius:g} m, inertia of a",
+            f"              body within {spec.radius:g} m of its com; torque_loaded {ops[f'torque{LOADED}']} "
+            f"operations per call, torque {ops['torque']}",
+            f"  loaded bounds [the part's measure], and what the box adds to the plain ones:"]
+    for part in loaded:
+        base = part[: -len(LOADED)]
+        rows.append(f"  {part}: " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bounds[base]))
+                    + f" (+{float(np.max(bounds[base] - plain[base])):.3g} at most)")
+    return rows
 
 
 def _about(form: Computation, arithmetic: str) -> list[str]:
@@ -107,12 +135,14 @@ def operation_count(form, interp: str = "exact", real: str = "float", part: str 
 
 
 def _input_names(form) -> list[str]:
-    """C names of the program's 4n inputs: c<i>, s<i> (or q[i]) per joint, then qd[i], qdd[i]."""
+    """C names of the program's 4n inputs: c<i>, s<i> (or q[i]) per joint, then qd[i], qdd[i];
+    then a loaded program's 10: the load's mass, com and inertia."""
     n = form.dof
     names = []
     for i, j in enumerate(form.joints):
         names += [f"q[{i}]", "/* unused */"] if j.type == "prismatic" else [f"c{i}", f"s{i}"]
-    return names + [f"qd[{i}]" for i in range(n)] + [f"qdd[{i}]" for i in range(n)]
+    load = ["load->mass"] + [f"load->com[{k}]" for k in range(3)] + [f"load->inertia[{k}]" for k in range(6)]
+    return names + [f"qd[{i}]" for i in range(n)] + [f"qdd[{i}]" for i in range(n)] + load
 
 
 def _used_inputs(program: Program) -> set[int]:
@@ -163,7 +193,14 @@ def _tagged(p: str, part: str) -> str:
 
 
 def _program(form, part: str) -> Program:
+    """The program of `part`: the torque's, another part's, or (<part>_loaded) one taking the load."""
+    if part.endswith(LOADED):
+        return form.loaded[part[: -len(LOADED)]]
     return form.program if part == "torque" else form.parts[part]
+
+
+def _base(part: str) -> str:
+    return part[: -len(LOADED)] if part.endswith(LOADED) else part
 
 
 OUTPUT = {"torque": "tau", "gravity": "g", "mass_matrix": "M", "coriolis": "cor", "coriolis_matrix": "C"}
@@ -208,8 +245,10 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
     for i in trig:
         lines += _sincos(form, p, real, i)
     lines += _unused_arguments(form, part, used, trig)
+    if part.endswith(LOADED) and not any(k >= 4 * n for k in used):
+        lines.append("    (void)load;")
     operand = _operand(program, names, real)
-    targets, after = _targets(part, n)
+    targets, after = _targets(_base(part), n)
     lines.append(f"#if CSTAB_{name}_COMPACT")
     lines.append(_compact(program, p, _tagged(p, part), names, used, targets).rstrip("\n"))
     lines.append("#else")
@@ -229,7 +268,7 @@ def _unused_arguments(form, part: str, used: set[int], trig: list[int]) -> list[
     if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
         lines.append("    (void)q;")
     inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
-              "coriolis_matrix": (("qd", 2 * n),)}.get(part, ())
+              "coriolis_matrix": (("qd", 2 * n),)}.get(_base(part), ())
     for what, start in inputs:
         if not any(start + i in used for i in range(n)):
             lines.append(f"    (void){what};")
@@ -270,6 +309,9 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     if missing:
         raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
                           "rebuild it, or give --parts torque")
+    if form.loaded:
+        raise OptionError("--real fixed32: a payload is computed in float or double (the loaded functions have no "
+                          "fixed-point plan); use --real float or double, or build without --payload")
     plans = {part: fixed_plan(form, part) for part in parts}
     rows = _about(form, "straight-line, in 32-bit fixed point;")
     for d in form.dropped:

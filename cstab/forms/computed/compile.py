@@ -17,7 +17,7 @@ import numpy as np
 from ...model.robots import Robot
 from ...reduce.step import reduce_robot
 from ..base import Provenance
-from ..verify import check_against_rnea, check_parts
+from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .program import Program, from_casadi, rounding_bound
@@ -30,15 +30,27 @@ AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia 
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
 
 
-def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> Program:
-    """The straight-line program of RNEA in these frames with these parameters, subexpressions shared."""
+def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
+                payload=None) -> Program:
+    """The straight-line program of RNEA in these frames with these parameters, subexpressions
+    shared; with `payload` (a PayloadSpec), the load's 10 numbers are inputs too."""
     import casadi as ca
 
-    x, tau = rnea_expression(robot, chosen, parameters, held)
+    x, tau = rnea_expression(robot, chosen, parameters, held, payload=payload)
     return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
 
 
-def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, Program]:
+def loaded_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, Program]:
+    """Part -> program (the torque and every other part) taking the robot's payload (robot.payload)
+    as 10 more inputs after the state (symbolic.payload_parameters); {} without a payload."""
+    if robot.payload is None:
+        return {}
+    return {"torque": program_for(robot, chosen, parameters, held, robot.payload),
+            **part_programs(robot, chosen, parameters, held, robot.payload)}
+
+
+def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
+                  payload=None) -> dict[str, Program]:
     """Each part of the model (model.coefficients.PARTS but the torque) as its own straight-line
     program over the same 4n inputs: gravity is RNEA at rest; the mass matrix the composite-rigid-
     body algorithm (symbolic.crba_expression), its upper triangle row by row (i <= j); the Coriolis
@@ -52,11 +64,11 @@ def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: di
     def program(name: str, x, out) -> Program:
         return from_casadi(ca.Function(name, [x], [ca.cse(ca.densify(out))]))
 
-    x, g = rnea_expression(robot, chosen, parameters, held, velocity=False, acceleration=False)
+    x, g = rnea_expression(robot, chosen, parameters, held, velocity=False, acceleration=False, payload=payload)
     out = {"gravity": program("gravity", x, g)}
-    x, upper = crba_expression(robot, chosen, parameters, held)
+    x, upper = crba_expression(robot, chosen, parameters, held, payload=payload)
     out["mass_matrix"] = program("mass_matrix", x, upper)
-    x, c = rnea_expression(robot, chosen, parameters, held, acceleration=False, gravity=False)
+    x, c = rnea_expression(robot, chosen, parameters, held, acceleration=False, gravity=False, payload=payload)
     out["coriolis"] = program("coriolis", x, c)
     jac = ca.jacobian(c, x[2 * n : 3 * n])
     out["coriolis_matrix"] = program("coriolis_matrix", x, ca.vertcat(*[0.5 * jac[i, j] for i in range(n)
@@ -64,10 +76,12 @@ def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: di
     return out
 
 
-def part_rounding(robot, programs: dict[str, Program], offsets: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
+def part_rounding(robot, programs: dict[str, Program], offsets: np.ndarray,
+                  payload=None) -> dict[str, dict[str, np.ndarray]]:
     """Part -> real -> (n,) derived rounding bound of the part's program (the flat running error
-    bound), in the part's per-row measure."""
-    bounds, angle = input_box(robot, offsets)
+    bound), in the part's per-row measure; with a `payload` (PayloadSpec) over its whole box (the
+    load's numbers exact as given)."""
+    bounds, angle = input_box(robot, offsets, payload)
     out = {}
     for part, prog in programs.items():
         out[part] = {}
@@ -90,6 +104,29 @@ def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndar
         flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
         norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
         out[real] = np.minimum(flat, norms)
+    return out
+
+
+BALL_PARTS = {"torque": {}, "gravity": {"velocity": False, "acceleration": False},
+              "coriolis": {"acceleration": False, "gravity": False}}  # parts that are RNEA with these flags
+
+
+def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, parameters: np.ndarray,
+                    held: dict[int, float]) -> dict[str, dict[str, np.ndarray]]:
+    """Part -> real -> (n,) derived rounding bound of the loaded programs over the payload box:
+    the flat running error bound, and for the parts that are RNEA (torque, gravity, Coriolis
+    vector) the smaller of it and rounding.py's vector-norm bound, in which the loaded body's
+    parameters carry the box's norms (rounding.loaded_body)."""
+    if not programs:
+        return {}
+    out = part_rounding(robot, programs, chosen.offsets, robot.payload)
+    _, angle = input_box(robot, chosen.offsets)
+    for part, flags in ((part, flags) for part, flags in BALL_PARTS.items() if part in programs):
+        for real, unit in UNIT_ROUNDOFF.items():
+            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
+                                          errors[0 : 2 * robot.dof : 2], robot.payload, **flags)
+            out[part][real] = np.minimum(out[part][real], norms)
     return out
 
 
@@ -138,15 +175,21 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         regrouped = regroup(chosen.links, chosen.parameters, gravity)
         exact = program_for(robot, chosen, regrouped, held)
         reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen, regrouped, held)["float"])
+        if robot.payload is not None:  # the loaded torque's float rounding, over the payload box, must fit too
+            loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
+            reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
         weights = parameter_weights(robot, chosen.links)
         kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
         regrouped = regroup(chosen.links, kept, gravity)
         program = program_for(robot, chosen, regrouped, held)
-        if best is None or program.size < best[2].size:
-            best = (chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
-    chosen, kept, program, cost, rounding = best
+        size = program.size + (program_for(robot, chosen, regrouped, held, robot.payload).size
+                               if robot.payload is not None else 0)
+        if best is None or size < best[0]:
+            best = (size, chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
+    _, chosen, kept, program, cost, rounding = best
     regrouped = regroup(chosen.links, kept, robot.gravity)
     parts = part_programs(robot, chosen, regrouped, held)
+    loaded = loaded_programs(robot, chosen, regrouped, held)
     removed = np.abs(chosen.parameters - kept)  # (n, 10) what pruning took away
     part_pruning = {part: np.einsum("jk,jki->i", removed, w) for part, w in part_weights(robot, chosen.links).items()}
     form = Computation(
@@ -157,9 +200,13 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen.offsets),
         dropped=step.dropped,
         reference=reference, tolerance=target, tolerance_spec=str(max_error),
+        payload=robot.payload, loaded=loaded,
+        loaded_rounding=loaded_rounding(robot, loaded, chosen, regrouped, held),
     )
     form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
                                        {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
     for real in ("double", "float"):
         check_parts(form, dyn, robot, 200, seed + 2, real, what="computed form")
+        if loaded:
+            form.measured[f"loaded_{real}"] = check_loaded(form, robot, 8, 60, seed + 3, real, what="computed form")
     return form

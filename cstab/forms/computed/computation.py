@@ -7,6 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ...errors import OptionError
 from ...model.coefficients import PARTS, C, G, I
 from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
@@ -44,6 +45,9 @@ class Computation(Form):
     parts: dict[str, Program] = field(default_factory=dict)  # part -> its own program (compile.part_programs)
     part_pruning: dict[str, np.ndarray] = field(default_factory=dict)  # part -> (n,) pruning bound, per-row measure
     part_rounding: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> real -> (n,)
+    payload: object = None  # model.payload.PayloadSpec: the load the `loaded` programs take, else None
+    loaded: dict[str, Program] = field(default_factory=dict)  # part (torque too) -> program of 4n + 10 inputs
+    loaded_rounding: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> real -> (n,), box
 
     kind: ClassVar[str] = "compute"
     computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
@@ -127,6 +131,39 @@ class Computation(Form):
                 out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
         return out
 
+    def certified_loaded(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
+        """Part -> (n,) derived bound of each loaded program, over the whole payload box: the
+        pruning's (the load is exact: its parameters are never pruned, and the torques are linear
+        in them) plus the loaded program's rounding in `mode` with the load's numbers anywhere in
+        the box (PayloadSpec.input_bounds)."""
+        mode = self.mode(mode)
+        if not self.loaded:
+            return None
+        if mode == "fixed32":
+            raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
+        pruning = {"torque": self.pruning_cost, **self.part_pruning}
+        return {part: pruning[part] + self.loaded_rounding[part][mode] for part in PARTS}
+
+    def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
+        """`part` by its loaded program, every operation rounded to `mode`, with the load's 10 numbers."""
+        if mode == "fixed32":
+            raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
+        q = np.where(self._held, self.reference, q)
+        dtype = np.float32 if mode == "float" else np.float64
+        x = inputs(self, self.offsets, q, qd, qdd, load)
+        return self._shaped(part, self.loaded[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64))
+
+    def _shaped(self, part: str, values: np.ndarray) -> np.ndarray:
+        """A part program's outputs (N, O) as the part: the mass matrix from its upper triangle."""
+        n = self.dof
+        if part == "mass_matrix":
+            out = np.zeros((len(values), n, n))
+            i, j = np.triu_indices(n)
+            out[:, i, j] = values
+            out[:, j, i] = values
+            return out
+        return values.reshape(len(values), n, n) if part == "coriolis_matrix" else values
+
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
         """The part by its own program, every operation rounded to `mode`; from the torque
         program's probes (coefficient_values) for a form stored without part programs."""
@@ -139,14 +176,7 @@ class Computation(Form):
             dtype = np.float32 if mode == "float" else np.float64
             x = inputs(self, self.offsets, q, qd, np.zeros_like(q))
             values = self.parts[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64)
-        n = self.dof
-        if part == "mass_matrix":
-            out = np.zeros((len(q), n, n))
-            i, j = np.triu_indices(n)
-            out[:, i, j] = values
-            out[:, j, i] = values
-            return out
-        return values.reshape(len(q), n, n) if part == "coriolis_matrix" else values
+        return self._shaped(part, values)
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
         """rnea(q, qd, qdd) by the program, every operation rounded to `mode` ("double" or "float"),

@@ -41,6 +41,15 @@ class Frames:
     convention: str
     links: tuple[Link, ...]
     parameters: np.ndarray  # m [kg], m c [kg·m], I_o (xx, xy, yy, xz, yz, zz) [kg·m²] about each origin
+    joint_frames: tuple = ()  # per body (rotation, translation [m]): its Pinocchio joint frame in this frame
+
+    def payload_map(self, spec) -> np.ndarray:
+        """(10, 10) A: the dynamic parameters of a load, given in its LINK's frame (payload.PayloadSpec),
+        written in the frame of the body LINK rides on are A @ those parameters (linear, `express`)."""
+        rotation, translation = self.joint_frames[spec.joint]
+        r = rotation @ spec.rotation
+        t = rotation @ spec.translation + translation
+        return snap(np.column_stack([express(e, r, t) for e in np.eye(PARAMETERS_PER_BODY)]))
 
     @property
     def offsets(self) -> np.ndarray:
@@ -111,7 +120,8 @@ def pinocchio_frames(robot) -> Frames:
     for parent, prismatic, axis, _, placement, p in _joint_data(robot):
         links.append(Link(parent, prismatic, snap(axis), snap(placement.rotation), snap(placement.translation)))
         params.append(p)
-    return Frames("pinocchio", tuple(links), np.array(params))
+    same = tuple((np.eye(3), np.zeros(3)) for _ in links)
+    return Frames("pinocchio", tuple(links), np.array(params), same)
 
 
 def _closest(o1, d1, o2, d2) -> tuple[np.ndarray, np.ndarray] | None:
@@ -161,7 +171,7 @@ def dh_frames(robot) -> Frames:
         if x is None:
             x = _unit_perpendicular(parent_rot[:, 1], z)
         poses.append((np.column_stack([x, np.cross(z, x), z]), origin))
-    links, params = [], []
+    links, params, joint_frames = [], [], []
     for i, (parent, prismatic, axis, om, _, p) in enumerate(data):
         parent_rot, parent_origin = poses[parent] if parent >= 0 else (np.eye(3), np.zeros(3))
         rot, origin = poses[i]
@@ -177,8 +187,9 @@ def dh_frames(robot) -> Frames:
         links.append(Link(parent, prismatic, np.array([0.0, 0.0, 1.0]), snap(rotation), snap(translation), offset))
         # the body's parameters, given in its Pinocchio frame (at om in the world), in the new frame
         joint_rot, joint_origin = np.asarray(om.rotation), np.asarray(om.translation)
-        params.append(express(p, rot.T @ joint_rot, rot.T @ (joint_origin - origin)))
-    return Frames("dh", tuple(links), np.array(params))
+        joint_frames.append((rot.T @ joint_rot, rot.T @ (joint_origin - origin)))
+        params.append(express(p, *joint_frames[-1]))
+    return Frames("dh", tuple(links), np.array(params), tuple(joint_frames))
 
 
 def frames(robot, convention: str) -> Frames:

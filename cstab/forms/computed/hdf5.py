@@ -28,6 +28,21 @@ def write(c: Computation, f) -> None:
             dataset(h, "pruning", c.part_pruning[part], np.float64)
             for real in sorted(c.part_rounding[part]):
                 dataset(h, f"rounding_{real}", c.part_rounding[part][real], np.float64)
+    if c.loaded:
+        h = group(g, "payload")
+        spec = c.payload
+        h.attrs["frame"], h.attrs["joint"] = spec.frame, spec.joint
+        h.attrs["max_mass"], h.attrs["radius"] = spec.max_mass, spec.radius
+        dataset(h, "rotation", spec.rotation, np.float64)
+        dataset(h, "translation", spec.translation, np.float64)
+        for name in c.measured:
+            if name.startswith("loaded_"):
+                dataset(h, f"measured_{name}", c.measured[name], np.float64)
+        for part in PARTS:
+            k = group(h, part)
+            _write_program(k, c.loaded[part])
+            for real in sorted(c.loaded_rounding[part]):
+                dataset(k, f"rounding_{real}", c.loaded_rounding[part][real], np.float64)
     dataset(g, "offsets", c.offsets, np.float64)
     dataset(g, "inertial", c.inertial.reshape(c.dof, -1), np.float64)
     dataset(g, "pruned", c.pruned.reshape(c.dof, -1), np.uint8)
@@ -46,11 +61,11 @@ def _write_program(g, prog: Program) -> None:
     dataset(g, "outputs", prog.outputs, np.int32)
 
 
-def _read_program(g, n_inputs: int, outputs: int, path: Path, what: str) -> Program:
+def _read_program(g, n_inputs: int, outputs: int, path: Path, what: str, payload: bool = False) -> Program:
     program = Program(n_inputs=n_inputs, op=g["op"][()], arg0=g["arg0"][()], arg1=g["arg1"][()],
                       constants=g["constants"][()], outputs=g["outputs"][()])
-    n = n_inputs // 4
-    if n_inputs % 4 or np.any(program.op > 3) or len({len(program.op), len(program.arg0), len(program.arg1)}) != 1 \
+    n = (n_inputs - (10 if payload else 0)) // 4
+    if (n_inputs - (10 if payload else 0)) % 4 or np.any(program.op > 3) or len({len(program.op), len(program.arg0), len(program.arg1)}) != 1 \
             or len(program.outputs) != outputs:
         raise TableError(f"{path}: inconsistent computed form ({what} program does not fit dof={n})")
     return program
@@ -62,19 +77,41 @@ def read(f, path: Path, common: dict) -> Computation:
     if int(g.attrs["n_inputs"]) != 4 * n:
         raise TableError(f"{path}: inconsistent computed form (program does not fit dof={n})")
     program = _read_program(g, 4 * n, n, path, "torque")
-    sizes = {"gravity": n, "mass_matrix": n * (n + 1) // 2, "coriolis": n, "coriolis_matrix": n * n}
+    sizes = {"torque": n, "gravity": n, "mass_matrix": n * (n + 1) // 2, "coriolis": n, "coriolis_matrix": n * n}
     parts, pruning, rounding = {}, {}, {}
     for part in PARTS[1:] if "parts" in g else ():  # files of cstab before the parts have the torque only
         h = g["parts"][part]
         parts[part] = _read_program(h, 4 * n, sizes[part], path, part)
         pruning[part] = h["pruning"][()]
         rounding[part] = {real: h[f"rounding_{real}"][()] for real in ("double", "float")}
+    payload, loaded, loaded_rounding, measured = _read_payload(g, n, sizes, path)
     return Computation(
+        payload=payload, loaded=loaded, loaded_rounding=loaded_rounding,
         parts=parts, part_pruning=pruning, part_rounding=rounding,
         program=program,
         frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
         pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],
         rounding={real: g[f"rounding_{real}"][()] for real in ("double", "float")},
-        measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist()},
+        measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist(),
+                  **measured},
         **common,
     )
+
+
+def _read_payload(g, n: int, sizes: dict[str, int], path: Path):
+    """(PayloadSpec, loaded programs, their rounding, their measured errors) of a form built
+    with --payload, or (None, {}, {}, {})."""
+    if "payload" not in g:
+        return None, {}, {}, {}
+    from ...model.payload import PayloadSpec
+
+    h = g["payload"]
+    spec = PayloadSpec(str(h.attrs["frame"]), int(h.attrs["joint"]), h["rotation"][()], h["translation"][()],
+                       float(h.attrs["max_mass"]), float(h.attrs["radius"]))
+    loaded, rounding = {}, {}
+    for part in PARTS:
+        k = h[part]
+        loaded[part] = _read_program(k, 4 * n + 10, sizes[part], path, f"loaded {part}", payload=True)
+        rounding[part] = {real: k[f"rounding_{real}"][()] for real in ("double", "float")}
+    measured = {name[len("measured_"):]: h[name][()].tolist() for name in h if name.startswith("measured_")}
+    return spec, loaded, rounding, measured

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frames import SNAP, Frames
+from .symbolic import link_placement
 
 ROOT3 = math.sqrt(3.0)
 REGROUPING = 64 * 2.0**-53  # relative error of a regrouped parameter, computed in float64
@@ -68,9 +69,14 @@ class Rounding:
 
     def matrix(self, m: np.ndarray, x: Ball) -> Ball:
         """A constant matrix of inertial parameters times x."""
-        spectral, frobenius = float(np.linalg.norm(m, 2)), float(np.linalg.norm(m))
+        frobenius = float(np.linalg.norm(m))
+        return self.matrix_norms(float(np.linalg.norm(m, 2)), frobenius, self.param * frobenius, x)
+
+    def matrix_norms(self, spectral: float, frobenius: float, entry_error: float, x: Ball) -> Ball:
+        """A matrix of spectral norm <= `spectral` and Frobenius norm <= `frobenius`, its computed
+        entries off by `entry_error` (Frobenius), times x."""
         whole = x.n + x.e
-        return Ball(spectral * x.n, spectral * x.e + self.param * frobenius * whole + self.g3 * frobenius * whole)
+        return Ball(spectral * x.n, spectral * x.e + entry_error * whole + self.g3 * frobenius * whole)
 
     def scale(self, s: float, es: float, x: Ball) -> Ball:
         """Scalar s (|s| <= s, error <= es) times x."""
@@ -93,30 +99,76 @@ class Rounding:
         return 3.0 * (2.0 * trig_error + 12.0 * self.u)
 
 
-def body_force(r: Rounding, params: np.ndarray, v: Ball, w: Ball, a: Ball, dw: Ball) -> tuple[Ball, Ball]:
+@dataclass(frozen=True)
+class BodyBound:
+    """A body's dynamic parameters as the program has them: |m| <= m (error em), |h| <= h
+    (error eh, 2-norms), I_o of spectral norm <= spectral, Frobenius <= frobenius, entries
+    off by ei (Frobenius)."""
+
+    m: float
+    em: float
+    h: float
+    eh: float
+    spectral: float
+    frobenius: float
+    ei: float
+
+    @classmethod
+    def constant(cls, r: "Rounding", params: np.ndarray) -> "BodyBound":
+        io = _inertia(params)
+        m, h, frobenius = abs(float(params[0])), float(np.linalg.norm(params[1:4])), float(np.linalg.norm(io))
+        return cls(m, r.param * m, h, r.param * h, float(np.linalg.norm(io, 2)), frobenius, r.param * frobenius)
+
+
+def _inertia(params) -> np.ndarray:
+    return np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
+                     [params[7], params[8], params[9]]])
+
+
+def payload_force(r: Rounding, spec, rotation: np.ndarray, translation: np.ndarray, v: Ball, w: Ball, a: Ball,
+                  dw: Ball) -> tuple[Ball, Ball]:
+    """(f_lin, f_ang) of symbolic.payload_force, step by step, for any load in spec's box: the
+    inputs are exact as given (|m| <= M, |c| <= R), and I_c positive semi-definite with trace
+    <= 2 M R², so its spectral and Frobenius norms are <= 2 M R²."""
+    turned = not np.array_equal(rotation, np.eye(3))
+    c = r.add(r.rotate(Ball(spec.radius), r.placement_rho()) if turned else Ball(spec.radius),
+              r.constant(translation))
+    acc = r.add(r.add(r.add(a, r.cross(w, v)), r.cross(dw, c)), r.cross(w, r.cross(w, c)))
+    force = r.scale(spec.max_mass, 0.0, acc)
+    if turned:
+        w, dw = r.rotate(w, r.placement_rho()), r.rotate(dw, r.placement_rho())
+    trace = 2 * spec.max_mass * spec.radius**2
+    moment = r.add(r.matrix_norms(trace, trace, 0.0, dw), r.cross(w, r.matrix_norms(trace, trace, 0.0, w)))
+    if turned:
+        moment = r.rotate(moment, r.placement_rho())
+    return force, r.add(moment, r.cross(c, force))
+
+
+def body_force(r: Rounding, body: BodyBound, v: Ball, w: Ball, a: Ball, dw: Ball) -> tuple[Ball, Ball]:
     """(f_lin, f_ang) of symbolic.body_force, step by step."""
-    m = abs(float(params[0]))
-    h = Ball(float(np.linalg.norm(params[1:4])), r.param * float(np.linalg.norm(params[1:4])))
-    io = np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
-                   [params[7], params[8], params[9]]])
-    em = r.param * m
+    m, em = body.m, body.em
+    h = Ball(body.h, body.eh)
     h_w = r.cross(h, w)
     f_lin = r.add(r.sub(r.scale(m, em, a), r.cross(h, dw)), r.cross(w, r.sub(r.scale(m, em, v), h_w)))
-    spin = r.add(r.matrix(io, w), r.cross(h, v))
-    f_ang = r.sub(r.add(r.add(r.matrix(io, dw), r.cross(h, a)), r.cross(w, spin)), r.cross(v, h_w))
+    spin = r.add(r.matrix_norms(body.spectral, body.frobenius, body.ei, w), r.cross(h, v))
+    f_ang = r.sub(r.add(r.add(r.matrix_norms(body.spectral, body.frobenius, body.ei, dw), r.cross(h, a)),
+                        r.cross(w, spin)), r.cross(v, h_w))
     return f_lin, f_ang
 
 
 def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float], unit: float,
-                   constants_rounded: bool, trig_errors: np.ndarray) -> np.ndarray:
+                   constants_rounded: bool, trig_errors: np.ndarray, payload=None, velocity: bool = True,
+                   acceleration: bool = True, gravity: bool = True) -> np.ndarray:
     """(n,) bound of |computed - exact| torque per joint [N·m or N] of the program that
-    symbolic.rnea_expression builds from these frames and parameters, evaluated with unit
-    roundoff `unit`; trig_errors (n,) bounds the error of each joint's computed cos and sin."""
+    symbolic.rnea_expression builds from these frames and parameters (and flags, and `payload`:
+    a PayloadSpec, its load anywhere in the box), evaluated with unit roundoff `unit`;
+    trig_errors (n,) bounds the error of each joint's computed cos and sin."""
     r = Rounding(unit, constants_rounded)
     chain = frames.links
     n = robot.dof
     zero = Ball(0.0)
-    g = r.constant(robot.gravity)
+    g = r.constant(robot.gravity) if gravity else zero
+    bodies = [BodyBound.constant(r, p) for p in parameters]
     vel, ang, acc, dang, fl, fa, rho = [], [], [], [], [], [], []
     for i, link in enumerate(chain):
         joint = robot.joints[i]
@@ -129,7 +181,7 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
         rp = r.placement_rho()
         v, w = r.rotate(r.sub(pv, r.cross(pp, pw)), rp), r.rotate(pw, rp)
         a, dw = r.rotate(r.sub(pa, r.cross(pp, pdw)), rp), r.rotate(pdw, rp)
-        qd, qdd = joint.velocity, joint.acceleration
+        qd, qdd = joint.velocity if velocity else 0.0, joint.acceleration if acceleration else 0.0
         axis = Ball(1.0, r.const + SNAP)
         if link.prismatic:
             slide = 0.0 if i in held else max(abs(joint.lower), abs(joint.upper))
@@ -145,7 +197,10 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
             dw = r.add(r.add(dw, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
             w = r.add(w, r.scale(qd, 0.0, axis))
             rho.append(rj)
-        f, t = body_force(r, parameters[i], v, w, a, dw)
+        f, t = body_force(r, bodies[i], v, w, a, dw)
+        if payload is not None and i == payload.joint:
+            pf, pt = payload_force(r, payload, *link_placement(frames, payload), v, w, a, dw)
+            f, t = r.add(f, pf), r.add(t, pt)
         vel.append(v), ang.append(w), acc.append(a), dang.append(dw), fl.append(f), fa.append(t)
     tau = np.zeros(n)
     for i in reversed(range(n)):

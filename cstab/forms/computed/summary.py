@@ -33,7 +33,20 @@ def summary(form: Computation) -> dict:
             "max_error": [float(x) for x in form.tolerance],
             "measured": form.measured,
         },
-    }
+    } | _payload(form)
+
+
+def _payload(form: Computation) -> dict:
+    """The payload a form takes as an input: its frame, box, loaded operations and bounds."""
+    if form.payload is None:
+        return {}
+    spec = form.payload
+    return {"payload": {
+        "frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass, "radius": spec.radius,
+        "operations": {part: operation_count(form, "exact", "double", f"{part}_loaded") for part in form.loaded},
+        "certified_error": {part: {mode: [float(x) for x in form.certified_loaded(mode)[part]]
+                                   for mode in ("double", "float")} for part in form.loaded},
+    }}
 
 
 def text(form: Computation, s: dict) -> list[str]:
@@ -51,4 +64,25 @@ def text(form: Computation, s: dict) -> list[str]:
     for i, j in enumerate(form.joints):
         lines.append(f"  {j.name:<{width}}  {s['certified_error']['double'][i]:.3g} ({s['certified_error']['float'][i]:.3g}"
                      f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
+    return lines + _payload_lines(form, s)
+
+
+def _payload_lines(form: Computation, s: dict) -> list[str]:
+    if "payload" not in s:
+        return []
+    p = s["payload"]
+    ops = {part: sum(v.values()) for part, v in p["operations"].items()}
+    plain = sum(operation_count(form, "exact", "double").values())
+    lines = [f"payload  on {p['frame']} (the body of {p['joint']}), certified over mass <= {p['max_mass']:g} kg, "
+             f"|com| <= {p['radius']:g} m, any inertia of a body that size;",
+             f"         torque_loaded {ops['torque']:,} operations per call with sin and cos in double, "
+             f"{ops['torque'] / plain:.2f}x the torque's {plain:,}",
+             "         loaded torque per joint: certified bound in double; float (over the whole box) | measured "
+             "max (random loads in the box, float):"]
+    width = max(len(j.name) for j in form.joints)
+    bound = p["certified_error"]["torque"]
+    measured = form.measured.get("loaded_float", [float("nan")] * form.dof)
+    for i, j in enumerate(form.joints):
+        lines.append(f"  {j.name:<{width}}  {bound['double'][i]:.3g}; {bound['float'][i]:.3g} | {measured[i]:.3g} "
+                     f"{unit(j.type)}")
     return lines

@@ -6,6 +6,11 @@ shared by `casadi.cse`. The expression's inputs are, per joint i, x[2i], x[2i+1]
 cos, sin of q_i + offset_i (revolute; the frames' angle offset) or q_i [m], unused (prismatic); then qd at 2n + i [rad/s or
 m/s] and qdd at 3n + i [rad/s² or m/s²]. Its outputs are the n torques [N·m or N].
 
+With a payload (model/payload.py) the input vector has 10 more entries after qdd, at 4n .. 4n + 9:
+the load's mass [kg], com (3) [m] in its LINK's frame and inertia about the com (6) [kg·m²].
+RNEA adds the load's Newton-Euler force to its body's (`payload_force`); the composite-rigid-
+body algorithm adds its dynamic parameters to the body's (`payload_parameters`).
+
 Joint i's frame sits at placement (R_p, p_p) in its parent's frame, then rotates about (or
 slides along) its unit axis u (frames.py chooses the frames). The gravity enters as the base's
 acceleration (-g), so every term of RNEA is here, including gravity.
@@ -139,6 +144,61 @@ def body_force(params, v_lin, v_ang, a_lin, a_ang):
     return f_lin, f_ang
 
 
+def payload_parameters(raw, area: np.ndarray) -> list:
+    """The 10 dynamic parameters, in the frame of the body the load rides on, of the load whose
+    mass, com and inertia about the com (LINK's frame) are the SX entries `raw`: first about
+    LINK's origin, h = m c and I_o = I_c + (h . c) 1 - h c^T (symmetric: h c^T = m c c^T),
+    then through `area` (Frames.payload_map), a constant linear map."""
+    m, c, inertia = raw[0], [raw[1], raw[2], raw[3]], [raw[4 + k] for k in range(6)]
+    h = scale(m, c)
+    hc = dot(h, c)
+    index = ((0, 1, 3), (1, 2, 4), (3, 4, 5))
+    about = [add(inertia[index[r][col]], sub(hc if r == col else 0.0, mul(h[r], c[col])))
+             for r, col in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))]
+    link = [m, *h, *about]
+    return [_sum(mul(float(area[row, k]), link[k]) for k in range(10)) for row in range(10)]
+
+
+def _inputs(robot, frames: Frames, payload, as_parameters: bool):
+    """The SX input vector (4n, or 4n + 10 with a payload) and each body's parameters' symbolic
+    part: with `as_parameters`, the load's parameters on the body it rides on; zeros elsewhere."""
+    import casadi as ca
+
+    n = robot.dof
+    x = ca.SX.sym("x", 4 * n + (0 if payload is None else 10))
+    extra = [[0.0] * 10 for _ in range(n)]
+    if payload is not None and as_parameters:
+        extra[payload.joint] = payload_parameters([x[4 * n + k] for k in range(10)], frames.payload_map(payload))
+    return x, extra
+
+
+def link_placement(frames: Frames, spec) -> tuple[np.ndarray, np.ndarray]:
+    """(rotation, translation [m]) of the load's LINK in the frame of the body it rides on."""
+    rotation, translation = frames.joint_frames[spec.joint]
+    return snap(rotation @ spec.rotation), snap(rotation @ spec.translation + translation)
+
+
+def payload_force(raw, rotation: np.ndarray, translation: np.ndarray, v_lin, v_ang, a_lin, a_ang):
+    """The spatial force (f_lin, f_ang) about the body's origin that the load `raw` (mass, com,
+    inertia about the com, in LINK's frame at (rotation, translation) in the body's) needs for
+    the body's motion (v, a spatial, gravity in a): Newton-Euler at the com c, cheaper than
+    the load's parameters in body_force, F = m (a + w x v + dw x c + w x (w x c)) and
+    n = R (I_c dw' + w' x (I_c w')) + c x F, with w' = R^T w, dw' = R^T dw in LINK's axes."""
+    m, com = raw[0], [raw[1], raw[2], raw[3]]
+    index = ((0, 1, 3), (1, 2, 4), (3, 4, 5))
+    inertia = [[raw[4 + index[r][col]] for col in range(3)] for r in range(3)]
+    rot = constant_matrix(rotation)
+    c = vadd(matvec(rot, com), [float(t) for t in translation])
+    acc = vadd(vadd(vadd(a_lin, cross(v_ang, v_lin)), cross(a_ang, c)), cross(v_ang, cross(v_ang, c)))
+    force = scale(m, acc)
+    turned = not np.array_equal(rotation, np.eye(3))
+    back = transpose(rot)
+    w, dw = (matvec(back, v_ang), matvec(back, a_ang)) if turned else (v_ang, a_ang)
+    moment = vadd(matvec(inertia, dw), cross(w, matvec(inertia, w)))
+    moment = matvec(rot, moment) if turned else moment
+    return force, vadd(moment, cross(c, force))
+
+
 def _positions(robot, frames: Frames, x, held: dict[int, float]):
     """position(i): (cos, sin) of joint i + its frame's offset, or (q, None) for a prismatic one;
     a held joint's as constants."""
@@ -188,7 +248,8 @@ def shift_inertia(io, m, h, p):
         mul(m, sub(pp if i == j else 0.0, mul(p[i], p[j]))))) if j >= i else 0.0 for j in range(3)] for i in range(3)])
 
 
-def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None):
+def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
+                    payload=None):
     """(x, upper): SX input vector (4n, as rnea_expression's) and the mass matrix's upper triangle
     (n(n+1)/2, row by row) by the composite-rigid-body algorithm in `frames`: each body's
     composite inertia (m, h = m c, Io about its origin) gathered into its parent's frame, then
@@ -196,12 +257,12 @@ def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
     import casadi as ca
 
     n = robot.dof
-    x = ca.SX.sym("x", 4 * n)
+    x, extra = _inputs(robot, frames, payload, as_parameters=True)
     position = _positions(robot, frames, x, held or {})
     chain = frames.links
     composite = []
     for i in range(n):
-        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (float(v) for v in parameters[i])
+        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (add(float(v), e) for v, e in zip(parameters[i], extra[i]))
         composite.append([m, [hx, hy, hz], [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]])
     rot = [None if link.prismatic else _rotation(link.axis, *position(i)) for i, link in enumerate(chain)]
     for i in reversed(range(n)):  # Ic_parent += Ic_i, moved through the joint and the placement
@@ -241,7 +302,7 @@ def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
 
 
 def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
-                    velocity: bool = True, acceleration: bool = True, gravity: bool = True):
+                    velocity: bool = True, acceleration: bool = True, gravity: bool = True, payload=None):
     """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
     (n, 10) written in them. Without `velocity` (or `acceleration`) qd (or qdd) is held at an
     exact 0, and without `gravity` the base does not accelerate: the parts of the dynamics,
@@ -250,12 +311,13 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
 
     Joints in `held` (index -> value [rad or m]) enter as that constant position: for a joint
     the dynamics cannot depend on (reduce.structural_independence) this is exact, and its
-    rotation folds away.
+    rotation folds away. With `payload` (a PayloadSpec) the load is 10 more inputs (the module's
+    docstring), its force added to its body's (payload_force).
     """
     import casadi as ca
 
     n = robot.dof
-    x = ca.SX.sym("x", 4 * n)
+    x, _ = _inputs(robot, frames, payload, as_parameters=False)
     position = _positions(robot, frames, x, held or {})
     chain = frames.links
     gravity = [float(g) for g in snap(robot.gravity)] if gravity else [0.0] * 3
@@ -291,6 +353,10 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
             a_ang = vadd(vadd(a_ang, scale(qdd, u)), scale(qd, cross(v_ang, u)))
             v_ang = vadd(v_ang, scale(qd, u))
         fl, fa = body_force([float(v) for v in parameters[i]], v_lin, v_ang, a_lin, a_ang)
+        if payload is not None and i == payload.joint:
+            pl, pa = payload_force([x[4 * n + k] for k in range(10)], *link_placement(frames, payload),
+                                   v_lin, v_ang, a_lin, a_ang)
+            fl, fa = vadd(fl, pl), vadd(fa, pa)
         vel_lin.append(v_lin), vel_ang.append(v_ang), acc_lin.append(a_lin), acc_ang.append(a_ang)
         f_lin.append(fl), f_ang.append(fa), rot.append(r)
     tau = [0.0] * n
@@ -308,27 +374,34 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
     return x, out
 
 
-def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """(N, 4n) program inputs at states (N, n): cos/sin of q + offset (or q) pairs, qd, qdd."""
+def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+           load: np.ndarray | None = None) -> np.ndarray:
+    """(N, 4n) program inputs at states (N, n): cos/sin of q + offset (or q) pairs, qd, qdd; and
+    (N, 4n + 10) with a load's 10 numbers (payload.Payload.vector, (10,) or (N, 10)) after them."""
     q = np.atleast_2d(q)
     angle = q + np.asarray(offsets)
     n = q.shape[1]
-    out = np.zeros((q.shape[0], 4 * n))
+    out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)))
+    if load is not None:
+        out[:, 4 * n :] = load
     prismatic = np.array([j.type == "prismatic" for j in robot.joints])
     out[:, 0 : 2 * n : 2] = np.where(prismatic, q, np.cos(angle))
     out[:, 1 : 2 * n : 2] = np.where(prismatic, 0.0, np.sin(angle))
     out[:, 2 * n : 3 * n] = qd
-    out[:, 3 * n :] = qdd
+    out[:, 3 * n : 4 * n] = qdd
     return out
 
 
-def input_box(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def input_box(robot, offsets: np.ndarray, payload=None) -> tuple[np.ndarray, np.ndarray]:
     """(bounds, angle) of the program's 4n inputs over the state bounds: |cos|, |sin| <= 1,
     |q| of a prismatic joint within its range, |qd| <= velocity, |qdd| <= acceleration; and
-    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere)."""
+    for cos and sin the largest |q + offset| [rad] in the joint's range (0 elsewhere). With a
+    `payload` (PayloadSpec), 10 more: the load's over its box (PayloadSpec.input_bounds)."""
     n = robot.dof
-    bounds = np.zeros(4 * n)
-    angle = np.zeros(4 * n)
+    bounds = np.zeros(4 * n + (0 if payload is None else 10))
+    angle = np.zeros(len(bounds))
+    if payload is not None:
+        bounds[4 * n :] = payload.input_bounds()
     for i, (j, offset) in enumerate(zip(robot.joints, offsets)):
         if j.type == "prismatic":
             bounds[2 * i] = max(abs(j.lower), abs(j.upper))

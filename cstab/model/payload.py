@@ -1,0 +1,228 @@
+"""A payload known only at run time: the link it rides on, the box it is certified over, and a load.
+
+The dynamics are linear in the payload's inertial parameters, tau = tau_0(q, qd, qdd) +
+Y_p(q, qd, qdd) pi_p, so a form can take the load as an input (libfranka's `Model` does).
+A load is given as a rigid body rigidly attached to LINK, a link or frame on the chain's last
+moving body (tool0, a flange):
+
+    mass [kg]; com (3,) [m] in LINK's frame; inertia (6,) [kg·m²] about the com, in LINK's
+    axes, in the order xx, xy, yy, xz, yz, zz
+
+LINK's axes within 1e-9 of a signed permutation of its body's are taken as exactly that (a URDF's
+rpy="1.5707963 0 0" means a quarter turn): a load's com and inertia are given in those axes.
+`PayloadSpec` is LINK and the box a form certifies its error over: every load of mass <= MAX
+whose com lies within R of LINK's origin and whose inertia about its com is positive
+semi-definite with trace <= 2 mass R² (that of a body within radius R of its com).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import OptionError
+
+DEFAULT_MAX_MASS = 1.0  # [kg] of --payload-mass
+DEFAULT_RADIUS = 0.1  # [m] of --payload-offset
+INERTIA_ORDER = ("xx", "xy", "yy", "xz", "yz", "zz")
+_MATRIX = ((0, 1, 3), (1, 2, 4), (3, 4, 5))  # inertia[_MATRIX[r][c]] is entry (r, c)
+RAW = 10  # the load's numbers as given: mass, com (3), inertia about the com (6)
+SLACK = 1e-9  # relative: a load this close to the box's edge is inside (rounding of its own check)
+SQUARE = 1e-9  # LINK's axes within this of the body's (permuted, signed) are taken as exactly those
+
+
+@dataclass(frozen=True)
+class Payload:
+    """One load: mass [kg], com (3,) [m] in LINK's frame, inertia (6,) [kg·m²] about the com in
+    LINK's axes (xx, xy, yy, xz, yz, zz); the inertia defaults to a point mass's (zeros)."""
+
+    mass: float
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: tuple[float, ...] = (0.0,) * 6
+
+    def __post_init__(self):
+        com = tuple(float(c) for c in np.ravel(self.com))
+        inertia = tuple(float(c) for c in np.ravel(self.inertia))
+        if len(com) != 3 or len(inertia) != 6:
+            raise OptionError(f"a payload has a com of 3 numbers and an inertia of 6 ({', '.join(INERTIA_ORDER)}), "
+                              f"not {len(com)} and {len(inertia)}")
+        values = (float(self.mass),) + com + inertia
+        if not all(np.isfinite(values)):
+            raise OptionError("a payload's mass, com and inertia must be finite numbers")
+        if float(self.mass) < 0:
+            raise OptionError(f"a payload's mass must be zero or positive, not {float(self.mass):g} kg")
+        object.__setattr__(self, "mass", float(self.mass))
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "inertia", inertia)
+
+    @classmethod
+    def parse(cls, text: str, option: str = "--payload") -> "Payload":
+        """'MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]' -> a Payload, or a one-line OptionError."""
+        try:
+            values = [float(v) for v in str(text).replace(" ", "").split(",")]
+        except ValueError:
+            values = []
+        if len(values) not in (4, 10):
+            raise OptionError(f"{option} {text!r}: give MASS,CX,CY,CZ [kg, m] and optionally the six inertia entries "
+                              "IXX,IXY,IYY,IXZ,IYZ,IZZ [kg·m²] about the com")
+        return cls(values[0], tuple(values[1:4]), tuple(values[4:]) if len(values) == 10 else (0.0,) * 6)
+
+    @property
+    def vector(self) -> np.ndarray:
+        """(10,) the load's numbers as a form takes them: mass, com, inertia about the com."""
+        return np.array((self.mass,) + self.com + self.inertia)
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """(3, 3) the inertia about the com [kg·m²], LINK's axes."""
+        return np.array([[self.inertia[_MATRIX[r][c]] for c in range(3)] for r in range(3)])
+
+
+def as_payload(value) -> Payload:
+    """A Payload from a Payload or 10 numbers (mass, com, inertia about the com)."""
+    if isinstance(value, Payload):
+        return value
+    values = np.ravel(np.asarray(value, dtype=float))
+    if len(values) != RAW:
+        raise OptionError(f"a payload is a cstab.Payload or its {RAW} numbers (mass, com, inertia), not {len(values)}")
+    return Payload(values[0], tuple(values[1:4]), tuple(values[4:]))
+
+
+@dataclass(frozen=True)
+class PayloadSpec:
+    """LINK, where it sits on the last moving body, and the box a form is certified over."""
+
+    frame: str  # LINK: a link or frame of the model
+    joint: int  # index of the joint whose body carries it (the chain's last moving joint)
+    rotation: np.ndarray  # (3, 3) LINK's axes in that joint's Pinocchio frame
+    translation: np.ndarray  # (3,) [m] LINK's origin in that frame
+    max_mass: float = DEFAULT_MAX_MASS  # [kg]
+    radius: float = DEFAULT_RADIUS  # [m] com within this of LINK's origin; body within it of its com
+
+    def contains(self, load: Payload) -> bool:
+        """Is `load` inside the certified box? (mass <= MAX, |com| <= R, inertia positive
+        semi-definite with trace <= 2 mass R²; within a relative SLACK for the check's rounding.)"""
+        m, r = load.mass, self.radius
+        if m > self.max_mass * (1 + SLACK) or float(np.linalg.norm(load.com)) > r * (1 + SLACK):
+            return False
+        inertia = load.inertia_matrix
+        scale = max(m * r * r, 1e-300)
+        if np.trace(inertia) > 2 * m * r * r * (1 + SLACK) + SLACK * scale:
+            return False
+        return bool(np.linalg.eigvalsh(inertia).min() >= -SLACK * scale)
+
+    def describe(self, load: Payload) -> str:
+        """Why `load` is outside the box (or '' where it is inside)."""
+        if self.contains(load):
+            return ""
+        return (f"payload {load.mass:g} kg at com ({', '.join(f'{c:g}' for c in load.com)}) m is outside the certified "
+                f"box (mass <= {self.max_mass:g} kg, com within {self.radius:g} m of {self.frame}, inertia of a body "
+                f"within {self.radius:g} m of its com): the error bound does not cover it")
+
+    def input_bounds(self) -> np.ndarray:
+        """(10,) bounds of |mass|, |com_i|, |inertia entry| over the box: an inertia with trace
+        <= 2 m R² that is positive semi-definite has diagonal entries <= 2 m R² and off-diagonal
+        ones |I_ij| <= sqrt(I_ii I_jj) <= trace / 2 <= m R²."""
+        m, r = self.max_mass, self.radius
+        diagonal, off = 2 * m * r * r, m * r * r
+        return np.array([m, r, r, r, diagonal, off, diagonal, off, off, diagonal])
+
+    def to_dict(self) -> dict:
+        return {"frame": self.frame, "max_mass": self.max_mass, "radius": self.radius,
+                "rotation": np.asarray(self.rotation).tolist(), "translation": np.asarray(self.translation).tolist()}
+
+
+def payload_spec(robot, link: str, max_mass: float = DEFAULT_MAX_MASS, radius: float = DEFAULT_RADIUS) -> PayloadSpec:
+    """LINK of `robot` as a payload's frame, checked: it exists (else did-you-mean), it rides on the
+    chain's last moving body, MAX > 0 and R > 0; one-line OptionErrors."""
+    from .per_joint import suggest
+
+    if not max_mass > 0 or not np.isfinite(max_mass):
+        raise OptionError(f"--payload-mass {max_mass:g}: must be positive [kg]")
+    if not radius > 0 or not np.isfinite(radius):
+        raise OptionError(f"--payload-offset {radius:g}: must be positive [m]")
+    model = robot.model
+    import pinocchio as pin
+
+    frames = [f for f in model.frames if f.name != "universe"]
+    links = [f.name for f in frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
+    names = links + [f.name for f in frames if f.name not in links]  # links first in suggestions
+    if link not in names:
+        raise OptionError(f"--payload {link!r}: {robot.name} has no link or frame of that name; {suggest(link, names, 'links')}")
+    frame = model.frames[model.getFrameId(link)]
+    jid = int(frame.parentJoint)
+    last = [j for j in range(1, model.njoints) if j not in set(model.parents[1:])]
+    if jid == 0 or jid not in last or len(last) != 1:
+        on = [f.name for f in model.frames if f.parentJoint in last and f.name != "universe"]
+        where = "the fixed base" if jid == 0 else f"the body of joint {model.names[jid]}"
+        raise OptionError(f"--payload {link}: it rides on {where}, not on the chain's last moving body; "
+                          f"give one of {', '.join(on[:6])}" + (" ..." if len(on) > 6 else ""))
+    placement = frame.placement
+    return PayloadSpec(link, jid - 1, square(np.array(placement.rotation)), np.array(placement.translation),
+                       float(max_mass), float(radius))
+
+
+def square(rotation: np.ndarray) -> np.ndarray:
+    """A rotation within SQUARE of a signed permutation (URDF's rpy="1.5707963 0 0" for a quarter
+    turn) made that permutation exactly, so a load's com and inertia turn into the body's axes
+    without arithmetic; any other rotation as it is."""
+    snapped = np.round(rotation)
+    exact = np.abs(snapped).sum(axis=0)
+    if np.all(np.abs(rotation - snapped) <= SQUARE) and np.all(exact == 1) and np.all(np.abs(snapped).sum(axis=1) == 1):
+        return snapped + 0.0
+    return rotation
+
+
+def dynamic_parameters(raw: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """(10,) Pinocchio's dynamic parameters (m, m c, I about the origin: xx, xy, yy, xz, yz, zz) of
+    a load given as `raw` (mass, com, inertia about the com in LINK's frame), written in a frame in
+    which LINK sits at (rotation, translation)."""
+    raw = np.asarray(raw, dtype=float)
+    m, com = raw[0], raw[1:4]
+    inertia = np.array([[raw[4 + _MATRIX[r][c]] for c in range(3)] for r in range(3)])
+    c = rotation @ com + translation
+    i_c = rotation @ inertia @ rotation.T
+    i_o = i_c + m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+    return np.array([m, *(m * c), i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
+
+
+def attached(robot, spec: PayloadSpec, load: Payload):
+    """A copy of `robot`'s Pinocchio model with `load` added to the body LINK rides on: the truth
+    every loaded form is checked against."""
+    import pinocchio as pin
+
+    model = robot.model.copy()
+    jid = spec.joint + 1
+    params = dynamic_parameters(load.vector, spec.rotation, spec.translation)
+    model.inertias[jid] = pin.Inertia.FromDynamicParameters(
+        np.asarray(model.inertias[jid].toDynamicParameters()) + params)
+    return model
+
+
+def sample_payloads(spec: PayloadSpec, count: int, seed: int) -> list[Payload]:
+    """`count` loads in the box, seeded: first its corners (the largest mass, the com at R along an
+    axis, the inertia at the trace's limit along one axis), then random ones (mass uniform, com
+    uniform in the ball, a random positive semi-definite inertia with trace up to 2 m R²)."""
+    rng = np.random.default_rng(seed)
+    m, r = spec.max_mass, spec.radius
+    out = []
+    for k in range(min(count, 6)):
+        com = np.zeros(3)
+        com[k % 3] = r if k < 3 else -r
+        inertia = np.zeros((3, 3))
+        inertia[(k + 1) % 3, (k + 1) % 3] = 2 * m * r * r
+        out.append(Payload(m, tuple(com), _entries(inertia)))
+    while len(out) < count:
+        mass = float(rng.uniform(0.0, m))
+        direction = rng.normal(size=3)
+        com = direction / np.linalg.norm(direction) * r * float(rng.uniform()) ** (1 / 3)
+        a = rng.normal(size=(3, 3))
+        inertia = a @ a.T
+        inertia *= float(rng.uniform()) * 2 * mass * r * r / max(float(np.trace(inertia)), 1e-300)
+        out.append(Payload(mass, tuple(com), _entries(inertia)))
+    return out[:count]
+
+
+def _entries(inertia: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(inertia[r, c]) for r, c in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)))

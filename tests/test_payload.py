@@ -1,0 +1,253 @@
+"""A payload known at run time (build --payload LINK): every loaded part of the computed form, in
+Python and in C, against Pinocchio with the load attached to LINK (rnea, computeGeneralizedGravity,
+crba, nonLinearEffects, computeCoriolisMatrix), within its certified bound over the whole box."""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import replace
+
+import jsonschema
+import numpy as np
+import pinocchio as pin
+import pytest
+from cbuild import PARTS, compile_harness, run_parts_harness
+from conftest import adversarial_states, eval_values, robot, run_cli
+from test_compute import subject
+
+import cstab
+from cstab.cgen import generate, operation_count
+from cstab.files import hdf5
+from cstab.forms.computed.compile import compile_computation
+from cstab.model.dynamics import Dynamics
+from cstab.model.payload import Payload, attached, payload_spec, sample_payloads
+from cstab.resources import data_dir
+
+SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
+LINKS = {"ur5": "tool0", "panda": "panda_hand_tcp", "chain": "l5", "telescope": None}
+
+
+def spec_of(name: str, max_mass: float = 5.0, radius: float = 0.1):
+    r = subject(name)
+    link = LINKS[name] or [f.name for f in r.model.frames if f.parentJoint == r.model.njoints - 1][-1]
+    return payload_spec(r, link, max_mass, radius)
+
+
+@functools.cache
+def loaded_form(name: str, max_error: str = "1%", max_mass: float = 5.0):
+    r = subject(name)
+    return compile_computation(replace(r, payload=spec_of(name, max_mass)), max_error)
+
+
+def truth(r, spec, load: Payload, q, qd, qdd):
+    """Part -> Pinocchio's value with `load` attached, per state; the Christoffel matrix from the
+    loaded robot's exact coefficients (Gamma_ijk = C_ijk / 2, Gamma_ijj = C_ijj)."""
+    model = attached(r, spec, load)
+    data = model.createData()
+    out = {p: [] for p in ("torque", "gravity", "mass_matrix", "coriolis", "mdot")}
+    for x, v, a in zip(r.configuration(q).T, qd, qdd):
+        out["torque"].append(pin.rnea(model, data, x, v, a).copy())
+        g = pin.computeGeneralizedGravity(model, data, x).copy()
+        m = pin.crba(model, data, x).copy()
+        out["gravity"].append(g)
+        out["mass_matrix"].append(np.triu(m) + np.triu(m, 1).T)
+        out["coriolis"].append(pin.nonLinearEffects(model, data, x, v) - g)
+        c = pin.computeCoriolisMatrix(model, data, x, v).copy()
+        out["mdot"].append(c + c.T)
+    out = {k: np.array(v) for k, v in out.items()}
+    dyn = Dynamics(replace(r, model=model))
+    out["coriolis_matrix"] = dyn.coefficients.coriolis_matrix(dyn.evaluate(q), dyn.coefficients.ids, qd)
+    return out
+
+
+def row_error(part: str, got, want):
+    err = np.abs(got - want)
+    return err.sum(axis=2) if part.endswith("matrix") else err
+
+
+@pytest.mark.parametrize("name,mode", [("ur5", "double"), ("ur5", "float"), ("chain", "double"), ("chain", "float"),
+                                       ("telescope", "double"), ("panda", "float")])
+def test_every_loaded_part_is_within_its_certified_bound_of_pinocchio_with_the_load_attached(name, mode):
+    f, r = loaded_form(name), subject(name)
+    bound = f.certified_loaded(mode)
+    assert set(bound) == set(PARTS)
+    for k, load in enumerate(sample_payloads(f.payload, 5, 21)):  # corners of the box first, then random loads
+        assert f.payload_in_range(load)
+        q, qd, qdd = adversarial_states(r, 8, 30 + k)
+        want = truth(r, f.payload, load, q, qd, qdd)
+        got = {"torque": f.torque(q, qd, qdd, mode, payload=load)}
+        for part in PARTS[1:]:
+            got[part] = f.part(part, q, qd if part.startswith("coriolis") else None, mode, payload=load)
+        for part in PARTS:
+            err = row_error(part, got[part], want[part]).max(axis=0)
+            assert np.all(err <= bound[part] + SLACK * (1 + np.abs(want[part]).max())), (part, err, bound[part])
+
+
+@pytest.mark.parametrize("name", ["ur5", "chain"])
+def test_the_loaded_torque_stays_within_the_target_and_its_bound_grows_with_the_box(name):
+    f, small = loaded_form(name), loaded_form(name, "1%", 1.0)
+    for real in ("double", "float"):
+        assert np.all(f.certified_loaded(real)["torque"] <= f.tolerance)
+    assert np.all(np.array(f.measured["loaded_float"]) <= f.certified_loaded("float")["torque"])
+    grown = f.certified_loaded("double")["torque"] - f.certified_error("double")
+    assert np.all(grown >= 0) and np.any(f.certified_loaded("double")["torque"]
+                                         > small.certified_loaded("double")["torque"])
+
+
+def test_a_load_of_zero_mass_gives_the_plain_torque_and_every_plain_part_is_unchanged():
+    f, r = loaded_form("ur5"), subject("ur5")
+    q, qd, qdd = adversarial_states(r, 20, 40)
+    bound = f.certified_loaded("double")["torque"] + f.certified_error("double")
+    assert np.all(np.abs(f.torque(q, qd, qdd, payload=Payload(0.0)) - f.torque(q, qd, qdd)).max(axis=0) <= bound)
+    plain = Dynamics(r).torque(q, qd, qdd)
+    assert np.all(np.abs(f.torque(q, qd, qdd) - plain).max(axis=0) <= f.certified_error("double") + 1e-11)
+
+
+SPINDLE = """<?xml version="1.0"?><robot name="spindle"><link name="base"/>
+<joint name="lift" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+<limit lower="-2" upper="2" effort="50" velocity="2"/></joint>
+<link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
+<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.05"/></inertial></link>
+<joint name="spin" type="revolute"><parent link="arm"/><child link="disc"/><origin xyz="0.6 0 0"/><axis xyz="1 0 0"/>
+<limit lower="-3" upper="3" effort="5" velocity="4"/></joint>
+<link name="disc"><inertial><origin xyz="0.05 0 0"/><mass value="0.5"/>
+<inertia ixx="0.002" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+<joint name="flange" type="fixed"><parent link="disc"/><child link="tool"/><origin xyz="0.1 0 0"/></joint>
+<link name="tool"/></robot>"""
+
+
+def test_the_last_joint_is_not_dropped_when_a_load_rides_on_it(tmp_path):
+    """A last link symmetric about its axis makes its joint irrelevant, until a load rides on it."""
+    from cstab.model.robots import load_robot
+
+    (tmp_path / "spindle.urdf").write_text(SPINDLE)
+    r = load_robot(str(tmp_path / "spindle.urdf"))
+    assert [d.name for d in compile_computation(r, "1%").dropped] == ["spin"]
+    f = compile_computation(replace(r, payload=payload_spec(r, "tool", 1.0, 0.05)), "1%")
+    assert f.dropped == ()
+    load = Payload(1.0, (0.0, 0.05, 0.0))
+    q, qd, qdd = adversarial_states(r, 10, 46)
+    want = truth(r, f.payload, load, q, qd, qdd)["torque"]
+    assert np.all(np.abs(f.torque(q, qd, qdd, payload=load) - want).max(axis=0)
+                  <= f.certified_loaded("double")["torque"] + 1e-11)
+    assert np.abs(want[:, 1]).max() > 0.1  # the off-axis load needs the spindle's torque
+
+
+@pytest.mark.parametrize("lang", ["c", "c++"])
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_each_loaded_function_of_the_header_computes_what_python_computes(tmp_path, real, lang):
+    f, r = loaded_form("chain"), subject("chain")
+    header = generate(f, name="chain", real=real)
+    for part in PARTS:
+        assert f"void cstab_chain_{part}_loaded(" in header and f"CSTAB_CHAIN_HAS_{part.upper()}_LOADED 1" in header
+    assert "typedef struct {" in header and "} cstab_chain_payload;" in header
+    exe = compile_harness(tmp_path, header, "cstab_chain", r.dof, lang, PARTS, loaded=True)
+    q, qd, qdd = adversarial_states(r, 10, 41)
+    loads = np.array([p.vector for p in sample_payloads(f.payload, len(q), 42)])
+    kind = np.float32 if real == "float" else np.float64
+    q, qd, qdd, loads = (x.astype(kind).astype(np.float64) for x in (q, qd, qdd, loads))
+    out = run_parts_harness(exe, q, qd, qdd, PARTS, loads)
+    for part in PARTS:
+        want = np.array([f.torque(q[i], qd[i], qdd[i], real, payload=loads[i]) if part == "torque" else
+                         f.part(part, q[i], qd[i], real, payload=loads[i]) for i in range(len(q))])
+        allowed = 2 * f.certified_loaded(real)[part] if real == "float" else 1e-12 * (1 + np.abs(want).max())
+        assert np.all(row_error(part, out[part], want).max(axis=0) <= allowed), part
+
+
+def test_payload_in_range_in_c_agrees_with_python_inside_and_outside_the_box(tmp_path):
+    f, r = loaded_form("chain"), subject("chain")
+    spec = f.payload
+    inside = sample_payloads(spec, 8, 43)[6:] + [Payload(1.0, (0.05, 0, 0), (0.001, 0, 0.001, 0, 0, 0.001))]
+    outside = [Payload(6.0), Payload(1.0, (0.2, 0, 0)), Payload(1.0, (0, 0, 0), (0.03, 0, 0, 0, 0, 0)),
+               Payload(1.0, (0, 0, 0), (0.001, 0.002, 0.001, 0, 0, 0.001))]  # mass, com, trace, not semi-definite
+    loads = inside + outside
+    assert [f.payload_in_range(p) for p in loads] == [True] * len(inside) + [False] * len(outside)
+    exe = compile_harness(tmp_path, generate(f, name="chain", real="double"), "cstab_chain", r.dof, "c", ("torque",),
+                          loaded=True)
+    q = np.zeros((len(loads), r.dof))
+    out = run_parts_harness(exe, q, q, q, ("torque",), np.array([p.vector for p in loads]))
+    assert out["payload_in_range"].tolist() == [1] * len(inside) + [0] * len(outside)
+
+
+def test_the_header_says_the_box_and_each_loaded_bound_and_costs_little_more_than_the_plain_torque():
+    f = loaded_form("ur5")
+    text = generate(f, name="ur5", real="float")
+    assert "payload:      on tool0" in text and "mass <= 5 kg, |com| <= 0.1 m" in text
+    for part in PARTS:
+        assert f"  {part}_loaded: " in text
+    plain = sum(operation_count(f, "exact", "double").values())
+    loaded = sum(operation_count(f, "exact", "double", "torque_loaded").values())
+    assert plain < loaded <= 1.4 * plain  # operations; the time (make bench) is what the 1.3x target is of
+
+
+def test_hdf5_round_trip_keeps_the_payload_and_matches_the_schema(tmp_path):
+    f = loaded_form("chain")
+    hdf5.write(f, tmp_path / "a.h5")
+    hdf5.write(f, tmp_path / "b.h5")
+    assert (tmp_path / "a.h5").read_bytes() == (tmp_path / "b.h5").read_bytes()
+    jsonschema.validate(hdf5.describe(tmp_path / "a.h5"),
+                        json.loads((data_dir("schemas") / "compute.schema.json").read_text()))
+    back = cstab.load(tmp_path / "a.h5")
+    load = sample_payloads(f.payload, 7, 44)[-1]
+    q, qd, qdd = adversarial_states(subject("chain"), 5, 45)
+    assert back.payload.frame == "l5" and back.payload.max_mass == 5.0
+    assert np.array_equal(back.torque(q, qd, qdd, payload=load), f.torque(q, qd, qdd, payload=load))
+    assert np.array_equal(back.certified_loaded("float")["mass_matrix"], f.certified_loaded("float")["mass_matrix"])
+
+
+def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass():
+    plain = compile_computation(subject("chain"), "1%")
+    with pytest.raises(cstab.OptionError, match="takes no payload"):
+        plain.torque(np.zeros(5), payload=cstab.Payload(1.0))
+    with pytest.raises(cstab.OptionError, match="zero or positive"):
+        cstab.Payload(-1.0)
+    with pytest.raises(cstab.OptionError, match="fixed32"):
+        loaded_form("chain").torque(np.zeros(5), mode="fixed32", payload=cstab.Payload(1.0))
+
+
+def test_build_and_eval_with_a_payload_on_the_command_line(fresh_dir):
+    done = run_cli("build", "ur5", "--max-error", "1%", "--payload", "tool0", "--payload-mass", "5", "-o", "u.h5",
+                   ok=True)
+    assert "payload  on tool0" in done.output and "plan     a payload known at run time" in done.output
+    f = cstab.load(fresh_dir / "u.h5")
+    q = np.array([0.1, -1.0, 1.0, 0.2, 1.0, 0.3])
+    out = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--payload", "2,0,0,0.05", ok=True).output
+    assert np.array_equal(eval_values(out)[0], f.torque(q, payload=Payload(2.0, (0, 0, 0.05))))
+    assert not np.array_equal(eval_values(out)[0], f.torque(q))
+    far = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--payload", "6,0,0,0", ok=True)
+    assert "warning: payload 6 kg" in far.output and "outside the certified box" in far.output
+    s = json.loads(run_cli("inspect", "u.h5", "--format", "json", ok=True).output)
+    jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    assert s["payload"]["frame"] == "tool0" and set(s["payload"]["certified_error"]) == set(PARTS)
+    header = run_cli("build", "ur5", "--max-error", "1%", "--payload", "tool0", "-o", "u.h", ok=True)
+    assert "void cstab_ur5_gravity_loaded(" in (fresh_dir / "u.h").read_text() and header.exit_code == 0
+
+
+@pytest.mark.parametrize("args,message", [
+    (("--payload", "tool"), "did you mean tool0 or"),
+    (("--payload", "forearm_link"), "not on the chain's last moving body"),
+    (("--payload", "tool0", "--payload-mass", "0"), "--payload-mass 0: must be positive"),
+    (("--payload", "tool0", "--payload-offset", "-1"), "--payload-offset -1: must be positive"),
+    (("--payload-mass", "2"), "give --payload too"),
+    (("--payload", "tool0", "--method", "plan"), "input of computed forms only"),
+    (("--payload", "tool0", "--real", "fixed32"), "float or double"),
+])
+def test_bad_payload_options_get_one_line_and_a_nonzero_exit(fresh_dir, args, message):
+    extra = () if "--method" in args else ("--max-error", "1%")
+    done = run_cli("build", "ur5", *extra, *args, "-o", "x.h")
+    assert done.exit_code != 0 and message in done.output and "Traceback" not in done.output
+    assert len(done.output.strip().splitlines()) == 1 and not (fresh_dir / "x.h").exists()
+
+
+def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
+    run_cli("build", "ur5", "--max-error", "1%", "-o", "p.h5", ok=True)
+    done = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--payload", "1,0,0,0")
+    assert done.exit_code != 0 and "built without --payload" in done.output
+    bad = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--payload", "1,0")
+    assert bad.exit_code != 0 and "MASS,CX,CY,CZ" in bad.output
+
+
+def test_the_target_of_a_percentage_counts_the_box_largest_load():
+    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), "1%")
+    assert np.all(f.tolerance >= plain.tolerance - 1e-12) and f.tolerance[-1] > plain.tolerance[-1]
