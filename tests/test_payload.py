@@ -251,3 +251,50 @@ def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
 def test_the_target_of_a_percentage_counts_the_box_largest_load():
     f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), "1%")
     assert np.all(f.tolerance >= plain.tolerance - 1e-12) and f.tolerance[-1] > plain.tolerance[-1]
+
+
+def test_fit_recovers_a_2_kg_payload_from_a_simulated_12_s_log_with_1_percent_noise(fresh_dir):
+    """excite writes the log of ur5 carrying 2 kg on tool0 (1% torque noise, 12 s); fit --payload
+    finds its mass within 2% and its com within 5 mm, the rest of the arm held; OUT is a robot."""
+    com = np.array([0.01, -0.02, 0.05])
+    run_cli("excite", "ur5", "--simulate", "--noise", "0.01", "--seconds", "12", "--payload",
+            "2," + ",".join(map(str, com)), "--payload-frame", "tool0", "-o", "log.csv", ok=True)
+    done = run_cli("fit", "ur5", "--data", "log.csv", "--payload", "tool0", "--max-error", "1%", "-o", "loaded.h5",
+                   ok=True)
+    assert "payload  fitted on tool0" in done.output and " ± " in done.output
+    s = json.loads(run_cli("inspect", "loaded.h5", "--format", "json", ok=True).output)
+    jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    p = s["payload"]
+    assert p["frame"] == "tool0" and abs(p["mass"] - 2.0) <= 0.02 * 2.0
+    assert np.linalg.norm(np.array(p["com"]) - com) <= 0.005
+    assert 0 < p["uncertainty"]["mass"] < 0.02 and len(p["uncertainty"]["inertia"]) == 6
+    assert abs(p["mass"] - 2.0) <= 5 * p["uncertainty"]["mass"] + 1e-3  # the sigma is of the right size
+    # OUT is ur5 carrying it: its gravity torques are the loaded arm's, and it is a ROBOT for build
+    r = robot("ur5")
+    spec = payload_spec(r, "tool0")
+    q = np.array([[0.3, -1.2, 1.0, -0.5, 1.1, 0.4]])
+    want = Dynamics(replace(r, model=attached(r, spec, Payload(2.0, tuple(com))))).torque(q, 0 * q, 0 * q)
+    form = cstab.load(fresh_dir / "loaded.h5")
+    assert np.all(np.abs(form.torque(q[0]) - want[0]) <= 0.01 * np.abs(want[0]) + form.tolerance)
+    again = run_cli("build", "loaded.h5", "--max-error", "1%", "-o", "again.h5", ok=True)
+    assert "payload  fitted on tool0" in again.output
+
+
+def test_fit_payload_refuses_a_log_that_does_not_move_the_load(fresh_dir):
+    t = np.arange(0, 2, 0.01)
+    rows = np.hstack([t[:, None], np.zeros((len(t), 12)), np.tile([0, -20.0, -5.0, 0, 0, 0], (len(t), 1))])
+    np.savetxt(fresh_dir / "still.csv", rows, delimiter=",")
+    done = run_cli("fit", "ur5", "--data", "still.csv", "--payload", "tool0", "-o", "x.h5")
+    assert done.exit_code != 0 and "excites the payload too little" in done.output and "Traceback" not in done.output
+    assert not (fresh_dir / "x.h5").exists()
+
+
+def test_simulate_with_a_known_load_tracks_better_and_prints_both_cases(fresh_dir):
+    done = run_cli("simulate", "rod3", "--payload", "2", "--payload-known", "--controllers", "inverse,exact",
+                   "--format", "json", ok=True)
+    out = json.loads(done.output[done.output.index("{"):])
+    assert set(out) >= {"inverse", "exact", "inverse+load", "exact+load", "setup"}
+    assert max(out["inverse+load"]["rms"]) < 0.2 * max(out["inverse"]["rms"])
+    assert np.allclose(out["inverse+load"]["rms"], out["exact+load"]["rms"], rtol=0.05, atol=1e-6)
+    bad = run_cli("simulate", "rod3", "--payload-known")
+    assert bad.exit_code != 0 and "give --payload M" in bad.output

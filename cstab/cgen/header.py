@@ -132,7 +132,7 @@ LOADED = "_loaded"  # suffix of a part's function that carries a payload (build 
 
 def loaded_signature(part: str) -> tuple[str, tuple[str, ...]]:
     """A loaded part's comment and arguments: the plain part's, the load before the output."""
-    about, args = SIGNATURES[part]
+    args = SIGNATURES[part][1]
     return (f"As cstab_{{name}}_{part}, carrying the load *load on the payload frame (cstab_{{name}}_payload).",
             args[:-1] + ("const P *load",) + args[-1:])
 

@@ -15,6 +15,7 @@ from .options import (
     RobotSpec,
     TableSpec,
     compile_options,
+    payload_option,
     robot_options,
     verbosity_options,
 )
@@ -30,11 +31,14 @@ from .options import (
               help="Share of the log, at its end, held out of the fit to measure its prediction.")
 @click.option("--window", type=float, default=DEFAULT_WINDOW, show_default=True, metavar="SECONDS",
               help="Savitzky-Golay window [s] for accelerations when the log has no qdd columns.")
+@payload_option("Fit only a payload carried on LINK (a link or frame on the last moving body): its mass, com and "
+                "inertia, the rest of ROBOT held as it is (ROBOT may itself be a fitted robot); OUT is ROBOT "
+                "carrying it.", "LINK", default=None)
 @compile_options
 @verbosity_options
 @click.pass_obj
 @library_errors
-def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table: TableSpec, out: OutputSpec,
+def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, payload, table: TableSpec, out: OutputSpec,
         max_error, budget, method) -> None:
     """Identify ROBOT's inertial parameters and joint friction (viscous, Coulomb, offset) from
     a log of its own motion, then compile the fitted robot as `build` does and write it.
@@ -52,6 +56,7 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table:
       cstab fit ur5 --data ur5_log.csv --max-error 1% -o ur5_fit.h     # firmware, with friction
       cstab inspect panda_fit.h5
       cstab report panda_fit.h5
+      cstab fit ur5 --data carrying.csv --payload tool0 -o ur5_loaded.h5   # the payload only
     """
     from ..fit.identify import fit as identify
     from ..fit.motion import read_log
@@ -60,9 +65,17 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, table:
     prior = robot.load(ctx)
     target = Target.named(out, fmt, prior, stem=f"{prior.name}_fit")
     log = read_log(data, prior, window)
-    ctx.info(f"fitting {prior.name} to {data}: {len(log):,} rows; {log.filtering}")
-    fitted, _ = identify(prior, log, holdout, prior_spec=robot.prior(), progress=ctx.debug)
-    warn_if_another_robot(ctx, prior, fitted.identified.rms)
+    if payload is not None:
+        from ..fit.payload import fit_payload
+        from ..model.payload import payload_spec
+
+        spec = payload_spec(prior, payload)
+        ctx.info(f"fitting a payload on {payload} of {prior.name} to {data}: {len(log):,} rows; {log.filtering}")
+        fitted, _ = fit_payload(prior, spec, log, holdout, prior_spec=robot.prior(), progress=ctx.debug)
+    else:
+        ctx.info(f"fitting {prior.name} to {data}: {len(log):,} rows; {log.filtering}")
+        fitted, _ = identify(prior, log, holdout, prior_spec=robot.prior(), progress=ctx.debug)
+        warn_if_another_robot(ctx, prior, fitted.identified.rms)
     emit(ctx, fitted, target, table, max_error, budget, method)
 
 

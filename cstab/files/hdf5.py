@@ -108,6 +108,8 @@ def _write_fit(f, fit: Identification) -> None:
     for key in sorted(fit.rms):
         dataset(g, f"rms_{key}", fit.rms[key], np.float64)
     dataset(g, "unexcited", fit.unexcited, "str")
+    if fit.payload is not None:
+        g.attrs["payload"] = json.dumps(fit.payload, sort_keys=True)
 
 
 def _read_friction(f) -> Friction | None:
@@ -128,6 +130,7 @@ def _read_fit(f, friction: Friction | None) -> Identification | None:
         rms={key[4:]: g[key][()].tolist() for key in g if key.startswith("rms_")},
         base_parameters=int(g.attrs["base_parameters"]), condition=float(g.attrs["condition"]),
         unexcited=strings(g["unexcited"]),
+        payload=json.loads(g.attrs["payload"]) if "payload" in g.attrs else None,
     )
 
 

@@ -50,7 +50,9 @@ def provenance(form: Form) -> dict:
         out["friction"] = {k: [float(x) for x in getattr(friction, k)] for k in ("viscous", "coulomb", "offset",
                                                                               "smoothing")}
     if fit is not None:
-        out["fit"] = {k: v for k, v in fit.summary().items() if k != "friction"}
+        out["fit"] = {k: v for k, v in fit.summary().items() if k not in ("friction", "payload")}
+        if fit.payload is not None:
+            out["payload"] = dict(fit.payload)
     return out
 
 
@@ -72,6 +74,9 @@ def _fit_lines(form: Form, s: dict) -> list[str]:
     for i, j in enumerate(form.joints):
         lines.append(f"  {j.name:<{width}}  {rms['train'][i]:.3g} | {rms['held_out'][i]:.3g}; "
                      f"{rms['prior_held_out'][i]:.3g} | {rms['least_squares_held_out'][i]:.3g} {unit(j.type)}")
+    lines += _payload_fit_lines(s)
+    if "friction" not in s:
+        return lines
     fr = s["friction"]
     lines.append("friction viscous, Coulomb (times qd/(|qd| + eps)) and offset, per joint, in every torque:")
     for i, j in enumerate(form.joints):
@@ -79,6 +84,22 @@ def _fit_lines(form: Form, s: dict) -> list[str]:
         lines.append(f"  {j.name:<{width}}  {fr['viscous'][i]:.3g} {unit(j.type)}·s/{speed[:-2]}, "
                      f"{fr['coulomb'][i]:.3g} {unit(j.type)} (eps {fr['smoothing'][i]:g} {speed}), {fr['offset'][i]:.3g} {unit(j.type)}")
     return lines
+
+
+def _payload_fit_lines(s: dict) -> list[str]:
+    """A payload fit (fit --payload): the load found, with one sigma of each number."""
+    p = s.get("payload")
+    if p is None or "mass" not in p:
+        return []
+    u = p["uncertainty"]
+
+    def pm(values, sigmas, digits=".4g"):
+        return ", ".join(f"{v:{digits}} ± {e:.2g}" for v, e in zip(values, sigmas))
+
+    return [f"payload  fitted on {p['frame']} (the rest of the arm held): mass {p['mass']:.4g} ± {u['mass']:.2g} kg",
+            f"         com [m] in {p['frame']}'s frame: {pm(p['com'], u['com'])}",
+            "         inertia about the com [kg·m²] (xx, xy, yy, xz, yz, zz): "
+            + pm(p["inertia"], u["inertia"], ".3g")]
 
 
 def coefficient_summary(t: Form, sections: int, grid: list, itemsize: int) -> dict:

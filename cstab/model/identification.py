@@ -20,7 +20,7 @@ class Identification:
     prior: dict  # the prior robot: argument and options, to rebuild it (load_fitted)
     prior_sha256: str
     parameters: np.ndarray  # (n, 10) fitted dynamic parameters per body, Pinocchio's order
-    friction: Friction
+    friction: Friction | None  # None: a payload fit of an arm without fitted friction
     log: str  # the log file
     filtering: str
     holdout: float
@@ -29,11 +29,16 @@ class Identification:
     base_parameters: int
     condition: float
     unexcited: list  # directions the data hardly excite, each "body: parameters"
+    payload: dict | None = None  # a payload fit (fit --payload): frame, mass, com, inertia, uncertainty
 
     def summary(self) -> dict:
-        return {"prior": self.prior, "prior_sha256": self.prior_sha256, "log": self.log, "filtering": self.filtering,
-                "holdout": self.holdout, "rows": self.rows, "rms": self.rms, "base_parameters": self.base_parameters,
-                "condition": self.condition, "unexcited": self.unexcited,
-                "parameters": [[float(x) for x in body] for body in self.parameters],
-                "friction": {"viscous": self.friction.viscous.tolist(), "coulomb": self.friction.coulomb.tolist(),
-                             "offset": self.friction.offset.tolist(), "smoothing": self.friction.smoothing.tolist()}}
+        out = {"prior": self.prior, "prior_sha256": self.prior_sha256, "log": self.log, "filtering": self.filtering,
+               "holdout": self.holdout, "rows": self.rows, "rms": self.rms, "base_parameters": self.base_parameters,
+               "condition": self.condition, "unexcited": self.unexcited,
+               "parameters": [[float(x) for x in body] for body in self.parameters]}
+        if self.friction is not None:  # a payload fit holds the arm as it is: with or without friction
+            out["friction"] = {"viscous": self.friction.viscous.tolist(), "coulomb": self.friction.coulomb.tolist(),
+                               "offset": self.friction.offset.tolist(), "smoothing": self.friction.smoothing.tolist()}
+        if self.payload is not None:
+            out["payload"] = self.payload
+        return out

@@ -190,13 +190,18 @@ def dynamic_parameters(raw: np.ndarray, rotation: np.ndarray, translation: np.nd
 def attached(robot, spec: PayloadSpec, load: Payload):
     """A copy of `robot`'s Pinocchio model with `load` added to the body LINK rides on: the truth
     every loaded form is checked against."""
+    return with_parameters_added(robot, spec, dynamic_parameters(load.vector, spec.rotation, spec.translation))
+
+
+def with_parameters_added(robot, spec: PayloadSpec, parameters: np.ndarray):
+    """A copy of `robot`'s Pinocchio model with dynamic `parameters` (10, in the carrying joint's
+    frame) added to the body LINK rides on."""
     import pinocchio as pin
 
     model = robot.model.copy()
     jid = spec.joint + 1
-    params = dynamic_parameters(load.vector, spec.rotation, spec.translation)
     model.inertias[jid] = pin.Inertia.FromDynamicParameters(
-        np.asarray(model.inertias[jid].toDynamicParameters()) + params)
+        np.asarray(model.inertias[jid].toDynamicParameters()) + np.asarray(parameters, dtype=float))
     return model
 
 

@@ -80,7 +80,7 @@ def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
             f"{spec.radius:g} m, inertia of a",
             f"              body within {spec.radius:g} m of its com; torque_loaded {ops[f'torque{LOADED}']} "
             f"operations per call, torque {ops['torque']}",
-            f"  loaded bounds [the part's measure], and what the box adds to the plain ones:"]
+            "  loaded bounds [the part's measure], and what the box adds to the plain ones:"]
     for part in loaded:
         base = part[: -len(LOADED)]
         rows.append(f"  {part}: " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bounds[base]))
@@ -200,7 +200,7 @@ def _program(form, part: str) -> Program:
 
 
 def _base(part: str) -> str:
-    return part[: -len(LOADED)] if part.endswith(LOADED) else part
+    return part.removesuffix(LOADED)
 
 
 OUTPUT = {"torque": "tau", "gravity": "g", "mass_matrix": "M", "coriolis": "cor", "coriolis_matrix": "C"}

@@ -114,7 +114,7 @@ class BodyBound:
     ei: float
 
     @classmethod
-    def constant(cls, r: "Rounding", params: np.ndarray) -> "BodyBound":
+    def constant(cls, r: Rounding, params: np.ndarray) -> BodyBound:
         io = _inertia(params)
         m, h, frobenius = abs(float(params[0])), float(np.linalg.norm(params[1:4])), float(np.linalg.norm(io))
         return cls(m, r.param * m, h, r.param * h, float(np.linalg.norm(io, 2)), frobenius, r.param * frobenius)

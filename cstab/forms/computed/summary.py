@@ -37,11 +37,13 @@ def summary(form: Computation) -> dict:
 
 
 def _payload(form: Computation) -> dict:
-    """The payload a form takes as an input: its frame, box, loaded operations and bounds."""
+    """The payload a form takes as an input: its frame, box, loaded operations and bounds (beside a
+    payload fit's numbers, where the robot's fit found one)."""
     if form.payload is None:
         return {}
     spec = form.payload
-    return {"payload": {
+    fitted = provenance(form).get("payload", {})
+    return {"payload": fitted | {
         "frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass, "radius": spec.radius,
         "operations": {part: operation_count(form, "exact", "double", f"{part}_loaded") for part in form.loaded},
         "certified_error": {part: {mode: [float(x) for x in form.certified_loaded(mode)[part]]
@@ -68,7 +70,7 @@ def text(form: Computation, s: dict) -> list[str]:
 
 
 def _payload_lines(form: Computation, s: dict) -> list[str]:
-    if "payload" not in s:
+    if form.payload is None:  # a payload fit's numbers are printed with the fit
         return []
     p = s["payload"]
     ops = {part: sum(v.values()) for part, v in p["operations"].items()}
