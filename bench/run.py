@@ -16,6 +16,9 @@
    generated source of the same quantity (computeGeneralizedGravity; crba; nonLinearEffects with
    gravity off), in the same harness, the same way (target: >= 1.2x faster at -O2).
 6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
+7. A payload known at run time: each arm's header with --payload LINK --payload-mass 5, its
+   torque_loaded against its torque in one harness (target: <= 1.3x at -O2), and the compiled
+   torque_loaded against rnea with random loads of the box attached (target: within 1%).
 """
 
 from __future__ import annotations
@@ -399,9 +402,81 @@ def bench_parts(d: Path, robot, args: list[str]) -> dict:
     return out
 
 
+PAYLOAD_LINKS = {"ur5": "tool0", "panda": "panda_hand_tcp", "kinova": "j2s6s200_end_effector", "z1": "gripperMover",
+                 "xarm7": "link_eef"}
+
+
+def bench_payload() -> None:
+    """Section 7: a payload known at run time. Each arm's default header with --payload LINK
+    --payload-mass 5 (double): torque_loaded against torque, gravity_loaded against gravity, on the
+    same states and random loads in the box, in one harness (-O2), and the loaded torque's largest
+    error against rnea with each load attached, beside the target (targets: <= 1.3x, within 1%)."""
+    from arms import ARMS, random_arm
+
+    from cstab.model.payload import attached, payload_spec, sample_payloads
+
+    print("\n== 7. payload known at run time: --max-error 1% --payload LINK --payload-mass 5 --real double")
+    print("   (torque_loaded vs torque and gravity_loaded vs gravity of the same header, bench/payload_bench.c, -O2;")
+    print("   1000 states, a random load in the box for each; fastest of 7 rounds; max error of the compiled")
+    print("   torque_loaded against rnea with that load attached, as a share of the target)")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        arms = {name: (arg, lock, PAYLOAD_LINKS[name]) for name, (arg, lock) in ARMS.items()}
+        for seed in (2026, 7):
+            path = work / f"random6_{seed}.urdf"
+            path.write_text(random_arm(6, seed))
+            arms[f"random6-{seed}"] = (str(path), (), "l6")
+        print(f"{'arm':<14}{'link':<24}{'torque ns':>10}{'loaded':>9}{'ratio':>7}{'gravity':>9}{'loaded':>9}"
+              f"{'ratio':>7}{'max err / target':>18}")
+        for name, (arg, lock, link) in arms.items():
+            d = work / name
+            d.mkdir()
+            locks = [x for item in lock for x in ("--lock", item)]
+            done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
+                                   "double", "--payload", link, "--payload-mass", "5", "--name", "arm", "-o",
+                                   str(d / "arm.h"), "--summary", "json"], capture_output=True, text=True,
+                                  cwd=HERE.parent)
+            if done.returncode != 0:
+                print(f"{name:<14}build failed: {done.stderr.strip()}")
+                continue
+            target = np.array(json.loads(done.stdout)["tolerance"])  # the header's per-joint target
+            robot = load_robot(arg, lock=lock)
+            spec = payload_spec(robot, link, 5.0)
+            q, qd, qdd = sample_states(robot, 1000, 5)
+            loads = sample_payloads(spec, 1000, 6)
+            np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
+            np.savetxt(d / "loads.txt", np.array([p.vector for p in loads]), fmt="%.17g")
+            (d / "impl.c").write_text('#define CSTAB_ARM_IMPLEMENTATION\n#include "arm.h"\n')
+            exe = d / "bench"
+            subprocess.run(["cc", "-std=c99", "-O2", f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
+                            f"-DDOF={robot.dof}", str(HERE / "payload_bench.c"), str(d / "impl.c"), "-o", str(exe)],
+                           check=True)
+            args = [str(d / "states.txt"), str(d / "loads.txt"), "20"]
+            ns: dict = {}
+            for _ in range(ROUNDS):  # interleaved; noise only adds time: the fastest round is the cost
+                for key in (("plain", "torque"), ("loaded", "torque"), ("plain", "gravity"), ("loaded", "gravity")):
+                    took = float(subprocess.run([str(exe), *key, *args], capture_output=True, text=True,
+                                                check=True).stdout)
+                    ns[key] = min(ns.get(key, np.inf), took)
+            got = np.loadtxt(subprocess.run([str(exe), "values", "torque", *args], capture_output=True, text=True,
+                                            check=True).stdout.splitlines())
+            import pinocchio as pin
+
+            want = []
+            for load, x, v, a in zip(loads, robot.configuration(q).T, qd, qdd):
+                model = attached(robot, spec, load)
+                want.append(np.asarray(pin.rnea(model, model.createData(), x, v, a)))
+            share = float((np.abs(got - np.array(want)).max(axis=0) / target).max())
+            t, tl, g, gl = ns["plain", "torque"], ns["loaded", "torque"], ns["plain", "gravity"], ns["loaded", "gravity"]
+            print(f"{name:<14}{link:<24}{t:>10.1f}{tl:>9.1f}{tl / t:>6.2f}x{g:>9.1f}{gl:>9.1f}{gl / g:>6.2f}x"
+                  f"{share:>17.3f}", flush=True)
+        print("targets: torque_loaded <= 1.3x torque; max error / target <= 1")
+
+
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.path.insert(0, str(HERE))
-    sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3}
+    sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3,
+                "payload": bench_payload}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()

@@ -207,9 +207,9 @@ def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass(
 
 
 def test_build_and_eval_with_a_payload_on_the_command_line(fresh_dir):
-    done = run_cli("build", "ur5", "--max-error", "1%", "--payload", "tool0", "--payload-mass", "5", "-o", "u.h5",
-                   ok=True)
-    assert "payload  on tool0" in done.output and "plan     a payload known at run time" in done.output
+    done = run_cli("build", "ur5", "--max-error", "1%", "--method", "compute", "--payload", "tool0", "--payload-mass",
+                   "5", "-o", "u.h5", ok=True)
+    assert "payload  on tool0" in done.output and "torque_loaded" in done.output
     f = cstab.load(fresh_dir / "u.h5")
     q = np.array([0.1, -1.0, 1.0, 0.2, 1.0, 0.3])
     out = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--payload", "2,0,0,0.05", ok=True).output
@@ -220,7 +220,8 @@ def test_build_and_eval_with_a_payload_on_the_command_line(fresh_dir):
     s = json.loads(run_cli("inspect", "u.h5", "--format", "json", ok=True).output)
     jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
     assert s["payload"]["frame"] == "tool0" and set(s["payload"]["certified_error"]) == set(PARTS)
-    header = run_cli("build", "ur5", "--max-error", "1%", "--payload", "tool0", "-o", "u.h", ok=True)
+    header = run_cli("build", "ur5", "--max-error", "1%", "--method", "compute", "--payload", "tool0", "-o", "u.h",
+                     ok=True)
     assert "void cstab_ur5_gravity_loaded(" in (fresh_dir / "u.h").read_text() and header.exit_code == 0
 
 
@@ -230,7 +231,7 @@ def test_build_and_eval_with_a_payload_on_the_command_line(fresh_dir):
     (("--payload", "tool0", "--payload-mass", "0"), "--payload-mass 0: must be positive"),
     (("--payload", "tool0", "--payload-offset", "-1"), "--payload-offset -1: must be positive"),
     (("--payload-mass", "2"), "give --payload too"),
-    (("--payload", "tool0", "--method", "plan"), "input of computed forms only"),
+    (("--payload", "tool0", "--method", "grid", "--max-error", "1%"), "far larger still"),
     (("--payload", "tool0", "--real", "fixed32"), "float or double"),
 ])
 def test_bad_payload_options_get_one_line_and_a_nonzero_exit(fresh_dir, args, message):
@@ -298,3 +299,92 @@ def test_simulate_with_a_known_load_tracks_better_and_prints_both_cases(fresh_di
     assert np.allclose(out["inverse+load"]["rms"], out["exact+load"]["rms"], rtol=0.05, atol=1e-6)
     bad = run_cli("simulate", "rod3", "--payload-known")
     assert bad.exit_code != 0 and "give --payload M" in bad.output
+
+
+# --- grids and plans: the payload as ten point-mass forms (forms/payload.py) ----------------------
+@functools.cache
+def stored_form(kind: str):
+    """rod3 carrying up to 2 kg within 5 cm of link3: a grid at M = 8, a plan at 1%."""
+    from cstab.forms.grid.build import build
+    from cstab.forms.plan.compile import compile_plan
+
+    r = robot("rod3")
+    loaded = replace(r, payload=payload_spec(r, "link3", 2.0, 0.05))
+    return build(loaded, resolution=("8",), tolerance="0.1%")[0] if kind == "grid" else compile_plan(loaded, "1%")
+
+
+@pytest.mark.parametrize("kind,mode", [("grid", "nearest"), ("grid", "linear"), ("grid", "cubic"), ("plan", "exact")])
+def test_every_loaded_part_of_a_grid_or_plan_is_within_its_certified_bound_of_pinocchio(kind, mode):
+    f, r = stored_form(kind), robot("rod3")
+    bound = f.certified_loaded(mode)
+    assert set(bound) == set(PARTS) and len(f.payload_basis.forms) == 10
+    for k, load in enumerate(sample_payloads(f.payload, 5, 50)):
+        q, qd, qdd = adversarial_states(r, 8, 51 + k)
+        want = truth(r, f.payload, load, q, qd, qdd)
+        for part in PARTS:
+            got = (f.torque(q, qd, qdd, mode, payload=load) if part == "torque" else
+                   f.part(part, q, qd if part.startswith("coriolis") else None, mode, payload=load))
+            err = row_error(part, got, want[part]).max(axis=0)
+            assert np.all(err <= bound[part] + SLACK * (1 + np.abs(want[part]).max())), (part, err, bound[part])
+
+
+def test_the_point_forms_weights_reproduce_any_load_and_are_bounded_over_the_box():
+    from cstab.forms.payload import link_parameters, point_parameters
+
+    basis = stored_form("plan").payload_basis
+    for load in sample_payloads(basis.spec, 20, 52):
+        w = basis.weights(load)
+        rebuilt = sum(wj * point_parameters(p) for wj, p in zip(w, basis.points))
+        assert np.allclose(rebuilt, link_parameters(load), rtol=1e-12, atol=1e-14)
+        assert np.all(np.abs(w) <= basis.weight_bounds * (1 + 1e-12)) and abs(w.sum() - load.mass) < 1e-12
+
+
+@pytest.mark.parametrize("lang", ["c", "c++"])
+@pytest.mark.parametrize("kind,real", [("grid", "float"), ("grid", "double"), ("plan", "float"), ("plan", "double")])
+def test_a_grid_or_plan_header_loaded_functions_compute_what_python_computes(tmp_path, kind, real, lang):
+    from cstab.cgen import header_loaded
+
+    f, r = stored_form(kind), robot("rod3")
+    interp = "linear" if kind == "grid" else "exact"
+    header = generate(f, name="rod3", real=real, interp=interp)
+    assert "void cstab_rod3_p9_torque(" in header and "void cstab_rod3_mass_matrix_loaded(" in header
+    exe = compile_harness(tmp_path, header, "cstab_rod3", r.dof, lang, PARTS, loaded=True)
+    q, qd, qdd = adversarial_states(r, 10, 53)
+    loads = np.array([p.vector for p in sample_payloads(f.payload, len(q), 54)])
+    kind32 = np.float32 if real == "float" else np.float64
+    q, qd, qdd, loads = (x.astype(kind32).astype(np.float64) for x in (q, qd, qdd, loads))
+    out = run_parts_harness(exe, q, qd, qdd, PARTS, loads)
+    bound = header_loaded(f, real, interp)
+    mode = interp if kind == "grid" else None
+    for part in PARTS:
+        want = np.array([f.torque(q[i], qd[i], qdd[i], mode, payload=loads[i]) if part == "torque" else
+                         f.part(part, q[i], qd[i], mode, payload=loads[i]) for i in range(len(q))])
+        # |header - python| <= |header - exact| + |python - exact|: the header's bound and the form's own
+        allowed = bound[part] + f.certified_loaded(mode)[part] + 1e-9 * (1 + np.abs(want).max())
+        assert np.all(row_error(part, out[part], want).max(axis=0) <= allowed), part
+    inside = [f.payload_in_range(p) for p in loads[6:]]  # past the box's corners, which rounding may push out
+    assert all(inside) and out["payload_in_range"][6:].tolist() == [1] * len(inside)
+
+
+def test_a_grid_or_plan_with_a_payload_round_trips_through_hdf5_and_matches_its_schema(tmp_path):
+    for kind, schema_name in (("grid", "table.schema.json"), ("plan", "plan.schema.json")):
+        f = stored_form(kind)
+        hdf5.write(f, tmp_path / f"{kind}.h5")
+        jsonschema.validate(hdf5.describe(tmp_path / f"{kind}.h5"),
+                            json.loads((data_dir("schemas") / schema_name).read_text()))
+        back = cstab.load(tmp_path / f"{kind}.h5")
+        load = sample_payloads(f.payload, 7, 55)[-1]
+        q, qd, qdd = adversarial_states(robot("rod3"), 4, 56)
+        assert np.array_equal(back.torque(q, qd, qdd, payload=load), f.torque(q, qd, qdd, payload=load))
+        assert back.payload.frame == "link3" and len(back.payload_basis.forms) == 10
+
+
+def test_build_with_a_payload_reports_the_point_forms_storage_and_auto_weighs_torque_loaded(fresh_dir):
+    done = run_cli("build", "rod3", "--max-error", "1%", "--payload", "link3", "--payload-mass", "2",
+                   "--payload-offset", "0.05", "--method", "plan", "-o", "p.h5", ok=True)
+    assert "10 point-mass plans store" in done.output and "of torque_loaded" in done.output
+    s = json.loads(run_cli("inspect", "p.h5", "--format", "json", ok=True).output)
+    jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    assert s["payload"]["point_forms"] == 10 and s["payload"]["point_bytes"] > 0
+    auto = run_cli("build", "rod3", "--max-error", "1%", "--payload", "link3", "-o", "a.h", ok=True)
+    assert "chosen: compute" in auto.output and "runner-up: plan" in auto.output

@@ -19,7 +19,7 @@ from ..model.coefficients import PARTS
 from .header import REALS, c_name, check_name, check_real, header_bytes, literal
 
 __all__ = ["REALS", "c_name", "check_name", "check_parts", "generate", "header_bound", "header_bytes",
-           "header_rounding", "literal", "operation_count", "register"]
+           "header_loaded", "header_rounding", "literal", "operation_count", "register"]
 
 _GENERATE = singledispatch(lambda form, *args: _unsupported(form))
 _OPERATIONS = singledispatch(lambda form, *args: _unsupported(form))
@@ -48,7 +48,29 @@ def generate(form, name: str | None = None, real: str = "float", interp: str = "
     check_real(real)
     check_parts(parts)
     load_families()
-    return _GENERATE(form, check_name(name) if name else c_name(form.robot), real, interp, filename, tuple(parts))
+    name = check_name(name) if name else c_name(form.robot)
+    text = _GENERATE(form, name, real, interp, filename, tuple(parts))
+    if getattr(form, "payload_basis", None) is None:
+        return text
+    if real == "fixed32":
+        raise OptionError("--payload: the loaded functions are float or double; use --real float or double")
+    from . import loaded
+
+    before, after = loaded.sections(
+        form, name, real, parts,
+        lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
+        header_loaded(form, real, interp))
+    return before + text + after
+
+
+def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
+    """Part -> (n,) the certified error of the header's <part>_loaded in `real` over the payload box,
+    for a grid or plan built with --payload (forms/payload.py; a computed form's: certified_loaded)."""
+    from ..forms.payload import header_loaded_bounds
+
+    load_families()
+    mode = interp if interp in form.modes else form.modes[0]
+    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real, mode, part))
 
 
 def check_parts(parts) -> None:
@@ -60,6 +82,13 @@ def check_parts(parts) -> None:
 def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
+    basis = getattr(form, "payload_basis", None)
+    if basis is not None and part.endswith("_loaded"):
+        from . import loaded
+
+        base = part.removesuffix("_loaded")
+        return loaded.operation_count(form, [_OPERATIONS(f, interp, real, base) for f in basis.forms],
+                                      _OPERATIONS(form, interp, real, base), base)
     return _OPERATIONS(form, interp, real, part)
 
 

@@ -76,11 +76,11 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
 
 
 def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
-    """--payload goes with a computed form in float or double: refuse what cannot carry it."""
-    if method in ("grid", "plan") or (max_error is None and method != "compute"):
-        raise OptionError("--payload: a load known at run time is an input of computed forms only (grids and plans "
-                          "would store its 10 coefficient sets, which cstab does not build); give --max-error E or "
-                          "--method compute")
+    """--payload goes with a form in float or double: refuse what cannot carry it."""
+    if method == "grid" and max_error is not None:
+        raise OptionError("--payload with --method grid --max-error: a certified grid and ten more for the payload's "
+                          "point masses would be far larger still; give --resolution M without --max-error, or "
+                          "--method plan or compute")
     if out.real == "fixed32":
         raise OptionError("--payload: the loaded functions are computed in float or double; use --real float or "
                           "double, or build without --payload")

@@ -35,8 +35,27 @@ def write(form: Form, path: Path, force: bool = False) -> None:
     load_families()
     with atomic_path(Path(path), force) as tmp:
         with h5py.File(tmp, "w", track_order=False) as f:
-            _write_common(f, form)
-            _write_form.dispatch(type(form))(form, f)
+            _write_all(f, form)
+
+
+def _write_all(f, form: Form) -> None:
+    """A form into a file or group: the common part, the family's, and a grid's or plan's payload
+    point forms, each laid out the same way in payload_basis/<j>."""
+    _write_common(f, form)
+    _write_form.dispatch(type(form))(form, f)
+    basis = form.payload_basis
+    if basis is not None:
+        g = group(f, "payload_basis")
+        spec = basis.spec
+        g.attrs["frame"], g.attrs["joint"] = spec.frame, spec.joint
+        g.attrs["max_mass"], g.attrs["radius"] = spec.max_mass, spec.radius
+        dataset(g, "rotation", spec.rotation, np.float64)
+        dataset(g, "translation", spec.translation, np.float64)
+        for part in sorted(basis.magnitude):
+            dataset(g, f"magnitude_{part}", basis.magnitude[part], np.float64)
+            dataset(g, f"point_magnitude_{part}", basis.point_magnitude[part], np.float64)
+        for j, point in enumerate(basis.forms):
+            _write_all(group(g, str(j)), point)
 
 
 def group(parent, name: str):
@@ -229,7 +248,18 @@ def _read(f, path: Path) -> Form:
     )
     common = {"provenance": provenance, "reference": j["reference"][()], "dropped": _dropped(f, joints),
               "tolerance": j["tolerance"][()], "tolerance_spec": str(f.attrs["tolerance"])}
-    return READERS[kind](f, path, common)
+    form = READERS[kind](f, path, common)
+    if "payload_basis" in f:
+        from ..forms.payload import BASIS, PayloadBasis
+        from ..model.payload import PayloadSpec
+
+        g = f["payload_basis"]
+        spec = PayloadSpec(str(g.attrs["frame"]), int(g.attrs["joint"]), g["rotation"][()], g["translation"][()],
+                           float(g.attrs["max_mass"]), float(g.attrs["radius"]))
+        sizes = {key[len("magnitude_"):]: g[key][()] for key in g if key.startswith("magnitude_")}
+        points = {key[len("point_magnitude_"):]: g[key][()] for key in g if key.startswith("point_magnitude_")}
+        form.payload_basis = PayloadBasis(spec, tuple(_read(g[str(k)], path) for k in range(BASIS)), sizes, points)
+    return form
 
 
 def strings(dataset) -> list[str]:

@@ -34,7 +34,23 @@ def summary(form: Form) -> dict:
         out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part) for part in PARTS}
     except (KeyError, TypeError):  # a form without part programs (an older file), or no C emitter
         pass
+    if form.payload_basis is not None:
+        out["payload"] = out.get("payload", {}) | _payload_basis(form)
     return out
+
+
+def _payload_basis(form: Form) -> dict:
+    """A grid's or plan's payload: LINK, the box, its point forms' storage, the loaded parts'
+    operations (float) and certified bounds per mode (forms/payload.py)."""
+    from ..cgen import operation_count
+
+    basis, spec = form.payload_basis, form.payload_basis.spec
+    bounds = {mode: form.certified_loaded(mode) for mode in form.modes}
+    return {"frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass,
+            "radius": spec.radius, "point_forms": len(basis.forms), "point_bytes": basis.bytes,
+            "operations": {part: operation_count(form, form.modes[0], "float", f"{part}_loaded") for part in PARTS},
+            "certified_error": {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items() if b is not None}
+                                for part in PARTS}}
 
 
 def provenance(form: Form) -> dict:
@@ -166,7 +182,22 @@ def summary_text(form: Form) -> str:
     lines.append("dropped  " + ("none" if not form.dropped else ""))
     for d in form.dropped:
         lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(form, d))
-    return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s) + _part_lines(form, s))
+    return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s) + _part_lines(form, s)
+                     + _basis_lines(form, s))
+
+
+def _basis_lines(form: Form, s: dict) -> list[str]:
+    """A grid's or plan's payload: the box, the point forms' storage and the loaded torque's bound."""
+    if form.payload_basis is None:
+        return []
+    p = s["payload"]
+    ops = sum(p["operations"]["torque"].values())
+    mode = next(iter(p["certified_error"]["torque"]), None)
+    bound = "" if mode is None else (f"; torque_loaded certified within {max(p['certified_error']['torque'][mode]):.3g} "
+                                     f"N·m or N ({mode}, the largest joint's)")
+    return [f"payload  on {p['frame']} (the body of {p['joint']}), certified over mass <= {p['max_mass']:g} kg, "
+            f"|com| <= {p['radius']:g} m: {p['point_forms']} point-mass {form.kind}s store {p['point_bytes']:,} "
+            f"bytes more;", f"         torque_loaded {ops:,} operations per call (float){bound}"]
 
 
 def _part_lines(form: Form, s: dict) -> list[str]:

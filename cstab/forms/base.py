@@ -58,7 +58,7 @@ class Form(HasJoints, ABC):
     field is `provenance`; `dropped` and `reference` say which joints are held, and where."""
 
     kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
-    payload = None  # model.payload.PayloadSpec of a form that takes a load as an input (build --payload)
+    payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
     computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 
@@ -191,6 +191,11 @@ class Form(HasJoints, ABC):
         return self.coefficients.torque(values, ids, qd, qdd)
 
     # --- a payload known at run time (build --payload) ------------------------------------------
+    @property
+    def payload(self):
+        """model.payload.PayloadSpec of the load the form takes as an input, or None."""
+        return None if self.payload_basis is None else self.payload_basis.spec
+
     def payload_in_range(self, payload) -> bool:
         """Is the load inside the box the form's loaded error bound covers?"""
         from ..model.payload import as_payload
@@ -199,8 +204,17 @@ class Form(HasJoints, ABC):
 
     def certified_loaded(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
         """Part -> (n,) derived bound (the part's per-row measure) of the loaded parts, over the
-        ranges, the state bounds and the whole payload box; None for a form without a payload."""
-        return None
+        ranges, the state bounds and the whole payload box; None for a form without a payload
+        (or without a derived bound). A grid's or plan's: its own part's bound plus each point
+        form's times that point's weight bound (forms/payload.py)."""
+        basis = self.payload_basis
+        if basis is None:
+            return None
+        own = self.certified_parts(mode)
+        points = [f.certified_parts(mode) for f in basis.forms]
+        if own is None or any(p is None for p in points):
+            return None
+        return {part: own[part] + sum(w * p[part] for w, p in zip(basis.weight_bounds, points)) for part in own}
 
     def _payload_spec(self):
         if self.payload is None:
@@ -218,8 +232,19 @@ class Form(HasJoints, ABC):
         return as_payload(payload).vector
 
     def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
-        """`part` with the load, at states of one chunk: forms that take a payload override this."""
-        raise OptionError(f"this {self.kind} form takes no payload")
+        """`part` with the load, at states of one chunk: the form's own plus each point form's times
+        its weight (forms/payload.py); a computed form computes it with the load as an input."""
+        basis = self.payload_basis
+        if basis is None:
+            raise OptionError(f"this {self.kind} form takes no payload")
+
+        def of(form):
+            return form._torque(q, qd, qdd, mode) if part == "torque" else form._part(part, q, qd, mode)
+
+        out = of(self)
+        for w, form in zip(basis.weights(load), basis.forms):
+            out = out + w * of(form)
+        return out
 
     # --- the model's parts (model.coefficients.PARTS), friction apart --------------------------
     def gravity(self, q, mode: str | None = None, payload=None) -> np.ndarray:

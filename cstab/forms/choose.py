@@ -39,10 +39,6 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
     from ..cgen import header_bound, operation_count
 
-    if robot.payload is not None and method != "compute":
-        return Candidate(method, None, reason="a payload known at run time is an input of computed forms only (a plan "
-                                               "would store the load's 10 coefficient sets, which cstab does not "
-                                               "build)")
     if real == "fixed32" and method != "compute":
         return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
                                                "float or double)")
@@ -60,7 +56,8 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
     if real not in form.modes and real == "fixed32":
         return Candidate(method, None, reason="--real fixed32: a fitted robot's friction (its smooth sign divides) is "
                                               "not in fixed point; use --real float or double")
-    found = Candidate(method, form, operation_count(form, "exact", real), form.bytes)
+    part = "torque_loaded" if form.payload is not None else "torque"  # what a form built for a load is for
+    found = Candidate(method, form, operation_count(form, "exact", real, part), form.bytes + payload_bytes(form))
     bound = header_bound(form, real, "exact")
     if max_error != "0" and bound is None:
         found.reason = "its error has no derived bound (a joint was dropped by sampling), so no target can be promised"
@@ -76,16 +73,24 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
                         f"{form.joints[worst].name}, over the whole payload box) exceeds the target "
                         f"{form.tolerance[worst]:.3g}; lower --payload-mass or raise --max-error"
                         + (" or use --real double" if real == "float" else ""))
-    elif budget is not None and form.bytes > budget:
-        found.reason = f"needs {form.bytes:,} bytes, over --budget {budget:,}"
+    elif budget is not None and found.bytes > budget:
+        found.reason = f"needs {found.bytes:,} bytes, over --budget {budget:,}"
     return found
 
 
 def loaded_bound(form, real: str) -> np.ndarray:
     """(n,) the certified error of the header's torque_loaded in `real` over the payload box."""
-    from ..cgen import header_rounding
+    from ..cgen import header_loaded, header_rounding
 
+    if form.payload_basis is not None:
+        bounds = header_loaded(form, real, "exact")
+        return np.full(form.dof, np.inf) if bounds is None else bounds["torque"]
     return form.certified_loaded(real)["torque"] + header_rounding(form, real, "exact", "torque")
+
+
+def payload_bytes(form) -> int:
+    """What a grid's or plan's payload point forms store [bytes]; 0 for other forms."""
+    return 0 if form.payload_basis is None else form.payload_basis.bytes
 
 
 def choose(robot, max_error: str | None, budget: int | None, method: str = "auto",
@@ -162,7 +167,8 @@ def describe(candidates: list[Candidate], real: str) -> list[str]:
         if c.reason is None:
             ops = c.operations
             tag = "chosen" if rank == 0 else "runner-up"
-            lines.append(f"{head} {tag}: {c.method:<8}{c.total:>9,} operations per call ({ops['multiplications']:,} "
+            what = " of torque_loaded" if c.form.payload is not None else ""
+            lines.append(f"{head} {tag}: {c.method:<8}{c.total:>9,} operations per call{what} ({ops['multiplications']:,} "
                          f"multiplications + {ops['additions']:,} additions, in {real}), {c.bytes:,} bytes")
         else:
             lines.append(f"{head} not:    {c.method:<8} {c.reason}")

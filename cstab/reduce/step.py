@@ -83,6 +83,13 @@ def needed(robot: Robot, effects: JointEffects, threads: int | None = None) -> n
     return peak
 
 
+def spec_text(spec) -> str:
+    """A target or tolerance as given; a per-joint array (a payload's point form) as its numbers."""
+    if isinstance(spec, np.ndarray):
+        return ",".join(f"{x:.6g}" for x in spec)
+    return str(spec)
+
+
 def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--tolerance",
                     of_needed: bool = False) -> np.ndarray:
     """Per-joint tolerance [N·m or N] from `0.01` (absolute) or `0.1%` (of effort limit).
@@ -90,7 +97,10 @@ def parse_tolerance(spec: str, robot: Robot, peak: np.ndarray, option: str = "--
     With `of_needed` (--max-error), a percentage is of the smaller of the effort limit and the
     torque the joint needs: `peak`, its largest torque over the state bounds at the sampled
     configurations. A limit far above the need (so100's 35 N·m on joints that need 0.3-1.5)
-    would otherwise allow errors larger than the torques themselves."""
+    would otherwise allow errors larger than the torques themselves. An array `spec` (a
+    payload's point forms, forms/payload.py) is the per-joint tolerance itself."""
+    if isinstance(spec, np.ndarray):
+        return np.array(spec, dtype=float)
     text = str(spec).strip()
     match = re.fullmatch(r"([^%]+)%", text)
     value = per_joint.to_float(match.group(1) if match else text, option)

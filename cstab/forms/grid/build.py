@@ -22,9 +22,10 @@ from ...reduce.economies import (
     diagonal_inertia,
     prune,
 )
-from ...reduce.step import reduce_robot
+from ...reduce.step import reduce_robot, spec_text
 from ...units import human_size
 from ..base import Provenance
+from ..payload import BASIS
 from ..verify import check_against_rnea, check_parts
 from .axes import uniform
 from .certify import certify
@@ -78,6 +79,7 @@ def build(
     before_compute: Callable[[int], None] | None = None,
     max_size: int | None = None,
     number_bytes: int | None = None,
+    definite: bool = True,
 ) -> tuple[Table, BuildReport]:
     """Tabulate G, I, C of `robot` over its non-dropped joints; see `cstab build --help`.
 
@@ -86,10 +88,16 @@ def build(
     `resolution` (JOINT=M items still apply), M is the largest (up to MAX_AUTO_SECTIONS) whose
     table fits `max_size` before pruning, an upper bound of the file (`number_bytes` a stored
     number: the dtype's size in HDF5, its printed length in a C header); the report says which.
+    The mass matrix is checked positive definite at every node (`definite`: a payload's point
+    forms have a semi-definite one). A robot with a payload (build --payload) gets a table per
+    basis point too (forms/payload.py), the eleven sharing `max_size`.
     """
     if dtype not in DTYPES:
         raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
     auto = max_size is not None and all("=" in item for item in resolution)
+    if robot.payload is not None:
+        return _build_loaded(robot, resolution, tolerance, dtype, max_memory, threads, progress, before_compute,
+                             max_size // (BASIS + 1) if auto else max_size, number_bytes)
     if auto and max_size > EXPLICIT_SIZE:
         raise OptionError(f"--max-size {human_size(max_size)}: a grid over {human_size(EXPLICIT_SIZE)} needs an "
                           "explicit --resolution M")
@@ -133,7 +141,7 @@ def build(
     weights = coefficient_weights(robot)
     budget = np.maximum(step.left, 0.0)
     pruning = prune(low, high, weights, budget, effects.peak, keep=diagonal_inertia(cset.ids))
-    if indefinite_node(full, pruning, cset.ids, robot.dof) is not None:  # pruning broke M somewhere:
+    if definite and indefinite_node(full, pruning, cset.ids, robot.dof) is not None:  # pruning broke M:
         pruning = prune(low, high, weights, budget, effects.peak, keep=cset.ids[:, 0] == I)  # keep all of I
         found = indefinite_node(full, pruning, cset.ids, robot.dof)
         if found is not None:
@@ -155,13 +163,32 @@ def build(
         data=data,
         dropped=tuple(dropped),
         tolerance=tol,
-        tolerance_spec=str(tolerance),
+        tolerance_spec=spec_text(tolerance),
     )
     table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
     table.measured = check_certified(table, dyn, robot)
     for mode in table.coefficient_bounds:  # M is positive definite at every node (indefinite_node) already
         check_parts(table, dyn, robot, 200, 2, mode, what=f"{mode} table", definite=False)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds, chosen)
+
+
+def _build_loaded(robot: Robot, resolution, tolerance, dtype, max_memory, threads, progress, before_compute,
+                  max_size, number_bytes) -> tuple[Table, BuildReport]:
+    """The table of a robot carrying a payload: its own and one per basis point (forms/payload.py)."""
+    from ..payload import with_payload
+
+    tol = reduce_robot(robot, tolerance, "--tolerance", drop_share=None, threads=threads).target
+    reports = []
+
+    def make(r, share, definite):
+        table, report = build(r, resolution, share, dtype, max_memory, threads, progress, before_compute, max_size,
+                              number_bytes, definite)
+        reports.append(report)
+        return table
+
+    table = with_payload(robot, tol, make, "grid")
+    table.tolerance_spec = str(tolerance)
+    return table, reports[0]
 
 
 def fitting_resolution(robot: Robot, overrides: Sequence[str], gone: set[int], node_bytes: int, max_size: int) -> int:

@@ -11,7 +11,7 @@ from ...model.coefficients import CoefficientSet
 from ...model.expansion import EXACT, exact_fit, multi_indices
 from ...model.robots import Robot
 from ...reduce.economies import coefficient_weights, diagonal_inertia
-from ...reduce.step import reduce_robot
+from ...reduce.step import reduce_robot, spec_text
 from ..base import Provenance
 from ..verify import check_against_rnea, check_parts
 from .plan import Plan
@@ -27,18 +27,29 @@ def compile_plan(
     samples: int = 2000,
     seed: int = 0,
     storage: Sequence[str] = STORAGE,
+    definite: bool = True,
 ) -> Plan:
     """Compile `robot` to a Plan whose worst-case error is within `max_error` per joint.
 
     max_error is N·m (or N) or a percentage of each joint's effort limit (of its peak
     torque where the URDF has none), as for --tolerance. The bound is checked against
-    rnea on `samples` seeded states and as many held-out ones.
+    rnea on `samples` seeded states and as many held-out ones, and (`definite`) the mass
+    matrix positive definite there. A robot with a payload (build --payload) gets a plan
+    per basis point too (forms/payload.py).
     """
+    if robot.payload is not None:
+        from ..payload import with_payload
+
+        target = reduce_robot(robot, max_error, "--max-error", drop_share=None).target
+        form = with_payload(robot, target, lambda r, t, d: compile_plan(r, t, budget, samples, seed, storage, d),
+                            "plan")
+        form.tolerance_spec = str(max_error)
+        return form
     step = reduce_robot(robot, max_error, "--max-error", drop_share=0.5)
     dyn, effects, target, dropped, reference, left = (step.dyn, step.effects, step.target, step.dropped,
                                                       step.reference, step.left)
     if np.any(target <= 0):
-        raise OptionError(f"--max-error {max_error}: must be positive")
+        raise OptionError(f"--max-error {spec_text(max_error)}: must be positive")
     gone = {d.joint for d in dropped}
     weights = coefficient_weights(robot)  # (K, n)
     bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
@@ -62,22 +73,22 @@ def compile_plan(
         provenance=Provenance.of(robot), bases=tuple(bases),
         reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
         term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
-        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={},
+        dropped=tuple(dropped), tolerance=target, tolerance_spec=spec_text(max_error), measured={},
     )
     if budget is not None and plan.bytes > budget:
         best = _best_within(plan, bound[keep][order], budget)
         raise OptionError(
-            f"--max-error {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
+            f"--max-error {spec_text(max_error)} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
             f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
         )
     bound = plan.error_bound  # derived; with a joint dropped by sampling, its sampled part
     if np.any(bound > target * (1 + 1e-12)):
         worst = int(np.argmax(bound / target))
-        raise OptionError(f"--max-error {max_error}: the plan's bound reaches {bound[worst]:.3g} on "
+        raise OptionError(f"--max-error {spec_text(max_error)}: the plan's bound reaches {bound[worst]:.3g} on "
                           f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise --max-error")
     plan.measured = check_against_rnea(plan, dyn, robot, bound, {"samples": seed, "held_out": seed + 1}, samples,
                                        what="plan")  # its own bound, which the target holds
-    check_parts(plan, dyn, robot, 200, seed + 2, what="plan")
+    check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
     return plan
 
 
