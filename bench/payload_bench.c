@@ -4,7 +4,8 @@
    Usage: payload_bench plain|loaded torque|gravity STATES LOADS REPEATS
    STATES holds 3n numbers per line (q, qd, qdd); LOADS 10 per line (mass, com, inertia about the
    com). Prints the fastest of 7 rounds [ns per call]. With `values` instead of plain|loaded,
-   prints the loaded torque of every state (n numbers a line), to check against rnea.
+   prints the loaded torque (or gravity) of every state (n numbers a line), to check against
+   rnea (or computeGeneralizedGravity).
    Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n. */
 #include CSTAB_HEADER
 #include <stdio.h>
@@ -68,7 +69,10 @@ int main(int argc, char **argv)
         return 3;
     if (!strcmp(argv[1], "values")) {
         for (i = 0; i < count; ++i) {
-            CAT(PREFIX, _torque_loaded)(states[i][0], states[i][1], states[i][2], &loads[i], out);
+            if (gravity)
+                CAT(PREFIX, _gravity_loaded)(states[i][0], &loads[i], out);
+            else
+                CAT(PREFIX, _torque_loaded)(states[i][0], states[i][1], states[i][2], &loads[i], out);
             for (j = 0; j < DOF; ++j)
                 printf("%.17g ", (double)out[j]);
             printf("\n");

@@ -410,7 +410,8 @@ def bench_payload() -> None:
     """Section 7: a payload known at run time. Each arm's default header with --payload LINK
     --payload-mass 5 (double): torque_loaded against torque, gravity_loaded against gravity, on the
     same states and random loads in the box, in one harness (-O2), and the loaded torque's largest
-    error against rnea with each load attached, beside the target (targets: <= 1.3x, within 1%)."""
+    error against rnea with each load attached (and gravity_loaded's against computeGeneralizedGravity),
+    beside the target (targets: <= 1.3x, within 1%)."""
     from arms import ARMS, random_arm
 
     from cstab.model.payload import attached, payload_spec, sample_payloads
@@ -427,7 +428,7 @@ def bench_payload() -> None:
             path.write_text(random_arm(6, seed))
             arms[f"random6-{seed}"] = (str(path), (), "l6")
         print(f"{'arm':<14}{'link':<24}{'torque ns':>10}{'loaded':>9}{'ratio':>7}{'gravity':>9}{'loaded':>9}"
-              f"{'ratio':>7}{'max err / target':>18}")
+              f"{'ratio':>7}{'max err / target: torque | gravity':>36}")
         for name, (arg, lock, link) in arms.items():
             d = work / name
             d.mkdir()
@@ -458,19 +459,22 @@ def bench_payload() -> None:
                     took = float(subprocess.run([str(exe), *key, *args], capture_output=True, text=True,
                                                 check=True).stdout)
                     ns[key] = min(ns.get(key, np.inf), took)
-            got = np.loadtxt(subprocess.run([str(exe), "values", "torque", *args], capture_output=True, text=True,
-                                            check=True).stdout.splitlines())
+            got = {part: np.loadtxt(subprocess.run([str(exe), "values", part, *args], capture_output=True, text=True,
+                                                   check=True).stdout.splitlines()) for part in ("torque", "gravity")}
             import pinocchio as pin
 
-            want = []
+            want = {"torque": [], "gravity": []}
             for load, x, v, a in zip(loads, robot.configuration(q).T, qd, qdd):
                 model = attached(robot, spec, load)
-                want.append(np.asarray(pin.rnea(model, model.createData(), x, v, a)))
-            share = float((np.abs(got - np.array(want)).max(axis=0) / target).max())
+                data = model.createData()
+                want["torque"].append(np.asarray(pin.rnea(model, data, x, v, a)))
+                want["gravity"].append(np.asarray(pin.computeGeneralizedGravity(model, data, x)))
+            share = float((np.abs(got["torque"] - np.array(want["torque"])).max(axis=0) / target).max())
+            gravity_share = float((np.abs(got["gravity"] - np.array(want["gravity"])).max(axis=0) / target).max())
             t, tl, g, gl = ns["plain", "torque"], ns["loaded", "torque"], ns["plain", "gravity"], ns["loaded", "gravity"]
             print(f"{name:<14}{link:<24}{t:>10.1f}{tl:>9.1f}{tl / t:>6.2f}x{g:>9.1f}{gl:>9.1f}{gl / g:>6.2f}x"
-                  f"{share:>17.3f}", flush=True)
-        print("targets: torque_loaded <= 1.3x torque; max error / target <= 1")
+                  f"{share:>10.3f} | {gravity_share:.3f}", flush=True)
+        print("targets: torque_loaded <= 1.3x torque; max error / target <= 1 (torque_loaded | gravity_loaded)")
 
 
 if __name__ == "__main__":

@@ -27,8 +27,10 @@ def section_lines(start: str, end: str = "\n### ") -> list[str]:
 
 
 def use_lines() -> list[str]:
-    """The Use section's lines, then the fit section's (its log made by `cstab excite --simulate`)."""
-    return section_lines("## Use") + section_lines("### Fitting to measured motion", "\n* **The log**")
+    """The Use section's lines, then the fit section's (its log made by `cstab excite --simulate`), then
+    the payload's (build and eval with a load, and a payload fit)."""
+    return (section_lines("## Use") + section_lines("### Fitting to measured motion", "\n* **The log**")
+            + section_lines("### A payload known at run time") + section_lines("**A payload only**"))
 
 
 def test_every_use_line_runs_as_written(tmp_path):
@@ -66,3 +68,23 @@ def check_numbers(work: Path, env: dict) -> None:
     said = [float(x) for x in claim.groups()]
     got = [data["certified_error"][mode][0] for mode in modes] + [data["measured_error"][mode][0] for mode in modes]
     assert all(abs(a - b) <= 0.051 * max(abs(b), 1e-9) for a, b in zip(said, got)), (said, got)
+    check_payload_numbers(work, env, text)
+
+
+def check_payload_numbers(work: Path, env: dict, text: str) -> None:
+    """The payload section's figures: UR5's torque_loaded and torque operations (double, with the
+    sin and cos) and the plain and loaded float bounds on the base joint; the fitted mass."""
+    import json
+
+    data = json.loads(subprocess.run(["cstab", "inspect", "ur5_tool.h5", "--format", "json"], cwd=work, env=env,
+                                     capture_output=True, text=True, check=True).stdout)
+    loaded, plain = re.search(r"ns; (\d+)\s+against (\d+) operations with the sin and cos", text).groups()
+    assert sum(data["payload"]["operations"]["torque"].values()) == int(loaded)
+    assert sum(data["compute"]["operations_with_sincos"]["double"].values()) == int(plain)
+    bound, own = re.search(r"is\s+([\d.]+) N·m on UR5's base joint against the plain torque's ([\d.]+)", text).groups()
+    assert abs(data["payload"]["certified_error"]["torque"]["float"][0] - float(bound)) <= 0.01 * float(bound)
+    assert abs(data["certified_error"]["float"][0] - float(own)) <= 0.01 * float(own)
+    fit = json.loads(subprocess.run(["cstab", "inspect", "ur5_loaded.h5", "--format", "json"], cwd=work, env=env,
+                                    capture_output=True, text=True, check=True).stdout)
+    said = float(re.search(r"mass ([\d.]+) ± [\d.]+ kg, com within", text).group(1))
+    assert abs(fit["payload"]["mass"] - said) <= 5e-4 and abs(said - 2.0) <= 0.04
