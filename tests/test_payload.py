@@ -388,3 +388,24 @@ def test_build_with_a_payload_reports_the_point_forms_storage_and_auto_weighs_to
     assert s["payload"]["point_forms"] == 10 and s["payload"]["point_bytes"] > 0
     auto = run_cli("build", "rod3", "--max-error", "1%", "--payload", "link3", "-o", "a.h", ok=True)
     assert "chosen: compute" in auto.output and "runner-up: plan" in auto.output
+
+
+def test_a_fitted_robot_with_friction_carries_it_into_the_loaded_torque_in_python_and_c(tmp_path):
+    from cstab.fit.excitation import with_friction
+
+    r = with_friction(subject("chain"), 0.3, 0.2)
+    f = compile_computation(replace(r, payload=spec_of("chain", 2.0)), "1%")
+    header = generate(f, name="chain", real="double")
+    exe = compile_harness(tmp_path, header, "cstab_chain", r.dof, "c", ("torque",), loaded=True)
+    q, qd, qdd = adversarial_states(r, 6, 57)
+    loads = np.array([p.vector for p in sample_payloads(f.payload, len(q), 58)])
+    out = run_parts_harness(exe, q, qd, qdd, ("torque",), loads)["torque"]
+    want = np.array([f.torque(q[i], qd[i], qdd[i], "double", payload=loads[i]) for i in range(len(q))])
+    assert np.abs(out - want).max() <= 1e-9 * (1 + np.abs(want).max())
+    truth_ = np.array([Dynamics(replace(r, model=attached(r, f.payload, Payload(*_split(loads[i]))))).torque(
+        q[i:i + 1], qd[i:i + 1], qdd[i:i + 1])[0] for i in range(len(q))])
+    assert np.all(np.abs(want - truth_).max(axis=0) <= f.certified_loaded("double")["torque"] + 1e-9)
+
+
+def _split(vector):
+    return vector[0], tuple(vector[1:4]), tuple(vector[4:])

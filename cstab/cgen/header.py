@@ -186,8 +186,9 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     if friction is not None:
         fields = dict(p=p, P=p.upper(), viscous=c_list(friction.viscous, real), coulomb=c_list(friction.coulomb, real),
                       offset=c_list(friction.offset, real), eps=c_list(friction.smoothing, real))
-        if "torque" in bodies:
-            bodies["torque"] += render("friction.c.in", **fields)
+        for part in ("torque", "torque" + LOADED):  # a computed form's loaded torque is its own program
+            if part in bodies:
+                bodies[part] += render("friction.c.in", **fields)
         bodies["friction"] = render("friction_part.c.in", **fields)
     declarations, definitions = [], []
     for part, body in bodies.items():

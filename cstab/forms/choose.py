@@ -85,7 +85,7 @@ def loaded_bound(form, real: str) -> np.ndarray:
     if form.payload_basis is not None:
         bounds = header_loaded(form, real, "exact")
         return np.full(form.dof, np.inf) if bounds is None else bounds["torque"]
-    return form.certified_loaded(real)["torque"] + header_rounding(form, real, "exact", "torque")
+    return form.certified_loaded(real)["torque"] + header_rounding(form, real, "exact", "torque_loaded")
 
 
 def payload_bytes(form) -> int:

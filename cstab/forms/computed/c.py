@@ -82,8 +82,9 @@ def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
             f"operations per call, torque {ops['torque']}",
             "  loaded bounds [the part's measure], and what the box adds to the plain ones:"]
     for part in loaded:
-        base = part[: -len(LOADED)]
-        rows.append(f"  {part}: " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bounds[base]))
+        base = _base(part)
+        bound = bounds[base] + rounding(form, real, "exact", part)  # a fitted robot's friction, in the torque
+        rows.append(f"  {part}: " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound))
                     + f" (+{float(np.max(bounds[base] - plain[base])):.3g} at most)")
     return rows
 
@@ -102,19 +103,23 @@ def _about(form: Computation, arithmetic: str) -> list[str]:
 def rounding(form: Computation, real: str, interp: str = "exact", part: str = "torque") -> np.ndarray:
     """(n,) what the header's `part` adds in `real` beyond the form's own certified error in
     that real type (which rounds every operation already): a fitted robot's friction, added to
-    the torque alone."""
-    return friction_rounding(form, real, output_magnitude(form)) if part == "torque" else np.zeros(form.dof)
+    the torque (and the loaded torque) alone."""
+    if part not in ("torque", "torque" + LOADED):
+        return np.zeros(form.dof)
+    return friction_rounding(form, real, output_magnitude(form, part.endswith(LOADED)))
 
 
-def output_magnitude(form: Computation) -> np.ndarray:
-    """(n,) bound of |tau| without friction over the state bounds, from the program's magnitudes."""
+def output_magnitude(form: Computation, loaded: bool = False) -> np.ndarray:
+    """(n,) bound of |tau| without friction over the state bounds (and `loaded`, the payload box),
+    from the program's magnitudes."""
     from .program import magnitudes
 
     if form.provenance.friction is None:
         return np.zeros(form.dof)
-    bound = magnitudes(form.program, input_box(form, form.offsets)[0])
-    fetch = lambda k: 0.0 if k == Program.ZERO else bound[k] if k >= 0 else abs(form.program.constants[-1 - k])  # noqa: E731
-    return np.array([fetch(k) for k in form.program.outputs.tolist()])
+    program = form.loaded["torque"] if loaded else form.program
+    bound = magnitudes(program, input_box(form, form.offsets, form.payload if loaded else None)[0])
+    fetch = lambda k: 0.0 if k == Program.ZERO else bound[k] if k >= 0 else abs(program.constants[-1 - k])  # noqa: E731
+    return np.array([fetch(k) for k in program.outputs.tolist()])
 
 
 def trig_joints(form, program: Program | None = None) -> list[int]:
