@@ -292,7 +292,7 @@ def test_fit_payload_refuses_a_log_that_does_not_move_the_load(fresh_dir):
 
 def test_simulate_with_a_known_load_tracks_better_and_prints_both_cases(fresh_dir):
     done = run_cli("simulate", "rod3", "--payload", "2", "--payload-known", "--controllers", "inverse,exact",
-                   "--format", "json", ok=True)
+                   "--dt", "0.004", "--format", "json", ok=True)
     out = json.loads(done.output[done.output.index("{"):])
     assert set(out) >= {"inverse", "exact", "inverse+load", "exact+load", "setup"}
     assert max(out["inverse+load"]["rms"]) < 0.2 * max(out["inverse"]["rms"])

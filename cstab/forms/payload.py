@@ -67,6 +67,16 @@ def parameter_bounds(spec: PayloadSpec) -> np.ndarray:
     return np.array([m, m * r, m * r, m * r, diagonal, off, diagonal, off, off, diagonal])
 
 
+def inverse(radius: float) -> np.ndarray:
+    """(10, 10) Phi^-1 of the points for a box of `radius` [m]."""
+    return np.linalg.inv(np.column_stack([point_parameters(p) for p in points(radius)]))
+
+
+def weight_bounds(spec: PayloadSpec) -> np.ndarray:
+    """(10,) W_j >= |w_j| for every load in spec's box: |Phi^-1| times the parameters' bounds."""
+    return np.abs(inverse(spec.radius)) @ parameter_bounds(spec)
+
+
 @dataclass
 class PayloadBasis:
     """The payload of a grid or plan: LINK and its box, the basis points, and a form per point."""
@@ -83,7 +93,7 @@ class PayloadBasis:
     @property
     def inverse(self) -> np.ndarray:
         """(10, 10) Phi^-1: the weights of the points from a load's parameters."""
-        return np.linalg.inv(np.column_stack([point_parameters(p) for p in self.points]))
+        return inverse(self.spec.radius)
 
     def weights(self, load) -> np.ndarray:
         """(10,) w with sum_j w_j (point j's parameters) = the load's."""
@@ -92,7 +102,7 @@ class PayloadBasis:
     @property
     def weight_bounds(self) -> np.ndarray:
         """(10,) W_j >= |w_j| for every load in the box."""
-        return np.abs(self.inverse) @ parameter_bounds(self.spec)
+        return weight_bounds(self.spec)
 
     @property
     def stored_numbers(self) -> int:
@@ -120,8 +130,7 @@ def point_robot(robot: Robot, spec: PayloadSpec, p: np.ndarray, index: int) -> R
 def basis_targets(spec: PayloadSpec, target: np.ndarray, share: float) -> np.ndarray:
     """(10, n) each point form's target [N·m or N]: `share` of `target` split evenly over the points,
     each divided by its weight's bound, so that sum_j W_j target_j = share * target."""
-    w = np.abs(np.linalg.inv(np.column_stack([point_parameters(p) for p in points(spec.radius)]))) @ \
-        parameter_bounds(spec)
+    w = weight_bounds(spec)
     return share * np.asarray(target)[None, :] / (BASIS * np.maximum(w[:, None], 1e-300))
 
 
