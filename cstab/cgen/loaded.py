@@ -81,7 +81,7 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
         f"    for (r = 0; r < 10; ++r) {{\n        w[r] = {literal(0.0, real)};\n"
         "        for (k = 0; k < 10; ++k)\n            w[r] += inverse[r][k] * pi[k];\n    }\n}\n"
     )
-    return (f"\n/*\n" + "\n".join(rows) + "\n */\n"
+    return ("\n/*\n" + "\n".join(rows) + "\n */\n"
             f"#ifndef CSTAB_{P}_LOADED_H\n#define CSTAB_{P}_LOADED_H\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n"
             f"{has}{typedef}\n" + "\n".join(declarations)
             + f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
