@@ -360,7 +360,8 @@ def payload_options(func):
                                                                                        payload_offset))(func), [
         payload_option("A load known only at run time, on LINK (a link or frame on the last moving body, e.g. "
                        "tool0): the header gets <part>_loaded functions taking it, certified over the box below "
-                       "(computed forms: give --max-error E or --method compute).", "LINK", default=None),
+                       "(a computed form takes it as an input; a grid or plan stores ten point-mass forms more).",
+                       "LINK", default=None),
         click.option("--payload-mass", type=float, default=DEFAULT_MAX_MASS, show_default=True, metavar="MAX",
                      help="The box: loads of mass up to MAX [kg]."),
         click.option("--payload-offset", type=float, default=DEFAULT_RADIUS, show_default=True, metavar="R",
