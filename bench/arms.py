@@ -38,3 +38,18 @@ def random_arm(dof: int, seed: int) -> str:
         parent = f"l{i}"
     parts.append("</robot>\n")
     return "\n".join(parts)
+
+
+RANDOM_SEEDS = (2026, 7)  # the seeded 6-joint chains every section measures beside the named arms
+
+
+def write_random_arms(directory) -> dict[int, str]:
+    """Seed -> path of a random 6-joint chain's URDF (random_arm), written into `directory`."""
+    from pathlib import Path
+
+    out = {}
+    for seed in RANDOM_SEEDS:
+        path = Path(directory) / f"random6_{seed}.urdf"
+        path.write_text(random_arm(6, seed))
+        out[seed] = str(path)
+    return out

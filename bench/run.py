@@ -253,15 +253,13 @@ def bench_cortex_m3() -> None:
         return
     import tempfile
 
-    from arms import random_arm
+    from arms import write_random_arms
 
     arms = {"ur5": ("ur5", ()), "panda": ("panda", ("panda_finger_joint1=0", "panda_finger_joint2=0")),
             "kinova": ("kinova", ())}
     work = Path(tempfile.mkdtemp(prefix="cstab-m3-"))
-    for seed in (2026, 7):  # seeded chains no test names
-        path = work / f"random6_{seed}.urdf"
-        path.write_text(random_arm(6, seed))
-        arms[f"random 6-joint chain (seed {seed})"] = (str(path), ())
+    for seed, path in write_random_arms(work).items():  # seeded chains no test names
+        arms[f"random 6-joint chain (seed {seed})"] = (path, ())
     print("| arm | real | torque instructions/call | ratio to float | flash (all parts) | certified max error | "
           "max |target - host| | soft-float routines |")
     print("|---|---|---|---|---|---|---|---|")
@@ -292,7 +290,7 @@ def arm_flash(work: Path, header: Path, macro: str) -> int | None:
 
 def bench_arms() -> None:
     """Section 5: every arm's default header against CppADCodeGen's generated RNEA, side by side."""
-    from arms import ARMS, random_arm
+    from arms import ARMS, write_random_arms
 
     from cstab.model.sampling import sample_states
 
@@ -306,10 +304,8 @@ def bench_arms() -> None:
         if generator is None:
             return
         arms = dict(ARMS)
-        for seed in (2026, 7):
-            path = work / f"random6_{seed}.urdf"
-            path.write_text(random_arm(6, seed))
-            arms[f"random6-{seed}"] = (str(path), ())
+        for seed, path in write_random_arms(work).items():
+            arms[f"random6-{seed}"] = (path, ())
         parts_rows = []
         print(f"{'arm':<14}{'form':<9}{'ops':>6}{'build s':>9}{'-O2 ns':>8}{'peer':>7}{'ratio':>7}"
               f"{'-O3 ns':>8}{'peer':>7}{'ratio':>7}{'max diff':>10}{'M4F flash':>11}{'all parts':>11}")
@@ -412,7 +408,7 @@ def bench_payload() -> None:
     same states and random loads in the box, in one harness (-O2), and the loaded torque's largest
     error against rnea with each load attached (and gravity_loaded's against computeGeneralizedGravity),
     beside the target (targets: <= 1.3x, within 1%)."""
-    from arms import ARMS, random_arm
+    from arms import ARMS, write_random_arms
 
     from cstab.model.payload import attached, payload_spec, sample_payloads
 
@@ -423,10 +419,8 @@ def bench_payload() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         arms = {name: (arg, lock, PAYLOAD_LINKS[name]) for name, (arg, lock) in ARMS.items()}
-        for seed in (2026, 7):
-            path = work / f"random6_{seed}.urdf"
-            path.write_text(random_arm(6, seed))
-            arms[f"random6-{seed}"] = (str(path), (), "l6")
+        for seed, path in write_random_arms(work).items():
+            arms[f"random6-{seed}"] = (path, (), "l6")
         print(f"{'arm':<14}{'link':<24}{'torque ns':>10}{'loaded':>9}{'ratio':>7}{'gravity':>9}{'loaded':>9}"
               f"{'ratio':>7}{'max err / target: torque | gravity':>36}")
         for name, (arg, lock, link) in arms.items():

@@ -197,9 +197,8 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
     load = ""
     if payload is not None:
-        load, check = payload_struct(p, name, real, payload)
-        declarations.append(f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
-                            f"int {p}_payload_in_range(const {p}_payload *load);\n")
+        load, declaration, check = payload_struct(p, name, real, payload)
+        declarations.append(declaration)
         definitions.append(check)
     parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies) + macros
     if real == "fixed32":  # the ranges as int32 in q's binary point: in_range() compares integers
@@ -235,8 +234,9 @@ def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarra
     return friction.rounding(unit, velocity) + unit * (magnitude + friction.magnitude(velocity))
 
 
-def payload_struct(p: str, name: str, real: str, spec) -> tuple[str, str]:
-    """(the load's typedef and its box's macros, the definition of p_payload_in_range()): the box of
+def payload_struct(p: str, name: str, real: str, spec) -> tuple[str, str, str]:
+    """(the load's typedef and its box's macros, the declaration and the definition of
+    p_payload_in_range()): the box of
     model.payload.PayloadSpec, its positive semi-definiteness by the principal minors, with a
     relative slack of a few roundings of the check itself."""
     P = name.upper()
@@ -267,4 +267,6 @@ def payload_struct(p: str, name: str, real: str, spec) -> tuple[str, str]:
         f"          i[3] * (i[1] * i[4] - i[2] * i[3]) >= -tol * trace)) return 0;\n"
         f"    return 1;\n}}\n"
     )
-    return typedef, check
+    declaration = (f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
+                   f"int {p}_payload_in_range(const {p}_payload *load);\n")
+    return typedef, declaration, check

@@ -41,7 +41,7 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
     p, P = f"cstab_{name}", name.upper()
     basis = form.payload_basis
     n = form.dof
-    typedef, check = payload_struct(p, name, real, basis.spec)
+    typedef, in_range, check = payload_struct(p, name, real, basis.spec)
     rows = [f" * Loaded functions of cstab_{name} (cstab build --payload {basis.spec.frame} --payload-mass "
             f"{basis.spec.max_mass:g} --payload-offset {basis.spec.radius:g}):",
             " * each part plus ten point-mass parts weighted by the load (forms/payload.py). Certified over the",
@@ -83,10 +83,8 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
     )
     return ("\n/*\n" + "\n".join(rows) + "\n */\n"
             f"#ifndef CSTAB_{P}_LOADED_H\n#define CSTAB_{P}_LOADED_H\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n"
-            f"{has}{typedef}\n" + "\n".join(declarations)
-            + f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
-            f"int {p}_payload_in_range(const {p}_payload *load);\n"
-            f"#ifdef __cplusplus\n}}\n#endif\n#endif /* CSTAB_{P}_LOADED_H */\n\n"
+            f"{has}{typedef}\n" + "\n".join(declarations) + in_range
+            + f"#ifdef __cplusplus\n}}\n#endif\n#endif /* CSTAB_{P}_LOADED_H */\n\n"
             f"#if defined(CSTAB_{P}_IMPLEMENTATION) && !defined(CSTAB_{P}_LOADED_IMPLEMENTED)\n"
             f"#define CSTAB_{P}_LOADED_IMPLEMENTED\n{weights}\n{check}\n" + "\n".join(definitions)
             + f"#endif /* CSTAB_{P}_IMPLEMENTATION */\n")

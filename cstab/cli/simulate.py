@@ -114,8 +114,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     load = sim.plant_load(table.payload, plant.payload) if payload_known else None
     if load is not None and not table.payload_in_range(load):
         ctx.warn(table.payload.describe(load))
-    update, close = ctx.progress(f"simulating {bot.name}", len(chosen) + (len(chosen) - ("pd" in chosen)
-                                                                          if payload_known else 0))
+    update, close = ctx.progress(f"simulating {bot.name}")  # run_all gives the total, +load runs included
     try:
         results = sim.run_all(bot, table, traj, arm, chosen, progress=update, load=load, omega=omega,
                               substeps=substeps)

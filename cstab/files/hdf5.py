@@ -46,11 +46,7 @@ def _write_all(f, form: Form) -> None:
     basis = form.payload_basis
     if basis is not None:
         g = group(f, "payload_basis")
-        spec = basis.spec
-        g.attrs["frame"], g.attrs["joint"] = spec.frame, spec.joint
-        g.attrs["max_mass"], g.attrs["radius"] = spec.max_mass, spec.radius
-        dataset(g, "rotation", spec.rotation, np.float64)
-        dataset(g, "translation", spec.translation, np.float64)
+        write_payload_spec(g, basis.spec)
         for part in sorted(basis.magnitude):
             dataset(g, f"magnitude_{part}", basis.magnitude[part], np.float64)
             dataset(g, f"point_magnitude_{part}", basis.point_magnitude[part], np.float64)
@@ -74,6 +70,22 @@ def dataset(group, name: str, value, dtype=None) -> None:
     if dtype == "str":
         value = np.array(list(value), dtype=h5py.string_dtype("utf-8"))
     group.create_dataset(name, data=np.asarray(value, dtype=dtype if dtype != "str" else None), track_times=False)
+
+
+def write_payload_spec(g, spec) -> None:
+    """A payload's LINK and box (model.payload.PayloadSpec) as a group's attributes and datasets."""
+    g.attrs["frame"], g.attrs["joint"] = spec.frame, spec.joint
+    g.attrs["max_mass"], g.attrs["radius"] = spec.max_mass, spec.radius
+    dataset(g, "rotation", spec.rotation, np.float64)
+    dataset(g, "translation", spec.translation, np.float64)
+
+
+def read_payload_spec(g):
+    """The PayloadSpec `write_payload_spec` wrote into group g."""
+    from ..model.payload import PayloadSpec
+
+    return PayloadSpec(str(g.attrs["frame"]), int(g.attrs["joint"]), g["rotation"][()], g["translation"][()],
+                       float(g.attrs["max_mass"]), float(g.attrs["radius"]))
 
 
 def _write_common(f, t: Form) -> None:
@@ -251,11 +263,9 @@ def _read(f, path: Path) -> Form:
     form = READERS[kind](f, path, common)
     if "payload_basis" in f:
         from ..forms.payload import BASIS, PayloadBasis
-        from ..model.payload import PayloadSpec
 
         g = f["payload_basis"]
-        spec = PayloadSpec(str(g.attrs["frame"]), int(g.attrs["joint"]), g["rotation"][()], g["translation"][()],
-                           float(g.attrs["max_mass"]), float(g.attrs["radius"]))
+        spec = read_payload_spec(g)
         sizes = {key[len("magnitude_"):]: g[key][()] for key in g if key.startswith("magnitude_")}
         points = {key[len("point_magnitude_"):]: g[key][()] for key in g if key.startswith("point_magnitude_")}
         form.payload_basis = PayloadBasis(spec, tuple(_read(g[str(k)], path) for k in range(BASIS)), sizes, points)

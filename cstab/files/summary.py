@@ -39,15 +39,21 @@ def summary(form: Form) -> dict:
     return out
 
 
+def payload_box(form: Form) -> dict:
+    """The keys of inspect's `payload` every form built with --payload has: LINK, its joint, the box."""
+    spec = form.payload
+    return {"frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass,
+            "radius": spec.radius}
+
+
 def _payload_basis(form: Form) -> dict:
     """A grid's or plan's payload: LINK, the box, its point forms' storage, the loaded parts'
     operations (float) and certified bounds per mode (forms/payload.py)."""
     from ..cgen import operation_count
 
-    basis, spec = form.payload_basis, form.payload_basis.spec
+    basis = form.payload_basis
     bounds = {mode: form.certified_loaded(mode) for mode in form.modes}
-    return {"frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass,
-            "radius": spec.radius, "point_forms": len(basis.forms), "point_bytes": basis.bytes,
+    return payload_box(form) | {"point_forms": len(basis.forms), "point_bytes": basis.bytes,
             "operations": {part: operation_count(form, form.modes[0], "float", f"{part}_loaded") for part in PARTS},
             "certified_error": {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items() if b is not None}
                                 for part in PARTS}}

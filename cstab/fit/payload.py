@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import OptionError
 from ..model.dynamics import Dynamics
 from ..model.identification import Identification
-from ..model.payload import Payload, PayloadSpec, attached, with_parameters_added
+from ..model.payload import Payload, PayloadSpec, attached, inertia_entries, with_parameters_added
 from ..model.robots import Robot
 from . import consistency
 from .identify import MAX_CONDITION, NAMES, WEAK, _rms, body_parameters, with_parameters
@@ -37,9 +37,9 @@ ITERATIONS = 60  # Gauss-Newton steps at most, where the unconstrained fit is no
 
 def link_map(spec: PayloadSpec) -> np.ndarray:
     """(10, 10): a load's dynamic parameters in LINK's frame -> in the carrying joint's frame."""
-    from ..forms.computed.frames import express
+    from ..forms.computed.frames import express_map
 
-    return np.column_stack([express(e, spec.rotation, spec.translation) for e in np.eye(10)])
+    return express_map(spec.rotation, spec.translation)
 
 
 def columns(robot: Robot, spec: PayloadSpec, log: Log) -> np.ndarray:
@@ -63,7 +63,7 @@ def as_load(pi: np.ndarray) -> Payload:
     c = pi[1:4] / m
     about = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
     i_c = about - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
-    return Payload(m, tuple(c), tuple(float(i_c[r, q]) for r, q in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))))
+    return Payload(m, tuple(c), inertia_entries(i_c))
 
 
 def _solve(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -175,7 +175,7 @@ class Form(HasJoints, ABC):
         qdd = np.zeros_like(np.asarray(q, dtype=float)) if qdd is None else qdd
         q, qd, qdd = self._checked(q, qd, qdd)
         mode = self.mode(mode)
-        load = self._load(payload, mode)
+        load = self._load(payload)
         out = np.empty_like(q)
         friction = self.provenance.friction
         for s in range(0, q.shape[0], CHUNK):
@@ -222,7 +222,7 @@ class Form(HasJoints, ABC):
                               "(computed forms take the load as an input)")
         return self.payload
 
-    def _load(self, payload, mode: str) -> np.ndarray | None:
+    def _load(self, payload) -> np.ndarray | None:
         """The load's 10 numbers (payload.Payload.vector), or None without one."""
         if payload is None:
             return None
@@ -284,7 +284,7 @@ class Form(HasJoints, ABC):
         if qd.shape != q.shape:
             raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
-        load = self._load(payload, mode)
+        load = self._load(payload)
         shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
         out = np.empty(shape)
         for s in range(0, q.shape[0], CHUNK):

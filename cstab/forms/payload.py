@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.payload import Payload, PayloadSpec, as_payload
+from ..model.payload import Payload, PayloadSpec, as_payload, dynamic_parameters
 from ..model.robots import Robot
 
 BASIS = 10  # point masses: the load's 10 dynamic parameters
@@ -44,18 +44,14 @@ def points(radius: float) -> np.ndarray:
     return np.array(out)
 
 
-def point_parameters(p: np.ndarray, mass: float = POINT_MASS) -> np.ndarray:
-    """(10,) dynamic parameters about LINK's origin of a point mass at p: m, m p, m (|p|² 1 - p p^T)."""
-    inertia = mass * (np.dot(p, p) * np.eye(3) - np.outer(p, p))
-    return np.array([mass, *(mass * p), inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2],
-                     inertia[2, 2]])
+def point_parameters(p: np.ndarray) -> np.ndarray:
+    """(10,) dynamic parameters about LINK's origin of a 1 kg point mass at p: m, m p, m (|p|² 1 - p p^T)."""
+    return dynamic_parameters(point_load(p), np.eye(3), np.zeros(3))
 
 
 def link_parameters(load: Payload) -> np.ndarray:
     """(10,) the load's dynamic parameters about LINK's origin, in LINK's axes."""
-    m, c = load.mass, np.array(load.com)
-    about = load.inertia_matrix + m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
-    return np.array([m, *(m * c), about[0, 0], about[0, 1], about[1, 1], about[0, 2], about[1, 2], about[2, 2]])
+    return dynamic_parameters(load.vector, np.eye(3), np.zeros(3))
 
 
 def parameter_bounds(spec: PayloadSpec) -> np.ndarray:
@@ -169,20 +165,19 @@ def magnitudes(robot: Robot, spec: PayloadSpec) -> tuple[dict, dict]:
     the ranges and state bounds, of the arm and of each point mass alone: |parameter| times the
     bound of the part's sensitivity to it (computed/sensitivity.py), summed."""
     from ..model.coefficients import PARTS
-    from ..model.payload import dynamic_parameters
     from .computed.frames import pinocchio_frames
     from .computed.sensitivity import parameter_weights, part_weights
 
     chosen = pinocchio_frames(robot)
     weights = {"torque": parameter_weights(robot, chosen.links), **part_weights(robot, chosen.links)}
     arm = {part: np.einsum("jk,jki->i", np.abs(chosen.parameters), weights[part]) for part in PARTS}
-    own = np.array([np.abs(dynamic_parameters(point_parameters_raw(p), spec.rotation, spec.translation))
+    own = np.array([np.abs(dynamic_parameters(point_load(p), spec.rotation, spec.translation))
                     for p in points(spec.radius)])  # (10, 10): each point's parameters in the joint frame
     point = {part: own @ weights[part][spec.joint] for part in PARTS}
     return arm, point
 
 
-def point_parameters_raw(p: np.ndarray) -> np.ndarray:
+def point_load(p: np.ndarray) -> np.ndarray:
     """(10,) a 1 kg point mass at p as a load's numbers (mass, com, inertia about the com: zero)."""
     return np.array([POINT_MASS, *p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 

@@ -26,7 +26,7 @@ from ..errors import OptionError
 DEFAULT_MAX_MASS = 1.0  # [kg] of --payload-mass
 DEFAULT_RADIUS = 0.1  # [m] of --payload-offset
 INERTIA_ORDER = ("xx", "xy", "yy", "xz", "yz", "zz")
-_MATRIX = ((0, 1, 3), (1, 2, 4), (3, 4, 5))  # inertia[_MATRIX[r][c]] is entry (r, c)
+INERTIA_MATRIX = ((0, 1, 3), (1, 2, 4), (3, 4, 5))  # inertia[INERTIA_MATRIX[r][c]] is entry (r, c)
 RAW = 10  # the load's numbers as given: mass, com (3), inertia about the com (6)
 SLACK = 1e-9  # relative: a load this close to the box's edge is inside (rounding of its own check)
 SQUARE = 1e-9  # LINK's axes within this of the body's (permuted, signed) are taken as exactly those
@@ -76,7 +76,7 @@ class Payload:
     @property
     def inertia_matrix(self) -> np.ndarray:
         """(3, 3) the inertia about the com [kg·m²], LINK's axes."""
-        return np.array([[self.inertia[_MATRIX[r][c]] for c in range(3)] for r in range(3)])
+        return np.array([[self.inertia[INERTIA_MATRIX[r][c]] for c in range(3)] for r in range(3)])
 
 
 def as_payload(value) -> Payload:
@@ -180,7 +180,7 @@ def dynamic_parameters(raw: np.ndarray, rotation: np.ndarray, translation: np.nd
     which LINK sits at (rotation, translation)."""
     raw = np.asarray(raw, dtype=float)
     m, com = raw[0], raw[1:4]
-    inertia = np.array([[raw[4 + _MATRIX[r][c]] for c in range(3)] for r in range(3)])
+    inertia = np.array([[raw[4 + INERTIA_MATRIX[r][c]] for c in range(3)] for r in range(3)])
     c = rotation @ com + translation
     i_c = rotation @ inertia @ rotation.T
     i_o = i_c + m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
@@ -217,7 +217,7 @@ def sample_payloads(spec: PayloadSpec, count: int, seed: int) -> list[Payload]:
         com[k % 3] = r if k < 3 else -r
         inertia = np.zeros((3, 3))
         inertia[(k + 1) % 3, (k + 1) % 3] = 2 * m * r * r
-        out.append(Payload(m, tuple(com), _entries(inertia)))
+        out.append(Payload(m, tuple(com), inertia_entries(inertia)))
     while len(out) < count:
         mass = float(rng.uniform(0.0, m))
         direction = rng.normal(size=3)
@@ -225,9 +225,10 @@ def sample_payloads(spec: PayloadSpec, count: int, seed: int) -> list[Payload]:
         a = rng.normal(size=(3, 3))
         inertia = a @ a.T
         inertia *= float(rng.uniform()) * 2 * mass * r * r / max(float(np.trace(inertia)), 1e-300)
-        out.append(Payload(mass, tuple(com), _entries(inertia)))
+        out.append(Payload(mass, tuple(com), inertia_entries(inertia)))
     return out[:count]
 
 
-def _entries(inertia: np.ndarray) -> tuple[float, ...]:
+def inertia_entries(inertia: np.ndarray) -> tuple[float, ...]:
+    """A symmetric (3, 3) inertia's six numbers in INERTIA_ORDER: xx, xy, yy, xz, yz, zz."""
     return tuple(float(inertia[r, c]) for r, c in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)))

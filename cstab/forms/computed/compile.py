@@ -40,15 +40,6 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
     return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
 
 
-def loaded_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, Program]:
-    """Part -> program (the torque and every other part) taking the robot's payload (robot.payload)
-    as 10 more inputs after the state (symbolic.payload_parameters); {} without a payload."""
-    if robot.payload is None:
-        return {}
-    return {"torque": program_for(robot, chosen, parameters, held, robot.payload),
-            **part_programs(robot, chosen, parameters, held, robot.payload)}
-
-
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
                   payload=None) -> dict[str, Program]:
     """Each part of the model (model.coefficients.PARTS but the torque) as its own straight-line
@@ -115,8 +106,8 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
                     held: dict[int, float]) -> dict[str, dict[str, np.ndarray]]:
     """Part -> real -> (n,) derived rounding bound of the loaded programs over the payload box:
     the flat running error bound, and for the parts that are RNEA (torque, gravity, Coriolis
-    vector) the smaller of it and rounding.py's vector-norm bound, in which the loaded body's
-    parameters carry the box's norms (rounding.loaded_body)."""
+    vector) the smaller of it and rounding.py's vector-norm bound, in which the load's force
+    carries the box's norms (rounding.payload_force)."""
     if not programs:
         return {}
     out = part_rounding(robot, programs, chosen.offsets, robot.payload)
@@ -182,14 +173,17 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
         regrouped = regroup(chosen.links, kept, gravity)
         program = program_for(robot, chosen, regrouped, held)
-        size = program.size + (program_for(robot, chosen, regrouped, held, robot.payload).size
-                               if robot.payload is not None else 0)
+        loaded_torque = None if robot.payload is None else program_for(robot, chosen, regrouped, held, robot.payload)
+        size = program.size + (0 if loaded_torque is None else loaded_torque.size)
         if best is None or size < best[0]:
-            best = (size, chosen, kept, program, cost, rounding_errors(robot, program, chosen, regrouped, held))
-    _, chosen, kept, program, cost, rounding = best
+            best = (size, chosen, kept, program, loaded_torque, cost,
+                    rounding_errors(robot, program, chosen, regrouped, held))
+    _, chosen, kept, program, loaded_torque, cost, rounding = best
     regrouped = regroup(chosen.links, kept, robot.gravity)
     parts = part_programs(robot, chosen, regrouped, held)
-    loaded = loaded_programs(robot, chosen, regrouped, held)
+    # the loaded programs take robot.payload's 10 numbers as inputs after the state
+    loaded = {} if loaded_torque is None else {"torque": loaded_torque,
+                                               **part_programs(robot, chosen, regrouped, held, robot.payload)}
     removed = np.abs(chosen.parameters - kept)  # (n, 10) what pruning took away
     part_pruning = {part: np.einsum("jk,jki->i", removed, w) for part, w in part_weights(robot, chosen.links).items()}
     form = Computation(

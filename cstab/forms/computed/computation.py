@@ -149,9 +149,13 @@ class Computation(Form):
         if mode == "fixed32":
             raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
         q = np.where(self._held, self.reference, q)
+        return self._shaped(part, self._evaluate(self.loaded[part], q, qd, qdd, mode, load).astype(np.float64))
+
+    def _evaluate(self, program: Program, q, qd, qdd, mode: str, load: np.ndarray | None = None) -> np.ndarray:
+        """`program`'s outputs at these states (dropped joints already held), every operation rounded
+        to `mode` ("double" or "float"); with a loaded program's `load` after the state."""
         dtype = np.float32 if mode == "float" else np.float64
-        x = inputs(self, self.offsets, q, qd, qdd, load)
-        return self._shaped(part, self.loaded[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64))
+        return program.evaluate(inputs(self, self.offsets, q, qd, qdd, load).astype(dtype), dtype=dtype)
 
     def _shaped(self, part: str, values: np.ndarray) -> np.ndarray:
         """A part program's outputs (N, O) as the part: the mass matrix from its upper triangle."""
@@ -173,9 +177,7 @@ class Computation(Form):
         if mode == "fixed32":
             values = run(self, part, q, qd, np.zeros_like(q))
         else:
-            dtype = np.float32 if mode == "float" else np.float64
-            x = inputs(self, self.offsets, q, qd, np.zeros_like(q))
-            values = self.parts[part].evaluate(x.astype(dtype), dtype=dtype).astype(np.float64)
+            values = self._evaluate(self.parts[part], q, qd, np.zeros_like(q), mode).astype(np.float64)
         return self._shaped(part, values)
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
@@ -184,9 +186,7 @@ class Computation(Form):
         q = np.where(self._held, self.reference, q)
         if mode == "fixed32":
             return run(self, "torque", q, qd, qdd)
-        dtype = np.float32 if mode == "float" else np.float64
-        x = inputs(self, self.offsets, q, qd, qdd)
-        return self.program.evaluate(x.astype(dtype), dtype=dtype)
+        return self._evaluate(self.program, q, qd, qdd, mode)
 
     @property
     def _held(self) -> np.ndarray:

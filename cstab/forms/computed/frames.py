@@ -47,9 +47,7 @@ class Frames:
         """(10, 10) A: the dynamic parameters of a load, given in its LINK's frame (payload.PayloadSpec),
         written in the frame of the body LINK rides on are A @ those parameters (linear, `express`)."""
         rotation, translation = self.joint_frames[spec.joint]
-        r = rotation @ spec.rotation
-        t = rotation @ spec.translation + translation
-        return snap(np.column_stack([express(e, r, t) for e in np.eye(PARAMETERS_PER_BODY)]))
+        return snap(express_map(rotation @ spec.rotation, rotation @ spec.translation + translation))
 
     @property
     def offsets(self) -> np.ndarray:
@@ -95,6 +93,12 @@ def express(p: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.
     x = np.block([[rotation, skew(translation) @ rotation], [np.zeros((3, 3)), rotation]])
     inverse = np.linalg.inv(x)
     return from_matrix(inverse.T @ to_matrix(p) @ inverse)
+
+
+def express_map(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """(10, 10) `express` as a matrix (it is linear in the parameters): parameters given in frame B
+    -> written in frame A, B at (rotation, translation) in A."""
+    return np.column_stack([express(e, rotation, translation) for e in np.eye(PARAMETERS_PER_BODY)])
 
 
 def _joint_data(robot):

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import TableError
-from ...files.hdf5 import dataset, group, write_dropped
+from ...files.hdf5 import dataset, group, read_payload_spec, write_dropped, write_payload_spec
 from ...model.coefficients import PARTS
 from .computation import Computation
 from .program import Program
@@ -30,11 +30,7 @@ def write(c: Computation, f) -> None:
                 dataset(h, f"rounding_{real}", c.part_rounding[part][real], np.float64)
     if c.loaded:
         h = group(g, "payload")
-        spec = c.payload
-        h.attrs["frame"], h.attrs["joint"] = spec.frame, spec.joint
-        h.attrs["max_mass"], h.attrs["radius"] = spec.max_mass, spec.radius
-        dataset(h, "rotation", spec.rotation, np.float64)
-        dataset(h, "translation", spec.translation, np.float64)
+        write_payload_spec(h, c.payload)
         for name in c.measured:
             if name.startswith("loaded_"):
                 dataset(h, f"measured_{name}", c.measured[name], np.float64)
@@ -103,11 +99,8 @@ def _read_payload(g, n: int, sizes: dict[str, int], path: Path):
     with --payload, or (None, {}, {}, {})."""
     if "payload" not in g:
         return None, {}, {}, {}
-    from ...model.payload import PayloadSpec
-
     h = g["payload"]
-    spec = PayloadSpec(str(h.attrs["frame"]), int(h.attrs["joint"]), h["rotation"][()], h["translation"][()],
-                       float(h.attrs["max_mass"]), float(h.attrs["radius"]))
+    spec = read_payload_spec(h)
     loaded, rounding = {}, {}
     for part in PARTS:
         k = h[part]

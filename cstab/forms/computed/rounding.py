@@ -99,32 +99,6 @@ class Rounding:
         return 3.0 * (2.0 * trig_error + 12.0 * self.u)
 
 
-@dataclass(frozen=True)
-class BodyBound:
-    """A body's dynamic parameters as the program has them: |m| <= m (error em), |h| <= h
-    (error eh, 2-norms), I_o of spectral norm <= spectral, Frobenius <= frobenius, entries
-    off by ei (Frobenius)."""
-
-    m: float
-    em: float
-    h: float
-    eh: float
-    spectral: float
-    frobenius: float
-    ei: float
-
-    @classmethod
-    def constant(cls, r: Rounding, params: np.ndarray) -> BodyBound:
-        io = _inertia(params)
-        m, h, frobenius = abs(float(params[0])), float(np.linalg.norm(params[1:4])), float(np.linalg.norm(io))
-        return cls(m, r.param * m, h, r.param * h, float(np.linalg.norm(io, 2)), frobenius, r.param * frobenius)
-
-
-def _inertia(params) -> np.ndarray:
-    return np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
-                     [params[7], params[8], params[9]]])
-
-
 def payload_force(r: Rounding, spec, rotation: np.ndarray, translation: np.ndarray, v: Ball, w: Ball, a: Ball,
                   dw: Ball) -> tuple[Ball, Ball]:
     """(f_lin, f_ang) of symbolic.payload_force, step by step, for any load in spec's box: the
@@ -144,15 +118,17 @@ def payload_force(r: Rounding, spec, rotation: np.ndarray, translation: np.ndarr
     return force, r.add(moment, r.cross(c, force))
 
 
-def body_force(r: Rounding, body: BodyBound, v: Ball, w: Ball, a: Ball, dw: Ball) -> tuple[Ball, Ball]:
+def body_force(r: Rounding, params: np.ndarray, v: Ball, w: Ball, a: Ball, dw: Ball) -> tuple[Ball, Ball]:
     """(f_lin, f_ang) of symbolic.body_force, step by step."""
-    m, em = body.m, body.em
-    h = Ball(body.h, body.eh)
+    m = abs(float(params[0]))
+    h = Ball(float(np.linalg.norm(params[1:4])), r.param * float(np.linalg.norm(params[1:4])))
+    io = np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
+                   [params[7], params[8], params[9]]])
+    em = r.param * m
     h_w = r.cross(h, w)
     f_lin = r.add(r.sub(r.scale(m, em, a), r.cross(h, dw)), r.cross(w, r.sub(r.scale(m, em, v), h_w)))
-    spin = r.add(r.matrix_norms(body.spectral, body.frobenius, body.ei, w), r.cross(h, v))
-    f_ang = r.sub(r.add(r.add(r.matrix_norms(body.spectral, body.frobenius, body.ei, dw), r.cross(h, a)),
-                        r.cross(w, spin)), r.cross(v, h_w))
+    spin = r.add(r.matrix(io, w), r.cross(h, v))
+    f_ang = r.sub(r.add(r.add(r.matrix(io, dw), r.cross(h, a)), r.cross(w, spin)), r.cross(v, h_w))
     return f_lin, f_ang
 
 
@@ -168,7 +144,6 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
     n = robot.dof
     zero = Ball(0.0)
     g = r.constant(robot.gravity) if gravity else zero
-    bodies = [BodyBound.constant(r, p) for p in parameters]
     vel, ang, acc, dang, fl, fa, rho = [], [], [], [], [], [], []
     for i, link in enumerate(chain):
         joint = robot.joints[i]
@@ -197,7 +172,7 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
             dw = r.add(r.add(dw, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
             w = r.add(w, r.scale(qd, 0.0, axis))
             rho.append(rj)
-        f, t = body_force(r, bodies[i], v, w, a, dw)
+        f, t = body_force(r, parameters[i], v, w, a, dw)
         if payload is not None and i == payload.joint:
             pf, pt = payload_force(r, payload, *link_placement(frames, payload), v, w, a, dw)
             f, t = r.add(f, pf), r.add(t, pt)

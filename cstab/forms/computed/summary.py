@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ...cgen import operation_count
-from ...files.summary import provenance, unit
+from ...files.summary import payload_box, provenance, unit
 from .computation import Computation
 
 
@@ -41,10 +41,9 @@ def _payload(form: Computation) -> dict:
     payload fit's numbers, where the robot's fit found one)."""
     if form.payload is None:
         return {}
-    spec = form.payload
-    fitted = provenance(form).get("payload", {})
-    return {"payload": fitted | {
-        "frame": spec.frame, "joint": form.joints[spec.joint].name, "max_mass": spec.max_mass, "radius": spec.radius,
+    fit = form.provenance.identified
+    fitted = dict(fit.payload) if fit is not None and fit.payload is not None else {}  # a payload fit's numbers
+    return {"payload": fitted | payload_box(form) | {
         "operations": {part: operation_count(form, "exact", "double", f"{part}_loaded") for part in form.loaded},
         "certified_error": {part: {mode: [float(x) for x in form.certified_loaded(mode)[part]]
                                    for mode in ("double", "float")} for part in form.loaded},

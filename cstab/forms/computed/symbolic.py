@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...model.payload import INERTIA_MATRIX
 from .frames import Frames, snap
 
 
@@ -152,8 +153,7 @@ def payload_parameters(raw, area: np.ndarray) -> list:
     m, c, inertia = raw[0], [raw[1], raw[2], raw[3]], [raw[4 + k] for k in range(6)]
     h = scale(m, c)
     hc = dot(h, c)
-    index = ((0, 1, 3), (1, 2, 4), (3, 4, 5))
-    about = [add(inertia[index[r][col]], sub(hc if r == col else 0.0, mul(h[r], c[col])))
+    about = [add(inertia[INERTIA_MATRIX[r][col]], sub(hc if r == col else 0.0, mul(h[r], c[col])))
              for r, col in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))]
     link = [m, *h, *about]
     return [_sum(mul(float(area[row, k]), link[k]) for k in range(10)) for row in range(10)]
@@ -185,8 +185,7 @@ def payload_force(raw, rotation: np.ndarray, translation: np.ndarray, v_lin, v_a
     the load's parameters in body_force, F = m (a + w x v + dw x c + w x (w x c)) and
     n = R (I_c dw' + w' x (I_c w')) + c x F, with w' = R^T w, dw' = R^T dw in LINK's axes."""
     m, com = raw[0], [raw[1], raw[2], raw[3]]
-    index = ((0, 1, 3), (1, 2, 4), (3, 4, 5))
-    inertia = [[raw[4 + index[r][col]] for col in range(3)] for r in range(3)]
+    inertia = [[raw[4 + INERTIA_MATRIX[r][col]] for col in range(3)] for r in range(3)]
     rot = constant_matrix(rotation)
     c = vadd(matvec(rot, com), [float(t) for t in translation])
     acc = vadd(vadd(vadd(a_lin, cross(v_ang, v_lin)), cross(a_ang, c)), cross(v_ang, cross(v_ang, c)))
