@@ -1,11 +1,16 @@
 """Golden headers of every kind (grid nearest/linear/cubic, plan, computed; float and double), each
 the reviewed text (UPDATE_GOLDEN=1 rewrites it) and each compiled as strict C99 and as C++17 and
-run against the form it was generated from, as cantools compiles its generated-C goldens."""
+run against the form it was generated from, as cantools compiles its generated-C goldens.
+
+The reviewed text is compared token by token, and a number to within the last bits of a fit:
+BLAS chooses its kernels by the processor, so a plan's fitted values (and the header's mark,
+a hash of the text) differ in their last digits between machines, never in what is emitted."""
 
 from __future__ import annotations
 
 import functools
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +25,9 @@ from cstab.model.sampling import sample_states
 
 GOLDEN = Path(__file__).parent / "golden"
 REL = {"float": 2e-5, "double": 1e-12, "fixed32": 0.0}  # |C - Python| per unit of the largest torque, by real type
+NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)f?(?![\w.])")
+MARK = re.compile(r"HEADER_[0-9A-F]{12}")
+LAST_BITS = {"float": 2.5e-7, "double": 1e-14, "fixed32": 0.0}  # relative; and 1e-12 absolute, noise-level bounds
 
 
 @functools.cache
@@ -50,7 +58,30 @@ def test_golden_header_is_the_reviewed_text(kind, interp, real):
     text = _text(kind, interp, real)
     if os.environ.get("UPDATE_GOLDEN"):
         path.write_text(text)
-    assert text == path.read_text()
+    assert _agree(text, path.read_text(), real)
+
+
+def _agree(text: str, golden: str, real: str) -> bool:
+    """The same text, but numbers to within their last bits and the header mark left out."""
+    text, golden = MARK.sub("HEADER_", text), MARK.sub("HEADER_", golden)
+    if NUMBER.split(text) != NUMBER.split(golden):
+        return text == golden  # pytest shows the difference
+    pairs = [(float(a.rstrip("f")), float(b.rstrip("f"))) for a, b in zip(NUMBER.findall(text), NUMBER.findall(golden))]
+    return all(abs(a - b) <= LAST_BITS[real] * max(abs(a), abs(b)) + 1e-12 for a, b in pairs)
+
+
+def test_golden_texts_agree_only_to_the_last_bits():
+    golden = (GOLDEN / _name("plan", "exact", "double")).read_text()
+    first = NUMBER.search(golden)
+    value = float(first.group())
+
+    def with_first(x: float) -> str:
+        return golden[:first.start()] + repr(x) + golden[first.end():]
+
+    assert _agree(golden, golden, "double")
+    assert _agree(with_first(value * (1 + 4e-16)), golden, "double")
+    assert not _agree(with_first(value * (1 + 1e-9)), golden, "double")
+    assert not _agree(golden.replace("c[", "d[", 1), golden, "double")
 
 
 @pytest.mark.parametrize("lang", ["c", "c++"])

@@ -24,6 +24,17 @@ class DroppedJoint:
     bound: np.ndarray  # (n,) [N·m or N] largest torque change as the joint sweeps its range
 
 
+def cheapest_first(key: np.ndarray) -> np.ndarray:
+    """Indices of `key` (flattened) in ascending order, the order greedy pruning spends a budget in.
+
+    Keys are compared to 30 significant bits: fitted values differ in their last bits between CPUs
+    (BLAS picks its kernels by the processor), and equal terms (a symmetric model has many) must
+    not swap places with them, or the same build prunes a different term on another machine.
+    Ties keep index order."""
+    mantissa, exponent = np.frexp(np.asarray(key, dtype=float).ravel())
+    return np.argsort(np.ldexp(np.round(mantissa * 2.0**30), exponent - 30), kind="stable")
+
+
 def is_exact(dropped: DroppedJoint) -> bool:
     """Is the dropped joint's bound derived (structural independence, or bounded from the exact
     expansion), not the largest change seen at sampled configurations?"""
@@ -198,8 +209,7 @@ def prune(
     safe = np.where(budget > 0, budget, np.inf)
     protected = np.zeros(size, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     for action, costs in ((PRUNED, drop_cost), (CONSTANT, const_cost)):
-        order = np.argsort((costs / safe).max(axis=1), kind="stable")
-        for c in order:
+        for c in cheapest_first((costs / safe).max(axis=1)):
             if action == PRUNED and protected[c]:
                 continue
             if status[c] == TABULATED and np.all(costs[c] <= left):

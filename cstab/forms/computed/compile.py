@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...model.robots import Robot
+from ...reduce.economies import cheapest_first
 from ...reduce.step import reduce_robot
 from ..base import Provenance
 from ..verify import check_against_rnea, check_loaded, check_parts
@@ -139,8 +140,7 @@ def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.nda
     cost_each = np.abs(parameters)[:, :, None] * weights  # (n, 10, n)
     spent = np.zeros(budget.shape)
     safe = np.where(budget > 0, budget, np.inf)
-    order = np.argsort((cost_each / safe).max(axis=2), axis=None, kind="stable")
-    for flat in order:
+    for flat in cheapest_first((cost_each / safe).max(axis=2)):
         body, k = divmod(int(flat), PARAMETERS_PER_BODY)
         if out[body, k] == 0.0 or k in (0, axial[body]) or np.any(spent + cost_each[body, k] > budget):
             continue

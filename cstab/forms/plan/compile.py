@@ -10,7 +10,7 @@ from ...errors import OptionError
 from ...model.coefficients import CoefficientSet
 from ...model.expansion import EXACT, exact_fit, multi_indices
 from ...model.robots import Robot
-from ...reduce.economies import coefficient_weights, diagonal_inertia
+from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia
 from ...reduce.step import reduce_robot, spec_text
 from ..base import Provenance
 from ..verify import check_against_rnea, check_parts
@@ -100,7 +100,7 @@ def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.nda
     keep = np.ones(len(bound), dtype=bool)
     left = budget.copy()
     safe = np.where(budget > 0, budget, np.inf)
-    order = np.argsort((bound / safe).max(axis=1), kind="stable")
+    order = cheapest_first((bound / safe).max(axis=1))
     order = order[~protect[order]]
     # the greedy, exactly (the same subtractions in the same order), fast: the leading run of terms
     # that each fit what the ones before left, at once; then only the terms that still fit
@@ -123,7 +123,8 @@ def _choose_storage(coef, rows, cols, weights, budget, storage):
     scales = np.ones(coef.shape[1])
     rounding = np.zeros_like(weights)
     left = np.maximum(budget, 0.0)
-    order = sorted(np.unique(cols), key=lambda c: -float(np.abs(coef[rows[cols == c], c]).max()))
+    present = np.unique(cols)
+    order = present[cheapest_first([-np.abs(coef[rows[cols == c], c]).max() for c in present])]
     for c in order:
         sel = cols == c
         exact = coef[rows[sel], c]
@@ -147,7 +148,7 @@ def _best_within(plan: Plan, bound: np.ndarray, budget: int) -> float:
     cost = np.array([STORAGE_BYTES[plan.storage[c]] + 2 for c in plan.term_coefficient])
     left = budget - (plan.bytes - int(cost.sum()))
     dropped = np.zeros(plan.dof)
-    for t in np.argsort(-bound.max(axis=1), kind="stable"):
+    for t in cheapest_first(-bound.max(axis=1)):
         if cost[t] <= left:
             left -= cost[t]
         else:
