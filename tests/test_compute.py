@@ -21,7 +21,7 @@ from cstab.forms.choose import choose
 from cstab.forms.computed.compile import compile_computation, program_for
 from cstab.forms.computed.frames import CONVENTIONS, frames
 from cstab.forms.computed.regroup import regroup
-from cstab.forms.computed.sensitivity import parameter_weights
+from cstab.forms.computed.pruning.parameters import parameter_weights
 from cstab.forms.computed.symbolic import inputs
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot

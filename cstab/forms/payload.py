@@ -163,10 +163,10 @@ def with_payload(robot: Robot, target: np.ndarray, make, what: str):
 def magnitudes(robot: Robot, spec: PayloadSpec) -> tuple[dict, dict]:
     """(part -> (n,), part -> (10, n)): derived bounds of each exact part (its per-row measure) over
     the ranges and state bounds, of the arm and of each point mass alone: |parameter| times the
-    bound of the part's sensitivity to it (computed/sensitivity.py), summed."""
+    bound of the part's sensitivity to it (computed/pruning/parameters.py), summed."""
     from ..model.coefficients import PARTS
     from .computed.frames import pinocchio_frames
-    from .computed.sensitivity import parameter_weights, part_weights
+    from .computed.pruning.parameters import parameter_weights, part_weights
 
     chosen = pinocchio_frames(robot)
     weights = {"torque": parameter_weights(robot, chosen.links), **part_weights(robot, chosen.links)}

@@ -1,6 +1,6 @@
 """Every form's derived bound, checked against rnea where it was built: a miss is a bug in cstab.
 
-The bound is derived, never sampled (grid/certify.py, computed/sensitivity.py, computed/rounding.py); this check
+The bound is derived, never sampled (grid/certify.py, computed/pruning/parameters.py, computed/rounding.py); this check
 only makes a wrong derivation fail loudly at build time instead of printing a false number.
 The slack is rnea's own rounding, 1e-12 of the largest torque.
 """

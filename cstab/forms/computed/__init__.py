@@ -2,7 +2,7 @@
 as a straight-line program (`cstab build --method compute`).
 
 computation.py the Computation; compile.py its compiler (frames.py body frames, symbolic.py the
-CasADi RNEA, regroup.py regrouped parameters, sensitivity.py what pruning a parameter costs,
+CasADi RNEA, regroup.py regrouped parameters, pruning/ what pruning a parameter (parameters.py) or replacing a value by a constant (values.py) costs,
 rounding.py and program.py the straight-line program and its rounding bounds); c.py, hdf5.py
 and summary.py its C header, HDF5 part and inspect part, registered below.
 """

@@ -2,12 +2,13 @@
 
 The robot's RNEA is written out symbolically (symbolic.py) with its constants folded and
 common subexpressions shared, then turned into a straight-line program (program.py).
-Inertial parameters whose worst-case effect (sensitivity.py) fits the per-joint budget are
+Inertial parameters whose worst-case effect (pruning/parameters.py) fits the per-joint budget are
 set to zero, largest savings first, as Armstrong, Khatib & Burdick (1986) simplified the
 PUMA's model by hand, with two guards: a body's spatial inertia stays positive definite
 (so the mass matrix does), and a part of the budget is kept for rounding in float. The
-result is checked against rnea on seeded and held-out states; a miss beyond the derived
-bound is an internal error, never a printed number.
+budget left then buys operations: values of the program are replaced by constants within
+derived bounds (pruning/values.py). The result is checked against rnea on seeded and held-out
+states; a miss beyond the derived bound is an internal error, never a printed number.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
 from .rounding import rounding_bound as vector_rounding_bound
-from .sensitivity import parameter_weights, part_weights
+from .pruning.parameters import parameter_weights, part_weights
+from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
 from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
@@ -39,6 +41,21 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
 
     x, tau = rnea_expression(robot, chosen, parameters, held, payload=payload)
     return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+
+
+def program_with_vectors(robot: Robot, chosen: Frames, parameters: np.ndarray,
+                         held: dict[int, float]) -> tuple[Program, Vectors]:
+    """program_for's program (no payload) and what RNEA's vectors tell about its values
+    (pruning.values.Vectors): the expression is built once more with every vector as an output."""
+    import casadi as ca
+
+    records: list = []
+    x, tau = rnea_expression(robot, chosen, parameters, held, vectors=records)
+    components = [c for _, _, vector in records for c in vector]
+    everything = ca.vertcat(tau, *[ca.SX(c) if isinstance(c, float) else c for c in components])
+    program = from_casadi(ca.Function("rnea", [x], [ca.cse(everything)]))
+    norms, gradients = vector_bounds(robot, chosen, parameters)
+    return with_vectors(program, records, norms, gradients, robot.dof)
 
 
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
@@ -122,6 +139,37 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
     return out
 
 
+def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dict[int, float], target: np.ndarray,
+                  reserve: np.ndarray, cost: np.ndarray) -> tuple[Program, np.ndarray, int, dict[str, np.ndarray]]:
+    """(program, value cost (n,), values replaced, rounding per real type): the torque program of
+    these parameters with values replaced by constants (pruning/values.py) within what the target leaves
+    after the parameters' cost and the rounding reserve. A program with values replaced is no
+    longer the one rounding.py's vector-norm bound follows, so its rounding bound is the flat one,
+    and the budget reserves that bound of the unchanged program (it bounds the changed one's too:
+    a constant carries no more error than the value it replaces, and no magnitude grows)."""
+    program, vectors = program_with_vectors(robot, chosen, regrouped, held)
+    rounding = rounding_errors(robot, program, chosen, regrouped, held)
+    flat = flat_rounding(robot, program, chosen.offsets)
+    budget = np.maximum(target - np.maximum(reserve, flat["float"]) - cost, 0.0)
+    if not np.any(budget > 0):
+        return program, np.zeros(robot.dof), 0, rounding
+    lo, hi = input_intervals(robot, chosen.offsets)
+    shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors)
+    if replaced == 0:
+        return program, np.zeros(robot.dof), 0, rounding
+    return shorter, spent, replaced, flat_rounding(robot, shorter, chosen.offsets)
+
+
+def flat_rounding(robot, program: Program, offsets: np.ndarray) -> dict[str, np.ndarray]:
+    """Per real type, the flat running error bound (n,) of `program` over the state bounds."""
+    bounds, angle = input_box(robot, offsets)
+    out = {}
+    for real, unit in UNIT_ROUNDOFF.items():
+        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+    return out
+
+
 def positive_definite(parameters: np.ndarray) -> bool:
     """Is the spatial inertia of these 10 dynamic parameters positive definite?"""
     import pinocchio as pin
@@ -172,13 +220,12 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         weights = parameter_weights(robot, chosen.links)
         kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
         regrouped = regroup(chosen.links, kept, gravity)
-        program = program_for(robot, chosen, regrouped, held)
+        program, spent, replaced, rounding = prune_program(robot, chosen, regrouped, held, target, reserve, cost)
         loaded_torque = None if robot.payload is None else program_for(robot, chosen, regrouped, held, robot.payload)
         size = program.size + (0 if loaded_torque is None else loaded_torque.size)
         if best is None or size < best[0]:
-            best = (size, chosen, kept, program, loaded_torque, cost,
-                    rounding_errors(robot, program, chosen, regrouped, held))
-    _, chosen, kept, program, loaded_torque, cost, rounding = best
+            best = (size, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced)
+    _, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced = best
     regrouped = regroup(chosen.links, kept, robot.gravity)
     parts = part_programs(robot, chosen, regrouped, held)
     # the loaded programs take robot.payload's 10 numbers as inputs after the state
@@ -190,6 +237,7 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         provenance=Provenance.of(robot), program=program,
         frames=chosen.convention, offsets=chosen.offsets,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
+        value_cost=spent, values_replaced=replaced,
         rounding=rounding,
         parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen.offsets),
         dropped=step.dropped,

@@ -25,7 +25,7 @@ class Computation(Form):
     sin q (or q, for prismatic joints), qd and qdd, with inertial parameters pruned to a target.
 
     Its error is certified, not sampled: `cost` bounds what pruning the parameters costs
-    (sensitivity.py) and `rounding[real]` what evaluating it in that number type costs
+    (pruning/parameters.py) and `rounding[real]` what evaluating it in that number type costs
     (program.rounding_bound), both over every q and the state bounds.
     """
 
@@ -48,6 +48,12 @@ class Computation(Form):
     payload: object = None  # model.payload.PayloadSpec: the load the `loaded` programs take, else None
     loaded: dict[str, Program] = field(default_factory=dict)  # part (torque too) -> program of 4n + 10 inputs
     loaded_rounding: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> real -> (n,), box
+    value_cost: np.ndarray | None = None  # (n,) worst torque error of the values replaced by constants (pruning/values.py)
+    values_replaced: int = 0  # how many values of the torque program were replaced
+
+    def __post_init__(self):
+        if self.value_cost is None:
+            self.value_cost = np.zeros(len(self.tolerance))
 
     kind: ClassVar[str] = "compute"
     computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
@@ -61,14 +67,15 @@ class Computation(Form):
     @property
     def cost(self) -> np.ndarray:
         """(1, n): the form's error apart from dropped joints, for the shared error_bound."""
-        return (self.pruning_cost + self.rounding["double"])[None, :]
+        return (self.pruning_cost + self.value_cost + self.rounding["double"])[None, :]
 
     def certified_error(self, mode: str | None = None) -> np.ndarray:
         """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
         mode = self.mode(mode)
+        pruning = self.pruning_cost + self.value_cost  # parameters, then the program's values
         if mode == "fixed32":
-            return self.pruning_cost + fixed_plan(self, "torque").error
-        return self.pruning_cost + self.rounding[mode]
+            return pruning + fixed_plan(self, "torque").error
+        return pruning + self.rounding[mode]
 
     @property
     def counts(self) -> dict[str, int]:
@@ -119,7 +126,7 @@ class Computation(Form):
 
     def certified_parts(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
         """Part -> (n,) derived bound in the part's per-row measure: what pruning the parameters
-        costs the part (sensitivity.part_weights) plus its own program's rounding in `mode`."""
+        costs the part (pruning.parameters.part_weights) plus its own program's rounding in `mode`."""
         mode = self.mode(mode)
         if not self.parts:
             return None

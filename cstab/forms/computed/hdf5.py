@@ -43,6 +43,8 @@ def write(c: Computation, f) -> None:
     dataset(g, "inertial", c.inertial.reshape(c.dof, -1), np.float64)
     dataset(g, "pruned", c.pruned.reshape(c.dof, -1), np.uint8)
     dataset(g, "pruning_cost", c.pruning_cost, np.float64)
+    dataset(g, "value_cost", c.value_cost, np.float64)
+    g.attrs["values_replaced"] = int(c.values_replaced)
     for real in sorted(c.rounding):
         dataset(g, f"rounding_{real}", c.rounding[real], np.float64)
     dataset(g, "measured_samples", c.measured.get("samples", [np.nan] * c.dof), np.float64)
@@ -87,6 +89,9 @@ def read(f, path: Path, common: dict) -> Computation:
         program=program,
         frames=str(f.attrs["frames"]), offsets=g["offsets"][()], inertial=g["inertial"][()].reshape(n, -1),
         pruned=g["pruned"][()].reshape(n, -1).astype(bool), pruning_cost=g["pruning_cost"][()],
+        # files of cstab before value pruning replaced none
+        value_cost=g["value_cost"][()] if "value_cost" in g else np.zeros(n),
+        values_replaced=int(g.attrs.get("values_replaced", 0)),
         rounding={real: g[f"rounding_{real}"][()] for real in ("double", "float")},
         measured={"samples": g["measured_samples"][()].tolist(), "held_out": g["measured_held_out"][()].tolist(),
                   **measured},

@@ -29,6 +29,8 @@ def summary(form: Computation) -> dict:
             "constants": int(form.program.constants.size),
             "parameters_pruned": int(form.pruned.sum()),
             "pruning_bound": [float(x) for x in form.pruning_cost],
+            "values_replaced": int(form.values_replaced),
+            "value_bound": [float(x) for x in form.value_cost],
             "rounding_bound": {real: [float(x) for x in v] for real, v in sorted(form.rounding.items())},
             "max_error": [float(x) for x in form.tolerance],
             "measured": form.measured,
@@ -57,8 +59,9 @@ def text(form: Computation, s: dict) -> list[str]:
     lines = [f"compute  recursive Newton-Euler for this robot, straight-line, in {c['frames']} frames: "
              f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions "
              f"({sin['multiplications'] + sin['additions']:,} operations with the header's sin and cos, in double)",
-             f"         inertial parameters regrouped exactly; {c['parameters_pruned']} pruned within the target"]
-    lines.append("error    per joint: certified bound (pruning + rounding in double; float) | measured max on seeded "
+             f"         inertial parameters regrouped exactly; {c['parameters_pruned']} pruned within the target; "
+             f"{c['values_replaced']} values replaced by constants"]
+    lines.append("error    per joint: certified bound (pruning + values + rounding in double; float) | measured max on seeded "
                  "and held-out states | target:")
     width = max(len(j.name) for j in form.joints)
     m = c["measured"]

@@ -301,7 +301,8 @@ def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
 
 
 def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
-                    velocity: bool = True, acceleration: bool = True, gravity: bool = True, payload=None):
+                    velocity: bool = True, acceleration: bool = True, gravity: bool = True, payload=None,
+                    vectors: list | None = None):
     """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
     (n, 10) written in them. Without `velocity` (or `acceleration`) qd (or qdd) is held at an
     exact 0, and without `gravity` the base does not accelerate: the parts of the dynamics,
@@ -312,10 +313,15 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
     the dynamics cannot depend on (reduce.structural_independence) this is exact, and its
     rotation folds away. With `payload` (a PayloadSpec) the load is 10 more inputs (the module's
     docstring), its force added to its body's (payload_force).
+
+    With a list `vectors`, each body's 3-vectors are appended to it as (kind, body, components):
+    "v", "w", "a", "dw" its motion after its joint, "f", "n" its own force, and "F", "N" the
+    force its joint transmits (its own and its children's), for pruning/values.py's bounds.
     """
     import casadi as ca
 
     n = robot.dof
+    record = vectors.append if vectors is not None else lambda item: None
     x, _ = _inputs(robot, frames, payload, as_parameters=False)
     position = _positions(robot, frames, x, held or {})
     chain = frames.links
@@ -356,6 +362,8 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
             pl, pa = payload_force([x[4 * n + k] for k in range(10)], *link_placement(frames, payload),
                                    v_lin, v_ang, a_lin, a_ang)
             fl, fa = vadd(fl, pl), vadd(fa, pa)
+        for kind, vector in zip(("v", "w", "a", "dw", "f", "n"), (v_lin, v_ang, a_lin, a_ang, fl, fa)):
+            record((kind, i, vector))
         vel_lin.append(v_lin), vel_ang.append(v_ang), acc_lin.append(a_lin), acc_ang.append(a_ang)
         f_lin.append(fl), f_ang.append(fa), rot.append(r)
     tau = [0.0] * n
@@ -363,6 +371,7 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
         link = chain[i]
         u = [float(a) for a in link.axis]
         fl, fa = f_lin[i], f_ang[i]
+        record(("F", i, fl)), record(("N", i, fa))
         tau[i] = dot(u, fl if link.prismatic else fa)
         if link.parent < 0:
             continue

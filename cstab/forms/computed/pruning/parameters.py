@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .frames import PARAMETERS_PER_BODY, Link
+from ..frames import PARAMETERS_PER_BODY, Link
 
 # Index of each dynamic parameter: m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz.
 MASS, FIRST_MOMENT, INERTIA = (0,), (1, 2, 3), (4, 5, 6, 7, 8, 9)

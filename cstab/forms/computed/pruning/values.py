@@ -1,0 +1,467 @@
+"""Value pruning: quantities of the straight-line program replaced by constants within the error budget.
+
+After the inertial parameters are pruned (compile.prune_parameters), the budget left buys
+operations directly: a value v of the program (a velocity product, a cross-product component,
+a gravity term of a light body) is replaced by a constant c, and what no longer matters folds
+away (a product with 0, a sum with 0, everything only v needed).
+
+Every removal carries a derived bound, over the certified state box (q within its range, so
+cos and sin within their ranges; |qd| <= velocity, |qdd| <= acceleration):
+
+- an interval pass bounds every value, lo_v <= v <= hi_v, and c is taken in [lo_v, hi_v]
+  (0 where the interval holds it, else its midpoint);
+- a reverse pass bounds |d tau_i / d v| anywhere in the box by A_iv, the sum over the paths
+  from v to output i of the products of the other operands' magnitudes;
+- by the mean value theorem, replacing v by c moves tau_i by at most A_iv max(hi_v - c, c - lo_v).
+
+For a set of replacements the bounds add: replace them one by one; each program on the way
+keeps every value within its original interval (each c is), and its derivative paths are a
+subset of the original's, so A still bounds them. Rounds of this greedy (most operations saved
+per share of the tightest joint's budget first) re-simplify the program (constants folded,
+common subexpressions shared, dead code gone) and bound it afresh; the rounds' bounds add, by
+the triangle inequality.
+
+One guard: no value the mass matrix reads is touched (anything depending on qdd, and anything
+feeding the coefficient of a qdd term), so the form's M(q) is that of its pruned parameters,
+positive definite at every q (compile.prune_parameters keeps each body's inertia so).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..program import ADD, MUL, NEG, SUB, Program
+
+MAX_ROUNDS = 24
+
+
+@dataclass(frozen=True)
+class Vectors:
+    """What RNEA's 3-vectors tell about the program's values (per value, inputs first):
+    `norm`, a derived bound of |value| for a vector's component (inf elsewhere); `gradient`
+    (values, n), of |d tau_i / d value| for a transmitted force's component (inf elsewhere);
+    `frozen`, the force chain after those forces (never replaced, so the gradients hold)."""
+
+    norm: np.ndarray
+    gradient: np.ndarray
+    frozen: np.ndarray
+
+
+def vector_bounds(robot, frames, parameters: np.ndarray) -> tuple[dict, dict]:
+    """((kind, body) -> bound of the vector's norm, (kind, body) -> (n,) bound of the norm of
+    d tau / d vector) for the vectors symbolic.rnea_expression records, over the state bounds:
+    the motion from parameters.motion_bounds (rotations keep lengths), each body's force
+    f = m a - h x dw + w x (m v - h x w), n = I dw + h x a + w x (I w + h x v) - v x (h x w)
+    term by term, a transmitted force the sum of its subtree's moved to the joint (|r| |f|
+    for the moment arm r), and d tau_i / d (F, N)_j: (r_ij x, 1) for a revolute ancestor i,
+    (1, 0) for a prismatic one, with |r_ij| bounded by the placement offsets along the path."""
+    from .parameters import motion_bounds
+
+    chain = frames.links
+    n = robot.dof
+    w, v, a, lin = motion_bounds(robot, chain)
+    norms: dict = {}
+    own_f, own_n = np.zeros(n), np.zeros(n)
+    for j in range(n):
+        m, h = abs(float(parameters[j, 0])), float(np.linalg.norm(parameters[j, 1:4]))
+        p = parameters[j]
+        inertia = float(np.linalg.norm(np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]]), 2))
+        own_f[j] = m * lin[j] + h * a[j] + w[j] * (m * v[j] + h * w[j])
+        own_n[j] = inertia * a[j] + h * lin[j] + w[j] * (inertia * w[j] + h * v[j]) + v[j] * h * w[j]
+        norms.update({("v", j): v[j], ("w", j): w[j], ("a", j): lin[j], ("dw", j): a[j],
+                      ("f", j): own_f[j], ("n", j): own_n[j]})
+    gradients: dict = {}
+    for j in range(n):
+        total_f, total_n = 0.0, 0.0
+        for k in range(n):  # j's subtree: k, its parent, ... reaches j
+            r, i = 0.0, k
+            while i >= 0 and i != j:
+                r += _offset(robot, chain, i)
+                i = chain[i].parent
+            if i == j:
+                total_f += own_f[k]
+                total_n += own_n[k] + r * own_f[k]
+        norms[("F", j)], norms[("N", j)] = total_f, total_n
+        grad_f, grad_n = np.zeros(n), np.zeros(n)
+        r, i, child = 0.0, j, None
+        while i >= 0:
+            if child is not None:
+                r += _offset(robot, chain, child)
+            if chain[i].prismatic:
+                grad_f[i] = 1.0
+            else:
+                grad_f[i], grad_n[i] = r, 1.0
+            child, i = i, chain[i].parent
+        gradients[("F", j)], gradients[("N", j)] = grad_f, grad_n
+    return norms, gradients
+
+
+def _offset(robot, chain, i: int) -> float:
+    """A bound of the distance from body i's origin to its parent's [m]: the placement, and a
+    prismatic joint's travel."""
+    offset = float(np.linalg.norm(chain[i].translation))
+    if chain[i].prismatic:
+        offset += max(abs(robot.joints[i].lower), abs(robot.joints[i].upper))
+    return offset
+
+
+def trig_interval(lower: float, upper: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((cos min, cos max), (sin min, sin max)) over angles in [lower, upper] [rad]: the ends,
+    and every multiple of pi (cos) or pi/2 + k pi (sin) between them."""
+    if upper - lower >= 2 * np.pi:
+        return (-1.0, 1.0), (-1.0, 1.0)
+
+    def extremes(f, shift: float) -> tuple[float, float]:
+        points = [lower, upper]
+        k = np.ceil((lower - shift) / np.pi)
+        while shift + k * np.pi <= upper:
+            points.append(shift + k * np.pi)
+            k += 1
+        values = [float(f(x)) for x in points]
+        return min(values), max(values)
+
+    return extremes(np.cos, 0.0), extremes(np.sin, np.pi / 2)
+
+
+def input_intervals(robot, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of the program's 4n inputs (symbolic.inputs) over the state bounds."""
+    n = robot.dof
+    lo, hi = np.zeros(4 * n), np.zeros(4 * n)
+    for i, (joint, offset) in enumerate(zip(robot.joints, offsets)):
+        if joint.type == "prismatic":
+            lo[2 * i], hi[2 * i] = joint.lower, joint.upper
+        else:
+            (lo[2 * i], hi[2 * i]), (lo[2 * i + 1], hi[2 * i + 1]) = trig_interval(joint.lower + offset,
+                                                                                   joint.upper + offset)
+        lo[2 * n + i], hi[2 * n + i] = -joint.velocity, joint.velocity
+        lo[3 * n + i], hi[3 * n + i] = -joint.acceleration, joint.acceleration
+    return lo, hi
+
+
+def intervals(program: Program, lo: np.ndarray, hi: np.ndarray,
+              clamp: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of every value (inputs first) by interval arithmetic from the inputs' intervals,
+    each value's kept within +-clamp[value] where `clamp` (a derived bound of |value|) is given."""
+    low, high = [float(x) for x in lo], [float(x) for x in hi]
+    limit = None if clamp is None else clamp.tolist()
+    constants = program.constants.tolist()
+
+    def fetch(k: int) -> tuple[float, float]:
+        return (low[k], high[k]) if k >= 0 else (constants[-1 - k], constants[-1 - k])
+
+    for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
+        al, ah = fetch(a)
+        if op == NEG:
+            low.append(-ah), high.append(-al)
+            continue
+        bl, bh = fetch(b)
+        if op == ADD:
+            low.append(al + bl), high.append(ah + bh)
+        elif op == SUB:
+            low.append(al - bh), high.append(ah - bl)
+        else:
+            corners = (al * bl, al * bh, ah * bl, ah * bh)
+            low.append(min(corners)), high.append(max(corners))
+        if limit is not None:
+            bound = limit[len(low) - 1]
+            low[-1], high[-1] = max(low[-1], -bound), min(high[-1], bound)
+    return np.array(low), np.array(high)
+
+
+def adjoints(program: Program, magnitude: np.ndarray, clamp: np.ndarray | None = None) -> np.ndarray:
+    """(values, outputs): A[v, i] >= |d output_i / d v| anywhere in the box where |value| <=
+    magnitude: the reverse pass over |partials| (|b| for a product's a, 1 for a sum), each row
+    kept within clamp[v] (a derived bound of the gradient, inf where none) where given."""
+    out = np.zeros((program.n_inputs + program.size, len(program.outputs)))
+    for col, k in enumerate(program.outputs.tolist()):
+        if k >= 0:
+            out[k, col] += 1.0
+    constants = np.abs(program.constants)
+    size = lambda k: magnitude[k] if k >= 0 else constants[-1 - k]  # noqa: E731
+    ops, first, second = program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()
+    for t in range(program.size - 1, -1, -1):
+        row = out[program.n_inputs + t]
+        if clamp is not None:
+            np.minimum(row, clamp[program.n_inputs + t], out=row)
+        if not row.any():
+            continue
+        op, a, b = ops[t], first[t], second[t]
+        if op == MUL:
+            if a >= 0:
+                out[a] += row * size(b)
+            if b >= 0:
+                out[b] += row * size(a)
+        else:
+            if a >= 0:
+                out[a] += row
+            if op != NEG and b >= 0:
+                out[b] += row
+    return out
+
+
+def mass_matrix_values(program: Program, dof: int) -> np.ndarray:
+    """(values,) bool: the values d tau / d qdd reads: those depending on qdd (inputs 3n..4n),
+    and everything feeding the other operand of a product with one of them."""
+    size = program.n_inputs + program.size
+    depends = np.zeros(size, dtype=bool)
+    depends[3 * dof : 4 * dof] = True
+    ops, first, second = program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()
+    coefficient = np.zeros(size, dtype=bool)
+    for t, (op, a, b) in enumerate(zip(ops, first, second)):
+        operands = (a,) if op == NEG else (a, b)
+        depends[program.n_inputs + t] = any(k >= 0 and depends[k] for k in operands)
+        if op == MUL:
+            for k, other in ((a, b), (b, a)):
+                if k >= 0 and not depends[k] and other >= 0 and depends[other]:
+                    coefficient[k] = True
+    for t in range(program.size - 1, -1, -1):  # the coefficients' own inputs, back to the program's
+        value = program.n_inputs + t
+        if coefficient[value]:
+            for k in (first[t],) if ops[t] == NEG else (first[t], second[t]):
+                if k >= 0 and not depends[k]:
+                    coefficient[k] = True
+    return depends | coefficient
+
+
+def substitute(program: Program, replace: dict[int, float]) -> Program:
+    """The program with value k replaced by the constant replace[k]: constants folded (x 0, x ±1,
+    + 0, constant op constant), common subexpressions shared (commutative operands ordered), and
+    values no output needs removed."""
+    return rewrite(program, replace)[0]
+
+
+def rewrite(program: Program, replace: dict[int, float]) -> tuple[Program, np.ndarray]:
+    """(substitute's program, where each old value went: its new value index, or -1 where it is
+    a constant or was removed)."""
+    n = program.n_inputs
+    old = program.constants.tolist()
+    table: dict[tuple, tuple] = {}
+    instructions: list[tuple] = []
+    value: list[tuple] = [("k", float(replace[k])) if k in replace else ("v", k) for k in range(n)]
+
+    def ref(k: int) -> tuple:
+        return value[k] if k >= 0 else ("k", old[-1 - k])
+
+    def emit(op: int, x: tuple, y: tuple | None) -> tuple:
+        if op == NEG:
+            if x[0] == "k":
+                return ("k", -x[1])
+            key = (NEG, x, None)
+        else:
+            if x[0] == "k" and y[0] == "k":
+                return ("k", x[1] + y[1] if op == ADD else x[1] - y[1] if op == SUB else x[1] * y[1])
+            if op == MUL:
+                for s, other in ((x, y), (y, x)):
+                    if s[0] == "k" and s[1] in (0.0, 1.0, -1.0):
+                        return ("k", 0.0) if s[1] == 0.0 else other if s[1] == 1.0 else emit(NEG, other, None)
+            if y[0] == "k" and y[1] == 0.0:
+                return x
+            if x[0] == "k" and x[1] == 0.0:
+                return y if op == ADD else emit(NEG, y, None)
+            if op in (ADD, MUL) and x > y:
+                x, y = y, x
+            key = (op, x, y)
+        if key not in table:
+            instructions.append(key)
+            table[key] = ("v", n + len(instructions) - 1)
+        return table[key]
+
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        z = n + t
+        value.append(("k", float(replace[z])) if z in replace else emit(op, ref(a), None if op == NEG else ref(b)))
+    outputs = [("k", 0.0) if k == Program.ZERO else ref(k) for k in program.outputs.tolist()]
+    live = np.zeros(n + len(instructions), dtype=bool)
+    for r in outputs:
+        if r[0] == "v":
+            live[r[1]] = True
+    for index in range(len(instructions) - 1, -1, -1):
+        if live[n + index]:
+            for r in instructions[index][1:]:
+                if r is not None and r[0] == "v":
+                    live[r[1]] = True
+    constants: list[float] = []
+    codes: dict[float, int] = {}
+    renumber = list(range(n)) + [0] * len(instructions)
+
+    def code(r: tuple) -> int:
+        if r[0] == "v":
+            return renumber[r[1]]
+        if r[1] == 0.0:
+            return Program.ZERO
+        if r[1] not in codes:
+            codes[r[1]] = -1 - len(constants)
+            constants.append(r[1])
+        return codes[r[1]]
+
+    ops, first, second = [], [], []
+    for index, (op, x, y) in enumerate(instructions):
+        if live[n + index]:
+            renumber[n + index] = n + len(ops)
+            ops.append(op), first.append(code(x)), second.append(0 if y is None else code(y))
+    shorter = Program(n_inputs=n, op=np.array(ops, dtype=np.uint8), arg0=np.array(first, dtype=np.int32),
+                      arg1=np.array(second, dtype=np.int32), constants=np.array(constants, dtype=np.float64),
+                      outputs=np.array([code(r) for r in outputs], dtype=np.int32))
+    where = np.array([r[1] if r[0] == "v" and (r[1] < n or live[r[1]]) else -1 for r in value], dtype=np.int64)
+    return shorter, np.where(where >= 0, np.array([renumber[k] if k >= 0 else -1 for k in where]), -1)
+
+
+def _savings(program: Program, z: int, zero: bool, uses: np.ndarray, outputs: set[int]) -> tuple[int, set[int]]:
+    """(operations saved, values removed), estimated, if value z becomes a constant (0 if `zero`):
+    z itself, what only it needs, and with 0 the products it zeroes and the sums it leaves."""
+    n = program.n_inputs
+    left = uses.copy()
+    gone: set[int] = set()
+    saved = 0
+    consumers = _consumers(program)
+
+    def drop(value: int) -> None:
+        nonlocal saved
+        stack = [value]
+        while stack:
+            v = stack.pop()
+            if v in gone or v < n:
+                continue
+            gone.add(v)
+            saved += 1
+            t = v - n
+            for k in (program.arg0[t],) if program.op[t] == NEG else (program.arg0[t], program.arg1[t]):
+                k = int(k)
+                if k >= n:
+                    left[k] -= 1
+                    if left[k] == 0 and k not in outputs:
+                        stack.append(k)
+
+    drop(z)
+    if zero:
+        frontier = [z]
+        while frontier:
+            v = frontier.pop()
+            for c in consumers.get(v, ()):
+                if c in gone:
+                    continue
+                t = c - n
+                if program.op[t] in (MUL, NEG):
+                    if c not in outputs:
+                        drop(c)
+                        frontier.append(c)
+                else:
+                    saved += 1  # the sum keeps its other operand
+                    gone.add(c)
+    return saved, gone
+
+
+def _consumers(program: Program) -> dict[int, list[int]]:
+    out: dict[int, list[int]] = {}
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        for k in (a,) if op == NEG else (a, b):
+            if k >= 0:
+                out.setdefault(k, []).append(program.n_inputs + t)
+    return out
+
+
+def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.ndarray, dof: int,
+                 vectors: Vectors | None = None) -> tuple[Program, np.ndarray, int]:
+    """(program, cost (outputs,), values replaced): values of `program` replaced by constants while
+    the derived bound of the change stays within `budget` per output, over inputs in [lo, hi];
+    with `vectors`, the bounds of RNEA's vectors tighten the intervals (first round: they bound
+    the unchanged program's values) and the gradients (every round: the force chain is frozen)."""
+    spent = np.zeros(len(program.outputs))
+    replaced = 0
+    size = program.n_inputs + program.size
+    norm = np.full(size, np.inf) if vectors is None else vectors.norm
+    gradient = None if vectors is None else vectors.gradient
+    frozen = np.zeros(size, dtype=bool) if vectors is None else vectors.frozen
+    for _ in range(MAX_ROUNDS):
+        low, high = intervals(program, lo, hi, norm)
+        magnitude = np.maximum(np.abs(low), np.abs(high))
+        bound = adjoints(program, magnitude, gradient)
+        guard = mass_matrix_values(program, dof) | frozen
+        remaining = budget - spent
+        uses = np.zeros(program.n_inputs + program.size, dtype=np.int64)
+        for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
+            for k in (a,) if op == NEG else (a, b):
+                if k >= 0:
+                    uses[k] += 1
+        outputs = {int(k) for k in program.outputs if k >= 0}
+        for k in outputs:
+            uses[k] += 1
+        candidates = []
+        for z in range(program.n_inputs, program.n_inputs + program.size):
+            if guard[z]:
+                continue
+            options = [(0.0, magnitude[z])] if low[z] <= 0.0 <= high[z] else []
+            middle = 0.5 * (low[z] + high[z])
+            if middle != 0.0:
+                options.append((middle, 0.5 * (high[z] - low[z])))
+            for constant, deviation in options:
+                cost = bound[z] * deviation
+                if np.any(cost > remaining):
+                    continue
+                saved, gone = _savings(program, z, constant == 0.0, uses, outputs)
+                if saved == 0:
+                    continue
+                share = np.max(np.divide(cost, remaining, out=np.zeros_like(cost), where=remaining > 0))
+                candidates.append((saved / max(share, 1e-300), z, constant, cost, gone))
+        candidates.sort(key=lambda c: -c[0])
+        chosen: dict[int, float] = {}
+        taken: set[int] = set()
+        cost_round = np.zeros_like(spent)
+        for _, z, constant, cost, gone in candidates:
+            if z in chosen or z in taken or np.any(cost_round + cost > remaining):
+                continue
+            chosen[z] = constant
+            taken |= gone
+            cost_round = cost_round + cost
+        if not chosen:
+            break
+        shorter, where = rewrite(program, chosen)
+        if shorter.size >= program.size:
+            break
+        program, spent, replaced = shorter, spent + cost_round, replaced + len(chosen)
+        norm = np.full(program.n_inputs + program.size, np.inf)  # a bound of the first program's values only
+        frozen = _carried(where, frozen, program, False)
+        gradient = None if gradient is None else _carried(where, gradient, program, np.inf)
+    return program, spent, replaced
+
+
+def _carried(where: np.ndarray, values: np.ndarray, program: Program, empty) -> np.ndarray:
+    """Per-value data moved to the rewritten program's numbering; values merged into one keep
+    the smaller bound (or, for flags, either's)."""
+    out = np.full((program.n_inputs + program.size, *values.shape[1:]), empty, dtype=values.dtype)
+    for old, new in enumerate(where.tolist()):
+        if new >= 0:
+            out[new] = out[new] | values[old] if values.dtype == bool else np.minimum(out[new], values[old])
+    return out
+
+
+def with_vectors(program: Program, records: list, norms: dict, gradients: dict, outputs: int) -> tuple[Program, Vectors]:
+    """(the program of its first `outputs` outputs, its Vectors): `program` computes those and then
+    every component of `records` (symbolic.rnea_expression's vectors, in order) as its outputs."""
+    head = Program(program.n_inputs, program.op, program.arg0, program.arg1, program.constants,
+                   program.outputs[:outputs])
+    shorter, where = rewrite(head, {})
+    size = shorter.n_inputs + shorter.size
+    norm, gradient = np.full(size, np.inf), np.full((size, outputs), np.inf)
+    chain = np.zeros(size, dtype=bool)
+    column = outputs
+    for kind, body, components in records:
+        for _ in components:
+            old = int(program.outputs[column])
+            column += 1
+            new = int(where[old]) if old >= 0 else -1
+            if new < 0:
+                continue
+            norm[new] = min(norm[new], norms[kind, body])
+            if (kind, body) in gradients:  # one value may be a component of a force and of its parent's:
+                # the child's bound is the one that counts every path, and the larger
+                gradient[new] = gradients[kind, body] if not chain[new] else np.maximum(gradient[new],
+                                                                                         gradients[kind, body])
+                chain[new] = True
+    frozen = np.zeros(size, dtype=bool)
+    reached = chain.copy()
+    for t, (op, a, b) in enumerate(zip(shorter.op.tolist(), shorter.arg0.tolist(), shorter.arg1.tolist())):
+        if any(k >= 0 and reached[k] for k in ((a,) if op == NEG else (a, b))):
+            reached[shorter.n_inputs + t] = frozen[shorter.n_inputs + t] = True
+    return shorter, Vectors(norm=norm, gradient=gradient, frozen=frozen)

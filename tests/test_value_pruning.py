@@ -1,0 +1,171 @@
+"""Value pruning (forms/computed/pruning/values.py): the error budget buys operations, each bound derived and holding."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from conftest import adversarial_states, exact, robot
+
+from cstab.files import hdf5
+from cstab.forms.computed.compile import compile_computation, program_with_vectors
+from cstab.forms.computed.frames import frames
+from cstab.forms.computed.program import ADD, MUL, NEG, SUB
+from cstab.forms.computed.regroup import regroup
+from cstab.forms.computed.pruning.values import input_intervals, intervals, substitute, trig_interval
+from cstab.forms.computed.symbolic import inputs
+
+
+@functools.lru_cache(maxsize=None)
+def form(name: str, target: str):
+    return compile_computation(robot(name), target)
+
+
+def unchanged(name: str, target: str):
+    """The same form's torque program before any value was replaced, and its Vectors."""
+    f, r = form(name, target), robot(name)
+    chosen = frames(r, f.frames)
+    held = {d.joint: float(f.reference[d.joint]) for d in f.dropped}
+    return program_with_vectors(r, chosen, regroup(chosen.links, f.inertial, r.gravity), held)
+
+
+def forced(program, x: np.ndarray, replace: dict[int, float]) -> np.ndarray:
+    """The program's outputs with the values in `replace` forced to those constants, unfolded."""
+    values = [x[:, k] for k in range(program.n_inputs)]
+    constants = program.constants
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        fa = values[a] if a >= 0 else constants[-1 - a]
+        fb = (values[b] if b >= 0 else constants[-1 - b]) if op != NEG else None
+        z = program.n_inputs + t
+        result = fa + fb if op == ADD else fa - fb if op == SUB else fa * fb if op == MUL else -fa
+        values.append(np.full(len(x), replace[z]) if z in replace else result)
+    return np.stack([values[k] if k >= 0 else np.zeros(len(x)) for k in program.outputs.tolist()], axis=1)
+
+
+def states(name: str, count: int = 300, seed: int = 11):
+    r = robot(name)
+    q, qd, qdd = adversarial_states(r, count, seed)
+    return r, q, qd, qdd, inputs(r, form(name, "5%").offsets, q, qd, qdd)
+
+
+def test_trig_interval_contains_every_angle_and_is_tight():
+    for lower, upper in ((-0.3, 0.4), (1.0, 2.0), (-3.0, 3.0), (2.0, 8.0), (-0.1, -0.05)):
+        (cl, ch), (sl, sh) = trig_interval(lower, upper)
+        angles = np.linspace(lower, upper, 20001)
+        assert cl <= np.cos(angles).min() <= np.cos(angles).min() + 1e-6 and np.cos(angles).max() <= ch
+        assert sl <= np.sin(angles).min() and np.sin(angles).max() <= sh
+        assert ch - cl <= np.ptp(np.cos(angles)) + 1e-6 and sh - sl <= np.ptp(np.sin(angles)) + 1e-6
+
+
+def test_substitute_equals_the_program_with_those_values_forced():
+    program, _ = unchanged("ur5", "5%")
+    r, *_, x = states("ur5", 50)
+    low, high = intervals(program, *input_intervals(r, form("ur5", "5%").offsets))
+    rng = np.random.default_rng(3)
+    picks = rng.choice(np.arange(program.n_inputs, program.n_inputs + program.size), 12, replace=False)
+    replace = {int(z): (0.0 if k % 2 else 0.5 * (low[z] + high[z])) for k, z in enumerate(picks)}
+    shorter = substitute(program, replace)
+    assert shorter.size < program.size
+    assert np.allclose(shorter.evaluate(x), forced(program, x, replace), rtol=1e-12, atol=1e-9)
+    assert np.array_equal(substitute(program, {}).evaluate(x), program.evaluate(x))  # nothing replaced: same numbers
+
+
+def test_intervals_contain_every_value_at_random_and_corner_states():
+    program, vectors = unchanged("panda", "5%")
+    r, *_, x = states("panda")
+    lo, hi = input_intervals(r, form("panda", "5%").offsets)
+    low, high = intervals(program, lo, hi, vectors.norm)
+    values = forced(program, x, {})  # outputs only; check every value below
+    everything = [x[:, k] for k in range(program.n_inputs)]
+    for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
+        fa = everything[a] if a >= 0 else program.constants[-1 - a]
+        fb = (everything[b] if b >= 0 else program.constants[-1 - b]) if op != NEG else None
+        everything.append(fa + fb if op == ADD else fa - fb if op == SUB else fa * fb if op == MUL else -fa)
+    stacked = np.stack(everything, axis=1)
+    slack = 1e-9 * (1 + np.maximum(np.abs(low), np.abs(high)))
+    assert np.all(stacked >= low - slack) and np.all(stacked <= high + slack)
+    assert np.all(np.isfinite(values))
+
+
+@pytest.mark.parametrize("name", ["panda", "kinova"])
+def test_gradient_bounds_of_transmitted_forces_hold(name):
+    """d tau / d value for each transmitted force's component: tau is linear in it, so forcing it
+    up by 1 moves tau_i by exactly |d tau_i / d value| at that state."""
+    program, vectors = unchanged(name, "5%")
+    *_, x = states(name, 40)
+    base = program.evaluate(x)
+    checked = 0
+    for z in np.flatnonzero(np.isfinite(vectors.gradient).any(axis=1)):
+        if z < program.n_inputs:
+            continue
+        shifted = _shifted(program, x, int(z), 1.0)
+        assert np.all(np.abs(shifted - base).max(axis=0) <= vectors.gradient[z] * (1 + 1e-9) + 1e-9), z
+        checked += 1
+    assert checked >= 6 * robot(name).dof // 2
+
+
+def _shifted(program, x, z: int, delta: float) -> np.ndarray:
+    values = [x[:, k] for k in range(program.n_inputs)]
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        fa = values[a] if a >= 0 else program.constants[-1 - a]
+        fb = (values[b] if b >= 0 else program.constants[-1 - b]) if op != NEG else None
+        result = fa + fb if op == ADD else fa - fb if op == SUB else fa * fb if op == MUL else -fa
+        values.append(result + delta if program.n_inputs + t == z else result)
+    return np.stack([values[k] for k in program.outputs.tolist()], axis=1)
+
+
+@pytest.mark.parametrize("name", ["kinova", "ur5"])
+def test_value_bound_holds_at_random_and_corner_states(name):
+    f = form(name, "5%")
+    assert f.values_replaced > 0 and np.all(f.value_cost >= 0)
+    program, _ = unchanged(name, "5%")
+    *_, x = states(name)
+    moved = np.abs(f.program.evaluate(x) - program.evaluate(x)).max(axis=0)
+    assert np.all(moved <= f.value_cost + 1e-9)
+    assert np.any(moved > 0)  # something was replaced, and it shows
+
+
+@pytest.mark.parametrize("name", ["kinova", "ur5"])
+def test_certified_error_holds_against_rnea_and_fits_the_target(name):
+    f, (r, q, qd, qdd, _) = form(name, "5%"), states(name)
+    assert np.all(f.certified_error("float") <= f.tolerance * (1 + 1e-12))
+    truth = exact(name, q, qd, qdd)  # pinocchio's rnea
+    for mode in ("double", "float"):
+        assert np.all(np.abs(f.torque(q, qd, qdd, mode) - truth).max(axis=0) <= f.certified_error(mode))
+
+
+def test_mass_matrix_of_the_torque_program_is_untouched_and_positive_definite():
+    f = form("kinova", "5%")
+    program, _ = unchanged("kinova", "5%")
+    r, q, *_ = states("kinova", 60)
+    n = r.dof
+    zero = np.zeros_like(q)
+    for real in (np.float64,):
+        columns, reference = [], []
+        for j in range(n):
+            qdd = np.zeros_like(q)
+            qdd[:, j] = 1.0
+            x1, x0 = inputs(r, f.offsets, q, zero, qdd), inputs(r, f.offsets, q, zero, zero)
+            columns.append(f.program.evaluate(x1, real) - f.program.evaluate(x0, real))
+            reference.append(program.evaluate(x1, real) - program.evaluate(x0, real))
+        mass, exact = np.stack(columns, axis=2), np.stack(reference, axis=2)
+        assert np.allclose(mass, exact, atol=1e-9)
+        assert np.linalg.eigvalsh(0.5 * (mass + mass.transpose(0, 2, 1))).min() > 0
+
+
+def test_operations_fall_as_the_target_grows():
+    sizes = [form("kinova", t).program.size for t in ("0", "1%", "5%")]
+    assert sizes[2] <= sizes[1] < sizes[0]
+    assert form("kinova", "0").values_replaced == 0 and np.all(form("kinova", "0").value_cost == 0)
+    assert form("kinova", "5%").values_replaced > form("kinova", "1%").values_replaced > 0
+
+
+def test_hdf5_keeps_the_value_bound(tmp_path):
+    f = form("kinova", "5%")
+    path = tmp_path / "k.h5"
+    hdf5.write(f, path)
+    back = hdf5.read(path)
+    assert back.values_replaced == f.values_replaced
+    assert np.array_equal(back.value_cost, f.value_cost)
+    assert np.array_equal(back.certified_error("float"), f.certified_error("float"))
