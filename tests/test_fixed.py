@@ -48,7 +48,7 @@ def test_fixed32_certified_error_holds_against_rnea_at_random_and_corner_states(
     assert np.all(err <= bound) and np.all(bound <= f.tolerance)
     # every part's outputs as the header writes them: those far below their array's last bit are 0
     assert all(np.all(fixed_plan(f, part).error >= 0) for part in PARTS)
-    assert np.all(bound - f.pruning_cost <= f.rounding["float"] * 10)  # quantization: float's size or less
+    assert np.all(bound - f.pruning_cost - f.value_cost <= f.rounding["float"] * 10)  # quantization: float's or less
     check_parts(f, Dynamics(r), r, 200, 3, "fixed32", definite=True)  # each part within its bound, M > 0
 
 

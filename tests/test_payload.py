@@ -90,7 +90,8 @@ def test_the_loaded_torque_stays_within_the_target_and_its_bound_grows_with_the_
     for real in ("double", "float"):
         assert np.all(f.certified_loaded(real)["torque"] <= f.tolerance)
     assert np.all(np.array(f.measured["loaded_float"]) <= f.certified_loaded("float")["torque"])
-    grown = f.certified_loaded("double")["torque"] - f.certified_error("double")
+    # the loaded torque program keeps every value (pruning/values.py prunes the plain one only)
+    grown = f.certified_loaded("double")["torque"] - (f.certified_error("double") - f.value_cost)
     assert np.all(grown >= 0) and np.any(f.certified_loaded("double")["torque"]
                                          > small.certified_loaded("double")["torque"])
 

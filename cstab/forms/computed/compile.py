@@ -147,16 +147,20 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
     longer the one rounding.py's vector-norm bound follows, so its rounding bound is the flat one,
     and the budget reserves that bound of the unchanged program (it bounds the changed one's too:
     a constant carries no more error than the value it replaces, and no magnitude grows)."""
+    exact = program_for(robot, chosen, regrouped, held)
+    unchanged = (exact, np.zeros(robot.dof), 0, rounding_errors(robot, exact, chosen, regrouped, held))
+    if not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
+        return unchanged
     program, vectors = program_with_vectors(robot, chosen, regrouped, held)
-    rounding = rounding_errors(robot, program, chosen, regrouped, held)
-    flat = flat_rounding(robot, program, chosen.offsets)
-    budget = np.maximum(target - np.maximum(reserve, flat["float"]) - cost, 0.0)
+    flat = np.maximum(flat_rounding(robot, exact, chosen.offsets)["float"],
+                      flat_rounding(robot, program, chosen.offsets)["float"])
+    budget = np.maximum(target - np.maximum(reserve, flat) - cost, 0.0)
     if not np.any(budget > 0):
-        return program, np.zeros(robot.dof), 0, rounding
+        return unchanged
     lo, hi = input_intervals(robot, chosen.offsets)
     shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors)
-    if replaced == 0:
-        return program, np.zeros(robot.dof), 0, rounding
+    if replaced == 0 or shorter.size >= exact.size:
+        return unchanged
     return shorter, spent, replaced, flat_rounding(robot, shorter, chosen.offsets)
 
 
