@@ -178,7 +178,7 @@ def test_cross_compile_for_cortex_m4(tmp_path):
 
 def test_panda_cubic_header_with_bounded_axes_matches_eval(tmp_path):
     """Cubic on bounded axes (quadratic ghost nodes at the ends), C against the Python evaluation."""
-    t = table("panda", ("4",), "0.1%")
+    t = table("panda", ("3",), "0.1%")  # 3^7 nodes: every cell touches an end
     exe = compile_harness(tmp_path, generate(t, real="double", interp="cubic"), "cstab_panda", 7)
     q, qd, qdd = random_states(robot("panda"), 100, seed=42)
     got, _ = run_harness(exe, q, qd, qdd)

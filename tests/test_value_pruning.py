@@ -6,9 +6,11 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import adversarial_states, exact, robot
+from conftest import adversarial_states, robot
+from test_compute import chain
 
 from cstab.files import hdf5
+from cstab.model.dynamics import Dynamics
 from cstab.forms.computed.compile import compile_computation, program_with_vectors
 from cstab.forms.computed.frames import frames
 from cstab.forms.computed.program import ADD, MUL, NEG, SUB
@@ -17,14 +19,21 @@ from cstab.forms.computed.pruning.values import input_intervals, intervals, subs
 from cstab.forms.computed.symbolic import inputs
 
 
+@functools.cache
+def subject(name: str):
+    """A named arm, or "chain": a seeded chain no other module names (revolute, continuous and
+    prismatic joints on unaligned axes, full inertia tensors)."""
+    return chain(11) if name == "chain" else robot(name)
+
+
 @functools.lru_cache(maxsize=None)
 def form(name: str, target: str):
-    return compile_computation(robot(name), target)
+    return compile_computation(subject(name), target)
 
 
 def unchanged(name: str, target: str):
     """The same form's torque program before any value was replaced, and its Vectors."""
-    f, r = form(name, target), robot(name)
+    f, r = form(name, target), subject(name)
     chosen = frames(r, f.frames)
     held = {d.joint: float(f.reference[d.joint]) for d in f.dropped}
     return program_with_vectors(r, chosen, regroup(chosen.links, f.inertial, r.gravity), held)
@@ -44,7 +53,7 @@ def forced(program, x: np.ndarray, replace: dict[int, float]) -> np.ndarray:
 
 
 def states(name: str, count: int = 300, seed: int = 11):
-    r = robot(name)
+    r = subject(name)
     q, qd, qdd = adversarial_states(r, count, seed)
     return r, q, qd, qdd, inputs(r, form(name, "5%").offsets, q, qd, qdd)
 
@@ -71,10 +80,11 @@ def test_substitute_equals_the_program_with_those_values_forced():
     assert np.array_equal(substitute(program, {}).evaluate(x), program.evaluate(x))  # nothing replaced: same numbers
 
 
-def test_intervals_contain_every_value_at_random_and_corner_states():
-    program, vectors = unchanged("panda", "5%")
-    r, *_, x = states("panda")
-    lo, hi = input_intervals(r, form("panda", "5%").offsets)
+@pytest.mark.parametrize("name", ["panda", "chain"])
+def test_intervals_contain_every_value_at_random_and_corner_states(name):
+    program, vectors = unchanged(name, "5%")
+    r, *_, x = states(name)
+    lo, hi = input_intervals(r, form(name, "5%").offsets)
     low, high = intervals(program, lo, hi, vectors.norm)
     values = forced(program, x, {})  # outputs only; check every value below
     everything = [x[:, k] for k in range(program.n_inputs)]
@@ -88,7 +98,7 @@ def test_intervals_contain_every_value_at_random_and_corner_states():
     assert np.all(np.isfinite(values))
 
 
-@pytest.mark.parametrize("name", ["panda", "kinova"])
+@pytest.mark.parametrize("name", ["panda", "kinova", "chain"])
 def test_gradient_bounds_of_transmitted_forces_hold(name):
     """d tau / d value for each transmitted force's component: tau is linear in it, so forcing it
     up by 1 moves tau_i by exactly |d tau_i / d value| at that state."""
@@ -102,7 +112,7 @@ def test_gradient_bounds_of_transmitted_forces_hold(name):
         shifted = _shifted(program, x, int(z), 1.0)
         assert np.all(np.abs(shifted - base).max(axis=0) <= vectors.gradient[z] * (1 + 1e-9) + 1e-9), z
         checked += 1
-    assert checked >= 6 * robot(name).dof // 2
+    assert checked >= 6 * subject(name).dof // 2
 
 
 def _shifted(program, x, z: int, delta: float) -> np.ndarray:
@@ -115,7 +125,7 @@ def _shifted(program, x, z: int, delta: float) -> np.ndarray:
     return np.stack([values[k] for k in program.outputs.tolist()], axis=1)
 
 
-@pytest.mark.parametrize("name", ["kinova", "ur5"])
+@pytest.mark.parametrize("name", ["kinova", "ur5", "chain"])
 def test_value_bound_holds_at_random_and_corner_states(name):
     f = form(name, "5%")
     assert f.values_replaced > 0 and np.all(f.value_cost >= 0)
@@ -126,11 +136,11 @@ def test_value_bound_holds_at_random_and_corner_states(name):
     assert np.any(moved > 0)  # something was replaced, and it shows
 
 
-@pytest.mark.parametrize("name", ["kinova", "ur5"])
+@pytest.mark.parametrize("name", ["kinova", "ur5", "chain"])
 def test_certified_error_holds_against_rnea_and_fits_the_target(name):
     f, (r, q, qd, qdd, _) = form(name, "5%"), states(name)
     assert np.all(f.certified_error("float") <= f.tolerance * (1 + 1e-12))
-    truth = exact(name, q, qd, qdd)  # pinocchio's rnea
+    truth = Dynamics(r).torque(q, qd, qdd)  # pinocchio's rnea
     for mode in ("double", "float"):
         assert np.all(np.abs(f.torque(q, qd, qdd, mode) - truth).max(axis=0) <= f.certified_error(mode))
 

@@ -121,15 +121,45 @@ class Robot(HasJoints):
     def configuration(self, angles: np.ndarray) -> np.ndarray:
         """Pinocchio configurations (nq, N), C-contiguous, from joint values (N, n) [rad or m]."""
         angles = np.atleast_2d(angles)
+        plain, cols, rows, turning, turning_rows, _ = self._configuration_rows()
+        if plain:  # one value a joint, in order
+            return np.array(angles.T, dtype=float, order="C")
         q = np.empty((self.model.nq, angles.shape[0]))
-        for col, joint in enumerate(self.joints):
-            row, kind = self.model.idx_qs[col + 1], joint.type
-            if kind == "continuous":
-                q[row] = np.cos(angles[:, col])
-                q[row + 1] = np.sin(angles[:, col])
-            else:
-                q[row] = angles[:, col]
+        q[rows] = angles.T[cols]
+        turns = angles.T[turning]
+        q[turning_rows] = np.cos(turns)
+        q[turning_rows + 1] = np.sin(turns)
         return q
+
+    def configuration_of(self, angles: np.ndarray) -> np.ndarray:
+        """One Pinocchio configuration (nq,) from one state's joint values (n,) [rad or m]: what
+        configuration() gives for one row, without its array bookkeeping (a simulation asks
+        for hundreds of thousands)."""
+        plain, *_, pairs = self._configuration_rows()
+        if plain:
+            return np.array(angles, dtype=float)
+        values = np.asarray(angles, dtype=float).tolist()
+        q = [0.0] * self.model.nq
+        for col, row, turns in pairs:
+            if turns:
+                q[row], q[row + 1] = math.cos(values[col]), math.sin(values[col])
+            else:
+                q[row] = values[col]
+        return np.array(q)
+
+    def _configuration_rows(self) -> tuple:
+        """(is the configuration the joint values themselves, the other joints' columns and their rows,
+        the continuous joints' columns and the rows of their cos (sin follows), and per joint
+        (column, row, continuous?) as Python numbers), found once."""
+        found = self.__dict__.get("_rows")
+        if found is None:
+            rows = np.array([self.model.idx_qs[col + 1] for col in range(len(self.joints))], dtype=np.int64)
+            continuous = np.array([j.type == "continuous" for j in self.joints], dtype=bool)
+            plain = bool(np.array_equal(rows, np.arange(self.model.nq)) and not continuous.any())
+            found = (plain, np.flatnonzero(~continuous), rows[~continuous], np.flatnonzero(continuous),
+                     rows[continuous], list(zip(range(len(rows)), rows.tolist(), continuous.tolist())))
+            self.__dict__["_rows"] = found
+        return found
 
 
 @cache

@@ -190,7 +190,7 @@ def simulate(
         net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
         if plant.friction is not None:
             net = net - plant.friction.torque(vv)
-        return np.asarray(pin.aba(plant.model, data, robot.configuration(qq[None])[:, 0], vv, net))
+        return np.asarray(pin.aba(plant.model, data, robot.configuration_of(qq), vv, net))
 
     for k in range(len(t)):
         qd_des, q_des, qdd_des = trajectory.qd[k], trajectory.q[k], trajectory.qdd[k]
@@ -239,7 +239,7 @@ def exact_inverse(robot, model=None):
     friction = robot.friction
 
     def inverse(q, qd, qdd):
-        tau = np.asarray(pin.rnea(model, data, robot.configuration(q[None])[:, 0], qd, qdd))
+        tau = np.asarray(pin.rnea(model, data, robot.configuration_of(q), qd, qdd))
         return tau if friction is None else tau + friction.torque(qd)
 
     return inverse

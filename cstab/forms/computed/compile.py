@@ -5,9 +5,10 @@ common subexpressions shared, then turned into a straight-line program (program.
 Inertial parameters whose worst-case effect (pruning/parameters.py) fits the per-joint budget are
 set to zero, largest savings first, as Armstrong, Khatib & Burdick (1986) simplified the
 PUMA's model by hand, with two guards: a body's spatial inertia stays positive definite
-(so the mass matrix does), and a part of the budget is kept for rounding in float. The
-budget left then buys operations: values of the program are replaced by constants within
-derived bounds (pruning/values.py). The result is checked against rnea on seeded and held-out
+(so the mass matrix does), and a part of the budget is kept for rounding in float. What the
+parameters leave buys operations: values of the program are replaced by constants within
+derived bounds (pruning/values.py). A value often buys more than a parameter for the same
+N·m, so the parameters are given several shares of the budget and the shortest program kept. The result is checked against rnea on seeded and held-out
 states; a miss beyond the derived bound is an internal error, never a printed number.
 """
 
@@ -29,6 +30,9 @@ from .pruning.parameters import parameter_weights, part_weights
 from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
 from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 
+# what share of the budget the inertial parameters may spend before the program's values get the
+# rest: all of it saves the most in every part, but a value often buys more operations per N·m
+PARAMETER_SHARES = (1.0, 0.5, 0.25, 0.0)
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
 
@@ -145,22 +149,24 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
     these parameters with values replaced by constants (pruning/values.py) within what the target leaves
     after the parameters' cost and the rounding reserve. A program with values replaced is no
     longer the one rounding.py's vector-norm bound follows, so its rounding bound is the flat one,
-    and the budget reserves that bound of the unchanged program (it bounds the changed one's too:
-    a constant carries no more error than the value it replaces, and no magnitude grows)."""
-    exact = program_for(robot, chosen, regrouped, held)
-    unchanged = (exact, np.zeros(robot.dof), 0, rounding_errors(robot, exact, chosen, regrouped, held))
+    and the budget reserves that bound of the program values are replaced in (it bounds the changed
+    one's too: a constant carries no more error than the value it replaces, and no magnitude
+    grows). With nothing replaced it is program_for's program, with its own bounds."""
+    def unchanged():
+        exact = program_for(robot, chosen, regrouped, held)
+        return exact, np.zeros(robot.dof), 0, rounding_errors(robot, exact, chosen, regrouped, held)
+
     if not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
-        return unchanged
+        return unchanged()
     program, vectors = program_with_vectors(robot, chosen, regrouped, held)
-    flat = np.maximum(flat_rounding(robot, exact, chosen.offsets)["float"],
-                      flat_rounding(robot, program, chosen.offsets)["float"])
-    budget = np.maximum(target - np.maximum(reserve, flat) - cost, 0.0)
+    budget = np.maximum(target - np.maximum(reserve, flat_rounding(robot, program, chosen.offsets)["float"]) - cost,
+                        0.0)
     if not np.any(budget > 0):
-        return unchanged
+        return unchanged()
     lo, hi = input_intervals(robot, chosen.offsets)
     shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors)
-    if replaced == 0 or shorter.size >= exact.size:
-        return unchanged
+    if replaced == 0:
+        return unchanged()
     return shorter, spent, replaced, flat_rounding(robot, shorter, chosen.offsets)
 
 
@@ -205,13 +211,28 @@ def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.nda
     return out, spent
 
 
+def _fewest(robot: Robot, found: list, held: dict[int, float], target: np.ndarray) -> tuple:
+    """The candidate (size, frames, kept, program, ...) with the fewest torque operations; of those,
+    the fewest in the other parts (what pruning the parameters buys them); then the least budget
+    spent. Returned with its parts' programs."""
+    fewest = min(c[0] for c in found)
+    ranked = []
+    for c in (c for c in found if c[0] == fewest):
+        chosen, kept, cost, spent = c[1], c[2], c[5], c[7]
+        parts = part_programs(robot, chosen, regroup(chosen.links, kept, robot.gravity), held)
+        share = float(np.max(np.divide(cost + spent, target, out=np.zeros_like(target), where=target > 0)))
+        ranked.append((sum(p.size for p in parts.values()), share, len(ranked), c + (parts,)))
+    return min(ranked)[-1]
+
+
 def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
     """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
-    Pinocchio's frames and in Denavit-Hartenberg ones, keeping the one with fewer operations."""
+    Pinocchio's frames and in Denavit-Hartenberg ones, the parameters given each of PARAMETER_SHARES
+    of the budget and the program's values the rest, keeping the one with the fewest operations."""
     step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
-    best = None
+    found = []
     for convention in CONVENTIONS:
         chosen = frames(robot, convention)
         gravity = robot.gravity
@@ -222,16 +243,21 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
             loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
         weights = parameter_weights(robot, chosen.links)
-        kept, cost = prune_parameters(chosen.parameters, weights, np.maximum(target - reserve, 0.0), chosen.links)
-        regrouped = regroup(chosen.links, kept, gravity)
-        program, spent, replaced, rounding = prune_program(robot, chosen, regrouped, held, target, reserve, cost)
-        loaded_torque = None if robot.payload is None else program_for(robot, chosen, regrouped, held, robot.payload)
-        size = program.size + (0 if loaded_torque is None else loaded_torque.size)
-        if best is None or size < best[0]:
-            best = (size, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced)
-    _, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced = best
+        tried = set()
+        for share in PARAMETER_SHARES if np.any(target > reserve) else (1.0,):
+            kept, cost = prune_parameters(chosen.parameters, weights, share * np.maximum(target - reserve, 0.0),
+                                          chosen.links)
+            if kept.tobytes() in tried:  # the same parameters as a larger share kept: the same program
+                continue
+            tried.add(kept.tobytes())
+            regrouped = regroup(chosen.links, kept, gravity)
+            program, spent, replaced, rounding = prune_program(robot, chosen, regrouped, held, target, reserve, cost)
+            loaded_torque = None if robot.payload is None else program_for(robot, chosen, regrouped, held,
+                                                                           robot.payload)
+            size = program.size + (0 if loaded_torque is None else loaded_torque.size)
+            found.append((size, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced))
+    _, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced, parts = _fewest(robot, found, held, target)
     regrouped = regroup(chosen.links, kept, robot.gravity)
-    parts = part_programs(robot, chosen, regrouped, held)
     # the loaded programs take robot.payload's 10 numbers as inputs after the state
     loaded = {} if loaded_torque is None else {"torque": loaded_torque,
                                                **part_programs(robot, chosen, regrouped, held, robot.payload)}

@@ -46,30 +46,41 @@ class Program:
 
     def evaluate(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
         """(N, O) outputs for inputs (N, n_inputs), vectorized over the N rows, every operation
-        rounded to `dtype` (float32 evaluates as a float C header does)."""
+        rounded to `dtype` (float32 evaluates as a float C header does). The program runs as
+        Python compiled from it once (_compiled): on columns of N values, or on one row's
+        scalars, which a simulation evaluates thousands of times."""
         inputs = np.asarray(inputs, dtype=dtype)
         count = inputs.shape[0]
-        values: list[np.ndarray] = list(inputs.T)
-        constants = self.constants.astype(dtype)
-
-        def fetch(k: int):
-            return values[k] if k >= 0 else constants[-1 - k]
-
-        for op, a, b in zip(self.op.tolist(), self.arg0.tolist(), self.arg1.tolist()):
-            x = fetch(a)
-            if op == ADD:
-                values.append(x + fetch(b))
-            elif op == SUB:
-                values.append(x - fetch(b))
-            elif op == MUL:
-                values.append(x * fetch(b))
-            else:
-                values.append(-x)
+        if count == 1:  # scalars: a Python float is IEEE double, a numpy float32 rounds as the array would
+            row = inputs[0].tolist() if dtype == np.float64 else list(inputs[0])
+            constants = self.constants.tolist() if dtype == np.float64 else list(self.constants.astype(dtype))
+        else:
+            row, constants = list(inputs.T), list(self.constants.astype(dtype))
+        results = self._compiled()(row, constants)
         out = np.zeros((count, len(self.outputs)), dtype=dtype)
-        for col, k in enumerate(self.outputs.tolist()):
-            if k != self.ZERO:
-                out[:, col] = fetch(k)
+        for col, value in enumerate(results):
+            if value is not None:
+                out[:, col] = value
         return out
+
+    def _compiled(self):
+        """The program as one Python function run(x, c) -> outputs (None for an exact 0), made once."""
+        run = self.__dict__.get("_run")
+        if run is None:
+            def name(k: int) -> str:
+                return f"v{k}" if k >= 0 else f"c[{-1 - k}]"
+
+            lines = ["def run(x, c):", *(f"    v{k} = x[{k}]" for k in range(self.n_inputs))]
+            for t, (op, a, b) in enumerate(zip(self.op.tolist(), self.arg0.tolist(), self.arg1.tolist())):
+                value = f"-{name(a)}" if op == NEG else f"{name(a)} {C_OPERATORS[op]} {name(b)}"
+                lines.append(f"    v{self.n_inputs + t} = {value}")
+            outputs = ", ".join("None" if k == self.ZERO else name(k) for k in self.outputs.tolist())
+            lines.append(f"    return ({outputs},)")
+            scope: dict = {}
+            exec(compile("\n".join(lines), "<cstab program>", "exec"), scope)  # noqa: S102 (our own numbers)
+            run = scope["run"]
+            object.__setattr__(self, "_run", run)  # a cache beside the frozen fields
+        return run
 
 
 def from_casadi(function) -> Program:

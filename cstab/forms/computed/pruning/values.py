@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ....reduce.economies import cheapest_first
 from ..program import ADD, MUL, NEG, SUB, Program
 
 MAX_ROUNDS = 24
@@ -307,14 +308,14 @@ def rewrite(program: Program, replace: dict[int, float]) -> tuple[Program, np.nd
     return shorter, np.where(where >= 0, np.array([renumber[k] if k >= 0 else -1 for k in where]), -1)
 
 
-def _savings(program: Program, z: int, zero: bool, uses: np.ndarray, outputs: set[int]) -> tuple[int, set[int]]:
+def _savings(graph: tuple, z: int, zero: bool, uses: list[int], outputs: set[int]) -> tuple[int, set[int]]:
     """(operations saved, values removed), estimated, if value z becomes a constant (0 if `zero`):
-    z itself, what only it needs, and with 0 the products it zeroes and the sums it leaves."""
-    n = program.n_inputs
-    left = uses.copy()
+    z itself, what only it needs, and with 0 the products it zeroes and the sums it leaves.
+    `graph` is _graph(program), made once for all the candidates of a round."""
+    n, ops, operands, consumers = graph
+    left = list(uses)
     gone: set[int] = set()
     saved = 0
-    consumers = _consumers(program)
 
     def drop(value: int) -> None:
         nonlocal saved
@@ -325,9 +326,7 @@ def _savings(program: Program, z: int, zero: bool, uses: np.ndarray, outputs: se
                 continue
             gone.add(v)
             saved += 1
-            t = v - n
-            for k in (program.arg0[t],) if program.op[t] == NEG else (program.arg0[t], program.arg1[t]):
-                k = int(k)
+            for k in operands[v - n]:
                 if k >= n:
                     left[k] -= 1
                     if left[k] == 0 and k not in outputs:
@@ -341,8 +340,7 @@ def _savings(program: Program, z: int, zero: bool, uses: np.ndarray, outputs: se
             for c in consumers.get(v, ()):
                 if c in gone:
                     continue
-                t = c - n
-                if program.op[t] in (MUL, NEG):
+                if ops[c - n] in (MUL, NEG):
                     if c not in outputs:
                         drop(c)
                         frontier.append(c)
@@ -352,13 +350,18 @@ def _savings(program: Program, z: int, zero: bool, uses: np.ndarray, outputs: se
     return saved, gone
 
 
-def _consumers(program: Program) -> dict[int, list[int]]:
-    out: dict[int, list[int]] = {}
-    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
-        for k in (a,) if op == NEG else (a, b):
+def _graph(program: Program) -> tuple:
+    """(inputs, each instruction's op and its value operands, each value's consumers), as Python lists."""
+    n = program.n_inputs
+    ops = program.op.tolist()
+    operands = [(a,) if op == NEG else (a, b)
+                for op, a, b in zip(ops, program.arg0.tolist(), program.arg1.tolist())]
+    consumers: dict[int, list[int]] = {}
+    for t, pair in enumerate(operands):
+        for k in pair:
             if k >= 0:
-                out.setdefault(k, []).append(program.n_inputs + t)
-    return out
+                consumers.setdefault(k, []).append(n + t)
+    return n, ops, operands, consumers
 
 
 def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.ndarray, dof: int,
@@ -388,6 +391,7 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
         for k in outputs:
             uses[k] += 1
         candidates = []
+        graph, use_counts = _graph(program), uses.tolist()
         for z in range(program.n_inputs, program.n_inputs + program.size):
             if guard[z]:
                 continue
@@ -399,12 +403,12 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
                 cost = bound[z] * deviation
                 if np.any(cost > remaining):
                     continue
-                saved, gone = _savings(program, z, constant == 0.0, uses, outputs)
+                saved, gone = _savings(graph, z, constant == 0.0, use_counts, outputs)
                 if saved == 0:
                     continue
                 share = np.max(np.divide(cost, remaining, out=np.zeros_like(cost), where=remaining > 0))
                 candidates.append((saved / max(share, 1e-300), z, constant, cost, gone))
-        candidates.sort(key=lambda c: -c[0])
+        candidates = [candidates[i] for i in cheapest_first([-c[0] for c in candidates])]  # most saved first
         chosen: dict[int, float] = {}
         taken: set[int] = set()
         cost_round = np.zeros_like(spent)
