@@ -350,7 +350,7 @@ def bench_arms() -> None:
             cells.append(f"{100 * (diff / effort).max():>9.3f}%{flash or float('nan'):>11,}"
                          f"{flash_all or float('nan'):>11,}")
             print("".join(cells), flush=True)
-        print("targets: ratio >= 1.2x at -O2, max diff (of each effort limit) <= 1%, flash (--parts torque) "
+        print("targets: ratio >= 1.6x at -O2, max diff (of each effort limit) <= 1%, flash (--parts torque) "
               "<= 16,384 bytes, build < 60 s")
         print("\n   parts of the same headers vs CppADCodeGen's generated source of the same quantity (double;")
         print("   peers: computeGeneralizedGravity, crba (upper triangle), nonLinearEffects with gravity off;")

@@ -45,12 +45,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_75FD07E5067D)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_F2DFBF85F40F)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_75FD07E5067D 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_F2DFBF85F40F 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -134,7 +134,7 @@ const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
    |theta| <= pi/4, then Taylor polynomials in theta^2 (sin to theta^9, cos to theta^10) in Q30,
    every product in 64 bits. Error at most 9.1e-09 (derived: cstab/forms/computed/fixed.py). */
 typedef char cstab_rod3_arithmetic_shift[(((int32_t)-1) >> 1) == -1 && (((int64_t)-1) >> 1) == -1 ? 1 : -1];
-static void cstab_rod3_sincos(int32_t x, int32_t *s, int32_t *c)
+static inline void cstab_rod3_sincos(int32_t x, int32_t *s, int32_t *c)
 {
     const uint32_t phase = (uint32_t)(((int64_t)x * INT64_C(1367130551)) >> 28);
     const uint32_t w = phase + UINT32_C(0x20000000);

@@ -41,12 +41,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B0F73EBA0466)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_7373A048EF65)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_B0F73EBA0466 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_7373A048EF65 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -118,7 +118,7 @@ const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three parts),
    then minimax polynomials (Cephes sinf, cosf); accurate to float rounding for |x| < 1e5. */
 static const float cstab_rod3_quadrant[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-static void cstab_rod3_sincos(float x, float *s, float *c)
+static inline void cstab_rod3_sincos(float x, float *s, float *c)
 {
     const int32_t k = (int32_t)(x * 0.636619772f + (x >= 0 ? 0.5f : -0.5f));
     const float kf = (float)k;

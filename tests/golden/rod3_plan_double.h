@@ -118,7 +118,7 @@ const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
    then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
 static const double cstab_rod3_quadrant[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-static void cstab_rod3_sincos(double x, double *s, double *c)
+static inline void cstab_rod3_sincos(double x, double *s, double *c)
 {
     const int32_t k = (int32_t)(x * 0.63661977236758134 + (x >= 0 ? 0.5 : -0.5));
     const double kd = (double)k;
