@@ -19,9 +19,9 @@ from ..version import __version__
 
 REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
-# reduction, the two minimax polynomials, and the branchless quadrant. It is static inline: a
-# call with its results stored and loaded again costs a sixth of it (UR5 on a Cortex-M4F: 771
-# instructions a torque call, 672 inlined).
+# reduction, the two minimax polynomials, and the branchless quadrant. It is static inline: UR5's
+# torque on a Cortex-M4F takes 771 instructions with it called (its results stored and loaded
+# again), 667 inlined.
 SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
                      "float": {"multiplications": 18, "additions": 13},
                      # integer (templates/sincos_fixed32.c.in): phase, theta, theta^2; sin; cos; quadrant
