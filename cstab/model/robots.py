@@ -132,9 +132,9 @@ class Robot(HasJoints):
         return q
 
     def configuration_of(self, angles: np.ndarray) -> np.ndarray:
-        """One Pinocchio configuration (nq,) from one state's joint values (n,) [rad or m]: what
-        configuration() gives for one row, without its array bookkeeping (a simulation asks
-        for hundreds of thousands)."""
+        """One Pinocchio configuration (nq,) from one state's joint values (n,) [rad or m]:
+        configuration() of one row without its array bookkeeping (a simulation asks for hundreds
+        of thousands), a continuous joint's cos and sin from math (numpy's may differ in the last bit)."""
         plain, *_, pairs = self._configuration_rows()
         if plain:
             return np.array(angles, dtype=float)

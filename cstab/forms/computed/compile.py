@@ -8,8 +8,9 @@ PUMA's model by hand, with two guards: a body's spatial inertia stays positive d
 (so the mass matrix does), and a part of the budget is kept for rounding in float. What the
 parameters leave buys operations: values of the program are replaced by constants within
 derived bounds (pruning/values.py). A value often buys more than a parameter for the same
-N·m, so the parameters are given several shares of the budget and the shortest program kept. The result is checked against rnea on seeded and held-out
-states; a miss beyond the derived bound is an internal error, never a printed number.
+N·m, so the parameters are given several shares of the budget and the shortest program kept.
+The result is checked against rnea on seeded and held-out states; a miss beyond the derived
+bound is an internal error, never a printed number.
 """
 
 from __future__ import annotations
