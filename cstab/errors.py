@@ -15,6 +15,10 @@ class OptionError(CstabError):
     """A command-line option or API argument has a bad value."""
 
 
+class OutmatchedError(OptionError):
+    """A candidate form that provably needs more operations than one already compiled."""
+
+
 class TooLargeError(OptionError):
     """The table would need more memory than allowed (--max-memory)."""
 

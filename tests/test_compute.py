@@ -256,3 +256,35 @@ def test_cli_build_inspect_eval_computed(fresh_dir):
     assert run_cli("build", "rod3", "--method", "plan").exit_code == 1
     res = run_cli("build", "rod3", "--method", "compute", "-o", "exact.h")
     assert res.exit_code == 0 and "exact (no --max-error)" in Path("exact.h").read_text()
+
+
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_python_modes_are_the_headers_arithmetic_bit_for_bit(tmp_path, real):
+    """form.torque and every part in mode float (double) perform the float (double) header's
+    operations in its order, its own sine and cosine included (sincos.py): the same bits."""
+    form, r = computed("chain", "1%"), subject("chain")
+    exe = compile_harness(tmp_path, generate(form, name="chain", real=real), "cstab_chain", r.dof, parts=PARTS)
+    q, qd, qdd = adversarial_states(r, 200, seed=41)
+    t = np.float32 if real == "float" else np.float64
+    q, qd, qdd = (x.astype(t).astype(np.float64) for x in (q, qd, qdd))  # what the harness reads
+    c = run_parts_harness(exe, q, qd, qdd)
+    assert np.array_equal(c["torque"], form.torque(q, qd, qdd, real).astype(np.float64))
+    for part in PARTS[1:]:
+        assert np.array_equal(c[part], form.part(part, q, qd, real).astype(np.float64)), part
+
+
+def test_header_sincos_literals_round_as_the_c_compiler_rounds_them(tmp_path):
+    """sincos.py's constants, decimal strings parsed through float64, are the float32 values C's
+    `f` literals are (no double rounding): checked against the compiler."""
+    import subprocess
+
+    from cstab.forms.computed.sincos import FLOAT
+
+    values = [FLOAT["two_over_pi"], *FLOAT["pi2"], *FLOAT["sin"], *FLOAT["cos"]]
+    source = tmp_path / "lit.c"
+    source.write_text("#include <stdio.h>\nint main(void) {\n" + "".join(
+        f'    printf("%.9g\\n", (double){v}f);\n' for v in values) + "    return 0;\n}\n")
+    exe = tmp_path / "lit"
+    subprocess.run(["cc", "-std=c99", str(source), "-o", str(exe)], check=True, capture_output=True)
+    printed = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
+    assert [np.float32(float(p)) for p in printed] == [np.float32(float(v)) for v in values]

@@ -6,11 +6,13 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import adversarial_states, robot
+from conftest import adversarial_states, robot, run_cli
+from random_robots import cycled_urdf_file, random_urdf_file
 from test_compute import chain
 
 from cstab.files import hdf5
 from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
 from cstab.forms.computed.compile import compile_computation, program_with_vectors
 from cstab.forms.computed.frames import frames
 from cstab.forms.computed.program import ADD, MUL, NEG, SUB
@@ -22,7 +24,13 @@ from cstab.forms.computed.symbolic import inputs
 @functools.cache
 def subject(name: str):
     """A named arm, or "chain": a seeded chain no other module names (revolute, continuous and
-    prismatic joints on unaligned axes, full inertia tensors)."""
+    prismatic joints on unaligned axes, full inertia tensors); "cycled": axes cycling z, y, x on
+    unturned placements, where a body's transmitted force is its child's (random_robots.py);
+    "tree": a seeded random tree."""
+    if name == "cycled":
+        return load_robot(cycled_urdf_file(2))
+    if name == "tree":
+        return load_robot(random_urdf_file(1005))
     return chain(11) if name == "chain" else robot(name)
 
 
@@ -98,7 +106,7 @@ def test_intervals_contain_every_value_at_random_and_corner_states(name):
     assert np.all(np.isfinite(values))
 
 
-@pytest.mark.parametrize("name", ["panda", "kinova", "chain"])
+@pytest.mark.parametrize("name", ["panda", "kinova", "chain", "cycled", "tree"])
 def test_gradient_bounds_of_transmitted_forces_hold(name):
     """d tau / d value for each transmitted force's component: tau is linear in it, so forcing it
     up by 1 moves tau_i by exactly |d tau_i / d value| at that state."""
@@ -125,7 +133,7 @@ def _shifted(program, x, z: int, delta: float) -> np.ndarray:
     return np.stack([values[k] for k in program.outputs.tolist()], axis=1)
 
 
-@pytest.mark.parametrize("name", ["kinova", "ur5", "chain"])
+@pytest.mark.parametrize("name", ["kinova", "ur5", "chain", "cycled"])
 def test_value_bound_holds_at_random_and_corner_states(name):
     f = form(name, "5%")
     assert f.values_replaced > 0 and np.all(f.value_cost >= 0)
@@ -136,7 +144,7 @@ def test_value_bound_holds_at_random_and_corner_states(name):
     assert np.any(moved > 0)  # something was replaced, and it shows
 
 
-@pytest.mark.parametrize("name", ["kinova", "ur5", "chain"])
+@pytest.mark.parametrize("name", ["kinova", "ur5", "chain", "cycled", "tree"])
 def test_certified_error_holds_against_rnea_and_fits_the_target(name):
     f, (r, q, qd, qdd, _) = form(name, "5%"), states(name)
     assert np.all(f.certified_error("float") <= f.tolerance * (1 + 1e-12))
@@ -179,3 +187,24 @@ def test_hdf5_keeps_the_value_bound(tmp_path):
     assert back.values_replaced == f.values_replaced
     assert np.array_equal(back.value_cost, f.value_cost)
     assert np.array_equal(back.certified_error("float"), f.certified_error("float"))
+
+
+def test_a_refuted_value_bound_falls_back_to_a_sound_program_and_says_so(monkeypatch, tmp_path):
+    """Should the build's check against rnea refute a value bound, the form is built again with no
+    value replaced (sound: every other bound holds) and `notes` says so; the CLI prints it."""
+    import cstab.forms.computed.compile as compile_module
+    from cstab.forms.computed.pruning.values import substitute
+
+    def wrong(program, lo, hi, budget, dof, vectors=None):  # claims a free replacement that is not
+        first = int(program.outputs[0])
+        return substitute(program, {first: 0.0}), np.zeros(len(program.outputs)), 1
+
+    monkeypatch.setattr(compile_module, "prune_values", wrong)
+    f = compile_computation(subject("ur5"), "1%")
+    assert f.values_replaced == 0 and not np.any(f.value_cost)
+    assert len(f.notes) == 1 and "refuted" in f.notes[0] and "no value of the program replaced" in f.notes[0]
+    q, qd, qdd = adversarial_states(subject("ur5"), 100, 3)
+    truth = Dynamics(subject("ur5")).torque(q, qd, qdd)
+    assert np.all(np.abs(f.torque(q, qd, qdd, "double") - truth).max(axis=0) <= f.certified_error("double") + 1e-9)
+    result = run_cli("build", "ur5", "--max-error", "1%", "--method", "compute", "-o", tmp_path / "ur5.h5")
+    assert result.exit_code == 0 and "warning: the build's check against rnea refuted" in result.stderr

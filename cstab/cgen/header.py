@@ -12,6 +12,7 @@ import re
 import numpy as np
 
 from ..errors import OptionError
+from ..units import per_joint
 from ..forms.base import Form
 from ..model.coefficients import PART_UNITS, PARTS
 from ..resources import render
@@ -167,7 +168,7 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
     rows = ["parts:        certified per row over the ranges and state bounds, this header's rounding included:"]
     for part in parts:
         rows.append(f"  {part} [{PART_UNITS[part]}]:")
-        rows.append("    " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bounds[part])))
+        rows.append("    " + per_joint(form.joints, bounds[part]))
     return rows
 
 
@@ -238,37 +239,32 @@ def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarra
 
 def payload_struct(p: str, name: str, real: str, spec) -> tuple[str, str, str]:
     """(the load's typedef and its box's macros, the declaration and the definition of
-    p_payload_in_range()): the box of
-    model.payload.PayloadSpec, its positive semi-definiteness by the principal minors, with a
-    relative slack of a few roundings of the check itself."""
+    p_payload_in_range()): model.payload's BOX_CONDITIONS printed as C, evaluated in double in
+    every header (a float header's load is widened exactly), so that it accepts the loads
+    PayloadSpec.contains accepts, and only those."""
+    from ..model.payload import BOX_CONDITIONS, BOX_TERMS, EDGE
+
     P = name.upper()
-    slack = literal(1e-5 if real == "float" else 1e-12, real)
-    zero = literal(0.0, real)
     typedef = (
         f"/* The load carried on {spec.frame} (cstab build --payload): mass [kg]; com [m] in {spec.frame}'s frame;\n"
         f"   inertia [kg·m²] about the com in {spec.frame}'s axes: xx, xy, yy, xz, yz, zz. The loaded functions'\n"
         f"   bounds hold inside the box {p}_payload_in_range() checks: mass <= CSTAB_{P}_PAYLOAD_MAX_MASS,\n"
-        f"   |com| <= CSTAB_{P}_PAYLOAD_RADIUS, inertia positive semi-definite with trace <= 2 mass R². */\n"
+        f"   |com| <= CSTAB_{P}_PAYLOAD_RADIUS, inertia positive semi-definite with trace <= 2 mass R², each\n"
+        f"   grown by {EDGE:g} of itself (the check's own rounding; the bounds cover the grown box). */\n"
         f"typedef struct {{\n    {p}_real mass;\n    {p}_real com[3];\n    {p}_real inertia[6];\n}} {p}_payload;\n"
         f"#define CSTAB_{P}_PAYLOAD_MAX_MASS {literal(spec.max_mass, real)} /* [kg] */\n"
         f"#define CSTAB_{P}_PAYLOAD_RADIUS {literal(spec.radius, real)} /* [m] */\n"
     )
-    check = (
-        f"int {p}_payload_in_range(const {p}_payload *load)\n{{\n"
-        f"    const {p}_real m = load->mass, r2 = CSTAB_{P}_PAYLOAD_RADIUS * CSTAB_{P}_PAYLOAD_RADIUS;\n"
-        f"    const {p}_real *c = load->com, *i = load->inertia; /* xx, xy, yy, xz, yz, zz */\n"
-        f"    const {p}_real trace = i[0] + i[2] + i[5];\n"
-        f"    const {p}_real tol = {slack} * trace * trace;\n"
-        f"    if (!(m >= {zero} && m <= CSTAB_{P}_PAYLOAD_MAX_MASS)) return 0;\n"
-        f"    if (!(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] <= r2)) return 0;\n"
-        f"    if (!(trace <= 2 * m * r2)) return 0;\n"
-        f"    if (!(i[0] >= {zero} && i[2] >= {zero} && i[5] >= {zero})) return 0; /* principal minors >= 0 */\n"
-        f"    if (!(i[0] * i[2] - i[1] * i[1] >= -tol && i[0] * i[5] - i[3] * i[3] >= -tol &&\n"
-        f"          i[2] * i[5] - i[4] * i[4] >= -tol)) return 0;\n"
-        f"    if (!(i[0] * (i[2] * i[5] - i[4] * i[4]) - i[1] * (i[1] * i[5] - i[4] * i[3]) +\n"
-        f"          i[3] * (i[1] * i[4] - i[2] * i[3]) >= -tol * trace)) return 0;\n"
-        f"    return 1;\n}}\n"
-    )
+    constants = spec.box_constants()
+    lines = [f"int {p}_payload_in_range(const {p}_payload *load)", "{",
+             "    /* in double: the same operations, in the same order, as the build's own check */",
+             "    const double " + ", ".join(f"{k} = {constants[k]!r}" for k in ("max_mass", "radius2", "edge")) + ";",
+             "    const double m = load->mass, " + ", ".join(f"c{k} = load->com[{k}]" for k in range(3)) + ";",
+             "    const double " + ", ".join(f"i{k} = load->inertia[{k}]" for k in range(6)) + ";",
+             *(f"    const double {term} = {expression};" for term, expression in BOX_TERMS),
+             *(f"    if (!({condition})) return 0;" for condition in BOX_CONDITIONS),
+             "    return 1;", "}"]
+    check = "\n".join(lines) + "\n"
     declaration = (f"/* 1 if *load lies inside the box the loaded functions' bounds hold in, else 0. */\n"
                    f"int {p}_payload_in_range(const {p}_payload *load);\n")
     return typedef, declaration, check

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.coefficients import PARTS
+from ..units import per_joint
 from .header import SIGNATURES, literal, payload_struct, signature
 
 WEIGHTS_OPERATIONS = {"multiplications": 3 + 3 + 9 + 6 + 100, "additions": 2 + 6 + 3 + 100}  # pi(load), then Phi^-1 pi
@@ -47,8 +48,7 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
             " * each part plus ten point-mass parts weighted by the load (forms/payload.py). Certified over the",
             " * box, this header's rounding included, per row [the part's measure]:"]
     for part in parts:
-        text = "not bounded" if bounds is None else ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints,
-                                                                                               bounds[part]))
+        text = "not bounded" if bounds is None else per_joint(form.joints, bounds[part])
         rows.append(f" *   {part}_loaded: {text}")
     inverse = basis.inverse
     matrix = ",\n".join("        {" + ", ".join(literal(v, real) for v in row) + "}" for row in inverse)

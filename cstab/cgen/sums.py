@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..forms.base import Form
+from ..units import per_joint, upward
 from ..model.coefficients import C, G, I
 from ..reduce.economies import CONSTANT, TABULATED, coefficient_weights, state_bounds
 from .header import REALS, c_list, friction_rounding, header_bytes, literal
@@ -96,13 +97,13 @@ def operation_count(t: Form) -> dict[str, int]:
 
 def reduction_rows(t) -> list[str]:
     """Dropped joints and coefficient counts (grids and plans)."""
-    rows = [f"dropped:      {d.name}: {d.reason} (bound {np.max(d.bound):.3g})" for d in t.dropped]
+    rows = [f"dropped:      {d.name}: {d.reason} (bound {upward(np.max(d.bound))})" for d in t.dropped]
     c = t.counts
     return rows + [f"coefficients: {c['kept']} tabulated, {c['constant']} constant, {c['pruned']} pruned"]
 
 
 def bound_rows(t, bound: np.ndarray, real: str, interp: str) -> list[str]:
-    return ["  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(t.joints, bound)),
+    return ["  " + per_joint(t.joints, bound),
             f"              (with this header's own rounding in {real} included)",
             f"storage:      {header_bytes(t, real)} bytes of {real} in this header (the HDF5 table may hold another "
             f"type); evaluation {interp}; libm calls: none"]

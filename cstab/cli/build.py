@@ -163,11 +163,11 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
     ctx.debug(f"{report.rnea_calls:,} RNEA evaluations in {report.rnea_seconds:.2f} s")
     _write_and_summarize(ctx, form, output, fmt, out, bot)
     if report.chosen_resolution is not None and not ctx.quiet and out.summary != "json":
-        from ..units import human_size
+        from ..units import human_size, upward
 
         mode = out.interp if fmt == "c" else "linear"
         bound = form.certified_error(mode)
-        said = "" if bound is None else f", certified within {max(bound):.3g} N·m or N ({mode}, the largest joint's)"
+        said = "" if bound is None else f", certified within {upward(max(bound))} N·m or N ({mode}, the largest joint's)"
         ctx.info(f"resolution M = {report.chosen_resolution}: the largest (up to 32) whose file fits --max-size "
                  f"{human_size(table.max_size_bytes)}{said}; set it with --resolution M. For a small certified form "
                  "(a plan or computed RNEA), build with --max-error 1%.")
@@ -218,6 +218,8 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
     from ..files.summary import summary_text
 
     name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
+    for note in table.notes:
+        ctx.warn(note)
     if fmt == "c":
         from ..cgen import c_name, generate, header_bytes
         from ..files.output import write_text

@@ -16,6 +16,7 @@ from ..forms import load_families
 from ..forms.base import Form
 from ..model.coefficients import PART_UNITS, PARTS, memo_entries_per_node
 from ..reduce.economies import DERIVED, is_exact
+from ..units import upward
 
 
 def summary(form: Form) -> dict:
@@ -199,7 +200,7 @@ def _basis_lines(form: Form, s: dict) -> list[str]:
     p = s["payload"]
     ops = sum(p["operations"]["torque"].values())
     mode = next(iter(p["certified_error"]["torque"]), None)
-    bound = "" if mode is None else (f"; torque_loaded certified within {max(p['certified_error']['torque'][mode]):.3g} "
+    bound = "" if mode is None else (f"; torque_loaded certified within {upward(max(p['certified_error']['torque'][mode]))} "
                                      f"N·m or N ({mode}, the largest joint's)")
     return [f"payload  on {p['frame']} (the body of {p['joint']}), certified over mass <= {p['max_mass']:g} kg, "
             f"|com| <= {p['radius']:g} m: {p['point_forms']} point-mass {form.kind}s store {p['point_bytes']:,} "
@@ -215,7 +216,7 @@ def _part_lines(form: Form, s: dict) -> list[str]:
     lines = [f"parts    operations per call (float) and the largest certified bound per row ({mode}):"]
     for part in PARTS:
         count = ops[part]["multiplications"] + ops[part]["additions"]
-        bound = f"{max(bounds[part][mode]):.3g} [{PART_UNITS[part]}]" if bounds and mode in bounds[part] else "not bounded"
+        bound = f"{upward(max(bounds[part][mode]))} [{PART_UNITS[part]}]" if bounds and mode in bounds[part] else "not bounded"
         lines.append(f"  {part:<16} {count:>7,}   {bound}")
     return lines
 

@@ -59,6 +59,7 @@ class Form(HasJoints, ABC):
 
     kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
+    notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
     computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 

@@ -35,8 +35,11 @@ class Candidate:
         return sum(self.operations.values()) if self.operations else 0
 
 
-def candidate(method: str, robot, max_error: str, budget: int | None, real: str) -> Candidate:
-    """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason."""
+def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
+              beat: int | None = None) -> Candidate:
+    """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason. With
+    `beat`, the operations of a candidate already compiled, a plan that provably needs more is
+    not compiled to the end."""
     from ..cgen import header_bound, operation_count
 
     if real == "fixed32" and method != "compute":
@@ -46,7 +49,7 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str)
         if method == "plan":
             from .plan.compile import compile_plan
 
-            form = compile_plan(robot, max_error, budget)
+            form = compile_plan(robot, max_error, budget, beat=beat if robot.payload is None else None)
         else:
             from .computed.compile import compile_computation
 
@@ -105,8 +108,10 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
         if method != "compute":
             raise OptionError(f"--method {method} needs --max-error, e.g. --max-error 1%")
         max_error = "0"
-    methods = ["plan", "compute"] if method == "auto" else [method]
-    found = [candidate(m, robot, max_error, budget, real) for m in methods]
+    found = []
+    for m in ["compute", "plan"] if method == "auto" else [method]:  # the computed form first: it is quick,
+        won = [c.total for c in found if c.reason is None]  # and a plan that cannot beat it is cut short
+        found.append(candidate(m, robot, max_error, budget, real, min(won) if won else None))
     fit = sorted((c for c in found if c.reason is None), key=lambda c: c.total)
     if not fit:
         reasons = {c.reason for c in found}

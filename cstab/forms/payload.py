@@ -58,7 +58,7 @@ def parameter_bounds(spec: PayloadSpec) -> np.ndarray:
     """(10,) bounds of |pi_k| over the box: m <= M, |m c_i| <= M R, and I about LINK's origin:
     a diagonal entry <= 2 M R² (I_c, PSD with trace <= 2 M R²) + 2 M R² (m (|c|² - c_i²)),
     an off-diagonal one <= M R² + M R² / 2 (m |c_i c_j| <= m |c|² / 2)."""
-    m, r = spec.max_mass, spec.radius
+    m, r = spec.box  # the stated box grown by model.payload.EDGE, as contains() accepts
     diagonal, off = 4 * m * r * r, 1.5 * m * r * r
     return np.array([m, m * r, m * r, m * r, diagonal, off, diagonal, off, off, diagonal])
 

@@ -28,7 +28,20 @@ DEFAULT_RADIUS = 0.1  # [m] of --payload-offset
 INERTIA_ORDER = ("xx", "xy", "yy", "xz", "yz", "zz")
 INERTIA_MATRIX = ((0, 1, 3), (1, 2, 4), (3, 4, 5))  # inertia[INERTIA_MATRIX[r][c]] is entry (r, c)
 RAW = 10  # the load's numbers as given: mass, com (3), inertia about the com (6)
-SLACK = 1e-9  # relative: a load this close to the box's edge is inside (rounding of its own check)
+EDGE = 1e-9  # relative: the box every bound covers is the stated one grown by this (PayloadSpec.box)
+# The one in-box check, as expressions that read the same in Python and in C (evaluated in IEEE
+# double, left to right, in both): PayloadSpec.contains evaluates them, the header's
+# payload_in_range() is printed from them (cgen/header.py), so the two agree on every load, its
+# box's exact edge included. Names: m, c0..c2 (com), i0..i5 (inertia: xx, xy, yy, xz, yz, zz);
+# max_mass and radius2 are the grown box's mass and squared radius, printed as exact double literals; the
+# principal minors, off by a few roundings at a rank-deficient inertia, are allowed EDGE trace².
+BOX_TERMS = (("trace", "i0 + i2 + i5"), ("tol", "edge * trace * trace"))
+BOX_CONDITIONS = (
+    "m >= 0.0", "m <= max_mass", "c0 * c0 + c1 * c1 + c2 * c2 <= radius2", "trace <= 2.0 * m * radius2",
+    "i0 >= 0.0", "i2 >= 0.0", "i5 >= 0.0",
+    "i0 * i2 - i1 * i1 >= -tol", "i0 * i5 - i3 * i3 >= -tol", "i2 * i5 - i4 * i4 >= -tol",
+    "i0 * (i2 * i5 - i4 * i4) - i1 * (i1 * i5 - i4 * i3) + i3 * (i1 * i4 - i2 * i3) >= -tol * trace",
+)
 SQUARE = 1e-9  # LINK's axes within this of the body's (permuted, signed) are taken as exactly those
 
 
@@ -100,17 +113,27 @@ class PayloadSpec:
     max_mass: float = DEFAULT_MAX_MASS  # [kg]
     radius: float = DEFAULT_RADIUS  # [m] com within this of LINK's origin; body within it of its com
 
+    @property
+    def box(self) -> tuple[float, float]:
+        """(mass [kg], radius [m]) of the box every bound is derived over: the stated one grown by
+        EDGE, so that each load contains() accepts is covered."""
+        return self.max_mass * (1 + EDGE), self.radius * (1 + EDGE)
+
+    def box_constants(self) -> dict[str, float]:
+        """The constants BOX_CONDITIONS read: max_mass, radius2 (the grown box) and edge."""
+        mass, radius = self.box
+        return {"max_mass": mass, "radius2": radius * radius, "edge": EDGE}
+
     def contains(self, load: Payload) -> bool:
-        """Is `load` inside the certified box? (mass <= MAX, |com| <= R, inertia positive
-        semi-definite with trace <= 2 mass R²; within a relative SLACK for the check's rounding.)"""
-        m, r = load.mass, self.radius
-        if m > self.max_mass * (1 + SLACK) or float(np.linalg.norm(load.com)) > r * (1 + SLACK):
-            return False
-        inertia = load.inertia_matrix
-        scale = max(m * r * r, 1e-300)
-        if np.trace(inertia) > 2 * m * r * r * (1 + SLACK) + SLACK * scale:
-            return False
-        return bool(np.linalg.eigvalsh(inertia).min() >= -SLACK * scale)
+        """Is `load` inside the certified box (mass <= MAX, |com| <= R, inertia positive
+        semi-definite with trace <= 2 mass R², grown by EDGE)? BOX_CONDITIONS in double, as the
+        header's payload_in_range() evaluates them."""
+        names = dict(self.box_constants(), m=float(load.mass))
+        names.update({f"c{k}": float(v) for k, v in enumerate(load.com)})
+        names.update({f"i{k}": float(v) for k, v in enumerate(load.inertia)})
+        for name, expression in BOX_TERMS:
+            names[name] = eval(expression, {"__builtins__": {}}, names)  # noqa: S307 (our own constant text)
+        return all(eval(condition, {"__builtins__": {}}, names) for condition in BOX_CONDITIONS)  # noqa: S307
 
     def describe(self, load: Payload) -> str:
         """Why `load` is outside the box (or '' where it is inside)."""
@@ -124,7 +147,7 @@ class PayloadSpec:
         """(10,) bounds of |mass|, |com_i|, |inertia entry| over the box: an inertia with trace
         <= 2 m R² that is positive semi-definite has diagonal entries <= 2 m R² and off-diagonal
         ones |I_ij| <= sqrt(I_ii I_jj) <= trace / 2 <= m R²."""
-        m, r = self.max_mass, self.radius
+        m, r = self.box
         diagonal, off = 2 * m * r * r, m * r * r
         return np.array([m, r, r, r, diagonal, off, diagonal, off, off, diagonal])
 
@@ -187,10 +210,33 @@ def dynamic_parameters(raw: np.ndarray, rotation: np.ndarray, translation: np.nd
     return np.array([m, *(m * c), i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
 
 
+def model_rotation(robot, spec: PayloadSpec) -> np.ndarray:
+    """(3, 3) LINK's axes in its joint's frame as the model has them (before square())."""
+    model = robot.model
+    if not model.existFrame(spec.frame):
+        return np.asarray(spec.rotation)
+    return np.array(model.frames[model.getFrameId(spec.frame)].placement.rotation)
+
+
+def squaring_bounds(robot, spec: PayloadSpec) -> np.ndarray:
+    """(10,) bounds over the box of how far a load's dynamic parameters in its joint's frame move
+    when LINK's axes are the squared ones (spec.rotation) instead of the model's: with
+    e = |R_model - R_squared| (Frobenius), m c moves by <= M e R; R I_c R^T by <= (2e + e²) 2 M R²;
+    m (|c|² - c c^T), c = R com + t with |c| <= R + |t|, by <= 2 M (2 |c| e R + e² R²) an entry."""
+    e = float(np.linalg.norm(model_rotation(robot, spec) - np.asarray(spec.rotation)))
+    m, r = spec.box
+    c = r + float(np.linalg.norm(spec.translation))
+    moment = m * e * r
+    inertia = (2 * e + e * e) * 2 * m * r * r + 2 * m * (2 * c * e * r + e * e * r * r)
+    return np.array([0.0, moment, moment, moment] + [inertia] * 6)
+
+
 def attached(robot, spec: PayloadSpec, load: Payload):
-    """A copy of `robot`'s Pinocchio model with `load` added to the body LINK rides on: the truth
-    every loaded form is checked against."""
-    return with_parameters_added(robot, spec, dynamic_parameters(load.vector, spec.rotation, spec.translation))
+    """A copy of `robot`'s Pinocchio model with `load` added to the body LINK rides on, at LINK as
+    the model places it (its axes as they are, not squared): the truth every loaded form is
+    checked against. The forms compute in the squared axes; squaring_bounds is in their bounds."""
+    return with_parameters_added(robot, spec, dynamic_parameters(load.vector, model_rotation(robot, spec),
+                                                                 spec.translation))
 
 
 def with_parameters_added(robot, spec: PayloadSpec, parameters: np.ndarray):

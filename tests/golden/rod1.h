@@ -18,7 +18,7 @@
  *   gravity [N·m or N]:
  *     theta 0.347
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta 1.19e-07
+ *     theta 1.2e-07
  *   coriolis [N·m or N]:
  *     theta 0
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
@@ -36,12 +36,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_7459799A9B61)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_F4C40CB8FC48)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_7459799A9B61 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_F4C40CB8FC48 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -15,17 +15,17 @@
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for double over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
- *   theta1 1.81e-12, theta2 5.3e-13, theta3 1.69e-13
+ *   theta1 6.71e-11, theta2 6.48e-11, theta3 1.72e-11
  * storage:      no table; 64 bytes of double constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 0, theta2 4.02e-14, theta3 2.16e-14
+ *     theta1 5.92e-11, theta2 5.92e-11, theta3 1.48e-11
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 1.67e-14, theta2 2.02e-15, theta3 6.49e-16
+ *     theta1 1.32e-13, theta2 9.34e-14, theta3 2.99e-14
  *   coriolis [N·m or N]:
- *     theta1 1.56e-12, theta2 4.36e-13, theta3 1.28e-13
+ *     theta1 6.56e-12, theta2 4.65e-12, theta3 2.06e-12
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 4.43e-13, theta2 1.35e-13, theta3 4.06e-14
+ *     theta1 4.79e-12, theta2 3.8e-12, theta3 1.72e-12
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -41,12 +41,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_E42D7E3C0319)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_FC3B5F4D90EB)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_E42D7E3C0319 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_FC3B5F4D90EB 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -15,17 +15,17 @@
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for float over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
- *   theta1 0.000994, theta2 0.000296, theta3 9.51e-05
+ *   theta1 0.000995, theta2 0.000296, theta3 9.52e-05
  * storage:      no table; 32 bytes of float constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 0, theta2 2.36e-05, theta3 1.28e-05
+ *     theta1 5.92e-11, theta2 2.37e-05, theta3 1.28e-05
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 9.21e-06, theta2 1.24e-06, theta3 4.21e-07
+ *     theta1 9.21e-06, theta2 1.25e-06, theta3 4.22e-07
  *   coriolis [N·m or N]:
- *     theta1 0.000857, theta2 0.000241, theta3 7.09e-05
+ *     theta1 0.000858, theta2 0.000241, theta3 7.1e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 0.000249, theta2 7.66e-05, theta3 2.33e-05
+ *     theta1 0.000249, theta2 7.66e-05, theta3 2.34e-05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -41,12 +41,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_7373A048EF65)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_6183805650BF)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_7373A048EF65 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_6183805650BF 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -19,13 +19,13 @@
  * storage:      8712 bytes of double in this header (the HDF5 table may hold another type); evaluation cubic; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 1.37e-16, theta2 0.353, theta3 0.202
+ *     theta1 1.37e-16, theta2 0.354, theta3 0.202
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 0.239, theta2 0.0175, theta3 0.00617
+ *     theta1 0.239, theta2 0.0175, theta3 0.00618
  *   coriolis [N·m or N]:
- *     theta1 6.93, theta2 2.43, theta3 1.21
+ *     theta1 6.94, theta2 2.43, theta3 1.22
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 2.21, theta2 0.773, theta3 0.387
+ *     theta1 2.21, theta2 0.774, theta3 0.387
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -39,12 +39,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_540CC7861155)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_41CEB3D10359)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_540CC7861155 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_41CEB3D10359 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -14,18 +14,18 @@
  * coefficients: 17 tabulated, 1 constant, 9 pruned
  * error bound:  certified for linear interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
- *   theta1 23.6, theta2 10.2, theta3 5.12
+ *   theta1 23.6, theta2 10.3, theta3 5.12
  *               (with this header's own rounding in double included)
  * storage:      8712 bytes of double in this header (the HDF5 table may hold another type); evaluation linear; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
  *     theta1 1.74e-16, theta2 2.43, theta3 1.39
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 0.62, theta2 0.12, theta3 0.0424
+ *     theta1 0.621, theta2 0.121, theta3 0.0425
  *   coriolis [N·m or N]:
- *     theta1 17.4, theta2 6.61, theta3 3.3
+ *     theta1 17.4, theta2 6.61, theta3 3.31
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 5.53, theta2 2.1, theta3 1.05
+ *     theta1 5.54, theta2 2.11, theta3 1.06
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -39,12 +39,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_8BBBF02446C9)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_FD7F63D2FA37)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_8BBBF02446C9 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_FD7F63D2FA37 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

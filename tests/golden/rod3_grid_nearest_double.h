@@ -19,13 +19,13 @@
  * storage:      8712 bytes of double in this header (the HDF5 table may hold another type); evaluation nearest; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 5.11e-16, theta2 13.1, theta3 7.51
+ *     theta1 5.11e-16, theta2 13.2, theta3 7.52
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 2.34, theta2 0.651, theta3 0.23
  *   coriolis [N·m or N]:
- *     theta1 64, theta2 25.7, theta3 12.9
+ *     theta1 64, theta2 25.8, theta3 12.9
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 20.4, theta2 8.19, theta3 4.1
+ *     theta1 20.4, theta2 8.2, theta3 4.1
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -39,12 +39,12 @@
  * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_9524FF038C02)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_DA35EE43C887)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_9524FF038C02 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_DA35EE43C887 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -14,18 +14,18 @@
  * dropped:      theta1: base joint axis parallel to gravity (bound 0)
  * coefficients: 17 tabulated, 1 constant, 9 pruned
  * error bound:  of the plan (pruning and the values' rounding), per joint [N·m or N]; no interpolation:
- *   theta1 0.247, theta2 0.000781, theta3 0.000173
+ *   theta1 0.248, theta2 0.000781, theta3 0.000173
  *               (with this header's own rounding in float included)
  * storage:      156 bytes of float in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.86e-16, theta2 0.000168, theta3 5.05e-06
+ *     theta1 7.87e-16, theta2 0.000169, theta3 5.06e-06
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 2.34e-05, theta2 3.28e-05, theta3 7.25e-06
+ *     theta1 2.35e-05, theta2 3.29e-05, theta3 7.25e-06
  *   coriolis [N·m or N]:
- *     theta1 0.247, theta2 0.000241, theta3 8.14e-05
+ *     theta1 0.248, theta2 0.000241, theta3 8.14e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 0.0787, theta2 7.66e-05, theta3 2.59e-05
+ *     theta1 0.0787, theta2 7.67e-05, theta3 2.6e-05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -41,12 +41,12 @@
  * wrap q first); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_44034F79665F)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_0945C37CEB53)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_44034F79665F 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_0945C37CEB53 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

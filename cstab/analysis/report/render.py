@@ -7,6 +7,7 @@ import io
 import textwrap
 
 from ...errors import OptionError
+from ...units import upward
 from .measure import COMPUTED, METHODS, OPTIMIZED, TITLES, title
 
 COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
@@ -120,7 +121,7 @@ def text(report: dict, markdown: bool = False) -> str:
     else:
         blocks.append(textwrap.fill(
             f"recommendation: {title(rec['method'])}: {_ops_text(rec['operations_per_cycle'])} per call, "
-            f"{rec['bytes']:,} bytes of constants, certified max error {max(rec['certified_error']):.3g}, "
+            f"{rec['bytes']:,} bytes of constants, certified max error {upward(max(rec['certified_error']))}, "
             f"measured {rec['max_error_measured']:.3g} [N·m or N]; {rec['reason']}", WIDTH, subsequent_indent="  "))
     return "\n\n".join(blocks)
 
@@ -156,7 +157,7 @@ def parts_text(report: dict) -> str:
             ops = sum(row["operations"].values())
             bound = row["certified_error"]
             over = bound is not None and any(b > t * (1 + 1e-12) for b, t in zip(bound, parts["targets"][part]))
-            cells.append(f"{ops:,} | " + ("-" if bound is None else f"{max(bound):.2g}" + (" x" if over else "")))
+            cells.append(f"{ops:,} | " + ("-" if bound is None else upward(max(bound), 2) + (" x" if over else "")))
         table.append([part, *cells])
     widths = [max(len(r[k]) for r in [header, *table]) for k in range(len(header))]
     lines = ["parts of the dynamics: operations per call of each C function | largest certified bound per row",

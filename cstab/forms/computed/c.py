@@ -14,6 +14,7 @@ from ...cgen.header import (
     skeleton,
 )
 from ...errors import OptionError
+from ...units import per_joint, upward
 from ...model.coefficients import PARTS
 from ...resources import render
 from .computation import Computation
@@ -40,7 +41,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     rows.append(f"error bound:  certified for {real} over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + rounding, derived, not sampled):")
     bound = form.certified_error(real) + rounding(form, real, interp)
-    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound)))
+    rows.append("  " + per_joint(form.joints, bound))
     rows += _payload_rows(form, real, loaded)
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
@@ -84,8 +85,8 @@ def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
     for part in loaded:
         base = _base(part)
         bound = bounds[base] + rounding(form, real, "exact", part)  # a fitted robot's friction, in the torque
-        rows.append(f"  {part}: " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, bound))
-                    + f" (+{float(np.max(bounds[base] - plain[base])):.3g} at most)")
+        rows.append(f"  {part}: " + per_joint(form.joints, bound)
+                    + f" (+{upward(max(float(np.max(bounds[base] - plain[base])), 0.0))} at most)")
     return rows
 
 
@@ -329,7 +330,7 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     rows.append("error bound:  certified for fixed32 over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + quantization, sine and cosine included, derived, not sampled;")
     rows.append("              inputs rounded to nearest in their binary point):")
-    rows.append("  " + ", ".join(f"{j.name} {b:.3g}" for j, b in zip(form.joints, form.certified_error("fixed32"))))
+    rows.append("  " + per_joint(form.joints, form.certified_error("fixed32")))
     rows.append(f"storage:      no table; {4 * form.stored_numbers} bytes of int32 constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed in integers only: int32 values, int64 products, shifts.\n"
@@ -373,8 +374,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
     for i in trig:
         offset = int(fmt.offsets[i])
-        angle = f"q[{i}]" if offset == 0 else f"q[{i}] + INT32_C({offset})" if offset > 0 else \
-            f"q[{i}] - INT32_C({-offset})"
+        # the offset added in unsigned arithmetic: no q, however far outside its range, is undefined
+        angle = f"q[{i}]" if offset == 0 else f"(int32_t)((uint32_t)q[{i}] + UINT32_C({offset % 2**32}))"
         lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
     lines += _unused_arguments(form, part, used, trig)
 
@@ -387,8 +388,10 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
         if not alive[t]:
             continue
+        # sums, differences and negations in uint32, turned back to int32: the same bits inside the
+        # certified box (where nothing overflows, fixed.py), and no undefined behaviour outside it
         if op == NEG:
-            expr = f"-{operand(a)}"
+            expr = f"(int32_t)(0u - (uint32_t){operand(a)})"
         elif op == MUL:
             expr = f"(int32_t)(((int64_t){operand(a)} * {operand(b)}) >> {int(fixed.shift0[t])})"
         else:
@@ -396,8 +399,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
             left = None if s0 < 0 else operand(a, s0)
             right = None if s1 < 0 else operand(b, s1)
             sign = C_OPERATORS[op]
-            expr = (f"{left} {sign} {right}" if left and right else left if left else
-                    f"{'-' if sign == '-' else ''}{right}" if right else "INT32_C(0)")
+            expr = (f"(int32_t)((uint32_t){left} {sign} (uint32_t){right})" if left and right else left if left else
+                    f"(int32_t)(0u - (uint32_t){right})" if right and sign == "-" else right if right else "INT32_C(0)")
         lines.append(f"    const int32_t t{t} = {expr};")
     targets, after = _targets(part, n)
     for target, k, gone in zip(targets, program.outputs.tolist(), fixed.out_dropped):

@@ -17,16 +17,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...errors import CstabError
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.step import reduce_robot
 from ..base import Provenance
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
-from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, frames
+from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
-from .rounding import rounding_bound as vector_rounding_bound
+from .rounding import model_error, rounding_bound as vector_rounding_bound
 from .pruning.parameters import parameter_weights, part_weights
 from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
 from .symbolic import crba_expression, input_box, rnea_expression, row_measure
@@ -60,7 +61,7 @@ def program_with_vectors(robot: Robot, chosen: Frames, parameters: np.ndarray,
     everything = ca.vertcat(tau, *[ca.SX(c) if isinstance(c, float) else c for c in components])
     program = from_casadi(ca.Function("rnea", [x], [ca.cse(everything)]))
     norms, gradients = vector_bounds(robot, chosen, parameters)
-    return with_vectors(program, records, norms, gradients, robot.dof)
+    return with_vectors(program, records, norms, gradients, robot.dof, tuple(link.parent for link in chosen.links))
 
 
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
@@ -90,32 +91,35 @@ def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: di
     return out
 
 
-def part_rounding(robot, programs: dict[str, Program], offsets: np.ndarray,
-                  payload=None) -> dict[str, dict[str, np.ndarray]]:
+def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameters: np.ndarray,
+                  held: dict[int, float], payload=None) -> dict[str, dict[str, np.ndarray]]:
     """Part -> real -> (n,) derived rounding bound of the part's program (the flat running error
-    bound), in the part's per-row measure; with a `payload` (PayloadSpec) over its whole box (the
-    load's numbers exact as given)."""
-    bounds, angle = input_box(robot, offsets, payload)
+    bound, plus the model's own error: rounding.model_error), in the part's per-row measure; with
+    a `payload` (PayloadSpec) over its whole box (the load's numbers exact as given)."""
+    bounds, angle = input_box(robot, chosen.offsets, payload)
     out = {}
     for part, prog in programs.items():
         out[part] = {}
+        model = model_error(robot, chosen, parameters, held, part, payload)
         for real, unit in UNIT_ROUNDOFF.items():
             errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
             flat = rounding_bound(prog, bounds, errors, unit, constants_rounded=real == "float")
-            out[part][real] = row_measure(part, robot.dof, flat)
+            out[part][real] = row_measure(part, robot.dof, flat) + model
     return out
 
 
 def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
                     held: dict[int, float]) -> dict[str, np.ndarray]:
     """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
-    the smaller of the flat program's running error bound and rounding.py's vector-norm bound.
-    cos and sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    the smaller of the flat program's running error bound (plus the model's own error,
+    rounding.model_error) and rounding.py's vector-norm bound. cos and sin of q + offset are off
+    by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
     bounds, angle = input_box(robot, chosen.offsets)
+    model = model_error(robot, chosen, parameters, held)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
         errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
-        flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+        flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float") + model
         norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
         out[real] = np.minimum(flat, norms)
     return out
@@ -133,7 +137,7 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
     carries the box's norms (rounding.payload_force)."""
     if not programs:
         return {}
-    out = part_rounding(robot, programs, chosen.offsets, robot.payload)
+    out = part_rounding(robot, programs, chosen, parameters, held, robot.payload)
     _, angle = input_box(robot, chosen.offsets)
     for part, flags in ((part, flags) for part, flags in BALL_PARTS.items() if part in programs):
         for real, unit in UNIT_ROUNDOFF.items():
@@ -141,11 +145,28 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
             norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
                                           errors[0 : 2 * robot.dof : 2], robot.payload, **flags)
             out[part][real] = np.minimum(out[part][real], norms)
+    squared = squaring_error(robot, chosen)
+    for part in out:
+        for real in out[part]:
+            out[part][real] = out[part][real] + squared[part]
     return out
 
 
+def squaring_error(robot, chosen: Frames) -> dict[str, np.ndarray]:
+    """Part -> (n,) derived bound of what computing the load in LINK's squared axes (model.payload.square)
+    changes over the box: the parameters' change (squaring_bounds), written in the chosen frame of
+    the body it rides on (|A| |d pi|), times each parameter's sensitivity (pruning/parameters.py)."""
+    from ...model.payload import squaring_bounds
+
+    spec = robot.payload
+    change = np.abs(express_map(*chosen.joint_frames[spec.joint])) @ squaring_bounds(robot, spec)  # chosen frame
+    weights = {"torque": parameter_weights(robot, chosen.links), **part_weights(robot, chosen.links)}
+    return {part: change @ w[spec.joint] for part, w in weights.items()}
+
+
 def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dict[int, float], target: np.ndarray,
-                  reserve: np.ndarray, cost: np.ndarray) -> tuple[Program, np.ndarray, int, dict[str, np.ndarray]]:
+                  reserve: np.ndarray, cost: np.ndarray,
+                  values: bool = True) -> tuple[Program, np.ndarray, int, dict[str, np.ndarray]]:
     """(program, value cost (n,), values replaced, rounding per real type): the torque program of
     these parameters with values replaced by constants (pruning/values.py) within what the target leaves
     after the parameters' cost and the rounding reserve. A program with values replaced is no
@@ -157,27 +178,30 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
         exact = program_for(robot, chosen, regrouped, held)
         return exact, np.zeros(robot.dof), 0, rounding_errors(robot, exact, chosen, regrouped, held)
 
-    if not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
+    if not values or not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
         return unchanged()
     program, vectors = program_with_vectors(robot, chosen, regrouped, held)
-    budget = np.maximum(target - np.maximum(reserve, flat_rounding(robot, program, chosen.offsets)["float"]) - cost,
-                        0.0)
+    budget = np.maximum(target - np.maximum(reserve, flat_rounding(robot, program, chosen, regrouped, held)["float"])
+                        - cost, 0.0)
     if not np.any(budget > 0):
         return unchanged()
     lo, hi = input_intervals(robot, chosen.offsets)
     shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors)
     if replaced == 0:
         return unchanged()
-    return shorter, spent, replaced, flat_rounding(robot, shorter, chosen.offsets)
+    return shorter, spent, replaced, flat_rounding(robot, shorter, chosen, regrouped, held)
 
 
-def flat_rounding(robot, program: Program, offsets: np.ndarray) -> dict[str, np.ndarray]:
-    """Per real type, the flat running error bound (n,) of `program` over the state bounds."""
-    bounds, angle = input_box(robot, offsets)
+def flat_rounding(robot, program: Program, chosen: Frames, parameters: np.ndarray,
+                  held: dict[int, float]) -> dict[str, np.ndarray]:
+    """Per real type, the flat running error bound (n,) of `program` over the state bounds, plus
+    the model's own error (rounding.model_error)."""
+    bounds, angle = input_box(robot, chosen.offsets)
+    model = model_error(robot, chosen, parameters, held)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
         errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
-        out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float")
+        out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float") + model
     return out
 
 
@@ -229,7 +253,31 @@ def _fewest(robot: Robot, found: list, held: dict[int, float], target: np.ndarra
 def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
     """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
     Pinocchio's frames and in Denavit-Hartenberg ones, the parameters given each of PARAMETER_SHARES
-    of the budget and the program's values the rest, keeping the one with the fewest operations."""
+    of the budget and the program's values the rest, keeping the one with the fewest operations.
+
+    Every bound is derived, and the build checks it against rnea (verify.py). Should that check
+    refute one, the form is built again with no value replaced, then with nothing pruned, and
+    `form.notes` says so: a user's arm gets a sound form, and the internal error is left for
+    what neither can fix."""
+    attempts = ((True, True), (False, True), (False, False))  # (values replaced, parameters pruned)
+    for k, (values, parameters) in enumerate(attempts):
+        try:
+            form = _compile(robot, max_error, samples, seed, values, parameters)
+        except CstabError as error:
+            if not str(error).startswith("internal error") or k == len(attempts) - 1:
+                raise
+            refuted = str(error)
+            continue
+        if k:
+            what = "with no value of the program replaced" if parameters else "with nothing pruned"
+            form.notes = [f"the build's check against rnea refuted a pruning bound ({refuted.removeprefix('internal error: ')}); "
+                          f"built {what} instead: {form.program.size:,} operations"]
+        return form
+    raise AssertionError("unreachable")
+
+
+def _compile(robot: Robot, max_error: str, samples: int, seed: int, values: bool, parameters: bool) -> Computation:
+    """compile_computation's one attempt: with or without values replaced and parameters pruned."""
     step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
@@ -245,14 +293,15 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
         weights = parameter_weights(robot, chosen.links)
         tried = set()
-        for share in PARAMETER_SHARES if np.any(target > reserve) else (1.0,):
-            kept, cost = prune_parameters(chosen.parameters, weights, share * np.maximum(target - reserve, 0.0),
-                                          chosen.links)
+        for share in PARAMETER_SHARES if np.any(target > reserve) and parameters and values else (1.0,):
+            kept, cost = prune_parameters(chosen.parameters, weights,
+                                          share * np.maximum(target - reserve, 0.0) * parameters, chosen.links)
             if kept.tobytes() in tried:  # the same parameters as a larger share kept: the same program
                 continue
             tried.add(kept.tobytes())
             regrouped = regroup(chosen.links, kept, gravity)
-            program, spent, replaced, rounding = prune_program(robot, chosen, regrouped, held, target, reserve, cost)
+            program, spent, replaced, rounding = prune_program(robot, chosen, regrouped, held, target, reserve, cost,
+                                                               values)
             loaded_torque = None if robot.payload is None else program_for(robot, chosen, regrouped, held,
                                                                            robot.payload)
             size = program.size + (0 if loaded_torque is None else loaded_torque.size)
@@ -270,7 +319,7 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
         value_cost=spent, values_replaced=replaced,
         rounding=rounding,
-        parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen.offsets),
+        parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen, regrouped, held),
         dropped=step.dropped,
         reference=reference, tolerance=target, tolerance_spec=str(max_error),
         payload=robot.payload, loaded=loaded,

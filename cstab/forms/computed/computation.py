@@ -13,7 +13,8 @@ from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
 from .fixed import fixed_plan, run
 from .program import Program
-from .symbolic import inputs, row_measure
+from .sincos import header_inputs
+from .symbolic import row_measure
 
 UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
@@ -160,9 +161,10 @@ class Computation(Form):
 
     def _evaluate(self, program: Program, q, qd, qdd, mode: str, load: np.ndarray | None = None) -> np.ndarray:
         """`program`'s outputs at these states (dropped joints already held), every operation rounded
-        to `mode` ("double" or "float"); with a loaded program's `load` after the state."""
+        to `mode` ("double" or "float"), its sine and cosine the header's (sincos.py): the numbers a
+        header of that type computes; with a loaded program's `load` after the state."""
         dtype = np.float32 if mode == "float" else np.float64
-        return program.evaluate(inputs(self, self.offsets, q, qd, qdd, load).astype(dtype), dtype=dtype)
+        return program.evaluate(header_inputs(self, self.offsets, q, qd, qdd, load, dtype), dtype=dtype)
 
     def _shaped(self, part: str, values: np.ndarray) -> np.ndarray:
         """A part program's outputs (N, O) as the part: the mass matrix from its upper triangle."""

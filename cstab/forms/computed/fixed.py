@@ -305,9 +305,11 @@ def inputs_of(form, fmt: Formats) -> tuple[np.ndarray, np.ndarray]:
 
 
 def to_fixed(x: np.ndarray, frac: int) -> np.ndarray:
-    """Real values [rad, m, /s, /s²] as int64 with `frac` fractional bits, rounded to nearest (as the
-    header's CSTAB_<NAME>_TO_FIXED does)."""
-    return np.floor(np.asarray(x, dtype=float) * 2.0**frac + 0.5).astype(np.int64)
+    """Real values [rad, m, /s, /s²] as int64 with `frac` fractional bits, rounded to nearest, ties
+    away from zero: the header's CSTAB_<NAME>_TO_FIXED, (int32_t)(x 2^frac + (x < 0 ? -0.5 : 0.5)),
+    to the bit (x 2^frac is exact, and the sum rounds symmetrically in sign)."""
+    scaled = np.asarray(x, dtype=float) * 2.0**frac
+    return (np.sign(scaled) * np.floor(np.abs(scaled) + 0.5)).astype(np.int64)
 
 
 def program_inputs(form, fmt: Formats, q, qd, qdd) -> np.ndarray:

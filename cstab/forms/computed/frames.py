@@ -32,6 +32,11 @@ class Link:
     rotation: np.ndarray  # (3, 3) placement rotation R_p in the parent frame
     translation: np.ndarray  # (3,) placement translation p_p [m]
     offset: float = 0.0  # [rad] the joint turns by q + offset about its axis (revolute only)
+    # how far the model's own placement lies from these (snapped) numbers: Frobenius norm of the
+    # rotation's change, and norm of the translation's [m] and of the axis's; rounding.model_error
+    rotation_error: float = 0.0
+    translation_error: float = 0.0
+    axis_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -52,6 +57,14 @@ class Frames:
     @property
     def offsets(self) -> np.ndarray:
         return np.array([link.offset for link in self.links])
+
+
+EPS = 2.0**-53  # unit roundoff of float64, in which the frames are computed
+
+
+def moved(before, after) -> float:
+    """Frobenius (or 2-) norm of a change."""
+    return float(np.linalg.norm(np.asarray(after, dtype=float) - np.asarray(before, dtype=float)))
 
 
 def snap(values) -> np.ndarray:
@@ -122,7 +135,11 @@ def pinocchio_frames(robot) -> Frames:
     """The joint frames of Pinocchio's model, as the URDF places them."""
     links, params = [], []
     for parent, prismatic, axis, _, placement, p in _joint_data(robot):
-        links.append(Link(parent, prismatic, snap(axis), snap(placement.rotation), snap(placement.translation)))
+        rotation, translation = np.asarray(placement.rotation), np.asarray(placement.translation)
+        links.append(Link(parent, prismatic, snap(axis), snap(rotation), snap(translation),
+                          rotation_error=moved(rotation, snap(rotation)),
+                          translation_error=moved(translation, snap(translation)),
+                          axis_error=moved(axis, snap(axis)) + (0.0 if np.count_nonzero(snap(axis)) == 1 else 2 * EPS)))
         params.append(p)
     same = tuple((np.eye(3), np.zeros(3)) for _ in links)
     return Frames("pinocchio", tuple(links), np.array(params), same)
@@ -185,10 +202,21 @@ def dh_frames(robot) -> Frames:
         alpha = np.arctan2(-rotation[1, 2], rotation[2, 2])
         rx = np.array([[1, 0, 0], [0, np.cos(alpha), -np.sin(alpha)], [0, np.sin(alpha), np.cos(alpha)]])
         rest = rx.T @ rotation  # Rz(theta) where the convention holds
-        if not prismatic and abs(rotation[0, 2]) < 1e-9 and abs(rest[2, 2] - 1.0) < 1e-9:
+        # Rz(theta) has exact zeros off its xy block: absorbed only where they are zero to SNAP (a
+        # looser test on rest[2, 2] alone let a turn of 1e-5 rad about x or y vanish from the model)
+        if not prismatic and abs(rotation[0, 2]) <= SNAP and np.all(np.abs(rest[[0, 1, 2, 2], [2, 2, 0, 1]]) <= SNAP):
             offset = float(np.arctan2(rest[1, 0], rest[0, 0]))
             rotation = rx
-        links.append(Link(parent, prismatic, np.array([0.0, 0.0, 1.0]), snap(rotation), snap(translation), offset))
+        # the placement as used (Rx(alpha) and an offset, or snapped) against the one computed, and
+        # what computing it in float64 from the model's frames may add: a few rounding errors of each
+        # rotation's entries, and of the origins' coordinates [m]
+        used = rotation if offset == 0.0 else rx @ np.array([[np.cos(offset), -np.sin(offset), 0.0],
+                                                             [np.sin(offset), np.cos(offset), 0.0], [0.0, 0.0, 1.0]])
+        computed = parent_rot.T @ rot
+        scale = float(np.linalg.norm(origin) + np.linalg.norm(parent_origin) + np.linalg.norm(om.translation))
+        links.append(Link(parent, prismatic, np.array([0.0, 0.0, 1.0]), snap(rotation), snap(translation), offset,
+                          rotation_error=moved(computed, snap(used)) + 16 * EPS,
+                          translation_error=moved(translation, snap(translation)) + 16 * EPS * scale))
         # the body's parameters, given in its Pinocchio frame (at om in the world), in the new frame
         joint_rot, joint_origin = np.asarray(om.rotation), np.asarray(om.translation)
         joint_frames.append((rot.T @ joint_rot, rot.T @ (joint_origin - origin)))

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import SNAP, Frames
+from .frames import SNAP, Frames, moved, snap
 from .symbolic import link_placement
 
 ROOT3 = math.sqrt(3.0)
@@ -83,13 +83,16 @@ class Rounding:
         whole = x.n + x.e
         return Ball(s * x.n, s * x.e + es * whole + self.u * (s + es) * whole)
 
-    def constant(self, v) -> Ball:
+    def constant(self, v, moved: float = ROOT3 * SNAP) -> Ball:
+        """A constant vector, rounded once, `moved` [its units] from the model's (snapping: at most
+        SNAP an entry)."""
         norm = float(np.linalg.norm(v))
-        return Ball(norm, self.const * norm + SNAP * ROOT3)
+        return Ball(norm, self.const * norm + moved)
 
-    def placement_rho(self) -> float:
-        """A constant rotation: entries rounded once, and snapped within SNAP."""
-        return ROOT3 * (self.const + SNAP)
+    def placement_rho(self, moved: float = 3.0 * SNAP) -> float:
+        """A constant rotation: entries rounded once (Frobenius sqrt3 const), and `moved`
+        (Frobenius) from the model's (snapping: at most SNAP an entry, 3 SNAP in all)."""
+        return ROOT3 * self.const + moved
 
     def joint_rho(self, axis: np.ndarray, trig_error: float) -> float:
         """The joint rotation from cos and sin off by trig_error: four entries about a coordinate
@@ -105,13 +108,14 @@ def payload_force(r: Rounding, spec, rotation: np.ndarray, translation: np.ndarr
     inputs are exact as given (|m| <= M, |c| <= R), and I_c positive semi-definite with trace
     <= 2 M R², so its spectral and Frobenius norms are <= 2 M R²."""
     turned = not np.array_equal(rotation, np.eye(3))
-    c = r.add(r.rotate(Ball(spec.radius), r.placement_rho()) if turned else Ball(spec.radius),
+    max_mass, radius = spec.box
+    c = r.add(r.rotate(Ball(radius), r.placement_rho()) if turned else Ball(radius),
               r.constant(translation))
     acc = r.add(r.add(r.add(a, r.cross(w, v)), r.cross(dw, c)), r.cross(w, r.cross(w, c)))
-    force = r.scale(spec.max_mass, 0.0, acc)
+    force = r.scale(max_mass, 0.0, acc)
     if turned:
         w, dw = r.rotate(w, r.placement_rho()), r.rotate(dw, r.placement_rho())
-    trace = 2 * spec.max_mass * spec.radius**2
+    trace = 2 * max_mass * radius**2
     moment = r.add(r.matrix_norms(trace, trace, 0.0, dw), r.cross(w, r.matrix_norms(trace, trace, 0.0, w)))
     if turned:
         moment = r.rotate(moment, r.placement_rho())
@@ -132,18 +136,28 @@ def body_force(r: Rounding, params: np.ndarray, v: Ball, w: Ball, a: Ball, dw: B
     return f_lin, f_ang
 
 
+def _bound(flag, i: int, limit: float) -> float:
+    """Joint i's bound of |qd| or |qdd|: its state bound (flag True), 0 (False), or flag[i]."""
+    if isinstance(flag, bool):
+        return limit if flag else 0.0
+    return float(flag[i])
+
+
 def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float], unit: float,
-                   constants_rounded: bool, trig_errors: np.ndarray, payload=None, velocity: bool = True,
-                   acceleration: bool = True, gravity: bool = True) -> np.ndarray:
+                   constants_rounded: bool, trig_errors: np.ndarray, payload=None, velocity=True,
+                   acceleration=True, gravity: bool = True) -> np.ndarray:
     """(n,) bound of |computed - exact| torque per joint [N·m or N] of the program that
     symbolic.rnea_expression builds from these frames and parameters (and flags, and `payload`:
     a PayloadSpec, its load anywhere in the box), evaluated with unit roundoff `unit`;
-    trig_errors (n,) bounds the error of each joint's computed cos and sin."""
+    trig_errors (n,) bounds the error of each joint's computed cos and sin. `velocity` and
+    `acceleration` are True (the state bounds), False (0) or (n,) bounds of |qd| and |qdd|.
+    With unit 0 it is the model's own error: what snapping placements within SNAP and
+    regrouping the parameters in float64 change (model_error)."""
     r = Rounding(unit, constants_rounded)
     chain = frames.links
     n = robot.dof
     zero = Ball(0.0)
-    g = r.constant(robot.gravity) if gravity else zero
+    g = r.constant(snap(robot.gravity), moved(robot.gravity, snap(robot.gravity))) if gravity else zero
     vel, ang, acc, dang, fl, fa, rho = [], [], [], [], [], [], []
     for i, link in enumerate(chain):
         joint = robot.joints[i]
@@ -152,21 +166,22 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
         else:
             p = link.parent
             pv, pw, pa, pdw = vel[p], ang[p], acc[p], dang[p]
-        pp = r.constant(link.translation)
-        rp = r.placement_rho()
+        pp = r.constant(link.translation, link.translation_error)
+        rp = r.placement_rho(link.rotation_error)
         v, w = r.rotate(r.sub(pv, r.cross(pp, pw)), rp), r.rotate(pw, rp)
         a, dw = r.rotate(r.sub(pa, r.cross(pp, pdw)), rp), r.rotate(pdw, rp)
-        qd, qdd = joint.velocity if velocity else 0.0, joint.acceleration if acceleration else 0.0
-        axis = Ball(1.0, r.const + SNAP)
+        qd, qdd = _bound(velocity, i, joint.velocity), _bound(acceleration, i, joint.acceleration)
+        axis = Ball(1.0, r.const + link.axis_error)
         if link.prismatic:
-            slide = 0.0 if i in held else max(abs(joint.lower), abs(joint.upper))
+            slide = abs(held[i]) if i in held else max(abs(joint.lower), abs(joint.upper))
             t = r.scale(slide, 0.0, axis)
             v, a = r.sub(v, r.cross(t, w)), r.sub(a, r.cross(t, dw))
             a = r.add(r.add(a, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
             v = r.add(v, r.scale(qd, 0.0, axis))
             rho.append(0.0)
         else:
-            rj = r.placement_rho() if i in held else r.joint_rho(link.axis, float(trig_errors[i]))
+            # a snapped axis moves Rodrigues' I + s K + (1 - c) K^2 by at most 8 |d axis| (Frobenius)
+            rj = (r.placement_rho() if i in held else r.joint_rho(link.axis, float(trig_errors[i]))) + 8 * link.axis_error
             v, w, a, dw = r.rotate(v, rj), r.rotate(w, rj), r.rotate(a, rj), r.rotate(dw, rj)
             a = r.add(a, r.scale(qd, 0.0, r.cross(v, axis)))
             dw = r.add(r.add(dw, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
@@ -187,13 +202,39 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
             continue
         if link.prismatic:
             joint = robot.joints[i]
-            slide = 0.0 if i in held else max(abs(joint.lower), abs(joint.upper))
-            t = r.add(t, r.cross(r.scale(slide, 0.0, Ball(1.0, r.const + SNAP)), f))
+            slide = abs(held[i]) if i in held else max(abs(joint.lower), abs(joint.upper))
+            t = r.add(t, r.cross(r.scale(slide, 0.0, Ball(1.0, r.const + link.axis_error)), f))
         else:
             f, t = r.rotate(f, rho[i]), r.rotate(t, rho[i])
-        rp = r.placement_rho()
+        rp = r.placement_rho(link.rotation_error)
         pl = r.rotate(f, rp)
-        pa = r.add(r.rotate(t, rp), r.cross(r.constant(link.translation), pl))
+        pa = r.add(r.rotate(t, rp), r.cross(r.constant(link.translation, link.translation_error), pl))
         p = link.parent
         fl[p], fa[p] = r.add(fl[p], pl), r.add(fa[p], pa)
     return tau
+
+
+# each part as RNEA with these flags, its row measure (symbolic.row_measure) bounded by the torque's
+# at those state bounds: sum_j |dM_ij| is the most |dM x|_i reaches for |x_j| <= 1 (qdd bound 1, no
+# velocity or gravity); sum_j |dC_ij| at |qd| <= V is half the Coriolis vector's at |qd| <= 1 + V
+# (the bilinear form of parameters.part_weights)
+def _part_flags(robot, part: str) -> tuple[dict, float]:
+    n = robot.dof
+    velocity = np.array([j.velocity for j in robot.joints])
+    return {
+        "torque": ({}, 1.0),
+        "gravity": ({"velocity": False, "acceleration": False}, 1.0),
+        "mass_matrix": ({"velocity": False, "acceleration": np.ones(n), "gravity": False}, 1.0),
+        "coriolis": ({"acceleration": False, "gravity": False}, 1.0),
+        "coriolis_matrix": ({"velocity": 1.0 + velocity, "acceleration": False, "gravity": False}, 0.5),
+    }[part]
+
+
+def model_error(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float], part: str = "torque",
+                payload=None) -> np.ndarray:
+    """(n,) derived bound of how far the program's exact arithmetic lies from Pinocchio's model in
+    `part`'s row measure: placements snapped within SNAP (frames.py), parameters regrouped in
+    float64 (REGROUPING). The flat running error bound counts rounding only, so this is added
+    to it; the vector-norm bound counts both already."""
+    flags, scale = _part_flags(robot, part)
+    return scale * rounding_bound(robot, frames, parameters, held, 0.0, False, np.zeros(robot.dof), payload, **flags)

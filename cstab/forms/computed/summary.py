@@ -5,6 +5,7 @@ from __future__ import annotations
 from ...cgen import operation_count
 from ...files.summary import payload_box, provenance, unit
 from .computation import Computation
+from ...units import upward
 
 
 def summary(form: Computation) -> dict:
@@ -66,7 +67,7 @@ def text(form: Computation, s: dict) -> list[str]:
     width = max(len(j.name) for j in form.joints)
     m = c["measured"]
     for i, j in enumerate(form.joints):
-        lines.append(f"  {j.name:<{width}}  {s['certified_error']['double'][i]:.3g} ({s['certified_error']['float'][i]:.3g}"
+        lines.append(f"  {j.name:<{width}}  {upward(s['certified_error']['double'][i])} ({upward(s['certified_error']['float'][i])}"
                      f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
     return lines + _payload_lines(form, s)
 
@@ -87,6 +88,6 @@ def _payload_lines(form: Computation, s: dict) -> list[str]:
     bound = p["certified_error"]["torque"]
     measured = form.measured.get("loaded_float", [float("nan")] * form.dof)
     for i, j in enumerate(form.joints):
-        lines.append(f"  {j.name:<{width}}  {bound['double'][i]:.3g}; {bound['float'][i]:.3g} | {measured[i]:.3g} "
+        lines.append(f"  {j.name:<{width}}  {upward(bound['double'][i])}; {upward(bound['float'][i])} | {measured[i]:.3g} "
                      f"{unit(j.type)}")
     return lines

@@ -315,8 +315,9 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
     docstring), its force added to its body's (payload_force).
 
     With a list `vectors`, each body's 3-vectors are appended to it as (kind, body, components):
-    "v", "w", "a", "dw" its motion after its joint, "f", "n" its own force, and "F", "N" the
-    force its joint transmits (its own and its children's), for pruning/values.py's bounds.
+    "v", "w", "a", "dw" its motion after its joint, "f", "n" its own force, "F", "N" the
+    force its joint transmits (its own and its children's), and "Fp", "Np" that force moved to
+    its parent's frame, for pruning/values.py's bounds.
     """
     import casadi as ca
 
@@ -376,6 +377,7 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
         if link.parent < 0:
             continue
         pl, pa = to_parent(link, position(i), rot[i], fl, fa)
+        record(("Fp", i, pl)), record(("Np", i, pa))
         p = link.parent
         f_lin[p], f_ang[p] = vadd(f_lin[p], pl), vadd(f_ang[p], pa)
     out = ca.vertcat(*[ca.SX(t) if _is_const(t) else t for t in tau])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ...files.summary import coefficient_lines, coefficient_summary, storage_line, unit
 from .table import Table
+from ...units import upward
 
 
 def summary(t: Table) -> dict:
@@ -37,12 +38,12 @@ def text(table: Table, s: dict) -> list[str]:
         lines.append(f"error    per joint: certified bound, {' | '.join(modes)} (derived: interpolation, dropped")
         lines.append("         joints, pruning, rounding), then measured max at 500 seeded states in the same order:")
         for i, j in enumerate(table.joints):
-            lines.append(f"  {j.name:<{width}}  " + " | ".join(f"{cert[m][i]:.3g}" for m in modes) + "   "
+            lines.append(f"  {j.name:<{width}}  " + " | ".join(upward(cert[m][i]) for m in modes) + "   "
                          + " | ".join(f"{meas[m][i]:.3g}" for m in modes) + f" {unit(j.type)}")
-        lines.append("         (the reduction alone costs at most " + ", ".join(f"{b:.3g}" for b in s["error_bound"]) + ")")
+        lines.append("         (the reduction alone costs at most " + ", ".join(upward(b) for b in s["error_bound"]) + ")")
         return lines
     lines.append("error    worst-case torque error of the reduction over the state bounds (interpolation not bounded:")
     lines.append("         no exact expansion of this robot's coefficients):")
     for j, bound, tol in zip(table.joints, s["error_bound"], s["tolerance"]):
-        lines.append(f"  {j.name:<{width}}  {bound:.3g} {unit(j.type)} (tolerance {tol:.3g})")
+        lines.append(f"  {j.name:<{width}}  {upward(bound)} {unit(j.type)} (tolerance {tol:.3g})")
     return lines

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import OptionError, OutmatchedError
 from ...model.coefficients import CoefficientSet
 from ...model.expansion import EXACT, exact_fit, multi_indices
 from ...model.robots import Robot
@@ -28,6 +28,7 @@ def compile_plan(
     seed: int = 0,
     storage: Sequence[str] = STORAGE,
     definite: bool = True,
+    beat: int | None = None,
 ) -> Plan:
     """Compile `robot` to a Plan whose worst-case error is within `max_error` per joint.
 
@@ -36,6 +37,11 @@ def compile_plan(
     rnea on `samples` seeded states and as many held-out ones, and (`definite`) the mass
     matrix positive definite there. A robot with a payload (build --payload) gets a plan
     per basis point too (forms/payload.py).
+
+    With `beat` (the operations of a form already compiled, `cstab build`'s choice), a plan
+    that provably needs more is refused before it is pruned and checked (OutmatchedError): a
+    term whose worst torque alone exceeds the pruning budget on a joint is never pruned, and
+    each such term of a non-constant product is a multiplication of its own.
     """
     if robot.payload is not None:
         from ..payload import with_payload
@@ -58,6 +64,11 @@ def compile_plan(
     rows, cols = np.nonzero(coef)
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
     diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
+    if beat is not None:
+        kept = int(np.count_nonzero(np.any(bound > PRUNE_SHARE * left, axis=1) & alpha[rows].any(axis=1)))
+        if kept > beat:
+            raise OutmatchedError(f"cannot win: at this target its exact expansion keeps at least {kept:,} terms, "
+                                  f"a multiplication each, against {beat:,} operations")
     keep = _prune(bound, PRUNE_SHARE * left, protect=diagonal)  # I_ii's constant term stays
     cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
     np.add.at(cost, cols[~keep], bound[~keep])

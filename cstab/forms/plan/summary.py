@@ -5,6 +5,7 @@ from __future__ import annotations
 from ...files.summary import coefficient_lines, coefficient_summary, storage_line, unit
 from ...model.coefficients import MEMO_SECTIONS
 from .plan import Plan
+from ...units import upward
 
 
 def summary(plan: Plan) -> dict:
@@ -35,6 +36,6 @@ def text(plan: Plan, s: dict) -> list[str]:
     m = pl["measured"]
     lines.append("error    per joint: guaranteed bound | measured max on seeded and held-out states | target:")
     for i, (j, bound, tol) in enumerate(zip(plan.joints, s["error_bound"], s["tolerance"])):
-        lines.append(f"  {j.name:<{width}}  {bound:.3g} | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | "
+        lines.append(f"  {j.name:<{width}}  {upward(bound)} | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | "
                      f"{tol:.3g} {unit(j.type)}")
     return lines

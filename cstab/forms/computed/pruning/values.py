@@ -41,13 +41,18 @@ MAX_ROUNDS = 24
 @dataclass(frozen=True)
 class Vectors:
     """What RNEA's 3-vectors tell about the program's values (per value, inputs first):
-    `norm`, a derived bound of |value| for a vector's component (inf elsewhere); `gradient`
-    (values, n), of |d tau_i / d value| for a transmitted force's component (inf elsewhere);
-    `frozen`, the force chain after those forces (never replaced, so the gradients hold)."""
+    `norm`, a derived bound of |value| for a vector's component (inf elsewhere); `roles`, the
+    (kind, body) vectors each value is a component of; `gradient` (values, n), of |d tau_i /
+    d value| for a transmitted force's component (role_gradient; inf elsewhere); `frozen`, the
+    force chain after those forces (never replaced, so the gradients hold). `bounds` and
+    `parents` (each body's, -1 for the base) are what the gradients are made from."""
 
     norm: np.ndarray
     gradient: np.ndarray
     frozen: np.ndarray
+    roles: tuple = ()
+    bounds: dict | None = None
+    parents: tuple = ()
 
 
 def vector_bounds(robot, frames, parameters: np.ndarray) -> tuple[dict, dict]:
@@ -96,6 +101,14 @@ def vector_bounds(robot, frames, parameters: np.ndarray) -> tuple[dict, dict]:
                 grad_f[i], grad_n[i] = r, 1.0
             child, i = i, chain[i].parent
         gradients[("F", j)], gradients[("N", j)] = grad_f, grad_n
+    for j in range(n):  # (Fp, Np)_j = (R Fj, R Nj + t x R Fj) in the parent's frame: Fp_j is added to
+        p = chain[j].parent  # F_p and, through t_j x Fp_j, to N_p; Np_j to N_p
+        if p < 0:
+            continue
+        norms[("Fp", j)] = norms[("F", j)]
+        norms[("Np", j)] = norms[("N", j)] + _offset(robot, chain, j) * norms[("F", j)]
+        gradients[("Fp", j)] = gradients[("F", p)] + float(np.linalg.norm(chain[j].translation)) * gradients[("N", p)]
+        gradients[("Np", j)] = gradients[("N", p)]
     return norms, gradients
 
 
@@ -376,6 +389,7 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
     norm = np.full(size, np.inf) if vectors is None else vectors.norm
     gradient = None if vectors is None else vectors.gradient
     frozen = np.zeros(size, dtype=bool) if vectors is None else vectors.frozen
+    roles = None if vectors is None else list(vectors.roles)
     for _ in range(MAX_ROUNDS):
         low, high = intervals(program, lo, hi, norm)
         magnitude = np.maximum(np.abs(low), np.abs(high))
@@ -409,15 +423,19 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
                 share = np.max(np.divide(cost, remaining, out=np.zeros_like(cost), where=remaining > 0))
                 candidates.append((saved / max(share, 1e-300), z, constant, cost, gone))
         candidates = [candidates[i] for i in cheapest_first([-c[0] for c in candidates])]  # most saved first
-        chosen: dict[int, float] = {}
+        order: list[tuple[int, float]] = []
         taken: set[int] = set()
-        cost_round = np.zeros_like(spent)
+        estimate = np.zeros_like(spent)
         for _, z, constant, cost, gone in candidates:
-            if z in chosen or z in taken or np.any(cost_round + cost > remaining):
+            if z in taken or np.any(estimate + cost > remaining):
                 continue
-            chosen[z] = constant
-            taken |= gone
-            cost_round = cost_round + cost
+            order.append((z, constant))
+            taken |= gone | {z}
+            estimate = estimate + cost
+        # each candidate's cost above is first-order, for the ranking; what the round spends is
+        # round_cost's bound of the whole set, and the longest first part of it that fits is kept
+        count, cost_round = _fitting(program, order, low, high, magnitude, gradient, remaining)
+        chosen = dict(order[:count])
         if not chosen:
             break
         shorter, where = rewrite(program, chosen)
@@ -425,30 +443,112 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
             break
         program, spent, replaced = shorter, spent + cost_round, replaced + len(chosen)
         norm = np.full(program.n_inputs + program.size, np.inf)  # a bound of the first program's values only
-        frozen = _carried(where, frozen, program, False)
-        gradient = None if gradient is None else _carried(where, gradient, program, np.inf)
+        if vectors is not None:  # a value merged from several is each of their vectors
+            carried = _carried_flags(where, frozen, program)
+            roles = _carried_roles(where, roles, program)
+            gradient, frozen = structure(program, roles, vectors.bounds, vectors.parents, len(program.outputs))
+            frozen = frozen | carried
     return program, spent, replaced
 
 
-def _carried(where: np.ndarray, values: np.ndarray, program: Program, empty) -> np.ndarray:
-    """Per-value data moved to the rewritten program's numbering; values merged into one keep
-    the smaller bound (or, for flags, either's)."""
-    out = np.full((program.n_inputs + program.size, *values.shape[1:]), empty, dtype=values.dtype)
+def _fitting(program: Program, order: list[tuple[int, float]], low: np.ndarray, high: np.ndarray,
+             magnitude: np.ndarray, gradient: np.ndarray | None, remaining: np.ndarray) -> tuple[int, np.ndarray]:
+    """(k, cost): the most replacements of `order` (value, constant), first ones first, whose
+    round_cost fits `remaining`, and that cost (round_cost grows with the set)."""
+    def cost(k: int) -> np.ndarray:
+        return round_cost(program, dict(order[:k]), low, high, magnitude, gradient)
+
+    full = cost(len(order)) if order else np.zeros_like(remaining)
+    if np.all(full <= remaining):
+        return len(order), full
+    fits, over = 0, len(order)  # cost(fits) fits, cost(over) does not
+    best = np.zeros_like(remaining)
+    while over - fits > 1:
+        middle = (fits + over) // 2
+        trial = cost(middle)
+        if np.all(trial <= remaining):
+            fits, best = middle, trial
+        else:
+            over = middle
+    return fits, best
+
+
+def round_cost(program: Program, chosen: dict[int, float], low: np.ndarray, high: np.ndarray,
+               magnitude: np.ndarray, gradient: np.ndarray | None) -> np.ndarray:
+    """(outputs,) a derived bound of how far replacing every value of `chosen` (value -> constant)
+    moves each output, anywhere in the box where program's values lie in [low, high].
+
+    Replace them one by one, in program order. By the mean value theorem step m moves output i
+    by at most A_i(z_m) |z_m's value before the step - c_m|, where A bounds |d output_i / d z_m|
+    over every program on the way. Forward error propagation bounds how far any value of any
+    program on the way (any subset replaced, a replaced value anywhere between its value and
+    its constant) lies from its value in `program`: e(a + b) = e(a) + e(b), e(ab) = |a| e(b) +
+    |b| e(a) + e(a) e(b), and for a replaced z the larger of that (its value before the step)
+    and max(high_z - c, c - low_z) (its constant). So A is the reverse pass (adjoints) over the
+    magnitudes grown by e, and z_m's value before its step is within e_before(z_m) +
+    max(high - c, c - low) of c. The transmitted forces' gradient bounds stay valid: nothing
+    they rest on (rotations, offsets, the force chain) is ever replaced.
+    """
+    n = program.n_inputs
+    error = [0.0] * (n + program.size)
+    mags = magnitude.tolist()
+    lows, highs = low.tolist(), high.tolist()
+    constants = np.abs(program.constants).tolist()
+    deviation, before = {}, {}
+
+    def fetch(k: int) -> tuple[float, float]:
+        return (error[k], mags[k]) if k >= 0 else (0.0, constants[-1 - k])
+
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        ea, ma = fetch(a)
+        if op == NEG:
+            e = ea
+        else:
+            eb, mb = fetch(b)
+            e = ma * eb + mb * ea + ea * eb if op == MUL else ea + eb
+        z = n + t
+        if z in chosen:
+            c = chosen[z]
+            deviation[z], before[z] = max(highs[z] - c, c - lows[z], 0.0), e
+            e = max(e, deviation[z])
+        error[z] = e
+    grown = adjoints(program, magnitude + np.array(error), gradient)
+    total = np.zeros(len(program.outputs))
+    for z in chosen:
+        total += grown[z] * (deviation[z] + before[z])
+    return total
+
+
+def _carried_roles(where: np.ndarray, roles, program: Program) -> list:
+    """Each value's roles moved to the rewritten program's numbering: a value merged from
+    several old ones is every vector they were."""
+    out = [frozenset()] * (program.n_inputs + program.size)
     for old, new in enumerate(where.tolist()):
-        if new >= 0:
-            out[new] = out[new] | values[old] if values.dtype == bool else np.minimum(out[new], values[old])
+        if new >= 0 and roles[old]:
+            out[new] = out[new] | roles[old]
     return out
 
 
-def with_vectors(program: Program, records: list, norms: dict, gradients: dict, outputs: int) -> tuple[Program, Vectors]:
+def _carried_flags(where: np.ndarray, flags: np.ndarray, program: Program) -> np.ndarray:
+    """Flags moved to the rewritten program's numbering, a merged value's set where either was."""
+    out = np.zeros(program.n_inputs + program.size, dtype=bool)
+    for old, new in enumerate(where.tolist()):
+        if new >= 0:
+            out[new] |= bool(flags[old])
+    return out
+
+
+def with_vectors(program: Program, records: list, norms: dict, gradients: dict, outputs: int,
+                 parents: tuple[int, ...]) -> tuple[Program, Vectors]:
     """(the program of its first `outputs` outputs, its Vectors): `program` computes those and then
-    every component of `records` (symbolic.rnea_expression's vectors, in order) as its outputs."""
+    every component of `records` (symbolic.rnea_expression's vectors, in order) as its outputs;
+    `parents` is each body's parent (-1 for the base)."""
     head = Program(program.n_inputs, program.op, program.arg0, program.arg1, program.constants,
                    program.outputs[:outputs])
     shorter, where = rewrite(head, {})
     size = shorter.n_inputs + shorter.size
-    norm, gradient = np.full(size, np.inf), np.full((size, outputs), np.inf)
-    chain = np.zeros(size, dtype=bool)
+    norm = np.full(size, np.inf)
+    roles: list[frozenset] = [frozenset()] * size
     column = outputs
     for kind, body, components in records:
         for _ in components:
@@ -458,14 +558,75 @@ def with_vectors(program: Program, records: list, norms: dict, gradients: dict, 
             if new < 0:
                 continue
             norm[new] = min(norm[new], norms[kind, body])
-            if (kind, body) in gradients:  # one value may be a component of a force and of its parent's:
-                # the child's bound is the one that counts every path, and the larger
-                gradient[new] = gradients[kind, body] if not chain[new] else np.maximum(gradient[new],
-                                                                                         gradients[kind, body])
-                chain[new] = True
+            roles[new] = roles[new] | {(kind, body)}
+    gradient, frozen = structure(shorter, roles, gradients, parents, outputs)
+    return shorter, Vectors(norm=norm, gradient=gradient, frozen=frozen, roles=tuple(roles),
+                            bounds=gradients, parents=tuple(parents))
+
+
+def structure(program: Program, roles, bounds: dict, parents: tuple[int, ...],
+              outputs: int) -> tuple[np.ndarray, np.ndarray]:
+    """(gradient (values, outputs), frozen (values,)) of a program whose values are the vector
+    components `roles`: role_gradient of each value, and the values computed from a transmitted
+    force. A motion vector or an own force computed from a transmitted force means a value is
+    two quantities that common subexpressions merged, the second with no role: the gradients
+    would miss its paths, so none is used (all inf)."""
+    size = program.n_inputs + program.size
+    chain = np.array([any(kind in CHAIN for kind, _ in r) for r in roles], dtype=bool)
+    forward = np.array([any(kind not in CHAIN for kind, _ in r) for r in roles], dtype=bool)
     frozen = np.zeros(size, dtype=bool)
     reached = chain.copy()
-    for t, (op, a, b) in enumerate(zip(shorter.op.tolist(), shorter.arg0.tolist(), shorter.arg1.tolist())):
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
         if any(k >= 0 and reached[k] for k in ((a,) if op == NEG else (a, b))):
-            reached[shorter.n_inputs + t] = frozen[shorter.n_inputs + t] = True
-    return shorter, Vectors(norm=norm, gradient=gradient, frozen=frozen)
+            reached[program.n_inputs + t] = frozen[program.n_inputs + t] = True
+    if np.any(frozen & forward & ~chain):
+        return np.full((size, outputs), np.inf), frozen
+    return role_gradients(roles, bounds, parents, outputs), frozen
+
+
+CHAIN = {"F": "force", "Fp": "force", "N": "moment", "Np": "moment"}  # transmitted forces, by family
+
+
+def role_gradient(roles: frozenset, bounds: dict, parents: tuple[int, ...], outputs: int) -> np.ndarray:
+    """(outputs,) a derived bound of |d tau / d value| for a value that is every vector
+    component in `roles` at once (common subexpressions make one value of equal quantities),
+    or inf where none holds. A transmitted force's bound (vector_bounds) counts every path from
+    it to the torques through the forces its joint's ancestors transmit; it holds for the value
+    only if the value reaches the torques through nothing else:
+
+    - a value that is also a motion vector, or another body's own force, reaches them through
+      the forward recursion as well: no bound (inf);
+    - a body's own force that is also the force its joint transmits (its subtree adds nothing)
+      is one quantity: its bound;
+    - components of one family (forces, or moments) of bodies on one line to the base: the
+      lower one's paths include the upper one's, so the largest bound counts them all;
+    - otherwise the paths are disjoint and their bounds add.
+    """
+    chain = [r for r in roles if r[0] in CHAIN]
+    if not chain:
+        return np.full(outputs, np.inf)
+    for kind, body in roles:
+        if kind not in CHAIN and not ((kind == "f" and ("F", body) in roles) or (kind == "n" and ("N", body) in roles)):
+            return np.full(outputs, np.inf)
+    families = {CHAIN[kind] for kind, _ in chain}
+
+    def ancestors(body: int) -> set[int]:
+        out = set()
+        while body >= 0:
+            out.add(body)
+            body = parents[body]
+        return out
+
+    bodies = [body for _, body in chain]
+    one_line = all(a in ancestors(b) or b in ancestors(a) for a in bodies for b in bodies)
+    stack = np.array([bounds[r] for r in sorted(chain)])
+    return stack.max(axis=0) if len(families) == 1 and one_line else stack.sum(axis=0)
+
+
+def role_gradients(roles, bounds: dict, parents: tuple[int, ...], outputs: int) -> np.ndarray:
+    """(values, outputs) role_gradient of every value."""
+    out = np.full((len(roles), outputs), np.inf)
+    for k, r in enumerate(roles):
+        if r:
+            out[k] = role_gradient(r, bounds, parents, outputs)
+    return out

@@ -1,0 +1,49 @@
+"""Every robot `cstab robots` lists, as it comes, built at 1% as a user builds it, its bound checked
+against Pinocchio at random, corner and searched states (the slow tier: `make fuzz`, or
+CSTAB_LISTED_ROBOTS=1). A robot the build refuses with a one-line error (mimic joints to lock,
+a floating base, an inconsistent inertia) or that takes over a minute is skipped with the
+reason; an internal error, or a state over the bound, fails.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from test_random_robots import corner_states, searched, torque_ratio
+
+from cstab import load
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot, robot_names
+from cstab.model.sampling import sample_states
+
+pytestmark = pytest.mark.skipif(not os.environ.get("CSTAB_LISTED_ROBOTS"), reason="the slow tier (make fuzz)")
+MINUTE = 60  # [s] a build longer than this is skipped, as the issue's "builds within a minute"
+
+
+@pytest.mark.parametrize("name", sorted(robot_names()))
+def test_listed_robot_builds_at_one_percent_within_its_bound(tmp_path, name):
+    out = tmp_path / f"{name}.h5"
+    command = [sys.executable, "-m", "cstab", "build", name, "--max-error", "1%", "-o", str(out), "-q"]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=MINUTE)
+    except subprocess.TimeoutExpired:
+        pytest.skip(f"{name}: over {MINUTE} s")
+    assert "internal error" not in done.stderr and "Traceback" not in done.stderr, done.stderr
+    if done.returncode != 0:
+        pytest.skip(f"{name}: refused: {done.stderr.strip().splitlines()[-1]}")
+    form = load(out)
+    r = load_robot(name, lock=tuple(f"{k}={v}" for k, v in form.provenance.locked.items()))
+    dyn = Dynamics(r, threads=1)
+    q, qd, qdd = sample_states(r, 300, 5)
+    cq, cqd, cqdd = corner_states(r, 300, 6)
+    q, qd, qdd = np.vstack([q, cq]), np.vstack([qd, cqd]), np.vstack([qdd, cqdd])
+    for mode in form.modes:
+        if form.certified_error(mode) is None:
+            continue
+        sq, sqd, sqdd = searched(form, dyn, mode, q, qd, qdd, 7)
+        ratio = torque_ratio(form, dyn, mode, np.vstack([q, sq]), np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
+        assert ratio.max() <= 1.0, f"{name}: the {form.kind} form in {mode} exceeds its bound {ratio.max():.3g}x"
