@@ -49,14 +49,14 @@ firmware: $(STAMP) cross
 # pytest exits 5 when it collects no test: that is a failure here, not a pass. Two workers
 # (CI has two cores): about 2 minutes instead of 3.
 test: $(STAMP) cross
-	$(PY) -m pytest -q -n 2 tests; rc=$$?; \
+	$(PY) -m pytest -q -n 2 --dist loadgroup tests; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 # A longer, randomized fuzzing run than the one in `make test`: the URDF fuzzers, 100 random
 # robots (tests/random_robots.py) instead of 10, and every robot `cstab robots` lists at 1%.
 fuzz: $(STAMP)
 	CSTAB_FUZZ_EXAMPLES=$${CSTAB_FUZZ_EXAMPLES:-3000} CSTAB_FUZZ_RANDOM=1 $(PY) -m pytest -q tests/test_fuzz.py
-	CSTAB_RANDOM_ROBOTS=$${CSTAB_RANDOM_ROBOTS:-100} CSTAB_LISTED_ROBOTS=1 $(PY) -m pytest -q -n 2 \
+	CSTAB_RANDOM_ROBOTS=$${CSTAB_RANDOM_ROBOTS:-100} CSTAB_LISTED_ROBOTS=1 $(PY) -m pytest -q -n 2 --dist loadgroup \
 	  tests/test_random_robots.py tests/test_listed_robots.py
 
 bench: $(STAMP) cross

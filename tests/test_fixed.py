@@ -101,3 +101,18 @@ def test_a_target_below_the_fixed32_bound_is_refused_with_what_it_would_need(fre
     res = run_cli("build", "ur5", "--max-error", "1e-7", "--method", "compute", "--real", "fixed32", "-o", "x.h")
     assert res.exit_code == 1 and re.search(r"certified error in fixed32 \([\d.e+-]+ on \w+", res.output)
     assert "exceeds the target" in res.output
+
+
+def test_fixed32_header_has_no_undefined_behaviour_for_any_input(tmp_path):
+    """Outside the certified box a fixed32 header's sums may wrap, but never overflow a signed int:
+    compiled with -fsanitize=undefined (aborting on any report), it runs on inputs far outside
+    every range, to the ends of int32."""
+    r, f = form("ur5")
+    exe = compile_harness(tmp_path, generate(f, name="fx", real="fixed32"), "cstab_fx", r.dof, "c", PARTS,
+                          ("-O1", "-fsanitize=undefined", "-fno-sanitize-recover=all"))
+    rng = np.random.default_rng(3)
+    top = 2**31 - 1
+    extremes = np.array([top, -top - 1, top // 2, -(top // 3), 0])
+    q, qd, qdd = (rng.choice(extremes, size=(40, r.dof)) for _ in range(3))
+    got = run_parts_harness(exe, q, qd, qdd, PARTS)  # check=True: a sanitizer report fails the run
+    assert got["torque"].shape == (40, r.dof)

@@ -21,7 +21,7 @@ from cstab.cgen import generate, operation_count
 from cstab.files import hdf5
 from cstab.forms.computed.compile import compile_computation
 from cstab.model.dynamics import Dynamics
-from cstab.model.payload import Payload, attached, payload_spec, sample_payloads
+from cstab.model.payload import Payload, attached, inertia_entries, payload_spec, sample_payloads
 from cstab.resources import data_dir
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
@@ -410,3 +410,29 @@ def test_a_fitted_robot_with_friction_carries_it_into_the_loaded_torque_in_pytho
 
 def _split(vector):
     return vector[0], tuple(vector[1:4]), tuple(vector[4:])
+
+
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_payload_in_range_agrees_with_python_at_the_box_exact_edge(tmp_path, real):
+    """At the box's very edge (|com| = R, a rank-one inertia of trace 2 m R², mass at its limit)
+    Python's check and the header's payload_in_range() are one definition (model.payload's
+    BOX_CONDITIONS, in double): they accept the same loads, in double every one of these."""
+    f, r = loaded_form("chain"), subject("chain")
+    spec, rng = f.payload, np.random.default_rng(5)
+    t = np.float32 if real == "float" else np.float64  # what a header of that type is given
+    loads = []
+    for _ in range(200):
+        axis, com = rng.normal(size=3), rng.normal(size=3)
+        axis, com = axis / np.linalg.norm(axis), com / np.linalg.norm(com) * spec.radius
+        mass = float(rng.choice([spec.max_mass, rng.uniform(0, spec.max_mass)]))
+        inertia = 2 * mass * spec.radius**2 * np.outer(axis, axis)
+        load = Payload(mass, tuple(com), inertia_entries(inertia))
+        loads.append(Payload(*_split(load.vector.astype(t).astype(np.float64))))
+    python = [f.payload_in_range(p) for p in loads]
+    if real == "double":  # the stated box grown by EDGE holds its own edge, the check's rounding included
+        assert all(python)  # (a float load at the edge may round out of it: then both say so)
+    exe = compile_harness(tmp_path, generate(f, name="chain", real=real), "cstab_chain", r.dof, "c", ("torque",),
+                          loaded=True)
+    q = np.zeros((len(loads), r.dof))
+    out = run_parts_harness(exe, q, q, q, ("torque",), np.array([p.vector for p in loads]))
+    assert out["payload_in_range"].tolist() == [int(x) for x in python]

@@ -165,3 +165,17 @@ def test_parallel_chains_get_cumulative_axes():
     assert sums[1] == (1,) and sums[2] == (1, 2) and sums[3] == (1, 2, 3) and sums[4] == (4,)
     assert plan("ur5").terms < 500  # against 855 in per-joint angles
     assert parallel_chains(robot("panda"), list(range(1, 7))) == []
+
+
+def test_a_header_too_long_to_compile_is_refused_up_front(tmp_path, monkeypatch):
+    """A plan whose straight-line torque is beyond what a compiler builds in minutes is refused
+    before anything is written, with its size and what to do instead."""
+    import cstab.cli.build as build_command
+    from conftest import run_cli
+
+    monkeypatch.setattr(build_command, "MAX_HEADER_OPERATIONS", 10)
+    out = tmp_path / "rod3.h"
+    result = run_cli("build", "rod3", "--method", "plan", "--max-error", "1%", "-o", out)
+    assert result.exit_code == 1 and "operations of straight-line code" in result.output + result.stderr
+    assert "--method compute" in result.output + result.stderr and not out.exists()
+    assert run_cli("build", "rod3", "--method", "plan", "--max-error", "1%", "-o", tmp_path / "rod3.h5").exit_code == 0

@@ -97,8 +97,13 @@ def searched(form, dyn, mode, q, qd, qdd, seed: int, rounds: int = 8, width: int
     return q, qd, qdd
 
 
+def by_seed(seeds):
+    """Each seed's tests on one worker (pytest-xdist --dist loadgroup), so its builds are made once."""
+    return [pytest.param(seed, marks=pytest.mark.xdist_group(f"random{seed}")) for seed in seeds]
+
+
 @pytest.mark.parametrize("target", TARGETS)
-@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("seed", by_seed(SEEDS))
 def test_random_robot_builds_and_its_torque_stays_within_its_bound(seed, target):
     """The build succeeds (no internal error), and no state found, random, corner or searched,
     gives a torque error above the certified bound, in any mode of any candidate."""
@@ -119,7 +124,7 @@ def test_random_robot_builds_and_its_torque_stays_within_its_bound(seed, target)
                                         f"certified torque bound {ratio.max():.3g}x")
 
 
-@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("seed", by_seed(SEEDS))
 def test_random_robot_parts_stay_within_their_bounds(seed):
     """Every part (gravity, mass matrix, Coriolis vector and matrix) of the 1% forms, in every
     mode, within its certified bound of Pinocchio's coefficients at random and corner states."""

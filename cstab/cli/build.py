@@ -194,6 +194,19 @@ def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) 
 
 
 HEADER_NUMBER_BYTES = {"float": 16, "double": 26}  # a number printed in a C header, with its comma and space
+MAX_HEADER_OPERATIONS = 250_000  # straight-line operations of the torque: a line of C each; compilers take
+# minutes for every 100,000 (a plan of a 6-joint chain's exact expansion reached 10 MB of C)
+
+
+def _check_header_operations(form, real: str, interp: str) -> None:
+    """Refuse, before writing it, a header whose torque is too long a program to compile."""
+    from ..cgen import operation_count
+
+    ops = sum(operation_count(form, interp if interp in form.modes else "exact", real).values())
+    if ops > MAX_HEADER_OPERATIONS:
+        raise OptionError(f"a C header of this {form.kind} would be {ops:,} operations of straight-line code "
+                          f"(about {ops * 40 / 2**20:.0f} MiB of C; limit {MAX_HEADER_OPERATIONS:,}), more than a "
+                          "compiler builds in minutes: use --method compute, or write HDF5 (-o NAME.h5)")
 MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
 
 
@@ -229,6 +242,7 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
             ctx.warn(f"robot name {bot.name!r} {what}; the header uses prefix cstab_{c_name(bot.name)} "
                      "(set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
+        _check_header_operations(table, real, interp)
         text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
         if output == STDOUT:  # the header is the result: the summary goes to stderr
             click.echo(text, nl=False)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import CstabError, OptionError
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -36,10 +36,11 @@ class Candidate:
 
 
 def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
-              beat: int | None = None) -> Candidate:
+              beat: int | None = None, among: bool = False) -> Candidate:
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason. With
     `beat`, the operations of a candidate already compiled, a plan that provably needs more is
-    not compiled to the end."""
+    not compiled to the end; `among` others (auto), a form the build's own check refutes is not
+    a candidate, and says why, instead of stopping the build."""
     from ..cgen import header_bound, operation_count
 
     if real == "fixed32" and method != "compute":
@@ -56,6 +57,10 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
             form = compile_computation(robot, max_error)
     except OptionError as exc:
         return Candidate(method, None, reason=str(exc))
+    except CstabError as exc:  # the build's own check refuted a bound: among candidates, the others answer
+        if not (among and str(exc).startswith("internal error")):
+            raise
+        return Candidate(method, None, reason=f"{exc} (so it is not a candidate)")
     if real not in form.modes and real == "fixed32":
         return Candidate(method, None, reason="--real fixed32: a fitted robot's friction (its smooth sign divides) is "
                                               "not in fixed point; use --real float or double")
@@ -111,7 +116,7 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
     found = []
     for m in ["compute", "plan"] if method == "auto" else [method]:  # the computed form first: it is quick,
         won = [c.total for c in found if c.reason is None]  # and a plan that cannot beat it is cut short
-        found.append(candidate(m, robot, max_error, budget, real, min(won) if won else None))
+        found.append(candidate(m, robot, max_error, budget, real, min(won) if won else None, method == "auto"))
     fit = sorted((c for c in found if c.reason is None), key=lambda c: c.total)
     if not fit:
         reasons = {c.reason for c in found}

@@ -139,17 +139,100 @@ def joint_effects(dynamics, robot: Robot, samples: int = 48, sweep: int = 9, see
 
 
 def structural_drops(robot: Robot) -> tuple[DroppedJoint, ...]:
-    """The structurally independent joints as dropped joints: held at their reference, exactly (bound 0)."""
-    return tuple(DroppedJoint(j, robot.joints[j].name, reason, np.zeros(robot.dof))
+    """The structurally independent joints as dropped joints, held at their reference: exactly
+    (bound 0) where the structure is exact, else within structural_bound."""
+    return tuple(DroppedJoint(j, robot.joints[j].name, reason, structural_bound(robot, j, reason))
                  for j, reason in sorted(structural_independence(robot).items()))
+
+
+def structural_bound(robot: Robot, joint: int, reason: str) -> np.ndarray:
+    """(n,) derived bound [N·m or N] of what holding a structurally independent joint costs where
+    the structure holds only to 1e-9 (a base axis that far from gravity, a last link that far
+    from symmetric), over the ranges and state bounds; 0 where it is exact.
+
+    - Base axis at angle e from gravity: turning about it moves the gravity vector, in the
+      arm's frame, by at most 2 |g| sin e, and the torque is linear in it: joint i's torque moves
+      by at most |dg| times the sum over the bodies it carries of m_k r_ik (revolute i; r_ik
+      bounds the distance from i's origin to body k's com: the placements along the path, the
+      com's offset, prismatic travel) or of m_k (prismatic i).
+    - A last link whose mass is symmetric about its axis to 1e-9: its parameters are those of
+      their average over turns about the axis plus an asymmetric part d (the com off the axis,
+      the inertia's part that turning changes), which turning moves by at most 2 |d|; the
+      parameters' sensitivity (the same lever arms, with the body's motion bounds) bounds that.
+    """
+    import pinocchio as pin
+
+    model = robot.model
+    jid = joint + 1
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    motion = np.asarray(data.joints[jid].S).reshape(6)
+    axis = motion[3:] / np.linalg.norm(motion[3:])
+    out = np.zeros(robot.dof)
+    if reason.startswith("base joint axis"):
+        gravity = np.asarray(robot.gravity, dtype=float)
+        world_axis = model.jointPlacements[jid].rotation @ axis
+        tilt = float(np.linalg.norm(np.cross(world_axis, gravity / max(np.linalg.norm(gravity), 1e-300))))
+        if tilt == 0.0:
+            return out
+        moved = 2.0 * tilt * float(np.linalg.norm(gravity))
+        for k in range(1, model.njoints):  # body k's weight, moved, at its lever arm to each ancestor
+            mass = float(model.inertias[k].mass)
+            for i, reach in _reaches(robot, k, float(np.linalg.norm(model.inertias[k].lever))):
+                out[i] += moved * mass * (1.0 if robot.joints[i].type == "prismatic" else reach)
+        return out
+    inertia = model.inertias[jid]
+    mass, com = float(inertia.mass), np.asarray(inertia.lever)
+    rot = np.asarray(inertia.inertia)
+    along = np.outer(axis, axis)
+    across = np.eye(3) - along
+    average = along @ rot @ along + 0.5 * np.trace(across @ rot @ across) * across  # over turns about the axis
+    off_axis = float(np.linalg.norm(across @ com))
+    asymmetry = float(np.linalg.norm(rot - average, 2))
+    if off_axis == 0.0 and asymmetry == 0.0:
+        return out
+    w = sum(j.velocity for j in robot.joints)  # |angular velocity|, |angular acceleration| of any body
+    dw = sum(j.acceleration for j in robot.joints) + w * w
+    g = float(np.linalg.norm(robot.gravity))
+    slide = [j for j in robot.joints if j.type == "prismatic"]  # |linear acceleration| of any point of it:
+    v = w * _span(robot) + sum(j.velocity for j in slide)  # gravity, dw x r, w x (w x r), 2 w x v, slides
+    linear = g + 2 * dw * _span(robot) + 2 * w * v + sum(j.acceleration for j in slide)
+    force = 2.0 * mass * off_axis * (dw + w * w)  # m (dw x d + w x (w x d)), d turning through 2 |d|
+    moment = 2.0 * (mass * off_axis * linear + asymmetry * (dw + w * w))
+    for i, reach in _reaches(robot, jid, 0.0):
+        out[i] += force if robot.joints[i].type == "prismatic" else moment + reach * force
+    return out
+
+
+def _span(robot: Robot) -> float:
+    """A bound of any body's origin's distance from the base [m]: every placement and travel."""
+    model = robot.model
+    travel = sum(max(abs(j.lower), abs(j.upper)) for j in robot.joints if j.type == "prismatic")
+    return sum(float(np.linalg.norm(model.jointPlacements[k].translation)) for k in range(1, model.njoints)) + travel
+
+
+def _reaches(robot: Robot, body: int, own: float) -> list[tuple[int, float]]:
+    """(i, r): each joint i carrying Pinocchio body `body`, and a bound r [m] of the distance from
+    i's origin to a point `own` from body's origin (placements along the path, prismatic travel)."""
+    model = robot.model
+    out, reach, k = [], own, body
+    while k > 0:
+        out.append((k - 1, reach))
+        reach += float(np.linalg.norm(model.jointPlacements[k].translation))
+        joint = robot.joints[k - 1]
+        if joint.type == "prismatic":
+            reach += max(abs(joint.lower), abs(joint.upper))
+        k = model.parents[k]
+    return out
 
 
 def choose_dropped(
     robot: Robot, effects: JointEffects, structural: dict[int, str], tolerance: np.ndarray
 ) -> list[DroppedJoint]:
     """Structurally independent joints, then those whose measured effect fits the budget."""
-    dropped = [
-        DroppedJoint(j, robot.joints[j].name, reason, effects.effect[j]) for j, reason in structural.items()
+    dropped = [  # derived, not sampled: 0 where the structure is exact
+        DroppedJoint(j, robot.joints[j].name, reason, np.maximum(effects.effect[j], structural_bound(robot, j, reason)))
+        for j, reason in structural.items()
     ]
     used = sum((d.bound for d in dropped), np.zeros(robot.dof))
     safe_tol = np.where(tolerance > 0, tolerance, np.inf)

@@ -23,7 +23,7 @@
  * storage:      no table; 32 bytes of int32 constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 0, theta2 7.37e-07, theta3 4.41e-07
+ *     theta1 5.92e-11, theta2 7.37e-07, theta3 4.41e-07
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 3.17e-07, theta2 6.65e-08, theta3 3.56e-08
  *   coriolis [N·m or N]:
@@ -45,12 +45,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_9CBE650D5249)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_F6F894CBC057)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_9CBE650D5249 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_F6F894CBC057 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

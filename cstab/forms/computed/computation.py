@@ -73,9 +73,11 @@ class Computation(Form):
     def certified_error(self, mode: str | None = None) -> np.ndarray:
         """(n,) worst-case torque error per joint [N·m or N] of an evaluation in `mode` (a real type)."""
         mode = self.mode(mode)
-        pruning = self.pruning_cost + self.value_cost  # parameters, then the program's values
-        if mode == "fixed32":
-            return pruning + fixed_plan(self, "torque").error
+        held = sum((d.bound for d in self.dropped), np.zeros(self.dof))  # 0 where the structure is exact
+        pruning = self.pruning_cost + self.value_cost + held  # parameters, the program's values, held joints
+        if mode == "fixed32":  # the quantization bounds the fixed program against the exact one; how far
+            # that lies from the model (rounding.model_error) is within the double bound, which holds it
+            return pruning + fixed_plan(self, "torque").error + self.rounding["double"]
         return pruning + self.rounding[mode]
 
     @property
@@ -133,10 +135,13 @@ class Computation(Form):
             return None
         out = {"torque": self.certified_error(mode)}
         for part in PARTS[1:]:
+            out[part] = self._dropped_part(part)  # held joints: 0 where the structure is exact
             if mode == "fixed32":
-                out[part] = self.part_pruning[part] + row_measure(part, self.dof, fixed_plan(self, part).error)
+                out[part] = out[part] + (self.part_pruning[part] + row_measure(part, self.dof,
+                                                                               fixed_plan(self, part).error)
+                                         + self.part_rounding[part]["double"])  # the model's own error, as for the torque
             else:
-                out[part] = self.part_pruning[part] + self.part_rounding[part][mode]
+                out[part] = out[part] + self.part_pruning[part] + self.part_rounding[part][mode]
         return out
 
     def certified_loaded(self, mode: str | None = None) -> dict[str, np.ndarray] | None:

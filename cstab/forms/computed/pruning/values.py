@@ -14,12 +14,22 @@ cos and sin within their ranges; |qd| <= velocity, |qdd| <= acceleration):
   from v to output i of the products of the other operands' magnitudes;
 - by the mean value theorem, replacing v by c moves tau_i by at most A_iv max(hi_v - c, c - lo_v).
 
-For a set of replacements the bounds add: replace them one by one; each program on the way
-keeps every value within its original interval (each c is), and its derivative paths are a
-subset of the original's, so A still bounds them. Rounds of this greedy (most operations saved
-per share of the tightest joint's budget first) re-simplify the program (constants folded,
-common subexpressions shared, dead code gone) and bound it afresh; the rounds' bounds add, by
-the triangle inequality.
+Two facts of RNEA tighten the passes: a vector's component is bounded by the vector's norm
+(the "v", "w", "a", "dw", "f", "n", "F", "N", "Fp", "Np" that symbolic.rnea_expression records),
+and d tau / d (a transmitted force) by the lever arms to the joints above it (vector_bounds).
+Common subexpressions make one value of equal quantities (a body whose own force is nothing
+transmits its child's force as it is), so a value's gradient bound is that of every vector it
+is (role_gradient: the largest along one line to the base, whose paths include the others',
+else their sum, and none where a value is also a motion vector or another body's force).
+
+Each round of the greedy (most operations saved per share of the tightest joint's budget first)
+ranks candidates by the first-order cost above, then spends what round_cost derives for the
+whole set: replaced one by one, each step's value lies within the forward-propagated error of
+the steps before it, and every value of every program on the way within its interval grown by
+that error, which the reverse pass then reads (no bound of the unchanged program is taken for
+a changed one). The longest first part of the set that fits is kept; the program is
+re-simplified (constants folded, common subexpressions shared, dead code gone) and bounded
+afresh; the rounds' bounds add, by the triangle inequality.
 
 One guard: no value the mass matrix reads is touched (anything depending on qdd, and anything
 feeding the coefficient of a qdd term), so the form's M(q) is that of its pruned parameters,
