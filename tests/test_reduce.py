@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import exact, random_states, robot, table
 
 from cstab.forms.grid.build import build
+from cstab.model.coefficients import MATRIX_PARTS, PARTS
+from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
 
@@ -97,3 +101,34 @@ def test_dropping_reduces_storage_against_the_memo_formula():
     t = table("rod3", ("16",), "0")
     assert t.memo_entries() == 30 * 16**3  # [n(n+1)(n+2)/2] m^n, n = 3
     assert t.data.size == 17 * 16**2  # theta1 dropped; 17 coefficients vary
+
+
+URDFS = Path(__file__).parent / "urdf"
+
+
+@pytest.mark.parametrize("urdf, target", [("tilted_base.urdf", "0"), ("tilted_base.urdf", "1%"),
+                                          ("nearly_symmetric_last.urdf", "0"), ("nearly_symmetric_last.urdf", "1%")])
+def test_a_joint_held_by_a_structure_true_to_1e_9_carries_a_derived_bound_that_holds(urdf, target):
+    """A base axis 5e-10 rad from gravity, a last link 9e-10 m from symmetric (heavy links, where
+    that shows): the joint is still held, its bound is no longer 0, and every candidate's torque
+    and parts stay within their bounds at random and corner states (before, the build stopped on
+    an internal error, or printed a bound below what it did)."""
+    from test_random_robots import corner_states, torque_ratio
+
+    from cstab.forms.choose import choose
+
+    r = load_robot(str(URDFS / urdf))
+    form, candidates = choose(r, target, None)
+    assert form.dropped and max(float(d.bound.max()) for d in form.dropped) > 0
+    dyn = Dynamics(r, threads=1)
+    q, qd, qdd = corner_states(r, 300, 4)
+    values, ids = dyn.evaluate(q), dyn.coefficients.ids
+    for c in (c for c in candidates if c.form is not None):
+        for mode in c.form.modes:
+            assert torque_ratio(c.form, dyn, mode, q, qd, qdd).max() <= 1.0, (c.method, mode)
+            bounds = c.form.certified_parts(mode)
+            for part in PARTS[1:]:
+                truth = dyn.coefficients.part(part, values, ids, qd)
+                err = np.abs(c.form.part(part, q, qd, mode) - truth)
+                err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+                assert np.all(err <= bounds[part] + 1e-12 * np.abs(truth).max() + 1e-12), (c.method, mode, part)

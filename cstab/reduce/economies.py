@@ -155,6 +155,7 @@ def structural_bound(robot: Robot, joint: int, reason: str) -> np.ndarray:
       by at most |dg| times the sum over the bodies it carries of m_k r_ik (revolute i; r_ik
       bounds the distance from i's origin to body k's com: the placements along the path, the
       com's offset, prismatic travel) or of m_k (prismatic i).
+    - A prismatic base joint moves the whole arm along a line: exact, always.
     - A last link whose mass is symmetric about its axis to 1e-9: its parameters are those of
       their average over turns about the axis plus an asymmetric part d (the com off the axis,
       the inertia's part that turning changes), which turning moves by at most 2 |d|; the
@@ -166,9 +167,11 @@ def structural_bound(robot: Robot, joint: int, reason: str) -> np.ndarray:
     jid = joint + 1
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
+    out = np.zeros(robot.dof)
+    if not reason.startswith(("base joint axis", "last link")):  # a prismatic base joint: exact
+        return out
     motion = np.asarray(data.joints[jid].S).reshape(6)
     axis = motion[3:] / np.linalg.norm(motion[3:])
-    out = np.zeros(robot.dof)
     if reason.startswith("base joint axis"):
         gravity = np.asarray(robot.gravity, dtype=float)
         world_axis = model.jointPlacements[jid].rotation @ axis
