@@ -45,7 +45,8 @@ def random_urdf(seed: int) -> str:
         else:
             axis = (np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])).tolist()
         xyz = (rng.uniform(-0.35, 0.35, 3) * (rng.random(3) < 0.8)).tolist()
-        rpy = (rng.uniform(-np.pi, np.pi, 3) if rng.random() < 0.7 else rng.choice([0.0, np.pi / 2, -np.pi / 2], 3)).tolist()
+        turned = rng.random() < 0.7  # else quarter turns, as URDFs often write
+        rpy = (rng.uniform(-np.pi, np.pi, 3) if turned else rng.choice([0.0, np.pi / 2, -np.pi / 2], 3)).tolist()
         mass = float(rng.uniform(0.1, 4.0))
         com = rng.uniform(-0.2, 0.2, 3).tolist()
         box = rng.uniform(0.02, 0.5, 3)

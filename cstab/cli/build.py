@@ -167,7 +167,8 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
 
         mode = out.interp if fmt == "c" else "linear"
         bound = form.certified_error(mode)
-        said = "" if bound is None else f", certified within {upward(max(bound))} N·m or N ({mode}, the largest joint's)"
+        said = ("" if bound is None else
+                f", certified within {upward(max(bound))} N·m or N ({mode}, the largest joint's)")
         ctx.info(f"resolution M = {report.chosen_resolution}: the largest (up to 32) whose file fits --max-size "
                  f"{human_size(table.max_size_bytes)}{said}; set it with --resolution M. For a small certified form "
                  "(a plan or computed RNEA), build with --max-error 1%.")

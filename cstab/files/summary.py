@@ -200,7 +200,8 @@ def _basis_lines(form: Form, s: dict) -> list[str]:
     p = s["payload"]
     ops = sum(p["operations"]["torque"].values())
     mode = next(iter(p["certified_error"]["torque"]), None)
-    bound = "" if mode is None else (f"; torque_loaded certified within {upward(max(p['certified_error']['torque'][mode]))} "
+    largest = None if mode is None else upward(max(p["certified_error"]["torque"][mode]))
+    bound = "" if mode is None else (f"; torque_loaded certified within {largest} "
                                      f"N·m or N ({mode}, the largest joint's)")
     return [f"payload  on {p['frame']} (the body of {p['joint']}), certified over mass <= {p['max_mass']:g} kg, "
             f"|com| <= {p['radius']:g} m: {p['point_forms']} point-mass {form.kind}s store {p['point_bytes']:,} "
@@ -216,7 +217,8 @@ def _part_lines(form: Form, s: dict) -> list[str]:
     lines = [f"parts    operations per call (float) and the largest certified bound per row ({mode}):"]
     for part in PARTS:
         count = ops[part]["multiplications"] + ops[part]["additions"]
-        bound = f"{upward(max(bounds[part][mode]))} [{PART_UNITS[part]}]" if bounds and mode in bounds[part] else "not bounded"
+        bound = (f"{upward(max(bounds[part][mode]))} [{PART_UNITS[part]}]" if bounds and mode in bounds[part]
+                 else "not bounded")
         lines.append(f"  {part:<16} {count:>7,}   {bound}")
     return lines
 

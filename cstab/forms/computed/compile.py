@@ -270,7 +270,8 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
             continue
         if k:
             what = "with no value of the program replaced" if parameters else "with nothing pruned"
-            form.notes = [f"the build's check against rnea refuted a pruning bound ({refuted.removeprefix('internal error: ')}); "
+            why = refuted.removeprefix("internal error: ")
+            form.notes = [f"the build's check against rnea refuted a pruning bound ({why}); "
                           f"built {what} instead: {form.program.size:,} operations"]
         return form
     raise AssertionError("unreachable")

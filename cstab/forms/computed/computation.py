@@ -137,9 +137,9 @@ class Computation(Form):
         for part in PARTS[1:]:
             out[part] = self._dropped_part(part)  # held joints: 0 where the structure is exact
             if mode == "fixed32":
-                out[part] = out[part] + (self.part_pruning[part] + row_measure(part, self.dof,
-                                                                               fixed_plan(self, part).error)
-                                         + self.part_rounding[part]["double"])  # the model's own error, as for the torque
+                quantized = row_measure(part, self.dof, fixed_plan(self, part).error)
+                # and the model's own error, as for the torque
+                out[part] = out[part] + self.part_pruning[part] + quantized + self.part_rounding[part]["double"]
             else:
                 out[part] = out[part] + self.part_pruning[part] + self.part_rounding[part][mode]
         return out

@@ -181,7 +181,8 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
             rho.append(0.0)
         else:
             # a snapped axis moves Rodrigues' I + s K + (1 - c) K^2 by at most 8 |d axis| (Frobenius)
-            rj = (r.placement_rho() if i in held else r.joint_rho(link.axis, float(trig_errors[i]))) + 8 * link.axis_error
+            turn = r.placement_rho() if i in held else r.joint_rho(link.axis, float(trig_errors[i]))
+            rj = turn + 8 * link.axis_error
             v, w, a, dw = r.rotate(v, rj), r.rotate(w, rj), r.rotate(a, rj), r.rotate(dw, rj)
             a = r.add(a, r.scale(qd, 0.0, r.cross(v, axis)))
             dw = r.add(r.add(dw, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))

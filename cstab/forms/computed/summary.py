@@ -67,7 +67,8 @@ def text(form: Computation, s: dict) -> list[str]:
     width = max(len(j.name) for j in form.joints)
     m = c["measured"]
     for i, j in enumerate(form.joints):
-        lines.append(f"  {j.name:<{width}}  {upward(s['certified_error']['double'][i])} ({upward(s['certified_error']['float'][i])}"
+        double, single = upward(s["certified_error"]["double"][i]), upward(s["certified_error"]["float"][i])
+        lines.append(f"  {j.name:<{width}}  {double} ({single}"
                      f" in float) | {m['samples'][i]:.3g}, {m['held_out'][i]:.3g} | {s['tolerance'][i]:.3g} {unit(j.type)}")
     return lines + _payload_lines(form, s)
 
@@ -88,6 +89,7 @@ def _payload_lines(form: Computation, s: dict) -> list[str]:
     bound = p["certified_error"]["torque"]
     measured = form.measured.get("loaded_float", [float("nan")] * form.dof)
     for i, j in enumerate(form.joints):
-        lines.append(f"  {j.name:<{width}}  {upward(bound['double'][i])}; {upward(bound['float'][i])} | {measured[i]:.3g} "
+        double, single = upward(bound["double"][i]), upward(bound["float"][i])
+        lines.append(f"  {j.name:<{width}}  {double}; {single} | {measured[i]:.3g} "
                      f"{unit(j.type)}")
     return lines

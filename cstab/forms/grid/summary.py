@@ -40,7 +40,8 @@ def text(table: Table, s: dict) -> list[str]:
         for i, j in enumerate(table.joints):
             lines.append(f"  {j.name:<{width}}  " + " | ".join(upward(cert[m][i]) for m in modes) + "   "
                          + " | ".join(f"{meas[m][i]:.3g}" for m in modes) + f" {unit(j.type)}")
-        lines.append("         (the reduction alone costs at most " + ", ".join(upward(b) for b in s["error_bound"]) + ")")
+        alone = ", ".join(upward(b) for b in s["error_bound"])
+        lines.append(f"         (the reduction alone costs at most {alone})")
         return lines
     lines.append("error    worst-case torque error of the reduction over the state bounds (interpolation not bounded:")
     lines.append("         no exact expansion of this robot's coefficients):")
