@@ -41,9 +41,9 @@ URDF_CASES = {
                              '<joint name="shoulder_pan_joint" type="floating">'), "--lock shoulder_pan_joint"),
     "planar": (mutate('<joint name="elbow_joint" type="revolute">', '<joint name="elbow_joint" type="planar">'),
                "--lock elbow_joint"),
-    "mimic": (mutate('<joint name="elbow_joint" type="revolute">',
-                     '<joint name="elbow_joint" type="revolute"><mimic joint="shoulder_lift_joint"/>'), "mimics"),
 }
+MIMIC = mutate('<joint name="elbow_joint" type="revolute">',
+               '<joint name="elbow_joint" type="revolute"><mimic joint="shoulder_lift_joint"/>')
 
 
 invoke = run_cli
@@ -195,3 +195,20 @@ def test_usage_errors_exit_2():
     assert result.exit_code == 2 and "Missing argument" in result.output
     assert invoke("build", "rod1", "--interp", "quintic").exit_code == 2
     assert "Exit codes: 0 success, 1 error, 2 usage error" in invoke("--help").output
+
+
+def test_mimic_joints_are_held_at_their_reference_with_a_notice_naming_them(fresh_dir):
+    """A joint that follows another is not modelled: the pair is locked at its reference (0 within
+    its range), a one-line warning names both, and the build goes on; --lock chooses the values."""
+    Path("mimic.urdf").write_text(MIMIC)
+    result = invoke("build", "mimic.urdf", "--resolution", "2", "-o", "out.h5")
+    assert result.exit_code == 0, result.output
+    warning = [line for line in result.stderr.splitlines() if "mimic joints" in line]
+    assert len(warning) == 1 and "shoulder_lift_joint=0" in warning[0] and "elbow_joint=0" in warning[0]
+    from cstab import load
+
+    assert load("out.h5").provenance.locked == {"shoulder_lift_joint": 0.0, "elbow_joint": 0.0}
+    chosen = invoke("build", "mimic.urdf", "--resolution", "2", "-o", "mine.h5",
+                    "--lock", "shoulder_lift_joint=0.5", "--lock", "elbow_joint=0.5")
+    assert chosen.exit_code == 0 and "mimic joints" not in chosen.stderr
+    assert load("mine.h5").provenance.locked == {"shoulder_lift_joint": 0.5, "elbow_joint": 0.5}

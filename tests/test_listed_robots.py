@@ -1,8 +1,8 @@
 """Every robot `cstab robots` lists, as it comes, built at 1% as a user builds it, its bound checked
 against Pinocchio at random, corner and searched states (the slow tier: `make fuzz`, or
-CSTAB_LISTED_ROBOTS=1). A robot the build refuses with a one-line error (mimic joints to lock,
-a floating base, an inconsistent inertia) or that takes over a minute is skipped with the
-reason; an internal error, or a state over the bound, fails.
+CSTAB_LISTED_ROBOTS=1). A robot the build refuses with a one-line error (an inertia that breaks
+the triangle inequality, a float bound over the target) or that takes over a minute is skipped
+with the reason; an internal error, or a state over the bound, fails.
 """
 
 from __future__ import annotations

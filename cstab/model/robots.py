@@ -276,6 +276,7 @@ def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
 
     movable = [j for j in info.joints.values() if j.type != "fixed"]
     per_joint.check_names(locks, [j.name for j in movable], "--lock")
+    locks = dict(locks) | _mimic_locks(info, locks)
     for joint in movable:
         if joint.name in locks:
             value = locks[joint.name]
@@ -327,6 +328,26 @@ def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
     if model.nv == 0:
         raise RobotError(f"{source}: the robot has no movable joint left to tabulate")
     return model, dict(locks)
+
+
+def _mimic_locks(info: UrdfInfo, locks: dict[str, float]) -> dict[str, float]:
+    """Joint -> value for each mimic joint not locked by the user, and the joint it mimics: cstab
+    does not model a joint that follows another, so the pair is held at its reference (0, or
+    the end of the range nearest it), and a warning names them."""
+    out: dict[str, float] = {}
+    for joint in info.joints.values():
+        if joint.type == "fixed" or joint.mimic is None or joint.name in locks:
+            continue
+        for name in (joint.mimic, joint.name):
+            if name in locks or name in out or name not in info.joints:
+                continue
+            j = info.joints[name]
+            out[name] = 0.0 if j.lower is None else min(max(0.0, j.lower), j.upper)
+    if out:
+        info.warnings.append("mimic joints are held at their reference (cstab does not model a joint that follows "
+                             "another): " + ", ".join(f"{k}={v:g}" for k, v in out.items())
+                             + "; choose the values with --lock")
+    return out
 
 
 @contextlib.contextmanager
