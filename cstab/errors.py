@@ -11,6 +11,15 @@ class RobotError(CstabError):
     """The robot argument or its URDF cannot be turned into a supported model."""
 
 
+class RefutedBound(CstabError):
+    """The build's own check against Pinocchio found an error above a derived bound: a bug in
+    cstab, which a fallback (less pruning) may still build around; `detail` says what missed."""
+
+    def __init__(self, detail: str):
+        super().__init__(f"internal error: {detail}; please report it")
+        self.detail = detail
+
+
 class OptionError(CstabError):
     """A command-line option or API argument has a bad value."""
 

@@ -197,6 +197,7 @@ def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) 
 HEADER_NUMBER_BYTES = {"float": 16, "double": 26}  # a number printed in a C header, with its comma and space
 MAX_HEADER_OPERATIONS = 250_000  # straight-line operations of the torque: a line of C each; compilers take
 # minutes for every 100,000 (a plan of a 6-joint chain's exact expansion reached 10 MB of C)
+MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
 
 
 def _check_header_operations(form, real: str, interp: str) -> None:
@@ -208,7 +209,6 @@ def _check_header_operations(form, real: str, interp: str) -> None:
         raise OptionError(f"a C header of this {form.kind} would be {ops:,} operations of straight-line code "
                           f"(about {ops * 40 / 2**20:.0f} MiB of C; limit {MAX_HEADER_OPERATIONS:,}), more than a "
                           "compiler builds in minutes: use --method compute, or write HDF5 (-o NAME.h5)")
-MAX_HEADER_TABLE = 256 * 2**20  # [bytes] of numbers in a C header: beyond this no firmware build is practical
 
 
 def _check_output_size(ctx, output: Path, fmt: str, nbytes: int) -> None:

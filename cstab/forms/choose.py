@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import CstabError, OptionError
+from ..errors import OptionError, RefutedBound
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -50,15 +50,15 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
         if method == "plan":
             from .plan.compile import compile_plan
 
-            form = compile_plan(robot, max_error, budget, beat=beat if robot.payload is None else None)
+            form = compile_plan(robot, max_error, budget, beat=beat)
         else:
             from .computed.compile import compile_computation
 
             form = compile_computation(robot, max_error)
     except OptionError as exc:
         return Candidate(method, None, reason=str(exc))
-    except CstabError as exc:  # the build's own check refuted a bound: among candidates, the others answer
-        if not (among and str(exc).startswith("internal error")):
+    except RefutedBound as exc:  # the build's own check refuted a bound: among candidates, the others answer
+        if not among:
             raise
         return Candidate(method, None, reason=f"{exc} (so it is not a candidate)")
     if real not in form.modes and real == "fixed32":

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import CstabError
+from ..errors import RefutedBound
 from ..model.sampling import sample_states
 
 SLACK = 1e-12  # relative: rnea's own rounding, and the double evaluation of the form
@@ -27,8 +27,8 @@ def check_against_rnea(form, dyn, robot, bound: np.ndarray, sets: dict[str, int]
         slack = SLACK * np.abs(truth).max(axis=0) + SLACK
         if np.any(err > bound + slack):
             worst = int(np.argmax(err - bound))
-            raise CstabError(f"internal error: the {what} misses {robot.joints[worst].name} by {err[worst]:.3g} on the "
-                             f"{name.replace('_', '-')} states, over its bound {bound[worst]:.3g}; please report it")
+            raise RefutedBound(f"the {what} misses {robot.joints[worst].name} by {err[worst]:.3g} on the "
+                               f"{name.replace('_', '-')} states, over its bound {bound[worst]:.3g}")
         out[name] = [float(x) for x in err]
     return out
 
@@ -55,12 +55,12 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
         slack = SLACK * np.abs(truth).max() + SLACK
         if np.any(err > bounds[part] + slack):
             worst = int(np.argmax(err - bounds[part]))
-            raise CstabError(f"internal error: the {what}'s {part} misses row {robot.joints[worst].name} by "
-                             f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}; please report it")
+            raise RefutedBound(f"the {what}'s {part} misses row {robot.joints[worst].name} by "
+                               f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
     smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode)).min(axis=1) if definite else np.ones(1)
     if np.any(smallest <= 0):
-        raise CstabError(f"internal error: the {what}'s mass matrix is not positive definite at a seeded state "
-                         f"(smallest eigenvalue {smallest.min():.3g}); please report it")
+        raise RefutedBound(f"the {what}'s mass matrix is not positive definite at a seeded state "
+                           f"(smallest eigenvalue {smallest.min():.3g})")
 
 
 def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,
@@ -93,7 +93,7 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
             slack = SLACK * np.abs(truth).max() + SLACK
             if np.any(err > bounds[part] + slack):
                 j = int(np.argmax(err - bounds[part]))
-                raise CstabError(f"internal error: the {what}'s loaded {part} misses row {robot.joints[j].name} by "
-                                 f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
-                                 f"{bounds[part][j]:.3g}; please report it")
+                raise RefutedBound(f"the {what}'s loaded {part} misses row {robot.joints[j].name} by "
+                                   f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
+                                   f"{bounds[part][j]:.3g}")
     return [float(x) for x in worst]

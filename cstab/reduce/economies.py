@@ -77,31 +77,42 @@ def coefficient_weights(robot: Robot) -> np.ndarray:
     return cset.contribution_bounds(cset.ids, np.ones(cset.size), fbound)
 
 
-def structural_independence(robot: Robot) -> dict[int, str]:
-    """Joints the dynamics cannot depend on, from the model's structure alone."""
+# why structural_independence drops a joint; structural_bound reads which
+PRISMATIC_BASE = "prismatic base joint: moving the whole arm along it changes no coefficient"
+PARALLEL_BASE = "base joint axis parallel to gravity"
+SYMMETRIC_LAST = "last link's mass is symmetric about its joint axis"
+
+
+def _rotation_axis(robot: Robot, jid: int) -> np.ndarray:
+    """(3,) the rotation part of joint `jid`'s motion subspace S, in its own frame (0 for a slide)."""
     import pinocchio as pin
 
     model = robot.model
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
+    return np.asarray(data.joints[jid].S).reshape(6)[3:]
+
+
+def structural_independence(robot: Robot) -> dict[int, str]:
+    """Joints the dynamics cannot depend on, from the model's structure alone."""
+    model = robot.model
     gravity = robot.gravity
     found: dict[int, str] = {}
     children = {model.parents[j] for j in range(1, model.njoints)}
     for idx, joint in enumerate(robot.joints):
         jid = idx + 1
-        motion = np.asarray(data.joints[jid].S).reshape(6)
         if model.parents[jid] == 0:
             if joint.type == "prismatic":
-                found[idx] = "prismatic base joint: moving the whole arm along it changes no coefficient"
+                found[idx] = PRISMATIC_BASE
                 continue
-            axis = model.jointPlacements[jid].rotation @ motion[3:]
+            axis = model.jointPlacements[jid].rotation @ _rotation_axis(robot, jid)
             if np.linalg.norm(np.cross(axis, gravity)) <= 1e-9 * max(np.linalg.norm(gravity), 1.0):
-                found[idx] = "base joint axis parallel to gravity"
+                found[idx] = PARALLEL_BASE
                 continue
         carries_load = robot.payload is not None and robot.payload.joint == idx  # a load need not be symmetric
         if jid not in children and joint.type != "prismatic" and not carries_load:
-            if _symmetric_about(model.inertias[jid], motion[3:]):
-                found[idx] = "last link's mass is symmetric about its joint axis"
+            if _symmetric_about(model.inertias[jid], _rotation_axis(robot, jid)):
+                found[idx] = SYMMETRIC_LAST
     return found
 
 
@@ -161,18 +172,14 @@ def structural_bound(robot: Robot, joint: int, reason: str) -> np.ndarray:
       the inertia's part that turning changes), which turning moves by at most 2 |d|; the
       parameters' sensitivity (the same lever arms, with the body's motion bounds) bounds that.
     """
-    import pinocchio as pin
-
     model = robot.model
     jid = joint + 1
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
     out = np.zeros(robot.dof)
-    if not reason.startswith(("base joint axis", "last link")):  # a prismatic base joint: exact
+    if reason == PRISMATIC_BASE:  # exact, always
         return out
-    motion = np.asarray(data.joints[jid].S).reshape(6)
-    axis = motion[3:] / np.linalg.norm(motion[3:])
-    if reason.startswith("base joint axis"):
+    axis = _rotation_axis(robot, jid)
+    axis = axis / np.linalg.norm(axis)
+    if reason == PARALLEL_BASE:
         gravity = np.asarray(robot.gravity, dtype=float)
         world_axis = model.jointPlacements[jid].rotation @ axis
         tilt = float(np.linalg.norm(np.cross(world_axis, gravity / max(np.linalg.norm(gravity), 1e-300))))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import CstabError
+from ...errors import RefutedBound
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.step import reduce_robot
@@ -27,7 +27,7 @@ from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
 from .program import Program, from_casadi, rounding_bound
 from .regroup import regroup
-from .rounding import model_error, rounding_bound as vector_rounding_bound
+from .rounding import model_error, part_flags, rounding_bound as vector_rounding_bound
 from .pruning.parameters import parameter_weights, part_weights
 from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
 from .symbolic import crba_expression, input_box, rnea_expression, row_measure
@@ -114,19 +114,17 @@ def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndar
     the smaller of the flat program's running error bound (plus the model's own error,
     rounding.model_error) and rounding.py's vector-norm bound. cos and sin of q + offset are off
     by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
-    bounds, angle = input_box(robot, chosen.offsets)
-    model = model_error(robot, chosen, parameters, held)
+    flat = flat_rounding(robot, program, chosen, parameters, held)
+    _, angle = input_box(robot, chosen.offsets)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
         errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
-        flat = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float") + model
         norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
-        out[real] = np.minimum(flat, norms)
+        out[real] = np.minimum(flat[real], norms)
     return out
 
 
-BALL_PARTS = {"torque": {}, "gravity": {"velocity": False, "acceleration": False},
-              "coriolis": {"acceleration": False, "gravity": False}}  # parts that are RNEA with these flags
+BALL_PARTS = ("torque", "gravity", "coriolis")  # parts whose programs are RNEA (rounding.part_flags)
 
 
 def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, parameters: np.ndarray,
@@ -139,7 +137,7 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
         return {}
     out = part_rounding(robot, programs, chosen, parameters, held, robot.payload)
     _, angle = input_box(robot, chosen.offsets)
-    for part, flags in ((part, flags) for part, flags in BALL_PARTS.items() if part in programs):
+    for part, flags in ((part, part_flags(robot, part)[0]) for part in BALL_PARTS if part in programs):
         for real, unit in UNIT_ROUNDOFF.items():
             errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
             norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
@@ -263,15 +261,14 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     for k, (values, parameters) in enumerate(attempts):
         try:
             form = _compile(robot, max_error, samples, seed, values, parameters)
-        except CstabError as error:
-            if not str(error).startswith("internal error") or k == len(attempts) - 1:
+        except RefutedBound as error:
+            if k == len(attempts) - 1:
                 raise
-            refuted = str(error)
+            refuted = error
             continue
         if k:
             what = "with no value of the program replaced" if parameters else "with nothing pruned"
-            why = refuted.removeprefix("internal error: ")
-            form.notes = [f"the build's check against rnea refuted a pruning bound ({why}); "
+            form.notes = [f"the build's check against rnea refuted a pruning bound ({refuted.detail}); "
                           f"built {what} instead: {form.program.size:,} operations"]
         return form
     raise AssertionError("unreachable")

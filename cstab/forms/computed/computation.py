@@ -13,8 +13,8 @@ from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
 from .fixed import fixed_plan, run
 from .program import Program
-from .sincos import header_inputs
-from .symbolic import row_measure
+from .sincos import header_sincos
+from .symbolic import inputs, row_measure
 
 UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
@@ -169,7 +169,8 @@ class Computation(Form):
         to `mode` ("double" or "float"), its sine and cosine the header's (sincos.py): the numbers a
         header of that type computes; with a loaded program's `load` after the state."""
         dtype = np.float32 if mode == "float" else np.float64
-        return program.evaluate(header_inputs(self, self.offsets, q, qd, qdd, load, dtype), dtype=dtype)
+        x = inputs(self, self.offsets, q, qd, qdd, load, dtype=dtype, sincos=header_sincos)
+        return program.evaluate(x, dtype=dtype)
 
     def _shaped(self, part: str, values: np.ndarray) -> np.ndarray:
         """A part program's outputs (N, O) as the part: the mass matrix from its upper triangle."""

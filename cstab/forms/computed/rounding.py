@@ -83,16 +83,16 @@ class Rounding:
         whole = x.n + x.e
         return Ball(s * x.n, s * x.e + es * whole + self.u * (s + es) * whole)
 
-    def constant(self, v, moved: float = ROOT3 * SNAP) -> Ball:
-        """A constant vector, rounded once, `moved` [its units] from the model's (snapping: at most
-        SNAP an entry)."""
+    def constant(self, v, change: float = ROOT3 * SNAP) -> Ball:
+        """A constant vector, rounded once, `change` [its units] from the model's (snapping: at
+        most SNAP an entry)."""
         norm = float(np.linalg.norm(v))
-        return Ball(norm, self.const * norm + moved)
+        return Ball(norm, self.const * norm + change)
 
-    def placement_rho(self, moved: float = 3.0 * SNAP) -> float:
-        """A constant rotation: entries rounded once (Frobenius sqrt3 const), and `moved`
+    def placement_rho(self, change: float = 3.0 * SNAP) -> float:
+        """A constant rotation: entries rounded once (Frobenius sqrt3 const), and `change`
         (Frobenius) from the model's (snapping: at most SNAP an entry, 3 SNAP in all)."""
-        return ROOT3 * self.const + moved
+        return ROOT3 * self.const + change
 
     def joint_rho(self, axis: np.ndarray, trig_error: float) -> float:
         """The joint rotation from cos and sin off by trig_error: four entries about a coordinate
@@ -215,11 +215,13 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
     return tau
 
 
-# each part as RNEA with these flags, its row measure (symbolic.row_measure) bounded by the torque's
-# at those state bounds: sum_j |dM_ij| is the most |dM x|_i reaches for |x_j| <= 1 (qdd bound 1, no
-# velocity or gravity); sum_j |dC_ij| at |qd| <= V is half the Coriolis vector's at |qd| <= 1 + V
-# (the bilinear form of parameters.part_weights)
-def _part_flags(robot, part: str) -> tuple[dict, float]:
+def part_flags(robot, part: str) -> tuple[dict, float]:
+    """(rounding_bound's flags, scale): each part as RNEA with these flags, its row measure
+    (symbolic.row_measure) bounded by scale times the torque's at those state bounds. Gravity and
+    the Coriolis vector are RNEA (their programs too: compile.BALL_PARTS); sum_j |dM_ij| is the
+    most |dM x|_i reaches for |x_j| <= 1 (qdd bound 1, no velocity or gravity); sum_j |dC_ij| at
+    |qd| <= V is half the Coriolis vector's at |qd| <= 1 + V (the bilinear form of
+    parameters.part_weights)."""
     n = robot.dof
     velocity = np.array([j.velocity for j in robot.joints])
     return {
@@ -237,5 +239,5 @@ def model_error(robot, frames: Frames, parameters: np.ndarray, held: dict[int, f
     `part`'s row measure: placements snapped within SNAP (frames.py), parameters regrouped in
     float64 (REGROUPING). The flat running error bound counts rounding only, so this is added
     to it; the vector-norm bound counts both already."""
-    flags, scale = _part_flags(robot, part)
+    flags, scale = part_flags(robot, part)
     return scale * rounding_bound(robot, frames, parameters, held, 0.0, False, np.zeros(robot.dof), payload, **flags)

@@ -2,9 +2,9 @@
 
 The computed form's C evaluates sin and cos of q + offset with its own polynomials
 (templates/sincos_float.c.in, sincos_double.c.in: no libm). Python's float and double modes
-evaluate the same operations in the same order here, rounded to the same type, so that a form
-evaluated from Python gives the header's numbers, not libm's (tests/test_compute.py compiles
-the header and compares bit for bit). Angles [rad].
+evaluate the same operations in the same order here (symbolic.inputs with sincos=header_sincos),
+rounded to the same type, so that a form evaluated from Python gives the header's numbers, not
+libm's (tests/test_compute.py compiles the header and compares bit for bit). Angles [rad].
 """
 
 from __future__ import annotations
@@ -53,23 +53,3 @@ def header_sincos(x: np.ndarray, dtype) -> tuple[np.ndarray, np.ndarray]:
     a, b = quadrant[..., 0], quadrant[..., 1]
     return a * sr + b * cr, a * cr - b * sr
 
-
-def header_inputs(robot, offsets: np.ndarray, q, qd, qdd, load, dtype) -> np.ndarray:
-    """symbolic.inputs as a header of type `dtype` computes them: q, qd, qdd (and the load) cast to
-    it, q + offset added in it, then header_sincos."""
-    t = np.dtype(dtype).type
-    q = np.atleast_2d(np.asarray(q, dtype=np.float64)).astype(t)
-    n = q.shape[1]
-    out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)), dtype=t)
-    if load is not None:
-        out[:, 4 * n:] = np.asarray(load, dtype=np.float64).astype(t)
-    for i, joint in enumerate(robot.joints):
-        if joint.type == "prismatic":
-            out[:, 2 * i] = q[:, i]
-            continue
-        offset = float(offsets[i])
-        angle = q[:, i] if offset == 0.0 else q[:, i] + t(offset)
-        out[:, 2 * i + 1], out[:, 2 * i] = header_sincos(angle, t)
-    out[:, 2 * n:3 * n] = np.asarray(qd, dtype=np.float64).astype(t)
-    out[:, 3 * n:4 * n] = np.asarray(qdd, dtype=np.float64).astype(t)
-    return out

@@ -385,20 +385,27 @@ def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[in
 
 
 def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-           load: np.ndarray | None = None) -> np.ndarray:
+           load: np.ndarray | None = None, dtype=np.float64, sincos=None) -> np.ndarray:
     """(N, 4n) program inputs at states (N, n): cos/sin of q + offset (or q) pairs, qd, qdd; and
-    (N, 4n + 10) with a load's 10 numbers (payload.Payload.vector, (10,) or (N, 10)) after them."""
-    q = np.atleast_2d(q)
-    angle = q + np.asarray(offsets)
+    (N, 4n + 10) with a load's 10 numbers (payload.Payload.vector, (10,) or (N, 10)) after them.
+    With `sincos` ((sin, cos) of angles already in `dtype`: sincos.header_sincos), as a header
+    of that type computes them: every input cast to it, q + offset added in it (q itself where
+    the offset is 0); else in float64 with numpy's cos and sin."""
+    t = np.dtype(dtype).type
+    q = np.atleast_2d(np.asarray(q, dtype=np.float64)).astype(t)
     n = q.shape[1]
-    out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)))
+    out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)), dtype=t)
     if load is not None:
-        out[:, 4 * n :] = load
-    prismatic = np.array([j.type == "prismatic" for j in robot.joints])
-    out[:, 0 : 2 * n : 2] = np.where(prismatic, q, np.cos(angle))
-    out[:, 1 : 2 * n : 2] = np.where(prismatic, 0.0, np.sin(angle))
-    out[:, 2 * n : 3 * n] = qd
-    out[:, 3 * n : 4 * n] = qdd
+        out[:, 4 * n :] = np.asarray(load, dtype=np.float64).astype(t)
+    for i, joint in enumerate(robot.joints):
+        if joint.type == "prismatic":
+            out[:, 2 * i] = q[:, i]
+            continue
+        angle = q[:, i] if offsets[i] == 0.0 else q[:, i] + t(offsets[i])
+        s, c = (np.sin(angle), np.cos(angle)) if sincos is None else sincos(angle, t)
+        out[:, 2 * i], out[:, 2 * i + 1] = c, s
+    out[:, 2 * n : 3 * n] = np.asarray(qd, dtype=np.float64).astype(t)
+    out[:, 3 * n : 4 * n] = np.asarray(qdd, dtype=np.float64).astype(t)
     return out
 
 

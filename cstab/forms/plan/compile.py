@@ -41,7 +41,8 @@ def compile_plan(
     With `beat` (the operations of a form already compiled, `cstab build`'s choice), a plan
     that provably needs more is refused before it is pruned and checked (OutmatchedError): a
     term whose worst torque alone exceeds the pruning budget on a joint is never pruned, and
-    each such term of a non-constant product is a multiplication of its own.
+    each such term of a non-constant product is a multiplication of its own. (A plan with a
+    payload, its point plans compiled one by one, is not cut.)
     """
     if robot.payload is not None:
         from ..payload import with_payload
