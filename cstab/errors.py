@@ -20,6 +20,15 @@ class RefutedBound(CstabError):
         self.detail = detail
 
 
+class IndefiniteMassMatrix(RefutedBound):
+    """The form's mass matrix is not positive definite at a state its build checked (`smallest`:
+    the smallest eigenvalue there [kg·m²]); a fallback (less pruning of M) may build around it."""
+
+    def __init__(self, detail: str, smallest: float):
+        super().__init__(detail)
+        self.smallest = smallest
+
+
 class OptionError(CstabError):
     """A command-line option or API argument has a bad value."""
 

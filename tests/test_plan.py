@@ -179,3 +179,18 @@ def test_a_header_too_long_to_compile_is_refused_up_front(tmp_path, monkeypatch)
     assert result.exit_code == 1 and "operations of straight-line code" in result.output + result.stderr
     assert "--method compute" in result.output + result.stderr and not out.exists()
     assert run_cli("build", "rod3", "--method", "plan", "--max-error", "1%", "-o", tmp_path / "rod3.h5").exit_code == 0
+
+
+def test_a_plan_whose_pruning_breaks_the_mass_matrix_keeps_every_inertia_term():
+    """500-2000 rad/s limits make the need (and so 1%) huge beside the inertia terms: pruned as the
+    target allows, M is indefinite at a seeded state; the plan keeps every inertia term instead, says
+    so, and its M is positive definite at fresh states."""
+    r = load_robot(str(Path(__file__).parent / "urdf" / "fast_three_link.urdf"))
+    p = compile_plan(r, "1%")
+    assert p.notes and "every inertia term is kept" in p.notes[0]
+    q, qd, qdd = sample_states(r, 2000, seed=11)
+    assert np.linalg.eigvalsh(p.mass_matrix(q)).min() > 0
+    from cstab.model.dynamics import Dynamics
+
+    err = np.abs(p.torque(q, qd, qdd) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
+    assert np.all(err <= p.error_bound)

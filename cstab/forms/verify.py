@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import RefutedBound
+from ..errors import IndefiniteMassMatrix, RefutedBound
 from ..model.sampling import sample_states
 
 SLACK = 1e-12  # relative: rnea's own rounding, and the double evaluation of the form
@@ -59,8 +59,8 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
                                f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
     smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode)).min(axis=1) if definite else np.ones(1)
     if np.any(smallest <= 0):
-        raise RefutedBound(f"the {what}'s mass matrix is not positive definite at a seeded state "
-                           f"(smallest eigenvalue {smallest.min():.3g})")
+        raise IndefiniteMassMatrix(f"the {what}'s mass matrix is not positive definite at a seeded state "
+                                   f"(smallest eigenvalue {smallest.min():.3g})", float(smallest.min()))
 
 
 def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,

@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...errors import OptionError, OutmatchedError
-from ...model.coefficients import CoefficientSet
+from ...errors import IndefiniteMassMatrix, OptionError, OutmatchedError
+from ...model.coefficients import CoefficientSet, I
 from ...model.expansion import EXACT, exact_fit, multi_indices
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia
@@ -70,37 +70,49 @@ def compile_plan(
         if kept > beat:
             raise OutmatchedError(f"cannot win: at this target its exact expansion keeps at least {kept:,} terms, "
                                   f"a multiplication each, against {beat:,} operations")
-    keep = _prune(bound, PRUNE_SHARE * left, protect=diagonal)  # I_ii's constant term stays
-    cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
-    np.add.at(cost, cols[~keep], bound[~keep])
-    rows, cols = rows[keep], cols[keep]
-    values, kinds, scales, rounding = _choose_storage(coef, rows, cols, weights, left - cost.sum(axis=0), storage)
-    cost += rounding
-    order = np.lexsort((rows, cols))
-    rows, cols, values = rows[order], cols[order], values[order]
-    used = np.unique(rows)
-    remap = np.full(len(alpha), -1)
-    remap[used] = np.arange(len(used))
-    plan = Plan(
-        provenance=Provenance.of(robot), bases=tuple(bases),
-        reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
-        term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
-        dropped=tuple(dropped), tolerance=target, tolerance_spec=spec_text(max_error), measured={},
-    )
-    if budget is not None and plan.bytes > budget:
-        best = _best_within(plan, bound[keep][order], budget)
-        raise OptionError(
-            f"--max-error {spec_text(max_error)} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
-            f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
+
+    def pruned(protect: np.ndarray) -> Plan:
+        """The exact expansion pruned within the budget, `protect`ed terms kept, stored and checked
+        (IndefiniteMassMatrix where its mass matrix is not positive definite at a seeded state)."""
+        keep = _prune(bound, PRUNE_SHARE * left, protect=protect)  # I_ii's constant term stays
+        cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
+        np.add.at(cost, cols[~keep], bound[~keep])
+        kept_rows, kept_cols = rows[keep], cols[keep]
+        values, kinds, scales, rounding = _choose_storage(coef, kept_rows, kept_cols, weights, left - cost.sum(axis=0), storage)
+        cost += rounding
+        order = np.lexsort((kept_rows, kept_cols))
+        kept_rows, kept_cols, values = kept_rows[order], kept_cols[order], values[order]
+        used = np.unique(kept_rows)
+        remap = np.full(len(alpha), -1)
+        remap[used] = np.arange(len(used))
+        plan = Plan(
+            provenance=Provenance.of(robot), bases=tuple(bases),
+            reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=kept_cols.astype(np.int64),
+            term_alpha=remap[kept_rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
+            dropped=tuple(dropped), tolerance=target, tolerance_spec=spec_text(max_error), measured={},
         )
-    bound = plan.error_bound  # derived; with a joint dropped by sampling, its sampled part
-    if np.any(bound > target * (1 + 1e-12)):
-        worst = int(np.argmax(bound / target))
-        raise OptionError(f"--max-error {spec_text(max_error)}: the plan's bound reaches {bound[worst]:.3g} on "
-                          f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise --max-error")
-    plan.measured = check_against_rnea(plan, dyn, robot, bound, {"samples": seed, "held_out": seed + 1}, samples,
-                                       what="plan")  # its own bound, which the target holds
-    check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
+        if budget is not None and plan.bytes > budget:
+            best = _best_within(plan, bound[keep][order], budget)
+            raise OptionError(
+                f"--max-error {spec_text(max_error)} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
+                f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
+            )
+        derived = plan.error_bound  # derived; with a joint dropped by sampling, its sampled part
+        if np.any(derived > target * (1 + 1e-12)):
+            worst = int(np.argmax(derived / target))
+            raise OptionError(f"--max-error {spec_text(max_error)}: the plan's bound reaches {derived[worst]:.3g} on "
+                              f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise --max-error")
+        plan.measured = check_against_rnea(plan, dyn, robot, derived, {"samples": seed, "held_out": seed + 1}, samples,
+                                           what="plan")  # its own bound, which the target holds
+        check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
+        return plan
+
+    try:
+        return pruned(diagonal)
+    except IndefiniteMassMatrix:  # huge velocity limits make inertia terms small beside the target, and pruning
+        pass                       # them can leave M indefinite: keep every inertia term, as grids do
+    plan = pruned(diagonal | (CoefficientSet(robot.dof).ids[cols, 0] == I))
+    plan.notes = ("pruning the mass matrix's terms left it indefinite at a seeded state: every inertia term is kept",)
     return plan
 
 
