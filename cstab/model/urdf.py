@@ -235,7 +235,8 @@ def _check_links(robot, origin: str, info: UrdfInfo) -> None:
             raise RobotError(f"{origin}: link {link.name} has a non-finite inertia")
         eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         scale = max(float(np.abs(eig).max()), 1e-30)
-        if eig.min() < -1e-9 * scale:
+        slack = max(1e-9 * scale, 1e-12 * largest)  # noise: icub writes an inertia of 0 with a 1e-20 product term
+        if eig.min() < -slack:
             problem = (f"has an inertia that is not positive semi-definite (principal moments "
                        f"{np.round(eig, 9).tolist()} [kg·m²])")
             if link.name not in static:
@@ -244,7 +245,7 @@ def _check_links(robot, origin: str, info: UrdfInfo) -> None:
                                  "so it is ignored")
             continue
         excess = max(eig[a] - eig[(a + 1) % 3] - eig[(a + 2) % 3] for a in range(3))
-        if excess > 1e-9 * scale:
+        if excess > slack:
             moments = f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
             if excess > PLACEHOLDER * largest and link.name not in static:
                 raise RobotError(f"{origin}: link {link.name} violates the triangle inequality of inertia: {moments}")
