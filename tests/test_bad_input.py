@@ -38,7 +38,10 @@ URDF_CASES = {
     "kinematic_loop": (UR5.replace("</robot>", '<joint name="loopy" type="fixed"><parent link="base_link"/>'
                                    '<child link="wrist_3_link"/></joint></robot>'), "kinematic loop"),
     "floating_base": (mutate('<joint name="shoulder_pan_joint" type="revolute">',
-                             '<joint name="shoulder_pan_joint" type="floating">'), "--lock shoulder_pan_joint"),
+                             '<joint name="shoulder_pan_joint" type="floating">'),
+                      "joint shoulder_pan_joint is a floating joint carrying its base.*--fixed-base"),
+    "floating_joint": (mutate('<joint name="elbow_joint" type="revolute">',
+                              '<joint name="elbow_joint" type="floating">'), "--lock elbow_joint"),
     "planar": (mutate('<joint name="elbow_joint" type="revolute">', '<joint name="elbow_joint" type="planar">'),
                "--lock elbow_joint"),
 }

@@ -123,7 +123,7 @@ def test_robots_with_a_bad_inertia_where_it_does_not_matter_load_with_a_warning(
     semi-definite) cannot make a mass matrix indefinite: both load, saying so."""
     from cstab.model.robots import load_robot
 
-    r = load_robot(name)
+    r = load_robot(name, fixed_base=name == "hyq")  # hyq is a legged robot: its base bolted to the world
     assert any(link in w and ("ignored" in w or "placeholder" in w) for w in r.warnings), r.warnings
     q = np.zeros((1, r.dof))
     from cstab.model.dynamics import Dynamics
@@ -134,10 +134,14 @@ def test_robots_with_a_bad_inertia_where_it_does_not_matter_load_with_a_warning(
 
 
 def test_a_floating_base_robot_is_said_to_be_held_fixed_at_its_base():
+    from cstab.errors import RobotError
     from cstab.model.robots import load_robot
 
-    talos = load_robot("talos")
-    assert any("floating-base robot" in w and "leg_left_1_joint" in w for w in talos.warnings)
+    with pytest.raises(RobotError, match="talos is a floating-base robot.*--fixed-base"):
+        load_robot("talos")
+    talos = load_robot("talos", fixed_base=True)
+    assert any(w.startswith("--fixed-base: talos is a floating-base robot") and "hanging from its base" in w
+               for w in talos.warnings)
     assert not any("floating-base" in w for w in load_robot("ur5").warnings + load_robot("kinova").warnings)
 
 

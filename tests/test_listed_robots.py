@@ -1,8 +1,9 @@
 """Every robot `cstab robots` lists, as it comes, built at 1% as a user builds it, its bound checked
 against Pinocchio at random, corner and searched states (the slow tier: `make fuzz`, or
-CSTAB_LISTED_ROBOTS=1). A robot the build refuses with a one-line error (an inertia that breaks
-the triangle inequality, a float bound over the target) or that takes over a minute is skipped
-with the reason; an internal error, or a state over the bound, fails.
+CSTAB_LISTED_ROBOTS=1). A floating-base robot, refused in one line, is built again with
+--fixed-base, as its user would. A robot the build refuses with a one-line error (an inertia that
+breaks the triangle inequality, a float bound over the target) or that takes over a minute is
+skipped with the reason; an internal error, or a state over the bound, fails.
 """
 
 from __future__ import annotations
@@ -30,13 +31,16 @@ def test_listed_robot_builds_at_one_percent_within_its_bound(tmp_path, name):
     command = [sys.executable, "-m", "cstab", "build", name, "--max-error", "1%", "-o", str(out), "-q"]
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=MINUTE)
+        fixed_base = done.returncode != 0 and "--fixed-base" in done.stderr  # a legged robot: as a user goes on
+        if fixed_base:
+            done = subprocess.run(command + ["--fixed-base"], capture_output=True, text=True, timeout=MINUTE)
     except subprocess.TimeoutExpired:
         pytest.skip(f"{name}: over {MINUTE} s")
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr, done.stderr
     if done.returncode != 0:
         pytest.skip(f"{name}: refused: {done.stderr.strip().splitlines()[-1]}")
     form = load(out)
-    r = load_robot(name, lock=tuple(f"{k}={v}" for k, v in form.provenance.locked.items()))
+    r = load_robot(name, lock=tuple(f"{k}={v}" for k, v in form.provenance.locked.items()), fixed_base=fixed_base)
     dyn = Dynamics(r, threads=1)
     q, qd, qdd = sample_states(r, 300, 5)
     cq, cqd, cqdd = corner_states(r, 300, 6)

@@ -83,7 +83,7 @@ def test_unknown_name_suggests_the_closest(fresh_dir):
     assert res.exit_code == 1 and "did you mean ur5?" in res.output and len(res.output) < 200
 
 
-@pytest.mark.parametrize("name", ["UR5", "ur5_description", "ur5_limited", "talos_arm"])
+@pytest.mark.parametrize("name", ["UR5", "ur5_limited", "talos_arm"])
 def test_names_in_any_case_and_from_the_loaders(fresh_dir, name):
     res = run("build", name, "--max-error", "1%", "--method", "compute", "-o", "x.h5", "-q")
     assert res.exit_code == 0, res.output

@@ -83,12 +83,19 @@ class RobotSpec:
     ranges: tuple[str, ...]
     max_velocity: tuple[str, ...]
     max_acceleration: tuple[str, ...]
+    effort: tuple[str, ...]
+    repair_inertia: bool
+    fixed_base: bool
+
+    def _options(self) -> dict:
+        return {"effort": self.effort, "repair_inertia": self.repair_inertia, "fixed_base": self.fixed_base}
 
     def load(self, ctx):
         """The Robot (or a fitted robot's file, identify.load_any), its warnings said on stderr."""
         from ..fit.identify import load_any
 
-        bot = load_any(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
+        bot = load_any(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration,
+                       **self._options())
         for message in bot.warnings:
             ctx.warn(message)
         return bot
@@ -97,7 +104,8 @@ class RobotSpec:
         """This robot as the prior of a fit: how to rebuild it."""
         from ..fit.identify import prior_spec
 
-        return prior_spec(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration)
+        return prior_spec(self.name, self.params, self.lock, self.ranges, self.max_velocity, self.max_acceleration,
+                          **self._options())
 
 
 def _complete_robot(ctx, param, incomplete):
@@ -106,10 +114,14 @@ def _complete_robot(ctx, param, incomplete):
     return complete_robot(ctx, param, incomplete)
 
 
+ROBOT_OPTIONS = ("robot", "params", "lock", "ranges", "max_velocity", "max_acceleration", "effort", "repair_inertia",
+                 "fixed_base")
+
+
 def robot_options(func):
-    """ROBOT, --param, --lock, --range, --max-velocity, --max-acceleration, as `robot: RobotSpec`."""
-    return _stack(_packed(("robot", "params", "lock", "ranges", "max_velocity", "max_acceleration"), "robot",
-                          lambda robot, **rest: RobotSpec(robot, **rest))(func), [
+    """ROBOT, --param, --lock, --range, --max-velocity, --max-acceleration, --effort, --repair-inertia,
+    --fixed-base, as `robot: RobotSpec`."""
+    return _stack(_packed(ROBOT_OPTIONS, "robot", lambda robot, **rest: RobotSpec(robot, **rest))(func), [
         click.argument("robot", shell_complete=_complete_robot),
         click.option("--param", "params", multiple=True, metavar="NAME=VALUE",
                      help="Parameter of a built-in model, e.g. m2=1.5 (see `cstab robots`)."),
@@ -118,9 +130,21 @@ def robot_options(func):
         click.option("--range", "ranges", multiple=True, metavar="JOINT=LO:HI",
                      help="Range of JOINT [rad or m] for tables and error bounds, instead of its URDF limits."),
         click.option("--max-velocity", multiple=True, metavar="[JOINT=]V",
-                     help="Velocity bound [rad/s or m/s] for error bounds; default: URDF limits."),
+                     help="Velocity bound [rad/s or m/s] for error bounds, JOINT=V or all=V (e.g. all=10); "
+                          "default: URDF limits."),
         click.option("--max-acceleration", multiple=True, metavar="[JOINT=]A",
                      help="Acceleration bound [rad/s² or m/s²]; default 10."),
+        click.option("--effort", multiple=True, metavar="[JOINT=]E",
+                     help="Effort limit [N·m or N] a percentage target is of, JOINT=E or all=E (e.g. all=2.5), "
+                          "instead of the URDF's."),
+        click.option("--repair-inertia", is_flag=True,
+                     help="Replace each inertia that breaks the triangle inequality (or is not positive "
+                          "semi-definite) by the nearest consistent one, saying what changed; bounds are then "
+                          "against the repaired model (e.g. cstab build allegro_right_hand --repair-inertia)."),
+        click.option("--fixed-base", is_flag=True,
+                     help="Compile a floating-base robot (legs, a humanoid) with its base bolted to the world at "
+                          "its reference pose: torques of the robot hanging from its base (e.g. cstab build solo12 "
+                          "--fixed-base)."),
     ])
 
 

@@ -17,7 +17,7 @@ def robots(fmt: str) -> None:
     """List the robots that can be named (a URDF path works too).
 
     Built-in models take --param NAME=VALUE; the others are example-robot-data's URDFs
-    (file stems and its loader names; robot_descriptions' NAME_description works too).
+    (file stems and its loader names). Any other robot: give its URDF file's path.
 
     \b
     Examples:

@@ -252,25 +252,31 @@ def _columns(robot: Robot, log: Log) -> np.ndarray:
 FITTED_SUFFIXES = (".h5", ".hdf5")
 
 
-def load_any(arg: str, params=(), lock=(), ranges=(), max_velocity=(), max_acceleration=()) -> Robot:
+def load_any(arg: str, params=(), lock=(), ranges=(), max_velocity=(), max_acceleration=(), *, effort=(),
+             repair_inertia: bool = False, fixed_base: bool = False) -> Robot:
     """A robot argument: a URDF, a name, a built-in model (robots.load_robot), or the HDF5 file of
     a fitted robot's form (`cstab fit -o FILE.h5`), which is that robot."""
     from ..model.robots import load_robot
 
     if Path(arg).suffix.lower() in FITTED_SUFFIXES:
         given = [name for name, v in (("--param", params), ("--lock", lock), ("--range", ranges),
-                                      ("--max-velocity", max_velocity), ("--max-acceleration", max_acceleration)) if v]
+                                      ("--max-velocity", max_velocity), ("--max-acceleration", max_acceleration),
+                                      ("--effort", effort), ("--repair-inertia", repair_inertia),
+                                      ("--fixed-base", fixed_base)) if v]
         if given:
             raise OptionError(f"{', '.join(given)}: a fitted robot ({arg}) keeps the options it was fitted with; "
                               "fit again to change them")
         return load_fitted(Path(arg))
-    return load_robot(arg, params, lock, ranges, max_velocity, max_acceleration)
+    return load_robot(arg, params, lock, ranges, max_velocity, max_acceleration, effort=effort,
+                      repair_inertia=repair_inertia, fixed_base=fixed_base)
 
 
-def prior_spec(arg: str, params=(), lock=(), ranges=(), max_velocity=(), max_acceleration=()) -> dict:
+def prior_spec(arg: str, params=(), lock=(), ranges=(), max_velocity=(), max_acceleration=(), *, effort=(),
+               repair_inertia: bool = False, fixed_base: bool = False) -> dict:
     """How to rebuild a prior robot: its argument and options, as load_any takes them."""
     return {"robot": str(arg), "params": list(params), "lock": list(lock), "ranges": list(ranges),
-            "max_velocity": list(max_velocity), "max_acceleration": list(max_acceleration)}
+            "max_velocity": list(max_velocity), "max_acceleration": list(max_acceleration), "effort": list(effort),
+            "repair_inertia": bool(repair_inertia), "fixed_base": bool(fixed_base)}
 
 
 def load_fitted(path: Path) -> Robot:
@@ -285,7 +291,9 @@ def load_fitted(path: Path) -> Robot:
                          "robot itself (URDF, name or built-in model)")
     spec = record.prior
     prior = load_any(spec["robot"], spec["params"], spec["lock"], spec["ranges"], spec["max_velocity"],
-                     spec["max_acceleration"])
+                     spec["max_acceleration"], effort=spec.get("effort", []),  # absent in fits before these options
+                     repair_inertia=bool(spec.get("repair_inertia", False)),
+                     fixed_base=bool(spec.get("fixed_base", False)))
     if prior.sha256 != record.prior_sha256:
         raise RobotError(f"{path}: its prior {spec['robot']} has changed since the fit (sha256 "
                          f"{prior.sha256[:12]}…, fitted to {record.prior_sha256[:12]}…); fit again")

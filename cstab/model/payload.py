@@ -169,18 +169,24 @@ def payload_spec(robot, link: str, max_mass: float = DEFAULT_MAX_MASS, radius: f
     import pinocchio as pin
 
     frames = [f for f in model.frames if f.name != "universe"]
-    links = [f.name for f in frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
-    names = links + [f.name for f in frames if f.name not in links]  # links first in suggestions
-    if link not in names:
-        raise OptionError(f"--payload {link!r}: {robot.name} has no link or frame of that name; {suggest(link, names, 'links')}")
+    last = [j for j in range(1, model.njoints) if j not in set(model.parents[1:])]
+    if len(last) != 1:
+        raise OptionError(f"--payload {link}: {robot.name} is a tree with {len(last)} last moving bodies "
+                          f"({', '.join(model.names[j] for j in last[:4])}{' ...' if len(last) > 4 else ''}); "
+                          "a payload rides on the last moving body of a serial chain")
+    # what is accepted: the links (then the other frames) on the chain's last moving body
+    on = [f for f in frames if f.parentJoint == last[0]]
+    accepted = ([f.name for f in on if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
+                + [f.name for f in on if f.type not in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)])
+    if link not in {f.name for f in frames}:
+        raise OptionError(f"--payload {link!r}: {robot.name} has no link or frame of that name; "
+                          f"{suggest(link, accepted, 'links (on the last moving body)')}")
     frame = model.frames[model.getFrameId(link)]
     jid = int(frame.parentJoint)
-    last = [j for j in range(1, model.njoints) if j not in set(model.parents[1:])]
-    if jid == 0 or jid not in last or len(last) != 1:
-        on = [f.name for f in model.frames if f.parentJoint in last and f.name != "universe"]
+    if jid != last[0]:
         where = "the fixed base" if jid == 0 else f"the body of joint {model.names[jid]}"
         raise OptionError(f"--payload {link}: it rides on {where}, not on the chain's last moving body; "
-                          f"give one of {', '.join(on[:6])}" + (" ..." if len(on) > 6 else ""))
+                          f"give one of {', '.join(accepted[:6])}" + (" ..." if len(accepted) > 6 else ""))
     placement = frame.placement
     return PayloadSpec(link, jid - 1, square(np.array(placement.rotation)), np.array(placement.translation),
                        float(max_mass), float(radius))

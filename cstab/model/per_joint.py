@@ -54,15 +54,19 @@ def to_float(text: str, option: str) -> float:
     return value
 
 
+ALL = "all"  # `all=VALUE`: the value of every joint (unless the robot has a joint of that name)
+
+
 def per_joint(
     items: Sequence[str], option: str, valid: Sequence[str], example: str
 ) -> tuple[str | None, dict[str, str]]:
-    """Split values of a repeatable option: (value for all joints or None, {joint: value})."""
+    """Split values of a repeatable option: (value for all joints or None, {joint: value}); a bare
+    VALUE and `all=VALUE` are for all joints, a later item overriding an earlier one."""
     default: str | None = None
     named: dict[str, str] = {}
     for item in items:
         name, value = split_assignment(item, option, example)
-        if name is None:
+        if name is None or (name == ALL and ALL not in valid):
             default = value
         else:
             named[name] = value

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import RobotError
 from . import per_joint
 from .rods import parse_params, rod_models
-from .urdf import UrdfInfo, read_urdf_text, validate
+from .urdf import UrdfInfo, placeholder_warnings, read_urdf_text, validate
 
 DEFAULT_VELOCITY = {"revolute": math.pi, "continuous": math.pi, "prismatic": 1.0}  # [rad/s], [m/s]
 DEFAULT_ACCELERATION = 10.0  # [rad/s² or m/s²], the documented default of --max-acceleration
@@ -50,7 +50,19 @@ ALIASES = {
     "solo8": "solo",
     "g1": "g1_29dof_rev_1_0",
 }
-DESCRIPTION_SUFFIX = "_description"  # robot_descriptions' names: ur5_description is ur5
+# example-robot-data's URDF stems whose Python loader builds the model on a free-flyer root joint
+# (its `free_flyer = True`): legged robots, humanoids, drones, pr2's mobile base. The stems that
+# loader does not name are classed by what they are: alexander_v1.lowerBodyOnly (legs), centauro
+# (legs), g1 (a humanoid; its URDF carries the floating joint, commented out), human, iris (a
+# drone), romeo_small, romeo_laas_small and talos_reduced_corrected (humanoids).
+FREE_FLYER = frozenset({
+    "a1", "anymal", "anymal-kinova", "b1", "b1-z1", "bolt", "borinot_flying_arm_2", "go1", "go2",
+    "hextilt_flying_arm_5", "hyq_no_sensors", "icub", "icub_reduced", "iris_simple", "laikago", "pr2",
+    "quadrotor_base", "quadruped", "romeo", "simple_humanoid", "simple_humanoid_classical", "solo", "solo12",
+    "talos_full_v2", "talos_full_v2_box", "talos_reduced", "talos_reduced_box",
+    "alexander_v1.lowerBodyOnly", "centauro", "g1_29dof_rev_1_0", "g1_29dof_with_hand_rev_1_0", "human", "iris",
+    "romeo_small", "romeo_laas_small", "talos_reduced_corrected",
+})
 _PIN_KINDS = {
     "JointModelRX": "revolute",
     "JointModelRY": "revolute",
@@ -190,16 +202,11 @@ def robot_names() -> dict[str, str]:
 
 
 def resolve_name(arg: str) -> str | None:
-    """The robot name `arg` means: exactly, in any case, or without robot_descriptions'
-    "_description" suffix; None if it names no robot."""
+    """The robot name `arg` means: exactly, or in any case; None if it names no robot."""
     names = robot_names()
-    lower = {n.lower(): n for n in names}
-    for candidate in (arg, arg.removesuffix(DESCRIPTION_SUFFIX)):
-        if candidate in names:
-            return candidate
-        if candidate.lower() in lower:
-            return lower[candidate.lower()]
-    return None
+    if arg in names:
+        return arg
+    return {n.lower(): n for n in names}.get(arg.lower())
 
 
 def unknown_robot(arg: str) -> str:
@@ -207,8 +214,10 @@ def unknown_robot(arg: str) -> str:
     import difflib
 
     names = list(robot_names())
-    close = difflib.get_close_matches(arg.lower(), [n.lower() for n in names], n=3, cutoff=0.6)
     by_lower = {n.lower(): n for n in names}
+    stem = arg.lower().removesuffix("_description")  # a ROS package's name for its robot
+    close = ([stem] if stem != arg.lower() and stem in by_lower else []) or difflib.get_close_matches(
+        arg.lower(), list(by_lower), n=3, cutoff=0.6)
     hint = f" (did you mean {' or '.join(by_lower[c] for c in close)}?)" if close else ""
     return f"unknown robot {arg!r}{hint}: give a URDF path or a name (`cstab robots` lists all {len(names)})"
 
@@ -228,11 +237,23 @@ def load_robot(
     ranges: tuple[str, ...] | list[str] = (),
     max_velocity: tuple[str, ...] | list[str] = (),
     max_acceleration: tuple[str, ...] | list[str] = (),
+    *,
+    effort: tuple[str, ...] | list[str] = (),
+    repair_inertia: bool = False,
+    fixed_base: bool = False,
 ) -> Robot:
-    """Resolve a robot argument and apply the joint options (see `cstab build --help`)."""
+    """Resolve a robot argument and apply the joint options (see `cstab build --help`).
+
+    `effort` sets effort limits ([JOINT=]E or all=E [N·m or N]) as `max_velocity` sets velocity
+    bounds. `repair_inertia` replaces each inconsistent inertia a joint moves by the nearest
+    consistent one (model/inertia.py), in the Pinocchio model too: every bound is then against
+    the repaired model. A floating-base robot (a floating joint carrying the URDF's base, or one
+    example-robot-data loads on a free-flyer, FREE_FLYER) is refused unless `fixed_base`: its base
+    is then bolted to the world at its reference pose."""
     values = parse_params(params)
     models = rod_models()
     path = Path(arg).expanduser()
+    free_flyer = False
     if arg in models:
         text, source, base_dir, name = models[arg].urdf(values), f"builtin:{arg}", None, arg
     elif values:
@@ -244,30 +265,62 @@ def load_robot(
     else:
         known = resolve_name(arg)
         if known in models:
-            return load_robot(known, params, lock, ranges, max_velocity, max_acceleration)
+            return load_robot(known, params, lock, ranges, max_velocity, max_acceleration, effort=effort,
+                              repair_inertia=repair_inertia, fixed_base=fixed_base)
         if known is None:
             raise RobotError(unknown_robot(arg))
         shipped = erd_robots()
         path = shipped[ALIASES.get(known, known)]
         text, source, base_dir = read_urdf_text(path), f"example-robot-data:{path.name}", None
-        name = arg
-    info = validate(text, source, base_dir)
+        name, free_flyer = arg, path.stem in FREE_FLYER
+    info = validate(text, source, base_dir, repair_inertia)
     robot_name = name or info.name
-    model, locked = _pinocchio_model(info, source, per_joint.parse_locks(lock))
-    joints = _joints(model, info, ranges, max_velocity, max_acceleration)
+    locks = per_joint.parse_locks(lock)
+    base = _fixed_base(info, robot_name, source, free_flyer, fixed_base, locks)
+    model, locked = _pinocchio_model(info, source, locks)
+    joints = _joints(model, info, ranges, max_velocity, max_acceleration, effort, builtin=arg in models)
+    info.warnings.extend(f"--repair-inertia: {r.describe()}, the nearest consistent inertia (mass, centre of mass "
+                         "and principal axes kept); Pinocchio's model has it too, and every bound is certified "
+                         "against this repaired model" for r in info.repairs)
     return Robot(
         name=robot_name,
-        source=source,
-        sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+        source=source + ("; inertia repaired (--repair-inertia)" if info.repairs else "") + base,
+        sha256=hashlib.sha256((info.model_text if info.repairs else text).encode("utf-8")).hexdigest(),
         parameters=({n: p.default for n, p in models[arg].params.items()} | values)
         if arg in models
         else {},
         locked=locked,
         model=model,
         joints=joints,
-        urdf_text=text,
+        urdf_text=info.model_text if info.repairs else text,
         warnings=info.warnings,
     )
+
+
+FIXED_BASE_MEANING = ("the base is bolted to the world at its reference pose: the floating base's 6 degrees of "
+                      "freedom are not modelled, and every torque is that of the robot hanging from its base "
+                      "(not standing, walking or flying)")
+
+
+def _fixed_base(info: UrdfInfo, name: str, source: str, free_flyer: bool, fixed_base: bool,
+                locks: dict[str, float]) -> str:
+    """Refuse a floating-base robot without --fixed-base; with it, lock the floating joint that
+    carries the base (if the URDF has one) at its reference pose in `locks`, and warn what that
+    means. The note the robot's source gets ("" for a robot whose base is fixed)."""
+    floating = info.floating if info.floating not in locks else None
+    if not (floating or free_flyer):
+        if fixed_base and info.floating is None:
+            info.warnings.append(f"--fixed-base changes nothing: {name} has no floating base")
+        return ""
+    why = (f"joint {floating} is a floating joint carrying its base" if floating
+           else "example-robot-data loads it on a free-flyer root joint")
+    if not fixed_base:
+        raise RobotError(f"{source}: {name} is a floating-base robot ({why}); cstab compiles robots fixed to the "
+                         "world: give --fixed-base to bolt its base to the world at its reference pose")
+    if floating:
+        locks[floating] = 0.0
+    info.warnings.append(f"--fixed-base: {name} is a floating-base robot ({why}); {FIXED_BASE_MEANING}")
+    return "; base fixed (--fixed-base)"
 
 
 def _pinocchio_model(info: UrdfInfo, source: str, locks: dict[str, float]):
@@ -371,14 +424,18 @@ def _captured_stderr():
             lines.extend(sink.read().decode("utf-8", "replace").splitlines())
 
 
-def _joints(model, info: UrdfInfo, ranges, max_velocity, max_acceleration) -> tuple[Joint, ...]:
-    """Joints in model order, with tabulated ranges and state bounds."""
+def _joints(model, info: UrdfInfo, ranges, max_velocity, max_acceleration, effort,
+            builtin: bool = False) -> tuple[Joint, ...]:
+    """Joints in model order, with tabulated ranges, state bounds and effort limits; a warning
+    where the URDF's limits look like placeholders (urdf.placeholder_warnings; not for a built-in
+    model)."""
     names = [model.names[j] for j in range(1, model.njoints)]
     range_over = per_joint.parse_ranges(ranges, names)
     vel_over = per_joint.positive_per_joint(max_velocity, "--max-velocity", names, "elbow_joint=2.0")
     acc_over = per_joint.positive_per_joint(
         max_acceleration, "--max-acceleration", names, "elbow_joint=5.0"
     )
+    effort_over = per_joint.positive_per_joint(effort, "--effort", names, "elbow_joint=150")
     joints = []
     for jid, name in enumerate(names, start=1):
         kind = _PIN_KINDS[model.joints[jid].shortname()]
@@ -409,7 +466,9 @@ def _joints(model, info: UrdfInfo, ranges, max_velocity, max_acceleration) -> tu
                 periodic=periodic,
                 velocity=float(velocity),
                 acceleration=float(acc_over.get(name, DEFAULT_ACCELERATION)),
-                effort=urdf.effort,
+                effort=effort_over.get(name, urdf.effort),
             )
         )
+    if not builtin:
+        info.warnings.extend(placeholder_warnings(joints, set(effort_over), set(vel_over)))
     return tuple(joints)

@@ -1,4 +1,5 @@
-"""Read and validate a URDF with yourdfpy: joint limits, mass properties, structure."""
+"""Read and validate a URDF with yourdfpy: joint limits (and those that look like placeholders),
+mass properties, structure."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError
+from .inertia import Repair, nearest_consistent
 
 SUPPORTED = ("revolute", "continuous", "prismatic")
 
@@ -37,7 +39,9 @@ class UrdfInfo:
     name: str
     joints: dict[str, UrdfJoint]
     warnings: list[str] = field(default_factory=list)
-    model_text: str = ""  # the text Pinocchio loads: `text` with limits urdfdom insists on
+    model_text: str = ""  # the text Pinocchio loads: `text` with limits urdfdom insists on, inertias repaired
+    repairs: list[Repair] = field(default_factory=list)  # inertias --repair-inertia replaced
+    floating: str | None = None  # the floating joint that carries the base (a floating-base robot), if any
 
 
 def read_urdf_text(path: Path) -> str:
@@ -57,8 +61,10 @@ def read_urdf_text(path: Path) -> str:
     return text
 
 
-def validate(text: str, origin: str, base_dir: Path | None = None) -> UrdfInfo:
-    """Parse and check URDF `text` (from `origin`, for messages); raise RobotError if unusable."""
+def validate(text: str, origin: str, base_dir: Path | None = None, repair_inertia: bool = False) -> UrdfInfo:
+    """Parse and check URDF `text` (from `origin`, for messages); raise RobotError if unusable.
+    With `repair_inertia`, inconsistent inertias of moving links are repaired instead of refused
+    (`info.repairs`; `info.model_text` carries them)."""
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -84,17 +90,24 @@ def validate(text: str, origin: str, base_dir: Path | None = None) -> UrdfInfo:
     info = UrdfInfo(text=text, name=robot.name or "robot", joints={})
     for joint in robot.joints:
         info.joints[joint.name] = _joint(joint, origin, info.warnings)
-    _check_links(robot, origin, info)
-    _check_root(robot, info)
+    _check_links(robot, origin, info, repair_inertia)
+    _floating_root(robot, info)
     _check_meshes(robot, base_dir, info.warnings)
-    info.model_text = _for_pinocchio(root, text)
+    info.model_text = _for_pinocchio(root, text, info.repairs)
     return info
 
 
-def _for_pinocchio(root: ET.Element, text: str) -> str:
+def _for_pinocchio(root: ET.Element, text: str, repairs: list[Repair]) -> str:
     """URDF text urdfdom accepts: a revolute joint without <limit> gets a placeholder one
-    (cstab tabulates such joints over a full turn and never reads Pinocchio's limits)."""
+    (cstab tabulates such joints over a full turn and never reads Pinocchio's limits); and each
+    repaired inertia in place of the link's own (written to 17 digits: the same doubles)."""
     changed = False
+    links = {e.get("name"): e for e in root.findall("link")}
+    for repair in repairs:
+        element = links[repair.link].find("inertial/inertia")
+        for name, (r, c) in INERTIA_ATTRIBUTES.items():
+            element.set(name, repr(float(repair.inertia[r, c])))
+        changed = True
     for joint in root.findall("joint"):
         if joint.get("type") == "revolute" and joint.find("limit") is None:
             ET.SubElement(joint, "limit", {"lower": "0", "upper": "0", "effort": "0", "velocity": "0"})
@@ -173,6 +186,8 @@ def _joint(joint, origin: str, warnings: list[str]) -> UrdfJoint:
     return UrdfJoint(joint.name, kind, lower, upper, velocity, effort, mimic)
 
 
+INERTIA_ATTRIBUTES = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2), "izz": (2, 2)}
+REPAIR_HINT = "--repair-inertia replaces it with the nearest consistent inertia (and says what changed)"
 PLACEHOLDER = 1e-4  # of the robot's largest inertia entry: a triangle-inequality excess below is a placeholder's
 
 
@@ -193,30 +208,21 @@ def _static_links(robot, info: UrdfInfo) -> set[str]:
     return static
 
 
-def _check_root(robot, info: UrdfInfo) -> None:
-    """Say so when the robot looks like a floating-base one (legs, a humanoid): two or more chains
-    of three or more moving joints hang from its base, which cstab holds fixed to the world."""
+def _floating_root(robot, info: UrdfInfo) -> None:
+    """`info.floating`: the floating joint that carries the robot's base, if any: a joint of type
+    floating whose parent is the root link or a link fixed to it (its child is then the base, free
+    in the world: a legged robot, a humanoid, a drone)."""
     static = _static_links(robot, info)
-    children: dict[str, list] = {}
-    for joint in robot.joints:
-        children.setdefault(joint.parent, []).append(joint)
-
-    def depth(joint) -> int:
-        own = int(info.joints[joint.name].type != "fixed")
-        return own + max([depth(j) for j in children.get(joint.child, [])] or [0])
-
-    chains = [j.name for j in robot.joints if j.parent in static and info.joints[j.name].type != "fixed"
-              and depth(j) >= 3]
-    if len(chains) >= 2:
-        info.warnings.append(f"{len(chains)} chains of joints ({', '.join(chains[:4])}{', ...' if len(chains) > 4 else ''}) "
-                             "hang from the base: a floating-base robot (legs, a humanoid) is treated here as fixed "
-                             "to the world at its base, and every form holds that fixed-base robot's dynamics")
+    info.floating = next((j.name for j in robot.joints if info.joints[j.name].type == "floating"
+                          and j.parent in static), None)
 
 
-def _check_links(robot, origin: str, info: UrdfInfo) -> None:
+def _check_links(robot, origin: str, info: UrdfInfo, repair: bool) -> None:
     """Masses and inertias: physically valid where a joint moves them (a link fixed to the base
     is not part of any dynamics a table holds: warned about and ignored), and every moving joint
-    carries mass."""
+    carries mass. With `repair`, an inertia a joint moves that is not positive semi-definite or
+    breaks the triangle inequality is replaced by the nearest consistent one (inertia.py) in
+    `info.repairs`, and the text Pinocchio loads carries it."""
     mass: dict[str, float] = {}
     static = _static_links(robot, info)
     largest = max([float(np.abs(np.asarray(link.inertial.inertia)).max()) for link in robot.links
@@ -235,23 +241,29 @@ def _check_links(robot, origin: str, info: UrdfInfo) -> None:
             raise RobotError(f"{origin}: link {link.name} has a non-finite inertia")
         eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         scale = max(float(np.abs(eig).max()), 1e-30)
-        if eig.min() < -1e-9 * scale:
-            problem = (f"has an inertia that is not positive semi-definite (principal moments "
-                       f"{np.round(eig, 9).tolist()} [kg·m²])")
-            if link.name not in static:
-                raise RobotError(f"{origin}: link {link.name} {problem}")
-            info.warnings.append(f"link {link.name} {problem}; no joint moves it (it is fixed to the base), "
-                                 "so it is ignored")
-            continue
+        moments = f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
         excess = max(eig[a] - eig[(a + 1) % 3] - eig[(a + 2) % 3] for a in range(3))
-        if excess > 1e-9 * scale:
-            moments = f"principal moments {np.round(eig, 9).tolist()} [kg·m²]"
-            if excess > PLACEHOLDER * largest and link.name not in static:
-                raise RobotError(f"{origin}: link {link.name} violates the triangle inequality of inertia: {moments}")
-            # a placeholder far below the robot's inertias (hyq's feet): no body has it, but it is
-            # positive semi-definite, so every mass matrix stays positive definite; used as given
-            info.warnings.append(f"link {link.name} violates the triangle inequality of inertia ({moments}), by "
-                                 f"{excess:.2g}, a placeholder: used as given")
+        if eig.min() >= -1e-9 * scale and excess <= 1e-9 * scale:
+            continue
+        if link.name in static:
+            problem = ("has an inertia that is not positive semi-definite" if eig.min() < -1e-9 * scale
+                       else "violates the triangle inequality of inertia")
+            info.warnings.append(f"link {link.name} {problem} ({moments}); no joint moves it (it is fixed to the "
+                                 "base), so it is ignored")
+            continue
+        if repair:
+            info.repairs.append(_repaired(link.name, inertia))
+            continue
+        if eig.min() < -1e-9 * scale:
+            raise RobotError(f"{origin}: link {link.name} has an inertia that is not positive semi-definite "
+                             f"({moments}); {REPAIR_HINT}")
+        if excess > PLACEHOLDER * largest:
+            raise RobotError(f"{origin}: link {link.name} violates the triangle inequality of inertia: {moments}; "
+                             f"{REPAIR_HINT}")
+        # a placeholder far below the robot's inertias (hyq's feet): no body has it, but it is
+        # positive semi-definite, so every mass matrix stays positive definite; used as given
+        info.warnings.append(f"link {link.name} violates the triangle inequality of inertia ({moments}), by "
+                             f"{excess:.2g}, a placeholder: used as given (--repair-inertia repairs it)")
     children: dict[str, list[tuple[str, str]]] = {}
     for joint in robot.joints:
         children.setdefault(joint.parent, []).append((joint.name, joint.child))
@@ -271,6 +283,12 @@ def _check_links(robot, origin: str, info: UrdfInfo) -> None:
             info.warnings.append(f"link {joint.child} has no mass; treated as massless")
 
 
+def _repaired(link: str, inertia: np.ndarray) -> Repair:
+    """The Repair of `link`'s inertia [kg·m²] (inertia.nearest_consistent)."""
+    repaired, before, after = nearest_consistent(inertia)
+    return Repair(link, tuple(float(x) for x in before), tuple(float(x) for x in after), repaired)
+
+
 def _check_meshes(robot, base_dir: Path | None, warnings: list[str]) -> None:
     """Warn (only) about mesh files that are not there: dynamics do not need them."""
     if base_dir is None:
@@ -288,3 +306,57 @@ def _check_meshes(robot, base_dir: Path | None, warnings: list[str]) -> None:
             f"{len(missing)} mesh file(s) not found (e.g. {sorted(missing)[0]}); "
             "meshes are not needed for dynamics"
         )
+
+
+# --- limits that look like placeholders ---------------------------------------------------------
+# A percentage --max-error or --tolerance is of each joint's effort limit [N·m or N], and every
+# bound is certified over |qd| up to the velocity limits [rad/s or m/s]; a URDF whose limits were
+# typed to mean "no limit" sets both without a word. The rule, applied to the limits the URDF
+# gives and the user did not set (--effort, --max-velocity):
+# * velocity: a revolute or continuous joint's limit of 100 rad/s or more (about 950 rpm at the
+#   joint, beyond any geared joint; URDFs write 100, 1000 or 10000 for "none"), or a prismatic
+#   joint's of 10 m/s or more;
+# * effort: every moving joint (two or more) has the same limit, and it is a whole multiple of
+#   5 [N·m or N]: one round number typed for all (solo12 gives 1000 N·m everywhere, so100 35 N·m
+#   on a hobby-servo arm) rather than each motor's rating.
+# The built-in models are cstab's own, with documented limits, and are not checked.
+ROTARY_PLACEHOLDER = 100.0  # [rad/s] a revolute or continuous joint's velocity limit at or above it
+LINEAR_PLACEHOLDER = 10.0  # [m/s] a prismatic joint's
+ROUND = 5.0  # [N·m or N] an effort limit that is a whole multiple of it is round
+LISTED = 3  # joints a warning names before "and N more"
+
+
+def _unit(joints, rotary: str, linear: str) -> str:
+    kinds = {j.type == "prismatic" for j in joints}
+    return " or ".join(unit for unit, linear_kind in ((rotary, False), (linear, True)) if linear_kind in kinds)
+
+
+def _names(names: list[str]) -> str:
+    more = len(names) - LISTED
+    return ", ".join(names[:LISTED]) + (f" and {more} more" if more > 0 else "")
+
+
+def placeholder_warnings(joints, effort_set: set[str], velocity_set: set[str]) -> list[str]:
+    """The warnings the rule above gives for `joints` (model.robots.Joint, their final limits),
+    skipping the joints whose effort (`effort_set`) or velocity (`velocity_set`) the user set:
+    each says what the limits set and how to give real ones."""
+    out = []
+    efforts = {j.effort for j in joints}
+    if not effort_set and len(joints) >= 2 and len(efforts) == 1:
+        effort = efforts.pop()
+        if effort is not None and effort > 0 and float(effort / ROUND).is_integer():
+            unit = _unit(joints, "N·m", "N")
+            out.append(f"every joint has the same effort limit, {effort:g} {unit}, which looks like a placeholder: "
+                       f"a percentage target (--max-error, --tolerance) is of it, 1% = {effort / 100:g} {unit} a joint "
+                       "(--max-error: or of the torque the joint needs, where smaller); give each joint's real limit "
+                       "with --effort JOINT=E (or all=E)")
+    fast = [j for j in joints if j.name not in velocity_set
+            and j.velocity >= (LINEAR_PLACEHOLDER if j.type == "prismatic" else ROTARY_PLACEHOLDER)]
+    if fast:
+        speeds = sorted({j.velocity for j in fast})
+        said = " to ".join(f"{v:g}" for v in (speeds[0], speeds[-1])[: 1 if len(speeds) == 1 else 2])
+        where = _names([j.name for j in fast])
+        out.append(f"velocity limits of {said} {_unit(fast, 'rad/s', 'm/s')} on {where} look like placeholders: "
+                   "every bound is certified over |qd| up to them, and the torque a percentage "
+                   "--max-error is of grows with them; give real ones with --max-velocity JOINT=V (or all=V)")
+    return out
