@@ -15,8 +15,8 @@ nearest to λ in the least-squares sense: λ' minimises |λ' − λ|₂ over K. 
 closed and symmetric under permuting the moments, this is also the Frobenius-nearest symmetric
 matrix to the inertia among all inertias with moments in K (the nearest point of a
 permutation-invariant set of spectra keeps the eigenvectors), so "nearest" does not depend on
-the choice of axes. Every s_i' ≥ δ > 0: the result is positive definite and its body's
-pseudo-inertia is positive definite (strictly consistent). A consistent inertia whose s_i are
+the choice of axes. Every s_i' ≥ δ > 0: the result is positive definite and, with a positive
+mass, its body's pseudo-inertia is positive definite (strictly consistent). A consistent inertia whose s_i are
 all ≥ δ is returned unchanged.
 """
 
@@ -27,8 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MARGIN = 1e-6  # δ as a share of the largest moment: far above rounding (1e-16), so the result stays strictly
-# consistent
+MARGIN = 1e-6  # δ as a share of the largest moment: far above rounding (1e-16), so strictness survives it
 TO_MOMENTS = np.array([[0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 0.0]])  # λ = TO_MOMENTS @ s
 
 
