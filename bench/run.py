@@ -19,6 +19,10 @@
 7. A payload known at run time: each arm's header with --payload LINK --payload-mass 5, its
    torque_loaded against its torque in one harness (target: <= 1.3x at -O2), and the compiled
    torque_loaded against rnea with random loads of the box attached (target: within 1%).
+8. Python at C speed: UR5's computed form, plan (both --max-error 1%) and M=4 grid evaluated from
+   Python on 10,000 states, every part, through the form's own header compiled for the host
+   (forms/native.py) against the numpy path and Pinocchio's Python loop (rnea, computeGeneralizedGravity,
+   crba, rnea without gravity, computeCoriolisMatrix per state) (target: >= 10x the loop).
 """
 
 from __future__ import annotations
@@ -471,10 +475,78 @@ def bench_payload() -> None:
         print("targets: torque_loaded <= 1.3x torque; max error / target <= 1 (torque_loaded | gravity_loaded)")
 
 
+def bench_native(count: int = 10_000) -> None:
+    """Section 8: form.torque and each part from Python, native vs numpy vs Pinocchio's Python loop."""
+    import pinocchio as pin
+
+    from cstab.forms.computed.compile import compile_computation
+    from cstab.forms.native import CACHE, compiler, enabled
+    from cstab.forms.plan.compile import compile_plan
+    from cstab.model.coefficients import PARTS
+
+    print(f"\n== 8. Python at C speed: UR5, {count:,} states, form.<part>(...) through the form's header compiled")
+    print("   for this host (ctypes) vs the numpy path (native=False) vs Pinocchio's Python loop, one call per")
+    print(f"   state; fastest of {ROUNDS} interleaved rounds [ms]; ratio = the loop's time / native's (target >= 10x)")
+    if compiler() is None or not enabled():
+        print("no C compiler on PATH, or CSTAB_NATIVE=0: skipped")
+        return
+    robot = load_robot("ur5")
+    q, qd, qdd = sample_states(robot, count, 8)
+    model = robot.model
+    data = model.createData()
+    weightless = pin.Model(model)
+    weightless.gravity = pin.Motion.Zero()
+    data0 = weightless.createData()
+    zero = np.zeros(model.nv)
+    loops = {"torque": lambda i: pin.rnea(model, data, q[i], qd[i], qdd[i]),
+             "gravity": lambda i: pin.computeGeneralizedGravity(model, data, q[i]),
+             "mass_matrix": lambda i: pin.crba(model, data, q[i]),
+             "coriolis": lambda i: pin.rnea(weightless, data0, q[i], qd[i], zero),
+             "coriolis_matrix": lambda i: pin.computeCoriolisMatrix(model, data, q[i], qd[i])}
+
+    def call(form, part: str, native: bool):
+        if part == "torque":
+            return lambda: form.torque(q, qd, qdd, native=native)
+        return lambda: form.part(part, q, qd, native=native)
+
+    def loop(part: str):
+        fn = loops[part]
+        return lambda: [fn(i) for i in range(count)]
+
+    def fastest(fn) -> float:
+        start = time.perf_counter()
+        fn()
+        return time.perf_counter() - start
+
+    forms = {"computed 1%": compile_computation(robot, "1%"), "plan 1%": compile_plan(robot, "1%"),
+             "grid M=4": build(robot, resolution=["4"])[0]}
+    before = os.environ.get(CACHE)
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ[CACHE] = tmp  # compiled here, once per form: the first call's time below
+        print(f"{'form':<13}{'part':<17}{'compile s':>10}{'native':>9}{'numpy':>9}{'loop':>9}"
+              f"{'loop/native':>13}{'numpy/native':>14}{'max |native - numpy|':>22}")
+        for label, form in forms.items():
+            for part in PARTS:
+                compile_s = fastest(call(form, part, True)) if part == "torque" else 0.0
+                runs = {"native": call(form, part, True), "numpy": call(form, part, False), "loop": loop(part)}
+                times = {key: [] for key in runs}
+                for _ in range(ROUNDS):
+                    for key, fn in runs.items():
+                        times[key].append(fastest(fn))
+                best = {key: 1e3 * min(t) for key, t in times.items()}
+                diff = float(np.abs(runs["native"]() - runs["numpy"]()).max())
+                print(f"{label:<13}{part:<17}{compile_s:>10.2f}{best['native']:>9.2f}{best['numpy']:>9.2f}"
+                      f"{best['loop']:>9.2f}{best['loop'] / best['native']:>12.1f}x{best['numpy'] / best['native']:>13.1f}x"
+                      f"{diff:>22.3g}", flush=True)
+        os.environ.pop(CACHE) if before is None else os.environ.update({CACHE: before})
+    print("compile s: the first native call (generate, compile, load; every part at once); later calls and processes")
+    print("load the cached object. max |native - numpy|: 0 for the computed form (the same arithmetic, bit for bit)")
+
+
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.path.insert(0, str(HERE))
     sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3,
-                "payload": bench_payload}
+                "payload": bench_payload, "native": bench_native}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()

@@ -14,6 +14,9 @@ from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+# forms evaluate in numpy, as before native evaluation (forms/native.py): the tests compare that path with
+# the headers; tests/test_native.py turns it on, with its cache in a temporary directory
+os.environ["CSTAB_NATIVE"] = "0"
 LOCKS = {"panda": ("panda_finger_joint1=0", "panda_finger_joint2=0")}
 
 

@@ -202,7 +202,8 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
 
 
 def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
-    return form.torque(q, qd, qdd, mode) if part == "torque" else form.part(part, q, qd, mode)
+    return (form.torque(q, qd, qdd, mode, native=False) if part == "torque" else
+            form.part(part, q, qd, mode, native=False))
 
 
 def check(robot, max_error: str, real: str = "float", target: str = "cortex-m4f") -> list[str]:

@@ -89,6 +89,8 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
 def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, load, fmt: str) -> None:
     """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
     per state, on stdout, under a header row of the joint names (ROW:COLUMN pairs for a matrix).
+    The form's own C header computes them, compiled once for this host and cached (CSTAB_NATIVE=0,
+    or no C compiler: numpy computes them; the README's Python section says where).
 
     \b
     Examples:

@@ -15,7 +15,9 @@ on the form's class once, never on a `kind` string.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import singledispatch
 from typing import ClassVar
 
 import numpy as np
@@ -27,6 +29,14 @@ from ..model.robots import HasJoints, Joint
 from ..reduce.economies import PRUNED, DroppedJoint, state_bounds
 
 CHUNK = 8192  # states evaluated at once
+
+# form class -> `(form, mode) -> native.Library | None`: its header compiled for this host (forms/native.py)
+_NATIVE = singledispatch(lambda form, mode: None)
+
+
+def register_native(cls: type, library: Callable) -> None:
+    """Forms of class `cls` evaluate through `library(form, mode)` (forms/native.py) where it gives one."""
+    _NATIVE.register(cls, library)
 
 
 @dataclass(frozen=True)
@@ -166,17 +176,21 @@ class Form(HasJoints, ABC):
             raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
         return mode
 
-    def torque(self, q, qd=None, qdd=None, mode: str | None = None, payload=None) -> np.ndarray:
+    def torque(self, q, qd=None, qdd=None, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """Torques [N·m or N] at states q, qd, qdd, each (n,) or (N, n); qd and qdd default to 0
         (rest: the gravity torques), as on the command line. `payload` (model.payload.Payload)
         is the load carried, for a form built with one (`payload_in_range` says if it is inside
-        the certified box)."""
+        the certified box). With `native` (the default) the form's own C header evaluates, compiled
+        for this host (forms/native.py), where there is a compiler and the mode is a header's."""
         single = np.ndim(q) == 1
         qd = np.zeros_like(np.asarray(q, dtype=float)) if qd is None else qd
         qdd = np.zeros_like(np.asarray(q, dtype=float)) if qdd is None else qdd
         q, qd, qdd = self._checked(q, qd, qdd)
         mode = self.mode(mode)
         load = self._load(payload)
+        out = self._native("torque", mode, q, qd, qdd, load) if native else None
+        if out is not None:  # the header's torque, a fitted robot's friction included
+            return out[0] if single else out
         out = np.empty_like(q)
         friction = self.provenance.friction
         for s in range(0, q.shape[0], CHUNK):
@@ -186,6 +200,11 @@ class Form(HasJoints, ABC):
             if friction is not None:  # as the C header adds it: tau += (viscous qd + coulomb s(qd)) + offset
                 out[s:e] += friction.torque(qd[s:e])
         return out[0] if single else out
+
+    def _native(self, part: str, mode: str, q, qd, qdd, load) -> np.ndarray | None:
+        """`part` at the states by the form's header compiled for this host, or None (numpy evaluates)."""
+        library = _NATIVE(self, mode)
+        return None if library is None else library.evaluate(part, q, qd, qdd, load)
 
     def _torque(self, q, qd, qdd, mode: str) -> np.ndarray:
         ids, values = self.coefficient_values(q, mode)
@@ -248,21 +267,21 @@ class Form(HasJoints, ABC):
         return out
 
     # --- the model's parts (model.coefficients.PARTS), friction apart --------------------------
-    def gravity(self, q, mode: str | None = None, payload=None) -> np.ndarray:
+    def gravity(self, q, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """G(q) [N·m or N] at q, (n,) or (N, n)."""
-        return self.part("gravity", q, None, mode, payload)
+        return self.part("gravity", q, None, mode, payload, native)
 
-    def mass_matrix(self, q, mode: str | None = None, payload=None) -> np.ndarray:
+    def mass_matrix(self, q, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """M(q), (n, n) or (N, n, n), symmetric [kg·m² or kg]."""
-        return self.part("mass_matrix", q, None, mode, payload)
+        return self.part("mass_matrix", q, None, mode, payload, native)
 
-    def coriolis(self, q, qd, mode: str | None = None, payload=None) -> np.ndarray:
+    def coriolis(self, q, qd, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """c(q, qd) = sum_{j<=k} C_ijk qd_j qd_k [N·m or N], (n,) or (N, n)."""
-        return self.part("coriolis", q, qd, mode, payload)
+        return self.part("coriolis", q, qd, mode, payload, native)
 
-    def coriolis_matrix(self, q, qd, mode: str | None = None, payload=None) -> np.ndarray:
+    def coriolis_matrix(self, q, qd, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """The Christoffel matrix C(q, qd), (n, n) or (N, n, n): C qd = c, C + C^T = dM/dt."""
-        return self.part("coriolis_matrix", q, qd, mode, payload)
+        return self.part("coriolis_matrix", q, qd, mode, payload, native)
 
     def friction(self, qd) -> np.ndarray:
         """A fitted robot's joint friction [N·m or N] at qd ((n,) or (N, n)); 0 without friction.
@@ -273,10 +292,10 @@ class Form(HasJoints, ABC):
         out = np.zeros_like(qd) if fr is None else fr.torque(qd)
         return out[0] if single else out
 
-    def part(self, part: str, q, qd=None, mode: str | None = None, payload=None) -> np.ndarray:
+    def part(self, part: str, q, qd=None, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """One of PARTS at states q (and qd for the Coriolis parts; qdd only for the torque,
         which has its own call), each (n,) or (N, n); with `payload` (a form built with one),
-        carrying that load."""
+        carrying that load; with `native`, by the form's header compiled for this host, as `torque`."""
         if part not in PARTS[1:]:
             raise OptionError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
         single = np.ndim(q) == 1
@@ -286,6 +305,9 @@ class Form(HasJoints, ABC):
             raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
         load = self._load(payload)
+        out = self._native(part, mode, q, qd, None, load) if native else None
+        if out is not None:
+            return out[0] if single else out
         shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
         out = np.empty(shape)
         for s in range(0, q.shape[0], CHUNK):

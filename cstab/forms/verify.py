@@ -23,7 +23,7 @@ def check_against_rnea(form, dyn, robot, bound: np.ndarray, sets: dict[str, int]
     for name, seed in sets.items():
         q, qd, qdd = sample_states(robot, samples, seed)
         truth = dyn.torque(q, qd, qdd)
-        err = np.abs(form.torque(q, qd, qdd, mode) - truth).max(axis=0)
+        err = np.abs(form.torque(q, qd, qdd, mode, native=False) - truth).max(axis=0)
         slack = SLACK * np.abs(truth).max(axis=0) + SLACK
         if np.any(err > bound + slack):
             worst = int(np.argmax(err - bound))
@@ -50,14 +50,14 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     values, ids = dyn.evaluate(q), dyn.coefficients.ids
     for part in PARTS[1:]:
         truth = dyn.coefficients.part(part, values, ids, qd)
-        err = np.abs(form.part(part, q, qd, mode) - truth)
+        err = np.abs(form.part(part, q, qd, mode, native=False) - truth)
         err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
         slack = SLACK * np.abs(truth).max() + SLACK
         if np.any(err > bounds[part] + slack):
             worst = int(np.argmax(err - bounds[part]))
             raise RefutedBound(f"the {what}'s {part} misses row {robot.joints[worst].name} by "
                                f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
-    smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode)).min(axis=1) if definite else np.ones(1)
+    smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode, native=False)).min(axis=1) if definite else np.ones(1)
     if np.any(smallest <= 0):
         raise RefutedBound(f"the {what}'s mass matrix is not positive definite at a seeded state "
                            f"(smallest eigenvalue {smallest.min():.3g})")
@@ -84,11 +84,11 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
         for part in PARTS:
             if part == "torque":
                 truth = truth_dyn.torque(q, qd, qdd)
-                err = np.abs(form.torque(q, qd, qdd, mode, payload=load) - truth).max(axis=0)
+                err = np.abs(form.torque(q, qd, qdd, mode, payload=load, native=False) - truth).max(axis=0)
                 worst = np.maximum(worst, err)
             else:
                 truth = truth_dyn.coefficients.part(part, values, ids, qd)
-                err = np.abs(form.part(part, q, qd, mode, payload=load) - truth)
+                err = np.abs(form.part(part, q, qd, mode, payload=load, native=False) - truth)
                 err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
             slack = SLACK * np.abs(truth).max() + SLACK
             if np.any(err > bounds[part] + slack):

@@ -264,7 +264,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
     table, _ = build(robot, resolution=[str(m), *overrides], tolerance=tolerance,
                      dtype="float32" if real == "float" else "float64", **limit)
     seconds = time.perf_counter() - start
-    errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in INTERPS}
+    errors = {i: error_stats(table.torque(q, qd, qdd, i, native=False), exact, robot, i) for i in INTERPS}
     ops = {i: operation_count(table, i) for i in INTERPS}
     numbers = table.stored_numbers
     return {
@@ -283,7 +283,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
 def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
     table = LazyTable.of(robot, dyn, m)
-    errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in ("nearest", "linear")}
+    errors = {i: error_stats(table.torque(q, qd, qdd, i, native=False), exact, robot, i) for i in ("nearest", "linear")}
     ops = {i: operation_count(table, i) for i in INTERPS}
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": len(table.ids), "constants": 0,
@@ -316,7 +316,7 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dic
         "terms": plan.terms,
         "max_error": plan.tolerance_spec,
         "operations_per_cycle": operation_count(plan, "exact", real),
-        "error": error_stats(plan.torque(q, qd, qdd), exact, robot, None),
+        "error": error_stats(plan.torque(q, qd, qdd, native=False), exact, robot, None),
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
         "uniform_equivalent": uniform_equivalent(robot, plan),
@@ -335,7 +335,7 @@ def _computed(robot, max_error, q, qd, qdd, exact, real) -> tuple[dict, object]:
         "bytes": int(form.program.constants.size * ITEMSIZE[real]),
         "operations_per_cycle": operation_count(form, "exact", real),
         "operations_source_emitted": "counted from the straight-line C that cstab emits, sin and cos included",
-        "error": error_stats(form.torque(q, qd, qdd, real), exact, robot, None),
+        "error": error_stats(form.torque(q, qd, qdd, real, native=False), exact, robot, None),
         "certified_error": [float(b) for b in form.certified_error(real)],
         "max_error": form.tolerance_spec, "target": [float(t) for t in form.tolerance], "build_seconds": seconds,
     }, form
@@ -370,7 +370,7 @@ def uniform_equivalent(robot, plan, samples: int = 2000, seed: int = 0) -> dict:
     q, qd, qdd = sample_states(robot, min(samples, 500), seed + 2)
     dyn = Dynamics(robot)
     exact = dyn.torque(q, qd, qdd)
-    errors = {m: np.abs(LazyTable.of(robot, dyn, m).torque(q, qd, qdd, "linear") - exact).max(axis=0)
+    errors = {m: np.abs(LazyTable.of(robot, dyn, m).torque(q, qd, qdd, "linear", native=False) - exact).max(axis=0)
               for m in (4, 8)}
     achieved = np.maximum(np.array(plan.measured["held_out"]), 1e-3 * plan.tolerance)
     target = np.maximum(plan.tolerance, achieved)

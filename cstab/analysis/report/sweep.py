@@ -54,7 +54,7 @@ def sweep(robot, targets: Sequence[str], samples: int = 1000, seed: int = 0, rea
             mode = real if kind == "compute" else None
             ops = operation_count(form, "exact", real)
             bound = header_bound(form, real, "exact")
-            measured = np.abs(form.torque(q, qd, qdd, mode) - exact).max(axis=0)
+            measured = np.abs(form.torque(q, qd, qdd, mode, native=False) - exact).max(axis=0)
             row["forms"][kind] = {
                 "compiled": True,
                 "operations": ops,

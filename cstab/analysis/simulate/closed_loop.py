@@ -253,7 +253,7 @@ def table_inverse(table, robot, load=None):
             f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
             "build the table from the same robot (and --lock options)"
         )
-    return lambda q, qd, qdd: table.torque(q, qd, qdd, payload=load)
+    return lambda q, qd, qdd: table.torque(q, qd, qdd, payload=load, native=False)
 
 
 KNOWN = "+load"  # suffix of a controller whose inverse system knows the payload (simulate --payload-known)

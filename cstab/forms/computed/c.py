@@ -17,6 +17,7 @@ from ...errors import OptionError
 from ...units import per_joint, upward
 from ...model.coefficients import PARTS
 from ...resources import render
+from ..native import Target
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
@@ -410,3 +411,16 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
             shift = fixed.operand_frac(k) - fixed.out_frac
             lines.append(f"    {target} = {operand(k, shift)};")
     return "\n".join(lines + after) + "\n"
+
+
+def native_target(form: Computation, mode: str) -> Target | None:
+    """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
+    program for, and their loaded functions (float and double); a fixed32 header takes and gives
+    its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
+    parts = tuple(part for part in PARTS if part == "torque" or part in form.parts)
+    if mode == "fixed32":
+        if form.loaded:  # no fixed32 header: a payload is computed in float or double
+            return None
+        fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, ARRAYS[part]) for part in parts)
+        return Target("fixed32", "exact", parts, parts, fracs)
+    return Target(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))

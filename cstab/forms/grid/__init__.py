@@ -11,6 +11,7 @@ from __future__ import annotations
 from ...cgen import register as register_c
 from ...files.hdf5 import register as register_hdf5
 from ...files.summary import register as register_summary
+from ..native import register as register_native
 from . import c, hdf5, summary
 from .lazy import LazyTable
 from .table import Table
@@ -19,3 +20,4 @@ register_c(Table, generate=c.generate, operation_count=c.operation_count, roundi
 register_c(LazyTable, operation_count=c.operation_count)
 register_hdf5(Table, "grid", hdf5.write, hdf5.read)
 register_summary(Table, summary.summary, summary.text)
+register_native(Table, c.native_target)

@@ -11,6 +11,7 @@ from ...errors import OptionError
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import CONSTANT, TABULATED
 from ...resources import render
+from ..native import Target
 from .axes import INTERPOLATIONS
 from .table import Table
 
@@ -169,3 +170,10 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
         else:
             add += r  # u + 0.5
     return {"multiplications": int(mul), "additions": int(add)}
+
+
+def native_target(t: Table, mode: str) -> Target:
+    """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
+    function, for a table built with --payload), interpolated by the mode."""
+    loaded = tuple(f"{part}_loaded" for part in PARTS) if t.payload_basis is not None else ()
+    return Target("double", mode, PARTS, PARTS + loaded)

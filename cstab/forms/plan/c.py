@@ -11,6 +11,7 @@ from ...errors import OptionError
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
 from ...resources import render
+from ..native import Target
 from .plan import Plan
 
 
@@ -176,3 +177,10 @@ def operation_count(plan, interp: str = "exact", real: str = "float", part: str 
         mul += int(sum(1 for r in rows if plan.alpha[r].any()))
         add += len(rows) - 1
     return {"multiplications": int(mul), "additions": int(add)}
+
+
+def native_target(plan: Plan, mode: str) -> Target:
+    """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
+    function, for a plan built with --payload)."""
+    loaded = tuple(f"{part}_loaded" for part in PARTS) if plan.payload_basis is not None else ()
+    return Target("double", "exact", PARTS, PARTS + loaded)
