@@ -7,6 +7,7 @@ a temporary directory."""
 from __future__ import annotations
 
 import os
+import pickle
 
 import numpy as np
 import pytest
@@ -34,7 +35,7 @@ def on(tmp_path, monkeypatch):
 
 def fresh(form):
     """The form without the libraries it holds: a form read again, in another process."""
-    form.__dict__.pop("_native_libraries", None)
+    native._BY_FORM.pop(id(form), None)
     return form
 
 
@@ -114,6 +115,7 @@ def test_a_cached_object_is_loaded_again_not_compiled(on, monkeypatch):
     assert np.array_equal(fresh(form).gravity(q), first)
     assert np.abs(form.coriolis(q, qd) - form.coriolis(q, qd, native=False)).max() <= 1e-12  # the same object
     assert len(done) == 1 and done[0].stat().st_mtime_ns == stamp
+    assert np.array_equal(pickle.loads(pickle.dumps(form)).gravity(q), first)  # the library is beside the form
 
 
 def test_a_corrupt_cached_object_is_compiled_again(on, monkeypatch):

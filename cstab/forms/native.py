@@ -33,6 +33,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +60,7 @@ log = logging.getLogger(__name__)
 _LOCK = threading.Lock()
 _FAILED: dict[str, str] = {}  # source digest -> why it did not compile or load, in this process
 _LOADED: dict[str, ctypes.CDLL] = {}  # source digest -> the object, in this process
+_BY_FORM: dict[int, dict] = {}  # id of a live form -> (target, compiler) -> its Library or None
 
 
 @dataclass(frozen=True)
@@ -136,7 +138,10 @@ def library(form, target: Target | None) -> Library | None:
     cc = compiler()
     if cc is None:
         return None
-    cache = form.__dict__.setdefault("_native_libraries", {})
+    cache = _BY_FORM.get(id(form))
+    if cache is None:  # beside the form, not in it: a form stays picklable and copyable
+        cache = _BY_FORM[id(form)] = {}
+        weakref.finalize(form, _BY_FORM.pop, id(form), None)
     key = (target, cc)
     if key not in cache:
         cache[key] = _build(form, target, cc)
