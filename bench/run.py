@@ -535,9 +535,9 @@ def bench_native(count: int = 10_000) -> None:
                         times[key].append(fastest(fn))
                 best = {key: 1e3 * min(t) for key, t in times.items()}
                 diff = float(np.abs(runs["native"]() - runs["numpy"]()).max())
+                loop_ratio, numpy_ratio = best["loop"] / best["native"], best["numpy"] / best["native"]
                 print(f"{label:<13}{part:<17}{compile_s:>10.2f}{best['native']:>9.2f}{best['numpy']:>9.2f}"
-                      f"{best['loop']:>9.2f}{best['loop'] / best['native']:>12.1f}x{best['numpy'] / best['native']:>13.1f}x"
-                      f"{diff:>22.3g}", flush=True)
+                      f"{best['loop']:>9.2f}{loop_ratio:>12.1f}x{numpy_ratio:>13.1f}x{diff:>22.3g}", flush=True)
         os.environ.pop(CACHE) if before is None else os.environ.update({CACHE: before})
     print("compile s: the first native call (generate, compile, load; every part at once); later calls and processes")
     print("load the cached object. max |native - numpy|: 0 for the computed form (the same arithmetic, bit for bit)")

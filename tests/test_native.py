@@ -64,7 +64,8 @@ def test_native_computed_form_is_the_compiled_header_and_the_numpy_path_bit_for_
         t = np.float32 if real == "float" else np.float64
         q, qd, qdd = (x.astype(t).astype(np.float64) for x in (q, qd, qdd))
         ints = q, qd, qdd
-    exe = compile_harness(tmp_path / "harness", generate(form, name="rod3", real=real), "cstab_rod3", r.dof, parts=PARTS)
+    header = generate(form, name="rod3", real=real)
+    exe = compile_harness(tmp_path / "harness", header, "cstab_rod3", r.dof, parts=PARTS)
     c = run_parts_harness(exe, *ints, PARTS)
     for part in PARTS:
         got = evaluate(form, part, q, qd, qdd, real)
