@@ -42,6 +42,7 @@ from cstab.cgen import generate, operation_count  # noqa: E402
 from cstab.forms.grid.build import build  # noqa: E402
 from cstab.model.robots import erd_robots, load_robot  # noqa: E402
 from cstab.model.sampling import sample_states  # noqa: E402
+from cstab.reduce.target import Target  # noqa: E402
 
 ROUNDS = 3  # interleaved repetitions; the median is reported
 
@@ -194,7 +195,7 @@ def main() -> None:
         from cstab.analysis.report.measure import uniform_equivalent
         from cstab.forms.plan.compile import compile_plan
 
-        plan = compile_plan(robot, "1%")
+        plan = compile_plan(robot, Target.parse("1%"))
         u = uniform_equivalent(robot, plan)
         print(f"plan: {plan.terms} terms over {len(plan.alpha)} basis products, {plan.bytes:,} bytes "
               f"(target <= {2**20:,}); worst measured error {100 * max(e / t for e, t in zip(plan.measured['held_out'], plan.tolerance)):.1f}% "
@@ -264,7 +265,7 @@ def bench_cortex_m3() -> None:
           "max |target - host| | soft-float routines |")
     print("|---|---|---|---|---|---|---|---|")
     for name, (robot_arg, lock) in arms.items():
-        form = compile_computation(load_robot(robot_arg, lock=lock), "1%")
+        form = compile_computation(load_robot(robot_arg, lock=lock), Target.parse("1%"))
         rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=PARTS)
                 for real in ("fixed32", "float", "double")}
         for real, m in rows.items():

@@ -12,6 +12,7 @@ from cstab.forms.grid.build import build
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 LOCKS = {"panda": ("panda_finger_joint1=0", "panda_finger_joint2=0")}
@@ -24,7 +25,7 @@ def robot(name: str, params: tuple[str, ...] = ()):
 
 @functools.cache
 def table(name: str, resolution: tuple[str, ...] = ("8",), tolerance: str = "0", params: tuple[str, ...] = ()):
-    return build(robot(name, params), resolution=resolution, tolerance=tolerance)[0]
+    return build(robot(name, params), resolution=resolution, tolerance=Target.parse(tolerance))[0]
 
 
 def exact(name: str, q, qd, qdd, params: tuple[str, ...] = ()) -> np.ndarray:

@@ -16,6 +16,7 @@ from cstab.forms.computed.compile import compile_computation
 from cstab.forms.grid.build import build
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
+from cstab.reduce.target import Target
 
 # A 4-link planar arm on a base that rolls +-0.25 rad: its worst case needs the arm stretched.
 TILTING = """<?xml version="1.0"?>
@@ -61,7 +62,7 @@ CASES = {"chain": (lambda: chain(7), "4", "0.1%"), "telescope": (telescope, "5",
 @functools.cache
 def table(case: str):
     make, resolution, tolerance = CASES[case]
-    return build(make(), resolution=[resolution], tolerance=tolerance)[0]
+    return build(make(), resolution=[resolution], tolerance=Target.parse(tolerance))[0]
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -96,7 +97,7 @@ def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
     level[:, 0] = 0.0  # the roll's reference value
     change = np.abs(dyn.torque(q, qd, qdd) - dyn.torque(level, qd, qdd)).max(axis=0)
     assert derived.derived and np.all(change <= derived.effect[0] * (1 + 1e-9) + 1e-12)
-    plan = compile_plan(r, "1%")
+    plan = compile_plan(r, Target.parse("1%"))
     err = np.abs(plan.torque(q, qd, qdd) - dyn.torque(q, qd, qdd)).max(axis=0)
     assert np.all(err <= plan.error_bound + 1e-12) and all(not d.reason.startswith("numerically") for d in plan.dropped)
 
@@ -113,7 +114,7 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     """so100 gives every joint 35 N·m of effort, where its wrist needs 0.01: 1% is taken of the
     need, no joint's row vanishes, and with defaults inverse control tracks better than pd on
     every joint, identically run to run."""
-    form = compile_computation(load_robot("so100"), "1%")
+    form = compile_computation(load_robot("so100"), Target.parse("1%"))
     assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
     q, qd, qdd = adversarial_states(load_robot("so100"), 200, 4)
     assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)

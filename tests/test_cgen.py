@@ -17,6 +17,7 @@ from cstab import load
 from cstab.cgen import c_name, generate, literal, operation_count
 from cstab.files import hdf5
 from cstab.forms.grid.build import build
+from cstab.reduce.target import Target
 
 GOLDEN = Path(__file__).parent / "golden"
 
@@ -98,10 +99,10 @@ def test_periodic_joints_wrap(tmp_path):
 def test_header_numbers_are_the_hdf5_numbers(tmp_path):
     """One engine, two writers: the header's table is the float32 (or float64) HDF5 table."""
     for real, dtype in (("float", "float32"), ("double", "float64")):
-        t, _ = build(robot("rod3"), resolution=["6"], tolerance="0.1%", dtype=dtype)
+        t, _ = build(robot("rod3"), resolution=["6"], tolerance=Target.parse("0.1%"), dtype=dtype)
         hdf5.write(t, tmp_path / f"{real}.h5")
         data = load(tmp_path / f"{real}.h5").data
-        t64, _ = build(robot("rod3"), resolution=["6"], tolerance="0.1%")
+        t64, _ = build(robot("rod3"), resolution=["6"], tolerance=Target.parse("0.1%"))
         header = generate(t64, real=real)
         block = header.split("_table[CSTAB_ROD3_NODES][CSTAB_ROD3_COEFFS] = {", 1)[1].split("};", 1)[0]
         numbers = np.array([float(x.rstrip("f")) for x in re.findall(r"[-+0-9.e]+f?(?=[,}])", block)])

@@ -27,6 +27,7 @@ from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
+from cstab.reduce.target import Target
 
 GOLDEN = Path(__file__).parent / "golden"
 ROBOTS = ["rod3", "ur5", "panda", "kinova", "so100"]
@@ -79,7 +80,7 @@ def subject(name: str):
 
 @functools.cache
 def computed(name: str, max_error: str = "0"):
-    return compile_computation(subject(name), max_error)
+    return compile_computation(subject(name), Target.parse(max_error))
 
 
 @pytest.mark.parametrize("name", ROBOTS + ["chain", "telescope"])
@@ -233,7 +234,7 @@ def test_hdf5_round_trip_schema_and_reproducible_bytes(tmp_path):
 
 def test_auto_picks_the_candidate_with_fewest_operations():
     """ur5 at 1%: both plan and computed form meet the target; the one chosen has the fewest operations."""
-    form, candidates = choose(robot("ur5"), "1%", None, "auto", "double")
+    form, candidates = choose(robot("ur5"), Target.parse("1%"), None, "auto", "double")
     fit = [c for c in candidates if c.reason is None]
     assert {c.method for c in fit} == {"plan", "compute"}
     assert form is fit[0].form and fit[0].total == min(c.total for c in fit)

@@ -13,6 +13,7 @@ from conftest import robot, run_cli, table
 from cstab.cgen import header_bound
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.coefficients import I
+from cstab.reduce.target import Target
 
 
 def test_a_float_header_whose_bound_exceeds_a_tiny_target_is_not_a_candidate(fresh_dir):
@@ -23,7 +24,7 @@ def test_a_float_header_whose_bound_exceeds_a_tiny_target_is_not_a_candidate(fre
 
 
 def test_a_plan_at_a_tiny_target_prints_a_bound_above_what_it_measures_and_within_the_target():
-    plan = compile_plan(robot("ur5"), "1e-9")
+    plan = compile_plan(robot("ur5"), Target.parse("1e-9"))
     bound = header_bound(plan, "double", "exact")
     measured = np.maximum(plan.measured["samples"], plan.measured["held_out"])
     assert np.all(measured <= plan.certified_error()) and np.all(bound <= plan.tolerance)
@@ -71,7 +72,7 @@ def test_a_computed_or_plan_header_says_a_periodic_joint_far_out_is_outside_its_
     from cstab.forms.computed.compile import compile_computation
 
     r = robot("ur5")
-    f = compile_computation(r, "1%") if kind == "compute" else compile_plan(r, "1%")
+    f = compile_computation(r, Target.parse("1%")) if kind == "compute" else compile_plan(r, Target.parse("1%"))
     exe = compile_harness(tmp_path, generate(f, name="ur5", real="float"), "cstab_ur5", r.dof)
     q, qd, qdd = (np.full((3, 6), 0.3) for _ in range(3))
     q[1, 1] = 1000.0
@@ -94,8 +95,8 @@ def test_two_different_headers_of_one_prefix_in_one_translation_unit_are_an_erro
     from cstab.forms.computed.compile import compile_computation
 
     r = robot("rod3")
-    (tmp_path / "a.h").write_text(generate(compile_computation(r, "1%")))
-    (tmp_path / "b.h").write_text(generate(compile_plan(r, "1%")))
+    (tmp_path / "a.h").write_text(generate(compile_computation(r, Target.parse("1%"))))
+    (tmp_path / "b.h").write_text(generate(compile_plan(r, Target.parse("1%"))))
     (tmp_path / "twice.c").write_text('#include "a.h"\n#include "a.h"\nint main(void) { return 0; }\n')
     (tmp_path / "both.c").write_text('#include "a.h"\n#include "b.h"\nint main(void) { return 0; }\n')
     ok = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-c", "twice.c"], cwd=tmp_path, capture_output=True)

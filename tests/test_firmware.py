@@ -11,6 +11,7 @@ from conftest import robot
 from cstab.analysis.firmware import measure, missing_tools
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
+from cstab.reduce.target import Target
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -26,7 +27,7 @@ def tools():
 def test_computed_ur5_header_runs_on_the_target(real):
     """UR5 at 1%: the target's torques match `cstab eval` within 1e-3 N·m, in at most 2,500
     instructions per call (float) and 16 KiB of flash."""
-    m = measure(compile_computation(robot("ur5"), "1%"), real=real, via_cli=True)
+    m = measure(compile_computation(robot("ur5"), Target.parse("1%")), real=real, via_cli=True)
     assert m["max_difference"] <= 1e-3
     assert m["flash"] <= 16 * 1024
     if real == "float":
@@ -34,7 +35,7 @@ def test_computed_ur5_header_runs_on_the_target(real):
 
 
 def test_plan_header_runs_on_the_target():
-    m = measure(compile_plan(robot("rod3"), "1%"), count=16)
+    m = measure(compile_plan(robot("rod3"), Target.parse("1%")), count=16)
     assert m["max_difference"] <= 1e-3 and m["instructions"] > 0 and 0 < m["flash"] <= 16 * 1024
 
 
@@ -66,7 +67,7 @@ def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
 def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_counted():
     from cstab.model.coefficients import PARTS
 
-    m = measure(compile_plan(robot("rod3"), "1%"), count=8, parts=PARTS)
+    m = measure(compile_plan(robot("rod3"), Target.parse("1%")), count=8, parts=PARTS)
     assert set(m["parts_measured"]) == set(PARTS)
     for p in m["parts_measured"].values():
         assert p["instructions"] > 0 and p["max_difference"] <= 1e-3
@@ -81,7 +82,7 @@ def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tm
     from cstab.cgen import generate
     from cstab.model.sampling import sample_states
 
-    form = compile_plan(robot("rod3"), "1%")
+    form = compile_plan(robot("rod3"), Target.parse("1%"))
     q, qd, qdd = sample_states(form, 4, 0)
     with pytest.raises(FirmwareError, match="took over"):
         run(generate(form, name="arm"), q, qd, qdd, "float", tmp_path / "fw", timeout=0.05)
@@ -95,7 +96,7 @@ def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped()
 
     from cstab.analysis.report import measure as engine
 
-    failed = engine.cortex_m4f({"plan": compile_plan(robot("rod3"), "1%")}, "float", timeout=0.05)
+    failed = engine.cortex_m4f({"plan": compile_plan(robot("rod3"), Target.parse("1%"))}, "float", timeout=0.05)
     assert failed["measured"] is False and failed["reason"].startswith("skipped: ") and "took over" in failed["reason"]
     out = run_cli("report", "rod1", "--resolution", "4", "--samples", "50", "--target", "none", ok=True).output
     assert "Cortex-M4F: skipped (--target none)" in out and "recommendation:" in out and "configuration" in out
@@ -108,7 +109,7 @@ def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_flo
     image, and at most 0.25x the instructions of the float header (soft float) of the same form."""
     from cstab.model.coefficients import PARTS
 
-    form = compile_computation(robot(name), "1%")
+    form = compile_computation(robot(name), Target.parse("1%"))
     fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)
     soft = measure(form, count=16, real="float", target="cortex-m3")
     assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]

@@ -18,6 +18,7 @@ from cstab.forms.computed.compile import compile_computation
 from cstab.forms.computed.fixed import Angle, fixed_plan, formats, sincos, to_fixed
 from cstab.forms.verify import check_parts
 from cstab.model.dynamics import Dynamics
+from cstab.reduce.target import Target
 
 PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
 
@@ -25,7 +26,7 @@ PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
 @functools.cache
 def form(name: str):
     r = chain(11) if name == "chain" else robot(name)
-    return r, compile_computation(r, "1%")
+    return r, compile_computation(r, Target.parse("1%"))
 
 
 @pytest.mark.parametrize("frac, largest", [(27, 7.0), (28, 3.2), (25, 30.0)])

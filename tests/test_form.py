@@ -14,12 +14,13 @@ from cstab.forms.grid.lazy import LazyTable
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 
 
 def _forms():
     r = robot("rod3")
     return {"grid": table("rod3", ("8",), "0"), "lazy": LazyTable.of(r, Dynamics(r), 8),
-            "plan": compile_plan(r, "1e-10"), "compute": compile_computation(r, "0")}
+            "plan": compile_plan(r, Target.parse("1e-10")), "compute": compile_computation(r, Target.parse("0"))}
 
 
 FORMS = _forms()

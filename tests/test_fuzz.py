@@ -19,6 +19,7 @@ from cstab.forms.grid.build import build
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import erd_robots, load_robot
 from cstab.model.rods import rod_models
+from cstab.reduce.target import Target
 
 EXAMPLES = int(os.environ.get("CSTAB_FUZZ_EXAMPLES", "25"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("CSTAB_FUZZ_RANDOM"),
@@ -100,7 +101,7 @@ def test_random_chains_agree_with_rnea(text, seed):
         path = Path(tmp) / "fuzz.urdf"
         path.write_text(text)
         robot = load_robot(str(path))
-        table, _ = build(robot, resolution=["2"], tolerance="0")
+        table, _ = build(robot, resolution=["2"], tolerance=Target.parse("0"))
         check_at_nodes(table, robot, seed)
 
 
@@ -143,7 +144,7 @@ def test_mutated_urdfs_give_a_clean_error_or_a_correct_table(text, seed):
         path.write_text(text)
         try:
             robot = load_robot(str(path))
-            table, _ = build(robot, resolution=["2"], tolerance="0", max_memory=256 * 2**20)
+            table, _ = build(robot, resolution=["2"], tolerance=Target.parse("0"), max_memory=256 * 2**20)
         except CstabError as exc:
             assert str(exc) and "\n" not in str(exc)
             return

@@ -22,6 +22,7 @@ from cstab.cgen import generate
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 
 GOLDEN = Path(__file__).parent / "golden"
 REL = {"float": 2e-5, "double": 1e-12, "fixed32": 0.0}  # |C - Python| per unit of the largest torque, by real type
@@ -35,7 +36,7 @@ def form(kind: str):
     r = robot("rod3")
     if kind == "grid":
         return table("rod3", ("8",), "0.1%")
-    return compile_plan(r, "1%") if kind == "plan" else compile_computation(r, "0")  # exact: RNEA itself
+    return compile_plan(r, Target.parse("1%")) if kind == "plan" else compile_computation(r, Target.parse("0"))  # exact: RNEA itself
 
 
 CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]

@@ -9,6 +9,7 @@ import pytest
 from conftest import exact, random_states, robot, table
 
 from cstab.forms.grid.axes import Axis, Grid
+from cstab.reduce.target import Target
 
 
 def test_node_positions_follow_the_documented_formula():
@@ -79,7 +80,7 @@ def test_per_joint_resolution_and_range_overrides():
     from cstab.model.robots import load_robot
 
     r = load_robot("ur5", ranges=["elbow_joint=-1:1"])
-    t, _ = build(r, resolution=["3", "elbow_joint=5"], tolerance="0")
+    t, _ = build(r, resolution=["3", "elbow_joint=5"], tolerance=Target.parse("0"))
     elbow = next(a for a in t.grid.axes if a.joint == 2)
     assert (elbow.lower, elbow.upper, elbow.nodes, elbow.periodic) == (-1.0, 1.0, 6, False)
     assert all(a.nodes == 3 for a in t.grid.axes if a.joint != 2)  # periodic: M nodes

@@ -16,6 +16,7 @@ from cstab.errors import TableError
 from cstab.files import hdf5
 from cstab.files.summary import summary
 from cstab.resources import data_dir
+from cstab.reduce.target import Target
 
 
 def schema(name: str) -> dict:
@@ -26,7 +27,7 @@ def schema(name: str) -> dict:
 def test_written_file_matches_the_schema(tmp_path, name, dtype):
     from cstab.forms.grid.build import build
 
-    t, _ = build(robot(name), resolution=["3"], tolerance="0.1%", dtype=dtype)
+    t, _ = build(robot(name), resolution=["3"], tolerance=Target.parse("0.1%"), dtype=dtype)
     path = tmp_path / "t.h5"
     hdf5.write(t, path)
     layout = hdf5.describe(path)

@@ -18,6 +18,7 @@ from cstab.cgen import generate, header_rounding
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.coefficients import PARTS
 from cstab.model.dynamics import Dynamics
+from cstab.reduce.target import Target
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 
@@ -29,7 +30,7 @@ def form(kind: str):
     if kind == "grid":
         return table("rod3", ("8",), "0.1%")
     if kind == "plan":
-        return compile_plan(robot("rod3"), "1%")
+        return compile_plan(robot("rod3"), Target.parse("1%"))
     return computed(kind.split(":")[1], "1%")
 
 
@@ -216,7 +217,7 @@ def test_the_default_header_at_one_percent_has_every_part_within_the_target(name
     from cstab.forms.choose import choose
 
     r = subject(name)
-    chosen = computed("panda", "1%") if name == "panda" else choose(r, "1%", None, "auto", "float")[0]
+    chosen = computed("panda", "1%") if name == "panda" else choose(r, Target.parse("1%"), None, "auto", "float")[0]
     mode = "float" if chosen.kind == "compute" else None
     bounds = chosen.certified_parts(mode)
     if chosen.kind != "compute":

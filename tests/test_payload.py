@@ -23,6 +23,7 @@ from cstab.forms.computed.compile import compile_computation
 from cstab.model.dynamics import Dynamics
 from cstab.model.payload import Payload, attached, inertia_entries, payload_spec, sample_payloads
 from cstab.resources import data_dir
+from cstab.reduce.target import Target
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 LINKS = {"ur5": "tool0", "panda": "panda_hand_tcp", "chain": "l5", "telescope": None}
@@ -37,7 +38,7 @@ def spec_of(name: str, max_mass: float = 5.0, radius: float = 0.1):
 @functools.cache
 def loaded_form(name: str, max_error: str = "1%", max_mass: float = 5.0):
     r = subject(name)
-    return compile_computation(replace(r, payload=spec_of(name, max_mass)), max_error)
+    return compile_computation(replace(r, payload=spec_of(name, max_mass)), Target.parse(max_error))
 
 
 def truth(r, spec, load: Payload, q, qd, qdd):
@@ -124,8 +125,8 @@ def test_the_last_joint_is_not_dropped_when_a_load_rides_on_it(tmp_path):
 
     (tmp_path / "spindle.urdf").write_text(SPINDLE)
     r = load_robot(str(tmp_path / "spindle.urdf"))
-    assert [d.name for d in compile_computation(r, "1%").dropped] == ["spin"]
-    f = compile_computation(replace(r, payload=payload_spec(r, "tool", 1.0, 0.05)), "1%")
+    assert [d.name for d in compile_computation(r, Target.parse("1%")).dropped] == ["spin"]
+    f = compile_computation(replace(r, payload=payload_spec(r, "tool", 1.0, 0.05)), Target.parse("1%"))
     assert f.dropped == ()
     load = Payload(1.0, (0.0, 0.05, 0.0))
     q, qd, qdd = adversarial_states(r, 10, 46)
@@ -198,7 +199,7 @@ def test_hdf5_round_trip_keeps_the_payload_and_matches_the_schema(tmp_path):
 
 
 def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass():
-    plain = compile_computation(subject("chain"), "1%")
+    plain = compile_computation(subject("chain"), Target.parse("1%"))
     with pytest.raises(cstab.OptionError, match="takes no payload"):
         plain.torque(np.zeros(5), payload=cstab.Payload(1.0))
     with pytest.raises(cstab.OptionError, match="zero or positive"):
@@ -251,7 +252,7 @@ def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
 
 
 def test_the_target_of_a_percentage_counts_the_box_largest_load():
-    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), "1%")
+    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), Target.parse("1%"))
     assert np.all(f.tolerance >= plain.tolerance - 1e-12) and f.tolerance[-1] > plain.tolerance[-1]
 
 
@@ -311,7 +312,7 @@ def stored_form(kind: str):
 
     r = robot("rod3")
     loaded = replace(r, payload=payload_spec(r, "link3", 2.0, 0.05))
-    return build(loaded, resolution=("8",), tolerance="0.1%")[0] if kind == "grid" else compile_plan(loaded, "1%")
+    return build(loaded, resolution=("8",), tolerance=Target.parse("0.1%"))[0] if kind == "grid" else compile_plan(loaded, Target.parse("1%"))
 
 
 @pytest.mark.parametrize("kind,mode", [("grid", "nearest"), ("grid", "linear"), ("grid", "cubic"), ("plan", "exact")])
@@ -395,7 +396,7 @@ def test_a_fitted_robot_with_friction_carries_it_into_the_loaded_torque_in_pytho
     from cstab.fit.excitation import with_friction
 
     r = with_friction(subject("chain"), 0.3, 0.2)
-    f = compile_computation(replace(r, payload=spec_of("chain", 2.0)), "1%")
+    f = compile_computation(replace(r, payload=spec_of("chain", 2.0)), Target.parse("1%"))
     header = generate(f, name="chain", real="double")
     exe = compile_harness(tmp_path, header, "cstab_chain", r.dof, "c", ("torque",), loaded=True)
     q, qd, qdd = adversarial_states(r, 6, 57)

@@ -15,12 +15,13 @@ from conftest import eval_values, exact, robot, run_cli
 
 from cstab import load
 from cstab.cgen import generate
-from cstab.errors import OptionError
+from cstab.errors import UnmetTarget
 from cstab.files import hdf5
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
+from cstab.reduce.target import Target
 
 PRISMATIC = """<?xml version="1.0"?>
 <robot name="telescope">
@@ -40,7 +41,7 @@ PRISMATIC = """<?xml version="1.0"?>
 
 @functools.cache
 def plan(name: str, target: str = "1%"):
-    return compile_plan(robot(name), target)
+    return compile_plan(robot(name), Target.parse(target))
 
 
 @pytest.mark.parametrize("name", ["rod3", "ur5", "panda", "so101", "double_pendulum"])
@@ -55,14 +56,14 @@ def test_plan_meets_its_target_on_fresh_states(name):
 
 def test_tight_target_is_exact_away_from_nodes():
     """With a tiny target the expansion reproduces rnea at arbitrary states (no grid, no interpolation)."""
-    p = compile_plan(robot("ur5"), "1e-9")
+    p = compile_plan(robot("ur5"), Target.parse("1e-9"))
     q, qd, qdd = sample_states(robot("ur5"), 500, seed=99)
     ref = exact("ur5", q, qd, qdd)
     assert np.abs(p.torque(q, qd, qdd) - ref).max() <= 1e-9 * np.abs(ref).max() + 6e-9
 
 
 def test_rod3_plan_coefficients_equal_the_closed_forms():
-    p = compile_plan(robot("rod3"), "1e-10")
+    p = compile_plan(robot("rod3"), Target.parse("1e-10"))
     q = np.random.default_rng(5).uniform(-np.pi, np.pi, (50, 3))
     _, values = p.coefficient_values(q)
     names = [p.coefficients.name(*row) for row in p.ids]
@@ -76,7 +77,7 @@ def test_prismatic_joints_use_chebyshev_bases(tmp_path):
     path = tmp_path / "gantry.urdf"
     path.write_text(PRISMATIC)
     r = load_robot(str(path))
-    p = compile_plan(r, "0.5%")
+    p = compile_plan(r, Target.parse("0.5%"))
     assert {b.kind for b in p.bases} >= {"chebyshev", "trig"}
     q, qd, qdd = sample_states(r, 1000, seed=3)
     from cstab.model.dynamics import Dynamics
@@ -125,7 +126,7 @@ def test_plan_header_runs_and_meets_the_target(tmp_path, lang, real, rounding):
 
 def test_plan_header_for_rod1_is_sin_exact(tmp_path):
     """The header's own sincos (no libm): rod1's gravity torque -k sin q to double rounding, wide range."""
-    p = compile_plan(robot("rod1"), "1e-9")
+    p = compile_plan(robot("rod1"), Target.parse("1e-9"))
     exe = compile_harness(tmp_path, generate(p, real="double"), "cstab_rod1", 1)
     q = np.linspace(-300.0, 300.0, 2001)[:, None]
     zero = np.zeros_like(q)
@@ -134,8 +135,8 @@ def test_plan_header_for_rod1_is_sin_exact(tmp_path):
 
 
 def test_budget_too_small_says_what_fits(fresh_dir):
-    with pytest.raises(OptionError, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
-        compile_plan(robot("ur5"), "1%", budget=1000)
+    with pytest.raises(UnmetTarget, match=r"needs [\d,]+ bytes, over --budget 1,000; .* best worst-case error"):
+        compile_plan(robot("ur5"), Target.parse("1%"), budget=1000)
     res = run_cli("build", "ur5", "--max-error", "1%", "--method", "plan", "--budget", "1000B", "-o", "p.h5")
     assert res.exit_code == 1 and "raise --budget" in res.output and not Path("p.h5").exists()
 

@@ -16,12 +16,13 @@ import numpy as np
 import pytest
 from random_robots import is_tree, random_urdf_file
 
-from cstab.errors import OptionError
+from cstab.errors import UnmetTarget
 from cstab.forms.choose import choose
 from cstab.model.coefficients import MATRIX_PARTS, PARTS
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 
 ROBOTS = int(os.environ.get("CSTAB_RANDOM_ROBOTS", "10"))
 SEEDS = list(range(1000, 1000 + ROBOTS))
@@ -45,10 +46,10 @@ def built(seed: int, target: str) -> dict[str, object]:
     (--real double), and is built in double, as a user would."""
     method = "auto" if robot(seed).dof <= AUTO_JOINTS else "compute"
     try:
-        _, candidates = choose(robot(seed), target, None, method)
-    except OptionError as error:
+        _, candidates = choose(robot(seed), Target.parse(target), None, method)
+    except UnmetTarget as error:
         assert "--real double" in str(error), f"seed {seed} at {target}: {error}"
-        _, candidates = choose(robot(seed), target, None, method, real="double")
+        _, candidates = choose(robot(seed), Target.parse(target), None, method, real="double")
     return {c.method: c.form for c in candidates if c.form is not None}
 
 

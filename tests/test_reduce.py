@@ -13,6 +13,7 @@ from cstab.model.coefficients import MATRIX_PARTS, PARTS
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
+from cstab.reduce.target import Target
 
 SYMMETRIC_WRIST = """<?xml version="1.0"?>
 <robot name="wrist">
@@ -49,7 +50,7 @@ def test_symmetric_last_link_is_detected(tmp_path):
     path.write_text(SYMMETRIC_WRIST)
     r = load_robot(str(path))
     assert structural_independence(r) == {1: "last link's mass is symmetric about its joint axis"}
-    t, _ = build(r, resolution=["8"], tolerance="0")
+    t, _ = build(r, resolution=["8"], tolerance=Target.parse("0"))
     assert t.grid.joints == [0]
     asym = SYMMETRIC_WRIST.replace('iyy="0.002"', 'iyy="0.0025"')
     path.write_text(asym)
@@ -118,7 +119,7 @@ def test_a_joint_held_by_a_structure_true_to_1e_9_carries_a_derived_bound_that_h
     from cstab.forms.choose import choose
 
     r = load_robot(str(URDFS / urdf))
-    form, candidates = choose(r, target, None)
+    form, candidates = choose(r, Target.parse(target), None)
     assert form.dropped and max(float(d.bound.max()) for d in form.dropped) > 0
     dyn = Dynamics(r, threads=1)
     q, qd, qdd = corner_states(r, 300, 4)

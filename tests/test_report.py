@@ -18,6 +18,7 @@ from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
 from cstab.resources import data_dir
+from cstab.reduce.target import Target
 
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
 
@@ -181,7 +182,7 @@ def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(ro
     parts = rod3_report["parts"]
     assert set(parts["forms"]) == {"configuration_space_optimized", "full_calculation_optimized",
                                    "configuration_space M=4", "configuration_space M=8", "configuration_space M=16"}
-    plan = compile_plan(robot("rod3"), "1%")
+    plan = compile_plan(robot("rod3"), Target.parse("1%"))
     for part in PARTS:
         assert parts["forms"]["configuration_space_optimized"][part]["operations"] == \
             operation_count(plan, "exact", "float", part)
@@ -206,7 +207,9 @@ def test_error_sweep_reports_operations_certified_and_measured_error_per_target(
     jsonschema.validate(data, json.loads((Path(__file__).parent.parent / "schemas" / "error-sweep.schema.json")
                                          .read_text()))
     assert [row["target"] for row in data["targets"]] == ["0", "1%", "10%"]
-    assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: must be positive"}
+    assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: a plan needs a target "
+                                                   "above 0: it stores its coefficients rounded, so it is never exact "
+                                                   "(0 is exact up to the real type's rounding: the computed form)"}
     assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), "exact", "float")
                                            .values())
     for kind in ("compute", "plan"):

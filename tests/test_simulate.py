@@ -18,11 +18,12 @@ from cstab.analysis.simulate.closed_loop import (
     run_all,
 )
 from cstab.forms.plan.compile import compile_plan
+from cstab.reduce.target import Target
 
 
 @functools.cache
 def plan(name: str):
-    return compile_plan(robot(name), "1%")
+    return compile_plan(robot(name), Target.parse("1%"))
 
 
 def test_exact_inverse_gives_the_chosen_second_order_system():

@@ -19,6 +19,7 @@ from cstab.forms.computed.program import ADD, MUL, NEG, SUB
 from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.pruning.values import input_intervals, intervals, substitute, trig_interval
 from cstab.forms.computed.symbolic import inputs
+from cstab.reduce.target import Target
 
 
 @functools.cache
@@ -36,7 +37,7 @@ def subject(name: str):
 
 @functools.lru_cache(maxsize=None)
 def form(name: str, target: str):
-    return compile_computation(subject(name), target)
+    return compile_computation(subject(name), Target.parse(target))
 
 
 def unchanged(name: str, target: str):
@@ -200,7 +201,7 @@ def test_a_refuted_value_bound_falls_back_to_a_sound_program_and_says_so(monkeyp
         return substitute(program, {first: 0.0}), np.zeros(len(program.outputs)), 1
 
     monkeypatch.setattr(compile_module, "prune_values", wrong)
-    f = compile_computation(subject("ur5"), "1%")
+    f = compile_computation(subject("ur5"), Target.parse("1%"))
     assert f.values_replaced == 0 and not np.any(f.value_cost)
     assert len(f.notes) == 1 and "refuted" in f.notes[0] and "no value of the program replaced" in f.notes[0]
     q, qd, qdd = adversarial_states(subject("ur5"), 100, 3)

@@ -205,7 +205,7 @@ def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
     return form.torque(q, qd, qdd, mode) if part == "torque" else form.part(part, q, qd, mode)
 
 
-def check(robot, max_error: str, real: str = "float", target: str = "cortex-m4f") -> list[str]:
+def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> list[str]:
     """One line per form cstab can emit for the robot at the target: target against `cstab eval`."""
     from ..forms.choose import choose
 
@@ -228,10 +228,11 @@ def main(argv: list[str]) -> int:
     import argparse
 
     from ..model.robots import load_robot
+    from ..reduce.target import Target
 
     parser = argparse.ArgumentParser(prog="python -m cstab.analysis.firmware", description=__doc__.split("\n")[0])
     parser.add_argument("robot")
-    parser.add_argument("--max-error", default="1%")
+    parser.add_argument("--max-error", default="1%", type=Target.parse)  # this script's own command line
     parser.add_argument("--real", default="float", choices=("float", "double", "fixed32"))
     parser.add_argument("--target", default="cortex-m4f", choices=TARGETS)
     args = parser.parse_args(argv)

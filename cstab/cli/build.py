@@ -68,11 +68,11 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
       cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
       cstab build ur5 --max-error 1% --payload tool0 --payload-mass 5 -o ur5.h   # + torque_loaded(..., load)
     """
-    fmt = Target.format_of(out, max_error, method, budget)
+    fmt = Destination.format_of(out, max_error, method, budget)
     if payload.link is not None:
         check_payload_method(max_error, method, out)
     bot = payload.attach(robot.load(ctx))
-    emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
+    emit(ctx, bot, Destination.named(out, fmt, bot), table, max_error, budget, method)
 
 
 def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
@@ -87,7 +87,7 @@ def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
 
 
 @dataclass(frozen=True)
-class Target:
+class Destination:
     """Where a form goes and in which format, checked before any work is done."""
 
     output: Path
@@ -117,7 +117,7 @@ class Target:
         return fmt
 
     @classmethod
-    def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Target":
+    def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Destination":
         """The output file for robot `bot` (default: STEM.h5 or STEM.h here, STEM the robot's name);
         an existing file without --force is refused before the work, not after it."""
         from ..files.output import check_target
@@ -133,7 +133,7 @@ class Target:
         return cls(output, fmt, out)
 
 
-def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: str) -> None:
+def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, method: str) -> None:
     """Compile `bot` as build does (a grid, or the form --max-error and --method choose), write it
     to `target` and print what was built."""
     from ..forms.grid import build as engine
@@ -148,7 +148,7 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
         if table.resolution:
             raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
         form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method, out.real)
-        _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real))
+        _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real, max_error))
         return
     update, close = ctx.progress(f"tabulating {bot.name}")
     try:
@@ -174,7 +174,7 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
                  "(a plan or computed RNEA), build with --max-error 1%.")
 
 
-def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) -> None:
+def _certified_grid(ctx, bot, target: Destination, table: TableSpec, max_error) -> None:
     """--method grid --max-error E: the grid whose certified bound (in the header's --interp) meets E."""
     from ..forms.grid import build as engine
 

@@ -12,7 +12,7 @@ import sys
 
 import click
 
-from ..errors import CstabError
+from ..errors import CstabError, spelled
 
 
 class Context:
@@ -55,6 +55,21 @@ class Context:
         return update, close
 
 
+def option_of(quantity: str) -> str:
+    """The option of the running command that a library quantity came from (`ranges` -> `--range`,
+    `max_error` -> `--max-error`), else the quantity by the one spelling rule (errors.spelled)."""
+    ctx = click.get_current_context(silent=True)
+    for param in ctx.command.params if ctx is not None else ():
+        if param.name == quantity and isinstance(param, click.Option):
+            return max(param.opts, key=len)
+    return spelled(quantity)
+
+
+def said(exc: CstabError) -> str:
+    """A library error as the command line says it: its quantity named as the option it came from."""
+    return exc.worded(option_of)
+
+
 def library_errors(func):
     """Turn CstabError into a one-line click error (exit 1) at this boundary only."""
 
@@ -63,7 +78,7 @@ def library_errors(func):
         try:
             return func(*args, **kwargs)
         except CstabError as exc:
-            raise click.ClickException(str(exc)) from None
+            raise click.ClickException(said(exc)) from None
 
     return wrapper
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..fit.motion import DEFAULT_WINDOW
-from .build import Target, emit
+from .build import Destination, emit
 from .context import library_errors
 from .options import (
     OutputSpec,
@@ -61,9 +61,9 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, payloa
     from ..fit.identify import fit as identify
     from ..fit.motion import read_log
 
-    fmt = Target.format_of(out, max_error, method, budget)
+    fmt = Destination.format_of(out, max_error, method, budget)
     prior = robot.load(ctx)
-    target = Target.named(out, fmt, prior, stem=f"{prior.name}_fit")
+    target = Destination.named(out, fmt, prior, stem=f"{prior.name}_fit")
     log = read_log(data, prior, window)
     if payload is not None:
         from ..fit.payload import fit_payload

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import OptionError
+from ..errors import OptionError, TargetError
 from ..forms.grid.axes import INTERPOLATIONS
 from ..forms.grid.build import (
     DEFAULT_MAX_MEMORY,
@@ -22,6 +22,7 @@ from ..forms.grid.build import (
     DEFAULT_TOLERANCE,
     MAX_AUTO_SECTIONS,
 )
+from ..reduce.target import Target
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
@@ -43,6 +44,24 @@ def parse_size(text: str, option: str) -> int:
     if suffix not in units or value <= 0:
         raise OptionError(f"{option} {text!r}: give a size such as 512MiB or 2GiB")
     return int(value * units[suffix])
+
+
+class TargetType(click.ParamType):
+    """An error target or budget (--max-error, --tolerance): parsed here, once, into a Target
+    (reduce/target.py) that the library takes; `0`, `0.0` and `0%` are the same exact target."""
+
+    name = "target"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, Target):
+            return value
+        try:
+            return Target.parse(value, param.name if param is not None else "max_error")
+        except TargetError as exc:  # said as the library's other errors are: one line, exit 1
+            raise click.ClickException(exc.worded(lambda _: param.opts[0] if param is not None else "")) from None
+
+
+TARGET = TargetType()
 
 
 def given(name: str) -> bool:
@@ -137,7 +156,7 @@ def resolution_option(what: str = f"Sections per joint (the memo's m); default: 
 
 
 def tolerance_option(what: str = "Per-joint budget for dropped joints and coefficients"):
-    return click.option("--tolerance", default=DEFAULT_TOLERANCE, show_default=True, metavar="T",
+    return click.option("--tolerance", type=TARGET, default=str(DEFAULT_TOLERANCE), show_default=True, metavar="T",
                         help=f"{what}: N·m (or N), or a percentage of each joint's effort limit (or of the "
                              "torque it needs, where smaller).")
 
@@ -148,7 +167,7 @@ def max_memory_option(what: str = "Refuse builds that need more memory than this
 
 
 def max_error_option(what: str, default: str | None):
-    return click.option("--max-error", default=default, show_default=default is not None, metavar="E",
+    return click.option("--max-error", type=TARGET, default=default, show_default=default is not None, metavar="E",
                         help=f"{what}: N·m (or N) per joint, or a percentage (e.g. 1%) of each joint's effort "
                              "limit, or of the torque it needs where smaller.")
 
@@ -225,7 +244,7 @@ class TableSpec:
     """--resolution, --tolerance, --max-memory, --max-size and --threads of a grid build."""
 
     resolution: tuple[str, ...]
-    tolerance: str
+    tolerance: Target
     max_memory: str
     max_size: str
     threads: int | None

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import click
 
-from ..errors import OptionError
+from ..errors import OptionError, TargetError
+from ..reduce.target import Target
 from .context import library_errors, to_json
 from .options import (
     DEFAULT_MAX_ERROR,
@@ -103,11 +104,22 @@ def report(ctx, robot: RobotSpec, resolution, sweep, error_sweep, samples, seed,
     _print(ctx, data, render, fmt, plot, force)
 
 
+def parse_targets(text: str) -> list[Target]:
+    """--error-sweep '0,0.1%,1%' -> its targets (reduce/target.py), each read as --max-error is."""
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise OptionError(f"--error-sweep {text!r}: give targets separated by commas, e.g. 0,0.1%,1%,5%")
+    try:
+        return [Target.parse(x, "error_sweep") for x in items]
+    except TargetError as exc:
+        raise OptionError(exc.worded(lambda _: "--error-sweep")) from None
+
+
 def _error_sweep(ctx, robot: RobotSpec, targets: str, samples: int, seed: int, real: str, fmt: str, plot, force) -> None:
     """report --error-sweep: the table (or JSON, CSV) of analysis/report/sweep.py, and its plot."""
     from ..analysis.report import sweep as engine
 
-    items = engine.parse_targets(targets)
+    items = parse_targets(targets)
     if plot is not None:
         from ..files.output import check_figure
 

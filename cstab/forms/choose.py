@@ -6,7 +6,9 @@ computed form (computed/compile.py: RNEA specialised and pruned). Grid tables ar
 --max-error under auto: a grid certified within the target is far larger than a plan or computed
 form (the build summary says which M each interpolation mode would need, `grid_reason`);
 `--method grid --max-error E` builds that grid where it fits (grid/build.certified_build).
-A candidate that cannot be compiled, or that exceeds --budget, says why instead.
+A candidate that cannot be compiled, or that exceeds --budget, says why instead. A target of 0 is
+exact up to the real type's rounding (reduce/target.py): a form qualifies when nothing is pruned
+or dropped by measure and its header bound is derived, the rounding alone.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import OptionError, RefutedBound
+from ..errors import CstabError, InputError, ModelError, RefutedBound, TooLargeError, UnmetTarget, UnsupportedReal
+from ..reduce.target import EXACT, Target
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -29,13 +32,14 @@ class Candidate:
     operations: dict[str, int] = field(default_factory=dict)
     bytes: int | None = None
     reason: str | None = None
+    error: CstabError | None = None  # what refused it, where the compiler did
 
     @property
     def total(self) -> int:
         return sum(self.operations.values()) if self.operations else 0
 
 
-def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
+def candidate(method: str, robot, max_error: Target, budget: int | None, real: str,
               beat: int | None = None, among: bool = False) -> Candidate:
     """Compile `method` ("plan" or "compute") for the target; a failure becomes the reason. With
     `beat`, the operations of a candidate already compiled, a plan that provably needs more is
@@ -55,8 +59,8 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
             from .computed.compile import compile_computation
 
             form = compile_computation(robot, max_error)
-    except OptionError as exc:
-        return Candidate(method, None, reason=str(exc))
+    except (UnmetTarget, ModelError, UnsupportedReal, TooLargeError) as exc:  # this form fails; bad input stops
+        return Candidate(method, None, reason=str(exc), error=exc)
     except RefutedBound as exc:  # the build's own check refuted a bound: among candidates, the others answer
         if not among:
             raise
@@ -67,14 +71,14 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
     part = "torque_loaded" if form.payload is not None else "torque"  # what a form built for a load is for
     found = Candidate(method, form, operation_count(form, "exact", real, part), form.bytes + payload_bytes(form))
     bound = header_bound(form, real, "exact")
-    if max_error != "0" and bound is None:
+    if not max_error.is_zero and bound is None:
         found.reason = "its error has no derived bound (a joint was dropped by sampling), so no target can be promised"
-    elif max_error != "0" and (bound > form.tolerance).any():  # one rule for every form: the header's bound
+    elif not max_error.is_zero and (bound > form.tolerance).any():  # one rule for every form: the header's bound
         worst = int(np.argmax(bound / np.maximum(form.tolerance, 1e-300)))
         found.reason = (f"its certified error in {real} ({bound[worst]:.3g} on {form.joints[worst].name}, rounding "
                         f"included) exceeds the target {form.tolerance[worst]:.3g}; raise --max-error"
                         + (" or use --real double" if real == "float" else ""))
-    elif max_error != "0" and form.payload is not None and (loaded_bound(form, real) > form.tolerance).any():
+    elif not max_error.is_zero and form.payload is not None and (loaded_bound(form, real) > form.tolerance).any():
         bound = loaded_bound(form, real)
         worst = int(np.argmax(bound / np.maximum(form.tolerance, 1e-300)))
         found.reason = (f"its loaded torque's certified error in {real} ({bound[worst]:.3g} on "
@@ -101,40 +105,41 @@ def payload_bytes(form) -> int:
     return 0 if form.payload_basis is None else form.payload_basis.bytes
 
 
-def choose(robot, max_error: str | None, budget: int | None, method: str = "auto",
+def choose(robot, max_error: Target | None, budget: int | None, method: str = "auto",
            real: str = "float") -> tuple[object, list[Candidate]]:
-    """(chosen form, every candidate in order of operations) for `cstab build --max-error`."""
+    """(chosen form, every candidate in order of operations) for `cstab build --max-error`; no
+    target (None) is exact, for --method compute."""
     if method not in METHODS:
-        raise OptionError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
+        raise InputError(f" {method!r}: choose one of {', '.join(METHODS)}", "method", method)
     if method == "grid":
-        raise OptionError("a grid is not chosen among the forms: forms.grid.build.certified_build builds the grid "
-                          "certified within --max-error (`cstab build --method grid --max-error E`)")
+        raise InputError(" grid: a grid is not chosen among the forms: forms.grid.build.certified_build builds the "
+                         "grid certified within --max-error (`cstab build --method grid --max-error E`)", "method",
+                         method)
     if max_error is None:
         if method != "compute":
-            raise OptionError(f"--method {method} needs --max-error, e.g. --max-error 1%")
-        max_error = "0"
+            raise InputError(f" {method} needs --max-error, e.g. --max-error 1%", "method", method,
+                             option="--max-error")
+        max_error = EXACT
     found = []
     for m in ["compute", "plan"] if method == "auto" else [method]:  # the computed form first: it is quick,
         won = [c.total for c in found if c.reason is None]  # and a plan that cannot beat it is cut short
         found.append(candidate(m, robot, max_error, budget, real, min(won) if won else None, method == "auto"))
     fit = sorted((c for c in found if c.reason is None), key=lambda c: c.total)
     if not fit:
-        reasons = {c.reason for c in found}
-        if len(reasons) == 1:  # the same for every form: bad input, said once
-            raise OptionError(reasons.pop())
-        raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
+        if len(found) == 1:  # one form asked for: its own refusal
+            raise found[0].error or UnmetTarget(found[0].reason)
+        raise UnmetTarget("; ".join(f"{c.method}: {c.reason}" for c in found))
     if method == "auto" and robot.payload is None:
         found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
     order = fit + [c for c in found if c.reason is not None]
     return fit[0].form, order
 
 
-def target_note(form) -> str | None:
-    """Which joints' percentage target was taken of the torque they need, not of their limit."""
-    spec = str(form.tolerance_spec).strip()
-    if not spec.endswith("%"):
+def target_note(form, target: Target | None) -> str | None:
+    """Which joints' percentage `target` was taken of the torque they need, not of their limit."""
+    if target is None or not target.percent or target.is_zero:
         return None
-    share = float(spec[:-1]) / 100.0
+    spec, share = str(target), target.value / 100.0
     below = [(j, t / share) for j, t in zip(form.joints, form.tolerance)
              if j.effort and t < share * j.effort * (1 - 1e-9)]
     if not below:
@@ -168,9 +173,9 @@ def grid_reason(robot, target) -> str:
     return "certified within the target, " + "; ".join(parts) + " (build it with --resolution M)"
 
 
-def describe(candidates: list[Candidate], real: str) -> list[str]:
+def describe(candidates: list[Candidate], real: str, target: Target | None = None) -> list[str]:
     """Lines for the build summary: the chosen form and the runners-up, with their counts."""
-    note = target_note(candidates[0].form) if candidates and candidates[0].form is not None else None
+    note = target_note(candidates[0].form, target) if candidates and candidates[0].form is not None else None
     lines = [note] if note else []
     for rank, c in enumerate(candidates):
         head = "form    " if rank == 0 else "        "

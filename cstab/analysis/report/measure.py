@@ -14,12 +14,13 @@ import numpy as np
 from ...cgen import operation_count
 from ...errors import OptionError, TooLargeError
 from ...forms.grid.axes import Axis, uniform
-from ...forms.grid.build import build
+from ...forms.grid.build import DEFAULT_TOLERANCE, build
 from ...forms.grid.lazy import LazyTable
 from ...model.coefficients import PARTS, memo_entries_per_node
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 from ...model.sampling import sample_states
+from ...reduce.target import EXACT, Target
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
@@ -110,10 +111,10 @@ def report(
     samples: int = 1000,
     seed: int = 0,
     real: str = "float",
-    tolerance: str = "0.1%",
+    tolerance: Target = DEFAULT_TOLERANCE,
     resolution_overrides: Sequence[str] = (),
     progress: Callable[[str], None] | None = None,
-    max_error: str = "1%",
+    max_error: Target = Target.share(1),
     max_memory: int | None = None,
     target: str = "cortex-m4f",
 ) -> dict:
@@ -131,7 +132,7 @@ def report(
     q, qd, qdd = sample_states(robot, samples, seed)
     exact = dyn.torque(q, qd, qdd)
     optimized, plan = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
-    calculation, _ = _computed(robot, "0", q, qd, qdd, exact, real)
+    calculation, _ = _computed(robot, EXACT, q, qd, qdd, exact, real)
     computed, computation = _computed(robot, max_error, q, qd, qdd, exact, real)
     results, grid_forms = [], {}
     for m in sweep:
@@ -203,7 +204,7 @@ def cortex_m4f(forms: dict, real: str, timeout: float = 120.0) -> dict:
         return {"measured": False, "reason": f"skipped: {exc}", "forms": {}}
 
 
-def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
+def recommend(max_error: Target, target: np.ndarray, forms: dict[str, dict]) -> dict:
     """The form to put in firmware for this robot and target [N·m or N per joint]: of the forms
     whose derived bound meets it, the one with the fewest operations per call (as emitted)."""
     meets = {name: form for name, form in forms.items() if form.get("certified_error") is not None

@@ -15,24 +15,18 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ...cgen import header_bound, operation_count
-from ...errors import OptionError
+from ...errors import CstabError, InputError
 from ...model.dynamics import Dynamics
 from ...model.sampling import sample_states
+from ...reduce.target import Target
 
 FORMS = ("compute", "plan")
 
 
-def parse_targets(text: str) -> list[str]:
-    """'0,0.1%,1%' -> ['0', '0.1%', '1%'], each a --max-error spec."""
-    items = [x.strip() for x in text.split(",") if x.strip()]
-    if not items:
-        raise OptionError(f"--error-sweep {text!r}: give targets separated by commas, e.g. 0,0.1%,1%,5%")
-    return items
-
-
-def sweep(robot, targets: Sequence[str], samples: int = 1000, seed: int = 0, real: str = "float",
+def sweep(robot, targets: Sequence[Target], samples: int = 1000, seed: int = 0, real: str = "float",
           progress: Callable[[str], None] | None = None) -> dict:
-    """Per target and form: operations per call, certified and measured max error per joint."""
+    """Per target (reduce/target.py) and form: operations per call, certified and measured max error per
+    joint. A target of 0 is exact up to `real`'s rounding: its certified error is that rounding."""
     from ...forms.computed.compile import compile_computation
     from ...forms.plan.compile import compile_plan
 
@@ -40,14 +34,16 @@ def sweep(robot, targets: Sequence[str], samples: int = 1000, seed: int = 0, rea
     exact = Dynamics(robot).torque(q, qd, qdd)
     rows = []
     for target in targets:
-        row = {"target": target, "forms": {}}
+        row = {"target": str(target), "forms": {}}
         for kind in FORMS:
             if progress:
                 progress(f"--max-error {target}: {kind}")
             start = time.perf_counter()
             try:
                 form = compile_computation(robot, target) if kind == "compute" else compile_plan(robot, target)
-            except OptionError as exc:
+            except InputError:  # bad input: not a row of the sweep
+                raise
+            except CstabError as exc:
                 row["forms"][kind] = {"compiled": False, "reason": str(exc)}
                 continue
             seconds = time.perf_counter() - start
@@ -66,8 +62,8 @@ def sweep(robot, targets: Sequence[str], samples: int = 1000, seed: int = 0, rea
                 "build_seconds": seconds,
             }
         rows.append(row)
-    exact_ops = next((r["forms"]["compute"]["total_operations"] for r in rows
-                      if r["forms"].get("compute", {}).get("compiled") and str(r["target"]).strip() == "0"), None)
+    exact_ops = next((r["forms"]["compute"]["total_operations"] for r, t in zip(rows, targets)
+                      if r["forms"].get("compute", {}).get("compiled") and t.is_zero), None)
     return {"robot": robot.name, "dof": robot.dof, "real": real, "samples": samples, "seed": seed,
             "exact_operations": exact_ops, "targets": rows}
 

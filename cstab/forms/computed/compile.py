@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import RefutedBound
+from ...reduce.target import EXACT, Target
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.step import reduce_robot
@@ -248,7 +249,7 @@ def _fewest(robot: Robot, found: list, held: dict[int, float], target: np.ndarra
     return min(ranked)[-1]
 
 
-def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
+def compile_computation(robot: Robot, max_error: Target = EXACT, samples: int = 2000, seed: int = 0) -> Computation:
     """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
     Pinocchio's frames and in Denavit-Hartenberg ones, the parameters given each of PARAMETER_SHARES
     of the budget and the program's values the rest, keeping the one with the fewest operations.
@@ -274,9 +275,9 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     raise AssertionError("unreachable")
 
 
-def _compile(robot: Robot, max_error: str, samples: int, seed: int, values: bool, parameters: bool) -> Computation:
+def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: bool, parameters: bool) -> Computation:
     """compile_computation's one attempt: with or without values replaced and parameters pruned."""
-    step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
+    step = reduce_robot(robot, max_error, drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
     found = []

@@ -22,7 +22,8 @@ from ...reduce.economies import (
     diagonal_inertia,
     prune,
 )
-from ...reduce.step import reduce_robot, spec_text
+from ...reduce.step import reduce_robot
+from ...reduce.target import Target
 from ...units import human_size
 from ..base import Provenance
 from ..payload import BASIS
@@ -32,7 +33,7 @@ from .certify import certify
 from .table import Table
 
 DEFAULT_RESOLUTION = MEMO_SECTIONS  # the memo's m: sections per joint
-DEFAULT_TOLERANCE = "0.1%"  # of each joint's effort limit (or peak torque without one)
+DEFAULT_TOLERANCE = Target.share(0.1)  # 0.1% of each joint's effort limit (or peak torque without one)
 DEFAULT_MAX_MEMORY = 8 * 2**30  # [bytes] refuse larger builds unless --max-memory says so
 DTYPES = ("float32", "float64")
 MAX_SECTIONS = 100_000
@@ -71,7 +72,7 @@ def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, in
 def build(
     robot: Robot,
     resolution: Sequence[str] = (),
-    tolerance: str = DEFAULT_TOLERANCE,
+    tolerance: Target = DEFAULT_TOLERANCE,
     dtype: str = "float64",
     max_memory: int = DEFAULT_MAX_MEMORY,
     threads: int | None = None,
@@ -101,7 +102,7 @@ def build(
     if auto and max_size > EXPLICIT_SIZE:
         raise OptionError(f"--max-size {human_size(max_size)}: a grid over {human_size(EXPLICIT_SIZE)} needs an "
                           "explicit --resolution M")
-    step = reduce_robot(robot, tolerance, "--tolerance", threads=threads)
+    step = reduce_robot(robot, tolerance, threads=threads)
     dyn, effects, tol, dropped, reference = step.dyn, step.effects, step.target, step.dropped, step.reference
     cset = CoefficientSet(robot.dof)
     gone = {d.joint for d in dropped}
@@ -163,7 +164,7 @@ def build(
         data=data,
         dropped=tuple(dropped),
         tolerance=tol,
-        tolerance_spec=spec_text(tolerance),
+        tolerance_spec=str(tolerance),
     )
     table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
     table.measured = check_certified(table, dyn, robot)
@@ -177,11 +178,11 @@ def _build_loaded(robot: Robot, resolution, tolerance, dtype, max_memory, thread
     """The table of a robot carrying a payload: its own and one per basis point (forms/payload.py)."""
     from ..payload import with_payload
 
-    tol = reduce_robot(robot, tolerance, "--tolerance", drop_share=None, threads=threads).target
+    tol = reduce_robot(robot, tolerance, drop_share=None, threads=threads).target
     reports = []
 
     def make(r, share, definite):
-        table, report = build(r, resolution, share, dtype, max_memory, threads, progress, before_compute, max_size,
+        table, report = build(r, resolution, Target.absolute(share), dtype, max_memory, threads, progress, before_compute, max_size,
                               number_bytes, definite)
         reports.append(report)
         return table
@@ -269,7 +270,7 @@ GROWTH = 1.25  # M grows by this where a grid's certified bound still misses the
 TRIES = 4
 
 
-def certified_build(robot: Robot, max_error: str, interp: str = "linear", dtype: str = "float64",
+def certified_build(robot: Robot, max_error: Target, interp: str = "linear", dtype: str = "float64",
                     max_memory: int = DEFAULT_MAX_MEMORY, threads: int | None = None,
                     progress: Callable[[int, int], None] | None = None,
                     before_compute: Callable[[int], None] | None = None) -> tuple[Table, BuildReport]:
@@ -280,7 +281,7 @@ def certified_build(robot: Robot, max_error: str, interp: str = "linear", dtype:
     from ..choose import grid_reason
     from .certify import sections_needed
 
-    step = reduce_robot(robot, max_error, "--max-error")
+    step = reduce_robot(robot, max_error)
     target = step.target
     if not np.all(target > 0):
         raise OptionError("--method grid --max-error 0: a grid interpolates, it is never exact; give a target > 0")
@@ -288,7 +289,7 @@ def certified_build(robot: Robot, max_error: str, interp: str = "linear", dtype:
     if need is None:
         raise OptionError(f"--method grid: {grid_reason(robot, target)}")
     sections = need["nearest" if interp == "nearest" else "linear"]
-    tolerance = _scaled(max_error, 0.1)
+    tolerance = max_error.scaled(0.1)
     for _ in range(TRIES):
         if sections > MAX_SECTIONS:
             break
@@ -305,11 +306,3 @@ def certified_build(robot: Robot, max_error: str, interp: str = "linear", dtype:
         sections = int(np.ceil(sections * GROWTH))
     raise OptionError(f"--method grid --max-error {max_error}: no grid up to M = {sections:,} certified within the "
                       "target; use --method auto")
-
-
-def _scaled(spec: str, share: float) -> str:
-    """A --max-error spec ("1%", "0.5") times `share`, as a --tolerance spec of the same kind."""
-    text = str(spec).strip()
-    if text.endswith("%"):
-        return f"{float(text[:-1]) * share:.6g}%"
-    return f"{float(text) * share:.6g}"

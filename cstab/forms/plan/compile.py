@@ -6,12 +6,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...errors import OptionError, OutmatchedError
+from ...errors import OutmatchedError, UnmetTarget
 from ...model.coefficients import CoefficientSet
 from ...model.expansion import EXACT, exact_fit, multi_indices
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia
-from ...reduce.step import reduce_robot, spec_text
+from ...reduce.step import reduce_robot
+from ...reduce.target import Target
 from ..base import Provenance
 from ..verify import check_against_rnea, check_parts
 from .plan import Plan
@@ -22,7 +23,7 @@ PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for 
 
 def compile_plan(
     robot: Robot,
-    max_error: str,
+    max_error: Target,
     budget: int | None = None,
     samples: int = 2000,
     seed: int = 0,
@@ -32,8 +33,9 @@ def compile_plan(
 ) -> Plan:
     """Compile `robot` to a Plan whose worst-case error is within `max_error` per joint.
 
-    max_error is N·m (or N) or a percentage of each joint's effort limit (of its peak
-    torque where the URDF has none), as for --tolerance. The bound is checked against
+    max_error (reduce/target.py) is N·m (or N) or a percentage of each joint's effort limit (of
+    its peak torque where smaller), as for --tolerance; a plan is never exact (its coefficients are
+    stored rounded), so it needs a target above 0. The bound is checked against
     rnea on `samples` seeded states and as many held-out ones, and (`definite`) the mass
     matrix positive definite there. A robot with a payload (build --payload) gets a plan
     per basis point too (forms/payload.py).
@@ -47,16 +49,18 @@ def compile_plan(
     if robot.payload is not None:
         from ..payload import with_payload
 
-        target = reduce_robot(robot, max_error, "--max-error", drop_share=None).target
-        form = with_payload(robot, target, lambda r, t, d: compile_plan(r, t, budget, samples, seed, storage, d),
-                            "plan")
+        target = reduce_robot(robot, max_error, drop_share=None).target
+        form = with_payload(robot, target, lambda r, t, d: compile_plan(r, Target.absolute(t), budget, samples, seed,
+                                                                        storage, d), "plan")
         form.tolerance_spec = str(max_error)
         return form
-    step = reduce_robot(robot, max_error, "--max-error", drop_share=0.5)
+    step = reduce_robot(robot, max_error, drop_share=0.5)
     dyn, effects, target, dropped, reference, left = (step.dyn, step.effects, step.target, step.dropped,
                                                       step.reference, step.left)
     if np.any(target <= 0):
-        raise OptionError(f"--max-error {spec_text(max_error)}: must be positive")
+        raise UnmetTarget(f" {max_error}: a plan needs a target above 0: it stores its coefficients rounded, so it is "
+                          "never exact (0 is exact up to the real type's rounding: the computed form)", "max_error",
+                          max_error)
     gone = {d.joint for d in dropped}
     weights = coefficient_weights(robot)  # (K, n)
     bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
@@ -85,19 +89,20 @@ def compile_plan(
         provenance=Provenance.of(robot), bases=tuple(bases),
         reference=reference, alpha=alpha[used].astype(np.int64), term_coefficient=cols.astype(np.int64),
         term_alpha=remap[rows].astype(np.int64), value=values, storage=kinds, scale=scales, cost=cost,
-        dropped=tuple(dropped), tolerance=target, tolerance_spec=spec_text(max_error), measured={},
+        dropped=tuple(dropped), tolerance=target, tolerance_spec=str(max_error), measured={},
     )
     if budget is not None and plan.bytes > budget:
         best = _best_within(plan, bound[keep][order], budget)
-        raise OptionError(
-            f"--max-error {spec_text(max_error)} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
-            f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}"
-        )
+        raise UnmetTarget(
+            f" {max_error} needs {plan.bytes:,} bytes, over --budget {budget:,}; within the budget "
+            f"the best worst-case error is {best:.3g} (largest per joint); raise --budget to {plan.bytes:,}",
+            "max_error", max_error, option="--budget")
     bound = plan.error_bound  # derived; with a joint dropped by sampling, its sampled part
     if np.any(bound > target * (1 + 1e-12)):
         worst = int(np.argmax(bound / target))
-        raise OptionError(f"--max-error {spec_text(max_error)}: the plan's bound reaches {bound[worst]:.3g} on "
-                          f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise --max-error")
+        raise UnmetTarget(f" {max_error}: the plan's bound reaches {bound[worst]:.3g} on {robot.joints[worst].name} "
+                          f"(pruning, storage and the dropped joints), over the target {target[worst]:.3g}; raise "
+                          "--max-error", "max_error", max_error, option="--max-error")
     plan.measured = check_against_rnea(plan, dyn, robot, bound, {"samples": seed, "held_out": seed + 1}, samples,
                                        what="plan")  # its own bound, which the target holds
     check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
