@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import CstabError, OptionError, OutputError, RobotError, TableError  # noqa: E402
+from .errors import CstabError, DataError, InputError, OptionError, OutputError, RobotError, TableError  # noqa: E402
 from .model.payload import Payload
 from .version import __version__
 
@@ -14,4 +14,5 @@ def load(path):
     return read(path)
 
 
-__all__ = ["CstabError", "OptionError", "OutputError", "Payload", "RobotError", "TableError", "load", "__version__"]
+__all__ = ["CstabError", "DataError", "InputError", "OptionError", "OutputError", "Payload", "RobotError", "TableError",
+           "__version__", "load"]

@@ -32,6 +32,11 @@ def spelled(quantity: str) -> str:
     return "--" + quantity.replace("_", "-")
 
 
+def quantity_of(option: str) -> str:
+    """`--max-velocity` -> `max_velocity`: the quantity of an option's value (spelled's inverse)."""
+    return option.removeprefix("--").replace("-", "_")
+
+
 class RobotError(CstabError):
     """The robot argument or its URDF cannot be turned into a supported model."""
 

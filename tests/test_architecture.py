@@ -223,3 +223,22 @@ def test_a_form_defined_in_the_tests_round_trips_through_hdf5_c_and_inspect(tmp_
     assert "robot    lift" in text and f"gravity  lift {truth[0, 0]:.6g} N" in text
     s = json.loads(run_cli("inspect", path, "--format", "json", ok=True).output)
     assert s["kind"] == "gravity" and s["robot"] == "lift" and np.isclose(s["gravity"][0], truth[0, 0], rtol=1e-12)
+
+
+UNMOVED_OPTION_ERRORS: set[str] = set()  # modules outside cli/ still raising OptionError, by name (none left)
+
+
+def test_no_module_outside_the_command_line_raises_an_option_error():
+    """The library raises domain errors (cstab/errors.py, naming the quantity and the value); cli/ maps
+    them to options and exit codes."""
+    raising = {str(p.relative_to(ROOT.parent)) for p in ROOT.rglob("*.py")
+               if p.parent != ROOT / "cli" and re.search(r"raise\s+OptionError\b", p.read_text())}
+    assert raising <= UNMOVED_OPTION_ERRORS, sorted(raising - UNMOVED_OPTION_ERRORS)
+
+
+def test_no_library_error_is_told_apart_by_its_message_text():
+    """A failed candidate, bad input and a refuted bound are told apart by their type: no module
+    compares an exception's text (str(exc) == ..., ... in str(exc))."""
+    found = [f"{p.relative_to(ROOT.parent)}: {m.group(0)}" for p in ROOT.rglob("*.py")
+             for m in re.finditer(r"(==|!=|\bin)\s*str\((exc|error|e)\)|str\((exc|error|e)\)\s*(==|!=)", p.read_text())]
+    assert not found, found

@@ -20,14 +20,14 @@ from cstab.files import hdf5
 from cstab.forms.choose import choose
 from cstab.forms.computed.compile import compile_computation, program_for
 from cstab.forms.computed.frames import CONVENTIONS, frames
-from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.pruning.parameters import parameter_weights
+from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.symbolic import inputs
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
-from cstab.resources import data_dir
 from cstab.reduce.target import Target
+from cstab.resources import data_dir
 
 GOLDEN = Path(__file__).parent / "golden"
 ROBOTS = ["rod3", "ur5", "panda", "kinova", "so100"]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import robot, table
 
-from cstab.errors import OptionError
+from cstab.errors import InputError
 from cstab.forms.base import Form
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.grid.lazy import LazyTable
@@ -53,7 +53,7 @@ def test_exact_forms_give_the_exact_coefficients(kind):
 def test_a_mode_the_form_does_not_have_is_refused_naming_the_ones_it_has(kind, bad):
     form = FORMS[kind]
     q = np.zeros(form.dof)
-    with pytest.raises(OptionError, match=f"evaluates {form.modes[0]}"):
+    with pytest.raises(InputError, match=f"evaluates {form.modes[0]}"):
         form.torque(q, q, q, bad)
     assert np.array_equal(form.torque(q, q, q), form.torque(q, q, q, form.modes[0]))  # the default is the first
 

@@ -15,8 +15,8 @@ from cstab import load
 from cstab.errors import TableError
 from cstab.files import hdf5
 from cstab.files.summary import summary
-from cstab.resources import data_dir
 from cstab.reduce.target import Target
+from cstab.resources import data_dir
 
 
 def schema(name: str) -> dict:

@@ -18,12 +18,19 @@ from test_compute import subject
 
 import cstab
 from cstab.cgen import generate, operation_count
+from cstab.errors import UnsupportedReal
 from cstab.files import hdf5
 from cstab.forms.computed.compile import compile_computation
 from cstab.model.dynamics import Dynamics
-from cstab.model.payload import Payload, attached, inertia_entries, payload_spec, sample_payloads
-from cstab.resources import data_dir
+from cstab.model.payload import (
+    Payload,
+    attached,
+    inertia_entries,
+    payload_spec,
+    sample_payloads,
+)
 from cstab.reduce.target import Target
+from cstab.resources import data_dir
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 LINKS = {"ur5": "tool0", "panda": "panda_hand_tcp", "chain": "l5", "telescope": None}
@@ -200,11 +207,11 @@ def test_hdf5_round_trip_keeps_the_payload_and_matches_the_schema(tmp_path):
 
 def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass():
     plain = compile_computation(subject("chain"), Target.parse("1%"))
-    with pytest.raises(cstab.OptionError, match="takes no payload"):
+    with pytest.raises(cstab.InputError, match="takes no payload"):
         plain.torque(np.zeros(5), payload=cstab.Payload(1.0))
-    with pytest.raises(cstab.OptionError, match="zero or positive"):
+    with pytest.raises(cstab.InputError, match="zero or positive"):
         cstab.Payload(-1.0)
-    with pytest.raises(cstab.OptionError, match="fixed32"):
+    with pytest.raises(UnsupportedReal, match="fixed32"):
         loaded_form("chain").torque(np.zeros(5), mode="fixed32", payload=cstab.Payload(1.0))
 
 

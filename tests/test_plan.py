@@ -20,8 +20,8 @@ from cstab.files import hdf5
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
-from cstab.resources import data_dir
 from cstab.reduce.target import Target
+from cstab.resources import data_dir
 
 PRISMATIC = """<?xml version="1.0"?>
 <robot name="telescope">
@@ -171,8 +171,9 @@ def test_parallel_chains_get_cumulative_axes():
 def test_a_header_too_long_to_compile_is_refused_up_front(tmp_path, monkeypatch):
     """A plan whose straight-line torque is beyond what a compiler builds in minutes is refused
     before anything is written, with its size and what to do instead."""
-    import cstab.cli.build as build_command
     from conftest import run_cli
+
+    import cstab.cli.build as build_command
 
     monkeypatch.setattr(build_command, "MAX_HEADER_OPERATIONS", 10)
     out = tmp_path / "rod3.h"

@@ -17,8 +17,8 @@ from cstab.cgen import operation_count
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
-from cstab.resources import data_dir
 from cstab.reduce.target import Target
+from cstab.resources import data_dir
 
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
 

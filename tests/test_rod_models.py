@@ -7,7 +7,7 @@ import pytest
 from closed_forms import rod1, rod3, rod3_memo_printed, rod3_torque
 from conftest import exact, random_states, robot, table
 
-from cstab.errors import OptionError
+from cstab.errors import InputError
 from cstab.model.robots import load_robot
 
 PARAMS = {"I1": 0.3, "m2": 2.0, "m3": 1.5, "l2": 0.7, "l3": 0.45, "delta2": 0.12, "delta3": -0.08}
@@ -68,12 +68,12 @@ def test_memo_printed_terms_are_wrong_where_the_errata_say(term):
 
 
 def test_bad_params_are_refused_with_valid_names():
-    with pytest.raises(OptionError, match="valid names: I1, m2, m3, l2, l3, delta2, delta3"):
+    with pytest.raises(InputError, match="valid names: I1, m2, m3, l2, l3, delta2, delta3"):
         load_robot("rod3", params=["mass=2"])
-    with pytest.raises(OptionError, match="must be positive"):
+    with pytest.raises(InputError, match="must be positive"):
         load_robot("rod3", params=["m2=-1"])
-    with pytest.raises(OptionError, match="must be positive"):
+    with pytest.raises(InputError, match="must be positive"):
         load_robot("rod1", params=["l=0"])
-    with pytest.raises(OptionError, match="NAME=VALUE"):
+    with pytest.raises(InputError, match="NAME=VALUE"):
         load_robot("rod1", params=["m"])
     assert load_robot("rod3", params=["delta2=-0.2"]).parameters["delta2"] == -0.2

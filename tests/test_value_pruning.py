@@ -11,14 +11,14 @@ from random_robots import cycled_urdf_file, random_urdf_file
 from test_compute import chain
 
 from cstab.files import hdf5
-from cstab.model.dynamics import Dynamics
-from cstab.model.robots import load_robot
 from cstab.forms.computed.compile import compile_computation, program_with_vectors
 from cstab.forms.computed.frames import frames
 from cstab.forms.computed.program import ADD, MUL, NEG, SUB
-from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.pruning.values import input_intervals, intervals, substitute, trig_interval
+from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.symbolic import inputs
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
 from cstab.reduce.target import Target
 
 

@@ -13,7 +13,7 @@ from functools import singledispatch
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import InputError, UnsupportedReal
 from ..forms import load_families
 from ..model.coefficients import PARTS
 from .header import REALS, c_name, check_name, check_real, header_bytes, literal
@@ -53,7 +53,7 @@ def generate(form, name: str | None = None, real: str = "float", interp: str = "
     if getattr(form, "payload_basis", None) is None:
         return text
     if real == "fixed32":
-        raise OptionError("--payload: the loaded functions are float or double; use --real float or double")
+        raise UnsupportedReal(": the loaded functions are float or double; use --real float or double", "payload")
     from . import loaded
 
     before, after = loaded.sections(
@@ -76,7 +76,7 @@ def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarr
 def check_parts(parts) -> None:
     unknown = [part for part in parts if part not in PARTS]
     if unknown or not parts:
-        raise OptionError(f"--parts {','.join(parts)}: choose among {', '.join(PARTS)}")
+        raise InputError(f" {','.join(parts)}: choose among {', '.join(PARTS)}", "parts")
 
 
 def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:

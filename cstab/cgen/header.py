@@ -11,11 +11,11 @@ import re
 
 import numpy as np
 
-from ..errors import OptionError
-from ..units import per_joint
+from ..errors import InputError
 from ..forms.base import Form
 from ..model.coefficients import PART_UNITS, PARTS
 from ..resources import render
+from ..units import per_joint
 from ..version import __version__
 
 REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
@@ -39,13 +39,13 @@ def c_name(text: str) -> str:
 
 def check_name(name: str) -> str:
     if not _IDENT.match(name):
-        raise OptionError(f"--name {name!r} is not a valid C identifier; try --name {c_name(name)}")
+        raise InputError(f" {name!r} is not a valid C identifier; try --name {c_name(name)}", "name")
     return name.lower()
 
 
 def check_real(real: str) -> None:
     if real not in ITEMSIZE:
-        raise OptionError(f"--real {real!r}: choose float, double or fixed32")
+        raise InputError(f" {real!r}: choose float, double or fixed32", "real")
 
 
 def literal(value: float, real: str) -> str:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import DataError, quantity_of
 
 
 def names(prefix: str, n: int) -> list[str]:
@@ -61,7 +61,7 @@ def _either(widths) -> str:
 
 def read_rows(path: Path | str, option: str, widths: tuple[int, ...] | None = None, layout: str = "") -> Rows:
     """The rows of CSV `path` ('-': stdin) as numbers, every row as wide as the first (the header's
-    names, or one of `widths` values without a header, `layout` saying which). One-line OptionErrors name the file and
+    names, or one of `widths` values without a header, `layout` saying which). One-line DataErrors name the file and
     line."""
     text = sys.stdin.read() if str(path) == "-" else _read_text(Path(path), option)
     rows = [(k, r) for k, r in enumerate(csv.reader(io.StringIO(text)), start=1)
@@ -71,27 +71,27 @@ def read_rows(path: Path | str, option: str, widths: tuple[int, ...] | None = No
         header, header_line = [c.strip().lower() for c in rows[0][1]], rows[0][0]
         rows = rows[1:]
     if not rows:
-        raise OptionError(f"{option} {path}: no rows of numbers")
+        raise DataError(f" {path}: no rows of numbers", quantity_of(option))
     width = len(header) if header is not None else len(rows[0][1])
     if header is None and widths is not None and width not in widths:
-        raise OptionError(f"{path}:{rows[0][0]}: {width} values (expected {_either(widths)}{layout})")
+        raise DataError(f"{path}:{rows[0][0]}: {width} values (expected {_either(widths)}{layout})")
     data = np.empty((len(rows), width))
     for k, (line, row) in enumerate(rows):
         if len(row) != width:
             under = f"under {width} column names" if header is not None else f"where line {rows[0][0]} has {width}"
-            raise OptionError(f"{path}:{line}: {len(row)} values {under}")
+            raise DataError(f"{path}:{line}: {len(row)} values {under}")
         try:
             data[k] = [float(c) for c in row]
         except ValueError:
-            raise OptionError(f"{path}:{line}: not all values are numbers") from None
+            raise DataError(f"{path}:{line}: not all values are numbers") from None
     if header is not None and len(set(header)) != len(header):
-        raise OptionError(f"{path}:{header_line}: a column name is repeated in the header")
+        raise DataError(f"{path}:{header_line}: a column name is repeated in the header")
     bad = ~np.isfinite(data)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         what = header[c] if header is not None else f"column {c + 1}"
-        raise OptionError(f"{path}:{rows[r][0]}: {what} is {data[r, c]} ({int(bad.any(axis=1).sum())} rows with NaN "
-                          "or infinity); drop or interpolate them first")
+        raise DataError(f"{path}:{rows[r][0]}: {what} is {data[r, c]} ({int(bad.any(axis=1).sum())} rows with NaN "
+                        "or infinity); drop or interpolate them first")
     return Rows(str(path), header, data, [line for line, _ in rows])
 
 
@@ -99,9 +99,9 @@ def _read_text(path: Path, option: str) -> str:
     try:
         return path.read_text()
     except FileNotFoundError:
-        raise OptionError(f"{option} {path}: no such file") from None
+        raise DataError(f" {path}: no such file", quantity_of(option)) from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise OptionError(f"{option} {path}: cannot be read ({exc.__class__.__name__})") from None
+        raise DataError(f" {path}: cannot be read ({exc.__class__.__name__})", quantity_of(option)) from None
 
 
 def csv_text(header: list[str], rows: np.ndarray) -> str:

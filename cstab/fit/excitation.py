@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import InputError
 from ..files.columns import csv_text, names
 from ..model.friction import Friction
 from ..model.robots import Robot
@@ -30,10 +30,10 @@ def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: 
     amplitudes and phases (seeded), within SHARE of each range, velocity limit and acceleration
     bound."""
     if not (seconds > 0 and rate > 0) or seconds * rate > MAX_ROWS:
-        raise OptionError(f"--seconds {seconds:g} at --rate {rate:g}: give positive values with at most "
-                          f"{MAX_ROWS:,} rows")
+        raise InputError(f" {seconds:g} at --rate {rate:g}: give positive values with at most "
+                         f"{MAX_ROWS:,} rows", "seconds")
     if harmonics < 1:
-        raise OptionError(f"--harmonics {harmonics}: must be at least 1")
+        raise InputError(f" {harmonics}: must be at least 1", "harmonics")
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, seconds, 1.0 / rate)
     n = robot.dof
@@ -59,7 +59,7 @@ def excitation(robot: Robot, seconds: float, rate: float, seed: int, harmonics: 
 def with_friction(robot: Robot, viscous: float, coulomb: float) -> Robot:
     """`robot` with viscous [N·m·s/rad] and Coulomb [N·m] friction added on every joint."""
     if not (viscous >= 0 and coulomb >= 0):
-        raise OptionError(f"--friction {viscous:g},{coulomb:g}: viscous and Coulomb friction must be >= 0")
+        raise InputError(f" {viscous:g},{coulomb:g}: viscous and Coulomb friction must be >= 0", "friction")
     base = robot.friction or Friction.zero(robot.dof)
     friction = dataclasses.replace(base, viscous=base.viscous + viscous, coulomb=base.coulomb + coulomb)
     return dataclasses.replace(robot, friction=friction)
@@ -71,7 +71,7 @@ def simulated_torques(truth: Robot, q, qd, qdd, noise: float, seed: int) -> tupl
     from ..model.dynamics import Dynamics
 
     if not noise >= 0:
-        raise OptionError(f"--noise {noise:g}: must be zero or positive (a share of each joint's RMS torque)")
+        raise InputError(f" {noise:g}: must be zero or positive (a share of each joint's RMS torque)", "noise")
     clean = Dynamics(truth).torque(q, qd, qdd)
     rng = np.random.default_rng(seed + 1)
     return clean + noise * np.sqrt(np.mean(clean**2, axis=0)) * rng.normal(size=clean.shape), clean

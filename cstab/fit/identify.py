@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import CstabError, OptionError
+from ..errors import CstabError, DataError, InputError
 from ..model.dynamics import Dynamics
 from ..model.friction import Friction
 from ..model.identification import Identification
@@ -89,12 +89,12 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
         progress=None) -> tuple[Robot, Identification]:
     """The identified robot and its record; see the module docstring."""
     if not 0.0 < holdout < 1.0:
-        raise OptionError(f"--holdout {holdout}: give a fraction between 0 and 1, e.g. 0.3")
+        raise InputError(f" {holdout}: give a fraction between 0 and 1, e.g. 0.3", "holdout")
     n = prior.dof
     train, test = log.split(holdout)
     if len(test) < 1 or len(train) < 13 * n:
-        raise OptionError(f"--data {log.source}: {len(log)} rows leave {len(train)} for training and {len(test)} "
-                          f"held out; a fit of {13 * n} parameters needs many more")
+        raise DataError(f" {log.source}: {len(log)} rows leave {len(train)} for training and {len(test)} "
+                        f"held out; a fit of {13 * n} parameters needs many more", "data")
     say = progress or (lambda message: None)
     say(f"regressor at {len(train)} training states")
     weight = 1.0 / np.maximum(np.sqrt(np.mean(train.tau**2, axis=0)), 1e-9)  # (n,)
@@ -105,10 +105,10 @@ def fit(prior: Robot, log: Log, holdout: float = 0.3, prior_spec: dict | None = 
     rank, identifiable = _structural_rank(prior)
     condition, unexcited = _excitation(A, identifiable, n)
     if condition > MAX_CONDITION:
-        raise OptionError(
-            f"--data {log.source}: the trajectory excites too little: the condition number of its base regressor "
+        raise DataError(
+            f" {log.source}: the trajectory excites too little: the condition number of its base regressor "
             f"is {condition:.3g} (limit {MAX_CONDITION:.0e}); move every joint through its range at varied speeds "
-            "(a sum of sinusoids per joint does)")
+            "(a sum of sinusoids per joint does)", "data")
     prior_pi = body_parameters(prior)
     z0 = np.concatenate([prior_pi.reshape(-1), np.zeros(3 * n)])
     say("fitting physically consistent parameters and friction")
@@ -261,8 +261,8 @@ def load_any(arg: str, params=(), lock=(), ranges=(), max_velocity=(), max_accel
         given = [name for name, v in (("--param", params), ("--lock", lock), ("--range", ranges),
                                       ("--max-velocity", max_velocity), ("--max-acceleration", max_acceleration)) if v]
         if given:
-            raise OptionError(f"{', '.join(given)}: a fitted robot ({arg}) keeps the options it was fitted with; "
-                              "fit again to change them")
+            raise InputError(f"{', '.join(given)}: a fitted robot ({arg}) keeps the options it was fitted with; "
+                             "fit again to change them")
         return load_fitted(Path(arg))
     return load_robot(arg, params, lock, ranges, max_velocity, max_acceleration)
 

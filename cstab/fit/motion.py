@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import DataError, quantity_of
 from ..files.columns import names, read_rows
 from ..model.robots import Robot
 
@@ -58,7 +58,7 @@ def columns(n: int, accelerations: bool) -> list[str]:
 
 
 def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
-    """The log at `path` for `robot`, checked; one-line OptionErrors name what is wrong and where."""
+    """The log at `path` for `robot`, checked; one-line DataErrors name what is wrong and where."""
     path = Path(path)
     n = robot.dof
     layout = (f": t, q1..q{n}, qd1..qd{n}, tau1..tau{n}, or t, q, qd, qdd1..qdd{n}, tau without a header, "
@@ -70,19 +70,19 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
         header = rows.header
         missing = [c for c in columns(n, accelerations=False) if c not in header]
         if missing:
-            raise OptionError(f"--data {path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
-                              f"(a header row names t, q1..q{n}, qd1..qd{n}, tau1..tau{n} and optionally "
-                              f"qdd1..qdd{n} for the {n} joints of {robot.name})")
+            raise DataError(f" {path}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+                            f"(a header row names t, q1..q{n}, qd1..qd{n}, tau1..tau{n} and optionally "
+                            f"qdd1..qdd{n} for the {n} joints of {robot.name})", "data")
     data = rows.data
     col = {name: data[:, header.index(name)] for name in header}
     t = col["t"]
     if len(t) < 3:
-        raise OptionError(f"--data {path}: {len(t)} rows; a fit needs many more")
+        raise DataError(f" {path}: {len(t)} rows; a fit needs many more", "data")
     step = np.diff(t)
     if np.any(step <= 0):
         k = int(np.argmax(step <= 0))
-        raise OptionError(f"{path}:{rows.lines[k + 1]}: time {t[k + 1]:g} s does not increase (previous row {t[k]:g} s); "
-                          "sort the log by time and drop repeated rows")
+        raise DataError(f"{path}:{rows.lines[k + 1]}: time {t[k + 1]:g} s does not increase (previous row {t[k]:g} s); "
+                        "sort the log by time and drop repeated rows")
     stack = lambda prefix: np.stack([col[f"{prefix}{i}"] for i in range(1, n + 1)], axis=1)  # noqa: E731
     q, qd, tau = stack("q"), stack("qd"), stack("tau")
     check_units(path, robot, q, qd)
@@ -91,8 +91,8 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
     median = float(np.median(step))
     if step.max() > GAP * median:
         k = int(np.argmax(step))
-        raise OptionError(f"{path}:{rows.lines[k + 1]}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
-                          f"median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
+        raise DataError(f"{path}:{rows.lines[k + 1]}: a gap of {step[k]:.3g} s in the recording ({step[k] / median:.0f}x the "
+                        f"median step); fit the parts on either side separately, or give qdd1..qdd{n} columns")
     resampled = ""
     if np.max(np.abs(step - median)) > JITTER * median:  # jitter: linear interpolation onto a uniform clock
         uniform = t[0] + median * np.arange(int((t[-1] - t[0]) / median) + 1)
@@ -110,7 +110,7 @@ def read_log(path: Path, robot: Robot, window: float = DEFAULT_WINDOW) -> Log:
 def _window(seconds: float, dt: float, rows: int) -> int:
     width = max(5, int(round(seconds / dt)) | 1)
     if width > rows:
-        raise OptionError(f"the log has {rows} rows, fewer than the filter's {width}; record longer or give qdd columns")
+        raise DataError(f"the log has {rows} rows, fewer than the filter's {width}; record longer or give qdd columns")
     return width
 
 
@@ -126,15 +126,16 @@ def check_units(path: Path, robot: Robot, q: np.ndarray, qd: np.ndarray, option:
             scaled = (math.radians(low), math.radians(high))
             hint = ("; the values look like degrees: give radians" if j.lower - 0.2 <= scaled[0] and scaled[1] <= j.upper + 0.2
                     else "; check the joint order and units")
-            raise OptionError(f"{option} {path}: q{i + 1} ({j.name}) spans [{low:.4g}, {high:.4g}] beyond its range "
-                              f"[{j.lower:.4g}, {j.upper:.4g}] rad{hint}")
+            raise DataError(f" {path}: q{i + 1} ({j.name}) spans [{low:.4g}, {high:.4g}] beyond its range "
+                            f"[{j.lower:.4g}, {j.upper:.4g}] rad{hint}", quantity_of(option))
         if j.periodic and high - low > 4 * math.pi * 10:
-            raise OptionError(f"{option} {path}: q{i + 1} ({j.name}) spans {high - low:.4g}: the values look like "
-                              "degrees; give radians")
+            raise DataError(f" {path}: q{i + 1} ({j.name}) spans {high - low:.4g}: the values look like "
+                            "degrees; give radians", quantity_of(option))
         fastest = float(np.abs(qd[:, i]).max())
         if j.velocity and fastest > 20 * j.velocity:
-            raise OptionError(f"{option} {path}: qd{i + 1} ({j.name}) reaches {fastest:.4g}, {fastest / j.velocity:.0f}x "
-                              f"its limit {j.velocity:.4g} rad/s; the values look like degrees/s: give rad/s")
+            raise DataError(f" {path}: qd{i + 1} ({j.name}) reaches {fastest:.4g}, {fastest / j.velocity:.0f}x "
+                            f"its limit {j.velocity:.4g} rad/s; the values look like degrees/s: give rad/s",
+                            quantity_of(option))
 
 
 def savitzky_golay(x: np.ndarray, width: int, deriv: int, dt: float) -> np.ndarray:

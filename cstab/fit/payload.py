@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import DataError, InputError
 from ..model.dynamics import Dynamics
 from ..model.identification import Identification
 from ..model.payload import Payload, PayloadSpec, attached, inertia_entries, with_parameters_added
@@ -107,12 +107,12 @@ def fit_payload(prior: Robot, spec: PayloadSpec, log: Log, holdout: float = 0.3,
                 progress=None) -> tuple[Robot, Identification]:
     """(`prior` carrying the identified load, the fit's record); see the module docstring."""
     if not 0.0 < holdout < 1.0:
-        raise OptionError(f"--holdout {holdout}: give a fraction between 0 and 1, e.g. 0.3")
+        raise InputError(f" {holdout}: give a fraction between 0 and 1, e.g. 0.3", "holdout")
     n = prior.dof
     train, test = log.split(holdout)
     if len(test) < 1 or len(train) < 10 * n:
-        raise OptionError(f"--data {log.source}: {len(log)} rows leave {len(train)} for training and {len(test)} "
-                          f"held out; a payload's 10 parameters need many more")
+        raise DataError(f" {log.source}: {len(log)} rows leave {len(train)} for training and {len(test)} "
+                        f"held out; a payload's 10 parameters need many more", "data")
     say = progress or (lambda message: None)
     say(f"payload regressor at {len(train)} training states")
     arm = Dynamics(prior)
@@ -122,9 +122,9 @@ def fit_payload(prior: Robot, spec: PayloadSpec, log: Log, holdout: float = 0.3,
     singular = np.linalg.svd(A / np.maximum(np.linalg.norm(A, axis=0), 1e-300), compute_uv=False)
     condition = float(singular[0] / max(singular[-1], 1e-300))
     if condition > MAX_CONDITION:
-        raise OptionError(f"--data {log.source}: the motion excites the payload too little (condition number "
-                          f"{condition:.3g}, limit {MAX_CONDITION:.0e}); turn the last joints through their ranges "
-                          "at varied speeds (`cstab excite` writes such a trajectory)")
+        raise DataError(f" {log.source}: the motion excites the payload too little (condition number "
+                        f"{condition:.3g}, limit {MAX_CONDITION:.0e}); turn the last joints through their ranges "
+                        "at varied speeds (`cstab excite` writes such a trajectory)", "data")
     pi, free = _solve(A, b)
     load = as_load(pi)
     residual = A @ pi - b

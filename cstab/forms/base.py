@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import InputError
 from ..model.coefficients import MATRIX_PARTS, PARTS, CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
@@ -159,11 +159,11 @@ class Form(HasJoints, ABC):
         return self.status != PRUNED
 
     def mode(self, mode: str | None) -> str:
-        """`mode`, or the form's default, or a one-line OptionError naming the modes it has."""
+        """`mode`, or the form's default, or a one-line InputError naming the modes it has."""
         if mode is None:
             return self.modes[0]
         if mode not in self.modes:
-            raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
+            raise InputError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
         return mode
 
     def torque(self, q, qd=None, qdd=None, mode: str | None = None, payload=None) -> np.ndarray:
@@ -219,8 +219,8 @@ class Form(HasJoints, ABC):
 
     def _payload_spec(self):
         if self.payload is None:
-            raise OptionError(f"this {self.kind} form takes no payload: build it with --payload LINK "
-                              "(computed forms take the load as an input)")
+            raise InputError(f"this {self.kind} form takes no payload: build it with --payload LINK "
+                             "(computed forms take the load as an input)")
         return self.payload
 
     def _load(self, payload) -> np.ndarray | None:
@@ -237,7 +237,7 @@ class Form(HasJoints, ABC):
         its weight (forms/payload.py); a computed form computes it with the load as an input."""
         basis = self.payload_basis
         if basis is None:
-            raise OptionError(f"this {self.kind} form takes no payload")
+            raise InputError(f"this {self.kind} form takes no payload")
 
         def of(form):
             return form._torque(q, qd, qdd, mode) if part == "torque" else form._part(part, q, qd, mode)
@@ -278,12 +278,12 @@ class Form(HasJoints, ABC):
         which has its own call), each (n,) or (N, n); with `payload` (a form built with one),
         carrying that load."""
         if part not in PARTS[1:]:
-            raise OptionError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
+            raise InputError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
         single = np.ndim(q) == 1
         q = self._states(q, "q")
         qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
         if qd.shape != q.shape:
-            raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
+            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
         load = self._load(payload)
         shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
@@ -333,18 +333,18 @@ class Form(HasJoints, ABC):
         return torque
 
     def _states(self, x, name: str) -> np.ndarray:
-        """x as (N, n) floats, or a one-line OptionError naming the problem."""
+        """x as (N, n) floats, or a one-line InputError naming the problem."""
         arr = np.atleast_2d(np.asarray(x, dtype=float))
         if arr.ndim != 2 or arr.shape[1] != self.dof:
-            raise OptionError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
+            raise InputError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
         if not np.all(np.isfinite(arr)):
-            raise OptionError(f"{name} contains NaN or infinity")
+            raise InputError(f"{name} contains NaN or infinity")
         return arr
 
     def _checked(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, qd, qdd = (self._states(x, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
         if not q.shape == qd.shape == qdd.shape:
-            raise OptionError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
+            raise InputError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
         return q, qd, qdd
 
 

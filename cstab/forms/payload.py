@@ -139,7 +139,7 @@ def with_payload(robot: Robot, target: np.ndarray, make, what: str):
     1 - SHARE of it, each point form at its share, basis_targets); a point form that cannot meet
     its share says so in one line. The loaded parts are then checked against rnea with loads of
     the box attached (verify.check_loaded), as every form's bound is."""
-    from ..errors import OptionError
+    from ..errors import ModelError, TooLargeError, UnmetTarget
     from .verify import check_loaded
 
     spec = robot.payload
@@ -149,9 +149,9 @@ def with_payload(robot: Robot, target: np.ndarray, make, what: str):
     for j, (p, share) in enumerate(zip(points(spec.radius), basis_targets(spec, target, SHARE))):
         try:
             forms.append(make(point_robot(plain, spec, p, j), share, False))
-        except OptionError as exc:
-            raise OptionError(f"--payload: the {what} of the payload's point mass {j} (at {np.round(p, 4).tolist()} m "
-                              f"on {spec.frame}) cannot meet its share of the target: {exc}") from None
+        except (UnmetTarget, ModelError, TooLargeError) as exc:
+            raise UnmetTarget(f": the {what} of the payload's point mass {j} (at {np.round(p, 4).tolist()} m "
+                              f"on {spec.frame}) cannot meet its share of the target: {exc}", "payload") from None
     form.payload_basis = PayloadBasis(spec, tuple(forms), *magnitudes(plain, spec))
     form.tolerance = np.asarray(target, dtype=float)
     for mode in form.modes:

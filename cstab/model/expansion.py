@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import ModelError
 
 EXACT = 1e-10  # relative size below which a change is rounding noise, not dynamics
 MAX_NODES = 2_000_000  # product-grid size refused beyond this (5^9)
@@ -134,7 +134,7 @@ def fit(dynamics, robot, bases: list[Basis], reference: np.ndarray) -> np.ndarra
     shape = [b.size for b in bases]
     nodes = math.prod(shape)
     if nodes > MAX_NODES:
-        raise OptionError(
+        raise ModelError(
             f"an exact plan over {len(bases)} joints needs {nodes:,} samples (over {MAX_NODES:,}); "
             "lock or drop joints (--lock), or use a grid table (no --max-error)"
         )
@@ -193,7 +193,7 @@ def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: boo
             zeroed = np.where(noise, np.abs(coef), 0.0).sum(axis=0)
             coef[noise] = 0.0
             return bases, coef, zeroed
-    raise OptionError(
+    raise ModelError(
         f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
         f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
     )

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import InputError, quantity_of
 
 DEFAULT_MAX_MASS = 1.0  # [kg] of --payload-mass
 DEFAULT_RADIUS = 0.1  # [m] of --payload-offset
@@ -58,27 +58,27 @@ class Payload:
         com = tuple(float(c) for c in np.ravel(self.com))
         inertia = tuple(float(c) for c in np.ravel(self.inertia))
         if len(com) != 3 or len(inertia) != 6:
-            raise OptionError(f"a payload has a com of 3 numbers and an inertia of 6 ({', '.join(INERTIA_ORDER)}), "
-                              f"not {len(com)} and {len(inertia)}")
+            raise InputError(f"a payload has a com of 3 numbers and an inertia of 6 ({', '.join(INERTIA_ORDER)}), "
+                             f"not {len(com)} and {len(inertia)}")
         values = (float(self.mass),) + com + inertia
         if not all(np.isfinite(values)):
-            raise OptionError("a payload's mass, com and inertia must be finite numbers")
+            raise InputError("a payload's mass, com and inertia must be finite numbers")
         if float(self.mass) < 0:
-            raise OptionError(f"a payload's mass must be zero or positive, not {float(self.mass):g} kg")
+            raise InputError(f"a payload's mass must be zero or positive, not {float(self.mass):g} kg")
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "com", com)
         object.__setattr__(self, "inertia", inertia)
 
     @classmethod
     def parse(cls, text: str, option: str = "--payload") -> "Payload":
-        """'MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]' -> a Payload, or a one-line OptionError."""
+        """'MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]' -> a Payload, or a one-line InputError."""
         try:
             values = [float(v) for v in str(text).replace(" ", "").split(",")]
         except ValueError:
             values = []
         if len(values) not in (4, 10):
-            raise OptionError(f"{option} {text!r}: give MASS,CX,CY,CZ [kg, m] and optionally the six inertia entries "
-                              "IXX,IXY,IYY,IXZ,IYZ,IZZ [kg·m²] about the com")
+            raise InputError(f" {text!r}: give MASS,CX,CY,CZ [kg, m] and optionally the six inertia entries "
+                             "IXX,IXY,IYY,IXZ,IYZ,IZZ [kg·m²] about the com", quantity_of(option))
         return cls(values[0], tuple(values[1:4]), tuple(values[4:]) if len(values) == 10 else (0.0,) * 6)
 
     @property
@@ -98,7 +98,7 @@ def as_payload(value) -> Payload:
         return value
     values = np.ravel(np.asarray(value, dtype=float))
     if len(values) != RAW:
-        raise OptionError(f"a payload is a cstab.Payload or its {RAW} numbers (mass, com, inertia), not {len(values)}")
+        raise InputError(f"a payload is a cstab.Payload or its {RAW} numbers (mass, com, inertia), not {len(values)}")
     return Payload(values[0], tuple(values[1:4]), tuple(values[4:]))
 
 
@@ -158,13 +158,13 @@ class PayloadSpec:
 
 def payload_spec(robot, link: str, max_mass: float = DEFAULT_MAX_MASS, radius: float = DEFAULT_RADIUS) -> PayloadSpec:
     """LINK of `robot` as a payload's frame, checked: it exists (else did-you-mean), it rides on the
-    chain's last moving body, MAX > 0 and R > 0; one-line OptionErrors."""
+    chain's last moving body, MAX > 0 and R > 0; one-line InputErrors."""
     from .per_joint import suggest
 
     if not max_mass > 0 or not np.isfinite(max_mass):
-        raise OptionError(f"--payload-mass {max_mass:g}: must be positive [kg]")
+        raise InputError(f" {max_mass:g}: must be positive [kg]", "payload_mass")
     if not radius > 0 or not np.isfinite(radius):
-        raise OptionError(f"--payload-offset {radius:g}: must be positive [m]")
+        raise InputError(f" {radius:g}: must be positive [m]", "payload_offset")
     model = robot.model
     import pinocchio as pin
 
@@ -172,15 +172,16 @@ def payload_spec(robot, link: str, max_mass: float = DEFAULT_MAX_MASS, radius: f
     links = [f.name for f in frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
     names = links + [f.name for f in frames if f.name not in links]  # links first in suggestions
     if link not in names:
-        raise OptionError(f"--payload {link!r}: {robot.name} has no link or frame of that name; {suggest(link, names, 'links')}")
+        raise InputError(f" {link!r}: {robot.name} has no link or frame of that name; {suggest(link, names, 'links')}",
+                         "payload")
     frame = model.frames[model.getFrameId(link)]
     jid = int(frame.parentJoint)
     last = [j for j in range(1, model.njoints) if j not in set(model.parents[1:])]
     if jid == 0 or jid not in last or len(last) != 1:
         on = [f.name for f in model.frames if f.parentJoint in last and f.name != "universe"]
         where = "the fixed base" if jid == 0 else f"the body of joint {model.names[jid]}"
-        raise OptionError(f"--payload {link}: it rides on {where}, not on the chain's last moving body; "
-                          f"give one of {', '.join(on[:6])}" + (" ..." if len(on) > 6 else ""))
+        raise InputError(f" {link}: it rides on {where}, not on the chain's last moving body; "
+                         f"give one of {', '.join(on[:6])}" + (" ..." if len(on) > 6 else ""), "payload")
     placement = frame.placement
     return PayloadSpec(link, jid - 1, square(np.array(placement.rotation)), np.array(placement.translation),
                        float(max_mass), float(radius))

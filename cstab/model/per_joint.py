@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
-from ..errors import OptionError
+from ..errors import InputError, quantity_of
 
 
 def split_assignment(item: str, option: str, example: str) -> tuple[str | None, str]:
@@ -14,7 +14,7 @@ def split_assignment(item: str, option: str, example: str) -> tuple[str | None, 
     if not sep:
         return None, item.strip()
     if not name.strip():
-        raise OptionError(f"{option} {item!r}: missing joint name before '=' (e.g. {example})")
+        raise InputError(f" {item!r}: missing joint name before '=' (e.g. {example})", quantity_of(option))
     return name.strip(), value.strip()
 
 
@@ -40,17 +40,17 @@ def check_names(names: Iterable[str], valid: Sequence[str], option: str) -> None
     else the valid ones, at most LISTED of them."""
     for name in names:
         if name not in valid:
-            raise OptionError(f"{option}: the robot has no joint {name!r}; {suggest(name, valid)}")
+            raise InputError(f": the robot has no joint {name!r}; {suggest(name, valid)}", quantity_of(option))
 
 
 def to_float(text: str, option: str) -> float:
-    """A finite float from option text, or a one-line OptionError."""
+    """A finite float from option text, or a one-line InputError."""
     try:
         value = float(text)
     except ValueError:
-        raise OptionError(f"{option}: {text!r} is not a number") from None
+        raise InputError(f": {text!r} is not a number", quantity_of(option)) from None
     if not math.isfinite(value):
-        raise OptionError(f"{option}: {text!r} is not a finite number")
+        raise InputError(f": {text!r} is not a finite number", quantity_of(option))
     return value
 
 
@@ -82,7 +82,7 @@ def positive_per_joint(
             continue
         value = to_float(text, option)
         if value <= 0:
-            raise OptionError(f"{option} {joint}={text}: must be positive")
+            raise InputError(f" {joint}={text}: must be positive", quantity_of(option))
         values[joint] = value
     return values
 
@@ -94,10 +94,10 @@ def parse_ranges(items: Sequence[str], valid: Sequence[str]) -> dict[str, tuple[
         name, value = split_assignment(item, "--range", "elbow_joint=-1.5:1.5")
         lo, sep, hi = value.partition(":")
         if name is None or not sep:
-            raise OptionError(f"--range {item!r} must have the form JOINT=LO:HI, e.g. elbow_joint=-1.5:1.5")
+            raise InputError(f" {item!r} must have the form JOINT=LO:HI, e.g. elbow_joint=-1.5:1.5", "range")
         low, high = to_float(lo, "--range"), to_float(hi, "--range")
         if low >= high:
-            raise OptionError(f"--range {item!r}: LO must be below HI")
+            raise InputError(f" {item!r}: LO must be below HI", "range")
         ranges[name] = (low, high)
     check_names(ranges, valid, "--range")
     return ranges
@@ -109,6 +109,6 @@ def parse_locks(items: Sequence[str]) -> dict[str, float]:
     for item in items:
         name, value = split_assignment(item, "--lock", "panda_finger_joint1=0")
         if name is None:
-            raise OptionError(f"--lock {item!r} must have the form JOINT=VALUE, e.g. panda_finger_joint1=0")
+            raise InputError(f" {item!r} must have the form JOINT=VALUE, e.g. panda_finger_joint1=0", "lock")
         locks[name] = to_float(value, "--lock")
     return locks

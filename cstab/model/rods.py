@@ -11,7 +11,7 @@ from pathlib import Path
 
 import tomllib
 
-from ..errors import OptionError
+from ..errors import InputError
 from ..resources import data_dir
 
 _OPS = {
@@ -48,18 +48,18 @@ class RodModel:
         """URDF text of the model with `values` [SI units] overriding the defaults."""
         unknown = sorted(set(values) - set(self.params))
         if unknown:
-            raise OptionError(
+            raise InputError(
                 f"{self.name} has no parameter {', '.join(unknown)}; "
                 f"valid names: {', '.join(self.params)}"
             )
         full = {name: p.default for name, p in self.params.items()} | values
         for name, value in full.items():
             if not math.isfinite(value):
-                raise OptionError(f"--param {name}={value} is not a finite number")
+                raise InputError(f" {name}={value} is not a finite number", "param")
             if not self.params[name].signed and value <= 0:
-                raise OptionError(
-                    f"--param {name}={value} must be positive "
-                    f"({self.params[name].doc} [{self.params[name].unit}])"
+                raise InputError(
+                    f" {name}={value} must be positive "
+                    f"({self.params[name].doc} [{self.params[name].unit}])", "param"
                 )
         filled = dict(full)
         for name, expr in self.derived.items():
@@ -120,9 +120,9 @@ def parse_params(items: tuple[str, ...] | list[str]) -> dict[str, float]:
     for item in items:
         name, sep, text = item.partition("=")
         if not sep or not name:
-            raise OptionError(f"--param {item!r} must have the form NAME=VALUE, e.g. m2=1.5")
+            raise InputError(f" {item!r} must have the form NAME=VALUE, e.g. m2=1.5", "param")
         try:
             values[name.strip()] = float(text)
         except ValueError:
-            raise OptionError(f"--param {item!r}: {text!r} is not a number") from None
+            raise InputError(f" {item!r}: {text!r} is not a number", "param") from None
     return values

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import ModelError
 from ..model.expansion import exact_fit, held_change, multi_indices
 from .economies import coefficient_weights, reference_values, structural_independence
 
@@ -29,7 +29,7 @@ def robot_expansion(dyn, robot):
     joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
     try:
         return expansion(dyn, robot, joints)
-    except OptionError:
+    except ModelError:
         return None
 
 

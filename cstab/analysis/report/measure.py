@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ...cgen import operation_count
-from ...errors import OptionError, TooLargeError
+from ...errors import InputError, TooLargeError
 from ...forms.grid.axes import Axis, uniform
 from ...forms.grid.build import DEFAULT_TOLERANCE, build
 from ...forms.grid.lazy import LazyTable
@@ -105,6 +105,9 @@ def _quantize(robot: Robot, m: int, q, qd, qdd, with_acceleration: bool):
     return qn, snap(qd, vel), snap(qdd, acc) if with_acceleration else qdd
 
 
+DEFAULT_MAX_ERROR = Target.share(1)  # the plan's and computed form's target: 1%
+
+
 def report(
     robot: Robot,
     sweep: Sequence[int] = (8,),
@@ -114,7 +117,7 @@ def report(
     tolerance: Target = DEFAULT_TOLERANCE,
     resolution_overrides: Sequence[str] = (),
     progress: Callable[[str], None] | None = None,
-    max_error: Target = Target.share(1),
+    max_error: Target = DEFAULT_MAX_ERROR,
     max_memory: int | None = None,
     target: str = "cortex-m4f",
 ) -> dict:
@@ -122,11 +125,11 @@ def report(
     the forms' headers on the emulated MCU (an optional section: a failure or a timeout skips it,
     saying why), or "none"."""
     if target not in TARGETS:
-        raise OptionError(f"--target {target!r}: choose one of {', '.join(TARGETS)}")
+        raise InputError(f" {target!r}: choose one of {', '.join(TARGETS)}", "target")
     if real not in ITEMSIZE:
-        raise OptionError(f"--real {real!r}: choose float or double")
+        raise InputError(f" {real!r}: choose float or double", "real")
     if not sweep or any(m < 1 for m in sweep):
-        raise OptionError(f"--sweep {list(sweep)}: resolutions must be whole numbers >= 1")
+        raise InputError(f" {list(sweep)}: resolutions must be whole numbers >= 1", "sweep")
     n = robot.dof
     dyn = Dynamics(robot)
     q, qd, qdd = sample_states(robot, samples, seed)

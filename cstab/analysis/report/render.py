@@ -6,7 +6,7 @@ import csv
 import io
 import textwrap
 
-from ...errors import OptionError
+from ...errors import MissingDependency
 from ...units import upward
 from .measure import COMPUTED, METHODS, OPTIMIZED, TITLES, title
 
@@ -207,7 +207,8 @@ def plot(report: dict, path: str) -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+        raise MissingDependency(" needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)",
+                                "plot") from None
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for method in METHODS[:3]:
         points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ...cgen import header_bound, operation_count
-from ...errors import CstabError, InputError
+from ...errors import CstabError, InputError, MissingDependency
 from ...model.dynamics import Dynamics
 from ...model.sampling import sample_states
 from ...reduce.target import Target
@@ -125,7 +125,8 @@ def plot(data: dict, path: str) -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+        raise MissingDependency(" needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)",
+                                "plot") from None
     fig, (ops_ax, err_ax) = plt.subplots(1, 2, figsize=(10, 4))
     labels = [row["target"] for row in data["targets"]]
     x = np.arange(len(labels))

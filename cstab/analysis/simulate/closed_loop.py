@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import DataError, InputError
 from ...fit.motion import check_units
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
@@ -40,7 +40,7 @@ class Plant:
 def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: float = 2.0) -> Trajectory:
     """Minimum-jerk moves of every joint out and back across its range, each `move / speed` seconds."""
     if not speed > 0:
-        raise OptionError(f"--speed {speed}: must be positive")
+        raise InputError(f" {speed}: must be positive", "speed")
     span = move / speed
     t = np.arange(0.0, 2 * span + 0.5 / speed + dt / 2, dt)
     start, end = [], []
@@ -85,16 +85,16 @@ def from_csv(path: Path, robot: Robot, dt: float) -> Trajectory:
     else:
         if not rows.has("t", *names("q", n)):
             missing = [c for c in ("t", *names("q", n)) if c not in rows.header]
-            raise OptionError(f"--trajectory {path}: the header names no column {', '.join(missing)} "
-                              f"(t, q1..q{n}[, qd1..qd{n}, qdd1..qdd{n}])")
+            raise DataError(f" {path}: the header names no column {', '.join(missing)} "
+                            f"(t, q1..q{n}[, qd1..qd{n}, qdd1..qdd{n}])", "trajectory")
         blocks = [rows.column("t")[:, None], rows.block("q", n)]
         if rows.has(*names("qd", n), *names("qdd", n)):
             blocks += [rows.block("qd", n), rows.block("qdd", n)]
         data = np.hstack(blocks)
     if len(data) < 3:
-        raise OptionError(f"{path}: need >= 3 rows of t, q1..q{n} (or t, q, qd, qdd: {1 + 3 * n} columns)")
+        raise DataError(f"{path}: need >= 3 rows of t, q1..q{n} (or t, q, qd, qdd: {1 + 3 * n} columns)")
     if not np.all(np.isfinite(data)) or np.any(np.diff(data[:, 0]) <= 0):
-        raise OptionError(f"{path}: times must increase and values be finite")
+        raise DataError(f"{path}: times must increase and values be finite")
     check_units(Path(path), robot, data[:, 1 : 1 + n], np.gradient(data[:, 1 : 1 + n], data[:, 0], axis=0)
                 if data.shape[1] == 1 + n else data[:, 1 + n : 1 + 2 * n], "--trajectory")
     t = np.arange(data[0, 0], data[-1, 0] + dt / 2, dt)
@@ -127,7 +127,7 @@ def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb
 
     for name, value in (("--payload", payload), ("--viscous", viscous), ("--coulomb", coulomb)):
         if not (math.isfinite(value) and value >= 0):
-            raise OptionError(f"{name} {value}: must be zero or positive")
+            raise InputError(f"{name} {value}: must be zero or positive")
     model = robot.model.copy()
     if payload > 0:
         last = model.njoints - 1
@@ -171,7 +171,7 @@ def simulate(
     import pinocchio as pin
 
     if controller not in CONTROLLERS:
-        raise OptionError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS)}")
+        raise InputError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS)}")
     data = plant.model.createData()
     n = robot.dof
     alpha, beta = pd_gains(robot, omega)
@@ -249,7 +249,7 @@ def table_inverse(table, robot, load=None):
     """The table's torque at one state (carrying `load`, a Payload, where given), after checking
     it was built for this robot."""
     if list(table.joint_names) != robot.joint_names:
-        raise OptionError(
+        raise InputError(
             f"the table's joints {table.joint_names} are not the robot's {robot.joint_names}; "
             "build the table from the same robot (and --lock options)"
         )

@@ -7,7 +7,7 @@ import io
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import MissingDependency
 from .closed_loop import Trajectory
 
 
@@ -73,7 +73,8 @@ def plot(results: dict, robot, trajectory: Trajectory, path: str) -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+        raise MissingDependency(" needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)",
+                                "plot") from None
     n = robot.dof
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 1.2), sharex=True, squeeze=False)
     for i, ax in enumerate(axes[:, 0]):

@@ -13,10 +13,10 @@ from ...cgen.header import (
     provenance_rows,
     skeleton,
 )
-from ...errors import OptionError
-from ...units import per_joint, upward
+from ...errors import InputError, UnsupportedReal
 from ...model.coefficients import PARTS
 from ...resources import render
+from ...units import per_joint, upward
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
@@ -56,8 +56,8 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     parts = [part for part in PARTS if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     functions = parts + loaded
     bodies = {part: body(form, part, p, real, name.upper()) for part in functions}
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
@@ -313,11 +313,11 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     parts = [part for part in PARTS if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     if form.loaded:
-        raise OptionError("--real fixed32: a payload is computed in float or double (the loaded functions have no "
-                          "fixed-point plan); use --real float or double, or build without --payload")
+        raise UnsupportedReal(" fixed32: a payload is computed in float or double (the loaded functions have no "
+                              "fixed-point plan); use --real float or double, or build without --payload", "real")
     plans = {part: fixed_plan(form, part) for part in parts}
     rows = _about(form, "straight-line, in 32-bit fixed point;")
     for d in form.dropped:

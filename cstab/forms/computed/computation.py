@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import UnsupportedReal
 from ...model.coefficients import PARTS, C, G, I
 from ...reduce.economies import DroppedJoint
 from ..base import Form, Provenance, measured_field
@@ -153,14 +153,14 @@ class Computation(Form):
         if not self.loaded:
             return None
         if mode == "fixed32":
-            raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
+            raise UnsupportedReal("a payload is computed in float or double: fixed32 has no loaded programs")
         pruning = {"torque": self.pruning_cost, **self.part_pruning}
         return {part: pruning[part] + self.loaded_rounding[part][mode] for part in PARTS}
 
     def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
         """`part` by its loaded program, every operation rounded to `mode`, with the load's 10 numbers."""
         if mode == "fixed32":
-            raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
+            raise UnsupportedReal("a payload is computed in float or double: fixed32 has no loaded programs")
         q = np.where(self._held, self.reference, q)
         return self._shaped(part, self._evaluate(self.loaded[part], q, qd, qdd, mode, load).astype(np.float64))
 

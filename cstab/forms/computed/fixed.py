@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import CstabError, OptionError
+from ...errors import CstabError, UnsupportedReal
 from .program import ADD, MUL, NEG, Program, magnitudes
 from .symbolic import input_box
 
@@ -352,6 +352,6 @@ def run(form, part: str, q, qd, qdd) -> np.ndarray:
 
 def refuse_friction(form) -> None:
     if form.provenance.friction is not None:
-        raise OptionError("--real fixed32: a fitted robot's friction (its smooth sign divides) is not in fixed "
-                          "point; use --real float or double")
+        raise UnsupportedReal(" fixed32: a fitted robot's friction (its smooth sign divides) is not in fixed "
+                              "point; use --real float or double", "real")
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import InputError
 
 INTERPOLATIONS = ("nearest", "linear", "cubic")
 
@@ -149,7 +149,7 @@ class Grid:
     def stencil(self, q: np.ndarray, interp: str) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         """(flat node index, weight) pairs whose weighted sum interpolates at q (N, n)."""
         if interp not in INTERPOLATIONS:
-            raise OptionError(f"interpolation {interp!r} is not one of {', '.join(INTERPOLATIONS)}")
+            raise InputError(f"interpolation {interp!r} is not one of {', '.join(INTERPOLATIONS)}")
         count = q.shape[0]
         if interp == "nearest" or not self.axes:
             flat = np.zeros(count, dtype=np.int64)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import OptionError, TooLargeError
+from ...errors import IndefiniteMassMatrix, InputError, ModelError, TooLargeError, UnmetTarget
 from ...model import per_joint
 from ...model.coefficients import MEMO_SECTIONS, CoefficientSet, I
 from ...model.dynamics import Dynamics
@@ -61,10 +61,10 @@ def parse_resolution(items: Sequence[str], names: Sequence[str]) -> dict[str, in
         try:
             sections = int(text)
         except ValueError:
-            raise OptionError(f"--resolution {text!r} is not a whole number of sections") from None
+            raise InputError(f" {text!r} is not a whole number of sections", "resolution") from None
         if not 1 <= sections <= MAX_SECTIONS:
             given = f"{name}={text}" if name in named else text
-            raise OptionError(f"--resolution {given}: must be 1 to {MAX_SECTIONS} sections")
+            raise InputError(f" {given}: must be 1 to {MAX_SECTIONS} sections", "resolution")
         out[name] = sections
     return out
 
@@ -94,14 +94,14 @@ def build(
     basis point too (forms/payload.py), the eleven sharing `max_size`.
     """
     if dtype not in DTYPES:
-        raise OptionError(f"--dtype {dtype!r}: choose one of {', '.join(DTYPES)}")
+        raise InputError(f" {dtype!r}: choose one of {', '.join(DTYPES)}", "dtype")
     auto = max_size is not None and all("=" in item for item in resolution)
     if robot.payload is not None:
         return _build_loaded(robot, resolution, tolerance, dtype, max_memory, threads, progress, before_compute,
                              max_size // (BASIS + 1) if auto else max_size, number_bytes)
     if auto and max_size > EXPLICIT_SIZE:
-        raise OptionError(f"--max-size {human_size(max_size)}: a grid over {human_size(EXPLICIT_SIZE)} needs an "
-                          "explicit --resolution M")
+        raise InputError(f" {human_size(max_size)}: a grid over {human_size(EXPLICIT_SIZE)} needs an "
+                         "explicit --resolution M", "max_size")
     step = reduce_robot(robot, tolerance, threads=threads)
     dyn, effects, tol, dropped, reference = step.dyn, step.effects, step.target, step.dropped, step.reference
     cset = CoefficientSet(robot.dof)
@@ -149,9 +149,9 @@ def build(
             node, smallest = found
             q = {robot.joints[a.joint].name: round(float(a.values()[k]), 3)
                  for a, k in zip(grid.axes, np.unravel_index(node, grid.shape))}
-            raise OptionError(f"the table's mass matrix is not positive definite at grid node {q} (smallest "
-                              f"eigenvalue {smallest:.3g}) even with every inertia coefficient kept; lower "
-                              "--tolerance or raise --resolution")
+            raise IndefiniteMassMatrix(f"the table's mass matrix is not positive definite at grid node {q} (smallest "
+                                       f"eigenvalue {smallest:.3g}) even with every inertia coefficient kept; lower "
+                                       "--tolerance or raise --resolution")
     keep = np.flatnonzero(pruning.status == TABULATED)
     data = _compact(full, keep, np.dtype(dtype)).reshape(grid.shape + (len(keep),))
     table = Table(
@@ -200,7 +200,7 @@ def fitting_resolution(robot: Robot, overrides: Sequence[str], gone: set[int], n
         sections = parse_resolution((str(m), *overrides), names)
         if uniform(robot.joints, [sections[n] for n in names], gone).size * node_bytes <= max_size:
             return m
-    raise OptionError(f"even M = 1 needs more than --max-size {human_size(max_size)} for {robot.name}'s table; "
+    raise UnmetTarget(f"even M = 1 needs more than --max-size {human_size(max_size)} for {robot.name}'s table; "
                       "give --resolution M, or compile a small certified form with --max-error 1%")
 
 
@@ -284,10 +284,10 @@ def certified_build(robot: Robot, max_error: Target, interp: str = "linear", dty
     step = reduce_robot(robot, max_error)
     target = step.target
     if not np.all(target > 0):
-        raise OptionError("--method grid --max-error 0: a grid interpolates, it is never exact; give a target > 0")
+        raise UnmetTarget(" grid --max-error 0: a grid interpolates, it is never exact; give a target > 0", "method")
     need = sections_needed(step.dyn, robot, GRID_SHARE * target)
     if need is None:
-        raise OptionError(f"--method grid: {grid_reason(robot, target)}")
+        raise ModelError(f" grid: {grid_reason(robot, target)}", "method")
     sections = need["nearest" if interp == "nearest" else "linear"]
     tolerance = max_error.scaled(0.1)
     for _ in range(TRIES):
@@ -297,12 +297,12 @@ def certified_build(robot: Robot, max_error: Target, interp: str = "linear", dty
             table, report = build(robot, (str(sections),), tolerance, dtype, max_memory, threads, progress,
                                   before_compute)
         except TooLargeError:
-            raise OptionError(f"--method grid --max-error {max_error}: {grid_reason(robot, target)}; at M = "
+            raise UnmetTarget(f" grid --max-error {max_error}: {grid_reason(robot, target)}; at M = "
                               f"{sections:,} that is over --max-memory {human_size(max_memory)}: use --method auto "
-                              "(a plan or computed form) or raise --max-memory") from None
+                              "(a plan or computed form) or raise --max-memory", "method") from None
         bound = table.certified_error(interp)
         if bound is not None and np.all(bound <= target * (1 + 1e-12)):
             return table, dataclasses.replace(report, chosen_resolution=sections)
         sections = int(np.ceil(sections * GROWTH))
-    raise OptionError(f"--method grid --max-error {max_error}: no grid up to M = {sections:,} certified within the "
-                      "target; use --method auto")
+    raise UnmetTarget(f" grid --max-error {max_error}: no grid up to M = {sections:,} certified within the "
+                      "target; use --method auto", "method")

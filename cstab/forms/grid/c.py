@@ -7,7 +7,7 @@ import numpy as np
 from ...cgen import sums
 from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
-from ...errors import OptionError
+from ...errors import InputError, UnsupportedReal
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import CONSTANT, TABULATED
 from ...resources import render
@@ -22,10 +22,10 @@ HOW = {"linear": "multilinear interpolation between grid nodes",
 def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
     """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
     if real == "fixed32":
-        raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
-                          "choice, which then compiles only those)")
+        raise UnsupportedReal(" fixed32 is emitted for computed forms only (--method compute, or --max-error's "
+                              "choice, which then compiles only those)", "real")
     if interp not in INTERPOLATIONS:
-        raise OptionError(f"--interp {interp!r}: choose one of {', '.join(INTERPOLATIONS)}")
+        raise InputError(f" {interp!r}: choose one of {', '.join(INTERPOLATIONS)}", "interp")
     p, P = f"cstab_{name}", f"CSTAB_{name.upper()}"
     kept, axes = t.counts["kept"], t.grid.axes
     evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"

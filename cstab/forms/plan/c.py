@@ -7,7 +7,7 @@ import numpy as np
 from ...cgen import sums
 from ...cgen.header import REALS, SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
-from ...errors import OptionError
+from ...errors import UnsupportedReal
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
 from ...resources import render
@@ -17,8 +17,8 @@ from .plan import Plan
 def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
     """The header of a plan: no table, exact sums of basis products; a function for each of `parts`."""
     if real == "fixed32":
-        raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
-                          "choice, which then compiles only those)")
+        raise UnsupportedReal(" fixed32 is emitted for computed forms only (--method compute, or --max-error's "
+                              "choice, which then compiles only those)", "real")
     p = f"cstab_{name}"
     evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
                   " * coefficients computed from the plan (no table: exact sums of basis products, a plan compiled by --max-error).\n"
