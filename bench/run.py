@@ -187,7 +187,7 @@ def main() -> None:
         n = robot.dof
         print(f"memo's operations per cycle, n^2(n+3)/2 = {n * n * (n + 3) // 2} (n = {n}); emitted by cstab:")
         for interp in ("nearest", "linear"):
-            ops = operation_count(table, interp)
+            ops = operation_count(table, interp=interp)
             print(f"  {interp:<8} {ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
         print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
 
@@ -208,7 +208,7 @@ def main() -> None:
         rnea_times = [timed([str(peer), urdf, st, "300"]) for _ in range(ROUNDS)]
         plan_ns, rnea_ns2 = statistics.median(plan_times), statistics.median(rnea_times)
         instr = instructions([str(exe_plan), st, "1"], "cstab_ur5_torque", count, work)
-        ops = operation_count(plan, "exact")
+        ops = operation_count(plan, interp="exact")
         print(f"C plan {plan_ns:.1f} ns/call vs rnea {rnea_ns2:.1f} ns/call -> {rnea_ns2 / plan_ns:.2f}x faster "
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")

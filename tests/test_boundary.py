@@ -48,3 +48,14 @@ def test_a_bad_target_is_a_target_error_naming_the_quantity_and_value(text, mess
     with pytest.raises(TargetError) as caught:
         Target.parse(text, "max_error")
     assert caught.value.quantity == "max_error" and caught.value.value == text and message in str(caught.value)
+
+
+# --- an evaluation is (interpolation, real type), taken by keyword ------------------------------
+def test_functions_taking_an_interpolation_and_a_real_type_take_both_by_keyword():
+    import inspect
+
+    from cstab import cgen
+
+    for fn in (cgen.operation_count, cgen.header_bound, cgen.header_rounding, cgen.header_loaded, cgen.generate):
+        params = inspect.signature(fn).parameters
+        assert params["interp"].kind is params["real"].kind is inspect.Parameter.KEYWORD_ONLY, fn.__name__

@@ -170,4 +170,4 @@ def test_float_header_stays_within_the_bound_it_prints(tmp_path, interp):
     q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in adversarial_states(r, 300, 6))
     tau, _ = run_harness(exe, q, qd, qdd)
     err = np.abs(tau - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
-    assert np.all(err <= t.certified[interp] + header_rounding(t, "float", interp))
+    assert np.all(err <= t.certified[interp] + header_rounding(t, interp=interp, real="float"))

@@ -152,9 +152,9 @@ def test_operation_count_matches_the_memo_for_the_torque_part():
     full = LazyTable.of(r, Dynamics(r), 4)  # every coefficient kept
     n, axes = r.dof, len(full.grid.axes)
     per_joint = n * (n + 1) // 2 + n
-    assert operation_count(full, "nearest") == {"multiplications": n * per_joint + n * (n + 1) // 2 + axes,
+    assert operation_count(full, interp="nearest") == {"multiplications": n * per_joint + n * (n + 1) // 2 + axes,
                                                 "additions": n * per_joint + 2 * axes}
-    reduced = operation_count(table("rod3", ("4",), "0"), "nearest")  # exact zeros pruned: fewer
+    reduced = operation_count(table("rod3", ("4",), "0"), interp="nearest")  # exact zeros pruned: fewer
     assert reduced["multiplications"] < n * per_joint + n * (n + 1) // 2 + axes
 
 

@@ -212,7 +212,7 @@ def test_operation_count_is_what_the_header_emits(part):
     body = generate(form, name="ur5", real="double").split(f"void cstab_ur5_{part}(")[-1].split("\n}\n")[0]
     program = form.program if part == "torque" else form.parts[part]
     assert body.count("const cstab_ur5_real t") == program.size
-    ops = operation_count(form, "exact", "double", part)
+    ops = operation_count(form, part, interp="exact", real="double")
     calls = body.count("cstab_ur5_sincos(q[")
     assert ops["multiplications"] == program.counts()["multiplications"] + 23 * calls
     if part == "torque":

@@ -25,7 +25,7 @@ def test_a_float_header_whose_bound_exceeds_a_tiny_target_is_not_a_candidate(fre
 
 def test_a_plan_at_a_tiny_target_prints_a_bound_above_what_it_measures_and_within_the_target():
     plan = compile_plan(robot("ur5"), Target.parse("1e-9"))
-    bound = header_bound(plan, "double", "exact")
+    bound = header_bound(plan, interp="exact", real="double")
     measured = np.maximum(plan.measured["samples"], plan.measured["held_out"])
     assert np.all(measured <= plan.certified_error()) and np.all(bound <= plan.tolerance)
 
@@ -80,7 +80,7 @@ def test_a_computed_or_plan_header_says_a_periodic_joint_far_out_is_outside_its_
     tau, inside = run_harness(exe, q, qd, qdd)
     assert inside.tolist() == [1, 0, 1]
     within = np.abs(tau[[0, 2]] - f.torque(q[[0, 2]], qd[[0, 2]], qdd[[0, 2]]))
-    assert np.all(within <= header_bound(f, "float", "exact"))
+    assert np.all(within <= header_bound(f, interp="exact", real="float"))
     from cstab.files.hdf5 import write
 
     write(f, tmp_path / "f.h5")

@@ -139,7 +139,7 @@ def test_each_part_of_the_header_computes_what_python_computes(tmp_path, kind, i
         if kind.startswith("compute"):  # Python evaluates in `real` as the header does: the same operations
             allowed = 2 * f.certified_parts(real)[part] if real == "float" else 1e-12 * (1 + np.abs(want).max())
         else:
-            allowed = header_rounding(f, real, interp, part) + 1e-12 * (1 + np.abs(want).max())
+            allowed = header_rounding(f, part, interp=interp, real=real) + 1e-12 * (1 + np.abs(want).max())
         assert np.all(row_error(part, out[part], want).max(axis=0) <= allowed), part
 
 
@@ -221,7 +221,7 @@ def test_the_default_header_at_one_percent_has_every_part_within_the_target(name
     mode = "float" if chosen.kind == "compute" else None
     bounds = chosen.certified_parts(mode)
     if chosen.kind != "compute":
-        bounds = {p: b + header_rounding(chosen, "float", "exact", p) for p, b in bounds.items()}
+        bounds = {p: b + header_rounding(chosen, p, interp="exact", real="float") for p, b in bounds.items()}
     target = chosen.tolerance
     acc = max(j.acceleration for j in r.joints)
     assert np.all(bounds["gravity"] <= target) and np.all(bounds["coriolis"] <= target)

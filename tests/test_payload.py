@@ -185,8 +185,8 @@ def test_the_header_says_the_box_and_each_loaded_bound_and_costs_little_more_tha
     assert "payload:      on tool0" in text and "mass <= 5 kg, |com| <= 0.1 m" in text
     for part in PARTS:
         assert f"  {part}_loaded: " in text
-    plain = sum(operation_count(f, "exact", "double").values())
-    loaded = sum(operation_count(f, "exact", "double", "torque_loaded").values())
+    plain = sum(operation_count(f, interp="exact", real="double").values())
+    loaded = sum(operation_count(f, "torque_loaded", interp="exact", real="double").values())
     assert plain < loaded <= 1.4 * plain  # operations; the time (make bench) is what the 1.3x target is of
 
 
@@ -363,7 +363,7 @@ def test_a_grid_or_plan_header_loaded_functions_compute_what_python_computes(tmp
     kind32 = np.float32 if real == "float" else np.float64
     q, qd, qdd, loads = (x.astype(kind32).astype(np.float64) for x in (q, qd, qdd, loads))
     out = run_parts_harness(exe, q, qd, qdd, PARTS, loads)
-    bound = header_loaded(f, real, interp)
+    bound = header_loaded(f, interp=interp, real=real)
     mode = interp if kind == "grid" else None
     for part in PARTS:
         want = np.array([f.torque(q[i], qd[i], qdd[i], mode, payload=loads[i]) if part == "torque" else

@@ -77,7 +77,7 @@ def test_report_is_valid_and_measured(which, request):
         full = methods["full_calculation"]
         assert np.all(np.array(full["error"]["per_joint_max"]) <= full["certified_error"])  # in --real float
         assert full["operations_formula"]["multiplications"] == 150 * n - 48
-        emitted = operation_count(compile_computation(robot(data["robot"])), "exact", data["real"])
+        emitted = operation_count(compile_computation(robot(data["robot"])), interp="exact", real=data["real"])
         assert full["operations_per_cycle"] == emitted  # counted from the emitted C, not a formula
         pruned = methods["full_calculation_optimized"]
         assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
@@ -185,7 +185,7 @@ def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(ro
     plan = compile_plan(robot("rod3"), Target.parse("1%"))
     for part in PARTS:
         assert parts["forms"]["configuration_space_optimized"][part]["operations"] == \
-            operation_count(plan, "exact", "float", part)
+            operation_count(plan, part, interp="exact", real="float")
         assert parts["forms"]["configuration_space_optimized"][part]["certified_error"] == \
             pytest.approx(plan.certified_parts()[part].tolist(), rel=1e-12)
         meets = [name for name, row in parts["forms"].items() if row[part]["certified_error"] is not None
@@ -210,7 +210,8 @@ def test_error_sweep_reports_operations_certified_and_measured_error_per_target(
     assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: a plan needs a target "
                                                    "above 0: it stores its coefficients rounded, so it is never exact "
                                                    "(0 is exact up to the real type's rounding: the computed form)"}
-    assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), "exact", "float")
+    assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), interp="exact",
+                                                           real="float")
                                            .values())
     for kind in ("compute", "plan"):
         rows = [row["forms"][kind] for row in data["targets"] if row["forms"][kind]["compiled"]]

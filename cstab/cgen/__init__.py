@@ -4,6 +4,10 @@ The skeleton every form fills is header.py (its whole-file template is templates
 sums.py writes the torque sum that grids and plans share. Each form family writes its own
 body (cstab/forms/<family>/c.py) and registers it here with `register`, so this package
 knows no form class: the functions below look the form's class up, once.
+
+An evaluation is (interpolation, real type): `interp` is a grid's interpolation (nearest, linear,
+cubic; a plan's and a computed form's is exact), `real` the header's number type (float, double,
+fixed32); every function that takes both takes them by keyword.
 """
 
 from __future__ import annotations
@@ -30,8 +34,9 @@ def register(cls: type, *, generate: Callable | None = None, operation_count: Ca
              rounding: Callable | None = None) -> None:
     """The C emitter of the form class `cls` (its subclasses too): `generate(form, name, real, interp,
     filename, parts) -> str` (a function for each of `parts`, model.coefficients.PARTS),
-    `operation_count(form, interp, real, part) -> dict` and, for forms whose header rounding is
-    bounded apart from the form, `rounding(form, real, interp, part) -> (n,) [N·m or N]`."""
+    `operation_count(form, interp=, real=, part=) -> dict` and, for forms whose header rounding is
+    bounded apart from the form, `rounding(form, real=, interp=, part=) -> (n,) [N·m or N]`: called
+    by keyword."""
     for table, fn in ((_GENERATE, generate), (_OPERATIONS, operation_count), (_ROUNDING, rounding)):
         if fn is not None:
             table.register(cls, fn)
@@ -41,7 +46,7 @@ def _unsupported(form):
     raise TypeError(f"cstab has no C generator for a {type(form).__name__}")
 
 
-def generate(form, name: str | None = None, real: str = "float", interp: str = "linear",
+def generate(form, name: str | None = None, *, real: str = "float", interp: str = "linear",
              filename: str | None = None, parts: tuple[str, ...] = PARTS) -> str:
     """The whole header for `form`: C99, freestanding, byte-reproducible, with a function for each
     of `parts` (model.coefficients.PARTS, all by default). `interp` is a grid's."""
@@ -59,18 +64,18 @@ def generate(form, name: str | None = None, real: str = "float", interp: str = "
     before, after = loaded.sections(
         form, name, real, parts,
         lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
-        header_loaded(form, real, interp))
+        header_loaded(form, interp=interp, real=real))
     return before + text + after
 
 
-def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
+def header_loaded(form, *, interp: str = "linear", real: str = "float") -> dict[str, np.ndarray] | None:
     """Part -> (n,) the certified error of the header's <part>_loaded in `real` over the payload box,
     for a grid or plan built with --payload (forms/payload.py; a computed form's: certified_loaded)."""
     from ..forms.payload import header_loaded_bounds
 
     load_families()
     mode = interp if interp in form.modes else form.modes[0]
-    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real, mode, part))
+    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real=real, interp=mode, part=part))
 
 
 def check_parts(parts) -> None:
@@ -79,7 +84,7 @@ def check_parts(parts) -> None:
         raise InputError(f" {','.join(parts)}: choose among {', '.join(PARTS)}", "parts")
 
 
-def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:
+def operation_count(form, part: str = "torque", *, interp: str = "linear", real: str = "float") -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
     basis = getattr(form, "payload_basis", None)
@@ -87,20 +92,20 @@ def operation_count(form, interp: str = "linear", real: str = "float", part: str
         from . import loaded
 
         base = part.removesuffix("_loaded")
-        return loaded.operation_count(form, [_OPERATIONS(f, interp, real, base) for f in basis.forms],
-                                      _OPERATIONS(form, interp, real, base), base)
-    return _OPERATIONS(form, interp, real, part)
+        return loaded.operation_count(form, [_OPERATIONS(f, interp=interp, real=real, part=base) for f in basis.forms],
+                                      _OPERATIONS(form, interp=interp, real=real, part=base), base)
+    return _OPERATIONS(form, interp=interp, real=real, part=part)
 
 
-def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.ndarray:
+def header_rounding(form, part: str = "torque", *, interp: str, real: str) -> np.ndarray:
     """(n,) derived bound of what a header's `part` in `real` adds to the form's own bound [N·m or N,
     or the part's per-row measure]: its rounding for grids and plans (evaluated in float64 in
     Python), a fitted robot's friction rounding for computed forms (rounded as the header already)."""
     load_families()
-    return _ROUNDING(form, real, interp, part)
+    return _ROUNDING(form, real=real, interp=interp, part=part)
 
 
-def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
+def header_bound(form, *, interp: str = "linear", real: str = "float") -> np.ndarray | None:
     """(n,) the certified torque error of `form`'s header in `real` [N·m or N]: the form's bound in
     the mode the header evaluates (a grid's interpolation, a plan's exact sums, a computed form's
     real type) plus what the header adds to it (header_rounding), where the form says; None
@@ -111,5 +116,5 @@ def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
     if bound is None:
         return None
     if _ROUNDING.dispatch(type(form)) is not _ROUNDING.dispatch(object):
-        bound = bound + _ROUNDING(form, real, form.mode(mode), "torque")
+        bound = bound + _ROUNDING(form, real=real, interp=form.mode(mode), part="torque")
     return bound

@@ -204,7 +204,7 @@ def _check_header_operations(form, real: str, interp: str) -> None:
     """Refuse, before writing it, a header whose torque is too long a program to compile."""
     from ..cgen import operation_count
 
-    ops = sum(operation_count(form, interp if interp in form.modes else "exact", real).values())
+    ops = sum(operation_count(form, interp=interp if interp in form.modes else "exact", real=real).values())
     if ops > MAX_HEADER_OPERATIONS:
         raise OptionError(f"a C header of this {form.kind} would be {ops:,} operations of straight-line code "
                           f"(about {ops * 40 / 2**20:.0f} MiB of C; limit {MAX_HEADER_OPERATIONS:,}), more than a "

@@ -32,7 +32,8 @@ def summary(form: Form) -> dict:
         out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()}
                                         for part in PARTS}
     try:
-        out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part) for part in PARTS}
+        out["operations_parts"] = {part: operation_count(form, part, interp=form.modes[0], real="float")
+                                   for part in PARTS}
     except (KeyError, TypeError):  # a form without part programs (an older file), or no C emitter
         pass
     if form.payload_basis is not None:
@@ -55,7 +56,8 @@ def _payload_basis(form: Form) -> dict:
     basis = form.payload_basis
     bounds = {mode: form.certified_loaded(mode) for mode in form.modes}
     return payload_box(form) | {"point_forms": len(basis.forms), "point_bytes": basis.bytes,
-            "operations": {part: operation_count(form, form.modes[0], "float", f"{part}_loaded") for part in PARTS},
+            "operations": {part: operation_count(form, f"{part}_loaded", interp=form.modes[0], real="float")
+                           for part in PARTS},
             "certified_error": {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items() if b is not None}
                                 for part in PARTS}}
 

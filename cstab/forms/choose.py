@@ -69,8 +69,9 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
         return Candidate(method, None, reason="--real fixed32: a fitted robot's friction (its smooth sign divides) is "
                                               "not in fixed point; use --real float or double")
     part = "torque_loaded" if form.payload is not None else "torque"  # what a form built for a load is for
-    found = Candidate(method, form, operation_count(form, "exact", real, part), form.bytes + payload_bytes(form))
-    bound = header_bound(form, real, "exact")
+    found = Candidate(method, form, operation_count(form, part, interp="exact", real=real),
+                      form.bytes + payload_bytes(form))
+    bound = header_bound(form, interp="exact", real=real)
     if not max_error.is_zero and bound is None:
         found.reason = "its error has no derived bound (a joint was dropped by sampling), so no target can be promised"
     elif not max_error.is_zero and (bound > form.tolerance).any():  # one rule for every form: the header's bound
@@ -95,9 +96,9 @@ def loaded_bound(form, real: str) -> np.ndarray:
     from ..cgen import header_loaded, header_rounding
 
     if form.payload_basis is not None:
-        bounds = header_loaded(form, real, "exact")
+        bounds = header_loaded(form, interp="exact", real=real)
         return np.full(form.dof, np.inf) if bounds is None else bounds["torque"]
-    return form.certified_loaded(real)["torque"] + header_rounding(form, real, "exact", "torque_loaded")
+    return form.certified_loaded(real)["torque"] + header_rounding(form, "torque_loaded", interp="exact", real=real)
 
 
 def payload_bytes(form) -> int:

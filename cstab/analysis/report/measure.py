@@ -249,7 +249,7 @@ def parts_table(robot, target: np.ndarray, forms: dict[str, tuple], real: str) -
     table = {}
     for name, (form, mode) in forms.items():
         bounds = form.certified_parts(mode)
-        table[name] = {part: {"operations": operation_count(form, mode, real, part),
+        table[name] = {part: {"operations": operation_count(form, part, interp=mode, real=real),
                               "certified_error": None if bounds is None else [float(b) for b in bounds[part]]}
                        for part in PARTS}
     best = {}
@@ -269,7 +269,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
                      dtype="float32" if real == "float" else "float64", **limit)
     seconds = time.perf_counter() - start
     errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in INTERPS}
-    ops = {i: operation_count(table, i) for i in INTERPS}
+    ops = {i: operation_count(table, interp=i) for i in INTERPS}
     numbers = table.stored_numbers
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": table.counts["kept"],
@@ -288,7 +288,7 @@ def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
     table = LazyTable.of(robot, dyn, m)
     errors = {i: error_stats(table.torque(q, qd, qdd, i), exact, robot, i) for i in ("nearest", "linear")}
-    ops = {i: operation_count(table, i) for i in INTERPS}
+    ops = {i: operation_count(table, interp=i) for i in INTERPS}
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": len(table.ids), "constants": 0,
         "entries": table.stored_numbers, "bytes": int(table.stored_numbers * ITEMSIZE[real]),
@@ -319,7 +319,7 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dic
         "bytes": int(plan.bytes),
         "terms": plan.terms,
         "max_error": plan.tolerance_spec,
-        "operations_per_cycle": operation_count(plan, "exact", real),
+        "operations_per_cycle": operation_count(plan, interp="exact", real=real),
         "error": error_stats(plan.torque(q, qd, qdd), exact, robot, None),
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
@@ -337,7 +337,7 @@ def _computed(robot, max_error, q, qd, qdd, exact, real) -> tuple[dict, object]:
     return {
         "form": "compute", "table_dimensions": 0, "coefficients_per_entry": 0, "entries": 0,
         "bytes": int(form.program.constants.size * ITEMSIZE[real]),
-        "operations_per_cycle": operation_count(form, "exact", real),
+        "operations_per_cycle": operation_count(form, interp="exact", real=real),
         "operations_source_emitted": "counted from the straight-line C that cstab emits, sin and cos included",
         "error": error_stats(form.torque(q, qd, qdd, real), exact, robot, None),
         "certified_error": [float(b) for b in form.certified_error(real)],

@@ -48,8 +48,8 @@ def sweep(robot, targets: Sequence[Target], samples: int = 1000, seed: int = 0, 
                 continue
             seconds = time.perf_counter() - start
             mode = real if kind == "compute" else None
-            ops = operation_count(form, "exact", real)
-            bound = header_bound(form, real, "exact")
+            ops = operation_count(form, interp="exact", real=real)
+            bound = header_bound(form, interp="exact", real=real)
             measured = np.abs(form.torque(q, qd, qdd, mode) - exact).max(axis=0)
             row["forms"][kind] = {
                 "compiled": True,

@@ -25,7 +25,8 @@ def summary(form: Computation) -> dict:
         "compute": {
             "frames": form.frames,
             "operations": form.counts,
-            "operations_with_sincos": {real: operation_count(form, "exact", real) for real in ("float", "double")},
+            "operations_with_sincos": {real: operation_count(form, interp="exact", real=real)
+                                       for real in ("float", "double")},
             "instructions": form.program.size,
             "constants": int(form.program.constants.size),
             "parameters_pruned": int(form.pruned.sum()),
@@ -47,7 +48,8 @@ def _payload(form: Computation) -> dict:
     fit = form.provenance.identified
     fitted = dict(fit.payload) if fit is not None and fit.payload is not None else {}  # a payload fit's numbers
     return {"payload": fitted | payload_box(form) | {
-        "operations": {part: operation_count(form, "exact", "double", f"{part}_loaded") for part in form.loaded},
+        "operations": {part: operation_count(form, f"{part}_loaded", interp="exact", real="double")
+                       for part in form.loaded},
         "certified_error": {part: {mode: [float(x) for x in form.certified_loaded(mode)[part]]
                                    for mode in ("double", "float")} for part in form.loaded},
     }}
@@ -78,7 +80,7 @@ def _payload_lines(form: Computation, s: dict) -> list[str]:
         return []
     p = s["payload"]
     ops = {part: sum(v.values()) for part, v in p["operations"].items()}
-    plain = sum(operation_count(form, "exact", "double").values())
+    plain = sum(operation_count(form, interp="exact", real="double").values())
     lines = [f"payload  on {p['frame']} (the body of {p['joint']}), certified over mass <= {p['max_mass']:g} kg, "
              f"|com| <= {p['radius']:g} m, any inertia of a body that size;",
              f"         torque_loaded {ops['torque']:,} operations per call with sin and cos in double, "
