@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, interp_option, payload_option, table_path_argument
+from .options import PartChoice, format_option, interp_option, payload_option, table_path_argument
 
 QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
 
@@ -77,7 +77,7 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
                    "computed form's real type (double, float: every operation rounded as a float header does); "
                    "default: the form's first (`cstab inspect` lists them).")
 @interp_option("How a grid table interpolates between nodes: --mode for grids.", default=None)
-@click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
+@click.option("--quantity", type=PartChoice(QUANTITIES), default="torque", show_default=True,
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
                    "n*n values a row, row-major.")

@@ -293,11 +293,24 @@ class OutputSpec:
     parts: tuple[str, ...]  # the header's functions (model.coefficients.PARTS)
 
 
+def part_name(text: str) -> str:
+    """The one spelling rule of a part of the dynamics: mass-matrix and mass_matrix are both
+    mass_matrix (model.coefficients.PARTS), in --parts and eval --quantity alike."""
+    return text.strip().replace("-", "_")
+
+
+class PartChoice(click.Choice):
+    """One of `choices` (parts spelled with -), given with - or _ (part_name)."""
+
+    def convert(self, value, param, ctx):
+        return super().convert(part_name(str(value)).replace("_", "-"), param, ctx)
+
+
 def parse_parts(ctx, param, value: str) -> tuple[str, ...]:
     """--parts torque,gravity,...: the model's parts a header holds, in PARTS order."""
     from ..model.coefficients import PARTS
 
-    names = [x.strip().replace("-", "_") for x in value.split(",") if x.strip()]
+    names = [part_name(x) for x in value.split(",") if x.strip()]
     unknown = [x for x in names if x not in PARTS]
     if unknown or not names:
         raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(PARTS)}")
