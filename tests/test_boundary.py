@@ -59,3 +59,63 @@ def test_functions_taking_an_interpolation_and_a_real_type_take_both_by_keyword(
     for fn in (cgen.operation_count, cgen.header_bound, cgen.header_rounding, cgen.header_loaded, cgen.generate):
         params = inspect.signature(fn).parameters
         assert params["interp"].kind is params["real"].kind is inspect.Parameter.KEYWORD_ONLY, fn.__name__
+
+
+# --- options that mean one thing ---------------------------------------------------------------
+def test_parts_and_quantity_accept_both_spellings_of_a_part(fresh_dir):
+    run_cli("build", "rod1", "--resolution", "2", "-o", "t.h5", "-q", ok=True)
+    dashed = run_cli("eval", "t.h5", "--q", "0.3", "--quantity", "mass-matrix", ok=True).output
+    assert run_cli("eval", "t.h5", "--q", "0.3", "--quantity", "mass_matrix", ok=True).output == dashed
+    headers = [run_cli("build", "rod1", "--resolution", "2", "--parts", parts, "-o", "-", "-q", ok=True).output
+               for parts in ("gravity,mass-matrix", "gravity,mass_matrix")]
+    assert headers[0] == headers[1] and "cstab_rod1_mass_matrix(" in headers[0]
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--interp", "cubic"), "--interp cubic: a plan or computed form"),
+    (("--tolerance", "5%"), "--tolerance 5%: with --max-error E the pruning budget comes from E"),
+])
+def test_an_option_a_max_error_build_would_ignore_is_refused(fresh_dir, args, message):
+    result = run_cli("build", "rod1", "--max-error", "1%", *args, "-o", "r.h")
+    assert result.exit_code == 1 and message in result.output, result.output
+
+
+def test_fixed32_with_a_plan_says_to_use_the_computed_form(fresh_dir):
+    result = run_cli("build", "rod1", "--real", "fixed32", "--method", "plan", "--max-error", "1%", "-o", "r.h")
+    assert result.exit_code == 1 and "a plan's sums are float or double; use --method compute" in result.output
+    assert "add --max-error" not in result.output
+
+
+def test_verbose_max_error_build_prints_its_stage_timings(fresh_dir):
+    result = run_cli("-v", "build", "rod1", "--max-error", "1%", "-o", "r.h", ok=True)
+    for stage in ("loading the robot: ", "choosing the form: ", "compute: compiled and checked in ",
+                  "plan: compiled and checked in ", "writing the header: "):
+        assert stage in result.output, (stage, result.output)
+
+
+def test_a_fixed32_build_prints_the_fixed32_bound_of_its_header(fresh_dir):
+    from cstab.cgen import header_bound
+    from cstab.forms.computed.compile import compile_computation
+    from cstab.units import per_joint
+
+    out = run_cli("build", "rod1", "--max-error", "1%", "--real", "fixed32", "-o", "r.h", ok=True).output
+    form = compile_computation(robot("rod1"), Target.parse("1%"))
+    expected = per_joint(form.joints, header_bound(form, interp="linear", real="fixed32"))
+    assert f"fixed32  certified per joint in this header's fixed32 (derived, its rounding included): {expected}" in out
+
+
+def test_target_zero_is_exact_up_to_the_rounding_everywhere(fresh_dir):
+    from cstab.analysis.report.sweep import text
+
+    out = run_cli("build", "rod1", "--max-error", "0", "-o", "r.h", ok=True).output
+    assert "chosen: compute" in out and "a plan needs a target above 0" in out and "exceeds the target" not in out
+    negative = run_cli("build", "rod1", "--max-error", "-1%", "-o", "r.h")
+    assert negative.exit_code == 1 and "zero or positive (0 is exact up to the real type's rounding)" in negative.output
+    row = {"compiled": True, "total_operations": 10, "certified_error": [0.00624], "measured_error": [1e-4],
+           "target_error": [0.0], "bytes": 8}
+    over = dict(row, certified_error=[0.2], target_error=[0.1])
+    data = {"robot": "r", "real": "float", "samples": 1, "exact_operations": 10,
+            "targets": [{"target": "0", "forms": {"compute": row}}, {"target": "0.1", "forms": {"compute": over}}]}
+    lines = text(data).splitlines()
+    assert "0.00624 (rounding)" in lines[3] and "0.2 (over)" in lines[4]
+    assert any("exact up to float's rounding" in line for line in lines)

@@ -68,10 +68,11 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
       cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
       cstab build ur5 --max-error 1% --payload tool0 --payload-mass 5 -o ur5.h   # + torque_loaded(..., load)
     """
-    fmt = Destination.format_of(out, max_error, method, budget)
+    fmt = Destination.format_of(out, max_error, method, budget, table.tolerance)
     if payload.link is not None:
         check_payload_method(max_error, method, out)
-    bot = payload.attach(robot.load(ctx))
+    with ctx.stage("loading the robot"):
+        bot = payload.attach(robot.load(ctx))
     emit(ctx, bot, Destination.named(out, fmt, bot), table, max_error, budget, method)
 
 
@@ -95,7 +96,7 @@ class Destination:
     out: OutputSpec
 
     @staticmethod
-    def format_of(out: OutputSpec, max_error, method: str, budget) -> str:
+    def format_of(out: OutputSpec, max_error, method: str, budget, tolerance=None) -> str:
         """The output's format; refuses options that it would ignore."""
         fmt = output_format(out.output, out.fmt)
         if fmt == "c" and given("dtype"):
@@ -110,8 +111,18 @@ class Destination:
                               "(eval --quantity reads any)")
         if budget is not None and max_error is None:
             raise OptionError("--budget goes with --max-error")
-        if given("real") and out.real == "fixed32" and (method in ("grid", "plan") or (max_error is None and
-                                                                                       method != "compute")):
+        compiled = method in ("plan", "compute") or (max_error is not None and method == "auto")  # no grid
+        if compiled and given("interp"):
+            raise OptionError(f"--interp {out.interp}: a plan or computed form (--max-error, --method plan or "
+                              "compute) has no interpolation, it evaluates its sums exactly; drop --interp, or build "
+                              "a grid (--method grid)")
+        if max_error is not None and given("tolerance"):
+            raise OptionError(f"--tolerance {tolerance}: with --max-error E the pruning budget comes from E; drop "
+                              "--tolerance (it is a grid's budget without --max-error)")
+        if given("real") and out.real == "fixed32" and method in ("grid", "plan"):
+            raise OptionError(f"--real fixed32 is emitted for computed forms only: a {method}'s sums are float or "
+                              "double; use --method compute (or auto, which then compiles only those)")
+        if given("real") and out.real == "fixed32" and max_error is None and method != "compute":
             raise OptionError("--real fixed32 is emitted for computed forms only: add --max-error E (or --method "
                               "compute)")
         return fmt
@@ -147,7 +158,13 @@ def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, met
 
         if table.resolution:
             raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
-        form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method, out.real)
+        with ctx.stage("choosing the form"):
+            form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method,
+                                      out.real)
+        for c in candidates:
+            if c.seconds is not None:
+                ctx.debug(f"  {c.method}: compiled and checked in {c.seconds:.2f} s"
+                          + ("" if c.reason is None else " (not a candidate)"))
         _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real, max_error))
         return
     update, close = ctx.progress(f"tabulating {bot.name}")
@@ -244,7 +261,16 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
                      "(set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
         _check_header_operations(table, real, interp)
-        text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
+        with ctx.stage("writing the header"):
+            text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
+        if real not in ("float", "double"):  # the summary's bounds are the form's in float and double
+            from ..cgen import header_bound
+            from ..units import per_joint
+
+            bound = header_bound(table, interp=interp, real=real)
+            if bound is not None:
+                choice = [*choice, f"{real:<8} certified per joint in this header's {real} (derived, its rounding "
+                                   f"included): {per_joint(table.joints, bound)} [N·m or N]"]
         if output == STDOUT:  # the header is the result: the summary goes to stderr
             click.echo(text, nl=False)
             if summary == "json":

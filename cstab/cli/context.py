@@ -5,10 +5,12 @@ Library errors (CstabError) become click errors here, at the command-line bounda
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
 import sys
+import time
 
 import click
 
@@ -32,6 +34,13 @@ class Context:
 
     def warn(self, message: str) -> None:
         click.echo(f"warning: {message}", err=True)
+
+    @contextlib.contextmanager
+    def stage(self, label: str):
+        """With -v, how long the stage `label` took (wall time, measured) on stderr once it is done."""
+        start = time.perf_counter()
+        yield
+        self.debug(f"{label}: {time.perf_counter() - start:.2f} s")
 
     def progress(self, label: str, total: int | None = None):
         """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and

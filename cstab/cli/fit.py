@@ -61,7 +61,7 @@ def fit(ctx, robot: RobotSpec, data: Path, holdout: float, window: float, payloa
     from ..fit.identify import fit as identify
     from ..fit.motion import read_log
 
-    fmt = Destination.format_of(out, max_error, method, budget)
+    fmt = Destination.format_of(out, max_error, method, budget, table.tolerance)
     prior = robot.load(ctx)
     target = Destination.named(out, fmt, prior, stem=f"{prior.name}_fit")
     log = read_log(data, prior, window)

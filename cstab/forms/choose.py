@@ -13,6 +13,7 @@ or dropped by measure and its header bound is derived, the rounding alone.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +34,7 @@ class Candidate:
     bytes: int | None = None
     reason: str | None = None
     error: CstabError | None = None  # what refused it, where the compiler did
+    seconds: float | None = None  # [s] wall time its compilation took (measured)
 
     @property
     def total(self) -> int:
@@ -50,6 +52,7 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
     if real == "fixed32" and method != "compute":
         return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
                                                "float or double)")
+    start = time.perf_counter()
     try:
         if method == "plan":
             from .plan.compile import compile_plan
@@ -60,7 +63,7 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
 
             form = compile_computation(robot, max_error)
     except (UnmetTarget, ModelError, UnsupportedReal, TooLargeError) as exc:  # this form fails; bad input stops
-        return Candidate(method, None, reason=str(exc), error=exc)
+        return Candidate(method, None, reason=str(exc), error=exc, seconds=time.perf_counter() - start)
     except RefutedBound as exc:  # the build's own check refuted a bound: among candidates, the others answer
         if not among:
             raise
@@ -70,7 +73,7 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
                                               "not in fixed point; use --real float or double")
     part = "torque_loaded" if form.payload is not None else "torque"  # what a form built for a load is for
     found = Candidate(method, form, operation_count(form, part, interp="exact", real=real),
-                      form.bytes + payload_bytes(form))
+                      form.bytes + payload_bytes(form), seconds=time.perf_counter() - start)
     bound = header_bound(form, interp="exact", real=real)
     if not max_error.is_zero and bound is None:
         found.reason = "its error has no derived bound (a joint was dropped by sampling), so no target can be promised"

@@ -83,6 +83,15 @@ def text(data: dict, markdown: bool = False) -> str:
                 continue
             share = f"{f['total_operations'] / exact:.2f}x" if exact else "-"
             cert = "-" if f["certified_error"] is None else f"{max(f['certified_error']):.3g}"
+            if f["certified_error"] is not None and not any(f["target_error"]):  # 0: exact up to the rounding
+                cert += " (rounding)"
+                notes.append(f"{kind} at --max-error {row['target']}: exact up to {data['real']}'s rounding; its "
+                             "certified error is the header's rounding alone, which target 0 allows")
+            elif f["certified_error"] is not None and any(c > t * (1 + 1e-12) for c, t in
+                                                          zip(f["certified_error"], f["target_error"])):
+                cert += " (over)"
+                notes.append(f"{kind} at --max-error {row['target']}: certified above the target on some joint "
+                             f"(build refuses it in {data['real']})")
             table.append([row["target"], kind, f"{f['total_operations']:,}", share, cert,
                           f"{max(f['measured_error']):.3g}", f"{max(f['target_error']):.3g}", f"{f['bytes']:,}"])
     title = (f"{data['robot']}: what each --max-error buys, in {data['real']} (operations counted from the emitted C; "
