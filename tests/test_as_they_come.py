@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from conftest import robot, run_cli
 
-from cstab.errors import OptionError, RobotError
+from cstab.errors import InputError, RobotError
 from cstab.model.inertia import TO_MOMENTS, margin_of, nearest_consistent, project_moments, second_moments
 from cstab.model.robots import load_robot
-from cstab.reduce.step import parse_tolerance
+from cstab.reduce.target import Target
 
 BAD = np.array([1e-3, 1e-3, 5e-3])  # [kg·m²] principal moments: 5e-3 > 1e-3 + 1e-3
 TURN = math.radians(30)  # the principal axes turned about z, so that the inertia is not diagonal
@@ -136,7 +136,7 @@ def test_effort_and_velocity_options_set_the_target_and_the_box():
     assert next(j.effort for j in solo.joints if j.name == "FL_KFE") == 4.0
     assert {j.velocity for j in solo.joints} == {10.0}
     assert not any("placeholder" in w for w in solo.warnings)
-    target = parse_tolerance("1%", solo, np.full(solo.dof, 1e9))  # of the effort limits set
+    target = Target.parse("1%").per_joint(solo, np.full(solo.dof, 1e9))  # of the effort limits set
     assert np.allclose(target, [0.04 if j.name == "FL_KFE" else 0.025 for j in solo.joints], rtol=1e-15)
 
 
@@ -151,7 +151,7 @@ def test_the_options_reach_the_build(tmp_path):
 
 
 def test_a_bad_effort_is_refused_naming_the_option():
-    with pytest.raises(OptionError, match=r"--effort theta2=-1: must be positive"):
+    with pytest.raises(InputError, match=r"--effort theta2=-1: must be positive"):
         load_robot("rod3", effort=("theta2=-1",))
 
 
@@ -202,11 +202,11 @@ def test_payload_suggestions_list_only_the_links_it_accepts():
     from cstab.model.payload import payload_spec
 
     ur5 = robot("ur5")
-    with pytest.raises(OptionError) as refused:
+    with pytest.raises(InputError) as refused:
         payload_spec(ur5, "nosuch")
     offered = re.search(r"valid links \(on the last moving body\): (.*)$", str(refused.value)).group(1).split(", ")
     assert "base" not in offered and "tool0" in offered
     for name in offered:
         assert payload_spec(ur5, name).frame == name
-    with pytest.raises(OptionError, match="rides on the fixed base"):
+    with pytest.raises(InputError, match="rides on the fixed base"):
         payload_spec(ur5, "base")

@@ -20,12 +20,13 @@ from cstab.files import hdf5
 from cstab.forms.choose import choose
 from cstab.forms.computed.compile import compile_computation, program_for
 from cstab.forms.computed.frames import CONVENTIONS, frames
-from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.pruning.parameters import parameter_weights
+from cstab.forms.computed.regroup import regroup
 from cstab.forms.computed.symbolic import inputs
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -79,7 +80,7 @@ def subject(name: str):
 
 @functools.cache
 def computed(name: str, max_error: str = "0"):
-    return compile_computation(subject(name), max_error)
+    return compile_computation(subject(name), Target.parse(max_error))
 
 
 @pytest.mark.parametrize("name", ROBOTS + ["chain", "telescope"])
@@ -211,7 +212,7 @@ def test_operation_count_is_what_the_header_emits(part):
     body = generate(form, name="ur5", real="double").split(f"void cstab_ur5_{part}(")[-1].split("\n}\n")[0]
     program = form.program if part == "torque" else form.parts[part]
     assert body.count("const cstab_ur5_real t") == program.size
-    ops = operation_count(form, "exact", "double", part)
+    ops = operation_count(form, part, interp="exact", real="double")
     calls = body.count("cstab_ur5_sincos(q[")
     assert ops["multiplications"] == program.counts()["multiplications"] + 23 * calls
     if part == "torque":
@@ -233,7 +234,7 @@ def test_hdf5_round_trip_schema_and_reproducible_bytes(tmp_path):
 
 def test_auto_picks_the_candidate_with_fewest_operations():
     """ur5 at 1%: both plan and computed form meet the target; the one chosen has the fewest operations."""
-    form, candidates = choose(robot("ur5"), "1%", None, "auto", "double")
+    form, candidates = choose(robot("ur5"), Target.parse("1%"), None, "auto", "double")
     fit = [c for c in candidates if c.reason is None]
     assert {c.method for c in fit} == {"plan", "compute"}
     assert form is fit[0].form and fit[0].total == min(c.total for c in fit)

@@ -19,7 +19,7 @@ from test_parts import form as small_form
 from cstab.cgen import generate
 from cstab.forms import native
 from cstab.forms.computed.fixed import fixed_plan, formats, to_fixed
-from cstab.forms.grid.c import native_target
+from cstab.forms.grid.c import native_header
 from cstab.model.coefficients import PARTS
 
 
@@ -121,7 +121,7 @@ def test_a_cached_object_is_loaded_again_not_compiled(on, monkeypatch):
 
 def test_a_corrupt_cached_object_is_compiled_again(on, monkeypatch):
     form, r = fresh(small_form("grid")), robot("rod3")
-    target = native_target(form, "linear")
+    target = native_header(form, "linear")
     _, digest = native.prepared(form, target, native.compiler())
     path = on / f"{digest}.so"
     path.parent.mkdir(parents=True)

@@ -5,14 +5,16 @@ Library errors (CstabError) become click errors here, at the command-line bounda
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
 import sys
+import time
 
 import click
 
-from ..errors import CstabError
+from ..errors import CstabError, spelled
 
 
 class Context:
@@ -32,6 +34,13 @@ class Context:
 
     def warn(self, message: str) -> None:
         click.echo(f"warning: {message}", err=True)
+
+    @contextlib.contextmanager
+    def stage(self, label: str):
+        """With -v, how long the stage `label` took (wall time, measured) on stderr once it is done."""
+        start = time.perf_counter()
+        yield
+        self.debug(f"{label}: {time.perf_counter() - start:.2f} s")
 
     def progress(self, label: str, total: int | None = None):
         """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
@@ -55,6 +64,21 @@ class Context:
         return update, close
 
 
+def option_of(quantity: str) -> str:
+    """The option of the running command that a library quantity came from (`ranges` -> `--range`,
+    `max_error` -> `--max-error`), else the quantity by the one spelling rule (errors.spelled)."""
+    ctx = click.get_current_context(silent=True)
+    for param in ctx.command.params if ctx is not None else ():
+        if param.name == quantity and isinstance(param, click.Option):
+            return max(param.opts, key=len)
+    return spelled(quantity)
+
+
+def said(exc: CstabError) -> str:
+    """A library error as the command line says it: its quantity named as the option it came from."""
+    return exc.worded(option_of)
+
+
 def library_errors(func):
     """Turn CstabError into a one-line click error (exit 1) at this boundary only."""
 
@@ -63,7 +87,7 @@ def library_errors(func):
         try:
             return func(*args, **kwargs)
         except CstabError as exc:
-            raise click.ClickException(str(exc)) from None
+            raise click.ClickException(said(exc)) from None
 
     return wrapper
 

@@ -12,14 +12,15 @@ from pathlib import Path
 import numpy as np
 
 from ...cgen import operation_count
-from ...errors import OptionError, TooLargeError
+from ...errors import InputError, TooLargeError
 from ...forms.grid.axes import Axis, uniform
-from ...forms.grid.build import build
+from ...forms.grid.build import DEFAULT_TOLERANCE, build
 from ...forms.grid.lazy import LazyTable
 from ...model.coefficients import PARTS, memo_entries_per_node
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 from ...model.sampling import sample_states
+from ...reduce.target import EXACT, Target
 
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
@@ -104,16 +105,19 @@ def _quantize(robot: Robot, m: int, q, qd, qdd, with_acceleration: bool):
     return qn, snap(qd, vel), snap(qdd, acc) if with_acceleration else qdd
 
 
+DEFAULT_MAX_ERROR = Target.share(1)  # the plan's and computed form's target: 1%
+
+
 def report(
     robot: Robot,
     sweep: Sequence[int] = (8,),
     samples: int = 1000,
     seed: int = 0,
     real: str = "float",
-    tolerance: str = "0.1%",
+    tolerance: Target = DEFAULT_TOLERANCE,
     resolution_overrides: Sequence[str] = (),
     progress: Callable[[str], None] | None = None,
-    max_error: str = "1%",
+    max_error: Target = DEFAULT_MAX_ERROR,
     max_memory: int | None = None,
     target: str = "cortex-m4f",
 ) -> dict:
@@ -121,17 +125,17 @@ def report(
     the forms' headers on the emulated MCU (an optional section: a failure or a timeout skips it,
     saying why), or "none"."""
     if target not in TARGETS:
-        raise OptionError(f"--target {target!r}: choose one of {', '.join(TARGETS)}")
+        raise InputError(f" {target!r}: choose one of {', '.join(TARGETS)}", "target")
     if real not in ITEMSIZE:
-        raise OptionError(f"--real {real!r}: choose float or double")
+        raise InputError(f" {real!r}: choose float or double", "real")
     if not sweep or any(m < 1 for m in sweep):
-        raise OptionError(f"--sweep {list(sweep)}: resolutions must be whole numbers >= 1")
+        raise InputError(f" {list(sweep)}: resolutions must be whole numbers >= 1", "sweep")
     n = robot.dof
     dyn = Dynamics(robot)
     q, qd, qdd = sample_states(robot, samples, seed)
     exact = dyn.torque(q, qd, qdd)
     optimized, plan = _optimized(robot, max_error, q, qd, qdd, exact, real, progress)
-    calculation, _ = _computed(robot, "0", q, qd, qdd, exact, real)
+    calculation, _ = _computed(robot, EXACT, q, qd, qdd, exact, real)
     computed, computation = _computed(robot, max_error, q, qd, qdd, exact, real)
     results, grid_forms = [], {}
     for m in sweep:
@@ -203,7 +207,7 @@ def cortex_m4f(forms: dict, real: str, timeout: float = 120.0) -> dict:
         return {"measured": False, "reason": f"skipped: {exc}", "forms": {}}
 
 
-def recommend(max_error: str, target: np.ndarray, forms: dict[str, dict]) -> dict:
+def recommend(max_error: Target, target: np.ndarray, forms: dict[str, dict]) -> dict:
     """The form to put in firmware for this robot and target [N·m or N per joint]: of the forms
     whose derived bound meets it, the one with the fewest operations per call (as emitted)."""
     meets = {name: form for name, form in forms.items() if form.get("certified_error") is not None
@@ -245,7 +249,7 @@ def parts_table(robot, target: np.ndarray, forms: dict[str, tuple], real: str) -
     table = {}
     for name, (form, mode) in forms.items():
         bounds = form.certified_parts(mode)
-        table[name] = {part: {"operations": operation_count(form, mode, real, part),
+        table[name] = {part: {"operations": operation_count(form, part, interp=mode, real=real),
                               "certified_error": None if bounds is None else [float(b) for b in bounds[part]]}
                        for part in PARTS}
     best = {}
@@ -265,7 +269,7 @@ def _built_configuration_space(robot, m, overrides, tolerance, real, q, qd, qdd,
                      dtype="float32" if real == "float" else "float64", **limit)
     seconds = time.perf_counter() - start
     errors = {i: error_stats(table.torque(q, qd, qdd, i, native=False), exact, robot, i) for i in INTERPS}
-    ops = {i: operation_count(table, i) for i in INTERPS}
+    ops = {i: operation_count(table, interp=i) for i in INTERPS}
     numbers = table.stored_numbers
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": table.counts["kept"],
@@ -284,7 +288,7 @@ def _lazy_configuration_space(robot, dyn, m, real, q, qd, qdd, exact) -> dict:
     """A table too large to build: exact (unpruned) coefficients at only the nodes the samples touch."""
     table = LazyTable.of(robot, dyn, m)
     errors = {i: error_stats(table.torque(q, qd, qdd, i, native=False), exact, robot, i) for i in ("nearest", "linear")}
-    ops = {i: operation_count(table, i) for i in INTERPS}
+    ops = {i: operation_count(table, interp=i) for i in INTERPS}
     return {
         "table_dimensions": len(table.grid.axes), "coefficients_per_entry": len(table.ids), "constants": 0,
         "entries": table.stored_numbers, "bytes": int(table.stored_numbers * ITEMSIZE[real]),
@@ -315,7 +319,7 @@ def _optimized(robot, max_error, q, qd, qdd, exact, real, progress) -> tuple[dic
         "bytes": int(plan.bytes),
         "terms": plan.terms,
         "max_error": plan.tolerance_spec,
-        "operations_per_cycle": operation_count(plan, "exact", real),
+        "operations_per_cycle": operation_count(plan, interp="exact", real=real),
         "error": error_stats(plan.torque(q, qd, qdd, native=False), exact, robot, None),
         "error_bound": [float(b) for b in plan.error_bound],
         "build_seconds": seconds,
@@ -333,7 +337,7 @@ def _computed(robot, max_error, q, qd, qdd, exact, real) -> tuple[dict, object]:
     return {
         "form": "compute", "table_dimensions": 0, "coefficients_per_entry": 0, "entries": 0,
         "bytes": int(form.program.constants.size * ITEMSIZE[real]),
-        "operations_per_cycle": operation_count(form, "exact", real),
+        "operations_per_cycle": operation_count(form, interp="exact", real=real),
         "operations_source_emitted": "counted from the straight-line C that cstab emits, sin and cos included",
         "error": error_stats(form.torque(q, qd, qdd, real, native=False), exact, robot, None),
         "certified_error": [float(b) for b in form.certified_error(real)],

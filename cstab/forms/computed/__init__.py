@@ -19,4 +19,4 @@ from .computation import Computation
 register_c(Computation, generate=c.generate, operation_count=c.operation_count, rounding=c.rounding)
 register_hdf5(Computation, "compute", hdf5.write, hdf5.read)
 register_summary(Computation, summary.summary, summary.text)
-register_native(Computation, c.native_target)
+register_native(Computation, c.native_header)

@@ -13,11 +13,11 @@ from ...cgen.header import (
     provenance_rows,
     skeleton,
 )
-from ...errors import OptionError
-from ...units import per_joint, upward
+from ...errors import InputError, UnsupportedReal
 from ...model.coefficients import PARTS
 from ...resources import render
-from ..native import Target
+from ..native import NativeHeader
+from ...units import per_joint, upward
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
@@ -57,8 +57,8 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     parts = [part for part in PARTS if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     functions = parts + loaded
     bodies = {part: body(form, part, p, real, name.upper()) for part in functions}
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
@@ -314,11 +314,11 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     parts = [part for part in PARTS if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     if form.loaded:
-        raise OptionError("--real fixed32: a payload is computed in float or double (the loaded functions have no "
-                          "fixed-point plan); use --real float or double, or build without --payload")
+        raise UnsupportedReal(" fixed32: a payload is computed in float or double (the loaded functions have no "
+                              "fixed-point plan); use --real float or double, or build without --payload", "real")
     plans = {part: fixed_plan(form, part) for part in parts}
     rows = _about(form, "straight-line, in 32-bit fixed point;")
     for d in form.dropped:
@@ -413,7 +413,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     return "\n".join(lines + after) + "\n"
 
 
-def native_target(form: Computation, mode: str) -> Target | None:
+def native_header(form: Computation, mode: str) -> NativeHeader | None:
     """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
     program for, and their loaded functions (float and double); a fixed32 header takes and gives
     its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
@@ -422,5 +422,5 @@ def native_target(form: Computation, mode: str) -> Target | None:
         if form.loaded:  # no fixed32 header: a payload is computed in float or double
             return None
         fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, ARRAYS[part]) for part in parts)
-        return Target("fixed32", "exact", parts, parts, fracs)
-    return Target(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))
+        return NativeHeader("fixed32", "exact", parts, parts, fracs)
+    return NativeHeader(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))

@@ -19,4 +19,4 @@ register_c(Plan, generate=c.generate, operation_count=c.operation_count,
            rounding=lambda form, real, interp, part: c.rounding(form, real, part))
 register_hdf5(Plan, "plan", hdf5.write, hdf5.read)
 register_summary(Plan, summary.summary, summary.text)
-register_native(Plan, c.native_target)
+register_native(Plan, c.native_header)
