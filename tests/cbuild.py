@@ -39,8 +39,8 @@ def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: s
 def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
                       parts=PARTS, load: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Part -> values printed by a harness built with `parts`: (N, n) vectors, (N, n, n) matrices;
-    and "in_range" (N,). With `load` ((N, 10) payloads, a harness built `loaded`), also
-    "payload_in_range" (N,)."""
+    and "in_range", "state_in_range" (N,). With `load` ((N, 10) payloads, a harness built `loaded`),
+    also "payload_in_range" (N,)."""
     states = np.hstack([q, qd, qdd] + ([] if load is None else [np.broadcast_to(load, (len(q), 10))]))
     text = "\n".join(" ".join(repr(float(x)) for x in row) for row in states) + "\n"
     done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=120)
@@ -54,7 +54,8 @@ def run_parts_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
     if load is not None:
         out["payload_in_range"] = rows[:, -1].astype(int)
         rows = rows[:, :-1]
-    out["in_range"] = rows[:, -1].astype(int)
+    out["state_in_range"] = rows[:, -1].astype(int)
+    out["in_range"] = rows[:, -2].astype(int)
     return out
 
 

@@ -62,28 +62,34 @@ def test_a_computed_forms_certified_error_is_keyed_by_its_modes(fresh_dir):
 
 
 @pytest.mark.parametrize("kind", ["compute", "plan"])
-def test_a_computed_or_plan_header_says_a_periodic_joint_far_out_is_outside_its_bound(tmp_path, kind):
+def test_a_computed_or_plan_header_wraps_a_periodic_joint_far_out_within_its_bound(tmp_path, kind):
     """At |q| near 1000 rad the float header's own sine and cosine were off beyond the printed bound
-    while in_range() said 1: now in_range() is 0 there, and within the range the bound holds."""
-    from cbuild import compile_harness, run_harness
+    while in_range() said 1, then in_range() said 0 there: now the header wraps the periodic joint
+    (forms/wrap.py), so in_range() is 1 and the bound holds there as within the range; beyond the
+    wrap's float limit state_in_range() is 0, and `cstab eval` warns beyond the double one."""
+    from cbuild import compile_harness, run_parts_harness
 
     from cstab.cgen import generate
     from cstab.forms.computed.compile import compile_computation
+    from cstab.forms.wrap import wrap_of
 
     r = robot("ur5")
     f = compile_computation(r, "1%") if kind == "compute" else compile_plan(r, "1%")
     exe = compile_harness(tmp_path, generate(f, name="ur5", real="float"), "cstab_ur5", r.dof)
-    q, qd, qdd = (np.full((3, 6), 0.3) for _ in range(3))
+    q, qd, qdd = (np.full((4, 6), 0.3) for _ in range(3))
     q[1, 1] = 1000.0
     q[2, 1] = -3.0
-    tau, inside = run_harness(exe, q, qd, qdd)
-    assert inside.tolist() == [1, 0, 1]
-    within = np.abs(tau[[0, 2]] - f.torque(q[[0, 2]], qd[[0, 2]], qdd[[0, 2]]))
+    q[3, 1] = 2 * wrap_of("float").limit
+    out = run_parts_harness(exe, q, qd, qdd, ("torque",))
+    assert out["in_range"].tolist() == [1, 1, 1, 1] and out["state_in_range"].tolist() == [1, 1, 1, 0]
+    within = np.abs(out["torque"][:3] - f.torque(q[:3], qd[:3], qdd[:3]))
     assert np.all(within <= header_bound(f, "float", "exact"))
     from cstab.files.hdf5 import write
 
     write(f, tmp_path / "f.h5")
     res = run_cli("eval", tmp_path / "f.h5", "--q", "0,1000,0,0,0,0")
+    assert res.exit_code == 0 and "outside the joint ranges" not in res.output
+    res = run_cli("eval", tmp_path / "f.h5", "--q", f"0,{2 * wrap_of('double').limit:g},0,0,0,0")
     assert res.exit_code == 0 and "outside the joint ranges" in res.output
 
 

@@ -114,3 +114,28 @@ def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_flo
     assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]
     assert fixed["float_helpers"] == [] and any(h.startswith("__aeabi_f") for h in soft["float_helpers"])
     assert fixed["instructions"] <= 0.25 * soft["instructions"], (fixed["instructions"], soft["instructions"])
+
+
+def test_the_readme_command_writes_the_header_and_states_h_the_example_builds_around(tmp_path):
+    """`python -m cstab.analysis.firmware rod3 --max-error 1% --write DIR` (a subprocess, as the
+    README runs it; fixed32 integer states for the Cortex-M3) writes DIR/arm.h and DIR/states.h, and
+    examples/firmware's Makefile builds them into fw.elf; a second --write without --force is
+    refused in one line, the files untouched."""
+    import sys
+
+    from cstab.resources import data_dir
+
+    fw = tmp_path / "fw"
+    command = [sys.executable, "-m", "cstab.analysis.firmware", "rod3", "--max-error", "1%", "--real", "fixed32",
+               "--method", "compute", "--states", "8", "--write", str(fw)]
+    done = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    states = (fw / "states.h").read_text()
+    assert "#define N_STATES 8" in states and "INT32_C(" in states and "#define CSTAB_ARM_ROBOT \"rod3\"" in (fw / "arm.h").read_text()
+    example = data_dir("firmware_example")
+    subprocess.run(["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={fw}", "TARGET=cortex-m3"], check=True,
+                   capture_output=True, timeout=300)
+    assert (fw / "fw.elf").stat().st_size > 0
+    again = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 1 and "--force" in again.stderr and len(again.stderr.splitlines()) == 1
+    assert (fw / "states.h").read_text() == states

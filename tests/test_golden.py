@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cbuild import compile_harness, run_harness
+from cbuild import compile_harness, run_parts_harness
 from conftest import robot, table
 
 from cstab.cgen import generate
@@ -96,13 +96,13 @@ def test_golden_header_compiles_strictly_and_computes_what_its_form_computes(tmp
 
         fmt = formats(f)
         ints = [to_fixed(x, k) for x, k in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd))]
-        tau, inside = run_harness(exe, *ints)
-        tau = tau * 2.0 ** -fixed_plan(f, "torque").out_frac
+        out = run_parts_harness(exe, *ints, ("torque",))
         q, qd, qdd = (x / 2.0**k for x, k in zip(ints, (fmt.q, fmt.qd, fmt.qdd)))
     else:
-        tau, inside = run_harness(exe, q, qd, qdd)
+        out = run_parts_harness(exe, q, qd, qdd, ("torque",))
+    tau = out["torque"] * (2.0 ** -fixed_plan(f, "torque").out_frac if real == "fixed32" else 1.0)
     mode = interp if kind == "grid" else real if kind == "compute" else None
     expected = f.torque(q, qd, qdd, mode)
     scale = np.abs(expected).max()
     assert np.abs(tau - expected).max() <= REL[real] * scale
-    assert inside.all()  # seeded states lie within the ranges
+    assert out["in_range"].all() and out["state_in_range"].all()  # seeded states lie within the ranges and bounds

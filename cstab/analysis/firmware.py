@@ -11,7 +11,8 @@ fixed32 header is compared with the host's fixed32 evaluation, bit for bit. Flas
 the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed.
 
 `python -m cstab.analysis.firmware ROBOT [--max-error E] [--target cortex-m3] [--real fixed32]`
-prints one line per form (what `make firmware` runs).
+prints one line per form (what `make firmware` runs); with `--write DIR` it only writes the two files
+examples/firmware's Makefile builds around, DIR/arm.h and DIR/states.h (`write_example`).
 """
 
 from __future__ import annotations
@@ -224,6 +225,36 @@ def check(robot, max_error: str, real: str = "float", target: str = "cortex-m4f"
     return lines
 
 
+def write_example(robot, max_error: str, directory: Path, real: str = "float", count: int = 64, seed: int = 0,
+                  force: bool = False, method: str = "auto") -> tuple[Path, Path]:
+    """The two files examples/firmware builds around: DIR/arm.h, the header of the form `--max-error`
+    chooses (`method`, as cstab build's; with --name arm and every part), and DIR/states.h, `count`
+    seeded states in the ranges and state bounds as that header's real type (fixed32: integers in
+    its binary points). Each is written whole or not at all (an existing one is replaced only with
+    `force`, checked before anything is compiled)."""
+    from ..cgen import generate
+    from ..files.output import write_text
+    from ..forms.choose import choose
+    from ..model.sampling import sample_states
+
+    header, states = directory / f"{NAME}.h", directory / "states.h"
+    for path in (header, states):
+        if path.exists() and not force:
+            raise CstabError(f"{path} exists; give --force to replace it")
+    form = choose(robot, max_error, None, method, real)[0]
+    q, qd, qdd = sample_states(form, count, seed)
+    if real == "fixed32":
+        from ..forms.computed.fixed import formats, to_fixed
+
+        fmt = formats(form)
+        q, qd, qdd = (to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
+    directory.mkdir(parents=True, exist_ok=True)
+    text = generate(form, name=NAME, real=real, parts=PARTS, filename=header.name)
+    write_text(header, text, force=force)
+    write_text(states, states_header(q, qd, qdd, real), force=force)
+    return header, states
+
+
 def main(argv: list[str]) -> int:
     import argparse
 
@@ -234,7 +265,23 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--max-error", default="1%")
     parser.add_argument("--real", default="float", choices=("float", "double", "fixed32"))
     parser.add_argument("--target", default="cortex-m4f", choices=TARGETS)
+    parser.add_argument("--write", metavar="DIR", type=Path, default=None,
+                        help="only write DIR/arm.h and DIR/states.h for examples/firmware's Makefile "
+                             "(HEADERS=DIR), e.g. --write fw; no cross tools needed")
+    parser.add_argument("--method", default="auto", choices=("auto", "compute", "plan", "grid"),
+                        help="with --write: the form, as cstab build --method chooses it")
+    parser.add_argument("--states", type=int, default=64, help="how many seeded states --write puts in states.h")
+    parser.add_argument("--force", action="store_true", help="with --write: replace existing files")
     args = parser.parse_args(argv)
+    if args.write is not None:
+        try:
+            header, states = write_example(load_robot(args.robot), args.max_error, args.write, args.real,
+                                           args.states, force=args.force, method=args.method)
+        except CstabError as exc:
+            print(f"cstab.analysis.firmware: {exc}", file=sys.stderr)
+            return 1
+        print(f"wrote {header} and {states}; build and run: make -C examples/firmware HEADERS={args.write.resolve()} run")
+        return 0
     if missing_tools():
         print(f"cstab.analysis.firmware: missing {', '.join(missing_tools())} (Debian: gcc-arm-none-eabi, qemu-system-arm)",
               file=sys.stderr)

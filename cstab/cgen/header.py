@@ -101,6 +101,89 @@ def comment(rows: list[str]) -> str:
     return "\n".join(f" * {row}".rstrip() for row in rows)
 
 
+def _inward(value: float, real: str, upward: bool, frac: int | None) -> str:
+    """A C constant of `real` at or inside `value` (at or above it where `upward`): a range's end or
+    a state bound as the header can compare with it without accepting anything outside (fixed32:
+    an int32 in the binary point `frac`)."""
+    if real == "fixed32":
+        scaled = value * 2.0**frac
+        return f"INT32_C({int(np.ceil(scaled) if upward else np.floor(scaled))})"
+    kind = REALS[real][0]
+    x = kind(value)
+    if (float(x) < value) if upward else (float(x) > value):
+        x = np.nextafter(x, kind(np.inf) if upward else kind(-np.inf))
+    return literal(float(x), real)
+
+
+def state_arrays(form: Form, p: str, P: str, real: str, fracs: tuple[int, int, int] | None) -> tuple[str, str]:
+    """(declarations, definitions) of CSTAB_<NAME>_QD_MAX[] and _QDD_MAX[], the certificate's state
+    bounds [rad/s, rad/s² or m/s, m/s²], rounded towards 0 to the header's type."""
+    qd = ", ".join(_inward(j.velocity, real, False, fracs and fracs[1]) for j in form.joints)
+    qdd = ", ".join(_inward(j.acceleration, real, False, fracs and fracs[2]) for j in form.joints)
+    where = " in qd's and qdd's binary points" if real == "fixed32" else ""
+    declarations = (f"/* The state bounds the certified error holds over{where}: |qd[i]| <= {P}_QD_MAX[i],\n"
+                    f"   |qdd[i]| <= {P}_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */\n"
+                    f"extern const {p}_real {P}_QD_MAX[{P}_DOF];\nextern const {p}_real {P}_QDD_MAX[{P}_DOF];\n")
+    definitions = (f"const {p}_real {P}_QD_MAX[{P}_DOF] = {{{qd}}};\n"
+                   f"const {p}_real {P}_QDD_MAX[{P}_DOF] = {{{qdd}}};\n")
+    return declarations, definitions
+
+
+def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int, int] | None) -> tuple[str, str]:
+    """(declaration, definition) of p_state_in_range(q, qd, qdd): 1 where the state lies in the box
+    the certified bound holds over: each bounded joint within its range (a dropped one too), each periodic
+    one within the wrap's certified |q| (forms/wrap.py; a fixed32 header: any int32), every |qd|, |qdd|
+    within the state bounds; the constants rounded inwards, so that no state outside is accepted."""
+    from ..forms.wrap import periodic_joints, wrap_of
+
+    head = f"int {p}_state_in_range("
+    args = f"const {p}_real q[{P}_DOF], const {p}_real qd[{P}_DOF],\n{' ' * len(head)}const {p}_real qdd[{P}_DOF])"
+    lines = [head + args, "{", "    int j;"]
+    frac = fracs and fracs[0]
+    bounded = [j for j, joint in enumerate(form.joints) if not joint.periodic]  # read or dropped: each bound
+    for j in bounded:  # holds over the range (a dropped joint's: the change over it)
+        joint = form.joints[j]
+        lines.append(f"    if (!(q[{j}] >= {_inward(joint.lower, real, True, frac)} && "
+                     f"q[{j}] <= {_inward(joint.upper, real, False, frac)})) return 0; /* {joint.name} */")
+    if real != "fixed32":
+        limit = literal(wrap_of(real).limit, real)
+        for j in periodic_joints(form):
+            lines.append(f"    if (!(q[{j}] >= -{limit} && q[{j}] <= {limit})) return 0; /* {form.joints[j].name}, "
+                         "periodic */")
+    if not bounded and (real == "fixed32" or not periodic_joints(form)):
+        lines.append("    (void)q;")
+    lines += [f"    for (j = 0; j < {P}_DOF; ++j) {{",
+              f"        if (!(qd[j] >= -{P}_QD_MAX[j] && qd[j] <= {P}_QD_MAX[j])) return 0;",
+              f"        if (!(qdd[j] >= -{P}_QDD_MAX[j] && qdd[j] <= {P}_QDD_MAX[j])) return 0;",
+              "    }", "    return 1;", "}"]
+    if real == "fixed32":
+        where = "any int32 angle of a periodic joint (its sincos wraps exactly)"
+    else:
+        where = f"a periodic joint's |q| <= {wrap_of(real).limit:g} rad (it is wrapped)"
+    declaration = (f"/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:\n"
+                   f"   every bounded joint within its range (dropped ones too), {where},\n"
+                   f"   |qd| <= {P}_QD_MAX and |qdd| <= {P}_QDD_MAX. */\n"
+                   f"{head}{args};\n")
+    return declaration, "\n".join(lines) + "\n"
+
+
+def wrap_helper(form: Form, p: str, P: str, real: str) -> str:
+    """The header's wrap of the periodic joints it reads (templates/wrap.c.in), or "" where it reads
+    none (and in fixed32, whose integer sincos wraps a turn exactly)."""
+    from ..forms.wrap import periodic_joints, wrap_of
+
+    joints = periodic_joints(form)
+    if real == "fixed32" or not joints:
+        return ""
+    w = wrap_of(real)
+    lines = "".join(f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) w[{j}] = {p}_wrap(q[{j}]);\n"
+                    for j in joints)
+    h1, h2, h3 = (literal(h, real) for h in w.parts)
+    return render("wrap.c.in", p=p, P=P, limit=f"{w.limit:g}", magnitude=f"{w.magnitude:.9g}",
+                  error=f"{w.error:.3g}", guard=literal(w.guard, real), inverse=literal(w.inverse, real),
+                  half=literal(0.5, real), h1=h1, h2=h2, h3=h3, lines=lines, turns=f"{w.guard:.0f}")
+
+
 def in_range(t: Form, p: str) -> str:
     """Body of in_range(): true where every bounded joint the form reads lies in its range."""
     checks = [f"    if (!(q[{j}] >= {p}_lower[{j}] && q[{j}] <= {p}_upper[{j}])) return 0;" for j in t.bounded_joints]
@@ -175,14 +258,19 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
 def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: str, about: list[str],
              interp: str, evaluation: str, bodies: dict[str, str], part_bounds: dict[str, np.ndarray] | None = None,
              grid: str = "", constants: str = "", table: str = "", macros: str = "",
-             bounds_frac: int | None = None, payload: object = None) -> str:
+             fracs: tuple[int, int, int] | None = None, payload: object = None) -> str:
     """templates/header.h.in filled: the slots every form fills alike, and the form's own: the
     body of each part's function in `bodies` (model.coefficients.PARTS order; the torque gets the
     friction of a fitted robot added, and a fitted robot gets its friction function), and the
     parts' certified bounds in the comment (`part_bounds`, part -> (n,), or None: not bounded).
     With `payload` (a PayloadSpec; bodies then hold <part>_loaded functions) the header has the
-    load's struct and cstab_<name>_payload_in_range()."""
+    load's struct and cstab_<name>_payload_in_range(). Every header says what it is (the robot's
+    name and its URDF's sha256), its state bounds and state_in_range(); a float or double header
+    wraps the periodic joints it reads at the top of each function that takes q (wrap_helper).
+    `fracs`: a fixed32 header's binary points of q, qd and qdd."""
     p = f"cstab_{name}"
+    P = f"CSTAB_{name.upper()}"
+    wrap = wrap_helper(form, p, P, real)
     about = about + part_rows(form, part_bounds, bodies)
     friction = form.provenance.friction
     bodies = dict(bodies)
@@ -194,7 +282,10 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
                 bodies[part] += render("friction.c.in", **fields)
         bodies["friction"] = render("friction_part.c.in", **fields)
     declarations, definitions = [], []
+    prelude = f"    {p}_real wrapped[{P}_DOF];\n    q = {p}_wrapped(q, wrapped);\n" if wrap else ""
     for part, body in bodies.items():
+        if prelude and part != "friction":  # every function of q reads it wrapped
+            body = prelude + body
         about_part = _signature(part)[0].replace("{NAME}", name.upper()).replace("{name}", name)
         declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
@@ -204,9 +295,13 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         declarations.append(declaration)
         definitions.append(check)
     parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies) + macros
+    state_declarations, state_definitions = state_arrays(form, p, P, real, fracs)
+    check_declaration, check = state_in_range(form, p, P, real, fracs)
+    declarations.append(check_declaration)
+    definitions.append(check)
     if real == "fixed32":  # the ranges as int32 in q's binary point: in_range() compares integers
-        lower = ", ".join(f"INT32_C({int(np.floor(j.lower * 2.0**bounds_frac + 0.5))})" for j in form.joints)
-        upper = ", ".join(f"INT32_C({int(np.floor(j.upper * 2.0**bounds_frac + 0.5))})" for j in form.joints)
+        lower = ", ".join(f"INT32_C({int(np.floor(j.lower * 2.0**fracs[0] + 0.5))})" for j in form.joints)
+        upper = ", ".join(f"INT32_C({int(np.floor(j.upper * 2.0**fracs[0] + 0.5))})" for j in form.joints)
     else:
         lower = c_list([j.lower for j in form.joints], real)
         upper = c_list([j.upper for j in form.joints], real)
@@ -216,7 +311,9 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         dof=form.dof, table_bytes=header_bytes(form, real), real="int32_t" if real == "fixed32" else real, parts=parts,
         joint_names=", ".join(c_string(n) for n in form.joint_names),
         lower=lower, upper=upper,
-        periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
+        periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid + wrap, constants=constants, table=table,
+        robot_name=c_string(form.robot), urdf_sha256=c_string(form.sha256), state_declarations=state_declarations,
+        state_definitions=state_definitions,
         payload=load,
         in_range=in_range(form, p), declarations="\n".join(declarations), definitions="\n".join(definitions),
         digest="@DIGEST@",

@@ -51,15 +51,20 @@ def _read_states(path: Path, n: int) -> np.ndarray:
 
 
 def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
-    """How many states lie outside the joint ranges (bounded joints) or the velocity and
-    acceleration bounds, where a form's error bound does not hold."""
+    """How many states lie outside the joint ranges (bounded joints, read or dropped), a periodic joint's wrap
+    (forms/wrap.py: the double header's certified |q|, the float one's being smaller) or the velocity
+    and acceleration bounds, where a form's error bound does not hold."""
+    from ..forms.wrap import periodic_joints, wrap_of
+
     lower = np.array([j.lower for j in t.joints])
     upper = np.array([j.upper for j in t.joints])
-    bounded = ~np.array([j.periodic for j in t.joints])
-    bounded[t.bounded_joints] = True  # a plan's or computed form's periodic joints: its bound holds in the range
+    bounded = ~np.array([j.periodic for j in t.joints])  # a dropped joint's bound holds over its range too
+    wrapped = np.zeros(t.dof, dtype=bool)
+    wrapped[periodic_joints(t)] = True
     vel = np.array([j.velocity for j in t.joints])
     acc = np.array([j.acceleration for j in t.joints])
-    out = ((q < lower) | (q > upper)) & bounded | (np.abs(qd) > vel) | (np.abs(qdd) > acc)
+    out = (((q < lower) | (q > upper)) & bounded | (np.abs(q) > wrap_of("double").limit) & wrapped
+           | (np.abs(qd) > vel) | (np.abs(qdd) > acc))
     return int(out.any(axis=1).sum())
 
 

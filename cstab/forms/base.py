@@ -35,7 +35,7 @@ class Provenance:
 
     robot: str  # the robot's name
     source: str  # URDF path, "example-robot-data:<file>" or "builtin:<name>"
-    sha256: str  # of the URDF text the model was built from
+    sha256: str  # of the URDF bytes the model was read from (a built-in rod: of its filled URDF text)
     parameters: dict[str, float]  # a built-in model's parameters
     locked: dict[str, float]  # joints fixed at a value [rad or m]
     gravity: np.ndarray  # (3,) [m/s²]
@@ -61,7 +61,6 @@ class Form(HasJoints, ABC):
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
-    computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 
     provenance: Provenance
     dropped: tuple[DroppedJoint, ...]
@@ -150,9 +149,9 @@ class Form(HasJoints, ABC):
     @property
     def bounded_joints(self) -> list[int]:
         """Joints the form reads whose range its bound needs (what in_range() checks): the bounded
-        ones; and the periodic ones too for a form that computes with its own sine and cosine
-        (plans, computed forms: their error grows with |q|, so the bound holds within the range)."""
-        return [j for j in self.read_joints if self.computes_angles or not self.joints[j].periodic]
+        ones. A periodic joint is wrapped by every header before it is read (forms/wrap.py), so
+        its bound holds at any angle up to the wrap's certified |q| (state_in_range() checks that)."""
+        return [j for j in self.read_joints if not self.joints[j].periodic]
 
     def live(self) -> np.ndarray:
         """(K,) bool: coefficients that are not pruned, canonical order."""

@@ -102,7 +102,7 @@ class Robot(HasJoints):
 
     name: str
     source: str  # URDF path, "example-robot-data:<file>" or "builtin:<name>"
-    sha256: str  # of the URDF text the model was built from
+    sha256: str  # of the URDF bytes the model was read from (a built-in rod: of its filled URDF text)
     parameters: dict[str, float]
     locked: dict[str, float]
     model: object  # pinocchio.Model, one degree of freedom per joint

@@ -41,13 +41,15 @@ class UrdfInfo:
 
 
 def read_urdf_text(path: Path) -> str:
-    """Text of the URDF file at `path`, with one-line errors for unusable files."""
+    """Text of the URDF file at `path`, its bytes exactly (no newline translation: the sha256 a form
+    records, and a header's CSTAB_<NAME>_URDF_SHA256, are of the file's bytes), with one-line
+    errors for unusable files."""
     if not path.exists():
         raise RobotError(f"{path}: no such file (give a URDF path, or a name from `cstab robots`)")
     if path.is_dir():
         raise RobotError(f"{path}: is a directory, not a URDF file")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_bytes().decode("utf-8")
     except PermissionError:
         raise RobotError(f"{path}: permission denied") from None
     except UnicodeDecodeError:

@@ -1,6 +1,7 @@
 # Bare-metal build of a cstab header for QEMU's mps2-an386 board (Cortex-M4F, the default) or
 # mps2-an385 (Cortex-M3, no FPU: TARGET=cortex-m3, soft float from libgcc), run under QEMU.
 #   make HEADERS=DIR [TARGET=cortex-m3]       build DIR/fw.elf from main.c with DIR/arm.h and DIR/states.h
+#     (both written by: python -m cstab.analysis.firmware ROBOT --max-error 1% [--real fixed32] --write DIR)
 #   make HEADERS=DIR [TARGET=cortex-m3] run   run it: torques and SysTick counts on stdout (semihosting)
 # Needs gcc-arm-none-eabi and qemu-system-arm (Debian packages of those names).
 HEADERS ?= .

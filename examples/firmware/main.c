@@ -1,9 +1,10 @@
 /* A bare-metal check of a cstab header on a Cortex-M4F: torques (and every other part the
    header holds: gravity, mass matrix, Coriolis vector and matrix) at fixed states, printed
    exactly (IEEE-754 bits, in hex) over semihosting, and instructions per call of each counted
-   by SysTick under QEMU's -icount. Generate the header and the states first, e.g.
-       cstab build ur5 --max-error 1% --name arm -o arm.h
-   Any robot works the same way: the header is named arm by --name arm. */
+   by SysTick under QEMU's -icount. Generate the header and the states first, both at once:
+       python -m cstab.analysis.firmware ur5 --max-error 1% --write fw    (fw/arm.h, fw/states.h)
+       make -C examples/firmware HEADERS=$PWD/fw run
+   Any robot works the same way: the header is named arm (as cstab build --name arm names it). */
 #define CSTAB_ARM_IMPLEMENTATION /* in exactly one file, as the README shows */
 #include "arm.h"
 

@@ -2,7 +2,7 @@
    one line of the parts the build names (-DHAS_TORQUE, -DHAS_GRAVITY, ...; in this order:
    torque n, gravity n, mass matrix n*n, Coriolis vector n, Coriolis matrix n*n, a fitted robot's
    friction n values), then
-   in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. With -DLOADED each state has 10
+   in_range and state_in_range. Built with -DCSTAB_HEADER="x.h" -DPREFIX=... -DDOF=n. With -DLOADED each state has 10
    more numbers, a payload (mass, com, inertia), and the parts are their _loaded functions, with
    payload_in_range printed last. */
 #include CSTAB_HEADER
@@ -77,11 +77,12 @@ int main(void)
         CAT(PREFIX, _friction)(qd, out);
         print(out, DOF);
 #endif
-#ifdef LOADED
         printf("%d,", CAT(PREFIX, _in_range)(q));
+#ifdef LOADED
+        printf("%d,", CAT(PREFIX, _state_in_range)(q, qd, qdd));
         printf("%d\n", CAT(PREFIX, _payload_in_range)(&load));
 #else
-        printf("%d\n", CAT(PREFIX, _in_range)(q));
+        printf("%d\n", CAT(PREFIX, _state_in_range)(q, qd, qdd));
 #endif
     }
 }

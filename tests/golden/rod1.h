@@ -33,15 +33,16 @@
  * coefficients looked up in the table (multilinear interpolation between grid nodes).
  * Out of range: a bounded joint outside the table's range is clamped to its
  * edge (cstab_rod1_in_range() says whether q is inside); periodic joints
- * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
+ * wrap (certified to |q| <= 65536 rad); dropped joints are not read. A bounded q
+ * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_F4C40CB8FC48)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_A28109838FC1)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_F4C40CB8FC48 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_A28109838FC1 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -51,6 +52,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD1_DOF 1 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD1_ROBOT "rod1"
+#define CSTAB_ROD1_URDF_SHA256 "bba3468fe21bd71650cf48808795b48f2fee0fba453aba484de2b5cb0ce829d3"
 #define CSTAB_ROD1_INTERP_LINEAR 1
 #define CSTAB_ROD1_TABLE_BYTES 36u /* tabulated data and constants */
 #define CSTAB_ROD1_HAS_TORQUE 1
@@ -69,6 +75,10 @@ extern const char *const cstab_rod1_joint_names[CSTAB_ROD1_DOF];
 extern const cstab_rod1_real cstab_rod1_lower[CSTAB_ROD1_DOF];
 extern const cstab_rod1_real cstab_rod1_upper[CSTAB_ROD1_DOF];
 extern const uint8_t cstab_rod1_periodic[CSTAB_ROD1_DOF];
+/* The state bounds the certified error holds over: |qd[i]| <= CSTAB_ROD1_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD1_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod1_real CSTAB_ROD1_QD_MAX[CSTAB_ROD1_DOF];
+extern const cstab_rod1_real CSTAB_ROD1_QDD_MAX[CSTAB_ROD1_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD1_DOF entries. */
@@ -93,7 +103,13 @@ void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
 void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real qd[],
                                 cstab_rod1_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
+   |qd| <= CSTAB_ROD1_QD_MAX and |qdd| <= CSTAB_ROD1_QDD_MAX. */
+int cstab_rod1_state_in_range(const cstab_rod1_real q[CSTAB_ROD1_DOF], const cstab_rod1_real qd[CSTAB_ROD1_DOF],
+                              const cstab_rod1_real qdd[CSTAB_ROD1_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod1_in_range(const cstab_rod1_real q[]);
 
 #ifdef __cplusplus
@@ -109,6 +125,8 @@ const char *const cstab_rod1_joint_names[CSTAB_ROD1_DOF] = {"theta"};
 const cstab_rod1_real cstab_rod1_lower[CSTAB_ROD1_DOF] = {-3.14159274f};
 const cstab_rod1_real cstab_rod1_upper[CSTAB_ROD1_DOF] = {3.14159274f};
 const uint8_t cstab_rod1_periodic[CSTAB_ROD1_DOF] = {1};
+const cstab_rod1_real CSTAB_ROD1_QD_MAX[CSTAB_ROD1_DOF] = {6.28318501f};
+const cstab_rod1_real CSTAB_ROD1_QDD_MAX[CSTAB_ROD1_DOF] = {10.0f};
 
 #define CSTAB_ROD1_AXES 1 /* tabulated joints: theta */
 #define CSTAB_ROD1_NODES 8
@@ -161,6 +179,29 @@ static void cstab_rod1_bracket(int a, cstab_rod1_real x, int32_t *k0, int32_t *k
     *t = u - (cstab_rod1_real)k;
 }
 
+/* Each periodic joint the header reads, outside its range, brought back by whole turns (no libm):
+   t = q / 2 pi, k = (int32_t)(t +- 1/2), q - k 2 pi with 2 pi in three parts (k H1, k H2 exact).
+   Certified for |q| <= 65536 rad: |result| <= 3.15204958 rad, within 3.78e-07 rad of q - 2 pi k
+   (derived: cstab/forms/wrap.py; the error bounds above include it). Where |q| / 2 pi >= 16384, or NaN: 0. */
+static inline cstab_rod1_real cstab_rod1_wrap(cstab_rod1_real x)
+{
+    const cstab_rod1_real t = x * 0.159154937f;
+    cstab_rod1_real k;
+    if (!(t > -16384.0f && t < 16384.0f)) return 0;
+    k = (cstab_rod1_real)(int32_t)(t + (t >= 0 ? 0.5f : -0.5f));
+    return ((x - k * 6.28125f) - k * 0.00193405151f) - k * 1.25566589e-06f;
+}
+
+/* q with the periodic joints wrapped (the others as given), in w; returns w. */
+static inline const cstab_rod1_real *cstab_rod1_wrapped(const cstab_rod1_real q[], cstab_rod1_real w[])
+{
+    int j;
+    for (j = 0; j < CSTAB_ROD1_DOF; ++j)
+        w[j] = q[j];
+    if (!(q[0] >= cstab_rod1_lower[0] && q[0] <= cstab_rod1_upper[0])) w[0] = cstab_rod1_wrap(q[0]);
+    return w;
+}
+
 /* Coefficients that do not vary over the grid: I11 */
 static const cstab_rod1_real cstab_rod1_constants[1] = {0.333333343f};
 
@@ -186,6 +227,8 @@ int cstab_rod1_in_range(const cstab_rod1_real q[])
 void cstab_rod1_torque(const cstab_rod1_real q[], const cstab_rod1_real qd[],
                        const cstab_rod1_real qdd[], cstab_rod1_real tau[])
 {
+    cstab_rod1_real wrapped[CSTAB_ROD1_DOF];
+    q = cstab_rod1_wrapped(q, wrapped);
     cstab_rod1_real c[CSTAB_ROD1_COEFFS];
     int32_t k0[CSTAB_ROD1_AXES], k1[CSTAB_ROD1_AXES], node[(1u << CSTAB_ROD1_AXES)];
     cstab_rod1_real t[CSTAB_ROD1_AXES], weight[(1u << CSTAB_ROD1_AXES)];
@@ -224,6 +267,8 @@ void cstab_rod1_torque(const cstab_rod1_real q[], const cstab_rod1_real qd[],
 
 void cstab_rod1_gravity(const cstab_rod1_real q[], cstab_rod1_real g[])
 {
+    cstab_rod1_real wrapped[CSTAB_ROD1_DOF];
+    q = cstab_rod1_wrapped(q, wrapped);
     cstab_rod1_real c[CSTAB_ROD1_COEFFS];
     int32_t k0[CSTAB_ROD1_AXES], k1[CSTAB_ROD1_AXES], node[(1u << CSTAB_ROD1_AXES)];
     cstab_rod1_real t[CSTAB_ROD1_AXES], weight[(1u << CSTAB_ROD1_AXES)];
@@ -260,6 +305,8 @@ void cstab_rod1_gravity(const cstab_rod1_real q[], cstab_rod1_real g[])
 
 void cstab_rod1_mass_matrix(const cstab_rod1_real q[], cstab_rod1_real M[])
 {
+    cstab_rod1_real wrapped[CSTAB_ROD1_DOF];
+    q = cstab_rod1_wrapped(q, wrapped);
     (void)q;
     M[0] = cstab_rod1_constants[0];
 }
@@ -267,6 +314,8 @@ void cstab_rod1_mass_matrix(const cstab_rod1_real q[], cstab_rod1_real M[])
 void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
                          cstab_rod1_real cor[])
 {
+    cstab_rod1_real wrapped[CSTAB_ROD1_DOF];
+    q = cstab_rod1_wrapped(q, wrapped);
     (void)q;
     (void)qd;
     cor[0] = 0;
@@ -275,9 +324,23 @@ void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
 void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real qd[],
                                 cstab_rod1_real C[])
 {
+    cstab_rod1_real wrapped[CSTAB_ROD1_DOF];
+    q = cstab_rod1_wrapped(q, wrapped);
     (void)q;
     (void)qd;
     C[0] = 0;
+}
+
+int cstab_rod1_state_in_range(const cstab_rod1_real q[CSTAB_ROD1_DOF], const cstab_rod1_real qd[CSTAB_ROD1_DOF],
+                              const cstab_rod1_real qdd[CSTAB_ROD1_DOF])
+{
+    int j;
+    if (!(q[0] >= -65536.0f && q[0] <= 65536.0f)) return 0; /* theta, periodic */
+    for (j = 0; j < CSTAB_ROD1_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD1_QD_MAX[j] && qd[j] <= CSTAB_ROD1_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD1_QDD_MAX[j] && qdd[j] <= CSTAB_ROD1_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD1_IMPLEMENTATION */

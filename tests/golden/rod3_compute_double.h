@@ -15,17 +15,17 @@
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for double over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
- *   theta1 6.71e-11, theta2 6.48e-11, theta3 1.72e-11
+ *   theta1 6.81e-11, theta2 6.51e-11, theta3 1.73e-11
  * storage:      no table; 64 bytes of double constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 5.92e-11, theta2 5.92e-11, theta3 1.48e-11
+ *     theta1 5.92e-11, theta2 5.92e-11, theta3 1.49e-11
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 1.32e-13, theta2 9.34e-14, theta3 2.99e-14
+ *     theta1 1.42e-13, theta2 9.46e-14, theta3 3.03e-14
  *   coriolis [N·m or N]:
- *     theta1 6.56e-12, theta2 4.65e-12, theta3 2.06e-12
+ *     theta1 7.42e-12, theta2 4.89e-12, theta3 2.14e-12
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 4.79e-12, theta2 3.8e-12, theta3 1.72e-12
+ *     theta1 5.04e-12, theta2 3.87e-12, theta3 1.75e-12
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -33,20 +33,20 @@
  * and include it without the define wherever else it is needed.
  *
  * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound
- * above holds for q within the ranges listed (a periodic joint: within that
- * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,
- * |qdd| within the state bounds. Outside the ranges q is not clamped but computed
- * as given; cstab_rod3_in_range() says whether q is inside, periodic joints too. With
+ * above holds for q within the ranges listed (a periodic joint: at any angle up to
+ * |q| <= 4.1943e+06 rad, wrapped to one turn first) and |qd|, |qdd| within the state
+ * bounds. Outside the ranges a bounded q is not clamped but computed as given;
+ * cstab_rod3_in_range() says whether q is inside, cstab_rod3_state_in_range() the whole state. With
  * CSTAB_ROD3_COMPACT defined as 1 (the default under -Os) the same operations,
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_FC3B5F4D90EB)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_26DF638620E9)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_FC3B5F4D90EB 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_26DF638620E9 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -56,6 +56,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD3_ROBOT "rod3"
+#define CSTAB_ROD3_URDF_SHA256 "9a71f70d5d4d8e27d6e19a2e727dc34625485eef4d2b38370e5e79595a042e73"
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 64u /* tabulated data and constants */
 #define CSTAB_ROD3_HAS_TORQUE 1
@@ -74,6 +79,10 @@ extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
+/* The state bounds the certified error holds over: |qd[i]| <= CSTAB_ROD3_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD3_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF];
+extern const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
@@ -98,7 +107,13 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 4.1943e+06 rad (it is wrapped),
+   |qd| <= CSTAB_ROD3_QD_MAX and |qdd| <= CSTAB_ROD3_QDD_MAX. */
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
 
 #ifdef __cplusplus
@@ -114,6 +129,8 @@ const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF] = {"theta1", "theta2", 
 const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF] = {-3.1415926535897931, -3.1415926535897931, -3.1415926535897931};
 const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF] = {3.1415926535897931, 3.1415926535897931, 3.1415926535897931};
 const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
+const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF] = {3.1415926535897931, 3.1415926535897931, 3.1415926535897931};
+const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF] = {10.0, 10.0, 10.0};
 
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
    then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
@@ -636,16 +653,41 @@ static const uint16_t cstab_rod3_coriolis_matrix_code[CSTAB_ROD3_CORIOLIS_MATRIX
 static const cstab_rod3_real cstab_rod3_coriolis_matrix_literals[7] = {0.5, -0.10000000000000001, 1.3333333333333333, -0.025000000000000001, 0.33333333333333331, -0.050000000000000003, -0.20000000000000001};
 #endif
 
+/* Each periodic joint the header reads, outside its range, brought back by whole turns (no libm):
+   t = q / 2 pi, k = (int32_t)(t +- 1/2), q - k 2 pi with 2 pi in three parts (k H1, k H2 exact).
+   Certified for |q| <= 4.1943e+06 rad: |result| <= 3.14159265 rad, within 6.98e-16 rad of q - 2 pi k
+   (derived: cstab/forms/wrap.py; the error bounds above include it). Where |q| / 2 pi >= 1048576, or NaN: 0. */
+static inline cstab_rod3_real cstab_rod3_wrap(cstab_rod3_real x)
+{
+    const cstab_rod3_real t = x * 0.15915494309189535;
+    cstab_rod3_real k;
+    if (!(t > -1048576.0 && t < 1048576.0)) return 0;
+    k = (cstab_rod3_real)(int32_t)(t + (t >= 0 ? 0.5 : -0.5));
+    return ((x - k * 6.2831853069365025) - k * 2.4308402025215864e-10) - k * 8.0890649951838025e-21;
+}
+
+/* q with the periodic joints wrapped (the others as given), in w; returns w. */
+static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[], cstab_rod3_real w[])
+{
+    int j;
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j)
+        w[j] = q[j];
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) w[1] = cstab_rod3_wrap(q[1]);
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) w[2] = cstab_rod3_wrap(q[2]);
+    return w;
+}
+
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
-    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
+    (void)q;
     return 1;
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                        const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -817,6 +859,8 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 
 void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -862,6 +906,8 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 
 void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -940,6 +986,8 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                          cstab_rod3_real cor[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -1083,6 +1131,8 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -1316,6 +1366,19 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[7] = t183;
     C[8] = t184;
 #endif /* CSTAB_ROD3_COMPACT */
+}
+
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
+{
+    int j;
+    if (!(q[1] >= -4194304.0 && q[1] <= 4194304.0)) return 0; /* theta2, periodic */
+    if (!(q[2] >= -4194304.0 && q[2] <= 4194304.0)) return 0; /* theta3, periodic */
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD3_QD_MAX[j] && qd[j] <= CSTAB_ROD3_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD3_QDD_MAX[j] && qdd[j] <= CSTAB_ROD3_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

@@ -19,17 +19,17 @@
  * error bound:  certified for fixed32 over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + quantization, sine and cosine included, derived, not sampled;
  *               inputs rounded to nearest in their binary point):
- *   theta1 3.3e-05, theta2 1.04e-05, theta3 3.51e-06
+ *   theta1 3.56e-05, theta2 1.12e-05, theta3 3.75e-06
  * storage:      no table; 32 bytes of int32 constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 5.92e-11, theta2 7.37e-07, theta3 4.41e-07
+ *     theta1 5.92e-11, theta2 8.03e-07, theta3 4.79e-07
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 3.17e-07, theta2 6.65e-08, theta3 3.56e-08
+ *     theta1 3.44e-07, theta2 6.98e-08, theta3 3.68e-08
  *   coriolis [N·m or N]:
- *     theta1 2.87e-05, theta2 8.33e-06, theta3 2.78e-06
+ *     theta1 3.11e-05, theta2 8.99e-06, theta3 2.97e-06
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 8.11e-06, theta2 2.64e-06, theta3 8.91e-07
+ *     theta1 8.78e-06, theta2 2.85e-06, theta3 9.52e-07
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -41,16 +41,17 @@
  * M, cor, C out): real = integer * 2^-FRAC. On a host, CSTAB_ROD3_TO_FIXED(x, FRAC) and
  * CSTAB_ROD3_FROM_FIXED(v, FRAC) convert (macros: they use double only where a host calls
  * them). The bound holds for q within the ranges listed and |qd|, |qdd| within the state
- * bounds (a periodic joint's angle wraps exactly, any int32 q); right shifts of negative
+ * bounds (a periodic joint at any int32 q: its phase wraps a turn exactly, and its
+ * bound covers every int32); right shifts of negative
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_F6F894CBC057)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_CE7207024388)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_F6F894CBC057 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_CE7207024388 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -60,6 +61,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD3_ROBOT "rod3"
+#define CSTAB_ROD3_URDF_SHA256 "9a71f70d5d4d8e27d6e19a2e727dc34625485eef4d2b38370e5e79595a042e73"
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 32u /* tabulated data and constants */
 #define CSTAB_ROD3_HAS_TORQUE 1
@@ -88,6 +94,10 @@ extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
+/* The state bounds the certified error holds over in qd's and qdd's binary points: |qd[i]| <= CSTAB_ROD3_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD3_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF];
+extern const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
@@ -112,7 +122,13 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), any int32 angle of a periodic joint (its sincos wraps exactly),
+   |qd| <= CSTAB_ROD3_QD_MAX and |qdd| <= CSTAB_ROD3_QDD_MAX. */
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
 
 #ifdef __cplusplus
@@ -128,15 +144,17 @@ const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF] = {"theta1", "theta2", 
 const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF] = {INT32_C(-421657428), INT32_C(-421657428), INT32_C(-421657428)};
 const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF] = {INT32_C(421657428), INT32_C(421657428), INT32_C(421657428)};
 const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
+const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF] = {INT32_C(843314856), INT32_C(843314856), INT32_C(843314856)};
+const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF] = {INT32_C(671088640), INT32_C(671088640), INT32_C(671088640)};
 
-/* Integer sin and cos (no float, no libm): x is an angle in Q27 [rad]; s and c come out in
-   Q30. One turn is 2^32 of phase = x K >> 28 (wrapping exactly), reduced to a quadrant and
+/* Integer sin and cos (no float, no libm): x is an angle in Q27 [rad] (an int32 q plus a frame
+   offset, in 64 bits); s and c come out in Q30. One turn is 2^32 of phase = x K >> 28 (wrapping exactly), reduced to a quadrant and
    |theta| <= pi/4, then Taylor polynomials in theta^2 (sin to theta^9, cos to theta^10) in Q30,
-   every product in 64 bits. Error at most 9.1e-09 (derived: cstab/forms/computed/fixed.py). */
+   every product in 64 bits. Error at most 1.1e-08 (derived: cstab/forms/computed/fixed.py). */
 typedef char cstab_rod3_arithmetic_shift[(((int32_t)-1) >> 1) == -1 && (((int64_t)-1) >> 1) == -1 ? 1 : -1];
-static inline void cstab_rod3_sincos(int32_t x, int32_t *s, int32_t *c)
+static inline void cstab_rod3_sincos(int64_t x, int32_t *s, int32_t *c)
 {
-    const uint32_t phase = (uint32_t)(((int64_t)x * INT64_C(1367130551)) >> 28);
+    const uint32_t phase = (uint32_t)((x * INT64_C(1367130551)) >> 28);
     const uint32_t w = phase + UINT32_C(0x20000000);
     const uint32_t quadrant = w >> 30;
     const int32_t r = (int32_t)(w & UINT32_C(0x3FFFFFFF)) - INT32_C(0x20000000);
@@ -165,8 +183,7 @@ static inline void cstab_rod3_sincos(int32_t x, int32_t *s, int32_t *c)
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
-    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
+    (void)q;
     return 1;
 }
 
@@ -174,7 +191,7 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                        const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
     int32_t c1, s1;
-    cstab_rod3_sincos((int32_t)((uint32_t)q[1] + UINT32_C(210828714)), &s1, &c1);
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
     int32_t c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
     const int32_t t0 = (int32_t)(((int64_t)INT32_C(966367642) * qdd[0]) >> 30);
@@ -313,7 +330,7 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 {
     int32_t c1, s1;
-    cstab_rod3_sincos((int32_t)((uint32_t)q[1] + UINT32_C(210828714)), &s1, &c1);
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
     int32_t c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
     const int32_t t0 = (int32_t)(((int64_t)INT32_C(987506934) * c1) >> 30);
@@ -332,7 +349,7 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 {
     int32_t c1, s1;
-    cstab_rod3_sincos((int32_t)((uint32_t)q[1] + UINT32_C(210828714)), &s1, &c1);
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
     int32_t c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
     const int32_t t0 = (int32_t)(((int64_t)INT32_C(715827883) * s2) >> 30);
@@ -381,7 +398,7 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                          cstab_rod3_real cor[])
 {
     int32_t c1, s1;
-    cstab_rod3_sincos((int32_t)((uint32_t)q[1] + UINT32_C(210828714)), &s1, &c1);
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
     int32_t c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
     const int32_t t0 = (int32_t)(((int64_t)c1 * qd[0]) >> 30);
@@ -495,7 +512,7 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
                                 cstab_rod3_real C[])
 {
     int32_t c1, s1;
-    cstab_rod3_sincos((int32_t)((uint32_t)q[1] + UINT32_C(210828714)), &s1, &c1);
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
     int32_t c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
     const int32_t t0 = (int32_t)(((int64_t)s1 * qd[0]) >> 30);
@@ -692,6 +709,18 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[6] = (t182 >> 3);
     C[7] = (t183 >> 4);
     C[8] = (t184 >> 5);
+}
+
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
+{
+    int j;
+    (void)q;
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD3_QD_MAX[j] && qd[j] <= CSTAB_ROD3_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD3_QDD_MAX[j] && qdd[j] <= CSTAB_ROD3_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

@@ -15,17 +15,17 @@
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for float over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
- *   theta1 0.000995, theta2 0.000296, theta3 9.52e-05
+ *   theta1 0.00152, theta2 0.000447, theta3 0.000143
  * storage:      no table; 32 bytes of float constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 5.92e-11, theta2 2.37e-05, theta3 1.28e-05
+ *     theta1 5.92e-11, theta2 3.67e-05, theta3 2.02e-05
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 9.21e-06, theta2 1.25e-06, theta3 4.22e-07
+ *     theta1 1.47e-05, theta2 1.89e-06, theta3 6.48e-07
  *   coriolis [N·m or N]:
- *     theta1 0.000858, theta2 0.000241, theta3 7.1e-05
+ *     theta1 0.00132, theta2 0.000372, theta3 0.00011
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
- *     theta1 0.000249, theta2 7.66e-05, theta3 2.34e-05
+ *     theta1 0.000383, theta2 0.000119, theta3 3.55e-05
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -33,20 +33,20 @@
  * and include it without the define wherever else it is needed.
  *
  * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound
- * above holds for q within the ranges listed (a periodic joint: within that
- * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,
- * |qdd| within the state bounds. Outside the ranges q is not clamped but computed
- * as given; cstab_rod3_in_range() says whether q is inside, periodic joints too. With
+ * above holds for q within the ranges listed (a periodic joint: at any angle up to
+ * |q| <= 65536 rad, wrapped to one turn first) and |qd|, |qdd| within the state
+ * bounds. Outside the ranges a bounded q is not clamped but computed as given;
+ * cstab_rod3_in_range() says whether q is inside, cstab_rod3_state_in_range() the whole state. With
  * CSTAB_ROD3_COMPACT defined as 1 (the default under -Os) the same operations,
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_6183805650BF)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B2BDBC50A767)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_6183805650BF 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_B2BDBC50A767 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -56,6 +56,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD3_ROBOT "rod3"
+#define CSTAB_ROD3_URDF_SHA256 "9a71f70d5d4d8e27d6e19a2e727dc34625485eef4d2b38370e5e79595a042e73"
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 32u /* tabulated data and constants */
 #define CSTAB_ROD3_HAS_TORQUE 1
@@ -74,6 +79,10 @@ extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
+/* The state bounds the certified error holds over: |qd[i]| <= CSTAB_ROD3_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD3_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF];
+extern const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
@@ -98,7 +107,13 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
+   |qd| <= CSTAB_ROD3_QD_MAX and |qdd| <= CSTAB_ROD3_QDD_MAX. */
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
 
 #ifdef __cplusplus
@@ -114,6 +129,8 @@ const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF] = {"theta1", "theta2", 
 const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF] = {-3.14159274f, -3.14159274f, -3.14159274f};
 const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF] = {3.14159274f, 3.14159274f, 3.14159274f};
 const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
+const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF] = {3.1415925f, 3.1415925f, 3.1415925f};
+const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF] = {10.0f, 10.0f, 10.0f};
 
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three parts),
    then minimax polynomials (Cephes sinf, cosf); accurate to float rounding for |x| < 1e5. */
@@ -632,16 +649,41 @@ static const uint16_t cstab_rod3_coriolis_matrix_code[CSTAB_ROD3_CORIOLIS_MATRIX
 static const cstab_rod3_real cstab_rod3_coriolis_matrix_literals[7] = {0.5f, -0.100000001f, 1.33333337f, -0.0250000004f, 0.333333343f, -0.0500000007f, -0.200000003f};
 #endif
 
+/* Each periodic joint the header reads, outside its range, brought back by whole turns (no libm):
+   t = q / 2 pi, k = (int32_t)(t +- 1/2), q - k 2 pi with 2 pi in three parts (k H1, k H2 exact).
+   Certified for |q| <= 65536 rad: |result| <= 3.15204958 rad, within 3.78e-07 rad of q - 2 pi k
+   (derived: cstab/forms/wrap.py; the error bounds above include it). Where |q| / 2 pi >= 16384, or NaN: 0. */
+static inline cstab_rod3_real cstab_rod3_wrap(cstab_rod3_real x)
+{
+    const cstab_rod3_real t = x * 0.159154937f;
+    cstab_rod3_real k;
+    if (!(t > -16384.0f && t < 16384.0f)) return 0;
+    k = (cstab_rod3_real)(int32_t)(t + (t >= 0 ? 0.5f : -0.5f));
+    return ((x - k * 6.28125f) - k * 0.00193405151f) - k * 1.25566589e-06f;
+}
+
+/* q with the periodic joints wrapped (the others as given), in w; returns w. */
+static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[], cstab_rod3_real w[])
+{
+    int j;
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j)
+        w[j] = q[j];
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) w[1] = cstab_rod3_wrap(q[1]);
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) w[2] = cstab_rod3_wrap(q[2]);
+    return w;
+}
+
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
-    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
+    (void)q;
     return 1;
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                        const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -813,6 +855,8 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 
 void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -858,6 +902,8 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 
 void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -936,6 +982,8 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                          cstab_rod3_real cor[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -1079,6 +1127,8 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
@@ -1312,6 +1362,19 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[7] = t183;
     C[8] = t184;
 #endif /* CSTAB_ROD3_COMPACT */
+}
+
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
+{
+    int j;
+    if (!(q[1] >= -65536.0f && q[1] <= 65536.0f)) return 0; /* theta2, periodic */
+    if (!(q[2] >= -65536.0f && q[2] <= 65536.0f)) return 0; /* theta3, periodic */
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD3_QD_MAX[j] && qd[j] <= CSTAB_ROD3_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD3_QDD_MAX[j] && qdd[j] <= CSTAB_ROD3_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

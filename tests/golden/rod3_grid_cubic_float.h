@@ -14,14 +14,14 @@
  * coefficients: 17 tabulated, 1 constant, 9 pruned
  * error bound:  certified for cubic interpolation over the ranges and state bounds, per joint
  *               [N·m or N] (derived: interpolation, dropped joints, pruning, rounding):
- *   theta1 9.33, theta2 2.96, theta3 1.48
+ *   theta1 9.33, theta2 2.97, theta3 1.48
  *               (with this header's own rounding in float included)
  * storage:      4356 bytes of float in this header (the HDF5 table may hold another type); evaluation cubic; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
  *     theta1 1.37e-16, theta2 0.355, theta3 0.203
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 0.239, theta2 0.0177, theta3 0.00621
+ *     theta1 0.239, theta2 0.0177, theta3 0.00622
  *   coriolis [N·m or N]:
  *     theta1 6.94, theta2 2.43, theta3 1.22
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
@@ -36,15 +36,16 @@
  * coefficients looked up in the table (tensor-product Catmull-Rom (cubic) interpolation over 4 nodes per axis).
  * Out of range: a bounded joint outside the table's range is clamped to its
  * edge (cstab_rod3_in_range() says whether q is inside); periodic joints
- * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).
+ * wrap (certified to |q| <= 65536 rad); dropped joints are not read. A bounded q
+ * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_73B2E83CA266)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_725015B0ECF7)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_73B2E83CA266 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_725015B0ECF7 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -54,6 +55,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD3_ROBOT "rod3"
+#define CSTAB_ROD3_URDF_SHA256 "9a71f70d5d4d8e27d6e19a2e727dc34625485eef4d2b38370e5e79595a042e73"
 #define CSTAB_ROD3_INTERP_CUBIC 1
 #define CSTAB_ROD3_TABLE_BYTES 4356u /* tabulated data and constants */
 #define CSTAB_ROD3_HAS_TORQUE 1
@@ -72,6 +78,10 @@ extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
+/* The state bounds the certified error holds over: |qd[i]| <= CSTAB_ROD3_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD3_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF];
+extern const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
@@ -96,7 +106,13 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
+   |qd| <= CSTAB_ROD3_QD_MAX and |qdd| <= CSTAB_ROD3_QDD_MAX. */
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
 
 #ifdef __cplusplus
@@ -112,6 +128,8 @@ const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF] = {"theta1", "theta2", 
 const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF] = {-3.14159274f, -3.14159274f, -3.14159274f};
 const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF] = {3.14159274f, 3.14159274f, 3.14159274f};
 const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
+const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF] = {3.1415925f, 3.1415925f, 3.1415925f};
+const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF] = {10.0f, 10.0f, 10.0f};
 
 #define CSTAB_ROD3_AXES 2 /* tabulated joints: theta2, theta3 */
 #define CSTAB_ROD3_NODES 64
@@ -212,6 +230,30 @@ static void cstab_rod3_cubic(int a, cstab_rod3_real x, int32_t k[4], cstab_rod3_
     }
 }
 
+/* Each periodic joint the header reads, outside its range, brought back by whole turns (no libm):
+   t = q / 2 pi, k = (int32_t)(t +- 1/2), q - k 2 pi with 2 pi in three parts (k H1, k H2 exact).
+   Certified for |q| <= 65536 rad: |result| <= 3.15204958 rad, within 3.78e-07 rad of q - 2 pi k
+   (derived: cstab/forms/wrap.py; the error bounds above include it). Where |q| / 2 pi >= 16384, or NaN: 0. */
+static inline cstab_rod3_real cstab_rod3_wrap(cstab_rod3_real x)
+{
+    const cstab_rod3_real t = x * 0.159154937f;
+    cstab_rod3_real k;
+    if (!(t > -16384.0f && t < 16384.0f)) return 0;
+    k = (cstab_rod3_real)(int32_t)(t + (t >= 0 ? 0.5f : -0.5f));
+    return ((x - k * 6.28125f) - k * 0.00193405151f) - k * 1.25566589e-06f;
+}
+
+/* q with the periodic joints wrapped (the others as given), in w; returns w. */
+static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[], cstab_rod3_real w[])
+{
+    int j;
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j)
+        w[j] = q[j];
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) w[1] = cstab_rod3_wrap(q[1]);
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) w[2] = cstab_rod3_wrap(q[2]);
+    return w;
+}
+
 /* Coefficients that do not vary over the grid: I33 */
 static const cstab_rod3_real cstab_rod3_constants[1] = {0.333333343f};
 
@@ -293,6 +335,8 @@ int cstab_rod3_in_range(const cstab_rod3_real q[])
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                        const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k[CSTAB_ROD3_AXES][4], node[(1u << (2 * CSTAB_ROD3_AXES))];
     cstab_rod3_real w[CSTAB_ROD3_AXES][4], weight[(1u << (2 * CSTAB_ROD3_AXES))];
@@ -357,6 +401,8 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 
 void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k[CSTAB_ROD3_AXES][4], node[(1u << (2 * CSTAB_ROD3_AXES))];
     cstab_rod3_real w[CSTAB_ROD3_AXES][4], weight[(1u << (2 * CSTAB_ROD3_AXES))];
@@ -397,6 +443,8 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 
 void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k[CSTAB_ROD3_AXES][4], node[(1u << (2 * CSTAB_ROD3_AXES))];
     cstab_rod3_real w[CSTAB_ROD3_AXES][4], weight[(1u << (2 * CSTAB_ROD3_AXES))];
@@ -444,6 +492,8 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                          cstab_rod3_real cor[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k[CSTAB_ROD3_AXES][4], node[(1u << (2 * CSTAB_ROD3_AXES))];
     cstab_rod3_real w[CSTAB_ROD3_AXES][4], weight[(1u << (2 * CSTAB_ROD3_AXES))];
@@ -491,6 +541,8 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[CSTAB_ROD3_COEFFS];
     int32_t k[CSTAB_ROD3_AXES][4], node[(1u << (2 * CSTAB_ROD3_AXES))];
     cstab_rod3_real w[CSTAB_ROD3_AXES][4], weight[(1u << (2 * CSTAB_ROD3_AXES))];
@@ -537,6 +589,19 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[6] = c[15] * qd[0];
     C[7] = c[16] * qd[1];
     C[8] = 0;
+}
+
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
+{
+    int j;
+    if (!(q[1] >= -65536.0f && q[1] <= 65536.0f)) return 0; /* theta2, periodic */
+    if (!(q[2] >= -65536.0f && q[2] <= 65536.0f)) return 0; /* theta3, periodic */
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD3_QD_MAX[j] && qd[j] <= CSTAB_ROD3_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD3_QDD_MAX[j] && qdd[j] <= CSTAB_ROD3_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

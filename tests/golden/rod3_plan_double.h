@@ -19,7 +19,7 @@
  * storage:      312 bytes of double in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.87e-16, theta2 0.00015, theta3 1.52e-14
+ *     theta1 7.87e-16, theta2 0.00015, theta3 2.21e-14
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 1.98e-05, theta2 2.62e-05, theta3 5.09e-06
  *   coriolis [N·m or N]:
@@ -37,16 +37,16 @@
  * Out of range: a revolute joint is evaluated as given (the expansion holds at
  * every angle), a prismatic one is clamped to its range, as in Python;
  * cstab_rod3_in_range() says whether q lies in the ranges the error bound
- * covers, periodic joints too (the own sine and cosine's error grows with |q|:
- * wrap q first); dropped joints are not read.
+ * covers; a periodic joint is wrapped to one turn first (its bound holds up to
+ * |q| <= 4.1943e+06 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_24CB880B97E9)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_637EEF94C49F)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_24CB880B97E9 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_637EEF94C49F 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -56,6 +56,11 @@ extern "C" {
 #endif
 
 #define CSTAB_ROD3_DOF 3 /* all joints of the robot, dropped ones included */
+/* What this header is of: the robot's name, and the sha256 of the URDF bytes its model was read from
+   (a built-in rod model: of its URDF text, the template filled with its parameters). A program can
+   compare them with what it was written for, or print them: a header of another robot is not used silently. */
+#define CSTAB_ROD3_ROBOT "rod3"
+#define CSTAB_ROD3_URDF_SHA256 "9a71f70d5d4d8e27d6e19a2e727dc34625485eef4d2b38370e5e79595a042e73"
 #define CSTAB_ROD3_INTERP_EXACT 1
 #define CSTAB_ROD3_TABLE_BYTES 312u /* tabulated data and constants */
 #define CSTAB_ROD3_HAS_TORQUE 1
@@ -74,6 +79,10 @@ extern const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF];
 extern const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF];
 extern const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF];
+/* The state bounds the certified error holds over: |qd[i]| <= CSTAB_ROD3_QD_MAX[i],
+   |qdd[i]| <= CSTAB_ROD3_QDD_MAX[i] [rad/s and rad/s², or m/s and m/s²], rounded towards 0. */
+extern const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF];
+extern const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF];
 
 /* Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]
    and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_ROD3_DOF entries. */
@@ -98,7 +107,13 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
 
-/* 1 if every tabulated, bounded joint of q lies within the table's range, else 0. */
+/* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
+   every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 4.1943e+06 rad (it is wrapped),
+   |qd| <= CSTAB_ROD3_QD_MAX and |qdd| <= CSTAB_ROD3_QDD_MAX. */
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF]);
+
+/* 1 if every bounded joint the header reads lies within its range, else 0 (periodic joints wrap). */
 int cstab_rod3_in_range(const cstab_rod3_real q[]);
 
 #ifdef __cplusplus
@@ -114,6 +129,8 @@ const char *const cstab_rod3_joint_names[CSTAB_ROD3_DOF] = {"theta1", "theta2", 
 const cstab_rod3_real cstab_rod3_lower[CSTAB_ROD3_DOF] = {-3.1415926535897931, -3.1415926535897931, -3.1415926535897931};
 const cstab_rod3_real cstab_rod3_upper[CSTAB_ROD3_DOF] = {3.1415926535897931, 3.1415926535897931, 3.1415926535897931};
 const uint8_t cstab_rod3_periodic[CSTAB_ROD3_DOF] = {1, 1, 1};
+const cstab_rod3_real CSTAB_ROD3_QD_MAX[CSTAB_ROD3_DOF] = {3.1415926535897931, 3.1415926535897931, 3.1415926535897931};
+const cstab_rod3_real CSTAB_ROD3_QDD_MAX[CSTAB_ROD3_DOF] = {10.0, 10.0, 10.0};
 
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
    then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
@@ -136,19 +153,44 @@ static inline void cstab_rod3_sincos(double x, double *s, double *c)
     *c = a * cr - b * sr;
 }
 
+/* Each periodic joint the header reads, outside its range, brought back by whole turns (no libm):
+   t = q / 2 pi, k = (int32_t)(t +- 1/2), q - k 2 pi with 2 pi in three parts (k H1, k H2 exact).
+   Certified for |q| <= 4.1943e+06 rad: |result| <= 3.14159265 rad, within 6.98e-16 rad of q - 2 pi k
+   (derived: cstab/forms/wrap.py; the error bounds above include it). Where |q| / 2 pi >= 1048576, or NaN: 0. */
+static inline cstab_rod3_real cstab_rod3_wrap(cstab_rod3_real x)
+{
+    const cstab_rod3_real t = x * 0.15915494309189535;
+    cstab_rod3_real k;
+    if (!(t > -1048576.0 && t < 1048576.0)) return 0;
+    k = (cstab_rod3_real)(int32_t)(t + (t >= 0 ? 0.5 : -0.5));
+    return ((x - k * 6.2831853069365025) - k * 2.4308402025215864e-10) - k * 8.0890649951838025e-21;
+}
+
+/* q with the periodic joints wrapped (the others as given), in w; returns w. */
+static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[], cstab_rod3_real w[])
+{
+    int j;
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j)
+        w[j] = q[j];
+    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) w[1] = cstab_rod3_wrap(q[1]);
+    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) w[2] = cstab_rod3_wrap(q[2]);
+    return w;
+}
+
 /* Coefficients that do not vary over the grid: I33 */
 static const cstab_rod3_real cstab_rod3_constants[1] = {0.33333333333333337};
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
-    if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) return 0;
-    if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) return 0;
+    (void)q;
     return 1;
 }
 
 void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                        const cstab_rod3_real qdd[], cstab_rod3_real tau[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
     cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
@@ -236,6 +278,8 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 
 void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
     cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
@@ -261,6 +305,8 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
 
 void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
     cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
@@ -305,6 +351,8 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
 void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                          cstab_rod3_real cor[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
     cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
@@ -357,6 +405,8 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[])
 {
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
     cstab_rod3_real c[17];
     cstab_rod3_real p1[9]; /* basis of q[1]: 1 c1 s1 c2 s2 c3 s3 c4 s4 */
     cstab_rod3_real p2[5]; /* basis of q[1] + q[2]: 1 c1 s1 c2 s2 */
@@ -408,6 +458,19 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[6] = c[15] * qd[0];
     C[7] = c[16] * qd[1];
     C[8] = 0;
+}
+
+int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],
+                              const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
+{
+    int j;
+    if (!(q[1] >= -4194304.0 && q[1] <= 4194304.0)) return 0; /* theta2, periodic */
+    if (!(q[2] >= -4194304.0 && q[2] <= 4194304.0)) return 0; /* theta3, periodic */
+    for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
+        if (!(qd[j] >= -CSTAB_ROD3_QD_MAX[j] && qd[j] <= CSTAB_ROD3_QD_MAX[j])) return 0;
+        if (!(qdd[j] >= -CSTAB_ROD3_QDD_MAX[j] && qdd[j] <= CSTAB_ROD3_QDD_MAX[j])) return 0;
+    }
+    return 1;
 }
 
 #endif /* CSTAB_ROD3_IMPLEMENTATION */

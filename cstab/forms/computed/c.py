@@ -17,6 +17,7 @@ from ...errors import OptionError
 from ...units import per_joint, upward
 from ...model.coefficients import PARTS
 from ...resources import render
+from ..wrap import wrap_of
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
@@ -46,10 +47,10 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
-        " * above holds for q within the ranges listed (a periodic joint: within that\n"
-        " * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,\n"
-        " * |qdd| within the state bounds. Outside the ranges q is not clamped but computed\n"
-        f" * as given; cstab_{name}_in_range() says whether q is inside, periodic joints too. With\n"
+        " * above holds for q within the ranges listed (a periodic joint: at any angle up to\n"
+        f" * |q| <= {wrap_of(real).limit:g} rad, wrapped to one turn first) and |qd|, |qdd| within the state\n"
+        " * bounds. Outside the ranges a bounded q is not clamped but computed as given;\n"
+        f" * cstab_{name}_in_range() says whether q is inside, cstab_{name}_state_in_range() the whole state. With\n"
         f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
         " * in the same order, are read from a table: far less code, slower.\n"
     )
@@ -338,7 +339,8 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
         f" * M, cor, C out): real = integer * 2^-FRAC. On a host, CSTAB_{P}_TO_FIXED(x, FRAC) and\n"
         f" * CSTAB_{P}_FROM_FIXED(v, FRAC) convert (macros: they use double only where a host calls\n"
         " * them). The bound holds for q within the ranges listed and |qd|, |qdd| within the state\n"
-        " * bounds (a periodic joint's angle wraps exactly, any int32 q); right shifts of negative\n"
+        " * bounds (a periodic joint at any int32 q: its phase wraps a turn exactly, and its\n"
+        " * bound covers every int32); right shifts of negative\n"
         " * values must be arithmetic (checked when compiled).\n"
     )
     macros = "".join([f"#define CSTAB_{P}_Q_FRAC {fmt.q} /* q[i] = round(q_i [rad or m] * 2^{fmt.q}) */\n",
@@ -356,7 +358,8 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
                     c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4]) if trig else ""
     return skeleton(form, name, "fixed32", filename, title="computed inverse dynamics, 32-bit fixed point",
                     about=rows, interp="exact", evaluation=evaluation, grid=helper, bodies=bodies,
-                    part_bounds=form.certified_parts("fixed32"), macros=macros, bounds_frac=fmt.q)
+                    part_bounds=form.certified_parts("fixed32"), macros=macros,
+                    fracs=(fmt.q, fmt.qd, fmt.qdd))
 
 
 def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
@@ -374,8 +377,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
     for i in trig:
         offset = int(fmt.offsets[i])
-        # the offset added in unsigned arithmetic: no q, however far outside its range, is undefined
-        angle = f"q[{i}]" if offset == 0 else f"(int32_t)((uint32_t)q[{i}] + UINT32_C({offset % 2**32}))"
+        # the offset added in 64 bits: every int32 q gives its own angle, none overflows
+        angle = f"q[{i}]" if offset == 0 else f"(int64_t)q[{i}] + INT64_C({offset})"
         lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
     lines += _unused_arguments(form, part, used, trig)
 

@@ -102,23 +102,40 @@ def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameter
         out[part] = {}
         model = model_error(robot, chosen, parameters, held, part, payload)
         for real, unit in UNIT_ROUNDOFF.items():
-            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            errors = input_errors(robot, chosen.offsets, real, len(angle))
             flat = rounding_bound(prog, bounds, errors, unit, constants_rounded=real == "float")
             out[part][real] = row_measure(part, robot.dof, flat) + model
     return out
+
+
+def input_errors(robot, offsets: np.ndarray, real: str, size: int) -> np.ndarray:
+    """(size,) bound of each program input's error as the header of `real` computes it [1]: cos and
+    sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u; a
+    periodic joint's q is wrapped first (forms/wrap.py), so its |q| is at most wrap.angle_size and
+    its angle off by the wrap's error besides. Other inputs are exact (0)."""
+    from ..wrap import angle_size, wrap_of
+
+    _, angle = input_box(robot, offsets)
+    unit = UNIT_ROUNDOFF[real]
+    errors = np.zeros(size)
+    errors[: len(angle)] = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+    for i, joint in enumerate(robot.joints):
+        if joint.periodic and joint.type != "prismatic":
+            size_i = angle_size(joint, real) + abs(float(offsets[i]))
+            errors[2 * i : 2 * i + 2] = (SINCOS_ULPS + size_i) * unit + wrap_of(real).error
+    return errors
 
 
 def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
                     held: dict[int, float]) -> dict[str, np.ndarray]:
     """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
     the smaller of the flat program's running error bound (plus the model's own error,
-    rounding.model_error) and rounding.py's vector-norm bound. cos and sin of q + offset are off
-    by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    rounding.model_error) and rounding.py's vector-norm bound, the inputs off by input_errors."""
     flat = flat_rounding(robot, program, chosen, parameters, held)
     _, angle = input_box(robot, chosen.offsets)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
-        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        errors = input_errors(robot, chosen.offsets, real, len(angle))
         norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
         out[real] = np.minimum(flat[real], norms)
     return out
@@ -139,7 +156,7 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
     _, angle = input_box(robot, chosen.offsets)
     for part, flags in ((part, part_flags(robot, part)[0]) for part in BALL_PARTS if part in programs):
         for real, unit in UNIT_ROUNDOFF.items():
-            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            errors = input_errors(robot, chosen.offsets, real, len(angle))
             norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
                                           errors[0 : 2 * robot.dof : 2], robot.payload, **flags)
             out[part][real] = np.minimum(out[part][real], norms)
@@ -198,7 +215,7 @@ def flat_rounding(robot, program: Program, chosen: Frames, parameters: np.ndarra
     model = model_error(robot, chosen, parameters, held)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
-        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        errors = input_errors(robot, chosen.offsets, real, len(angle))
         out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float") + model
     return out
 

@@ -57,7 +57,6 @@ class Computation(Form):
             self.value_cost = np.zeros(len(self.tolerance))
 
     kind: ClassVar[str] = "compute"
-    computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
 
     @property
     def modes(self) -> tuple[str, ...]:

@@ -280,7 +280,10 @@ def formats(form) -> Formats:
     fq = frac_bits(largest)
     fqd = frac_bits(max(j.velocity for j in joints))
     fqdd = frac_bits(max(j.acceleration for j in joints))
-    angles = [max(abs(j.lower), abs(j.upper)) + abs(o) for j, o in zip(joints, offsets) if j.type != "prismatic"]
+    # the largest |q + offset| the integer sincos takes: a bounded joint's range; a periodic one's
+    # any int32 q (its phase wraps a turn exactly, so in_range() does not check it)
+    angles = [(2.0 ** (31 - fq) if j.periodic else max(abs(j.lower), abs(j.upper))) + abs(o)
+              for j, o in zip(joints, offsets) if j.type != "prismatic"]
     angle = Angle.of(fq, max(angles + [1.0]))
     return Formats(fq, fqd, fqdd, angle, np.round(offsets * 2.0**fq).astype(np.int64))
 

@@ -389,11 +389,17 @@ def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.nd
     """(N, 4n) program inputs at states (N, n): cos/sin of q + offset (or q) pairs, qd, qdd; and
     (N, 4n + 10) with a load's 10 numbers (payload.Payload.vector, (10,) or (N, 10)) after them.
     With `sincos` ((sin, cos) of angles already in `dtype`: sincos.header_sincos), as a header
-    of that type computes them: every input cast to it, q + offset added in it (q itself where
-    the offset is 0); else in float64 with numpy's cos and sin."""
+    of that type computes them: every input cast to it, a periodic joint's q wrapped in it
+    (forms/wrap.py), q + offset added in it (q itself where the offset is 0); else in float64
+    with numpy's cos and sin (q wrapped in float64)."""
+    from ..wrap import wrap
+
     t = np.dtype(dtype).type
     q = np.atleast_2d(np.asarray(q, dtype=np.float64)).astype(t)
     n = q.shape[1]
+    for i, joint in enumerate(robot.joints):  # as the header wraps its periodic joints (forms/wrap.py)
+        if joint.periodic and joint.type != "prismatic":
+            q[:, i] = wrap(q[:, i], joint.lower, joint.upper, t)
     out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)), dtype=t)
     if load is not None:
         out[:, 4 * n :] = np.asarray(load, dtype=np.float64).astype(t)

@@ -11,6 +11,7 @@ from ...errors import OptionError
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import CONSTANT, TABULATED
 from ...resources import render
+from ..wrap import wrap_of
 from .axes import INTERPOLATIONS
 from .table import Table
 
@@ -32,7 +33,8 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
                   f" * coefficients looked up in the table ({HOW[interp]}).\n"
                   " * Out of range: a bounded joint outside the table's range is clamped to its\n"
                   f" * edge (cstab_{name}_in_range() says whether q is inside); periodic joints\n"
-                  " * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).\n")
+                  f" * wrap (certified to |q| <= {wrap_of(real).limit:g} rad); dropped joints are not read. A bounded q\n"
+                  " * must be finite (|q| < 1e6 rad or m).\n")
     return skeleton(
         t, name, real, filename, title="configuration-space table", about=about(t, real, interp),
         interp=interp, evaluation=evaluation,
@@ -79,7 +81,8 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     rounds by at most unit (3 |u| + |lower| scale) (two operations and the rounded lower and
     scale), which moves the interpolant by its slope per node (certify.NODE_SLOPE: 2, or 6 for
     Catmull-Rom, per unit of the largest node value; nearest, which may then read the
-    neighbouring node, is counted as linear) for each axis."""
+    neighbouring node, is counted as linear) for each axis; a periodic axis's q is wrapped
+    first (forms/wrap.py: |u| may then reach _reach, and u moves by the wrap's error per step)."""
     from .certify import CUBIC_LEBESGUE, NODE_SLOPE
 
     size = np.zeros(len(t.ids))
@@ -90,12 +93,24 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     flat = np.asarray(t.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
     size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
     unit = float(np.finfo(REALS[real][0]).eps) / 2
-    coordinate = sum(unit * (3 * a.nodes + abs(a.lower) / a.step) + unit for a in t.grid.axes)
+    wrap = wrap_of(real)
+    # a periodic axis reads q wrapped (forms/wrap.py): |q| <= wrap.magnitude outside the range, off by
+    # wrap.error [rad], which moves u by that error per step
+    coordinate = sum(unit * (3 * _reach(a, wrap.magnitude) + abs(a.lower) / a.step) + unit
+                     + (wrap.error / a.step if a.periodic else 0.0) for a in t.grid.axes)
     moved = np.zeros(len(t.ids))
     moved[tab] = size[tab] * NODE_SLOPE["cubic" if interp == "cubic" else "linear"] * coordinate
     const = t.status == CONSTANT
     size[const] = np.abs(t.constant[const])
     return rounding_bound(size, spread, t, real, part, moved)
+
+
+def _reach(axis, magnitude: float) -> float:
+    """The largest |u| = |q - lower| / step of the node coordinate the header computes on `axis`:
+    its nodes, and on a periodic axis a wrapped q up to `magnitude` [rad] from 0."""
+    if not axis.periodic:
+        return float(axis.nodes)
+    return max(float(axis.nodes), (magnitude + abs(axis.lower)) / axis.step)
 
 
 def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:

@@ -78,7 +78,9 @@ class LazyTable(Form):
         return None
 
     def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-        q = self._states(q, "q")
+        from ..wrap import wrapped
+
+        q = wrapped(self, self._states(q, "q"))  # as the header wraps a periodic joint (forms/wrap.py)
         stencil = list(self.grid.stencil(q, self.mode(mode)))
         flat = np.concatenate([f for f, _ in stencil])
         nodes, inverse = np.unique(flat, return_inverse=True)

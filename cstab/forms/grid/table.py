@@ -77,8 +77,11 @@ class Table(Form):
         return self._flat
 
     def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(ids, values (N, k)) of the non-pruned coefficients at joint values q (N, n)."""
-        q = self._states(q, "q")
+        """(ids, values (N, k)) of the non-pruned coefficients at joint values q (N, n), a periodic
+        joint wrapped as the header wraps it (forms/wrap.py, in float64)."""
+        from ..wrap import wrapped
+
+        q = wrapped(self, self._states(q, "q"))
         tab = self.status == TABULATED
         const = self.status == CONSTANT
         rows = self._table_rows()

@@ -11,6 +11,7 @@ from ...errors import OptionError
 from ...model.coefficients import PART_KINDS, PARTS
 from ...reduce.economies import TABULATED
 from ...resources import render
+from ..wrap import angle_size, wrap_of
 from .plan import Plan
 
 
@@ -25,8 +26,8 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
                   " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
                   " * every angle), a prismatic one is clamped to its range, as in Python;\n"
                   f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
-                  " * covers, periodic joints too (the own sine and cosine's error grows with |q|:\n"
-                  " * wrap q first); dropped joints are not read.\n")
+                  " * covers; a periodic joint is wrapped to one turn first (its bound holds up to\n"
+                  f" * |q| <= {wrap_of(real).limit:g} rad, cstab_{name}_state_in_range()); dropped joints are not read.\n")
     return skeleton(
         plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
         evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
@@ -62,7 +63,8 @@ def about(t: Plan, real: str) -> list[str]:
 def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|;
     and the basis values' own error where q is read: the header's sincos of an angle of size
-    at most a (the ranges' ends, summed along a chain) is off by (SINCOS_ULPS + a) u, and each
+    at most a (the ranges' ends, summed along a chain; a periodic joint's wrapped size, and the
+    wrap's error added: forms/wrap.py) is off by (SINCOS_ULPS + a) u, and each
     step of the recurrence to cos kx, sin kx adds 3 u to it (Chebyshev terms: 3 u a step), so
     a product of basis values is off by at most the sum of its factors' errors (|values| <= 1)."""
     from ..computed.computation import SINCOS_ULPS
@@ -73,9 +75,12 @@ def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     unit = float(np.finfo(REALS[real][0]).eps) / 2
     error = []  # per axis, per basis function: the bound of its value's error
     for b in t.bases:
-        angle = sum(max(abs(t.joints[j].lower), abs(t.joints[j].upper)) for j in (b.joints or (b.joint,)))
+        joints = [t.joints[j] for j in (b.joints or (b.joint,))]
+        # a periodic joint is wrapped first (forms/wrap.py): its |q| is wrap.angle_size, off by wrap's error
+        angle = sum(angle_size(j, real) if j.periodic else max(abs(j.lower), abs(j.upper)) for j in joints)
+        wrapping = sum(wrap_of(real).error for j in joints if j.periodic)
         k = np.arange(b.size) if b.kind != "trig" else np.array([0] + [m for m in range(1, b.degree + 1) for _ in (0, 1)])
-        first = (SINCOS_ULPS + angle + 2) * unit if b.kind == "trig" else 4 * unit
+        first = (SINCOS_ULPS + angle + 2) * unit + wrapping if b.kind == "trig" else 4 * unit
         error.append(np.where(k > 0, first + 3 * unit * np.maximum(k - 1, 0), 0.0))
     term_error = np.array([sum(error[a][f] for a, f in enumerate(row) if f) for row in t.alpha]) if len(t.alpha) \
         else np.zeros(0)

@@ -47,7 +47,6 @@ class Plan(Form):
     _matrix: np.ndarray | None = field(default=None, repr=False)
 
     kind: ClassVar[str] = "plan"
-    computes_angles: ClassVar[bool] = True  # its own sine and cosine: in_range() checks periodic joints
     modes: ClassVar[tuple[str, ...]] = ("exact",)
 
     @property
@@ -121,6 +120,10 @@ class Plan(Form):
 
     def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(ids, values (N, K)): every coefficient at joint values q (N, n) [rad or m], exactly
-        as the plan's sums of basis products give them."""
+        as the plan's sums of basis products give them, a periodic joint wrapped as the header wraps
+        it (forms/wrap.py, in float64)."""
+        from ..wrap import wrapped
+
         self.mode(mode)
-        return self.ids, basis_products(list(self.bases), self.alpha, self._states(q, "q")) @ self._values_matrix()
+        q = wrapped(self, self._states(q, "q"))
+        return self.ids, basis_products(list(self.bases), self.alpha, q) @ self._values_matrix()
