@@ -71,14 +71,14 @@ def test_bad_files(fresh_dir, monkeypatch):
     Path("adir.urdf").mkdir()
     assert_one_line_error(invoke("build", "adir.urdf"), "is a directory")
     Path("secret.urdf").write_text(UR5)
-    original = Path.read_text
+    original = Path.read_bytes  # a URDF is read as its bytes (its sha256 is theirs)
 
     def deny(self, *args, **kwargs):
         if self.name == "secret.urdf":
             raise PermissionError(13, "Permission denied")
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(Path, "read_text", deny)  # as root, chmod cannot make a file unreadable
+    monkeypatch.setattr(Path, "read_bytes", deny)  # as root, chmod cannot make a file unreadable
     assert_one_line_error(invoke("build", "secret.urdf"), "permission denied")
 
 
