@@ -196,3 +196,13 @@ def test_a_plan_whose_pruning_breaks_the_mass_matrix_keeps_every_inertia_term():
 
     err = np.abs(p.torque(q, qd, qdd) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
     assert np.all(err <= p.error_bound)
+
+
+def test_the_readme_figures_of_the_panda_and_ur5_plans_are_what_the_plans_hold():
+    """README (Plans): "On UR5 at 1%: 355 terms ...", "(Panda at 1%: N terms, B bytes, against UR5's 355)"."""
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    import re
+
+    terms, size, ur5 = re.search(r"\(Panda at 1%: ([\d,]+) terms, ([\d,]+) bytes, against UR5's (\d+)\)", text).groups()
+    assert int(terms.replace(",", "")) == plan("panda").terms and int(size.replace(",", "")) == plan("panda").bytes
+    assert int(ur5) == plan("ur5").terms == int(re.search(r"On UR5 at 1%: (\d+) terms", text).group(1))

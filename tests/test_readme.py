@@ -58,17 +58,61 @@ def check_numbers(work: Path, env: dict) -> None:
 
     text = README.read_text()
     m, size = re.search(r"largest M that fits 64 MiB: M = (\d+), (\d+) MB", text).groups()
-    data = json.loads(subprocess.run(["cstab", "inspect", "ur5.h5", "--format", "json"], cwd=work, env=env,
+    data = json.loads(subprocess.run(["cstab", "inspect", "ur5_grid.h5", "--format", "json"], cwd=work, env=env,
                                      capture_output=True, text=True, check=True).stdout)
     assert {a["nodes"] - (0 if a["periodic"] else 1) for a in data["grid"]} == {int(m)}
-    assert round((work / "ur5.h5").stat().st_size / 1e6) == int(size)
+    assert round((work / "ur5_grid.h5").stat().st_size / 1e6) == int(size)
     claim = re.search(r"On UR5 at M = 8: certified\s+([\d.]+) / ([\d.]+) / ([\d.]+) N·m on the base joint "
                       r"\(nearest / linear / cubic\) against ([\d.]+) /\s+([\d.]+) / ([\d.]+) N·m measured", text)
     modes = ("nearest", "linear", "cubic")
     said = [float(x) for x in claim.groups()]
     got = [data["certified_error"][mode][0] for mode in modes] + [data["measured_error"][mode][0] for mode in modes]
     assert all(abs(a - b) <= 0.051 * max(abs(b), 1e-9) for a, b in zip(said, got)), (said, got)
+    check_first_example(work, env)
+    check_fixed32_numbers(work, env, text)
     check_payload_numbers(work, env, text)
+
+
+def check_fixed32_numbers(work: Path, env: dict, text: str) -> None:
+    """The fixed32 section's figures on UR5's base joint at 1%: the fixed32 bound (printed rounded
+    up), the double program's, and what the quantization and float's rounding add to it."""
+    import json
+
+    subprocess.run(["cstab", "build", "ur5", "--max-error", "1%", "--real", "fixed32", "-o", "ur5_fixed.h5"], cwd=work,
+                   env=env, capture_output=True, text=True, check=True)
+    data = json.loads(subprocess.run(["cstab", "inspect", "ur5_fixed.h5", "--format", "json"], cwd=work, env=env,
+                                     capture_output=True, text=True, check=True).stdout)["certified_error"]
+    said = re.search(r"certified within\s+([\d.]+) N·m on the base joint, of which the quantization adds "
+                     r"([\d.e-]+) N·m to the double\s+program's ([\d.]+) \(pruning and replaced values; float's "
+                     r"rounding would add ([\d.e-]+) N·m\)", text)
+    total, quantization, double, float_share = (float(x) for x in said.groups())
+    fixed, exact, single = data["fixed32"][0], data["double"][0], data["float"][0]
+    assert fixed <= total <= fixed * 1.01, (total, fixed)
+    assert abs(double - exact) <= 0.005 * exact and abs(quantization - (fixed - exact)) <= 0.051 * (fixed - exact)
+    assert abs(float_share - (single - exact)) <= 0.051 * (single - exact), (float_share, single - exact)
+
+
+def check_first_example(work: Path, env: dict) -> None:
+    """The first numbers a user reads (`cstab eval ur5.h5 --q 0,-1,1,0,1,0`, the 1% build) are rnea's
+    gravity torques within the certified bound `inspect` prints for the mode eval uses."""
+    import json
+
+    import numpy as np
+    import pinocchio as pin
+
+    from cstab.model.robots import load_robot
+
+    done = subprocess.run(["cstab", "eval", "ur5.h5", "--q", "0,-1,1,0,1,0", "--format", "json"], cwd=work, env=env,
+                          capture_output=True, text=True, check=True)
+    said = json.loads(done.stdout)
+    data = json.loads(subprocess.run(["cstab", "inspect", "ur5.h5", "--format", "json"], cwd=work, env=env,
+                                     capture_output=True, text=True, check=True).stdout)
+    r = load_robot("ur5")
+    q = np.array([0, -1, 1, 0, 1, 0], dtype=float)
+    truth = pin.computeGeneralizedGravity(r.model, r.model.createData(), q)
+    got = np.array(said["torque"], dtype=float).reshape(-1)
+    bound = np.array(data["certified_error"][said["interp"]])  # the evaluation's mode (a computed form's real type)
+    assert np.all(np.abs(got - truth) <= bound), (got, truth, bound)
 
 
 def check_payload_numbers(work: Path, env: dict, text: str) -> None:
