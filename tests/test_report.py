@@ -89,6 +89,10 @@ def test_report_is_valid_and_measured(which, request):
     if m4f["measured"]:
         assert set(m4f["forms"]) == {"configuration_space_optimized", "full_calculation_optimized"}
         assert all(f["max_difference"] <= 1e-3 and f["instructions"] > 0 for f in m4f["forms"].values())
+        assert all(f["flash_parts"] == ["torque"] for f in m4f["forms"].values())  # what its flash counts, said:
+        from cstab.analysis.report.render import text as render_text
+
+        assert render_text(data).count("B flash (torque only)") == len(m4f["forms"])
     else:
         assert "not installed" in m4f["reason"]
     rec = data["recommendation"]

@@ -198,8 +198,15 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
                 for part in parts}
     first = parts[0]
     return {"max_difference": measured[first]["max_difference"], "instructions": measured[first]["instructions"],
-            "flash": result.flash, "real": real, "states": count, "parts_measured": measured, "target": target,
+            "flash": result.flash, "flash_parts": list(parts), "real": real, "states": count, "parts_measured": measured,
+            "target": target,
             "float_helpers": list(result.float_helpers)}
+
+
+def flash_parts(measured: dict) -> str:
+    """Which part functions a measurement's flash counts: "all parts" or their names."""
+    parts = measured.get("flash_parts", ["torque"])
+    return "all parts" if tuple(parts) == tuple(PARTS) else f"{', '.join(parts)} only"
 
 
 def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
@@ -219,7 +226,7 @@ def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> 
         helpers = (f"soft-float helpers linked: {', '.join(m['float_helpers'])}" if m["float_helpers"]
                    else "no soft-float helper linked")
         lines.append(f"target {target} {robot.name} {label} ({real}): max |target - host| {m['max_difference']:.3g} "
-                     f"N·m, {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash (all parts); "
+                     f"N·m, {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash ({flash_parts(m)}); "
                      f"{helpers}")
         lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
                                                 f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()))

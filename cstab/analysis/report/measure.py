@@ -175,7 +175,7 @@ def report(
     return {
         "robot": robot.name, "source": robot.source, "dof": n, "joints": robot.joint_names,
         "joint_types": [j.type for j in robot.joints],
-        "samples": samples, "seed": seed, "real": real, "tolerance": tolerance,
+        "samples": samples, "seed": seed, "real": real, "tolerance": str(tolerance),
         "velocity_bounds": [j.velocity for j in robot.joints],
         "acceleration_bounds": [j.acceleration for j in robot.joints],
         "effort_limits": [j.effort for j in robot.joints],

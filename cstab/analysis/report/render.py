@@ -8,6 +8,7 @@ import textwrap
 
 from ...errors import MissingDependency
 from ...units import upward
+from ..firmware import flash_parts
 from .measure import COMPUTED, METHODS, OPTIMIZED, TITLES, title
 
 COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
@@ -113,7 +114,8 @@ def text(report: dict, markdown: bool = False) -> str:
         lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
                  "under -icount, flash = the header's symbols in the linked image):"]
         for name, m in m4f["forms"].items():
-            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash, "
+            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash "
+                         f"({flash_parts(m)}), "
                          f"max |target - host| {m['max_difference']:.3g}")
         blocks.append("\n".join(lines))
     if rec["method"] is None:
