@@ -8,12 +8,13 @@ m/s] and qdd at 3n + i [rad/s² or m/s²]. Its outputs are the n torques [N·m o
 
 With a payload (model/payload.py) the input vector has 10 more entries after qdd, at 4n .. 4n + 9:
 the load's mass [kg], com (3) [m] in its LINK's frame and inertia about the com (6) [kg·m²].
-RNEA adds the load's Newton-Euler force to its body's (`payload_force`); the composite-rigid-
-body algorithm adds its dynamic parameters to the body's (`payload_parameters`).
+RNEA adds the load's Newton-Euler force to its body's (recursion.payload_force); the composite-
+rigid-body algorithm adds its dynamic parameters to the body's (`payload_parameters`).
 
 Joint i's frame sits at placement (R_p, p_p) in its parent's frame, then rotates about (or
 slides along) its unit axis u (frames.py chooses the frames). The gravity enters as the base's
-acceleration (-g), so every term of RNEA is here, including gravity.
+acceleration (-g), so every term of RNEA is here, including gravity. The recursions themselves
+are model/recursion.py's, in this module's arithmetic (`Symbolic`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...model.payload import INERTIA_MATRIX
+from ...model.recursion import Arithmetic, Load, crba, rnea
 from .frames import Frames, snap
 
 
@@ -128,23 +130,6 @@ def _rotation(axis, c, s):
     return joint_rotation(axis, c, s)
 
 
-def body_force(params, v_lin, v_ang, a_lin, a_ang):
-    """f = I a + v x* (I v) of one body, with the products that cancel left out.
-
-    With I v = (m v - h x w, I_o w + h x v) and v x* F = (w x F_lin, w x F_ang + v x F_lin):
-    f_lin = m a - h x dw + w x (m v - h x w) and
-    f_ang = I_o dw + h x a + w x (I_o w + h x v) - v x (h x w), since v x (m v) = 0.
-    """
-    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = params
-    h = [hx, hy, hz]
-    io = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
-    h_w = cross(h, v_ang)
-    f_lin = vadd(vsub(scale(m, a_lin), cross(h, a_ang)), cross(v_ang, vsub(scale(m, v_lin), h_w)))
-    spin = vadd(matvec(io, v_ang), cross(h, v_lin))
-    f_ang = vsub(vadd(vadd(matvec(io, a_ang), cross(h, a_lin)), cross(v_ang, spin)), cross(v_lin, h_w))
-    return f_lin, f_ang
-
-
 def payload_parameters(raw, area: np.ndarray) -> list:
     """The 10 dynamic parameters, in the frame of the body the load rides on, of the load whose
     mass, com and inertia about the com (LINK's frame) are the SX entries `raw`: first about
@@ -178,26 +163,6 @@ def link_placement(frames: Frames, spec) -> tuple[np.ndarray, np.ndarray]:
     return snap(rotation @ spec.rotation), snap(rotation @ spec.translation + translation)
 
 
-def payload_force(raw, rotation: np.ndarray, translation: np.ndarray, v_lin, v_ang, a_lin, a_ang):
-    """The spatial force (f_lin, f_ang) about the body's origin that the load `raw` (mass, com,
-    inertia about the com, in LINK's frame at (rotation, translation) in the body's) needs for
-    the body's motion (v, a spatial, gravity in a): Newton-Euler at the com c, cheaper than
-    the load's parameters in body_force, F = m (a + w x v + dw x c + w x (w x c)) and
-    n = R (I_c dw' + w' x (I_c w')) + c x F, with w' = R^T w, dw' = R^T dw in LINK's axes."""
-    m, com = raw[0], [raw[1], raw[2], raw[3]]
-    inertia = [[raw[4 + INERTIA_MATRIX[r][col]] for col in range(3)] for r in range(3)]
-    rot = constant_matrix(rotation)
-    c = vadd(matvec(rot, com), [float(t) for t in translation])
-    acc = vadd(vadd(vadd(a_lin, cross(v_ang, v_lin)), cross(a_ang, c)), cross(v_ang, cross(v_ang, c)))
-    force = scale(m, acc)
-    turned = not np.array_equal(rotation, np.eye(3))
-    back = transpose(rot)
-    w, dw = (matvec(back, v_ang), matvec(back, a_ang)) if turned else (v_ang, a_ang)
-    moment = vadd(matvec(inertia, dw), cross(w, matvec(inertia, w)))
-    moment = matvec(rot, moment) if turned else moment
-    return force, vadd(moment, cross(c, force))
-
-
 def _positions(robot, frames: Frames, x, held: dict[int, float]):
     """position(i): (cos, sin) of joint i + its frame's offset, or (q, None) for a prismatic one;
     a held joint's as constants."""
@@ -210,19 +175,6 @@ def _positions(robot, frames: Frames, x, held: dict[int, float]):
             return float(snap(np.cos(angle))), float(snap(np.sin(angle)))
         return x[2 * i], x[2 * i + 1]
     return position
-
-
-def to_parent(link, position, rotation, fl, fa):
-    """A spatial force (fl, fa) in a body's frame, moved to its parent's frame: through the
-    joint (the slide, or the joint rotation `rotation`) and then the constant placement."""
-    u = [float(a) for a in link.axis]
-    if link.prismatic:
-        fa = vadd(fa, cross(scale(position[0], u), fl))
-    else:
-        fl, fa = matvec(rotation, fl), matvec(rotation, fa)
-    rp = constant_matrix(link.rotation)
-    pl = matvec(rp, fl)
-    return pl, vadd(matvec(rp, fa), cross([float(t) for t in link.translation], pl))
 
 
 def _sym(m):
@@ -247,141 +199,142 @@ def shift_inertia(io, m, h, p):
         mul(m, sub(pp if i == j else 0.0, mul(p[i], p[j]))))) if j >= i else 0.0 for j in range(3)] for i in range(3)])
 
 
+class Symbolic(Arithmetic):
+    """The chain in CasADi SX expressions and Python floats, constants folded as they are built
+    (model/recursion.py's arithmetic of the generated programs): a vector is 3 entries, a
+    rotation its 3x3 entries. Joints in `held` are constants; `velocity`, `acceleration` and
+    `gravity` False hold qd, qdd or the base's acceleration at an exact 0. With `payload` the
+    load's 10 inputs are its parameters on its body where `as_parameters` (the composite-rigid-
+    body algorithm), else its own force (`load`)."""
+
+    def __init__(self, robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
+                 velocity: bool = True, acceleration: bool = True, gravity: bool = True, payload=None,
+                 as_parameters: bool = False):
+        self.links = frames.links
+        self.frames, self.parameters, self.payload = frames, parameters, payload
+        self.n = robot.dof
+        self.x, self.extra = _inputs(robot, frames, payload, as_parameters)
+        self.position = _positions(robot, frames, self.x, held or {})
+        self.velocity, self.acceleration = velocity, acceleration
+        self.gravity = [float(g) for g in snap(robot.gravity)] if gravity else [0.0] * 3
+        self.as_parameters = as_parameters
+        self.rotations: dict[int, list] = {}
+
+    def zero(self):
+        return [0.0] * 3
+
+    def add(self, a, b):
+        return vadd(a, b)
+
+    def sub(self, a, b):
+        return vsub(a, b)
+
+    def cross(self, a, b):
+        return cross(a, b)
+
+    def scale(self, s, x):
+        return scale(s, x)
+
+    def turn(self, rotation, x):
+        return matvec(rotation, x)
+
+    def turn_back(self, rotation, x):
+        return matvec(transpose(rotation), x)
+
+    def placement(self, i: int) -> tuple:
+        link = self.links[i]
+        return constant_matrix(link.rotation), [float(t) for t in link.translation]
+
+    def axis(self, i: int):
+        return [float(a) for a in self.links[i].axis]
+
+    def displacement(self, i: int):
+        return self.position(i)[0]
+
+    def joint_rotation(self, i: int):
+        """The joint rotation, built once (the forward and backward passes share its entries)."""
+        if i not in self.rotations:
+            self.rotations[i] = _rotation(self.links[i].axis, *self.position(i))
+        return self.rotations[i]
+
+    def rates(self, i: int) -> tuple:
+        n = self.n
+        return (self.x[2 * n + i] if self.velocity else 0.0), (self.x[3 * n + i] if self.acceleration else 0.0)
+
+    def base_acceleration(self):
+        return [-g for g in self.gravity]
+
+    def body(self, i: int) -> tuple:
+        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (add(float(v), e) for v, e in zip(self.parameters[i],
+                                                                                          self.extra[i]))
+        return m, [hx, hy, hz], [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+
+    def inertia(self, inertia, x):
+        return matvec(inertia, x)
+
+    def load(self, i: int) -> Load | None:
+        spec = self.payload
+        if spec is None or self.as_parameters or i != spec.joint:
+            return None
+        raw = [self.x[4 * self.n + k] for k in range(10)]
+        rotation, translation = link_placement(self.frames, spec)
+        inertia = [[raw[4 + INERTIA_MATRIX[r][col]] for col in range(3)] for r in range(3)]
+        return Load(raw[0], [raw[1], raw[2], raw[3]], inertia, constant_matrix(rotation),
+                    [float(t) for t in translation], not np.array_equal(rotation, np.eye(3)))
+
+    def project(self, i: int, x):
+        return dot(self.axis(i), x)
+
+    def turn_inertia(self, rotation, inertia):
+        return rotate_inertia(rotation, inertia)
+
+    def shift_inertia(self, inertia, m, h, p):
+        return shift_inertia(inertia, m, h, p)
+
+    def add_inertia(self, a: tuple, b: tuple) -> tuple:
+        return (add(a[0], b[0]), vadd(a[1], b[1]), [[add(x, y) for x, y in zip(ra, rb)] for ra, rb in zip(a[2], b[2])])
+
+
+def _column(values) -> "object":
+    import casadi as ca
+
+    return ca.vertcat(*[ca.SX(v) if _is_const(v) else v for v in values])
+
+
 def crba_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
                     payload=None):
     """(x, upper): SX input vector (4n, as rnea_expression's) and the mass matrix's upper triangle
-    (n(n+1)/2, row by row) by the composite-rigid-body algorithm in `frames`: each body's
-    composite inertia (m, h = m c, Io about its origin) gathered into its parent's frame, then
-    M_ii = S_i^T Ic_i S_i and, moving f = Ic_i S_i up the chain, M_ji = S_j^T f."""
-    import casadi as ca
-
+    (n(n+1)/2, row by row) by the composite-rigid-body algorithm in `frames` (recursion.crba):
+    each body's composite inertia (m, h = m c, Io about its origin) gathered into its parent's
+    frame, then M_ii = S_i^T Ic_i S_i and, moving f = Ic_i S_i up the chain, M_ji = S_j^T f."""
     n = robot.dof
-    x, extra = _inputs(robot, frames, payload, as_parameters=True)
-    position = _positions(robot, frames, x, held or {})
-    chain = frames.links
-    composite = []
-    for i in range(n):
-        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (add(float(v), e) for v, e in zip(parameters[i], extra[i]))
-        composite.append([m, [hx, hy, hz], [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]])
-    rot = [None if link.prismatic else _rotation(link.axis, *position(i)) for i, link in enumerate(chain)]
-    for i in reversed(range(n)):  # Ic_parent += Ic_i, moved through the joint and the placement
-        link = chain[i]
-        if link.parent < 0:
-            continue
-        m, h, io = composite[i]
-        if link.prismatic:
-            t = scale(position(i)[0], [float(a) for a in link.axis])
-            io, h = shift_inertia(io, m, h, t), vadd(h, scale(m, t))
-        else:
-            io, h = rotate_inertia(rot[i], io), matvec(rot[i], h)
-        rp, pp = constant_matrix(link.rotation), [float(t) for t in link.translation]
-        io, h = rotate_inertia(rp, io), matvec(rp, h)
-        io, h = shift_inertia(io, m, h, pp), vadd(h, scale(m, pp))
-        parent = composite[link.parent]
-        parent[0] = add(parent[0], m)
-        parent[1] = vadd(parent[1], h)
-        parent[2] = [[add(a, b) for a, b in zip(ra, rb)] for ra, rb in zip(parent[2], io)]
-    upper = {}
-    for i, link in enumerate(chain):
-        m, h, io = composite[i]
-        u = [float(a) for a in link.axis]
-        if link.prismatic:  # S = (u, 0): f = (m u, h x u)
-            fl, fa = scale(m, u), cross(h, u)
-        else:  # S = (0, u): f = (-h x u, Io u)
-            fl, fa = cross(u, h), matvec(io, u)
-        upper[i, i] = dot(u, fl if link.prismatic else fa)
-        j = i
-        while chain[j].parent >= 0:
-            fl, fa = to_parent(chain[j], position(j), rot[j], fl, fa)
-            j = chain[j].parent
-            uj = [float(a) for a in chain[j].axis]
-            upper[min(i, j), max(i, j)] = dot(uj, fl if chain[j].prismatic else fa)
-    out = [upper.get((i, j), 0.0) for i in range(n) for j in range(i, n)]
-    return x, ca.vertcat(*[ca.SX(v) if _is_const(v) else v for v in out])
+    ar = Symbolic(robot, frames, parameters, held, payload=payload, as_parameters=True)
+    upper = crba(ar)
+    return ar.x, _column([upper.get((i, j), 0.0) for i in range(n) for j in range(i, n)])
 
 
 def rnea_expression(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float] | None = None,
                     velocity: bool = True, acceleration: bool = True, gravity: bool = True, payload=None,
                     vectors: list | None = None):
-    """(x, tau): SX input vector (4n) and output vector (n) of RNEA in `frames` with `parameters`
-    (n, 10) written in them. Without `velocity` (or `acceleration`) qd (or qdd) is held at an
-    exact 0, and without `gravity` the base does not accelerate: the parts of the dynamics,
-    gravity G(q) = rnea(q, 0, 0), M(q) qdd = rnea(q, 0, qdd) - G and c = rnea(q, qd, 0) - G,
-    each folded to its own, shorter expression.
+    """(x, tau): SX input vector (4n) and output vector (n) of RNEA (recursion.rnea) in `frames`
+    with `parameters` (n, 10) written in them. Without `velocity` (or `acceleration`) qd (or qdd)
+    is held at an exact 0, and without `gravity` the base does not accelerate: the parts of the
+    dynamics, gravity G(q) = rnea(q, 0, 0), M(q) qdd = rnea(q, 0, qdd) - G and
+    c = rnea(q, qd, 0) - G, each folded to its own, shorter expression.
 
     Joints in `held` (index -> value [rad or m]) enter as that constant position: for a joint
     the dynamics cannot depend on (reduce.structural_independence) this is exact, and its
     rotation folds away. With `payload` (a PayloadSpec) the load is 10 more inputs (the module's
-    docstring), its force added to its body's (payload_force).
+    docstring), its force added to its body's (recursion.payload_force).
 
     With a list `vectors`, each body's 3-vectors are appended to it as (kind, body, components):
     "v", "w", "a", "dw" its motion after its joint, "f", "n" its own force, "F", "N" the
     force its joint transmits (its own and its children's), and "Fp", "Np" that force moved to
     its parent's frame, for pruning/values.py's bounds.
     """
-    import casadi as ca
-
-    n = robot.dof
-    record = vectors.append if vectors is not None else lambda item: None
-    x, _ = _inputs(robot, frames, payload, as_parameters=False)
-    position = _positions(robot, frames, x, held or {})
-    chain = frames.links
-    gravity = [float(g) for g in snap(robot.gravity)] if gravity else [0.0] * 3
-    vel_lin, vel_ang, acc_lin, acc_ang, f_lin, f_ang, rot = [], [], [], [], [], [], []
-    for i, link in enumerate(chain):
-        if link.parent < 0:
-            pv_lin, pv_ang = [0.0] * 3, [0.0] * 3
-            pa_lin, pa_ang = [-g for g in gravity], [0.0] * 3
-        else:
-            p = link.parent
-            pv_lin, pv_ang, pa_lin, pa_ang = vel_lin[p], vel_ang[p], acc_lin[p], acc_ang[p]
-        rp_t = constant_matrix(link.rotation.T)
-        pp = [float(t) for t in link.translation]
-        # the parent's motion in the placement frame: R_p^T (lin - p_p x ang), R_p^T ang
-        v_lin, v_ang = matvec(rp_t, vsub(pv_lin, cross(pp, pv_ang))), matvec(rp_t, pv_ang)
-        a_lin, a_ang = matvec(rp_t, vsub(pa_lin, cross(pp, pa_ang))), matvec(rp_t, pa_ang)
-        u = [float(a) for a in link.axis]
-        qd = x[2 * n + i] if velocity else 0.0
-        qdd = x[3 * n + i] if acceleration else 0.0
-        if link.prismatic:
-            r = None
-            t = scale(position(i)[0], u)  # the slide, in the placement frame
-            v_lin, a_lin = vsub(v_lin, cross(t, v_ang)), vsub(a_lin, cross(t, a_ang))
-            # v x (S qd) with S = (u, 0): (w x u qd, 0)
-            a_lin = vadd(vadd(a_lin, scale(qdd, u)), scale(qd, cross(v_ang, u)))
-            v_lin = vadd(v_lin, scale(qd, u))
-        else:
-            r = _rotation(link.axis, *position(i))
-            rt = transpose(r)
-            v_lin, v_ang, a_lin, a_ang = matvec(rt, v_lin), matvec(rt, v_ang), matvec(rt, a_lin), matvec(rt, a_ang)
-            # v x (S qd) with S = (0, u): (lin x u qd, ang x u qd); v's own S qd part drops out (u x u = 0)
-            a_lin = vadd(a_lin, scale(qd, cross(v_lin, u)))
-            a_ang = vadd(vadd(a_ang, scale(qdd, u)), scale(qd, cross(v_ang, u)))
-            v_ang = vadd(v_ang, scale(qd, u))
-        fl, fa = body_force([float(v) for v in parameters[i]], v_lin, v_ang, a_lin, a_ang)
-        if payload is not None and i == payload.joint:
-            pl, pa = payload_force([x[4 * n + k] for k in range(10)], *link_placement(frames, payload),
-                                   v_lin, v_ang, a_lin, a_ang)
-            fl, fa = vadd(fl, pl), vadd(fa, pa)
-        for kind, vector in zip(("v", "w", "a", "dw", "f", "n"), (v_lin, v_ang, a_lin, a_ang, fl, fa)):
-            record((kind, i, vector))
-        vel_lin.append(v_lin), vel_ang.append(v_ang), acc_lin.append(a_lin), acc_ang.append(a_ang)
-        f_lin.append(fl), f_ang.append(fa), rot.append(r)
-    tau = [0.0] * n
-    for i in reversed(range(n)):
-        link = chain[i]
-        u = [float(a) for a in link.axis]
-        fl, fa = f_lin[i], f_ang[i]
-        record(("F", i, fl)), record(("N", i, fa))
-        tau[i] = dot(u, fl if link.prismatic else fa)
-        if link.parent < 0:
-            continue
-        pl, pa = to_parent(link, position(i), rot[i], fl, fa)
-        record(("Fp", i, pl)), record(("Np", i, pa))
-        p = link.parent
-        f_lin[p], f_ang[p] = vadd(f_lin[p], pl), vadd(f_ang[p], pa)
-    out = ca.vertcat(*[ca.SX(t) if _is_const(t) else t for t in tau])
-    return x, out
+    ar = Symbolic(robot, frames, parameters, held, velocity, acceleration, gravity, payload)
+    record = None if vectors is None else (lambda kind, body, vector: vectors.append((kind, body, vector)))
+    return ar.x, _column(rnea(ar, record))
 
 
 def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
