@@ -4,9 +4,9 @@ Magnitude arithmetic on the flat program (program.rounding_bound) forgets that r
 preserve lengths, so along a chain its bounds grow by up to 2 per link. Here every vector
 of the recursion (velocities, accelerations, forces) carries two numbers: N, a bound on the
 2-norm of its exact value, and E, a bound on the 2-norm of the error of its computed value.
-Each step of symbolic.rnea_expression, in the order the program performs it, maps (N, E)
-with the standard model fl(a op b) = (a op b)(1 + d), |d| <= u, and gamma_k = k u / (1 - k u)
-for a dot product of k terms:
+Each step of the program's recursion (model/recursion.py, in `Balls`), in the order the
+program performs it, maps (N, E) with the standard model fl(a op b) = (a op b)(1 + d),
+|d| <= u, and gamma_k = k u / (1 - k u) for a dot product of k terms:
 
     rotation R (entries off by rho in Frobenius norm): N' = N, E' = E + rho (N + E) + sqrt3 g3 (1 + rho)(N + E)
     a + b:  N' = Na + Nb,  E' = Ea + Eb + u (Na + Nb + Ea + Eb)
@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...model.recursion import Arithmetic, Load, rnea
 from .frames import SNAP, Frames, moved, snap
 from .symbolic import link_placement
 
@@ -102,45 +103,98 @@ class Rounding:
         return 3.0 * (2.0 * trig_error + 12.0 * self.u)
 
 
-def payload_force(r: Rounding, spec, rotation: np.ndarray, translation: np.ndarray, v: Ball, w: Ball, a: Ball,
-                  dw: Ball) -> tuple[Ball, Ball]:
-    """(f_lin, f_ang) of symbolic.payload_force, step by step, for any load in spec's box: the
-    inputs are exact as given (|m| <= M, |c| <= R), and I_c positive semi-definite with trace
-    <= 2 M R², so its spectral and Frobenius norms are <= 2 M R²."""
-    turned = not np.array_equal(rotation, np.eye(3))
-    max_mass, radius = spec.box
-    c = r.add(r.rotate(Ball(radius), r.placement_rho()) if turned else Ball(radius),
-              r.constant(translation))
-    acc = r.add(r.add(r.add(a, r.cross(w, v)), r.cross(dw, c)), r.cross(w, r.cross(w, c)))
-    force = r.scale(max_mass, 0.0, acc)
-    if turned:
-        w, dw = r.rotate(w, r.placement_rho()), r.rotate(dw, r.placement_rho())
-    trace = 2 * max_mass * radius**2
-    moment = r.add(r.matrix_norms(trace, trace, 0.0, dw), r.cross(w, r.matrix_norms(trace, trace, 0.0, w)))
-    if turned:
-        moment = r.rotate(moment, r.placement_rho())
-    return force, r.add(moment, r.cross(c, force))
-
-
-def body_force(r: Rounding, params: np.ndarray, v: Ball, w: Ball, a: Ball, dw: Ball) -> tuple[Ball, Ball]:
-    """(f_lin, f_ang) of symbolic.body_force, step by step."""
-    m = abs(float(params[0]))
-    h = Ball(float(np.linalg.norm(params[1:4])), r.param * float(np.linalg.norm(params[1:4])))
-    io = np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
-                   [params[7], params[8], params[9]]])
-    em = r.param * m
-    h_w = r.cross(h, w)
-    f_lin = r.add(r.sub(r.scale(m, em, a), r.cross(h, dw)), r.cross(w, r.sub(r.scale(m, em, v), h_w)))
-    spin = r.add(r.matrix(io, w), r.cross(h, v))
-    f_ang = r.sub(r.add(r.add(r.matrix(io, dw), r.cross(h, a)), r.cross(w, spin)), r.cross(v, h_w))
-    return f_lin, f_ang
-
-
 def _bound(flag, i: int, limit: float) -> float:
     """Joint i's bound of |qd| or |qdd|: its state bound (flag True), 0 (False), or flag[i]."""
     if isinstance(flag, bool):
         return limit if flag else 0.0
     return float(flag[i])
+
+
+class Balls(Arithmetic):
+    """The chain in (N, E) balls under one error model `r` (model/recursion.py's arithmetic of
+    this bound): a vector is a `Ball`, a scalar too (its bound and its error), a rotation rho (the
+    Frobenius error of its computed entries); an inertia is (spectral norm, Frobenius norm,
+    entries' error). A load is any in the payload's box: the inputs exact as given (|m| <= M,
+    |c| <= R), and I_c positive semi-definite with trace <= 2 M R², so its spectral and
+    Frobenius norms are <= 2 M R²."""
+
+    def __init__(self, robot, frames: Frames, parameters: np.ndarray, held: dict[int, float], r: Rounding,
+                 trig_errors: np.ndarray, payload=None, velocity=True, acceleration=True, gravity: bool = True):
+        self.links, self.frames, self.parameters, self.held, self.r = frames.links, frames, parameters, held, r
+        self.joints, self.trig_errors, self.payload = robot.joints, trig_errors, payload
+        self.velocity, self.acceleration = velocity, acceleration
+        self.g = r.constant(snap(robot.gravity), moved(robot.gravity, snap(robot.gravity))) if gravity else Ball(0.0)
+
+    def zero(self):
+        return Ball(0.0)
+
+    def add(self, a, b):
+        return self.r.add(a, b)
+
+    def sub(self, a, b):
+        return self.r.sub(a, b)
+
+    def cross(self, a, b):
+        return self.r.cross(a, b)
+
+    def scale(self, s, x):
+        return self.r.scale(s.n, s.e, x)
+
+    def turn(self, rotation, x):
+        return self.r.rotate(x, rotation)
+
+    def turn_back(self, rotation, x):
+        return self.r.rotate(x, rotation)
+
+    def placement(self, i: int) -> tuple:
+        link = self.links[i]
+        return self.r.placement_rho(link.rotation_error), self.r.constant(link.translation, link.translation_error)
+
+    def axis(self, i: int):
+        return Ball(1.0, self.r.const + self.links[i].axis_error)
+
+    def displacement(self, i: int):
+        joint = self.joints[i]
+        return Ball(abs(self.held[i]) if i in self.held else max(abs(joint.lower), abs(joint.upper)))
+
+    def joint_rotation(self, i: int):
+        # a snapped axis moves Rodrigues' I + s K + (1 - c) K^2 by at most 8 |d axis| (Frobenius)
+        link = self.links[i]
+        turn = self.r.placement_rho() if i in self.held else self.r.joint_rho(link.axis, float(self.trig_errors[i]))
+        return turn + 8 * link.axis_error
+
+    def rates(self, i: int) -> tuple:
+        joint = self.joints[i]
+        return Ball(_bound(self.velocity, i, joint.velocity)), Ball(_bound(self.acceleration, i, joint.acceleration))
+
+    def base_acceleration(self):
+        return self.g
+
+    def body(self, i: int) -> tuple:
+        params, r = self.parameters[i], self.r
+        m = abs(float(params[0]))
+        h = float(np.linalg.norm(params[1:4]))
+        io = np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
+                       [params[7], params[8], params[9]]])
+        frobenius = float(np.linalg.norm(io))
+        return Ball(m, r.param * m), Ball(h, r.param * h), (float(np.linalg.norm(io, 2)), frobenius, r.param * frobenius)
+
+    def inertia(self, inertia, x):
+        return self.r.matrix_norms(*inertia, x)
+
+    def load(self, i: int) -> Load | None:
+        spec = self.payload
+        if spec is None or i != spec.joint:
+            return None
+        rotation, translation = link_placement(self.frames, spec)
+        max_mass, radius = spec.box
+        trace = 2 * max_mass * radius**2
+        return Load(Ball(max_mass), Ball(radius), (trace, trace, 0.0), self.r.placement_rho(),
+                    self.r.constant(translation), not np.array_equal(rotation, np.eye(3)))
+
+    def project(self, i: int, x):
+        """The error of u . x: x's, the dot product's rounding and the stored axis's."""
+        return x.e + self.r.g3 * (x.n + x.e) + self.r.const * (x.n + x.e)
 
 
 def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int, float], unit: float,
@@ -152,67 +206,11 @@ def rounding_bound(robot, frames: Frames, parameters: np.ndarray, held: dict[int
     trig_errors (n,) bounds the error of each joint's computed cos and sin. `velocity` and
     `acceleration` are True (the state bounds), False (0) or (n,) bounds of |qd| and |qdd|.
     With unit 0 it is the model's own error: what snapping placements within SNAP and
-    regrouping the parameters in float64 change (model_error)."""
-    r = Rounding(unit, constants_rounded)
-    chain = frames.links
-    n = robot.dof
-    zero = Ball(0.0)
-    g = r.constant(snap(robot.gravity), moved(robot.gravity, snap(robot.gravity))) if gravity else zero
-    vel, ang, acc, dang, fl, fa, rho = [], [], [], [], [], [], []
-    for i, link in enumerate(chain):
-        joint = robot.joints[i]
-        if link.parent < 0:
-            pv, pw, pa, pdw = zero, zero, g, zero
-        else:
-            p = link.parent
-            pv, pw, pa, pdw = vel[p], ang[p], acc[p], dang[p]
-        pp = r.constant(link.translation, link.translation_error)
-        rp = r.placement_rho(link.rotation_error)
-        v, w = r.rotate(r.sub(pv, r.cross(pp, pw)), rp), r.rotate(pw, rp)
-        a, dw = r.rotate(r.sub(pa, r.cross(pp, pdw)), rp), r.rotate(pdw, rp)
-        qd, qdd = _bound(velocity, i, joint.velocity), _bound(acceleration, i, joint.acceleration)
-        axis = Ball(1.0, r.const + link.axis_error)
-        if link.prismatic:
-            slide = abs(held[i]) if i in held else max(abs(joint.lower), abs(joint.upper))
-            t = r.scale(slide, 0.0, axis)
-            v, a = r.sub(v, r.cross(t, w)), r.sub(a, r.cross(t, dw))
-            a = r.add(r.add(a, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
-            v = r.add(v, r.scale(qd, 0.0, axis))
-            rho.append(0.0)
-        else:
-            # a snapped axis moves Rodrigues' I + s K + (1 - c) K^2 by at most 8 |d axis| (Frobenius)
-            turn = r.placement_rho() if i in held else r.joint_rho(link.axis, float(trig_errors[i]))
-            rj = turn + 8 * link.axis_error
-            v, w, a, dw = r.rotate(v, rj), r.rotate(w, rj), r.rotate(a, rj), r.rotate(dw, rj)
-            a = r.add(a, r.scale(qd, 0.0, r.cross(v, axis)))
-            dw = r.add(r.add(dw, r.scale(qdd, 0.0, axis)), r.scale(qd, 0.0, r.cross(w, axis)))
-            w = r.add(w, r.scale(qd, 0.0, axis))
-            rho.append(rj)
-        f, t = body_force(r, parameters[i], v, w, a, dw)
-        if payload is not None and i == payload.joint:
-            pf, pt = payload_force(r, payload, *link_placement(frames, payload), v, w, a, dw)
-            f, t = r.add(f, pf), r.add(t, pt)
-        vel.append(v), ang.append(w), acc.append(a), dang.append(dw), fl.append(f), fa.append(t)
-    tau = np.zeros(n)
-    for i in reversed(range(n)):
-        link = chain[i]
-        f, t = fl[i], fa[i]
-        own = f if link.prismatic else t
-        tau[i] = own.e + r.g3 * (own.n + own.e) + r.const * (own.n + own.e)
-        if link.parent < 0:
-            continue
-        if link.prismatic:
-            joint = robot.joints[i]
-            slide = abs(held[i]) if i in held else max(abs(joint.lower), abs(joint.upper))
-            t = r.add(t, r.cross(r.scale(slide, 0.0, Ball(1.0, r.const + link.axis_error)), f))
-        else:
-            f, t = r.rotate(f, rho[i]), r.rotate(t, rho[i])
-        rp = r.placement_rho(link.rotation_error)
-        pl = r.rotate(f, rp)
-        pa = r.add(r.rotate(t, rp), r.cross(r.constant(link.translation, link.translation_error), pl))
-        p = link.parent
-        fl[p], fa[p] = r.add(fl[p], pl), r.add(fa[p], pa)
-    return tau
+    regrouping the parameters in float64 change (model_error). The recursion is the program's
+    own (model/recursion.rnea), in balls (`Balls`)."""
+    balls = Balls(robot, frames, parameters, held, Rounding(unit, constants_rounded), trig_errors, payload,
+                  velocity, acceleration, gravity)
+    return np.array(rnea(balls))
 
 
 def part_flags(robot, part: str) -> tuple[dict, float]:
