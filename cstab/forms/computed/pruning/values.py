@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ....model.recursion import backward, own_forces
 from ....reduce.economies import cheapest_first
 from ..program import ADD, MUL, NEG, SUB, Program
 
@@ -68,43 +69,30 @@ class Vectors:
 def vector_bounds(robot, frames, parameters: np.ndarray) -> tuple[dict, dict]:
     """((kind, body) -> bound of the vector's norm, (kind, body) -> (n,) bound of the norm of
     d tau / d vector) for the vectors symbolic.rnea_expression records, over the state bounds:
-    the motion from parameters.motion_bounds (rotations keep lengths), each body's force
+    the norms are RNEA itself (model/recursion.py) in parameters.Norms, the program's own
+    recursion with rotations keeping lengths: the motion, each body's force
     f = m a - h x dw + w x (m v - h x w), n = I dw + h x a + w x (I w + h x v) - v x (h x w)
     term by term, a transmitted force the sum of its subtree's moved to the joint (|r| |f|
-    for the moment arm r), and d tau_i / d (F, N)_j: (r_ij x, 1) for a revolute ancestor i,
+    for the moment arm r); and d tau_i / d (F, N)_j: (r_ij x, 1) for a revolute ancestor i,
     (1, 0) for a prismatic one, with |r_ij| bounded by the placement offsets along the path."""
-    from .parameters import motion_bounds
+    from .parameters import Norms
 
     chain = frames.links
     n = robot.dof
-    w, v, a, lin = motion_bounds(robot, chain)
+    arithmetic = Norms(robot, chain, parameters=parameters)
     norms: dict = {}
-    own_f, own_n = np.zeros(n), np.zeros(n)
-    for j in range(n):
-        m, h = abs(float(parameters[j, 0])), float(np.linalg.norm(parameters[j, 1:4]))
-        p = parameters[j]
-        inertia = float(np.linalg.norm(np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]]), 2))
-        own_f[j] = m * lin[j] + h * a[j] + w[j] * (m * v[j] + h * w[j])
-        own_n[j] = inertia * a[j] + h * lin[j] + w[j] * (inertia * w[j] + h * v[j]) + v[j] * h * w[j]
-        norms.update({("v", j): v[j], ("w", j): w[j], ("a", j): lin[j], ("dw", j): a[j],
-                      ("f", j): own_f[j], ("n", j): own_n[j]})
+
+    def record(kind: str, body: int, bound: float) -> None:
+        norms[kind, body] = bound
+
+    backward(arithmetic, own_forces(arithmetic, record)[1], record)
     gradients: dict = {}
     for j in range(n):
-        total_f, total_n = 0.0, 0.0
-        for k in range(n):  # j's subtree: k, its parent, ... reaches j
-            r, i = 0.0, k
-            while i >= 0 and i != j:
-                r += _offset(robot, chain, i)
-                i = chain[i].parent
-            if i == j:
-                total_f += own_f[k]
-                total_n += own_n[k] + r * own_f[k]
-        norms[("F", j)], norms[("N", j)] = total_f, total_n
         grad_f, grad_n = np.zeros(n), np.zeros(n)
         r, i, child = 0.0, j, None
         while i >= 0:
             if child is not None:
-                r += _offset(robot, chain, child)
+                r += arithmetic.offset(child)
             if chain[i].prismatic:
                 grad_f[i] = 1.0
             else:
@@ -115,20 +103,9 @@ def vector_bounds(robot, frames, parameters: np.ndarray) -> tuple[dict, dict]:
         p = chain[j].parent  # F_p and, through t_j x Fp_j, to N_p; Np_j to N_p
         if p < 0:
             continue
-        norms[("Fp", j)] = norms[("F", j)]
-        norms[("Np", j)] = norms[("N", j)] + _offset(robot, chain, j) * norms[("F", j)]
-        gradients[("Fp", j)] = gradients[("F", p)] + float(np.linalg.norm(chain[j].translation)) * gradients[("N", p)]
+        gradients[("Fp", j)] = gradients[("F", p)] + arithmetic.placement(j)[1] * gradients[("N", p)]
         gradients[("Np", j)] = gradients[("N", p)]
     return norms, gradients
-
-
-def _offset(robot, chain, i: int) -> float:
-    """A bound of the distance from body i's origin to its parent's [m]: the placement, and a
-    prismatic joint's travel."""
-    offset = float(np.linalg.norm(chain[i].translation))
-    if chain[i].prismatic:
-        offset += max(abs(robot.joints[i].lower), abs(robot.joints[i].upper))
-    return offset
 
 
 def trig_interval(lower: float, upper: float) -> tuple[tuple[float, float], tuple[float, float]]:
