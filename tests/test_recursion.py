@@ -87,7 +87,8 @@ class Floats(Arithmetic):
         return rotation @ inertia @ rotation.T
 
     def shift_inertia(self, inertia, m, h, p):
-        return inertia + 2 * (p @ h) * np.eye(3) - np.outer(h, p) - np.outer(p, h) + m * ((p @ p) * np.eye(3) - np.outer(p, p))
+        moved = (p @ p) * np.eye(3) - np.outer(p, p)
+        return inertia + 2 * (p @ h) * np.eye(3) - np.outer(h, p) - np.outer(p, h) + m * moved
 
     def add_inertia(self, a, b):
         return a[0] + b[0], a[1] + b[1], a[2] + b[2]

@@ -4,15 +4,19 @@ As Pinocchio writes each algorithm once, templated on its scalar type, the recur
 robot's bodies are written here once, against `Arithmetic`, and each user brings its own
 numbers:
 
-| arithmetic | where | a vector is | a rotation is |
-|---|---|---|---|
-| `Symbolic`: CasADi expressions, constants folded | forms/computed/symbolic.py | 3 SX or float entries | its 9 entries |
-| `Balls`: rounding bounds (norm N, error E) | forms/computed/rounding.py | a `Ball` | rho, its entries' error |
-| `Norms`: bounds of |x| over the state box | forms/computed/pruning/parameters.py | a float | nothing: it keeps lengths |
+- `Symbolic` (forms/computed/symbolic.py): CasADi SX expressions, constants folded as they are
+  built; a vector is 3 SX or float entries, a rotation its 9 entries. It runs `rnea` (the torque
+  and every part's flags, a payload's force) and `crba` (a payload as parameters).
+- `Balls` (forms/computed/rounding.py): the vector-norm rounding bound; a vector is a `Ball`
+  (norm N, error E), a rotation rho (its computed entries' error), an inertia its norms. It runs
+  `rnea`, a payload anywhere in its box.
+- `Norms` (forms/computed/pruning/parameters.py): bounds of |x| over the state box; a vector is a
+  float, a rotation nothing (lengths are kept). It runs `forward`, `own_forces` and `backward`.
 
-`Norms` is what the parameters' sensitivities (pruning/parameters.py: motion, then each
-parameter's force per unit, moved to the joints above) and the value bounds
-(pruning/values.py: each body's own force and the force its joint transmits) rest on.
+`Norms` serves two users: the parameters' sensitivities (pruning/parameters.py: the motion
+from `forward`, then each parameter's force per unit, moved to the joints above along the
+lever arms `Norms.offset`) and the value bounds (pruning/values.py: each vector's norm, RNEA in
+`Norms` itself). Before this module each of them wrote its own copy of the passes.
 
 Body i's frame sits at placement (R_p, p_p) in its parent's frame, then turns about (revolute:
 R_j, the joint rotation) or slides along (prismatic: t = q u) its unit axis u; joint i's motion
@@ -37,16 +41,18 @@ Frame kinematics reuse `forward`: it yields each body's `Body`, its placement (R
 joint (R_j, or the slide t) and its motion after the joint (v, w, a, dw: linear and angular
 velocity and acceleration in its own frame, gravity in a). A frame's pose composes them from the
 base, oR_i = oR_p R_p R_j and op_i = op_p + oR_p (p_p + R_p t); its velocity is its body's moved
-to the frame's point (v + w x r); J̇ q̇ is that of `forward` with qdd = 0 and the base at rest
-(`rates`, `base_acceleration`), and column j of the Jacobian the velocity at qd = e_j. Composing
-rotations is one more operation an arithmetic would add (a rotation times a rotation).
+to the frame's point (v + w x r); J̇ q̇ is its acceleration from `forward` with qdd = 0 and the
+base at rest (`rates`, `base_acceleration`; spatial, the classical one adds w x v), and column j
+of the Jacobian its velocity at qd = e_j. Composing rotations is one more operation an arithmetic
+would add (a rotation times a rotation).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator
+from typing import Any
 
 
 @dataclass(frozen=True)

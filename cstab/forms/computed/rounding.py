@@ -177,7 +177,8 @@ class Balls(Arithmetic):
         io = np.array([[params[4], params[5], params[7]], [params[5], params[6], params[8]],
                        [params[7], params[8], params[9]]])
         frobenius = float(np.linalg.norm(io))
-        return Ball(m, r.param * m), Ball(h, r.param * h), (float(np.linalg.norm(io, 2)), frobenius, r.param * frobenius)
+        spectral = float(np.linalg.norm(io, 2))
+        return Ball(m, r.param * m), Ball(h, r.param * h), (spectral, frobenius, r.param * frobenius)
 
     def inertia(self, inertia, x):
         return self.r.matrix_norms(*inertia, x)

@@ -295,7 +295,8 @@ class Symbolic(Arithmetic):
         return (add(a[0], b[0]), vadd(a[1], b[1]), [[add(x, y) for x, y in zip(ra, rb)] for ra, rb in zip(a[2], b[2])])
 
 
-def _column(values) -> "object":
+def _column(values):
+    """An SX column of expressions and folded constants."""
     import casadi as ca
 
     return ca.vertcat(*[ca.SX(v) if _is_const(v) else v for v in values])
