@@ -18,7 +18,7 @@ from cstab.errors import CstabError
 from cstab.forms.grid.build import build
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import erd_robots, load_robot
-from cstab.model.rods import rod_models
+from cstab.model.parsers.rods import rod_models
 from cstab.reduce.target import Target
 
 EXAMPLES = int(os.environ.get("CSTAB_FUZZ_EXAMPLES", "25"))

@@ -25,7 +25,7 @@ def robots(fmt: str) -> None:
       cstab robots --format json | jq 'keys'
     """
     from ..model.robots import robot_names
-    from ..model.rods import rod_models
+    from ..model.parsers.rods import rod_models
 
     names = robot_names()
     if fmt == "json":

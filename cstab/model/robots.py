@@ -17,8 +17,8 @@ import numpy as np
 
 from ..errors import RobotError
 from . import per_joint
-from .rods import parse_params, rod_models
-from .urdf import UrdfInfo, placeholder_warnings, read_urdf_text, validate
+from .parsers.rods import parse_params, rod_models
+from .parsers.urdf import UrdfInfo, placeholder_warnings, read_urdf_text, validate
 
 DEFAULT_VELOCITY = {"revolute": math.pi, "continuous": math.pi, "prismatic": 1.0}  # [rad/s], [m/s]
 DEFAULT_ACCELERATION = 10.0  # [rad/s² or m/s²], the documented default of --max-acceleration

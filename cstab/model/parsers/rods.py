@@ -11,8 +11,8 @@ from pathlib import Path
 
 import tomllib
 
-from ..errors import InputError
-from ..resources import data_dir
+from ...errors import InputError
+from ...resources import data_dir
 
 _OPS = {
     ast.Add: operator.add,

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RobotError
-from .inertia import Repair, nearest_consistent
+from ...errors import RobotError
+from ..inertia import Repair, nearest_consistent
 
 SUPPORTED = ("revolute", "continuous", "prismatic")
 
