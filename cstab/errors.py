@@ -47,3 +47,12 @@ class TableError(CstabError):
 
 class OutputError(CstabError):
     """An output file cannot be written where it was asked for."""
+
+
+class GainsError(CstabError):
+    """A feedback-gain table (cstab gains) cannot be built as asked: weights, limits, resolution."""
+
+
+class UnstableGains(GainsError):
+    """The closed loop A − B K_table(q) has an eigenvalue with a real part at or above zero at a
+    state the build checked: the table is refused."""

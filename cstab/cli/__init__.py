@@ -6,11 +6,11 @@ Library errors become click errors only at this boundary (context.library_errors
 
 from __future__ import annotations
 
-from . import build, evaluate, excite, fit, inspect, report, robots, simulate
+from . import build, evaluate, excite, fit, gains, inspect, report, robots, simulate
 from .main import cli, main
 
 for _command in (robots.robots, build.build, excite.excite, fit.fit, inspect.inspect, evaluate.eval_, report.report,
-                 simulate.simulate):
+                 simulate.simulate, gains.gains):
     cli.add_command(_command)
 
 __all__ = ["cli", "main"]

@@ -12,7 +12,7 @@ from ..errors import OptionError
 from .context import library_errors
 from .options import format_option, interp_option, payload_option, table_path_argument
 
-QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
+QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix", "gains")
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
@@ -80,7 +80,7 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
 @click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
-                   "n*n values a row, row-major.")
+                   "n*n values a row, row-major. gains: K(q) of a table from `cstab gains`, n*2n values a row.")
 @payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
                 "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
                 "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]", dest="load", default=None)
@@ -114,6 +114,8 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
     if not np.all(np.isfinite(data)):
         raise OptionError("the states contain NaN or infinity")
     q, qd, qdd = data[:, :n], data[:, n : 2 * n], data[:, 2 * n :]
+    if _gains(t, table, quantity, q, mode or interp, fmt):
+        return
     outside = _outside(t, q, qd, qdd)
     if outside:
         click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
@@ -147,6 +149,28 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         from ..files.columns import csv_text
 
         click.echo(csv_text(output_columns(t.joint_names, part), values.reshape(len(values), -1)), nl=False)
+
+
+def _gains(t, table: Path, quantity: str, q: np.ndarray, mode, fmt: str) -> bool:
+    """K(q) of a gains table (--quantity gains), printed; False for any other form and quantity."""
+    from ..forms.gains.table import GainTable
+
+    if not isinstance(t, GainTable):
+        if quantity == "gains":
+            raise OptionError(f"--quantity gains: {table} is no gains table (`cstab gains ROBOT -o FILE.h5` makes one)")
+        return False
+    if quantity != "gains":
+        raise OptionError(f"{table} is a gains table: it gives --quantity gains, not {quantity}")
+    values = t.gains(q, mode)
+    names = t.joint_names
+    if fmt == "json":
+        click.echo(json.dumps({"joints": names, "quantity": "gains", "gains": values.tolist()}))
+    else:
+        from ..files.columns import csv_text
+
+        columns = [f"{a}:{prefix}{b}" for a in names for prefix in ("q_", "qd_") for b in names]
+        click.echo(csv_text(columns, values.reshape(len(values), -1)), nl=False)
+    return True
 
 
 def output_columns(joints: list[str], part: str) -> list[str]:

@@ -321,7 +321,7 @@ def output_options(func):
                      help="Number type of an HDF5 table."),
         real_option("Number type of a C header (cstab_<name>_real); fixed32: int32 fixed point with a binary point "
                     "per value, for MCUs without an FPU (computed forms)."),
-        click.option("--name", default=None, help="C prefix of a header; default: the robot's name."),
+        name_option(),
         interp_option("Interpolation compiled into a C header."),
         force_option("Overwrite an existing output file."),
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
@@ -331,6 +331,10 @@ def output_options(func):
                      help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
                           "(firmware that needs only gravity: --parts gravity)."),
     ])
+
+
+def name_option(what: str = "C prefix of a header; default: the robot's name."):
+    return click.option("--name", default=None, help=what)
 
 
 def method_options(func):
@@ -441,3 +445,41 @@ def plant_options(func):
                      help="Unmodelled viscous friction [N·m·s/rad]."),
         click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m]."),
     ])
+
+
+# --- gains: the memo's feedback look-up table ----------------------------------------------------
+@dataclass(frozen=True)
+class GainsSpec:
+    """Bryson's weights of `cstab gains`: the errors and the share of each effort limit one accepts."""
+
+    position_error: float  # [rad or m]
+    velocity_error: float  # [rad/s or m/s]
+    torque_share: float
+
+    def weights(self, robot):
+        from ..forms.gains.lqr import Weights
+
+        for option, value in (("--position-error", self.position_error), ("--velocity-error", self.velocity_error),
+                              ("--torque-share", self.torque_share)):
+            if not value > 0:
+                raise OptionError(f"{option} {value:g}: must be positive")
+        return Weights.bryson(robot, self.position_error, self.velocity_error, self.torque_share)
+
+
+def gains_options(func):
+    """--position-error, --velocity-error, --torque-share, as `weights: GainsSpec`."""
+    from ..forms.gains.lqr import DEFAULT_POSITION_ERROR, DEFAULT_TORQUE_SHARE, DEFAULT_VELOCITY_ERROR
+
+    return _stack(_packed(("position_error", "velocity_error", "torque_share"), "weights", GainsSpec)(func), [
+        click.option("--position-error", type=float, default=DEFAULT_POSITION_ERROR, show_default=True, metavar="E",
+                     help="Position error one accepts [rad or m]: Q weighs it 1/E²."),
+        click.option("--velocity-error", type=float, default=DEFAULT_VELOCITY_ERROR, show_default=True, metavar="E",
+                     help="Velocity error one accepts [rad/s or m/s]: Q weighs it 1/E²."),
+        click.option("--torque-share", type=float, default=DEFAULT_TORQUE_SHARE, show_default=True, metavar="S",
+                     help="Share of each effort limit the feedback may use: R weighs it 1/(S·effort)²."),
+    ])
+
+
+def gains_file_option(what: str):
+    """--gains G.h5: a table from `cstab gains`."""
+    return click.option("--gains", "gains_path", type=click.Path(path_type=Path), default=None, help=what)

@@ -14,6 +14,8 @@ from .options import (
     PlantSpec,
     RobotSpec,
     format_option,
+    gains_file_option,
+    given,
     max_error_option,
     motion_options,
     plant_options,
@@ -34,7 +36,10 @@ STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega 
 @motion_options
 @plant_options
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
-              help="Comma-separated subset of pd, feedforward, inverse, exact.")
+              help="Comma-separated subset of pd, feedforward, inverse, exact, and with --gains lqr, scheduled "
+                   "(--gains alone adds both).")
+@gains_file_option("A table from `cstab gains`: adds lqr (figure 9: the form's feedforward plus the constant LQR gain "
+                   "of the nominal pose) and scheduled (the same feedforward plus K(q) looked up in the table).")
 @click.option("--payload-known", is_flag=True,
               help="Run the model-based controllers again with their inverse system knowing the --payload "
                    "(figure 10 with a known load: the form's torque_loaded, built with --payload on the last joint; "
@@ -45,7 +50,7 @@ STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega 
 @click.pass_obj
 @library_errors
 def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers,
-             payload_known, fmt, plot, force) -> None:
+             gains_path, payload_known, fmt, plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
@@ -60,6 +65,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
       cstab simulate ur5 --table ur5.h5 --format json
       cstab simulate ur5 --payload 3 --payload-known     # unknown and known load, side by side
+      cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4  # lqr and scheduled beside the others
     """
     from ..analysis.simulate import closed_loop as sim
     from ..analysis.simulate import render as rep
@@ -67,9 +73,13 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     trajectory, speed, dt, substeps, omega = motion.trajectory, motion.speed, motion.dt, motion.substeps, motion.omega
 
     chosen = [c.strip() for c in controllers.split(",") if c.strip()]
+    if gains_path is not None and not given("controllers"):
+        chosen += list(sim.GAIN_CONTROLLERS)
     for c in chosen:
-        if c not in sim.CONTROLLERS:
-            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS)}")
+        if c not in sim.CONTROLLERS + sim.GAIN_CONTROLLERS:
+            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS + sim.GAIN_CONTROLLERS)}")
+        if c in sim.GAIN_CONTROLLERS and gains_path is None:
+            raise OptionError(f"--controllers {c}: give a gains table with --gains G.h5 (cstab gains ROBOT -o G.h5)")
     if not (dt > 0 and omega > 0):
         raise OptionError("--dt and --omega must be positive")
     if omega * dt > STABLE_OMEGA_DT:
@@ -83,6 +93,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     if payload_known and not plant.payload > 0:
         raise OptionError("--payload-known tells the controllers the --payload mass: give --payload M (M > 0 kg)")
     bot = robot.load(ctx)
+    gains = None if gains_path is None else _gains(gains_path, bot, dt)
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     if table_path is not None:
         from ..files.hdf5 import read
@@ -117,7 +128,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     update, close = ctx.progress(f"simulating {bot.name}")  # run_all gives the total, +load runs included
     try:
         results = sim.run_all(bot, table, traj, arm, chosen, progress=update, load=load, omega=omega,
-                              substeps=substeps)
+                              substeps=substeps, gains=gains)
     finally:
         close()
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
@@ -136,9 +147,33 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         click.echo(rep.csv_text(results, bot), nl=False)
     else:
         click.echo(rep.text(results, bot, setup))
-    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse")
+    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse", *sim.GAIN_CONTROLLERS)
               and results[name]["diverged"]]
     if failed:
         raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "
                           f"{setup['table']} as inverse system (tracking error beyond 10 joint ranges or speed beyond "
                           "100 velocity limits); check the table was built for this robot and its error bound")
+
+
+def _gains(path: Path, bot, dt: float):
+    """(K0, K(q)) of --gains for the lqr and scheduled controllers, refusing another robot's table, a
+    file that is no gains table, and a control period at which the LQR loop, sampled, is unstable."""
+    from ..analysis.simulate import closed_loop as sim
+    from ..files.hdf5 import read
+    from ..forms.gains.lqr import sampled_radius
+    from ..forms.gains.table import GainTable
+    from ..reduce.economies import reference_values
+
+    table = read(path)
+    if not isinstance(table, GainTable):
+        raise OptionError(f"--gains {path}: no gains table (`cstab gains ROBOT -o FILE.h5` makes one)")
+    if table.sha256 != bot.sha256:
+        raise OptionError(f"--gains {path} was built for {table.robot} (sha256 {table.sha256[:12]}…), not for this "
+                          f"{bot.name} (sha256 {bot.sha256[:12]}…)")
+    nominal, lookup = sim.table_gains(table, bot)
+    radius = sampled_radius(bot, reference_values(bot), nominal, dt)
+    if radius >= 1:
+        raise OptionError(f"--dt {dt:g}: the LQR loop held over each control period is unstable at the nominal pose "
+                          f"(spectral radius {radius:.3g} >= 1): its fastest pole needs a shorter --dt (1e-4 s, say), "
+                          "or a smaller --torque-share when building the gains")
+    return nominal, lookup

@@ -195,6 +195,15 @@ def register(cls: type, kind: str, write: Callable, read: Callable) -> None:
     READERS[kind] = read
 
 
+FILE_READERS: dict[str, Callable] = {}  # kinds that are no form (forms/gains): read(f, path) reads the whole file
+
+
+def register_file(kind: str, read: Callable) -> None:
+    """The reader of files whose `kind` is no form's (a gains table): `read(f, path)` builds what the
+    open file `f` holds from all of it."""
+    FILE_READERS[kind] = read
+
+
 def _unwritable(form):
     raise TypeError(f"cstab cannot write a {type(form).__name__} as HDF5")
 
@@ -239,8 +248,10 @@ def _read(f, path: Path) -> Form:
         raise TableError(f"{path}: bad schema_version {version}")
     kind = f.attrs.get("kind", "grid")
     load_families()
+    if kind in FILE_READERS:
+        return FILE_READERS[kind](f, path)
     if kind not in READERS:
-        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads {', '.join(READERS)})")
+        raise TableError(f"{path}: unknown table kind {kind!r} (this cstab reads {', '.join([*READERS, *FILE_READERS])})")
     j = f["joints"]
     effort = j["effort"][()]
     joints = tuple(

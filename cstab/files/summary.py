@@ -26,6 +26,8 @@ def summary(form: Form) -> dict:
 
     load_families()
     out = _summary.dispatch(type(form))(form)
+    if not isinstance(form, Form):  # a product that is no form (a gains table): its own part is all of it
+        return out
     bounds = {mode: form.certified_parts(mode) for mode in form.modes}
     bounds = {mode: b for mode, b in bounds.items() if b is not None}
     if bounds:

@@ -13,9 +13,10 @@ from __future__ import annotations
 import importlib
 
 FAMILIES = ("grid", "plan", "computed")  # the built-in form families, sub-packages of this one
+PRODUCTS = ("gains",)  # what else a robot compiles to, no form (no torque): the feedback gains K(q)
 
 
 def load_families() -> None:
-    """Import (and so register) every built-in form family; cheap after the first call."""
-    for family in FAMILIES:
+    """Import (and so register) every built-in form family and product; cheap after the first call."""
+    for family in FAMILIES + PRODUCTS:
         importlib.import_module(f"{__name__}.{family}")

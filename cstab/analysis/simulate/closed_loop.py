@@ -9,12 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import OptionError
+from ...errors import GainsError, OptionError
 from ...fit.motion import check_units
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 
 CONTROLLERS = ("pd", "feedforward", "inverse", "exact")
+GAIN_CONTROLLERS = ("lqr", "scheduled")  # figure 9 with LQR gains: a gains table's (forms/gains), simulate --gains
 
 
 @dataclass(frozen=True)
@@ -162,16 +163,21 @@ def simulate(
     feedback_share: float = 0.25,
     substeps: int = 4,
     q0: np.ndarray | None = None,
+    gains=None,
 ) -> dict:
     """Run one controller along the trajectory; return actual q, torques and their errors.
 
     inverse(q, qd, qdd) -> torques is the table (or, for "exact", rnea). Control is held
     constant over each control period and the plant integrated with RK4 `substeps` times.
+    `gains` (lqr and scheduled, figure 9 with LQR feedback): (K0 (n, 2n), K(q) -> (n, 2n)), the
+    constant gain of the nominal pose and the table's look-up.
     """
     import pinocchio as pin
 
-    if controller not in CONTROLLERS:
-        raise OptionError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS)}")
+    if controller not in CONTROLLERS + GAIN_CONTROLLERS:
+        raise OptionError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS + GAIN_CONTROLLERS)}")
+    if controller in GAIN_CONTROLLERS and gains is None:
+        raise GainsError(f"controller {controller}: needs a gains table (simulate --gains G.h5)")
     data = plant.model.createData()
     n = robot.dof
     alpha, beta = pd_gains(robot, omega)
@@ -199,6 +205,9 @@ def simulate(
             tau = alpha * e + beta * ed
         elif controller == "feedforward":  # figure 9: inverse torque plus small corrections
             tau = inverse(q, v, qdd_des) + small_alpha * e + small_beta * ed
+        elif controller in GAIN_CONTROLLERS:  # figure 9 with the LQR gain: constant, or looked up at q
+            K = gains[0] if controller == "lqr" else gains[1](q)
+            tau = inverse(q, v, qdd_des) + K @ np.concatenate([e, ed])
         else:  # figure 10: errors fed into the inverse system
             tau = inverse(q, v, qdd_des + poles_beta * ed + poles_alpha * e)
         actual[k], torque[k] = q, tau
@@ -259,12 +268,26 @@ def table_inverse(table, robot, load=None):
 KNOWN = "+load"  # suffix of a controller whose inverse system knows the payload (simulate --payload-known)
 
 
+def table_gains(gains, robot) -> tuple[np.ndarray, Callable]:
+    """(K0, K(q)) of a gains table (forms/gains) for the lqr and scheduled controllers: the exact
+    LQR gain of the nominal pose (the reference, as pd's gains) for the table's weights, and the
+    table's look-up; after checking it was built for this robot."""
+    from ...forms.gains.lqr import exact_gains
+    from ...reduce.economies import reference_values
+
+    if list(gains.joint_names) != robot.joint_names:
+        raise GainsError(f"the gains table's joints {gains.joint_names} are not the robot's {robot.joint_names}; "
+                          "build it from the same robot (and --lock options)")
+    nominal = exact_gains(robot, gains.weights, reference_values(robot)[None])[0]
+    return nominal, lambda q: gains.gains(q)[0]
+
+
 def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONTROLLERS, progress=None,
-            load=None, **options) -> dict:
+            load=None, gains=None, **options) -> dict:
     """Every controller on the same trajectory and plant, keyed by controller; progress(done, total).
     With `load` (the plant's payload as the table takes it, plant_load), the model-based ones run
     again with their inverse system knowing it: <controller>+load (the table's loaded torque; rnea
-    with the load attached for exact)."""
+    with the load attached for exact). `gains` (table_gains) drives lqr and scheduled."""
     from ...model.payload import attached
 
     runs = [(name, table_inverse(table, robot), exact_inverse(robot)) for name in controllers]
@@ -274,7 +297,8 @@ def run_all(robot, table, trajectory: Trajectory, plant: Plant, controllers=CONT
     out = {}
     for done, (name, inverse, exact) in enumerate(runs, start=1):
         controller = name.removesuffix(KNOWN)
-        out[name] = simulate(robot, exact if controller == "exact" else inverse, trajectory, plant, controller, **options)
+        out[name] = simulate(robot, exact if controller == "exact" else inverse, trajectory, plant, controller,
+                             gains=gains, **options)
         if progress is not None:
             progress(done, len(runs))
     return out
