@@ -88,3 +88,34 @@ def check_payload_numbers(work: Path, env: dict, text: str) -> None:
                                     capture_output=True, text=True, check=True).stdout)
     said = float(re.search(r"mass ([\d.]+) ± [\d.]+ kg, com within", text).group(1))
     assert abs(fit["payload"]["mass"] - said) <= 5e-4 and abs(said - 2.0) <= 0.04
+
+
+def test_the_gains_lines_run_and_their_figures_are_measured_as_stated(tmp_path):
+    """The gains section: its lines as written (rod3's row error as stated), then UR5's default
+    table and the simulation the comparison was measured on, each RMS figure within 10%."""
+    import json
+
+    import numpy as np
+
+    text = README.read_text()
+    bin_dir = Path(sys.executable).parent
+    env = os.environ | {"PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "OMP_NUM_THREADS": "1"}
+
+    def run(line: str) -> str:
+        done = subprocess.run(line, shell=True, executable="/bin/bash", cwd=tmp_path, env=env, capture_output=True,
+                              text=True, timeout=3600)
+        assert done.returncode == 0, f"{line}\n{done.stderr[-2000:]}"
+        return done.stdout
+
+    lines = section_lines("### Feedback gains indexed on the configuration")
+    outputs = [run(line) for line in lines]
+    stated = re.search(r"16 nodes; each row within ([\d.]+)% \(measured\)", text).group(1)
+    assert f"each row within {stated}% of its largest entry" in outputs[0]
+    command = re.search(r"`(cstab simulate ur5 --gains ur5_gains\.h5 --dt\s+1e-4[^`]*)`", text).group(1)
+    run("cstab gains ur5 -o ur5_gains.h5")
+    results = json.loads(run(" ".join(command.split()) + " --format json"))
+    for name, label in (("inverse", "inverse (figure 10)"), ("lqr", "lqr (constant K)"),
+                        ("scheduled", "scheduled (K(q))")):
+        row = re.search(rf"\| {re.escape(label)} \| ([^|]+) \|", text).group(1)
+        figures = [float(x) for x in row.split(",")]
+        assert np.allclose(results[name]["rms"], figures, rtol=0.1), (name, results[name]["rms"], figures)

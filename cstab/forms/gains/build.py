@@ -7,7 +7,7 @@ no coefficient changes with); the others are read at their reference value.
 Resolution: without --resolution, each axis gets the fewest sections (of SECTIONS) whose linear
 interpolation of K along that axis alone keeps every row within AXIS_SHARE of the target, measured
 on seeded sweeps of that joint (others at seeded values); the whole table is then measured at
-held-out states, and the axes whose own sweep erred most are refined until it meets the target
+held-out states, and the axis whose own sweep erred most is refined, one at a time, until it meets the target
 (`TARGET`: each row within 5% of its largest entry), up to MAX_NODES nodes. Measured, not certified.
 
 Checked: at the held-out states the closed loop A − B K_table(q) is stable (every eigenvalue's real
@@ -132,12 +132,10 @@ def build_gains(robot, weights: Weights, resolution: Sequence[str] = (), progres
         refine = [j for j in sweeps if sections[j] != SECTIONS[-1]]
         if not auto or worst <= TARGET or not refine:
             break
-        largest = max(sweeps[j][sections[j]] for j in refine)
-        bump = [j for j in refine if sweeps[j][sections[j]] >= 0.5 * largest]  # the axes whose own sweeps erred most
-        for j in bump:
-            coarse, sections[j] = sections[j], SECTIONS[SECTIONS.index(sections[j]) + 1]
-            sweeps[j].setdefault(sections[j], sweeps[j][coarse] * (coarse / sections[j]) ** 2)  # h² guess
-        say(f"measured {100 * worst:.3g}% at held-out states: refining {', '.join(names[j] for j in bump)}")
+        bump = max(refine, key=lambda j: sweeps[j][sections[j]])  # the axis whose own sweep erred most
+        coarse, sections[bump] = sections[bump], SECTIONS[SECTIONS.index(sections[bump]) + 1]
+        sweeps[bump].setdefault(sections[bump], sweeps[bump][coarse] * (coarse / sections[bump]) ** 2)  # h² guess
+        say(f"measured {100 * worst:.3g}% at held-out states: refining {names[bump]}")
     margin = closed_loop_margin(robot, held_q, table.gains(held_q))
     unstable = np.flatnonzero(margin >= 0)
     if unstable.size:
