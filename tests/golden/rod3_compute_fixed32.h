@@ -46,12 +46,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_CE7207024388)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_122619367B77)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_CE7207024388 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_122619367B77 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -81,8 +81,9 @@ extern "C" {
 #define CSTAB_ROD3_M_FRAC 27
 #define CSTAB_ROD3_COR_FRAC 21
 #define CSTAB_ROD3_C_FRAC 24
-#define CSTAB_ROD3_TO_FIXED(x, frac) ((int32_t)((x) * (double)(1LL << (frac)) + ((x) < 0 ? -0.5 : 0.5))) /* hosts */
-#define CSTAB_ROD3_FROM_FIXED(v, frac) ((double)(v) / (double)(1LL << (frac))) /* hosts */
+#define CSTAB_ROD3_POW2(frac) ((frac) >= 0 ? (double)(1LL << ((frac) >= 0 ? (frac) : 0)) : 1.0 / (double)(1LL << ((frac) >= 0 ? 0 : -(frac)))) /* 2^frac, exact; a FRAC may be < 0 */
+#define CSTAB_ROD3_TO_FIXED(x, frac) ((int32_t)((x) * CSTAB_ROD3_POW2(frac) + ((x) < 0 ? -0.5 : 0.5))) /* hosts */
+#define CSTAB_ROD3_FROM_FIXED(v, frac) ((double)(v) / CSTAB_ROD3_POW2(frac)) /* hosts */
 
 typedef int32_t cstab_rod3_real;
 

@@ -347,9 +347,11 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     macros = "".join([f"#define CSTAB_{P}_Q_FRAC {fmt.q} /* q[i] = round(q_i [rad or m] * 2^{fmt.q}) */\n",
                       f"#define CSTAB_{P}_QD_FRAC {fmt.qd}\n", f"#define CSTAB_{P}_QDD_FRAC {fmt.qdd}\n"]
                      + [f"#define CSTAB_{P}_{ARRAYS[part]}_FRAC {plans[part].out_frac}\n" for part in parts]
-                     + [f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * (double)(1LL << (frac)) + "
+                     + [f"#define CSTAB_{P}_POW2(frac) ((frac) >= 0 ? (double)(1LL << ((frac) >= 0 ? (frac) : 0)) "
+                        f": 1.0 / (double)(1LL << ((frac) >= 0 ? 0 : -(frac)))) /* 2^frac, exact; a FRAC may be < 0 */\n",
+                        f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * CSTAB_{P}_POW2(frac) + "
                         "((x) < 0 ? -0.5 : 0.5))) /* hosts */\n",
-                        f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / (double)(1LL << (frac))) /* hosts */\n"])
+                        f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / CSTAB_{P}_POW2(frac)) /* hosts */\n"])
     bodies = {part: fixed_body(form, part, p, plans[part], fmt) for part in parts}
     programs = [_program(form, part) for part in parts]
     trig = any(trig_joints(form, prog) for prog in programs)
