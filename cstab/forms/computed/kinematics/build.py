@@ -1,0 +1,90 @@
+"""The kinematics of a robot's frames, compiled: each frame's programs, their bounds, their fixed32 plans.
+
+`compile_kinematics(robot, chosen, names)` gives, per frame (placement.py: default the chain's
+tip), the straight-line programs of its pose, world-aligned Jacobian and J̇ q̇
+(expressions.py) in the chosen body frames (the computed form's convention, whose angle offsets
+the header's sincos adds for every part), their derived bounds per output in float and double
+(bounds.py) and their fixed32 plans (fixed.py), in `Kinematics`: what a header, an HDF5 part
+and `eval` will read. Certified bounds per output: rotation entries [1], positions [m], Jacobian
+entries [m or 1 per rad, 1 or 0 per m], J̇ q̇ [m/s², rad/s²].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ....errors import CstabError
+from ..fixed import Fixed
+from ..frames import Frames
+from ..program import Program
+from . import bounds
+from .expressions import PARTS, programs
+from .placement import Frame, placements
+
+
+@dataclass(frozen=True)
+class FrameKinematics:
+    """One frame's programs (part -> Program), their derived bounds (part -> real -> (outputs,))
+    and fixed32 plans (part -> fixed.Fixed; empty where fixed point refuses a program)."""
+
+    frame: Frame
+    programs: dict[str, Program]
+    rounding: dict[str, dict[str, np.ndarray]]
+    fixed: dict[str, Fixed] = field(default_factory=dict)
+
+    def certified(self, part: str, real: str) -> np.ndarray:
+        """(outputs,) derived bound of |header's output - Pinocchio's| of `part` in `real`."""
+        if real == "fixed32":
+            if part not in self.fixed:
+                raise CstabError(f"fixed32: the {part} program of frame {self.frame.name} has no fixed-point plan")
+            return self.fixed[part].error + self.rounding[part]["double"]
+        return self.rounding[part][real]
+
+    def rows(self, part: str, real: str, dof: int) -> np.ndarray:
+        """The part's bound per row (bounds.row_measure): the pose's 16 entries, a Jacobian row's
+        sum over its columns, J̇ q̇'s 6 entries."""
+        return bounds.row_measure(part, dof, self.certified(part, real))
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Frame kinematics of a robot: its joints, the body frames' convention and angle offsets
+    [rad] the programs' inputs add (symbolic.inputs), and each frame's `FrameKinematics`."""
+
+    joints: tuple
+    convention: str
+    offsets: np.ndarray
+    frames: tuple[FrameKinematics, ...]
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    @property
+    def names(self) -> list[str]:
+        return [f.frame.name for f in self.frames]
+
+    def index(self, name: str) -> int:
+        """The number f of frame `name`, as cstab_<name>_pose(f, ...) takes it."""
+        return self.names.index(name)
+
+    def counts(self) -> dict[str, dict[str, dict[str, int]]]:
+        """Frame -> part -> operations of its program (multiplications, additions)."""
+        return {f.frame.name: {part: prog.counts() for part, prog in f.programs.items()} for f in self.frames}
+
+
+def compile_kinematics(robot, chosen: Frames, names=None, parts=PARTS) -> Kinematics:
+    """The frames `names` (Pinocchio frame names; default the tip frame) of `robot` in the chosen
+    body frames: programs, derived bounds and fixed32 plans (module docstring)."""
+    out = []
+    for frame in placements(robot, chosen, names):
+        progs = programs(robot, chosen, frame, parts)
+        rounding = bounds.rounding(robot, chosen, frame, progs)
+        try:
+            fixed = bounds.fixed_plans(robot, chosen, progs)
+        except CstabError:  # a value that could overflow int32: fixed32 refuses this frame
+            fixed = {}
+        out.append(FrameKinematics(frame, progs, rounding, fixed))
+    return Kinematics(tuple(robot.joints), chosen.convention, chosen.offsets, tuple(out))

@@ -1,0 +1,110 @@
+"""Frame kinematics written once over an arithmetic: pose, Jacobian and J̇ q̇ on the shared forward pass.
+
+As model/recursion.py writes RNEA once, the kinematics of a frame are written here once, on its
+`forward` pass, against an `Arithmetic` that also composes rotations (`compose(A, B)` = A B);
+the programs' expressions (expressions.py, CasADi) and their rounding bound (bounds.py, balls)
+are its two arithmetics, so the bound follows the program's operations step by step.
+
+- World poses, base first: body i's frame sits at (R_p, p_p) in its parent's and then turns by
+  R_j (revolute) or slides by t (prismatic), so oR_i = (oR_p R_p) R_j [or oR_p R_p] and
+  op_i = op_p + oR_p p_p [or op_p + oR_p (p_p + R_p t)], the base's pose the identity (left out,
+  never multiplied).
+- A frame at (R_f, p_f) on body b: oR_f = oR_b R_f, op_f = op_b + oR_b p_f [m].
+- Its Jacobian in world-aligned axes at its origin (Pinocchio's LOCAL_WORLD_ALIGNED, libfranka's
+  zeroJacobian), rows vx vy vz wx wy wz: for each joint j above b, with z_j = oR_j u_j, column j is
+  (z_j x (op_f - op_j), z_j) for a revolute joint and (z_j, 0) for a prismatic one (op_j lies on
+  the joint's axis: body j's origin); other columns are exactly 0.
+- J̇ q̇: `forward` with qdd = 0 and the base at rest gives body b's velocity (v, w [m/s, rad/s])
+  and spatial acceleration (a, dw) in its own axes; the frame's classical acceleration is
+  a + dw x p_f + w x (v + w x p_f) [m/s²] and its angular one dw [rad/s²], turned by oR_b into
+  world axes (ẍ = J q̈ + J̇ q̇).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from ....model.recursion import Arithmetic, Body, forward
+
+
+def compose(ar: Arithmetic, a, b):
+    """A B, where None is the identity (the base's rotation, a frame's unturned placement:
+    nothing to multiply)."""
+    if a is None:
+        return b
+    return a if b is None else ar.compose(a, b)
+
+
+def turned(ar: Arithmetic, rotation, x):
+    """R x, where None is the identity."""
+    return x if rotation is None else ar.turn(rotation, x)
+
+
+def world_poses(ar: Arithmetic, bodies: Iterable[Body]) -> list[tuple]:
+    """(oR_i or None, op_i [m]) of every body's frame after its joint, in the base frame."""
+    poses: list[tuple] = []
+    for body in bodies:
+        link = ar.links[body.index]
+        parent_rotation, parent_origin = poses[link.parent] if link.parent >= 0 else (None, None)
+        placed = compose(ar, parent_rotation, body.rotation)
+        if link.prismatic:
+            rotation, offset = placed, ar.add(body.translation, ar.turn(body.rotation, body.joint))
+        else:
+            rotation, offset = compose(ar, placed, body.joint), body.translation
+        moved = turned(ar, parent_rotation, offset)
+        poses.append((rotation, moved if parent_origin is None else ar.add(parent_origin, moved)))
+    return poses
+
+
+def frame_pose(ar: Arithmetic, poses: list[tuple], frame) -> tuple:
+    """(oR_f or None, op_f [m]) of a frame (placement.Frame) on its body; on the base its placement.
+    `ar.frame_placement(frame)` is (R_f or None where it is the identity, p_f)."""
+    rotation, translation = ar.frame_placement(frame)
+    if frame.body < 0:
+        return rotation, translation
+    body_rotation, body_origin = poses[frame.body]
+    return compose(ar, body_rotation, rotation), ar.add(body_origin, turned(ar, body_rotation, translation))
+
+
+def ancestors(links, body: int) -> list[int]:
+    """The bodies from `body` up to the base (body first)."""
+    out = []
+    while body >= 0:
+        out.append(body)
+        body = links[body].parent
+    return out
+
+
+def frame_jacobian(ar: Arithmetic, poses: list[tuple], frame, origin) -> dict[int, tuple]:
+    """Joint j -> column j (linear, angular) of the frame's world-aligned Jacobian, for the joints
+    above the frame's body (the others' columns are 0; a prismatic joint's angular part is None):
+    `origin` is the frame's op_f."""
+    columns = {}
+    for j in ancestors(ar.links, frame.body):
+        rotation, joint_origin = poses[j]
+        z = turned(ar, rotation, ar.axis(j))
+        if ar.links[j].prismatic:
+            columns[j] = (z, None)
+        else:
+            columns[j] = (ar.cross(z, ar.sub(origin, joint_origin)), z)
+    return columns
+
+
+def frame_bias(ar: Arithmetic, poses: list[tuple], bodies: list[Body], frame) -> tuple:
+    """(linear [m/s²], angular [rad/s²]) J̇ q̇ of the frame in world axes, from `bodies`: a
+    `forward` pass of `ar` with qdd = 0 and no base acceleration. None on the base (exactly 0)."""
+    if frame.body < 0:
+        return None
+    body = bodies[frame.body]
+    _, r = ar.frame_placement(frame)
+    v, w, a, dw = body.v, body.w, body.a, body.dw
+    point = ar.add(v, ar.cross(w, r))  # the frame's velocity, in the body's axes
+    linear = ar.add(ar.add(a, ar.cross(dw, r)), ar.cross(w, point))
+    rotation, _ = poses[frame.body]
+    return turned(ar, rotation, linear), turned(ar, rotation, dw)
+
+
+def run(ar: Arithmetic) -> tuple[list[Body], list[tuple]]:
+    """(bodies, world poses): `forward` and the poses composed from its placements and joints."""
+    bodies = list(forward(ar))
+    return bodies, world_poses(ar, bodies)

@@ -1,0 +1,78 @@
+"""Where a Pinocchio frame sits on the chain: its body and its fixed placement in that body's frame.
+
+A Pinocchio frame (a link, a fixed joint, a tool point: `model.frames`) rides on the body of
+its parent joint at a fixed placement (R_f, p_f [m]) in that joint's frame. The computed form
+writes body i in its own frames (frames.py: Pinocchio's joint frames or modified Denavit-
+Hartenberg ones), in which the Pinocchio joint frame sits at `Frames.joint_frames[i]`; the
+frame's placement in the chosen body frame is that placement composed with (R_f, p_f). Entries
+within SNAP of 0 or ±1 are made exact, as the links' are, and how far that and composing in
+float64 move the placement is kept (the rotation's change in Frobenius norm, the translation's
+[m]), for the model's own error in the bounds (bounds.py).
+
+The default frame is the chain's tip: the last frame on the last moving body (UR5: tool0,
+Panda: panda_hand_tcp).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ....errors import InputError
+from ..frames import EPS, Frames, moved, snap
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A frame on body `body` (-1: the base) at placement (rotation, translation [m]) in the
+    body's chosen frame, snapped; rotation_error (Frobenius) and translation_error [m] bound how
+    far the model's own placement lies from these numbers."""
+
+    name: str
+    body: int
+    rotation: np.ndarray
+    translation: np.ndarray
+    rotation_error: float = 0.0
+    translation_error: float = 0.0
+
+
+def tip_frame(robot) -> str:
+    """The name of the last frame on the last moving body."""
+    model = robot.model
+    last = model.njoints - 1
+    names = [f.name for f in model.frames if int(f.parentJoint) == last]
+    if not names:
+        raise InputError(f"{robot.name} has no frame on its last moving body")
+    return names[-1]
+
+
+def frame_names(robot) -> list[str]:
+    """Every Pinocchio frame of the robot, in the model's order (the universe first)."""
+    return [f.name for f in robot.model.frames]
+
+
+def placement(robot, chosen: Frames, name: str) -> Frame:
+    """The frame called `name` on its body, in the chosen body frames."""
+    model = robot.model
+    if not model.existFrame(name):
+        raise InputError(f"{robot.name} has no frame {name!r}; its frames: {', '.join(frame_names(robot))}")
+    frame = model.frames[model.getFrameId(name)]
+    body = int(frame.parentJoint) - 1
+    rotation, translation = np.asarray(frame.placement.rotation), np.asarray(frame.placement.translation)
+    if body >= 0:
+        joint_rotation, joint_translation = chosen.joint_frames[body]
+        rotation, translation = joint_rotation @ rotation, joint_rotation @ translation + joint_translation
+    # composing with a joint frame other than the identity rounds in float64 (a few EPS an entry)
+    computed = body >= 0 and not np.array_equal(chosen.joint_frames[body][0], np.eye(3))
+    scale = float(np.linalg.norm(translation))
+    if computed:
+        scale += float(np.linalg.norm(chosen.joint_frames[body][1]))
+    return Frame(name, body, snap(rotation), snap(translation),
+                 rotation_error=moved(rotation, snap(rotation)) + (16 * EPS if computed else 0.0),
+                 translation_error=moved(translation, snap(translation)) + (16 * EPS * scale if computed else 0.0))
+
+
+def placements(robot, chosen: Frames, names: list[str] | tuple[str, ...] | None = None) -> tuple[Frame, ...]:
+    """The frames `names` (default: the tip frame alone) on their bodies, in the chosen frames."""
+    return tuple(placement(robot, chosen, name) for name in (names or [tip_frame(robot)]))
