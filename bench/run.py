@@ -44,6 +44,8 @@ from cstab.model.robots import erd_robots, load_robot  # noqa: E402
 from cstab.model.sampling import sample_states  # noqa: E402
 
 ROUNDS = 3  # interleaved repetitions; the median is reported
+BUILD_RATIO = 1.5  # section 1's target: a table's build at most this many times its Pinocchio calls
+MISSED: list[str] = []  # targets this run missed; `make bench` fails with them
 
 
 def cmeel_prefix() -> Path:
@@ -143,8 +145,11 @@ def main() -> None:
     print("\n== 1. building UR5 tables at M=16 (issue: build <= 1.5x its Pinocchio calls)")
     b = bench_build()
     print(f"nodes {b['nodes']:,}, RNEA evaluations {b['calls']:,}")
-    print(f"build {b['total']:.2f} s, inside Pinocchio {b['rnea']:.2f} s -> ratio {b['total'] / b['rnea']:.2f}x "
-          f"(target <= 1.5x)")
+    ratio = b["total"] / b["rnea"]
+    print(f"build {b['total']:.2f} s, inside Pinocchio {b['rnea']:.2f} s -> ratio {ratio:.2f}x "
+          f"(target <= {BUILD_RATIO}x)")
+    if ratio > BUILD_RATIO:
+        MISSED.append(f"UR5 M=16 build {ratio:.2f}x its Pinocchio calls (target <= {BUILD_RATIO}x)")
     extra = b["peak"] - b["base"]
     print(f"peak memory {b['peak'] / 2**20:,.0f} MiB ({extra / 2**20:,.0f} MiB above the interpreter with "
           f"Pinocchio loaded) for an output of {b['output'] / 2**20:,.0f} MiB -> {extra / b['output']:.2f}x the output")
@@ -478,3 +483,5 @@ if __name__ == "__main__":
                 "payload": bench_payload}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()
+    if MISSED:
+        raise SystemExit("missed: " + "; ".join(MISSED))

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import OptionError
+from ..reduce.stages import reporting
 from .context import library_errors, to_json
 from .options import (
     OutputSpec,
@@ -72,7 +73,8 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
     if payload.link is not None:
         check_payload_method(max_error, method, out)
     bot = payload.attach(robot.load(ctx))
-    emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
+    with reporting(ctx.stages()):  # the library's long stages: a status line on a terminal, times with -v
+        emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
 
 
 def check_payload_method(max_error, method: str, out: OutputSpec) -> None:

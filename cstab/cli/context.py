@@ -13,6 +13,7 @@ import sys
 import click
 
 from ..errors import CstabError
+from ..reduce.stages import Reporter
 
 
 class Context:
@@ -53,6 +54,37 @@ class Context:
                 state["bar"].__exit__(None, None, None)
 
         return update, close
+
+    def stages(self) -> StageReporter:
+        """A reporter of the library's stages (reduce.stages.reporting) for this command."""
+        return StageReporter(self)
+
+
+class StageReporter(Reporter):
+    """The library's stages (reduce/stages.py) on stderr: a status line with each stage and its
+    progress on a terminal (not with -q), and with -v each stage's wall time as it ends."""
+
+    def __init__(self, ctx: Context):
+        self.ctx = ctx
+        self.live = not ctx.quiet and sys.stderr.isatty()
+
+    def _status(self, text: str) -> None:
+        if self.live:
+            click.echo(f"\r{text[:150]}\033[K", nl=False, err=True)
+
+    def begin(self, path: tuple[str, ...], total: int | None) -> None:
+        self._status(f"{path[-1]} ...")
+
+    def advance(self, path: tuple[str, ...], done: int, total: int) -> None:
+        self._status(f"{path[-1]}: {done}/{total}")
+
+    def end(self, path: tuple[str, ...], seconds: float) -> None:
+        self._status("")
+        if self.live:
+            click.echo("\r", nl=False, err=True)
+        self.ctx.debug(f"{'  ' * (len(path) - 1)}{path[-1]}: {seconds:.2f} s")
+        if len(path) > 1:
+            self._status(f"{path[-2]} ...")
 
 
 def library_errors(func):

@@ -6,7 +6,9 @@ computed form (computed/compile.py: RNEA specialised and pruned). Grid tables ar
 --max-error under auto: a grid certified within the target is far larger than a plan or computed
 form (the build summary says which M each interpolation mode would need, `grid_reason`);
 `--method grid --max-error E` builds that grid where it fits (grid/build.certified_build).
-A candidate that cannot be compiled, or that exceeds --budget, says why instead.
+A candidate that cannot be compiled, or that exceeds --budget, says why instead; so does a plan
+whose expansion would be too large (found before it is expanded) or that provably needs more
+operations than the computed form (found before it is pruned and checked; plan/compile.py).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import OptionError, RefutedBound
+from ..reduce.stages import stage
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -50,7 +53,8 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
         if method == "plan":
             from .plan.compile import compile_plan
 
-            form = compile_plan(robot, max_error, budget, beat=beat)
+            with stage(f"{robot.name}: plan"):
+                form = compile_plan(robot, max_error, budget, beat=beat)
         else:
             from .computed.compile import compile_computation
 
@@ -124,7 +128,8 @@ def choose(robot, max_error: str | None, budget: int | None, method: str = "auto
             raise OptionError(reasons.pop())
         raise OptionError("; ".join(f"{c.method}: {c.reason}" for c in found))
     if method == "auto" and robot.payload is None:
-        found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
+        with stage(f"{robot.name}: the grid the target would need"):
+            found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
     order = fit + [c for c in found if c.reason is not None]
     return fit[0].form, order
 
@@ -152,7 +157,7 @@ def grid_reason(robot, target) -> str:
 
     if not np.all(np.asarray(target) > 0):
         return "an exact target (0) needs an infinitely fine grid: a grid interpolates, it is never exact"
-    need = sections_needed(Dynamics(robot), robot, target)
+    need = sections_needed(Dynamics(robot), robot, target)  # the expansion the reduction made (reduce/memo.py)
     if need is None:
         return "no exact expansion of this robot's coefficients, so no certified grid"
     axes = len([j for j in robot.joints])

@@ -73,15 +73,16 @@ class CoefficientSet:
 
     def terms(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(coefficient position, torque row, feature) of each term of coefficients `ids`."""
-        pos, rows, feats = [], [], []
-        for p, (kind, i, j, k) in enumerate(np.asarray(ids).reshape(-1, 4)):
-            if kind == I:
-                pos.append(p), rows.append(i), feats.append(1 + j)
-                if i != j:  # the symmetric twin I_ji = I_ij
-                    pos.append(p), rows.append(j), feats.append(1 + i)
-            else:
-                pos.append(p), rows.append(i), feats.append(self.feature_index(kind, j, k))
-        return np.array(pos, int), np.array(rows, int), np.array(feats, int)
+        kind, i, j, k = np.asarray(ids, dtype=np.int64).reshape(-1, 4).T
+        n = self.n
+        pair = np.maximum(j, 0) * n - np.maximum(j, 0) * (np.maximum(j, 0) - 1) // 2 + (k - np.maximum(j, 0))
+        first = np.where(kind == G, 0, np.where(kind == I, 1 + j, 1 + n + pair))
+        twin = (kind == I) & (i != j)  # the symmetric twin I_ji = I_ij, right after its coefficient
+        pos = np.repeat(np.arange(len(kind)), 1 + twin)
+        second = np.cumsum(1 + twin) - 1  # where each twin goes
+        rows, feats = i[pos].copy(), first[pos].copy()
+        rows[second[twin]], feats[second[twin]] = j[twin], 1 + i[twin]
+        return pos.astype(int), rows.astype(int), feats.astype(int)
 
     def torque(self, values: np.ndarray, ids: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """(N, n) torques [N·m or N] from coefficient values (N, len(ids)) at states (N, n)."""
@@ -195,3 +196,4 @@ MEMO_SECTIONS = 16  # the memo's m, sections per joint, in its storage estimates
 def memo_entries_per_node(n: int) -> int:
     """The memo's count of coefficients per table entry: n(n+1)(n+2)/2."""
     return n * (n + 1) * (n + 2) // 2
+

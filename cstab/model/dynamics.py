@@ -24,7 +24,9 @@ class Dynamics:
 
     Coefficients come from probes of RNEA at each configuration q [rad or m]:
     G = rnea(q, 0, 0); with gravity off, I e_j = rnea(q, 0, e_j), C_ijj = rnea(q, e_j, 0)_i
-    and C_ijk = rnea(q, e_j + e_k, 0)_i - C_ijj - C_ikk for j < k.
+    and C_ijk = rnea(q, e_j + e_k, 0)_i - C_ijj - C_ikk for j < k. On a tree, two joints on
+    different branches (neither carries the other) move disjoint sets of bodies, whose forces
+    add: their C_ijk is exactly 0 and not probed (a hand's fingers: most of the pairs).
     """
 
     def __init__(self, robot: Robot, threads: int | None = None, chunk: int = 2048):
@@ -39,10 +41,13 @@ class Dynamics:
         weightless = robot.model.copy()
         weightless.gravity = pin.Motion.Zero()
         self._pool0 = pin.ModelPool(weightless, self.threads)
+        pair_list = pairs(self.n)
+        carries = _carries(robot.model, self.n)
+        self._probed = [p for p, (j, k) in enumerate(pair_list) if carries[j, k] or carries[k, j]]
+        self._unprobed = np.setdiff1d(np.arange(len(pair_list)), self._probed)
         self._probes = self._probe_states()
         self._block: tuple[np.ndarray, np.ndarray, int] | None = None
         self._upper = np.triu_indices(self.n)
-        pair_list = pairs(self.n)
         diagonal = {j: idx for idx, (j, k) in enumerate(pair_list) if j == k}
         self._dj = np.array([diagonal[j] for j, _ in pair_list])
         self._dk = np.array([diagonal[k] for _, k in pair_list])
@@ -53,13 +58,20 @@ class Dynamics:
     def _probe_states(self) -> tuple[np.ndarray, np.ndarray]:
         """(v, a) of the weightless probes, each (n, P): n accelerations then the pairs."""
         n = self.n
-        v = np.zeros((n, n + len(pairs(n))))
+        pair_list = pairs(n)
+        v = np.zeros((n, n + len(self._probed)))
         a = np.zeros_like(v)
         a[np.arange(n), np.arange(n)] = 1.0
-        for p, (j, k) in enumerate(pairs(n)):
-            v[j, n + p] = 1.0
-            v[k, n + p] = 1.0
+        for column, p in enumerate(self._probed, start=n):
+            j, k = pair_list[p]
+            v[j, column] = 1.0
+            v[k, column] = 1.0
         return v, a
+
+    @property
+    def evaluations(self) -> int:
+        """RNEA evaluations the coefficients of one configuration take (gravity and the probes)."""
+        return 1 + self._probes[0].shape[1]
 
     def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: bool = True) -> np.ndarray:
         """Torques (n, N) [N·m or N] for configurations q (nq, N), v, a (n, N)."""
@@ -104,10 +116,17 @@ class Dynamics:
         zero = big_v[:, :m] * 0.0
         gravity = self.rnea(q, zero, zero, gravity=True)  # (n, m)
         iu, ju = self._upper
-        quad = tau[:, n:, :]  # quad[i, pair, node]
+        chain = len(self._probed) == len(self._dj)  # every pair probed
+        quad = tau[:, n:, :] if chain else np.zeros((n, len(self._dj), m))  # quad[i, pair, node]
+        if not chain:
+            quad[:, self._probed, :] = tau[:, n:, :]
         coriolis = quad - self._off_diagonal * (quad[:, self._dj, :] + quad[:, self._dk, :])
-        stacked = np.concatenate([gravity, tau[iu, ju, :], coriolis.reshape(-1, m)])  # (K, m)
-        out[...] = stacked.T
+        if not chain:  # pairs on different branches
+            coriolis[:, self._unprobed, :] = 0.0
+        inertia = len(iu)  # written into out's columns as they are: no (K, m) stack copied again
+        out[:, :n] = gravity.T
+        out[:, n : n + inertia] = tau[iu, ju, :].T
+        out[:, n + inertia :] = coriolis.reshape(-1, m).T
 
     def _probe_block(self, m: int) -> tuple[np.ndarray, np.ndarray, int]:
         """Probe velocities and accelerations repeated for m nodes (cached per m)."""
@@ -116,3 +135,14 @@ class Dynamics:
             p = v_probe.shape[1]
             self._block = (np.repeat(v_probe, m, axis=1), np.repeat(a_probe, m, axis=1), p)
         return self._block
+
+
+def _carries(model, n: int) -> np.ndarray:
+    """(n, n) carries[j, k]: joint j is joint k or one of its ancestors (moving j moves k's body)."""
+    out = np.eye(n, dtype=bool)
+    for k in range(n):
+        parent = model.parents[k + 1]
+        while parent > 0:
+            out[parent - 1, k] = True
+            parent = model.parents[parent]
+    return out

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import OptionError
+from .memo import latest
 
 EXACT = 1e-10  # relative size below which a change is rounding noise, not dynamics
 MAX_NODES = 2_000_000  # product-grid size refused beyond this (5^9)
@@ -180,13 +181,15 @@ def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: boo
     upper = np.array([j.upper for j in robot.joints])
     check = np.broadcast_to(reference, (256, robot.dof)).copy()
     check[:, joints] = rng.uniform(lower[joints], upper[joints], (256, len(joints)))
-    truth = dyn.evaluate(check)
+    truth = None  # evaluated once the first fit is known to fit in MAX_NODES
     for extra in range(0, MAX_DEGREE - 1):
         bases = bases_for(robot, joints, extra, chains)
-        coef = fit(dyn, robot, bases, reference)
-        alpha = multi_indices(bases)
-        approx = basis_products(bases, alpha, check) @ coef
-        miss = (np.abs(approx - truth).max(axis=0)[:, None] * weights).sum(axis=0)
+        key = (tuple(bases), np.asarray(reference, dtype=float).tobytes(), check.tobytes())
+        # the same bases, reference and check give the same numbers, whoever asks (memo.py)
+        fitted, truth, worst = latest(robot, "exact_fit", key, lambda b=bases, t=truth: _solved(dyn, robot, b,
+                                                                                                 reference, check, t))
+        coef = fitted.copy()  # zeroed below: the memo's stays as solved
+        miss = (worst[:, None] * weights).sum(axis=0)
         if np.all(miss <= allowed):
             peak = np.abs(coef).max(axis=0, keepdims=True)
             noise = (np.abs(coef) <= EXACT * np.maximum(peak, 1e-300)) & zero_noise  # the fit's rounding noise
@@ -197,6 +200,15 @@ def exact_fit(dyn, robot, joints, reference, weights, allowed, seed, chains: boo
         f"the coefficients are not trigonometric polynomials of low degree in the joint angles "
         f"(held-out miss {miss.max():.3g}); build a grid table instead (without --max-error)"
     )
+
+
+def _solved(dyn, robot, bases: list[Basis], reference: np.ndarray, check: np.ndarray, truth: np.ndarray | None):
+    """(coef, truth, worst miss (K,)): exact_fit's fit on `bases` and its miss at the held-out `check`
+    configurations (their coefficients `truth`, evaluated here once the fit is known to fit)."""
+    coef = fit(dyn, robot, bases, reference)
+    truth = dyn.evaluate(check) if truth is None else truth
+    approx = basis_products(bases, multi_indices(bases), check) @ coef
+    return coef, truth, np.abs(approx - truth).max(axis=0)
 
 
 def derivative_factor(basis: Basis, order: int) -> np.ndarray:

@@ -10,7 +10,9 @@ import numpy as np
 
 from ..errors import OptionError
 from ..model.expansion import exact_fit, held_change, multi_indices
+from ..model.memo import once
 from .economies import coefficient_weights, reference_values, structural_independence
+from .stages import stage
 
 
 def expansion(dyn, robot, joints: list[int]):
@@ -25,12 +27,18 @@ def expansion(dyn, robot, joints: list[int]):
 
 
 def robot_expansion(dyn, robot):
-    """The expansion over every joint the dynamics may depend on, or None where there is none."""
-    joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
-    try:
-        return expansion(dyn, robot, joints)
-    except OptionError:
-        return None
+    """The expansion over every joint the dynamics may depend on, or None where there is none;
+    computed once per robot (memo.py): the reduction, a grid's certificate and the grid a
+    target would need all read it."""
+    def make():
+        joints = [j for j in range(robot.dof) if j not in structural_independence(robot)]
+        try:
+            with stage(f"{robot.name}: exact expansion over {len(joints)} joints"):
+                return expansion(dyn, robot, joints)
+        except OptionError:
+            return None
+
+    return once(robot, "expansion", make)
 
 
 def derived_effects(found, robot, effects):

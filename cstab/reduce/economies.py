@@ -9,6 +9,7 @@ import numpy as np
 from ..model.coefficients import CoefficientSet
 from ..model.expansion import EXACT
 from ..model.robots import Robot
+from .stages import say_done
 
 TABULATED, CONSTANT, PRUNED = 0, 1, 2
 STATUS_NAMES = ("tabulated", "constant", "pruned")
@@ -128,25 +129,66 @@ def _symmetric_about(inertia, axis: np.ndarray) -> bool:
     return bool(com_on_axis and np.abs(rot @ skew - skew @ rot).max() <= 1e-9 * scale)
 
 
-def joint_effects(dynamics, robot: Robot, samples: int = 48, sweep: int = 9, seed: int = 0) -> JointEffects:
-    """Largest torque change [N·m or N] when each joint sweeps its range, others random."""
+EFFECT_SAMPLES = 48  # random configurations each joint is swept from
+EFFECT_EVALUATIONS = 2_000_000  # RNEA evaluations the sweeps may take; a robot of many joints gets fewer samples
+MIN_EFFECT_SAMPLES = 8
+
+
+def effect_samples(dynamics, robot: Robot, sweep: int = 9) -> int:
+    """How many configurations joint_effects sweeps each joint from: EFFECT_SAMPLES, fewer (not below
+    MIN_EFFECT_SAMPLES) where they would take over EFFECT_EVALUATIONS RNEA evaluations (a 48-joint
+    tree: 8, each configuration 510 evaluations; every chain of up to 19 joints: 48). The first of
+    them are the same configurations either way (the same seeded draw)."""
+    per_sample = (sweep + 1) * robot.dof * dynamics.evaluations
+    return int(min(EFFECT_SAMPLES, max(MIN_EFFECT_SAMPLES, EFFECT_EVALUATIONS // max(per_sample, 1))))
+
+
+def joint_effects(dynamics, robot: Robot, samples: int | None = None, sweep: int = 9, seed: int = 0,
+                  batch_bytes: int = 64 * 2**20) -> JointEffects:
+    """Largest torque change [N·m or N] when each joint sweeps its range, others random, from
+    `samples` random configurations (effect_samples).
+
+    The samples of a joint's sweep are evaluated a few at a time (`batch_bytes` of coefficients
+    at once: a 48-joint tree has 57,672), and torques are summed over each row's own
+    coefficients (torque_bounds), so memory stays flat and no dense K x n product is formed."""
     n = robot.dof
+    samples = effect_samples(dynamics, robot, sweep) if samples is None else samples
     rng = np.random.default_rng(seed)
     lower = np.array([j.lower for j in robot.joints])
     upper = np.array([j.upper for j in robot.joints])
     ref = reference_values(robot)
     base = rng.uniform(lower, upper, (samples, n))
     weights = coefficient_weights(robot)
+    rows = row_weights(weights)
     effect, peak = np.zeros((n, n)), np.zeros(n)
+    size = CoefficientSet(n).size
+    batch = max(1, batch_bytes // ((sweep + 1) * size * 8))
     for j, joint in enumerate(robot.joints):  # a joint at a time: memory ~ samples x sweep x coefficients
-        configs = np.repeat(base[:, None, :], sweep + 1, axis=1)
-        configs[:, 0, j] = ref[j]
-        configs[:, 1:, j] = np.linspace(joint.lower, joint.upper, sweep, endpoint=not joint.periodic)
-        values = dynamics.evaluate(configs.reshape(-1, n)).reshape(samples, sweep + 1, -1)
-        change = np.abs(values[:, 1:, :] - values[:, :1, :]) @ weights  # (s, sweep, n)
-        effect[j] = change.max(axis=(0, 1))
-        peak = np.maximum(peak, (np.abs(values) @ weights).max(axis=(0, 1)))
+        for start in range(0, samples, batch):
+            part = base[start : start + batch]
+            configs = np.repeat(part[:, None, :], sweep + 1, axis=1)
+            configs[:, 0, j] = ref[j]
+            configs[:, 1:, j] = np.linspace(joint.lower, joint.upper, sweep, endpoint=not joint.periodic)
+            values = dynamics.evaluate(configs.reshape(-1, n)).reshape(len(part), sweep + 1, -1)
+            change = torque_bounds(np.abs(values[:, 1:, :] - values[:, :1, :]).reshape(-1, size), rows)
+            effect[j] = np.maximum(effect[j], change.max(axis=0))
+            peak = np.maximum(peak, torque_bounds(np.abs(values).reshape(-1, size), rows).max(axis=0))
+        say_done(j + 1, n)
     return JointEffects(effect=effect, peak=peak, samples=samples)
+
+
+def row_weights(weights: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per torque row i, (coefficients, their weights) where weights[:, i] (K, n) is not 0: a
+    coefficient moves one row (two for I_ij, i != j)."""
+    return [(np.flatnonzero(w), w[w != 0]) for w in np.asarray(weights).T]
+
+
+def torque_bounds(magnitude: np.ndarray, rows: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """(N, n) magnitude (N, K) @ weights, summed over each row's own coefficients (row_weights)."""
+    out = np.empty((magnitude.shape[0], len(rows)))
+    for i, (cols, w) in enumerate(rows):
+        out[:, i] = (magnitude[:, cols] * w).sum(axis=1)
+    return out
 
 
 def structural_drops(robot: Robot) -> tuple[DroppedJoint, ...]:

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import OptionError
 from ..model import per_joint
 from ..model.dynamics import Dynamics
+from ..model.memo import once
 from ..model.robots import Robot
 from .derived import derived_effects, robot_expansion
 from .economies import (
@@ -28,6 +29,7 @@ from .economies import (
     structural_drops,
     structural_independence,
 )
+from .stages import stage
 
 
 @dataclass(frozen=True)
@@ -48,21 +50,34 @@ class Reduction:
 
 
 def reduce_robot(robot: Robot, spec: str, option: str, drop_share: float | None = 1.0,
-                 threads: int | None = None) -> Reduction:
+                 threads: int | None = None, before_expansion=None) -> Reduction:
     """The reduction of `robot` for the target `spec` of `option` (--tolerance or --max-error):
     joints whose derived effect fits `drop_share` of the target are dropped. With drop_share
     None only the structurally independent joints are, exactly (a computed form holds them at
-    their reference and needs no expansion)."""
+    their reference and needs no expansion). `before_expansion(sampled effects, target)` runs
+    before the exact expansion is computed (a plan that cannot win refuses there). The sampled
+    effects and the expansion are computed once per robot (memo.py): every form shares them."""
     dyn = Dynamics(robot, threads=threads)
+    sampled = sampled_effects(dyn, robot)
     if drop_share is None:
-        effects = joint_effects(dyn, robot)
-        target = parse_tolerance(spec, robot, needed(robot, effects, threads), option, of_needed=True)
-        return Reduction(dyn, None, effects, target, structural_drops(robot), reference_values(robot))
+        target = parse_tolerance(spec, robot, needed(robot, sampled, threads), option, of_needed=True)
+        return Reduction(dyn, None, sampled, target, structural_drops(robot), reference_values(robot))
+    if before_expansion is not None:
+        before_expansion(sampled, parse_tolerance(spec, robot, sampled.peak, option, of_needed=True))
     expansion = robot_expansion(dyn, robot)
-    effects = derived_effects(expansion, robot, joint_effects(dyn, robot))
+    effects = derived_effects(expansion, robot, sampled)
     target = parse_tolerance(spec, robot, effects.peak, option, of_needed=True)
     dropped = choose_dropped(robot, effects, structural_independence(robot), drop_share * target)
     return Reduction(dyn, expansion, effects, target, tuple(dropped), reference_values(robot))
+
+
+def sampled_effects(dyn: Dynamics, robot: Robot) -> JointEffects:
+    """economies.joint_effects of `robot`, computed once per robot (a stage of its own)."""
+    def make() -> JointEffects:
+        with stage(f"{robot.name}: joint effects at sampled configurations", robot.dof):
+            return joint_effects(dyn, robot)
+
+    return once(robot, "joint_effects", make)
 
 
 def needed(robot: Robot, effects: JointEffects, threads: int | None = None) -> np.ndarray:
@@ -79,7 +94,7 @@ def needed(robot: Robot, effects: JointEffects, threads: int | None = None) -> n
     spec, peak = robot.payload, effects.peak
     for axis in np.eye(3):
         loaded = replace(robot, model=attached(robot, spec, Payload(spec.max_mass, tuple(spec.radius * axis))))
-        peak = np.maximum(peak, joint_effects(Dynamics(loaded, threads=threads), loaded).peak)
+        peak = np.maximum(peak, sampled_effects(Dynamics(loaded, threads=threads), loaded).peak)
     return peak
 
 

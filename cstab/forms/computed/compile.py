@@ -20,16 +20,18 @@ import numpy as np
 from ...errors import RefutedBound
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
+from ...reduce.stages import say_done, stage
 from ...reduce.step import reduce_robot
 from ..base import Provenance
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
 from .program import Program, from_casadi, rounding_bound
-from .regroup import regroup
-from .rounding import model_error, part_flags, rounding_bound as vector_rounding_bound
 from .pruning.parameters import parameter_weights, part_weights
 from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
+from .regroup import regroup
+from .rounding import model_error, part_flags
+from .rounding import rounding_bound as vector_rounding_bound
 from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 
 # what share of the budget the inertial parameters may spend before the program's values get the
@@ -260,7 +262,8 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     attempts = ((True, True), (False, True), (False, False))  # (values replaced, parameters pruned)
     for k, (values, parameters) in enumerate(attempts):
         try:
-            form = _compile(robot, max_error, samples, seed, values, parameters)
+            with stage(f"{robot.name}: computed form", len(CONVENTIONS) * len(PARAMETER_SHARES)):
+                form = _compile(robot, max_error, samples, seed, values, parameters)
         except RefutedBound as error:
             if k == len(attempts) - 1:
                 raise
@@ -304,6 +307,7 @@ def _compile(robot: Robot, max_error: str, samples: int, seed: int, values: bool
                                                                            robot.payload)
             size = program.size + (0 if loaded_torque is None else loaded_torque.size)
             found.append((size, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced))
+            say_done(len(found), len(CONVENTIONS) * len(PARAMETER_SHARES))
     _, chosen, kept, program, loaded_torque, cost, rounding, spent, replaced, parts = _fewest(robot, found, held, target)
     regrouped = regroup(chosen.links, kept, robot.gravity)
     # the loaded programs take robot.payload's 10 numbers as inputs after the state
@@ -323,10 +327,12 @@ def _compile(robot: Robot, max_error: str, samples: int, seed: int, values: bool
         payload=robot.payload, loaded=loaded,
         loaded_rounding=loaded_rounding(robot, loaded, chosen, regrouped, held),
     )
-    form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
-                                       {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
-    for real in ("double", "float"):
-        check_parts(form, dyn, robot, 200, seed + 2, real, what="computed form")
-        if loaded:
-            form.measured[f"loaded_{real}"] = check_loaded(form, robot, 8, 60, seed + 3, real, what="computed form")
+    with stage(f"{robot.name}: computed form checked against rnea"):
+        form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
+                                           {"samples": seed, "held_out": seed + 1}, samples, what="computed form")
+        for real in ("double", "float"):
+            check_parts(form, dyn, robot, 200, seed + 2, real, what="computed form")
+            if loaded:
+                form.measured[f"loaded_{real}"] = check_loaded(form, robot, 8, 60, seed + 3, real,
+                                                               what="computed form")
     return form

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from ...errors import OptionError, OutmatchedError
 from ...model.coefficients import CoefficientSet
-from ...model.expansion import EXACT, exact_fit, multi_indices
+from ...model.expansion import EXACT, MAX_NODES, exact_fit, multi_indices
 from ...model.robots import Robot
-from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia
+from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia, structural_independence
+from ...reduce.stages import stage
 from ...reduce.step import reduce_robot, spec_text
 from ..base import Provenance
 from ..verify import check_against_rnea, check_parts
@@ -18,6 +20,7 @@ from .plan import Plan
 from .storage import STORAGE, STORAGE_BYTES, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
+DROP_SHARE = 0.5  # of the target the dropped joints may take
 
 
 def compile_plan(
@@ -42,7 +45,9 @@ def compile_plan(
     that provably needs more is refused before it is pruned and checked (OutmatchedError): a
     term whose worst torque alone exceeds the pruning budget on a joint is never pruned, and
     each such term of a non-constant product is a multiplication of its own. (A plan with a
-    payload, its point plans compiled one by one, is not cut.)
+    payload, its point plans compiled one by one, is not cut.) Before any expansion, a plan
+    whose expansion would exceed MAX_NODES samples on the joints it cannot drop is refused
+    (_within_size): a tree's hand cannot be expanded.
     """
     if robot.payload is not None:
         from ..payload import with_payload
@@ -52,24 +57,26 @@ def compile_plan(
                             "plan")
         form.tolerance_spec = str(max_error)
         return form
-    step = reduce_robot(robot, max_error, "--max-error", drop_share=0.5)
+    step = reduce_robot(robot, max_error, "--max-error", drop_share=DROP_SHARE,
+                        before_expansion=lambda effects, target: _within_size(robot, effects, target))
     dyn, effects, target, dropped, reference, left = (step.dyn, step.effects, step.target, step.dropped,
                                                       step.reference, step.left)
     if np.any(target <= 0):
         raise OptionError(f"--max-error {spec_text(max_error)}: must be positive")
     gone = {d.joint for d in dropped}
     weights = coefficient_weights(robot)  # (K, n)
-    bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference, weights,
-                                    np.maximum(1e-6 * left, EXACT * effects.peak), seed, zero_noise=False)
+    with stage(f"{robot.name}: plan's exact expansion over {robot.dof - len(gone)} joints"):
+        bases, coef, zeroed = exact_fit(dyn, robot, [j for j in range(robot.dof) if j not in gone], reference,
+                                        weights, np.maximum(1e-6 * left, EXACT * effects.peak), seed, zero_noise=False)
     alpha = multi_indices(bases)
-    rows, cols = np.nonzero(coef)
-    bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
-    diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
-    if beat is not None:
-        kept = int(np.count_nonzero(np.any(bound > PRUNE_SHARE * left, axis=1) & alpha[rows].any(axis=1)))
+    if beat is not None:  # before the (terms x joints) arrays below: a tree's plan has millions of terms
+        kept = _never_pruned(coef, alpha, weights, PRUNE_SHARE * left)
         if kept > beat:
             raise OutmatchedError(f"cannot win: at this target its exact expansion keeps at least {kept:,} terms, "
                                   f"a multiplication each, against {beat:,} operations")
+    rows, cols = np.nonzero(coef)
+    bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
+    diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
     keep = _prune(bound, PRUNE_SHARE * left, protect=diagonal)  # I_ii's constant term stays
     cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
     np.add.at(cost, cols[~keep], bound[~keep])
@@ -102,6 +109,38 @@ def compile_plan(
                                        what="plan")  # its own bound, which the target holds
     check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
     return plan
+
+
+def _within_size(robot: Robot, effects, target: np.ndarray) -> None:
+    """Before any expansion: refuse the plan whose exact expansion would exceed MAX_NODES samples
+    on the joints it cannot drop. A joint is kept where its sampled effect (a lower bound of the
+    derived one, which decides) alone exceeds DROP_SHARE of the target and the expansion's noise
+    on some joint; its axis has at least 5 basis functions (3 for a prismatic joint)."""
+    threshold = np.maximum(DROP_SHARE * target, EXACT * effects.peak) * (1 + 1e-6) + 1e-12 * effects.peak
+    structural = structural_independence(robot)
+    kept = [j for j in range(robot.dof) if j not in structural and np.any(effects.effect[j] > threshold)]
+    nodes = math.prod(3 if robot.joints[j].type == "prismatic" else 5 for j in kept)
+    if nodes > MAX_NODES:
+        raise OptionError(f"an exact plan over at least {len(kept)} joints (those no share of the target can "
+                          f"drop) needs at least {nodes:,} samples (over {MAX_NODES:,}); lock or drop joints "
+                          "(--lock), or use a grid table (no --max-error)")
+
+
+def _never_pruned(coef: np.ndarray, alpha: np.ndarray, weights: np.ndarray, limit: np.ndarray,
+                  block_bytes: int = 64 * 2**20) -> int:
+    """How many nonzero terms of a non-constant basis product have a worst torque alone over
+    `limit` (n,) on some joint (|coef| weights[c] > limit: _prune never drops them), counted a
+    block of coefficients at a time, without the (terms x joints) array."""
+    varying = np.flatnonzero(alpha.any(axis=1))
+    step = max(1, block_bytes // max(8 * len(varying), 1))
+    count = 0
+    for start in range(0, coef.shape[1], step):
+        part = np.abs(coef[varying, start : start + step])
+        over = np.zeros(part.shape, dtype=bool)
+        for i in range(len(limit)):
+            over |= part * weights[start : start + step, i] > limit[i]
+        count += int(np.count_nonzero(over & (part != 0)))
+    return count
 
 
 def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.ndarray:
