@@ -103,4 +103,19 @@ def test_build_with_v_times_every_stage_on_stderr(tmp_path):
     for stage in ("joint effects at sampled configurations", "computed form", "plan", "exact expansion",
                   "the grid the target would need"):
         assert any(stage in line and line.rstrip().endswith(" s") for line in result.stderr.splitlines()), stage
-    assert "rod3: computed form: " not in result.stdout
+    assert "rod3: computed form: " not in result.stdout and "\033[" not in result.stderr  # no status line off a terminal
+
+
+def test_a_plans_fit_over_the_reductions_joints_is_the_reductions_read_back(monkeypatch):
+    from cstab.model import expansion
+
+    calls = []
+    original = expansion.fit
+    monkeypatch.setattr(expansion, "fit", lambda *a: calls.append(a[2]) or original(*a))
+    fresh = dataclasses.replace(robot("rod1"))  # one joint, no chain: the plan's bases are the expansion's
+    plan = plan_compile.compile_plan(fresh, "1%")
+    assert len(calls) == 1  # the reduction's expansion; the plan's fit is read back
+    other = dataclasses.replace(robot("rod1"))
+    monkeypatch.setattr(step, "robot_expansion", lambda dyn, r: None)  # no expansion before: the plan fits itself
+    alone = plan_compile.compile_plan(other, "1%")
+    assert len(calls) == 2 and np.array_equal(plan.value, alone.value) and plan.terms == alone.terms

@@ -121,8 +121,9 @@ def _within_size(robot: Robot, effects, target: np.ndarray) -> None:
     kept = [j for j in range(robot.dof) if j not in structural and np.any(effects.effect[j] > threshold)]
     nodes = math.prod(3 if robot.joints[j].type == "prismatic" else 5 for j in kept)
     if nodes > MAX_NODES:
+        count = f"{nodes:,}" if nodes < 10**12 else f"{float(nodes):.3g}"
         raise OptionError(f"an exact plan over at least {len(kept)} joints (those no share of the target can "
-                          f"drop) needs at least {nodes:,} samples (over {MAX_NODES:,}); lock or drop joints "
+                          f"drop) needs at least {count} samples (over {MAX_NODES:,}); lock or drop joints "
                           "(--lock), or use a grid table (no --max-error)")
 
 
