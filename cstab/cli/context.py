@@ -5,16 +5,15 @@ Library errors (CstabError) become click errors here, at the command-line bounda
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import math
 import sys
-import time
 
 import click
 
 from ..errors import CstabError, spelled
+from ..reduce.stages import Reporter, stage
 
 
 class Context:
@@ -35,12 +34,10 @@ class Context:
     def warn(self, message: str) -> None:
         click.echo(f"warning: {message}", err=True)
 
-    @contextlib.contextmanager
     def stage(self, label: str):
-        """With -v, how long the stage `label` took (wall time, measured) on stderr once it is done."""
-        start = time.perf_counter()
-        yield
-        self.debug(f"{label}: {time.perf_counter() - start:.2f} s")
+        """A stage of the command itself (reduce/stages.py, as the library's are): inside
+        `reporting(ctx.stages())` a status line on a terminal, and with -v its wall time (measured)."""
+        return stage(label)
 
     def progress(self, label: str, total: int | None = None):
         """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
@@ -62,6 +59,37 @@ class Context:
                 state["bar"].__exit__(None, None, None)
 
         return update, close
+
+    def stages(self) -> StageReporter:
+        """A reporter of the library's stages (reduce.stages.reporting) for this command."""
+        return StageReporter(self)
+
+
+class StageReporter(Reporter):
+    """The library's stages (reduce/stages.py) on stderr: a status line with each stage and its
+    progress on a terminal (not with -q), and with -v each stage's wall time as it ends."""
+
+    def __init__(self, ctx: Context):
+        self.ctx = ctx
+        self.live = not ctx.quiet and sys.stderr.isatty()
+
+    def _status(self, text: str) -> None:
+        if self.live:
+            click.echo(f"\r{text[:150]}\033[K", nl=False, err=True)
+
+    def begin(self, path: tuple[str, ...], total: int | None) -> None:
+        self._status(f"{path[-1]} ...")
+
+    def advance(self, path: tuple[str, ...], done: int, total: int) -> None:
+        self._status(f"{path[-1]}: {done}/{total}")
+
+    def end(self, path: tuple[str, ...], seconds: float) -> None:
+        self._status("")
+        if self.live:
+            click.echo("\r", nl=False, err=True)
+        self.ctx.debug(f"{'  ' * (len(path) - 1)}{path[-1]}: {seconds:.2f} s")
+        if len(path) > 1:
+            self._status(f"{path[-2]} ...")
 
 
 def option_of(quantity: str) -> str:

@@ -6,9 +6,11 @@ computed form (computed/compile.py: RNEA specialised and pruned). Grid tables ar
 --max-error under auto: a grid certified within the target is far larger than a plan or computed
 form (the build summary says which M each interpolation mode would need, `grid_reason`);
 `--method grid --max-error E` builds that grid where it fits (grid/build.certified_build).
-A candidate that cannot be compiled, or that exceeds --budget, says why instead. A target of 0 is
-exact up to the real type's rounding (reduce/target.py): a form qualifies when nothing is pruned
-or dropped by measure and its header bound is derived, the rounding alone.
+A candidate that cannot be compiled, or that exceeds --budget, says why instead; so does a plan
+whose expansion would be too large (found before it is expanded) or that provably needs more
+operations than the computed form (found before it is pruned and checked; plan/compile.py). A
+target of 0 is exact up to the real type's rounding (reduce/target.py): a form qualifies when
+nothing is pruned or dropped by measure and its header bound is derived, the rounding alone.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import CstabError, InputError, ModelError, RefutedBound, TooLargeError, UnmetTarget, UnsupportedReal
+from ..reduce.stages import stage
 from ..reduce.target import EXACT, Target
 
 METHODS = ("auto", "grid", "plan", "compute")
@@ -57,7 +60,8 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
         if method == "plan":
             from .plan.compile import compile_plan
 
-            form = compile_plan(robot, max_error, budget, beat=beat)
+            with stage(f"{robot.name}: plan"):
+                form = compile_plan(robot, max_error, budget, beat=beat)
         else:
             from .computed.compile import compile_computation
 
@@ -134,7 +138,8 @@ def choose(robot, max_error: Target | None, budget: int | None, method: str = "a
             raise found[0].error or UnmetTarget(found[0].reason)
         raise UnmetTarget("; ".join(f"{c.method}: {c.reason}" for c in found))
     if method == "auto" and robot.payload is None:
-        found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
+        with stage(f"{robot.name}: the grid the target would need"):
+            found.append(Candidate("grid", None, reason=grid_reason(robot, fit[0].form.tolerance)))
     order = fit + [c for c in found if c.reason is not None]
     return fit[0].form, order
 
@@ -161,7 +166,7 @@ def grid_reason(robot, target) -> str:
 
     if not np.all(np.asarray(target) > 0):
         return "an exact target (0) needs an infinitely fine grid: a grid interpolates, it is never exact"
-    need = sections_needed(Dynamics(robot), robot, target)
+    need = sections_needed(Dynamics(robot), robot, target)  # the expansion the reduction made (reduce/memo.py)
     if need is None:
         return "no exact expansion of this robot's coefficients, so no certified grid"
     axes = len([j for j in robot.joints])
