@@ -242,3 +242,51 @@ def test_no_library_error_is_told_apart_by_its_message_text():
     found = [f"{p.relative_to(ROOT.parent)}: {m.group(0)}" for p in ROOT.rglob("*.py")
              for m in re.finditer(r"(==|!=|\bin)\s*str\((exc|error|e)\)|str\((exc|error|e)\)\s*(==|!=)", p.read_text())]
     assert not found, found
+
+
+READS = {  # folder -> the folders its modules may import (docs/architecture.md, "Which folder reads which")
+    "model": set(),
+    "reduce": {"model"},
+    "forms": {"model", "reduce"},
+    "cgen": {"model", "reduce", "forms"},
+    "files": {"model", "reduce", "forms", "cgen"},
+    "fit": {"model", "forms", "files"},
+    "analysis": {"model", "reduce", "forms", "cgen", "files", "fit"},
+    "cli": {"model", "reduce", "forms", "cgen", "files", "fit", "analysis"},
+}
+WRITERS = ("__init__.py", "c.py", "hdf5.py", "summary.py")  # a form family's writers: they fill cgen/ and files/
+SHARED = {"errors", "units", "resources", "version"}  # top-level modules every folder reads; they read no folder
+
+
+def test_each_folder_reads_only_the_folders_the_architecture_document_lists():
+    known = set(_modules())
+    broken = []
+    for name, path in _modules().items():
+        parts = name.split(".")
+        if len(parts) < 2 or name == "cstab.__main__":  # the front door reads any folder
+            continue
+        here = parts[1]
+        for target in _imports(name, path, known):
+            there = target.split(".")[1] if "." in target else ""
+            if there in ("", here) or there in SHARED:
+                continue
+            if here in SHARED:  # errors, units, resources, version read no folder
+                broken.append((name, target))
+                continue
+            allowed = READS.get(here, set())
+            family_writer = (here == "forms" and path.parent.parent.name == "forms" and path.name in WRITERS
+                             and there in ("cgen", "files"))
+            header_reader = name in ("cstab.forms.choose", "cstab.forms.native") and there == "cgen"
+            if there not in allowed and not family_writer and not header_reader:
+                broken.append((name, target))
+    assert not broken, broken
+
+
+def test_the_architecture_document_states_the_folder_rule_the_test_checks():
+    text = (ROOT.parent / "docs" / "architecture.md").read_text()
+    table = text.split("## Which folder reads which", 1)[1].split("\n## ", 1)[0]
+    for folder, reads in READS.items():
+        row = re.search(rf"^\| `{folder}/` \| ([^|]*) \|", table, re.M)
+        assert row, folder
+        listed = set(re.findall(r"`(\w+)/`", row.group(1)))
+        assert listed == reads, (folder, listed, reads)
