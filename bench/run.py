@@ -247,7 +247,7 @@ def bench_cortex_m3() -> None:
     (Cortex-M3, no FPU: float and double by libgcc's soft-float routines), at 1%, every part."""
     from cstab.analysis.firmware import measure, missing_tools
     from cstab.forms.computed.compile import compile_computation
-    from cstab.model.coefficients import PARTS
+    from cstab.forms.parts import BUILTIN as PARTS
     from cstab.model.robots import load_robot
 
     print("\n== 7. Cortex-M3 (QEMU mps2-an385, no FPU): fixed32 vs float vs double, computed form at 1% "
@@ -482,7 +482,7 @@ def bench_native(count: int = 10_000) -> None:
     from cstab.forms.computed.compile import compile_computation
     from cstab.forms.native import CACHE, compiler, enabled
     from cstab.forms.plan.compile import compile_plan
-    from cstab.model.coefficients import PARTS
+    from cstab.forms.parts import BUILTIN as PARTS
 
     print(f"\n== 8. Python at C speed: UR5, {count:,} states, form.<part>(...) through the form's header compiled")
     print("   for this host (ctypes) vs the numpy path (native=False) vs Pinocchio's Python loop, one call per")

@@ -47,3 +47,11 @@ class TableError(CstabError):
 
 class OutputError(CstabError):
     """An output file cannot be written where it was asked for."""
+
+
+class PartError(CstabError):
+    """A part (forms/parts.py) asked of a header or form that does not compute it."""
+
+
+class UnknownPart(PartError):
+    """A part name (--parts, eval --quantity, form.part) that no registered part has."""

@@ -64,7 +64,7 @@ def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
 
 
 def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_counted():
-    from cstab.model.coefficients import PARTS
+    from cstab.forms.parts import BUILTIN as PARTS
 
     m = measure(compile_plan(robot("rod3"), "1%"), count=8, parts=PARTS)
     assert set(m["parts_measured"]) == set(PARTS)
@@ -106,7 +106,7 @@ def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_flo
     """--real fixed32 at 1% on QEMU's mps2-an385 (Cortex-M3, no FPU): every part bit for bit the
     host's fixed32 evaluation (`cstab eval --mode fixed32`), no __aeabi_f*/__aeabi_d* routine in the
     image, and at most 0.25x the instructions of the float header (soft float) of the same form."""
-    from cstab.model.coefficients import PARTS
+    from cstab.forms.parts import BUILTIN as PARTS
 
     form = compile_computation(robot(name), "1%")
     fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)

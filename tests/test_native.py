@@ -20,7 +20,7 @@ from cstab.cgen import generate
 from cstab.forms import native
 from cstab.forms.computed.fixed import fixed_plan, formats, to_fixed
 from cstab.forms.grid.c import native_target
-from cstab.model.coefficients import PARTS
+from cstab.forms.parts import BUILTIN as PARTS
 
 
 @pytest.fixture

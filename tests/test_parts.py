@@ -16,7 +16,7 @@ from test_compute import computed, subject
 
 from cstab.cgen import generate, header_rounding
 from cstab.forms.plan.compile import compile_plan
-from cstab.model.coefficients import PARTS
+from cstab.forms.parts import BUILTIN as PARTS
 from cstab.model.dynamics import Dynamics
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation

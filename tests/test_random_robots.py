@@ -18,7 +18,8 @@ from random_robots import is_tree, random_urdf_file
 
 from cstab.errors import OptionError
 from cstab.forms.choose import choose
-from cstab.model.coefficients import MATRIX_PARTS, PARTS
+from cstab.forms.parts import BUILTIN as PARTS
+from cstab.forms.parts import part as part_named
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
@@ -142,7 +143,7 @@ def test_random_robot_parts_stay_within_their_bounds(seed):
             for part in PARTS[1:]:
                 truth = dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(form.part(part, q, qd, mode) - truth)
-                err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+                err = part_named(part).measure(err).max(axis=0)
                 limit = bounds[part] + SLACK * np.abs(truth).max() + SLACK
                 assert np.all(err <= limit), (f"seed {seed}: the {method} form's {part} in {mode} exceeds its bound "
                                               f"{(err / limit).max():.3g}x")

@@ -9,7 +9,8 @@ import pytest
 from conftest import exact, random_states, robot, table
 
 from cstab.forms.grid.build import build
-from cstab.model.coefficients import MATRIX_PARTS, PARTS
+from cstab.forms.parts import BUILTIN as PARTS
+from cstab.forms.parts import part as part_named
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
@@ -130,5 +131,5 @@ def test_a_joint_held_by_a_structure_true_to_1e_9_carries_a_derived_bound_that_h
             for part in PARTS[1:]:
                 truth = dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(c.form.part(part, q, qd, mode) - truth)
-                err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+                err = part_named(part).measure(err).max(axis=0)
                 assert np.all(err <= bounds[part] + 1e-12 * np.abs(truth).max() + 1e-12), (c.method, mode, part)

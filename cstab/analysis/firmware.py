@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CstabError
-from ..model.coefficients import PARTS
+from ..forms.parts import part as part_named
+from ..forms.parts import primitive
 from ..resources import data_dir
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm", "make")
@@ -130,8 +131,7 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
     timing = next(([int(x, 16) for x in r[1:]] for r in rows if r and r[0] == "ticks"), None)
     if timing is None or not values or any(len(v) != len(q) for v in values.values()) or set(values) != set(ticks):
         raise FirmwareError(f"the firmware printed no timing or too few values: {(done.stdout + done.stderr)[-300:]!r}")
-    parts = {part: np.array(v).reshape(len(q), n, n) if part.endswith("matrix") else np.array(v)
-             for part, v in values.items()}
+    parts = {part: part_named(part).shaped(np.array(v).reshape(len(q), -1), n) for part, v in values.items()}
     instructions = {part: (t - timing[1]) * (LOOP_INSTRUCTIONS / timing[2]) / timing[3] for part, t in ticks.items()}
     symbols = subprocess.run(["arm-none-eabi-nm", "--print-size", str(work / "fw.elf")], capture_output=True,
                              text=True, check=True).stdout.splitlines()
@@ -158,12 +158,12 @@ def host_eval(form, q, qd, qdd, work: Path, part: str = "torque", mode: str | No
         write(form, work / "form.h5", force=True)
     np.savetxt(work / "states.csv", np.hstack([q, qd, qdd]), delimiter=",", fmt="%.17g")
     done = subprocess.run([sys.executable, "-m", "cstab", "eval", str(work / "form.h5"), "--states",
-                           str(work / "states.csv"), "--quantity", part.replace("_", "-"),
+                           str(work / "states.csv"), "--quantity", part_named(part).quantity,
                            *(["--mode", mode] if mode else [])],
                           capture_output=True, text=True, check=True, timeout=300)
     values = np.array([[float(x) for x in line.split(",")] for line in done.stdout.split()[1:]])  # under the header
     n = q.shape[1]
-    return values.reshape(len(q), n, n) if part.endswith("matrix") else values
+    return part_named(part).shaped(values, n)
 
 
 def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: bool = False,
@@ -214,7 +214,7 @@ def check(robot, max_error: str, real: str = "float", target: str = "cortex-m4f"
     forms = [(c.method, c.form) for c in candidates if c.form is not None] + [(f"default ({chosen.kind})", chosen)]
     lines = []
     for label, form in forms:
-        m = measure(form, real=real, via_cli=True, parts=PARTS, target=target)
+        m = measure(form, real=real, via_cli=True, parts=primitive(), target=target)
         helpers = (f"soft-float helpers linked: {', '.join(m['float_helpers'])}" if m["float_helpers"]
                    else "no soft-float helper linked")
         lines.append(f"target {target} {robot.name} {label} ({real}): max |target - host| {m['max_difference']:.3g} "

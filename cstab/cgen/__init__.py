@@ -13,13 +13,14 @@ from functools import singledispatch
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import OptionError, PartError
 from ..forms import load_families
-from ..model.coefficients import PARTS
+from ..forms import parts as registry
+from ..forms.reals import REALS as REAL_TYPES
 from .header import REALS, c_name, check_name, check_real, header_bytes, literal
 
-__all__ = ["REALS", "c_name", "check_name", "check_parts", "generate", "header_bound", "header_bytes",
-           "header_loaded", "header_rounding", "literal", "operation_count", "register"]
+__all__ = ["REALS", "c_name", "check_name", "check_parts", "default_parts", "generate", "header_bound",
+           "header_bytes", "header_loaded", "header_parts", "header_rounding", "literal", "operation_count", "register"]
 
 _GENERATE = singledispatch(lambda form, *args: _unsupported(form))
 _OPERATIONS = singledispatch(lambda form, *args: _unsupported(form))
@@ -29,7 +30,7 @@ _ROUNDING = singledispatch(lambda form, *args: _unsupported(form))
 def register(cls: type, *, generate: Callable | None = None, operation_count: Callable | None = None,
              rounding: Callable | None = None) -> None:
     """The C emitter of the form class `cls` (its subclasses too): `generate(form, name, real, interp,
-    filename, parts) -> str` (a function for each of `parts`, model.coefficients.PARTS),
+    filename, parts) -> str` (a function for each primitive part of `parts`, forms/parts.py),
     `operation_count(form, interp, real, part) -> dict` and, for forms whose header rounding is
     bounded apart from the form, `rounding(form, real, interp, part) -> (n,) [N·m or N]`."""
     for table, fn in ((_GENERATE, generate), (_OPERATIONS, operation_count), (_ROUNDING, rounding)):
@@ -42,25 +43,38 @@ def _unsupported(form):
 
 
 def generate(form, name: str | None = None, real: str = "float", interp: str = "linear",
-             filename: str | None = None, parts: tuple[str, ...] = PARTS) -> str:
+             filename: str | None = None, parts: tuple[str, ...] | None = None) -> str:
     """The whole header for `form`: C99, freestanding, byte-reproducible, with a function for each
-    of `parts` (model.coefficients.PARTS, all by default). `interp` is a grid's."""
+    of `parts` (forms/parts.py; by default every part `real` has) and for the parts these are
+    derived from. `interp` is a grid's."""
     check_real(real)
+    parts = default_parts(real) if parts is None else parts
     check_parts(parts)
+    unsupported = [p for p in parts if real not in registry.part(p).reals]
+    if unsupported:
+        raise PartError(f"--parts {','.join(unsupported)}: not computed in {real}; use --real "
+                          + " or ".join(registry.part(unsupported[0]).reals))
+    parts = registry.closure(parts)
     load_families()
     name = check_name(name) if name else c_name(form.robot)
     text = _GENERATE(form, name, real, interp, filename, tuple(parts))
     if getattr(form, "payload_basis", None) is None:
         return text
-    if real == "fixed32":
+    if not REAL_TYPES[real].floating:
         raise OptionError("--payload: the loaded functions are float or double; use --real float or double")
     from . import loaded
 
+    loadable = tuple(p for p in parts if registry.part(p).loadable)
     before, after = loaded.sections(
-        form, name, real, parts,
+        form, name, real, loadable,
         lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
         header_loaded(form, real, interp))
     return before + text + after
+
+
+def default_parts(real: str) -> tuple[str, ...]:
+    """The parts a header in `real` holds unless --parts says otherwise: every one it has."""
+    return tuple(p.name for p in registry.parts() if real in p.reals)
 
 
 def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
@@ -74,19 +88,24 @@ def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarr
 
 
 def check_parts(parts) -> None:
-    unknown = [part for part in parts if part not in PARTS]
+    known = registry.names()
+    unknown = [part for part in parts if part not in known]
     if unknown or not parts:
-        raise OptionError(f"--parts {','.join(parts)}: choose among {', '.join(PARTS)}")
+        raise OptionError(f"--parts {','.join(parts)}: choose among {', '.join(known)}")
 
 
 def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
+    p = registry.part(registry.base_name(part))
+    if p.derived:  # its dependencies' functions, then its own arithmetic
+        counts = [operation_count(form, interp, real, d) for d in p.depends] + [p.operations(form.dof)]
+        return {k: sum(c[k] for c in counts) for k in ("multiplications", "additions")}
     basis = getattr(form, "payload_basis", None)
-    if basis is not None and part.endswith("_loaded"):
+    if basis is not None and part.endswith(registry.LOADED):
         from . import loaded
 
-        base = part.removesuffix("_loaded")
+        base = registry.base_name(part)
         return loaded.operation_count(form, [_OPERATIONS(f, interp, real, base) for f in basis.forms],
                                       _OPERATIONS(form, interp, real, base), base)
     return _OPERATIONS(form, interp, real, part)
@@ -98,6 +117,23 @@ def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.nd
     Python), a fitted robot's friction rounding for computed forms (rounded as the header already)."""
     load_families()
     return _ROUNDING(form, real, interp, part)
+
+
+def header_parts(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
+    """Part -> (rows,) the certified bound of each part's function in a `real` header of `form`
+    (the form's bound in the mode the header evaluates plus header_rounding; a derived part's from
+    those, its own rounding in `real` included), as the header's comment prints them; None where
+    the form has no derived bound."""
+    from .header import derived_parts
+
+    load_families()
+    mode = real if real in form.modes else interp if interp in form.modes else form.modes[0]
+    own = form.certified_parts(mode)
+    if own is None:
+        return None
+    primitive = registry.primitive()
+    bounds = {part: b + _ROUNDING(form, real, mode, part) for part, b in own.items() if part in primitive}
+    return derived_parts(form, "", real, interp, {part: "" for part in bounds}, bounds, registry.names())[1]
 
 
 def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:

@@ -12,13 +12,16 @@ import re
 import numpy as np
 
 from ..errors import OptionError
-from ..units import per_joint
+from ..units import per_joint, upward
 from ..forms.base import Form
-from ..model.coefficients import PART_UNITS, PARTS
+from ..forms import parts as registry
+from ..forms.parts import LOADED, base_name
+from ..forms.reals import REALS as REAL_TYPES
 from ..resources import render
 from ..version import __version__
 
-REALS = {"float": (np.float32, ".9g", "f"), "double": (np.float64, ".17g", "")}
+# real type -> (numpy type, literal format, literal suffix) of the floating ones (forms/reals.py)
+REALS = {name: (r.dtype, r.digits, r.suffix) for name, r in REAL_TYPES.items() if r.floating}
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
 # reduction, the two minimax polynomials, and the branchless quadrant. It is static inline: UR5's
 # torque on a Cortex-M4F takes 771 instructions with it called (its results stored and loaded
@@ -27,7 +30,7 @@ SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
                      "float": {"multiplications": 18, "additions": 13},
                      # integer (templates/sincos_fixed32.c.in): phase, theta, theta^2; sin; cos; quadrant
                      "fixed32": {"multiplications": 13, "additions": 14}}
-ITEMSIZE = {"float": 4, "double": 8, "fixed32": 4}  # [bytes] of a stored number, per --real
+ITEMSIZE = {name: r.itemsize for name, r in REAL_TYPES.items()}  # [bytes] of a stored number, per --real
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
@@ -44,7 +47,7 @@ def check_name(name: str) -> str:
 
 
 def check_real(real: str) -> None:
-    if real not in ITEMSIZE:
+    if real not in REAL_TYPES:
         raise OptionError(f"--real {real!r}: choose float, double or fixed32")
 
 
@@ -108,40 +111,26 @@ def in_range(t: Form, p: str) -> str:
     return "\n".join(body) + "\n    return 1;\n"
 
 
-# What each part's function computes, and its arguments after the name (R: the real type).
-SIGNATURES = {
-    "torque": ("Torques tau [N·m or N] at positions q [rad or m], velocities qd [rad/s or m/s]\n"
-               "   and accelerations qdd [rad/s² or m/s²]; each array has CSTAB_{NAME}_DOF entries.",
-               ("const R q[]", "const R qd[]", "const R qdd[]", "R tau[]")),
-    "gravity": ("Gravity torques g = G(q) [N·m or N]: what holds the arm still at q.",
-                ("const R q[]", "R g[]")),
-    "mass_matrix": ("Mass matrix M(q) [kg·m² or kg]: CSTAB_{NAME}_DOF * CSTAB_{NAME}_DOF entries, row-major,\n"
-                    "   full and symmetric (M[i * DOF + j] = M[j * DOF + i]).",
-                    ("const R q[]", "R M[]")),
-    "coriolis": ("Coriolis and centrifugal torques cor_i = c_i = sum_{j<=k} C_ijk(q) qd_j qd_k [N·m or N]:\n"
-                 "   tau = M qdd + c + g (+ friction, for a fitted robot).",
-                 ("const R q[]", "const R qd[]", "R cor[]")),
-    "coriolis_matrix": ("Coriolis matrix C(q, qd) [N·m·s or N·s], row-major, DOF * DOF: the Christoffel\n"
-                        "   matrix C_ij = sum_k Gamma_ijk qd_k (Gamma_ijk = C_ijk / 2 for j != k, Gamma_ijj = C_ijj),\n"
-                        "   so C qd = c and C + C^T = dM/dt.",
-                        ("const R q[]", "const R qd[]", "R C[]")),
-    "friction": ("Joint friction [N·m or N] identified by cstab fit, at velocities qd; torque() adds it,\n"
-                 "   the other parts do not.", ("const R qd[]", "R f[]")),
-}
+# The friction's function: not a part (forms/parts.py), a fitted robot's addition to the torque.
+FRICTION = ("Joint friction [N·m or N] identified by cstab fit, at velocities qd; torque() adds it,\n"
+            "   the other parts do not.", ("const R qd[]", "R f[]"))
 
 
-LOADED = "_loaded"  # suffix of a part's function that carries a payload (build --payload)
-
-
-def loaded_signature(part: str) -> tuple[str, tuple[str, ...]]:
+def loaded_signature(name: str) -> tuple[str, tuple[str, ...]]:
     """A loaded part's comment and arguments: the plain part's, the load before the output."""
-    args = SIGNATURES[part][1]
-    return (f"As cstab_{{name}}_{part}, carrying the load *load on the payload frame (cstab_{{name}}_payload).",
+    args = registry.part(name).arguments()
+    return (f"As cstab_{{name}}_{name}, carrying the load *load on the payload frame (cstab_{{name}}_payload).",
             args[:-1] + ("const P *load",) + args[-1:])
 
 
-def _signature(part: str) -> tuple[str, tuple[str, ...]]:
-    return loaded_signature(part[: -len(LOADED)]) if part.endswith(LOADED) else SIGNATURES[part]
+def _signature(function: str) -> tuple[str, tuple[str, ...]]:
+    """(comment, arguments) of a header's function: a part's, its loaded variant's, or the friction's."""
+    if function == "friction":
+        return FRICTION
+    if function.endswith(LOADED):
+        return loaded_signature(base_name(function))
+    p = registry.part(function)
+    return p.about, p.arguments()
 
 
 def signature(p: str, part: str, end: str) -> str:
@@ -160,29 +149,39 @@ def signature(p: str, part: str, end: str) -> str:
 
 def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[str]:
     """The header comment's rows of each part's certified bound (the torque's has its own rows)."""
-    parts = [part for part in parts if part in PARTS[1:]]
+    parts = [name for name in registry.names() if name in parts and name != "torque"]
     if not parts:
         return []
     if bounds is None:
         return ["parts:        " + ", ".join(parts) + ": not bounded (no exact expansion of the coefficients)"]
     rows = ["parts:        certified per row over the ranges and state bounds, this header's rounding included:"]
-    for part in parts:
-        rows.append(f"  {part} [{PART_UNITS[part]}]:")
-        rows.append("    " + per_joint(form.joints, bounds[part]))
+    for name in parts:
+        rows.append(f"  {name} [{registry.part(name).unit}]:")
+        rows.append("    " + (row_text(form, name, bounds[name]) if name in bounds else "not bounded"))
     return rows
+
+
+def row_text(form: Form, name: str, bound: np.ndarray) -> str:
+    """A part's bound per row as printed: 'j1 0.0123, j2 4.56e-05' (rounded up, per row name)."""
+    p = registry.part(name)
+    if p.rows(form.dof) == form.dof:
+        return per_joint(form.joints, bound)
+    return ", ".join(f"{r} {upward(b)}" for r, b in zip(p.row_names(form.joints), bound))
 
 
 def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: str, about: list[str],
              interp: str, evaluation: str, bodies: dict[str, str], part_bounds: dict[str, np.ndarray] | None = None,
              grid: str = "", constants: str = "", table: str = "", macros: str = "",
-             bounds_frac: int | None = None, payload: object = None) -> str:
+             bounds_frac: int | None = None, payload: object = None, parts: tuple[str, ...] = ()) -> str:
     """templates/header.h.in filled: the slots every form fills alike, and the form's own: the
-    body of each part's function in `bodies` (model.coefficients.PARTS order; the torque gets the
+    body of each part's function in `bodies` (forms/parts.py order; the torque gets the
     friction of a fitted robot added, and a fitted robot gets its friction function), and the
     parts' certified bounds in the comment (`part_bounds`, part -> (n,), or None: not bounded).
     With `payload` (a PayloadSpec; bodies then hold <part>_loaded functions) the header has the
-    load's struct and cstab_<name>_payload_in_range()."""
+    load's struct and cstab_<name>_payload_in_range(). The derived parts among `parts`
+    (forms/parts.py) whose dependencies `bodies` holds get their functions here, calling those."""
     p = f"cstab_{name}"
+    bodies, part_bounds = derived_parts(form, p, real, interp, bodies, part_bounds, parts)
     about = about + part_rows(form, part_bounds, bodies)
     friction = form.provenance.friction
     bodies = dict(bodies)
@@ -213,7 +212,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     text = render(
         "header.h.in", file=filename or f"{name}.h", title=title, robot=form.robot, version=__version__,
         about=comment(about), NAME=name.upper(), name=name, INTERP=interp.upper(), evaluation=evaluation,
-        dof=form.dof, table_bytes=header_bytes(form, real), real="int32_t" if real == "fixed32" else real, parts=parts,
+        dof=form.dof, table_bytes=header_bytes(form, real), real=REAL_TYPES[real].c_type, parts=parts,
         joint_names=", ".join(c_string(n) for n in form.joint_names),
         lower=lower, upper=upper,
         periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid, constants=constants, table=table,
@@ -226,13 +225,39 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     return text.replace("@DIGEST@", digest)
 
 
+def derived_parts(form: Form, p: str, real: str, interp: str, bodies: dict[str, str],
+                  bounds: dict[str, np.ndarray] | None, parts) -> tuple[dict[str, str], dict | None]:
+    """(bodies, bounds) with each derived part of `parts` the header's real type has: its body from
+    its dependencies' functions, and its bound from theirs (the header's, rounding included) and
+    their magnitudes, in the header's arithmetic (forms/parts.py)."""
+    wanted = [registry.part(n) for n in registry.derived() if n in parts]
+    wanted = [d for d in wanted if real in d.reals and all(x in bodies for x in d.depends)]
+    if not wanted:
+        return bodies, bounds
+    from ..reduce.economies import state_bounds
+
+    bodies, bounds = dict(bodies), None if bounds is None else dict(bounds)
+    mode = real if real in form.modes else interp if interp in form.modes else form.modes[0]
+    velocity, acceleration = state_bounds(form)
+    for d in wanted:
+        bodies[d.name] = d.c_body(p, form.dof, REAL_TYPES[real])
+        if bounds is None:
+            continue
+        magnitudes = {x: form.part_magnitude(x, mode) for x in d.depends}
+        if any(m is None for m in magnitudes.values()):
+            continue
+        magnitudes = {x: m + bounds[x] for x, m in magnitudes.items()}
+        bounds[d.name] = registry.derived_bound(d, bounds, magnitudes, velocity, acceleration, REAL_TYPES[real].unit)
+    return bodies, bounds
+
+
 def friction_rounding(form: Form, real: str, magnitude: np.ndarray) -> np.ndarray:
     """(n,) what adding the friction costs in `real` [N·m or N]: its own rounding, and the final
     addition's, u |tau + tau_f| <= u (magnitude + |tau_f|), `magnitude` bounding |tau| without it."""
     friction = form.provenance.friction
     if friction is None:
         return np.zeros(form.dof)
-    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    unit = REAL_TYPES[real].unit
     velocity = np.array([j.velocity for j in form.joints])
     return friction.rounding(unit, velocity) + unit * (magnitude + friction.magnitude(velocity))
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.coefficients import PARTS
+from ..forms import parts as registry
 from ..units import per_joint
-from .header import SIGNATURES, literal, payload_struct, signature
+from .header import literal, payload_struct, signature
 
 WEIGHTS_OPERATIONS = {"multiplications": 3 + 3 + 9 + 6 + 100, "additions": 2 + 6 + 3 + 100}  # pi(load), then Phi^-1 pi
 
@@ -35,7 +35,7 @@ def sections(form, name: str, real: str, parts, generate, bounds: dict[str, np.n
         before.append(f"#if defined(CSTAB_{P}_IMPLEMENTATION) && !defined({macro})\n#define {macro}\n#endif\n")
     for j, point in enumerate(basis.forms):
         before.append(generate(point, point_name(name, j), parts))
-    return "".join(before), loaded_section(form, name, real, [p for p in PARTS if p in parts], bounds)
+    return "".join(before), loaded_section(form, name, real, [p for p in registry.loadable() if p in parts], bounds)
 
 
 def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
@@ -54,11 +54,11 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
     matrix = ",\n".join("        {" + ", ".join(literal(v, real) for v in row) + "}" for row in inverse)
     declarations, definitions = [], []
     for part in parts:
-        loaded = f"{part}_loaded"
-        about = SIGNATURES[part][1]
+        loaded = registry.loaded_name(part)
+        about = registry.part(part).arguments()
         args = [a.split()[-1].rstrip("[]") for a in about[:-1]]
         out = about[-1].split()[-1].rstrip("[]")
-        size = n * n if part.endswith("matrix") else n
+        size = registry.part(part).size(n)
         body = [f"    {p}_real w[10], x[{size}];", "    int i;", f"    {p}_payload_weights(load, w);",
                 f"    {p}_{part}({', '.join(args + [out])});"]
         for j in range(len(basis.forms)):
@@ -92,7 +92,7 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
 
 def operation_count(form, point_counts: list[dict[str, int]], own: dict[str, int], part: str) -> dict[str, int]:
     """Operations of <part>_loaded: the part, each point's part, the weights, and the weighted sums."""
-    size = form.dof * form.dof if part.endswith("matrix") else form.dof
+    size = registry.part(part).size(form.dof)
     points = len(point_counts)
     return {"multiplications": own["multiplications"] + sum(c["multiplications"] for c in point_counts)
             + WEIGHTS_OPERATIONS["multiplications"] + points * size,

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..forms import parts as registry
 from ..forms.base import Form
+from ..forms.reals import REALS as REAL_TYPES
 from ..units import per_joint, upward
 from ..model.coefficients import C, G, I
 from ..reduce.economies import CONSTANT, TABULATED, coefficient_weights, state_bounds
-from .header import REALS, c_list, friction_rounding, header_bytes, literal
+from .header import c_list, friction_rounding, header_bytes, literal
 
 
 def constants(t: Form, p: str, real: str) -> str:
@@ -112,18 +114,18 @@ def bound_rows(t, bound: np.ndarray, real: str, interp: str) -> list[str]:
 def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str = "torque",
                    moved: np.ndarray | None = None) -> np.ndarray:
     """(n,) bound of what computing in `real` adds [N·m or N] (or the part's per-row measure,
-    model.coefficients.PART_UNITS): every stored number rounds once (relative u) and every
+    forms/parts.py): every stored number rounds once (relative u) and every
     operation once; a coefficient's value is a sum of at most S weighted numbers (`spread`),
     each at most its largest magnitude (`size`) times the interpolant's overshoot, and the
     part sums its terms: so at most (S + 3 + terms of the row) u per unit of sum_c max|c|
     times its worst multiplier; `moved` (K,) adds what each coefficient's value moves when the
     header's rounding of q moves where it is read (a grid's node coordinate)."""
-    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    unit = REAL_TYPES[real].unit
     if part == "torque":
         weights = coefficient_weights(t)
     else:
         velocity, acceleration = state_bounds(t)
-        weights = t.coefficients.part_weights(part, velocity, acceleration)
+        weights = registry.part(part).weights(t.coefficients, velocity, acceleration)
     terms = (weights > 0).sum(axis=0)  # (n,) terms per row
     magnitude = size @ weights  # (n,) bound of the row without friction
     out = (unit * (spread + 3)[:, None] * size[:, None] * weights).sum(axis=0) + unit * terms * magnitude
@@ -132,7 +134,7 @@ def rounding_bound(size: np.ndarray, spread: np.ndarray, t, real: str, part: str
     return out + friction_rounding(t, real, magnitude) if part == "torque" else out
 
 
-# --- the model's parts from the same coefficients (model.coefficients.PARTS) ----------------------
+# --- the model's parts from the same coefficients (forms/parts.py) --------------------------------
 def sources(t: Form, p: str) -> dict[int, str]:
     """Coefficient position -> its C expression: c[col] (tabulated, the col-th in canonical order)
     or p_constants[k]; pruned coefficients have none (they are 0)."""

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import OptionError
+from ..forms.reals import REALS
 from .context import library_errors, to_json
 from .options import (
     OutputSpec,
@@ -81,7 +82,7 @@ def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
         raise OptionError("--payload with --method grid --max-error: a certified grid and ten more for the payload's "
                           "point masses would be far larger still; give --resolution M without --max-error, or "
                           "--method plan or compute")
-    if out.real == "fixed32":
+    if not REALS[out.real].floating:
         raise OptionError("--payload: the loaded functions are computed in float or double; use --real float or "
                           "double, or build without --payload")
 
@@ -110,8 +111,8 @@ class Target:
                               "(eval --quantity reads any)")
         if budget is not None and max_error is None:
             raise OptionError("--budget goes with --max-error")
-        if given("real") and out.real == "fixed32" and (method in ("grid", "plan") or (max_error is None and
-                                                                                       method != "compute")):
+        family = method if method in ("grid", "plan", "compute") else "grid" if max_error is None else None  # auto
+        if given("real") and family is not None and not REALS[out.real].supports(family):
             raise OptionError("--real fixed32 is emitted for computed forms only: add --max-error E (or --method "
                               "compute)")
         return fmt

@@ -12,7 +12,17 @@ from ..errors import OptionError
 from .context import library_errors
 from .options import format_option, interp_option, payload_option, table_path_argument
 
-QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix")
+
+
+def parse_quantity(ctx, param, value: str) -> str:
+    """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix)."""
+    from ..errors import UnknownPart
+    from ..forms.parts import part
+
+    try:
+        return part(value).name
+    except UnknownPart as exc:
+        raise click.BadParameter(str(exc)) from None
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
@@ -77,9 +87,10 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
                    "computed form's real type (double, float: every operation rounded as a float header does); "
                    "default: the form's first (`cstab inspect` lists them).")
 @interp_option("How a grid table interpolates between nodes: --mode for grids.", default=None)
-@click.option("--quantity", type=click.Choice(QUANTITIES), default="torque", show_default=True,
+@click.option("--quantity", default="torque", show_default=True, callback=parse_quantity, metavar="PART",
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
-                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
+                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
+                   "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
                    "n*n values a row, row-major.")
 @payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
                 "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
@@ -136,7 +147,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
                               "with --payload LINK --max-error E")
         if not t.payload_in_range(payload):
             click.echo(f"warning: {t.payload.describe(payload)}", err=True)
-    part = quantity.replace("-", "_")
+    part = quantity
     if part == "torque":
         values = t.torque(q, qd, qdd, mode, payload)
     else:
@@ -151,6 +162,6 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
 
 def output_columns(joints: list[str], part: str) -> list[str]:
     """eval's CSV header: the joint names, or ROW:COLUMN joint pairs of a matrix (row-major)."""
-    if part.endswith("matrix"):
-        return [f"{a}:{b}" for a in joints for b in joints]
-    return list(joints)
+    from ..forms.parts import part as part_named
+
+    return part_named(part).columns(joints)

@@ -295,18 +295,21 @@ class OutputSpec:
     interp: str
     force: bool
     summary: str
-    parts: tuple[str, ...]  # the header's functions (model.coefficients.PARTS)
+    parts: tuple[str, ...] | None  # the header's functions (forms/parts.py); None: every one
 
 
-def parse_parts(ctx, param, value: str) -> tuple[str, ...]:
-    """--parts torque,gravity,...: the model's parts a header holds, in PARTS order."""
-    from ..model.coefficients import PARTS
+def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
+    """--parts torque,gravity,...: the model's parts a header holds (forms/parts.py), in their order;
+    None (not given): every part the header's real type has."""
+    from ..forms.parts import names as known
 
+    if value is None:
+        return None
     names = [x.strip().replace("-", "_") for x in value.split(",") if x.strip()]
-    unknown = [x for x in names if x not in PARTS]
+    unknown = [x for x in names if x not in known()]
     if unknown or not names:
-        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(PARTS)}")
-    return tuple(part for part in PARTS if part in names)
+        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known())}")
+    return tuple(part for part in known() if part in names)
 
 
 def output_options(func):
@@ -326,10 +329,9 @@ def output_options(func):
         force_option("Overwrite an existing output file."),
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
                          help="How to print what was built (json: as `cstab inspect --format json`)."),
-        click.option("--parts", default="torque,gravity,mass_matrix,coriolis,coriolis_matrix", show_default=True,
-                     callback=parse_parts, metavar="PART,...",
+        click.option("--parts", default=None, callback=parse_parts, metavar="PART,...",
                      help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
-                          "(firmware that needs only gravity: --parts gravity)."),
+                          "(firmware that needs only gravity: --parts gravity); default: every part."),
     ])
 
 

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..forms import load_families
 from ..forms.base import Form
-from ..model.coefficients import PART_UNITS, PARTS, memo_entries_per_node
+from ..forms import parts as registry
+from ..model.coefficients import memo_entries_per_node
 from ..reduce.economies import DERIVED, is_exact
 from ..units import upward
 
@@ -29,10 +30,12 @@ def summary(form: Form) -> dict:
     bounds = {mode: form.certified_parts(mode) for mode in form.modes}
     bounds = {mode: b for mode, b in bounds.items() if b is not None}
     if bounds:
-        out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()}
-                                        for part in PARTS}
+        out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()
+                                               if part in b}
+                                        for part in registry.names() if any(part in b for b in bounds.values())}
     try:
-        out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part) for part in PARTS}
+        out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part)
+                                   for part in registry.names()}
     except (KeyError, TypeError):  # a form without part programs (an older file), or no C emitter
         pass
     if form.payload_basis is not None:
@@ -55,9 +58,10 @@ def _payload_basis(form: Form) -> dict:
     basis = form.payload_basis
     bounds = {mode: form.certified_loaded(mode) for mode in form.modes}
     return payload_box(form) | {"point_forms": len(basis.forms), "point_bytes": basis.bytes,
-            "operations": {part: operation_count(form, form.modes[0], "float", f"{part}_loaded") for part in PARTS},
+            "operations": {part: operation_count(form, form.modes[0], "float", registry.loaded_name(part))
+                           for part in registry.loadable()},
             "certified_error": {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items() if b is not None}
-                                for part in PARTS}}
+                                for part in registry.loadable()}}
 
 
 def provenance(form: Form) -> dict:
@@ -215,10 +219,10 @@ def _part_lines(form: Form, s: dict) -> list[str]:
         return []
     mode = form.modes[0]
     lines = [f"parts    operations per call (float) and the largest certified bound per row ({mode}):"]
-    for part in PARTS:
+    for part in registry.names():
         count = ops[part]["multiplications"] + ops[part]["additions"]
-        bound = (f"{upward(max(bounds[part][mode]))} [{PART_UNITS[part]}]" if bounds and mode in bounds[part]
-                 else "not bounded")
+        bound = (f"{upward(max(bounds[part][mode]))} [{registry.part(part).unit}]"
+                 if bounds and mode in bounds.get(part, {}) else "not bounded")
         lines.append(f"  {part:<16} {count:>7,}   {bound}")
     return lines
 

@@ -22,11 +22,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import OptionError
-from ..model.coefficients import MATRIX_PARTS, PARTS, CoefficientSet
+from ..errors import OptionError, UnknownPart
+from ..model.coefficients import CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
 from ..reduce.economies import PRUNED, DroppedJoint, state_bounds
+from . import parts as registry
+from .reals import REALS
 
 CHUNK = 8192  # states evaluated at once
 
@@ -234,7 +236,8 @@ class Form(HasJoints, ABC):
         points = [f.certified_parts(mode) for f in basis.forms]
         if own is None or any(p is None for p in points):
             return None
-        return {part: own[part] + sum(w * p[part] for w, p in zip(basis.weight_bounds, points)) for part in own}
+        return {part: own[part] + sum(w * p[part] for w, p in zip(basis.weight_bounds, points))
+                for part in registry.loadable()}
 
     def _payload_spec(self):
         if self.payload is None:
@@ -266,7 +269,7 @@ class Form(HasJoints, ABC):
             out = out + w * of(form)
         return out
 
-    # --- the model's parts (model.coefficients.PARTS), friction apart --------------------------
+    # --- the model's parts (forms/parts.py), friction apart --------------------------
     def gravity(self, q, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
         """G(q) [N·m or N] at q, (n,) or (N, n)."""
         return self.part("gravity", q, None, mode, payload, native)
@@ -293,28 +296,68 @@ class Form(HasJoints, ABC):
         return out[0] if single else out
 
     def part(self, part: str, q, qd=None, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
-        """One of PARTS at states q (and qd for the Coriolis parts; qdd only for the torque,
-        which has its own call), each (n,) or (N, n); with `payload` (a form built with one),
-        carrying that load; with `native`, by the form's header compiled for this host, as `torque`."""
-        if part not in PARTS[1:]:
-            raise OptionError(f"unknown part {part!r}: choose one of {', '.join(PARTS[1:])}")
+        """One of the parts (forms/parts.py) but the torque, which has its own call, at states q (and
+        qd for the parts that read it), each (n,) or (N, n); with `payload` (a form built with one),
+        carrying that load; with `native`, by the form's header compiled for this host, as `torque`.
+        A derived part is computed from its dependencies' values (in the mode's real type, for a
+        computed form's float or double)."""
+        p = registry.part(part)
+        part = p.name
+        if part == "torque":
+            raise UnknownPart(f"part {part!r}: the torque is form.torque(q, qd, qdd)")
         single = np.ndim(q) == 1
         q = self._states(q, "q")
         qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
         if qd.shape != q.shape:
             raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
+        if p.derived:
+            values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
+            out = p.combine(values, q, qd, self._dtype(mode))
+            return out[0] if single else out
         load = self._load(payload)
         out = self._native(part, mode, q, qd, None, load) if native else None
         if out is not None:
             return out[0] if single else out
-        shape = (q.shape[0], self.dof, self.dof) if part in MATRIX_PARTS else q.shape
-        out = np.empty(shape)
+        out = np.empty((q.shape[0],) + p.shape(self.dof))
         for s in range(0, q.shape[0], CHUNK):
             e = s + CHUNK
             out[s:e] = (self._part(part, q[s:e], qd[s:e], mode) if load is None else
                         self._loaded(part, q[s:e], qd[s:e], np.zeros_like(q[s:e]), mode, load))
         return out[0] if single else out
+
+    def __getattr__(self, name: str):
+        """form.<part>(q[, qd], mode, payload, native) for a part registered beyond the methods above."""
+        if name.startswith("_") or name not in registry.names() or name == "torque":
+            raise AttributeError(name)
+        reads_qd = "qd" in registry.part(name).inputs
+
+        def method(q, *args, **kwargs):
+            if reads_qd:
+                return self.part(name, q, *args, **kwargs)
+            return self.part(name, q, None, *args, **kwargs)
+        return method
+
+    @staticmethod
+    def _dtype(mode: str) -> type:
+        """The numpy type a derived part is computed in: a computed form's mode's real type, else double."""
+        real = REALS.get(mode)
+        return real.dtype if real is not None and real.floating else np.float64
+
+    def part_magnitude(self, part: str, mode: str | None = None) -> np.ndarray | None:
+        """(rows,) derived bound of the part's per-row measure of |value| over the ranges and the state
+        bounds, as the form computes it (its error apart), for a derived part's rounding bound: the
+        coefficients' magnitudes times the part's weights; None where the form has none."""
+        size = self.coefficient_magnitudes(mode)
+        if size is None:
+            return None
+        velocity, acceleration = state_bounds(self)
+        return size @ registry.part(part).weights(self.coefficients, velocity, acceleration)
+
+    def coefficient_magnitudes(self, mode: str | None = None) -> np.ndarray | None:
+        """(K,) derived bound of |coefficient| as evaluated over the ranges (canonical order); None
+        where the form has none (the default)."""
+        return None
 
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
         """The part from the coefficients; a form with its own code for the part overrides this."""
@@ -323,16 +366,33 @@ class Form(HasJoints, ABC):
 
     def certified_parts(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
         """Part -> (n,) derived bound per row of what the form's part may differ from the robot's
-        (model.coefficients.PART_UNITS: |error| for the vectors, sum_j |error_ij| for the
-        matrices), over the ranges and the state bounds; None without a derived bound."""
+        (forms/parts.py: |error| for the vectors, sum_j |error_ij| for the matrices), over the ranges
+        and the state bounds; None without a derived bound."""
         errors = self.coefficient_errors(mode)
         if errors is None:
             return None
         velocity, acceleration = state_bounds(self)
         out = {"torque": self.certified_error(mode)}
-        for part in PARTS[1:]:
-            out[part] = errors @ self.coefficients.part_weights(part, velocity, acceleration) + self._dropped_part(part)
-        return out
+        for part in registry.primitive()[1:]:
+            weights = registry.part(part).weights(self.coefficients, velocity, acceleration)
+            out[part] = errors @ weights + self._dropped_part(part)
+        return self._with_derived(out, mode)
+
+    def _with_derived(self, bounds: dict[str, np.ndarray], mode: str | None) -> dict[str, np.ndarray]:
+        """`bounds` (part -> (rows,)) and each derived part's, from its dependencies' bounds and
+        magnitudes, in the arithmetic its Python evaluation uses (the mode's real type, or double)."""
+        velocity, acceleration = state_bounds(self)
+        unit = float(np.finfo(self._dtype(self.mode(mode))).eps) / 2
+        for name in registry.derived():
+            p = registry.part(name)
+            if not all(d in bounds for d in p.depends):
+                continue
+            magnitudes = {d: self.part_magnitude(d, mode) for d in p.depends}
+            if any(m is None for m in magnitudes.values()):
+                continue
+            magnitudes = {d: m + bounds[d] for d, m in magnitudes.items()}
+            bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit)
+        return bounds
 
     def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
         """(K,) derived bound of |error| of each coefficient over the ranges (canonical order), all

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import OptionError, RefutedBound
+from .reals import REALS
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -43,7 +44,7 @@ def candidate(method: str, robot, max_error: str, budget: int | None, real: str,
     a candidate, and says why, instead of stopping the build."""
     from ..cgen import header_bound, operation_count
 
-    if real == "fixed32" and method != "compute":
+    if not REALS[real].supports(method):
         return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
                                                "float or double)")
     try:

@@ -40,9 +40,9 @@ from pathlib import Path
 import numpy as np
 
 from ..cgen import generate
-from ..cgen.header import LOADED, SIGNATURES, loaded_signature
+from ..cgen.header import LOADED, loaded_signature
 from ..errors import CstabError
-from ..model.coefficients import MATRIX_PARTS
+from . import parts as registry
 from .base import register_native
 
 SWITCH = "CSTAB_NATIVE"  # "0": never compile, evaluate in numpy
@@ -122,12 +122,11 @@ class Library:
         fn = self._functions.get(part if load is None else part + LOADED)
         if fn is None:
             return None
-        n = self.dof
-        size = n * n if part in MATRIX_PARTS else n
+        p = registry.part(part)
         arrays = [None if x is None else np.ascontiguousarray(x, dtype=np.float64) for x in (q, qd, qdd, load)]
-        out = np.empty((len(q), size))
+        out = np.empty((len(q), p.size(self.dof)))
         fn(len(q), *(None if x is None else x.ctypes.data for x in arrays), out.ctypes.data)
-        return out.reshape(len(q), n, n) if part in MATRIX_PARTS else out
+        return p.shaped(out, self.dof)
 
 
 def library(form, target: Target | None) -> Library | None:
@@ -169,10 +168,10 @@ def wrapper(target: Target, dof: int) -> str:
     out = ["/* cstab's batch wrapper (forms/native.py): count states through the header's functions */"]
     for function in target.functions:
         part = function.removesuffix(LOADED)
-        args = (loaded_signature(part) if function != part else SIGNATURES[part])[1]
+        args = loaded_signature(part)[1] if function != part else registry.part(part).arguments()
         names = [a.split()[-1].strip("*[]") for a in args]
         inputs = [a for a in names[:-1] if a != "load"]
-        size = dof * dof if part in MATRIX_PARTS else dof
+        size = registry.part(part).size(dof)
         body = [f"void cstab_batch_{function}(long long count, const double *q, const double *qd, const double *qdd,",
                 "                        const double *load, double *out)", "{", "    long long s;", "    int i;"]
         unused = [a for a in ("q", "qd", "qdd", "load") if a not in names]

@@ -26,6 +26,8 @@ import numpy as np
 
 from ..model.payload import Payload, PayloadSpec, as_payload, dynamic_parameters
 from ..model.robots import Robot
+from . import parts as registry
+from .reals import REALS
 
 BASIS = 10  # point masses: the load's 10 dynamic parameters
 POINT_MASS = 1.0  # [kg] of each basis point
@@ -164,16 +166,15 @@ def magnitudes(robot: Robot, spec: PayloadSpec) -> tuple[dict, dict]:
     """(part -> (n,), part -> (10, n)): derived bounds of each exact part (its per-row measure) over
     the ranges and state bounds, of the arm and of each point mass alone: |parameter| times the
     bound of the part's sensitivity to it (computed/pruning/parameters.py), summed."""
-    from ..model.coefficients import PARTS
     from .computed.frames import pinocchio_frames
     from .computed.pruning.parameters import parameter_weights, part_weights
 
     chosen = pinocchio_frames(robot)
     weights = {"torque": parameter_weights(robot, chosen.links), **part_weights(robot, chosen.links)}
-    arm = {part: np.einsum("jk,jki->i", np.abs(chosen.parameters), weights[part]) for part in PARTS}
+    arm = {part: np.einsum("jk,jki->i", np.abs(chosen.parameters), weights[part]) for part in registry.loadable()}
     own = np.array([np.abs(dynamic_parameters(point_load(p), spec.rotation, spec.translation))
                     for p in points(spec.radius)])  # (10, 10): each point's parameters in the joint frame
-    point = {part: own @ weights[part][spec.joint] for part in PARTS}
+    point = {part: own @ weights[part][spec.joint] for part in registry.loadable()}
     return arm, point
 
 
@@ -193,11 +194,11 @@ def header_loaded_bounds(form, real: str, interp: str, rounding) -> dict[str, np
     points_ = [f.certified_parts(mode) for f in basis.forms]
     if own is None or any(p is None for p in points_):
         return None
-    unit = 2.0**-24 if real == "float" else 2.0**-53
+    unit = REALS[real].unit
     w = basis.weight_bounds
     dw = (10 * unit / (1 - 10 * unit) + 12 * unit) * w
     out = {}
-    for part in own:
+    for part in registry.loadable():
         e = own[part] + rounding(form, part)
         ej = np.array([p[part] + rounding(f, part) for p, f in zip(points_, basis.forms)])  # (10, n)
         size = basis.point_magnitude[part] + ej

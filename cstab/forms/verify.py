@@ -41,21 +41,25 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     raises an internal error naming the part and the joint. Nothing to check without a derived
     bound. Grids prove their mass matrix positive definite at every node instead (a cubic
     interpolant, whose weights can be negative, need not stay so between nodes)."""
-    from ..model.coefficients import MATRIX_PARTS, PARTS
+    from . import parts as registry
 
     bounds = form.certified_parts(mode)
     if bounds is None:
         return
     q, qd, _ = sample_states(robot, samples, seed)
     values, ids = dyn.evaluate(q), dyn.coefficients.ids
-    for part in PARTS[1:]:
-        truth = dyn.coefficients.part(part, values, ids, qd)
-        err = np.abs(form.part(part, q, qd, mode, native=False) - truth)
-        err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+    truths = {}
+    for part in registry.names()[1:]:
+        p = registry.part(part)
+        if part not in bounds:
+            continue
+        truths[part] = truth = (p.combine(truths, q, qd, np.float64) if p.derived
+                                else dyn.coefficients.part(part, values, ids, qd))
+        err = p.measure(form.part(part, q, qd, mode, native=False) - truth).max(axis=0)
         slack = SLACK * np.abs(truth).max() + SLACK
         if np.any(err > bounds[part] + slack):
             worst = int(np.argmax(err - bounds[part]))
-            raise RefutedBound(f"the {what}'s {part} misses row {robot.joints[worst].name} by "
+            raise RefutedBound(f"the {what}'s {part} misses row {p.row_names(robot.joints)[worst]} by "
                                f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
     smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode, native=False)).min(axis=1) if definite else np.ones(1)
     if np.any(smallest <= 0):
@@ -71,8 +75,8 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
     derived bound raises an internal error. Returns max |torque error| per joint."""
     from dataclasses import replace
 
-    from ..model.coefficients import MATRIX_PARTS, PARTS
     from ..model.dynamics import Dynamics
+    from . import parts as registry
     from ..model.payload import attached, sample_payloads
 
     bounds = form.certified_loaded(mode)
@@ -81,7 +85,7 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
         truth_dyn = Dynamics(replace(robot, model=attached(robot, form.payload, load)), threads=1)
         q, qd, qdd = sample_states(robot, samples, seed + 1 + k)
         values, ids = truth_dyn.evaluate(q), truth_dyn.coefficients.ids
-        for part in PARTS:
+        for part in registry.loadable():
             if part == "torque":
                 truth = truth_dyn.torque(q, qd, qdd)
                 err = np.abs(form.torque(q, qd, qdd, mode, payload=load, native=False) - truth).max(axis=0)
@@ -89,7 +93,7 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
             else:
                 truth = truth_dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(form.part(part, q, qd, mode, payload=load, native=False) - truth)
-                err = (err.sum(axis=2) if part in MATRIX_PARTS else err).max(axis=0)
+                err = registry.part(part).measure(err).max(axis=0)
             slack = SLACK * np.abs(truth).max() + SLACK
             if np.any(err > bounds[part] + slack):
                 j = int(np.argmax(err - bounds[part]))

@@ -10,18 +10,8 @@ import numpy as np
 G, I, C = 0, 1, 2
 KIND_NAMES = ("G", "I", "C")
 
-# The model's parts a form evaluates, each from the coefficients of its kinds:
-#   torque           tau = G + I qdd + sum_{j<=k} C_ijk qd_j qd_k          (n,)   [N·m or N]
-#   gravity          g = G(q)                                             (n,)   [N·m or N]
-#   mass_matrix      M(q), M_ij = M_ji = I_ij                            (n, n) [kg·m² or kg]
-#   coriolis         c = sum_{j<=k} C_ijk qd_j qd_k                       (n,)   [N·m or N]
-#   coriolis_matrix  C(q, qd)_ij = sum_k Gamma_ijk qd_k, Gamma_ijk = C_ijk / 2 (j != k), Gamma_ijj = C_ijj:
-#                    the Christoffel matrix, C qd = c and C + C^T = dM/dt  (n, n) [N·m·s/rad]
-PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
-PART_KINDS = {"torque": (G, I, C), "gravity": (G,), "mass_matrix": (I,), "coriolis": (C,), "coriolis_matrix": (C,)}
-MATRIX_PARTS = ("mass_matrix", "coriolis_matrix")
-PART_UNITS = {"torque": "N·m or N", "gravity": "N·m or N", "mass_matrix": "kg·m² or kg, per row: sum_j |dM_ij|",
-              "coriolis": "N·m or N", "coriolis_matrix": "N·m·s or N·s, per row: sum_j |dC_ij|"}
+# The model's parts (torque, gravity, mass matrix, Coriolis vector and Christoffel matrix) are
+# defined once in forms/parts.py; CoefficientSet.part computes the primitive ones from coefficients.
 
 
 def pairs(n: int) -> list[tuple[int, int]]:
@@ -133,31 +123,11 @@ class CoefficientSet:
         return out
 
     def part(self, part: str, values: np.ndarray, ids: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """One of PARTS but the torque from coefficient values (N, len(ids)) at velocities qd (N, n)
-        (which gravity and the mass matrix do not read)."""
+        """A part (forms/parts.py) but the torque from coefficient values (N, len(ids)) at velocities
+        qd (N, n) (which gravity and the mass matrix do not read): its method of this class."""
         if part in ("gravity", "mass_matrix"):
             return getattr(self, part)(values, ids)
         return getattr(self, part)(values, ids, qd)
-
-    def part_weights(self, part: str, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
-        """(K, n): how much an error of 1 in each coefficient can change row i of `part`'s measure
-        (PART_UNITS) at the worst state with |qd| <= velocity, |qdd| <= acceleration."""
-        if part == "torque":
-            return self.contribution_bounds(self.ids, np.ones(self.size), self.feature_bounds(velocity, acceleration))
-        out = np.zeros((self.size, self.n))
-        for p, (kind, i, j, k) in enumerate(self.ids.tolist()):
-            if kind not in PART_KINDS[part]:
-                continue
-            if part == "gravity":
-                out[p, i] = 1.0
-            elif part == "mass_matrix":
-                out[p, i] = 1.0
-                out[p, j] = 1.0  # its symmetric twin in row j (the same entry when i == j)
-            elif part == "coriolis":
-                out[p, i] = velocity[j] * velocity[k]
-            else:  # sum_j |dC_ij|: C_ijj moves C_ij by qd_j; C_ijk (j < k) moves C_ij and C_ik by half
-                out[p, i] = velocity[j] if j == k else 0.5 * (velocity[j] + velocity[k])
-        return out
 
     def contribution_bounds(self, ids: np.ndarray, magnitude: np.ndarray, fbound: np.ndarray) -> np.ndarray:
         """(len(ids), n) worst-case torque per joint of coefficients of size `magnitude`."""

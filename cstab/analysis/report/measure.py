@@ -16,7 +16,9 @@ from ...errors import OptionError, TooLargeError
 from ...forms.grid.axes import Axis, uniform
 from ...forms.grid.build import build
 from ...forms.grid.lazy import LazyTable
-from ...model.coefficients import PARTS, memo_entries_per_node
+from ...forms.parts import primitive
+from ...forms.reals import FLOATING, REALS
+from ...model.coefficients import memo_entries_per_node
 from ...model.dynamics import Dynamics
 from ...model.robots import Robot
 from ...model.sampling import sample_states
@@ -24,7 +26,7 @@ from ...model.sampling import sample_states
 METHODS = ("full_lookup", "state_space", "configuration_space", "full_calculation")
 OPTIMIZED = "configuration_space_optimized"  # cstab's plan (build --max-error), beside the memo's four
 COMPUTED = "full_calculation_optimized"  # cstab's computed form pruned to --max-error
-ITEMSIZE = {"float": 4, "double": 8}
+ITEMSIZE = {real: REALS[real].itemsize for real in FLOATING}  # [bytes] per stored number of the report's reals
 TITLES = {
     "full_lookup": "full table look-up",
     "state_space": "state space",
@@ -247,9 +249,9 @@ def parts_table(robot, target: np.ndarray, forms: dict[str, tuple], real: str) -
         bounds = form.certified_parts(mode)
         table[name] = {part: {"operations": operation_count(form, mode, real, part),
                               "certified_error": None if bounds is None else [float(b) for b in bounds[part]]}
-                       for part in PARTS}
+                       for part in primitive()}
     best = {}
-    for part in PARTS:
+    for part in primitive():
         meets = [name for name, row in table.items() if row[part]["certified_error"] is not None
                  and np.all(np.array(row[part]["certified_error"]) <= targets[part] * (1 + 1e-12))]
         best[part] = min(meets, key=lambda k: sum(table[k][part]["operations"].values())) if meets else None

@@ -15,25 +15,27 @@ from ...cgen.header import (
 )
 from ...errors import OptionError
 from ...units import per_joint, upward
-from ...model.coefficients import PARTS
 from ...resources import render
+from .. import parts as registry
 from ..native import Target
+from ..reals import REALS
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
 from .symbolic import input_box
 
 
-def generate(form: Computation, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+def generate(form: Computation, name: str, real: str, interp: str, filename: str | None, parts=None) -> str:
     """The header of a computed form: the same skeleton, the torque straight-line RNEA, and each
     other part of `parts` its own straight-line program (compile.part_programs); in int32 only
     for --real fixed32 (fixed.py)."""
-    if real == "fixed32":
+    parts = registry.names() if parts is None else parts
+    if not REALS[real].floating:
         return generate_fixed(form, name, filename, parts)
     p = f"cstab_{name}"
-    loaded = [f"{part}{LOADED}" for part in PARTS if part in parts and part in form.loaded]
+    loaded = [f"{part}{LOADED}" for part in registry.loadable() if part in parts and part in form.loaded]
     rows = _about(form, "straight-line;")
-    own = [part for part in PARTS[1:] if part in parts and part in form.parts]
+    own = [part for part in registry.primitive()[1:] if part in parts and part in form.parts]
     if own:
         rows.append("programs:     each part its own, straight-line: " + ", ".join(
             f"{part} {sum(form.parts[part].counts().values())}" for part in own) + " operations")
@@ -54,7 +56,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
         f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
         " * in the same order, are read from a table: far less code, slower.\n"
     )
-    parts = [part for part in PARTS if part in parts]
+    asked, parts = parts, [part for part in registry.primitive() if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
         raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
@@ -64,7 +66,13 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
                     evaluation=evaluation, grid=helpers(form, p, real, functions) + tables(form, p, name.upper(), real,
                                                                                          functions),
-                    bodies=bodies, part_bounds=form.certified_parts(real), payload=form.payload if loaded else None)
+                    bodies=bodies, part_bounds=_own(form.certified_parts(real)), payload=form.payload if loaded else None,
+                    parts=tuple(asked))
+
+
+def _own(bounds: dict | None) -> dict | None:
+    """The primitive parts' bounds of `bounds` (the header derives the derived parts' from them)."""
+    return None if bounds is None else {k: v for k, v in bounds.items() if not registry.part(k).derived}
 
 
 def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
@@ -157,7 +165,7 @@ def _used_inputs(program: Program) -> set[int]:
     return {int(k) for k in args if 0 <= k < program.n_inputs}
 
 
-def helpers(form, p: str, real: str, parts=PARTS) -> str:
+def helpers(form, p: str, real: str, parts=("torque",)) -> str:
     """The header's own sincos, when any part the header holds uses a joint angle."""
     programs = [form.program if part == "torque" else form.parts.get(part) for part in parts]
     used = any(trig_joints(form, prog) for prog in programs if prog is not None)
@@ -179,7 +187,7 @@ def _code(program: Program) -> tuple[list[tuple[int, int, int]], int]:
     return rows, count
 
 
-def tables(form, p: str, name: str, real: str, parts=PARTS) -> str:
+def tables(form, p: str, name: str, real: str, parts=("torque",)) -> str:
     """The compact evaluation's switch, and each part's table and literals, compiled where
     CSTAB_<NAME>_COMPACT is 1."""
     out = render("compact_switch.c.in", NAME=name)
@@ -210,17 +218,16 @@ def _base(part: str) -> str:
     return part.removesuffix(LOADED)
 
 
-OUTPUT = {"torque": "tau", "gravity": "g", "mass_matrix": "M", "coriolis": "cor", "coriolis_matrix": "C"}
-
-
 def _targets(part: str, n: int) -> tuple[list[str], list[str]]:
-    """(the C lvalue of each program output, the lines after them): the mass matrix's upper
+    """(the C lvalue of each program output, the lines after them): a symmetric matrix's upper
     triangle, mirrored into its lower one."""
-    if part != "mass_matrix":
-        size = n * n if part == "coriolis_matrix" else n
-        return [f"{OUTPUT[part]}[{k}]" for k in range(size)], []
+    p = registry.part(part)
+    out = p.output
+    if not p.symmetric:
+        return [f"{out}[{k}]" for k in range(p.size(n))], []
     upper = [(i, j) for i in range(n) for j in range(i, n)]
-    return [f"M[{i * n + j}]" for i, j in upper], [f"    M[{j * n + i}] = M[{i * n + j}];" for i, j in upper if i != j]
+    return ([f"{out}[{i * n + j}]" for i, j in upper],
+            [f"    {out}[{j * n + i}] = {out}[{i * n + j}];" for i, j in upper if i != j])
 
 
 def _compact(program: Program, p: str, q: str, names: list[str], used: set[int], targets: list[str]) -> str:
@@ -274,8 +281,8 @@ def _unused_arguments(form, part: str, used: set[int], trig: list[int]) -> list[
     lines = []
     if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
         lines.append("    (void)q;")
-    inputs = {"torque": (("qd", 2 * n), ("qdd", 3 * n)), "coriolis": (("qd", 2 * n),),
-              "coriolis_matrix": (("qd", 2 * n),)}.get(_base(part), ())
+    reads = registry.part(_base(part)).inputs
+    inputs = [(what, start) for what, start in (("qd", 2 * n), ("qdd", 3 * n)) if what in reads]
     for what, start in inputs:
         if not any(start + i in used for i in range(n)):
             lines.append(f"    (void){what};")
@@ -301,17 +308,14 @@ def _operand(program: Program, names: list[str], real: str):
 
 
 # --- fixed32: the same programs in int32 (fixed.py) -------------------------------------------
-ARRAYS = {"torque": "TAU", "gravity": "G", "mass_matrix": "M", "coriolis": "COR", "coriolis_matrix": "C"}
-
-
-def generate_fixed(form: Computation, name: str, filename: str | None, parts=PARTS) -> str:
+def generate_fixed(form: Computation, name: str, filename: str | None, parts=("torque",)) -> str:
     """The fixed32 header: every array int32 in its documented binary point (CSTAB_<NAME>_<ARRAY>_FRAC:
     real value = integer 2^-FRAC), every operation in integers, no float or double in any function."""
     from .fixed import fixed_plan, formats
 
     fmt = formats(form)
     p, P = f"cstab_{name}", name.upper()
-    parts = [part for part in PARTS if part in parts]
+    parts = [part for part in registry.primitive() if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
         raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
@@ -327,7 +331,7 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     rows.append("              in 64 bits; no overflow anywhere in the ranges and state bounds (proven from")
     rows.append("              the bounds, not sampled); arrays: real value = integer * 2^-FRAC, with")
     rows.append(f"              q FRAC {fmt.q}, qd {fmt.qd}, qdd {fmt.qdd}; " + ", ".join(
-        f"{OUTPUT[part]} {plans[part].out_frac}" for part in parts) + " (CSTAB_" + P + "_<ARRAY>_FRAC)")
+        f"{registry.part(part).output} {plans[part].out_frac}" for part in parts) + " (CSTAB_" + P + "_<ARRAY>_FRAC)")
     rows.append("error bound:  certified for fixed32 over the ranges and state bounds, per joint [N·m or N]")
     rows.append("              (pruning + quantization, sine and cosine included, derived, not sampled;")
     rows.append("              inputs rounded to nearest in their binary point):")
@@ -344,7 +348,7 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
     )
     macros = "".join([f"#define CSTAB_{P}_Q_FRAC {fmt.q} /* q[i] = round(q_i [rad or m] * 2^{fmt.q}) */\n",
                       f"#define CSTAB_{P}_QD_FRAC {fmt.qd}\n", f"#define CSTAB_{P}_QDD_FRAC {fmt.qdd}\n"]
-                     + [f"#define CSTAB_{P}_{ARRAYS[part]}_FRAC {plans[part].out_frac}\n" for part in parts]
+                     + [f"#define CSTAB_{P}_{_array(part)}_FRAC {plans[part].out_frac}\n" for part in parts]
                      + [f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * (double)(1LL << (frac)) + "
                         "((x) < 0 ? -0.5 : 0.5))) /* hosts */\n",
                         f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / (double)(1LL << (frac))) /* hosts */\n"])
@@ -357,7 +361,12 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=PAR
                     c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4]) if trig else ""
     return skeleton(form, name, "fixed32", filename, title="computed inverse dynamics, 32-bit fixed point",
                     about=rows, interp="exact", evaluation=evaluation, grid=helper, bodies=bodies,
-                    part_bounds=form.certified_parts("fixed32"), macros=macros, bounds_frac=fmt.q)
+                    part_bounds=_own(form.certified_parts("fixed32")), macros=macros, bounds_frac=fmt.q)
+
+
+def _array(part: str) -> str:
+    """The ARRAY of a fixed32 header's CSTAB_<NAME>_<ARRAY>_FRAC: the part's output, in capitals."""
+    return registry.part(part).output.upper()
 
 
 def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
@@ -417,10 +426,10 @@ def native_target(form: Computation, mode: str) -> Target | None:
     """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
     program for, and their loaded functions (float and double); a fixed32 header takes and gives
     its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
-    parts = tuple(part for part in PARTS if part == "torque" or part in form.parts)
-    if mode == "fixed32":
+    parts = tuple(part for part in registry.primitive() if part == "torque" or part in form.parts)
+    if not REALS[mode].floating:
         if form.loaded:  # no fixed32 header: a payload is computed in float or double
             return None
-        fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, ARRAYS[part]) for part in parts)
+        fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, _array(part)) for part in parts)
         return Target("fixed32", "exact", parts, parts, fracs)
     return Target(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))

@@ -66,7 +66,7 @@ def program_with_vectors(robot: Robot, chosen: Frames, parameters: np.ndarray,
 
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
                   payload=None) -> dict[str, Program]:
-    """Each part of the model (model.coefficients.PARTS but the torque) as its own straight-line
+    """Each primitive part of the model (forms/parts.py) but the torque as its own straight-line
     program over the same 4n inputs: gravity is RNEA at rest; the mass matrix the composite-rigid-
     body algorithm (symbolic.crba_expression), its upper triangle row by row (i <= j); the Coriolis
     vector RNEA without gravity or acceleration; the Christoffel matrix half the Jacobian of that

@@ -8,15 +8,17 @@ from typing import ClassVar
 import numpy as np
 
 from ...errors import OptionError
-from ...model.coefficients import PARTS, C, G, I
+from ...model.coefficients import C, G, I
 from ...reduce.economies import DroppedJoint
+from .. import parts as registry
 from ..base import Form, Provenance, measured_field
+from ..reals import FLOATING, REALS
 from .fixed import fixed_plan, run
 from .program import Program
 from .sincos import header_sincos
 from .symbolic import inputs, row_measure
 
-UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
+UNIT_ROUNDOFF = {real: REALS[real].unit for real in FLOATING}  # the real types the programs are bounded in
 SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
 
 
@@ -134,7 +136,7 @@ class Computation(Form):
         if not self.parts:
             return None
         out = {"torque": self.certified_error(mode)}
-        for part in PARTS[1:]:
+        for part in registry.primitive()[1:]:
             out[part] = self._dropped_part(part)  # held joints: 0 where the structure is exact
             if mode == "fixed32":
                 quantized = row_measure(part, self.dof, fixed_plan(self, part).error)
@@ -142,7 +144,21 @@ class Computation(Form):
                 out[part] = out[part] + self.part_pruning[part] + quantized + self.part_rounding[part]["double"]
             else:
                 out[part] = out[part] + self.part_pruning[part] + self.part_rounding[part][mode]
-        return out
+        return self._with_derived(out, mode)
+
+    def part_magnitude(self, part: str, mode: str | None = None) -> np.ndarray | None:
+        """(rows,) bound of the part's per-row measure of |value| over the ranges and the state bounds:
+        its program's magnitudes (program.magnitudes) at its outputs; its error apart."""
+        from .program import magnitudes
+        from .symbolic import input_box
+
+        program = self.program if part == "torque" else self.parts.get(part)
+        if program is None:
+            return None
+        bound = magnitudes(program, input_box(self, self.offsets)[0])
+        out = np.array([0.0 if k == Program.ZERO else bound[k] if k >= 0 else abs(program.constants[-1 - k])
+                        for k in program.outputs.tolist()])
+        return out if part == "torque" else row_measure(part, self.dof, out)
 
     def certified_loaded(self, mode: str | None = None) -> dict[str, np.ndarray] | None:
         """Part -> (n,) derived bound of each loaded program, over the whole payload box: the
@@ -155,7 +171,7 @@ class Computation(Form):
         if mode == "fixed32":
             raise OptionError("a payload is computed in float or double: fixed32 has no loaded programs")
         pruning = {"torque": self.pruning_cost, **self.part_pruning}
-        return {part: pruning[part] + self.loaded_rounding[part][mode] for part in PARTS}
+        return {part: pruning[part] + self.loaded_rounding[part][mode] for part in registry.loadable()}
 
     def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
         """`part` by its loaded program, every operation rounded to `mode`, with the load's 10 numbers."""
@@ -173,15 +189,15 @@ class Computation(Form):
         return program.evaluate(x, dtype=dtype)
 
     def _shaped(self, part: str, values: np.ndarray) -> np.ndarray:
-        """A part program's outputs (N, O) as the part: the mass matrix from its upper triangle."""
-        n = self.dof
-        if part == "mass_matrix":
+        """A part program's outputs (N, O) as the part: a symmetric matrix from its upper triangle."""
+        n, p = self.dof, registry.part(part)
+        if p.symmetric:
             out = np.zeros((len(values), n, n))
             i, j = np.triu_indices(n)
             out[:, i, j] = values
             out[:, j, i] = values
             return out
-        return values.reshape(len(values), n, n) if part == "coriolis_matrix" else values
+        return p.shaped(values, n)
 
     def _part(self, part: str, q, qd, mode: str) -> np.ndarray:
         """The part by its own program, every operation rounded to `mode`; from the torque

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...errors import TableError
 from ...files.hdf5 import dataset, group, read_payload_spec, write_dropped, write_payload_spec
-from ...model.coefficients import PARTS
+from .. import parts as registry
 from .computation import Computation
 from .program import Program
 
@@ -22,7 +22,7 @@ def write(c: Computation, f) -> None:
     _write_program(g, c.program)
     if c.parts:
         parts = group(g, "parts")
-        for part in PARTS[1:]:
+        for part in registry.primitive()[1:]:
             h = group(parts, part)
             _write_program(h, c.parts[part])
             dataset(h, "pruning", c.part_pruning[part], np.float64)
@@ -34,7 +34,7 @@ def write(c: Computation, f) -> None:
         for name in c.measured:
             if name.startswith("loaded_"):
                 dataset(h, f"measured_{name}", c.measured[name], np.float64)
-        for part in PARTS:
+        for part in registry.loadable():
             k = group(h, part)
             _write_program(k, c.loaded[part])
             for real in sorted(c.loaded_rounding[part]):
@@ -75,9 +75,9 @@ def read(f, path: Path, common: dict) -> Computation:
     if int(g.attrs["n_inputs"]) != 4 * n:
         raise TableError(f"{path}: inconsistent computed form (program does not fit dof={n})")
     program = _read_program(g, 4 * n, n, path, "torque")
-    sizes = {"torque": n, "gravity": n, "mass_matrix": n * (n + 1) // 2, "coriolis": n, "coriolis_matrix": n * n}
+    sizes = {p.name: p.outputs(n) for p in registry.parts()}  # a program's outputs
     parts, pruning, rounding = {}, {}, {}
-    for part in PARTS[1:] if "parts" in g else ():  # files of cstab before the parts have the torque only
+    for part in registry.primitive()[1:] if "parts" in g else ():  # files of cstab before the parts: the torque only
         h = g["parts"][part]
         parts[part] = _read_program(h, 4 * n, sizes[part], path, part)
         pruning[part] = h["pruning"][()]
@@ -107,7 +107,7 @@ def _read_payload(g, n: int, sizes: dict[str, int], path: Path):
     h = g["payload"]
     spec = read_payload_spec(h)
     loaded, rounding = {}, {}
-    for part in PARTS:
+    for part in registry.loadable():
         k = h[part]
         loaded[part] = _read_program(k, 4 * n + 10, sizes[part], path, f"loaded {part}", payload=True)
         rounding[part] = {real: k[f"rounding_{real}"][()] for real in ("double", "float")}

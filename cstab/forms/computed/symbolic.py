@@ -433,19 +433,24 @@ def input_box(robot, offsets: np.ndarray, payload=None) -> tuple[np.ndarray, np.
 def part_rows(part: str, n: int) -> np.ndarray:
     """(outputs,) the row of each output of a part program: for the matrices, the row sums of
     the per-row measures take an upper-triangle entry into row i and row j."""
-    if part == "mass_matrix":
+    from .. import parts as registry
+
+    p = registry.part(part)
+    if p.symmetric:
         return np.array([(i, j) for i in range(n) for j in range(i, n)])
-    if part == "coriolis_matrix":
-        return np.array([(i, i) for i in range(n) for _ in range(n)])
-    return np.array([(i, i) for i in range(n)])
+    per_row = p.size(n) // p.rows(n)
+    return np.array([(o // per_row, o // per_row) for o in range(p.size(n))])
 
 
 def row_measure(part: str, n: int, per_output: np.ndarray) -> np.ndarray:
-    """(n,) the part's per-row measure from a bound per output (vectors: the output itself;
-    matrices: sum_j over the row, an off-diagonal M_ij counting in rows i and j)."""
-    out = np.zeros(n)
+    """(rows,) the part's per-row measure from a bound per output (vectors: the output itself;
+    matrices: sum_j over the row, an off-diagonal M_ij of a symmetric one counting in rows i and j)."""
+    from .. import parts as registry
+
+    p = registry.part(part)
+    out = np.zeros(p.rows(n))
     for (i, j), b in zip(part_rows(part, n).tolist(), per_output):
         out[i] += b
-        if part == "mass_matrix" and i != j:
+        if p.symmetric and i != j:
             out[j] += b
     return out

@@ -8,7 +8,8 @@ from ...cgen import sums
 from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...errors import OptionError
-from ...model.coefficients import PART_KINDS, PARTS
+from .. import parts as registry
+from ..reals import REALS as REAL_TYPES
 from ...reduce.economies import CONSTANT, TABULATED
 from ...resources import render
 from ..native import Target
@@ -20,9 +21,10 @@ HOW = {"linear": "multilinear interpolation between grid nodes",
        "nearest": "nearest grid node, the memo's quantized look-up"}
 
 
-def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=None) -> str:
     """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
-    if real == "fixed32":
+    parts = registry.names() if parts is None else parts
+    if not REAL_TYPES[real].supports(t.kind):
         raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
                           "choice, which then compiles only those)")
     if interp not in INTERPOLATIONS:
@@ -39,7 +41,8 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
         interp=interp, evaluation=evaluation,
         grid=_grid(t, p, P, real, interp, kept) if kept and axes else "",
         constants=sums.constants(t, p, real), table=_table(t, p, P, real, kept) if kept else "",
-        bodies={part: _body(t, part, p, P, real, interp) for part in PARTS if part in parts},
+        bodies={part: _body(t, part, p, P, real, interp) for part in registry.primitive() if part in parts},
+        parts=parts,
         part_bounds=part_bounds(t, real, interp),
     )
 
@@ -47,7 +50,8 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
 def part_bounds(t: Table, real: str, interp: str) -> dict[str, np.ndarray] | None:
     """Part -> (n,) certified bound of the header's part: the table's, plus the header's rounding in `real`."""
     bounds = t.certified_parts(interp)
-    return None if bounds is None else {part: b + rounding(t, real, interp, part) for part, b in bounds.items()}
+    return None if bounds is None else {part: b + rounding(t, real, interp, part) for part, b in bounds.items()
+                                 if not registry.part(part).derived}
 
 
 def _body(t: Table, part: str, p: str, P: str, real: str, interp: str) -> str:
@@ -55,7 +59,7 @@ def _body(t: Table, part: str, p: str, P: str, real: str, interp: str) -> str:
     axes = len(t.grid.axes)
     if part == "torque":
         return _lookup(p, P, interp, t.counts["kept"], axes) + sums.products(t, p) + sums.torques(t, p)
-    lo, hi = sums.columns(t, PART_KINDS[part])
+    lo, hi = sums.columns(t, registry.part(part).kinds)
     return _lookup(p, P, interp, hi - lo, axes, lo, hi) + sums.part_body(t, part, p, real)
 
 
@@ -81,21 +85,16 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     scale), which moves the interpolant by its slope per node (certify.NODE_SLOPE: 2, or 6 for
     Catmull-Rom, per unit of the largest node value; nearest, which may then read the
     neighbouring node, is counted as linear) for each axis."""
-    from .certify import CUBIC_LEBESGUE, NODE_SLOPE
+    from .certify import NODE_SLOPE
 
-    size = np.zeros(len(t.ids))
+    size = t.coefficient_magnitudes(interp)
     r = len(t.grid.axes)
     spread = np.full(len(t.ids), float((4 if interp == "cubic" else 2) ** r))
-    over = CUBIC_LEBESGUE**r if interp == "cubic" else 1.0
     tab = np.flatnonzero(t.status == TABULATED)
-    flat = np.asarray(t.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
-    size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
-    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    unit = REAL_TYPES[real].unit
     coordinate = sum(unit * (3 * a.nodes + abs(a.lower) / a.step) + unit for a in t.grid.axes)
     moved = np.zeros(len(t.ids))
     moved[tab] = size[tab] * NODE_SLOPE["cubic" if interp == "cubic" else "linear"] * coordinate
-    const = t.status == CONSTANT
-    size[const] = np.abs(t.constant[const])
     return rounding_bound(size, spread, t, real, part, moved)
 
 
@@ -149,7 +148,7 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
     if part == "torque":
         ops, kept = sums.operation_count(t), t.counts["kept"]
     else:
-        lo, hi = sums.columns(t, PART_KINDS[part])
+        lo, hi = sums.columns(t, registry.part(part).kinds)
         ops, kept = sums.part_operations(t, part), hi - lo
     mul, add = ops["multiplications"], ops["additions"]
     r = len(t.grid.axes)
@@ -175,5 +174,6 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
 def native_target(t: Table, mode: str) -> Target:
     """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
     function, for a table built with --payload), interpolated by the mode."""
-    loaded = tuple(f"{part}_loaded" for part in PARTS) if t.payload_basis is not None else ()
-    return Target("double", mode, PARTS, PARTS + loaded)
+    primitive = registry.primitive()
+    loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if t.payload_basis is not None else ()
+    return Target("double", mode, primitive, primitive + loaded)

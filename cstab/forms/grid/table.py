@@ -66,6 +66,22 @@ class Table(Form):
     def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
         return self.coefficient_bounds.get(self.mode(mode))
 
+    def coefficient_magnitudes(self, mode: str | None = None) -> np.ndarray:
+        """(K,) bound of |coefficient| as interpolated in `mode`: the largest |node value| (times the
+        Catmull-Rom Lebesgue constant per axis for cubic, whose weights may be negative); the
+        constants as they are, pruned ones 0."""
+        from .certify import CUBIC_LEBESGUE
+
+        mode = self.mode(mode)
+        size = np.zeros(len(self.ids))
+        over = CUBIC_LEBESGUE ** len(self.grid.axes) if mode == "cubic" else 1.0
+        tab = np.flatnonzero(self.status == TABULATED)
+        flat = np.asarray(self.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
+        size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
+        const = self.status == CONSTANT
+        size[const] = np.abs(self.constant[const])
+        return size
+
     def memo_entries(self, sections: int | None = None) -> int:
         """The memo's [n(n+1)(n+2)/2] m^n entries for this robot at m sections per joint."""
         m = sections if sections is not None else max([a.sections for a in self.grid.axes] or [1])

@@ -5,19 +5,21 @@ from __future__ import annotations
 import numpy as np
 
 from ...cgen import sums
-from ...cgen.header import REALS, SINCOS_OPERATIONS, literal, provenance_rows, skeleton
+from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...errors import OptionError
-from ...model.coefficients import PART_KINDS, PARTS
+from .. import parts as registry
+from ..reals import REALS as REAL_TYPES
 from ...reduce.economies import TABULATED
 from ...resources import render
 from ..native import Target
 from .plan import Plan
 
 
-def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None, parts=None) -> str:
     """The header of a plan: no table, exact sums of basis products; a function for each of `parts`."""
-    if real == "fixed32":
+    parts = registry.names() if parts is None else parts
+    if not REAL_TYPES[real].supports(plan.kind):
         raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
                           "choice, which then compiles only those)")
     p = f"cstab_{name}"
@@ -31,7 +33,8 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
     return skeleton(
         plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
         evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
-        bodies={part: _body(plan, part, p, real) for part in PARTS if part in parts},
+        bodies={part: _body(plan, part, p, real) for part in registry.primitive() if part in parts},
+        parts=parts,
         part_bounds=part_bounds(plan, real),
     )
 
@@ -39,14 +42,15 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
 def part_bounds(plan: Plan, real: str) -> dict[str, np.ndarray] | None:
     """Part -> (n,) certified bound of the header's part: the plan's, plus the header's rounding in `real`."""
     bounds = plan.certified_parts()
-    return None if bounds is None else {part: b + rounding(plan, real, part) for part, b in bounds.items()}
+    return None if bounds is None else {part: b + rounding(plan, real, part) for part, b in bounds.items()
+                                 if not registry.part(part).derived}
 
 
 def _body(plan: Plan, part: str, p: str, real: str) -> str:
     """A part's function body: the coefficients it needs from their terms, then the part's sum."""
     if part == "torque":
         return lookup(plan, p, real) + sums.products(plan, p) + sums.torques(plan, p)
-    return lookup(plan, p, real, PART_KINDS[part]) + sums.part_body(plan, part, p, real)
+    return lookup(plan, p, real, registry.part(part).kinds) + sums.part_body(plan, part, p, real)
 
 
 def about(t: Plan, real: str) -> list[str]:
@@ -68,10 +72,9 @@ def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     a product of basis values is off by at most the sum of its factors' errors (|values| <= 1)."""
     from ..computed.computation import SINCOS_ULPS
 
-    size = np.zeros(len(t.ids))
+    size = t.coefficient_magnitudes()
     spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
-    np.add.at(size, t.term_coefficient, np.abs(t.value))
-    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    unit = REAL_TYPES[real].unit
     error = []  # per axis, per basis function: the bound of its value's error
     for b in t.bases:
         angle = sum(max(abs(t.joints[j].lower), abs(t.joints[j].upper)) for j in (b.joints or (b.joint,)))
@@ -157,7 +160,7 @@ def operation_count(plan, interp: str = "exact", real: str = "float", part: str 
     if part == "torque":
         ops = sums.operation_count(plan)
     else:
-        tab = {c for c in tab if plan.ids[c, 0] in PART_KINDS[part]}
+        tab = {c for c in tab if plan.ids[c, 0] in registry.part(part).kinds}
         ops = sums.part_operations(plan, part)
     mul, add = ops["multiplications"], ops["additions"]
     rows = sorted({int(r) for c in tab for r in plan.term_alpha[plan.term_coefficient == c]})
@@ -182,5 +185,6 @@ def operation_count(plan, interp: str = "exact", real: str = "float", part: str 
 def native_target(plan: Plan, mode: str) -> Target:
     """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
     function, for a plan built with --payload)."""
-    loaded = tuple(f"{part}_loaded" for part in PARTS) if plan.payload_basis is not None else ()
-    return Target("double", "exact", PARTS, PARTS + loaded)
+    primitive = registry.primitive()
+    loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if plan.payload_basis is not None else ()
+    return Target("double", "exact", primitive, primitive + loaded)

@@ -119,6 +119,13 @@ class Plan(Form):
             return None
         return per_coefficient_cost(self.cost, coefficient_weights(self))
 
+    def coefficient_magnitudes(self, mode: str | None = None) -> np.ndarray:
+        """(K,) bound of |coefficient|: the sum of its terms' |values| (every basis product is at most 1
+        in magnitude: sines, cosines and Chebyshev polynomials of a clamped argument)."""
+        size = np.zeros(len(self.ids))
+        np.add.at(size, self.term_coefficient, np.abs(self.value))
+        return size
+
     def coefficient_values(self, q: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(ids, values (N, K)): every coefficient at joint values q (N, n) [rad or m], exactly
         as the plan's sums of basis products give them."""
