@@ -62,3 +62,17 @@ def run_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tu
     """(torques (N, n), in_range (N,)) printed by a torque harness for the states."""
     out = run_parts_harness(exe, q, qd, qdd, ("torque",))
     return out["torque"], out["in_range"]
+
+
+def compile_program(directory: Path, header: str, prefix: str, main: str, lang: str = "c") -> Path:
+    """The header (as table.h, its implementation in impl.c) and `main`, a translation unit of the
+    test's own that includes "table.h", compiled with the strict flags (C_FLAGS or CXX_FLAGS)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "table.h").write_text(header)
+    (directory / "impl.c").write_text(f'#define {prefix.upper()}_IMPLEMENTATION\n#include "table.h"\n')
+    (directory / "main.c").write_text(main)
+    exe = directory / f"main_{lang}"
+    compiler, flags = (shutil.which("cc") or "cc", C_FLAGS) if lang == "c" else (shutil.which("c++") or "c++", CXX_FLAGS)
+    subprocess.run([compiler, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
+                    str(directory / "main.c"), "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
+    return exe
