@@ -15,8 +15,8 @@ from conftest import adversarial_states, eval_values, robot, run_cli, table
 from test_compute import computed, subject
 
 from cstab.cgen import generate, header_rounding
-from cstab.forms.plan.compile import compile_plan
 from cstab.forms.parts import BUILTIN as PARTS
+from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation

@@ -12,12 +12,12 @@ import re
 import numpy as np
 
 from ..errors import OptionError
-from ..units import per_joint, upward
-from ..forms.base import Form
 from ..forms import parts as registry
+from ..forms.base import Form
 from ..forms.parts import LOADED, base_name
 from ..forms.reals import REALS as REAL_TYPES
 from ..resources import render
+from ..units import per_joint, upward
 from ..version import __version__
 
 # real type -> (numpy type, literal format, literal suffix) of the floating ones (forms/reals.py)

@@ -13,7 +13,6 @@ from .context import library_errors
 from .options import format_option, interp_option, payload_option, table_path_argument
 
 
-
 def parse_quantity(ctx, param, value: str) -> str:
     """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix)."""
     from ..errors import UnknownPart

@@ -13,8 +13,8 @@ from functools import singledispatch
 import numpy as np
 
 from ..forms import load_families
-from ..forms.base import Form
 from ..forms import parts as registry
+from ..forms.base import Form
 from ..model.coefficients import memo_entries_per_node
 from ..reduce.economies import DERIVED, is_exact
 from ..units import upward

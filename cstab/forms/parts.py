@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import UnknownPart
-from ..model.coefficients import C, G, I, CoefficientSet
+from ..model.coefficients import C, CoefficientSet, G, I
 
 INPUTS = ("q", "qd", "qdd", "tau", "payload")  # what a part may read, in the order of its C arguments
 LOADED = "_loaded"  # suffix of a part's function that carries a payload (build --payload)

@@ -76,8 +76,8 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
     from dataclasses import replace
 
     from ..model.dynamics import Dynamics
-    from . import parts as registry
     from ..model.payload import attached, sample_payloads
+    from . import parts as registry
 
     bounds = form.certified_loaded(mode)
     worst = np.zeros(form.dof)

@@ -8,11 +8,11 @@ from ...cgen import sums
 from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...errors import OptionError
-from .. import parts as registry
-from ..reals import REALS as REAL_TYPES
 from ...reduce.economies import TABULATED
 from ...resources import render
+from .. import parts as registry
 from ..native import Target
+from ..reals import REALS as REAL_TYPES
 from .plan import Plan
 
 
