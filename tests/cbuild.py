@@ -72,7 +72,8 @@ def compile_program(directory: Path, header: str, prefix: str, main: str, lang: 
     (directory / "impl.c").write_text(f'#define {prefix.upper()}_IMPLEMENTATION\n#include "table.h"\n')
     (directory / "main.c").write_text(main)
     exe = directory / f"main_{lang}"
-    compiler, flags = (shutil.which("cc") or "cc", C_FLAGS) if lang == "c" else (shutil.which("c++") or "c++", CXX_FLAGS)
+    compiler = shutil.which("cc") or "cc" if lang == "c" else shutil.which("c++") or "c++"
+    flags = C_FLAGS if lang == "c" else CXX_FLAGS
     subprocess.run([compiler, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
                     str(directory / "main.c"), "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
     return exe

@@ -66,8 +66,8 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
                     evaluation=evaluation, grid=helpers(form, p, real, functions) + tables(form, p, name.upper(), real,
                                                                                          functions),
-                    bodies=bodies, part_bounds=_own(form.certified_parts(real)), payload=form.payload if loaded else None,
-                    parts=tuple(asked))
+                    bodies=bodies, part_bounds=_own(form.certified_parts(real)),
+                    payload=form.payload if loaded else None, parts=tuple(asked))
 
 
 def _own(bounds: dict | None) -> dict | None:
