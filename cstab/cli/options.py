@@ -22,10 +22,11 @@ from ..forms.grid.build import (
     DEFAULT_TOLERANCE,
     MAX_AUTO_SECTIONS,
 )
+from ..forms.reals import REALS as REAL_TYPES
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
-REALS = ("float", "double", "fixed32")
+REALS = tuple(REAL_TYPES)  # --real's choices: float, double, fixed32 (forms/reals.py)
 METHODS = ("auto", "grid", "plan", "compute")
 
 
