@@ -46,6 +46,7 @@ from cstab.cgen import generate, operation_count  # noqa: E402
 from cstab.forms.grid.build import build  # noqa: E402
 from cstab.model.robots import erd_robots, load_robot  # noqa: E402
 from cstab.model.sampling import sample_states  # noqa: E402
+from cstab.reduce.target import Target  # noqa: E402
 
 ROUNDS = 3  # interleaved repetitions; the median is reported
 
@@ -190,7 +191,7 @@ def main() -> None:
         n = robot.dof
         print(f"memo's operations per cycle, n^2(n+3)/2 = {n * n * (n + 3) // 2} (n = {n}); emitted by cstab:")
         for interp in ("nearest", "linear"):
-            ops = operation_count(table, interp)
+            ops = operation_count(table, interp=interp)
             print(f"  {interp:<8} {ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
         print("targets: nearest >= 5x faster than rnea, linear faster than rnea")
 
@@ -198,7 +199,7 @@ def main() -> None:
         from cstab.analysis.report.measure import uniform_equivalent
         from cstab.forms.plan.compile import compile_plan
 
-        plan = compile_plan(robot, "1%")
+        plan = compile_plan(robot, Target.parse("1%"))
         u = uniform_equivalent(robot, plan)
         print(f"plan: {plan.terms} terms over {len(plan.alpha)} basis products, {plan.bytes:,} bytes "
               f"(target <= {2**20:,}); worst measured error {100 * max(e / t for e, t in zip(plan.measured['held_out'], plan.tolerance)):.1f}% "
@@ -211,7 +212,7 @@ def main() -> None:
         rnea_times = [timed([str(peer), urdf, st, "300"]) for _ in range(ROUNDS)]
         plan_ns, rnea_ns2 = statistics.median(plan_times), statistics.median(rnea_times)
         instr = instructions([str(exe_plan), st, "1"], "cstab_ur5_torque", count, work)
-        ops = operation_count(plan, "exact")
+        ops = operation_count(plan, interp="exact")
         print(f"C plan {plan_ns:.1f} ns/call vs rnea {rnea_ns2:.1f} ns/call -> {rnea_ns2 / plan_ns:.2f}x faster "
               f"(target > 1); {instr or float('nan'):,.0f} instructions/call; emitted "
               f"{ops['multiplications']:,} multiplications + {ops['additions']:,} additions")
@@ -268,7 +269,7 @@ def bench_cortex_m3() -> None:
           "max |target - host| | soft-float routines |")
     print("|---|---|---|---|---|---|---|---|")
     for name, (robot_arg, lock) in arms.items():
-        form = compile_computation(load_robot(robot_arg, lock=lock), "1%")
+        form = compile_computation(load_robot(robot_arg, lock=lock), Target.parse("1%"))
         rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=PARTS)
                 for real in ("fixed32", "float", "double")}
         for real, m in rows.items():

@@ -11,6 +11,7 @@ from conftest import robot
 from cstab.analysis.firmware import measure, missing_tools
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
+from cstab.reduce.target import Target
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -26,7 +27,7 @@ def tools():
 def test_computed_ur5_header_runs_on_the_target(real):
     """UR5 at 1%: the target's torques match `cstab eval` within 1e-3 N·m, in at most 2,500
     instructions per call (float) and 16 KiB of flash."""
-    m = measure(compile_computation(robot("ur5"), "1%"), real=real, via_cli=True)
+    m = measure(compile_computation(robot("ur5"), Target.parse("1%")), real=real, via_cli=True)
     assert m["max_difference"] <= 1e-3
     assert m["flash"] <= 16 * 1024
     if real == "float":
@@ -34,7 +35,7 @@ def test_computed_ur5_header_runs_on_the_target(real):
 
 
 def test_plan_header_runs_on_the_target():
-    m = measure(compile_plan(robot("rod3"), "1%"), count=16)
+    m = measure(compile_plan(robot("rod3"), Target.parse("1%")), count=16)
     assert m["max_difference"] <= 1e-3 and m["instructions"] > 0 and 0 < m["flash"] <= 16 * 1024
 
 
@@ -66,7 +67,7 @@ def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
 def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_counted():
     from cstab.forms.parts import BUILTIN as PARTS
 
-    m = measure(compile_plan(robot("rod3"), "1%"), count=8, parts=PARTS)
+    m = measure(compile_plan(robot("rod3"), Target.parse("1%")), count=8, parts=PARTS)
     assert set(m["parts_measured"]) == set(PARTS)
     for p in m["parts_measured"].values():
         assert p["instructions"] > 0 and p["max_difference"] <= 1e-3
@@ -81,7 +82,7 @@ def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tm
     from cstab.cgen import generate
     from cstab.model.sampling import sample_states
 
-    form = compile_plan(robot("rod3"), "1%")
+    form = compile_plan(robot("rod3"), Target.parse("1%"))
     q, qd, qdd = sample_states(form, 4, 0)
     with pytest.raises(FirmwareError, match="took over"):
         run(generate(form, name="arm"), q, qd, qdd, "float", tmp_path / "fw", timeout=0.05)
@@ -95,7 +96,7 @@ def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped()
 
     from cstab.analysis.report import measure as engine
 
-    failed = engine.cortex_m4f({"plan": compile_plan(robot("rod3"), "1%")}, "float", timeout=0.05)
+    failed = engine.cortex_m4f({"plan": compile_plan(robot("rod3"), Target.parse("1%"))}, "float", timeout=0.05)
     assert failed["measured"] is False and failed["reason"].startswith("skipped: ") and "took over" in failed["reason"]
     out = run_cli("report", "rod1", "--resolution", "4", "--samples", "50", "--target", "none", ok=True).output
     assert "Cortex-M4F: skipped (--target none)" in out and "recommendation:" in out and "configuration" in out
@@ -108,9 +109,34 @@ def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_flo
     image, and at most 0.25x the instructions of the float header (soft float) of the same form."""
     from cstab.forms.parts import BUILTIN as PARTS
 
-    form = compile_computation(robot(name), "1%")
+    form = compile_computation(robot(name), Target.parse("1%"))
     fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)
     soft = measure(form, count=16, real="float", target="cortex-m3")
     assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]
     assert fixed["float_helpers"] == [] and any(h.startswith("__aeabi_f") for h in soft["float_helpers"])
     assert fixed["instructions"] <= 0.25 * soft["instructions"], (fixed["instructions"], soft["instructions"])
+
+
+def test_the_readme_command_writes_the_header_and_states_h_the_example_builds_around(tmp_path):
+    """`python -m cstab.analysis.firmware rod3 --max-error 1% --write DIR` (a subprocess, as the
+    README runs it; fixed32 integer states for the Cortex-M3) writes DIR/arm.h and DIR/states.h, and
+    examples/firmware's Makefile builds them into fw.elf; a second --write without --force is
+    refused in one line, the files untouched."""
+    import sys
+
+    from cstab.resources import data_dir
+
+    fw = tmp_path / "fw"
+    command = [sys.executable, "-m", "cstab.analysis.firmware", "rod3", "--max-error", "1%", "--real", "fixed32",
+               "--method", "compute", "--states", "8", "--write", str(fw)]
+    done = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    states = (fw / "states.h").read_text()
+    assert "#define N_STATES 8" in states and "INT32_C(" in states and "#define CSTAB_ARM_ROBOT \"rod3\"" in (fw / "arm.h").read_text()
+    example = data_dir("firmware_example")
+    subprocess.run(["make", "-s", "-f", str(example / "Makefile"), f"HEADERS={fw}", "TARGET=cortex-m3"], check=True,
+                   capture_output=True, timeout=300)
+    assert (fw / "fw.elf").stat().st_size > 0
+    again = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 1 and "--force" in again.stderr and len(again.stderr.splitlines()) == 1
+    assert (fw / "states.h").read_text() == states

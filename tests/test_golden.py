@@ -15,13 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cbuild import compile_harness, run_harness
+from cbuild import compile_harness, run_parts_harness
 from conftest import robot, table
 
 from cstab.cgen import generate
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 
 GOLDEN = Path(__file__).parent / "golden"
 REL = {"float": 2e-5, "double": 1e-12, "fixed32": 0.0}  # |C - Python| per unit of the largest torque, by real type
@@ -35,7 +36,7 @@ def form(kind: str):
     r = robot("rod3")
     if kind == "grid":
         return table("rod3", ("8",), "0.1%")
-    return compile_plan(r, "1%") if kind == "plan" else compile_computation(r, "0")  # exact: RNEA itself
+    return compile_plan(r, Target.parse("1%")) if kind == "plan" else compile_computation(r, Target.parse("0"))  # exact: RNEA itself
 
 
 CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]
@@ -96,13 +97,13 @@ def test_golden_header_compiles_strictly_and_computes_what_its_form_computes(tmp
 
         fmt = formats(f)
         ints = [to_fixed(x, k) for x, k in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd))]
-        tau, inside = run_harness(exe, *ints)
-        tau = tau * 2.0 ** -fixed_plan(f, "torque").out_frac
+        out = run_parts_harness(exe, *ints, ("torque",))
         q, qd, qdd = (x / 2.0**k for x, k in zip(ints, (fmt.q, fmt.qd, fmt.qdd)))
     else:
-        tau, inside = run_harness(exe, q, qd, qdd)
+        out = run_parts_harness(exe, q, qd, qdd, ("torque",))
+    tau = out["torque"] * (2.0 ** -fixed_plan(f, "torque").out_frac if real == "fixed32" else 1.0)
     mode = interp if kind == "grid" else real if kind == "compute" else None
     expected = f.torque(q, qd, qdd, mode)
     scale = np.abs(expected).max()
     assert np.abs(tau - expected).max() <= REL[real] * scale
-    assert inside.all()  # seeded states lie within the ranges
+    assert out["in_range"].all() and out["state_in_range"].all()  # seeded states lie within the ranges and bounds

@@ -18,6 +18,7 @@ from cstab.cgen import generate, header_rounding
 from cstab.forms.parts import BUILTIN as PARTS
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
+from cstab.reduce.target import Target
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 
@@ -29,7 +30,7 @@ def form(kind: str):
     if kind == "grid":
         return table("rod3", ("8",), "0.1%")
     if kind == "plan":
-        return compile_plan(robot("rod3"), "1%")
+        return compile_plan(robot("rod3"), Target.parse("1%"))
     return computed(kind.split(":")[1], "1%")
 
 
@@ -138,7 +139,7 @@ def test_each_part_of_the_header_computes_what_python_computes(tmp_path, kind, i
         if kind.startswith("compute"):  # Python evaluates in `real` as the header does: the same operations
             allowed = 2 * f.certified_parts(real)[part] if real == "float" else 1e-12 * (1 + np.abs(want).max())
         else:
-            allowed = header_rounding(f, real, interp, part) + 1e-12 * (1 + np.abs(want).max())
+            allowed = header_rounding(f, part, interp=interp, real=real) + 1e-12 * (1 + np.abs(want).max())
         assert np.all(row_error(part, out[part], want).max(axis=0) <= allowed), part
 
 
@@ -151,7 +152,7 @@ def test_a_gravity_only_header_holds_gravity_alone_and_computes_the_same(tmp_pat
     a = run_parts_harness(compile_harness(tmp_path / "full", full, "cstab_chain", r.dof, parts=PARTS), q, qd, qdd)
     b = run_parts_harness(compile_harness(tmp_path / "only", only, "cstab_chain", r.dof, parts=("gravity",)),
                           q, qd, qdd, ("gravity",))
-    assert np.array_equal(a["gravity"], b["gravity"]) and set(b) == {"gravity", "in_range"}
+    assert np.array_equal(a["gravity"], b["gravity"]) and set(b) == {"gravity", "in_range", "state_in_range"}
 
 
 def test_the_header_comment_prints_each_parts_certified_bound():
@@ -216,11 +217,11 @@ def test_the_default_header_at_one_percent_has_every_part_within_the_target(name
     from cstab.forms.choose import choose
 
     r = subject(name)
-    chosen = computed("panda", "1%") if name == "panda" else choose(r, "1%", None, "auto", "float")[0]
+    chosen = computed("panda", "1%") if name == "panda" else choose(r, Target.parse("1%"), None, "auto", "float")[0]
     mode = "float" if chosen.kind == "compute" else None
     bounds = chosen.certified_parts(mode)
     if chosen.kind != "compute":
-        bounds = {p: b + header_rounding(chosen, "float", "exact", p) for p, b in bounds.items()}
+        bounds = {p: b + header_rounding(chosen, p, interp="exact", real="float") for p, b in bounds.items()}
     target = chosen.tolerance
     acc = max(j.acceleration for j in r.joints)
     assert np.all(bounds["gravity"] <= target) and np.all(bounds["coriolis"] <= target)

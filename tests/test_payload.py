@@ -18,10 +18,18 @@ from test_compute import subject
 
 import cstab
 from cstab.cgen import generate, operation_count
+from cstab.errors import UnsupportedReal
 from cstab.files import hdf5
 from cstab.forms.computed.compile import compile_computation
 from cstab.model.dynamics import Dynamics
-from cstab.model.payload import Payload, attached, inertia_entries, payload_spec, sample_payloads
+from cstab.model.payload import (
+    Payload,
+    attached,
+    inertia_entries,
+    payload_spec,
+    sample_payloads,
+)
+from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
@@ -37,7 +45,7 @@ def spec_of(name: str, max_mass: float = 5.0, radius: float = 0.1):
 @functools.cache
 def loaded_form(name: str, max_error: str = "1%", max_mass: float = 5.0):
     r = subject(name)
-    return compile_computation(replace(r, payload=spec_of(name, max_mass)), max_error)
+    return compile_computation(replace(r, payload=spec_of(name, max_mass)), Target.parse(max_error))
 
 
 def truth(r, spec, load: Payload, q, qd, qdd):
@@ -124,8 +132,8 @@ def test_the_last_joint_is_not_dropped_when_a_load_rides_on_it(tmp_path):
 
     (tmp_path / "spindle.urdf").write_text(SPINDLE)
     r = load_robot(str(tmp_path / "spindle.urdf"))
-    assert [d.name for d in compile_computation(r, "1%").dropped] == ["spin"]
-    f = compile_computation(replace(r, payload=payload_spec(r, "tool", 1.0, 0.05)), "1%")
+    assert [d.name for d in compile_computation(r, Target.parse("1%")).dropped] == ["spin"]
+    f = compile_computation(replace(r, payload=payload_spec(r, "tool", 1.0, 0.05)), Target.parse("1%"))
     assert f.dropped == ()
     load = Payload(1.0, (0.0, 0.05, 0.0))
     q, qd, qdd = adversarial_states(r, 10, 46)
@@ -177,8 +185,8 @@ def test_the_header_says_the_box_and_each_loaded_bound_and_costs_little_more_tha
     assert "payload:      on tool0" in text and "mass <= 5 kg, |com| <= 0.1 m" in text
     for part in PARTS:
         assert f"  {part}_loaded: " in text
-    plain = sum(operation_count(f, "exact", "double").values())
-    loaded = sum(operation_count(f, "exact", "double", "torque_loaded").values())
+    plain = sum(operation_count(f, interp="exact", real="double").values())
+    loaded = sum(operation_count(f, "torque_loaded", interp="exact", real="double").values())
     assert plain < loaded <= 1.4 * plain  # operations; the time (make bench) is what the 1.3x target is of
 
 
@@ -198,12 +206,12 @@ def test_hdf5_round_trip_keeps_the_payload_and_matches_the_schema(tmp_path):
 
 
 def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass():
-    plain = compile_computation(subject("chain"), "1%")
-    with pytest.raises(cstab.OptionError, match="takes no payload"):
+    plain = compile_computation(subject("chain"), Target.parse("1%"))
+    with pytest.raises(cstab.InputError, match="takes no payload"):
         plain.torque(np.zeros(5), payload=cstab.Payload(1.0))
-    with pytest.raises(cstab.OptionError, match="zero or positive"):
+    with pytest.raises(cstab.InputError, match="zero or positive"):
         cstab.Payload(-1.0)
-    with pytest.raises(cstab.OptionError, match="fixed32"):
+    with pytest.raises(UnsupportedReal, match="fixed32"):
         loaded_form("chain").torque(np.zeros(5), mode="fixed32", payload=cstab.Payload(1.0))
 
 
@@ -251,7 +259,7 @@ def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
 
 
 def test_the_target_of_a_percentage_counts_the_box_largest_load():
-    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), "1%")
+    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), Target.parse("1%"))
     assert np.all(f.tolerance >= plain.tolerance - 1e-12) and f.tolerance[-1] > plain.tolerance[-1]
 
 
@@ -311,7 +319,7 @@ def stored_form(kind: str):
 
     r = robot("rod3")
     loaded = replace(r, payload=payload_spec(r, "link3", 2.0, 0.05))
-    return build(loaded, resolution=("8",), tolerance="0.1%")[0] if kind == "grid" else compile_plan(loaded, "1%")
+    return build(loaded, resolution=("8",), tolerance=Target.parse("0.1%"))[0] if kind == "grid" else compile_plan(loaded, Target.parse("1%"))
 
 
 @pytest.mark.parametrize("kind,mode", [("grid", "nearest"), ("grid", "linear"), ("grid", "cubic"), ("plan", "exact")])
@@ -355,7 +363,7 @@ def test_a_grid_or_plan_header_loaded_functions_compute_what_python_computes(tmp
     kind32 = np.float32 if real == "float" else np.float64
     q, qd, qdd, loads = (x.astype(kind32).astype(np.float64) for x in (q, qd, qdd, loads))
     out = run_parts_harness(exe, q, qd, qdd, PARTS, loads)
-    bound = header_loaded(f, real, interp)
+    bound = header_loaded(f, interp=interp, real=real)
     mode = interp if kind == "grid" else None
     for part in PARTS:
         want = np.array([f.torque(q[i], qd[i], qdd[i], mode, payload=loads[i]) if part == "torque" else
@@ -395,7 +403,7 @@ def test_a_fitted_robot_with_friction_carries_it_into_the_loaded_torque_in_pytho
     from cstab.fit.excitation import with_friction
 
     r = with_friction(subject("chain"), 0.3, 0.2)
-    f = compile_computation(replace(r, payload=spec_of("chain", 2.0)), "1%")
+    f = compile_computation(replace(r, payload=spec_of("chain", 2.0)), Target.parse("1%"))
     header = generate(f, name="chain", real="double")
     exe = compile_harness(tmp_path, header, "cstab_chain", r.dof, "c", ("torque",), loaded=True)
     q, qd, qdd = adversarial_states(r, 6, 57)

@@ -17,6 +17,7 @@ from cstab.cgen import operation_count
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
+from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
@@ -76,7 +77,7 @@ def test_report_is_valid_and_measured(which, request):
         full = methods["full_calculation"]
         assert np.all(np.array(full["error"]["per_joint_max"]) <= full["certified_error"])  # in --real float
         assert full["operations_formula"]["multiplications"] == 150 * n - 48
-        emitted = operation_count(compile_computation(robot(data["robot"])), "exact", data["real"])
+        emitted = operation_count(compile_computation(robot(data["robot"])), interp="exact", real=data["real"])
         assert full["operations_per_cycle"] == emitted  # counted from the emitted C, not a formula
         pruned = methods["full_calculation_optimized"]
         assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
@@ -88,6 +89,10 @@ def test_report_is_valid_and_measured(which, request):
     if m4f["measured"]:
         assert set(m4f["forms"]) == {"configuration_space_optimized", "full_calculation_optimized"}
         assert all(f["max_difference"] <= 1e-3 and f["instructions"] > 0 for f in m4f["forms"].values())
+        assert all(f["flash_parts"] == ["torque"] for f in m4f["forms"].values())  # what its flash counts, said:
+        from cstab.analysis.report.render import text as render_text
+
+        assert render_text(data).count("B flash (torque only)") == len(m4f["forms"])
     else:
         assert "not installed" in m4f["reason"]
     rec = data["recommendation"]
@@ -181,10 +186,10 @@ def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(ro
     parts = rod3_report["parts"]
     assert set(parts["forms"]) == {"configuration_space_optimized", "full_calculation_optimized",
                                    "configuration_space M=4", "configuration_space M=8", "configuration_space M=16"}
-    plan = compile_plan(robot("rod3"), "1%")
+    plan = compile_plan(robot("rod3"), Target.parse("1%"))
     for part in PARTS:
         assert parts["forms"]["configuration_space_optimized"][part]["operations"] == \
-            operation_count(plan, "exact", "float", part)
+            operation_count(plan, part, interp="exact", real="float")
         assert parts["forms"]["configuration_space_optimized"][part]["certified_error"] == \
             pytest.approx(plan.certified_parts()[part].tolist(), rel=1e-12)
         meets = [name for name, row in parts["forms"].items() if row[part]["certified_error"] is not None
@@ -206,8 +211,11 @@ def test_error_sweep_reports_operations_certified_and_measured_error_per_target(
     jsonschema.validate(data, json.loads((Path(__file__).parent.parent / "schemas" / "error-sweep.schema.json")
                                          .read_text()))
     assert [row["target"] for row in data["targets"]] == ["0", "1%", "10%"]
-    assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: must be positive"}
-    assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), "exact", "float")
+    assert data["targets"][0]["forms"]["plan"] == {"compiled": False, "reason": "--max-error 0: a plan needs a target "
+                                                   "above 0: it stores its coefficients rounded, so it is never exact "
+                                                   "(0 is exact up to the real type's rounding: the computed form)"}
+    assert data["exact_operations"] == sum(operation_count(compile_computation(robot("rod3")), interp="exact",
+                                                           real="float")
                                            .values())
     for kind in ("compute", "plan"):
         rows = [row["forms"][kind] for row in data["targets"] if row["forms"][kind]["compiled"]]

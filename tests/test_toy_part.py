@@ -101,7 +101,7 @@ def test_the_toy_part_in_every_forms_c_compiled_and_run_is_within_the_headers_bo
     header = generate(f, name="rod3", real=real, interp=interp if kind == "grid" else "linear")
     assert "void cstab_rod3_kinetic_energy(const cstab_rod3_real q[], const cstab_rod3_real qd[]," in header
     assert "#define CSTAB_ROD3_HAS_KINETIC_ENERGY 1" in header and f"  {NAME} [J]:" in header
-    bound = header_parts(f, real, interp)[NAME]
+    bound = header_parts(f, interp=interp, real=real)[NAME]
     assert f"    {NAME} " in header.split(f"  {NAME} [J]:")[1].splitlines()[1]  # its row's bound in the comment
     q, qd = states(25, 22)
     text = "\n".join(" ".join(repr(float(x)) for x in row) for row in np.hstack([q, qd])) + "\n"
@@ -123,7 +123,7 @@ def test_the_toy_part_in_every_forms_c_compiled_and_run_is_within_the_headers_bo
 
 def test_the_toy_part_counts_its_operations_on_top_of_the_mass_matrix(toy):
     f = subject("plan")
-    mm, ke = (operation_count(f, "exact", "float", p) for p in ("mass_matrix", NAME))
+    mm, ke = (operation_count(f, p, interp="exact", real="float") for p in ("mass_matrix", NAME))
     n = f.dof
     assert ke == {"multiplications": mm["multiplications"] + n * n + n + 1, "additions": mm["additions"] + n * n + n}
 
@@ -147,7 +147,7 @@ def test_eval_quantity_and_inspect_show_the_toy_part_and_its_bound(tmp_path, toy
 
     s = json.loads(run_cli("inspect", tmp_path / "rod3.h5", "--format", "json", ok=True).output)
     assert s["certified_error_parts"][NAME]["exact"] == pytest.approx(f.certified_parts()[NAME].tolist(), rel=1e-12)
-    assert s["operations_parts"][NAME] == operation_count(f, "exact", "float", NAME)
+    assert s["operations_parts"][NAME] == operation_count(f, NAME, interp="exact", real="float")
     text = run_cli("inspect", tmp_path / "rod3.h5", ok=True).output
     assert f"  {NAME}" in text and "[J]" in text
 

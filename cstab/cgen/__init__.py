@@ -4,6 +4,10 @@ The skeleton every form fills is header.py (its whole-file template is templates
 sums.py writes the torque sum that grids and plans share. Each form family writes its own
 body (cstab/forms/<family>/c.py) and registers it here with `register`, so this package
 knows no form class: the functions below look the form's class up, once.
+
+An evaluation is (interpolation, real type): `interp` is a grid's interpolation (nearest, linear,
+cubic; a plan's and a computed form's is exact), `real` the header's number type (float, double,
+fixed32); every function that takes both takes them by keyword.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from functools import singledispatch
 
 import numpy as np
 
-from ..errors import OptionError, PartError
+from ..errors import InputError, PartError, UnsupportedReal
 from ..forms import load_families
 from ..forms import parts as registry
 from ..forms.reals import REALS as REAL_TYPES
@@ -31,8 +35,9 @@ def register(cls: type, *, generate: Callable | None = None, operation_count: Ca
              rounding: Callable | None = None) -> None:
     """The C emitter of the form class `cls` (its subclasses too): `generate(form, name, real, interp,
     filename, parts) -> str` (a function for each primitive part of `parts`, forms/parts.py),
-    `operation_count(form, interp, real, part) -> dict` and, for forms whose header rounding is
-    bounded apart from the form, `rounding(form, real, interp, part) -> (n,) [N·m or N]`."""
+    `operation_count(form, interp=, real=, part=) -> dict` and, for forms whose header rounding is
+    bounded apart from the form, `rounding(form, real=, interp=, part=) -> (n,) [N·m or N]`: called
+    by keyword."""
     for table, fn in ((_GENERATE, generate), (_OPERATIONS, operation_count), (_ROUNDING, rounding)):
         if fn is not None:
             table.register(cls, fn)
@@ -42,7 +47,7 @@ def _unsupported(form):
     raise TypeError(f"cstab has no C generator for a {type(form).__name__}")
 
 
-def generate(form, name: str | None = None, real: str = "float", interp: str = "linear",
+def generate(form, name: str | None = None, *, real: str = "float", interp: str = "linear",
              filename: str | None = None, parts: tuple[str, ...] | None = None) -> str:
     """The whole header for `form`: C99, freestanding, byte-reproducible, with a function for each
     of `parts` (forms/parts.py; by default every part `real` has) and for the parts these are
@@ -52,8 +57,8 @@ def generate(form, name: str | None = None, real: str = "float", interp: str = "
     check_parts(parts)
     unsupported = [p for p in parts if real not in registry.part(p).reals]
     if unsupported:
-        raise PartError(f"--parts {','.join(unsupported)}: not computed in {real}; use --real "
-                          + " or ".join(registry.part(unsupported[0]).reals))
+        raise PartError(f" {','.join(unsupported)}: not computed in {real}; use --real "
+                        + " or ".join(registry.part(unsupported[0]).reals), value=tuple(unsupported))
     parts = registry.closure(parts)
     load_families()
     name = check_name(name) if name else c_name(form.robot)
@@ -61,14 +66,14 @@ def generate(form, name: str | None = None, real: str = "float", interp: str = "
     if getattr(form, "payload_basis", None) is None:
         return text
     if not REAL_TYPES[real].floating:
-        raise OptionError("--payload: the loaded functions are float or double; use --real float or double")
+        raise UnsupportedReal(": the loaded functions are float or double; use --real float or double", "payload")
     from . import loaded
 
     loadable = tuple(p for p in parts if registry.part(p).loadable)
     before, after = loaded.sections(
         form, name, real, loadable,
         lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
-        header_loaded(form, real, interp))
+        header_loaded(form, interp=interp, real=real))
     return before + text + after
 
 
@@ -77,49 +82,49 @@ def default_parts(real: str) -> tuple[str, ...]:
     return tuple(p.name for p in registry.parts() if real in p.reals)
 
 
-def header_loaded(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
+def header_loaded(form, *, interp: str = "linear", real: str = "float") -> dict[str, np.ndarray] | None:
     """Part -> (n,) the certified error of the header's <part>_loaded in `real` over the payload box,
     for a grid or plan built with --payload (forms/payload.py; a computed form's: certified_loaded)."""
     from ..forms.payload import header_loaded_bounds
 
     load_families()
     mode = interp if interp in form.modes else form.modes[0]
-    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real, mode, part))
+    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real=real, interp=mode, part=part))
 
 
 def check_parts(parts) -> None:
     known = registry.names()
     unknown = [part for part in parts if part not in known]
     if unknown or not parts:
-        raise OptionError(f"--parts {','.join(parts)}: choose among {', '.join(known)}")
+        raise InputError(f" {','.join(parts)}: choose among {', '.join(known)}", "parts")
 
 
-def operation_count(form, interp: str = "linear", real: str = "float", part: str = "torque") -> dict[str, int]:
+def operation_count(form, part: str = "torque", *, interp: str = "linear", real: str = "float") -> dict[str, int]:
     """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
     p = registry.part(registry.base_name(part))
     if p.derived:  # its dependencies' functions, then its own arithmetic
-        counts = [operation_count(form, interp, real, d) for d in p.depends] + [p.operations(form.dof)]
+        counts = [operation_count(form, d, interp=interp, real=real) for d in p.depends] + [p.operations(form.dof)]
         return {k: sum(c[k] for c in counts) for k in ("multiplications", "additions")}
     basis = getattr(form, "payload_basis", None)
     if basis is not None and part.endswith(registry.LOADED):
         from . import loaded
 
         base = registry.base_name(part)
-        return loaded.operation_count(form, [_OPERATIONS(f, interp, real, base) for f in basis.forms],
-                                      _OPERATIONS(form, interp, real, base), base)
-    return _OPERATIONS(form, interp, real, part)
+        return loaded.operation_count(form, [_OPERATIONS(f, interp=interp, real=real, part=base) for f in basis.forms],
+                                      _OPERATIONS(form, interp=interp, real=real, part=base), base)
+    return _OPERATIONS(form, interp=interp, real=real, part=part)
 
 
-def header_rounding(form, real: str, interp: str, part: str = "torque") -> np.ndarray:
+def header_rounding(form, part: str = "torque", *, interp: str, real: str) -> np.ndarray:
     """(n,) derived bound of what a header's `part` in `real` adds to the form's own bound [N·m or N,
     or the part's per-row measure]: its rounding for grids and plans (evaluated in float64 in
     Python), a fitted robot's friction rounding for computed forms (rounded as the header already)."""
     load_families()
-    return _ROUNDING(form, real, interp, part)
+    return _ROUNDING(form, real=real, interp=interp, part=part)
 
 
-def header_parts(form, real: str, interp: str = "linear") -> dict[str, np.ndarray] | None:
+def header_parts(form, *, interp: str = "linear", real: str = "float") -> dict[str, np.ndarray] | None:
     """Part -> (rows,) the certified bound of each part's function in a `real` header of `form`
     (the form's bound in the mode the header evaluates plus header_rounding; a derived part's from
     those, its own rounding in `real` included), as the header's comment prints them; None where
@@ -132,11 +137,12 @@ def header_parts(form, real: str, interp: str = "linear") -> dict[str, np.ndarra
     if own is None:
         return None
     primitive = registry.primitive()
-    bounds = {part: b + _ROUNDING(form, real, mode, part) for part, b in own.items() if part in primitive}
+    bounds = {part: b + _ROUNDING(form, real=real, interp=mode, part=part) for part, b in own.items()
+              if part in primitive}
     return derived_parts(form, "", real, interp, {part: "" for part in bounds}, bounds, registry.names())[1]
 
 
-def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
+def header_bound(form, *, interp: str = "linear", real: str = "float") -> np.ndarray | None:
     """(n,) the certified torque error of `form`'s header in `real` [N·m or N]: the form's bound in
     the mode the header evaluates (a grid's interpolation, a plan's exact sums, a computed form's
     real type) plus what the header adds to it (header_rounding), where the form says; None
@@ -147,5 +153,5 @@ def header_bound(form, real: str, interp: str = "linear") -> np.ndarray | None:
     if bound is None:
         return None
     if _ROUNDING.dispatch(type(form)) is not _ROUNDING.dispatch(object):
-        bound = bound + _ROUNDING(form, real, form.mode(mode), "torque")
+        bound = bound + _ROUNDING(form, real=real, interp=form.mode(mode), part="torque")
     return bound

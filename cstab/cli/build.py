@@ -69,11 +69,12 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
       cstab build panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 --max-error 1% -o panda.h
       cstab build ur5 --max-error 1% --payload tool0 --payload-mass 5 -o ur5.h   # + torque_loaded(..., load)
     """
-    fmt = Target.format_of(out, max_error, method, budget)
+    fmt = Destination.format_of(out, max_error, method, budget, table.tolerance)
     if payload.link is not None:
         check_payload_method(max_error, method, out)
-    bot = payload.attach(robot.load(ctx))
-    emit(ctx, bot, Target.named(out, fmt, bot), table, max_error, budget, method)
+    with ctx.stage("loading the robot"):
+        bot = payload.attach(robot.load(ctx))
+    emit(ctx, bot, Destination.named(out, fmt, bot), table, max_error, budget, method)
 
 
 def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
@@ -88,7 +89,7 @@ def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
 
 
 @dataclass(frozen=True)
-class Target:
+class Destination:
     """Where a form goes and in which format, checked before any work is done."""
 
     output: Path
@@ -96,7 +97,7 @@ class Target:
     out: OutputSpec
 
     @staticmethod
-    def format_of(out: OutputSpec, max_error, method: str, budget) -> str:
+    def format_of(out: OutputSpec, max_error, method: str, budget, tolerance=None) -> str:
         """The output's format; refuses options that it would ignore."""
         fmt = output_format(out.output, out.fmt)
         if fmt == "c" and given("dtype"):
@@ -111,14 +112,25 @@ class Target:
                               "(eval --quantity reads any)")
         if budget is not None and max_error is None:
             raise OptionError("--budget goes with --max-error")
-        family = method if method in ("grid", "plan", "compute") else "grid" if max_error is None else None  # auto
-        if given("real") and family is not None and not REALS[out.real].supports(family):
-            raise OptionError("--real fixed32 is emitted for computed forms only: add --max-error E (or --method "
-                              "compute)")
+        compiled = method in ("plan", "compute") or (max_error is not None and method == "auto")  # no grid
+        if compiled and given("interp"):
+            raise OptionError(f"--interp {out.interp}: a plan or computed form (--max-error, --method plan or "
+                              "compute) has no interpolation, it evaluates its sums exactly; drop --interp, or build "
+                              "a grid (--method grid)")
+        if max_error is not None and given("tolerance"):
+            raise OptionError(f"--tolerance {tolerance}: with --max-error E the pruning budget comes from E; drop "
+                              "--tolerance (it is a grid's budget without --max-error)")
+        real = REALS[out.real]
+        if given("real") and method in ("grid", "plan") and not real.supports(method):
+            raise OptionError(f"--real {out.real} is emitted for computed forms only: a {method}'s sums are float or "
+                              "double; use --method compute (or auto, which then compiles only those)")
+        if given("real") and max_error is None and method == "auto" and not real.supports("grid"):  # auto: a grid
+            raise OptionError(f"--real {out.real} is emitted for computed forms only: add --max-error E (or "
+                              "--method compute)")
         return fmt
 
     @classmethod
-    def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Target":
+    def named(cls, out: OutputSpec, fmt: str, bot, stem: str | None = None) -> "Destination":
         """The output file for robot `bot` (default: STEM.h5 or STEM.h here, STEM the robot's name);
         an existing file without --force is refused before the work, not after it."""
         from ..files.output import check_target
@@ -134,7 +146,7 @@ class Target:
         return cls(output, fmt, out)
 
 
-def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: str) -> None:
+def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, method: str) -> None:
     """Compile `bot` as build does (a grid, or the form --max-error and --method choose), write it
     to `target` and print what was built."""
     from ..forms.grid import build as engine
@@ -148,8 +160,14 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
 
         if table.resolution:
             raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
-        form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method, out.real)
-        _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real))
+        with ctx.stage("choosing the form"):
+            form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method,
+                                      out.real)
+        for c in candidates:
+            if c.seconds is not None:
+                ctx.debug(f"  {c.method}: compiled and checked in {c.seconds:.2f} s"
+                          + ("" if c.reason is None else " (not a candidate)"))
+        _write_and_summarize(ctx, form, output, fmt, out, bot, describe(candidates, out.real, max_error))
         return
     update, close = ctx.progress(f"tabulating {bot.name}")
     try:
@@ -175,7 +193,7 @@ def emit(ctx, bot, target: Target, table: TableSpec, max_error, budget, method: 
                  "(a plan or computed RNEA), build with --max-error 1%.")
 
 
-def _certified_grid(ctx, bot, target: Target, table: TableSpec, max_error: str) -> None:
+def _certified_grid(ctx, bot, target: Destination, table: TableSpec, max_error) -> None:
     """--method grid --max-error E: the grid whose certified bound (in the header's --interp) meets E."""
     from ..forms.grid import build as engine
 
@@ -205,7 +223,7 @@ def _check_header_operations(form, real: str, interp: str) -> None:
     """Refuse, before writing it, a header whose torque is too long a program to compile."""
     from ..cgen import operation_count
 
-    ops = sum(operation_count(form, interp if interp in form.modes else "exact", real).values())
+    ops = sum(operation_count(form, interp=interp if interp in form.modes else "exact", real=real).values())
     if ops > MAX_HEADER_OPERATIONS:
         raise OptionError(f"a C header of this {form.kind} would be {ops:,} operations of straight-line code "
                           f"(about {ops * 40 / 2**20:.0f} MiB of C; limit {MAX_HEADER_OPERATIONS:,}), more than a "
@@ -245,7 +263,16 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
                      "(set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
         _check_header_operations(table, real, interp)
-        text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
+        with ctx.stage("writing the header"):
+            text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
+        if real not in ("float", "double"):  # the summary's bounds are the form's in float and double
+            from ..cgen import header_bound
+            from ..units import per_joint
+
+            bound = header_bound(table, interp=interp, real=real)
+            if bound is not None:
+                choice = [*choice, f"{real:<8} certified per joint in this header's {real} (derived, its rounding "
+                                   f"included): {per_joint(table.joints, bound)} [N·m or N]"]
         if output == STDOUT:  # the header is the result: the summary goes to stderr
             click.echo(text, nl=False)
             if summary == "json":

@@ -13,15 +13,21 @@ from .context import library_errors
 from .options import format_option, interp_option, payload_option, table_path_argument
 
 
+GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part of the dynamics
+
+
 def parse_quantity(ctx, param, value: str) -> str:
-    """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix)."""
+    """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix), or gains."""
     from ..errors import UnknownPart
     from ..forms.parts import part
+    from .options import part_name
 
+    if part_name(value) == GAINS:
+        return GAINS
     try:
         return part(value).name
     except UnknownPart as exc:
-        raise click.BadParameter(str(exc)) from None
+        raise click.BadParameter(f"{exc.detail.strip()} (or {GAINS}, of a table from `cstab gains`)") from None
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
@@ -60,15 +66,20 @@ def _read_states(path: Path, n: int) -> np.ndarray:
 
 
 def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
-    """How many states lie outside the joint ranges (bounded joints) or the velocity and
-    acceleration bounds, where a form's error bound does not hold."""
+    """How many states lie outside the joint ranges (bounded joints, read or dropped), a periodic joint's wrap
+    (forms/wrap.py: the double header's certified |q|, the float one's being smaller) or the velocity
+    and acceleration bounds, where a form's error bound does not hold."""
+    from ..forms.wrap import periodic_joints, wrap_of
+
     lower = np.array([j.lower for j in t.joints])
     upper = np.array([j.upper for j in t.joints])
-    bounded = ~np.array([j.periodic for j in t.joints])
-    bounded[t.bounded_joints] = True  # a plan's or computed form's periodic joints: its bound holds in the range
+    bounded = ~np.array([j.periodic for j in t.joints])  # a dropped joint's bound holds over its range too
+    wrapped = np.zeros(t.dof, dtype=bool)
+    wrapped[periodic_joints(t)] = True
     vel = np.array([j.velocity for j in t.joints])
     acc = np.array([j.acceleration for j in t.joints])
-    out = ((q < lower) | (q > upper)) & bounded | (np.abs(qd) > vel) | (np.abs(qdd) > acc)
+    out = (((q < lower) | (q > upper)) & bounded | (np.abs(q) > wrap_of("double").limit) & wrapped
+           | (np.abs(qd) > vel) | (np.abs(qdd) > acc))
     return int(out.any(axis=1).sum())
 
 
@@ -90,7 +101,7 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
                    "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
-                   "n*n values a row, row-major.")
+                   "n*n values a row, row-major. gains: K(q) of a table from `cstab gains`, n*2n values a row.")
 @payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
                 "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
                 "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]", dest="load", default=None)
@@ -124,6 +135,8 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
     if not np.all(np.isfinite(data)):
         raise OptionError("the states contain NaN or infinity")
     q, qd, qdd = data[:, :n], data[:, n : 2 * n], data[:, 2 * n :]
+    if _gains(t, table, quantity, q, mode or interp, fmt):
+        return
     outside = _outside(t, q, qd, qdd)
     if outside:
         click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
@@ -157,6 +170,28 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         from ..files.columns import csv_text
 
         click.echo(csv_text(output_columns(t.joint_names, part), values.reshape(len(values), -1)), nl=False)
+
+
+def _gains(t, table: Path, quantity: str, q: np.ndarray, mode, fmt: str) -> bool:
+    """K(q) of a gains table (--quantity gains), printed; False for any other form and quantity."""
+    from ..forms.gains.table import GainTable
+
+    if not isinstance(t, GainTable):
+        if quantity == GAINS:
+            raise OptionError(f"--quantity gains: {table} is no gains table (`cstab gains ROBOT -o FILE.h5` makes one)")
+        return False
+    if quantity != GAINS:
+        raise OptionError(f"{table} is a gains table: it gives --quantity gains, not {quantity}")
+    values = t.gains(q, mode)
+    names = t.joint_names
+    if fmt == "json":
+        click.echo(json.dumps({"joints": names, "quantity": "gains", "gains": values.tolist()}))
+    else:
+        from ..files.columns import csv_text
+
+        columns = [f"{a}:{prefix}{b}" for a in names for prefix in ("q_", "qd_") for b in names]
+        click.echo(csv_text(columns, values.reshape(len(values), -1)), nl=False)
+    return True
 
 
 def output_columns(joints: list[str], part: str) -> list[str]:

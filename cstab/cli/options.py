@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import OptionError
+from ..errors import OptionError, TargetError
 from ..forms.grid.axes import INTERPOLATIONS
 from ..forms.grid.build import (
     DEFAULT_MAX_MEMORY,
@@ -23,6 +23,7 @@ from ..forms.grid.build import (
     MAX_AUTO_SECTIONS,
 )
 from ..forms.reals import REALS as REAL_TYPES
+from ..reduce.target import Target
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
@@ -44,6 +45,24 @@ def parse_size(text: str, option: str) -> int:
     if suffix not in units or value <= 0:
         raise OptionError(f"{option} {text!r}: give a size such as 512MiB or 2GiB")
     return int(value * units[suffix])
+
+
+class TargetType(click.ParamType):
+    """An error target or budget (--max-error, --tolerance): parsed here, once, into a Target
+    (reduce/target.py) that the library takes; `0`, `0.0` and `0%` are the same exact target."""
+
+    name = "target"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, Target):
+            return value
+        try:
+            return Target.parse(value, param.name if param is not None else "max_error")
+        except TargetError as exc:  # said as the library's other errors are: one line, exit 1
+            raise click.ClickException(exc.worded(lambda _: param.opts[0] if param is not None else "")) from None
+
+
+TARGET = TargetType()
 
 
 def given(name: str) -> bool:
@@ -162,7 +181,7 @@ def resolution_option(what: str = f"Sections per joint (the memo's m); default: 
 
 
 def tolerance_option(what: str = "Per-joint budget for dropped joints and coefficients"):
-    return click.option("--tolerance", default=DEFAULT_TOLERANCE, show_default=True, metavar="T",
+    return click.option("--tolerance", type=TARGET, default=str(DEFAULT_TOLERANCE), show_default=True, metavar="T",
                         help=f"{what}: N·m (or N), or a percentage of each joint's effort limit (or of the "
                              "torque it needs, where smaller).")
 
@@ -173,7 +192,7 @@ def max_memory_option(what: str = "Refuse builds that need more memory than this
 
 
 def max_error_option(what: str, default: str | None):
-    return click.option("--max-error", default=default, show_default=default is not None, metavar="E",
+    return click.option("--max-error", type=TARGET, default=default, show_default=default is not None, metavar="E",
                         help=f"{what}: N·m (or N) per joint, or a percentage (e.g. 1%) of each joint's effort "
                              "limit, or of the torque it needs where smaller.")
 
@@ -250,7 +269,7 @@ class TableSpec:
     """--resolution, --tolerance, --max-memory, --max-size and --threads of a grid build."""
 
     resolution: tuple[str, ...]
-    tolerance: str
+    tolerance: Target
     max_memory: str
     max_size: str
     threads: int | None
@@ -299,6 +318,12 @@ class OutputSpec:
     parts: tuple[str, ...] | None  # the header's functions (forms/parts.py); None: every one
 
 
+def part_name(text: str) -> str:
+    """The one spelling rule of a part of the dynamics: mass-matrix and mass_matrix are both
+    mass_matrix (forms/parts.py), in --parts and eval --quantity alike."""
+    return text.strip().replace("-", "_")
+
+
 def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
     """--parts torque,gravity,...: the model's parts a header holds (forms/parts.py), in their order;
     None (not given): every part the header's real type has."""
@@ -306,7 +331,7 @@ def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
 
     if value is None:
         return None
-    names = [x.strip().replace("-", "_") for x in value.split(",") if x.strip()]
+    names = [part_name(x) for x in value.split(",") if x.strip()]
     unknown = [x for x in names if x not in known()]
     if unknown or not names:
         raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known())}")
@@ -325,7 +350,7 @@ def output_options(func):
                      help="Number type of an HDF5 table."),
         real_option("Number type of a C header (cstab_<name>_real); fixed32: int32 fixed point with a binary point "
                     "per value, for MCUs without an FPU (computed forms)."),
-        click.option("--name", default=None, help="C prefix of a header; default: the robot's name."),
+        name_option(),
         interp_option("Interpolation compiled into a C header."),
         force_option("Overwrite an existing output file."),
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
@@ -334,6 +359,10 @@ def output_options(func):
                      help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
                           "(firmware that needs only gravity: --parts gravity); default: every part."),
     ])
+
+
+def name_option(what: str = "C prefix of a header; default: the robot's name."):
+    return click.option("--name", default=None, help=what)
 
 
 def method_options(func):
@@ -444,3 +473,41 @@ def plant_options(func):
                      help="Unmodelled viscous friction [N·m·s/rad]."),
         click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m]."),
     ])
+
+
+# --- gains: the memo's feedback look-up table ----------------------------------------------------
+@dataclass(frozen=True)
+class GainsSpec:
+    """Bryson's weights of `cstab gains`: the errors and the share of each effort limit one accepts."""
+
+    position_error: float  # [rad or m]
+    velocity_error: float  # [rad/s or m/s]
+    torque_share: float
+
+    def weights(self, robot):
+        from ..forms.gains.lqr import Weights
+
+        for option, value in (("--position-error", self.position_error), ("--velocity-error", self.velocity_error),
+                              ("--torque-share", self.torque_share)):
+            if not value > 0:
+                raise OptionError(f"{option} {value:g}: must be positive")
+        return Weights.bryson(robot, self.position_error, self.velocity_error, self.torque_share)
+
+
+def gains_options(func):
+    """--position-error, --velocity-error, --torque-share, as `weights: GainsSpec`."""
+    from ..forms.gains.lqr import DEFAULT_POSITION_ERROR, DEFAULT_TORQUE_SHARE, DEFAULT_VELOCITY_ERROR
+
+    return _stack(_packed(("position_error", "velocity_error", "torque_share"), "weights", GainsSpec)(func), [
+        click.option("--position-error", type=float, default=DEFAULT_POSITION_ERROR, show_default=True, metavar="E",
+                     help="Position error one accepts [rad or m]: Q weighs it 1/E²."),
+        click.option("--velocity-error", type=float, default=DEFAULT_VELOCITY_ERROR, show_default=True, metavar="E",
+                     help="Velocity error one accepts [rad/s or m/s]: Q weighs it 1/E²."),
+        click.option("--torque-share", type=float, default=DEFAULT_TORQUE_SHARE, show_default=True, metavar="S",
+                     help="Share of each effort limit the feedback may use: R weighs it 1/(S·effort)²."),
+    ])
+
+
+def gains_file_option(what: str):
+    """--gains G.h5: a table from `cstab gains`."""
+    return click.option("--gains", "gains_path", type=click.Path(path_type=Path), default=None, help=what)

@@ -27,6 +27,8 @@ def summary(form: Form) -> dict:
 
     load_families()
     out = _summary.dispatch(type(form))(form)
+    if not isinstance(form, Form):  # a product that is no form (a gains table): its own part is all of it
+        return out
     bounds = {mode: form.certified_parts(mode) for mode in form.modes}
     bounds = {mode: b for mode, b in bounds.items() if b is not None}
     if bounds:
@@ -34,7 +36,7 @@ def summary(form: Form) -> dict:
                                                if part in b}
                                         for part in registry.names() if any(part in b for b in bounds.values())}
     try:
-        out["operations_parts"] = {part: operation_count(form, form.modes[0], "float", part)
+        out["operations_parts"] = {part: operation_count(form, part, interp=form.modes[0], real="float")
                                    for part in registry.names()}
     except (KeyError, TypeError):  # a form without part programs (an older file), or no C emitter
         pass
@@ -58,7 +60,7 @@ def _payload_basis(form: Form) -> dict:
     basis = form.payload_basis
     bounds = {mode: form.certified_loaded(mode) for mode in form.modes}
     return payload_box(form) | {"point_forms": len(basis.forms), "point_bytes": basis.bytes,
-            "operations": {part: operation_count(form, form.modes[0], "float", registry.loaded_name(part))
+            "operations": {part: operation_count(form, registry.loaded_name(part), interp=form.modes[0], real="float")
                            for part in registry.loadable()},
             "certified_error": {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items() if b is not None}
                                 for part in registry.loadable()}}

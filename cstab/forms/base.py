@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import OptionError, UnknownPart
+from ..errors import InputError, UnknownPart
 from ..model.coefficients import CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
@@ -47,7 +47,7 @@ class Provenance:
 
     robot: str  # the robot's name
     source: str  # URDF path, "example-robot-data:<file>" or "builtin:<name>"
-    sha256: str  # of the URDF text the model was built from
+    sha256: str  # of the URDF bytes the model was read from (a built-in rod: of its filled URDF text)
     parameters: dict[str, float]  # a built-in model's parameters
     locked: dict[str, float]  # joints fixed at a value [rad or m]
     gravity: np.ndarray  # (3,) [m/s²]
@@ -73,7 +73,6 @@ class Form(HasJoints, ABC):
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
-    computes_angles: ClassVar[bool] = False  # sine and cosine of its own (a grid wraps instead)
 
     provenance: Provenance
     dropped: tuple[DroppedJoint, ...]
@@ -162,20 +161,20 @@ class Form(HasJoints, ABC):
     @property
     def bounded_joints(self) -> list[int]:
         """Joints the form reads whose range its bound needs (what in_range() checks): the bounded
-        ones; and the periodic ones too for a form that computes with its own sine and cosine
-        (plans, computed forms: their error grows with |q|, so the bound holds within the range)."""
-        return [j for j in self.read_joints if self.computes_angles or not self.joints[j].periodic]
+        ones. A periodic joint is wrapped by every header before it is read (forms/wrap.py), so
+        its bound holds at any angle up to the wrap's certified |q| (state_in_range() checks that)."""
+        return [j for j in self.read_joints if not self.joints[j].periodic]
 
     def live(self) -> np.ndarray:
         """(K,) bool: coefficients that are not pruned, canonical order."""
         return self.status != PRUNED
 
     def mode(self, mode: str | None) -> str:
-        """`mode`, or the form's default, or a one-line OptionError naming the modes it has."""
+        """`mode`, or the form's default, or a one-line InputError naming the modes it has."""
         if mode is None:
             return self.modes[0]
         if mode not in self.modes:
-            raise OptionError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
+            raise InputError(f"a {self.kind} form evaluates {' or '.join(self.modes)}, not {mode!r}")
         return mode
 
     def torque(self, q, qd=None, qdd=None, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
@@ -241,8 +240,8 @@ class Form(HasJoints, ABC):
 
     def _payload_spec(self):
         if self.payload is None:
-            raise OptionError(f"this {self.kind} form takes no payload: build it with --payload LINK "
-                              "(computed forms take the load as an input)")
+            raise InputError(f"this {self.kind} form takes no payload: build it with --payload LINK "
+                             "(computed forms take the load as an input)")
         return self.payload
 
     def _load(self, payload) -> np.ndarray | None:
@@ -259,7 +258,7 @@ class Form(HasJoints, ABC):
         its weight (forms/payload.py); a computed form computes it with the load as an input."""
         basis = self.payload_basis
         if basis is None:
-            raise OptionError(f"this {self.kind} form takes no payload")
+            raise InputError(f"this {self.kind} form takes no payload")
 
         def of(form):
             return form._torque(q, qd, qdd, mode) if part == "torque" else form._part(part, q, qd, mode)
@@ -304,12 +303,12 @@ class Form(HasJoints, ABC):
         p = registry.part(part)
         part = p.name
         if part == "torque":
-            raise UnknownPart(f"part {part!r}: the torque is form.torque(q, qd, qdd)")
+            raise UnknownPart(f"part {part!r}: the torque is form.torque(q, qd, qdd)", None, part)  # no option's
         single = np.ndim(q) == 1
         q = self._states(q, "q")
         qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
         if qd.shape != q.shape:
-            raise OptionError(f"{q.shape=} and {qd.shape=} must be equal")
+            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
         mode = self.mode(mode)
         if p.derived:
             values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
@@ -415,18 +414,18 @@ class Form(HasJoints, ABC):
         return torque
 
     def _states(self, x, name: str) -> np.ndarray:
-        """x as (N, n) floats, or a one-line OptionError naming the problem."""
+        """x as (N, n) floats, or a one-line InputError naming the problem."""
         arr = np.atleast_2d(np.asarray(x, dtype=float))
         if arr.ndim != 2 or arr.shape[1] != self.dof:
-            raise OptionError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
+            raise InputError(f"{name} has shape {np.shape(x)} but the table has dof={self.dof} joints")
         if not np.all(np.isfinite(arr)):
-            raise OptionError(f"{name} contains NaN or infinity")
+            raise InputError(f"{name} contains NaN or infinity")
         return arr
 
     def _checked(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, qd, qdd = (self._states(x, name) for x, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
         if not q.shape == qd.shape == qdd.shape:
-            raise OptionError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
+            raise InputError(f"{q.shape=}, {qd.shape=} and {qdd.shape=} must be equal")
         return q, qd, qdd
 
 

@@ -64,7 +64,7 @@ _BY_FORM: dict[int, dict] = {}  # id of a live form -> (target, compiler) -> its
 
 
 @dataclass(frozen=True)
-class Target:
+class NativeHeader:
     """The header that evaluates a form's mode: its real type, interpolation and parts (as
     `cstab build --real --interp --parts`), the part functions it then holds (the parts and their
     `_loaded` variants), and for a fixed32 header each array's binary point: array ("q", "qd",
@@ -78,7 +78,7 @@ class Target:
 
 
 def register(cls: type, target) -> None:
-    """Evaluate forms of class `cls` (and subclasses) natively: `target(form, mode) -> Target | None`
+    """Evaluate forms of class `cls` (and subclasses) natively: `target(form, mode) -> NativeHeader | None`
     names the header evaluating `mode` (None: none does, numpy evaluates)."""
     register_native(cls, lambda form, mode: library(form, target(form, mode)))
 
@@ -107,7 +107,7 @@ def cache_dir() -> Path:
 class Library:
     """A form's header compiled for the host: `evaluate(part, q, qd, qdd, load)`."""
 
-    def __init__(self, lib: ctypes.CDLL, target: Target, dof: int):
+    def __init__(self, lib: ctypes.CDLL, target: NativeHeader, dof: int):
         self.target, self.dof, self._functions = target, dof, {}
         for function in target.functions:
             fn = getattr(lib, f"cstab_batch_{function}")
@@ -129,7 +129,7 @@ class Library:
         return p.shaped(out, self.dof)
 
 
-def library(form, target: Target | None) -> Library | None:
+def library(form, target: NativeHeader | None) -> Library | None:
     """The form's header for `target`, compiled (or found in the cache) and loaded; None where it
     is not to be or cannot be (no compiler, CSTAB_NATIVE=0, too large, a failed compilation)."""
     if target is None or not enabled():
@@ -147,13 +147,13 @@ def library(form, target: Target | None) -> Library | None:
     return cache[key]
 
 
-def source(form, target: Target) -> str:
+def source(form, target: NativeHeader) -> str:
     """The one translation unit: the form's header with its implementation, then the batch wrapper."""
-    header = generate(form, NAME, target.real, target.interp, f"{NAME}.h", target.parts)
+    header = generate(form, NAME, real=target.real, interp=target.interp, filename=f"{NAME}.h", parts=target.parts)
     return (f"#define CSTAB_{NAME.upper()}_IMPLEMENTATION\n{header}\n" + wrapper(target, form.dof))
 
 
-def wrapper(target: Target, dof: int) -> str:
+def wrapper(target: NativeHeader, dof: int) -> str:
     """`cstab_batch_<function>(count, q, qd, qdd, load, out)` for each of the header's part functions:
     count states, row after row of doubles, through cstab_native_<function>."""
     p, P = f"cstab_{NAME}", f"CSTAB_{NAME.upper()}"
@@ -191,7 +191,7 @@ def wrapper(target: Target, dof: int) -> str:
     return "\n\n".join(out) + "\n"
 
 
-def prepared(form, target: Target, cc: str) -> tuple[str, str]:
+def prepared(form, target: NativeHeader, cc: str) -> tuple[str, str]:
     """(the translation unit, its key: the SHA-256 of it, the compiler and FLAGS). The unit ends with
     an exported function answering the key: a file that is not the object it is named as does not."""
     text = source(form, target)
@@ -202,7 +202,7 @@ def prepared(form, target: Target, cc: str) -> tuple[str, str]:
     return text + f"\nunsigned long cstab_batch_key(void) {{ return 0x{digest[:8]}UL; }}\n", digest
 
 
-def _build(form, target: Target, cc: str) -> Library | None:
+def _build(form, target: NativeHeader, cc: str) -> Library | None:
     basis = getattr(form, "payload_basis", None)  # a grid's or plan's point forms are in its header too
     numbers = form.stored_numbers + sum(point.stored_numbers for point in (basis.forms if basis else ()))
     if numbers > MAX_NUMBERS:

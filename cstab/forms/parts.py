@@ -174,7 +174,7 @@ def part(name: str) -> Part:
     key = str(name).strip().replace("-", "_")
     if key in _PARTS:
         return _PARTS[key]
-    raise UnknownPart(f"unknown part {name!r}: {suggest(key, list(_PARTS), 'parts')}")
+    raise UnknownPart(f" {name!r}: no such part; {suggest(key, list(_PARTS), 'parts')}", value=name)
 
 
 def ordered(wanted) -> tuple[str, ...]:

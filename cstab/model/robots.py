@@ -17,8 +17,8 @@ import numpy as np
 
 from ..errors import RobotError
 from . import per_joint
-from .rods import parse_params, rod_models
-from .urdf import UrdfInfo, placeholder_warnings, read_urdf_text, validate
+from .parsers.rods import parse_params, rod_models
+from .parsers.urdf import UrdfInfo, placeholder_warnings, read_urdf_text, validate
 
 DEFAULT_VELOCITY = {"revolute": math.pi, "continuous": math.pi, "prismatic": 1.0}  # [rad/s], [m/s]
 DEFAULT_ACCELERATION = 10.0  # [rad/s² or m/s²], the documented default of --max-acceleration
@@ -114,7 +114,7 @@ class Robot(HasJoints):
 
     name: str
     source: str  # URDF path, "example-robot-data:<file>" or "builtin:<name>"
-    sha256: str  # of the URDF text the model was built from
+    sha256: str  # of the URDF bytes the model was read from (a built-in rod: of its filled URDF text)
     parameters: dict[str, float]
     locked: dict[str, float]
     model: object  # pinocchio.Model, one degree of freedom per joint

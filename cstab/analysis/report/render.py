@@ -6,8 +6,9 @@ import csv
 import io
 import textwrap
 
-from ...errors import OptionError
+from ...errors import MissingDependency
 from ...units import upward
+from ..firmware import flash_parts
 from .measure import COMPUTED, METHODS, OPTIMIZED, TITLES, title
 
 COLUMNS = (*METHODS, OPTIMIZED, COMPUTED)
@@ -113,7 +114,8 @@ def text(report: dict, markdown: bool = False) -> str:
         lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
                  "under -icount, flash = the header's symbols in the linked image):"]
         for name, m in m4f["forms"].items():
-            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash, "
+            lines.append(f"  {TITLES[name]}: {m['instructions']:,.0f} instructions per call, {m['flash']:,} B flash "
+                         f"({flash_parts(m)}), "
                          f"max |target - host| {m['max_difference']:.3g}")
         blocks.append("\n".join(lines))
     if rec["method"] is None:
@@ -207,7 +209,8 @@ def plot(report: dict, path: str) -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise OptionError("--plot needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)") from None
+        raise MissingDependency(" needs matplotlib: pip install 'cstab[plot]' (or pip install matplotlib)",
+                                "plot") from None
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for method in METHODS[:3]:
         points = [(r["methods"][method]["bytes"], r["methods"][method]["error"]["max"], r["resolution"])

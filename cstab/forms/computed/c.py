@@ -13,12 +13,13 @@ from ...cgen.header import (
     provenance_rows,
     skeleton,
 )
-from ...errors import OptionError
-from ...units import per_joint, upward
+from ...errors import InputError, UnsupportedReal
 from ...resources import render
+from ...units import per_joint, upward
 from .. import parts as registry
-from ..native import Target
+from ..native import NativeHeader
 from ..reals import REALS
+from ..wrap import wrap_of
 from .computation import Computation
 from .fixed import COS_COEF, SIN_COEF, TWO_PI_Q30
 from .program import C_OPERATORS, MUL, NEG, Program, slots
@@ -49,18 +50,18 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
-        " * above holds for q within the ranges listed (a periodic joint: within that\n"
-        " * turn, the sine and cosine's own error grows with |q|: wrap q first) and |qd|,\n"
-        " * |qdd| within the state bounds. Outside the ranges q is not clamped but computed\n"
-        f" * as given; cstab_{name}_in_range() says whether q is inside, periodic joints too. With\n"
+        " * above holds for q within the ranges listed (a periodic joint: at any angle up to\n"
+        f" * |q| <= {wrap_of(real).limit:g} rad, wrapped to one turn first) and |qd|, |qdd| within the state\n"
+        " * bounds. Outside the ranges a bounded q is not clamped but computed as given;\n"
+        f" * cstab_{name}_in_range() says whether q is inside, cstab_{name}_state_in_range() the whole state. With\n"
         f" * CSTAB_{name.upper()}_COMPACT defined as 1 (the default under -Os) the same operations,\n"
         " * in the same order, are read from a table: far less code, slower.\n"
     )
     asked, parts = parts, [part for part in registry.primitive() if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     functions = parts + loaded
     bodies = {part: body(form, part, p, real, name.upper()) for part in functions}
     return skeleton(form, name, real, filename, title="computed inverse dynamics", about=rows, interp="exact",
@@ -83,7 +84,8 @@ def _payload_rows(form: Computation, real: str, loaded: list[str]) -> list[str]:
     spec = form.payload
     bounds = form.certified_loaded(real)
     plain = {"torque": form.certified_error(real), **(form.certified_parts(real) or {})}
-    ops = {part: sum(operation_count(form, "exact", real, part).values()) for part in ("torque", f"torque{LOADED}")}
+    ops = {part: sum(operation_count(form, interp="exact", real=real, part=part).values())
+           for part in ("torque", f"torque{LOADED}")}
     rows = [f"payload:      on {spec.frame} (the body of joint {form.joints[spec.joint].name}); the <part>_loaded "
             "functions take it as",
             f"              cstab_<name>_payload; certified over the box mass <= {spec.max_mass:g} kg, |com| <= "
@@ -318,11 +320,11 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=("t
     parts = [part for part in registry.primitive() if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
-        raise OptionError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
-                          "rebuild it, or give --parts torque")
+        raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
+                         "rebuild it, or give --parts torque")
     if form.loaded:
-        raise OptionError("--real fixed32: a payload is computed in float or double (the loaded functions have no "
-                          "fixed-point plan); use --real float or double, or build without --payload")
+        raise UnsupportedReal(" fixed32: a payload is computed in float or double (the loaded functions have no "
+                              "fixed-point plan); use --real float or double, or build without --payload", "real")
     plans = {part: fixed_plan(form, part) for part in parts}
     rows = _about(form, "straight-line, in 32-bit fixed point;")
     for d in form.dropped:
@@ -343,15 +345,18 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=("t
         f" * M, cor, C out): real = integer * 2^-FRAC. On a host, CSTAB_{P}_TO_FIXED(x, FRAC) and\n"
         f" * CSTAB_{P}_FROM_FIXED(v, FRAC) convert (macros: they use double only where a host calls\n"
         " * them). The bound holds for q within the ranges listed and |qd|, |qdd| within the state\n"
-        " * bounds (a periodic joint's angle wraps exactly, any int32 q); right shifts of negative\n"
+        " * bounds (a periodic joint at any int32 q: its phase wraps a turn exactly, and its\n"
+        " * bound covers every int32); right shifts of negative\n"
         " * values must be arithmetic (checked when compiled).\n"
     )
     macros = "".join([f"#define CSTAB_{P}_Q_FRAC {fmt.q} /* q[i] = round(q_i [rad or m] * 2^{fmt.q}) */\n",
                       f"#define CSTAB_{P}_QD_FRAC {fmt.qd}\n", f"#define CSTAB_{P}_QDD_FRAC {fmt.qdd}\n"]
                      + [f"#define CSTAB_{P}_{_array(part)}_FRAC {plans[part].out_frac}\n" for part in parts]
-                     + [f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * (double)(1LL << (frac)) + "
+                     + [f"#define CSTAB_{P}_POW2(frac) ((frac) >= 0 ? (double)(1LL << ((frac) >= 0 ? (frac) : 0)) "
+                        f": 1.0 / (double)(1LL << ((frac) >= 0 ? 0 : -(frac)))) /* 2^frac, exact; a FRAC may be < 0 */\n",
+                        f"#define CSTAB_{P}_TO_FIXED(x, frac) ((int32_t)((x) * CSTAB_{P}_POW2(frac) + "
                         "((x) < 0 ? -0.5 : 0.5))) /* hosts */\n",
-                        f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / (double)(1LL << (frac))) /* hosts */\n"])
+                        f"#define CSTAB_{P}_FROM_FIXED(v, frac) ((double)(v) / CSTAB_{P}_POW2(frac)) /* hosts */\n"])
     bodies = {part: fixed_body(form, part, p, plans[part], fmt) for part in parts}
     programs = [_program(form, part) for part in parts]
     trig = any(trig_joints(form, prog) for prog in programs)
@@ -361,7 +366,8 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=("t
                     c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4]) if trig else ""
     return skeleton(form, name, "fixed32", filename, title="computed inverse dynamics, 32-bit fixed point",
                     about=rows, interp="exact", evaluation=evaluation, grid=helper, bodies=bodies,
-                    part_bounds=_own(form.certified_parts("fixed32")), macros=macros, bounds_frac=fmt.q)
+                    part_bounds=_own(form.certified_parts("fixed32")), macros=macros,
+                    fracs=(fmt.q, fmt.qd, fmt.qdd))
 
 
 def _array(part: str) -> str:
@@ -384,8 +390,8 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     trig = [i for i, j in enumerate(form.joints) if j.type != "prismatic" and (2 * i in used or 2 * i + 1 in used)]
     for i in trig:
         offset = int(fmt.offsets[i])
-        # the offset added in unsigned arithmetic: no q, however far outside its range, is undefined
-        angle = f"q[{i}]" if offset == 0 else f"(int32_t)((uint32_t)q[{i}] + UINT32_C({offset % 2**32}))"
+        # the offset added in 64 bits: every int32 q gives its own angle, none overflows
+        angle = f"q[{i}]" if offset == 0 else f"(int64_t)q[{i}] + INT64_C({offset})"
         lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
     lines += _unused_arguments(form, part, used, trig)
 
@@ -422,7 +428,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
     return "\n".join(lines + after) + "\n"
 
 
-def native_target(form: Computation, mode: str) -> Target | None:
+def native_header(form: Computation, mode: str) -> NativeHeader | None:
     """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
     program for, and their loaded functions (float and double); a fixed32 header takes and gives
     its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
@@ -431,5 +437,5 @@ def native_target(form: Computation, mode: str) -> Target | None:
         if form.loaded:  # no fixed32 header: a payload is computed in float or double
             return None
         fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, _array(part)) for part in parts)
-        return Target("fixed32", "exact", parts, parts, fracs)
-    return Target(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))
+        return NativeHeader("fixed32", "exact", parts, parts, fracs)
+    return NativeHeader(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import RefutedBound
+from ...reduce.target import EXACT, Target
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.step import reduce_robot
@@ -102,23 +103,40 @@ def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameter
         out[part] = {}
         model = model_error(robot, chosen, parameters, held, part, payload)
         for real, unit in UNIT_ROUNDOFF.items():
-            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            errors = input_errors(robot, chosen.offsets, real, len(angle))
             flat = rounding_bound(prog, bounds, errors, unit, constants_rounded=real == "float")
             out[part][real] = row_measure(part, robot.dof, flat) + model
     return out
+
+
+def input_errors(robot, offsets: np.ndarray, real: str, size: int) -> np.ndarray:
+    """(size,) bound of each program input's error as the header of `real` computes it [1]: cos and
+    sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u; a
+    periodic joint's q is wrapped first (forms/wrap.py), so its |q| is at most wrap.angle_size and
+    its angle off by the wrap's error besides. Other inputs are exact (0)."""
+    from ..wrap import angle_size, wrap_of
+
+    _, angle = input_box(robot, offsets)
+    unit = UNIT_ROUNDOFF[real]
+    errors = np.zeros(size)
+    errors[: len(angle)] = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+    for i, joint in enumerate(robot.joints):
+        if joint.periodic and joint.type != "prismatic":
+            size_i = angle_size(joint, real) + abs(float(offsets[i]))
+            errors[2 * i : 2 * i + 2] = (SINCOS_ULPS + size_i) * unit + wrap_of(real).error
+    return errors
 
 
 def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
                     held: dict[int, float]) -> dict[str, np.ndarray]:
     """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
     the smaller of the flat program's running error bound (plus the model's own error,
-    rounding.model_error) and rounding.py's vector-norm bound. cos and sin of q + offset are off
-    by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u."""
+    rounding.model_error) and rounding.py's vector-norm bound, the inputs off by input_errors."""
     flat = flat_rounding(robot, program, chosen, parameters, held)
     _, angle = input_box(robot, chosen.offsets)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
-        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        errors = input_errors(robot, chosen.offsets, real, len(angle))
         norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
         out[real] = np.minimum(flat[real], norms)
     return out
@@ -139,7 +157,7 @@ def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, paramet
     _, angle = input_box(robot, chosen.offsets)
     for part, flags in ((part, part_flags(robot, part)[0]) for part in BALL_PARTS if part in programs):
         for real, unit in UNIT_ROUNDOFF.items():
-            errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+            errors = input_errors(robot, chosen.offsets, real, len(angle))
             norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
                                           errors[0 : 2 * robot.dof : 2], robot.payload, **flags)
             out[part][real] = np.minimum(out[part][real], norms)
@@ -198,7 +216,7 @@ def flat_rounding(robot, program: Program, chosen: Frames, parameters: np.ndarra
     model = model_error(robot, chosen, parameters, held)
     out = {}
     for real, unit in UNIT_ROUNDOFF.items():
-        errors = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+        errors = input_errors(robot, chosen.offsets, real, len(angle))
         out[real] = rounding_bound(program, bounds, errors, unit, constants_rounded=real == "float") + model
     return out
 
@@ -248,7 +266,7 @@ def _fewest(robot: Robot, found: list, held: dict[int, float], target: np.ndarra
     return min(ranked)[-1]
 
 
-def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000, seed: int = 0) -> Computation:
+def compile_computation(robot: Robot, max_error: Target = EXACT, samples: int = 2000, seed: int = 0) -> Computation:
     """RNEA for `robot` as a pruned straight-line program within `max_error` per joint (0: exact): in
     Pinocchio's frames and in Denavit-Hartenberg ones, the parameters given each of PARAMETER_SHARES
     of the budget and the program's values the rest, keeping the one with the fewest operations.
@@ -274,9 +292,9 @@ def compile_computation(robot: Robot, max_error: str = "0", samples: int = 2000,
     raise AssertionError("unreachable")
 
 
-def _compile(robot: Robot, max_error: str, samples: int, seed: int, values: bool, parameters: bool) -> Computation:
+def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: bool, parameters: bool) -> Computation:
     """compile_computation's one attempt: with or without values replaced and parameters pruned."""
-    step = reduce_robot(robot, max_error, "--max-error", drop_share=None)  # target 0: exact, nothing pruned
+    step = reduce_robot(robot, max_error, drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
     found = []

@@ -20,4 +20,4 @@ register_c(Table, generate=c.generate, operation_count=c.operation_count, roundi
 register_c(LazyTable, operation_count=c.operation_count)
 register_hdf5(Table, "grid", hdf5.write, hdf5.read)
 register_summary(Table, summary.summary, summary.text)
-register_native(Table, c.native_target)
+register_native(Table, c.native_header)

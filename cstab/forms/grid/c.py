@@ -7,12 +7,13 @@ import numpy as np
 from ...cgen import sums
 from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
-from ...errors import OptionError
+from ...errors import InputError, UnsupportedReal
 from ...reduce.economies import TABULATED
 from ...resources import render
 from .. import parts as registry
-from ..native import Target
+from ..native import NativeHeader
 from ..reals import REALS as REAL_TYPES
+from ..wrap import wrap_of
 from .axes import INTERPOLATIONS
 from .table import Table
 
@@ -25,17 +26,18 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
     """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
     parts = registry.names() if parts is None else parts
     if not REAL_TYPES[real].supports(t.kind):
-        raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
-                          "choice, which then compiles only those)")
+        raise UnsupportedReal(f" {real} is emitted for computed forms only (--method compute, or --max-error's "
+                              "choice, which then compiles only those)", "real")
     if interp not in INTERPOLATIONS:
-        raise OptionError(f"--interp {interp!r}: choose one of {', '.join(INTERPOLATIONS)}")
+        raise InputError(f" {interp!r}: choose one of {', '.join(INTERPOLATIONS)}", "interp")
     p, P = f"cstab_{name}", f"CSTAB_{name.upper()}"
     kept, axes = t.counts["kept"], t.grid.axes
     evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
                   f" * coefficients looked up in the table ({HOW[interp]}).\n"
                   " * Out of range: a bounded joint outside the table's range is clamped to its\n"
                   f" * edge (cstab_{name}_in_range() says whether q is inside); periodic joints\n"
-                  " * wrap; dropped joints are not read. q must be finite (|q| < 1e6 rad or m).\n")
+                  f" * wrap (certified to |q| <= {wrap_of(real).limit:g} rad); dropped joints are not read. A bounded q\n"
+                  " * must be finite (|q| < 1e6 rad or m).\n")
     return skeleton(
         t, name, real, filename, title="configuration-space table", about=about(t, real, interp),
         interp=interp, evaluation=evaluation,
@@ -84,7 +86,8 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     rounds by at most unit (3 |u| + |lower| scale) (two operations and the rounded lower and
     scale), which moves the interpolant by its slope per node (certify.NODE_SLOPE: 2, or 6 for
     Catmull-Rom, per unit of the largest node value; nearest, which may then read the
-    neighbouring node, is counted as linear) for each axis."""
+    neighbouring node, is counted as linear) for each axis; a periodic axis's q is wrapped
+    first (forms/wrap.py: |u| may then reach _reach, and u moves by the wrap's error per step)."""
     from .certify import NODE_SLOPE
 
     size = t.coefficient_magnitudes(interp)
@@ -92,10 +95,22 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     spread = np.full(len(t.ids), float((4 if interp == "cubic" else 2) ** r))
     tab = np.flatnonzero(t.status == TABULATED)
     unit = REAL_TYPES[real].unit
-    coordinate = sum(unit * (3 * a.nodes + abs(a.lower) / a.step) + unit for a in t.grid.axes)
+    wrap = wrap_of(real)
+    # a periodic axis reads q wrapped (forms/wrap.py): |q| <= wrap.magnitude outside the range, off by
+    # wrap.error [rad], which moves u by that error per step
+    coordinate = sum(unit * (3 * _reach(a, wrap.magnitude) + abs(a.lower) / a.step) + unit
+                     + (wrap.error / a.step if a.periodic else 0.0) for a in t.grid.axes)
     moved = np.zeros(len(t.ids))
     moved[tab] = size[tab] * NODE_SLOPE["cubic" if interp == "cubic" else "linear"] * coordinate
     return rounding_bound(size, spread, t, real, part, moved)
+
+
+def _reach(axis, magnitude: float) -> float:
+    """The largest |u| = |q - lower| / step of the node coordinate the header computes on `axis`:
+    its nodes, and on a periodic axis a wrapped q up to `magnitude` [rad] from 0."""
+    if not axis.periodic:
+        return float(axis.nodes)
+    return max(float(axis.nodes), (magnitude + abs(axis.lower)) / axis.step)
 
 
 def _grid(t: Table, p: str, P: str, real: str, interp: str, kept: int) -> str:
@@ -171,9 +186,9 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
     return {"multiplications": int(mul), "additions": int(add)}
 
 
-def native_target(t: Table, mode: str) -> Target:
+def native_header(t: Table, mode: str) -> NativeHeader:
     """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
     function, for a table built with --payload), interpolated by the mode."""
     primitive = registry.primitive()
     loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if t.payload_basis is not None else ()
-    return Target("double", mode, primitive, primitive + loaded)
+    return NativeHeader("double", mode, primitive, primitive + loaded)

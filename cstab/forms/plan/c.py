@@ -7,12 +7,13 @@ import numpy as np
 from ...cgen import sums
 from ...cgen.header import SINCOS_OPERATIONS, literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
-from ...errors import OptionError
+from ...errors import UnsupportedReal
 from ...reduce.economies import TABULATED
 from ...resources import render
 from .. import parts as registry
-from ..native import Target
+from ..native import NativeHeader
 from ..reals import REALS as REAL_TYPES
+from ..wrap import angle_size, wrap_of
 from .plan import Plan
 
 
@@ -20,16 +21,16 @@ def generate(plan: Plan, name: str, real: str, interp: str, filename: str | None
     """The header of a plan: no table, exact sums of basis products; a function for each of `parts`."""
     parts = registry.names() if parts is None else parts
     if not REAL_TYPES[real].supports(plan.kind):
-        raise OptionError("--real fixed32 is emitted for computed forms only (--method compute, or --max-error's "
-                          "choice, which then compiles only those)")
+        raise UnsupportedReal(f" {real} is emitted for computed forms only (--method compute, or --max-error's "
+                              "choice, which then compiles only those)", "real")
     p = f"cstab_{name}"
     evaluation = (" * tau_i = G_i(q) + sum_j I_ij(q) qdd_j + sum_{j<=k} C_ijk(q) qd_j qd_k, with the\n"
                   " * coefficients computed from the plan (no table: exact sums of basis products, a plan compiled by --max-error).\n"
                   " * Out of range: a revolute joint is evaluated as given (the expansion holds at\n"
                   " * every angle), a prismatic one is clamped to its range, as in Python;\n"
                   f" * cstab_{name}_in_range() says whether q lies in the ranges the error bound\n"
-                  " * covers, periodic joints too (the own sine and cosine's error grows with |q|:\n"
-                  " * wrap q first); dropped joints are not read.\n")
+                  " * covers; a periodic joint is wrapped to one turn first (its bound holds up to\n"
+                  f" * |q| <= {wrap_of(real).limit:g} rad, cstab_{name}_state_in_range()); dropped joints are not read.\n")
     return skeleton(
         plan, name, real, filename, title="configuration-space table", about=about(plan, real), interp="exact",
         evaluation=evaluation, grid=helpers(plan, p, real), constants=sums.constants(plan, p, real),
@@ -67,7 +68,8 @@ def about(t: Plan, real: str) -> list[str]:
 def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|;
     and the basis values' own error where q is read: the header's sincos of an angle of size
-    at most a (the ranges' ends, summed along a chain) is off by (SINCOS_ULPS + a) u, and each
+    at most a (the ranges' ends, summed along a chain; a periodic joint's wrapped size, and the
+    wrap's error added: forms/wrap.py) is off by (SINCOS_ULPS + a) u, and each
     step of the recurrence to cos kx, sin kx adds 3 u to it (Chebyshev terms: 3 u a step), so
     a product of basis values is off by at most the sum of its factors' errors (|values| <= 1)."""
     from ..computed.computation import SINCOS_ULPS
@@ -77,9 +79,12 @@ def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     unit = REAL_TYPES[real].unit
     error = []  # per axis, per basis function: the bound of its value's error
     for b in t.bases:
-        angle = sum(max(abs(t.joints[j].lower), abs(t.joints[j].upper)) for j in (b.joints or (b.joint,)))
+        joints = [t.joints[j] for j in (b.joints or (b.joint,))]
+        # a periodic joint is wrapped first (forms/wrap.py): its |q| is wrap.angle_size, off by wrap's error
+        angle = sum(angle_size(j, real) if j.periodic else max(abs(j.lower), abs(j.upper)) for j in joints)
+        wrapping = sum(wrap_of(real).error for j in joints if j.periodic)
         k = np.arange(b.size) if b.kind != "trig" else np.array([0] + [m for m in range(1, b.degree + 1) for _ in (0, 1)])
-        first = (SINCOS_ULPS + angle + 2) * unit if b.kind == "trig" else 4 * unit
+        first = (SINCOS_ULPS + angle + 2) * unit + wrapping if b.kind == "trig" else 4 * unit
         error.append(np.where(k > 0, first + 3 * unit * np.maximum(k - 1, 0), 0.0))
     term_error = np.array([sum(error[a][f] for a, f in enumerate(row) if f) for row in t.alpha]) if len(t.alpha) \
         else np.zeros(0)
@@ -182,9 +187,9 @@ def operation_count(plan, interp: str = "exact", real: str = "float", part: str 
     return {"multiplications": int(mul), "additions": int(add)}
 
 
-def native_target(plan: Plan, mode: str) -> Target:
+def native_header(plan: Plan, mode: str) -> NativeHeader:
     """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
     function, for a plan built with --payload)."""
     primitive = registry.primitive()
     loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if plan.payload_basis is not None else ()
-    return Target("double", "exact", primitive, primitive + loaded)
+    return NativeHeader("double", "exact", primitive, primitive + loaded)
