@@ -112,6 +112,18 @@ class OutputError(CstabError):
     """An output file cannot be written where it was asked for."""
 
 
+class PartError(InputError):
+    """A part (forms/parts.py) asked of a header or form that does not compute it. Its quantity is
+    `parts` (build --parts; cli/ words it as the option it came from, eval --quantity's too)."""
+
+    def __init__(self, detail: str = "", quantity: str | None = "parts", value=None, option: str | None = None):
+        super().__init__(detail, quantity, value, option)
+
+
+class UnknownPart(PartError):
+    """A part name (--parts, eval --quantity, form.part) that no registered part has."""
+
+
 class GainsError(CstabError):
     """A feedback-gain table (cstab gains) cannot be built as asked: weights, limits, resolution."""
 

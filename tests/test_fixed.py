@@ -74,7 +74,8 @@ def test_fixed32_header_has_no_float_and_documents_its_binary_points():
     _, f = form("ur5")
     header = generate(f, name="ur5", real="fixed32")
     code = re.sub(r"/\*.*?\*/", "", header, flags=re.S)
-    code = "\n".join(line for line in code.splitlines() if "_FIXED(" not in line)  # the hosts' conversion macros
+    hosts = ("_FIXED(", "_POW2(")  # the hosts' conversion macros and the power of two they scale by
+    code = "\n".join(line for line in code.splitlines() if not any(h in line for h in hosts))
     assert not re.search(r"\b(float|double)\b", code)
     assert "typedef int32_t cstab_ur5_real;" in header
     for array in ("Q", "QD", "QDD", "TAU", "G", "M", "COR", "C"):

@@ -15,8 +15,8 @@ from conftest import adversarial_states, eval_values, robot, run_cli, table
 from test_compute import computed, subject
 
 from cstab.cgen import generate, header_rounding
+from cstab.forms.parts import BUILTIN as PARTS
 from cstab.forms.plan.compile import compile_plan
-from cstab.model.coefficients import PARTS
 from cstab.model.dynamics import Dynamics
 from cstab.reduce.target import Target
 
@@ -152,7 +152,7 @@ def test_a_gravity_only_header_holds_gravity_alone_and_computes_the_same(tmp_pat
     a = run_parts_harness(compile_harness(tmp_path / "full", full, "cstab_chain", r.dof, parts=PARTS), q, qd, qdd)
     b = run_parts_harness(compile_harness(tmp_path / "only", only, "cstab_chain", r.dof, parts=("gravity",)),
                           q, qd, qdd, ("gravity",))
-    assert np.array_equal(a["gravity"], b["gravity"]) and set(b) == {"gravity", "in_range"}
+    assert np.array_equal(a["gravity"], b["gravity"]) and set(b) == {"gravity", "in_range", "state_in_range"}
 
 
 def test_the_header_comment_prints_each_parts_certified_bound():

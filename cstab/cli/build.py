@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import OptionError
+from ..forms.reals import REALS
 from ..reduce.stages import reporting
 from .context import library_errors, to_json
 from .options import (
@@ -84,7 +85,7 @@ def check_payload_method(max_error, method: str, out: OutputSpec) -> None:
         raise OptionError("--payload with --method grid --max-error: a certified grid and ten more for the payload's "
                           "point masses would be far larger still; give --resolution M without --max-error, or "
                           "--method plan or compute")
-    if out.real == "fixed32":
+    if not REALS[out.real].floating:
         raise OptionError("--payload: the loaded functions are computed in float or double; use --real float or "
                           "double, or build without --payload")
 
@@ -121,12 +122,13 @@ class Destination:
         if max_error is not None and given("tolerance"):
             raise OptionError(f"--tolerance {tolerance}: with --max-error E the pruning budget comes from E; drop "
                               "--tolerance (it is a grid's budget without --max-error)")
-        if given("real") and out.real == "fixed32" and method in ("grid", "plan"):
-            raise OptionError(f"--real fixed32 is emitted for computed forms only: a {method}'s sums are float or "
+        real = REALS[out.real]
+        if given("real") and method in ("grid", "plan") and not real.supports(method):
+            raise OptionError(f"--real {out.real} is emitted for computed forms only: a {method}'s sums are float or "
                               "double; use --method compute (or auto, which then compiles only those)")
-        if given("real") and out.real == "fixed32" and max_error is None and method != "compute":
-            raise OptionError("--real fixed32 is emitted for computed forms only: add --max-error E (or --method "
-                              "compute)")
+        if given("real") and max_error is None and method == "auto" and not real.supports("grid"):  # auto: a grid
+            raise OptionError(f"--real {out.real} is emitted for computed forms only: add --max-error E (or "
+                              "--method compute)")
         return fmt
 
     @classmethod

@@ -10,9 +10,24 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import PartChoice, format_option, interp_option, payload_option, table_path_argument
+from .options import format_option, interp_option, payload_option, table_path_argument
 
-QUANTITIES = ("torque", "gravity", "mass-matrix", "coriolis", "coriolis-matrix", "gains")
+
+GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part of the dynamics
+
+
+def parse_quantity(ctx, param, value: str) -> str:
+    """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix), or gains."""
+    from ..errors import UnknownPart
+    from ..forms.parts import part
+    from .options import part_name
+
+    if part_name(value) == GAINS:
+        return GAINS
+    try:
+        return part(value).name
+    except UnknownPart as exc:
+        raise click.BadParameter(f"{exc.detail.strip()} (or {GAINS}, of a table from `cstab gains`)") from None
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
@@ -82,9 +97,10 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
                    "computed form's real type (double, float: every operation rounded as a float header does); "
                    "default: the form's first (`cstab inspect` lists them).")
 @interp_option("How a grid table interpolates between nodes: --mode for grids.", default=None)
-@click.option("--quantity", type=PartChoice(QUANTITIES), default="torque", show_default=True,
+@click.option("--quantity", default="torque", show_default=True, callback=parse_quantity, metavar="PART",
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
-                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd); matrices print "
+                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
+                   "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
                    "n*n values a row, row-major. gains: K(q) of a table from `cstab gains`, n*2n values a row.")
 @payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
                 "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
@@ -143,7 +159,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
                               "with --payload LINK --max-error E")
         if not t.payload_in_range(payload):
             click.echo(f"warning: {t.payload.describe(payload)}", err=True)
-    part = quantity.replace("-", "_")
+    part = quantity
     if part == "torque":
         values = t.torque(q, qd, qdd, mode, payload)
     else:
@@ -161,10 +177,10 @@ def _gains(t, table: Path, quantity: str, q: np.ndarray, mode, fmt: str) -> bool
     from ..forms.gains.table import GainTable
 
     if not isinstance(t, GainTable):
-        if quantity == "gains":
+        if quantity == GAINS:
             raise OptionError(f"--quantity gains: {table} is no gains table (`cstab gains ROBOT -o FILE.h5` makes one)")
         return False
-    if quantity != "gains":
+    if quantity != GAINS:
         raise OptionError(f"{table} is a gains table: it gives --quantity gains, not {quantity}")
     values = t.gains(q, mode)
     names = t.joint_names
@@ -180,6 +196,6 @@ def _gains(t, table: Path, quantity: str, q: np.ndarray, mode, fmt: str) -> bool
 
 def output_columns(joints: list[str], part: str) -> list[str]:
     """eval's CSV header: the joint names, or ROW:COLUMN joint pairs of a matrix (row-major)."""
-    if part.endswith("matrix"):
-        return [f"{a}:{b}" for a in joints for b in joints]
-    return list(joints)
+    from ..forms.parts import part as part_named
+
+    return part_named(part).columns(joints)

@@ -22,11 +22,12 @@ from ..forms.grid.build import (
     DEFAULT_TOLERANCE,
     MAX_AUTO_SECTIONS,
 )
+from ..forms.reals import REALS as REAL_TYPES
 from ..reduce.target import Target
 
 DEFAULT_MAX_ERROR = "1%"  # of report and simulate, whose forms need a target
 DEFAULT_REPORT_RESOLUTION = 8  # report's configuration-space table: seconds, not minutes, on a laptop
-REALS = ("float", "double", "fixed32")
+REALS = tuple(REAL_TYPES)  # --real's choices: float, double, fixed32 (forms/reals.py)
 METHODS = ("auto", "grid", "plan", "compute")
 
 
@@ -314,31 +315,27 @@ class OutputSpec:
     interp: str
     force: bool
     summary: str
-    parts: tuple[str, ...]  # the header's functions (model.coefficients.PARTS)
+    parts: tuple[str, ...] | None  # the header's functions (forms/parts.py); None: every one
 
 
 def part_name(text: str) -> str:
     """The one spelling rule of a part of the dynamics: mass-matrix and mass_matrix are both
-    mass_matrix (model.coefficients.PARTS), in --parts and eval --quantity alike."""
+    mass_matrix (forms/parts.py), in --parts and eval --quantity alike."""
     return text.strip().replace("-", "_")
 
 
-class PartChoice(click.Choice):
-    """One of `choices` (parts spelled with -), given with - or _ (part_name)."""
+def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
+    """--parts torque,gravity,...: the model's parts a header holds (forms/parts.py), in their order;
+    None (not given): every part the header's real type has."""
+    from ..forms.parts import names as known
 
-    def convert(self, value, param, ctx):
-        return super().convert(part_name(str(value)).replace("_", "-"), param, ctx)
-
-
-def parse_parts(ctx, param, value: str) -> tuple[str, ...]:
-    """--parts torque,gravity,...: the model's parts a header holds, in PARTS order."""
-    from ..model.coefficients import PARTS
-
+    if value is None:
+        return None
     names = [part_name(x) for x in value.split(",") if x.strip()]
-    unknown = [x for x in names if x not in PARTS]
+    unknown = [x for x in names if x not in known()]
     if unknown or not names:
-        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(PARTS)}")
-    return tuple(part for part in PARTS if part in names)
+        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known())}")
+    return tuple(part for part in known() if part in names)
 
 
 def output_options(func):
@@ -358,10 +355,9 @@ def output_options(func):
         force_option("Overwrite an existing output file."),
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
                          help="How to print what was built (json: as `cstab inspect --format json`)."),
-        click.option("--parts", default="torque,gravity,mass_matrix,coriolis,coriolis_matrix", show_default=True,
-                     callback=parse_parts, metavar="PART,...",
+        click.option("--parts", default=None, callback=parse_parts, metavar="PART,...",
                      help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
-                          "(firmware that needs only gravity: --parts gravity)."),
+                          "(firmware that needs only gravity: --parts gravity); default: every part."),
     ])
 
 

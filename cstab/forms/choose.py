@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import CstabError, InputError, ModelError, RefutedBound, TooLargeError, UnmetTarget, UnsupportedReal
 from ..reduce.stages import stage
 from ..reduce.target import EXACT, Target
+from .reals import REALS
 
 METHODS = ("auto", "grid", "plan", "compute")
 
@@ -52,7 +53,7 @@ def candidate(method: str, robot, max_error: Target, budget: int | None, real: s
     a candidate, and says why, instead of stopping the build."""
     from ..cgen import header_bound, operation_count
 
-    if real == "fixed32" and method != "compute":
+    if not REALS[real].supports(method):
         return Candidate(method, None, reason="--real fixed32 is emitted for computed forms only (a plan's sums are "
                                                "float or double)")
     start = time.perf_counter()

@@ -8,10 +8,11 @@ from ...cgen import sums
 from ...cgen.header import REALS, c_list, fast_literal, provenance_rows, skeleton
 from ...cgen.sums import bound_rows, reduction_rows, rounding_bound
 from ...errors import InputError, UnsupportedReal
-from ...model.coefficients import PART_KINDS, PARTS
-from ...reduce.economies import CONSTANT, TABULATED
+from ...reduce.economies import TABULATED
 from ...resources import render
+from .. import parts as registry
 from ..native import NativeHeader
+from ..reals import REALS as REAL_TYPES
 from ..wrap import wrap_of
 from .axes import INTERPOLATIONS
 from .table import Table
@@ -21,10 +22,11 @@ HOW = {"linear": "multilinear interpolation between grid nodes",
        "nearest": "nearest grid node, the memo's quantized look-up"}
 
 
-def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=PARTS) -> str:
+def generate(t: Table, name: str, real: str, interp: str, filename: str | None, parts=None) -> str:
     """The header of a grid table, evaluated by `interp`, with a function for each of `parts`."""
-    if real == "fixed32":
-        raise UnsupportedReal(" fixed32 is emitted for computed forms only (--method compute, or --max-error's "
+    parts = registry.names() if parts is None else parts
+    if not REAL_TYPES[real].supports(t.kind):
+        raise UnsupportedReal(f" {real} is emitted for computed forms only (--method compute, or --max-error's "
                               "choice, which then compiles only those)", "real")
     if interp not in INTERPOLATIONS:
         raise InputError(f" {interp!r}: choose one of {', '.join(INTERPOLATIONS)}", "interp")
@@ -41,7 +43,8 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
         interp=interp, evaluation=evaluation,
         grid=_grid(t, p, P, real, interp, kept) if kept and axes else "",
         constants=sums.constants(t, p, real), table=_table(t, p, P, real, kept) if kept else "",
-        bodies={part: _body(t, part, p, P, real, interp) for part in PARTS if part in parts},
+        bodies={part: _body(t, part, p, P, real, interp) for part in registry.primitive() if part in parts},
+        parts=parts,
         part_bounds=part_bounds(t, real, interp),
     )
 
@@ -49,7 +52,8 @@ def generate(t: Table, name: str, real: str, interp: str, filename: str | None, 
 def part_bounds(t: Table, real: str, interp: str) -> dict[str, np.ndarray] | None:
     """Part -> (n,) certified bound of the header's part: the table's, plus the header's rounding in `real`."""
     bounds = t.certified_parts(interp)
-    return None if bounds is None else {part: b + rounding(t, real, interp, part) for part, b in bounds.items()}
+    return None if bounds is None else {part: b + rounding(t, real, interp, part) for part, b in bounds.items()
+                                 if not registry.part(part).derived}
 
 
 def _body(t: Table, part: str, p: str, P: str, real: str, interp: str) -> str:
@@ -57,7 +61,7 @@ def _body(t: Table, part: str, p: str, P: str, real: str, interp: str) -> str:
     axes = len(t.grid.axes)
     if part == "torque":
         return _lookup(p, P, interp, t.counts["kept"], axes) + sums.products(t, p) + sums.torques(t, p)
-    lo, hi = sums.columns(t, PART_KINDS[part])
+    lo, hi = sums.columns(t, registry.part(part).kinds)
     return _lookup(p, P, interp, hi - lo, axes, lo, hi) + sums.part_body(t, part, p, real)
 
 
@@ -84,16 +88,13 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
     Catmull-Rom, per unit of the largest node value; nearest, which may then read the
     neighbouring node, is counted as linear) for each axis; a periodic axis's q is wrapped
     first (forms/wrap.py: |u| may then reach _reach, and u moves by the wrap's error per step)."""
-    from .certify import CUBIC_LEBESGUE, NODE_SLOPE
+    from .certify import NODE_SLOPE
 
-    size = np.zeros(len(t.ids))
+    size = t.coefficient_magnitudes(interp)
     r = len(t.grid.axes)
     spread = np.full(len(t.ids), float((4 if interp == "cubic" else 2) ** r))
-    over = CUBIC_LEBESGUE**r if interp == "cubic" else 1.0
     tab = np.flatnonzero(t.status == TABULATED)
-    flat = np.asarray(t.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
-    size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
-    unit = float(np.finfo(REALS[real][0]).eps) / 2
+    unit = REAL_TYPES[real].unit
     wrap = wrap_of(real)
     # a periodic axis reads q wrapped (forms/wrap.py): |q| <= wrap.magnitude outside the range, off by
     # wrap.error [rad], which moves u by that error per step
@@ -101,8 +102,6 @@ def rounding(t: Table, real: str, interp: str, part: str = "torque") -> np.ndarr
                      + (wrap.error / a.step if a.periodic else 0.0) for a in t.grid.axes)
     moved = np.zeros(len(t.ids))
     moved[tab] = size[tab] * NODE_SLOPE["cubic" if interp == "cubic" else "linear"] * coordinate
-    const = t.status == CONSTANT
-    size[const] = np.abs(t.constant[const])
     return rounding_bound(size, spread, t, real, part, moved)
 
 
@@ -164,7 +163,7 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
     if part == "torque":
         ops, kept = sums.operation_count(t), t.counts["kept"]
     else:
-        lo, hi = sums.columns(t, PART_KINDS[part])
+        lo, hi = sums.columns(t, registry.part(part).kinds)
         ops, kept = sums.part_operations(t, part), hi - lo
     mul, add = ops["multiplications"], ops["additions"]
     r = len(t.grid.axes)
@@ -190,5 +189,6 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
 def native_header(t: Table, mode: str) -> NativeHeader:
     """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
     function, for a table built with --payload), interpolated by the mode."""
-    loaded = tuple(f"{part}_loaded" for part in PARTS) if t.payload_basis is not None else ()
-    return NativeHeader("double", mode, PARTS, PARTS + loaded)
+    primitive = registry.primitive()
+    loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if t.payload_basis is not None else ()
+    return NativeHeader("double", mode, primitive, primitive + loaded)

@@ -146,7 +146,7 @@ def parameter_weights(robot, chain: tuple[Link, ...], velocity: np.ndarray | Non
 
 def part_weights(robot, chain: tuple[Link, ...]) -> dict[str, np.ndarray]:
     """Part -> (n, 10, n) bound of how much parameter k of body j moves row i of the part's
-    measure (model.coefficients.PART_UNITS), from the torque's bounds at the part's states:
+    measure (forms/parts.py: Part.unit), from the torque's bounds at the part's states:
     gravity is rnea(q, 0, 0); sum_j |dM_ij| the most |dM qdd|_i reaches for |qdd_j| <= 1 without
     gravity; the Coriolis vector rnea(q, qd, 0) without gravity; and sum_j |dC_ij| at |qd| <= V,
     the most |dC(qd) x|_i for |x_j| <= 1, which is the bilinear form Gamma(x, qd) =
