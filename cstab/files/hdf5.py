@@ -88,8 +88,10 @@ def read_payload_spec(g):
                        float(g.attrs["max_mass"]), float(g.attrs["radius"]))
 
 
-def _write_common(f, t: Form) -> None:
-    """Root attributes, joints and dropped joints: what every form has."""
+def write_robot(f, t):
+    """Root attributes (format, kind, versions, the robot and its source) and the joints group
+    (names, types, limits, reference): what every file of a robot has, a form's or a gains
+    table's (forms/gains/hdf5.py). Returns the joints group."""
     f.attrs["format"] = FORMAT
     f.attrs["kind"] = t.kind
     f.attrs["schema_version"] = SCHEMA_VERSION
@@ -101,7 +103,6 @@ def _write_common(f, t: Form) -> None:
     f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
     f.attrs["gravity"] = np.asarray(t.gravity_vector, dtype=np.float64)
     f.attrs["dof"] = t.dof
-    f.attrs["tolerance"] = t.tolerance_spec
     j = group(f, "joints")
     dataset(j, "name", t.joint_names, "str")
     dataset(j, "type", [x.type for x in t.joints], "str")
@@ -110,6 +111,13 @@ def _write_common(f, t: Form) -> None:
     dataset(j, "periodic", [x.periodic for x in t.joints], np.uint8)
     dataset(j, "effort", [np.nan if x.effort is None else x.effort for x in t.joints], np.float64)
     dataset(j, "reference", t.reference, np.float64)
+    return j
+
+
+def _write_common(f, t: Form) -> None:
+    """Root attributes, joints and dropped joints: what every form has."""
+    j = write_robot(f, t)
+    f.attrs["tolerance"] = t.tolerance_spec
     dataset(j, "tolerance", t.tolerance, np.float64)
     dataset(j, "error_bound", t.error_bound, np.float64)
     if t.provenance.friction is not None:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...files.hdf5 import FORMAT, SCHEMA_VERSION, dataset, group, strings
+from ...files.hdf5 import dataset, group, strings, write_robot
 from ...files.output import atomic_path
 from ...model.robots import Joint
 from ...reduce.economies import DroppedJoint
@@ -28,25 +28,7 @@ def write(t: GainTable, path: Path, force: bool = False) -> None:
 
 
 def _write(t: GainTable, f) -> None:
-    f.attrs["format"] = FORMAT
-    f.attrs["kind"] = t.kind
-    f.attrs["schema_version"] = SCHEMA_VERSION
-    f.attrs["cstab_version"] = t.cstab_version
-    f.attrs["robot"] = t.robot
-    f.attrs["source"] = t.source
-    f.attrs["source_sha256"] = t.sha256
-    f.attrs["parameters"] = json.dumps(t.parameters, sort_keys=True)
-    f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
-    f.attrs["gravity"] = np.asarray(t.gravity_vector, dtype=np.float64)
-    f.attrs["dof"] = t.dof
-    j = group(f, "joints")
-    dataset(j, "name", t.joint_names, "str")
-    dataset(j, "type", [x.type for x in t.joints], "str")
-    for key in ("lower", "upper", "velocity", "acceleration"):
-        dataset(j, key, [getattr(x, key) for x in t.joints], np.float64)
-    dataset(j, "periodic", [x.periodic for x in t.joints], np.uint8)
-    dataset(j, "effort", [np.nan if x.effort is None else x.effort for x in t.joints], np.float64)
-    dataset(j, "reference", t.reference, np.float64)
+    write_robot(f, t)
     d = group(f, "dropped")
     dataset(d, "joint", [x.joint for x in t.dropped], np.int64)
     dataset(d, "reason", [x.reason for x in t.dropped], "str")
