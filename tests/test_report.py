@@ -92,7 +92,7 @@ def test_report_is_valid_and_measured(which, request):
         assert all(f["flash_parts"] == ["torque"] for f in m4f["forms"].values())  # what its flash counts, said:
         from cstab.analysis.report.render import text as render_text
 
-        assert render_text(data).count("B flash (torque only)") == len(m4f["forms"])
+        assert render_text(data).count("B flash (torque)") == len(m4f["forms"])
     else:
         assert "not installed" in m4f["reason"]
     rec = data["recommendation"]

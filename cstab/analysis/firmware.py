@@ -206,7 +206,7 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
 def flash_parts(measured: dict) -> str:
     """Which part functions a measurement's flash counts: "all parts" or their names."""
     parts = measured.get("flash_parts", ["torque"])
-    return "all parts" if tuple(parts) == primitive() else f"{', '.join(parts)} only"
+    return "all parts" if tuple(parts) == primitive() else ", ".join(parts)
 
 
 def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
