@@ -123,15 +123,16 @@ def test_a_robot_name_that_is_an_identifier_is_not_called_one_that_is_not(tmp_pa
     assert "not a C identifier" not in out
 
 
-@pytest.mark.parametrize("name,link", [("tiago_no_hand", "base_antenna_left_link"), ("hyq", "lf_foot")])
-def test_robots_with_a_bad_inertia_where_it_does_not_matter_load_with_a_warning(name, link):
+@pytest.mark.parametrize("name,link,said", [("tiago_no_hand", "base_antenna_left_link", "so it is ignored"),
+                                            ("hyq", "lf_foot", "a placeholder: used as given")])
+def test_robots_with_a_bad_inertia_where_it_does_not_matter_load_with_a_warning(name, link, said):
     """tiago's antennas (fixed to the base, not positive semi-definite) are no part of any
     dynamics a table holds; hyq's feet (a placeholder inertia 1e-4 below the robot's, positive
     semi-definite) cannot make a mass matrix indefinite: both load, saying so."""
     from cstab.model.robots import load_robot
 
     r = load_robot(name, fixed_base=name == "hyq")  # hyq is a legged robot: its base bolted to the world
-    assert any(link in w and ("ignored" in w or "placeholder" in w) for w in r.warnings), r.warnings
+    assert any(w.startswith(f"link {link} ") and said in w for w in r.warnings), r.warnings
     q = np.zeros((1, r.dof))
     from cstab.model.dynamics import Dynamics
 
@@ -153,9 +154,19 @@ def test_a_floating_base_robot_is_said_to_be_held_fixed_at_its_base():
 
 
 def test_simulate_refuses_a_table_built_for_another_robot_unless_forced(fresh_dir):
+    """Refused naming --force; with --force the other arm's table is the inverse system: the run
+    goes on, and tracks the heavier link at least 10x worse than the arm's own form does."""
     run_cli("build", "rod3", "--max-error", "1%", "-o", "rod3.h5", ok=True)
     res = run_cli("simulate", "rod3", "--param", "m2=2", "--table", "rod3.h5")
     assert res.exit_code == 1 and "was built for rod3" in res.output and "--force uses it anyway" in res.output
+    args = ("simulate", "rod3", "--param", "m2=2", "--controllers", "inverse", "--speed", "4", "--format", "json")
+    forced = run_cli(*args, "--table", "rod3.h5", "--force", ok=True)
+    assert "was built for" not in forced.output
+    data = json.loads(forced.stdout)
+    assert data["setup"]["table"] == "rod3.h5" and not data["inverse"]["diverged"]
+    own = json.loads(run_cli(*args, ok=True).stdout)  # the heavier rod3's own form, chosen at 1%
+    assert own["setup"]["table"] == "plan --max-error 1%"
+    assert data["inverse"]["rms"][1] > 10 * own["inverse"]["rms"][1]  # theta2: link 2, twice as heavy
 
 
 def test_simulate_refuses_a_trajectory_in_degrees(fresh_dir):

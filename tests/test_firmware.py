@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 from conftest import robot
@@ -76,8 +79,6 @@ def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_coun
 
 def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tmp_path):
     """make, its cc1 and qemu die with the timeout (none left running), as one FirmwareError."""
-    import shutil
-
     from cstab.analysis.firmware import FirmwareError, run
     from cstab.cgen import generate
     from cstab.model.sampling import sample_states
@@ -86,9 +87,33 @@ def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tm
     q, qd, qdd = sample_states(form, 4, 0)
     with pytest.raises(FirmwareError, match="took over"):
         run(generate(form, name="arm"), q, qd, qdd, "float", tmp_path / "fw", timeout=0.05)
-    if shutil.which("pgrep"):
-        left = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True).stdout.split()
-        assert not left
+    if not Path("/proc/self/cmdline").exists():
+        pytest.skip("no /proc to list the processes left running (Linux only)")
+    deadline = time.monotonic() + 5.0  # SIGKILL is delivered at once; give the kernel a moment to reap
+    while processes_mentioning(str(tmp_path)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert processes_mentioning(str(tmp_path)) == []
+    probe = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)", str(tmp_path / "probe")])
+    try:  # the check sees a process that is left running
+        assert processes_mentioning(str(tmp_path)) == [probe.pid]
+    finally:
+        probe.kill()
+        probe.wait()
+
+
+def processes_mentioning(text: str) -> list[int]:
+    """Ids of the live processes (not zombies) whose command line mentions `text`, from /proc."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes()  # empty for a zombie
+        except OSError:  # gone meanwhile
+            continue
+        if text.encode() in cmdline:
+            found.append(int(entry.name))
+    return found
 
 
 def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped():

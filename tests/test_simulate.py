@@ -21,6 +21,11 @@ from cstab.forms.plan.compile import compile_plan
 from cstab.reduce.target import Target
 
 
+# The closed-loop properties below hold at any stable control period: they are checked at 2 ms, the
+# plant integrated (RK4) in 1 ms steps, a third of the work of the default 1 ms and 0.25 ms.
+DT, SUBSTEPS = 2e-3, 2
+
+
 @functools.cache
 def plan(name: str):
     return compile_plan(robot(name), Target.parse("1%"))
@@ -44,9 +49,9 @@ def test_table_inverse_tracks_within_its_error_bound():
     """|e_table - e_exact| <= max ||M^-1|| * (torque error bound) / w^2 (impulse response of 1/(s+w)^2)."""
     r = robot("ur5")
     p = plan("ur5")
-    traj = point_to_point(r, 1.0)
+    traj = point_to_point(r, 1.0, DT)
     omega = 20.0
-    res = run_all(r, p, traj, make_plant(r), ("inverse", "exact"), omega=omega)
+    res = run_all(r, p, traj, make_plant(r), ("inverse", "exact"), omega=omega, substeps=SUBSTEPS)
     data = r.model.createData()
     minv = max(np.abs(pin.computeMinverse(r.model, data, r.configuration(q[None])[:, 0])).sum(axis=1).max()
                for q in traj.q[::50])
@@ -60,7 +65,7 @@ def test_pd_degrades_with_speed_while_inverse_does_not(name):
     r = robot(name)
     out = {}
     for speed in (0.5, 2.0):
-        res = run_all(r, plan(name), point_to_point(r, speed), make_plant(r), ("pd", "inverse"))
+        res = run_all(r, plan(name), point_to_point(r, speed, DT), make_plant(r), ("pd", "inverse"), substeps=SUBSTEPS)
         out[speed] = {c: max(v["max"]) for c, v in res.items()}
     assert out[2.0]["pd"] > 3 * out[0.5]["pd"]
     assert out[2.0]["inverse"] < 0.1 * out[2.0]["pd"]
@@ -68,26 +73,29 @@ def test_pd_degrades_with_speed_while_inverse_does_not(name):
 
 
 def test_mismatch_is_left_to_feedback():
-    """With an unmodelled payload and friction the inverse controllers still beat the plain servo."""
+    """With an unmodelled payload and friction the inverse controllers still beat the plain servo,
+    and the mismatch is felt: the exact inverse tracks every joint at least 10x worse (RMS) than on
+    the arm it models."""
     r = robot("rod3")
-    res = run_all(r, plan("rod3"), point_to_point(r, 1.0), make_plant(r, payload=0.5, viscous=0.3, coulomb=0.2))
+    traj = point_to_point(r, 1.0, DT)
+    res = run_all(r, plan("rod3"), traj, make_plant(r, payload=0.5, viscous=0.3, coulomb=0.2),
+                  ("pd", "inverse", "exact"), substeps=SUBSTEPS)
     worst = {c: max(v["max"]) for c, v in res.items()}
     assert worst["inverse"] < worst["pd"] and worst["exact"] < worst["pd"]
-    assert res["exact"]["rms"] != pytest.approx(
-        run_all(r, plan("rod3"), point_to_point(r, 1.0), make_plant(r), ("exact",))["exact"]["rms"])
+    modelled = run_all(r, plan("rod3"), traj, make_plant(r), ("exact",), substeps=SUBSTEPS)["exact"]
+    assert np.all(np.array(res["exact"]["rms"]) >= 10 * np.array(modelled["rms"]))
 
 
 def test_cli_json_csv_plot_and_table_check(fresh_dir):
     assert run_cli("build", "rod3", "--resolution", "16", "-o", "t.h5", "-q").exit_code == 0
-    res = run_cli("simulate", "rod3", "--table", "t.h5", "--speed", "2", "--format", "json",
-                              "--plot", "s.png", "-q")
+    res = run_cli("simulate", "rod3", "--table", "t.h5", "--speed", "4", "--format", "json", "--plot", "s.png", "-q")
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert list(data) == ["setup", "pd", "feedforward", "inverse", "exact"]
     for c in ("pd", "feedforward", "inverse", "exact"):
         assert set(data[c]) == {"rms", "max", "peak_torque", "effort_exceeded", "diverged"}
     assert (fresh_dir / "s.png").read_bytes()[:4] == b"\x89PNG"
-    csv = run_cli("simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse").stdout
+    csv = run_cli("simulate", "rod1", "--format", "csv", "--controllers", "pd,inverse", "--speed", "4").stdout
     rows = csv.splitlines()
     assert rows[0] == ("controller,joint,rms_error,max_error,error_unit,peak_torque,torque_unit,effort_limit,"
                        "status") and len(rows) == 3
@@ -106,7 +114,8 @@ def test_csv_trajectory(fresh_dir):
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert data["setup"]["duration"] == pytest.approx(1.0) and max(data["inverse"]["max"]) < max(data["pd"]["max"])
-    with open("bad.csv", "w") as f:
-        f.write("0,1\n0,2\n")
-    res = run_cli("simulate", "rod1", "--trajectory", "bad.csv")
-    assert res.exit_code == 1 and ("times must increase" in res.output or "need >= 3 rows" in res.output)
+    for rows, message in (("0,1\n0,2\n", "need >= 3 rows"), ("0,1\n0,2\n0,3\n", "times must increase")):
+        with open("bad.csv", "w") as f:
+            f.write(rows)
+        res = run_cli("simulate", "rod1", "--trajectory", "bad.csv")
+        assert res.exit_code == 1 and message in res.output, rows
