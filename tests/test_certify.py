@@ -78,7 +78,7 @@ def test_no_adversarial_state_beats_the_certified_bound(case, mode):
     err = np.abs(t.torque(q, qd, qdd, mode) - Dynamics(r).torque(q, qd, qdd)).max(axis=0)
     assert np.all(err <= bound * (1 + 1e-9) + 1e-12)
     worst = int(np.argmax(bound))
-    assert err[worst] >= 0.05 * bound[worst] or (err / bound).max() >= 0.05
+    assert err[worst] >= 0.05 * bound[worst]
 
 
 def test_dropped_joint_bounds_are_derived_and_cover_the_stretched_arm():
@@ -121,7 +121,7 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     args = ["simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q"]
     first, second = run_cli(*args), run_cli(*args)
     assert first.exit_code == 0 and first.output == second.output
-    data = json.loads(first.output)
+    data = json.loads(first.stdout)  # stderr: the warning that 35 N·m on every joint looks like a placeholder
     assert not data["inverse"]["diverged"]
     assert all(i < p for i, p in zip(data["inverse"]["rms"], data["pd"]["rms"]))
 
