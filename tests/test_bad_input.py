@@ -100,37 +100,40 @@ def test_warnings_not_errors(fresh_dir):
     assert "cstab_ur5_e_arm_torque(" in Path("arm.h").read_text()
 
 
-@pytest.mark.parametrize("args,pattern", [
-    (["--resolution", "0"], r"--resolution 0: must be 1"),
-    (["--resolution", "-3"], r"must be 1 to"),
-    (["--resolution", "1000000"], r"must be 1 to 100000"),
-    (["--resolution", "x"], r"not a whole number"),
-    (["--resolution", "foo=3"], r"no joint 'foo'; valid joints: shoulder_pan_joint"),
-    (["--range", "foo=0:1"], r"no joint 'foo'"),
-    (["--range", "elbow_joint=2:1"], r"LO must be below HI"),
-    (["--range", "elbow_joint"], r"JOINT=LO:HI"),
-    (["--lock", "foo=0"], r"no joint 'foo'"),
-    (["--lock", "elbow_joint=9"], r"outside the joint's range"),
-    (["--lock", "elbow_joint"], r"JOINT=VALUE"),
-    (["--tolerance", "-1"], r"zero or positive"),
-    (["--tolerance", "abc"], r"not a number"),
-    (["--max-velocity", "0"], r"must be positive"),
-    (["--max-acceleration", "elbow_joint=nan"], r"not a finite number"),
-    (["--max-memory", "1MiB", "--resolution", "16"], r"needs 1.2 GiB .* --max-memory"),
-    (["--max-memory", "lots"], r"give a size"),
-    (["--param", "m=1"], r"--param applies to the built-in models only"),
-    (["--max-error", "abc"], r"^Error: --max-error: 'abc' is not a number$"),  # said once, not per form
-    (["--max-error", "200%"], r"^Error: --max-error 200%: above 100%"),
+# Each option's check on rod3 where the arm does not matter: rod3's reduction (which runs before
+# the grid's options are checked) takes milliseconds, UR5's a second. UR5 where it does: a bounded
+# joint (rod3's are periodic), a robot that is not a built-in model.
+@pytest.mark.parametrize("name,args,pattern", [
+    ("rod3", ["--resolution", "0"], r"--resolution 0: must be 1"),
+    ("rod3", ["--resolution", "-3"], r"must be 1 to"),
+    ("rod3", ["--resolution", "1000000"], r"must be 1 to 100000"),
+    ("rod3", ["--resolution", "x"], r"not a whole number"),
+    ("rod3", ["--resolution", "foo=3"], r"no joint 'foo'; valid joints: theta1, theta2, theta3"),
+    ("rod3", ["--range", "foo=0:1"], r"no joint 'foo'"),
+    ("rod3", ["--range", "theta2=2:1"], r"LO must be below HI"),
+    ("rod3", ["--range", "theta2"], r"JOINT=LO:HI"),
+    ("rod3", ["--lock", "foo=0"], r"no joint 'foo'"),
+    ("ur5", ["--lock", "elbow_joint=9"], r"outside the joint's range"),
+    ("rod3", ["--lock", "theta2"], r"JOINT=VALUE"),
+    ("rod3", ["--tolerance", "-1"], r"zero or positive"),
+    ("rod3", ["--tolerance", "abc"], r"not a number"),
+    ("rod3", ["--max-velocity", "0"], r"must be positive"),
+    ("rod3", ["--max-acceleration", "theta2=nan"], r"not a finite number"),
+    ("rod3", ["--max-memory", "1MiB", "--resolution", "5000"], r"needs 5.0 GiB .* --max-memory"),
+    ("rod3", ["--max-memory", "lots"], r"give a size"),
+    ("ur5", ["--param", "m=1"], r"--param applies to the built-in models only"),
+    ("rod3", ["--max-error", "abc"], r"^Error: --max-error: 'abc' is not a number$"),  # said once, not per form
+    ("rod3", ["--max-error", "200%"], r"^Error: --max-error 200%: above 100%"),
 ])
-def test_bad_build_options(fresh_dir, args, pattern):
-    assert_one_line_error(invoke("build", "ur5", "-o", "t.h5", *args), pattern)
+def test_bad_build_options(fresh_dir, name, args, pattern):
+    assert_one_line_error(invoke("build", name, "-o", "t.h5", *args), pattern)
     assert not Path("t.h5").exists()
 
 
 def test_header_too_large_for_firmware_is_refused_before_the_work(fresh_dir):
-    result = invoke("build", "ur5", "-o", "ur5.h", "--resolution", "16")
+    result = invoke("build", "rod3", "-o", "rod3.h", "--resolution", "2000")  # 412 MiB of numbers
     assert_one_line_error(result, r"C header .* would hold up to .* --max-error")
-    assert not Path("ur5.h").exists()
+    assert not Path("rod3.h").exists()
 
 
 def test_bad_params_and_robot_names(fresh_dir):

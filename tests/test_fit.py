@@ -160,9 +160,11 @@ def test_a_fitted_robot_file_is_a_robot_for_build_report_and_simulate(fitted, tm
     out = run_cli("build", d / "ur5_fit.h5", "--method", "plan", "--max-error", "2%", "-o", tmp_path / "p.h5",
                   "-q", ok=True)
     assert out.exit_code == 0 and load(tmp_path / "p.h5").provenance.friction is not None
-    report = run_cli("report", d / "ur5_fit.h5", "--sweep", "4", "--samples", "30", "--format", "json", "-q", ok=True)
+    report = run_cli("report", d / "ur5_fit.h5", "--sweep", "4", "--samples", "30", "--target", "none", "--format",
+                     "json", "-q", ok=True)
     assert json.loads(report.output)["robot"] == "ur5" and json.loads(report.output)["source"].startswith("fit:")
-    sim = run_cli("simulate", d / "ur5_fit.h5", "--table", d / "ur5_fit.h5", "--format", "json", "-q", ok=True)
+    sim = run_cli("simulate", d / "ur5_fit.h5", "--table", d / "ur5_fit.h5", "--controllers", "pd,inverse", "--format",
+                  "json", "-q", ok=True)
     data = json.loads(sim.output)
     assert max(data["inverse"]["max"]) < max(data["pd"]["max"])
     refused = run_cli("build", d / "ur5_fit.h5", "--lock", "wrist_3_joint=0")
@@ -232,8 +234,8 @@ def test_bad_logs_get_one_line_errors(tmp_path, case, pattern):
 def test_fit_runs_as_a_real_subprocess(tmp_path):
     simulated_log(truth(), tmp_path / "log.csv", seconds=6, rate=100, seed=4, noise=0.01, accelerations=False)
     done = subprocess.run([sys.executable, "-m", "cstab", "fit", "ur5", "--data", str(tmp_path / "log.csv"),
-                           "--max-error", "2%", "-o", str(tmp_path / "f.h"), "-q"], capture_output=True, text=True,
-                          timeout=300)
+                           "--max-error", "2%", "--method", "compute", "-o", str(tmp_path / "f.h"), "-q"],
+                          capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "joint friction identified by cstab fit" in (tmp_path / "f.h").read_text()
 
