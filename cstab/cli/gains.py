@@ -50,7 +50,7 @@ def gains(ctx, robot: RobotSpec, weights: GainsSpec, resolution, output: Path, r
     Examples:
       cstab gains ur5 -o ur5_gains.h
       cstab gains rod3 -o rod3_gains.h5 --resolution 8
-      cstab gains panda --lock panda_finger_joint1=0 --lock panda_finger_joint2=0 -o panda_gains.h5
+      cstab gains double_pendulum -o dp_gains.h5 --position-error 0.005
       cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4 --payload 1
     """
     from ..cgen.header import c_name

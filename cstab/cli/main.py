@@ -31,9 +31,11 @@ def cli(ctx: click.Context) -> None:
     \b
     Typical use:
       cstab robots                       list the robots cstab knows by name
-      cstab build ur5 -o ur5.h5          tabulate G, I, C for a UR5 (HDF5, the M that fits 64 MiB)
-      cstab build rod3 -o rod3.h         a C header for firmware
-      cstab inspect ur5.h5               what a table holds
+      cstab build ur5 --max-error 1% -o ur5.h5   the fewest operations within 1%, certified (HDF5)
+      cstab build ur5 --max-error 1% -o ur5.h    the same as a C header for firmware
+      cstab build ur5 -o ur5_grid.h5     the memo's table of G, I, C (the M that fits 64 MiB)
+      cstab inspect ur5.h5               what a file holds
+      cstab report ur5                   store or compute? the memo's figure 7 for this robot
       cstab excite ur5 -o traj.csv       the motion to record for a fit (--simulate: its log)
       cstab fit ur5 --data log.csv       identify the robot from its own motion (parameters, friction)
       cstab eval ur5.h5 --q ... --qd ... --qdd ...
