@@ -50,7 +50,7 @@ def gains(ctx, robot: RobotSpec, weights: GainsSpec, resolution, output: Path, r
     Examples:
       cstab gains ur5 -o ur5_gains.h
       cstab gains rod3 -o rod3_gains.h5 --resolution 8
-      cstab gains double_pendulum -o dp_gains.h5 --position-error 0.005
+      cstab gains double_pendulum --effort all=5 -o dp_gains.h5 --position-error 0.005
       cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4 --payload 1
     """
     from ..cgen.header import c_name
