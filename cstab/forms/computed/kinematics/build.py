@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ....errors import CstabError
+from ....model.robots import HasJoints
 from ..fixed import Fixed
 from ..frames import Frames
 from ..program import Program
@@ -49,7 +50,7 @@ class FrameKinematics:
 
 
 @dataclass(frozen=True)
-class Kinematics:
+class Kinematics(HasJoints):
     """Frame kinematics of a robot: its joints, the body frames' convention and angle offsets
     [rad] the programs' inputs add (symbolic.inputs), and each frame's `FrameKinematics`."""
 
@@ -57,10 +58,6 @@ class Kinematics:
     convention: str
     offsets: np.ndarray
     frames: tuple[FrameKinematics, ...]
-
-    @property
-    def dof(self) -> int:
-        return len(self.joints)
 
     @property
     def names(self) -> list[str]:
