@@ -9,7 +9,7 @@ import click
 
 from ..errors import OptionError
 from ..forms.reals import REALS
-from ..reduce.stages import reporting
+from ..reduce.stages import reporting, stage
 from .context import library_errors, to_json
 from .options import (
     OutputSpec,
@@ -74,7 +74,7 @@ def build(ctx, robot: RobotSpec, table: TableSpec, out: OutputSpec, max_error, b
     if payload.link is not None:
         check_payload_method(max_error, method, out)
     with reporting(ctx.stages()):  # the library's long stages: a status line on a terminal, times with -v
-        with ctx.stage("loading the robot"):
+        with stage("loading the robot"):
             bot = payload.attach(robot.load(ctx))
         emit(ctx, bot, Destination.named(out, fmt, bot), table, max_error, budget, method)
 
@@ -162,7 +162,7 @@ def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, met
 
         if table.resolution:
             raise OptionError("--resolution applies to grid tables only, not to --max-error plans or computed forms")
-        with ctx.stage("choosing the form"):
+        with stage("choosing the form"):
             form, candidates = choose(bot, max_error, parse_size(budget, "--budget") if budget else None, method,
                                       out.real)
         for c in candidates:
@@ -265,7 +265,7 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
                      "(set --name to choose)")
         filename = f"{name or c_name(bot.name)}.h" if output == STDOUT else output.name
         _check_header_operations(table, real, interp)
-        with ctx.stage("writing the header"):
+        with stage("writing the header"):
             text = generate(table, name=name, real=real, interp=interp, filename=filename, parts=out.parts)
         if real not in ("float", "double"):  # the summary's bounds are the form's in float and double
             from ..cgen import header_bound

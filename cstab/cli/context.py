@@ -13,7 +13,7 @@ import sys
 import click
 
 from ..errors import CstabError, spelled
-from ..reduce.stages import Reporter, stage
+from ..reduce.stages import Reporter
 
 
 class Context:
@@ -33,11 +33,6 @@ class Context:
 
     def warn(self, message: str) -> None:
         click.echo(f"warning: {message}", err=True)
-
-    def stage(self, label: str):
-        """A stage of the command itself (reduce/stages.py, as the library's are): inside
-        `reporting(ctx.stages())` a status line on a terminal, and with -v its wall time (measured)."""
-        return stage(label)
 
     def progress(self, label: str, total: int | None = None):
         """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
