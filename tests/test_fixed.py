@@ -126,19 +126,16 @@ def test_the_host_conversion_macros_hold_for_a_negative_binary_point(tmp_path, l
     FROM_FIXED must scale by 2^FRAC there too (a shift by a negative count was undefined)."""
     import subprocess
 
-    from cbuild import C_FLAGS, CXX_FLAGS
+    from cbuild import compile_program
 
     header = generate(compile_computation(robot("rod3"), Target.parse("0")), name="rod3", real="fixed32")
-    (tmp_path / "rod3.h").write_text(header)
-    (tmp_path / "main.c").write_text(
-        '#define CSTAB_ROD3_IMPLEMENTATION\n#include "rod3.h"\n#include <stdio.h>\n'
-        "int main(void) {\n"
-        '  printf("%.17g %.17g %d %d %d\\n", CSTAB_ROD3_FROM_FIXED(-1, -2), CSTAB_ROD3_FROM_FIXED(3, 5),\n'
-        "         (int)CSTAB_ROD3_TO_FIXED(8.0, -2), (int)CSTAB_ROD3_TO_FIXED(-10.0, -2), (int)CSTAB_ROD3_TO_FIXED(0.25, 3));\n"
-        "  return 0;\n}\n")
-    compiler, flags = ("gcc", C_FLAGS) if lang == "c" else ("g++", [*CXX_FLAGS, "-x", "c++"])
-    subprocess.run([compiler, *flags, "-o", str(tmp_path / "m"), str(tmp_path / "main.c")], check=True)
-    out = subprocess.run([str(tmp_path / "m")], capture_output=True, text=True, check=True).stdout.split()
+    main = ('#include "table.h"\n#include <stdio.h>\n'
+            "int main(void) {\n"
+            '  printf("%.17g %.17g %d %d %d\\n", CSTAB_ROD3_FROM_FIXED(-1, -2), CSTAB_ROD3_FROM_FIXED(3, 5),\n'
+            "         (int)CSTAB_ROD3_TO_FIXED(8.0, -2), (int)CSTAB_ROD3_TO_FIXED(-10.0, -2), (int)CSTAB_ROD3_TO_FIXED(0.25, 3));\n"
+            "  return 0;\n}\n")
+    exe = compile_program(tmp_path, header, "cstab_rod3", main, lang)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
     assert [float(out[0]), float(out[1])] == [-4.0, 3 / 32]
     assert [int(x) for x in out[2:]] == [2, -3, 2]  # 8/4, -10/4 = -2.5 rounded away from zero, 0.25*8
     assert to_fixed(np.array([8.0, -10.0, 0.25]), -2).tolist()[:2] == [2, -3]
