@@ -94,7 +94,10 @@ def test_a_target_that_takes_too_long_is_stopped_with_its_whole_process_group(tm
         time.sleep(0.05)
     assert processes_mentioning(str(tmp_path)) == []
     probe = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)", str(tmp_path / "probe")])
-    try:  # the check sees a process that is left running
+    try:  # the check sees a process that is left running (once the child has exec'd its command line)
+        deadline = time.monotonic() + 5.0
+        while processes_mentioning(str(tmp_path)) != [probe.pid] and time.monotonic() < deadline:
+            time.sleep(0.05)
         assert processes_mentioning(str(tmp_path)) == [probe.pid]
     finally:
         probe.kill()
