@@ -11,6 +11,11 @@ import numpy as np
 HARNESS = Path(__file__).parent / "c" / "harness.c"  # the one harness: the parts it is built with
 C_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CXX_FLAGS = ["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O2"]
+# What a test that compares values compiles with: a fifth of -O2's compile time on the large
+# straight-line headers, the same IEEE results (x86-64 SSE, no contraction: C99 sets
+# -ffp-contract=off and the baseline ISA has no FMA) and the same integer arithmetic. The goldens
+# (test_golden.py) compile every output kind at -O2, where GCC's flow warnings run, under -Werror.
+VALUES = ("-O0",)
 
 
 PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
@@ -18,7 +23,7 @@ PRINTED = PARTS + ("friction",)  # the harness's order; friction: a fitted robot
 
 
 def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: str = "c", parts=("torque",),
-                    flags: tuple[str, ...] = ("-O2",), loaded: bool = False) -> Path:
+                    flags: tuple[str, ...] = VALUES, loaded: bool = False) -> Path:
     """Two translation units: impl (with CSTAB_<NAME>_IMPLEMENTATION, the header included twice:
     harmless) and the harness (without), printing `parts` (their _loaded functions, with `loaded`)."""
     directory.mkdir(parents=True, exist_ok=True)
@@ -65,16 +70,18 @@ def run_harness(exe: Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tu
     return out["torque"], out["in_range"]
 
 
-def compile_program(directory: Path, header: str, prefix: str, main: str, lang: str = "c") -> Path:
+def compile_program(directory: Path, header: str, prefix: str, main: str, lang: str = "c",
+                    flags: tuple[str, ...] = VALUES) -> Path:
     """The header (as table.h, its implementation in impl.c) and `main`, a translation unit of the
-    test's own that includes "table.h", compiled with the strict flags (C_FLAGS or CXX_FLAGS)."""
+    test's own that includes "table.h", compiled with the strict flags (C_FLAGS or CXX_FLAGS) at
+    the optimisation `flags`."""
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "table.h").write_text(header)
     (directory / "impl.c").write_text(f'#define {prefix.upper()}_IMPLEMENTATION\n#include "table.h"\n')
     (directory / "main.c").write_text(main)
     exe = directory / f"main_{lang}"
     compiler = shutil.which("cc") or "cc" if lang == "c" else shutil.which("c++") or "c++"
-    flags = C_FLAGS if lang == "c" else CXX_FLAGS
-    subprocess.run([compiler, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
+    strict = [f for f in (C_FLAGS if lang == "c" else CXX_FLAGS) if not f.startswith("-O")]
+    subprocess.run([compiler, *strict, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
                     str(directory / "main.c"), "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
     return exe

@@ -90,7 +90,8 @@ def test_golden_texts_agree_only_to_the_last_bits():
 def test_golden_header_compiles_strictly_and_computes_what_its_form_computes(tmp_path, kind, interp, real, lang):
     """The golden file itself, not a fresh one, compiled with -Werror and run at seeded states."""
     f = form(kind)
-    exe = compile_harness(tmp_path, (GOLDEN / _name(kind, interp, real)).read_text(), "cstab_rod3", f.dof, lang)
+    exe = compile_harness(tmp_path, (GOLDEN / _name(kind, interp, real)).read_text(), "cstab_rod3", f.dof, lang,
+                          flags=("-O2",))
     q, qd, qdd = sample_states(robot("rod3"), 40, seed=11)
     if real == "fixed32":  # integer states in, integer torques out: bit for bit the host's fixed32 program
         from cstab.forms.computed.fixed import fixed_plan, formats, to_fixed

@@ -19,6 +19,7 @@ import numpy as np
 
 from ...errors import RefutedBound
 from ...reduce.target import EXACT, Target
+from ...model.memo import once
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.stages import say_done, stage
@@ -45,11 +46,21 @@ ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding boun
 def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
                 payload=None) -> Program:
     """The straight-line program of RNEA in these frames with these parameters, subexpressions
-    shared; with `payload` (a PayloadSpec), the load's 10 numbers are inputs too."""
+    shared; with `payload` (a PayloadSpec), the load's 10 numbers are inputs too. Made once per
+    robot and arguments (model/memo.py): the targets of a sweep, the attempts of one build and the
+    candidates of `auto` ask for the same exact programs again."""
     import casadi as ca
 
-    x, tau = rnea_expression(robot, chosen, parameters, held, payload=payload)
-    return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+    def make():
+        x, tau = rnea_expression(robot, chosen, parameters, held, payload=payload)
+        return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
+
+    return once(robot, ("rnea program", _key(chosen, parameters, held), payload is None), make)
+
+
+def _key(chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> tuple:
+    """What a program of these frames, parameters and held joints is made from, as a memo key."""
+    return (chosen.convention, np.asarray(parameters, dtype=float).tobytes(), tuple(sorted(held.items())))
 
 
 def program_with_vectors(robot: Robot, chosen: Frames, parameters: np.ndarray,
@@ -58,13 +69,17 @@ def program_with_vectors(robot: Robot, chosen: Frames, parameters: np.ndarray,
     (pruning.values.Vectors): the expression is built once more with every vector as an output."""
     import casadi as ca
 
-    records: list = []
-    x, tau = rnea_expression(robot, chosen, parameters, held, vectors=records)
-    components = [c for _, _, vector in records for c in vector]
-    everything = ca.vertcat(tau, *[ca.SX(c) if isinstance(c, float) else c for c in components])
-    program = from_casadi(ca.Function("rnea", [x], [ca.cse(everything)]))
-    norms, gradients = vector_bounds(robot, chosen, parameters)
-    return with_vectors(program, records, norms, gradients, robot.dof, tuple(link.parent for link in chosen.links))
+    def make():
+        records: list = []
+        x, tau = rnea_expression(robot, chosen, parameters, held, vectors=records)
+        components = [c for _, _, vector in records for c in vector]
+        everything = ca.vertcat(tau, *[ca.SX(c) if isinstance(c, float) else c for c in components])
+        program = from_casadi(ca.Function("rnea", [x], [ca.cse(everything)]))
+        norms, gradients = vector_bounds(robot, chosen, parameters)
+        return with_vectors(program, records, norms, gradients, robot.dof,
+                            tuple(link.parent for link in chosen.links))
+
+    return once(robot, ("rnea program with vectors", _key(chosen, parameters, held)), make)
 
 
 def part_programs(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
@@ -194,7 +209,9 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
     grows). With nothing replaced it is program_for's program, with its own bounds."""
     def unchanged():
         exact = program_for(robot, chosen, regrouped, held)
-        return exact, np.zeros(robot.dof), 0, rounding_errors(robot, exact, chosen, regrouped, held)
+        rounding = once(robot, ("rounding", _key(chosen, regrouped, held)),
+                        lambda: rounding_errors(robot, exact, chosen, regrouped, held))
+        return exact, np.zeros(robot.dof), 0, rounding
 
     if not values or not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
         return unchanged()
@@ -306,7 +323,9 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
         gravity = robot.gravity
         regrouped = regroup(chosen.links, chosen.parameters, gravity)
         exact = program_for(robot, chosen, regrouped, held)
-        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, exact, chosen, regrouped, held)["float"])
+        rounding = once(robot, ("rounding", _key(chosen, regrouped, held)),
+                        lambda: rounding_errors(robot, exact, chosen, regrouped, held))
+        reserve = np.maximum(ROUNDING_SHARE * target, rounding["float"])
         if robot.payload is not None:  # the loaded torque's float rounding, over the payload box, must fit too
             loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])

@@ -357,13 +357,14 @@ def inputs(robot, offsets: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.nd
     out = np.zeros((q.shape[0], 4 * n + (0 if load is None else 10)), dtype=t)
     if load is not None:
         out[:, 4 * n :] = np.asarray(load, dtype=np.float64).astype(t)
-    for i, joint in enumerate(robot.joints):
-        if joint.type == "prismatic":
-            out[:, 2 * i] = q[:, i]
-            continue
-        angle = q[:, i] if offsets[i] == 0.0 else q[:, i] + t(offsets[i])
+    turning = [i for i, joint in enumerate(robot.joints) if joint.type != "prismatic"]
+    sliding = [i for i, joint in enumerate(robot.joints) if joint.type == "prismatic"]
+    out[:, [2 * i for i in sliding]] = q[:, sliding]
+    if turning:  # every angle at once: elementwise, so each is what it is alone
+        offset = np.array([offsets[i] for i in turning], dtype=t)
+        angle = np.where(offset == 0.0, q[:, turning], q[:, turning] + offset)  # q itself where the offset is 0
         s, c = (np.sin(angle), np.cos(angle)) if sincos is None else sincos(angle, t)
-        out[:, 2 * i], out[:, 2 * i + 1] = c, s
+        out[:, [2 * i for i in turning]], out[:, [2 * i + 1 for i in turning]] = c, s
     out[:, 2 * n : 3 * n] = np.asarray(qd, dtype=np.float64).astype(t)
     out[:, 3 * n : 4 * n] = np.asarray(qdd, dtype=np.float64).astype(t)
     return out
