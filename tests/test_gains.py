@@ -171,7 +171,7 @@ def test_simulate_with_gains_runs_lqr_and_scheduled_and_refuses_an_unstable_cont
     rows = ["t,q1,q2,q3"] + [f"{x:g},{0.3 * np.sin(3 * x):.9g},{0.5 * x:.9g},{-0.2 * x:.9g}" for x in t]
     (tmp_path / "traj.csv").write_text("\n".join(rows) + "\n")
     out = run_cli("simulate", "rod3", "--table", table, "--gains", gains, "--trajectory", tmp_path / "traj.csv",
-                  "--payload", "1", "--controllers", "inverse,lqr,scheduled", "--format", "json", ok=True).output
+                  "--load", "1", "--controllers", "inverse,lqr,scheduled", "--format", "json", ok=True).output
     results = json.loads(out[out.index("{"):])
     assert {"inverse", "lqr", "scheduled"} <= set(results)
     assert not results["lqr"]["diverged"] and not results["scheduled"]["diverged"]

@@ -221,10 +221,10 @@ def test_build_and_eval_with_a_payload_on_the_command_line(fresh_dir):
     assert "payload  on tool0" in done.output and "torque_loaded" in done.output
     f = cstab.load(fresh_dir / "u.h5")
     q = np.array([0.1, -1.0, 1.0, 0.2, 1.0, 0.3])
-    out = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--payload", "2,0,0,0.05", ok=True).output
+    out = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--load", "2,0,0,0.05", ok=True).output
     assert np.array_equal(eval_values(out)[0], f.torque(q, payload=Payload(2.0, (0, 0, 0.05))))
     assert not np.array_equal(eval_values(out)[0], f.torque(q))
-    far = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--payload", "6,0,0,0", ok=True)
+    far = run_cli("eval", "u.h5", "--q", ",".join(map(str, q)), "--load", "6,0,0,0", ok=True)
     assert "warning: payload 6 kg" in far.output and "outside the certified box" in far.output
     s = json.loads(run_cli("inspect", "u.h5", "--format", "json", ok=True).output)
     jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
@@ -252,10 +252,10 @@ def test_bad_payload_options_get_one_line_and_a_nonzero_exit(fresh_dir, args, me
 
 def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
     run_cli("build", "ur5", "--max-error", "1%", "-o", "p.h5", ok=True)
-    done = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--payload", "1,0,0,0")
-    assert done.exit_code != 0 and "built without --payload" in done.output
-    bad = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--payload", "1,0")
-    assert bad.exit_code != 0 and "MASS,CX,CY,CZ" in bad.output
+    done = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--load", "1,0,0,0")
+    assert done.exit_code != 0 and "--load: p.h5 was built without --payload LINK" in done.output
+    bad = run_cli("eval", "p.h5", "--q", "0,0,0,0,0,0", "--load", "1,0")
+    assert bad.exit_code == 2 and "MASS,CX,CY,CZ" in bad.output and "'--load'" in bad.output
 
 
 def test_the_target_of_a_percentage_counts_the_box_largest_load():
@@ -267,8 +267,8 @@ def test_fit_recovers_a_2_kg_payload_from_a_simulated_12_s_log_with_1_percent_no
     """excite writes the log of ur5 carrying 2 kg on tool0 (1% torque noise, 12 s); fit --payload
     finds its mass within 2% and its com within 5 mm, the rest of the arm held; OUT is a robot."""
     com = np.array([0.01, -0.02, 0.05])
-    run_cli("excite", "ur5", "--simulate", "--noise", "0.01", "--seconds", "12", "--payload",
-            "2," + ",".join(map(str, com)), "--payload-frame", "tool0", "-o", "log.csv", ok=True)
+    run_cli("excite", "ur5", "--simulate", "--noise", "0.01", "--seconds", "12", "--load",
+            "2," + ",".join(map(str, com)), "--payload", "tool0", "-o", "log.csv", ok=True)
     done = run_cli("fit", "ur5", "--data", "log.csv", "--payload", "tool0", "--max-error", "1%", "-o", "loaded.h5",
                    ok=True)
     assert "payload  fitted on tool0" in done.output and " ± " in done.output
@@ -300,14 +300,14 @@ def test_fit_payload_refuses_a_log_that_does_not_move_the_load(fresh_dir):
 
 
 def test_simulate_with_a_known_load_tracks_better_and_prints_both_cases(fresh_dir):
-    done = run_cli("simulate", "rod3", "--payload", "2", "--payload-known", "--controllers", "inverse,exact",
+    done = run_cli("simulate", "rod3", "--load", "2", "--load-known", "--controllers", "inverse,exact",
                    "--dt", "0.004", "--format", "json", ok=True)
     out = json.loads(done.output[done.output.index("{"):])
     assert set(out) >= {"inverse", "exact", "inverse+load", "exact+load", "setup"}
     assert max(out["inverse+load"]["rms"]) < 0.2 * max(out["inverse"]["rms"])
     assert np.allclose(out["inverse+load"]["rms"], out["exact+load"]["rms"], rtol=0.05, atol=1e-6)
-    bad = run_cli("simulate", "rod3", "--payload-known")
-    assert bad.exit_code != 0 and "give --payload M" in bad.output
+    bad = run_cli("simulate", "rod3", "--load-known")
+    assert bad.exit_code != 0 and "give --load MASS" in bad.output
 
 
 # --- grids and plans: the payload as ten point-mass forms (forms/payload.py) ----------------------

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, interp_option, payload_option, table_path_argument
+from .options import format_option, interp_option, load_option, no_payload_option, table_path_argument
 
 
 GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part of the dynamics
@@ -102,9 +102,10 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
                    "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
                    "n*n values a row, row-major. gains: K(q) of a table from `cstab gains`, n*2n values a row.")
-@payload_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
-                "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.",
-                "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]", dest="load", default=None)
+@load_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
+             "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.")
+@no_payload_option("eval takes no link: a form takes its load on the LINK it was built with (build --payload "
+                   "LINK); give the load itself as --load MASS,CX,CY,CZ")
 @format_option(("csv", "json"))
 @library_errors
 def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, load, fmt: str) -> None:
@@ -120,7 +121,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity mass-matrix
       cstab eval ur5.h5 --states states.csv --interp nearest
       cstab eval ur5_compute.h5 --q 0,-1,1,0,1,0 --mode float   # a computed form as a float header computes
-      cstab eval ur5_tool.h5 --q 0,-1,1,0,1,0 --payload 2,0,0,0.05  # built with --payload tool0: 2 kg on it
+      cstab eval ur5_tool.h5 --q 0,-1,1,0,1,0 --load 2,0,0,0.05  # built with --payload tool0: 2 kg on it
     """
     from ..files.hdf5 import read
 
@@ -149,21 +150,17 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
                               f"{', '.join(t.modes)} (--mode)")
         mode = interp
     mode = t.mode(mode)
-    payload = None
     if load is not None:
-        from ..model.payload import Payload
-
-        payload = Payload.parse(load)
         if t.payload is None:
-            raise OptionError(f"--payload: {table} was built without --payload LINK, so it takes no load; rebuild it "
+            raise OptionError(f"--load: {table} was built without --payload LINK, so it takes no load; rebuild it "
                               "with --payload LINK --max-error E")
-        if not t.payload_in_range(payload):
-            click.echo(f"warning: {t.payload.describe(payload)}", err=True)
+        if not t.payload_in_range(load):
+            click.echo(f"warning: {t.payload.describe(load)}", err=True)
     part = quantity
     if part == "torque":
-        values = t.torque(q, qd, qdd, mode, payload)
+        values = t.torque(q, qd, qdd, mode, load)
     else:
-        values = t.part(part, q, qd, mode, payload)
+        values = t.part(part, q, qd, mode, load)
     if fmt == "json":
         click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "quantity": part, part: values.tolist()}))
     else:

@@ -12,8 +12,10 @@ from .options import (
     RobotSpec,
     force_option,
     given,
+    load_option,
     output_option,
     payload_option,
+    renamed_option,
     robot_options,
     seed_option,
     verbosity_options,
@@ -44,17 +46,16 @@ def _friction(ctx, param, value: str | None) -> tuple[float, float]:
               help="With --simulate: Gaussian torque noise, a share of each joint's RMS torque.")
 @click.option("--friction", default=None, callback=_friction, metavar="VISCOUS,COULOMB",
               help="With --simulate: friction added on every joint [N·m·s/rad, N·m].")
-@payload_option("With --simulate: the robot carries this load on --payload-frame: mass [kg], com [m] in that "
-                "frame, optionally the inertia about the com [kg·m²] (a log for `cstab fit --payload`).",
-                "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]", dest="load", default=None)
-@click.option("--payload-frame", default=None, metavar="LINK",
-              help="With --payload: the link or frame the load rides on; default: the last joint's own frame.")
+@load_option("With --simulate: the robot carries this load on --payload LINK: mass [kg], com [m] in LINK's "
+             "frame, optionally the inertia about the com [kg·m²] (a log for `cstab fit --payload LINK`).")
+@payload_option("With --load: the link or frame the load rides on; default: the last joint's own frame.")
+@renamed_option("--payload-frame", "--payload-frame is now --payload: give --payload {value} --load MASS,CX,CY,CZ")
 @force_option("Overwrite an existing output file.")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def excite(ctx, robot: RobotSpec, output: Path, seconds, rate, seed, harmonics, simulate, noise, friction, load,
-           payload_frame, force) -> None:
+           payload, force) -> None:
     """Write an excitation trajectory for ROBOT: t, q, qd, qdd over time [s, rad or m, /s,
     /s²], a sum of sinusoids per joint within 70% of each joint's range, velocity limit and
     acceleration bound. Play it on the real robot and record t, q, qd and the joint torques:
@@ -69,7 +70,7 @@ def excite(ctx, robot: RobotSpec, output: Path, seconds, rate, seed, harmonics, 
       cstab excite ur5 -o ur5_traj.csv
       cstab excite ur5 --simulate --noise 0.01 --friction 0.5,1 -o ur5_log.csv
       cstab fit ur5 --data ur5_log.csv --max-error 1% -o ur5_fit.h
-      cstab excite ur5 --simulate --payload 2,0,0,0.05 --payload-frame tool0 -o carrying.csv
+      cstab excite ur5 --simulate --load 2,0,0,0.05 --payload tool0 -o carrying.csv
     """
     from ..files.output import check_target, write_text
     from ..fit.excitation import (
@@ -81,9 +82,9 @@ def excite(ctx, robot: RobotSpec, output: Path, seconds, rate, seed, harmonics, 
     )
 
     if not simulate and (given("noise") or given("friction") or load is not None):
-        raise OptionError("--noise, --friction and --payload shape a simulated log: add --simulate")
-    if payload_frame is not None and load is None:
-        raise OptionError("--payload-frame places --payload: give --payload MASS,CX,CY,CZ too")
+        raise OptionError("--noise, --friction and --load shape a simulated log: add --simulate")
+    if payload is not None and load is None:
+        raise OptionError("--payload places --load: give --load MASS,CX,CY,CZ too")
     if str(output) != "-":
         check_target(output, force)
     bot = robot.load(ctx)
@@ -93,10 +94,10 @@ def excite(ctx, robot: RobotSpec, output: Path, seconds, rate, seed, harmonics, 
         if load is not None:
             from dataclasses import replace
 
-            from ..model.payload import Payload, attached, payload_spec
+            from ..model.payload import attached, payload_spec
 
-            spec = payload_spec(bot, payload_frame or bot.model.names[bot.model.njoints - 1])
-            truth = replace(truth, model=attached(truth, spec, Payload.parse(load)))
+            spec = payload_spec(bot, payload or bot.model.names[bot.model.njoints - 1])
+            truth = replace(truth, model=attached(truth, spec, load))
         tau, _ = simulated_torques(truth, q, qd, qdd, noise, seed)
         text = log_text(truth, t, q, qd, qdd, tau, noise, seed)
     else:

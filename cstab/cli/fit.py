@@ -33,7 +33,7 @@ from .options import (
               help="Savitzky-Golay window [s] for accelerations when the log has no qdd columns.")
 @payload_option("Fit only a payload carried on LINK (a link or frame on the last moving body): its mass, com and "
                 "inertia, the rest of ROBOT held as it is (ROBOT may itself be a fitted robot); OUT is ROBOT "
-                "carrying it.", "LINK", default=None)
+                "carrying it.")
 @compile_options
 @verbosity_options
 @click.pass_obj

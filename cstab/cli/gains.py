@@ -51,7 +51,7 @@ def gains(ctx, robot: RobotSpec, weights: GainsSpec, resolution, output: Path, r
       cstab gains ur5 -o ur5_gains.h
       cstab gains rod3 -o rod3_gains.h5 --resolution 8
       cstab gains double_pendulum --effort all=5 -o dp_gains.h5 --position-error 0.005
-      cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4 --payload 1
+      cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4 --load 1
     """
     from ..cgen.header import c_name
     from ..files.output import check_target, write_text

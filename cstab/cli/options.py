@@ -9,12 +9,13 @@ Values are parsed by functions told the option's name, so errors name the option
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import click
 
-from ..errors import OptionError, TargetError
+from ..errors import InputError, OptionError, TargetError
 from ..forms.grid.axes import INTERPOLATIONS
 from ..forms.grid.build import (
     DEFAULT_MAX_MEMORY,
@@ -169,10 +170,90 @@ def robot_options(func):
 
 
 # --- options that more than one command takes ----------------------------------------------
-def payload_option(what: str, metavar: str, dest: str = "payload", **kwargs):
-    """--payload: a load on the last moving body, as each command takes it: build and fit a LINK
-    (the frame the load rides on), eval a load (MASS,CX,CY,CZ[,...]), simulate a mass."""
-    return click.option("--payload", dest, metavar=metavar, help=what, **kwargs)
+NUMBER = re.compile(r"\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*")
+LOAD_VALUES = "MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]"  # --load's metavar where it takes a whole load
+
+
+def _numbers(text: str) -> bool:
+    """Is `text` a number or comma-separated numbers: a load's values, not a link's name?"""
+    return all(NUMBER.fullmatch(part) for part in text.split(","))
+
+
+def _payload(what: str | None, refusal: str | None = None):
+    """--payload LINK, declared once: shown and passed on with `what`; hidden and refused with
+    `refusal` without it. Numbers given to it are a load's values in any command: a usage
+    error says so, and their --load spelling where the command takes --load (an old command
+    line is not misread as a link)."""
+
+    def check(ctx: click.Context, _param, value: str | None) -> str | None:
+        if value is None or ctx.resilient_parsing:  # (shell completion parses without acting)
+            return value
+        if _numbers(value):
+            if any("--load" in getattr(p, "opts", ()) for p in ctx.command.params):
+                raise click.UsageError(f"--payload names the link a load rides on; give the load itself as --load "
+                                       f"{value.replace(' ', '')}", ctx)
+            raise click.UsageError(f"--payload {value}: --payload names the link a load rides on (a link or frame on "
+                                   "the last moving body, e.g. tool0), not the load's values", ctx)
+        if refusal is not None:
+            raise click.UsageError(f"--payload {value}: {refusal}", ctx)
+        return value
+
+    return click.option("--payload", default=None, metavar="LINK", callback=check, help=what, hidden=what is None,
+                        expose_value=what is not None)
+
+
+def payload_option(what: str):
+    """--payload LINK: the link or frame on the last moving body a load rides on (build, fit, excite)."""
+    return _payload(what)
+
+
+def no_payload_option(refusal: str):
+    """--payload for a command whose load rides on no link the user names (eval, simulate): hidden,
+    and refused when given, with `refusal` (or, for numbers, their --load spelling)."""
+    return _payload(None, refusal)
+
+
+class LoadType(click.ParamType):
+    """--load: a load's values, parsed here into a model.payload.Payload (mass, com, optionally the
+    inertia about the com); with mass_only, the mass [kg] alone, a float (simulate's)."""
+
+    name = "load"
+
+    def __init__(self, mass_only: bool = False):
+        self.mass_only = mass_only
+
+    def convert(self, value, param, ctx):
+        if not isinstance(value, str):
+            return value
+        if self.mass_only:
+            if not _numbers(value) or "," in value or not float(value) >= 0:
+                self.fail(f"{value!r}: give the load's mass alone, MASS >= 0 [kg] (the command places the load "
+                          "itself: it takes no com or inertia)", param, ctx)
+            return float(value)
+        from ..model.payload import Payload
+
+        try:
+            return Payload.parse(value, "--load")
+        except InputError as exc:  # the message without its option's name: click's names it
+            self.fail(exc.worded(lambda _: "").strip(), param, ctx)
+
+
+def load_option(what: str, mass_only: bool = False, **kwargs):
+    """--load: the load's values (eval, excite; simulate: its mass alone)."""
+    return click.option("--load", type=LoadType(mass_only), metavar="MASS" if mass_only else LOAD_VALUES, help=what,
+                        **kwargs)
+
+
+def renamed_option(old: str, message: str, flag: bool = False):
+    """An old spelling whose meaning moved to another name: hidden, and a usage error saying
+    `message` (formatted with the {value} given) where it is used, instead of a misreading."""
+
+    def refuse(ctx: click.Context, _param, value) -> None:
+        if value is not None and value is not False and not ctx.resilient_parsing:
+            raise click.UsageError(message.format(value=value), ctx)
+
+    return click.option(old, is_flag=flag, default=False if flag else None, hidden=True, expose_value=False,
+                        callback=refuse)
 
 
 def resolution_option(what: str = f"Sections per joint (the memo's m); default: the largest M (up to "
@@ -416,8 +497,7 @@ def payload_options(func):
                                                                                        payload_offset))(func), [
         payload_option("A load known only at run time, on LINK (a link or frame on the last moving body, e.g. "
                        "tool0): the header gets <part>_loaded functions taking it, certified over the box below "
-                       "(a computed form takes it as an input; a grid or plan stores ten point-mass forms more).",
-                       "LINK", default=None),
+                       "(a computed form takes it as an input; a grid or plan stores ten point-mass forms more)."),
         click.option("--payload-mass", type=float, default=DEFAULT_MAX_MASS, show_default=True, metavar="MAX",
                      help="The box: loads of mass up to MAX [kg]."),
         click.option("--payload-offset", type=float, default=DEFAULT_RADIUS, show_default=True, metavar="R",
@@ -457,18 +537,21 @@ def motion_options(func):
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """What the simulated arm has that the model does not: a payload and friction."""
+    """What the simulated arm has that the model does not: a load and friction."""
 
-    payload: float  # [kg]
+    load: float  # [kg]
     viscous: float  # [N·m·s/rad]
     coulomb: float  # [N·m]
 
 
 def plant_options(func):
-    """--payload, --viscous, --coulomb, as `plant: PlantSpec`."""
-    return _stack(_packed(("payload", "viscous", "coulomb"), "plant", PlantSpec)(func), [
-        payload_option("Unmodelled mass on the last link [kg] (a sphere at the last joint's origin).", "M",
-                       type=float, default=0.0, show_default=True),
+    """--load, --viscous, --coulomb, as `plant: PlantSpec`; --payload refused (the load is placed here)."""
+    return _stack(_packed(("load", "viscous", "coulomb"), "plant", PlantSpec)(func), [
+        load_option("Unmodelled load on the last link: its mass alone [kg], a small solid sphere at the last "
+                    "joint's origin (simulate places it there: no com or inertia, so MASS, not MASS,CX,CY,CZ).",
+                    mass_only=True, default=0.0, show_default=True),
+        no_payload_option("simulate places its load at the last joint's origin, on no link it names; give the "
+                          "load's mass as --load MASS"),
         click.option("--viscous", type=float, default=0.0, show_default=True,
                      help="Unmodelled viscous friction [N·m·s/rad]."),
         click.option("--coulomb", type=float, default=0.0, show_default=True, help="Unmodelled Coulomb friction [N·m]."),

@@ -20,6 +20,7 @@ from .options import (
     motion_options,
     plant_options,
     plot_options,
+    renamed_option,
     robot_options,
     verbosity_options,
 )
@@ -40,31 +41,32 @@ STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega 
                    "(--gains alone adds both).")
 @gains_file_option("A table from `cstab gains`: adds lqr (figure 9: the form's feedforward plus the constant LQR gain "
                    "of the nominal pose) and scheduled (the same feedforward plus K(q) looked up in the table).")
-@click.option("--payload-known", is_flag=True,
-              help="Run the model-based controllers again with their inverse system knowing the --payload "
+@click.option("--load-known", is_flag=True,
+              help="Run the model-based controllers again with their inverse system knowing the --load "
                    "(figure 10 with a known load: the form's torque_loaded, built with --payload on the last joint; "
                    "rnea with the load for exact), and print both cases.")
+@renamed_option("--payload-known", "--payload-known is now --load-known (the load's mass is --load MASS)", flag=True)
 @format_option(("text", "json", "csv"))
 @plot_options("Tracking error (actual - desired position) per joint and controller, against time")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers,
-             gains_path, payload_known, fmt, plot, force) -> None:
+             gains_path, load_known, fmt, plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
     (figure 4: independent servos, gains from the inertia at a nominal pose), feedforward
     (figure 9: table torque plus small PD), inverse (figure 10: errors fed into the table
     inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
-    --payload and friction make the arm differ from the model, so feedback has work to do.
+    --load and friction make the arm differ from the model, so feedback has work to do.
 
     \b
     Examples:
       cstab simulate ur5
-      cstab simulate ur5 --speed 2 --payload 1 --plot ur5_tracking.png
+      cstab simulate ur5 --speed 2 --load 1 --plot ur5_tracking.png
       cstab simulate ur5 --table ur5.h5 --format json
-      cstab simulate ur5 --payload 3 --payload-known     # unknown and known load, side by side
+      cstab simulate ur5 --load 3 --load-known           # unknown and known load, side by side
       cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4  # lqr and scheduled beside the others
     """
     from ..analysis.simulate import closed_loop as sim
@@ -90,8 +92,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         from ..files.output import check_figure
 
         check_figure(plot, force)
-    if payload_known and not plant.payload > 0:
-        raise OptionError("--payload-known tells the controllers the --payload mass: give --payload M (M > 0 kg)")
+    if load_known and not plant.load > 0:
+        raise OptionError("--load-known tells the controllers the --load mass: give --load MASS (MASS > 0 kg)")
     bot = robot.load(ctx)
     gains = None if gains_path is None else _gains(gains_path, bot, dt)
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
@@ -107,8 +109,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
             raise OptionError(f"--table {table_path} was built for {named(table.robot, table.parameters, table.source, table.sha256)}, "
                               f"not for {named(bot.name, bot.parameters, bot.source, bot.sha256)}: its dynamics are "
                               "another arm's; --force uses it anyway")
-        if payload_known and table.payload is None:
-            raise OptionError(f"--payload-known: --table {table_path} takes no load; build it with --payload LINK "
+        if load_known and table.payload is None:
+            raise OptionError(f"--load-known: --table {table_path} takes no load; build it with --payload LINK "
                               "(a frame on the last moving body) --max-error E")
     else:
         from dataclasses import replace
@@ -116,13 +118,13 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         from ..forms.choose import choose
         from ..model.payload import payload_spec
 
-        if payload_known:  # the form takes the load on the last joint's own frame, the box up to the plant's mass
-            bot = replace(bot, payload=payload_spec(bot, bot.model.names[bot.model.njoints - 1], plant.payload))
+        if load_known:  # the form takes the load on the last joint's own frame, the box up to the plant's mass
+            bot = replace(bot, payload=payload_spec(bot, bot.model.names[bot.model.njoints - 1], plant.load))
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}"
-                 + (f", with the load as an input on {table.payload.frame}" if payload_known else ""))
-    arm = sim.make_plant(bot, plant.payload, plant.viscous, plant.coulomb)
-    load = sim.plant_load(table.payload, plant.payload) if payload_known else None
+                 + (f", with the load as an input on {table.payload.frame}" if load_known else ""))
+    arm = sim.make_plant(bot, plant.load, plant.viscous, plant.coulomb)
+    load = sim.plant_load(table.payload, plant.load) if load_known else None
     if load is not None and not table.payload_in_range(load):
         ctx.warn(table.payload.describe(load))
     update, close = ctx.progress(f"simulating {bot.name}")  # run_all gives the total, +load runs included
@@ -134,8 +136,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
-             "payload": plant.payload, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names,
-             "payload_known": (f"{plant.payload:g} kg on {table.payload.frame}" if payload_known else None)}
+             "payload": plant.load, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names,
+             "payload_known": (f"{plant.load:g} kg on {table.payload.frame}" if load_known else None)}
     if plot is not None:
         from ..files.output import write_figure
 

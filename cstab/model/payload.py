@@ -70,7 +70,7 @@ class Payload:
         object.__setattr__(self, "inertia", inertia)
 
     @classmethod
-    def parse(cls, text: str, option: str = "--payload") -> "Payload":
+    def parse(cls, text: str, option: str = "--load") -> "Payload":
         """'MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ]' -> a Payload, or a one-line InputError."""
         try:
             values = [float(v) for v in str(text).replace(" ", "").split(",")]

@@ -126,7 +126,7 @@ def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb
     """Pinocchio's model with `payload` [kg] at the last joint's origin and friction on every joint."""
     import pinocchio as pin
 
-    for name, value in (("--payload", payload), ("--viscous", viscous), ("--coulomb", coulomb)):
+    for name, value in (("--load", payload), ("--viscous", viscous), ("--coulomb", coulomb)):
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"{name} {value}: must be zero or positive")
     model = robot.model.copy()
@@ -265,7 +265,7 @@ def table_inverse(table, robot, load=None):
     return lambda q, qd, qdd: table.torque(q, qd, qdd, payload=load, native=False)
 
 
-KNOWN = "+load"  # suffix of a controller whose inverse system knows the payload (simulate --payload-known)
+KNOWN = "+load"  # suffix of a controller whose inverse system knows the payload (simulate --load-known)
 
 
 def table_gains(gains, robot) -> tuple[np.ndarray, Callable]:
