@@ -1,10 +1,82 @@
-"""Old spellings whose meaning moved are refused with the new one, never misread: --payload names
-the link a load rides on, --load gives the load itself."""
+"""One meaning per option name: every command of the `cstab` group that takes an option takes it
+as the same kind of value (cli/options.py's table), and old spellings whose meaning moved are
+refused with the new one, never misread."""
 
 from __future__ import annotations
 
+import re
+
+import click
 import pytest
 from conftest import run_cli
+
+from cstab.cli import cli, options
+
+
+def commands(group: click.Group = cli, path: str = "cstab") -> dict[str, click.Command]:
+    """Every command under `group`, nested groups walked, by its command line ('cstab eval')."""
+    found = {}
+    for name, command in group.commands.items():
+        if isinstance(command, click.Group):
+            found |= commands(command, f"{path} {name}")
+        else:
+            found[f"{path} {name}"] = command
+    return found
+
+
+def takers() -> dict[str, list[tuple[str, click.Option]]]:
+    """Each option name (-o and --output alike), hidden ones included, with the commands taking it."""
+    names: dict[str, list[tuple[str, click.Option]]] = {}
+    for path, command in commands().items():
+        for param in command.params:
+            if isinstance(param, click.Option):
+                for name in param.opts + param.secondary_opts:
+                    names.setdefault(name, []).append((path, param))
+    return names
+
+
+def shared() -> dict[str, list[tuple[str, click.Option]]]:
+    return {name: used for name, used in takers().items() if len(used) > 1}
+
+
+def meaning(option: click.Option) -> tuple:
+    """What an option's value is: its type, flag, count or repeatable, and what its metavar names
+    first (LINK, MASS, E, SIZE, [JOINT=]M: `MASS,CX,...` and `MASS` are both a load's mass first)."""
+    head = option.metavar.split(",")[0] if option.metavar else None
+    return option.type.name, option.is_flag, option.count, option.multiple, head
+
+
+def test_the_walk_finds_every_command_and_the_options_they_share():
+    assert {"cstab build", "cstab fit", "cstab eval", "cstab excite", "cstab simulate"} <= set(commands())
+    assert {"--payload", "--load", "--max-error", "--resolution", "--format", "--force", "-o"} <= set(shared())
+
+
+@pytest.mark.parametrize("name", sorted(shared()))
+def test_an_option_name_means_one_thing_in_every_command(name):
+    kinds: dict[tuple, list[str]] = {}
+    for path, option in shared()[name]:
+        kinds.setdefault(meaning(option), []).append(path)
+    assert len(kinds) == 1, f"{name} means {len(kinds)} things: {kinds}"
+
+
+def test_payload_is_always_a_link_and_load_never_is():
+    names = takers()
+    payload, load = dict(names["--payload"]), dict(names.get("--load", []))
+    assert {"cstab build", "cstab fit", "cstab excite"} <= {p for p, o in payload.items() if not o.hidden}
+    for path, option in payload.items():
+        assert option.metavar == "LINK" and option.type.name == "text", (path, option.metavar, option.type)
+    assert {"cstab eval", "cstab excite", "cstab simulate"} <= set(load)
+    for path, option in load.items():
+        assert option.metavar != "LINK" and option.metavar.startswith("MASS"), (path, option.metavar)
+        assert isinstance(option.type, options.LoadType), (path, option.type)
+    assert "--payload-frame" not in {n for n, used in names.items() if any(not o.hidden for _, o in used)}
+
+
+def test_the_table_atop_options_lists_every_shared_option():
+    table = options.__doc__
+    missing = [name for name in shared() if not re.search(rf"(?<![\w-]){re.escape(name)}(?![\w-])", table)]
+    assert not missing, f"options more than one command takes, missing from cli/options.py's table: {missing}"
+
 
 OLD_SPELLINGS = [
     (("eval", "t.h5", "--q", "0,0,0", "--payload", "2,0,0,0.05"),

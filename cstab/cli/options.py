@@ -4,6 +4,48 @@ objects the commands receive instead of long argument lists.
 A command stacks the decorators it takes. Groups of options that travel together arrive as
 one object: `robot_options` gives `robot: RobotSpec`, `table_options` gives `table: TableSpec`.
 Values are parsed by functions told the option's name, so errors name the option.
+
+An option name means one thing in every command that takes it (tests/test_options.py checks
+the declarations agree). The options more than one command takes:
+
+    --payload LINK        the link or frame on the last moving body a load rides on (build,
+                          fit, excite); never the load itself: eval and simulate refuse it,
+                          and numbers given to it are refused with their --load spelling
+    --load MASS,...       the load's values: MASS,CX,CY,CZ[,IXX,IXY,IYY,IXZ,IYZ,IZZ], mass
+                          [kg], com [m] in LINK's frame, inertia about the com [kg·m²] (eval,
+                          excite --simulate); simulate takes MASS alone, and places it
+    --payload-mass MAX,   the box a form built with --payload LINK is certified over (build):
+    --payload-offset R    loads up to MAX kg, com within R m of LINK's origin
+    --max-error E         a torque error target: N·m (or N) per joint, or a percentage of
+                          each joint's effort limit (or of the torque it needs, where smaller)
+    --tolerance T         the per-joint budget of dropped joints and coefficients, as E
+    --budget SIZE         with --max-error: the largest plan accepted (e.g. 256KiB)
+    --method              the form to emit: auto, grid, plan, compute
+    --resolution [J=]M    sections per joint of a table (the memo's m), JOINT=M for one
+    --max-memory SIZE     the memory a table's build may use
+    --max-size SIZE       without --resolution: the largest file a grid may be
+    --threads N           threads of Pinocchio's parallel RNEA
+    --real                the number type of a C header (report: of its columns)
+    --dtype               the number type of an HDF5 table
+    --interp              how a grid interpolates between nodes (eval: as --mode for grids)
+    --name NAME           the C prefix of a header
+    --parts PART,...      the functions a header holds
+    --summary             how build prints what it built: text or json
+    --format              what the command prints or writes: its own choices, listed in --help
+    -o/--output FILE      the file written ('-': stdout, where the command allows it)
+    --force               overwrite an existing output or --plot file (simulate: also use a
+                          --table built for another arm)
+    --plot FILE           a figure: a .png, .svg or .pdf file
+    --seed N              the seed of what the command draws at random
+    ROBOT's options       --param, --lock, --range, --max-velocity, --max-acceleration,
+                          --effort, --repair-inertia, --fixed-base: the model (robot_options)
+    -v/--verbose          say more on stderr (timings, effects)
+    -q/--quiet            say nothing on stderr but errors and warnings
+
+Spellings whose meaning moved are hidden options that refuse them with the new spelling (a
+usage error, exit 2), never misread: `--payload 2,0,0,0.05` (the load's values, now --load),
+excite's `--payload-frame LINK` (now --payload LINK), simulate's `--payload-known` (now
+--load-known); see `_payload` and `renamed_option`.
 """
 
 from __future__ import annotations
