@@ -1,4 +1,5 @@
-"""Shared fixtures: robots, built tables (cached per session) and exact torques."""
+"""Shared fixtures: robots, built tables (cached per session), exact torques, the CLI runner, and a
+fresh directory (with rod3's grid file at M = 4 in it)."""
 
 from __future__ import annotations
 
@@ -81,10 +82,20 @@ def run_cli(*args, ok: bool = False, input: str | None = None):
     return result
 
 
+run = run_cli  # the short name some tests call it by
+
+
 @pytest.fixture
 def fresh_dir(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+@pytest.fixture
+def rod3_table(fresh_dir):
+    """t.h5 in the fresh directory: rod3's grid at M = 4, as `cstab build` writes it."""
+    assert run("build", "rod3", "--resolution", "4", "-o", "t.h5", "-q").exit_code == 0
+    return fresh_dir / "t.h5"
 
 
 def eval_values(text: str, joints=None) -> np.ndarray:

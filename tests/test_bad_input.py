@@ -1,4 +1,5 @@
-"""Bad input: one clear line on stderr, a non-zero exit, no traceback, nothing half-written."""
+"""Bad input: one clear line on stderr (an unknown joint's closest name suggested, a tolerance
+above 100% refused), a non-zero exit, no traceback, nothing half-written."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from conftest import run_cli
+from conftest import run, run_cli
 
 from cstab.model.robots import erd_robots
 
@@ -218,3 +219,14 @@ def test_mimic_joints_are_held_at_their_reference_with_a_notice_naming_them(fres
                     "--lock", "shoulder_lift_joint=0.5", "--lock", "elbow_joint=0.5")
     assert chosen.exit_code == 0 and "mimic joints" not in chosen.stderr
     assert load("mine.h5").provenance.locked == {"shoulder_lift_joint": 0.5, "elbow_joint": 0.5}
+
+
+def test_unknown_joint_names_suggest_the_closest_and_long_lists_are_cut(fresh_dir):
+    assert "did you mean elbow_joint?" in run_cli("build", "ur5", "--range", "elbo=0:1").output
+    out = run_cli("build", "panda", "--lock", "panda_finger_joint=0").output
+    assert "did you mean panda_finger_joint" in out and len(out.strip().splitlines()) == 1
+
+
+def test_tolerance_above_100_percent_is_refused(fresh_dir):
+    res = run("build", "rod3", "--tolerance", "200%")
+    assert res.exit_code == 1 and "at most 100%" in res.output

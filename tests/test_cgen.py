@@ -1,4 +1,6 @@
-"""Generated C headers: golden files, strict C99 and C++17 builds, and numbers checked by running them."""
+"""Generated C headers: golden files, strict C99 and C++17 builds, and numbers checked by running
+them; a periodic joint far out wrapped within its bound, one prefix per header in a translation
+unit, the prefix made from the robot's name, the storage build prints."""
 
 from __future__ import annotations
 
@@ -11,12 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cbuild import compile_harness, run_harness
-from conftest import eval_values, exact, random_states, robot, run_cli, table
+from conftest import eval_values, exact, random_states, robot, run, run_cli, table
 
 from cstab import load
-from cstab.cgen import c_name, generate, literal, operation_count
+from cstab.cgen import c_name, generate, header_bound, literal, operation_count
 from cstab.files import hdf5
 from cstab.forms.grid.build import build
+from cstab.forms.plan.compile import compile_plan
 from cstab.reduce.target import Target
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -198,3 +201,73 @@ def test_c_matches_the_cstab_eval_command(fresh_dir):
     exe = compile_harness(fresh_dir / "c", Path("t.h").read_text(), "cstab_rod3", 3)
     got, _ = run_harness(exe, q, qd, qdd)
     assert np.abs(got - evald).max() <= 2e-6 * np.abs(evald).max()
+
+
+def test_build_and_header_agree_on_the_headers_storage(fresh_dir):
+    res = run("build", "rod3", "--resolution", "4", "-o", "r.h")
+    assert res.exit_code == 0
+    line = next(x for x in res.output.splitlines() if x.startswith("header "))
+    count = int(line.split()[1].replace(",", ""))
+    text = Path("r.h").read_text()
+    assert f"#define CSTAB_ROD3_TABLE_BYTES {count}u" in text and f"{count} bytes of float in this header" in text
+
+
+@pytest.mark.parametrize("kind", ["compute", "plan"])
+def test_a_computed_or_plan_header_wraps_a_periodic_joint_far_out_within_its_bound(tmp_path, kind):
+    """At |q| near 1000 rad the float header's own sine and cosine were off beyond the printed bound
+    while in_range() said 1, then in_range() said 0 there: now the header wraps the periodic joint
+    (forms/wrap.py), so in_range() is 1 and the bound holds there as within the range; beyond the
+    wrap's float limit state_in_range() is 0, and `cstab eval` warns beyond the double one."""
+    from cbuild import compile_harness, run_parts_harness
+
+    from cstab.cgen import generate
+    from cstab.forms.computed.compile import compile_computation
+    from cstab.forms.wrap import wrap_of
+
+    r = robot("ur5")
+    f = compile_computation(r, Target.parse("1%")) if kind == "compute" else compile_plan(r, Target.parse("1%"))
+    exe = compile_harness(tmp_path, generate(f, name="ur5", real="float"), "cstab_ur5", r.dof)
+    q, qd, qdd = (np.full((4, 6), 0.3) for _ in range(3))
+    q[1, 1] = 1000.0
+    q[2, 1] = -3.0
+    q[3, 1] = 2 * wrap_of("float").limit
+    out = run_parts_harness(exe, q, qd, qdd, ("torque",))
+    assert out["in_range"].tolist() == [1, 1, 1, 1] and out["state_in_range"].tolist() == [1, 1, 1, 0]
+    within = np.abs(out["torque"][:3] - f.torque(q[:3], qd[:3], qdd[:3]))
+    assert np.all(within <= header_bound(f, interp="exact", real="float"))
+    from cstab.files.hdf5 import write
+
+    write(f, tmp_path / "f.h5")
+    res = run_cli("eval", tmp_path / "f.h5", "--q", "0,1000,0,0,0,0")
+    assert res.exit_code == 0 and "outside the joint ranges" not in res.output
+    res = run_cli("eval", tmp_path / "f.h5", "--q", f"0,{2 * wrap_of('double').limit:g},0,0,0,0")
+    assert res.exit_code == 0 and "outside the joint ranges" in res.output
+
+
+def test_two_different_headers_of_one_prefix_in_one_translation_unit_are_an_error(tmp_path):
+    import subprocess
+
+    from cstab.cgen import generate
+    from cstab.forms.computed.compile import compile_computation
+
+    r = robot("rod3")
+    (tmp_path / "a.h").write_text(generate(compile_computation(r, Target.parse("1%"))))
+    (tmp_path / "b.h").write_text(generate(compile_plan(r, Target.parse("1%"))))
+    (tmp_path / "twice.c").write_text('#include "a.h"\n#include "a.h"\nint main(void) { return 0; }\n')
+    (tmp_path / "both.c").write_text('#include "a.h"\n#include "b.h"\nint main(void) { return 0; }\n')
+    ok = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-c", "twice.c"], cwd=tmp_path, capture_output=True)
+    bad = subprocess.run(["cc", "-std=c99", "-c", "both.c"], cwd=tmp_path, capture_output=True, text=True)
+    assert ok.returncode == 0
+    assert bad.returncode != 0 and "two different cstab headers with the prefix cstab_rod3" in bad.stderr
+    assert "another --name" in bad.stderr
+
+
+def test_a_robot_name_that_is_an_identifier_is_not_called_one_that_is_not(tmp_path):
+    urdf = tmp_path / "UR.urdf"
+    urdf.write_text('<?xml version="1.0"?><robot name="UR5"><link name="a"/><link name="b"><inertial><mass value="1"/>'
+                    '<origin xyz="0.1 0 0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'
+                    '</inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+                    '<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>')
+    out = run_cli("build", urdf, "--max-error", "1%", "-o", tmp_path / "u.h", ok=True).output
+    assert "robot name 'UR5' is not lower case; the header uses prefix cstab_ur5" in out
+    assert "not a C identifier" not in out

@@ -1,4 +1,5 @@
-"""The computed form (`cstab build --method compute`): exact against rnea, bounds that hold, C, HDF5, CLI."""
+"""The computed form (`cstab build --method compute`): exact against rnea, bounds that hold (keyed
+by its modes), C, HDF5, CLI (inspect says periodic)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import jsonschema
 import numpy as np
 import pytest
 from cbuild import PARTS, compile_harness, run_harness, run_parts_harness
-from conftest import adversarial_states, eval_values, exact, robot, run_cli
+from conftest import adversarial_states, eval_values, exact, robot, run, run_cli
 from test_plan import PRISMATIC
 
 from cstab import load
@@ -289,3 +290,19 @@ def test_header_sincos_literals_round_as_the_c_compiler_rounds_them(tmp_path):
     subprocess.run(["cc", "-std=c99", str(source), "-o", str(exe)], check=True, capture_output=True)
     printed = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
     assert [np.float32(float(p)) for p in printed] == [np.float32(float(v)) for v in values]
+
+
+def test_inspect_says_periodic_instead_of_a_turn_of_limits(fresh_dir):
+    assert run("build", "ur5", "--max-error", "1%", "--method", "compute", "-o", "u.h5", "-q").exit_code == 0
+    text = run("inspect", "u.h5").output
+    assert "shoulder_pan_joint periodic" in text and "3.142" not in text
+    info = __import__("json").loads(run("inspect", "u.h5", "--format", "json").output)
+    assert all(j["periodic"] for j in info["joints"])
+
+
+def test_a_computed_forms_certified_error_is_keyed_by_its_modes(fresh_dir):
+    run_cli("build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "c.h5", ok=True)
+    s = json.loads(run_cli("inspect", "c.h5", "--format", "json", ok=True).output)
+    assert set(s["certified_error"]) == {"double", "float", "fixed32", "exact"}
+    assert s["certified_error"]["exact"] == s["certified_error"]["double"]
+    assert all(f > d for f, d in zip(s["certified_error"]["float"], s["certified_error"]["double"]) if d > 0)

@@ -1,6 +1,7 @@
 """`cstab fit` through the real CLI: simulated logs of a perturbed UR5 with friction and noise, whose
 truth is known; the fitted robot compiled, written, read back, evaluated, compiled as C and reused
-as ROBOT; bad logs refused with one-line errors."""
+as ROBOT; bad logs refused with one-line errors, a prior that misses far more than the fit warned
+of as another robot's."""
 
 from __future__ import annotations
 
@@ -279,3 +280,20 @@ def test_jittery_time_steps_are_resampled_and_the_window_is_stated(tmp_path):
     out = run_cli("fit", "ur5", "--data", log, "--window", "0.03", "--method", "compute", "-o", tmp_path / "f.h5",
                   ok=True).output
     assert "resampled linearly to a uniform 0.00499 s" in out and "7 samples = 0.0349 s" in out
+
+
+def test_a_fit_whose_prior_misses_far_more_than_the_fit_warns_of_another_robot():
+    from cstab.cli.fit import warn_if_another_robot
+    from cstab.model.robots import load_robot
+
+    said = []
+
+    class Ctx:
+        def warn(self, message):
+            said.append(message)
+
+    r = load_robot("rod3")
+    warn_if_another_robot(Ctx(), r, {"prior_held_out": [0.1, 38.9, 1.0], "held_out": [0.1, 0.42, 0.9]})
+    assert len(said) == 1 and "theta2" in said[0] and "another robot" in said[0]
+    warn_if_another_robot(Ctx(), r, {"prior_held_out": [0.5, 2.0, 1.0], "held_out": [0.1, 0.42, 0.9]})
+    assert len(said) == 1

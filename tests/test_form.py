@@ -1,12 +1,15 @@
 """One interface for every form: coefficient_values means the same for a grid, a lazy table, a
-plan and a computed form; torque() is written once; modes are checked once."""
+plan and a computed form (and coefficient_torque takes what it returns); torque() is written once,
+qd and qdd at rest unless given, as on the command line; modes are checked once; a loaded form's
+repr is one short line."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import robot, table
+from conftest import robot, run_cli, table
 
+from cstab import load
 from cstab.errors import InputError
 from cstab.forms.base import Form
 from cstab.forms.computed.compile import compile_computation
@@ -65,3 +68,26 @@ def test_every_form_says_what_it_stores_and_reads(kind):
     assert set(form.read_joints) <= set(range(form.dof))
     assert 0 not in form.read_joints  # rod3's base joint is vertical: no form reads it
     assert "\n" not in repr(form) and form.kind in repr(form)
+
+
+def test_coefficient_torque_takes_what_coefficient_values_returns(fresh_dir):
+    run_cli("build", "rod3", "--resolution", "4", "-o", "t.h5", "-q", ok=True)
+    t = load("t.h5")
+    q, qd, qdd = np.array([[0.3, 0.8, -0.4]]), np.array([[0.5, -1, 2]]), np.array([[1, 0, -3.0]])
+    ids, values = t.coefficient_values(q)
+    assert np.allclose(t.coefficient_torque(ids, values, qd, qdd), t.torque(q, qd, qdd), atol=1e-12)
+    assert np.allclose(t.coefficient_torque(ids, values), t.torque(q), atol=1e-12)
+
+
+def test_repr_of_a_loaded_table_is_one_short_line(rod3_table):
+    text = repr(load("t.h5"))
+    assert text.startswith("<cstab grid of rod3") and len(text) < 120
+
+
+def test_python_torque_defaults_qd_and_qdd_to_rest_like_the_cli():
+    from conftest import table
+
+    t = table("rod3", ("4",))
+    q = np.array([[0.3, 0.8, -0.4]])
+    assert np.array_equal(t.torque(q), t.torque(q, np.zeros_like(q), np.zeros_like(q)))
+    assert np.array_equal(t.torque(q), t.gravity(q))

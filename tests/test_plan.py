@@ -1,4 +1,5 @@
-"""Plans (`cstab build --max-error`): exact expansions, error targets met, both writers, budgets."""
+"""Plans (`cstab build --max-error`): exact expansions, error targets met (a tiny one with a printed
+bound above what it measures), both writers, budgets."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from closed_forms import rod3
 from conftest import eval_values, exact, robot, run_cli
 
 from cstab import load
-from cstab.cgen import generate
+from cstab.cgen import generate, header_bound
 from cstab.errors import UnmetTarget
 from cstab.files import hdf5
 from cstab.forms.plan.compile import compile_plan
@@ -206,3 +207,10 @@ def test_the_readme_figures_of_the_panda_and_ur5_plans_are_what_the_plans_hold()
     terms, size, ur5 = re.search(r"\(Panda at 1%: ([\d,]+) terms, ([\d,]+) bytes, against UR5's (\d+)\)", text).groups()
     assert int(terms.replace(",", "")) == plan("panda").terms and int(size.replace(",", "")) == plan("panda").bytes
     assert int(ur5) == plan("ur5").terms == int(re.search(r"On UR5 at 1%: (\d+) terms", text).group(1))
+
+
+def test_a_plan_at_a_tiny_target_prints_a_bound_above_what_it_measures_and_within_the_target():
+    plan = compile_plan(robot("ur5"), Target.parse("1e-9"))
+    bound = header_bound(plan, interp="exact", real="double")
+    measured = np.maximum(plan.measured["samples"], plan.measured["held_out"])
+    assert np.all(measured <= plan.certified_error()) and np.all(bound <= plan.tolerance)

@@ -1,4 +1,5 @@
-"""Joint independence (structural and numerical), pruning budgets and error bounds."""
+"""Joint independence (structural and numerical), pruning budgets and error bounds, and a pruned
+grid's mass matrix positive definite at every node."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from conftest import exact, random_states, robot, table
 from cstab.forms.grid.build import build
 from cstab.forms.parts import BUILTIN as PARTS
 from cstab.forms.parts import part as part_named
+from cstab.model.coefficients import I
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
@@ -134,3 +136,21 @@ def test_a_joint_held_by_a_structure_true_to_1e_9_carries_a_derived_bound_that_h
                 err = np.abs(c.form.part(part, q, qd, mode) - truth)
                 err = part_named(part).measure(err).max(axis=0)
                 assert np.all(err <= bounds[part] + 1e-12 * np.abs(truth).max() + 1e-12), (c.method, mode, part)
+
+
+def test_pruning_never_leaves_an_indefinite_mass_matrix_at_any_grid_node():
+    """so101 at M = 8 pruned I_01 and I_03 into 3 indefinite nodes of 59,049; now every node's
+    M is positive definite, so everywhere under nearest and linear look-up."""
+    t = table("so101", ("8",), "0.1%")
+    n = t.dof
+    rows = np.asarray(t.data).reshape(t.grid.size, -1)
+    tab = np.flatnonzero(t.status == 0)
+    m = np.zeros((t.grid.size, n, n))
+    for col, k in enumerate(tab):
+        kind, i, j, _ = t.ids[k]
+        if kind == I:
+            m[:, i, j] = m[:, j, i] = rows[:, col]
+    for k in np.flatnonzero((t.status == 1) & (t.ids[:, 0] == I)):
+        _, i, j, _ = t.ids[k]
+        m[:, i, j] = m[:, j, i] = t.constant[k]
+    assert np.linalg.eigvalsh(m).min() > 0

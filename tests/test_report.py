@@ -1,4 +1,5 @@
-"""cstab report: the memo's formulas exactly, measured errors, agreement with cstab eval."""
+"""cstab report: the memo's formulas exactly, measured errors, agreement with cstab eval; the
+sweep's text and the plot (the computed forms beside the tables), --plot's suffix checked first."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from conftest import eval_values, robot, run_cli
+from conftest import eval_values, robot, run, run_cli
 
 from cstab.analysis.report.measure import memo_formulas, report
 from cstab.analysis.report.render import COLUMNS
@@ -229,3 +230,36 @@ def test_error_sweep_reports_operations_certified_and_measured_error_per_target(
     text = run_cli("report", "rod3", "--error-sweep", "1%", "--samples", "50", ok=True).stdout
     assert "of exact" in text and "compute" in text and "plan" in text
     assert "belong to figure 7" in run_cli("report", "rod3", "--error-sweep", "1%", "--sweep", "4").output
+
+
+def test_report_sweep_prints_the_forms_that_do_not_depend_on_m_once(fresh_dir):
+    out = run_cli("report", "rod3", "--sweep", "2,4", "--samples", "50", "--target", "none", ok=True).stdout
+    assert out.count("cstab computed  ") <= 2 and out.count("any M") == 1
+    assert out.count("M = 2 ") == 1 and out.count("M = 4 ") == 1
+    assert "configuration_space" not in out and "full_calculation" not in out
+
+
+def test_report_plot_draws_the_computed_forms_beside_the_tables(fresh_dir, monkeypatch):
+    import matplotlib.figure
+
+    seen = {}
+
+    def capture(fig, path, *args, **kwargs):
+        ax = fig.axes[0]
+        seen["labels"] = [t.get_text() for t in ax.get_legend().get_texts()]
+        seen["title"] = ax.get_title()
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", capture)
+    from cstab.analysis.report import measure, render
+
+    data = measure.report(robot("rod3"), (2, 4), samples=50, target="none")
+    render.plot(data, "r.png")
+    assert any(label.startswith("cstab computed (") for label in seen["labels"])
+    assert any(label.startswith("full calculation (") for label in seen["labels"])
+    assert "0 bytes, exact" not in seen["title"]
+
+
+@pytest.mark.parametrize("plot", ["r", "r.jpg"])
+def test_plot_suffix_is_checked_before_any_work(fresh_dir, plot):
+    res = run("report", "rod3", "--plot", plot)
+    assert res.exit_code == 1 and ".png, .svg, .pdf" in res.output and "Format" not in res.output

@@ -1,14 +1,17 @@
-"""cstab simulate: pole placement with an exact inverse, table error bounds, pd against inverse with speed."""
+"""cstab simulate: pole placement with an exact inverse, table error bounds, pd against inverse with
+speed; refusals (another arm's table unless forced, a trajectory in degrees, a period the loop
+cannot be stable at), its text with units and its plot, one style per controller."""
 
 from __future__ import annotations
 
 import functools
 import json
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import robot, run_cli
+from conftest import robot, run, run_cli
 
 from cstab.analysis.simulate.closed_loop import (
     Trajectory,
@@ -119,3 +122,66 @@ def test_csv_trajectory(fresh_dir):
             f.write(rows)
         res = run_cli("simulate", "rod1", "--trajectory", "bad.csv")
         assert res.exit_code == 1 and message in res.output, rows
+
+
+def test_simulate_plot_draws_each_controller_in_its_own_style(fresh_dir, monkeypatch):
+    import matplotlib.figure
+
+    seen = {}
+
+    def capture(fig, path, *args, **kwargs):
+        Path(path).write_bytes(b"\x89PNG")
+        seen["styles"] = [(line.get_linestyle(), line.get_linewidth()) for line in fig.axes[0].get_lines()
+                          if line.get_label() in ("pd", "feedforward", "inverse", "exact")]
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", capture)
+    run_cli("simulate", "rod1", "--plot", "s.png", ok=True)
+    assert len(seen["styles"]) == 4 and len(set(seen["styles"])) == 4
+    assert "Tracking error" in run_cli("simulate", "--help").output
+
+
+def test_simulate_text_keeps_columns_apart_with_units(fresh_dir):
+    assert run("build", "rod1", "--max-error", "1%", "-o", "r.h5", "-q").exit_code == 0
+    res = run("simulate", "rod1", "--controllers", "pd,exact", "--table", "r.h5", "-q")
+    assert res.exit_code == 0, res.output
+    rows = [line for line in res.output.splitlines() if line.startswith(("pd", "exact"))]
+    assert rows and all(" rad " in r and " N·m " in r and "rad0" not in r for r in rows)
+
+
+def test_simulate_refuses_a_table_built_for_another_robot_unless_forced(fresh_dir):
+    """Refused naming --force; with --force the other arm's table is the inverse system: the run
+    goes on, and tracks the heavier link at least 10x worse than the arm's own form does."""
+    run_cli("build", "rod3", "--max-error", "1%", "-o", "rod3.h5", ok=True)
+    res = run_cli("simulate", "rod3", "--param", "m2=2", "--table", "rod3.h5")
+    assert res.exit_code == 1 and "was built for rod3" in res.output and "--force uses it anyway" in res.output
+    args = ("simulate", "rod3", "--param", "m2=2", "--controllers", "inverse", "--speed", "4", "--format", "json")
+    forced = run_cli(*args, "--table", "rod3.h5", "--force", ok=True)
+    assert "was built for" not in forced.output
+    data = json.loads(forced.stdout)
+    assert data["setup"]["table"] == "rod3.h5" and not data["inverse"]["diverged"]
+    own = json.loads(run_cli(*args, ok=True).stdout)  # the heavier rod3's own form, chosen at 1%
+    assert own["setup"]["table"] == "plan --max-error 1%"
+    assert data["inverse"]["rms"][1] > 10 * own["inverse"]["rms"][1]  # theta2: link 2, twice as heavy
+
+
+def test_simulate_refuses_a_trajectory_in_degrees(fresh_dir):
+    t = np.linspace(0, 2, 50)
+    degrees = np.column_stack([30 * np.sin(t), 90 + 20 * np.sin(t), -45 + 0 * t, -30 + 0 * t, 0 * t, 20 + 0 * t])
+    np.savetxt(fresh_dir / "deg.csv", np.column_stack([t, degrees]), delimiter=",")
+    res = run_cli("simulate", "so100", "--trajectory", "deg.csv")
+    assert res.exit_code == 1 and "--trajectory" in res.output and "degrees" in res.output
+
+
+def test_simulate_refuses_a_control_period_the_loop_cannot_be_stable_at_and_never_prints_nan_as_ok():
+    res = run_cli("simulate", "rod3", "--dt", "0.5")
+    assert res.exit_code == 1 and "the largest dt is 0.025 s" in res.output and "Traceback" not in res.output
+    from cstab.analysis.simulate.render import text
+    from cstab.model.robots import load_robot
+
+    r = load_robot("rod1")
+    res = {"pd": {"rms": [np.nan], "max": [np.nan], "peak_torque": [np.nan], "effort_exceeded": [False],
+                  "diverged": True}}
+    setup = {"robot": "rod1", "table": "t", "trajectory": "x", "duration": 1.0, "dt": 1e-3, "substeps": 4,
+             "omega": 20.0, "payload": 0.0, "viscous": 0.0, "coulomb": 0.0, "joints": r.joint_names}
+    out = text(res, r, setup)
+    assert " ok" not in out and "diverged" in out
