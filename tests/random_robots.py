@@ -11,7 +11,11 @@ placements. The same seed gives the same text.
 
 from __future__ import annotations
 
+import atexit
+import functools
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -72,9 +76,17 @@ def random_urdf(seed: int) -> str:
     return "".join(parts) + "</robot>"
 
 
+@functools.cache
+def scratch() -> Path:
+    """This process's folder for generated URDF files, in the temporary folder, removed at exit."""
+    folder = Path(tempfile.mkdtemp(prefix="cstab-tests-"))
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
 def random_urdf_file(seed: int, directory: str | os.PathLike | None = None) -> str:
-    """The path of random_urdf(seed) written to `directory` (default: the temporary folder)."""
-    folder = Path(directory or os.environ.get("TMPDIR", "/tmp"))
+    """The path of random_urdf(seed) written to `directory` (default: scratch())."""
+    folder = Path(directory) if directory else scratch()
     path = folder / f"cstab-random-{seed}-{os.getpid()}.urdf"
     path.write_text(random_urdf(seed))
     return str(path)
@@ -105,8 +117,8 @@ def cycled_urdf(seed: int, prismatic: bool = False) -> str:
 
 
 def cycled_urdf_file(seed: int, prismatic: bool = False, directory: str | os.PathLike | None = None) -> str:
-    """The path of cycled_urdf(seed, prismatic) written to `directory` (default: the temporary folder)."""
-    folder = Path(directory or os.environ.get("TMPDIR", "/tmp"))
+    """The path of cycled_urdf(seed, prismatic) written to `directory` (default: scratch())."""
+    folder = Path(directory) if directory else scratch()
     path = folder / f"cstab-cycled-{seed}-{int(prismatic)}-{os.getpid()}.urdf"
     path.write_text(cycled_urdf(seed, prismatic))
     return str(path)

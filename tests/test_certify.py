@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import functools
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import adversarial_states, eval_values, on_nodes, run_cli
+from random_robots import scratch
 from test_compute import chain, telescope
 
 from cstab.forms.computed.compile import compile_computation
@@ -34,7 +33,7 @@ TILTING = """<?xml version="1.0"?>
 
 @functools.cache
 def tilting():
-    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"cstab-test-tilting-{os.getpid()}.urdf"
+    path = scratch() / "tilting.urdf"
     path.write_text(TILTING)
     return load_robot(str(path), max_acceleration=("0.01",))
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 from pathlib import Path
 
 import jsonschema
@@ -13,6 +12,7 @@ import numpy as np
 import pytest
 from cbuild import PARTS, compile_harness, run_harness, run_parts_harness
 from conftest import adversarial_states, eval_values, exact, robot, run, run_cli
+from random_robots import scratch
 from test_plan import PRISMATIC
 
 from cstab import load
@@ -62,15 +62,15 @@ def chain_urdf(seed: int) -> str:
 
 
 @functools.cache
-def chain(seed: int, tmp=Path(os.environ.get("TMPDIR", "/tmp"))):
-    path = tmp / f"cstab-test-chain-{seed}-{os.getpid()}.urdf"
+def chain(seed: int):
+    path = scratch() / f"chain-{seed}.urdf"
     path.write_text(chain_urdf(seed))
     return load_robot(str(path))
 
 
 @functools.cache
 def telescope():
-    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"cstab-test-telescope-{os.getpid()}.urdf"
+    path = scratch() / "telescope.urdf"
     path.write_text(PRISMATIC)
     return load_robot(str(path))
 

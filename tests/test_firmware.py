@@ -130,14 +130,18 @@ def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped()
     assert "Cortex-M4F: skipped (--target none)" in out and "recommendation:" in out and "configuration" in out
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda"])
+@pytest.mark.parametrize("name", ["ur5", "chain"])
 def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_float(name):
     """--real fixed32 at 1% on QEMU's mps2-an385 (Cortex-M3, no FPU): every part bit for bit the
     host's fixed32 evaluation (`cstab eval --mode fixed32`), no __aeabi_f*/__aeabi_d* routine in the
-    image, and at most 0.25x the instructions of the float header (soft float) of the same form."""
+    image, and at most 0.25x the instructions of the float header (soft float) of the same form.
+    UR5 at its real size; the seeded 5-joint chain (test_compute.chain_urdf) for the other kinds of
+    joint (revolute on unaligned axes, continuous, prismatic), in half the emulated work of panda's."""
+    from test_compute import chain
+
     from cstab.forms.parts import BUILTIN as PARTS
 
-    form = compile_computation(robot(name), Target.parse("1%"))
+    form = compile_computation(chain(7) if name == "chain" else robot(name), Target.parse("1%"))
     fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)
     soft = measure(form, count=16, real="float", target="cortex-m3")
     assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]

@@ -62,37 +62,40 @@ def _frames(r) -> list[str]:
     return [tip_frame(r), middle]
 
 
+def _cases(r, q, qd):
+    """(convention, kinematics, frame index, its FrameKinematics, part, Pinocchio's values of the
+    part at the states) for every frame convention, frame of _frames and part."""
+    for convention in CONVENTIONS:
+        kin = compile_kinematics(r, frames(r, convention), _frames(r))
+        for f, fk in enumerate(kin.frames):
+            truth = reference(r, fk.frame.name, q, qd)
+            for part in PARTS:
+                yield convention, kin, f, fk, part, truth[part]
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_pose_jacobian_and_jdot_qd_equal_pinocchio_to_1e_9_in_double_at_seeded_and_corner_states(name):
     r = _robot(name)
     q, qd = _states(r)
-    for convention in CONVENTIONS:
-        kin = compile_kinematics(r, frames(r, convention), _frames(r))
-        for f, frame in enumerate(kin.names):
-            truth = reference(r, frame, q, qd)
-            for part in PARTS:
-                got = evaluate(kin, f, part, q, qd, "double")
-                assert got.shape == truth[part].shape
-                assert np.max(np.abs(got - truth[part])) <= 1e-9, (convention, frame, part)
+    for convention, kin, f, fk, part, truth in _cases(r, q, qd):
+        got = evaluate(kin, f, part, q, qd, "double")
+        assert got.shape == truth.shape
+        assert np.max(np.abs(got - truth)) <= 1e-9, (convention, fk.frame.name, part)
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_every_output_stays_within_its_derived_bound_in_double_float_and_fixed32(name):
     r = _robot(name)
     q, qd = _states(r)
-    for convention in CONVENTIONS:
-        kin = compile_kinematics(r, frames(r, convention), _frames(r))
-        for f, fk in enumerate(kin.frames):
-            truth = reference(r, fk.frame.name, q, qd)
-            for part in PARTS:
-                for real in ("double", "float", "fixed32"):
-                    bound = fk.certified(part, real)
-                    miss = np.abs(evaluate(kin, f, part, q, qd, real) - truth[part]).reshape(len(q), -1)
-                    slack = REFERENCE * (np.abs(truth[part]).max() + 1.0)
-                    assert np.all(miss <= bound + slack), (convention, fk.frame.name, part, real,
-                                                           np.max(miss / (bound + slack)))
-                rows = fk.rows(part, "float", r.dof)
-                assert rows.shape == {"pose": (16,), "jacobian": (6,), "jacobian_dot_qd": (6,)}[part]
+    for convention, kin, f, fk, part, truth in _cases(r, q, qd):
+        for real in ("double", "float", "fixed32"):
+            bound = fk.certified(part, real)
+            miss = np.abs(evaluate(kin, f, part, q, qd, real) - truth).reshape(len(q), -1)
+            slack = REFERENCE * (np.abs(truth).max() + 1.0)
+            assert np.all(miss <= bound + slack), (convention, fk.frame.name, part, real,
+                                                   np.max(miss / (bound + slack)))
+        rows = fk.rows(part, "float", r.dof)
+        assert rows.shape == {"pose": (16,), "jacobian": (6,), "jacobian_dot_qd": (6,)}[part]
 
 
 def test_the_random_robot_is_a_tree_with_a_prismatic_joint():

@@ -135,7 +135,7 @@ def test_simulate_plot_draws_each_controller_in_its_own_style(fresh_dir, monkeyp
                           if line.get_label() in ("pd", "feedforward", "inverse", "exact")]
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", capture)
-    run_cli("simulate", "rod1", "--plot", "s.png", ok=True)
+    run_cli("simulate", "rod1", "--plot", "s.png", "--speed", "4", ok=True)
     assert len(seen["styles"]) == 4 and len(set(seen["styles"])) == 4
     assert "Tracking error" in run_cli("simulate", "--help").output
 
