@@ -115,3 +115,10 @@ def _number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests in an xdist group (sharing an expensive object) first, each group's in its order: with
+    --dist loadgroup the long units are handed out at the start, and the single tests after them
+    even out the two workers' ends."""
+    items.sort(key=lambda item: item.get_closest_marker("xdist_group") is None)

@@ -17,6 +17,9 @@ from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): the chain's, telescope's and tilting arm's forms and grids are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("certify")
+
 # A 4-link planar arm on a base that rolls +-0.25 rad: its worst case needs the arm stretched.
 TILTING = """<?xml version="1.0"?>
 <robot name="tilting">

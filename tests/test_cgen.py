@@ -22,6 +22,9 @@ from cstab.forms.grid.build import build
 from cstab.forms.plan.compile import compile_plan
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its grids are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("cgen")
+
 GOLDEN = Path(__file__).parent / "golden"
 
 

@@ -30,6 +30,9 @@ from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its computed forms are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("compute")
+
 GOLDEN = Path(__file__).parent / "golden"
 ROBOTS = ["rod3", "ur5", "panda", "kinova", "so100"]
 

@@ -28,6 +28,9 @@ from cstab.model.friction import Friction
 from cstab.model.robots import load_robot
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): the fitted UR5 and its truth are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("fit")
+
 NOISE = 0.01  # of each joint's RMS torque
 
 

@@ -20,6 +20,9 @@ from cstab.forms.verify import check_parts
 from cstab.model.dynamics import Dynamics
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its computed forms are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("fixed")
+
 PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
 
 

@@ -11,6 +11,9 @@ from conftest import exact, random_states, robot, table
 from cstab.forms.grid.axes import Axis, Grid
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its grids are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("grid_interp")
+
 
 def test_node_positions_follow_the_documented_formula():
     bounded = Axis.from_sections(0, -1.0, 3.0, 8, periodic=False)

@@ -18,6 +18,9 @@ from cstab.files.summary import summary
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its grids are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("hdf5")
+
 
 def schema(name: str) -> dict:
     return json.loads((data_dir("schemas") / name).read_text())

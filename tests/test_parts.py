@@ -20,6 +20,9 @@ from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its forms are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("parts")
+
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 
 

@@ -24,6 +24,9 @@ from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its plans are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("plan")
+
 PRISMATIC = """<?xml version="1.0"?>
 <robot name="telescope">
   <link name="base"/>

@@ -18,6 +18,9 @@ from cstab.model.robots import load_robot
 from cstab.reduce.economies import CONSTANT, PRUNED, TABULATED, structural_independence
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its grids are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("reduce")
+
 SYMMETRIC_WRIST = """<?xml version="1.0"?>
 <robot name="wrist">
   <link name="base"/>

@@ -21,6 +21,9 @@ from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its programs are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("value_pruning")
+
 
 @functools.cache
 def subject(name: str):
