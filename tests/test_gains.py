@@ -5,6 +5,7 @@ inspect, eval and the lqr and scheduled controllers of simulate."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -162,7 +163,7 @@ def test_hdf5_round_trip_schema_inspect_and_eval_quantity_gains(tmp_path):
     assert refused.exit_code == 1 and "--quantity gains" in refused.output
 
 
-def test_simulate_with_gains_runs_lqr_and_scheduled_and_refuses_an_unstable_control_period(tmp_path):
+def test_simulate_with_gains_runs_lqr_and_scheduled_and_refuses_an_unstable_control_period_it_is_given(tmp_path):
     gains = tmp_path / "g.h5"
     run_cli("gains", "rod3", "-o", gains, "--resolution", "3", "--torque-share", "0.1", ok=True)
     table = tmp_path / "rod3.h5"
@@ -178,6 +179,103 @@ def test_simulate_with_gains_runs_lqr_and_scheduled_and_refuses_an_unstable_cont
     assert results["lqr"]["rms"] != results["scheduled"]["rms"]  # the looked-up gain is not the nominal one
     unstable = tmp_path / "u.h5"
     run_cli("gains", "rod3", "-o", unstable, "--resolution", "1", ok=True)
-    refused = run_cli("simulate", "rod3", "--table", table, "--gains", unstable, "--trajectory", tmp_path / "traj.csv")
-    assert refused.exit_code == 1 and "spectral radius" in refused.output and "--dt" in refused.output
+    refused = run_cli("simulate", "rod3", "--table", table, "--gains", unstable, "--trajectory", tmp_path / "traj.csv",
+                      "--dt", "1e-3")
+    assert refused.exit_code == 1 and "spectral radius" in refused.output
+    assert re.search(r"--dt [\d.e-]+ is the longest dt/2\^k at which it is stable", refused.output), refused.output
     assert "--gains" in run_cli("simulate", "rod3", "--table", table, "--controllers", "lqr").output
+
+
+def test_simulate_with_gains_and_no_dt_runs_at_the_longest_halved_period_that_is_stable_and_says_so(tmp_path):
+    from cstab.forms.gains.lqr import sampled_radius
+    from cstab.reduce.economies import reference_values
+
+    gains = tmp_path / "u.h5"
+    run_cli("gains", "rod3", "-o", gains, "--resolution", "1", ok=True)  # stiff: unstable held over 1 ms
+    table = tmp_path / "rod3.h5"
+    run_cli("build", "rod3", "--resolution", "4", "-o", table, ok=True)
+    (tmp_path / "traj.csv").write_text("t,q1,q2,q3\n0,0,0.1,0.2\n0.01,0,0.11,0.2\n0.02,0,0.12,0.2\n")
+    result = run_cli("simulate", "rod3", "--table", table, "--gains", gains, "--trajectory", tmp_path / "traj.csv",
+                     "--controllers", "lqr,scheduled", "--format", "json", ok=True)
+    said = [line for line in result.stderr.splitlines() if line.startswith("--dt ")]
+    assert len(said) == 1 and "the default 0.001 s halved" in said[0] and "spectral radius" in said[0], result.stderr
+    dt = float(said[0].split()[1].rstrip(":"))
+    assert json.loads(result.stdout)["setup"]["dt"] == dt
+    r = load_robot("rod3")
+    from cstab import load
+    from cstab.analysis.simulate.closed_loop import table_gains
+
+    nominal = table_gains(load(gains), r)[0]
+    k = round(np.log2(1e-3 / dt))
+    assert k >= 1 and dt == 1e-3 / 2**k
+    assert sampled_radius(r, reference_values(r), nominal, dt) < 1 <= sampled_radius(r, reference_values(r), nominal,
+                                                                                      2 * dt)
+
+
+def test_node_counts_are_singular_at_one_node_in_every_output(tmp_path):
+    from cstab.forms.gains.c import generate
+    from cstab.forms.gains.table import nodes
+
+    assert (nodes(1), nodes(9216)) == ("1 node", "9,216 nodes")
+    path = tmp_path / "g.h5"
+    result = run_cli("gains", "rod3", "-o", path, "--resolution", "1", ok=True)  # both axes periodic: 1 x 1
+    from cstab import load
+
+    texts = [result.output, run_cli("inspect", path, ok=True).output, generate(load(path), "rod3"), repr(load(path))]
+    assert "= 1 node " in result.output and "= 1 node:" in result.output
+    for text in texts:
+        assert "1 nodes" not in text, text
+    assert "= 1 node," in texts[1] and "= 1 node\n" in texts[2]
+
+
+def test_the_resolution_search_meets_the_goal_with_the_fewest_nodes_coarsens_and_keeps_to_its_budget():
+    """choice.choose on a model whose error is the sum of each axis's c/s² (the leading order of
+    linear interpolation): from one section, or from too many, the fewest nodes that meet the goal
+    (rod3's two axes are periodic: nodes = sections); within a budget that cannot, the least error."""
+    import itertools
+    import math
+
+    from cstab.forms.gains import choice
+
+    class Model:
+        robot = load_robot("rod3")
+
+        def predict(self, sections):
+            return 1.0 / sections[1] ** 2 + 0.25 / sections[2] ** 2
+
+    options = [dict(zip((1, 2), p)) for p in itertools.product(choice.SECTIONS, repeat=2)]
+    fewest = min(math.prod(p.values()) for p in options if Model().predict(p) <= 0.05)
+    for start in ({1: 1, 2: 1}, {1: 32, 2: 32}):
+        sections, err = choice.choose(Model(), start, [1, 2], 10_000, 0.05)
+        assert err <= 0.05 and math.prod(sections.values()) == fewest == 24, sections  # 8 x 3 or 6 x 4
+    sections, err = choice.choose(Model(), {1: 1, 2: 1}, [1, 2], 8, 0.05)
+    assert choice.size(Model.robot, sections) <= 8
+    assert err == min(Model().predict(p) for p in options if math.prod(p.values()) <= 8) > 0.05
+
+
+def test_a_target_beyond_the_node_budget_gives_the_table_within_it_its_measured_error_and_a_warning(tmp_path,
+                                                                                                    monkeypatch):
+    import jsonschema
+
+    from cstab import load
+    from cstab.files.hdf5 import describe
+    from cstab.forms.gains import build
+    from cstab.resources import data_dir
+
+    monkeypatch.setattr(build, "TARGET", 0.001)
+    monkeypatch.setattr(build, "MAX_NODES", 36)
+    path = tmp_path / "g.h5"
+    result = run_cli("gains", "rod3", "-o", path, ok=True)
+    t = load(path)
+    assert t.grid.size <= 36 and t.measured["budget"] == 36 and max(t.measured["row_error"]) > 0.001
+    assert re.search(r"tabulating K over theta2:\d+ x theta3:\d+ = \d+ nodes?: [\d.]+ [KM]?i?B in float64, about "
+                     r"[\d.e-]+ s at the [\d.e-]+ ms a Riccati solve took here", result.stderr), result.stderr
+    jsonschema.validate(describe(path), json.loads((data_dir("schemas") / "gains.schema.json").read_text()))
+    assert "warning: the table misses the 0.1% target: it needs more than the 36 nodes" in result.stderr
+    assert f"{100 * max(t.measured['row_error']):.3g}%" in result.stdout
+
+
+def test_the_help_states_the_node_budget():
+    from cstab.forms.gains.build import MAX_NODES
+
+    assert f"up to {MAX_NODES:,}" in " ".join(run_cli("gains", "--help", ok=True).output.split())

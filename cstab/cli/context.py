@@ -36,7 +36,8 @@ class Context:
 
     def progress(self, label: str, total: int | None = None):
         """(update(done, total), close()): a progress bar on stderr, drawn only on a terminal and
-        when not quiet; it is created at the first update, when the total is known."""
+        when not quiet; it is created at the first update, when the total is known (a later
+        update may raise the total)."""
         if self.quiet or not sys.stderr.isatty():
             return None, lambda: None
         state: dict = {"bar": None, "done": 0}
@@ -46,6 +47,8 @@ class Context:
                 state["bar"] = click.progressbar(length=max(1, total_now or total or 1), label=label,
                                                  file=sys.stderr)
                 state["bar"].__enter__()
+            elif total_now and total_now != state["bar"].length:  # the work grew (a table refined)
+                state["bar"].length = total_now
             state["bar"].update(done - state["done"])
             state["done"] = done
 

@@ -568,7 +568,9 @@ def motion_options(func):
                           "default: minimum-jerk moves of every joint out and back."),
         click.option("--speed", type=float, default=1.0, show_default=True,
                      help="Speed factor of the built-in moves (2 = twice as fast)."),
-        click.option("--dt", type=float, default=1e-3, show_default=True, help="Control period [s]."),
+        click.option("--dt", type=float, default=1e-3, show_default=True,
+                     help="Control period [s]; with --gains and no --dt, the longest 1e-3/2^k at which the sampled "
+                          "LQR loop is stable at the nominal pose (said on stderr)."),
         click.option("--substeps", type=click.IntRange(1, 100), default=4, show_default=True,
                      help="RK4 integration steps per control period."),
         click.option("--omega", type=float, default=20.0, show_default=True,

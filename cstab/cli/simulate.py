@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import click
@@ -26,6 +27,7 @@ from .options import (
 )
 
 STABLE_OMEGA_DT = 0.5  # a sampled PD double pole at -omega is stable for omega * dt < 1; half that, kept
+HALVINGS = 10  # without --dt and with --gains: the default period halved up to this many times (1 ms -> ~1 us)
 
 
 @click.command(short_help="Closed-loop tracking with a table as inverse system.")
@@ -67,7 +69,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --speed 2 --load 1 --plot ur5_tracking.png
       cstab simulate ur5 --table ur5.h5 --format json
       cstab simulate ur5 --load 3 --load-known           # unknown and known load, side by side
-      cstab simulate ur5 --gains ur5_gains.h5 --dt 1e-4  # lqr and scheduled beside the others
+      cstab simulate ur5 --gains ur5_gains.h5            # lqr and scheduled beside the others
     """
     from ..analysis.simulate import closed_loop as sim
     from ..analysis.simulate import render as rep
@@ -95,7 +97,9 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     if load_known and not plant.load > 0:
         raise OptionError("--load-known tells the controllers the --load mass: give --load MASS (MASS > 0 kg)")
     bot = robot.load(ctx)
-    gains = None if gains_path is None else _gains(gains_path, bot, dt)
+    gains = None
+    if gains_path is not None:
+        gains, dt = _gains(gains_path, bot, dt, ctx, chosen=not given("dt"))
     traj = sim.from_csv(trajectory, bot, dt) if trajectory else sim.point_to_point(bot, speed, dt)
     if table_path is not None:
         from ..files.hdf5 import read
@@ -157,12 +161,14 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
                           "100 velocity limits); check the table was built for this robot and its error bound")
 
 
-def _gains(path: Path, bot, dt: float):
-    """(K0, K(q)) of --gains for the lqr and scheduled controllers, refusing another robot's table, a
-    file that is no gains table, and a control period at which the LQR loop, sampled, is unstable."""
+def _gains(path: Path, bot, dt: float, ctx, chosen: bool):
+    """((K0, K(q)), dt) of --gains for the lqr and scheduled controllers, refusing another robot's
+    table, a file that is no gains table, and a control period at which the LQR loop, sampled, is
+    unstable at the nominal pose; without --dt (`chosen`), the longest 1 ms / 2^k at which it is
+    stable, said on stderr."""
     from ..analysis.simulate import closed_loop as sim
     from ..files.hdf5 import read
-    from ..forms.gains.lqr import sampled_radius
+    from ..forms.gains.lqr import sampled_radius, stable_period
     from ..forms.gains.table import GainTable
     from ..reduce.economies import reference_values
 
@@ -174,8 +180,15 @@ def _gains(path: Path, bot, dt: float):
                           f"{bot.name} (sha256 {bot.sha256[:12]}…)")
     nominal, lookup = sim.table_gains(table, bot)
     radius = sampled_radius(bot, reference_values(bot), nominal, dt)
-    if radius >= 1:
-        raise OptionError(f"--dt {dt:g}: the LQR loop held over each control period is unstable at the nominal pose "
-                          f"(spectral radius {radius:.3g} >= 1): its fastest pole needs a shorter --dt (1e-4 s, say), "
-                          "or a smaller --torque-share when building the gains")
-    return nominal, lookup
+    if radius < 1:
+        return (nominal, lookup), dt
+    period, shorter = stable_period(bot, reference_values(bot), nominal, dt, HALVINGS)
+    if chosen and shorter < 1:
+        ctx.info(f"--dt {period:g}: the default {dt:g} s halved {round(math.log2(dt / period))} times, the longest "
+                 f"period at which the LQR loop held over each one is stable at the nominal pose (spectral radius "
+                 f"{shorter:.3g}; {radius:.3g} at {dt:g} s)")
+        return (nominal, lookup), period
+    advice = (f"--dt {period:g} is the longest dt/2^k at which it is stable" if shorter < 1 else
+              f"it is at no dt/2^k down to {period:.2g} s")
+    raise OptionError(f"--dt {dt:g}: the LQR loop held over each control period is unstable at the nominal pose "
+                      f"(spectral radius {radius:.3g} >= 1): {advice}; or build the gains with a smaller --torque-share")

@@ -10,7 +10,7 @@ import numpy as np
 from ...cgen.header import REALS, c_list, check_name, fast_literal
 from ...errors import GainsError
 from ...resources import render
-from .table import GainTable
+from .table import GainTable, nodes
 
 
 def generate(t: GainTable, name: str, real: str = "float", filename: str | None = None) -> str:
@@ -35,14 +35,14 @@ def generate(t: GainTable, name: str, real: str = "float", filename: str | None 
         body = (render("lookup_linear.c.in", p=p, P=P, corners=corners)
                 + render("multiply_add.c.in", p=p, P=P, corners=corners, lo=0, hi=f"{P}_COEFFS")
                 + f"    for (j = 0; j < {P}_COEFFS; ++j)\n        K[j] = c[j];\n")
-        nodes, width = f"{P}_NODES", f"{P}_COEFFS"
+        count, width = f"{P}_NODES", f"{P}_COEFFS"
     else:  # no joint changes K: one node
         grid = ""
         body = f"    int j;\n    (void)q;\n    for (j = 0; j < {entries}; ++j)\n        K[j] = {p}_table[0][j];\n"
-        nodes, width = "1", str(entries)
+        count, width = "1", str(entries)
     return render("gains.h.in", file=filename or f"{name}_gains.h", robot=t.robot, version=t.cstab_version,
                   about=about(t), NAME=name.upper(), name=name, dof=n, cols=2 * n, real=kind_name(real), grid=grid,
-                  nodes=nodes, entries=width, table=table, body=body)
+                  nodes=count, entries=width, table=table, body=body)
 
 
 def kind_name(real: str) -> str:
@@ -56,7 +56,7 @@ def about(t: GainTable) -> str:
     rows = [f"robot:        {t.robot} ({t.source}), sha256 {t.sha256[:16]}",
             (f"weights:      Bryson: position error {w.position_error[0]:g}, velocity error "
              f"{w.velocity_error[0]:g}, torque {w.torque_share:g} of each effort limit"),
-            f"grid:         {grid} = {t.grid.size} nodes"]
+            f"grid:         {grid} = {nodes(t.grid.size)}"]
     for d in t.dropped:
         rows.append(f"not read:     {d.name} ({d.reason}), at {t.reference[d.joint]:g}")
     if m:

@@ -107,6 +107,39 @@ def exact_gains(robot, weights: Weights, q: np.ndarray, progress=None, model=Non
     return out
 
 
+class ExactGains:
+    """exact_gains with a memory: each state (its bytes) solved once, and the seconds a solve took
+    (for the build's estimate of a table's time, the first solve left out: it loads SciPy)."""
+
+    def __init__(self, robot, weights: Weights, model=None):
+        self.robot, self.weights = robot, weights
+        self.lin = Linearisation(robot, model)
+        self.known: dict[bytes, np.ndarray] = {}
+        self.solves, self.seconds = 0, 0.0
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        """(N, n, 2n) the exact LQR gain at each row of q (N, n) [rad or m]."""
+        import time
+
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        out = np.empty((len(q), self.robot.dof, 2 * self.robot.dof))
+        for k, x in enumerate(q):
+            key = x.tobytes()
+            if key not in self.known:
+                start = time.perf_counter()
+                self.known[key] = lqr(*self.lin.at(x), self.weights)
+                if self.solves:
+                    self.seconds += time.perf_counter() - start
+                self.solves += 1
+            out[k] = self.known[key]
+        return out
+
+    @property
+    def per_solve(self) -> float:
+        """Mean seconds of a Riccati solve here so far (with the linearisation) [s]."""
+        return self.seconds / max(self.solves - 1, 1)
+
+
 def closed_loop_margin(robot, q: np.ndarray, gains: np.ndarray, model=None) -> np.ndarray:
     """(N,) the largest real part of the eigenvalues of A(q) − B(q) K at each state [1/s]: the
     loop is stable where it is below zero."""
@@ -127,6 +160,18 @@ def sampled_radius(robot, q: np.ndarray, K: np.ndarray, dt: float, model=None) -
     n2, n = B.shape
     block = expm(np.block([[A, B], [np.zeros((n, n2 + n))]]) * dt)
     return float(np.abs(np.linalg.eigvals(block[:n2, :n2] - block[:n2, n2:] @ K)).max())
+
+
+def stable_period(robot, q: np.ndarray, K: np.ndarray, dt: float, halvings: int, model=None) -> tuple[float, float]:
+    """(dt / 2^k, its spectral radius): the longest of dt, dt/2, ... dt/2^halvings [s] at which the
+    loop at q with K held over each period is stable (sampled_radius below 1), or the shortest and
+    its radius when none is."""
+    for k in range(halvings + 1):
+        period = dt / 2**k
+        radius = sampled_radius(robot, q, K, period, model)
+        if radius < 1:
+            break
+    return period, radius
 
 
 def row_errors(table: np.ndarray, exact: np.ndarray) -> np.ndarray:

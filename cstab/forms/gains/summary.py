@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from ...files.summary import provenance
-from .table import GainTable
+from .table import GainTable, nodes
 
 
 def summary(t: GainTable) -> dict:
@@ -31,7 +31,7 @@ def text(t: GainTable, s: dict) -> list[str]:
     lines = [f"gains    LQR K(q), {t.dof} x {2 * t.dof} per node, tau = tau_ff + K(q) [q_d - q; qd_d - qd]",
              (f"weights  Bryson: position error {w['position_error'][0]:g}, velocity error "
               f"{w['velocity_error'][0]:g}, torque {w['torque_share']:g} of each effort limit"),
-             f"grid     {grid} = {s['nodes']:,} nodes, {s['bytes']:,} bytes (float64), linear interpolation"]
+             f"grid     {grid} = {nodes(s['nodes'])}, {s['bytes']:,} bytes (float64), linear interpolation"]
     if m:
         lines.append(f"measured at {m['states']} held-out states (not certified): largest row error "
                      f"{100 * max(m['row_error']):.3g}% of the row's largest entry (target {100 * m['target']:g}%"

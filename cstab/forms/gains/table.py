@@ -20,6 +20,11 @@ from ..grid.axes import Grid
 from .lqr import Weights
 
 
+def nodes(count: int) -> str:
+    """'1 node', '9,216 nodes': a count of grid nodes in words."""
+    return f"{count:,} node{'' if count == 1 else 's'}"
+
+
 @dataclass(repr=False)
 class GainTable(HasJoints):
     """K(q) at the nodes of a grid, the weights it was solved for, and what its build measured."""
@@ -46,7 +51,7 @@ class GainTable(HasJoints):
     cstab_version = property(lambda self: self.provenance.cstab_version)
 
     def __repr__(self) -> str:
-        return (f"<cstab gains of {self.robot}: {self.dof} joints, {self.grid.size:,} nodes, "
+        return (f"<cstab gains of {self.robot}: {self.dof} joints, {nodes(self.grid.size)}, "
                 f"{self.bytes:,} bytes>")
 
     @property
