@@ -135,8 +135,10 @@ def check_payload_numbers(work: Path, env: dict, text: str) -> None:
 
 
 def test_the_gains_lines_run_and_their_figures_are_measured_as_stated(tmp_path):
-    """The gains section: its lines as written (rod3's row error as stated), then UR5's default
-    table and the simulation the comparison was measured on, each RMS figure within 10%."""
+    """The gains section: its lines as written (rod3's row error as stated), then UR5's and Panda's
+    default tables (nodes as stated, the measured row error within 5%), the control period simulate
+    chooses for each, and the simulations the comparison was measured on, each RMS error and peak
+    torque within 10%."""
     import json
 
     import numpy as np
@@ -155,11 +157,22 @@ def test_the_gains_lines_run_and_their_figures_are_measured_as_stated(tmp_path):
     outputs = [run(line) for line in lines]
     stated = re.search(r"16 nodes; each row within ([\d.]+)% \(measured\)", text).group(1)
     assert f"each row within {stated}% of its largest entry" in outputs[0]
-    command = re.search(r"`(cstab simulate ur5 --gains ur5_gains\.h5 --dt\s+1e-4[^`]*)`", text).group(1)
-    run("cstab gains ur5 -o ur5_gains.h5")
-    results = json.loads(run(" ".join(command.split()) + " --format json"))
-    for name, label in (("inverse", "inverse (figure 10)"), ("lqr", "lqr (constant K)"),
-                        ("scheduled", "scheduled (K(q))")):
-        row = re.search(rf"\| {re.escape(label)} \| ([^|]+) \|", text).group(1)
-        figures = [float(x) for x in row.split(",")]
-        assert np.allclose(results[name]["rms"], figures, rtol=0.1), (name, results[name]["rms"], figures)
+    tables = {"ur5": r"UR5's default table is[^(]*\(([\d,]+) nodes,.*?each row within ([\d.]+)% at the build's",
+              "panda": r"Panda's default misses the target:[^(]*\(([\d,]+) nodes,.*?each row within ([\d.]+)% at the"}
+    periods = re.search(r"\(UR5:\s+([\d.]+) ms, radius [\d.]+; Panda: ([\d.]+) ms, [\d.]+\)", text).groups()
+    for robot, period in zip(tables, periods):
+        run(f"cstab gains {robot} -o {robot}_gains.h5")
+        nodes, error = re.search(tables[robot], text, re.DOTALL).groups()
+        data = json.loads(run(f"cstab inspect {robot}_gains.h5 --format json"))
+        assert data["nodes"] == int(nodes.replace(",", "")), (robot, data["nodes"], nodes)
+        assert abs(100 * max(data["measured"]["row_error"]) - float(error)) <= 0.05 * float(error), (robot, data)
+        command = re.search(rf"`(cstab simulate {robot} --gains {robot}_gains\.h5[^`]*)`", text).group(1)
+        results = json.loads(run(" ".join(command.split()) + " --format json"))
+        assert results["setup"]["dt"] == float(period) * 1e-3, (robot, results["setup"]["dt"], period)
+        suffix = ", Panda" if robot == "panda" else ""
+        for name, label in (("inverse", "inverse (figure 10)"), ("lqr", "lqr (constant K)"),
+                            ("scheduled", "scheduled (K(q))")):
+            rms, peak = re.search(rf"\| {re.escape(label + suffix)} \| ([^|]+) \| ([^|]+) \|", text).groups()
+            for key, row in (("rms", rms), ("peak_torque", peak)):
+                figures = [float(x) for x in row.split(",")]
+                assert np.allclose(results[name][key], figures, rtol=0.1), (robot, name, key, results[name][key])
