@@ -10,9 +10,15 @@ BUILD  ?= build
 
 venv: $(STAMP)
 
+# Bytecode is written as modules are first imported, into the venv's own folders: pip's
+# compiling all of the dependencies' ~4,900 files first (--no-compile skips it) took a third of
+# the install, and a shell that sets PYTHONDONTWRITEBYTECODE would make every command compile
+# its imports again (4 s to 11 s a process), so no target here inherits it.
+unexport PYTHONDONTWRITEBYTECODE
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-compile -e '.[test]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -53,14 +59,14 @@ test: $(STAMP) cross
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 # A longer, randomized fuzzing run than the one in `make test`: the URDF fuzzers, 100 random
-# robots (tests/random_robots.py) instead of 10, and every robot `cstab robots` lists at 1%.
+# robots (tests/random_robots.py) instead of 10, and every robot `cstab robots` lists at 0.1%, 1% and 5%.
 fuzz: $(STAMP)
 	CSTAB_FUZZ_EXAMPLES=$${CSTAB_FUZZ_EXAMPLES:-3000} CSTAB_FUZZ_RANDOM=1 $(PY) -m pytest -q tests/test_fuzz.py
 	CSTAB_RANDOM_ROBOTS=$${CSTAB_RANDOM_ROBOTS:-100} CSTAB_LISTED_ROBOTS=1 $(PY) -m pytest -q -n 2 --dist loadgroup \
 	  tests/test_random_robots.py tests/test_listed_robots.py
 
 bench: $(STAMP) cross
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,bench]'
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-compile -e '.[test,bench]'
 	$(PY) bench/run.py
 
 clean:

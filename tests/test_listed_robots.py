@@ -1,4 +1,5 @@
-"""Every robot `cstab robots` lists, as it comes, built at 1% as a user builds it, its bound checked
+"""Every robot `cstab robots` lists, as it comes, built at 0.1%, 1% and 5% as a user builds it
+(CSTAB_LISTED_TARGETS: a comma-separated subset), its bound checked
 against Pinocchio at random, corner and searched states (the slow tier: `make fuzz`, or
 CSTAB_LISTED_ROBOTS=1). A floating-base robot, refused in one line, is built again with
 --fixed-base, as its user would. A robot the build refuses with a one-line error (an inertia that
@@ -23,22 +24,25 @@ from cstab.model.sampling import sample_states
 
 pytestmark = pytest.mark.skipif(not os.environ.get("CSTAB_LISTED_ROBOTS"), reason="the slow tier (make fuzz)")
 MINUTE = 60  # [s] a build longer than this is skipped, as the issue's "builds within a minute"
+TARGETS = os.environ.get("CSTAB_LISTED_TARGETS", "0.1%,1%,5%").split(",")
 
 
+@pytest.mark.parametrize("target", TARGETS)
 @pytest.mark.parametrize("name", sorted(robot_names()))
-def test_listed_robot_builds_at_one_percent_within_its_bound(tmp_path, name):
+def test_listed_robot_builds_at_each_target_within_its_bound(tmp_path, name, target):
     out = tmp_path / f"{name}.h5"
-    command = [sys.executable, "-m", "cstab", "build", name, "--max-error", "1%", "-o", str(out), "-q"]
+    command = [sys.executable, "-m", "cstab", "build", name, "--max-error", target, "-o", str(out), "-q"]
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=MINUTE)
+        done = subprocess.run(command, check=False, capture_output=True, text=True, timeout=MINUTE)
         fixed_base = done.returncode != 0 and "--fixed-base" in done.stderr  # a legged robot: as a user goes on
         if fixed_base:
-            done = subprocess.run(command + ["--fixed-base"], capture_output=True, text=True, timeout=MINUTE)
+            done = subprocess.run(command + ["--fixed-base"], check=False, capture_output=True, text=True,
+                                  timeout=MINUTE)
     except subprocess.TimeoutExpired:
-        pytest.skip(f"{name}: over {MINUTE} s")
+        pytest.skip(f"{name} at {target}: over {MINUTE} s")
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr, done.stderr
     if done.returncode != 0:
-        pytest.skip(f"{name}: refused: {done.stderr.strip().splitlines()[-1]}")
+        pytest.skip(f"{name} at {target}: refused: {done.stderr.strip().splitlines()[-1]}")
     form = load(out)
     r = load_robot(name, lock=tuple(f"{k}={v}" for k, v in form.provenance.locked.items()), fixed_base=fixed_base)
     dyn = Dynamics(r, threads=1)
@@ -50,4 +54,5 @@ def test_listed_robot_builds_at_one_percent_within_its_bound(tmp_path, name):
             continue
         sq, sqd, sqdd = searched(form, dyn, mode, q, qd, qdd, 7)
         ratio = torque_ratio(form, dyn, mode, np.vstack([q, sq]), np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
-        assert ratio.max() <= 1.0, f"{name}: the {form.kind} form in {mode} exceeds its bound {ratio.max():.3g}x"
+        assert ratio.max() <= 1.0, (f"{name} at {target}: the {form.kind} form in {mode} exceeds its bound "
+                                    f"{ratio.max():.3g}x")
