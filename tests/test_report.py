@@ -167,8 +167,10 @@ def test_tables_too_large_to_build_are_measured_lazily():
     small, big = (r["methods"]["configuration_space"] for r in data["results"])
     assert small["built"] and not big["built"] and big["file_bytes"] is None
     assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
-    text = run_cli("report", "ur5", "--sweep", "6", "--samples", "50", "--max-memory", "1MiB").stdout
-    assert "evaluated lazily" in text
+    # the command says so in the configuration-space column (rod3's M = 6 table needs more than 1 KiB)
+    assert "too large: lazily" not in run_cli("report", "rod3", "--sweep", "6", "--samples", "50").stdout
+    text = run_cli("report", "rod3", "--sweep", "6", "--samples", "50", "--max-memory", "1KiB").stdout
+    assert "too large: lazily, unpruned" in text
 
 
 def test_report_text_fits_100_columns(ur5_report):
