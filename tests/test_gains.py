@@ -279,3 +279,16 @@ def test_the_help_states_the_node_budget():
     from cstab.forms.gains.build import MAX_NODES
 
     assert f"up to {MAX_NODES:,}" in " ".join(run_cli("gains", "--help", ok=True).output.split())
+
+
+def test_a_target_beyond_the_finest_sections_says_so_not_that_it_needs_more_nodes(tmp_path, monkeypatch):
+    """Where every axis is at the most sections the choice tries and the table still misses, the
+    warning names that limit, not the node budget (which the table is far within)."""
+    from cstab.forms.gains import build, choice
+
+    monkeypatch.setattr(build, "TARGET", 1e-6)
+    monkeypatch.setattr(build, "SECTIONS", (1, 2))
+    monkeypatch.setattr(choice, "SECTIONS", (1, 2))
+    result = run_cli("gains", "rod3", "-o", tmp_path / "g.h5", ok=True)
+    assert "with every axis at the 2 sections cstab chooses at most without --resolution" in result.stderr
+    assert "needs more than" not in result.stderr

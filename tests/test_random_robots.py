@@ -4,7 +4,8 @@ choice compiled, the plan and the computed form), every mode and every part chec
 Pinocchio at random states, at corner states, and at states a local search drove towards the
 largest error / bound. A failure names the seed: `random_robots.random_urdf(seed)` rebuilds it.
 
-`make test` tries ROBOTS seeds; `make fuzz` sets CSTAB_RANDOM_ROBOTS=100 and CSTAB_RANDOM_AUTO_JOINTS=8.
+`make test` tries ROBOTS seeds from 1000; `make fuzz` sets CSTAB_RANDOM_ROBOTS=100 (CSTAB_RANDOM_AUTO_JOINTS=8 builds
+plans on 7 and 8 joints too); CSTAB_RANDOM_FIRST moves the first seed.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 
 ROBOTS = int(os.environ.get("CSTAB_RANDOM_ROBOTS", "10"))
-SEEDS = list(range(1000, 1000 + ROBOTS))
+FIRST = int(os.environ.get("CSTAB_RANDOM_FIRST", "1000"))  # another first seed: robots the suite never tried
+SEEDS = list(range(FIRST, FIRST + ROBOTS))
 TARGETS = ("0.1%", "1%", "5%")
 SLACK = 1e-12  # relative: Pinocchio's own rounding (verify.SLACK)
 

@@ -91,6 +91,9 @@ def gains(ctx, robot: RobotSpec, weights: GainsSpec, resolution, output: Path, r
     if "budget" in m:
         ctx.warn(f"the table misses the {100 * m['target']:g}% target: it needs more than the {nodes(m['budget'])} "
                  "cstab chooses without --resolution; give a finer --resolution (JOINT=M) for a larger table")
+    elif "finest" in m:
+        ctx.warn(f"the table misses the {100 * m['target']:g}% target with every axis at the {m['finest']} sections "
+                 "cstab chooses at most without --resolution; give a finer --resolution (JOINT=M)")
     else:
         ctx.warn(f"the table misses the {100 * m['target']:g}% target at --resolution {' '.join(resolution)}: "
                  "give a finer one, or none to let cstab choose")

@@ -126,7 +126,10 @@ def build_gains(robot, weights: Weights, resolution: Sequence[str] = (), progres
         "chosen": bool(auto),
     }
     if model is not None and worst > TARGET:
-        table.measured["budget"] = MAX_NODES  # the target needs more nodes than the choice may take
+        if all(sections[j] == SECTIONS[-1] for j in free):  # every axis at the finest the choice tries
+            table.measured["finest"] = SECTIONS[-1]
+        else:
+            table.measured["budget"] = MAX_NODES  # the target needs more nodes than the choice may take
     return table
 
 

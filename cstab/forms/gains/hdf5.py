@@ -45,7 +45,7 @@ def _write(t: GainTable, f) -> None:
     dataset(w, "torque", t.weights.torque, np.float64)
     dataset(f, "gains", t.data, np.float64)
     m = group(f, "measured")
-    for key in ("states", "seed", "target", "margin", "chosen", "budget"):
+    for key in ("states", "seed", "target", "margin", "chosen", "budget", "finest"):
         if key in t.measured:
             m.attrs[key] = t.measured[key]
     if "row_error" in t.measured:
