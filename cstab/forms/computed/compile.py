@@ -55,6 +55,8 @@ def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict
         x, tau = rnea_expression(robot, chosen, parameters, held, payload=payload)
         return from_casadi(ca.Function("rnea", [x], [ca.cse(tau)]))
 
+    if payload is not None and payload is not robot.payload:  # a load the robot does not carry: not memoised
+        return make()
     return once(robot, ("rnea program", _key(chosen, parameters, held), payload is None), make)
 
 
