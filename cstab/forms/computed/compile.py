@@ -18,19 +18,25 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import RefutedBound
-from ...reduce.target import EXACT, Target
 from ...model.memo import once
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
 from ...reduce.stages import say_done, stage
 from ...reduce.step import reduce_robot
+from ...reduce.target import EXACT, Target
 from ..base import Provenance
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
 from .program import Program, from_casadi, rounding_bound
 from .pruning.parameters import parameter_weights, part_weights
-from .pruning.values import Vectors, input_intervals, prune_values, vector_bounds, with_vectors
+from .pruning.values import (
+    Vectors,
+    input_intervals,
+    prune_values,
+    vector_bounds,
+    with_vectors,
+)
 from .regroup import regroup
 from .rounding import model_error, part_flags
 from .rounding import rounding_bound as vector_rounding_bound
@@ -146,19 +152,23 @@ def input_errors(robot, offsets: np.ndarray, real: str, size: int) -> np.ndarray
     return errors
 
 
-def rounding_errors(robot, program: Program, chosen: Frames, parameters: np.ndarray,
-                    held: dict[int, float]) -> dict[str, np.ndarray]:
-    """Per real type, the derived rounding bound (n,) of the program as the header evaluates it:
-    the smaller of the flat program's running error bound (plus the model's own error,
-    rounding.model_error) and rounding.py's vector-norm bound, the inputs off by input_errors."""
-    flat = flat_rounding(robot, program, chosen, parameters, held)
-    _, angle = input_box(robot, chosen.offsets)
-    out = {}
-    for real, unit in UNIT_ROUNDOFF.items():
-        errors = input_errors(robot, chosen.offsets, real, len(angle))
-        norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float", errors[0 : 2 * robot.dof : 2])
-        out[real] = np.minimum(flat[real], norms)
-    return out
+def rounding_errors(robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float]) -> dict[str, np.ndarray]:
+    """Per real type, the derived rounding bound (n,) of program_for's program as the header
+    evaluates it: the smaller of the flat program's running error bound (plus the model's own
+    error, rounding.model_error) and rounding.py's vector-norm bound, the inputs off by
+    input_errors. Made once per robot and arguments, as the program is."""
+    def make():
+        flat = flat_rounding(robot, program_for(robot, chosen, parameters, held), chosen, parameters, held)
+        _, angle = input_box(robot, chosen.offsets)
+        out = {}
+        for real, unit in UNIT_ROUNDOFF.items():
+            errors = input_errors(robot, chosen.offsets, real, len(angle))
+            norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
+                                          errors[0 : 2 * robot.dof : 2])
+            out[real] = np.minimum(flat[real], norms)
+        return out
+
+    return once(robot, ("rounding", _key(chosen, parameters, held)), make)
 
 
 BALL_PARTS = ("torque", "gravity", "coriolis")  # parts whose programs are RNEA (rounding.part_flags)
@@ -210,10 +220,8 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
     one's too: a constant carries no more error than the value it replaces, and no magnitude
     grows). With nothing replaced it is program_for's program, with its own bounds."""
     def unchanged():
-        exact = program_for(robot, chosen, regrouped, held)
-        rounding = once(robot, ("rounding", _key(chosen, regrouped, held)),
-                        lambda: rounding_errors(robot, exact, chosen, regrouped, held))
-        return exact, np.zeros(robot.dof), 0, rounding
+        return (program_for(robot, chosen, regrouped, held), np.zeros(robot.dof), 0,
+                rounding_errors(robot, chosen, regrouped, held))
 
     if not values or not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
         return unchanged()
@@ -324,10 +332,7 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
         chosen = frames(robot, convention)
         gravity = robot.gravity
         regrouped = regroup(chosen.links, chosen.parameters, gravity)
-        exact = program_for(robot, chosen, regrouped, held)
-        rounding = once(robot, ("rounding", _key(chosen, regrouped, held)),
-                        lambda: rounding_errors(robot, exact, chosen, regrouped, held))
-        reserve = np.maximum(ROUNDING_SHARE * target, rounding["float"])
+        reserve = np.maximum(ROUNDING_SHARE * target, rounding_errors(robot, chosen, regrouped, held)["float"])
         if robot.payload is not None:  # the loaded torque's float rounding, over the payload box, must fit too
             loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
