@@ -25,7 +25,12 @@ import numpy as np
 from ...errors import GainsError, UnstableGains
 from ...model.dynamics import Dynamics
 from ...model.sampling import sample_states
-from ...reduce.economies import choose_dropped, joint_effects, reference_values, structural_independence
+from ...reduce.economies import (
+    choose_dropped,
+    joint_effects,
+    reference_values,
+    structural_independence,
+)
 from ...units import human_size
 from ..base import Provenance
 from ..grid.axes import Grid
@@ -107,8 +112,12 @@ def build_gains(robot, weights: Weights, resolution: Sequence[str] = (), progres
         # the model promised less at its states than the held-out ones show: aim lower, from this table
         now = model.predict(sections)
         finer, _ = choose(model, sections, free, MAX_NODES, min(goal, now) * TARGET / worst, coarsen=False)
-        if finer == sections:
-            explain(f"measured {100 * worst:.3g}% at held-out states: no finer table fits {nodes(MAX_NODES)}")
+        if finer == sections:  # at the finest sections the choice tries, or no finer table within MAX_NODES
+            at_finest = all(sections[j] == SECTIONS[-1] for j in free)
+            limit = {"finest": SECTIONS[-1]} if at_finest else {"budget": MAX_NODES}
+            explain(f"measured {100 * worst:.3g}% at held-out states: "
+                    + ("every axis is at the finest sections tried" if at_finest
+                       else f"no finer table fits {nodes(MAX_NODES)}"))
             break
         explain(f"measured {100 * worst:.3g}% at held-out states: refining to {_shape(robot, finer)}")
         sections, goal = finer, min(goal, now) * TARGET / worst
@@ -126,10 +135,7 @@ def build_gains(robot, weights: Weights, resolution: Sequence[str] = (), progres
         "chosen": bool(auto),
     }
     if model is not None and worst > TARGET:
-        if all(sections[j] == SECTIONS[-1] for j in free):  # every axis at the finest the choice tries
-            table.measured["finest"] = SECTIONS[-1]
-        else:
-            table.measured["budget"] = MAX_NODES  # the target needs more nodes than the choice may take
+        table.measured.update(limit)  # what kept the choice from a finer table
     return table
 
 
