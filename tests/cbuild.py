@@ -22,6 +22,12 @@ PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
 PRINTED = PARTS + ("friction",)  # the harness's order; friction: a fitted robot's header only
 
 
+def _compiler(lang: str) -> tuple[str, list[str]]:
+    """(the host's compiler for `lang`, its strict flags without their optimisation level)."""
+    compiler, flags = (shutil.which("cc") or "cc", C_FLAGS) if lang == "c" else (shutil.which("c++") or "c++", CXX_FLAGS)
+    return compiler, [f for f in flags if not f.startswith("-O")]
+
+
 def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: str = "c", parts=("torque",),
                     flags: tuple[str, ...] = VALUES, loaded: bool = False) -> Path:
     """Two translation units: impl (with CSTAB_<NAME>_IMPLEMENTATION, the header included twice:
@@ -31,8 +37,7 @@ def compile_harness(directory: Path, header: str, prefix: str, dof: int, lang: s
     macro = prefix.upper() + "_IMPLEMENTATION"
     (directory / "impl.c").write_text(f'#define {macro}\n#include "table.h"\n#include "table.h" /* twice: harmless */\n')
     exe = directory / f"harness_{lang}"
-    compiler, base = (shutil.which("cc") or "cc", C_FLAGS) if lang == "c" else (shutil.which("c++") or "c++", CXX_FLAGS)
-    base = [f for f in base if not f.startswith("-O")]
+    compiler, base = _compiler(lang)
     lang_flag = ["-x", "c"] if lang == "c" else ["-x", "c++"]
     defines = ['-DCSTAB_HEADER="table.h"', f"-DPREFIX={prefix}", f"-DDOF={dof}", f"-I{directory}",
                *(f"-DHAS_{p.upper()}" for p in parts), *(["-DLOADED"] if loaded else [])]
@@ -80,8 +85,7 @@ def compile_program(directory: Path, header: str, prefix: str, main: str, lang: 
     (directory / "impl.c").write_text(f'#define {prefix.upper()}_IMPLEMENTATION\n#include "table.h"\n')
     (directory / "main.c").write_text(main)
     exe = directory / f"main_{lang}"
-    compiler = shutil.which("cc") or "cc" if lang == "c" else shutil.which("c++") or "c++"
-    strict = [f for f in (C_FLAGS if lang == "c" else CXX_FLAGS) if not f.startswith("-O")]
+    compiler, strict = _compiler(lang)
     subprocess.run([compiler, *strict, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
                     str(directory / "main.c"), "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
     return exe
