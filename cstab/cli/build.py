@@ -154,6 +154,10 @@ def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, met
     from ..forms.grid import build as engine
 
     output, fmt, out = target.output, target.fmt, target.out
+    with stage("compiling the frames' kinematics"):  # before the form: a misspelt --frame costs nothing
+        from ..forms.computed.kinematics import kinematics_for
+
+        kinematics_for(bot, out.frames)
     if method == "grid" and max_error is not None:
         _certified_grid(ctx, bot, target, table, max_error)
         return
@@ -253,6 +257,9 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
     from ..files.summary import summary_text
 
     name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
+    from ..forms.computed.kinematics import kinematics_for
+
+    table.kinematics = kinematics_for(bot, out.frames)  # compiled once, in emit
     for note in table.notes:
         ctx.warn(note)
     if fmt == "c":

@@ -30,6 +30,9 @@ the declarations agree). The options more than one command takes:
     --interp              how a grid interpolates between nodes (eval: as --mode for grids)
     --name NAME           the C prefix of a header
     --parts PART,...      the functions a header holds
+    --frame NAME          a frame or link of the robot (repeatable): build compiles its pose,
+                          Jacobian and J̇ q̇ into every form (default: the chain's tip;
+                          `--frame none`: no frames); eval evaluates one of the form's
     --summary             how build prints what it built: text or json
     --format              what the command prints or writes: its own choices, listed in --help
     -o/--output FILE      the file written ('-': stdout, where the command allows it)
@@ -439,6 +442,7 @@ class OutputSpec:
     force: bool
     summary: str
     parts: tuple[str, ...] | None  # the header's functions (forms/parts.py); None: every one
+    frames: tuple[str, ...] = ()  # --frame: the frames compiled (empty: the tip frame; ("none",): none)
 
 
 def part_name(text: str) -> str:
@@ -450,21 +454,29 @@ def part_name(text: str) -> str:
 def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
     """--parts torque,gravity,...: the model's parts a header holds (forms/parts.py), in their order;
     None (not given): every part the header's real type has."""
-    from ..forms.parts import names as known
+    from ..forms.parts import FRAME_PARTS
+    from ..forms.parts import names as dynamics
 
     if value is None:
         return None
+    known = (*dynamics(), *FRAME_PARTS)
     names = [part_name(x) for x in value.split(",") if x.strip()]
-    unknown = [x for x in names if x not in known()]
+    unknown = [x for x in names if x not in known]
     if unknown or not names:
-        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known())}")
-    return tuple(part for part in known() if part in names)
+        raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known)}")
+    return tuple(part for part in known if part in names)
+
+
+def frame_option(what: str):
+    """--frame NAME (repeatable): a frame or link of the robot (build: those compiled; eval: the one
+    evaluated)."""
+    return click.option("--frame", "frames", multiple=True, metavar="NAME", help=what)
 
 
 def output_options(func):
-    """-o, --format, --dtype, --real, --name, --interp, --force, --summary, --parts, as `out: OutputSpec`."""
-    return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary", "parts"), "out",
-                          OutputSpec)(func), [
+    """-o, --format, --dtype, --real, --name, --interp, --force, --summary, --parts, --frame, as `out: OutputSpec`."""
+    return _stack(_packed(("output", "fmt", "dtype", "real", "name", "interp", "force", "summary", "parts", "frames"),
+                          "out", OutputSpec)(func), [
         output_option("Output file: .h, .hpp or .c for a C header, .h5 or .hdf5 for HDF5; '-' writes a C header "
                       "to stdout; default ROBOT.h5 (or NAME.h with --format c) here."),
         format_option(("hdf5", "c"), "hdf5 or c (a single-header C99 library); default: from the -o suffix, else "
@@ -479,8 +491,12 @@ def output_options(func):
         click.option("--summary", type=click.Choice(["text", "json"]), default="text", show_default=True,
                          help="How to print what was built (json: as `cstab inspect --format json`)."),
         click.option("--parts", default=None, callback=parse_parts, metavar="PART,...",
-                     help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix "
-                          "(firmware that needs only gravity: --parts gravity); default: every part."),
+                     help="The functions of a C header: torque, gravity, mass_matrix, coriolis, coriolis_matrix, "
+                          "pose, jacobian, jacobian_dot_qd (firmware that needs only gravity: --parts gravity); "
+                          "default: every part."),
+        frame_option("A frame or link whose pose, Jacobian and J̇ q̇ the form carries (repeatable; index 0 the "
+                     "first): CSTAB_<NAME>_FRAME_<FRAME> in the header; default: the chain's tip frame; "
+                     "--frame none: no frames."),
     ])
 
 

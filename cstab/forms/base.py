@@ -71,6 +71,7 @@ class Form(HasJoints, ABC):
 
     kind: ClassVar[str]  # "grid", "plan" or "compute": the HDF5 `kind` attribute
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
+    kinematics = None  # the frames' kinematics (computed/kinematics: Kinematics, set after building), or None
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
 
@@ -267,6 +268,44 @@ class Form(HasJoints, ABC):
         for w, form in zip(basis.weights(load), basis.forms):
             out = out + w * of(form)
         return out
+
+    # --- the frames' kinematics (forms/parts.py FRAME_PARTS), computed as the header computes them ------
+    @property
+    def frame_names(self) -> list[str]:
+        """The frames the form (and its header: CSTAB_<NAME>_FRAME_<FRAME>) carries, in index order."""
+        return [] if self.kinematics is None else self.kinematics.names
+
+    def pose(self, q, frame=None, mode: str | None = None, real: str | None = None) -> np.ndarray:
+        """Frame `frame`'s (a name or index; None: the first) pose at q: (4, 4) or (N, 4, 4), the
+        transform to the base frame (rotation [1], origin [m]), as a `real` header computes it."""
+        return self._kinematic("pose", q, None, frame, mode, real)
+
+    def jacobian(self, q, frame=None, mode: str | None = None, real: str | None = None) -> np.ndarray:
+        """Its Jacobian at q, (6, n) or (N, 6, n): rows vx vy vz, wx wy wz, world-aligned axes at the
+        frame's origin (Pinocchio's LOCAL_WORLD_ALIGNED)."""
+        return self._kinematic("jacobian", q, None, frame, mode, real)
+
+    def jacobian_dot_qd(self, q, qd, frame=None, mode: str | None = None, real: str | None = None) -> np.ndarray:
+        """J̇ q̇ at (q, qd), (6,) or (N, 6) [m/s², rad/s²]: the frame's classical acceleration at q̈ = 0."""
+        return self._kinematic("jacobian_dot_qd", q, qd, frame, mode, real)
+
+    def _kinematic(self, part: str, q, qd, frame, mode, real) -> np.ndarray:
+        """A kinematics part, in `real` (default: the mode's real type for a computed form, else
+        double), in numpy with the header's own operations (its bits)."""
+        if self.kinematics is None:
+            raise InputError(f"this {self.kind} form carries no frames: build it with --frame NAME (by default "
+                             "the tip frame; --frame none leaves them out)", "frame")
+        single = np.ndim(q) == 1
+        q = self._states(q, "q")
+        qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
+        if qd.shape != q.shape:
+            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
+        mode = self.mode(mode)
+        real = real or (mode if mode in REALS else "double")
+        if real not in REALS:
+            raise InputError(f" {real!r}: choose {', '.join(REALS)}", "real")
+        out = self.kinematics.evaluate(frame, part, q, qd, real)
+        return out[0] if single else out
 
     # --- the model's parts (forms/parts.py), friction apart --------------------------
     def gravity(self, q, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:

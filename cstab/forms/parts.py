@@ -318,3 +318,52 @@ BUILTIN = tuple(register_part(p).name for p in (
          ("q", "qd"), "C", _square, "N·m·s or N·s, per row: sum_j |dC_ij|", (C,), _weights(_christoffel_rule),
          _christoffel),
 ))
+
+
+@dataclass(frozen=True)
+class FramePart:
+    """One part of a frame's kinematics (issue 33): no function of the dynamics (no Part: it takes
+    a frame index, reads no coefficient), a header function cstab_<name>_<part>(int f, ...) of
+    the frames a form carries (form.kinematics), form.<part>(q, ...) and `eval --quantity`."""
+
+    name: str  # cstab_<robot>_<name>(), form.<name>(), HDF5 dataset, inspect key
+    about: str  # its C comment ({NAME}, {name} as in Part.about)
+    inputs: tuple[str, ...]  # of ("q", "qd"), after the frame index f
+    output: str  # the C array it writes
+    shape: Callable[[int], tuple[int, ...]]  # n joints -> the shape of its value at one state
+    unit: str  # of its rows' bounds
+
+    @property
+    def quantity(self) -> str:
+        return self.name.replace("_", "-")
+
+    def size(self, n: int) -> int:
+        return int(np.prod(self.shape(n)))
+
+    def arguments(self, dof: str) -> tuple[str, ...]:
+        """Its C arguments (R: the real type), the frame index, the inputs, the output."""
+        return ("int f", *(f"const R {x}[{dof}]" for x in self.inputs),
+                f"R {self.output}[{self.size_text(dof)}]")
+
+    def size_text(self, dof: str) -> str:
+        return {"pose": "16", "jacobian": f"6 * {dof}", "jacobian_dot_qd": "6"}[self.name]
+
+    def row_names(self) -> list[str]:
+        """The name of each row of its bound: the pose's 16 entries, the 6 rows of J and J̇ q̇."""
+        if self.name == "pose":
+            return [f"T[{r}][{c}]" for r in range(4) for c in range(4)]
+        return ["vx", "vy", "vz", "wx", "wy", "wz"]
+
+
+FRAME_PARTS = {p.name: p for p in (
+    FramePart("pose", "Frame f's pose at q: the 4x4 homogeneous transform from the frame to the base, row-major\n"
+              "   (T[0..2][0..2] its rotation [1], T[0..2][3] its origin [m], the last row 0 0 0 1).",
+              ("q",), "T", lambda n: (4, 4), "[1] rotation, [m] position"),
+    FramePart("jacobian", "Frame f's Jacobian at q, 6 x DOF row-major: rows vx vy vz [m/s] wx wy wz [rad/s] per unit\n"
+              "   joint rate, world-aligned axes at the frame's origin (Pinocchio's LOCAL_WORLD_ALIGNED,\n"
+              "   libfranka's zeroJacobian).",
+              ("q",), "J", lambda n: (6, n), "[m/s or rad/s] per row, |qd_j| <= 1"),
+    FramePart("jacobian_dot_qd", "J̇ q̇ of frame f at (q, qd): its classical acceleration at q̈ = 0 in the Jacobian's\n"
+              "   axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).",
+              ("q", "qd"), "a", lambda n: (6,), "[m/s², rad/s²]"),
+)}

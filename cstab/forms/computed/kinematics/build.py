@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ....errors import CstabError
+from ....errors import CstabError, InputError
+from ....model.memo import once
 from ....model.robots import HasJoints
 from ..fixed import Fixed
-from ..frames import Frames
+from ..frames import Frames, frames as chosen_frames
 from ..program import Program
 from . import bounds
 from .expressions import PARTS, programs
@@ -58,6 +59,7 @@ class Kinematics(HasJoints):
     convention: str
     offsets: np.ndarray
     frames: tuple[FrameKinematics, ...]
+    measured: dict = field(default_factory=dict, compare=False)  # frame -> part -> max |error| vs Pinocchio (double)
 
     @property
     def names(self) -> list[str]:
@@ -66,6 +68,43 @@ class Kinematics(HasJoints):
     def index(self, name: str) -> int:
         """The number f of frame `name`, as cstab_<name>_pose(f, ...) takes it."""
         return self.names.index(name)
+
+    def frame(self, frame: int | str | None) -> int:
+        """The number of `frame` (its name or number; None: the first), or a one-line InputError."""
+        if frame is None:
+            frame = 0
+        if isinstance(frame, str):
+            if frame not in self.names:
+                from ....model.per_joint import suggest
+
+                raise InputError(f" {frame!r}: not among the frames this form carries ({', '.join(self.names)}); "
+                                 f"{suggest(frame, self.names, 'frames')}", "frame", frame)
+            return self.index(frame)
+        if not 0 <= int(frame) < len(self.frames):
+            raise InputError(f" {frame}: this form carries frames 0 to {len(self.frames) - 1} "
+                             f"({', '.join(self.names)})", "frame", frame)
+        return int(frame)
+
+    def evaluate(self, frame: int | str | None, part: str, q, qd=None, real: str = "double") -> np.ndarray:
+        """`part` of `frame` at q (N, n) [and qd], as a `real` header computes it (evaluate.py)."""
+        from .evaluate import evaluate
+
+        f = self.frame(frame)
+        if real == "fixed32" and part not in self.frames[f].fixed:
+            from ....errors import UnsupportedReal
+
+            raise UnsupportedReal(f" fixed32: the {part} of frame {self.names[f]} has no fixed-point plan (a value "
+                                  "could overflow int32); use float or double", "real")
+        return evaluate(self, f, part, q, qd, real)
+
+    def bounds(self, real: str) -> dict[str, dict[str, np.ndarray]]:
+        """Frame -> part -> its derived bound per row in `real` (FrameKinematics.rows), where it has one
+        (a fixed32 frame without a plan has none)."""
+        out: dict[str, dict[str, np.ndarray]] = {}
+        for f in self.frames:
+            out[f.frame.name] = {part: f.rows(part, real, self.dof) for part in f.programs
+                                 if real != "fixed32" or part in f.fixed}
+        return out
 
     def counts(self) -> dict[str, dict[str, dict[str, int]]]:
         """Frame -> part -> operations of its program (multiplications, additions)."""
@@ -85,3 +124,28 @@ def compile_kinematics(robot, chosen: Frames, names=None, parts=PARTS) -> Kinema
             fixed = {}
         out.append(FrameKinematics(frame, progs, rounding, fixed))
     return Kinematics(tuple(robot.joints), chosen.convention, chosen.offsets, tuple(out))
+
+
+CONVENTION = "dh"  # the body frames a form's kinematics are compiled in (the header's own sincos either way)
+NONE = "none"  # --frame none: no frames
+
+
+def kinematics_for(robot, names=None) -> Kinematics | None:
+    """The kinematics a form of `robot` carries: the frames `names` (default: the tip frame;
+    (NONE,): none, None returned), compiled once per robot and frames (model/memo.py)."""
+    names = tuple(names or ())
+    if NONE in names:
+        if len(names) > 1:
+            raise InputError(f" {','.join(names)}: 'none' stands alone (no frames)", "frame", names)
+        return None
+    if len(set(names)) != len(names):
+        raise InputError(f" {','.join(names)}: a frame given twice", "frame", names)
+
+    def make() -> Kinematics:
+        from .check import check
+
+        kin = compile_kinematics(robot, chosen_frames(robot, CONVENTION), list(names) or None)
+        kin.measured.update(check(robot, kin))  # every part within its bound, or an internal error
+        return kin
+
+    return once(robot, ("kinematics", names), make)

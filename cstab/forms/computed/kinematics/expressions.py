@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...parts import FRAME_PARTS
 from ..frames import Frames
 from ..program import Program, from_casadi
 from ..symbolic import Symbolic, _column, _sum, constant_matrix, mul
 from . import chain
 
-PARTS = ("pose", "jacobian", "jacobian_dot_qd")  # the header functions' names, cstab_<name>_<part>
+PARTS = tuple(FRAME_PARTS)  # the header functions' names, cstab_<name>_<part> (forms/parts.py)
 
 
 class Kinematic(Symbolic):

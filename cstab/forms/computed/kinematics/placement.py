@@ -56,7 +56,10 @@ def placement(robot, chosen: Frames, name: str) -> Frame:
     """The frame called `name` on its body, in the chosen body frames."""
     model = robot.model
     if not model.existFrame(name):
-        raise InputError(f"{robot.name} has no frame {name!r}; its frames: {', '.join(frame_names(robot))}")
+        from ....model.per_joint import suggest
+
+        raise InputError(f" {name!r}: {robot.name} has no such frame or link; "
+                         f"{suggest(name, frame_names(robot)[1:], 'frames')}", "frame", name)
     frame = model.frames[model.getFrameId(name)]
     body = int(frame.parentJoint) - 1
     rotation, translation = np.asarray(frame.placement.rotation), np.asarray(frame.placement.translation)
