@@ -21,10 +21,11 @@ from ..errors import InputError, PartError, UnsupportedReal
 from ..forms import load_families
 from ..forms import parts as registry
 from ..forms.reals import REALS as REAL_TYPES
-from .header import REALS, c_name, check_name, check_real, header_bytes, literal
+from .header import REALS, c_name, check_name, check_real, header_bytes, literal, register_frames
 
 __all__ = ["REALS", "c_name", "check_name", "check_parts", "default_parts", "generate", "header_bound",
-           "header_bytes", "header_loaded", "header_parts", "header_rounding", "literal", "operation_count", "register"]
+           "header_bytes", "header_loaded", "header_parts", "header_rounding", "literal", "operation_count", "register",
+           "register_frames"]
 
 _GENERATE = singledispatch(lambda form, *args: _unsupported(form))
 _OPERATIONS = singledispatch(lambda form, *args: _unsupported(form))
@@ -53,13 +54,19 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
     of `parts` (forms/parts.py; by default every part `real` has) and for the parts these are
     derived from. `interp` is a grid's."""
     check_real(real)
+    asked = parts
     parts = default_parts(real) if parts is None else parts
     check_parts(parts)
+    frames = tuple(p for p in registry.FRAME_PARTS if p in parts)
+    if asked is not None and frames and getattr(form, "kinematics", None) is None:
+        raise PartError(f" {','.join(frames)}: this {form.kind} form carries no frames; build it with --frame NAME "
+                        "(the tip frame by default)", value=frames)
+    parts = tuple(p for p in parts if p not in registry.FRAME_PARTS)
     unsupported = [p for p in parts if real not in registry.part(p).reals]
     if unsupported:
         raise PartError(f" {','.join(unsupported)}: not computed in {real}; use --real "
                         + " or ".join(registry.part(unsupported[0]).reals), value=tuple(unsupported))
-    parts = registry.closure(parts)
+    parts = registry.closure(parts) + frames
     load_families()
     name = check_name(name) if name else c_name(form.robot)
     text = _GENERATE(form, name, real, interp, filename, tuple(parts))
@@ -69,7 +76,7 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
         raise UnsupportedReal(": the loaded functions are float or double; use --real float or double", "payload")
     from . import loaded
 
-    loadable = tuple(p for p in parts if registry.part(p).loadable)
+    loadable = tuple(p for p in parts if p not in frames and registry.part(p).loadable)
     before, after = loaded.sections(
         form, name, real, loadable,
         lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
@@ -79,7 +86,7 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
 
 def default_parts(real: str) -> tuple[str, ...]:
     """The parts a header in `real` holds unless --parts says otherwise: every one it has."""
-    return tuple(p.name for p in registry.parts() if real in p.reals)
+    return tuple(p.name for p in registry.parts() if real in p.reals) + tuple(registry.FRAME_PARTS)
 
 
 def header_loaded(form, *, interp: str = "linear", real: str = "float") -> dict[str, np.ndarray] | None:
@@ -93,7 +100,7 @@ def header_loaded(form, *, interp: str = "linear", real: str = "float") -> dict[
 
 
 def check_parts(parts) -> None:
-    known = registry.names()
+    known = registry.names() + tuple(registry.FRAME_PARTS)
     unknown = [part for part in parts if part not in known]
     if unknown or not parts:
         raise InputError(f" {','.join(parts)}: choose among {', '.join(known)}", "parts")

@@ -170,12 +170,13 @@ def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int,
     return declaration, "\n".join(lines) + "\n"
 
 
-def wrap_helper(form: Form, p: str, P: str, real: str) -> str:
-    """The header's wrap of the periodic joints it reads (templates/wrap.c.in), or "" where it reads
-    none (and in fixed32, whose integer sincos wraps a turn exactly)."""
+def wrap_helper(form: Form, p: str, P: str, real: str, every: bool = False) -> str:
+    """The header's wrap of the periodic joints it reads (`every`: all of them, as its frames'
+    kinematics read every joint; templates/wrap.c.in), or "" where it reads none (and in fixed32,
+    whose integer sincos wraps a turn exactly)."""
     from ..forms.wrap import periodic_joints, wrap_of
 
-    joints = periodic_joints(form)
+    joints = [j for j, joint in enumerate(form.joints) if joint.periodic] if every else periodic_joints(form)
     if real == "fixed32" or not joints:
         return ""
     w = wrap_of(real)
@@ -268,9 +269,11 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     (forms/parts.py) whose dependencies `bodies` holds get their functions here, calling those."""
     p = f"cstab_{name}"
     P = f"CSTAB_{name.upper()}"
-    wrap = wrap_helper(form, p, P, real)
+    framed = bool(_FRAMES) and form.kinematics is not None and any(x in parts for x in registry.FRAME_PARTS)
+    wrap = wrap_helper(form, p, P, real, every=framed)
+    frames = _FRAMES[0](form, p, P, real, parts, bool(wrap), f"void {p}_sincos(" in grid, fracs) if framed else None
     bodies, part_bounds = derived_parts(form, p, real, interp, bodies, part_bounds, parts)
-    about = about + part_rows(form, part_bounds, bodies)
+    about = about + part_rows(form, part_bounds, bodies) + (frames.rows if frames else [])
     friction = form.provenance.friction
     bodies = dict(bodies)
     if friction is not None:
@@ -289,6 +292,10 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         about_part = _signature(part)[0].replace("{NAME}", name.upper()).replace("{name}", name)
         declarations.append(f"/* {about_part} */\n{signature(p, part, ';')}\n")
         definitions.append(f"{signature(p, part, '')}\n{{\n{body}}}\n")
+    if frames:
+        declarations += frames.declarations
+        definitions += frames.definitions
+        macros += frames.macros
     load = ""
     if payload is not None:
         load, declaration, check = payload_struct(p, name, real, payload)
@@ -311,7 +318,8 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         dof=form.dof, table_bytes=header_bytes(form, real), real=REAL_TYPES[real].c_type, parts=parts,
         joint_names=", ".join(c_string(n) for n in form.joint_names),
         lower=lower, upper=upper,
-        periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid + wrap, constants=constants, table=table,
+        periodic=c_list([int(j.periodic) for j in form.joints]), grid=grid + wrap + (frames.helpers if frames else ""),
+        constants=constants, table=table,
         robot_name=c_string(form.robot), urdf_sha256=c_string(form.sha256), state_declarations=state_declarations,
         state_definitions=state_definitions,
         payload=load,
@@ -321,6 +329,15 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     file = filename or f"{name}.h"  # the same header under another file name is the same header
     digest = hashlib.sha256(text.replace(file, "@FILE@").encode()).hexdigest()[:12].upper()
     return text.replace("@DIGEST@", digest)
+
+
+_FRAMES: list = []  # the one emitter of a form's frames (forms/computed/kinematics/c.py: sections)
+
+
+def register_frames(emitter) -> None:
+    """`emitter(form, p, P, real, parts, wrapped, has_sincos, fracs) -> FrameSections`: the C of
+    the frames a form carries (form.kinematics), in every family's header."""
+    _FRAMES[:] = [emitter]
 
 
 def derived_parts(form: Form, p: str, real: str, interp: str, bodies: dict[str, str],

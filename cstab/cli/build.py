@@ -259,7 +259,7 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
     name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
     from ..forms.computed.kinematics import kinematics_for
 
-    table.kinematics = kinematics_for(bot, out.frames)  # compiled once, in emit
+    table.kinematics = kinematics_for(bot, out.frames, table.kinematics_convention)  # memoised
     for note in table.notes:
         ctx.warn(note)
     if fmt == "c":

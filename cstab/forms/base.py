@@ -271,6 +271,12 @@ class Form(HasJoints, ABC):
 
     # --- the frames' kinematics (forms/parts.py FRAME_PARTS), computed as the header computes them ------
     @property
+    def kinematics_convention(self) -> str:
+        """The body frames (computed/frames.py) its frames' programs are compiled in: a computed
+        form's own (so that a fixed32 header has one binary point of q), else "dh"."""
+        return "dh"
+
+    @property
     def frame_names(self) -> list[str]:
         """The frames the form (and its header: CSTAB_<NAME>_FRAME_<FRAME>) carries, in index order."""
         return [] if self.kinematics is None else self.kinematics.names

@@ -277,13 +277,14 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
     return "\n".join(lines + after) + "\n"
 
 
-def _unused_arguments(form, part: str, used: set[int], trig: list[int]) -> list[str]:
-    """`(void)q;` and the like for the function's arguments its program does not read."""
+def _unused_arguments(form, part: str, used: set[int], trig: list[int], reads=None) -> list[str]:
+    """`(void)q;` and the like for the function's arguments its program does not read (`reads`:
+    the arguments it has; default the part's inputs)."""
     n = form.dof
     lines = []
     if not trig and not any(2 * i in used for i, j in enumerate(form.joints) if j.type == "prismatic"):
         lines.append("    (void)q;")
-    reads = registry.part(_base(part)).inputs
+    reads = registry.part(_base(part)).inputs if reads is None else reads
     inputs = [(what, start) for what, start in (("qd", 2 * n), ("qdd", 3 * n)) if what in reads]
     for what, start in inputs:
         if not any(start + i in used for i in range(n)):
@@ -317,7 +318,7 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=("t
 
     fmt = formats(form)
     p, P = f"cstab_{name}", name.upper()
-    parts = [part for part in registry.primitive() if part in parts]
+    asked, parts = parts, [part for part in registry.primitive() if part in parts]
     missing = [part for part in parts if part != "torque" and part not in form.parts]
     if missing:
         raise InputError(f"this computed form was written before cstab compiled its parts ({', '.join(missing)}): "
@@ -360,14 +361,19 @@ def generate_fixed(form: Computation, name: str, filename: str | None, parts=("t
     bodies = {part: fixed_body(form, part, p, plans[part], fmt) for part in parts}
     programs = [_program(form, part) for part in parts]
     trig = any(trig_joints(form, prog) for prog in programs)
-    angle = fmt.angle
-    helper = render("sincos_fixed32.c.in", p=p, frac=fmt.q, m=angle.m, K=angle.K, error=f"{angle.error:.2g}",
-                    two_pi=TWO_PI_Q30, s1=SIN_COEF[0], s2=SIN_COEF[1], s3=SIN_COEF[2], s4=SIN_COEF[3],
-                    c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4]) if trig else ""
+    helper = fixed_sincos(p, fmt) if trig else ""
     return skeleton(form, name, "fixed32", filename, title="computed inverse dynamics, 32-bit fixed point",
                     about=rows, interp="exact", evaluation=evaluation, grid=helper, bodies=bodies,
                     part_bounds=_own(form.certified_parts("fixed32")), macros=macros,
-                    fracs=(fmt.q, fmt.qd, fmt.qdd))
+                    fracs=(fmt.q, fmt.qd, fmt.qdd), parts=tuple(asked))
+
+
+def fixed_sincos(p: str, fmt) -> str:
+    """The fixed32 header's integer sincos (templates/sincos_fixed32.c.in) for q's binary point."""
+    angle = fmt.angle
+    return render("sincos_fixed32.c.in", p=p, frac=fmt.q, m=angle.m, K=angle.K, error=f"{angle.error:.2g}",
+                  two_pi=TWO_PI_Q30, s1=SIN_COEF[0], s2=SIN_COEF[1], s3=SIN_COEF[2], s4=SIN_COEF[3],
+                  c1=COS_COEF[0], c2=COS_COEF[1], c3=COS_COEF[2], c4=COS_COEF[3], c5=COS_COEF[4])
 
 
 def _array(part: str) -> str:
@@ -375,12 +381,14 @@ def _array(part: str) -> str:
     return registry.part(part).output.upper()
 
 
-def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
+def fixed_body(form, part: str, p: str, fixed, fmt, program: Program | None = None, targets=None,
+               reads=None) -> str:
     """cstab_<name>_<part>'s body in int32: the integer sincos of the angles its program reads, one
-    operation per line with its shifts (fixed.py's plan), the outputs in the array's binary point."""
+    operation per line with its shifts (fixed.py's plan), the outputs in the array's binary point.
+    A frame's part (kinematics/c.py) gives its `program`, output `targets` and arguments `reads`."""
     from .fixed import live
 
-    program = _program(form, part)
+    program = _program(form, part) if program is None else program
     names = _input_names(form)
     needed = live(program, fixed)
     used = set(np.flatnonzero(needed[: program.n_inputs]).tolist())
@@ -393,7 +401,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
         # the offset added in 64 bits: every int32 q gives its own angle, none overflows
         angle = f"q[{i}]" if offset == 0 else f"(int64_t)q[{i}] + INT64_C({offset})"
         lines += [f"    int32_t c{i}, s{i};", f"    {p}_sincos({angle}, &s{i}, &c{i});"]
-    lines += _unused_arguments(form, part, used, trig)
+    lines += _unused_arguments(form, part, used, trig, reads)
 
     def operand(k: int, shift: int = 0) -> str:
         if k < 0:
@@ -418,7 +426,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt) -> str:
             expr = (f"(int32_t)((uint32_t){left} {sign} (uint32_t){right})" if left and right else left if left else
                     f"(int32_t)(0u - (uint32_t){right})" if right and sign == "-" else right if right else "INT32_C(0)")
         lines.append(f"    const int32_t t{t} = {expr};")
-    targets, after = _targets(part, n)
+    targets, after = _targets(part, n) if targets is None else (targets, [])
     for target, k, gone in zip(targets, program.outputs.tolist(), fixed.out_dropped):
         if k == Program.ZERO or gone:
             lines.append(f"    {target} = 0;")

@@ -61,6 +61,10 @@ class Computation(Form):
     kind: ClassVar[str] = "compute"
 
     @property
+    def kinematics_convention(self) -> str:
+        return self.frames
+
+    @property
     def modes(self) -> tuple[str, ...]:
         """The real types every operation rounds to: double, float, and fixed32 (int32 with a
         binary point per value, fixed.py) where the robot has no fitted friction."""

@@ -130,9 +130,11 @@ CONVENTION = "dh"  # the body frames a form's kinematics are compiled in (the he
 NONE = "none"  # --frame none: no frames
 
 
-def kinematics_for(robot, names=None) -> Kinematics | None:
+def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematics | None:
     """The kinematics a form of `robot` carries: the frames `names` (default: the tip frame;
-    (NONE,): none, None returned), compiled once per robot and frames (model/memo.py)."""
+    (NONE,): none, None returned) in the body frames `convention` (form.kinematics_convention),
+    compiled and checked against Pinocchio (check.py) once per robot, frames and convention
+    (model/memo.py)."""
     names = tuple(names or ())
     if NONE in names:
         if len(names) > 1:
@@ -144,8 +146,8 @@ def kinematics_for(robot, names=None) -> Kinematics | None:
     def make() -> Kinematics:
         from .check import check
 
-        kin = compile_kinematics(robot, chosen_frames(robot, CONVENTION), list(names) or None)
+        kin = compile_kinematics(robot, chosen_frames(robot, convention), list(names) or None)
         kin.measured.update(check(robot, kin))  # every part within its bound, or an internal error
         return kin
 
-    return once(robot, ("kinematics", names), make)
+    return once(robot, ("kinematics", names, convention), make)

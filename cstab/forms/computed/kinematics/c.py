@@ -1,0 +1,194 @@
+"""The C of a form's frames: pose, Jacobian and J̇ q̇ in every header, one emitter for every family.
+
+Whatever the form (grid, plan, computed), its header's frames are the same programs (build.py),
+so this is the one emitter of their C, registered with cgen (`register_frames`, from the computed
+family's __init__.py) and called by the header skeleton for any form carrying `kinematics`. Per
+frame f (index 0 = the first --frame) and part, a static function of straight-line code (the
+computed form's own pieces, c.py: input names, the header's sincos of q + offset, operands; in
+int32 with fixed.py's plan for fixed32) and one public dispatcher per part:
+
+    void cstab_<name>_pose(int f, const real q[DOF], real T[16]);
+    void cstab_<name>_jacobian(int f, const real q[DOF], real J[6 * DOF]);
+    void cstab_<name>_jacobian_dot_qd(int f, const real q[DOF], const real qd[DOF], real a[6]);
+
+(an f outside 0 .. CSTAB_<NAME>_FRAMES - 1 writes zeros). A float or double header wraps its
+periodic joints first (the header's own wrap, forms/wrap.py), as Python's evaluation does
+(evaluate.py), so that both compute the same numbers. The header comment lists each frame and
+its certified bound per output row, rounded up: rotation rows [1], origin [m], Jacobian rows
+[m/s or rad/s per unit rate, |qd_j| <= 1], J̇ q̇ [m/s², rad/s²].
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ....cgen.header import SINCOS_OPERATIONS
+from ....errors import CstabError, UnsupportedReal
+from ....units import upward
+from ...parts import FRAME_PARTS
+from ..c import _input_names, _operand, _sincos, _unused_arguments, _used_inputs, fixed_body, trig_joints
+from ..program import C_OPERATORS, NEG, Program
+
+
+@dataclass
+class FrameSections:
+    """What the skeleton puts in a header for its frames."""
+
+    macros: str = ""  # CSTAB_<NAME>_FRAMES, the frames' enum, CSTAB_<NAME>_HAS_<PART>, fixed32 binary points
+    helpers: str = ""  # the static per-frame functions
+    declarations: list[str] = field(default_factory=list)
+    definitions: list[str] = field(default_factory=list)
+    rows: list[str] = field(default_factory=list)  # the header comment's rows
+
+
+def frame_macro(name: str) -> str:
+    """A frame name as the tail of a C macro: 'panda_hand_tcp' -> 'PANDA_HAND_TCP'."""
+    text = re.sub(r"[^0-9A-Za-z_]", "_", name).upper()
+    return "F" + text if text[:1].isdigit() else text
+
+
+def enum_names(kin) -> list[str]:
+    """Each frame's macro tail, made distinct (a second 'A_B' becomes 'A_B_2')."""
+    out: list[str] = []
+    for name in kin.names:
+        tail, k = frame_macro(name), 2
+        while tail in out:
+            tail, k = f"{frame_macro(name)}_{k}", k + 1
+        out.append(tail)
+    return out
+
+
+def operation_count(kin, f: int, part: str, real: str) -> dict[str, int]:
+    """Multiplications and additions of one call of frame f's `part`: its program, its sincos calls
+    and the angle offsets' additions."""
+    program = kin.frames[f].programs[part]
+    ops = program.counts()
+    joints = trig_joints(kin, program)
+    offsets = sum(1 for i in joints if kin.offsets[i] != 0.0)
+    return {"multiplications": ops["multiplications"] + len(joints) * SINCOS_OPERATIONS[real]["multiplications"],
+            "additions": ops["additions"] + offsets + len(joints) * SINCOS_OPERATIONS[real]["additions"]}
+
+
+def _targets(part: str, n: int) -> list[str]:
+    p = FRAME_PARTS[part]
+    return [f"{p.output}[{k}]" for k in range(p.size(n))]
+
+
+def _float_body(kin, program: Program, part: str, p: str, real: str) -> str:
+    """A frame's part in float or double: sincos of the angles it reads, one operation per line."""
+    names = _input_names(kin)
+    used = _used_inputs(program)
+    trig = trig_joints(kin, program)
+    lines = [line for i in trig for line in _sincos(kin, p, real, i)]
+    lines += _unused_arguments(kin, part, used, trig, FRAME_PARTS[part].inputs)
+    operand = _operand(program, names, real)
+    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
+        expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
+        lines.append(f"    const {p}_real t{t} = {expr};")
+    for target, k in zip(_targets(part, kin.dof), program.outputs.tolist()):
+        lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
+    return "\n".join(lines) + "\n"
+
+
+def _arguments(part: str, p: str, P: str, frame_index: bool) -> str:
+    fp = FRAME_PARTS[part]
+    args = [a.replace("R ", f"{p}_real ") for a in fp.arguments(f"{P}_DOF")]
+    return ", ".join(args if frame_index else args[1:])
+
+
+def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: bool, fracs=None) -> FrameSections:
+    """The frames' C for a header of `form` (its `kinematics`) in `real`: the parts of FRAME_PARTS
+    among `parts`; `wrapped`: the header wraps its periodic joints (p_wrapped); `has_sincos`: it
+    has its sincos already (else the frames bring it); `fracs`: a fixed32 header's binary points of
+    q, qd, qdd, which the frames' programs must share."""
+    kin = form.kinematics
+    wanted = [part for part in FRAME_PARTS if part in parts]
+    out = FrameSections()
+    if kin is None or not wanted:
+        return out
+    fmt = None
+    if real == "fixed32":
+        from ..fixed import formats
+
+        fmt = formats(kin)
+        if fracs is not None and (fmt.q, fmt.qd) != tuple(fracs[:2]):
+            raise CstabError(f"internal error: the frames' binary points of q, qd ({fmt.q}, {fmt.qd}) are not the "
+                             f"header's {tuple(fracs[:2])}")
+        for f in kin.frames:
+            missing = [part for part in wanted if part not in f.fixed]
+            if missing:
+                raise UnsupportedReal(f" fixed32: frame {f.frame.name}'s {', '.join(missing)} could overflow int32 "
+                                      "(no fixed-point plan); use --real float or double, or another --frame", "real")
+    tails = enum_names(kin)
+    n = kin.dof
+    macros = [f"#define {P}_FRAMES {len(kin.frames)} /* frames f = 0 .. {P}_FRAMES - 1 of the pose, jacobian and "
+              "jacobian_dot_qd */",
+              "enum { " + ", ".join(f"{P}_FRAME_{t} = {k}" for k, t in enumerate(tails)) + " };"]
+    macros += [f"#define {P}_HAS_{part.upper()} 1" for part in wanted]
+    helpers = []
+    for k, fk in enumerate(kin.frames):
+        for part in wanted:
+            program = fk.programs[part]
+            if fmt is None:
+                body = _float_body(kin, program, part, p, real)
+            else:
+                plan = fk.fixed[part]
+                body = fixed_body(kin, part, p, plan, fmt, program=program, targets=_targets(part, n),
+                                  reads=FRAME_PARTS[part].inputs)
+                macros.append(f"#define {P}_FRAME_{tails[k]}_{FRAME_PARTS[part].output}_FRAC {plan.out_frac} "
+                              f"/* {FRAME_PARTS[part].output}[] of frame {k} = integer * 2^-FRAC */")
+            helpers.append(f"static void {p}_{part}_{k}({_arguments(part, p, P, False)})\n{{\n{body}}}\n")
+    for part in wanted:
+        fp = FRAME_PARTS[part]
+        size = fp.size_text(f"{P}_DOF")
+        prelude = f"    {p}_real wrapped[{P}_DOF];\n    q = {p}_wrapped(q, wrapped);\n" if wrapped else ""
+        call = ", ".join([*fp.inputs, fp.output])
+        cases = "".join(f"    case {k}: {p}_{part}_{k}({call}); return;\n" for k in range(len(kin.frames)))
+        body = (f"{prelude}    switch (f) {{\n{cases}    default: break;\n    }}\n"
+                f"    {{\n        int k;\n        for (k = 0; k < {size}; ++k) {fp.output}[k] = 0;\n    }}\n")
+        about = fp.about.replace("{NAME}", P).replace("{name}", p)
+        out.declarations.append(f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\n"
+                                f"void {p}_{part}({_arguments(part, p, P, True)});\n")
+        out.definitions.append(f"void {p}_{part}({_arguments(part, p, P, True)})\n{{\n{body}}}\n")
+    out.macros = "\n".join(macros) + "\n"
+    trig = any(trig_joints(kin, fk.programs[part]) for fk in kin.frames for part in wanted)
+    sincos = ""
+    if trig and not has_sincos:
+        from ....resources import render
+        from ..c import fixed_sincos
+
+        sincos = render(f"sincos_{real}.c.in", p=p) if fmt is None else fixed_sincos(p, fmt)
+    out.helpers = sincos + "\n".join(helpers)
+    out.rows = rows(kin, real, wanted, tails, P)
+    return out
+
+
+def rows(kin, real: str, wanted, tails, P: str) -> list[str]:
+    """The header comment's rows: each frame, its operations, its certified bound per output row."""
+    n = kin.dof
+    out = [f"frames:       {len(kin.frames)}: " + ", ".join(wanted) + f" of frame f (cstab_<name>_<part>(f, ...)), "
+           "exact programs;",
+           f"              certified per row for {real} over the ranges and velocity bounds (the rounding and the",
+           "              model's snapped placements, derived, not sampled; rounded up):"]
+    for k, fk in enumerate(kin.frames):
+        ops = ", ".join(f"{part} {sum(operation_count(kin, k, part, real).values())}" for part in wanted)
+        out.append(f"  [{k}] {fk.frame.name} ({P}_FRAME_{tails[k]}): {ops} operations")
+        for part in wanted:
+            bound = np.asarray(fk.certified(part, real))
+            if part == "pose":
+                entries = bound.reshape(4, 4)
+                rot = ", ".join(upward(float(entries[r, :3].max())) for r in range(3))
+                org = ", ".join(f"{a} {upward(float(entries[r, 3]))}" for r, a in enumerate("xyz"))
+                out.append(f"    pose: rotation rows [1] {rot}; origin [m] {org}")
+            else:
+                per_row = fk.rows(part, real, n)
+                unit = "[m/s, rad/s per unit rate]" if part == "jacobian" else "[m/s², rad/s²]"
+                out.append(f"    {part} {unit}: " + ", ".join(
+                    f"{r} {upward(float(b))}" for r, b in zip(FRAME_PARTS[part].row_names(), per_row)))
+    out += ["              body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool",
+            "              offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,",
+            "              a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)"]
+    return out
