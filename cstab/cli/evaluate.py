@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, interp_option, load_option, no_payload_option, table_path_argument
+from .options import format_option, frame_option, interp_option, load_option, no_payload_option, table_path_argument
 
 
 GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part of the dynamics
@@ -19,15 +19,18 @@ GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part o
 def parse_quantity(ctx, param, value: str) -> str:
     """--quantity: a part's name (forms/parts.py), with - or _ (mass-matrix, mass_matrix), or gains."""
     from ..errors import UnknownPart
-    from ..forms.parts import part
+    from ..forms.parts import FRAME_PARTS, part
     from .options import part_name
 
     if part_name(value) == GAINS:
         return GAINS
+    if part_name(value) in FRAME_PARTS:
+        return part_name(value)
     try:
         return part(value).name
     except UnknownPart as exc:
-        raise click.BadParameter(f"{exc.detail.strip()} (or {GAINS}, of a table from `cstab gains`)") from None
+        raise click.BadParameter(f"{exc.detail.strip()}, or a frame's {', '.join(p.quantity for p in FRAME_PARTS.values())} "
+                                 f"(or {GAINS}, of a table from `cstab gains`)") from None
 
 
 def _vector(text: str | None, option: str, n: int) -> np.ndarray:
@@ -101,14 +104,19 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
                    "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
                    "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
-                   "n*n values a row, row-major. gains: K(q) of a table from `cstab gains`, n*2n values a row.")
+                   "n*n values a row, row-major. pose, jacobian, jacobian-dot-qd: a frame's 4x4 transform (16 "
+                   "values, row-major), 6 x n world-aligned Jacobian, J̇ q̇ (6) (--frame). gains: K(q) of a table "
+                   "from `cstab gains`, n*2n values a row.")
+@frame_option("With --quantity pose, jacobian or jacobian-dot-qd: the frame (its name, among those the form was "
+              "built with; default the first).")
 @load_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
              "optionally the inertia about the com [kg·m²]; a load outside the certified box warns.")
 @no_payload_option("eval takes no link: a form takes its load on the LINK it was built with (build --payload "
                    "LINK); give the load itself as --load MASS,CX,CY,CZ")
 @format_option(("csv", "json"))
 @library_errors
-def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, load, fmt: str) -> None:
+def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, frames, load,
+          fmt: str) -> None:
     """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
     per state, on stdout, under a header row of the joint names (ROW:COLUMN pairs for a matrix).
     The form's own C header computes them, compiled once for this host and cached (CSTAB_NATIVE=0,
@@ -122,6 +130,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
       cstab eval ur5.h5 --states states.csv --interp nearest
       cstab eval ur5_compute.h5 --q 0,-1,1,0,1,0 --mode float   # a computed form as a float header computes
       cstab eval ur5_tool.h5 --q 0,-1,1,0,1,0 --load 2,0,0,0.05  # built with --payload tool0: 2 kg on it
+      cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity pose --frame tool0   # 16 values: T row-major
     """
     from ..files.hdf5 import read
 
@@ -157,16 +166,38 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         if not t.payload_in_range(load):
             click.echo(f"warning: {t.payload.describe(load)}", err=True)
     part = quantity
-    if part == "torque":
+    from ..forms.parts import FRAME_PARTS
+
+    if frames and part not in FRAME_PARTS:
+        raise OptionError(f"--frame goes with --quantity {', '.join(p.quantity for p in FRAME_PARTS.values())}")
+    if part in FRAME_PARTS:
+        if len(frames) > 1:
+            raise OptionError(f"--frame {' --frame '.join(frames)}: eval evaluates one frame at a time")
+        if load is not None:
+            raise OptionError("--load: a frame's kinematics take no load")
+        frame = frames[0] if frames else None
+        values = t.jacobian_dot_qd(q, qd, frame, mode) if part == "jacobian_dot_qd" else getattr(t, part)(q, frame, mode)
+        columns = frame_columns(t.joint_names, part)
+    elif part == "torque":
         values = t.torque(q, qd, qdd, mode, load)
     else:
         values = t.part(part, q, qd, mode, load)
+    if part not in FRAME_PARTS:
+        columns = output_columns(t.joint_names, part)
     if fmt == "json":
         click.echo(json.dumps({"joints": t.joint_names, "interp": mode, "quantity": part, part: values.tolist()}))
     else:
         from ..files.columns import csv_text
 
-        click.echo(csv_text(output_columns(t.joint_names, part), values.reshape(len(values), -1)), nl=False)
+        click.echo(csv_text(columns, values.reshape(len(values), -1)), nl=False)
+
+
+def frame_columns(joints: list[str], part: str) -> list[str]:
+    """eval's CSV header of a frame's part: T[r][c] (row-major), ROW:JOINT of the Jacobian, vx..wz of J̇ q̇."""
+    from ..forms.parts import FRAME_PARTS
+
+    rows = FRAME_PARTS[part].row_names()
+    return [f"{r}:{j}" for r in rows for j in joints] if part == "jacobian" else rows
 
 
 def _gains(t, table: Path, quantity: str, q: np.ndarray, mode, fmt: str) -> bool:

@@ -38,11 +38,21 @@ def write(form: Form, path: Path, force: bool = False) -> None:
             _write_all(f, form)
 
 
+_FRAMES: list = []  # (write(group, kinematics), read(group, path, joints)) of the frames (computed/kinematics)
+
+
+def register_frames(write: Callable, read: Callable) -> None:
+    """How the frames a form carries (form.kinematics) are written into, and read from, the group `frames`."""
+    _FRAMES[:] = [(write, read)]
+
+
 def _write_all(f, form: Form) -> None:
-    """A form into a file or group: the common part, the family's, and a grid's or plan's payload
-    point forms, each laid out the same way in payload_basis/<j>."""
+    """A form into a file or group: the common part, the family's, its frames, and a grid's or
+    plan's payload point forms, each laid out the same way in payload_basis/<j>."""
     _write_common(f, form)
     _write_form.dispatch(type(form))(form, f)
+    if form.kinematics is not None:
+        _FRAMES[0][0](group(f, "frames"), form.kinematics)
     basis = form.payload_basis
     if basis is not None:
         g = group(f, "payload_basis")
@@ -280,6 +290,8 @@ def _read(f, path: Path) -> Form:
     common = {"provenance": provenance, "reference": j["reference"][()], "dropped": _dropped(f, joints),
               "tolerance": j["tolerance"][()], "tolerance_spec": str(f.attrs["tolerance"])}
     form = READERS[kind](f, path, common)
+    if "frames" in f:  # a file written before frames has none: form.kinematics stays None
+        form.kinematics = _FRAMES[0][1](f["frames"], path, joints)
     if "payload_basis" in f:
         from ..forms.payload import BASIS, PayloadBasis
 

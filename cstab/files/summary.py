@@ -42,7 +42,29 @@ def summary(form: Form) -> dict:
         pass
     if form.payload_basis is not None:
         out["payload"] = out.get("payload", {}) | _payload_basis(form)
+    if form.kinematics is not None:
+        _frames(form, out)
     return out
+
+
+def _frames(form: Form, out: dict) -> None:
+    """The frames a form carries (forms/parts.py FRAME_PARTS): `frames`, and each frame's parts under
+    `certified_error_parts` and `operations_parts` as '<part>:<frame>', by real type."""
+    kin = form.kinematics
+    frames, bounds, ops = [], {}, {}
+    for f, fk in enumerate(kin.frames):
+        name = fk.frame.name
+        body = "the base" if fk.frame.body < 0 else form.joints[fk.frame.body].name
+        frames.append({"index": f, "name": name, "joint": body,
+                       "measured": {part: kin.measured[name][part] for part in kin.measured.get(name, {})}})
+        for part in fk.programs:
+            key = f"{part}:{name}"
+            bounds[key] = {real: [float(x) for x in fk.rows(part, real, form.dof)] for real in kin.reals(f, part)}
+            ops[key] = kin.operations(f, part, "float")
+    out["frames"] = frames
+    out["certified_error_parts"] = out.get("certified_error_parts", {}) | bounds
+    if "operations_parts" in out:
+        out["operations_parts"] |= ops
 
 
 def payload_box(form: Form) -> dict:
@@ -196,7 +218,27 @@ def summary_text(form: Form) -> str:
     for d in form.dropped:
         lines.append(f"  {d.name:<22} {d.reason} " + _drop_note(form, d))
     return "\n".join(lines + _fit_lines(form, s) + _text.dispatch(type(form))(form, s) + _part_lines(form, s)
-                     + _basis_lines(form, s))
+                     + _basis_lines(form, s) + _frame_lines(s))
+
+
+def _frame_lines(s: dict) -> list[str]:
+    """Each frame: its index and body, its parts' operations (float) and largest certified bound per
+    row in double and float (derived), and the largest error measured against Pinocchio (double)."""
+    if "frames" not in s:
+        return []
+    lines = [f"frames   {len(s['frames'])} (cstab_<name>_pose(f, ...), _jacobian, _jacobian_dot_qd; --frame NAME "
+             "for others, --frame none for none):"]
+    for frame in s["frames"]:
+        lines.append(f"  [{frame['index']}] {frame['name']} (on {frame['joint']}): operations (float), largest "
+                     "certified bound per row, derived (double | float), and measured against Pinocchio at seeded "
+                     "states (double):")
+        for part, measured in frame["measured"].items():
+            key = f"{part}:{frame['name']}"
+            count = sum(s.get("operations_parts", {}).get(key, {}).values())
+            b = s["certified_error_parts"][key]
+            lines.append(f"      {part:<16} {count:>7,}   {upward(max(b['double']))} | {upward(max(b['float']))} "
+                         f"[{registry.FRAME_PARTS[part].unit}], measured {measured:.2g}")
+    return lines
 
 
 def _basis_lines(form: Form, s: dict) -> list[str]:

@@ -331,7 +331,7 @@ class FramePart:
     inputs: tuple[str, ...]  # of ("q", "qd"), after the frame index f
     output: str  # the C array it writes
     shape: Callable[[int], tuple[int, ...]]  # n joints -> the shape of its value at one state
-    unit: str  # of its rows' bounds
+    unit: str  # of its rows' bounds, as printed within [...]
 
     @property
     def quantity(self) -> str:
@@ -358,12 +358,12 @@ class FramePart:
 FRAME_PARTS = {p.name: p for p in (
     FramePart("pose", "Frame f's pose at q: the 4x4 homogeneous transform from the frame to the base, row-major\n"
               "   (T[0..2][0..2] its rotation [1], T[0..2][3] its origin [m], the last row 0 0 0 1).",
-              ("q",), "T", lambda n: (4, 4), "[1] rotation, [m] position"),
+              ("q",), "T", lambda n: (4, 4), "1 rotation, m origin"),
     FramePart("jacobian", "Frame f's Jacobian at q, 6 x DOF row-major: rows vx vy vz [m/s] wx wy wz [rad/s] per unit\n"
               "   joint rate, world-aligned axes at the frame's origin (Pinocchio's LOCAL_WORLD_ALIGNED,\n"
               "   libfranka's zeroJacobian).",
-              ("q",), "J", lambda n: (6, n), "[m/s or rad/s] per row, |qd_j| <= 1"),
+              ("q",), "J", lambda n: (6, n), "m/s or rad/s per unit rate, per row: sum_j |dJ_ij|"),
     FramePart("jacobian_dot_qd", "J̇ q̇ of frame f at (q, qd): its classical acceleration at q̈ = 0 in the Jacobian's\n"
               "   axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).",
-              ("q", "qd"), "a", lambda n: (6,), "[m/s², rad/s²]"),
+              ("q", "qd"), "a", lambda n: (6,), "m/s², rad/s²"),
 )}

@@ -106,6 +106,16 @@ class Kinematics(HasJoints):
                                  if real != "fixed32" or part in f.fixed}
         return out
 
+    def operations(self, f: int, part: str, real: str = "float") -> dict[str, int]:
+        """Multiplications and additions of one call of the header's frame f `part` (c.py)."""
+        from .c import operation_count
+
+        return operation_count(self, f, part, real)
+
+    def reals(self, f: int, part: str) -> tuple[str, ...]:
+        """The real types frame f's `part` has a header function and a derived bound in."""
+        return ("double", "float") + (("fixed32",) if part in self.frames[f].fixed else ())
+
     def counts(self) -> dict[str, dict[str, dict[str, int]]]:
         """Frame -> part -> operations of its program (multiplications, additions)."""
         return {f.frame.name: {part: prog.counts() for part, prog in f.programs.items()} for f in self.frames}
