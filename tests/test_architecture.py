@@ -274,8 +274,9 @@ def test_each_folder_reads_only_the_folders_the_architecture_document_lists():
                 broken.append((name, target))
                 continue
             allowed = READS.get(here, set())
-            family_writer = (here == "forms" and path.parent.parent.name == "forms" and path.name in WRITERS
-                             and there in ("cgen", "files"))
+            # a family's writers, and those of a family's own sub-package (computed/kinematics/: the frames)
+            family_writer = (here == "forms" and "forms" in (path.parent.parent.name, path.parent.parent.parent.name)
+                             and path.name in WRITERS and there in ("cgen", "files"))
             header_reader = name in ("cstab.forms.choose", "cstab.forms.native") and there == "cgen"
             if there not in allowed and not family_writer and not header_reader:
                 broken.append((name, target))

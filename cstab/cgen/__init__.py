@@ -21,7 +21,15 @@ from ..errors import InputError, PartError, UnsupportedReal
 from ..forms import load_families
 from ..forms import parts as registry
 from ..forms.reals import REALS as REAL_TYPES
-from .header import REALS, c_name, check_name, check_real, header_bytes, literal, register_frames
+from .header import (
+    REALS,
+    c_name,
+    check_name,
+    check_real,
+    header_bytes,
+    literal,
+    register_frames,
+)
 
 __all__ = ["REALS", "c_name", "check_name", "check_parts", "default_parts", "generate", "header_bound",
            "header_bytes", "header_loaded", "header_parts", "header_rounding", "literal", "operation_count", "register",

@@ -226,8 +226,9 @@ def _frame_lines(s: dict) -> list[str]:
     row in double and float (derived), and the largest error measured against Pinocchio (double)."""
     if "frames" not in s:
         return []
-    lines = [f"frames   {len(s['frames'])} (cstab_<name>_pose(f, ...), _jacobian, _jacobian_dot_qd; --frame NAME "
-             "for others, --frame none for none):"]
+    head = (f"frames   {len(s['frames'])} (cstab_<name>_pose(f, ...), _jacobian, _jacobian_dot_qd; --frame NAME "
+            "for others, --frame none for none):")
+    lines = [head]
     for frame in s["frames"]:
         lines.append(f"  [{frame['index']}] {frame['name']} (on {frame['joint']}): operations (float), largest "
                      "certified bound per row, derived (double | float), and measured against Pinocchio at seeded "

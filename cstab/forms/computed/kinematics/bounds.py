@@ -34,7 +34,8 @@ from ..compile import input_errors
 from ..computation import UNIT_ROUNDOFF
 from ..fixed import Fixed, formats, inputs_of, plan
 from ..frames import EPS, Frames
-from ..program import Program, rounding_bound as flat_bound
+from ..program import Program
+from ..program import rounding_bound as flat_bound
 from ..rounding import ROOT3, Ball, Balls, Rounding
 from ..symbolic import input_box
 from . import chain

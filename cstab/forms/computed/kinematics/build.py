@@ -19,7 +19,8 @@ from ....errors import CstabError, InputError
 from ....model.memo import once
 from ....model.robots import HasJoints
 from ..fixed import Fixed
-from ..frames import Frames, frames as chosen_frames
+from ..frames import Frames
+from ..frames import frames as chosen_frames
 from ..program import Program
 from . import bounds
 from .expressions import PARTS, programs

@@ -29,7 +29,15 @@ from ....cgen.header import SINCOS_OPERATIONS
 from ....errors import CstabError, UnsupportedReal
 from ....units import upward
 from ...parts import FRAME_PARTS
-from ..c import _input_names, _operand, _sincos, _unused_arguments, _used_inputs, fixed_body, trig_joints
+from ..c import (
+    _input_names,
+    _operand,
+    _sincos,
+    _unused_arguments,
+    _used_inputs,
+    fixed_body,
+    trig_joints,
+)
 from ..program import C_OPERATORS, NEG, Program
 
 
@@ -124,8 +132,9 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
                                       "(no fixed-point plan); use --real float or double, or another --frame", "real")
     tails = enum_names(kin)
     n = kin.dof
-    macros = [f"#define {P}_FRAMES {len(kin.frames)} /* frames f = 0 .. {P}_FRAMES - 1 of the pose, jacobian and "
-              "jacobian_dot_qd */",
+    count = (f"#define {P}_FRAMES {len(kin.frames)} /* frames f = 0 .. {P}_FRAMES - 1 of the pose, jacobian and "
+             "jacobian_dot_qd */")
+    macros = [count,
               "enum { " + ", ".join(f"{P}_FRAME_{t} = {k}" for k, t in enumerate(tails)) + " };"]
     macros += [f"#define {P}_HAS_{part.upper()} 1" for part in wanted]
     helpers = []
@@ -169,7 +178,7 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
 def rows(kin, real: str, wanted, tails, P: str) -> list[str]:
     """The header comment's rows: each frame, its operations, its certified bound per output row."""
     n = kin.dof
-    out = [f"frames:       {len(kin.frames)}: " + ", ".join(wanted) + f" of frame f (cstab_<name>_<part>(f, ...)), "
+    out = [f"frames:       {len(kin.frames)}: " + ", ".join(wanted) + " of frame f (cstab_<name>_<part>(f, ...)), "
            "exact programs;",
            f"              certified per row for {real} over the ranges and velocity bounds (the rounding and the",
            "              model's snapped placements, derived, not sampled; rounded up):"]

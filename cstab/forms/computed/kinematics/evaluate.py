@@ -15,13 +15,12 @@ import numpy as np
 from .. import fixed as fixed_point
 from ..sincos import header_sincos
 from ..symbolic import inputs
-from .build import Kinematics
 
 SHAPES = {"pose": lambda n: (4, 4), "jacobian": lambda n: (6, n), "jacobian_dot_qd": lambda n: (6,)}
 
 
-def evaluate(kin: Kinematics, f: int | str, part: str, q, qd=None, real: str = "double") -> np.ndarray:
-    """`part` of frame f (its number or name) at joint positions q (N, n) [rad or m] and, for
+def evaluate(kin, f: int | str, part: str, q, qd=None, real: str = "double") -> np.ndarray:
+    """`part` of frame f (of `kin`, a build.Kinematics) (its number or name) at joint positions q (N, n) [rad or m] and, for
     J̇ q̇, velocities qd (N, n) [rad/s or m/s], as the `real` header computes it."""
     frame = kin.frames[kin.index(f) if isinstance(f, str) else f]
     program = frame.programs[part]
