@@ -1,4 +1,4 @@
-"""Golden headers of every kind (grid nearest/linear/cubic, plan, computed; float and double), each
+"""Golden headers of every kind (grid nearest/linear/cubic, plan, computed; float and double; with the tip frame's pose, Jacobian and J̇ q̇), each
 the reviewed text (UPDATE_GOLDEN=1 rewrites it) and each compiled as strict C99 and as C++17 and
 run against the form it was generated from, as cantools compiles its generated-C goldens.
 
@@ -8,6 +8,7 @@ a hash of the text) differ in their last digits between machines, never in what 
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 import re
@@ -20,6 +21,7 @@ from conftest import robot, table
 
 from cstab.cgen import generate
 from cstab.forms.computed.compile import compile_computation
+from cstab.forms.computed.kinematics import kinematics_for
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
@@ -36,10 +38,14 @@ LAST_BITS = {"float": 2.5e-7, "double": 1e-14, "fixed32": 0.0}  # relative; and 
 
 @functools.cache
 def form(kind: str):
+    """rod3's form of `kind`, carrying the tip frame as `cstab build` makes it (a copy: conftest's grid stays frameless)."""
     r = robot("rod3")
     if kind == "grid":
-        return table("rod3", ("8",), "0.1%")
-    return compile_plan(r, Target.parse("1%")) if kind == "plan" else compile_computation(r, Target.parse("0"))  # exact: RNEA itself
+        made = copy.copy(table("rod3", ("8",), "0.1%"))
+    else:
+        made = compile_plan(r, Target.parse("1%")) if kind == "plan" else compile_computation(r, Target.parse("0"))  # exact
+    made.kinematics = kinematics_for(r, (), made.kinematics_convention)
+    return made
 
 
 CASES = [("grid", interp, real) for interp in ("nearest", "linear", "cubic") for real in ("float", "double")]

@@ -30,6 +30,16 @@
  *     theta1 3.11e-05, theta2 8.99e-06, theta3 2.97e-06
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 8.78e-06, theta2 2.85e-06, theta3 9.52e-07
+ * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
+ *               certified per row for fixed32 over the ranges and velocity bounds (the rounding and the
+ *               model's snapped placements, derived, not sampled; rounded up):
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 172 operations
+ *     pose: rotation rows [1] 1.22e-07, 1.22e-07, 8.32e-08; origin [m] x 4.63e-08, y 4.63e-08, z 2.62e-08
+ *     jacobian [m/s, rad/s per unit rate]: vx 8.79e-08, vy 8.79e-08, vz 2.71e-07, wx 4.44e-08, wy 4.44e-08, wz 4.2e-09
+ *     jacobian_dot_qd [m/s², rad/s²]: vx 2.82e-05, vy 2.82e-05, vz 1.92e-05, wx 1.81e-05, wy 1.81e-05, wz 1.51e-05
+ *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
+ *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
+ *               a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -46,12 +56,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_122619367B77)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_44357CD18AC0)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_122619367B77 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_44357CD18AC0 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -84,6 +94,14 @@ extern "C" {
 #define CSTAB_ROD3_POW2(frac) ((frac) >= 0 ? (double)(1LL << ((frac) >= 0 ? (frac) : 0)) : 1.0 / (double)(1LL << ((frac) >= 0 ? 0 : -(frac)))) /* 2^frac, exact; a FRAC may be < 0 */
 #define CSTAB_ROD3_TO_FIXED(x, frac) ((int32_t)((x) * CSTAB_ROD3_POW2(frac) + ((x) < 0 ? -0.5 : 0.5))) /* hosts */
 #define CSTAB_ROD3_FROM_FIXED(v, frac) ((double)(v) / CSTAB_ROD3_POW2(frac)) /* hosts */
+#define CSTAB_ROD3_FRAMES 1 /* frames f = 0 .. CSTAB_ROD3_FRAMES - 1 of the pose, jacobian and jacobian_dot_qd */
+enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
+#define CSTAB_ROD3_HAS_POSE 1
+#define CSTAB_ROD3_HAS_JACOBIAN 1
+#define CSTAB_ROD3_HAS_JACOBIAN_DOT_QD 1
+#define CSTAB_ROD3_FRAME_LINK3_T_FRAC 28 /* T[] of frame 0 = integer * 2^-FRAC */
+#define CSTAB_ROD3_FRAME_LINK3_J_FRAC 28 /* J[] of frame 0 = integer * 2^-FRAC */
+#define CSTAB_ROD3_FRAME_LINK3_a_FRAC 21 /* a[] of frame 0 = integer * 2^-FRAC */
 
 typedef int32_t cstab_rod3_real;
 
@@ -122,6 +140,22 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
    so C qd = c and C + C^T = dM/dt. */
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
+
+/* Frame f's pose at q: the 4x4 homogeneous transform from the frame to the base, row-major
+   (T[0..2][0..2] its rotation [1], T[0..2][3] its origin [m], the last row 0 0 0 1).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_pose(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16]);
+
+/* Frame f's Jacobian at q, 6 x DOF row-major: rows vx vy vz [m/s] wx wy wz [rad/s] per unit
+   joint rate, world-aligned axes at the frame's origin (Pinocchio's LOCAL_WORLD_ALIGNED,
+   libfranka's zeroJacobian).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF]);
+
+/* J̇ q̇ of frame f at (q, qd): its classical acceleration at q̈ = 0 in the Jacobian's
+   axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6]);
 
 /* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
    every bounded joint within its range (dropped ones too), any int32 angle of a periodic joint (its sincos wraps exactly),
@@ -180,6 +214,211 @@ static inline void cstab_rod3_sincos(int64_t x, int32_t *s, int32_t *c)
     case 2: *s = -sr; *c = -cr; break;
     default: *s = -cr; *c = sr; break;
     }
+}
+static void cstab_rod3_pose_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16])
+{
+    int32_t c0, s0;
+    cstab_rod3_sincos((int64_t)q[0] + INT64_C(421657428), &s0, &c0);
+    int32_t c1, s1;
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
+    int32_t c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+    const int32_t t0 = (int32_t)(((int64_t)c0 * c1) >> 30);
+    const int32_t t1 = (int32_t)(((int64_t)t0 * s2) >> 30);
+    const int32_t t2 = (int32_t)(((int64_t)c0 * s1) >> 30);
+    const int32_t t3 = (int32_t)(((int64_t)t2 * c2) >> 30);
+    const int32_t t4 = (int32_t)((uint32_t)(t1 >> 1) + (uint32_t)(t3 >> 1));
+    const int32_t t5 = (int32_t)(0u - (uint32_t)t4);
+    const int32_t t6 = (int32_t)(((int64_t)t0 * c2) >> 30);
+    const int32_t t7 = (int32_t)(((int64_t)t2 * s2) >> 30);
+    const int32_t t8 = (int32_t)((uint32_t)(t6 >> 1) - (uint32_t)(t7 >> 1));
+    const int32_t t9 = (int32_t)(((int64_t)INT32_C(858993459) * s0) >> 30);
+    const int32_t t10 = (int32_t)((uint32_t)(t0 >> 1) + (uint32_t)(t9 >> 5));
+    const int32_t t11 = (int32_t)(((int64_t)s0 * c1) >> 30);
+    const int32_t t12 = (int32_t)(((int64_t)t11 * s2) >> 30);
+    const int32_t t13 = (int32_t)(((int64_t)s0 * s1) >> 30);
+    const int32_t t14 = (int32_t)(((int64_t)t13 * c2) >> 30);
+    const int32_t t15 = (int32_t)((uint32_t)(t12 >> 1) + (uint32_t)(t14 >> 1));
+    const int32_t t16 = (int32_t)(0u - (uint32_t)t15);
+    const int32_t t17 = (int32_t)(0u - (uint32_t)c0);
+    const int32_t t18 = (int32_t)(((int64_t)t11 * c2) >> 30);
+    const int32_t t19 = (int32_t)(((int64_t)t13 * s2) >> 30);
+    const int32_t t20 = (int32_t)((uint32_t)(t18 >> 1) - (uint32_t)(t19 >> 1));
+    const int32_t t21 = (int32_t)(((int64_t)INT32_C(858993459) * c0) >> 30);
+    const int32_t t22 = (int32_t)((uint32_t)(t11 >> 1) - (uint32_t)(t21 >> 5));
+    const int32_t t23 = (int32_t)(((int64_t)c1 * c2) >> 30);
+    const int32_t t24 = (int32_t)(((int64_t)s1 * s2) >> 30);
+    const int32_t t25 = (int32_t)((uint32_t)(t23 >> 1) - (uint32_t)(t24 >> 1));
+    const int32_t t26 = (int32_t)(((int64_t)s1 * c2) >> 30);
+    const int32_t t27 = (int32_t)(((int64_t)c1 * s2) >> 30);
+    const int32_t t28 = (int32_t)((uint32_t)(t26 >> 1) + (uint32_t)(t27 >> 1));
+    const int32_t t29 = (int32_t)((uint32_t)INT32_C(268435456) + (uint32_t)(s1 >> 1));
+    T[0] = (t5 >> 1);
+    T[1] = (s0 >> 2);
+    T[2] = (t8 >> 1);
+    T[3] = (t10 >> 1);
+    T[4] = (t16 >> 1);
+    T[5] = (t17 >> 2);
+    T[6] = (t20 >> 1);
+    T[7] = (t22 >> 1);
+    T[8] = (t25 >> 1);
+    T[9] = 0;
+    T[10] = (t28 >> 1);
+    T[11] = (t29 >> 1);
+    T[12] = 0;
+    T[13] = 0;
+    T[14] = 0;
+    T[15] = INT32_C(268435456);
+}
+
+static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    int32_t c0, s0;
+    cstab_rod3_sincos((int64_t)q[0] + INT64_C(421657428), &s0, &c0);
+    int32_t c1, s1;
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
+    const int32_t t0 = (int32_t)(((int64_t)s0 * c1) >> 30);
+    const int32_t t1 = (int32_t)(((int64_t)INT32_C(858993459) * c0) >> 30);
+    const int32_t t2 = (int32_t)((uint32_t)(t0 >> 1) - (uint32_t)(t1 >> 5));
+    const int32_t t3 = (int32_t)(0u - (uint32_t)t2);
+    const int32_t t4 = (int32_t)(((int64_t)c0 * s1) >> 30);
+    const int32_t t5 = (int32_t)(0u - (uint32_t)t4);
+    const int32_t t6 = (int32_t)(((int64_t)c0 * c1) >> 30);
+    const int32_t t7 = (int32_t)(((int64_t)INT32_C(858993459) * s0) >> 30);
+    const int32_t t8 = (int32_t)((uint32_t)(t6 >> 1) + (uint32_t)(t7 >> 5));
+    const int32_t t9 = (int32_t)(((int64_t)s0 * s1) >> 30);
+    const int32_t t10 = (int32_t)(0u - (uint32_t)t9);
+    const int32_t t11 = (int32_t)(((int64_t)s0 * t2) >> 30);
+    const int32_t t12 = (int32_t)(((int64_t)c0 * t8) >> 30);
+    const int32_t t13 = (int32_t)((uint32_t)(t11 >> 1) + (uint32_t)(t12 >> 1));
+    const int32_t t14 = (int32_t)((uint32_t)(t2 >> 1) - (uint32_t)(t0 >> 2));
+    const int32_t t15 = (int32_t)(((int64_t)s0 * t14) >> 30);
+    const int32_t t16 = (int32_t)(((int64_t)c0 * t7) >> 30);
+    const int32_t t17 = (int32_t)((uint32_t)t15 + (uint32_t)(t16 >> 6));
+    const int32_t t18 = (int32_t)(0u - (uint32_t)c0);
+    J[0] = (t3 >> 1);
+    J[1] = (t5 >> 2);
+    J[2] = 0;
+    J[3] = (t8 >> 1);
+    J[4] = (t10 >> 2);
+    J[5] = 0;
+    J[6] = 0;
+    J[7] = t13;
+    J[8] = t17;
+    J[9] = 0;
+    J[10] = (s0 >> 2);
+    J[11] = (s0 >> 2);
+    J[12] = 0;
+    J[13] = (t18 >> 2);
+    J[14] = (t18 >> 2);
+    J[15] = INT32_C(268435456);
+    J[16] = 0;
+    J[17] = 0;
+}
+
+static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6])
+{
+    int32_t c0, s0;
+    cstab_rod3_sincos((int64_t)q[0] + INT64_C(421657428), &s0, &c0);
+    int32_t c1, s1;
+    cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
+    int32_t c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+    const int32_t t0 = (int32_t)(((int64_t)c0 * c1) >> 30);
+    const int32_t t1 = (int32_t)(((int64_t)t0 * c2) >> 30);
+    const int32_t t2 = (int32_t)(((int64_t)c0 * s1) >> 30);
+    const int32_t t3 = (int32_t)(((int64_t)t2 * s2) >> 30);
+    const int32_t t4 = (int32_t)((uint32_t)(t1 >> 1) - (uint32_t)(t3 >> 1));
+    const int32_t t5 = (int32_t)(((int64_t)c2 * qd[1]) >> 30);
+    const int32_t t6 = (int32_t)(((int64_t)qd[2] * t5) >> 30);
+    const int32_t t7 = (int32_t)(((int64_t)c1 * qd[0]) >> 30);
+    const int32_t t8 = (int32_t)(((int64_t)qd[1] * t7) >> 30);
+    const int32_t t9 = (int32_t)(((int64_t)s2 * t8) >> 30);
+    const int32_t t10 = (int32_t)(((int64_t)s1 * qd[0]) >> 30);
+    const int32_t t11 = (int32_t)(((int64_t)qd[1] * t10) >> 30);
+    const int32_t t12 = (int32_t)(((int64_t)c2 * t11) >> 30);
+    const int32_t t13 = (int32_t)((uint32_t)(t9 >> 1) + (uint32_t)(t12 >> 1));
+    const int32_t t14 = (int32_t)(((int64_t)c2 * t10) >> 30);
+    const int32_t t15 = (int32_t)(((int64_t)s2 * t7) >> 30);
+    const int32_t t16 = (int32_t)((uint32_t)(t14 >> 1) + (uint32_t)(t15 >> 1));
+    const int32_t t17 = (int32_t)(((int64_t)qd[2] * t16) >> 30);
+    const int32_t t18 = (int32_t)((uint32_t)(t13 >> 1) + (uint32_t)(t17 >> 1));
+    const int32_t t19 = (int32_t)(((int64_t)INT32_C(858993459) * t18) >> 29);
+    const int32_t t20 = (int32_t)((uint32_t)t6 - (uint32_t)(t19 >> 3));
+    const int32_t t21 = (int32_t)(((int64_t)c2 * t7) >> 30);
+    const int32_t t22 = (int32_t)(((int64_t)s2 * t10) >> 30);
+    const int32_t t23 = (int32_t)((uint32_t)(t21 >> 1) - (uint32_t)(t22 >> 1));
+    const int32_t t24 = (int32_t)(((int64_t)t23 * t7) >> 30);
+    const int32_t t25 = (int32_t)((uint32_t)(qd[1] >> 1) + (uint32_t)(qd[2] >> 1));
+    const int32_t t26 = (int32_t)(((int64_t)INT32_C(858993459) * t16) >> 30);
+    const int32_t t27 = (int32_t)((uint32_t)t5 - (uint32_t)(t26 >> 3));
+    const int32_t t28 = (int32_t)(((int64_t)t25 * t27) >> 30);
+    const int32_t t29 = (int32_t)((uint32_t)(t24 >> 1) + (uint32_t)(t28 >> 1));
+    const int32_t t30 = (int32_t)((uint32_t)(t20 >> 2) - (uint32_t)t29);
+    const int32_t t31 = (int32_t)(((int64_t)t4 * t30) >> 30);
+    const int32_t t32 = (int32_t)(((int64_t)t0 * s2) >> 30);
+    const int32_t t33 = (int32_t)(((int64_t)t2 * c2) >> 30);
+    const int32_t t34 = (int32_t)((uint32_t)(t32 >> 1) + (uint32_t)(t33 >> 1));
+    const int32_t t35 = (int32_t)(((int64_t)s2 * qd[1]) >> 30);
+    const int32_t t36 = (int32_t)(((int64_t)INT32_C(858993459) * t23) >> 30);
+    const int32_t t37 = (int32_t)((uint32_t)t35 + (uint32_t)(t36 >> 3));
+    const int32_t t38 = (int32_t)(((int64_t)t25 * t37) >> 30);
+    const int32_t t39 = (int32_t)(((int64_t)t16 * t7) >> 30);
+    const int32_t t40 = (int32_t)((uint32_t)(t38 >> 1) + (uint32_t)(t39 >> 1));
+    const int32_t t41 = (int32_t)(((int64_t)qd[2] * t35) >> 30);
+    const int32_t t42 = (int32_t)(((int64_t)c2 * t8) >> 30);
+    const int32_t t43 = (int32_t)(((int64_t)s2 * t11) >> 30);
+    const int32_t t44 = (int32_t)((uint32_t)(t42 >> 1) - (uint32_t)(t43 >> 1));
+    const int32_t t45 = (int32_t)(((int64_t)qd[2] * t23) >> 30);
+    const int32_t t46 = (int32_t)((uint32_t)(t44 >> 1) + (uint32_t)(t45 >> 1));
+    const int32_t t47 = (int32_t)(((int64_t)INT32_C(858993459) * t46) >> 29);
+    const int32_t t48 = (int32_t)((uint32_t)t41 + (uint32_t)(t47 >> 3));
+    const int32_t t49 = (int32_t)((uint32_t)t40 - (uint32_t)(t48 >> 2));
+    const int32_t t50 = (int32_t)(((int64_t)t34 * t49) >> 30);
+    const int32_t t51 = (int32_t)((uint32_t)(t31 >> 1) - (uint32_t)(t50 >> 1));
+    const int32_t t52 = (int32_t)(((int64_t)t16 * t27) >> 30);
+    const int32_t t53 = (int32_t)(((int64_t)t23 * t37) >> 30);
+    const int32_t t54 = (int32_t)((uint32_t)(t52 >> 1) - (uint32_t)(t53 >> 1));
+    const int32_t t55 = (int32_t)((uint32_t)(t11 >> 2) + (uint32_t)t54);
+    const int32_t t56 = (int32_t)(((int64_t)s0 * t55) >> 30);
+    const int32_t t57 = (int32_t)((uint32_t)(t51 >> 1) + (uint32_t)(t56 >> 3));
+    const int32_t t58 = (int32_t)(((int64_t)s0 * c1) >> 30);
+    const int32_t t59 = (int32_t)(((int64_t)t58 * c2) >> 30);
+    const int32_t t60 = (int32_t)(((int64_t)s0 * s1) >> 30);
+    const int32_t t61 = (int32_t)(((int64_t)t60 * s2) >> 30);
+    const int32_t t62 = (int32_t)((uint32_t)(t59 >> 1) - (uint32_t)(t61 >> 1));
+    const int32_t t63 = (int32_t)(((int64_t)t62 * t30) >> 30);
+    const int32_t t64 = (int32_t)(((int64_t)t58 * s2) >> 30);
+    const int32_t t65 = (int32_t)(((int64_t)t60 * c2) >> 30);
+    const int32_t t66 = (int32_t)((uint32_t)(t64 >> 1) + (uint32_t)(t65 >> 1));
+    const int32_t t67 = (int32_t)(((int64_t)t66 * t49) >> 30);
+    const int32_t t68 = (int32_t)((uint32_t)(t63 >> 1) - (uint32_t)(t67 >> 1));
+    const int32_t t69 = (int32_t)(((int64_t)c0 * t55) >> 30);
+    const int32_t t70 = (int32_t)((uint32_t)(t68 >> 1) - (uint32_t)(t69 >> 3));
+    const int32_t t71 = (int32_t)(((int64_t)s1 * c2) >> 30);
+    const int32_t t72 = (int32_t)(((int64_t)c1 * s2) >> 30);
+    const int32_t t73 = (int32_t)((uint32_t)(t71 >> 1) + (uint32_t)(t72 >> 1));
+    const int32_t t74 = (int32_t)(((int64_t)t73 * t30) >> 30);
+    const int32_t t75 = (int32_t)(((int64_t)c1 * c2) >> 30);
+    const int32_t t76 = (int32_t)(((int64_t)s1 * s2) >> 30);
+    const int32_t t77 = (int32_t)((uint32_t)(t75 >> 1) - (uint32_t)(t76 >> 1));
+    const int32_t t78 = (int32_t)(((int64_t)t77 * t49) >> 30);
+    const int32_t t79 = (int32_t)((uint32_t)(t74 >> 1) + (uint32_t)(t78 >> 1));
+    const int32_t t80 = (int32_t)(((int64_t)t4 * t46) >> 30);
+    const int32_t t81 = (int32_t)(((int64_t)t34 * t18) >> 30);
+    const int32_t t82 = (int32_t)((uint32_t)(t80 >> 1) + (uint32_t)(t81 >> 1));
+    const int32_t t83 = (int32_t)(((int64_t)t62 * t46) >> 30);
+    const int32_t t84 = (int32_t)(((int64_t)t66 * t18) >> 30);
+    const int32_t t85 = (int32_t)((uint32_t)(t83 >> 1) + (uint32_t)(t84 >> 1));
+    const int32_t t86 = (int32_t)(((int64_t)t73 * t46) >> 30);
+    const int32_t t87 = (int32_t)(((int64_t)t77 * t18) >> 30);
+    const int32_t t88 = (int32_t)((uint32_t)(t86 >> 1) - (uint32_t)(t87 >> 1));
+    a[0] = t57;
+    a[1] = t70;
+    a[2] = (t79 >> 1);
+    a[3] = (t82 >> 1);
+    a[4] = (t85 >> 1);
+    a[5] = (t88 >> 1);
 }
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
@@ -710,6 +949,42 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[6] = (t182 >> 3);
     C[7] = (t183 >> 4);
     C[8] = (t184 >> 5);
+}
+
+void cstab_rod3_pose(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16])
+{
+    switch (f) {
+    case 0: cstab_rod3_pose_0(q, T); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 16; ++k) T[k] = 0;
+    }
+}
+
+void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    switch (f) {
+    case 0: cstab_rod3_jacobian_0(q, J); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 6 * CSTAB_ROD3_DOF; ++k) J[k] = 0;
+    }
+}
+
+void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6])
+{
+    switch (f) {
+    case 0: cstab_rod3_jacobian_dot_qd_0(q, qd, a); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 6; ++k) a[k] = 0;
+    }
 }
 
 int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],

@@ -26,6 +26,16 @@
  *     theta1 0.00132, theta2 0.000372, theta3 0.00011
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.000383, theta2 0.000119, theta3 3.55e-05
+ * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
+ *               certified per row for float over the ranges and velocity bounds (the rounding and the
+ *               model's snapped placements, derived, not sampled; rounded up):
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 184 operations
+ *     pose: rotation rows [1] 5.75e-06, 5.75e-06, 3.65e-06; origin [m] x 2.07e-06, y 2.07e-06, z 1.02e-06
+ *     jacobian [m/s, rad/s per unit rate]: vx 4.02e-06, vy 4.02e-06, vz 1.3e-05, wx 1.99e-06, wy 1.99e-06, wz 5.97e-08
+ *     jacobian_dot_qd [m/s², rad/s²]: vx 0.00127, vy 0.00127, vz 0.000821, wx 0.000395, wy 0.000395, wz 0.000395
+ *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
+ *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
+ *               a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD3_IMPLEMENTATION
@@ -41,12 +51,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B2BDBC50A767)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B0689151C071)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_B2BDBC50A767 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_B0689151C071 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -68,6 +78,11 @@ extern "C" {
 #define CSTAB_ROD3_HAS_MASS_MATRIX 1
 #define CSTAB_ROD3_HAS_CORIOLIS 1
 #define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
+#define CSTAB_ROD3_FRAMES 1 /* frames f = 0 .. CSTAB_ROD3_FRAMES - 1 of the pose, jacobian and jacobian_dot_qd */
+enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
+#define CSTAB_ROD3_HAS_POSE 1
+#define CSTAB_ROD3_HAS_JACOBIAN 1
+#define CSTAB_ROD3_HAS_JACOBIAN_DOT_QD 1
 
 typedef float cstab_rod3_real;
 
@@ -106,6 +121,22 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
    so C qd = c and C + C^T = dM/dt. */
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
+
+/* Frame f's pose at q: the 4x4 homogeneous transform from the frame to the base, row-major
+   (T[0..2][0..2] its rotation [1], T[0..2][3] its origin [m], the last row 0 0 0 1).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_pose(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16]);
+
+/* Frame f's Jacobian at q, 6 x DOF row-major: rows vx vy vz [m/s] wx wy wz [rad/s] per unit
+   joint rate, world-aligned axes at the frame's origin (Pinocchio's LOCAL_WORLD_ALIGNED,
+   libfranka's zeroJacobian).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF]);
+
+/* J̇ q̇ of frame f at (q, qd): its classical acceleration at q̈ = 0 in the Jacobian's
+   axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6]);
 
 /* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
    every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
@@ -668,9 +699,215 @@ static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[
     int j;
     for (j = 0; j < CSTAB_ROD3_DOF; ++j)
         w[j] = q[j];
+    if (!(q[0] >= cstab_rod3_lower[0] && q[0] <= cstab_rod3_upper[0])) w[0] = cstab_rod3_wrap(q[0]);
     if (!(q[1] >= cstab_rod3_lower[1] && q[1] <= cstab_rod3_upper[1])) w[1] = cstab_rod3_wrap(q[1]);
     if (!(q[2] >= cstab_rod3_lower[2] && q[2] <= cstab_rod3_upper[2])) w[2] = cstab_rod3_wrap(q[2]);
     return w;
+}
+static void cstab_rod3_pose_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16])
+{
+    cstab_rod3_real c0, s0;
+    cstab_rod3_sincos(q[0] + 3.14159274f, &s0, &c0);
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+    const cstab_rod3_real t0 = c0 * c1;
+    const cstab_rod3_real t1 = t0 * s2;
+    const cstab_rod3_real t2 = c0 * s1;
+    const cstab_rod3_real t3 = t2 * c2;
+    const cstab_rod3_real t4 = t1 + t3;
+    const cstab_rod3_real t5 = -t4;
+    const cstab_rod3_real t6 = t0 * c2;
+    const cstab_rod3_real t7 = t2 * s2;
+    const cstab_rod3_real t8 = t6 - t7;
+    const cstab_rod3_real t9 = 0.0500000007f * s0;
+    const cstab_rod3_real t10 = t0 + t9;
+    const cstab_rod3_real t11 = s0 * c1;
+    const cstab_rod3_real t12 = t11 * s2;
+    const cstab_rod3_real t13 = s0 * s1;
+    const cstab_rod3_real t14 = t13 * c2;
+    const cstab_rod3_real t15 = t12 + t14;
+    const cstab_rod3_real t16 = -t15;
+    const cstab_rod3_real t17 = -c0;
+    const cstab_rod3_real t18 = t11 * c2;
+    const cstab_rod3_real t19 = t13 * s2;
+    const cstab_rod3_real t20 = t18 - t19;
+    const cstab_rod3_real t21 = 0.0500000007f * c0;
+    const cstab_rod3_real t22 = t11 - t21;
+    const cstab_rod3_real t23 = c1 * c2;
+    const cstab_rod3_real t24 = s1 * s2;
+    const cstab_rod3_real t25 = t23 - t24;
+    const cstab_rod3_real t26 = s1 * c2;
+    const cstab_rod3_real t27 = c1 * s2;
+    const cstab_rod3_real t28 = t26 + t27;
+    const cstab_rod3_real t29 = 0.5f + s1;
+    T[0] = t5;
+    T[1] = s0;
+    T[2] = t8;
+    T[3] = t10;
+    T[4] = t16;
+    T[5] = t17;
+    T[6] = t20;
+    T[7] = t22;
+    T[8] = t25;
+    T[9] = 0;
+    T[10] = t28;
+    T[11] = t29;
+    T[12] = 0;
+    T[13] = 0;
+    T[14] = 0;
+    T[15] = 1.0f;
+}
+
+static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    cstab_rod3_real c0, s0;
+    cstab_rod3_sincos(q[0] + 3.14159274f, &s0, &c0);
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
+    const cstab_rod3_real t0 = s0 * c1;
+    const cstab_rod3_real t1 = 0.0500000007f * c0;
+    const cstab_rod3_real t2 = t0 - t1;
+    const cstab_rod3_real t3 = -t2;
+    const cstab_rod3_real t4 = c0 * s1;
+    const cstab_rod3_real t5 = -t4;
+    const cstab_rod3_real t6 = c0 * c1;
+    const cstab_rod3_real t7 = 0.0500000007f * s0;
+    const cstab_rod3_real t8 = t6 + t7;
+    const cstab_rod3_real t9 = s0 * s1;
+    const cstab_rod3_real t10 = -t9;
+    const cstab_rod3_real t11 = s0 * t2;
+    const cstab_rod3_real t12 = c0 * t8;
+    const cstab_rod3_real t13 = t11 + t12;
+    const cstab_rod3_real t14 = t2 - t0;
+    const cstab_rod3_real t15 = s0 * t14;
+    const cstab_rod3_real t16 = c0 * t7;
+    const cstab_rod3_real t17 = t15 + t16;
+    const cstab_rod3_real t18 = -c0;
+    J[0] = t3;
+    J[1] = t5;
+    J[2] = 0;
+    J[3] = t8;
+    J[4] = t10;
+    J[5] = 0;
+    J[6] = 0;
+    J[7] = t13;
+    J[8] = t17;
+    J[9] = 0;
+    J[10] = s0;
+    J[11] = s0;
+    J[12] = 0;
+    J[13] = t18;
+    J[14] = t18;
+    J[15] = 1.0f;
+    J[16] = 0;
+    J[17] = 0;
+}
+
+static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6])
+{
+    cstab_rod3_real c0, s0;
+    cstab_rod3_sincos(q[0] + 3.14159274f, &s0, &c0);
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+    const cstab_rod3_real t0 = c0 * c1;
+    const cstab_rod3_real t1 = t0 * c2;
+    const cstab_rod3_real t2 = c0 * s1;
+    const cstab_rod3_real t3 = t2 * s2;
+    const cstab_rod3_real t4 = t1 - t3;
+    const cstab_rod3_real t5 = c2 * qd[1];
+    const cstab_rod3_real t6 = qd[2] * t5;
+    const cstab_rod3_real t7 = c1 * qd[0];
+    const cstab_rod3_real t8 = qd[1] * t7;
+    const cstab_rod3_real t9 = s2 * t8;
+    const cstab_rod3_real t10 = s1 * qd[0];
+    const cstab_rod3_real t11 = qd[1] * t10;
+    const cstab_rod3_real t12 = c2 * t11;
+    const cstab_rod3_real t13 = t9 + t12;
+    const cstab_rod3_real t14 = c2 * t10;
+    const cstab_rod3_real t15 = s2 * t7;
+    const cstab_rod3_real t16 = t14 + t15;
+    const cstab_rod3_real t17 = qd[2] * t16;
+    const cstab_rod3_real t18 = t13 + t17;
+    const cstab_rod3_real t19 = 0.0500000007f * t18;
+    const cstab_rod3_real t20 = t6 - t19;
+    const cstab_rod3_real t21 = c2 * t7;
+    const cstab_rod3_real t22 = s2 * t10;
+    const cstab_rod3_real t23 = t21 - t22;
+    const cstab_rod3_real t24 = t23 * t7;
+    const cstab_rod3_real t25 = qd[1] + qd[2];
+    const cstab_rod3_real t26 = 0.0500000007f * t16;
+    const cstab_rod3_real t27 = t5 - t26;
+    const cstab_rod3_real t28 = t25 * t27;
+    const cstab_rod3_real t29 = t24 + t28;
+    const cstab_rod3_real t30 = t20 - t29;
+    const cstab_rod3_real t31 = t4 * t30;
+    const cstab_rod3_real t32 = t0 * s2;
+    const cstab_rod3_real t33 = t2 * c2;
+    const cstab_rod3_real t34 = t32 + t33;
+    const cstab_rod3_real t35 = s2 * qd[1];
+    const cstab_rod3_real t36 = 0.0500000007f * t23;
+    const cstab_rod3_real t37 = t35 + t36;
+    const cstab_rod3_real t38 = t25 * t37;
+    const cstab_rod3_real t39 = t16 * t7;
+    const cstab_rod3_real t40 = t38 + t39;
+    const cstab_rod3_real t41 = qd[2] * t35;
+    const cstab_rod3_real t42 = c2 * t8;
+    const cstab_rod3_real t43 = s2 * t11;
+    const cstab_rod3_real t44 = t42 - t43;
+    const cstab_rod3_real t45 = qd[2] * t23;
+    const cstab_rod3_real t46 = t44 + t45;
+    const cstab_rod3_real t47 = 0.0500000007f * t46;
+    const cstab_rod3_real t48 = t41 + t47;
+    const cstab_rod3_real t49 = t40 - t48;
+    const cstab_rod3_real t50 = t34 * t49;
+    const cstab_rod3_real t51 = t31 - t50;
+    const cstab_rod3_real t52 = t16 * t27;
+    const cstab_rod3_real t53 = t23 * t37;
+    const cstab_rod3_real t54 = t52 - t53;
+    const cstab_rod3_real t55 = t11 + t54;
+    const cstab_rod3_real t56 = s0 * t55;
+    const cstab_rod3_real t57 = t51 + t56;
+    const cstab_rod3_real t58 = s0 * c1;
+    const cstab_rod3_real t59 = t58 * c2;
+    const cstab_rod3_real t60 = s0 * s1;
+    const cstab_rod3_real t61 = t60 * s2;
+    const cstab_rod3_real t62 = t59 - t61;
+    const cstab_rod3_real t63 = t62 * t30;
+    const cstab_rod3_real t64 = t58 * s2;
+    const cstab_rod3_real t65 = t60 * c2;
+    const cstab_rod3_real t66 = t64 + t65;
+    const cstab_rod3_real t67 = t66 * t49;
+    const cstab_rod3_real t68 = t63 - t67;
+    const cstab_rod3_real t69 = c0 * t55;
+    const cstab_rod3_real t70 = t68 - t69;
+    const cstab_rod3_real t71 = s1 * c2;
+    const cstab_rod3_real t72 = c1 * s2;
+    const cstab_rod3_real t73 = t71 + t72;
+    const cstab_rod3_real t74 = t73 * t30;
+    const cstab_rod3_real t75 = c1 * c2;
+    const cstab_rod3_real t76 = s1 * s2;
+    const cstab_rod3_real t77 = t75 - t76;
+    const cstab_rod3_real t78 = t77 * t49;
+    const cstab_rod3_real t79 = t74 + t78;
+    const cstab_rod3_real t80 = t4 * t46;
+    const cstab_rod3_real t81 = t34 * t18;
+    const cstab_rod3_real t82 = t80 + t81;
+    const cstab_rod3_real t83 = t62 * t46;
+    const cstab_rod3_real t84 = t66 * t18;
+    const cstab_rod3_real t85 = t83 + t84;
+    const cstab_rod3_real t86 = t73 * t46;
+    const cstab_rod3_real t87 = t77 * t18;
+    const cstab_rod3_real t88 = t86 - t87;
+    a[0] = t57;
+    a[1] = t70;
+    a[2] = t79;
+    a[3] = t82;
+    a[4] = t85;
+    a[5] = t88;
 }
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
@@ -1362,6 +1599,48 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[7] = t183;
     C[8] = t184;
 #endif /* CSTAB_ROD3_COMPACT */
+}
+
+void cstab_rod3_pose(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16])
+{
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
+    switch (f) {
+    case 0: cstab_rod3_pose_0(q, T); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 16; ++k) T[k] = 0;
+    }
+}
+
+void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
+    switch (f) {
+    case 0: cstab_rod3_jacobian_0(q, J); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 6 * CSTAB_ROD3_DOF; ++k) J[k] = 0;
+    }
+}
+
+void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6])
+{
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
+    switch (f) {
+    case 0: cstab_rod3_jacobian_dot_qd_0(q, qd, a); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 6; ++k) a[k] = 0;
+    }
 }
 
 int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF],

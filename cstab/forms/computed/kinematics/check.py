@@ -35,7 +35,7 @@ def reference(robot, frame: str, q: np.ndarray, qd: np.ndarray) -> dict[str, np.
         pin.updateFramePlacements(model, data)
         out["pose"].append(data.oMf[fid].homogeneous.copy())
         pin.computeJointJacobians(model, data, config)
-        out["jacobian"].append(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED).copy())
+        out["jacobian"].append(np.reshape(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED), (6, model.nv)))
         pin.forwardKinematics(model, data, config, v, np.zeros(model.nv))
         out["jacobian_dot_qd"].append(
             pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector.copy())
