@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import json
 import re
 
 import numpy as np
@@ -218,6 +219,31 @@ def test_hdf5_round_trip_keeps_the_frames_and_an_old_file_has_none(fresh_dir):
         assert np.array_equal(back.pose(q, 1, real=real), form.pose(q, 1, real=real))
         assert np.array_equal(back.jacobian_dot_qd(q, qd, real=real), form.jacobian_dot_qd(q, qd, real=real))
     assert generate(back, "panda", real="fixed32") == generate(form, "panda", real="fixed32")
+    import jsonschema
+
+    from cstab.files.hdf5 import describe
+    from cstab.resources import data_dir
+
+    schema = json.loads((data_dir("schemas") / "compute.schema.json").read_text())
+    jsonschema.validate(describe(fresh_dir / "arm.h5"), schema)
     bare = copy.copy(table("rod3"))
     write(bare, fresh_dir / "bare.h5", False)
     assert load(fresh_dir / "bare.h5").frame_names == []
+
+
+def test_inspect_lists_the_frames_and_their_certified_rows_by_the_schema(fresh_dir):
+    import jsonschema
+
+    from cstab.resources import data_dir
+
+    run_cli("build", "rod3", "--resolution", "4", "--frame", "link2", "--frame", "link3", "-o", "rod3.h5", ok=True)
+    done = run_cli("inspect", "rod3.h5", "--format", "json", ok=True)
+    s = json.loads(done.output)
+    jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    assert [f["name"] for f in s["frames"]] == ["link2", "link3"] and [f["index"] for f in s["frames"]] == [0, 1]
+    rows = s["certified_error_parts"]
+    assert len(rows["pose:link3"]["double"]) == 16 and len(rows["jacobian:link2"]["float"]) == 6
+    assert all(f["measured"][part] <= max(rows[f"{part}:{f['name']}"]["double"]) for f in s["frames"]
+               for part in FRAME_PARTS)  # no bound below an error cstab measured
+    text = run_cli("inspect", "rod3.h5", ok=True).output
+    assert "[0] link2" in text and "[1] link3" in text and "measured" in text

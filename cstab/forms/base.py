@@ -301,11 +301,7 @@ class Form(HasJoints, ABC):
         if self.kinematics is None:
             raise InputError(f"this {self.kind} form carries no frames: build it with --frame NAME (by default "
                              "the tip frame; --frame none leaves them out)", "frame")
-        single = np.ndim(q) == 1
-        q = self._states(q, "q")
-        qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
-        if qd.shape != q.shape:
-            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
+        single, q, qd = self._positions(q, qd)
         mode = self.mode(mode)
         real = real or (mode if mode in REALS else "double")
         if real not in REALS:
@@ -349,11 +345,7 @@ class Form(HasJoints, ABC):
         part = p.name
         if part == "torque":
             raise UnknownPart(f"part {part!r}: the torque is form.torque(q, qd, qdd)", None, part)  # no option's
-        single = np.ndim(q) == 1
-        q = self._states(q, "q")
-        qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
-        if qd.shape != q.shape:
-            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
+        single, q, qd = self._positions(q, qd)
         mode = self.mode(mode)
         if p.derived:
             values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
@@ -457,6 +449,15 @@ class Form(HasJoints, ABC):
             v = np.maximum(velocity, 1e-300)
             return torque * float((0.5 * (v[:, None] + v[None, :]) / (v[:, None] * v[None, :])).max())
         return torque
+
+    def _positions(self, q, qd) -> tuple[bool, np.ndarray, np.ndarray]:
+        """(one state given?, q (N, n), qd (N, n): 0 where None) checked, for a part of q and qd."""
+        single = np.ndim(q) == 1
+        q = self._states(q, "q")
+        qd = np.zeros_like(q) if qd is None else self._states(qd, "qd")
+        if qd.shape != q.shape:
+            raise InputError(f"{q.shape=} and {qd.shape=} must be equal")
+        return single, q, qd
 
     def _states(self, x, name: str) -> np.ndarray:
         """x as (N, n) floats, or a one-line InputError naming the problem."""
