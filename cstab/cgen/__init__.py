@@ -69,6 +69,9 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
     if asked is not None and frames and getattr(form, "kinematics", None) is None:
         raise PartError(f" {','.join(frames)}: this {form.kind} form carries no frames; build it with --frame NAME "
                         "(the tip frame by default)", value=frames)
+    kinematics = getattr(form, "kinematics", None)
+    if asked is None and kinematics is not None:  # by default, the frames' parts every frame has in `real`
+        frames = tuple(p for p in frames if all(real in kinematics.reals(f, p) for f in range(len(kinematics.frames))))
     parts = tuple(p for p in parts if p not in registry.FRAME_PARTS)
     unsupported = [p for p in parts if real not in registry.part(p).reals]
     if unsupported:
