@@ -266,7 +266,10 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     name and its URDF's sha256), its state bounds and state_in_range(); a float or double header
     wraps the periodic joints it reads at the top of each function that takes q (wrap_helper).
     `fracs`: a fixed32 header's binary points of q, qd and qdd. The derived parts among `parts`
-    (forms/parts.py) whose dependencies `bodies` holds get their functions here, calling those."""
+    (forms/parts.py) whose dependencies `bodies` holds get their functions here, calling those.
+    A form carrying frames (form.kinematics) gets, for the FRAME_PARTS among `parts`, what the
+    registered frames' emitter writes (register_frames): their functions, enum, macros and rows,
+    every periodic joint wrapped (the frames read every joint)."""
     p = f"cstab_{name}"
     P = f"CSTAB_{name.upper()}"
     framed = bool(_FRAMES) and form.kinematics is not None and any(x in parts for x in registry.FRAME_PARTS)
