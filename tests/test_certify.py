@@ -116,9 +116,10 @@ def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     """so100 gives every joint 35 N·m of effort, where its wrist needs 0.01: 1% is taken of the
     need, no joint's row vanishes, and with defaults inverse control tracks better than pd on
     every joint, identically run to run."""
-    form = compile_computation(load_robot("so100"), Target.parse("1%"))
+    r = load_robot("so100")
+    form = compile_computation(r, Target.parse("1%"))
     assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
-    q, qd, qdd = adversarial_states(load_robot("so100"), 200, 4)
+    q, qd, qdd = adversarial_states(r, 200, 4)
     assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)
     args = ["simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q"]
     first, second = run_cli(*args), run_cli(*args)

@@ -5,6 +5,8 @@ repr is one short line."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from conftest import robot, run_cli, table
@@ -19,19 +21,24 @@ from cstab.model.dynamics import Dynamics
 from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 
+# One worker runs this module (pytest-xdist --dist loadgroup): rod3's four forms are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("form")
 
-def _forms():
+
+@functools.cache
+def forms() -> dict:
+    """rod3's four forms, built when a test first asks (not at collection, in every worker)."""
     r = robot("rod3")
     return {"grid": table("rod3", ("8",), "0"), "lazy": LazyTable.of(r, Dynamics(r), 8),
             "plan": compile_plan(r, Target.parse("1e-10")), "compute": compile_computation(r, Target.parse("0"))}
 
 
-FORMS = _forms()
+KINDS = ["compute", "grid", "lazy", "plan"]
 
 
-@pytest.mark.parametrize("kind", sorted(FORMS))
+@pytest.mark.parametrize("kind", KINDS)
 def test_coefficient_values_through_the_shared_torque_sum_give_the_forms_torque(kind):
-    form = FORMS[kind]
+    form = forms()[kind]
     assert isinstance(form, Form)
     q, qd, qdd = sample_states(robot("rod3"), 30, seed=3)
     ids, values = form.coefficient_values(q)
@@ -45,7 +52,7 @@ def test_exact_forms_give_the_exact_coefficients(kind):
     """A plan at 1e-10 and the unpruned computed form hold every coefficient as Pinocchio computes it."""
     r = robot("rod3")
     q, _, _ = sample_states(r, 30, seed=4)
-    ids, values = FORMS[kind].coefficient_values(q)
+    ids, values = forms()[kind].coefficient_values(q)
     dyn = Dynamics(r)
     truth = dyn.evaluate(q)  # (N, K) canonical order
     order = [int(np.flatnonzero((dyn.coefficients.ids == row).all(axis=1))[0]) for row in ids]
@@ -54,16 +61,16 @@ def test_exact_forms_give_the_exact_coefficients(kind):
 
 @pytest.mark.parametrize("kind,bad", [("grid", "exact"), ("plan", "cubic"), ("compute", "linear"), ("lazy", "float")])
 def test_a_mode_the_form_does_not_have_is_refused_naming_the_ones_it_has(kind, bad):
-    form = FORMS[kind]
+    form = forms()[kind]
     q = np.zeros(form.dof)
     with pytest.raises(InputError, match=f"evaluates {form.modes[0]}"):
         form.torque(q, q, q, bad)
     assert np.array_equal(form.torque(q, q, q), form.torque(q, q, q, form.modes[0]))  # the default is the first
 
 
-@pytest.mark.parametrize("kind", sorted(FORMS))
+@pytest.mark.parametrize("kind", KINDS)
 def test_every_form_says_what_it_stores_and_reads(kind):
-    form = FORMS[kind]
+    form = forms()[kind]
     assert form.stored_numbers >= 0 and form.bytes >= 0 and isinstance(form.storage_type, str)
     assert set(form.read_joints) <= set(range(form.dof))
     assert 0 not in form.read_joints  # rod3's base joint is vertical: no form reads it

@@ -23,7 +23,7 @@ def test_wheel_install_finds_package_data(tmp_path):
                      "cstab/firmware_example/main.c", "cstab/firmware_example/Makefile"):
         assert expected in names
     target = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--quiet", "--target", str(target), str(wheel)],
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-compile", "--quiet", "--target", str(target), str(wheel)],
                    check=True, timeout=300)
     env = dict(os.environ, PYTHONPATH=str(target))
     code = ("import cstab, cstab.resources as r; from cstab.model.robots import load_robot;"

@@ -20,8 +20,9 @@ from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
 from cstab.reduce.target import Target
 
-# One worker runs this module (pytest-xdist --dist loadgroup): its forms are built once, not once per worker.
-pytestmark = pytest.mark.xdist_group("parts")
+# The worker that runs test_compute.py runs this module (pytest-xdist --dist loadgroup): its forms, and the computed
+# forms it shares with test_compute.computed (the chain and UR5 at 1%), are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("compute")
 
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 

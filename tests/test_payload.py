@@ -32,6 +32,10 @@ from cstab.model.payload import (
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): its loaded forms (loaded_form, stored_form) are built
+# once, not once per worker that runs a test of them.
+pytestmark = pytest.mark.xdist_group("payload")
+
 SLACK = 1e-11  # relative to the part's peak: Pinocchio's own rounding and cstab's float64 evaluation
 LINKS = {"ur5": "tool0", "panda": "panda_hand_tcp", "chain": "l5", "telescope": None}
 

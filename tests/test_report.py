@@ -21,6 +21,10 @@ from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
 
+# One worker runs this module (pytest-xdist --dist loadgroup): rod3's and UR5's reports are measured once, not once per
+# worker that runs a test of them.
+pytestmark = pytest.mark.xdist_group("report")
+
 SCHEMA = json.loads((data_dir("schemas") / "report.schema.json").read_text())
 
 
@@ -66,6 +70,7 @@ def test_report_is_valid_and_measured(which, request):
     data = request.getfixturevalue(which)
     jsonschema.validate(data, SCHEMA)
     n = data["dof"]
+    emitted = operation_count(compile_computation(robot(data["robot"])), interp="exact", real=data["real"])
     for result in data["results"]:
         methods = result["methods"]
         assert list(methods) == ["full_lookup", "state_space", "configuration_space", "full_calculation",
@@ -78,7 +83,6 @@ def test_report_is_valid_and_measured(which, request):
         full = methods["full_calculation"]
         assert np.all(np.array(full["error"]["per_joint_max"]) <= full["certified_error"])  # in --real float
         assert full["operations_formula"]["multiplications"] == 150 * n - 48
-        emitted = operation_count(compile_computation(robot(data["robot"])), interp="exact", real=data["real"])
         assert full["operations_per_cycle"] == emitted  # counted from the emitted C, not a formula
         pruned = methods["full_calculation_optimized"]
         assert np.all(np.array(pruned["error"]["per_joint_max"]) <= pruned["certified_error"])
