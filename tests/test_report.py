@@ -3,6 +3,8 @@ sweep's text and the plot (the computed forms beside the tables), --plot's suffi
 
 from __future__ import annotations
 
+import copy
+
 import json
 from pathlib import Path
 
@@ -172,9 +174,13 @@ def test_tables_too_large_to_build_are_measured_lazily():
     assert small["built"] and not big["built"] and big["file_bytes"] is None
     assert big["nodes"] == 6**5 and big["error"]["max"] < small["error"]["max"]
     # the command says so in the configuration-space column (rod3's M = 6 table needs more than 1 KiB)
-    assert "too large: lazily" not in run_cli("report", "rod3", "--sweep", "6", "--samples", "50").stdout
+    assert "lazy, unpruned" not in run_cli("report", "rod3", "--sweep", "6", "--samples", "50").stdout
     text = run_cli("report", "rod3", "--sweep", "6", "--samples", "50", "--max-memory", "1KiB").stdout
-    assert "too large: lazily, unpruned" in text
+    assert "lazy, unpruned" in text
+    # and its table keeps within 100 columns, as every report's does (test_report_text_fits_100_columns)
+    from cstab.analysis.report.render import text as render
+
+    assert max(len(line) for line in render(data).splitlines()) <= 100
 
 
 def test_report_text_fits_100_columns(ur5_report):
@@ -182,6 +188,13 @@ def test_report_text_fits_100_columns(ur5_report):
 
     lines = text(ur5_report).splitlines()
     assert max(len(line) for line in lines) <= 100, max(lines, key=len)
+    # however long a build took (under 1,000 s): its seconds are printed to 3 significant digits
+    slow = copy.deepcopy(ur5_report)
+    for result in slow["results"]:
+        for m in result["methods"].values():
+            if "build_seconds" in m:
+                m["build_seconds"] = 987.654  # "988 s": 3 digits, as a 10 s build's "12.3 s"
+    assert max(len(line) for line in text(slow).splitlines()) <= 100
     assert any(line.startswith("recommendation:") for line in lines)
 
 

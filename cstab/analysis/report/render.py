@@ -83,14 +83,19 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
     out.append(("config. space, nearest: max", ["", "", _num(near["max"]), "", "", ""]))
     cubic = cs["error_by_interp"].get("cubic")
     out.append(("config. space, cubic: max", ["", "", _num(cubic["max"]) if cubic else "-", "", "", ""]))
-    built = (f"{cs['build_seconds']:.2f} s, {cs['file_bytes']:,} B" if cs["built"]
-             else "too large: lazily, unpruned")
-    out.append(("build time, file", ["", "", built, "", f"{opt['build_seconds']:.2f} s",
-                                     f"{methods[5]['build_seconds']:.2f} s"]))
+    built = (f"{_seconds(cs['build_seconds'])}, {cs['file_bytes']:,} B" if cs["built"]
+             else "lazy, unpruned")
+    out.append(("build time, file", ["", "", built, "", _seconds(opt["build_seconds"]),
+                                     _seconds(methods[5]["build_seconds"])]))
     out.append(("memo grid for the same error", ["", "", "", "",
                                                  f"m={opt['uniform_equivalent']['sections']}: "
                                                  f"{opt['uniform_equivalent']['ratio_to_plan']:.3g}x", ""]))
     return out
+
+
+def _seconds(seconds: float) -> str:
+    """A measured time [s] to 3 significant digits, so that a column keeps its width however long a build took."""
+    return f"{seconds:.3g} s"
 
 
 def text(report: dict, markdown: bool = False) -> str:
