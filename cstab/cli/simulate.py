@@ -39,8 +39,10 @@ HALVINGS = 10  # without --dt and with --gains: the default period halved up to 
 @motion_options
 @plant_options
 @click.option("--controllers", default=",".join(["pd", "feedforward", "inverse", "exact"]), show_default=True,
-              help="Comma-separated subset of pd, feedforward, inverse, exact, and with --gains lqr, scheduled "
-                   "(--gains alone adds both).")
+              help="Comma-separated subset of pd, feedforward, inverse, exact, cartesian, cartesian-exact, and with "
+                   "--gains lqr, scheduled (--gains alone adds both). cartesian: Cartesian impedance on a circle of "
+                   "5 cm at the form's first frame (its pose, Jacobian, J̇ q̇ and torque); cartesian-exact: the same "
+                   "from Pinocchio.")
 @gains_file_option("A table from `cstab gains`: adds lqr (figure 9: the form's feedforward plus the constant LQR gain "
                    "of the nominal pose) and scheduled (the same feedforward plus K(q) looked up in the table).")
 @click.option("--load-known", is_flag=True,
@@ -63,6 +65,13 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     inverse, fixed gains with a double pole at -omega) and exact (figure 10 with rnea).
     --load and friction make the arm differ from the model, so feedback has work to do.
 
+    cartesian runs Cartesian impedance (tau = J^T (K e + D (xd_d - J qd)) + the form's torque
+    of the task acceleration J^+ (xdd_d - J̇ q̇), with null-space damping on a redundant arm)
+    along one lap of a circle of 5 cm in the base x-y plane at the form's first frame (the
+    tool: build --frame NAME; default the tip), 2 s a lap at --speed 1, from the
+    best-conditioned of seeded start poses; cartesian-exact the same from Pinocchio. They
+    print the tool's position [m] and orientation [rad] tracking error and the torques.
+
     \b
     Examples:
       cstab simulate ur5
@@ -70,7 +79,9 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --table ur5.h5 --format json
       cstab simulate ur5 --load 3 --load-known           # unknown and known load, side by side
       cstab simulate ur5 --gains ur5_gains.h5            # lqr and scheduled beside the others
+      cstab simulate ur5 --controllers cartesian,cartesian-exact
     """
+    from ..analysis.simulate import cartesian as cart
     from ..analysis.simulate import closed_loop as sim
     from ..analysis.simulate import render as rep
 
@@ -79,9 +90,10 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     chosen = [c.strip() for c in controllers.split(",") if c.strip()]
     if gains_path is not None and not given("controllers"):
         chosen += list(sim.GAIN_CONTROLLERS)
+    known = sim.CONTROLLERS + cart.CARTESIAN + sim.GAIN_CONTROLLERS
     for c in chosen:
-        if c not in sim.CONTROLLERS + sim.GAIN_CONTROLLERS:
-            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(sim.CONTROLLERS + sim.GAIN_CONTROLLERS)}")
+        if c not in known:
+            raise OptionError(f"--controllers: {c!r} is not one of {', '.join(known)}")
         if c in sim.GAIN_CONTROLLERS and gains_path is None:
             raise OptionError(f"--controllers {c}: give a gains table with --gains G.h5 (cstab gains ROBOT -o G.h5)")
     if not (dt > 0 and omega > 0):
@@ -127,25 +139,34 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}"
                  + (f", with the load as an input on {table.payload.frame}" if load_known else ""))
+    path = _path(table, table_path, bot, speed, dt) if any(c in cart.CARTESIAN for c in chosen) else None
     arm = sim.make_plant(bot, plant.load, plant.viscous, plant.coulomb)
     load = sim.plant_load(table.payload, plant.load) if load_known else None
     if load is not None and not table.payload_in_range(load):
         ctx.warn(table.payload.describe(load))
     update, close = ctx.progress(f"simulating {bot.name}")  # run_all gives the total, +load runs included
     try:
-        results = sim.run_all(bot, table, traj, arm, chosen, progress=update, load=load, omega=omega,
-                              substeps=substeps, gains=gains)
+        joint = [c for c in chosen if c not in cart.CARTESIAN]
+        tool = [c for c in chosen if c in cart.CARTESIAN]
+        results = sim.run_all(bot, table, traj, arm, joint, progress=update, load=load, omega=omega,
+                              substeps=substeps, gains=gains) if joint else {}
+        if tool:
+            ran = len(results)  # the bar goes on counting: the joint runs' total, then the Cartesian ones'
+            results |= cart.run_all(bot, table, path, arm, tool, load=load, omega=omega, substeps=substeps,
+                                    progress=None if update is None else lambda done, total: update(ran + done,
+                                                                                                    ran + total))
     finally:
         close()
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
              "payload": plant.load, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names,
-             "payload_known": (f"{plant.load:g} kg on {table.payload.frame}" if load_known else None)}
+             "payload_known": (f"{plant.load:g} kg on {table.payload.frame}" if load_known else None),
+             "cartesian_path": None if path is None else cart.describe(path, speed)}
     if plot is not None:
         from ..files.output import write_figure
 
-        write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file))
+        write_figure(plot, force, lambda file: rep.plot(results, bot, traj, file, path))
         ctx.info(f"wrote {plot}")
     if fmt == "json":
         click.echo(to_json({"setup": setup} | rep.public(results)))
@@ -153,12 +174,28 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         click.echo(rep.csv_text(results, bot), nl=False)
     else:
         click.echo(rep.text(results, bot, setup))
-    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse", *sim.GAIN_CONTROLLERS)
+    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse", "cartesian",
+                                                                          *sim.GAIN_CONTROLLERS)
               and results[name]["diverged"]]
     if failed:
         raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "
                           f"{setup['table']} as inverse system (tracking error beyond 10 joint ranges or speed beyond "
                           "100 velocity limits); check the table was built for this robot and its error bound")
+
+
+def _path(table, table_path, bot, speed: float, dt: float):
+    """The cartesian controllers' circle at the form's first frame; a form read from --table must
+    carry one, the one compiled here gets the tip frame."""
+    from ..analysis.simulate import cartesian as cart
+
+    if table.kinematics is None:
+        if table_path is not None:
+            raise OptionError(f"--controllers cartesian: --table {table_path} carries no frames; build it with "
+                              "--frame NAME (the tool frame; by default the tip), not --frame none")
+        from ..forms.computed.kinematics import kinematics_for
+
+        table.kinematics = kinematics_for(bot, None, table.kinematics_convention)
+    return cart.circle(bot, table.frame_names[0], speed, dt)
 
 
 def _gains(path: Path, bot, dt: float, ctx, chosen: bool):

@@ -58,9 +58,9 @@ def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: flo
     qdd = np.empty_like(q)
     for k, time in enumerate(t):
         if time <= span:
-            s, sd, sdd, sign, base = *_min_jerk(time / span), 1.0, start
+            s, sd, sdd, sign, base = *min_jerk(time / span), 1.0, start
         elif time <= 2 * span:
-            s, sd, sdd, sign, base = *_min_jerk((time - span) / span), -1.0, end
+            s, sd, sdd, sign, base = *min_jerk((time - span) / span), -1.0, end
         else:
             s, sd, sdd, sign, base = 0.0, 0.0, 0.0, 1.0, start
         q[k] = base + sign * s * (end - start)
@@ -69,7 +69,8 @@ def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: flo
     return Trajectory(t, q, qd, qdd)
 
 
-def _min_jerk(x: float) -> tuple[float, float, float]:
+def min_jerk(x: float) -> tuple[float, float, float]:
+    """s(x), ds/dx, d²s/dx² of the minimum-jerk profile 10x³ - 15x⁴ + 6x⁵ on [0, 1] (x clipped to it)."""
     x = min(max(x, 0.0), 1.0)
     return 10 * x**3 - 15 * x**4 + 6 * x**5, 30 * x**2 - 60 * x**3 + 30 * x**4, 60 * x - 180 * x**2 + 120 * x**3
 
@@ -149,6 +150,29 @@ def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
     return alpha, 2 * np.sqrt(alpha * inertia)
 
 
+def step(robot: Robot, plant: Plant, data, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,
+         substeps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The arm's state (q, v) after `dt` [s] under torque `tau` held constant, Pinocchio's aba with the
+    plant's friction integrated by RK4 in `substeps` steps (`data`: plant.model.createData())."""
+    import pinocchio as pin
+
+    def accel(qq, vv):
+        net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
+        if plant.friction is not None:
+            net = net - plant.friction.torque(vv)
+        return np.asarray(pin.aba(plant.model, data, robot.configuration_of(qq), vv, net))
+
+    h = dt / substeps
+    for _ in range(substeps):
+        a1 = accel(q, v)
+        a2 = accel(q + 0.5 * h * v, v + 0.5 * h * a1)
+        a3 = accel(q + 0.5 * h * (v + 0.5 * h * a1), v + 0.5 * h * a2)
+        a4 = accel(q + h * (v + 0.5 * h * a2), v + h * a3)
+        q = q + h * v + h * h / 6 * (a1 + a2 + a3)
+        v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q, v
+
+
 PLAUSIBLE_ERROR = 10.0  # a tracking error beyond 10 joint ranges is a divergence, not an error
 PLAUSIBLE_SPEED = 100.0  # as is a speed of 100 times the velocity bound
 
@@ -172,8 +196,6 @@ def simulate(
     `gains` (lqr and scheduled, figure 9 with LQR feedback): (K0 (n, 2n), K(q) -> (n, 2n)), the
     constant gain of the nominal pose and the table's look-up.
     """
-    import pinocchio as pin
-
     if controller not in CONTROLLERS + GAIN_CONTROLLERS:
         raise InputError(f"controller {controller!r}: choose from {', '.join(CONTROLLERS + GAIN_CONTROLLERS)}")
     if controller in GAIN_CONTROLLERS and gains is None:
@@ -192,12 +214,6 @@ def simulate(
     span = np.array([j.upper - j.lower for j in robot.joints])
     speed = np.array([j.velocity for j in robot.joints])
 
-    def accel(qq, vv, tau):
-        net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
-        if plant.friction is not None:
-            net = net - plant.friction.torque(vv)
-        return np.asarray(pin.aba(plant.model, data, robot.configuration_of(qq), vv, net))
-
     for k in range(len(t)):
         qd_des, q_des, qdd_des = trajectory.qd[k], trajectory.q[k], trajectory.qdd[k]
         e, ed = q_des - q, qd_des - v
@@ -211,31 +227,28 @@ def simulate(
         else:  # figure 10: errors fed into the inverse system
             tau = inverse(q, v, qdd_des + poles_beta * ed + poles_alpha * e)
         actual[k], torque[k] = q, tau
-        h = dt / substeps
-        for _ in range(substeps):
-            a1 = accel(q, v, tau)
-            a2 = accel(q + 0.5 * h * v, v + 0.5 * h * a1, tau)
-            a3 = accel(q + 0.5 * h * (v + 0.5 * h * a1), v + 0.5 * h * a2, tau)
-            a4 = accel(q + h * (v + 0.5 * h * a2), v + h * a3, tau)
-            q = q + h * v + h * h / 6 * (a1 + a2 + a3)
-            v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        q, v = step(robot, plant, data, q, v, tau, dt, substeps)
         if not (np.all(np.isfinite(q)) and np.all(np.abs(q_des - q) <= PLAUSIBLE_ERROR * span)
                 and np.all(np.abs(v) <= PLAUSIBLE_SPEED * speed)):
             break  # diverged: the arm left any plausible region (or the numbers their range)
     err = trajectory.q - actual
-    effort = np.array([j.effort if j.effort else np.inf for j in robot.joints])
-    finite = np.all(np.isfinite(err))  # False after a divergence: its rows are NaN
-    peak = np.abs(torque).max(axis=0)
+    finite = bool(np.all(np.isfinite(err)))  # False after a divergence: its rows are NaN
     return {
         "rms": [float(x) for x in np.sqrt(np.mean(err**2, axis=0))] if finite else [math.inf] * n,
         "max": [float(x) for x in np.abs(err).max(axis=0)] if finite else [math.inf] * n,
-        "peak_torque": [float(x) for x in peak],
-        "effort_exceeded": [bool(p > e) for p, e in zip(peak, effort)],
-        "diverged": not finite,
+        **torques(robot, torque, finite),
         "_actual": actual,
-        "_torque": torque,
         "_error": err,
     }
+
+
+def torques(robot: Robot, torque: np.ndarray, finite: bool) -> dict:
+    """A run's peak torque per joint [N·m or N], whether it exceeds the joint's effort limit, whether
+    the run diverged (not `finite`), and the torques (N, n) themselves (_torque)."""
+    effort = np.array([j.effort if j.effort else np.inf for j in robot.joints])
+    peak = np.abs(torque).max(axis=0)
+    return {"peak_torque": [float(x) for x in peak], "effort_exceeded": [bool(p > e) for p, e in zip(peak, effort)],
+            "diverged": not finite, "_torque": torque}
 
 
 def exact_inverse(robot, model=None):
