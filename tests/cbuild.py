@@ -89,3 +89,16 @@ def compile_program(directory: Path, header: str, prefix: str, main: str, lang: 
     subprocess.run([compiler, *strict, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(directory / "impl.c"),
                     str(directory / "main.c"), "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
     return exe
+
+
+def compile_example(directory: Path, header: str, name: str, source: Path, lang: str = "c",
+                    flags: tuple[str, ...] = VALUES) -> Path:
+    """An examples/ program (one translation unit defining the header's implementation itself)
+    around `header` written as `name`.h, compiled with the strict flags (C_FLAGS or CXX_FLAGS)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / f"{name}.h").write_text(header)
+    exe = directory / f"{source.stem}_{lang}"
+    compiler, strict = _compiler(lang)
+    subprocess.run([compiler, *strict, *flags, f"-I{directory}", "-x", "c" if lang == "c" else "c++", str(source),
+                    "-o", str(exe)], check=True, capture_output=True, text=True, timeout=300)
+    return exe

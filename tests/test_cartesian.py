@@ -2,7 +2,9 @@
 
 On the UR5 and a 7-joint arm (the Panda, fingers locked) the form-driven controller tracks its
 circle (5 cm radius) within a stated tolerance, and stays close to the same law on Pinocchio's
-numbers; the orientation error is the rotation vector's for small angles; the command line prints,
+numbers; examples/cartesian_impedance.c, one step of the law from a header alone, compiled
+strictly as C99 and C++ and run, gives the torque of the same law on Pinocchio's numbers within
+the header's certified torque bound; the orientation error is the rotation vector's for small angles; the command line prints,
 writes JSON and CSV, plots, and refuses a form without frames and an arm of fewer than 6 joints.
 """
 
@@ -11,10 +13,13 @@ from __future__ import annotations
 import copy
 import functools
 import json
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from cbuild import compile_example
 from conftest import robot, run_cli
 
 from cstab.analysis.simulate import cartesian as cart
@@ -147,3 +152,37 @@ def test_form_and_pinocchio_kinematics_agree_at_the_start_pose():
     for a, b in zip(ours, truth):
         np.testing.assert_allclose(a, b, atol=1e-9)
     assert table_inverse(form("ur5"), r)(path.q0, qd, qd).shape == (r.dof,)
+
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "cartesian_impedance.c"
+
+
+@pytest.mark.parametrize("name, lang", [("panda", "c"), ("ur5", "c++")])
+def test_the_examples_impedance_step_from_a_header_alone_is_pinocchios_within_the_certified_torque_bound(
+        tmp_path, name, lang):
+    """At moving states near the circle's start (the Panda: its null-space damping on), the C
+    program's torque equals the same law on the form's own numbers (Python, to 1e-9) and on
+    Pinocchio's (rnea, its kinematics) within the header's certified torque bound per joint (the
+    kinematics' own bounds, ~1e-12, leave far less than the 1e-6 N·m added)."""
+    from cstab.cgen import generate
+
+    r, f = robot(name), form(name)
+    path, _ = runs(name)
+    g = cart.gains(r, path, 20.0)
+    exe = compile_example(tmp_path, generate(f, "arm", real="double"), "arm", EXAMPLE, lang)
+    rng = np.random.default_rng(5)
+    velocity = np.array([j.velocity for j in r.joints])
+    bound = f.error_bound
+    for k in (0, len(path.t) // 4, len(path.t) // 2):
+        q = path.q0 + rng.uniform(-0.05, 0.05, r.dof)
+        qd = rng.uniform(-0.3, 0.3, r.dof) * velocity
+        numbers = np.concatenate([q, qd, path.position[k], path.rotation.ravel(), path.velocity[k],
+                                  path.acceleration[k], g.stiffness.ravel(), g.damping.ravel(), [g.null_damping]])
+        done = subprocess.run([str(exe)], input=" ".join(repr(float(x)) for x in numbers), capture_output=True,
+                              text=True, check=True, timeout=60)
+        tau = np.array([float(x) for x in done.stdout.split()])
+        ours = cart.control(q, qd, cart.form_kinematics(f, path.frame), table_inverse(f, r), path, k, g)
+        truth = cart.control(q, qd, cart.pinocchio_kinematics(r, path.frame), exact_inverse(r), path, k, g)
+        np.testing.assert_allclose(tau, ours, rtol=1e-9, atol=1e-9)
+        assert np.all(np.abs(tau - truth) <= bound + 1e-6), (tau - truth, bound)
+        assert np.abs(tau).max() > 1.0  # a torque that carries the arm, not a vacuous zero
