@@ -172,3 +172,20 @@ def test_the_readme_command_writes_the_header_and_states_h_the_example_builds_ar
     again = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
     assert again.returncode == 1 and "--force" in again.stderr and len(again.stderr.splitlines()) == 1
     assert (fw / "states.h").read_text() == states
+
+
+@pytest.mark.parametrize("real, target", [("float", "cortex-m4f"), ("fixed32", "cortex-m3")])
+def test_the_frames_kinematics_run_on_the_target_bit_for_bit(real, target):
+    """UR5 at 1% with its tip frame: frame 0's pose, Jacobian and J̇ q̇ on the Cortex-M4F (float) and
+    the Cortex-M3 (fixed32) equal the host's evaluation in the same real type bit for bit, each in
+    100 to 3,000 instructions per call and its own functions in 1 to 8 KiB of flash."""
+    from cstab.analysis.firmware import with_frames
+    from cstab.forms.parts import FRAME_PARTS
+
+    form, frames = with_frames(compile_computation(robot("ur5"), Target.parse("1%")), robot("ur5"), real)
+    assert frames == tuple(FRAME_PARTS)
+    m = measure(form, count=8, real=real, parts=("torque", *frames), target=target)
+    for part in frames:
+        assert m["parts_measured"][part]["max_difference"] == 0.0, part
+        assert 100 < m["parts_measured"][part]["instructions"] <= 3000, part
+        assert 1024 <= m["part_flash"][part] <= 8 * 1024, part

@@ -8,7 +8,10 @@ instruction: SysTick then counts instructions, and main.c calibrates ticks again
 known length. Results come back as raw bits (IEEE-754, or int32 for fixed32) over semihosting
 and are compared with the host's evaluation of the same form at the same (rounded) states; a
 fixed32 header is compared with the host's fixed32 evaluation, bit for bit. Flash is the size of
-the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed.
+the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed. A form
+carrying frames (issue 33) is run with frame 0's pose, Jacobian and J̇ q̇ too: their instructions
+per call, their own functions' flash (cstab_<name>_<part> and its frames' cstab_<name>_<part>_<f>),
+and their values against the host's (form.pose, .jacobian, .jacobian_dot_qd in the same real type).
 
 `python -m cstab.analysis.firmware ROBOT [--max-error E] [--target cortex-m3] [--real fixed32]`
 prints one line per form (what `make firmware` runs); with `--write DIR` it only writes the two files
@@ -25,12 +28,13 @@ import struct
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import CstabError
+from ..forms.parts import FRAME_PARTS
 from ..forms.parts import part as part_named
 from ..forms.parts import primitive
 from ..resources import data_dir
@@ -53,6 +57,7 @@ class Result:
     instructions: dict[str, float]  # part -> instructions per call of cstab_<name>_<part>
     flash: int  # [bytes] text + data of the header's symbols in the linked image
     float_helpers: tuple[str, ...] = ()  # soft-float routines linked (__aeabi_fadd, __aeabi_dmul, ...)
+    part_flash: dict = field(default_factory=dict)  # frame part -> [bytes] of its own functions (the header's shared helpers apart)
 
     @property
     def torque(self) -> np.ndarray:
@@ -132,14 +137,25 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
     timing = next(([int(x, 16) for x in r[1:]] for r in rows if r and r[0] == "ticks"), None)
     if timing is None or not values or any(len(v) != len(q) for v in values.values()) or set(values) != set(ticks):
         raise FirmwareError(f"the firmware printed no timing or too few values: {(done.stdout + done.stderr)[-300:]!r}")
-    parts = {part: part_named(part).shaped(np.array(v).reshape(len(q), -1), n) for part, v in values.items()}
+    parts = {part: _shaped(part, np.array(v).reshape(len(q), -1), n) for part, v in values.items()}
     instructions = {part: (t - timing[1]) * (LOOP_INSTRUCTIONS / timing[2]) / timing[3] for part, t in ticks.items()}
     symbols = subprocess.run(["arm-none-eabi-nm", "--print-size", str(work / "fw.elf")], capture_output=True,
                              text=True, check=True).stdout.splitlines()
     flash = sum(int(parts[1], 16) for parts in (line.split() for line in symbols)
                 if len(parts) == 4 and parts[3].startswith(f"cstab_{NAME}_") and parts[2].lower() in "trd")
     helpers = sorted({line.split()[-1] for line in symbols if line.split() and SOFT_FLOAT.match(line.split()[-1])})
-    return Result(parts, instructions, int(flash), tuple(helpers))
+    own = {part: re.compile(rf"^cstab_{NAME}_{part}(?:_\d+)?$") for part in FRAME_PARTS if part in values}
+    part_flash = {part: sum(int(f[1], 16) for f in (line.split() for line in symbols)
+                            if len(f) == 4 and pattern.match(f[3]) and f[2].lower() in "trd")
+                  for part, pattern in own.items()}
+    return Result(parts, instructions, int(flash), tuple(helpers), part_flash)
+
+
+def _shaped(part: str, values: np.ndarray, n: int) -> np.ndarray:
+    """(N, size) printed values as the part's (N, *shape)."""
+    if part in FRAME_PARTS:
+        return values.reshape(len(values), *FRAME_PARTS[part].shape(n))
+    return part_named(part).shaped(values, n)
 
 
 def _is_hex(text: str) -> bool:
@@ -185,21 +201,22 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
         fmt = formats(form)
         given = tuple(to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
         q, qd, qdd = (x / 2.0**f for x, f in zip(given, (fmt.q, fmt.qd, fmt.qdd)))  # what the integers mean
-        mode, scale = "fixed32", {part: 2.0 ** -fixed_plan(form, part).out_frac for part in parts}
+        mode, scale = "fixed32", {part: 2.0 ** -(form.kinematics.frames[0].fixed[part].out_frac if part in FRAME_PARTS
+                                                 else fixed_plan(form, part).out_frac) for part in parts}
     else:
         kind = np.float32 if real == "float" else np.float64
         q, qd, qdd = given = tuple(x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
     with tempfile.TemporaryDirectory() as tmp:
         result = run(generate(form, name=NAME, real=real, parts=parts), *given, real, Path(tmp) / "fw", timeout, target)
-        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli
-                else _host(form, part, q, qd, qdd, mode) for part in parts}
+        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli and part not in FRAME_PARTS
+                else _host(form, part, q, qd, qdd, mode, real) for part in parts}
     measured = {part: {"instructions": result.instructions[part],
                        "max_difference": float(np.abs(result.parts[part] * scale.get(part, 1.0) - host[part]).max())}
                 for part in parts}
     first = parts[0]
     return {"max_difference": measured[first]["max_difference"], "instructions": measured[first]["instructions"],
             "flash": result.flash, "flash_parts": list(parts), "real": real, "states": count, "parts_measured": measured,
-            "target": target,
+            "target": target, "part_flash": dict(result.part_flash),
             "float_helpers": list(result.float_helpers)}
 
 
@@ -209,9 +226,25 @@ def flash_parts(measured: dict) -> str:
     return "all parts" if tuple(parts) == primitive() else ", ".join(parts)
 
 
-def _host(form, part: str, q, qd, qdd, mode: str | None = None) -> np.ndarray:
+def _host(form, part: str, q, qd, qdd, mode: str | None = None, real: str = "double") -> np.ndarray:
+    if part in FRAME_PARTS:  # frame 0's, as the header computes it in `real`
+        return getattr(form, part)(q, *((qd,) if "qd" in FRAME_PARTS[part].inputs else ()), frame=0, real=real)
     return (form.torque(q, qd, qdd, mode, native=False) if part == "torque" else
             form.part(part, q, qd, mode, native=False))
+
+
+def with_frames(form, robot, real: str):
+    """(the form carrying the robot's tip frame (a copy), the frame parts its `real` header has: none
+    where fixed32 has no plan for one)."""
+    import copy
+
+    from ..forms.computed.kinematics import kinematics_for
+
+    form = copy.copy(form)
+    if form.kinematics is None:
+        form.kinematics = kinematics_for(robot, None, form.kinematics_convention)
+    have = tuple(p for p in FRAME_PARTS if real != "fixed32" or p in form.kinematics.frames[0].fixed)
+    return form, have
 
 
 def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> list[str]:
@@ -222,14 +255,21 @@ def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> 
     forms = [(c.method, c.form) for c in candidates if c.form is not None] + [(f"default ({chosen.kind})", chosen)]
     lines = []
     for label, form in forms:
-        m = measure(form, real=real, via_cli=True, parts=primitive(), target=target)
+        form, frames = with_frames(form, robot, real)
+        m = measure(form, real=real, via_cli=True, parts=primitive() + frames, target=target)
         helpers = (f"soft-float helpers linked: {', '.join(m['float_helpers'])}" if m["float_helpers"]
                    else "no soft-float helper linked")
         lines.append(f"target {target} {robot.name} {label} ({real}): max |target - host| {m['max_difference']:.3g} "
                      f"N·m, {m['instructions']:,.0f} instructions per call, {m['flash']:,} bytes flash ({flash_parts(m)}); "
                      f"{helpers}")
         lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
-                                                f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()))
+                                                f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()
+                                                if part not in FRAME_PARTS))
+        if frames:
+            measured = m["parts_measured"]
+            lines.append(f"  frame {form.frame_names[0]}: " + ", ".join(
+                f"{part} {measured[part]['instructions']:,.0f} instructions, {m['part_flash'][part]:,} bytes flash "
+                f"(max |target - host| {measured[part]['max_difference']:.2g})" for part in frames))
     return lines
 
 
@@ -249,7 +289,7 @@ def write_example(robot, max_error, directory: Path, real: str = "float", count:
     for path in (header, states):
         if path.exists() and not force:
             raise CstabError(f"{path} exists; give --force to replace it")
-    form = choose(robot, max_error, None, method, real)[0]
+    form, frames = with_frames(choose(robot, max_error, None, method, real)[0], robot, real)
     q, qd, qdd = sample_states(form, count, seed)
     if real == "fixed32":
         from ..forms.computed.fixed import formats, to_fixed
@@ -257,7 +297,7 @@ def write_example(robot, max_error, directory: Path, real: str = "float", count:
         fmt = formats(form)
         q, qd, qdd = (to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
     directory.mkdir(parents=True, exist_ok=True)
-    text = generate(form, name=NAME, real=real, parts=primitive(), filename=header.name)
+    text = generate(form, name=NAME, real=real, parts=primitive() + frames, filename=header.name)
     write_text(header, text, force=force)
     write_text(states, states_header(q, qd, qdd, real), force=force)
     return header, states

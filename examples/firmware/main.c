@@ -1,5 +1,6 @@
 /* A bare-metal check of a cstab header on a Cortex-M4F: torques (and every other part the
-   header holds: gravity, mass matrix, Coriolis vector and matrix) at fixed states, printed
+   header holds: gravity, mass matrix, Coriolis vector and matrix, and frame 0's pose, Jacobian
+   and J̇ q̇ when the header carries frames) at fixed states, printed
    exactly (IEEE-754 bits, in hex) over semihosting, and instructions per call of each counted
    by SysTick under QEMU's -icount. Generate the header and the states first, both at once:
        python -m cstab.analysis.firmware ur5 --max-error 1% --write fw    (fw/arm.h, fw/states.h)
@@ -17,6 +18,7 @@
 #define REPEATS 20
 
 #define N_MATRIX (CSTAB_ARM_DOF * CSTAB_ARM_DOF)
+#define N_OUT (N_MATRIX + 6 * CSTAB_ARM_DOF + 16) /* room for any part's output */
 
 typedef void (*torque_fn)(const cstab_arm_real[], const cstab_arm_real[], const cstab_arm_real[], cstab_arm_real[]);
 
@@ -56,6 +58,32 @@ static void coriolis_matrix_part(const cstab_arm_real q[], const cstab_arm_real 
 }
 #endif
 
+/* The kinematics parts of frame 0 (the header's first --frame), called the same way. */
+#ifdef CSTAB_ARM_HAS_POSE
+static void pose_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                      cstab_arm_real out[])
+{
+    (void)qd, (void)qdd;
+    cstab_arm_pose(0, q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_JACOBIAN
+static void jacobian_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                          cstab_arm_real out[])
+{
+    (void)qd, (void)qdd;
+    cstab_arm_jacobian(0, q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_JACOBIAN_DOT_QD
+static void jacobian_dot_qd_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                                 cstab_arm_real out[])
+{
+    (void)qdd;
+    cstab_arm_jacobian_dot_qd(0, q, qd, out);
+}
+#endif
+
 static void empty(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
                   cstab_arm_real out[])
 {
@@ -65,7 +93,7 @@ static void empty(const cstab_arm_real q[], const cstab_arm_real qd[], const cst
 /* SysTick ticks (counting down at the processor clock) spent calling f on every state REPEATS times. */
 static uint32_t time_calls(volatile torque_fn f)
 {
-    cstab_arm_real out[N_MATRIX];
+    cstab_arm_real out[N_OUT];
     uint32_t start, stop;
     int r, k;
     SYST_CVR = 0;
@@ -103,8 +131,8 @@ static void print_line(const char *label, const uint32_t *values, int count)
 static void check_part(const char *label, torque_fn f, int count)
 {
     union { cstab_arm_real real; uint32_t bits[2]; } word;
-    uint32_t bits[2 * N_MATRIX], ticks;
-    cstab_arm_real out[N_MATRIX];
+    uint32_t bits[2 * N_OUT], ticks;
+    cstab_arm_real out[N_OUT];
     int k, j, w = (int)(sizeof(cstab_arm_real) / 4);
     for (k = 0; k < N_STATES; ++k) {
         f(states[k][0], states[k][1], states[k][2], out);
@@ -143,6 +171,15 @@ int main(void)
 #endif
 #ifdef CSTAB_ARM_HAS_CORIOLIS_MATRIX
     check_part("coriolis_matrix", coriolis_matrix_part, N_MATRIX);
+#endif
+#ifdef CSTAB_ARM_HAS_POSE
+    check_part("pose", pose_part, 16);
+#endif
+#ifdef CSTAB_ARM_HAS_JACOBIAN
+    check_part("jacobian", jacobian_part, 6 * CSTAB_ARM_DOF);
+#endif
+#ifdef CSTAB_ARM_HAS_JACOBIAN_DOT_QD
+    check_part("jacobian_dot_qd", jacobian_dot_qd_part, 6);
 #endif
     timing[0] = 0;
     timing[1] = time_calls(empty);
