@@ -11,7 +11,9 @@ fixed32 header is compared with the host's fixed32 evaluation, bit for bit. Flas
 the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed. A form
 carrying frames (issue 33) is run with frame 0's pose, Jacobian and J̇ q̇ too: their instructions
 per call, their own functions' flash (cstab_<name>_<part> and its frames' cstab_<name>_<part>_<f>),
-and their values against the host's (form.pose, .jacobian, .jacobian_dot_qd in the same real type).
+and their values against the host's (form.pose, .jacobian, .jacobian_dot_qd in the same real type),
+in a header of their own beside the dynamics' (sharing the sincos with the frames' functions, the
+compiler no longer inlines it into the torque: UR5's took 757 instructions instead of 667).
 
 `python -m cstab.analysis.firmware ROBOT [--max-error E] [--target cortex-m3] [--real fixed32]`
 prints one line per form (what `make firmware` runs); with `--write DIR` it only writes the two files
@@ -34,9 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CstabError
-from ..forms.parts import FRAME_PARTS
+from ..forms.parts import FRAME_PARTS, primitive
 from ..forms.parts import part as part_named
-from ..forms.parts import primitive
 from ..resources import data_dir
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm", "make")
@@ -255,8 +256,9 @@ def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> 
     forms = [(c.method, c.form) for c in candidates if c.form is not None] + [(f"default ({chosen.kind})", chosen)]
     lines = []
     for label, form in forms:
-        form, frames = with_frames(form, robot, real)
-        m = measure(form, real=real, via_cli=True, parts=primitive() + frames, target=target)
+        m = measure(form, real=real, via_cli=True, parts=primitive(), target=target)
+        framed, frames = with_frames(form, robot, real)  # in a header of their own: the dynamics' figures stay
+        k = measure(framed, real=real, parts=frames, target=target) if frames else None  # a default header's
         helpers = (f"soft-float helpers linked: {', '.join(m['float_helpers'])}" if m["float_helpers"]
                    else "no soft-float helper linked")
         lines.append(f"target {target} {robot.name} {label} ({real}): max |target - host| {m['max_difference']:.3g} "
@@ -265,11 +267,12 @@ def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> 
         lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
                                                 f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()
                                                 if part not in FRAME_PARTS))
-        if frames:
-            measured = m["parts_measured"]
-            lines.append(f"  frame {form.frame_names[0]}: " + ", ".join(
-                f"{part} {measured[part]['instructions']:,.0f} instructions, {m['part_flash'][part]:,} bytes flash "
-                f"(max |target - host| {measured[part]['max_difference']:.2g})" for part in frames))
+        if k is not None:
+            measured = k["parts_measured"]
+            lines.append(f"  frame {framed.frame_names[0]}: " + ", ".join(
+                f"{part} {measured[part]['instructions']:,.0f} instructions, {k['part_flash'][part]:,} bytes flash "
+                f"(max |target - host| {measured[part]['max_difference']:.2g})" for part in frames)
+                + f"; {k['flash']:,} bytes flash for their header alone")
     return lines
 
 
