@@ -176,3 +176,53 @@ def test_the_gains_lines_run_and_their_figures_are_measured_as_stated(tmp_path):
             for key, row in (("rms", rms), ("peak_torque", peak)):
                 figures = [float(x) for x in row.split(",")]
                 assert np.allclose(results[name][key], figures, rtol=0.1), (robot, name, key, results[name][key])
+
+
+def test_the_cartesian_lines_run_and_their_figures_are_measured_as_stated(tmp_path):
+    """The Cartesian impedance section: its lines as written (the simulations, the Panda's header
+    and the C example compiled around it), each simulation's max position and orientation error
+    within 5% of the figures stated; and the firmware section's frame figures (UR5's tip frame at
+    1%: instructions per call within 2%, each part's own flash as stated) where the cross tools are."""
+    import json
+
+    text = README.read_text()
+    bin_dir = Path(sys.executable).parent
+    env = os.environ | {"PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}
+    (tmp_path / "examples").symlink_to(README.parent / "examples")
+    lines = section_lines("### Cartesian impedance on a header")
+    assert [shlex.split(line)[0] for line in lines] == ["cstab", "cstab", "cstab", "cc"]
+    for line in lines:
+        json_run = line.startswith("cstab simulate")
+        done = subprocess.run(line + (" --format json" if json_run else ""), shell=True, executable="/bin/bash",
+                              cwd=tmp_path, env=env, capture_output=True, text=True, timeout=1800, check=False)
+        assert done.returncode == 0, f"{line}\n{done.stderr[-2000:]}"
+        if not json_run:
+            continue
+        results = json.loads(done.stdout)
+        label = {"ur5": "UR5", "panda": "Panda"}[shlex.split(line)[2]]
+        said = re.search(rf"{label}: cartesian ([\d.]+) mm / ([\d.]+) µrad, cartesian-exact ([\d.]+) mm / ([\d.]+) "
+                         r"µrad", text).groups()
+        got = [results[c][key] * scale for c in ("cartesian", "cartesian-exact")
+               for key, scale in (("position_max", 1e3), ("orientation_max", 1e6))]
+        assert all(abs(float(a) - b) <= 0.05 * b for a, b in zip(said, got)), (label, said, got)
+    assert (tmp_path / "ur5_cartesian.png").stat().st_size > 0 and (tmp_path / "impedance").exists()
+    from cstab.analysis.firmware import measure, missing_tools, with_frames
+
+    if missing_tools():
+        pytest.skip(f"{', '.join(missing_tools())} missing: the firmware section's frame figures are not checked")
+    from cstab.forms.choose import choose
+    from cstab.model.robots import load_robot
+    from cstab.reduce.target import Target
+
+    r = load_robot("ur5")
+    for real, target in (("float", "cortex-m4f"), ("fixed32", "cortex-m3")):
+        form, frames = with_frames(choose(r, Target.parse("1%"), None, "auto", real)[0], r, real)
+        m = measure(form, real=real, parts=frames, target=target)  # as make firmware: a header of their own
+        label = {"cortex-m4f": "Cortex-M4F float", "cortex-m3": "Cortex-M3 fixed32"}[target]
+        line = " ".join(re.search(rf"{label}: (pose .*?jacobian_dot_qd [\d,]+ instructions, [\d,\s]+ bytes flash)",
+                                  text, re.DOTALL).group(1).split())
+        for part in frames:
+            count, flash = re.search(rf"\b{part} ([\d,]+) instructions, ([\d,]+) bytes flash", line).groups()
+            assert abs(int(count.replace(",", "")) - m["parts_measured"][part]["instructions"]) <= \
+                0.02 * m["parts_measured"][part]["instructions"], (part, count, m["parts_measured"][part])
+            assert int(flash.replace(",", "")) == m["part_flash"][part], (part, flash, m["part_flash"][part])
