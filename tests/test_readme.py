@@ -219,8 +219,8 @@ def test_the_cartesian_lines_run_and_their_figures_are_measured_as_stated(tmp_pa
         form, frames = with_frames(choose(r, Target.parse("1%"), None, "auto", real)[0], r, real)
         m = measure(form, real=real, parts=frames, target=target)  # as make firmware: a header of their own
         label = {"cortex-m4f": "Cortex-M4F float", "cortex-m3": "Cortex-M3 fixed32"}[target]
-        line = " ".join(re.search(rf"{label}: (pose .*?jacobian_dot_qd [\d,]+ instructions, [\d,\s]+ bytes flash)",
-                                  text, re.DOTALL).group(1).split())
+        line = re.search(rf"{label}: (pose .*?jacobian_dot_qd [\d,]+ instructions, [\d,]+ bytes flash)",
+                         " ".join(text.split())).group(1)
         for part in frames:
             count, flash = re.search(rf"\b{part} ([\d,]+) instructions, ([\d,]+) bytes flash", line).groups()
             assert abs(int(count.replace(",", "")) - m["parts_measured"][part]["instructions"]) <= \

@@ -12,8 +12,8 @@ the linked image's cstab_<name>_ symbols; the soft-float helpers it links are li
 carrying frames (issue 33) is run with frame 0's pose, Jacobian and J̇ q̇ too: their instructions
 per call, their own functions' flash (cstab_<name>_<part> and its frames' cstab_<name>_<part>_<f>),
 and their values against the host's (form.pose, .jacobian, .jacobian_dot_qd in the same real type),
-in a header of their own beside the dynamics' (sharing the sincos with the frames' functions, the
-compiler no longer inlines it into the torque: UR5's took 757 instructions instead of 667).
+in a header of their own beside the dynamics', whose figures stay those of a header without
+frames (in one header with them, UR5's float torque took 757 instructions instead of 748).
 
 `python -m cstab.analysis.firmware ROBOT [--max-error E] [--target cortex-m3] [--real fixed32]`
 prints one line per form (what `make firmware` runs); with `--write DIR` it only writes the two files
