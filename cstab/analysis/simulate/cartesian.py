@@ -35,7 +35,15 @@ import numpy as np
 from ...errors import InputError
 from ...forms.computed.kinematics.check import reference
 from ...model.robots import Robot
-from .closed_loop import KNOWN, PLAUSIBLE_SPEED, exact_inverse, min_jerk, step, table_inverse, torques
+from .closed_loop import (
+    KNOWN,
+    PLAUSIBLE_SPEED,
+    exact_inverse,
+    min_jerk,
+    step,
+    table_inverse,
+    torques,
+)
 
 CARTESIAN = ("cartesian", "cartesian-exact")
 RADIUS = 0.05  # [m] the circle's radius
