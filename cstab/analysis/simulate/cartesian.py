@@ -112,15 +112,15 @@ def form_kinematics(form, frame: str) -> Kinematics:
 def start_pose(robot: Robot, frame: str) -> np.ndarray:
     """The circle's start: of seeded poses in the middle half of every joint's range, the one whose
     Jacobian's smallest singular value is largest (far from a singularity), by Pinocchio."""
+    if robot.dof < SPACE:
+        raise InputError(f" {robot.name} has {robot.dof} joints: Cartesian impedance on pose and orientation needs at "
+                         f"least {SPACE}", "controllers")
     rng = np.random.default_rng(SEED)
     lower = np.array([j.lower for j in robot.joints])
     upper = np.array([j.upper for j in robot.joints])
     centre, half = 0.5 * (lower + upper), 0.25 * np.minimum(upper - lower, 2 * math.pi)
     q = centre + half * rng.uniform(-1.0, 1.0, (CANDIDATES, robot.dof))
     jac = reference(robot, frame, q, np.zeros_like(q))["jacobian"]
-    if robot.dof < SPACE:
-        raise InputError(f" {robot.name} has {robot.dof} joints: Cartesian impedance on pose and orientation needs at "
-                         f"least {SPACE}", "controllers")
     return q[int(np.argmax(np.linalg.svd(jac, compute_uv=False)[:, -1]))]
 
 
@@ -152,6 +152,7 @@ def gains(robot: Robot, path: CartesianPath, omega: float) -> Gains:
     (s + omega)^2 there, in every direction alike however Lambda couples them), and the null
     space's damping 2 omega m (m: M's smallest eigenvalue there)."""
     import pinocchio as pin
+
     jac = reference(robot, path.frame, path.q0[None], np.zeros((1, robot.dof)))["jacobian"][0]
     minv = np.asarray(pin.computeMinverse(robot.model, robot.model.createData(), robot.configuration_of(path.q0)))
     minv = np.triu(minv) + np.triu(minv, 1).T
@@ -162,7 +163,7 @@ def gains(robot: Robot, path: CartesianPath, omega: float) -> Gains:
 
 
 def orientation_error(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
-    """1/2 sum_i r_i x r_d,i (3,): sin(angle) times the axis of desired R^T, in base axes [rad for small angles]."""
+    """1/2 sum_i r_i x r_d,i (3,): sin(angle) times the axis of R_d R^T, in base axes [rad for small angles]."""
     return 0.5 * np.cross(rotation.T, desired.T).sum(axis=0)
 
 
