@@ -28,7 +28,7 @@ from ..base import Provenance
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
-from .program import Program, from_casadi, rounding_bound
+from .program import Program, from_casadi, rounding_bound, shapes
 from .pruning.parameters import parameter_weights, part_weights
 from .pruning.values import (
     Vectors,
@@ -47,6 +47,7 @@ from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 PARAMETER_SHARES = (1.0, 0.5, 0.25, 0.0)
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
+BALL_PARTS = ("torque", "gravity", "coriolis")  # parts whose programs are RNEA (rounding.part_flags)
 
 
 def program_for(robot: Robot, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
@@ -121,7 +122,10 @@ def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameter
                   held: dict[int, float], payload=None) -> dict[str, dict[str, np.ndarray]]:
     """Part -> real -> (n,) derived rounding bound of the part's program (the flat running error
     bound, plus the model's own error: rounding.model_error), in the part's per-row measure; with
-    a `payload` (PayloadSpec) over its whole box (the load's numbers exact as given)."""
+    a `payload` (PayloadSpec) over its whole box (the load's numbers exact as given). For the parts
+    that are RNEA (BALL_PARTS: torque, gravity, Coriolis vector) the smaller of that and
+    rounding.py's vector-norm bound (in which a load's force carries the box's norms): on a long
+    branch the flat bound compounds worst cases through every rotation."""
     bounds, angle = input_box(robot, chosen.offsets, payload)
     out = {}
     for part, prog in programs.items():
@@ -131,6 +135,10 @@ def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameter
             errors = input_errors(robot, chosen.offsets, real, len(angle))
             flat = rounding_bound(prog, bounds, errors, unit, constants_rounded=real == "float")
             out[part][real] = row_measure(part, robot.dof, flat) + model
+            if part in BALL_PARTS:
+                norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
+                                              errors[0 : 2 * robot.dof : 2], payload, **part_flags(robot, part)[0])
+                out[part][real] = np.minimum(out[part][real], norms)
     return out
 
 
@@ -171,25 +179,13 @@ def rounding_errors(robot, chosen: Frames, parameters: np.ndarray, held: dict[in
     return once(robot, ("rounding", _key(chosen, parameters, held)), make)
 
 
-BALL_PARTS = ("torque", "gravity", "coriolis")  # parts whose programs are RNEA (rounding.part_flags)
-
-
 def loaded_rounding(robot, programs: dict[str, Program], chosen: Frames, parameters: np.ndarray,
                     held: dict[int, float]) -> dict[str, dict[str, np.ndarray]]:
-    """Part -> real -> (n,) derived rounding bound of the loaded programs over the payload box:
-    the flat running error bound, and for the parts that are RNEA (torque, gravity, Coriolis
-    vector) the smaller of it and rounding.py's vector-norm bound, in which the load's force
-    carries the box's norms (rounding.payload_force)."""
+    """Part -> real -> (n,) derived rounding bound of the loaded programs over the payload box
+    (part_rounding's), plus what squaring the load's axes changes (squaring_error)."""
     if not programs:
         return {}
     out = part_rounding(robot, programs, chosen, parameters, held, robot.payload)
-    _, angle = input_box(robot, chosen.offsets)
-    for part, flags in ((part, part_flags(robot, part)[0]) for part in BALL_PARTS if part in programs):
-        for real, unit in UNIT_ROUNDOFF.items():
-            errors = input_errors(robot, chosen.offsets, real, len(angle))
-            norms = vector_rounding_bound(robot, chosen, parameters, held, unit, real == "float",
-                                          errors[0 : 2 * robot.dof : 2], robot.payload, **flags)
-            out[part][real] = np.minimum(out[part][real], norms)
     squared = squaring_error(robot, chosen)
     for part in out:
         for real in out[part]:
@@ -214,27 +210,44 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
                   values: bool = True) -> tuple[Program, np.ndarray, int, dict[str, np.ndarray]]:
     """(program, value cost (n,), values replaced, rounding per real type): the torque program of
     these parameters with values replaced by constants (pruning/values.py) within what the target leaves
-    after the parameters' cost and the rounding reserve. A program with values replaced is no
-    longer the one rounding.py's vector-norm bound follows, so its rounding bound is the flat one,
-    and the budget reserves that bound of the program values are replaced in (it bounds the changed
-    one's too: a constant carries no more error than the value it replaces, and no magnitude
-    grows). With nothing replaced it is program_for's program, with its own bounds."""
+    after the parameters' cost and the rounding reserve. With nothing replaced it is program_for's
+    program, with its own bounds (rounding_errors).
+
+    A program with values replaced is no longer the one rounding.py's vector-norm bound follows:
+    an output it changed has the flat running error bound of the changed program (a constant
+    carries no more error than the value it replaces, and no magnitude grows, so the budget
+    reserves the unchanged program's flat bound), one it left the same operations (program.shapes)
+    keeps program_for's. The flat bound compounds worst cases through every rotation of a long
+    branch (on a 48-joint tree it is 10^2-10^3 N·m where the vector-norm one is 10^-2), so the
+    outputs whose flat bound leaves no budget are kept: no value they read is replaced."""
+    exact = rounding_errors(robot, chosen, regrouped, held)
+
     def unchanged():
-        return (program_for(robot, chosen, regrouped, held), np.zeros(robot.dof), 0,
-                rounding_errors(robot, chosen, regrouped, held))
+        return program_for(robot, chosen, regrouped, held), np.zeros(robot.dof), 0, exact
 
     if not values or not np.any(target - reserve - cost > 0):  # --max-error 0, or nothing left after the parameters
         return unchanged()
     program, vectors = program_with_vectors(robot, chosen, regrouped, held)
-    budget = np.maximum(target - np.maximum(reserve, flat_rounding(robot, program, chosen, regrouped, held)["float"])
-                        - cost, 0.0)
+    flat = flat_rounding(robot, program, chosen, regrouped, held)["float"]
+    budget = np.maximum(target - np.maximum(reserve, flat) - cost, 0.0)
     if not np.any(budget > 0):
         return unchanged()
     lo, hi = input_intervals(robot, chosen.offsets)
-    shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors)
+    shorter, spent, replaced = prune_values(program, lo, hi, budget, robot.dof, vectors, keep=budget <= 0)
     if replaced == 0:
         return unchanged()
-    return shorter, spent, replaced, flat_rounding(robot, shorter, chosen, regrouped, held)
+    return shorter, spent, replaced, changed_rounding(robot, shorter, chosen, regrouped, held, exact)
+
+
+def changed_rounding(robot, shorter: Program, chosen: Frames, parameters: np.ndarray, held: dict[int, float],
+                     exact: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per real type, the rounding bound (n,) of `shorter`, program_for's program with values
+    replaced: its flat running error bound, and for an output that is still program_for's
+    operations (program.shapes) the smaller of that and program_for's own bound `exact`."""
+    table: dict = {}
+    same = np.array(shapes(program_for(robot, chosen, parameters, held), table)) == np.array(shapes(shorter, table))
+    flat = flat_rounding(robot, shorter, chosen, parameters, held)
+    return {real: np.where(same, np.minimum(flat[real], exact[real]), flat[real]) for real in flat}
 
 
 def flat_rounding(robot, program: Program, chosen: Frames, parameters: np.ndarray,

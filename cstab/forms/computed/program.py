@@ -186,6 +186,45 @@ def rounding_bound(program: Program, input_bounds: np.ndarray, input_errors: np.
     return out
 
 
+def feeding(program: Program, outputs: np.ndarray) -> np.ndarray:
+    """(inputs + instructions,) bool: the values some output marked in `outputs` (O,) reads, itself
+    or through other values (its dependence cone)."""
+    n = program.n_inputs
+    live = np.zeros(n + program.size, dtype=bool)
+    for k, marked in zip(program.outputs.tolist(), np.asarray(outputs, dtype=bool).tolist()):
+        if marked and k >= 0:
+            live[k] = True
+    ops, first, second = program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()
+    for t in range(program.size - 1, -1, -1):
+        if live[n + t]:
+            for k in (first[t],) if ops[t] == NEG else (first[t], second[t]):
+                if k >= 0:
+                    live[k] = True
+    return live
+
+
+def shapes(program: Program, table: dict) -> list[int]:
+    """(O,) each output's expression as a number, equal for two programs (shapes given one `table`)
+    exactly when the output is the same operations on the same inputs and constants, operands of
+    + and * in either order: such outputs evaluate to the same bits in every real type (IEEE + and
+    * commute), so a rounding bound of one is a bound of the other."""
+    def intern(key: tuple) -> int:
+        return table.setdefault(key, len(table))
+
+    values = [intern(("x", k)) for k in range(program.n_inputs)]
+    constants = [intern(("c", float(c))) for c in program.constants.tolist()]
+    fetch = lambda k: values[k] if k >= 0 else constants[-1 - k]  # noqa: E731
+    for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
+        if op == NEG:
+            values.append(intern((op, fetch(a))))
+            continue
+        x, y = fetch(a), fetch(b)
+        if op in (ADD, MUL) and x > y:
+            x, y = y, x
+        values.append(intern((op, x, y)))
+    return [intern(("zero",)) if k == Program.ZERO else fetch(k) for k in program.outputs.tolist()]
+
+
 def slots(program: Program) -> tuple[np.ndarray, int]:
     """(slot of every value, number of slots): inputs keep slots 0..n_inputs-1, and each
     instruction's result takes the lowest slot free at that point (a value frees its slot

@@ -44,7 +44,7 @@ import numpy as np
 
 from ....model.recursion import backward, own_forces
 from ....reduce.economies import cheapest_first
-from ..program import ADD, MUL, NEG, SUB, Program
+from ..program import ADD, MUL, NEG, SUB, Program, feeding
 
 MAX_ROUNDS = 24
 
@@ -365,11 +365,13 @@ def _graph(program: Program) -> tuple:
 
 
 def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.ndarray, dof: int,
-                 vectors: Vectors | None = None) -> tuple[Program, np.ndarray, int]:
+                 vectors: Vectors | None = None, keep: np.ndarray | None = None) -> tuple[Program, np.ndarray, int]:
     """(program, cost (outputs,), values replaced): values of `program` replaced by constants while
     the derived bound of the change stays within `budget` per output, over inputs in [lo, hi];
     with `vectors`, the bounds of RNEA's vectors tighten the intervals (first round: they bound
-    the unchanged program's values) and the gradients (every round: the force chain is frozen)."""
+    the unchanged program's values) and the gradients (every round: the force chain is frozen).
+    No value an output marked in `keep` (outputs,) reads is touched: those outputs stay the same
+    operations (program.shapes), so the unchanged program's rounding bounds still hold for them."""
     spent = np.zeros(len(program.outputs))
     replaced = 0
     size = program.n_inputs + program.size
@@ -382,6 +384,8 @@ def prune_values(program: Program, lo: np.ndarray, hi: np.ndarray, budget: np.nd
         magnitude = np.maximum(np.abs(low), np.abs(high))
         bound = adjoints(program, magnitude, gradient)
         guard = mass_matrix_values(program, dof) | frozen
+        if keep is not None:
+            guard = guard | feeding(program, keep)
         remaining = budget - spent
         uses = np.zeros(program.n_inputs + program.size, dtype=np.int64)
         for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
