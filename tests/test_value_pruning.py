@@ -212,3 +212,48 @@ def test_a_refuted_value_bound_falls_back_to_a_sound_program_and_says_so(monkeyp
     assert np.all(np.abs(f.torque(q, qd, qdd, "double") - truth).max(axis=0) <= f.certified_error("double") + 1e-9)
     result = run_cli("build", "ur5", "--max-error", "1%", "--method", "compute", "-o", tmp_path / "ur5.h5")
     assert result.exit_code == 0 and "warning: the build's check against rnea refuted" in result.stderr
+
+
+def test_program_shapes_name_the_same_operations_alike_and_feeding_is_an_outputs_cone():
+    from cstab.forms.computed.program import Program, feeding, shapes
+
+    def program(ops, first, second, outputs):
+        return Program(2, np.array(ops, dtype=np.uint8), np.array(first, dtype=np.int32),
+                       np.array(second, dtype=np.int32), np.array([3.0]), np.array(outputs, dtype=np.int32))
+
+    table: dict = {}
+    base = shapes(program([ADD, MUL, SUB], [0, 2, 0], [1, -1, 1], [3, 4]), table)
+    swapped = shapes(program([ADD, MUL, SUB], [1, -1, 0], [0, 2, 1], [3, 4]), table)  # + and * commute
+    turned = shapes(program([ADD, MUL, SUB], [0, 2, 1], [1, -1, 0], [3, 4]), table)  # a - b is not b - a
+    assert base == swapped and base[0] == turned[0] and base[1] != turned[1]
+    cone = feeding(program([ADD, MUL, SUB], [0, 2, 0], [1, -1, 1], [3, 4]), np.array([True, False]))
+    assert cone.tolist() == [True, True, True, True, False]
+
+
+def test_outputs_kept_from_value_pruning_are_the_unchanged_programs_operations_and_keep_its_bound():
+    from cstab.forms.computed.compile import program_for, prune_program, rounding_errors
+    from cstab.forms.computed.program import shapes
+    from cstab.forms.computed.sincos import header_sincos
+    from cstab.reduce.step import reduce_robot
+
+    r = load_robot(random_urdf_file(2))  # 8 joints, a tree (random_robots.is_tree)
+    chosen = frames(r, "pinocchio")
+    regrouped = regroup(chosen.links, chosen.parameters, r.gravity)
+    exact = rounding_errors(r, chosen, regrouped, {})
+    target = reduce_robot(r, Target.parse("5%"), drop_share=None).target.copy()
+    kept = ~np.isin(np.arange(r.dof), [link.parent for link in chosen.links])  # the leaves: no force of
+    target[kept] = 0.0  # another body reaches them; no budget, so they are kept out of value pruning
+    reserve = np.maximum(0.1 * target, exact["float"])
+    program, _, replaced, rounding = prune_program(r, chosen, regrouped, {}, target, reserve, np.zeros(r.dof))
+    whole = program_for(r, chosen, regrouped, {})
+    table: dict = {}
+    same = np.array(shapes(whole, table)) == np.array(shapes(program, table))
+    assert replaced > 0 and same[kept].all() and not same.all()
+    q, qd, qdd = adversarial_states(r, 200, 5)
+    for real, dtype in (("float", np.float32), ("double", np.float64)):
+        assert np.all(rounding[real][kept] <= exact[real][kept])
+        x = inputs(r, chosen.offsets, q, qd, qdd, dtype=dtype, sincos=header_sincos)
+        assert np.array_equal(program.evaluate(x, dtype)[:, kept], whole.evaluate(x, dtype)[:, kept])
+    reference = whole.evaluate(inputs(r, chosen.offsets, q, qd, qdd).astype(np.longdouble), np.longdouble)
+    x = inputs(r, chosen.offsets, q, qd, qdd, dtype=np.float32, sincos=header_sincos)
+    assert np.all(np.abs(program.evaluate(x, np.float32)[:, kept] - reference[:, kept]) <= rounding["float"][kept])
