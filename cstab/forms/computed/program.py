@@ -213,7 +213,10 @@ def shapes(program: Program, table: dict) -> list[int]:
 
     values = [intern(("x", k)) for k in range(program.n_inputs)]
     constants = [intern(("c", float(c))) for c in program.constants.tolist()]
-    fetch = lambda k: values[k] if k >= 0 else constants[-1 - k]  # noqa: E731
+
+    def fetch(k: int) -> int:
+        return values[k] if k >= 0 else constants[-1 - k]
+
     for op, a, b in zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist()):
         if op == NEG:
             values.append(intern((op, fetch(a))))
