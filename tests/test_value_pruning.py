@@ -199,7 +199,7 @@ def test_a_refuted_value_bound_falls_back_to_a_sound_program_and_says_so(monkeyp
     import cstab.forms.computed.compile as compile_module
     from cstab.forms.computed.pruning.values import substitute
 
-    def wrong(program, lo, hi, budget, dof, vectors=None):  # claims a free replacement that is not
+    def wrong(program, lo, hi, budget, dof, vectors=None, keep=None):  # claims a free replacement that is not
         first = int(program.outputs[0])
         return substitute(program, {first: 0.0}), np.zeros(len(program.outputs)), 1
 
