@@ -309,3 +309,36 @@ def test_a_computed_forms_certified_error_is_keyed_by_its_modes(fresh_dir):
     assert set(s["certified_error"]) == {"double", "float", "fixed32", "exact"}
     assert s["certified_error"]["exact"] == s["certified_error"]["double"]
     assert all(f > d for f, d in zip(s["certified_error"]["float"], s["certified_error"]["double"]) if d > 0)
+
+
+@pytest.mark.parametrize("part", ["gravity", "coriolis"])
+def test_a_part_that_is_rnea_takes_the_vector_norm_rounding_bound_and_it_holds_in_float(part):
+    """Gravity and the Coriolis vector are RNEA programs: their rounding bound is the smaller of the
+    running error bound and the vector-norm one (rounding.py, with the part's flags), per row, and
+    float32 evaluation of the part's program stays within it."""
+    from cstab.forms.computed.compile import input_errors
+    from cstab.forms.computed.program import rounding_bound
+    from cstab.forms.computed.rounding import part_flags
+    from cstab.forms.computed.rounding import rounding_bound as vector_bound
+    from cstab.forms.computed.sincos import header_sincos
+    from cstab.forms.computed.symbolic import input_box
+
+    form, r = computed("chain", "1%"), subject("chain")
+    chosen = frames(r, form.frames)
+    regrouped = regroup(chosen.links, form.inertial, r.gravity)
+    held = {d.joint: float(form.reference[d.joint]) for d in form.dropped}
+    bounds, angle = input_box(r, chosen.offsets)
+    errors = input_errors(r, chosen.offsets, "float", len(angle))
+    flat = rounding_bound(form.parts[part], bounds, errors, 2.0**-24, constants_rounded=True)
+    norms = vector_bound(r, chosen, regrouped, held, 2.0**-24, True, errors[0 : 2 * r.dof : 2],
+                         **part_flags(r, part)[0])
+    bound = form.part_rounding[part]["float"]
+    assert np.all(bound <= np.maximum(flat, norms)) and np.all(bound <= norms) and np.any(norms < flat)
+    q, qd, _ = adversarial_states(r, 300, seed=78)
+    q, qd = (x.astype(np.float32).astype(np.float64) for x in (q, qd))
+    q = np.where(form._held, form.reference, q)
+    zero = np.zeros_like(q)
+    got = form.parts[part].evaluate(inputs(form, form.offsets, q, qd, zero, dtype=np.float32, sincos=header_sincos),
+                                    np.float32).astype(np.float64)
+    x = inputs(form, form.offsets, q, qd, zero).astype(np.longdouble)
+    assert np.all(np.abs(got - form.parts[part].evaluate(x, np.longdouble).astype(np.float64)) <= bound)
