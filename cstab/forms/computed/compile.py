@@ -218,8 +218,9 @@ def prune_program(robot: Robot, chosen: Frames, regrouped: np.ndarray, held: dic
     carries no more error than the value it replaces, and no magnitude grows, so the budget
     reserves the unchanged program's flat bound), one it left the same operations (program.shapes)
     keeps program_for's. The flat bound compounds worst cases through every rotation of a long
-    branch (on tiago's arm joints, in float, 64 to 2.2e3 N·m where the vector-norm one is 2e-3 to 1.1e-2), so the
-    outputs whose flat bound leaves no budget are kept: no value they read is replaced."""
+    branch (on tiago's arm joints, in float, 64 to 2.2e3 N·m where the vector-norm one is 2e-3
+    to 1.1e-2), so the outputs whose flat bound leaves no budget are kept: no value they read is
+    replaced."""
     exact = rounding_errors(robot, chosen, regrouped, held)
 
     def unchanged():
