@@ -1,13 +1,19 @@
 // Writes the C source of Pinocchio's CppADCodeGen RNEA, and of each part of the dynamics, for
 // `make bench`, so the peers are compiled into the same harness, with the same flags, as cstab's
 // headers (no dlopen wrapper on the path).
-// Usage: codegen_sources ROBOT.urdf OUTDIR [JOINT=VALUE ...]   (joints locked, as cstab --lock)
+// Usage: codegen_sources ROBOT.urdf OUTDIR [--frame FRAME] [JOINT=VALUE ...]   (joints locked, as cstab --lock)
 // The generated functions are void NAME_forward_zero(double const *const *in, double *const *out,
 // struct LangCAtomicFun) with in[0] and out[0]:
 //   rnea      (q, v, a) -> tau
 //   gravity   q -> computeGeneralizedGravity(q)
 //   crba      q -> M's upper triangle, row by row (CodeGenCRBA)
 //   coriolis  (q, v) -> nonLinearEffects(q, v) of the model with gravity off: rnea(q, v, 0) - g
+// or, with --frame FRAME, the kinematics of that frame instead (in the base frame, world-aligned axes):
+//   pose_jacobian    q -> forwardKinematics + computeJointJacobians + updateFramePlacement +
+//                    getFrameJacobian(LOCAL_WORLD_ALIGNED): oR_f (9, row-major), op_f (3) [m], then
+//                    J (6 x nv, row-major: vx vy vz wx wy wz)
+//   jacobian_dot_qd  (q, v) -> forwardKinematics(q, v, 0) + getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED):
+//                    J̇ q̇ (6: linear [m/s²], then angular [rad/s²])
 #include <pinocchio/codegen/cppadcg-algo.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -79,24 +85,96 @@ struct CoriolisSources : pinocchio::CodeGenBase<double>
     CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
 };
 
+struct PoseJacobianSources : pinocchio::CodeGenBase<double>
+{
+    typedef pinocchio::CodeGenBase<double> Base;
+    PoseJacobianSources(const pinocchio::Model &model, pinocchio::FrameIndex frame)
+    : Base(model, model.nq, 12 + 6 * model.nv, "pose_jacobian", "cg_pose_jacobian"), frame(frame)
+    {
+        build_jacobian = false;
+    }
+    void buildMap()
+    {
+        CppAD::Independent(ad_X);
+        ad_q = ad_X.segment(0, ad_model.nq);
+        pinocchio::forwardKinematics(ad_model, ad_data, ad_q);
+        pinocchio::computeJointJacobians(ad_model, ad_data, ad_q);
+        const auto &placement = pinocchio::updateFramePlacement(ad_model, ad_data, frame);
+        Eigen::Matrix<ADScalar, 6, Eigen::Dynamic> J(6, ad_model.nv);
+        J.setZero();
+        pinocchio::getFrameJacobian(ad_model, ad_data, frame, pinocchio::LOCAL_WORLD_ALIGNED, J);
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 3; ++c)
+                ad_Y[3 * r + c] = placement.rotation()(r, c);
+            ad_Y[9 + r] = placement.translation()[r];
+        }
+        for (int r = 0; r < 6; ++r)
+            for (int c = 0; c < ad_model.nv; ++c)
+                ad_Y[12 + r * ad_model.nv + c] = J(r, c);
+        ad_fun.Dependent(ad_X, ad_Y);
+        ad_fun.optimize("no_compare_op");
+    }
+    CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
+    pinocchio::FrameIndex frame;
+};
+
+struct JacobianDotQdSources : pinocchio::CodeGenBase<double>
+{
+    typedef pinocchio::CodeGenBase<double> Base;
+    JacobianDotQdSources(const pinocchio::Model &model, pinocchio::FrameIndex frame)
+    : Base(model, model.nq + model.nv, 6, "jacobian_dot_qd", "cg_jacobian_dot_qd"), frame(frame)
+    {
+        build_jacobian = false;
+    }
+    void buildMap()
+    {
+        CppAD::Independent(ad_X);
+        ad_q = ad_X.segment(0, ad_model.nq);
+        ad_v = ad_X.segment(ad_model.nq, ad_model.nv);
+        pinocchio::forwardKinematics(ad_model, ad_data, ad_q, ad_v, ADTangentVectorType::Zero(ad_model.nv));
+        ad_Y = pinocchio::getFrameClassicalAcceleration(ad_model, ad_data, frame, pinocchio::LOCAL_WORLD_ALIGNED)
+                   .toVector();
+        ad_fun.Dependent(ad_X, ad_Y);
+        ad_fun.optimize("no_compare_op");
+    }
+    CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
+    pinocchio::FrameIndex frame;
+};
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: codegen_sources URDF OUTDIR [JOINT=VALUE ...]\n");
+        std::fprintf(stderr, "usage: codegen_sources URDF OUTDIR [--frame FRAME] [JOINT=VALUE ...]\n");
         return 2;
     }
     pinocchio::Model full;
     pinocchio::urdf::buildModel(argv[1], full);
     Eigen::VectorXd q = pinocchio::neutral(full);
     std::vector<pinocchio::JointIndex> locked;
+    std::string frame;
     for (int i = 3; i < argc; ++i) {
         const std::string item(argv[i]);
+        if (item == "--frame" && i + 1 < argc) {
+            frame = argv[++i];
+            continue;
+        }
         const std::size_t eq = item.find('=');
         const pinocchio::JointIndex id = full.getJointId(item.substr(0, eq));
         q[full.idx_qs[id]] = std::stod(item.substr(eq + 1));
         locked.push_back(id);
     }
     const pinocchio::Model model = locked.empty() ? full : pinocchio::buildReducedModel(full, locked, q);
+    if (!frame.empty()) {
+        if (!model.existFrame(frame)) {
+            std::fprintf(stderr, "codegen_sources: no frame %s\n", frame.c_str());
+            return 2;
+        }
+        PoseJacobianSources pose(model, model.getFrameId(frame));
+        save(pose, argv[2]);
+        JacobianDotQdSources jdot(model, model.getFrameId(frame));
+        save(jdot, argv[2]);
+        return 0;
+    }
     RneaSources(model).save(argv[2]);
     CrbaSources crba(model);
     save(crba, argv[2]);

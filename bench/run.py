@@ -23,10 +23,23 @@
    Python on 10,000 states, every part, through the form's own header compiled for the host
    (forms/native.py) against the numpy path and Pinocchio's Python loop (rnea, computeGeneralizedGravity,
    crba, rnea without gravity, computeCoriolisMatrix per state) (target: >= 10x the loop).
+9. Frame kinematics: each arm's (and two random chains' of tests/random_robots.py, seeds no test uses)
+   default header's pose + Jacobian (LOCAL_WORLD_ALIGNED), and J̇ q̇, of its tip frame against
+   CppADCodeGen's generated source of the same quantities (forwardKinematics + computeJointJacobians +
+   updateFramePlacement + getFrameJacobian; forwardKinematics(q, v, 0) + getFrameClassicalAcceleration)
+   in one harness with the same flags, -O2 and -O3, double, the peer first checked against Pinocchio's
+   Python and the header against the peer (target: >= 1.5x faster, both levels; agreement to 1e-9).
+   Where the header does not yet carry the kinematics, the library's programs of that frame printed
+   as C (bench/kinematics_programs.py), and the table says so.
+
+`python bench/run.py SECTION ...` runs some sections (tables, arms, report, cortex-m3, payload,
+native, kinematics); the C++ source generator of sections 5 and 9 is compiled once a run.
 """
 
 from __future__ import annotations
 
+import atexit
+import functools
 import json
 import os
 import shutil
@@ -35,6 +48,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import unicodedata
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +75,17 @@ def cmeel_prefix() -> Path:
         if (parent / "cmeel.prefix").is_dir():
             return parent / "cmeel.prefix"
     raise SystemExit("cannot find Pinocchio's cmeel prefix (headers and libraries)")
+
+
+def cmeel_includes() -> list[str]:
+    """-I flags of Pinocchio's cmeel prefix and of every other one on sys.path (the bench extra's
+    Eigen, urdfdom headers, CppAD and CppADCodeGen, when installed beside it rather than into it)."""
+    prefixes = [cmeel_prefix()]
+    for entry in sys.path:
+        other = Path(entry or ".").resolve() / "cmeel.prefix"
+        if other.is_dir() and other not in prefixes:
+            prefixes.append(other)
+    return [f"-I{prefix}/include{sub}" for prefix in prefixes for sub in ("", "/eigen3", "/urdfdom_headers")]
 
 
 def bench_build(resolution: int = 16) -> dict:
@@ -95,8 +120,7 @@ def compile_codegen_sources(work: Path) -> Path | None:
     cmeel-cppadcodegen); None if it does not build."""
     prefix = cmeel_prefix()
     exe = work / "codegen_sources"
-    done = subprocess.run(["c++", "-std=c++17", "-O1", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
-                           f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers",
+    done = subprocess.run(["c++", "-std=c++17", "-O1", "-DNDEBUG", *PEER_DEFINES, *cmeel_includes(),
                            str(HERE / "codegen_sources.cpp"), f"-L{prefix}/lib", "-lpinocchio_parsers",
                            "-lpinocchio_default", "-lurdfdom_model", "-lboost_filesystem", "-ldl",
                            f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], capture_output=True, text=True)
@@ -106,12 +130,19 @@ def compile_codegen_sources(work: Path) -> Path | None:
     return exe
 
 
+@functools.cache
+def codegen_generator() -> Path | None:
+    """compile_codegen_sources once a run (sections 5 and 9 both use it), into a folder removed at exit."""
+    work = Path(tempfile.mkdtemp(prefix="cstab-codegen-"))
+    atexit.register(shutil.rmtree, work, True)
+    return compile_codegen_sources(work)
+
+
 def compile_rnea_peer(work: Path) -> Path:
     prefix = cmeel_prefix()
     defines = PEER_DEFINES
     exe = work / "rnea_peer"
-    subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, f"-I{prefix}/include",
-                    f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"), f"-I{HERE}",
+    subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, *cmeel_includes(), str(HERE / "rnea_peer.cpp"), f"-I{HERE}",
                     f"-L{prefix}/lib", "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
                     "-lboost_filesystem", f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], check=True)
     return exe
@@ -310,7 +341,7 @@ def bench_arms() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
-        generator = compile_codegen_sources(work)
+        generator = codegen_generator()
         if generator is None:
             return
         arms = dict(ARMS)
@@ -548,12 +579,158 @@ def bench_native(count: int = 10_000) -> None:
     print("compile s: the first native call (generate, compile, load; every part at once); later calls and processes")
     print("load the cached object. max |native - numpy|: 0 for the computed form (the same arithmetic, bit for bit)")
 
+KINEMATICS_PARTS = {"pose_jacobian": "pose + J", "jacobian_dot_qd": "J̇ q̇"}
+KINEMATICS_SEEDS = (3141, 2719)  # tests/random_robots.py chains (not trees) no test names
+KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much faster than the generated peer
+KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double
+
+
+def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, dict]:
+    """(header file name in d, what it is, operations per part or {}) of `cstab build ARG
+    --max-error 1% --real double` with the kinematics of its default (tip) frame: the header
+    itself where it carries cstab_arm_jacobian_dot_qd (the operations its summary gives), else the
+    library's programs of that frame, in the form's body frames, printed beside it by
+    bench/kinematics_programs.py."""
+    from kinematics_programs import header as printed
+
+    from cstab.forms.computed.frames import frames
+    from cstab.forms.computed.kinematics import compile_kinematics
+
+    done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
+                           "double", "--name", "arm", "-o", str(d / "arm.h"), "--summary", "json"],
+                          check=False, capture_output=True, text=True, cwd=HERE.parent)
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr.strip())
+    info = json.loads(done.stdout)
+    if "cstab_arm_jacobian_dot_qd" in (d / "arm.h").read_text():
+        ops = info.get("operations_parts", {})
+        pose = [sum(ops[part].values()) for part in ("pose", "jacobian") if isinstance(ops.get(part), dict)]
+        dot = ops.get("jacobian_dot_qd")
+        return "arm.h", "header", ({"pose_jacobian": sum(pose), "jacobian_dot_qd": sum(dot.values())}
+                                   if len(pose) == 2 and isinstance(dot, dict) else {})
+    convention = info.get("compute", {}).get("frames", "pinocchio")
+    kin = compile_kinematics(robot, frames(robot, convention))
+    (d / "kin.h").write_text(printed(kin, "arm", "double"))
+    ops = {part: sum(counts.values()) for part, counts in kin.counts()[kin.names[0]].items()}
+    return "kin.h", f"printed ({convention})", {"pose_jacobian": ops["pose"] + ops["jacobian"],
+                                                "jacobian_dot_qd": ops["jacobian_dot_qd"]}
+
+
+def kinematics_reference(robot, frame: str, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Pinocchio's Python, per state, in the peer's layout: pose_jacobian's oR_f (row-major), op_f,
+    J (LOCAL_WORLD_ALIGNED, row-major), then jacobian_dot_qd's classical acceleration."""
+    import pinocchio as pin
+
+    model, rows = robot.model, []
+    data, fid = model.createData(), model.getFrameId(frame)
+    for x, v in zip(robot.configuration(q).T, qd):
+        pin.forwardKinematics(model, data, x)
+        placement = pin.updateFramePlacement(model, data, fid)
+        pin.computeJointJacobians(model, data, x)
+        jacobian = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        pin.forwardKinematics(model, data, x, v, np.zeros(model.nv))
+        accel = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        rows.append(np.concatenate([placement.rotation.ravel(), placement.translation, jacobian.ravel(), accel]))
+    return np.array(rows)
+
+
+def bench_kinematics() -> None:
+    """Section 9: a frame's pose + Jacobian, and J̇ q̇, against CppADCodeGen's generated source of the same."""
+    from arms import ARMS
+    from random_robots import random_urdf_file
+
+    from cstab.forms.computed.kinematics import tip_frame
+
+    print("\n== 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs")
+    print("   CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with")
+    print("   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one")
+    print("   traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;")
+    print("   J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;")
+    print("   1000 states in the joint ranges and velocity limits; fastest of 7 interleaved rounds [ns/call];")
+    print("   ratio = peer time / header time")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
+        generator = codegen_generator()
+        if generator is None:
+            MISSED.append("section 9: the CppADCodeGen source generator did not build")
+            return
+        arms = dict(ARMS)
+        for seed in KINEMATICS_SEEDS:
+            arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
+        print(f"{'arm':<13}{'frame':<27}{'cstab C':<19}{'part':<10}{'ops':>5}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
+              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'|C - peer|':>12}{'|peer - pin|':>13}")
+        for name, (arg, lock) in arms.items():
+            d = work / name
+            d.mkdir()
+            locks = [x for item in lock for x in ("--lock", item)]
+            robot = load_robot(arg, lock=lock)
+            frame = tip_frame(robot)
+            try:
+                header, source, counts = kinematics_header(d, arg, locks, robot)
+            except RuntimeError as error:
+                print(f"{name:<13}build failed: {error}")
+                MISSED.append(f"section 9: {name} did not build")
+                continue
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
+            subprocess.run([str(generator), urdf, str(d), "--frame", frame, *lock], check=True, capture_output=True)
+            q, qd, qdd = sample_states(robot, 1000, 9)
+            np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
+            np.savetxt(d / "peer.txt", np.hstack([robot.configuration(q).T, qd, qdd]), fmt="%.17g")
+            (d / "impl.c").write_text(f'#define CSTAB_ARM_IMPLEMENTATION\n#include "{header}"\n')
+            exes = {}
+            for level in ("-O2", "-O3"):
+                exes[level] = d / f"kinematics{level}"
+                subprocess.run(["cc", "-std=c99", level, f"-I{d}", f'-DCSTAB_HEADER="{header}"', "-DPREFIX=cstab_arm",
+                                f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
+                                str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
+                                "-lm", "-o", str(exes[level])], check=True)
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "200"]
+            checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
+            truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
+            offset = 0
+            for part, label in KINEMATICS_PARTS.items():
+                values = np.loadtxt(subprocess.run([str(exes["-O2"]), "values", part, *args], capture_output=True,
+                                                   text=True, check=True).stdout.splitlines())
+                size = values.shape[1] // 2
+                mine, peer = values[:, :size], values[:, size:]
+                to_pinocchio = float(np.abs(peer[:checked] - truth[:, offset:offset + size]).max())
+                offset += size
+                to_peer = float(np.abs(mine - peer).max())
+                row = {}
+                for level, exe in exes.items():
+                    times = {"header": [], "peer": []}
+                    for _ in range(2 * ROUNDS + 1):
+                        for who in ("header", "peer"):
+                            times[who].append(timed([str(exe), who, part, *args]))
+                    row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
+                shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
+                cells = [f"{name:<13}{frame[:26]:<27}{source:<19}{shown}{counts.get(part, '-'):>5}"]
+                for level in ("-O2", "-O3"):
+                    mine_ns, peer_ns = row[level]
+                    cells.append(f"{mine_ns:>8.1f}{peer_ns:>8.1f}{peer_ns / mine_ns:>6.2f}x")
+                    if peer_ns / mine_ns < KINEMATICS_RATIO:
+                        MISSED.append(f"section 9: {name} {label} {peer_ns / mine_ns:.2f}x at {level} "
+                                      f"(target >= {KINEMATICS_RATIO}x)")
+                cells.append(f"{to_peer:>12.2g}{to_pinocchio:>13.2g}")
+                print("".join(cells), flush=True)
+                for what, value in (("the header against the peer", to_peer),
+                                    ("the peer against Pinocchio's Python", to_pinocchio)):
+                    if not value <= KINEMATICS_AGREE:
+                        MISSED.append(f"section 9: {name} {label}: {what} differ by {value:.2g} "
+                                      f"(> {KINEMATICS_AGREE:g})")
+        print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3; |C - peer| (all 1000 states) and |peer - pin| "
+              f"(Pinocchio's Python, the first 20) <= {KINEMATICS_AGREE:g}")
+        print("ops: the part's operations (+ - * of its programs, the pose's and the Jacobian's together), without sincos")
+
+
 
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.path.insert(0, str(HERE))
+    sys.path.insert(1, str(HERE.parent / "tests"))  # tests/random_robots.py, for section 9's random chains
     sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3,
-                "payload": bench_payload, "native": bench_native}
+                "payload": bench_payload, "native": bench_native, "kinematics": bench_kinematics}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()
     if MISSED:

@@ -1,0 +1,153 @@
+#define _POSIX_C_SOURCE 199309L
+/* Times a frame's kinematics from a cstab header (cstab_<name>_pose + cstab_<name>_jacobian, and
+   cstab_<name>_jacobian_dot_qd, of frame 0) and Pinocchio's CppADCodeGen source of the same
+   quantities (bench/codegen_sources.cpp --frame, linked in as it is) on the same states, in one
+   program built with one set of flags.
+   Usage: kinematics_bench header|peer|diff|values PART STATES PEER_STATES REPEATS
+   PART is pose_jacobian (peer: forwardKinematics + computeJointJacobians + updateFramePlacement +
+   getFrameJacobian(LOCAL_WORLD_ALIGNED)) or jacobian_dot_qd (forwardKinematics(q, v, 0) +
+   getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED)). Both lay their outputs out as the peer
+   does: pose_jacobian oR_f (9, row-major), op_f (3) [m], J (6 x DOF, row-major); jacobian_dot_qd
+   the 6 of J̇ q̇ [m/s², rad/s²]. diff prints, per output, the largest |header - peer| over the
+   states; values prints, one state a line, the header's outputs, then the peer's.
+   STATES holds 3n numbers per line (q, qd, qdd; qdd unread); PEER_STATES the same states as
+   Pinocchio takes them (nq + 2n numbers: a continuous joint's q as cos, sin).
+   Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n -DNQ=nq. */
+#include CSTAB_HEADER
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define REAL CAT(PREFIX, _real)
+#define MAX_STATES 2048
+#define POSE_JACOBIAN_SIZE (12 + 6 * DOF)
+
+struct LangCAtomicFun {
+    void *libModel;
+    int (*forward)(void *, int, int, int, const void *, void *);
+    int (*reverse)(void *, int, int, const void *, void *, const void *);
+};
+typedef void (*generated_fn)(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void pose_jacobian_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void jacobian_dot_qd_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+
+enum { POSE_JACOBIAN, JACOBIAN_DOT_QD };
+static const char *const NAMES[] = {"pose_jacobian", "jacobian_dot_qd"};
+static const generated_fn PEERS[] = {pose_jacobian_forward_zero, jacobian_dot_qd_forward_zero};
+static const int SIZES[] = {POSE_JACOBIAN_SIZE, 6};
+
+static REAL states[MAX_STATES][2][DOF];
+static double peer_states[MAX_STATES][NQ + 2 * DOF];
+static struct LangCAtomicFun none;
+
+/* The peer's outputs at peer state i (its q, then v) into out. */
+static void call_peer(int part, int i, double *out)
+{
+    const double *in[1];
+    double *res[1];
+    in[0] = peer_states[i];
+    res[0] = out;
+    PEERS[part](in, res, none);
+}
+
+/* The header's pose and Jacobian (T: 16, then J: 6 x DOF), or J̇ q̇ (6), at state i. */
+static void call_header(int part, int i, REAL *out)
+{
+    if (part == POSE_JACOBIAN) {
+        CAT(PREFIX, _pose)(0, states[i][0], out);
+        CAT(PREFIX, _jacobian)(0, states[i][0], out + 16);
+    } else {
+        CAT(PREFIX, _jacobian_dot_qd)(0, states[i][0], states[i][1], out);
+    }
+}
+
+/* The header's outputs in the peer's layout: T's rotation and translation, then J. */
+static double header_output(int part, const REAL *mine, int k)
+{
+    if (part != POSE_JACOBIAN || k >= 12)
+        return (double)mine[part == POSE_JACOBIAN ? k + 4 : k];
+    return k < 9 ? (double)mine[4 * (k / 3) + k % 3] : (double)mine[4 * (k - 9) + 3];
+}
+
+static int read_rows(const char *path, int width, double *dest, int stride)
+{
+    FILE *f = fopen(path, "r");
+    int count = 0, i;
+    if (!f)
+        return -1;
+    while (count < MAX_STATES) {
+        for (i = 0; i < width; ++i)
+            if (fscanf(f, "%lf", &dest[count * stride + i]) != 1)
+                goto done;
+        ++count;
+    }
+done:
+    fclose(f);
+    return count;
+}
+
+int main(int argc, char **argv)
+{
+    static double raw[MAX_STATES * 3 * DOF];
+    int count, i, j, r, repeats, part;
+    double sink = 0, ns;
+    struct timespec t0, t1;
+    REAL mine[16 + 6 * DOF];
+    double peer[POSE_JACOBIAN_SIZE];
+    if (argc != 6) {
+        fprintf(stderr, "usage: kinematics_bench header|peer|diff|values PART STATES PEER_STATES REPEATS\n");
+        return 2;
+    }
+    for (part = 0; part < 2 && strcmp(argv[2], NAMES[part]) != 0; ++part)
+        ;
+    if (part == 2)
+        return 2;
+    count = read_rows(argv[3], 3 * DOF, raw, 3 * DOF);
+    if (count <= 0 || read_rows(argv[4], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
+        return 1;
+    for (i = 0; i < count; ++i)
+        for (j = 0; j < 2 * DOF; ++j)
+            states[i][j / DOF][j % DOF] = (REAL)raw[i * 3 * DOF + j];
+    repeats = atoi(argv[5]);
+    if (strcmp(argv[1], "diff") == 0 || strcmp(argv[1], "values") == 0) {
+        static double worst[POSE_JACOBIAN_SIZE];
+        const int values = strcmp(argv[1], "values") == 0;
+        for (i = 0; i < count; ++i) {
+            call_peer(part, i, peer);
+            call_header(part, i, mine);
+            for (j = 0; j < SIZES[part]; ++j) {
+                const double d = header_output(part, mine, j) - peer[j];
+                if (values)
+                    printf("%.17g ", header_output(part, mine, j));
+                else if ((d > 0 ? d : -d) > worst[j])
+                    worst[j] = d > 0 ? d : -d;
+            }
+            for (j = 0; values && j < SIZES[part]; ++j)
+                printf("%.17g%c", peer[j], j + 1 < SIZES[part] ? ' ' : '\n');
+        }
+        for (j = 0; !values && j < SIZES[part]; ++j)
+            printf("%.17g%c", worst[j], j + 1 < SIZES[part] ? ' ' : '\n');
+        return 0;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    if (strcmp(argv[1], "peer") == 0) {
+        for (r = 0; r < repeats; ++r)
+            for (i = 0; i < count; ++i) {
+                call_peer(part, i, peer);
+                sink += peer[0];
+            }
+    } else {
+        for (r = 0; r < repeats; ++r)
+            for (i = 0; i < count; ++i) {
+                call_header(part, i, mine);
+                sink += (double)mine[0];
+            }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
+    printf("%.3f %.17g\n", ns / ((double)repeats * count), sink);
+    return 0;
+}
