@@ -658,7 +658,7 @@ def bench_kinematics() -> None:
         arms = dict(ARMS)
         for seed in KINEMATICS_SEEDS:
             arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
-        print(f"{'arm':<13}{'frame':<27}{'cstab C':<19}{'part':<10}{'ops':>5}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
+        print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>5}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
               f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'|C - peer|':>12}{'|peer - pin|':>13}")
         for name, (arg, lock) in arms.items():
             d = work / name
@@ -685,7 +685,7 @@ def bench_kinematics() -> None:
                                 f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
                                 str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
                                 "-lm", "-o", str(exes[level])], check=True)
-            args = [str(d / "states.txt"), str(d / "peer.txt"), "200"]
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "100"]  # 100,000 calls a timing
             checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
             truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
             offset = 0
@@ -705,7 +705,7 @@ def bench_kinematics() -> None:
                             times[who].append(timed([str(exe), who, part, *args]))
                     row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
                 shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
-                cells = [f"{name:<13}{frame[:26]:<27}{source:<19}{shown}{counts.get(part, '-'):>5}"]
+                cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts.get(part, '-'):>5}"]
                 for level in ("-O2", "-O3"):
                     mine_ns, peer_ns = row[level]
                     cells.append(f"{mine_ns:>8.1f}{peer_ns:>8.1f}{peer_ns / mine_ns:>6.2f}x")
