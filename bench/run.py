@@ -585,16 +585,15 @@ KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much fast
 KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double
 
 
-def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, dict]:
-    """(header file name in d, what it is, operations per part or {}) of `cstab build ARG
-    --max-error 1% --real double` with the kinematics of its default (tip) frame: the header
-    itself where it carries cstab_arm_jacobian_dot_qd (the operations its summary gives), else the
-    library's programs of that frame, in the form's body frames, printed beside it by
-    bench/kinematics_programs.py."""
+def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, str]:
+    """(header file name in d, what it is, its frame 0) of `cstab build ARG --max-error 1% --real
+    double`, whose frame 0 is the default (tip) frame: the header itself where it carries
+    cstab_arm_jacobian_dot_qd, else the library's programs of the tip frame, in the form's body
+    frames, printed beside it by bench/kinematics_programs.py."""
     from kinematics_programs import header as printed
 
     from cstab.forms.computed.frames import frames
-    from cstab.forms.computed.kinematics import compile_kinematics
+    from cstab.forms.computed.kinematics import compile_kinematics, tip_frame
 
     done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
                            "double", "--name", "arm", "-o", str(d / "arm.h"), "--summary", "json"],
@@ -603,17 +602,31 @@ def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, 
         raise RuntimeError(done.stderr.strip())
     info = json.loads(done.stdout)
     if "cstab_arm_jacobian_dot_qd" in (d / "arm.h").read_text():
-        ops = info.get("operations_parts", {})
-        pose = [sum(ops[part].values()) for part in ("pose", "jacobian") if isinstance(ops.get(part), dict)]
-        dot = ops.get("jacobian_dot_qd")
-        return "arm.h", "header", ({"pose_jacobian": sum(pose), "jacobian_dot_qd": sum(dot.values())}
-                                   if len(pose) == 2 and isinstance(dot, dict) else {})
+        return "arm.h", "header", info["frames"][0]["name"]
     convention = info.get("compute", {}).get("frames", "pinocchio")
-    kin = compile_kinematics(robot, frames(robot, convention))
+    kin = compile_kinematics(robot, frames(robot, convention), [tip_frame(robot)])
     (d / "kin.h").write_text(printed(kin, "arm", "double"))
-    ops = {part: sum(counts.values()) for part, counts in kin.counts()[kin.names[0]].items()}
-    return "kin.h", f"printed ({convention})", {"pose_jacobian": ops["pose"] + ops["jacobian"],
-                                                "jacobian_dot_qd": ops["jacobian_dot_qd"]}
+    return "kin.h", f"printed ({convention})", kin.names[0]
+
+
+def kinematics_operations(header: Path) -> dict[str, str]:
+    """Per part, "operations+sincos calls" of frame 0 in a header: the `const cstab_arm_real tK = ...;`
+    lines (one + - * each) and the cstab_arm_sincos calls of cstab_arm_pose and cstab_arm_jacobian
+    (pose_jacobian), and of cstab_arm_jacobian_dot_qd (or of their frame-0 functions, cstab_arm_pose_0, ...)."""
+    counts = {"pose": [0, 0], "jacobian": [0, 0], "jacobian_dot_qd": [0, 0]}
+    current = None
+    for line in header.read_text().splitlines():
+        if line.startswith(("void cstab_arm_", "static void cstab_arm_")) and not line.endswith(";"):
+            function = line.split("(")[0].split("cstab_arm_")[1].removesuffix("_0")
+            current = counts.get(function)
+        elif line.startswith("}"):
+            current = None
+        elif current is not None and line.lstrip().startswith("const cstab_arm_real t"):
+            current[0] += 1
+        elif current is not None and "cstab_arm_sincos(" in line:
+            current[1] += 1
+    pose = [a + b for a, b in zip(counts["pose"], counts["jacobian"])]
+    return {"pose_jacobian": "{}+{}".format(*pose), "jacobian_dot_qd": "{}+{}".format(*counts["jacobian_dot_qd"])}
 
 
 def kinematics_reference(robot, frame: str, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -639,8 +652,6 @@ def bench_kinematics() -> None:
     from arms import ARMS
     from random_robots import random_urdf_file
 
-    from cstab.forms.computed.kinematics import tip_frame
-
     print("\n== 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs")
     print("   CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with")
     print("   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one")
@@ -658,16 +669,15 @@ def bench_kinematics() -> None:
         arms = dict(ARMS)
         for seed in KINEMATICS_SEEDS:
             arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
-        print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>5}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
+        print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>8}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
               f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'|C - peer|':>12}{'|peer - pin|':>13}")
         for name, (arg, lock) in arms.items():
             d = work / name
             d.mkdir()
             locks = [x for item in lock for x in ("--lock", item)]
             robot = load_robot(arg, lock=lock)
-            frame = tip_frame(robot)
             try:
-                header, source, counts = kinematics_header(d, arg, locks, robot)
+                header, source, frame = kinematics_header(d, arg, locks, robot)
             except RuntimeError as error:
                 print(f"{name:<13}build failed: {error}")
                 MISSED.append(f"section 9: {name} did not build")
@@ -687,6 +697,7 @@ def bench_kinematics() -> None:
                                 "-lm", "-o", str(exes[level])], check=True)
             args = [str(d / "states.txt"), str(d / "peer.txt"), "100"]  # 100,000 calls a timing
             checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
+            counts = kinematics_operations(d / header)
             truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
             offset = 0
             for part, label in KINEMATICS_PARTS.items():
@@ -705,7 +716,7 @@ def bench_kinematics() -> None:
                             times[who].append(timed([str(exe), who, part, *args]))
                     row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
                 shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
-                cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts.get(part, '-'):>5}"]
+                cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts[part]:>8}"]
                 for level in ("-O2", "-O3"):
                     mine_ns, peer_ns = row[level]
                     cells.append(f"{mine_ns:>8.1f}{peer_ns:>8.1f}{peer_ns / mine_ns:>6.2f}x")
@@ -721,7 +732,7 @@ def bench_kinematics() -> None:
                                       f"(> {KINEMATICS_AGREE:g})")
         print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3; |C - peer| (all 1000 states) and |peer - pin| "
               f"(Pinocchio's Python, the first 20) <= {KINEMATICS_AGREE:g}")
-        print("ops: the part's operations (+ - * of its programs, the pose's and the Jacobian's together), without sincos")
+        print("ops: the header's operations per call (+ - *) + its sincos calls (the pose's and the Jacobian's together)")
 
 
 
