@@ -14,18 +14,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "peer_harness.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 #define REAL CAT(PREFIX, _real)
 #define MAX_STATES 2048
 
-struct LangCAtomicFun {
-    void *libModel;
-    int (*forward)(void *, int, int, int, const void *, void *);
-    int (*reverse)(void *, int, int, const void *, void *, const void *);
-};
-typedef void (*generated_fn)(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void rnea_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void gravity_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void crba_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
@@ -37,16 +32,11 @@ static const generated_fn PEERS[] = {rnea_forward_zero, gravity_forward_zero, cr
 
 static REAL states[MAX_STATES][3][DOF];
 static double peer_states[MAX_STATES][NQ + 2 * DOF];
-static struct LangCAtomicFun none;
 
 /* The peer's value at peer state i into out (n values, or M's upper triangle). */
 static void call_peer(int part, int i, double *out)
 {
-    const double *in[1];
-    double *res[1];
-    in[0] = peer_states[i];
-    res[0] = out;
-    PEERS[part](in, res, none);
+    call_generated(PEERS[part], peer_states[i], out);
 }
 
 static void call_header(int part, int i, REAL *out)
@@ -59,23 +49,6 @@ static void call_header(int part, int i, REAL *out)
         CAT(PREFIX, _mass_matrix)(states[i][0], out);
     else
         CAT(PREFIX, _coriolis)(states[i][0], states[i][1], out);
-}
-
-static int read_rows(const char *path, int width, double *dest, int stride)
-{
-    FILE *f = fopen(path, "r");
-    int count = 0, i;
-    if (!f)
-        return -1;
-    while (count < MAX_STATES) {
-        for (i = 0; i < width; ++i)
-            if (fscanf(f, "%lf", &dest[count * stride + i]) != 1)
-                goto done;
-        ++count;
-    }
-done:
-    fclose(f);
-    return count;
 }
 
 /* Row j of the part's difference: |d| for vectors, sum_k |dM_jk| for the mass matrix. */
@@ -103,16 +76,10 @@ int main(int argc, char **argv)
     struct timespec t0, t1;
     REAL mine[DOF * DOF];
     double peer[DOF * DOF];
-    if (argc != 6) {
-        fprintf(stderr, "usage: compute_bench header|peer|diff PART STATES PEER_STATES REPEATS\n");
+    if (harness_arguments(argc, argv, "compute_bench header|peer|diff PART STATES PEER_STATES REPEATS", NAMES, 4, &part) != 0)
         return 2;
-    }
-    for (part = 0; part < 4 && strcmp(argv[2], NAMES[part]) != 0; ++part)
-        ;
-    if (part == 4)
-        return 2;
-    count = read_rows(argv[3], 3 * DOF, raw, 3 * DOF);
-    if (count <= 0 || read_rows(argv[4], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
+    count = read_states(argv[3], raw, 3 * DOF, argv[4], &peer_states[0][0], NQ + 2 * DOF, MAX_STATES);
+    if (count < 0)
         return 1;
     for (i = 0; i < count * 3 * DOF; ++i)
         states[i / (3 * DOF)][(i % (3 * DOF)) / DOF][i % DOF] = (REAL)raw[i];

@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "peer_harness.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -25,12 +26,6 @@
 #define MAX_STATES 2048
 #define POSE_JACOBIAN_SIZE (12 + 6 * DOF)
 
-struct LangCAtomicFun {
-    void *libModel;
-    int (*forward)(void *, int, int, int, const void *, void *);
-    int (*reverse)(void *, int, int, const void *, void *, const void *);
-};
-typedef void (*generated_fn)(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void pose_jacobian_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void jacobian_dot_qd_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 
@@ -41,16 +36,11 @@ static const int SIZES[] = {POSE_JACOBIAN_SIZE, 6};
 
 static REAL states[MAX_STATES][2][DOF];
 static double peer_states[MAX_STATES][NQ + 2 * DOF];
-static struct LangCAtomicFun none;
 
 /* The peer's outputs at peer state i (its q, then v) into out. */
 static void call_peer(int part, int i, double *out)
 {
-    const double *in[1];
-    double *res[1];
-    in[0] = peer_states[i];
-    res[0] = out;
-    PEERS[part](in, res, none);
+    call_generated(PEERS[part], peer_states[i], out);
 }
 
 /* The header's pose and Jacobian (T: 16, then J: 6 x DOF), or J̇ q̇ (6), at state i. */
@@ -72,41 +62,47 @@ static double header_output(int part, const REAL *mine, int k)
     return k < 9 ? (double)mine[4 * (k / 3) + k % 3] : (double)mine[4 * (k - 9) + 3];
 }
 
-static int read_rows(const char *path, int width, double *dest, int stride)
+static double mine_first(int part, int i)
 {
-    FILE *f = fopen(path, "r");
-    int count = 0, i;
-    if (!f)
-        return -1;
-    while (count < MAX_STATES) {
-        for (i = 0; i < width; ++i)
-            if (fscanf(f, "%lf", &dest[count * stride + i]) != 1)
-                goto done;
-        ++count;
-    }
-done:
-    fclose(f);
-    return count;
+    static REAL out[16 + 6 * DOF];
+    call_header(part, i, out);
+    return (double)out[0];
+}
+
+static double peer_first(int part, int i)
+{
+    static double out[POSE_JACOBIAN_SIZE];
+    call_peer(part, i, out);
+    return out[0];
+}
+
+/* Calls call(part, i) for every state, `repeats` times; prints ns per call (of this thread's CPU
+   time: on a shared machine, the time it is not running is not counted) and the sum of what the
+   calls returned (their first outputs: nothing is optimised away). */
+static void time_calls(double (*call)(int, int), int part, int count, int repeats)
+{
+    struct timespec t0, t1;
+    double sink = 0, ns;
+    int r, i;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
+    for (r = 0; r < repeats; ++r)
+        for (i = 0; i < count; ++i)
+            sink += call(part, i);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+    ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
+    printf("%.3f %.17g\n", ns / ((double)repeats * count), sink);
 }
 
 int main(int argc, char **argv)
 {
     static double raw[MAX_STATES * 3 * DOF];
-    int count, i, j, r, repeats, part;
-    double sink = 0, ns;
-    struct timespec t0, t1;
+    int count, i, j, repeats, part;
     REAL mine[16 + 6 * DOF];
     double peer[POSE_JACOBIAN_SIZE];
-    if (argc != 6) {
-        fprintf(stderr, "usage: kinematics_bench header|peer|diff|values PART STATES PEER_STATES REPEATS\n");
+    if (harness_arguments(argc, argv, "kinematics_bench header|peer|diff|values PART STATES PEER_STATES REPEATS", NAMES, 2, &part) != 0)
         return 2;
-    }
-    for (part = 0; part < 2 && strcmp(argv[2], NAMES[part]) != 0; ++part)
-        ;
-    if (part == 2)
-        return 2;
-    count = read_rows(argv[3], 3 * DOF, raw, 3 * DOF);
-    if (count <= 0 || read_rows(argv[4], NQ + 2 * DOF, &peer_states[0][0], NQ + 2 * DOF) != count)
+    count = read_states(argv[3], raw, 3 * DOF, argv[4], &peer_states[0][0], NQ + 2 * DOF, MAX_STATES);
+    if (count < 0)
         return 1;
     for (i = 0; i < count; ++i)
         for (j = 0; j < 2 * DOF; ++j)
@@ -132,22 +128,6 @@ int main(int argc, char **argv)
             printf("%.17g%c", worst[j], j + 1 < SIZES[part] ? ' ' : '\n');
         return 0;
     }
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    if (strcmp(argv[1], "peer") == 0) {
-        for (r = 0; r < repeats; ++r)
-            for (i = 0; i < count; ++i) {
-                call_peer(part, i, peer);
-                sink += peer[0];
-            }
-    } else {
-        for (r = 0; r < repeats; ++r)
-            for (i = 0; i < count; ++i) {
-                call_header(part, i, mine);
-                sink += (double)mine[0];
-            }
-    }
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
-    printf("%.3f %.17g\n", ns / ((double)repeats * count), sink);
+    time_calls(strcmp(argv[1], "peer") == 0 ? peer_first : mine_first, part, count, repeats);
     return 0;
 }

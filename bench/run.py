@@ -133,6 +133,7 @@ def compile_codegen_sources(work: Path) -> Path | None:
 @functools.cache
 def codegen_generator() -> Path | None:
     """compile_codegen_sources once a run (sections 5 and 9 both use it), into a folder removed at exit."""
+    print("compiling the CppADCodeGen source generator (minutes, several GB of memory) ...", flush=True)
     work = Path(tempfile.mkdtemp(prefix="cstab-codegen-"))
     atexit.register(shutil.rmtree, work, True)
     return compile_codegen_sources(work)
@@ -340,7 +341,6 @@ def bench_arms() -> None:
     print("   and velocity limits; fastest of 11 interleaved rounds; ratio = generated RNEA time / header time)")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
         generator = codegen_generator()
         if generator is None:
             return
@@ -583,6 +583,16 @@ KINEMATICS_PARTS = {"pose_jacobian": "pose + J", "jacobian_dot_qd": "J̇ q̇"}
 KINEMATICS_SEEDS = (3141, 2719)  # tests/random_robots.py chains (not trees) no test names
 KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much faster than the generated peer
 KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double
+KINEMATICS_ROUNDS = 15  # short timings, many: on a shared machine the fastest is the least disturbed
+KINEMATICS_INTRO = """
+== 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs
+   CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with
+   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one
+   traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;
+   J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;
+   1000 states in the joint ranges and velocity limits; fastest of 15 interleaved rounds [ns of CPU time
+   per call]; ratio = peer time / header time; instr: instructions per call at -O2 (callgrind, inclusive:
+   the header's sincos, the peer's libm sin and cos), and their ratio"""
 
 
 def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, str]:
@@ -652,25 +662,19 @@ def bench_kinematics() -> None:
     from arms import ARMS
     from random_robots import random_urdf_file
 
-    print("\n== 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs")
-    print("   CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with")
-    print("   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one")
-    print("   traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;")
-    print("   J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;")
-    print("   1000 states in the joint ranges and velocity limits; fastest of 7 interleaved rounds [ns/call];")
-    print("   ratio = peer time / header time")
+    print(KINEMATICS_INTRO)
+    generator = codegen_generator()
+    if generator is None:
+        MISSED.append("section 9: the CppADCodeGen source generator did not build")
+        return
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
-        generator = codegen_generator()
-        if generator is None:
-            MISSED.append("section 9: the CppADCodeGen source generator did not build")
-            return
         arms = dict(ARMS)
         for seed in KINEMATICS_SEEDS:
             arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
         print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>8}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
-              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'|C - peer|':>12}{'|peer - pin|':>13}")
+              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'instr':>7}{'peer':>7}{'ratio':>7}{'|C - peer|':>12}"
+              f"{'|peer - pin|':>13}")
         for name, (arg, lock) in arms.items():
             d = work / name
             d.mkdir()
@@ -695,7 +699,7 @@ def bench_kinematics() -> None:
                                 f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
                                 str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
                                 "-lm", "-o", str(exes[level])], check=True)
-            args = [str(d / "states.txt"), str(d / "peer.txt"), "100"]  # 100,000 calls a timing
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "30"]  # 30,000 calls a timing
             checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
             counts = kinematics_operations(d / header)
             truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
@@ -711,7 +715,7 @@ def bench_kinematics() -> None:
                 row = {}
                 for level, exe in exes.items():
                     times = {"header": [], "peer": []}
-                    for _ in range(2 * ROUNDS + 1):
+                    for _ in range(KINEMATICS_ROUNDS):
                         for who in ("header", "peer"):
                             times[who].append(timed([str(exe), who, part, *args]))
                     row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
@@ -723,6 +727,13 @@ def bench_kinematics() -> None:
                     if peer_ns / mine_ns < KINEMATICS_RATIO:
                         MISSED.append(f"section 9: {name} {label} {peer_ns / mine_ns:.2f}x at {level} "
                                       f"(target >= {KINEMATICS_RATIO}x)")
+                once = [str(d / "states.txt"), str(d / "peer.txt"), "1"]  # 1000 calls under callgrind, -O2
+                instr = {who: instructions([str(exes["-O2"]), who, part, *once], pattern, 1000, d)
+                         for who, pattern in (("header", "cstab_arm_*"), ("peer", "*_forward_zero"))}
+                if None in instr.values():
+                    cells.append(f"{'-':>7}{'-':>7}{'-':>7}")
+                else:
+                    cells.append(f"{instr['header']:>7.0f}{instr['peer']:>7.0f}{instr['peer'] / instr['header']:>6.2f}x")
                 cells.append(f"{to_peer:>12.2g}{to_pinocchio:>13.2g}")
                 print("".join(cells), flush=True)
                 for what, value in (("the header against the peer", to_peer),
