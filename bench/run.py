@@ -23,10 +23,23 @@
    Python on 10,000 states, every part, through the form's own header compiled for the host
    (forms/native.py) against the numpy path and Pinocchio's Python loop (rnea, computeGeneralizedGravity,
    crba, rnea without gravity, computeCoriolisMatrix per state) (target: >= 10x the loop).
+9. Frame kinematics: each arm's (and two random chains' of tests/random_robots.py, seeds no test uses)
+   default header's pose + Jacobian (LOCAL_WORLD_ALIGNED), and J̇ q̇, of its tip frame against
+   CppADCodeGen's generated source of the same quantities (forwardKinematics + computeJointJacobians +
+   updateFramePlacement + getFrameJacobian; forwardKinematics(q, v, 0) + getFrameClassicalAcceleration)
+   in one harness with the same flags, -O2 and -O3, double, the peer first checked against Pinocchio's
+   Python and the header against the peer (target: >= 1.5x faster, both levels; agreement to 1e-9).
+   Where the header does not yet carry the kinematics, the library's programs of that frame printed
+   as C (bench/kinematics_programs.py), and the table says so.
+
+`python bench/run.py SECTION ...` runs some sections (tables, arms, report, cortex-m3, payload,
+native, kinematics); the C++ source generator of sections 5 and 9 is compiled once a run.
 """
 
 from __future__ import annotations
 
+import atexit
+import functools
 import json
 import os
 import shutil
@@ -35,6 +48,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import unicodedata
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +75,17 @@ def cmeel_prefix() -> Path:
         if (parent / "cmeel.prefix").is_dir():
             return parent / "cmeel.prefix"
     raise SystemExit("cannot find Pinocchio's cmeel prefix (headers and libraries)")
+
+
+def cmeel_includes() -> list[str]:
+    """-I flags of Pinocchio's cmeel prefix and of every other one on sys.path (the bench extra's
+    Eigen, urdfdom headers, CppAD and CppADCodeGen, when installed beside it rather than into it)."""
+    prefixes = [cmeel_prefix()]
+    for entry in sys.path:
+        other = Path(entry or ".").resolve() / "cmeel.prefix"
+        if other.is_dir() and other not in prefixes:
+            prefixes.append(other)
+    return [f"-I{prefix}/include{sub}" for prefix in prefixes for sub in ("", "/eigen3", "/urdfdom_headers")]
 
 
 def bench_build(resolution: int = 16) -> dict:
@@ -95,8 +120,7 @@ def compile_codegen_sources(work: Path) -> Path | None:
     cmeel-cppadcodegen); None if it does not build."""
     prefix = cmeel_prefix()
     exe = work / "codegen_sources"
-    done = subprocess.run(["c++", "-std=c++17", "-O1", "-DNDEBUG", *PEER_DEFINES, f"-I{prefix}/include",
-                           f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers",
+    done = subprocess.run(["c++", "-std=c++17", "-O1", "-DNDEBUG", *PEER_DEFINES, *cmeel_includes(),
                            str(HERE / "codegen_sources.cpp"), f"-L{prefix}/lib", "-lpinocchio_parsers",
                            "-lpinocchio_default", "-lurdfdom_model", "-lboost_filesystem", "-ldl",
                            f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], capture_output=True, text=True)
@@ -106,12 +130,20 @@ def compile_codegen_sources(work: Path) -> Path | None:
     return exe
 
 
+@functools.cache
+def codegen_generator() -> Path | None:
+    """compile_codegen_sources once a run (sections 5 and 9 both use it), into a folder removed at exit."""
+    print("compiling the CppADCodeGen source generator (minutes, several GB of memory) ...", flush=True)
+    work = Path(tempfile.mkdtemp(prefix="cstab-codegen-"))
+    atexit.register(shutil.rmtree, work, True)
+    return compile_codegen_sources(work)
+
+
 def compile_rnea_peer(work: Path) -> Path:
     prefix = cmeel_prefix()
     defines = PEER_DEFINES
     exe = work / "rnea_peer"
-    subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, f"-I{prefix}/include",
-                    f"-I{prefix}/include/eigen3", f"-I{prefix}/include/urdfdom_headers", str(HERE / "rnea_peer.cpp"), f"-I{HERE}",
+    subprocess.run(["c++", "-std=c++17", "-O3", "-DNDEBUG", *defines, *cmeel_includes(), str(HERE / "rnea_peer.cpp"), f"-I{HERE}",
                     f"-L{prefix}/lib", "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
                     "-lboost_filesystem", f"-Wl,-rpath,{prefix}/lib", "-o", str(exe)], check=True)
     return exe
@@ -309,8 +341,7 @@ def bench_arms() -> None:
     print("   and velocity limits; fastest of 11 interleaved rounds; ratio = generated RNEA time / header time)")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        print("compiling the CppADCodeGen source generator (about two minutes, several GB of memory) ...", flush=True)
-        generator = compile_codegen_sources(work)
+        generator = codegen_generator()
         if generator is None:
             return
         arms = dict(ARMS)
@@ -548,12 +579,180 @@ def bench_native(count: int = 10_000) -> None:
     print("compile s: the first native call (generate, compile, load; every part at once); later calls and processes")
     print("load the cached object. max |native - numpy|: 0 for the computed form (the same arithmetic, bit for bit)")
 
+KINEMATICS_PARTS = {"pose_jacobian": "pose + J", "jacobian_dot_qd": "J̇ q̇"}
+KINEMATICS_SEEDS = (3141, 2719)  # tests/random_robots.py chains (not trees) no test names
+KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much faster than the generated peer
+KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double
+KINEMATICS_ROUNDS = 15  # short timings, many: on a shared machine the fastest is the least disturbed
+KINEMATICS_INTRO = """
+== 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs
+   CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with
+   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one
+   traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;
+   J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;
+   1000 states in the joint ranges and velocity limits; fastest of 15 interleaved rounds [ns of CPU time
+   per call]; ratio = peer time / header time; instr: instructions per call at -O2 (callgrind, inclusive:
+   the header's sincos, the peer's libm sin and cos), and their ratio"""
+
+
+def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, str]:
+    """(header file name in d, what it is, its frame 0) of `cstab build ARG --max-error 1% --real
+    double`, whose frame 0 is the default (tip) frame: the header itself where it carries
+    cstab_arm_jacobian_dot_qd, else the library's programs of the tip frame, in the form's body
+    frames, printed beside it by bench/kinematics_programs.py."""
+    from kinematics_programs import header as printed
+
+    from cstab.forms.computed.frames import frames
+    from cstab.forms.computed.kinematics import compile_kinematics, tip_frame
+
+    done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
+                           "double", "--name", "arm", "-o", str(d / "arm.h"), "--summary", "json"],
+                          check=False, capture_output=True, text=True, cwd=HERE.parent)
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr.strip())
+    info = json.loads(done.stdout)
+    if "cstab_arm_jacobian_dot_qd" in (d / "arm.h").read_text():
+        return "arm.h", "header", info["frames"][0]["name"]
+    convention = info.get("compute", {}).get("frames", "pinocchio")
+    kin = compile_kinematics(robot, frames(robot, convention), [tip_frame(robot)])
+    (d / "kin.h").write_text(printed(kin, "arm", "double"))
+    return "kin.h", f"printed ({convention})", kin.names[0]
+
+
+def kinematics_operations(header: Path) -> dict[str, str]:
+    """Per part, "operations+sincos calls" of frame 0 in a header: the `const cstab_arm_real tK = ...;`
+    lines (one + - * each) and the cstab_arm_sincos calls of cstab_arm_pose and cstab_arm_jacobian
+    (pose_jacobian), and of cstab_arm_jacobian_dot_qd (or of their frame-0 functions, cstab_arm_pose_0, ...)."""
+    counts = {"pose": [0, 0], "jacobian": [0, 0], "jacobian_dot_qd": [0, 0]}
+    current = None
+    for line in header.read_text().splitlines():
+        if line.startswith(("void cstab_arm_", "static void cstab_arm_")) and not line.endswith(";"):
+            function = line.split("(")[0].split("cstab_arm_")[1].removesuffix("_0")
+            current = counts.get(function)
+        elif line.startswith("}"):
+            current = None
+        elif current is not None and line.lstrip().startswith("const cstab_arm_real t"):
+            current[0] += 1
+        elif current is not None and "cstab_arm_sincos(" in line:
+            current[1] += 1
+    pose = [a + b for a, b in zip(counts["pose"], counts["jacobian"])]
+    return {"pose_jacobian": "{}+{}".format(*pose), "jacobian_dot_qd": "{}+{}".format(*counts["jacobian_dot_qd"])}
+
+
+def kinematics_reference(robot, frame: str, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Pinocchio's Python, per state, in the peer's layout: pose_jacobian's oR_f (row-major), op_f,
+    J (LOCAL_WORLD_ALIGNED, row-major), then jacobian_dot_qd's classical acceleration."""
+    import pinocchio as pin
+
+    model, rows = robot.model, []
+    data, fid = model.createData(), model.getFrameId(frame)
+    for x, v in zip(robot.configuration(q).T, qd):
+        pin.forwardKinematics(model, data, x)
+        placement = pin.updateFramePlacement(model, data, fid)
+        pin.computeJointJacobians(model, data, x)
+        jacobian = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        pin.forwardKinematics(model, data, x, v, np.zeros(model.nv))
+        accel = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        rows.append(np.concatenate([placement.rotation.ravel(), placement.translation, jacobian.ravel(), accel]))
+    return np.array(rows)
+
+
+def bench_kinematics() -> None:
+    """Section 9: a frame's pose + Jacobian, and J̇ q̇, against CppADCodeGen's generated source of the same."""
+    from arms import ARMS
+    from random_robots import random_urdf_file
+
+    print(KINEMATICS_INTRO)
+    generator = codegen_generator()
+    if generator is None:
+        MISSED.append("section 9: the CppADCodeGen source generator did not build")
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        arms = dict(ARMS)
+        for seed in KINEMATICS_SEEDS:
+            arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
+        print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>8}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
+              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'instr':>7}{'peer':>7}{'ratio':>7}{'|C - peer|':>12}"
+              f"{'|peer - pin|':>13}")
+        for name, (arg, lock) in arms.items():
+            d = work / name
+            d.mkdir()
+            locks = [x for item in lock for x in ("--lock", item)]
+            robot = load_robot(arg, lock=lock)
+            try:
+                header, source, frame = kinematics_header(d, arg, locks, robot)
+            except RuntimeError as error:
+                print(f"{name:<13}build failed: {error}")
+                MISSED.append(f"section 9: {name} did not build")
+                continue
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
+            subprocess.run([str(generator), urdf, str(d), "--frame", frame, *lock], check=True, capture_output=True)
+            q, qd, qdd = sample_states(robot, 1000, 9)
+            np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
+            np.savetxt(d / "peer.txt", np.hstack([robot.configuration(q).T, qd, qdd]), fmt="%.17g")
+            (d / "impl.c").write_text(f'#define CSTAB_ARM_IMPLEMENTATION\n#include "{header}"\n')
+            exes = {}
+            for level in ("-O2", "-O3"):
+                exes[level] = d / f"kinematics{level}"
+                subprocess.run(["cc", "-std=c99", level, f"-I{d}", f'-DCSTAB_HEADER="{header}"', "-DPREFIX=cstab_arm",
+                                f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
+                                str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
+                                "-lm", "-o", str(exes[level])], check=True)
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "30"]  # 30,000 calls a timing
+            checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
+            counts = kinematics_operations(d / header)
+            truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
+            offset = 0
+            for part, label in KINEMATICS_PARTS.items():
+                values = np.loadtxt(subprocess.run([str(exes["-O2"]), "values", part, *args], capture_output=True,
+                                                   text=True, check=True).stdout.splitlines())
+                size = values.shape[1] // 2
+                mine, peer = values[:, :size], values[:, size:]
+                to_pinocchio = float(np.abs(peer[:checked] - truth[:, offset:offset + size]).max())
+                offset += size
+                to_peer = float(np.abs(mine - peer).max())
+                row = {}
+                for level, exe in exes.items():
+                    times = {"header": [], "peer": []}
+                    for _ in range(KINEMATICS_ROUNDS):
+                        for who in ("header", "peer"):
+                            times[who].append(timed([str(exe), who, part, *args]))
+                    row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
+                shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
+                cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts[part]:>8}"]
+                for level in ("-O2", "-O3"):
+                    mine_ns, peer_ns = row[level]
+                    cells.append(f"{mine_ns:>8.1f}{peer_ns:>8.1f}{peer_ns / mine_ns:>6.2f}x")
+                    if peer_ns / mine_ns < KINEMATICS_RATIO:
+                        MISSED.append(f"section 9: {name} {label} {peer_ns / mine_ns:.2f}x at {level} "
+                                      f"(target >= {KINEMATICS_RATIO}x)")
+                once = [str(d / "states.txt"), str(d / "peer.txt"), "1"]  # 1000 calls under callgrind, -O2
+                instr = {who: instructions([str(exes["-O2"]), who, part, *once], pattern, 1000, d)
+                         for who, pattern in (("header", "cstab_arm_*"), ("peer", "*_forward_zero"))}
+                if None in instr.values():
+                    cells.append(f"{'-':>7}{'-':>7}{'-':>7}")
+                else:
+                    cells.append(f"{instr['header']:>7.0f}{instr['peer']:>7.0f}{instr['peer'] / instr['header']:>6.2f}x")
+                cells.append(f"{to_peer:>12.2g}{to_pinocchio:>13.2g}")
+                print("".join(cells), flush=True)
+                for what, value in (("the header against the peer", to_peer),
+                                    ("the peer against Pinocchio's Python", to_pinocchio)):
+                    if not value <= KINEMATICS_AGREE:
+                        MISSED.append(f"section 9: {name} {label}: {what} differ by {value:.2g} "
+                                      f"(> {KINEMATICS_AGREE:g})")
+        print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3; |C - peer| (all 1000 states) and |peer - pin| "
+              f"(Pinocchio's Python, the first 20) <= {KINEMATICS_AGREE:g}")
+        print("ops: the header's operations per call (+ - *) + its sincos calls (the pose's and the Jacobian's together)")
+
+
 
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.path.insert(0, str(HERE))
+    sys.path.insert(1, str(HERE.parent / "tests"))  # tests/random_robots.py, for section 9's random chains
     sections = {"tables": main, "arms": bench_arms, "report": bench_report, "cortex-m3": bench_cortex_m3,
-                "payload": bench_payload, "native": bench_native}
+                "payload": bench_payload, "native": bench_native, "kinematics": bench_kinematics}
     for name in sys.argv[1:] or sections:  # `python bench/run.py arms` runs one section
         sections[name]()
     if MISSED:
