@@ -29,8 +29,6 @@
    updateFramePlacement + getFrameJacobian; forwardKinematics(q, v, 0) + getFrameClassicalAcceleration)
    in one harness with the same flags, -O2 and -O3, double, the peer first checked against Pinocchio's
    Python and the header against the peer (target: >= 1.5x faster, both levels; agreement to 1e-9).
-   Where the header does not yet carry the kinematics, the library's programs of that frame printed
-   as C (bench/kinematics_programs.py), and the table says so.
 
 `python bench/run.py SECTION ...` runs some sections (tables, arms, report, cortex-m3, payload,
 native, kinematics); the C++ source generator of sections 5 and 9 is compiled once a run.
@@ -595,28 +593,18 @@ KINEMATICS_INTRO = """
    the header's sincos, the peer's libm sin and cos), and their ratio"""
 
 
-def kinematics_header(d: Path, arg: str, locks: list[str], robot) -> tuple[str, str, str]:
+def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str, str]:
     """(header file name in d, what it is, its frame 0) of `cstab build ARG --max-error 1% --real
-    double`, whose frame 0 is the default (tip) frame: the header itself where it carries
-    cstab_arm_jacobian_dot_qd, else the library's programs of the tip frame, in the form's body
-    frames, printed beside it by bench/kinematics_programs.py."""
-    from kinematics_programs import header as printed
-
-    from cstab.forms.computed.frames import frames
-    from cstab.forms.computed.kinematics import compile_kinematics, tip_frame
-
+    double`, whose frame 0 is the default (tip) frame: what users get."""
     done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
                            "double", "--name", "arm", "-o", str(d / "arm.h"), "--summary", "json"],
                           check=False, capture_output=True, text=True, cwd=HERE.parent)
     if done.returncode != 0:
         raise RuntimeError(done.stderr.strip())
     info = json.loads(done.stdout)
-    if "cstab_arm_jacobian_dot_qd" in (d / "arm.h").read_text():
-        return "arm.h", "header", info["frames"][0]["name"]
-    convention = info.get("compute", {}).get("frames", "pinocchio")
-    kin = compile_kinematics(robot, frames(robot, convention), [tip_frame(robot)])
-    (d / "kin.h").write_text(printed(kin, "arm", "double"))
-    return "kin.h", f"printed ({convention})", kin.names[0]
+    if "cstab_arm_jacobian_dot_qd" not in (d / "arm.h").read_text():
+        raise RuntimeError(f"{arg}'s header carries no frame kinematics")
+    return "arm.h", "header", info["frames"][0]["name"]
 
 
 def kinematics_operations(header: Path) -> dict[str, str]:
@@ -681,7 +669,7 @@ def bench_kinematics() -> None:
             locks = [x for item in lock for x in ("--lock", item)]
             robot = load_robot(arg, lock=lock)
             try:
-                header, source, frame = kinematics_header(d, arg, locks, robot)
+                header, source, frame = kinematics_header(d, arg, locks)
             except RuntimeError as error:
                 print(f"{name:<13}build failed: {error}")
                 MISSED.append(f"section 9: {name} did not build")
