@@ -15,6 +15,7 @@ import copy
 import functools
 import json
 import re
+import subprocess
 
 import numpy as np
 import pytest
@@ -247,3 +248,22 @@ def test_inspect_lists_the_frames_and_their_certified_rows_by_the_schema(fresh_d
                for part in FRAME_PARTS)  # no bound below an error cstab measured
     text = run_cli("inspect", "rod3.h5", ok=True).output
     assert "[0] link2" in text and "[1] link3" in text and "measured" in text
+
+
+def test_state_in_range_bounds_every_periodic_joint_the_frames_read(tmp_path):
+    """UR5's grid reads no shoulder_pan (its dynamics cannot depend on it) and its frames do: the
+    header wraps it for them, and state_in_range() accepts it within the wrap's certified |q| and
+    refuses it beyond, as every joint it wraps."""
+    from cstab.forms.wrap import wrap_of
+
+    form = copy.copy(table("ur5", ("2",)))
+    assert 0 not in form.read_joints and form.joints[0].periodic
+    form.kinematics = kinematics_for(robot("ur5"))
+    limit = wrap_of("double").limit
+    main = ('#include <stdio.h>\n#include "table.h"\nint main(void) {\n'
+            '    double q[6] = {0}, qd[6] = {0}, qdd[6] = {0};\n    int inside, beyond;\n'
+            f'    q[0] = {0.5 * limit!r};\n    inside = cstab_ur5_state_in_range(q, qd, qdd);\n'
+            f'    q[0] = {2.0 * limit!r};\n    beyond = cstab_ur5_state_in_range(q, qd, qdd);\n'
+            '    printf("%d %d\\n", inside, beyond);\n    return 0;\n}\n')
+    exe = compile_program(tmp_path, generate(form, "ur5", real="double"), "cstab_ur5", main)
+    assert subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split() == ["1", "0"]

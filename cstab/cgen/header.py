@@ -132,12 +132,16 @@ def state_arrays(form: Form, p: str, P: str, real: str, fracs: tuple[int, int, i
     return declarations, definitions
 
 
-def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int, int] | None) -> tuple[str, str]:
+def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int, int] | None,
+                   every: bool = False) -> tuple[str, str]:
     """(declaration, definition) of p_state_in_range(q, qd, qdd): 1 where the state lies in the box
     the certified bound holds over: each bounded joint within its range (a dropped one too), each periodic
-    one within the wrap's certified |q| (forms/wrap.py; a fixed32 header: any int32), every |qd|, |qdd|
-    within the state bounds; the constants rounded inwards, so that no state outside is accepted."""
-    from ..forms.wrap import periodic_joints, wrap_of
+    one the header wraps (`every`: all of them, as wrap_helper) within the wrap's certified |q|
+    (forms/wrap.py; a fixed32 header: any int32), every |qd|, |qdd| within the state bounds; the
+    constants rounded inwards, so that no state outside is accepted."""
+    from ..forms.wrap import wrap_of
+
+    periodic = _wrapped(form, every)
 
     head = f"int {p}_state_in_range("
     args = f"const {p}_real q[{P}_DOF], const {p}_real qd[{P}_DOF],\n{' ' * len(head)}const {p}_real qdd[{P}_DOF])"
@@ -150,10 +154,10 @@ def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int,
                      f"q[{j}] <= {_inward(joint.upper, real, False, frac)})) return 0; /* {joint.name} */")
     if real != "fixed32":
         limit = literal(wrap_of(real).limit, real)
-        for j in periodic_joints(form):
+        for j in periodic:
             lines.append(f"    if (!(q[{j}] >= -{limit} && q[{j}] <= {limit})) return 0; /* {form.joints[j].name}, "
                          "periodic */")
-    if not bounded and (real == "fixed32" or not periodic_joints(form)):
+    if not bounded and (real == "fixed32" or not periodic):
         lines.append("    (void)q;")
     lines += [f"    for (j = 0; j < {P}_DOF; ++j) {{",
               f"        if (!(qd[j] >= -{P}_QD_MAX[j] && qd[j] <= {P}_QD_MAX[j])) return 0;",
@@ -170,13 +174,21 @@ def state_in_range(form: Form, p: str, P: str, real: str, fracs: tuple[int, int,
     return declaration, "\n".join(lines) + "\n"
 
 
+def _wrapped(form: Form, every: bool) -> list[int]:
+    """The periodic joints a float or double header wraps: those the form reads, or (`every`: a header
+    carrying frames, whose kinematics read every joint) all of them."""
+    from ..forms.wrap import periodic_joints
+
+    return [j for j, joint in enumerate(form.joints) if joint.periodic] if every else periodic_joints(form)
+
+
 def wrap_helper(form: Form, p: str, P: str, real: str, every: bool = False) -> str:
     """The header's wrap of the periodic joints it reads (`every`: all of them, as its frames'
     kinematics read every joint; templates/wrap.c.in), or "" where it reads none (and in fixed32,
     whose integer sincos wraps a turn exactly)."""
-    from ..forms.wrap import periodic_joints, wrap_of
+    from ..forms.wrap import wrap_of
 
-    joints = [j for j, joint in enumerate(form.joints) if joint.periodic] if every else periodic_joints(form)
+    joints = _wrapped(form, every)
     if real == "fixed32" or not joints:
         return ""
     w = wrap_of(real)
@@ -306,7 +318,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
         definitions.append(check)
     parts = "".join(f"#define CSTAB_{name.upper()}_HAS_{part.upper()} 1\n" for part in bodies) + macros
     state_declarations, state_definitions = state_arrays(form, p, P, real, fracs)
-    check_declaration, check = state_in_range(form, p, P, real, fracs)
+    check_declaration, check = state_in_range(form, p, P, real, fracs, every=framed)
     declarations.append(check_declaration)
     definitions.append(check)
     if real == "fixed32":  # the ranges as int32 in q's binary point: in_range() compares integers

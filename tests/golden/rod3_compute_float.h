@@ -51,12 +51,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B0689151C071)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_4E34769A793A)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_B0689151C071 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_4E34769A793A 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -1647,6 +1647,7 @@ int cstab_rod3_state_in_range(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cst
                               const cstab_rod3_real qdd[CSTAB_ROD3_DOF])
 {
     int j;
+    if (!(q[0] >= -65536.0f && q[0] <= 65536.0f)) return 0; /* theta1, periodic */
     if (!(q[1] >= -65536.0f && q[1] <= 65536.0f)) return 0; /* theta2, periodic */
     if (!(q[2] >= -65536.0f && q[2] <= 65536.0f)) return 0; /* theta3, periodic */
     for (j = 0; j < CSTAB_ROD3_DOF; ++j) {
