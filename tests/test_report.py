@@ -188,13 +188,16 @@ def test_report_text_fits_100_columns(ur5_report):
 
     lines = text(ur5_report).splitlines()
     assert max(len(line) for line in lines) <= 100, max(lines, key=len)
-    # however long a build took (under 1,000 s): its seconds are printed to 3 significant digits
-    slow = copy.deepcopy(ur5_report)
-    for result in slow["results"]:
-        for m in result["methods"].values():
-            if "build_seconds" in m:
-                m["build_seconds"] = 987.654  # "988 s": 3 digits, as a 10 s build's "12.3 s"
-    assert max(len(line) for line in text(slow).splitlines()) <= 100
+    # however long or short a build took (under 1,000 s): its seconds keep within 4 characters
+    for seconds, shown in ((987.654, "988 s"), (16.56, "16.6 s"), (0.012345, "0.01 s")):
+        timed = copy.deepcopy(ur5_report)
+        for result in timed["results"]:
+            for m in result["methods"].values():
+                if "build_seconds" in m:
+                    m["build_seconds"] = seconds
+        lines = text(timed).splitlines()
+        assert max(len(line) for line in lines) <= 100, max(lines, key=len)
+        assert any(shown in line for line in lines if line.startswith("build time, file"))
     assert any(line.startswith("recommendation:") for line in lines)
 
 

@@ -94,8 +94,10 @@ def rows(result: dict, report: dict) -> list[tuple[str, list[str]]]:
 
 
 def _seconds(seconds: float) -> str:
-    """A measured time [s] to 3 significant digits, so that a column keeps its width however long a build took."""
-    return f"{seconds:.3g} s"
+    """A measured time [s] in at most 4 characters below 1,000 s (2 decimals, then 1, then none), so
+    that a column keeps its width however long or short a build took."""
+    decimals = 2 if seconds < 9.995 else 1 if seconds < 99.95 else 0
+    return f"{seconds:.{decimals}f} s"
 
 
 def text(report: dict, markdown: bool = False) -> str:
