@@ -205,6 +205,14 @@ def test_eval_gives_the_pose_jacobian_and_jdot_qd_python_gives(fresh_dir):
         assert np.allclose(numbers, value.ravel(), rtol=1e-15, atol=1e-15), quantity
     truth = reference(r, form.frame_names[0], x, v)
     assert np.max(np.abs(form.pose(x) - truth["pose"])) <= 1e-12
+    # theta1 beyond the wrap's certified |q|: the dynamics read no theta1, the frames do
+    from cstab.forms.wrap import periodic_joints, wrap_of
+
+    assert 0 not in periodic_joints(form) and form.joints[0].periodic
+    far = f"{2 * wrap_of('double').limit!r},0.2,0.3"
+    warned = [("outside" in run_cli("eval", "rod3.h5", "--quantity", quantity, "--q", far, ok=True).stderr)
+              for quantity in ("torque", "pose")]
+    assert warned == [False, True]
 
 
 def test_hdf5_round_trip_keeps_the_frames_and_an_old_file_has_none(fresh_dir):

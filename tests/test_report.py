@@ -4,7 +4,6 @@ sweep's text and the plot (the computed forms beside the tables), --plot's suffi
 from __future__ import annotations
 
 import copy
-
 import json
 from pathlib import Path
 

@@ -68,10 +68,11 @@ def _read_states(path: Path, n: int) -> np.ndarray:
     return states
 
 
-def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
+def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, every: bool = False) -> int:
     """How many states lie outside the joint ranges (bounded joints, read or dropped), a periodic joint's wrap
-    (forms/wrap.py: the double header's certified |q|, the float one's being smaller) or the velocity
-    and acceleration bounds, where a form's error bound does not hold."""
+    (forms/wrap.py: the double header's certified |q|, the float one's being smaller; `every`: of all
+    the periodic joints, as a frame's kinematics read every joint, else of those the form reads) or
+    the velocity and acceleration bounds, where a form's error bound does not hold."""
     from ..forms.wrap import periodic_joints, wrap_of
 
     lower = np.array([j.lower for j in t.joints])
@@ -79,6 +80,8 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> int:
     bounded = ~np.array([j.periodic for j in t.joints])  # a dropped joint's bound holds over its range too
     wrapped = np.zeros(t.dof, dtype=bool)
     wrapped[periodic_joints(t)] = True
+    if every:
+        wrapped |= ~bounded
     vel = np.array([j.velocity for j in t.joints])
     acc = np.array([j.acceleration for j in t.joints])
     out = (((q < lower) | (q > upper)) & bounded | (np.abs(q) > wrap_of("double").limit) & wrapped
@@ -147,7 +150,9 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
     q, qd, qdd = data[:, :n], data[:, n : 2 * n], data[:, 2 * n :]
     if _gains(t, table, quantity, q, mode or interp, fmt):
         return
-    outside = _outside(t, q, qd, qdd)
+    from ..forms.parts import FRAME_PARTS
+
+    outside = _outside(t, q, qd, qdd, every=quantity in FRAME_PARTS)
     if outside:
         click.echo(f"warning: {outside} of {len(data)} states lie outside the joint ranges or the velocity and "
                    "acceleration bounds; the error bound does not cover them", err=True)
@@ -166,8 +171,6 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         if not t.payload_in_range(load):
             click.echo(f"warning: {t.payload.describe(load)}", err=True)
     part = quantity
-    from ..forms.parts import FRAME_PARTS
-
     if frames and part not in FRAME_PARTS:
         raise OptionError(f"--frame goes with --quantity {', '.join(p.quantity for p in FRAME_PARTS.values())}")
     if part in FRAME_PARTS:
