@@ -103,9 +103,14 @@ def test_the_random_robot_is_a_tree_with_a_prismatic_joint():
     assert is_tree(RANDOM_SEED) and any(j.type == "prismatic" for j in r.joints)
 
 
-def test_the_default_frame_is_the_last_frame_on_the_last_moving_body():
+def test_the_default_frame_is_the_tool_on_the_body_every_deepest_branch_passes_through():
     assert tip_frame(robot("ur5")) == "tool0"
     assert tip_frame(robot("panda")) == "panda_hand_tcp"
+    # fingertips fixed beside the end effector on the last body: the frame named as the tool
+    assert tip_frame(robot("kinova")) == "j2s6s200_end_effector"
+    # a tree (torso, arm, head, hand, wheels): its hand, through which every deepest finger hangs,
+    # not the wheel the model lists last
+    assert tip_frame(load_robot("tiago")) == "hand_tool_link"
     kin = compile_kinematics(robot("ur5"), frames(robot("ur5"), "dh"))
     assert kin.names == ["tool0"]
 

@@ -37,14 +37,37 @@ class Frame:
     translation_error: float = 0.0
 
 
+TOOL_WORDS = ("tcp", "tool", "end_effector", "eef", "ee_link", "flange")  # how URDFs name an arm's tool frame
+
+
 def tip_frame(robot) -> str:
-    """The name of the last frame on the last moving body."""
+    """The default frame: on the deepest moving body every deepest branch passes through (a serial
+    chain's last body; a tree's hand before its fingers, not whichever leaf the model lists last),
+    the last frame whose name says it is the tool (TOOL_WORDS: kinova's end effector, not the
+    fingertip fixed beside it), else its last frame."""
     model = robot.model
-    last = model.njoints - 1
-    names = [f.name for f in model.frames if int(f.parentJoint) == last]
+    parents = [int(p) for p in model.parents]
+    depth = [0] * model.njoints
+    for j in range(1, model.njoints):
+        depth[j] = depth[parents[j]] + 1
+
+    def chain(j: int) -> list[int]:  # j and the joints it hangs from, the deepest first
+        out = []
+        while j:
+            out.append(j)
+            j = parents[j]
+        return out
+
+    leaves = [j for j in range(1, model.njoints) if depth[j] == max(depth)]
+    common = set(chain(leaves[0])) if leaves else set()
+    for leaf in leaves[1:]:
+        common &= set(chain(leaf))
+    body = max(common, key=lambda j: depth[j]) if common else model.njoints - 1
+    names = [f.name for f in model.frames if int(f.parentJoint) == body]
     if not names:
         raise InputError(f"{robot.name} has no frame on its last moving body")
-    return names[-1]
+    tools = [name for name in names if any(word in name.lower() for word in TOOL_WORDS)]
+    return (tools or names)[-1]
 
 
 def frame_names(robot) -> list[str]:
