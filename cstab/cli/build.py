@@ -154,10 +154,9 @@ def emit(ctx, bot, target: Destination, table: TableSpec, max_error, budget, met
     from ..forms.grid import build as engine
 
     output, fmt, out = target.output, target.fmt, target.out
-    with stage("compiling the frames' kinematics"):  # before the form: a misspelt --frame costs nothing
-        from ..forms.computed.kinematics import kinematics_for
+    from ..forms.computed.kinematics import requested
 
-        kinematics_for(bot, out.frames)
+    requested(bot, out.frames)  # before the form: a misspelt --frame costs nothing
     if method == "grid" and max_error is not None:
         _certified_grid(ctx, bot, target, table, max_error)
         return
@@ -259,7 +258,8 @@ def _write_and_summarize(ctx, table, output: Path, fmt: str, out: OutputSpec, bo
     name, real, interp, force, summary = out.name, out.real, out.interp, out.force, out.summary
     from ..forms.computed.kinematics import kinematics_for
 
-    table.kinematics = kinematics_for(bot, out.frames, table.kinematics_convention)  # memoised
+    with stage("compiling the frames' kinematics"):  # in the form's own body frames, once per robot
+        table.kinematics = kinematics_for(bot, out.frames, table.kinematics_convention)
     for note in table.notes:
         ctx.warn(note)
     if fmt == "c":

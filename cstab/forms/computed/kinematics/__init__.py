@@ -15,10 +15,17 @@ build.py `compile_kinematics` and `Kinematics`; evaluate.py their evaluation fro
 
 from __future__ import annotations
 
-from .build import NONE, FrameKinematics, Kinematics, compile_kinematics, kinematics_for
+from .build import (
+    NONE,
+    FrameKinematics,
+    Kinematics,
+    compile_kinematics,
+    kinematics_for,
+    requested,
+)
 from .evaluate import evaluate
 from .expressions import PARTS
 from .placement import Frame, tip_frame
 
 __all__ = ["NONE", "PARTS", "Frame", "FrameKinematics", "Kinematics", "compile_kinematics", "evaluate", "kinematics_for",
-           "tip_frame"]
+           "requested", "tip_frame"]

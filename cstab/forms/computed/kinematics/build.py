@@ -24,7 +24,7 @@ from ..frames import frames as chosen_frames
 from ..program import Program
 from . import bounds
 from .expressions import PARTS, programs
-from .placement import Frame, placements
+from .placement import Frame, check_frame, placements
 
 
 @dataclass(frozen=True)
@@ -141,11 +141,10 @@ CONVENTION = "dh"  # the body frames a form's kinematics are compiled in (the he
 NONE = "none"  # --frame none: no frames
 
 
-def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematics | None:
-    """The kinematics a form of `robot` carries: the frames `names` (default: the tip frame;
-    (NONE,): none, None returned) in the body frames `convention` (form.kinematics_convention),
-    compiled and checked against Pinocchio (check.py) once per robot, frames and convention
-    (model/memo.py)."""
+def requested(robot, names=None) -> tuple[str, ...] | None:
+    """The frames `names` asks for, checked without compiling anything: () for the tip frame, None
+    for none (NONE alone), else each a frame or link of `robot`, none twice; a one-line InputError
+    otherwise (the build checks them before it builds the form)."""
     names = tuple(names or ())
     if NONE in names:
         if len(names) > 1:
@@ -153,6 +152,19 @@ def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematic
         return None
     if len(set(names)) != len(names):
         raise InputError(f" {','.join(names)}: a frame given twice", "frame", names)
+    for name in names:
+        check_frame(robot, name)
+    return names
+
+
+def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematics | None:
+    """The kinematics a form of `robot` carries: the frames `names` (default: the tip frame;
+    (NONE,): none, None returned) in the body frames `convention` (form.kinematics_convention),
+    compiled and checked against Pinocchio (check.py) once per robot, frames and convention
+    (model/memo.py)."""
+    names = requested(robot, names)
+    if names is None:
+        return None
 
     def make() -> Kinematics:
         from .check import check

@@ -75,14 +75,19 @@ def frame_names(robot) -> list[str]:
     return [f.name for f in robot.model.frames]
 
 
-def placement(robot, chosen: Frames, name: str) -> Frame:
-    """The frame called `name` on its body, in the chosen body frames."""
-    model = robot.model
-    if not model.existFrame(name):
+def check_frame(robot, name: str) -> None:
+    """A one-line InputError (with the closest names) unless `robot` has a frame or link `name`."""
+    if not robot.model.existFrame(name):
         from ....model.per_joint import suggest
 
         raise InputError(f" {name!r}: {robot.name} has no such frame or link; "
                          f"{suggest(name, frame_names(robot)[1:], 'frames')}", "frame", name)
+
+
+def placement(robot, chosen: Frames, name: str) -> Frame:
+    """The frame called `name` on its body, in the chosen body frames."""
+    model = robot.model
+    check_frame(robot, name)
     frame = model.frames[model.getFrameId(name)]
     body = int(frame.parentJoint) - 1
     rotation, translation = np.asarray(frame.placement.rotation), np.asarray(frame.placement.translation)
