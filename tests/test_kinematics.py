@@ -11,7 +11,6 @@ float and fixed32. One program printed as C computes Python's float numbers bit 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from cbuild import C_FLAGS
 from conftest import adversarial_states, robot
@@ -20,6 +19,7 @@ from random_robots import is_tree, random_urdf_file
 from cstab.forms.computed.frames import CONVENTIONS, frames
 from cstab.forms.computed.program import NEG
 from cstab.forms.computed.kinematics import PARTS, compile_kinematics, evaluate, tip_frame
+from cstab.forms.computed.kinematics.check import reference  # Pinocchio's, as the build checks
 from cstab.model.robots import load_robot
 
 RANDOM_SEED = 5  # a tree (random_robots.is_tree) with a prismatic joint
@@ -30,25 +30,6 @@ REFERENCE = 1e-13  # Pinocchio's own float64 rounding, relative to the part's la
 
 def _robot(name: str):
     return load_robot(random_urdf_file(RANDOM_SEED)) if name.startswith("random") else robot(name)
-
-
-def reference(r, frame: str, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray]:
-    """Pinocchio's pose (N, 4, 4), LOCAL_WORLD_ALIGNED Jacobian (N, 6, n) and classical J̇ q̇ (N, 6)."""
-    model = r.model
-    data = model.createData()
-    fid = model.getFrameId(frame)
-    out = {part: [] for part in PARTS}
-    for x, v in zip(q, qd):
-        config = r.configuration(x)[:, 0]
-        pin.forwardKinematics(model, data, config)
-        pin.updateFramePlacements(model, data)
-        out["pose"].append(data.oMf[fid].homogeneous.copy())
-        pin.computeJointJacobians(model, data, config)
-        out["jacobian"].append(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED).copy())
-        pin.forwardKinematics(model, data, config, v, np.zeros(model.nv))
-        out["jacobian_dot_qd"].append(pin.getFrameClassicalAcceleration(model, data, fid,
-                                                                        pin.LOCAL_WORLD_ALIGNED).vector.copy())
-    return {part: np.array(values) for part, values in out.items()}
 
 
 def _states(r):

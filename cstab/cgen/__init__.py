@@ -66,10 +66,10 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
     parts = default_parts(real) if parts is None else parts
     check_parts(parts)
     frames = tuple(p for p in registry.FRAME_PARTS if p in parts)
-    if asked is not None and frames and getattr(form, "kinematics", None) is None:
+    kinematics = getattr(form, "kinematics", None)
+    if asked is not None and frames and kinematics is None:
         raise PartError(f" {','.join(frames)}: this {form.kind} form carries no frames; build it with --frame NAME "
                         "(the tip frame by default)", value=frames)
-    kinematics = getattr(form, "kinematics", None)
     if asked is None and kinematics is not None:  # by default, the frames' parts every frame has in `real`
         frames = tuple(p for p in frames if all(real in kinematics.reals(f, p) for f in range(len(kinematics.frames))))
     parts = tuple(p for p in parts if p not in registry.FRAME_PARTS)

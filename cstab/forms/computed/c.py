@@ -268,13 +268,21 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
     lines.append(f"#if CSTAB_{name}_COMPACT")
     lines.append(_compact(program, p, _tagged(p, part), names, used, targets).rstrip("\n"))
     lines.append("#else")
+    lines += straight_line(program, operand, p, targets)
+    lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
+    return "\n".join(lines + after) + "\n"
+
+
+def straight_line(program: Program, operand, p: str, targets: list[str]) -> list[str]:
+    """`program` in float or double C: one `const <p>_real tK = ...;` line per operation (operands
+    as `operand` names them), then each output into its target."""
+    lines = []
     for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
         expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
         lines.append(f"    const {p}_real t{t} = {expr};")
     for target, k in zip(targets, program.outputs.tolist()):
         lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
-    lines.append(f"#endif /* CSTAB_{name}_COMPACT */")
-    return "\n".join(lines + after) + "\n"
+    return lines
 
 
 def _unused_arguments(form, part: str, used: set[int], trig: list[int], reads=None) -> list[str]:

@@ -36,9 +36,10 @@ from ..c import (
     _unused_arguments,
     _used_inputs,
     fixed_body,
+    straight_line,
     trig_joints,
 )
-from ..program import C_OPERATORS, NEG, Program
+from ..program import Program
 
 
 @dataclass
@@ -92,12 +93,7 @@ def _float_body(kin, program: Program, part: str, p: str, real: str) -> str:
     trig = trig_joints(kin, program)
     lines = [line for i in trig for line in _sincos(kin, p, real, i)]
     lines += _unused_arguments(kin, part, used, trig, FRAME_PARTS[part].inputs)
-    operand = _operand(program, names, real)
-    for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
-        expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
-        lines.append(f"    const {p}_real t{t} = {expr};")
-    for target, k in zip(_targets(part, kin.dof), program.outputs.tolist()):
-        lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
+    lines += straight_line(program, _operand(program, names, real), p, _targets(part, kin.dof))
     return "\n".join(lines) + "\n"
 
 

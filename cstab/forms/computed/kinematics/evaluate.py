@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...parts import FRAME_PARTS
 from .. import fixed as fixed_point
 from ..sincos import header_sincos
 from ..symbolic import inputs
-
-SHAPES = {"pose": lambda n: (4, 4), "jacobian": lambda n: (6, n), "jacobian_dot_qd": lambda n: (6,)}
 
 
 def evaluate(kin, f: int | str, part: str, q, qd=None, real: str = "double") -> np.ndarray:
@@ -35,4 +34,4 @@ def evaluate(kin, f: int | str, part: str, q, qd=None, real: str = "double") -> 
         dtype = np.float32 if real == "float" else np.float64
         x = inputs(kin, kin.offsets, q, qd, qdd, dtype=dtype, sincos=header_sincos)
         values = program.evaluate(x, dtype=dtype).astype(np.float64)
-    return values.reshape(len(q), *SHAPES[part](kin.dof))
+    return values.reshape(len(q), *FRAME_PARTS[part].shape(kin.dof))

@@ -17,10 +17,10 @@ import numpy as np
 
 from ....errors import CstabError, TableError
 from ....files.hdf5 import dataset, group, strings
+from ...parts import FRAME_PARTS
 from ..hdf5 import _read_program, _write_program
 from . import bounds
 from .build import FrameKinematics, Kinematics
-from .evaluate import SHAPES
 from .placement import Frame
 
 REALS = ("float", "double")
@@ -63,9 +63,9 @@ def read(g, path: Path, joints: tuple) -> Kinematics:
         if frame.name != name or not -1 <= frame.body < n:
             raise TableError(f"{path}: inconsistent frames (frame {k})")
         programs, rounding = {}, {}
-        for part in (p for p in SHAPES if p in h):
+        for part in (p for p in FRAME_PARTS if p in h):
             p = h[part]
-            programs[part] = _read_program(p, 4 * n, int(np.prod(SHAPES[part](n))), path, f"frame {name}'s {part}")
+            programs[part] = _read_program(p, 4 * n, FRAME_PARTS[part].size(n), path, f"frame {name}'s {part}")
             rounding[part] = {real: p[f"bound_{real}"][()] for real in REALS}
             if "measured" in p.attrs:
                 measured.setdefault(name, {})[part] = float(p.attrs["measured"])
