@@ -1,6 +1,6 @@
 #define _POSIX_C_SOURCE 199309L
-/* Times a frame's kinematics from a cstab header (cstab_<name>_pose + cstab_<name>_jacobian, and
-   cstab_<name>_jacobian_dot_qd, of frame 0) and Pinocchio's CppADCodeGen source of the same
+/* Times a frame's kinematics from a cstab header (cstab_<name>_pose_jacobian: the pose and the
+   Jacobian in one call, and cstab_<name>_jacobian_dot_qd, of frame 0) and Pinocchio's CppADCodeGen source of the same
    quantities (bench/codegen_sources.cpp --frame, linked in as it is) on the same states, in one
    program built with one set of flags.
    Usage: kinematics_bench header|peer|diff|values PART STATES PEER_STATES REPEATS
@@ -47,8 +47,7 @@ static void call_peer(int part, int i, double *out)
 static void call_header(int part, int i, REAL *out)
 {
     if (part == POSE_JACOBIAN) {
-        CAT(PREFIX, _pose)(0, states[i][0], out);
-        CAT(PREFIX, _jacobian)(0, states[i][0], out + 16);
+        CAT(PREFIX, _pose_jacobian)(0, states[i][0], out, out + 16);
     } else {
         CAT(PREFIX, _jacobian_dot_qd)(0, states[i][0], states[i][1], out);
     }

@@ -585,7 +585,7 @@ KINEMATICS_ROUNDS = 15  # short timings, many: on a shared machine the fastest i
 KINEMATICS_INTRO = """
 == 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs
    CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with
-   the same flags: pose + J = cstab_arm_pose + cstab_arm_jacobian (LOCAL_WORLD_ALIGNED) against one
+   the same flags: pose + J = cstab_arm_pose_jacobian (both in one call; LOCAL_WORLD_ALIGNED) against one
    traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;
    J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;
    1000 states in the joint ranges and velocity limits; fastest of 15 interleaved rounds [ns of CPU time
@@ -609,9 +609,9 @@ def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str, st
 
 def kinematics_operations(header: Path) -> dict[str, str]:
     """Per part, "operations+sincos calls" of frame 0 in a header: the `const cstab_arm_real tK = ...;`
-    lines (one + - * each) and the cstab_arm_sincos calls of cstab_arm_pose and cstab_arm_jacobian
-    (pose_jacobian), and of cstab_arm_jacobian_dot_qd (or of their frame-0 functions, cstab_arm_pose_0, ...)."""
-    counts = {"pose": [0, 0], "jacobian": [0, 0], "jacobian_dot_qd": [0, 0]}
+    lines (one + - * each) and the cstab_arm_sincos calls of cstab_arm_pose_jacobian and of
+    cstab_arm_jacobian_dot_qd (or of their frame-0 functions, cstab_arm_pose_jacobian_0, ...)."""
+    counts = {"pose_jacobian": [0, 0], "jacobian_dot_qd": [0, 0]}
     current = None
     for line in header.read_text().splitlines():
         if line.startswith(("void cstab_arm_", "static void cstab_arm_")) and not line.endswith(";"):
@@ -623,8 +623,7 @@ def kinematics_operations(header: Path) -> dict[str, str]:
             current[0] += 1
         elif current is not None and "cstab_arm_sincos(" in line:
             current[1] += 1
-    pose = [a + b for a, b in zip(counts["pose"], counts["jacobian"])]
-    return {"pose_jacobian": "{}+{}".format(*pose), "jacobian_dot_qd": "{}+{}".format(*counts["jacobian_dot_qd"])}
+    return {part: "{}+{}".format(*c) for part, c in counts.items()}
 
 
 def kinematics_reference(robot, frame: str, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -731,7 +730,7 @@ def bench_kinematics() -> None:
                                       f"(> {KINEMATICS_AGREE:g})")
         print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3; |C - peer| (all 1000 states) and |peer - pin| "
               f"(Pinocchio's Python, the first 20) <= {KINEMATICS_AGREE:g}")
-        print("ops: the header's operations per call (+ - *) + its sincos calls (the pose's and the Jacobian's together)")
+        print("ops: the header's operations per call (+ - *) + its sincos calls")
 
 
 

@@ -76,8 +76,7 @@ void cartesian_step(const real q[DOF], const real qd[DOF], const real p_d[3], co
 {
     real T[16], J[6 * DOF], a[6], e[6], twist[6], F[6], JJ[36], y[6], qdd[DOF], ff[DOF], u[6], w[6], back[DOF];
     int r, c, k;
-    cstab_arm_pose(TOOL, q, T);
-    cstab_arm_jacobian(TOOL, q, J);
+    cstab_arm_pose_jacobian(TOOL, q, T, J); /* cstab_arm_pose and cstab_arm_jacobian in one call */
     cstab_arm_jacobian_dot_qd(TOOL, q, qd, a);
     for (r = 0; r < 3; ++r) /* position error */
         e[r] = p_d[r] - T[4 * r + 3];

@@ -1,7 +1,8 @@
 """Frames in the product (issue 33): every form carries its frames' pose, Jacobian and J̇ q̇, in Python and in every header.
 
 A 7-joint arm (the Panda, fingers locked) built as a user builds it: its header's
-cstab_panda_pose, _jacobian and _jacobian_dot_qd, compiled strictly (tests/cbuild.py) and run,
+cstab_panda_pose, _jacobian and _jacobian_dot_qd, compiled strictly (tests/cbuild.py) and run
+(and _pose_jacobian, both in one call: the same numbers bit for bit),
 equal Pinocchio (updateFramePlacements, getFrameJacobian(LOCAL_WORLD_ALIGNED),
 getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED)) within the bounds the header prints and to
 1e-8 in double, and Python's form.pose, .jacobian, .jacobian_dot_qd bit for bit in float, double
@@ -71,8 +72,22 @@ def main_source(name: str, kin, real: str) -> str:
                      else "(double)out[k]")
             lines.append(f"        {p}_{part}({P}_FRAME_{tail}, {args}); "
                          f"for (k = 0; k < {size}; ++k) printf(\"%.17g \", {value});")
+        lines.append(fused_call(p, P, f"{P}_FRAME_{tail}", n, real, tail))
+    lines.append(fused_call(p, P, f"{P}_FRAMES", n, real, None))  # no such frame: zeros
     lines += ["        printf(\"\\n\"); }", "}", ""]
     return "\n".join(lines)
+
+
+def fused_call(p: str, P: str, f: str, n: int, real: str, tail) -> str:
+    """C printing what <p>_pose_jacobian(f, q, T, J) writes: T's 16, then J's 6n (fixed32: in the
+    pose's and the Jacobian's binary points; frame `tail`, None for an f beyond the frames)."""
+    def value(array: str, out: str) -> str:
+        if real != "fixed32":
+            return f"(double){array}[k]"
+        return f"{P}_FROM_FIXED({array}[k], {P}_FRAME_{tail}_{out}_FRAC)" if tail else f"(double){array}[k]"
+    return (f"        {{ {p}_real T[16], J[6 * {n}]; {p}_pose_jacobian({f}, q, T, J); "
+            f"for (k = 0; k < 16; ++k) printf(\"%.17g \", {value('T', 'T')}); "
+            f"for (k = 0; k < 6 * {n}; ++k) printf(\"%.17g \", {value('J', 'J')}); }}")
 
 
 def run_header(tmp_path, form, real: str, q, qd, lang: str = "c") -> list[dict[str, np.ndarray]]:
@@ -93,8 +108,10 @@ def run_header(tmp_path, form, real: str, q, qd, lang: str = "c") -> list[dict[s
             size = fp.size(n)
             parts[part] = rows[:, at : at + size].reshape(len(q), *fp.shape(n))
             at += size
+        parts["pose_jacobian"] = rows[:, at : at + 16 + 6 * n]
+        at += 16 + 6 * n
         out.append(parts)
-    assert at == rows.shape[1]
+    assert np.all(rows[:, at:] == 0) and at + 16 + 6 * n == rows.shape[1]  # pose_jacobian of no frame
     return out
 
 
@@ -123,6 +140,8 @@ def test_the_arms_header_equals_pinocchio_within_its_printed_bounds_and_python_b
         bounds = header_bounds(header, frame)
         python = {"pose": form.pose(q, frame, real=real), "jacobian": form.jacobian(q, f, real=real),
                   "jacobian_dot_qd": form.jacobian_dot_qd(q, qd, frame, real=real)}
+        both = np.hstack([printed[f]["pose"].reshape(len(q), -1), printed[f]["jacobian"].reshape(len(q), -1)])
+        assert np.array_equal(printed[f]["pose_jacobian"], both), frame  # the one call: the same numbers
         for part in FRAME_PARTS:
             assert np.array_equal(printed[f][part], python[part]), (frame, part)
             miss = np.abs(printed[f][part] - truth[part])
@@ -150,7 +169,7 @@ def test_every_family_gets_the_frame_functions_and_without_frames_none():
     for form in forms:
         form.kinematics = kinematics_for(r)
         header = generate(form, "rod3", real="double")
-        for part in FRAME_PARTS:
+        for part in (*FRAME_PARTS, "pose_jacobian"):
             assert f"void cstab_rod3_{part}(int f, " in header and f"#define CSTAB_ROD3_HAS_{part.upper()} 1" in header
         assert "enum { CSTAB_ROD3_FRAME_" in header and "#define CSTAB_ROD3_FRAMES 1" in header
         form.kinematics = None

@@ -33,7 +33,7 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for fixed32 over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 172 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 172, pose_jacobian 188 operations
  *     pose: rotation rows [1] 1.22e-07, 1.22e-07, 8.32e-08; origin [m] x 4.63e-08, y 4.63e-08, z 2.62e-08
  *     jacobian [m/s, rad/s per unit rate]: vx 8.79e-08, vy 8.79e-08, vz 2.71e-07, wx 4.44e-08, wy 4.44e-08, wz 4.2e-09
  *     jacobian_dot_qd [m/s², rad/s²]: vx 2.82e-05, vy 2.82e-05, vz 1.92e-05, wx 1.81e-05, wy 1.81e-05, wz 1.51e-05
@@ -56,12 +56,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_44357CD18AC0)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_4C87A870199E)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_44357CD18AC0 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_4C87A870199E 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -99,6 +99,7 @@ enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
 #define CSTAB_ROD3_HAS_POSE 1
 #define CSTAB_ROD3_HAS_JACOBIAN 1
 #define CSTAB_ROD3_HAS_JACOBIAN_DOT_QD 1
+#define CSTAB_ROD3_HAS_POSE_JACOBIAN 1
 #define CSTAB_ROD3_FRAME_LINK3_T_FRAC 28 /* T[] of frame 0 = integer * 2^-FRAC */
 #define CSTAB_ROD3_FRAME_LINK3_J_FRAC 28 /* J[] of frame 0 = integer * 2^-FRAC */
 #define CSTAB_ROD3_FRAME_LINK3_a_FRAC 21 /* a[] of frame 0 = integer * 2^-FRAC */
@@ -156,6 +157,11 @@ void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_r
    axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).
    f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
 void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6]);
+
+/* Frame f's pose (as cstab_rod3_pose) and Jacobian (as cstab_rod3_jacobian) at q in one call, the same
+   numbers bit for bit: the joints' sines and cosines and the chain's rotations computed once.
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_pose_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF]);
 
 /* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
    every bounded joint within its range (dropped ones too), any int32 angle of a periodic joint (its sincos wraps exactly),
@@ -419,6 +425,12 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     a[3] = (t82 >> 1);
     a[4] = (t85 >> 1);
     a[5] = (t88 >> 1);
+}
+
+static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    cstab_rod3_pose_0(q, T);
+    cstab_rod3_jacobian_0(q, J);
 }
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
@@ -984,6 +996,19 @@ void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], 
     {
         int k;
         for (k = 0; k < 6; ++k) a[k] = 0;
+    }
+}
+
+void cstab_rod3_pose_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    switch (f) {
+    case 0: cstab_rod3_pose_jacobian_0(q, T, J); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 16; ++k) T[k] = 0;
+        for (k = 0; k < 6 * CSTAB_ROD3_DOF; ++k) J[k] = 0;
     }
 }
 

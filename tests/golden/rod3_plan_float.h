@@ -29,7 +29,7 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 184 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 184, pose_jacobian 135 operations
  *     pose: rotation rows [1] 5.75e-06, 5.75e-06, 3.65e-06; origin [m] x 2.07e-06, y 2.07e-06, z 1.02e-06
  *     jacobian [m/s, rad/s per unit rate]: vx 4.02e-06, vy 4.02e-06, vz 1.3e-05, wx 1.99e-06, wy 1.99e-06, wz 5.97e-08
  *     jacobian_dot_qd [m/s², rad/s²]: vx 0.00127, vy 0.00127, vz 0.000821, wx 0.000395, wy 0.000395, wz 0.000395
@@ -51,12 +51,12 @@
  * |q| <= 65536 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_735B61C4F7E4)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_D751107C65CB)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_735B61C4F7E4 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_D751107C65CB 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -83,6 +83,7 @@ enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
 #define CSTAB_ROD3_HAS_POSE 1
 #define CSTAB_ROD3_HAS_JACOBIAN 1
 #define CSTAB_ROD3_HAS_JACOBIAN_DOT_QD 1
+#define CSTAB_ROD3_HAS_POSE_JACOBIAN 1
 
 typedef float cstab_rod3_real;
 
@@ -137,6 +138,11 @@ void cstab_rod3_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_r
    axes, vx vy vz [m/s²] wx wy wz [rad/s²] (ẍ = J q̈ + J̇ q̇).
    f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
 void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6]);
+
+/* Frame f's pose (as cstab_rod3_pose) and Jacobian (as cstab_rod3_jacobian) at q in one call, the same
+   numbers bit for bit: the joints' sines and cosines and the chain's rotations computed once.
+   f: CSTAB_ROD3_FRAME_<FRAME>; another f writes zeros. */
+void cstab_rod3_pose_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF]);
 
 /* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
    every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
@@ -408,6 +414,90 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     a[3] = t82;
     a[4] = t85;
     a[5] = t88;
+}
+
+static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    cstab_rod3_real c0, s0;
+    cstab_rod3_sincos(q[0] + 3.14159274f, &s0, &c0);
+    cstab_rod3_real c1, s1;
+    cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
+    cstab_rod3_real c2, s2;
+    cstab_rod3_sincos(q[2], &s2, &c2);
+    const cstab_rod3_real t0 = c0 * c1;
+    const cstab_rod3_real t1 = t0 * s2;
+    const cstab_rod3_real t2 = c0 * s1;
+    const cstab_rod3_real t3 = t2 * c2;
+    const cstab_rod3_real t4 = t1 + t3;
+    const cstab_rod3_real t5 = -t4;
+    const cstab_rod3_real t6 = t0 * c2;
+    const cstab_rod3_real t7 = t2 * s2;
+    const cstab_rod3_real t8 = t6 - t7;
+    const cstab_rod3_real t9 = 0.0500000007f * s0;
+    const cstab_rod3_real t10 = t0 + t9;
+    const cstab_rod3_real t11 = s0 * c1;
+    const cstab_rod3_real t12 = t11 * s2;
+    const cstab_rod3_real t13 = s0 * s1;
+    const cstab_rod3_real t14 = t13 * c2;
+    const cstab_rod3_real t15 = t12 + t14;
+    const cstab_rod3_real t16 = -t15;
+    const cstab_rod3_real t17 = -c0;
+    const cstab_rod3_real t18 = t11 * c2;
+    const cstab_rod3_real t19 = t13 * s2;
+    const cstab_rod3_real t20 = t18 - t19;
+    const cstab_rod3_real t21 = 0.0500000007f * c0;
+    const cstab_rod3_real t22 = t11 - t21;
+    const cstab_rod3_real t23 = c1 * c2;
+    const cstab_rod3_real t24 = s1 * s2;
+    const cstab_rod3_real t25 = t23 - t24;
+    const cstab_rod3_real t26 = s1 * c2;
+    const cstab_rod3_real t27 = c1 * s2;
+    const cstab_rod3_real t28 = t26 + t27;
+    const cstab_rod3_real t29 = 0.5f + s1;
+    const cstab_rod3_real t30 = -t22;
+    const cstab_rod3_real t31 = -t2;
+    const cstab_rod3_real t32 = -t13;
+    const cstab_rod3_real t33 = s0 * t22;
+    const cstab_rod3_real t34 = c0 * t10;
+    const cstab_rod3_real t35 = t33 + t34;
+    const cstab_rod3_real t36 = t22 - t11;
+    const cstab_rod3_real t37 = s0 * t36;
+    const cstab_rod3_real t38 = c0 * t9;
+    const cstab_rod3_real t39 = t37 + t38;
+    T[0] = t5;
+    T[1] = s0;
+    T[2] = t8;
+    T[3] = t10;
+    T[4] = t16;
+    T[5] = t17;
+    T[6] = t20;
+    T[7] = t22;
+    T[8] = t25;
+    T[9] = 0;
+    T[10] = t28;
+    T[11] = t29;
+    T[12] = 0;
+    T[13] = 0;
+    T[14] = 0;
+    T[15] = 1.0f;
+    J[0] = t30;
+    J[1] = t31;
+    J[2] = 0;
+    J[3] = t10;
+    J[4] = t32;
+    J[5] = 0;
+    J[6] = 0;
+    J[7] = t35;
+    J[8] = t39;
+    J[9] = 0;
+    J[10] = s0;
+    J[11] = s0;
+    J[12] = 0;
+    J[13] = t17;
+    J[14] = t17;
+    J[15] = 1.0f;
+    J[16] = 0;
+    J[17] = 0;
 }
 
 /* Coefficients that do not vary over the grid: I33 */
@@ -732,6 +822,21 @@ void cstab_rod3_jacobian_dot_qd(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], 
     {
         int k;
         for (k = 0; k < 6; ++k) a[k] = 0;
+    }
+}
+
+void cstab_rod3_pose_jacobian(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
+{
+    cstab_rod3_real wrapped[CSTAB_ROD3_DOF];
+    q = cstab_rod3_wrapped(q, wrapped);
+    switch (f) {
+    case 0: cstab_rod3_pose_jacobian_0(q, T, J); return;
+    default: break;
+    }
+    {
+        int k;
+        for (k = 0; k < 16; ++k) T[k] = 0;
+        for (k = 0; k < 6 * CSTAB_ROD3_DOF; ++k) J[k] = 0;
     }
 }
 

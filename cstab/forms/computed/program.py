@@ -142,6 +142,48 @@ def from_casadi(function) -> Program:
     )
 
 
+def merged(first: Program, second: Program) -> Program:
+    """One program computing `first`'s outputs, then `second`'s, on the same inputs, each value
+    computed once: an operation of `second` on the same operands as one already computed (either
+    program's; a + b and b + a alike, which IEEE arithmetic rounds the same) is that value. Each
+    output is computed by the same operations in the same order as in its own program: the same
+    numbers, bit for bit, in any real type (frame kinematics' pose and Jacobian in one call)."""
+    if first.n_inputs != second.n_inputs:
+        raise CstabError("internal error: merging programs of different inputs")
+    constants = list(first.constants.tolist())
+    constant_code = {float(v).hex(): -1 - k for k, v in enumerate(constants)}
+    ops, a0, a1 = first.op.tolist(), first.arg0.tolist(), first.arg1.tolist()
+    n = first.n_inputs
+
+    def key(op: int, a: int, b: int) -> tuple:
+        return (op, a, 0) if op == NEG else (op, min(a, b), max(a, b)) if op in (ADD, MUL) else (op, a, b)
+
+    seen = {key(o, a, b): n + t for t, (o, a, b) in enumerate(zip(ops, a0, a1))}
+    value: dict[int, int] = {k: k for k in range(n)}
+    value[Program.ZERO] = Program.ZERO
+
+    def operand(k: int) -> int:
+        if k >= 0 or k == Program.ZERO:
+            return value[k]
+        text = float(second.constants[-1 - k]).hex()
+        if text not in constant_code:
+            constant_code[text] = -1 - len(constants)
+            constants.append(float(second.constants[-1 - k]))
+        return constant_code[text]
+
+    for t, (o, a, b) in enumerate(zip(second.op.tolist(), second.arg0.tolist(), second.arg1.tolist())):
+        args = (operand(a), 0 if o == NEG else operand(b))
+        k = key(o, *args)
+        if k not in seen:
+            ops.append(o), a0.append(args[0]), a1.append(args[1])
+            seen[k] = n + len(ops) - 1
+        value[n + t] = seen[k]
+    outputs = [*first.outputs.tolist(), *(operand(k) for k in second.outputs.tolist())]
+    return Program(n_inputs=n, op=np.array(ops, dtype=np.uint8), arg0=np.array(a0, dtype=np.int32),
+                   arg1=np.array(a1, dtype=np.int32), constants=np.array(constants, dtype=np.float64),
+                   outputs=np.array(outputs, dtype=np.int32))
+
+
 def magnitudes(program: Program, input_bounds: np.ndarray) -> np.ndarray:
     """Bounds of |value| for every value (inputs first) when |input k| <= input_bounds[k]:
     |a + b|, |a - b| <= |a| + |b| and |a b| = |a| |b|, so each bound holds over the whole box."""

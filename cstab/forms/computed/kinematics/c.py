@@ -39,7 +39,7 @@ from ..c import (
     straight_line,
     trig_joints,
 )
-from ..program import Program
+from ..program import Program, merged
 
 
 @dataclass
@@ -73,7 +73,10 @@ def enum_names(kin) -> list[str]:
 def operation_count(kin, f: int, part: str, real: str) -> dict[str, int]:
     """Multiplications and additions of one call of frame f's `part`: its program, its sincos calls
     and the angle offsets' additions."""
-    program = kin.frames[f].programs[part]
+    program = fused_program(kin.frames[f]) if part == FUSED else kin.frames[f].programs[part]
+    if part == FUSED and real == "fixed32":  # the two calls
+        one, two = (operation_count(kin, f, x, real) for x in ("pose", "jacobian"))
+        return {key: one[key] + two[key] for key in one}
     ops = program.counts()
     joints = trig_joints(kin, program)
     offsets = sum(1 for i in joints if kin.offsets[i] != 0.0)
@@ -81,20 +84,63 @@ def operation_count(kin, f: int, part: str, real: str) -> dict[str, int]:
             "additions": ops["additions"] + offsets + len(joints) * SINCOS_OPERATIONS[real]["additions"]}
 
 
+def fused_program(fk) -> Program:
+    """A frame's pose and Jacobian as one program (program.merged), made once."""
+    found = fk.__dict__.get("_fused")
+    if found is None:
+        found = merged(fk.programs["pose"], fk.programs["jacobian"])
+        fk.__dict__["_fused"] = found
+    return found
+
+
 def _targets(part: str, n: int) -> list[str]:
     p = FRAME_PARTS[part]
     return [f"{p.output}[{k}]" for k in range(p.size(n))]
 
 
-def _float_body(kin, program: Program, part: str, p: str, real: str) -> str:
-    """A frame's part in float or double: sincos of the angles it reads, one operation per line."""
+def _float_body(kin, program: Program, part: str, p: str, real: str, targets=None) -> str:
+    """A frame's part in float or double: sincos of the angles it reads, one operation per line
+    (into `targets`, default the part's output array)."""
     names = _input_names(kin)
     used = _used_inputs(program)
     trig = trig_joints(kin, program)
     lines = [line for i in trig for line in _sincos(kin, p, real, i)]
     lines += _unused_arguments(kin, part, used, trig, FRAME_PARTS[part].inputs)
-    lines += straight_line(program, _operand(program, names, real), p, _targets(part, kin.dof))
+    lines += straight_line(program, _operand(program, names, real), p, _targets(part, kin.dof) if targets is None
+                           else targets)
     return "\n".join(lines) + "\n"
+
+
+# The pose and the Jacobian in one call (libfranka's pose and zeroJacobian, what a Cartesian controller
+# asks for together): one sincos per joint and the chain's rotations once, the same numbers bit for bit.
+FUSED = "pose_jacobian"
+FUSED_ABOUT = ("Frame f's pose (as {name}_pose) and Jacobian (as {name}_jacobian) at q in one call, the same\n"
+               "   numbers bit for bit: the joints' sines and cosines and the chain's rotations computed once.")
+
+
+def _fused(kin, fk, k: int, p: str, P: str, real: str, fixed: bool) -> str:
+    """Frame k's static pose_jacobian: the merged program of its pose and Jacobian (program.merged:
+    each value computed once), or in fixed32, whose two programs have binary points of their own,
+    the two calls."""
+    args = f"const {p}_real q[{P}_DOF], {p}_real T[16], {p}_real J[6 * {P}_DOF]"
+    if fixed:
+        body = f"    {p}_pose_{k}(q, T);\n    {p}_jacobian_{k}(q, J);\n"
+    else:
+        body = _float_body(kin, fused_program(fk), "pose", p, real, _targets("pose", kin.dof) + _targets("jacobian", kin.dof))
+    return f"static void {p}_{FUSED}_{k}({args})\n{{\n{body}}}\n"
+
+
+def _fused_dispatcher(kin, p: str, P: str, wrapped: bool) -> tuple[str, str]:
+    """(declaration, definition) of cstab_<name>_pose_jacobian(f, q, T, J)."""
+    args = f"int f, const {p}_real q[{P}_DOF], {p}_real T[16], {p}_real J[6 * {P}_DOF]"
+    prelude = f"    {p}_real wrapped[{P}_DOF];\n    q = {p}_wrapped(q, wrapped);\n" if wrapped else ""
+    cases = "".join(f"    case {k}: {p}_{FUSED}_{k}(q, T, J); return;\n" for k in range(len(kin.frames)))
+    body = (f"{prelude}    switch (f) {{\n{cases}    default: break;\n    }}\n"
+            f"    {{\n        int k;\n        for (k = 0; k < 16; ++k) T[k] = 0;\n"
+            f"        for (k = 0; k < 6 * {P}_DOF; ++k) J[k] = 0;\n    }}\n")
+    about = FUSED_ABOUT.replace("{name}", p)
+    return (f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\nvoid {p}_{FUSED}({args});\n",
+            f"void {p}_{FUSED}({args})\n{{\n{body}}}\n")
 
 
 def _arguments(part: str, p: str, P: str, frame_index: bool) -> str:
@@ -133,6 +179,9 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
     macros = [count,
               "enum { " + ", ".join(f"{P}_FRAME_{t} = {k}" for k, t in enumerate(tails)) + " };"]
     macros += [f"#define {P}_HAS_{part.upper()} 1" for part in wanted]
+    fused = "pose" in wanted and "jacobian" in wanted
+    if fused:
+        macros.append(f"#define {P}_HAS_{FUSED.upper()} 1")
     helpers = []
     for k, fk in enumerate(kin.frames):
         for part in wanted:
@@ -146,6 +195,8 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
                 macros.append(f"#define {P}_FRAME_{tails[k]}_{FRAME_PARTS[part].output}_FRAC {plan.out_frac} "
                               f"/* {FRAME_PARTS[part].output}[] of frame {k} = integer * 2^-FRAC */")
             helpers.append(f"static void {p}_{part}_{k}({_arguments(part, p, P, False)})\n{{\n{body}}}\n")
+        if fused:
+            helpers.append(_fused(kin, fk, k, p, P, real, fmt is not None))
     for part in wanted:
         fp = FRAME_PARTS[part]
         size = fp.size_text(f"{P}_DOF")
@@ -158,6 +209,10 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
         out.declarations.append(f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\n"
                                 f"void {p}_{part}({_arguments(part, p, P, True)});\n")
         out.definitions.append(f"void {p}_{part}({_arguments(part, p, P, True)})\n{{\n{body}}}\n")
+    if fused:
+        declaration, definition = _fused_dispatcher(kin, p, P, wrapped)
+        out.declarations.append(declaration)
+        out.definitions.append(definition)
     out.macros = "\n".join(macros) + "\n"
     trig = any(trig_joints(kin, fk.programs[part]) for fk in kin.frames for part in wanted)
     sincos = ""
@@ -179,7 +234,8 @@ def rows(kin, real: str, wanted, tails, P: str) -> list[str]:
            f"              certified per row for {real} over the ranges and velocity bounds (the rounding and the",
            "              model's snapped placements, derived, not sampled; rounded up):"]
     for k, fk in enumerate(kin.frames):
-        ops = ", ".join(f"{part} {sum(operation_count(kin, k, part, real).values())}" for part in wanted)
+        counted = [*wanted, *([FUSED] if "pose" in wanted and "jacobian" in wanted else [])]
+        ops = ", ".join(f"{part} {sum(operation_count(kin, k, part, real).values())}" for part in counted)
         out.append(f"  [{k}] {fk.frame.name} ({P}_FRAME_{tails[k]}): {ops} operations")
         for part in wanted:
             bound = np.asarray(fk.certified(part, real))

@@ -99,11 +99,3 @@ def programs(robot, chosen: Frames, frame, parts=PARTS) -> dict[str, Program]:
     x, out = expressions(robot, chosen, frame, parts)
     return {part: program(part, x, out[part]) for part in parts}
 
-
-def pose_jacobian(robot, chosen: Frames, frame) -> Program:
-    """One program of the pose's 16 entries and then the Jacobian's 6n, sharing what they share
-    (the poses of the joints above the frame): libfranka's pose and zeroJacobian in one call."""
-    import casadi as ca
-
-    x, out = expressions(robot, chosen, frame, ("pose", "jacobian"))
-    return program("pose_jacobian", x, ca.vertcat(out["pose"], out["jacobian"]))
