@@ -16,8 +16,12 @@ venv: $(STAMP)
 # its imports again (4 s to 11 s a process), so no target here inherits it.
 unexport PYTHONDONTWRITEBYTECODE
 
+# uv (a package installer) unpacks the ~1.5 GB of wheels (Pinocchio's, CasADi's) in parallel: 13-20 s
+# where pip takes 45-60 s. Where uv cannot be installed or cannot install the project, pip does it.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
+	{ $(PY) -m pip install --quiet --disable-pip-version-check --no-compile uv && \
+	  $(PY) -m uv pip install --quiet --python $(PY) -e '.[test]'; } || \
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-compile -e '.[test]'
 	touch $(STAMP)
 
