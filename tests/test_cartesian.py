@@ -21,6 +21,7 @@ import pinocchio as pin
 import pytest
 from cbuild import compile_example
 from conftest import robot, run_cli
+from test_compute import computed
 
 from cstab.analysis.simulate import cartesian as cart
 from cstab.analysis.simulate.closed_loop import (
@@ -28,9 +29,7 @@ from cstab.analysis.simulate.closed_loop import (
     make_plant,
     table_inverse,
 )
-from cstab.forms.computed.compile import compile_computation
 from cstab.forms.computed.kinematics import kinematics_for
-from cstab.reduce.target import Target
 
 pytestmark = pytest.mark.xdist_group("cartesian")
 
@@ -44,7 +43,7 @@ ORIENTATION_TOLERANCE = 2e-3  # [rad]
 def form(name: str):
     """The robot's computed form at 1% carrying its tip frame (a copy: the compiled form stays frameless)."""
     r = robot(name)
-    out = copy.copy(compile_computation(r, Target.parse("1%")))
+    out = copy.copy(computed(name, "1%"))
     out.kinematics = kinematics_for(r, None, out.kinematics_convention)
     return out
 

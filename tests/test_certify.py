@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 from conftest import adversarial_states, eval_values, on_nodes, run_cli
 from random_robots import scratch
-from test_compute import chain, telescope
+from test_compute import chain, computed, telescope
 
-from cstab.forms.computed.compile import compile_computation
 from cstab.forms.grid.build import build
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
@@ -115,15 +114,14 @@ def test_inspect_and_build_print_the_certified_bound(fresh_dir):
 def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     """so100 gives every joint 35 N·m of effort, where its wrist needs 0.01: 1% is taken of the
     need, no joint's row vanishes, and with defaults inverse control tracks better than pd on
-    every joint, identically run to run."""
+    every joint (that a run repeats itself to the byte: tests/test_simulate.py)."""
     r = load_robot("so100")
-    form = compile_computation(r, Target.parse("1%"))
+    form = computed("so100", "1%")
     assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
     q, qd, qdd = adversarial_states(r, 200, 4)
     assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)
-    args = ["simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q"]
-    first, second = run_cli(*args), run_cli(*args)
-    assert first.exit_code == 0 and first.output == second.output
+    first = run_cli("simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q")
+    assert first.exit_code == 0, first.output
     data = json.loads(first.stdout)  # stderr: the warning that 35 N·m on every joint looks like a placeholder
     assert not data["inverse"]["diverged"]
     assert all(i < p for i, p in zip(data["inverse"]["rms"], data["pd"]["rms"]))

@@ -222,13 +222,14 @@ def test_a_computed_or_plan_header_wraps_a_periodic_joint_far_out_within_its_bou
     (forms/wrap.py), so in_range() is 1 and the bound holds there as within the range; beyond the
     wrap's float limit state_in_range() is 0, and `cstab eval` warns beyond the double one."""
     from cbuild import compile_harness, run_parts_harness
+    from test_compute import computed
+    from test_plan import plan
 
     from cstab.cgen import generate
-    from cstab.forms.computed.compile import compile_computation
     from cstab.forms.wrap import wrap_of
 
     r = robot("ur5")
-    f = compile_computation(r, Target.parse("1%")) if kind == "compute" else compile_plan(r, Target.parse("1%"))
+    f = computed("ur5", "1%") if kind == "compute" else plan("ur5", "1%")
     exe = compile_harness(tmp_path, generate(f, name="ur5", real="float"), "cstab_ur5", r.dof)
     q, qd, qdd = (np.full((4, 6), 0.3) for _ in range(3))
     q[1, 1] = 1000.0

@@ -79,11 +79,14 @@ def telescope():
 
 
 def subject(name: str):
-    return {"chain": lambda: chain(7), "telescope": telescope}.get(name, lambda: robot(name))()
+    return {"chain": lambda: chain(7), "chain11": lambda: chain(11), "telescope": telescope}.get(
+        name, lambda: robot(name))()
 
 
 @functools.cache
 def computed(name: str, max_error: str = "0"):
+    """The computed form of a subject at a target, compiled once a test process (every module
+    asking for the same one shares it: do not change it, change a copy)."""
     return compile_computation(subject(name), Target.parse(max_error))
 
 

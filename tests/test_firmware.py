@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 from conftest import robot
+from test_compute import computed
 
 from cstab.analysis.firmware import measure, missing_tools
-from cstab.forms.computed.compile import compile_computation
 from cstab.forms.plan.compile import compile_plan
 from cstab.reduce.target import Target
 
@@ -30,7 +30,7 @@ def tools():
 def test_computed_ur5_header_runs_on_the_target(real):
     """UR5 at 1%: the target's torques match `cstab eval` within 1e-3 N·m, in at most 2,500
     instructions per call (float) and 16 KiB of flash."""
-    m = measure(compile_computation(robot("ur5"), Target.parse("1%")), real=real, via_cli=True)
+    m = measure(computed("ur5", "1%"), real=real, via_cli=True)
     assert m["max_difference"] <= 1e-3
     assert m["flash"] <= 16 * 1024
     if real == "float":
@@ -133,16 +133,17 @@ def test_a_report_keeps_its_tables_when_the_target_section_fails_or_is_skipped()
 @pytest.mark.parametrize("name", ["ur5", "chain"])
 def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_float(name):
     """--real fixed32 at 1% on QEMU's mps2-an385 (Cortex-M3, no FPU): every part bit for bit the
-    host's fixed32 evaluation (`cstab eval --mode fixed32`), no __aeabi_f*/__aeabi_d* routine in the
+    host's fixed32 evaluation (form.part(..., "fixed32"), what `cstab eval --mode fixed32` prints:
+    test_fixed.py), no __aeabi_f*/__aeabi_d* routine in the
     image, and at most 0.25x the instructions of the float header (soft float) of the same form.
     UR5 at its real size; the seeded 5-joint chain (test_compute.chain_urdf) for the other kinds of
     joint (revolute on unaligned axes, continuous, prismatic), in half the emulated work of panda's."""
-    from test_compute import chain
+    from test_compute import computed
 
     from cstab.forms.parts import BUILTIN as PARTS
 
-    form = compile_computation(chain(7) if name == "chain" else robot(name), Target.parse("1%"))
-    fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=True)
+    form = computed(name, "1%")
+    fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=False)
     soft = measure(form, count=16, real="float", target="cortex-m3")
     assert all(p["max_difference"] == 0.0 for p in fixed["parts_measured"].values()), fixed["parts_measured"]
     assert fixed["float_helpers"] == [] and any(h.startswith("__aeabi_f") for h in soft["float_helpers"])
@@ -182,7 +183,7 @@ def test_the_frames_kinematics_run_on_the_target_bit_for_bit(real, target):
     from cstab.analysis.firmware import with_frames
     from cstab.forms.parts import FRAME_PARTS
 
-    form, frames = with_frames(compile_computation(robot("ur5"), Target.parse("1%")), robot("ur5"), real)
+    form, frames = with_frames(computed("ur5", "1%"), robot("ur5"), real)
     assert frames == tuple(FRAME_PARTS)
     m = measure(form, count=8, real=real, parts=("torque", *frames), target=target)
     for part in frames:

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from cbuild import compile_harness, run_parts_harness
 from conftest import adversarial_states, exact, robot, run_cli
-from test_compute import chain
+from test_compute import chain, computed
 
+import cstab
 from cstab.cgen import generate
 from cstab.forms.computed.compile import compile_computation
 from cstab.forms.computed.fixed import Angle, fixed_plan, formats, sincos, to_fixed
@@ -29,7 +30,7 @@ PARTS = ("torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix")
 @functools.cache
 def form(name: str):
     r = chain(11) if name == "chain" else robot(name)
-    return r, compile_computation(r, Target.parse("1%"))
+    return r, computed("chain11" if name == "chain" else name, "1%")
 
 
 @pytest.mark.parametrize("frac, largest", [(27, 7.0), (28, 3.2), (25, 30.0)])
@@ -95,6 +96,7 @@ def test_build_eval_inspect_with_fixed32(fresh_dir):
     out = run_cli("eval", "c.h5", "--q", ",".join(map(str, q)), "--mode", "fixed32", ok=True).stdout
     tau = np.array([float(x) for x in out.splitlines()[1].split(",")])
     assert np.all(np.abs(tau - exact("ur5", [q], [[0] * 6], [[0] * 6])[0]) <= info["certified_error"]["fixed32"])
+    assert np.array_equal(tau, cstab.load("c.h5").torque(np.array([q]), mode="fixed32")[0])  # the host's fixed32
     for args, pattern in ((["--method", "plan"], "computed forms only"), (["--resolution", "4", "--max-error", "1%"],
                                                                           "--resolution applies to grid")):
         bad = run_cli("build", "ur5", "--real", "fixed32", "-o", "x.h", *args)

@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 from cbuild import compile_program
 from conftest import adversarial_states, robot, run_cli, table
+from test_compute import computed
 
 from cstab.cgen import generate
-from cstab.forms.computed.compile import compile_computation
 from cstab.forms.computed.kinematics import kinematics_for
 from cstab.forms.computed.kinematics.check import reference
 from cstab.forms.parts import FRAME_PARTS
@@ -40,7 +40,7 @@ FRAMES = ("panda_hand_tcp", "panda_link4")  # the tip, and a frame halfway up
 def arm():
     """The Panda's computed form at 1%, carrying two frames (a copy: conftest's forms stay frameless)."""
     r = robot(ARM)
-    form = copy.copy(compile_computation(r, Target.parse("1%")))
+    form = copy.copy(computed(ARM, "1%"))
     form.kinematics = kinematics_for(r, FRAMES, form.kinematics_convention)
     return form
 

@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 from cbuild import PARTS, compile_harness, run_parts_harness
 from conftest import adversarial_states, eval_values, robot, run_cli
-from test_compute import subject
+from test_compute import computed, subject
 
 import cstab
 from cstab.cgen import generate, operation_count
@@ -210,7 +210,7 @@ def test_hdf5_round_trip_keeps_the_payload_and_matches_the_schema(tmp_path):
 
 
 def test_python_refuses_a_load_for_a_form_built_without_one_and_a_negative_mass():
-    plain = compile_computation(subject("chain"), Target.parse("1%"))
+    plain = computed("chain", "1%")
     with pytest.raises(cstab.InputError, match="takes no payload"):
         plain.torque(np.zeros(5), payload=cstab.Payload(1.0))
     with pytest.raises(cstab.InputError, match="zero or positive"):
@@ -263,7 +263,7 @@ def test_eval_refuses_a_load_for_a_form_without_one(fresh_dir):
 
 
 def test_the_target_of_a_percentage_counts_the_box_largest_load():
-    f, plain = loaded_form("ur5"), compile_computation(robot("ur5"), Target.parse("1%"))
+    f, plain = loaded_form("ur5"), computed("ur5", "1%")
     assert np.all(f.tolerance >= plain.tolerance - 1e-12) and f.tolerance[-1] > plain.tolerance[-1]
 
 

@@ -4,7 +4,6 @@ cannot be stable at), its text with units and its plot, one style per controller
 
 from __future__ import annotations
 
-import functools
 import json
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import robot, run, run_cli
+from test_plan import plan  # 1%, shared with the other modules
 
 from cstab.analysis.simulate.closed_loop import (
     Trajectory,
@@ -20,18 +20,12 @@ from cstab.analysis.simulate.closed_loop import (
     point_to_point,
     run_all,
 )
-from cstab.forms.plan.compile import compile_plan
-from cstab.reduce.target import Target
-
 
 # The closed-loop properties below hold at any stable control period: they are checked at 2 ms, the
 # plant integrated (RK4) in 1 ms steps, a third of the work of the default 1 ms and 0.25 ms.
 DT, SUBSTEPS = 2e-3, 2
 
 
-@functools.cache
-def plan(name: str):
-    return compile_plan(robot(name), Target.parse("1%"))
 
 
 def test_exact_inverse_gives_the_chosen_second_order_system():
@@ -107,6 +101,13 @@ def test_cli_json_csv_plot_and_table_check(fresh_dir):
     res = run_cli("simulate", "rod1", "--table", "t.h5")
     assert res.exit_code == 1 and "not the robot's" in res.output
     assert run_cli("simulate", "rod1", "--controllers", "lqr").exit_code == 1
+
+
+def test_simulate_repeats_itself_to_the_byte(fresh_dir):
+    """The same command twice, the table it builds by default included, prints the same bytes."""
+    args = ["simulate", "rod3", "--controllers", "pd,inverse", "--speed", "4", "--format", "json", "-q"]
+    first, second = run_cli(*args), run_cli(*args)
+    assert first.exit_code == 0 and first.stdout == second.stdout and json.loads(first.stdout)["inverse"]["rms"]
 
 
 def test_csv_trajectory(fresh_dir):

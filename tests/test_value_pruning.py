@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import adversarial_states, robot, run_cli
 from random_robots import cycled_urdf_file, random_urdf_file
-from test_compute import chain
+from test_compute import chain, computed
 
 from cstab.files import hdf5
 from cstab.forms.computed.compile import compile_computation, program_with_vectors
@@ -38,9 +38,11 @@ def subject(name: str):
     return chain(11) if name == "chain" else robot(name)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def form(name: str, target: str):
-    return compile_computation(subject(name), Target.parse(target))
+    if name in ("tree", "cycled"):
+        return compile_computation(subject(name), Target.parse(target))
+    return computed("chain11" if name == "chain" else name, target)  # shared with the other modules
 
 
 def unchanged(name: str, target: str):
