@@ -29,10 +29,10 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 184, pose_jacobian 135 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 172, pose_jacobian 135 operations
  *     pose: rotation rows [1] 5.75e-06, 5.75e-06, 3.65e-06; origin [m] x 2.07e-06, y 2.07e-06, z 1.02e-06
  *     jacobian [m/s, rad/s per unit rate]: vx 4.02e-06, vy 4.02e-06, vz 1.3e-05, wx 1.99e-06, wy 1.99e-06, wz 5.97e-08
- *     jacobian_dot_qd [m/s², rad/s²]: vx 0.00127, vy 0.00127, vz 0.000821, wx 0.000395, wy 0.000395, wz 0.000395
+ *     jacobian_dot_qd [m/s², rad/s²]: vx 0.00127, vy 0.00127, vz 0.000821, wx 0.000361, wy 0.000361, wz 0.000361
  *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
  *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
  *               a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)
@@ -51,12 +51,12 @@
  * |q| <= 65536 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_D751107C65CB)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_5C59714474B9)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_D751107C65CB 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_5C59714474B9 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -319,101 +319,89 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
-    const cstab_rod3_real t0 = c0 * c1;
-    const cstab_rod3_real t1 = t0 * c2;
-    const cstab_rod3_real t2 = c0 * s1;
-    const cstab_rod3_real t3 = t2 * s2;
-    const cstab_rod3_real t4 = t1 - t3;
-    const cstab_rod3_real t5 = c2 * qd[1];
-    const cstab_rod3_real t6 = qd[2] * t5;
-    const cstab_rod3_real t7 = c1 * qd[0];
-    const cstab_rod3_real t8 = qd[1] * t7;
-    const cstab_rod3_real t9 = s2 * t8;
-    const cstab_rod3_real t10 = s1 * qd[0];
-    const cstab_rod3_real t11 = qd[1] * t10;
-    const cstab_rod3_real t12 = c2 * t11;
-    const cstab_rod3_real t13 = t9 + t12;
-    const cstab_rod3_real t14 = c2 * t10;
-    const cstab_rod3_real t15 = s2 * t7;
-    const cstab_rod3_real t16 = t14 + t15;
-    const cstab_rod3_real t17 = qd[2] * t16;
-    const cstab_rod3_real t18 = t13 + t17;
-    const cstab_rod3_real t19 = 0.0500000007f * t18;
-    const cstab_rod3_real t20 = t6 - t19;
-    const cstab_rod3_real t21 = c2 * t7;
-    const cstab_rod3_real t22 = s2 * t10;
-    const cstab_rod3_real t23 = t21 - t22;
-    const cstab_rod3_real t24 = t23 * t7;
-    const cstab_rod3_real t25 = qd[1] + qd[2];
-    const cstab_rod3_real t26 = 0.0500000007f * t16;
-    const cstab_rod3_real t27 = t5 - t26;
-    const cstab_rod3_real t28 = t25 * t27;
-    const cstab_rod3_real t29 = t24 + t28;
-    const cstab_rod3_real t30 = t20 - t29;
-    const cstab_rod3_real t31 = t4 * t30;
-    const cstab_rod3_real t32 = t0 * s2;
-    const cstab_rod3_real t33 = t2 * c2;
-    const cstab_rod3_real t34 = t32 + t33;
-    const cstab_rod3_real t35 = s2 * qd[1];
-    const cstab_rod3_real t36 = 0.0500000007f * t23;
-    const cstab_rod3_real t37 = t35 + t36;
-    const cstab_rod3_real t38 = t25 * t37;
-    const cstab_rod3_real t39 = t16 * t7;
-    const cstab_rod3_real t40 = t38 + t39;
-    const cstab_rod3_real t41 = qd[2] * t35;
-    const cstab_rod3_real t42 = c2 * t8;
-    const cstab_rod3_real t43 = s2 * t11;
-    const cstab_rod3_real t44 = t42 - t43;
-    const cstab_rod3_real t45 = qd[2] * t23;
-    const cstab_rod3_real t46 = t44 + t45;
-    const cstab_rod3_real t47 = 0.0500000007f * t46;
-    const cstab_rod3_real t48 = t41 + t47;
-    const cstab_rod3_real t49 = t40 - t48;
-    const cstab_rod3_real t50 = t34 * t49;
-    const cstab_rod3_real t51 = t31 - t50;
-    const cstab_rod3_real t52 = t16 * t27;
-    const cstab_rod3_real t53 = t23 * t37;
-    const cstab_rod3_real t54 = t52 - t53;
-    const cstab_rod3_real t55 = t11 + t54;
-    const cstab_rod3_real t56 = s0 * t55;
-    const cstab_rod3_real t57 = t51 + t56;
-    const cstab_rod3_real t58 = s0 * c1;
-    const cstab_rod3_real t59 = t58 * c2;
-    const cstab_rod3_real t60 = s0 * s1;
-    const cstab_rod3_real t61 = t60 * s2;
-    const cstab_rod3_real t62 = t59 - t61;
-    const cstab_rod3_real t63 = t62 * t30;
-    const cstab_rod3_real t64 = t58 * s2;
-    const cstab_rod3_real t65 = t60 * c2;
-    const cstab_rod3_real t66 = t64 + t65;
-    const cstab_rod3_real t67 = t66 * t49;
-    const cstab_rod3_real t68 = t63 - t67;
-    const cstab_rod3_real t69 = c0 * t55;
-    const cstab_rod3_real t70 = t68 - t69;
-    const cstab_rod3_real t71 = s1 * c2;
-    const cstab_rod3_real t72 = c1 * s2;
-    const cstab_rod3_real t73 = t71 + t72;
-    const cstab_rod3_real t74 = t73 * t30;
-    const cstab_rod3_real t75 = c1 * c2;
-    const cstab_rod3_real t76 = s1 * s2;
-    const cstab_rod3_real t77 = t75 - t76;
-    const cstab_rod3_real t78 = t77 * t49;
-    const cstab_rod3_real t79 = t74 + t78;
-    const cstab_rod3_real t80 = t4 * t46;
-    const cstab_rod3_real t81 = t34 * t18;
-    const cstab_rod3_real t82 = t80 + t81;
-    const cstab_rod3_real t83 = t62 * t46;
-    const cstab_rod3_real t84 = t66 * t18;
-    const cstab_rod3_real t85 = t83 + t84;
-    const cstab_rod3_real t86 = t73 * t46;
-    const cstab_rod3_real t87 = t77 * t18;
-    const cstab_rod3_real t88 = t86 - t87;
-    a[0] = t57;
-    a[1] = t70;
-    a[2] = t79;
-    a[3] = t82;
-    a[4] = t85;
-    a[5] = t88;
+    const cstab_rod3_real t0 = c2 * qd[1];
+    const cstab_rod3_real t1 = qd[2] * t0;
+    const cstab_rod3_real t2 = c1 * qd[0];
+    const cstab_rod3_real t3 = qd[1] * t2;
+    const cstab_rod3_real t4 = s2 * t3;
+    const cstab_rod3_real t5 = s1 * qd[0];
+    const cstab_rod3_real t6 = qd[1] * t5;
+    const cstab_rod3_real t7 = c2 * t6;
+    const cstab_rod3_real t8 = t4 + t7;
+    const cstab_rod3_real t9 = c2 * t5;
+    const cstab_rod3_real t10 = s2 * t2;
+    const cstab_rod3_real t11 = t9 + t10;
+    const cstab_rod3_real t12 = qd[2] * t11;
+    const cstab_rod3_real t13 = t8 + t12;
+    const cstab_rod3_real t14 = 0.0500000007f * t13;
+    const cstab_rod3_real t15 = t1 - t14;
+    const cstab_rod3_real t16 = c2 * t2;
+    const cstab_rod3_real t17 = s2 * t5;
+    const cstab_rod3_real t18 = t16 - t17;
+    const cstab_rod3_real t19 = t18 * t2;
+    const cstab_rod3_real t20 = qd[1] + qd[2];
+    const cstab_rod3_real t21 = 0.0500000007f * t11;
+    const cstab_rod3_real t22 = t0 - t21;
+    const cstab_rod3_real t23 = t20 * t22;
+    const cstab_rod3_real t24 = t19 + t23;
+    const cstab_rod3_real t25 = t15 - t24;
+    const cstab_rod3_real t26 = c2 * t25;
+    const cstab_rod3_real t27 = s2 * qd[1];
+    const cstab_rod3_real t28 = 0.0500000007f * t18;
+    const cstab_rod3_real t29 = t27 + t28;
+    const cstab_rod3_real t30 = t20 * t29;
+    const cstab_rod3_real t31 = t11 * t2;
+    const cstab_rod3_real t32 = t30 + t31;
+    const cstab_rod3_real t33 = qd[2] * t27;
+    const cstab_rod3_real t34 = c2 * t3;
+    const cstab_rod3_real t35 = s2 * t6;
+    const cstab_rod3_real t36 = t34 - t35;
+    const cstab_rod3_real t37 = qd[2] * t18;
+    const cstab_rod3_real t38 = t36 + t37;
+    const cstab_rod3_real t39 = 0.0500000007f * t38;
+    const cstab_rod3_real t40 = t33 + t39;
+    const cstab_rod3_real t41 = t32 - t40;
+    const cstab_rod3_real t42 = s2 * t41;
+    const cstab_rod3_real t43 = t26 - t42;
+    const cstab_rod3_real t44 = c1 * t43;
+    const cstab_rod3_real t45 = s2 * t25;
+    const cstab_rod3_real t46 = c2 * t41;
+    const cstab_rod3_real t47 = t45 + t46;
+    const cstab_rod3_real t48 = s1 * t47;
+    const cstab_rod3_real t49 = t44 - t48;
+    const cstab_rod3_real t50 = c0 * t49;
+    const cstab_rod3_real t51 = t11 * t22;
+    const cstab_rod3_real t52 = t18 * t29;
+    const cstab_rod3_real t53 = t51 - t52;
+    const cstab_rod3_real t54 = t6 + t53;
+    const cstab_rod3_real t55 = s0 * t54;
+    const cstab_rod3_real t56 = t50 + t55;
+    const cstab_rod3_real t57 = s0 * t49;
+    const cstab_rod3_real t58 = c0 * t54;
+    const cstab_rod3_real t59 = t57 - t58;
+    const cstab_rod3_real t60 = s1 * t43;
+    const cstab_rod3_real t61 = c1 * t47;
+    const cstab_rod3_real t62 = t60 + t61;
+    const cstab_rod3_real t63 = c2 * t38;
+    const cstab_rod3_real t64 = s2 * t13;
+    const cstab_rod3_real t65 = t63 + t64;
+    const cstab_rod3_real t66 = c1 * t65;
+    const cstab_rod3_real t67 = s2 * t38;
+    const cstab_rod3_real t68 = c2 * t13;
+    const cstab_rod3_real t69 = t67 - t68;
+    const cstab_rod3_real t70 = s1 * t69;
+    const cstab_rod3_real t71 = t66 - t70;
+    const cstab_rod3_real t72 = c0 * t71;
+    const cstab_rod3_real t73 = s0 * t71;
+    const cstab_rod3_real t74 = s1 * t65;
+    const cstab_rod3_real t75 = c1 * t69;
+    const cstab_rod3_real t76 = t74 + t75;
+    a[0] = t56;
+    a[1] = t59;
+    a[2] = t62;
+    a[3] = t72;
+    a[4] = t73;
+    a[5] = t76;
 }
 
 static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])

@@ -58,9 +58,10 @@ def _errors(ball: Ball | None) -> list[float]:
 
 
 def ball_bounds(robot, chosen: Frames, frame, unit: float, constants_rounded: bool,
-                trig_errors: np.ndarray) -> dict[str, np.ndarray]:
-    """Part -> (outputs,) vector-norm bound of each output of expressions.py's programs of `frame`,
-    evaluated with unit roundoff `unit`, cos and sin of joint i off by trig_errors[i]."""
+                trig_errors: np.ndarray, turn: str) -> dict[str, np.ndarray]:
+    """Part -> (outputs,) vector-norm bound of each output of expressions.py's programs of `frame`
+    (J̇ q̇ turned into world axes as `turn` says, as its program is), evaluated with unit roundoff
+    `unit`, cos and sin of joint i off by trig_errors[i]."""
     r = Rounding(unit, constants_rounded)
     n = robot.dof
     ar = KinematicBalls(robot, chosen, chosen.parameters, {}, r, trig_errors, velocity=False, acceleration=False,
@@ -75,31 +76,32 @@ def ball_bounds(robot, chosen: Frames, frame, unit: float, constants_rounded: bo
             jac[:, j] = _errors(linear) + _errors(angular)
     ar = KinematicBalls(robot, chosen, chosen.parameters, {}, r, trig_errors, velocity=True, acceleration=False,
                         gravity=False)
-    bodies, poses = chain.run(ar)
-    bias = chain.frame_bias(ar, poses, bodies, frame)
+    bias = chain.frame_bias(ar, list(chain.forward(ar)), frame, turn)
     dot = np.zeros(6) if bias is None else np.array(_errors(bias[0]) + _errors(bias[1]))
     return {"pose": pose, "jacobian": jac.ravel(), "jacobian_dot_qd": dot}
 
 
-def model_error(robot, chosen: Frames, frame, programs: dict[str, Program]) -> dict[str, np.ndarray]:
+def model_error(robot, chosen: Frames, frame, programs: dict[str, Program], turn: str) -> dict[str, np.ndarray]:
     """Part -> (outputs,) bound of how far each exact program lies from Pinocchio's model: the
     program in float64 is within the float64 balls of the model (snapping included) and within
     the flat float64 bound of the exact program."""
-    balls = ball_bounds(robot, chosen, frame, EPS, False, np.zeros(robot.dof))
+    balls = ball_bounds(robot, chosen, frame, EPS, False, np.zeros(robot.dof), turn)
     bounds, _ = input_box(robot, chosen.offsets)
     zero = np.zeros(len(bounds))
     return {part: balls[part] + flat_bound(prog, bounds, zero, EPS, False) for part, prog in programs.items()}
 
 
-def rounding(robot, chosen: Frames, frame, programs: dict[str, Program]) -> dict[str, dict[str, np.ndarray]]:
+def rounding(robot, chosen: Frames, frame, programs: dict[str, Program],
+             turn: str) -> dict[str, dict[str, np.ndarray]]:
     """Part -> real ("float", "double") -> (outputs,) derived bound of |header's output - model's|:
-    the smaller of the vector-norm bound and the flat bound plus the model's error."""
+    the smaller of the vector-norm bound and the flat bound plus the model's error (`turn`: how the
+    J̇ q̇ program turns into world axes, expressions.programs)."""
     bounds, angle = input_box(robot, chosen.offsets)
-    model = model_error(robot, chosen, frame, programs)
+    model = model_error(robot, chosen, frame, programs, turn)
     out: dict[str, dict[str, np.ndarray]] = {part: {} for part in programs}
     for real, unit in UNIT_ROUNDOFF.items():
         errors = input_errors(robot, chosen.offsets, real, len(angle))
-        balls = ball_bounds(robot, chosen, frame, unit, real == "float", errors[0 : 2 * robot.dof : 2])
+        balls = ball_bounds(robot, chosen, frame, unit, real == "float", errors[0 : 2 * robot.dof : 2], turn)
         for part, prog in programs.items():
             flat = flat_bound(prog, bounds, errors, unit, constants_rounded=real == "float") + model[part]
             out[part][real] = np.minimum(flat, balls[part])

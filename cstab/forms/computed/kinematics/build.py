@@ -127,8 +127,8 @@ def compile_kinematics(robot, chosen: Frames, names=None, parts=PARTS) -> Kinema
     body frames: programs, derived bounds and fixed32 plans (module docstring)."""
     out = []
     for frame in placements(robot, chosen, names):
-        progs = programs(robot, chosen, frame, parts)
-        rounding = bounds.rounding(robot, chosen, frame, progs)
+        progs, turn = programs(robot, chosen, frame, parts)
+        rounding = bounds.rounding(robot, chosen, frame, progs, turn)
         try:
             fixed = bounds.fixed_plans(robot, chosen, progs)
         except CstabError:  # a value that could overflow int32: fixed32 refuses this frame

@@ -16,8 +16,8 @@ are its two arithmetics, so the bound follows the program's operations step by s
   the joint's axis: body j's origin); other columns are exactly 0.
 - J̇ q̇: `forward` with qdd = 0 and the base at rest gives body b's velocity (v, w [m/s, rad/s])
   and spatial acceleration (a, dw) in its own axes; the frame's classical acceleration is
-  a + dw x p_f + w x (v + w x p_f) [m/s²] and its angular one dw [rad/s²], turned by oR_b into
-  world axes (ẍ = J q̈ + J̇ q̇).
+  a + dw x p_f + w x (v + w x p_f) [m/s²] and its angular one dw [rad/s²], turned into world axes
+  by oR_b or joint by joint up the chain, whichever program is shorter (ẍ = J q̈ + J̇ q̇).
 """
 
 from __future__ import annotations
@@ -90,9 +90,29 @@ def frame_jacobian(ar: Arithmetic, poses: list[tuple], frame, origin) -> dict[in
     return columns
 
 
-def frame_bias(ar: Arithmetic, poses: list[tuple], bodies: list[Body], frame) -> tuple:
+def to_world(ar: Arithmetic, bodies: list[Body], body: int, vectors: list) -> list:
+    """oR_b x for each x of `vectors` in body b's axes, without composing oR_b: each turned by its
+    joint's rotation (revolute), then its placement's, body by body up to the base (oR_b x =
+    oR_p (R_p (R_j x))). Two vectors cost two turns a joint, where composing oR_b costs a 3 x 3
+    product a joint and then the two turns."""
+    while body >= 0:
+        b = bodies[body]
+        if not ar.links[body].prismatic:
+            vectors = [ar.turn(b.joint, x) for x in vectors]
+        vectors = [turned(ar, b.rotation, x) for x in vectors]
+        body = ar.links[body].parent
+    return vectors
+
+
+TURNS = ("composed", "chained")  # how J̇ q̇ is turned into world axes: by oR_b composed, or joint by joint
+
+
+def frame_bias(ar: Arithmetic, bodies: list[Body], frame, turn: str = "chained") -> tuple:
     """(linear [m/s²], angular [rad/s²]) J̇ q̇ of the frame in world axes, from `bodies`: a
-    `forward` pass of `ar` with qdd = 0 and no base acceleration. None on the base (exactly 0)."""
+    `forward` pass of `ar` with qdd = 0 and no base acceleration; turned by oR_b composed from the
+    placements and joints (world_poses), or joint by joint (to_world): which is shorter depends on
+    the arm (on how much of oR_b folds away), so expressions.py builds both and keeps the shorter.
+    None on the base (exactly 0)."""
     if frame.body < 0:
         return None
     body = bodies[frame.body]
@@ -100,8 +120,10 @@ def frame_bias(ar: Arithmetic, poses: list[tuple], bodies: list[Body], frame) ->
     v, w, a, dw = body.v, body.w, body.a, body.dw
     point = ar.add(v, ar.cross(w, r))  # the frame's velocity, in the body's axes
     linear = ar.add(ar.add(a, ar.cross(dw, r)), ar.cross(w, point))
-    rotation, _ = poses[frame.body]
-    return turned(ar, rotation, linear), turned(ar, rotation, dw)
+    if turn == "composed":
+        rotation, _ = world_poses(ar, bodies)[frame.body]
+        return turned(ar, rotation, linear), turned(ar, rotation, dw)
+    return tuple(to_world(ar, bodies, frame.body, [linear, dw]))
 
 
 def run(ar: Arithmetic) -> tuple[list[Body], list[tuple]]:

@@ -56,9 +56,10 @@ def jacobian_entries(columns: dict[int, tuple], n: int) -> list:
     return [full[j][row] for row in range(6) for j in range(n)]
 
 
-def expressions(robot, chosen: Frames, frame, parts=PARTS) -> tuple:
+def expressions(robot, chosen: Frames, frame, parts=PARTS, turn: str = "chained") -> tuple:
     """(x, part -> SX column) of one frame (placement.Frame): pose, Jacobian and J̇ q̇ in the
-    chosen frames, each from chain.py's kinematics in `Kinematic`."""
+    chosen frames, each from chain.py's kinematics in `Kinematic` (J̇ q̇ turned into world axes as
+    `turn` says: chain.TURNS)."""
     out = {}
     x = None
     if "pose" in parts or "jacobian" in parts:
@@ -74,8 +75,7 @@ def expressions(robot, chosen: Frames, frame, parts=PARTS) -> tuple:
     if "jacobian_dot_qd" in parts:
         ar = Kinematic(robot, chosen, chosen.parameters, velocity=True, acceleration=False, gravity=False)
         x = ar.x if x is None else x
-        bodies, poses = chain.run(ar)
-        bias = chain.frame_bias(ar, poses, bodies, frame)
+        bias = chain.frame_bias(ar, list(chain.forward(ar)), frame, turn)
         # the same input symbols as the pose's: substitute this pass's into one vector
         entries = [0.0] * 6 if bias is None else [*bias[0], *bias[1]]
         column = _column(entries)
@@ -94,8 +94,16 @@ def program(name: str, x, out) -> Program:
     return from_casadi(ca.Function(name, [x], [ca.cse(ca.densify(out))]))
 
 
-def programs(robot, chosen: Frames, frame, parts=PARTS) -> dict[str, Program]:
-    """Part -> the frame's program (`expressions`), each part its own."""
+def programs(robot, chosen: Frames, frame, parts=PARTS) -> tuple[dict[str, Program], str]:
+    """(part -> the frame's program (`expressions`), each part its own; how J̇ q̇ is turned into
+    world axes): of the two ways (chain.TURNS), the one whose program is shorter."""
     x, out = expressions(robot, chosen, frame, parts)
-    return {part: program(part, x, out[part]) for part in parts}
+    progs = {part: program(part, x, out[part]) for part in parts}
+    turn = chain.TURNS[1]
+    if "jacobian_dot_qd" in parts and frame.body >= 0:
+        x2, other = expressions(robot, chosen, frame, ("jacobian_dot_qd",), chain.TURNS[0])
+        composed = program("jacobian_dot_qd", x2, other["jacobian_dot_qd"])
+        if composed.size < progs["jacobian_dot_qd"].size:
+            progs["jacobian_dot_qd"], turn = composed, chain.TURNS[0]
+    return progs, turn
 
