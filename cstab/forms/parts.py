@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UnknownPart
+from ..errors import CstabError, UnknownPart
 from ..model.coefficients import C, CoefficientSet, G, I
 
 INPUTS = ("q", "qd", "qdd", "tau", "payload")  # what a part may read, in the order of its C arguments
@@ -346,13 +346,20 @@ class FramePart:
                 f"R {self.output}[{self.size_text(dof)}]")
 
     def size_text(self, dof: str) -> str:
-        return {"pose": "16", "jacobian": f"6 * {dof}", "jacobian_dot_qd": "6"}[self.name]
+        """Its size as C text in the macro `dof`: a constant, or a multiple of DOF (its shape has n
+        at most once, as a factor)."""
+        one, two = self.size(1), self.size(2)
+        return str(one) if one == two else f"{two - one} * {dof}" if two == 2 * one else _too_complex(self.name)
 
     def row_names(self) -> list[str]:
         """The name of each row of its bound: the pose's 16 entries, the 6 rows of J and J̇ q̇."""
         if self.name == "pose":
             return [f"T[{r}][{c}]" for r in range(4) for c in range(4)]
         return ["vx", "vy", "vz", "wx", "wy", "wz"]
+
+
+def _too_complex(name: str) -> str:
+    raise CstabError(f"internal error: frame part {name}'s size is not a constant or a multiple of DOF")
 
 
 FRAME_PARTS = {p.name: p for p in (
