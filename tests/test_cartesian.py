@@ -142,6 +142,25 @@ def test_cli_prints_writes_json_csv_plot_and_refuses_what_it_cannot_run(fresh_di
     assert run_cli("simulate", "ur5", "--controllers", "cartesien").exit_code != 0
 
 
+def test_simulate_frame_puts_the_circle_at_that_frame_and_refuses_one_the_table_lacks(fresh_dir):
+    """--frame NAME: the circle at that frame (the form built here compiles it; a --table must carry
+    it); one frame, with a cartesian controller, a typo gets "did you mean"."""
+    from cstab.files.hdf5 import write
+
+    args = ("--controllers", "cartesian-exact", "--speed", "4", "--dt", "0.002", "--substeps", "1", "--format", "json")
+    data = json.loads(run_cli("simulate", "ur5", "--frame", "wrist_3_link", *args, ok=True).stdout)
+    assert data["setup"]["cartesian_path"].startswith("circle of 5 cm radius in the base x-y plane at wrist_3_link,")
+    assert data["cartesian-exact"]["position_max"] <= POSITION_TOLERANCE
+    write(form("ur5"), fresh_dir / "ur5.h5")  # carries tool0 only
+    res = run_cli("simulate", "ur5", "--table", "ur5.h5", "--frame", "wrist_3_link", *args)
+    assert res.exit_code == 1 and "carries tool0; build it with --frame wrist_3_link" in res.output
+    for bad, said in ((("--frame", "tool0", "--controllers", "pd"), "--frame goes with --controllers cartesian"),
+                      (("--frame", "tool0", "--frame", "wrist_3_link", *args), "give one --frame"),
+                      (("--frame", "tool00", *args), "did you mean tool0")):
+        res = run_cli("simulate", "ur5", *bad)
+        assert res.exit_code != 0 and said in res.output and "Traceback" not in res.output, (bad, res.output)
+
+
 def test_form_and_pinocchio_kinematics_agree_at_the_start_pose():
     r = robot("ur5")
     path, _ = runs("ur5")

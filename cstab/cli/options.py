@@ -32,7 +32,8 @@ the declarations agree). The options more than one command takes:
     --parts PART,...      the functions a header holds
     --frame NAME          a frame or link of the robot (repeatable): build compiles its pose,
                           Jacobian and J̇ q̇ into every form (default: the chain's tip;
-                          `--frame none`: no frames); eval evaluates one of the form's
+                          `--frame none`: no frames); eval evaluates one of the form's;
+                          simulate's cartesian controllers track their circle at one
     --summary             how build prints what it built: text or json
     --format              what the command prints or writes: its own choices, listed in --help
     -o/--output FILE      the file written ('-': stdout, where the command allows it)
@@ -469,7 +470,7 @@ def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
 
 def frame_option(what: str):
     """--frame NAME (repeatable): a frame or link of the robot (build: those compiled; eval: the one
-    evaluated)."""
+    evaluated; simulate: the one the cartesian controllers' circle is at)."""
     return click.option("--frame", "frames", multiple=True, metavar="NAME", help=what)
 
 

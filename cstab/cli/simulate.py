@@ -15,6 +15,7 @@ from .options import (
     PlantSpec,
     RobotSpec,
     format_option,
+    frame_option,
     gains_file_option,
     given,
     max_error_option,
@@ -50,13 +51,15 @@ HALVINGS = 10  # without --dt and with --gains: the default period halved up to 
                    "(figure 10 with a known load: the form's torque_loaded, built with --payload on the last joint; "
                    "rnea with the load for exact), and print both cases.")
 @renamed_option("--payload-known", "--payload-known is now --load-known (the load's mass is --load MASS)", flag=True)
+@frame_option("With --controllers cartesian(-exact): the frame (or link) whose origin tracks the circle, one the "
+              "--table carries; default: the form's first frame (built here: the tip).")
 @format_option(("text", "json", "csv"))
 @plot_options("Tracking error (actual - desired position) per joint and controller, against time")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers,
-             gains_path, load_known, fmt, plot, force) -> None:
+             gains_path, load_known, frames, fmt, plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
@@ -80,6 +83,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --load 3 --load-known           # unknown and known load, side by side
       cstab simulate ur5 --gains ur5_gains.h5            # lqr and scheduled beside the others
       cstab simulate ur5 --controllers cartesian,cartesian-exact
+      cstab simulate ur5 --controllers cartesian --frame wrist_3_link   # the circle at another frame
     """
     from ..analysis.simulate import cartesian as cart
     from ..analysis.simulate import closed_loop as sim
@@ -96,6 +100,10 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
             raise OptionError(f"--controllers: {c!r} is not one of {', '.join(known)}")
         if c in sim.GAIN_CONTROLLERS and gains_path is None:
             raise OptionError(f"--controllers {c}: give a gains table with --gains G.h5 (cstab gains ROBOT -o G.h5)")
+    if frames and not any(c in cart.CARTESIAN for c in chosen):
+        raise OptionError(f"--frame goes with --controllers {' or '.join(cart.CARTESIAN)} (the frame on the circle)")
+    if len(frames) > 1:
+        raise OptionError(f"--frame {', '.join(frames)}: the circle is at one frame; give one --frame")
     if not (dt > 0 and omega > 0):
         raise OptionError("--dt and --omega must be positive")
     if omega * dt > STABLE_OMEGA_DT:
@@ -109,6 +117,11 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     if load_known and not plant.load > 0:
         raise OptionError("--load-known tells the controllers the --load mass: give --load MASS (MASS > 0 kg)")
     bot = robot.load(ctx)
+    if frames:
+        from ..forms.computed.kinematics import requested
+
+        if requested(bot, frames) is None:
+            raise OptionError("--frame none: the cartesian controllers need a frame")
     gains = None
     if gains_path is not None:
         gains, dt = _gains(gains_path, bot, dt, ctx, chosen=not given("dt"))
@@ -139,7 +152,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         table, _ = choose(bot, max_error, None)
         ctx.info(f"no --table: using the {table.kind} form chosen for --max-error {max_error}"
                  + (f", with the load as an input on {table.payload.frame}" if load_known else ""))
-    path = _path(table, table_path, bot, speed, dt) if any(c in cart.CARTESIAN for c in chosen) else None
+    path = _path(table, table_path, bot, speed, dt, frames[0] if frames else None) \
+        if any(c in cart.CARTESIAN for c in chosen) else None
     arm = sim.make_plant(bot, plant.load, plant.viscous, plant.coulomb)
     load = sim.plant_load(table.payload, plant.load) if load_known else None
     if load is not None and not table.payload_in_range(load):
@@ -183,19 +197,22 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
                           "100 velocity limits); check the table was built for this robot and its error bound")
 
 
-def _path(table, table_path, bot, speed: float, dt: float):
-    """The cartesian controllers' circle at the form's first frame; a form read from --table must
-    carry one, the one compiled here gets the tip frame."""
+def _path(table, table_path, bot, speed: float, dt: float, frame: str | None):
+    """The cartesian controllers' circle at `frame` (default the form's first frame); a form read
+    from --table must carry it, the one compiled here gets it (default the tip frame)."""
     from ..analysis.simulate import cartesian as cart
 
     if table.kinematics is None:
         if table_path is not None:
             raise OptionError(f"--controllers cartesian: --table {table_path} carries no frames; build it with "
-                              "--frame NAME (the tool frame; by default the tip), not --frame none")
+                              f"--frame {frame or 'NAME'} (the tool frame; by default the tip), not --frame none")
         from ..forms.computed.kinematics import kinematics_for
 
-        table.kinematics = kinematics_for(bot, None, table.kinematics_convention)
-    return cart.circle(bot, table.frame_names[0], speed, dt)
+        table.kinematics = kinematics_for(bot, (frame,) if frame else None, table.kinematics_convention)
+    if frame is not None and frame not in table.frame_names:
+        raise OptionError(f"--frame {frame}: --table {table_path} carries {', '.join(table.frame_names)}; build it "
+                          f"with --frame {frame}")
+    return cart.circle(bot, frame or table.frame_names[0], speed, dt)
 
 
 def _gains(path: Path, bot, dt: float, ctx, chosen: bool):
