@@ -183,6 +183,30 @@ def _ignore(kind: str, body: int, vector) -> None:
     return None
 
 
+def placed(ar: Arithmetic, i: int, parent: Body | None) -> tuple:
+    """(R_p, p_p, v, w, a, dw): body i's placement and its parent's motion (None: the base, at rest
+    but for the base acceleration) moved into the placement frame, before body i's joint."""
+    if parent is None:
+        pv, pw, pa, pdw = ar.zero(), ar.zero(), ar.base_acceleration(), ar.zero()
+    else:
+        pv, pw, pa, pdw = parent.v, parent.w, parent.a, parent.dw
+    rp, pp = ar.placement(i)
+    v, w = ar.turn_back(rp, ar.sub(pv, ar.cross(pp, pw))), ar.turn_back(rp, pw)
+    a, dw = ar.turn_back(rp, ar.sub(pa, ar.cross(pp, pdw))), ar.turn_back(rp, pdw)
+    return rp, pp, v, w, a, dw
+
+
+def revolute(ar: Arithmetic, i: int, v, w, a, dw) -> tuple:
+    """Body i's revolute joint's own motion added to (v, w, a, dw) given in axes its axis u is
+    constant in (the body's, or its placement frame's: R_j u = u): v x (S qd) with S = (0, u) is
+    (v x u qd, w x u qd) (v's own S qd part drops out, u x u = 0), then S qdd and S qd."""
+    u = ar.axis(i)
+    qd, qdd = ar.rates(i)
+    a = ar.add(a, ar.scale(qd, ar.cross(v, u)))
+    dw = ar.add(ar.add(dw, ar.scale(qdd, u)), ar.scale(qd, ar.cross(w, u)))
+    return v, ar.add(w, ar.scale(qd, u)), a, dw
+
+
 def forward(ar: Arithmetic) -> Iterator[Body]:
     """Each body's placement, joint and motion (`Body`), base first, yielded as soon as it is
     known (RNEA computes a body's force before the next body's motion): the parent's motion moved
@@ -190,14 +214,7 @@ def forward(ar: Arithmetic) -> Iterator[Body]:
     v x (S qd) added to the acceleration and S qd to the velocity."""
     bodies: list[Body] = []
     for i, link in enumerate(ar.links):
-        if link.parent < 0:
-            pv, pw, pa, pdw = ar.zero(), ar.zero(), ar.base_acceleration(), ar.zero()
-        else:
-            p = bodies[link.parent]
-            pv, pw, pa, pdw = p.v, p.w, p.a, p.dw
-        rp, pp = ar.placement(i)
-        v, w = ar.turn_back(rp, ar.sub(pv, ar.cross(pp, pw))), ar.turn_back(rp, pw)
-        a, dw = ar.turn_back(rp, ar.sub(pa, ar.cross(pp, pdw))), ar.turn_back(rp, pdw)
+        rp, pp, v, w, a, dw = placed(ar, i, bodies[link.parent] if link.parent >= 0 else None)
         u = ar.axis(i)
         qd, qdd = ar.rates(i)
         if link.prismatic:
@@ -209,10 +226,7 @@ def forward(ar: Arithmetic) -> Iterator[Body]:
         else:
             joint = r = ar.joint_rotation(i)
             v, w, a, dw = ar.turn_back(r, v), ar.turn_back(r, w), ar.turn_back(r, a), ar.turn_back(r, dw)
-            # v x (S qd) with S = (0, u): (lin x u qd, ang x u qd); v's own S qd part drops out (u x u = 0)
-            a = ar.add(a, ar.scale(qd, ar.cross(v, u)))
-            dw = ar.add(ar.add(dw, ar.scale(qdd, u)), ar.scale(qd, ar.cross(w, u)))
-            w = ar.add(w, ar.scale(qd, u))
+            v, w, a, dw = revolute(ar, i, v, w, a, dw)
         body = Body(i, rp, pp, joint, v, w, a, dw)
         bodies.append(body)
         yield body

@@ -29,10 +29,10 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 155, jacobian 103, jacobian_dot_qd 202, pose_jacobian 165 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 155, jacobian 103, jacobian_dot_qd 132, pose_jacobian 165 operations
  *     pose: rotation rows [1] 2.31e-14, 2.31e-14, 2.03e-14; origin [m] x 2.21e-14, y 2.21e-14, z 2.01e-14
  *     jacobian [m/s, rad/s per unit rate]: vx 1.42e-13, vy 1.42e-13, vz 1.61e-13, wx 2.51e-14, wy 2.51e-14, wz 2.14e-14
- *     jacobian_dot_qd [m/s², rad/s²]: vx 3.91e-12, vy 3.91e-12, vz 3.91e-12, wx 8.83e-13, wy 8.83e-13, wz 8.83e-13
+ *     jacobian_dot_qd [m/s², rad/s²]: vx 2.65e-12, vy 2.65e-12, vz 2.43e-12, wx 6.56e-13, wy 6.56e-13, wz 5.74e-13
  *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
  *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
  *               a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)
@@ -51,12 +51,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_C15A9A9B8352)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_EC04E194C3A2)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_C15A9A9B8352 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_EC04E194C3A2 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -821,91 +821,60 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     cstab_rod3_sincos(q[0] + 3.1415926535897931, &s0, &c0);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.5707963267948966, &s1, &c1);
-    cstab_rod3_real c2, s2;
-    cstab_rod3_sincos(q[2], &s2, &c2);
-    const cstab_rod3_real t0 = c2 * qd[1];
-    const cstab_rod3_real t1 = qd[2] * t0;
-    const cstab_rod3_real t2 = c1 * qd[0];
-    const cstab_rod3_real t3 = qd[1] * t2;
-    const cstab_rod3_real t4 = s2 * t3;
-    const cstab_rod3_real t5 = s1 * qd[0];
-    const cstab_rod3_real t6 = qd[1] * t5;
-    const cstab_rod3_real t7 = c2 * t6;
-    const cstab_rod3_real t8 = t4 + t7;
-    const cstab_rod3_real t9 = c2 * t5;
-    const cstab_rod3_real t10 = s2 * t2;
-    const cstab_rod3_real t11 = t9 + t10;
-    const cstab_rod3_real t12 = qd[2] * t11;
+    const cstab_rod3_real t0 = qd[2] * qd[1];
+    const cstab_rod3_real t1 = s1 * qd[0];
+    const cstab_rod3_real t2 = qd[1] * t1;
+    const cstab_rod3_real t3 = qd[2] * t1;
+    const cstab_rod3_real t4 = t2 + t3;
+    const cstab_rod3_real t5 = 0.050000000000000003 * t4;
+    const cstab_rod3_real t6 = t0 - t5;
+    const cstab_rod3_real t7 = c1 * qd[0];
+    const cstab_rod3_real t8 = t7 * t7;
+    const cstab_rod3_real t9 = qd[1] + qd[2];
+    const cstab_rod3_real t10 = 0.050000000000000003 * t1;
+    const cstab_rod3_real t11 = qd[1] - t10;
+    const cstab_rod3_real t12 = t9 * t11;
     const cstab_rod3_real t13 = t8 + t12;
-    const cstab_rod3_real t14 = 0.050000000000000003 * t13;
-    const cstab_rod3_real t15 = t1 - t14;
-    const cstab_rod3_real t16 = c2 * t2;
-    const cstab_rod3_real t17 = s2 * t5;
-    const cstab_rod3_real t18 = t16 - t17;
-    const cstab_rod3_real t19 = t18 * t2;
-    const cstab_rod3_real t20 = qd[1] + qd[2];
-    const cstab_rod3_real t21 = 0.050000000000000003 * t11;
-    const cstab_rod3_real t22 = t0 - t21;
-    const cstab_rod3_real t23 = t20 * t22;
-    const cstab_rod3_real t24 = t19 + t23;
-    const cstab_rod3_real t25 = t15 - t24;
-    const cstab_rod3_real t26 = c2 * t25;
-    const cstab_rod3_real t27 = s2 * qd[1];
-    const cstab_rod3_real t28 = 0.050000000000000003 * t18;
-    const cstab_rod3_real t29 = t27 + t28;
-    const cstab_rod3_real t30 = t20 * t29;
-    const cstab_rod3_real t31 = t11 * t2;
-    const cstab_rod3_real t32 = t30 + t31;
-    const cstab_rod3_real t33 = qd[2] * t27;
-    const cstab_rod3_real t34 = c2 * t3;
-    const cstab_rod3_real t35 = s2 * t6;
+    const cstab_rod3_real t14 = t6 - t13;
+    const cstab_rod3_real t15 = c1 * t14;
+    const cstab_rod3_real t16 = 0.050000000000000003 * t7;
+    const cstab_rod3_real t17 = t9 * t16;
+    const cstab_rod3_real t18 = t1 * t7;
+    const cstab_rod3_real t19 = t17 + t18;
+    const cstab_rod3_real t20 = qd[1] * t7;
+    const cstab_rod3_real t21 = qd[2] * t7;
+    const cstab_rod3_real t22 = t20 + t21;
+    const cstab_rod3_real t23 = 0.050000000000000003 * t22;
+    const cstab_rod3_real t24 = t19 - t23;
+    const cstab_rod3_real t25 = s1 * t24;
+    const cstab_rod3_real t26 = t15 - t25;
+    const cstab_rod3_real t27 = c0 * t26;
+    const cstab_rod3_real t28 = t1 * t11;
+    const cstab_rod3_real t29 = t7 * t16;
+    const cstab_rod3_real t30 = t28 - t29;
+    const cstab_rod3_real t31 = t2 + t30;
+    const cstab_rod3_real t32 = s0 * t31;
+    const cstab_rod3_real t33 = t27 + t32;
+    const cstab_rod3_real t34 = s0 * t26;
+    const cstab_rod3_real t35 = c0 * t31;
     const cstab_rod3_real t36 = t34 - t35;
-    const cstab_rod3_real t37 = qd[2] * t18;
-    const cstab_rod3_real t38 = t36 + t37;
-    const cstab_rod3_real t39 = 0.050000000000000003 * t38;
-    const cstab_rod3_real t40 = t33 + t39;
-    const cstab_rod3_real t41 = t32 - t40;
-    const cstab_rod3_real t42 = s2 * t41;
-    const cstab_rod3_real t43 = t26 - t42;
-    const cstab_rod3_real t44 = c1 * t43;
-    const cstab_rod3_real t45 = s2 * t25;
-    const cstab_rod3_real t46 = c2 * t41;
-    const cstab_rod3_real t47 = t45 + t46;
-    const cstab_rod3_real t48 = s1 * t47;
-    const cstab_rod3_real t49 = t44 - t48;
-    const cstab_rod3_real t50 = c0 * t49;
-    const cstab_rod3_real t51 = t11 * t22;
-    const cstab_rod3_real t52 = t18 * t29;
-    const cstab_rod3_real t53 = t51 - t52;
-    const cstab_rod3_real t54 = t6 + t53;
-    const cstab_rod3_real t55 = s0 * t54;
-    const cstab_rod3_real t56 = t50 + t55;
-    const cstab_rod3_real t57 = s0 * t49;
-    const cstab_rod3_real t58 = c0 * t54;
-    const cstab_rod3_real t59 = t57 - t58;
-    const cstab_rod3_real t60 = s1 * t43;
-    const cstab_rod3_real t61 = c1 * t47;
-    const cstab_rod3_real t62 = t60 + t61;
-    const cstab_rod3_real t63 = c2 * t38;
-    const cstab_rod3_real t64 = s2 * t13;
-    const cstab_rod3_real t65 = t63 + t64;
-    const cstab_rod3_real t66 = c1 * t65;
-    const cstab_rod3_real t67 = s2 * t38;
-    const cstab_rod3_real t68 = c2 * t13;
-    const cstab_rod3_real t69 = t67 - t68;
-    const cstab_rod3_real t70 = s1 * t69;
-    const cstab_rod3_real t71 = t66 - t70;
-    const cstab_rod3_real t72 = c0 * t71;
-    const cstab_rod3_real t73 = s0 * t71;
-    const cstab_rod3_real t74 = s1 * t65;
-    const cstab_rod3_real t75 = c1 * t69;
-    const cstab_rod3_real t76 = t74 + t75;
-    a[0] = t56;
-    a[1] = t59;
-    a[2] = t62;
-    a[3] = t72;
-    a[4] = t73;
-    a[5] = t76;
+    const cstab_rod3_real t37 = s1 * t14;
+    const cstab_rod3_real t38 = c1 * t24;
+    const cstab_rod3_real t39 = t37 + t38;
+    const cstab_rod3_real t40 = c1 * t22;
+    const cstab_rod3_real t41 = s1 * t4;
+    const cstab_rod3_real t42 = t40 + t41;
+    const cstab_rod3_real t43 = c0 * t42;
+    const cstab_rod3_real t44 = s0 * t42;
+    const cstab_rod3_real t45 = s1 * t22;
+    const cstab_rod3_real t46 = c1 * t4;
+    const cstab_rod3_real t47 = t45 - t46;
+    a[0] = t33;
+    a[1] = t36;
+    a[2] = t39;
+    a[3] = t43;
+    a[4] = t44;
+    a[5] = t47;
 }
 
 static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])

@@ -33,10 +33,10 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for fixed32 over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 160, pose_jacobian 188 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 104, pose_jacobian 188 operations
  *     pose: rotation rows [1] 1.22e-07, 1.22e-07, 8.32e-08; origin [m] x 4.63e-08, y 4.63e-08, z 2.62e-08
  *     jacobian [m/s, rad/s per unit rate]: vx 8.79e-08, vy 8.79e-08, vz 2.71e-07, wx 4.44e-08, wy 4.44e-08, wz 4.2e-09
- *     jacobian_dot_qd [m/s², rad/s²]: vx 2.83e-05, vy 2.83e-05, vz 1.93e-05, wx 1.85e-05, wy 1.85e-05, wz 1.53e-05
+ *     jacobian_dot_qd [m/s², rad/s²]: vx 4.66e-06, vy 4.66e-06, vz 2.52e-06, wx 2.82e-06, wy 2.82e-06, wz 2.03e-06
  *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
  *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
  *               a_t = a - (R p_t) x dw + w x (w x R p_t) (docs/kinematics.md)
@@ -56,12 +56,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_EB6B15C0ECE2)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_E76717A81F03)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_EB6B15C0ECE2 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_E76717A81F03 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -102,7 +102,7 @@ enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
 #define CSTAB_ROD3_HAS_POSE_JACOBIAN 1
 #define CSTAB_ROD3_FRAME_LINK3_T_FRAC 28 /* T[] of frame 0 = integer * 2^-FRAC */
 #define CSTAB_ROD3_FRAME_LINK3_J_FRAC 28 /* J[] of frame 0 = integer * 2^-FRAC */
-#define CSTAB_ROD3_FRAME_LINK3_a_FRAC 21 /* a[] of frame 0 = integer * 2^-FRAC */
+#define CSTAB_ROD3_FRAME_LINK3_a_FRAC 23 /* a[] of frame 0 = integer * 2^-FRAC */
 
 typedef int32_t cstab_rod3_real;
 
@@ -328,91 +328,60 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     cstab_rod3_sincos((int64_t)q[0] + INT64_C(421657428), &s0, &c0);
     int32_t c1, s1;
     cstab_rod3_sincos((int64_t)q[1] + INT64_C(210828714), &s1, &c1);
-    int32_t c2, s2;
-    cstab_rod3_sincos(q[2], &s2, &c2);
-    const int32_t t0 = (int32_t)(((int64_t)c2 * qd[1]) >> 30);
-    const int32_t t1 = (int32_t)(((int64_t)qd[2] * t0) >> 30);
-    const int32_t t2 = (int32_t)(((int64_t)c1 * qd[0]) >> 30);
-    const int32_t t3 = (int32_t)(((int64_t)qd[1] * t2) >> 30);
-    const int32_t t4 = (int32_t)(((int64_t)s2 * t3) >> 30);
-    const int32_t t5 = (int32_t)(((int64_t)s1 * qd[0]) >> 30);
-    const int32_t t6 = (int32_t)(((int64_t)qd[1] * t5) >> 30);
-    const int32_t t7 = (int32_t)(((int64_t)c2 * t6) >> 30);
-    const int32_t t8 = (int32_t)((uint32_t)(t4 >> 1) + (uint32_t)(t7 >> 1));
-    const int32_t t9 = (int32_t)(((int64_t)c2 * t5) >> 30);
-    const int32_t t10 = (int32_t)(((int64_t)s2 * t2) >> 30);
-    const int32_t t11 = (int32_t)((uint32_t)(t9 >> 1) + (uint32_t)(t10 >> 1));
-    const int32_t t12 = (int32_t)(((int64_t)qd[2] * t11) >> 30);
-    const int32_t t13 = (int32_t)((uint32_t)(t8 >> 1) + (uint32_t)(t12 >> 1));
-    const int32_t t14 = (int32_t)(((int64_t)INT32_C(858993459) * t13) >> 29);
-    const int32_t t15 = (int32_t)((uint32_t)t1 - (uint32_t)(t14 >> 3));
-    const int32_t t16 = (int32_t)(((int64_t)c2 * t2) >> 30);
-    const int32_t t17 = (int32_t)(((int64_t)s2 * t5) >> 30);
-    const int32_t t18 = (int32_t)((uint32_t)(t16 >> 1) - (uint32_t)(t17 >> 1));
-    const int32_t t19 = (int32_t)(((int64_t)t18 * t2) >> 30);
-    const int32_t t20 = (int32_t)((uint32_t)(qd[1] >> 1) + (uint32_t)(qd[2] >> 1));
-    const int32_t t21 = (int32_t)(((int64_t)INT32_C(858993459) * t11) >> 30);
-    const int32_t t22 = (int32_t)((uint32_t)t0 - (uint32_t)(t21 >> 3));
-    const int32_t t23 = (int32_t)(((int64_t)t20 * t22) >> 30);
-    const int32_t t24 = (int32_t)((uint32_t)(t19 >> 1) + (uint32_t)(t23 >> 1));
-    const int32_t t25 = (int32_t)((uint32_t)(t15 >> 2) - (uint32_t)t24);
-    const int32_t t26 = (int32_t)(((int64_t)c2 * t25) >> 30);
-    const int32_t t27 = (int32_t)(((int64_t)s2 * qd[1]) >> 30);
-    const int32_t t28 = (int32_t)(((int64_t)INT32_C(858993459) * t18) >> 30);
-    const int32_t t29 = (int32_t)((uint32_t)t27 + (uint32_t)(t28 >> 3));
-    const int32_t t30 = (int32_t)(((int64_t)t20 * t29) >> 30);
-    const int32_t t31 = (int32_t)(((int64_t)t11 * t2) >> 30);
-    const int32_t t32 = (int32_t)((uint32_t)(t30 >> 1) + (uint32_t)(t31 >> 1));
-    const int32_t t33 = (int32_t)(((int64_t)qd[2] * t27) >> 30);
-    const int32_t t34 = (int32_t)(((int64_t)c2 * t3) >> 30);
-    const int32_t t35 = (int32_t)(((int64_t)s2 * t6) >> 30);
-    const int32_t t36 = (int32_t)((uint32_t)(t34 >> 1) - (uint32_t)(t35 >> 1));
-    const int32_t t37 = (int32_t)(((int64_t)qd[2] * t18) >> 30);
-    const int32_t t38 = (int32_t)((uint32_t)(t36 >> 1) + (uint32_t)(t37 >> 1));
-    const int32_t t39 = (int32_t)(((int64_t)INT32_C(858993459) * t38) >> 29);
-    const int32_t t40 = (int32_t)((uint32_t)t33 + (uint32_t)(t39 >> 3));
-    const int32_t t41 = (int32_t)((uint32_t)t32 - (uint32_t)(t40 >> 2));
-    const int32_t t42 = (int32_t)(((int64_t)s2 * t41) >> 30);
-    const int32_t t43 = (int32_t)((uint32_t)(t26 >> 1) - (uint32_t)(t42 >> 1));
-    const int32_t t44 = (int32_t)(((int64_t)c1 * t43) >> 30);
-    const int32_t t45 = (int32_t)(((int64_t)s2 * t25) >> 30);
-    const int32_t t46 = (int32_t)(((int64_t)c2 * t41) >> 30);
-    const int32_t t47 = (int32_t)((uint32_t)(t45 >> 1) + (uint32_t)(t46 >> 1));
-    const int32_t t48 = (int32_t)(((int64_t)s1 * t47) >> 30);
-    const int32_t t49 = (int32_t)((uint32_t)(t44 >> 1) - (uint32_t)(t48 >> 1));
-    const int32_t t50 = (int32_t)(((int64_t)c0 * t49) >> 30);
-    const int32_t t51 = (int32_t)(((int64_t)t11 * t22) >> 30);
-    const int32_t t52 = (int32_t)(((int64_t)t18 * t29) >> 30);
-    const int32_t t53 = (int32_t)((uint32_t)(t51 >> 1) - (uint32_t)(t52 >> 1));
-    const int32_t t54 = (int32_t)((uint32_t)(t6 >> 2) + (uint32_t)t53);
-    const int32_t t55 = (int32_t)(((int64_t)s0 * t54) >> 30);
-    const int32_t t56 = (int32_t)((uint32_t)(t50 >> 1) + (uint32_t)(t55 >> 3));
-    const int32_t t57 = (int32_t)(((int64_t)s0 * t49) >> 30);
-    const int32_t t58 = (int32_t)(((int64_t)c0 * t54) >> 30);
-    const int32_t t59 = (int32_t)((uint32_t)(t57 >> 1) - (uint32_t)(t58 >> 3));
-    const int32_t t60 = (int32_t)(((int64_t)s1 * t43) >> 30);
-    const int32_t t61 = (int32_t)(((int64_t)c1 * t47) >> 30);
-    const int32_t t62 = (int32_t)((uint32_t)(t60 >> 1) + (uint32_t)(t61 >> 1));
-    const int32_t t63 = (int32_t)(((int64_t)c2 * t38) >> 30);
-    const int32_t t64 = (int32_t)(((int64_t)s2 * t13) >> 30);
-    const int32_t t65 = (int32_t)((uint32_t)(t63 >> 1) + (uint32_t)(t64 >> 1));
-    const int32_t t66 = (int32_t)(((int64_t)c1 * t65) >> 30);
-    const int32_t t67 = (int32_t)(((int64_t)s2 * t38) >> 30);
-    const int32_t t68 = (int32_t)(((int64_t)c2 * t13) >> 30);
-    const int32_t t69 = (int32_t)((uint32_t)(t67 >> 1) - (uint32_t)(t68 >> 1));
-    const int32_t t70 = (int32_t)(((int64_t)s1 * t69) >> 30);
-    const int32_t t71 = (int32_t)((uint32_t)(t66 >> 1) - (uint32_t)(t70 >> 1));
-    const int32_t t72 = (int32_t)(((int64_t)c0 * t71) >> 30);
-    const int32_t t73 = (int32_t)(((int64_t)s0 * t71) >> 30);
-    const int32_t t74 = (int32_t)(((int64_t)s1 * t65) >> 30);
-    const int32_t t75 = (int32_t)(((int64_t)c1 * t69) >> 30);
-    const int32_t t76 = (int32_t)((uint32_t)(t74 >> 1) + (uint32_t)(t75 >> 1));
-    a[0] = t56;
-    a[1] = t59;
-    a[2] = (t62 >> 1);
-    a[3] = (t72 >> 1);
-    a[4] = (t73 >> 1);
-    a[5] = (t76 >> 1);
+    const int32_t t0 = (int32_t)(((int64_t)qd[2] * qd[1]) >> 30);
+    const int32_t t1 = (int32_t)(((int64_t)s1 * qd[0]) >> 30);
+    const int32_t t2 = (int32_t)(((int64_t)qd[1] * t1) >> 30);
+    const int32_t t3 = (int32_t)(((int64_t)qd[2] * t1) >> 30);
+    const int32_t t4 = (int32_t)((uint32_t)(t2 >> 1) + (uint32_t)(t3 >> 1));
+    const int32_t t5 = (int32_t)(((int64_t)INT32_C(858993459) * t4) >> 29);
+    const int32_t t6 = (int32_t)((uint32_t)t0 - (uint32_t)(t5 >> 4));
+    const int32_t t7 = (int32_t)(((int64_t)c1 * qd[0]) >> 30);
+    const int32_t t8 = (int32_t)(((int64_t)t7 * t7) >> 30);
+    const int32_t t9 = (int32_t)((uint32_t)(qd[1] >> 1) + (uint32_t)(qd[2] >> 1));
+    const int32_t t10 = (int32_t)(((int64_t)INT32_C(858993459) * t1) >> 30);
+    const int32_t t11 = (int32_t)((uint32_t)qd[1] - (uint32_t)(t10 >> 4));
+    const int32_t t12 = (int32_t)(((int64_t)t9 * t11) >> 30);
+    const int32_t t13 = (int32_t)((uint32_t)(t8 >> 1) + (uint32_t)t12);
+    const int32_t t14 = (int32_t)((uint32_t)(t6 >> 2) - (uint32_t)(t13 >> 1));
+    const int32_t t15 = (int32_t)(((int64_t)c1 * t14) >> 30);
+    const int32_t t16 = (int32_t)(((int64_t)INT32_C(858993459) * t7) >> 30);
+    const int32_t t17 = (int32_t)(((int64_t)t9 * t16) >> 29);
+    const int32_t t18 = (int32_t)(((int64_t)t1 * t7) >> 30);
+    const int32_t t19 = (int32_t)((uint32_t)(t17 >> 4) + (uint32_t)t18);
+    const int32_t t20 = (int32_t)(((int64_t)qd[1] * t7) >> 30);
+    const int32_t t21 = (int32_t)(((int64_t)qd[2] * t7) >> 30);
+    const int32_t t22 = (int32_t)((uint32_t)(t20 >> 1) + (uint32_t)(t21 >> 1));
+    const int32_t t23 = (int32_t)(((int64_t)INT32_C(858993459) * t22) >> 29);
+    const int32_t t24 = (int32_t)((uint32_t)t19 - (uint32_t)(t23 >> 4));
+    const int32_t t25 = (int32_t)(((int64_t)s1 * t24) >> 30);
+    const int32_t t26 = (int32_t)((uint32_t)t15 - (uint32_t)(t25 >> 2));
+    const int32_t t27 = (int32_t)(((int64_t)c0 * t26) >> 30);
+    const int32_t t28 = (int32_t)(((int64_t)t1 * t11) >> 30);
+    const int32_t t29 = (int32_t)(((int64_t)t7 * t16) >> 29);
+    const int32_t t30 = (int32_t)((uint32_t)t28 - (uint32_t)(t29 >> 5));
+    const int32_t t31 = (int32_t)((uint32_t)(t2 >> 1) + (uint32_t)(t30 >> 1));
+    const int32_t t32 = (int32_t)(((int64_t)s0 * t31) >> 30);
+    const int32_t t33 = (int32_t)((uint32_t)(t27 >> 1) + (uint32_t)(t32 >> 2));
+    const int32_t t34 = (int32_t)(((int64_t)s0 * t26) >> 30);
+    const int32_t t35 = (int32_t)(((int64_t)c0 * t31) >> 30);
+    const int32_t t36 = (int32_t)((uint32_t)(t34 >> 1) - (uint32_t)(t35 >> 2));
+    const int32_t t37 = (int32_t)(((int64_t)s1 * t14) >> 30);
+    const int32_t t38 = (int32_t)(((int64_t)c1 * t24) >> 30);
+    const int32_t t39 = (int32_t)((uint32_t)t37 + (uint32_t)(t38 >> 2));
+    const int32_t t40 = (int32_t)(((int64_t)c1 * t22) >> 30);
+    const int32_t t41 = (int32_t)(((int64_t)s1 * t4) >> 30);
+    const int32_t t42 = (int32_t)((uint32_t)(t40 >> 1) + (uint32_t)(t41 >> 1));
+    const int32_t t43 = (int32_t)(((int64_t)c0 * t42) >> 30);
+    const int32_t t44 = (int32_t)(((int64_t)s0 * t42) >> 30);
+    const int32_t t45 = (int32_t)(((int64_t)s1 * t22) >> 30);
+    const int32_t t46 = (int32_t)(((int64_t)c1 * t4) >> 30);
+    const int32_t t47 = (int32_t)((uint32_t)(t45 >> 1) - (uint32_t)(t46 >> 1));
+    a[0] = t33;
+    a[1] = t36;
+    a[2] = (t39 >> 1);
+    a[3] = (t43 >> 1);
+    a[4] = (t44 >> 1);
+    a[5] = (t47 >> 1);
 }
 
 static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])

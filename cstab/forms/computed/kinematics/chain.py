@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from ....model.recursion import Arithmetic, Body, forward
+from ....model.recursion import Arithmetic, Body, forward, placed, revolute
 
 
 def compose(ar: Arithmetic, a, b):
@@ -90,17 +90,18 @@ def frame_jacobian(ar: Arithmetic, poses: list[tuple], frame, origin) -> dict[in
     return columns
 
 
-def to_world(ar: Arithmetic, bodies: list[Body], body: int, vectors: list) -> list:
-    """oR_b x for each x of `vectors` in body b's axes, without composing oR_b: each turned by its
-    joint's rotation (revolute), then its placement's, body by body up to the base (oR_b x =
-    oR_p (R_p (R_j x))). Two vectors cost two turns a joint, where composing oR_b costs a 3 x 3
-    product a joint and then the two turns."""
+def to_world(ar: Arithmetic, bodies: list[Body], body: int, vectors: list, placed_axes: bool = False) -> list:
+    """oR_b x for each x of `vectors` in body b's axes (`placed_axes`: in its placement frame's, the
+    joint's turn R_j already in), without composing oR_b: each turned by its joint's rotation
+    (revolute), then its placement's, body by body up to the base (oR_b x = oR_p (R_p (R_j x))).
+    Two vectors cost two turns a joint, where composing oR_b costs a 3 x 3 product a joint and
+    then the two turns."""
     while body >= 0:
         b = bodies[body]
-        if not ar.links[body].prismatic:
+        if not ar.links[body].prismatic and not placed_axes:
             vectors = [ar.turn(b.joint, x) for x in vectors]
         vectors = [turned(ar, b.rotation, x) for x in vectors]
-        body = ar.links[body].parent
+        body, placed_axes = ar.links[body].parent, False
     return vectors
 
 
@@ -115,15 +116,21 @@ def frame_bias(ar: Arithmetic, bodies: list[Body], frame, turn: str = "chained")
     None on the base (exactly 0)."""
     if frame.body < 0:
         return None
-    body = bodies[frame.body]
+    b = frame.body
+    body = bodies[b]
     _, r = ar.frame_placement(frame)
     v, w, a, dw = body.v, body.w, body.a, body.dw
-    point = ar.add(v, ar.cross(w, r))  # the frame's velocity, in the body's axes
+    placed_axes = turn != "composed" and not ar.links[b].prismatic
+    if placed_axes:  # body b's motion in its placement frame's axes: its joint's R_j^T and to_world's R_j left out
+        parent = bodies[ar.links[b].parent] if ar.links[b].parent >= 0 else None
+        v, w, a, dw = revolute(ar, b, *placed(ar, b, parent)[2:])
+        r = ar.turn(body.joint, r)
+    point = ar.add(v, ar.cross(w, r))  # the frame's velocity, in the body's (or placement frame's) axes
     linear = ar.add(ar.add(a, ar.cross(dw, r)), ar.cross(w, point))
     if turn == "composed":
-        rotation, _ = world_poses(ar, bodies)[frame.body]
+        rotation, _ = world_poses(ar, bodies)[b]
         return turned(ar, rotation, linear), turned(ar, rotation, dw)
-    return tuple(to_world(ar, bodies, frame.body, [linear, dw]))
+    return tuple(to_world(ar, bodies, b, [linear, dw], placed_axes))
 
 
 def run(ar: Arithmetic) -> tuple[list[Body], list[tuple]]:
