@@ -179,14 +179,18 @@ def test_the_readme_command_writes_the_header_and_states_h_the_example_builds_ar
 def test_the_frames_kinematics_run_on_the_target_bit_for_bit(real, target):
     """UR5 at 1% with its tip frame: frame 0's pose, Jacobian and J̇ q̇ on the Cortex-M4F (float) and
     the Cortex-M3 (fixed32) equal the host's evaluation in the same real type bit for bit, each in
-    100 to 3,000 instructions per call and its own functions in 1 to 8 KiB of flash."""
+    100 to 3,000 instructions per call and its own functions in 1 to 8 KiB of flash; in float the
+    pose and Jacobian in one call (pose_jacobian) too, in fewer instructions than the two calls."""
     from cstab.analysis.firmware import with_frames
     from cstab.forms.parts import FRAME_PARTS
 
     form, frames = with_frames(computed("ur5", "1%"), robot("ur5"), real)
-    assert frames == tuple(FRAME_PARTS)
+    assert frames == tuple(FRAME_PARTS) + (("pose_jacobian",) if real == "float" else ())
     m = measure(form, count=8, real=real, parts=("torque", *frames), target=target)
     for part in frames:
         assert m["parts_measured"][part]["max_difference"] == 0.0, part
         assert 100 < m["parts_measured"][part]["instructions"] <= 3000, part
         assert 1024 <= m["part_flash"][part] <= 8 * 1024, part
+    if real == "float":
+        two = m["parts_measured"]["pose"]["instructions"] + m["parts_measured"]["jacobian"]["instructions"]
+        assert m["parts_measured"]["pose_jacobian"]["instructions"] < 0.75 * two

@@ -9,7 +9,8 @@ known length. Results come back as raw bits (IEEE-754, or int32 for fixed32) ove
 and are compared with the host's evaluation of the same form at the same (rounded) states; a
 fixed32 header is compared with the host's fixed32 evaluation, bit for bit. Flash is the size of
 the linked image's cstab_<name>_ symbols; the soft-float helpers it links are listed. A form
-carrying frames (issue 33) is run with frame 0's pose, Jacobian and J̇ q̇ too: their instructions
+carrying frames (issue 33) is run with frame 0's pose, Jacobian (and both in one call,
+pose_jacobian) and J̇ q̇ too: their instructions
 per call, their own functions' flash (cstab_<name>_<part> and its frames' cstab_<name>_<part>_<f>),
 and their values against the host's (form.pose, .jacobian, .jacobian_dot_qd in the same real type),
 in a header of their own beside the dynamics', whose figures stay those of a header without
@@ -36,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CstabError
+from ..forms.computed.kinematics.c import FUSED
 from ..forms.parts import FRAME_PARTS, primitive
 from ..forms.parts import part as part_named
 from ..resources import data_dir
@@ -145,7 +147,7 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
     flash = sum(int(parts[1], 16) for parts in (line.split() for line in symbols)
                 if len(parts) == 4 and parts[3].startswith(f"cstab_{NAME}_") and parts[2].lower() in "trd")
     helpers = sorted({line.split()[-1] for line in symbols if line.split() and SOFT_FLOAT.match(line.split()[-1])})
-    own = {part: re.compile(rf"^cstab_{NAME}_{part}(?:_\d+)?$") for part in FRAME_PARTS if part in values}
+    own = {part: re.compile(rf"^cstab_{NAME}_{part}(?:_\d+)?$") for part in (*FRAME_PARTS, FUSED) if part in values}
     part_flash = {part: sum(int(f[1], 16) for f in (line.split() for line in symbols)
                             if len(f) == 4 and pattern.match(f[3]) and f[2].lower() in "trd")
                   for part, pattern in own.items()}
@@ -153,7 +155,9 @@ def run(header: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, real: str, 
 
 
 def _shaped(part: str, values: np.ndarray, n: int) -> np.ndarray:
-    """(N, size) printed values as the part's (N, *shape)."""
+    """(N, size) printed values as the part's (N, *shape) (pose_jacobian: T's 16, then J's 6n)."""
+    if part == FUSED:
+        return values
     if part in FRAME_PARTS:
         return values.reshape(len(values), *FRAME_PARTS[part].shape(n))
     return part_named(part).shaped(values, n)
@@ -202,14 +206,20 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
         fmt = formats(form)
         given = tuple(to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
         q, qd, qdd = (x / 2.0**f for x, f in zip(given, (fmt.q, fmt.qd, fmt.qdd)))  # what the integers mean
-        mode, scale = "fixed32", {part: 2.0 ** -(form.kinematics.frames[0].fixed[part].out_frac if part in FRAME_PARTS
-                                                 else fixed_plan(form, part).out_frac) for part in parts}
+        fixed = form.kinematics.frames[0].fixed if form.kinematics is not None else {}
+        mode, scale = "fixed32", {part: 2.0 ** -(fixed[part].out_frac if part in FRAME_PARTS
+                                                 else fixed_plan(form, part).out_frac) for part in parts if part != FUSED}
+        if FUSED in parts:  # T's 16 in the pose's binary point, J's 6n in the Jacobian's
+            scale[FUSED] = np.repeat([scale.get("pose", 2.0 ** -fixed["pose"].out_frac),
+                                      scale.get("jacobian", 2.0 ** -fixed["jacobian"].out_frac)], [16, 6 * form.dof])
     else:
         kind = np.float32 if real == "float" else np.float64
         q, qd, qdd = given = tuple(x.astype(kind).astype(np.float64) for x in (q, qd, qdd))
     with tempfile.TemporaryDirectory() as tmp:
-        result = run(generate(form, name=NAME, real=real, parts=parts), *given, real, Path(tmp) / "fw", timeout, target)
-        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli and part not in FRAME_PARTS
+        emitted = tuple(p for p in parts if p != FUSED)  # a header holding pose and jacobian has pose_jacobian
+        result = run(generate(form, name=NAME, real=real, parts=emitted), *given, real, Path(tmp) / "fw", timeout,
+                     target)
+        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli and part in primitive()
                 else _host(form, part, q, qd, qdd, mode, real) for part in parts}
     measured = {part: {"instructions": result.instructions[part],
                        "max_difference": float(np.abs(result.parts[part] * scale.get(part, 1.0) - host[part]).max())}
@@ -228,6 +238,8 @@ def flash_parts(measured: dict) -> str:
 
 
 def _host(form, part: str, q, qd, qdd, mode: str | None = None, real: str = "double") -> np.ndarray:
+    if part == FUSED:  # the pose's and the Jacobian's, as the one call writes them
+        return np.hstack([_host(form, x, q, qd, qdd, mode, real).reshape(len(q), -1) for x in ("pose", "jacobian")])
     if part in FRAME_PARTS:  # frame 0's, as the header computes it in `real`
         return getattr(form, part)(q, *((qd,) if "qd" in FRAME_PARTS[part].inputs else ()), frame=0, real=real)
     return (form.torque(q, qd, qdd, mode, native=False) if part == "torque" else
@@ -236,7 +248,7 @@ def _host(form, part: str, q, qd, qdd, mode: str | None = None, real: str = "dou
 
 def with_frames(form, robot, real: str):
     """(the form carrying the robot's tip frame (a copy), the frame parts its `real` header has: none
-    where fixed32 has no plan for one)."""
+    where fixed32 has no plan for one; pose_jacobian, both in one call, in float and double)."""
     import copy
 
     from ..forms.computed.kinematics import kinematics_for
@@ -245,7 +257,8 @@ def with_frames(form, robot, real: str):
     if form.kinematics is None:
         form.kinematics = kinematics_for(robot, None, form.kinematics_convention)
     have = tuple(p for p in FRAME_PARTS if real != "fixed32" or p in form.kinematics.frames[0].fixed)
-    return form, have
+    fused = real != "fixed32" and "pose" in have and "jacobian" in have  # fixed32's is the two calls
+    return form, have + ((FUSED,) if fused else ())
 
 
 def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> list[str]:
@@ -300,7 +313,8 @@ def write_example(robot, max_error, directory: Path, real: str = "float", count:
         fmt = formats(form)
         q, qd, qdd = (to_fixed(x, f) for x, f in ((q, fmt.q), (qd, fmt.qd), (qdd, fmt.qdd)))
     directory.mkdir(parents=True, exist_ok=True)
-    text = generate(form, name=NAME, real=real, parts=primitive() + frames, filename=header.name)
+    text = generate(form, name=NAME, real=real, parts=primitive() + tuple(p for p in frames if p != FUSED),
+                    filename=header.name)
     write_text(header, text, force=force)
     write_text(states, states_header(q, qd, qdd, real), force=force)
     return header, states

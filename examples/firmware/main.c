@@ -1,6 +1,6 @@
 /* A bare-metal check of a cstab header on a Cortex-M4F: torques (and every other part the
-   header holds: gravity, mass matrix, Coriolis vector and matrix, and frame 0's pose, Jacobian
-   and J̇ q̇ when the header carries frames) at fixed states, printed
+   header holds: gravity, mass matrix, Coriolis vector and matrix, and frame 0's pose, Jacobian,
+   both in one call, and J̇ q̇ when the header carries frames) at fixed states, printed
    exactly (IEEE-754 bits, in hex) over semihosting, and instructions per call of each counted
    by SysTick under QEMU's -icount. Generate the header and the states first, both at once:
        python -m cstab.analysis.firmware ur5 --max-error 1% --write fw    (fw/arm.h, fw/states.h)
@@ -73,6 +73,14 @@ static void jacobian_part(const cstab_arm_real q[], const cstab_arm_real qd[], c
 {
     (void)qd, (void)qdd;
     cstab_arm_jacobian(0, q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_POSE_JACOBIAN
+static void pose_jacobian_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                               cstab_arm_real out[])
+{
+    (void)qd, (void)qdd;
+    cstab_arm_pose_jacobian(0, q, out, out + 16);
 }
 #endif
 #ifdef CSTAB_ARM_HAS_JACOBIAN_DOT_QD
@@ -177,6 +185,9 @@ int main(void)
 #endif
 #ifdef CSTAB_ARM_HAS_JACOBIAN
     check_part("jacobian", jacobian_part, 6 * CSTAB_ARM_DOF);
+#endif
+#ifdef CSTAB_ARM_HAS_POSE_JACOBIAN
+    check_part("pose_jacobian", pose_jacobian_part, 16 + 6 * CSTAB_ARM_DOF);
 #endif
 #ifdef CSTAB_ARM_HAS_JACOBIAN_DOT_QD
     check_part("jacobian_dot_qd", jacobian_dot_qd_part, 6);
