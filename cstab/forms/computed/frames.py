@@ -18,6 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 SNAP = 1e-12  # placement entries this close to 0 or ±1 are taken as exact
+# The frames' kinematics (pose, J, J̇ q̇: exact programs whose bound is the rounding) snap wider: a URDF's
+# quarter turn written to 10 digits leaves ~5e-12 in a rotation, a multiplication and an addition in
+# every product it reaches (a third of kinova's pose and Jacobian); the change is carried in the bound
+# (Link and Frame errors), a few 1e-12 m on an arm, where a float header's rounding is 1e-7.
+KINEMATICS_SNAP = 1e-9
 PARAMETERS_PER_BODY = 10  # Pinocchio's dynamic parameters: m, m c (3), I at the frame origin (6)
 CONVENTIONS = ("pinocchio", "dh")
 
@@ -67,12 +72,27 @@ def moved(before, after) -> float:
     return float(np.linalg.norm(np.asarray(after, dtype=float) - np.asarray(before, dtype=float)))
 
 
-def snap(values) -> np.ndarray:
-    """Entries within SNAP of 0, 1 or -1 made exact."""
+def snap(values, within: float = SNAP) -> np.ndarray:
+    """Entries within `within` of 0, 1 or -1 made exact."""
     out = np.array(values, dtype=float)
     for target in (0.0, 1.0, -1.0):
-        out[np.abs(out - target) <= SNAP] = target
+        out[np.abs(out - target) <= within] = target
     return out
+
+
+def resnapped(frames: Frames, within: float) -> Frames:
+    """The same body frames with each link's placement rotation and translation snapped `within`,
+    each change added to the link's rotation_error (Frobenius) or translation_error [m], which the
+    bounds carry (the axes stay: a unit axis must stay unit)."""
+    from dataclasses import replace
+
+    links = []
+    for link in frames.links:
+        rotation, translation = snap(link.rotation, within), snap(link.translation, within)
+        links.append(replace(link, rotation=rotation, translation=translation,
+                             rotation_error=link.rotation_error + moved(link.rotation, rotation),
+                             translation_error=link.translation_error + moved(link.translation, translation)))
+    return replace(frames, links=tuple(links))
 
 
 def skew(v) -> np.ndarray:

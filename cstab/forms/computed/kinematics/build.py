@@ -19,7 +19,7 @@ from ....errors import CstabError, InputError
 from ....model.memo import once
 from ....model.robots import HasJoints
 from ..fixed import Fixed
-from ..frames import Frames
+from ..frames import KINEMATICS_SNAP, Frames, resnapped
 from ..frames import frames as chosen_frames
 from ..program import Program
 from . import bounds
@@ -126,6 +126,7 @@ def compile_kinematics(robot, chosen: Frames, names=None, parts=PARTS) -> Kinema
     """The frames `names` (Pinocchio frame names; default the tip frame) of `robot` in the chosen
     body frames: programs, derived bounds and fixed32 plans (module docstring)."""
     out = []
+    chosen = resnapped(chosen, KINEMATICS_SNAP)  # frames.py: the placements' near-exact entries exact, in the bound
     for frame in placements(robot, chosen, names):
         progs, turn = programs(robot, chosen, frame, parts)
         rounding = bounds.rounding(robot, chosen, frame, progs, turn)

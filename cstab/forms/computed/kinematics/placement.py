@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ....errors import InputError
-from ..frames import EPS, Frames, moved, snap
+from ..frames import EPS, KINEMATICS_SNAP, Frames, moved, snap
 
 
 @dataclass(frozen=True)
@@ -99,9 +99,10 @@ def placement(robot, chosen: Frames, name: str) -> Frame:
     scale = float(np.linalg.norm(translation))
     if computed:
         scale += float(np.linalg.norm(chosen.joint_frames[body][1]))
-    return Frame(name, body, snap(rotation), snap(translation),
-                 rotation_error=moved(rotation, snap(rotation)) + (16 * EPS if computed else 0.0),
-                 translation_error=moved(translation, snap(translation)) + (16 * EPS * scale if computed else 0.0))
+    snapped_rotation, snapped_translation = snap(rotation, KINEMATICS_SNAP), snap(translation, KINEMATICS_SNAP)
+    return Frame(name, body, snapped_rotation, snapped_translation,
+                 rotation_error=moved(rotation, snapped_rotation) + (16 * EPS if computed else 0.0),
+                 translation_error=moved(translation, snapped_translation) + (16 * EPS * scale if computed else 0.0))
 
 
 def placements(robot, chosen: Frames, names: list[str] | tuple[str, ...] | None = None) -> tuple[Frame, ...]:
