@@ -132,8 +132,14 @@ def test_eval_of_a_fitted_form_includes_its_friction(fitted):
 def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, method, real):
     d, _, _ = fitted
     header = tmp_path / "ur5.h"
-    run_cli("build", d / "ur5_fit.h5", "--max-error", "1%", "--method", method, "--real", real, "-o", header, "-q",
-            ok=True)
+    if method == "plan":  # the plan once, as HDF5, and its header from it (the compute cases write theirs with -o x.h)
+        from cstab.cgen import generate
+
+        plan = _plan_of(d, tmp_path)
+        header.write_text(generate(plan, name="ur5", real=real))
+    else:
+        run_cli("build", d / "ur5_fit.h5", "--max-error", "1%", "--method", method, "--real", real, "-o", header, "-q",
+                ok=True)
     text = header.read_text()
     assert "joint friction identified by cstab fit" in text
     exe = compile_harness(tmp_path / "c", text, "cstab_ur5", 6, parts=("torque", "gravity", "friction"))
@@ -145,7 +151,7 @@ def test_fitted_header_adds_the_friction_as_python_does(fitted, tmp_path, method
     tau = out["torque"]
     friction = load(d / "ur5_fit.h5").friction(qd)  # its own function; the torque adds it, gravity does not
     assert np.abs(out["friction"] - friction).max() <= (1e-12 if real == "double" else 1e-5) * np.abs(friction).max()
-    form = load(d / "ur5_fit.h5") if method == "compute" else _plan_of(d, tmp_path)
+    form = load(d / "ur5_fit.h5") if method == "compute" else plan
     gravity = form.gravity(q)
     assert np.abs(out["gravity"] - gravity).max() <= (1e-9 if real == "double" else 2e-4) * np.abs(gravity).max()
     expected = form.torque(q, qd, qdd)
