@@ -553,7 +553,8 @@ def bench_native(count: int = 10_000) -> None:
         fn()
         return time.perf_counter() - start
 
-    forms = {"computed 1%": compile_computation(robot, "1%"), "plan 1%": compile_plan(robot, "1%"),
+    target = Target.parse("1%")
+    forms = {"computed 1%": compile_computation(robot, target), "plan 1%": compile_plan(robot, target),
              "grid M=4": build(robot, resolution=["4"])[0]}
     before = os.environ.get(CACHE)
     with tempfile.TemporaryDirectory() as tmp:
