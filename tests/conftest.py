@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import functools
 import os
+from pathlib import Path
 
+import fuzz_record
 import numpy as np
 import pytest
 
@@ -122,3 +124,24 @@ def pytest_collection_modifyitems(config, items):
     --dist loadgroup the long units are handed out at the start, and the single tests after them
     even out the two workers' ends."""
     items.sort(key=lambda item: item.get_closest_marker("xdist_group") is None)
+
+
+def _shared_basetemp(config) -> Path:
+    """The session's base directory, shared by pytest-xdist's workers (each has a folder in it)."""
+    own = config._tmp_path_factory.getbasetemp()
+    return own.parent if hasattr(config, "workerinput") else own
+
+
+def pytest_configure(config):
+    fuzz_record.start(lambda: _shared_basetemp(config))
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    """How many robots and states the property tests tried, and the worst error / bound they measured."""
+    if hasattr(config, "workerinput"):
+        return
+    lines = fuzz_record.summary(fuzz_record.read(_shared_basetemp(config)))
+    if lines:
+        terminalreporter.section("robots tried, worst error / bound")
+        for line in lines:
+            terminalreporter.write_line(line)

@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 import pytest
-from test_random_robots import corner_states, searched, torque_ratio
+from test_random_robots import check_torque, corner_states, searched
 
 from cstab import load
 from cstab.model.dynamics import Dynamics
@@ -53,6 +53,6 @@ def test_listed_robot_builds_at_each_target_within_its_bound(tmp_path, name, tar
         if form.certified_error(mode) is None:
             continue
         sq, sqd, sqdd = searched(form, dyn, mode, q, qd, qdd, 7)
-        ratio = torque_ratio(form, dyn, mode, np.vstack([q, sq]), np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
-        assert ratio.max() <= 1.0, (f"{name} at {target}: the {form.kind} form in {mode} exceeds its bound "
-                                    f"{ratio.max():.3g}x")
+        ratio = check_torque(name + " --fixed-base" * fixed_base, target, form.kind, form, dyn, mode,
+                             np.vstack([q, sq]), np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
+        assert ratio <= 1.0, f"{name} at {target}: the {form.kind} form in {mode} exceeds its bound {ratio:.3g}x"

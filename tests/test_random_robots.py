@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import os
 
+import fuzz_record
 import numpy as np
 import pytest
 from random_robots import is_tree, random_urdf_file
@@ -73,12 +74,29 @@ def corner_states(r, count: int, seed: int):
     return q, signs * vel, np.where(rng.integers(0, 2, (count, r.dof)).astype(bool), 1.0, -1.0) * acc
 
 
+def torque_errors(form, dyn, mode, q, qd, qdd) -> tuple[np.ndarray, np.ndarray]:
+    """(N, n) |form - rnea| at the states, and (n,) what it must stay under: the bound and slack."""
+    truth = dyn.torque(q, qd, qdd)
+    err = np.abs(form.torque(q, qd, qdd, mode) - truth)
+    return err, form.certified_error(mode) + SLACK * np.abs(truth).max() + SLACK
+
+
 def torque_ratio(form, dyn, mode, q, qd, qdd) -> np.ndarray:
     """(N,) the largest |form - rnea| / (bound + slack) over the joints, per state."""
-    truth = dyn.torque(q, qd, qdd)
-    bound = form.certified_error(mode)
-    err = np.abs(form.torque(q, qd, qdd, mode) - truth)
-    return (err / (bound + SLACK * np.abs(truth).max() + SLACK)).max(axis=1)
+    err, limit = torque_errors(form, dyn, mode, q, qd, qdd)
+    return (err / limit).max(axis=1)
+
+
+def check_torque(name: str, target: str, method: str, form, dyn, mode, q, qd, qdd) -> float:
+    """The largest |form - rnea| / (bound + slack) at the states, recorded (fuzz_record) under name."""
+    err, limit = torque_errors(form, dyn, mode, q, qd, qdd)
+    fuzz_record.record(name, target, method, mode, "torque", len(q), err.max(axis=0), limit,
+                       form.certified_error(mode))
+    return float((err / limit).max())
+
+
+def seed_name(seed: int) -> str:
+    return f"random seed {seed} ({'tree' if is_tree(seed) else 'chain'}, {robot(seed).dof} joints)"
 
 
 def searched(form, dyn, mode, q, qd, qdd, seed: int, rounds: int = 8, width: int = 48):
@@ -123,9 +141,10 @@ def test_random_robot_builds_and_its_torque_stays_within_its_bound(seed, target)
             if form.certified_error(mode) is None:
                 continue
             sq, sqd, sqdd = searched(form, dyn, mode, q, qd, qdd, seed + 2)
-            ratio = torque_ratio(form, dyn, mode, np.vstack([q, sq]), np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
-            assert ratio.max() <= 1.0, (f"seed {seed} at {target}: the {method} form in {mode} exceeds its "
-                                        f"certified torque bound {ratio.max():.3g}x")
+            ratio = check_torque(seed_name(seed), target, method, form, dyn, mode, np.vstack([q, sq]),
+                                 np.vstack([qd, sqd]), np.vstack([qdd, sqdd]))
+            assert ratio <= 1.0, (f"seed {seed} at {target}: the {method} form in {mode} exceeds its "
+                                  f"certified torque bound {ratio:.3g}x")
 
 
 @pytest.mark.parametrize("seed", by_seed(SEEDS))
@@ -148,5 +167,6 @@ def test_random_robot_parts_stay_within_their_bounds(seed):
                 err = np.abs(form.part(part, q, qd, mode) - truth)
                 err = part_named(part).measure(err).max(axis=0)
                 limit = bounds[part] + SLACK * np.abs(truth).max() + SLACK
+                fuzz_record.record(seed_name(seed), "1%", method, mode, part, len(q), err, limit, bounds[part])
                 assert np.all(err <= limit), (f"seed {seed}: the {method} form's {part} in {mode} exceeds its bound "
                                               f"{(err / limit).max():.3g}x")
