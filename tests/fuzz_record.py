@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 from pathlib import Path
 
@@ -53,15 +54,27 @@ def summary(records: list[dict]) -> list[str]:
     robots = {r["robot"] for r in records}
     states = sum(r["states"] for r in records)
     over = sum(r["ratio"] > 1.0 for r in records)
-    lines = [f"{len(robots)} robots, {len(records)} checks (robot x target x method x real type x part), "
-             f"{states:,} states checked in all; {over} check{'s' * (over != 1)} over its bound (measured)"]
+    lines = [(f"{len(robots)} robots, {len(records)} checks (robot x target x method x real type x part), "
+              f"{states:,} states checked in all; {over} check{'s' * (over != 1)} over its limit"),
+             ("ratio = measured error / limit, the limit = the certified bound + the slack of the reference's own "
+              "rounding; ratio and bound rounded up")]
 
     def where(r: dict) -> str:
-        return (f"{r['ratio']:.4g} (measured error {r['error']:.4g}, certified bound {r['bound']:.4g}) on "
+        return (f"{up(r['ratio'])} (measured error {r['error']:.4g}, certified bound {up(r['bound'])}) on "
                 f"{r['robot']} at {r['target']}, {r['method']}, {r['real']}, {r['part']}[{r['index']}]")
 
-    lines.append("worst error / bound: " + where(max(records, key=lambda r: r["ratio"])))
+    lines.append("worst ratio: " + where(max(records, key=lambda r: r["ratio"])))
     for part in sorted({r["part"] for r in records}):
         mine = [r for r in records if r["part"] == part]
         lines.append(f"  {part} ({len(mine)} checks): " + where(max(mine, key=lambda r: r["ratio"])))
     return lines
+
+
+def up(x: float, digits: int = 4) -> str:
+    """x in `digits` significant digits, rounded up (a bound, or a ratio to a bound, never printed below itself)."""
+    if not np.isfinite(x) or x <= 0:
+        return f"{x:.{digits}g}"
+    scale = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    units = math.ceil(x / scale * (1 - 1e-15))  # the quotient's own rounding may push an exact x a unit up
+    text = f"{units * scale:.{digits}g}"
+    return text if float(text) >= x else f"{(units + 1) * scale:.{digits}g}"

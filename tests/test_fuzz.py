@@ -5,11 +5,13 @@ CSTAB_FUZZ_EXAMPLES sets the number of examples (`make fuzz` runs many more than
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import tempfile
 from pathlib import Path
 
+import fuzz_record
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -24,6 +26,11 @@ from cstab.reduce.target import Target
 EXAMPLES = int(os.environ.get("CSTAB_FUZZ_EXAMPLES", "25"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("CSTAB_FUZZ_RANDOM"),
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+def fingerprint(text: str) -> str:
+    """A short name for a generated URDF: the first 8 hex digits of its SHA-1."""
+    return hashlib.sha1(text.encode()).hexdigest()[:8]
+
 
 floats = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
 
@@ -79,8 +86,8 @@ def serial_chain(draw) -> str:
     return "".join(parts)
 
 
-def check_at_nodes(table, robot, seed: int) -> None:
-    """The table reproduces rnea at grid nodes to 1e-9 relative (tolerance 0)."""
+def check_at_nodes(table, robot, seed: int, name: str) -> None:
+    """The table reproduces rnea at grid nodes to 1e-9 relative (tolerance 0); recorded (fuzz_record) under name."""
     rng = np.random.default_rng(seed)
     count = 30
     q = rng.uniform([j.lower for j in robot.joints], [j.upper for j in robot.joints], (count, robot.dof))
@@ -91,7 +98,10 @@ def check_at_nodes(table, robot, seed: int) -> None:
     ref = Dynamics(robot).torque(q, qd, qdd)
     tau = table.torque(q, qd, qdd, "nearest")
     scale = max(1e-9, float(np.abs(ref).max()))
-    assert np.abs(tau - ref).max() <= 1e-9 * scale + float(table.error_bound.max())
+    limit = 1e-9 * scale + float(table.error_bound.max())
+    fuzz_record.record(name, "0", table.kind, "double", "torque", count, np.abs(tau - ref).max(axis=0), limit,
+                       float(table.error_bound.max()))
+    assert np.abs(tau - ref).max() <= limit
 
 
 @FUZZ
@@ -102,7 +112,7 @@ def test_random_chains_agree_with_rnea(text, seed):
         path.write_text(text)
         robot = load_robot(str(path))
         table, _ = build(robot, resolution=["2"], tolerance=Target.parse("0"))
-        check_at_nodes(table, robot, seed)
+        check_at_nodes(table, robot, seed, f"hypothesis chain {fingerprint(text)}")
 
 
 SOURCES = [rod_models()["rod3"].urdf({}), erd_robots()["ur5_robot"].read_text()]
@@ -148,4 +158,4 @@ def test_mutated_urdfs_give_a_clean_error_or_a_correct_table(text, seed):
         except CstabError as exc:
             assert str(exc) and "\n" not in str(exc)
             return
-        check_at_nodes(table, robot, seed)
+        check_at_nodes(table, robot, seed, f"mutated URDF {fingerprint(text)}")
