@@ -48,7 +48,8 @@ def read(root: Path) -> list[dict]:
 
 
 def summary(records: list[dict]) -> list[str]:
-    """The terminal summary's lines: totals, the worst error / bound overall, then each part's worst."""
+    """The terminal summary's lines: totals, the worst ratio overall, then the worst of each part, and of
+    each method and real type."""
     if not records:
         return []
     robots = {r["robot"] for r in records}
@@ -64,9 +65,11 @@ def summary(records: list[dict]) -> list[str]:
                 f"{r['robot']} at {r['target']}, {r['method']}, {r['real']}, {r['part']}[{r['index']}]")
 
     lines.append("worst ratio: " + where(max(records, key=lambda r: r["ratio"])))
-    for part in sorted({r["part"] for r in records}):
-        mine = [r for r in records if r["part"] == part]
-        lines.append(f"  {part} ({len(mine)} checks): " + where(max(mine, key=lambda r: r["ratio"])))
+    for label, key in (("part", lambda r: r["part"]), ("method, real type", lambda r: f"{r['method']}, {r['real']}")):
+        lines.append(f"worst by {label}:")
+        for value in sorted({key(r) for r in records}):
+            mine = [r for r in records if key(r) == value]
+            lines.append(f"  {value} ({len(mine)} checks): " + where(max(mine, key=lambda r: r["ratio"])))
     return lines
 
 
