@@ -2,8 +2,9 @@
 (CSTAB_LISTED_TARGETS: a comma-separated subset), its bound checked
 against Pinocchio at random, corner and searched states (the slow tier: `make fuzz`, or
 CSTAB_LISTED_ROBOTS=1). A floating-base robot, refused in one line, is built again with
---fixed-base, as its user would. A robot the build refuses with a one-line error (an inertia that
-breaks the triangle inequality, a float bound over the target) or that takes over a minute is
+--fixed-base, and one whose float rounding alone exceeds the target with --real double (the fix the
+refusal names), as its user would. A robot the build refuses with a one-line error (an inertia that
+breaks the triangle inequality, a bound over the target in double too) or that takes over a minute is
 skipped with the reason; an internal error, or a state over the bound, fails.
 """
 
@@ -36,7 +37,10 @@ def test_listed_robot_builds_at_each_target_within_its_bound(tmp_path, name, tar
         done = subprocess.run(command, check=False, capture_output=True, text=True, timeout=MINUTE)
         fixed_base = done.returncode != 0 and "--fixed-base" in done.stderr  # a legged robot: as a user goes on
         if fixed_base:
-            done = subprocess.run(command + ["--fixed-base"], check=False, capture_output=True, text=True,
+            command = command + ["--fixed-base"]
+            done = subprocess.run(command, check=False, capture_output=True, text=True, timeout=MINUTE)
+        if done.returncode != 0 and "--real double" in done.stderr:  # float's rounding over the target: its fix
+            done = subprocess.run(command + ["--real", "double"], check=False, capture_output=True, text=True,
                                   timeout=MINUTE)
     except subprocess.TimeoutExpired:
         pytest.skip(f"{name} at {target}: over {MINUTE} s")
