@@ -62,7 +62,7 @@ test: $(STAMP) cross
 # robots (tests/random_robots.py) instead of 10, and every robot `cstab robots` lists at 0.1%, 1% and 5%.
 fuzz: $(STAMP)
 	CSTAB_FUZZ_EXAMPLES=$${CSTAB_FUZZ_EXAMPLES:-3000} CSTAB_FUZZ_RANDOM=1 $(PY) -m pytest -q tests/test_fuzz.py
-	CSTAB_RANDOM_ROBOTS=$${CSTAB_RANDOM_ROBOTS:-100} CSTAB_LISTED_ROBOTS=1 $(PY) -m pytest -q -n 2 --dist loadgroup \
+	CSTAB_RANDOM_ROBOTS=$${CSTAB_RANDOM_ROBOTS:-100} CSTAB_LISTED_ROBOTS=1 $(PY) -m pytest -q -rs -n 2 --dist loadgroup \
 	  tests/test_random_robots.py tests/test_listed_robots.py
 
 bench: $(STAMP) cross
