@@ -113,14 +113,16 @@ def test_inspect_and_build_print_the_certified_bound(fresh_dir):
 
 def test_so100_joints_keep_their_own_torques_and_inverse_beats_pd(fresh_dir):
     """so100 gives every joint 35 N·m of effort, where its wrist needs 0.01: 1% is taken of the
-    need, no joint's row vanishes, and with defaults inverse control tracks better than pd on
-    every joint (that a run repeats itself to the byte: tests/test_simulate.py)."""
+    need, no joint's row vanishes, and with the default form (--max-error 1%) inverse control
+    tracks better than pd on every joint (at a 2 ms period, the plant in 1 ms steps, as
+    test_simulate.py's closed-loop checks; that a run repeats itself to the byte: there)."""
     r = load_robot("so100")
     form = computed("so100", "1%")
     assert np.all(form.tolerance <= 0.01 * 1.5 + 1e-12) and form.tolerance[-1] < 1e-3
     q, qd, qdd = adversarial_states(r, 200, 4)
     assert np.all(np.abs(form.torque(q, qd, qdd)).max(axis=0) > 0)
-    first = run_cli("simulate", "so100", "--controllers", "pd,inverse", "--format", "json", "-q")
+    first = run_cli("simulate", "so100", "--controllers", "pd,inverse", "--dt", "0.002", "--substeps", "2",
+                    "--format", "json", "-q")
     assert first.exit_code == 0, first.output
     data = json.loads(first.stdout)  # stderr: the warning that 35 N·m on every joint looks like a placeholder
     assert not data["inverse"]["diverged"]

@@ -183,11 +183,12 @@ def test_cross_compile_for_cortex_m4(tmp_path):
     assert {u for u in undefined if u != "U"} <= {"memset", "memcpy"}
 
 
-def test_panda_cubic_header_with_bounded_axes_matches_eval(tmp_path):
-    """Cubic on bounded axes (quadratic ghost nodes at the ends), C against the Python evaluation."""
-    t = table("panda", ("3",), "0.1%")  # 3^7 nodes: every cell touches an end
-    exe = compile_harness(tmp_path, generate(t, real="double", interp="cubic"), "cstab_panda", 7)
-    q, qd, qdd = random_states(robot("panda"), 100, seed=42)
+def test_cubic_header_with_bounded_axes_matches_eval(tmp_path):
+    """Cubic on bounded axes (quadratic ghost nodes at the ends), C against the Python evaluation, on
+    so101 (every joint bounded; the Panda's bounded joints: test_panda_bounded_joints_clamp...)."""
+    t = table("so101", ("3",), "0.1%")  # M = 3: every cell touches an end
+    exe = compile_harness(tmp_path, generate(t, real="double", interp="cubic"), "cstab_so101", 6)
+    q, qd, qdd = random_states(robot("so101"), 100, seed=42)
     got, _ = run_harness(exe, q, qd, qdd)
     assert got == pytest.approx(t.torque(q, qd, qdd, "cubic"), abs=1e-9 * np.abs(got).max())
 

@@ -174,7 +174,7 @@ def test_a_fitted_robot_file_is_a_robot_for_build_report_and_simulate(fitted, tm
                      "json", "-q", ok=True)
     assert json.loads(report.output)["robot"] == "ur5" and json.loads(report.output)["source"].startswith("fit:")
     sim = run_cli("simulate", d / "ur5_fit.h5", "--table", d / "ur5_fit.h5", "--controllers", "pd,inverse", "--speed",
-                  "4", "--format", "json", "-q", ok=True)
+                  "4", "--dt", "0.002", "--substeps", "1", "--format", "json", "-q", ok=True)
     data = json.loads(sim.output)
     assert max(data["inverse"]["max"]) < max(data["pd"]["max"])
     refused = run_cli("build", d / "ur5_fit.h5", "--lock", "wrist_3_joint=0")
