@@ -219,7 +219,7 @@ def measure(form, count: int = 64, seed: int = 0, real: str = "float", via_cli: 
         emitted = tuple(p for p in parts if p != FUSED)  # a header holding pose and jacobian has pose_jacobian
         result = run(generate(form, name=NAME, real=real, parts=emitted), *given, real, Path(tmp) / "fw", timeout,
                      target)
-        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli and part in primitive()
+        host = {part: host_eval(form, q, qd, qdd, Path(tmp) / "host", part, mode) if via_cli and part not in (*FRAME_PARTS, FUSED)
                 else _host(form, part, q, qd, qdd, mode, real) for part in parts}
     measured = {part: {"instructions": result.instructions[part],
                        "max_difference": float(np.abs(result.parts[part] * scale.get(part, 1.0) - host[part]).max())}
