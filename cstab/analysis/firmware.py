@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CstabError
-from ..forms.computed.kinematics.c import FUSED
+from ..forms.computed.kinematics.c import FUSED, fused_in
 from ..forms.parts import FRAME_PARTS, primitive
 from ..forms.parts import part as part_named
 from ..resources import data_dir
@@ -257,7 +257,7 @@ def with_frames(form, robot, real: str):
     if form.kinematics is None:
         form.kinematics = kinematics_for(robot, None, form.kinematics_convention)
     have = tuple(p for p in FRAME_PARTS if real != "fixed32" or p in form.kinematics.frames[0].fixed)
-    fused = real != "fixed32" and "pose" in have and "jacobian" in have  # fixed32's is the two calls
+    fused = real != "fixed32" and fused_in(have)  # fixed32's is the two calls
     return form, have + ((FUSED,) if fused else ())
 
 

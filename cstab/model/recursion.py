@@ -215,9 +215,9 @@ def forward(ar: Arithmetic) -> Iterator[Body]:
     bodies: list[Body] = []
     for i, link in enumerate(ar.links):
         rp, pp, v, w, a, dw = placed(ar, i, bodies[link.parent] if link.parent >= 0 else None)
-        u = ar.axis(i)
-        qd, qdd = ar.rates(i)
         if link.prismatic:
+            u = ar.axis(i)
+            qd, qdd = ar.rates(i)
             joint = t = ar.slide(i)  # in the placement frame
             v, a = ar.sub(v, ar.cross(t, w)), ar.sub(a, ar.cross(t, dw))
             # v x (S qd) with S = (u, 0): (w x u qd, 0)

@@ -130,17 +130,23 @@ def _fused(kin, fk, k: int, p: str, P: str, real: str, fixed: bool) -> str:
     return f"static void {p}_{FUSED}_{k}({args})\n{{\n{body}}}\n"
 
 
-def _fused_dispatcher(kin, p: str, P: str, wrapped: bool) -> tuple[str, str]:
-    """(declaration, definition) of cstab_<name>_pose_jacobian(f, q, T, J)."""
-    args = f"int f, const {p}_real q[{P}_DOF], {p}_real T[16], {p}_real J[6 * {P}_DOF]"
+def fused_in(parts) -> bool:
+    """Whether a header holding `parts` has pose_jacobian: it holds the pose and the Jacobian."""
+    return "pose" in parts and "jacobian" in parts
+
+
+def _dispatcher(kin, name: str, args: str, call: str, outputs, about: str, p: str, P: str,
+                wrapped: bool) -> tuple[str, str]:
+    """(declaration, definition) of the public cstab_<name>_<name>(f, ...): the header's wrap of q
+    (`wrapped`), then frame f's static function called with `call`; another f writes zeros into
+    each (array, size) of `outputs`."""
     prelude = f"    {p}_real wrapped[{P}_DOF];\n    q = {p}_wrapped(q, wrapped);\n" if wrapped else ""
-    cases = "".join(f"    case {k}: {p}_{FUSED}_{k}(q, T, J); return;\n" for k in range(len(kin.frames)))
+    cases = "".join(f"    case {k}: {p}_{name}_{k}({call}); return;\n" for k in range(len(kin.frames)))
+    zeros = "".join(f"        for (k = 0; k < {size}; ++k) {array}[k] = 0;\n" for array, size in outputs)
     body = (f"{prelude}    switch (f) {{\n{cases}    default: break;\n    }}\n"
-            f"    {{\n        int k;\n        for (k = 0; k < 16; ++k) T[k] = 0;\n"
-            f"        for (k = 0; k < 6 * {P}_DOF; ++k) J[k] = 0;\n    }}\n")
-    about = FUSED_ABOUT.replace("{name}", p)
-    return (f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\nvoid {p}_{FUSED}({args});\n",
-            f"void {p}_{FUSED}({args})\n{{\n{body}}}\n")
+            f"    {{\n        int k;\n{zeros}    }}\n")
+    return (f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\nvoid {p}_{name}({args});\n",
+            f"void {p}_{name}({args})\n{{\n{body}}}\n")
 
 
 def _arguments(part: str, p: str, P: str, frame_index: bool) -> str:
@@ -179,7 +185,7 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
     macros = [count,
               "enum { " + ", ".join(f"{P}_FRAME_{t} = {k}" for k, t in enumerate(tails)) + " };"]
     macros += [f"#define {P}_HAS_{part.upper()} 1" for part in wanted]
-    fused = "pose" in wanted and "jacobian" in wanted
+    fused = fused_in(wanted)
     if fused:
         macros.append(f"#define {P}_HAS_{FUSED.upper()} 1")
     helpers = []
@@ -197,20 +203,14 @@ def sections(form, p: str, P: str, real: str, parts, wrapped: bool, has_sincos: 
             helpers.append(f"static void {p}_{part}_{k}({_arguments(part, p, P, False)})\n{{\n{body}}}\n")
         if fused:
             helpers.append(_fused(kin, fk, k, p, P, real, fmt is not None))
-    for part in wanted:
-        fp = FRAME_PARTS[part]
-        size = fp.size_text(f"{P}_DOF")
-        prelude = f"    {p}_real wrapped[{P}_DOF];\n    q = {p}_wrapped(q, wrapped);\n" if wrapped else ""
-        call = ", ".join([*fp.inputs, fp.output])
-        cases = "".join(f"    case {k}: {p}_{part}_{k}({call}); return;\n" for k in range(len(kin.frames)))
-        body = (f"{prelude}    switch (f) {{\n{cases}    default: break;\n    }}\n"
-                f"    {{\n        int k;\n        for (k = 0; k < {size}; ++k) {fp.output}[k] = 0;\n    }}\n")
-        about = fp.about.replace("{NAME}", P).replace("{name}", p)
-        out.declarations.append(f"/* {about}\n   f: {P}_FRAME_<FRAME>; another f writes zeros. */\n"
-                                f"void {p}_{part}({_arguments(part, p, P, True)});\n")
-        out.definitions.append(f"void {p}_{part}({_arguments(part, p, P, True)})\n{{\n{body}}}\n")
+    dispatchers = [(part, _arguments(part, p, P, True), ", ".join([*fp.inputs, fp.output]),
+                    [(fp.output, fp.size_text(f"{P}_DOF"))], fp.about.replace("{NAME}", P).replace("{name}", p))
+                   for part, fp in ((part, FRAME_PARTS[part]) for part in wanted)]
     if fused:
-        declaration, definition = _fused_dispatcher(kin, p, P, wrapped)
+        dispatchers.append((FUSED, f"int f, const {p}_real q[{P}_DOF], {p}_real T[16], {p}_real J[6 * {P}_DOF]",
+                            "q, T, J", [("T", "16"), ("J", f"6 * {P}_DOF")], FUSED_ABOUT.replace("{name}", p)))
+    for name, args, call, outputs, about in dispatchers:
+        declaration, definition = _dispatcher(kin, name, args, call, outputs, about, p, P, wrapped)
         out.declarations.append(declaration)
         out.definitions.append(definition)
     out.macros = "\n".join(macros) + "\n"
@@ -234,7 +234,7 @@ def rows(kin, real: str, wanted, tails, P: str) -> list[str]:
            f"              certified per row for {real} over the ranges and velocity bounds (the rounding and the",
            "              model's snapped placements, derived, not sampled; rounded up):"]
     for k, fk in enumerate(kin.frames):
-        counted = [*wanted, *([FUSED] if "pose" in wanted and "jacobian" in wanted else [])]
+        counted = [*wanted, *([FUSED] if fused_in(wanted) else [])]
         ops = ", ".join(f"{part} {sum(operation_count(kin, k, part, real).values())}" for part in counted)
         out.append(f"  [{k}] {fk.frame.name} ({P}_FRAME_{tails[k]}): {ops} operations")
         for part in wanted:
