@@ -30,6 +30,13 @@ def upward(bound: float, digits: int = 3) -> str:
     return text if float(text) >= value else f"{math.nextafter(rounded, math.inf):.{digits + 1}g}"
 
 
+def downward(bound: float, digits: int = 3) -> str:
+    """A lower bound as printed: `digits` significant digits, rounded down (0.01582 -> '0.0158'), so that
+    a printed lower bound is never above the certified one."""
+    text = upward(-float(bound), digits)
+    return text[1:] if text.startswith("-") else ("0" if float(text) == 0.0 else "-" + text)
+
+
 def per_joint(joints, bounds, digits: int = 3) -> str:
     """'j1 0.0123, j2 4.56e-05, ...': each joint's bound rounded up (upward)."""
     return ", ".join(f"{j.name} {upward(b, digits)}" for j, b in zip(joints, bounds))

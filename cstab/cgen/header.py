@@ -17,7 +17,7 @@ from ..forms.base import Form
 from ..forms.parts import LOADED, base_name
 from ..forms.reals import REALS as REAL_TYPES
 from ..resources import render
-from ..units import per_joint, upward
+from ..units import downward, per_joint, upward
 from ..version import __version__
 
 # real type -> (numpy type, literal format, literal suffix) of the floating ones (forms/reals.py)
@@ -254,6 +254,14 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
     for name in parts:
         rows.append(f"  {name} [{registry.part(name).unit}]:")
         rows.append("    " + (row_text(form, name, bounds[name]) if name in bounds else "not bounded"))
+    if "mass_matrix" in parts:
+        from ..forms.definite import form_floor
+
+        floor = form_floor(form.eigenvalue_floor, bounds["mass_matrix"])
+        rows.append("  mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: "
+                    + ("not bounded (checked at samples only)" if floor is None else
+                       f">= {downward(floor)} (derived: the exact M's bound less the largest row's)"
+                       + ("; not proven positive definite" if floor <= 0 else "")))
     return rows
 
 

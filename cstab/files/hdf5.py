@@ -113,6 +113,8 @@ def write_robot(f, t):
     f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
     f.attrs["gravity"] = np.asarray(t.gravity_vector, dtype=np.float64)
     f.attrs["dof"] = t.dof
+    if t.eigenvalue_floor is not None:  # [kg·m² or kg] the exact M's derived lambda_min lower bound (forms/definite.py)
+        f.attrs["mass_matrix_floor"] = float(t.eigenvalue_floor)
     j = group(f, "joints")
     dataset(j, "name", t.joint_names, "str")
     dataset(j, "type", [x.type for x in t.joints], "str")
@@ -292,6 +294,8 @@ def _read(f, path: Path) -> Form:
     form = READERS[kind](f, path, common)
     if "frames" in f:  # a file written before frames has none: form.kinematics stays None
         form.kinematics = _FRAMES[0][1](f["frames"], path, joints)
+    if "mass_matrix_floor" in f.attrs:
+        form.eigenvalue_floor = float(f.attrs["mass_matrix_floor"])
     if "payload_basis" in f:
         from ..forms.payload import BASIS, PayloadBasis
 

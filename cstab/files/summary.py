@@ -17,7 +17,7 @@ from ..forms import parts as registry
 from ..forms.base import Form
 from ..model.coefficients import memo_entries_per_node
 from ..reduce.economies import DERIVED, is_exact
-from ..units import upward
+from ..units import downward, upward
 
 
 def summary(form: Form) -> dict:
@@ -35,6 +35,10 @@ def summary(form: Form) -> dict:
         out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()
                                                if part in b}
                                         for part in registry.names() if any(part in b for b in bounds.values())}
+    floors = {mode: form.mass_matrix_eigenvalue_bound(mode) for mode in form.modes if bounds.get(mode) is not None}
+    floors = {mode: b for mode, b in floors.items() if b is not None}
+    if floors:  # [kg·m² or kg] derived lower bound of lambda_min(M_form(q)) over the ranges, per mode
+        out["mass_matrix_eigenvalue_bound"] = floors
     try:
         out["operations_parts"] = {part: operation_count(form, part, interp=form.modes[0], real="float")
                                    for part in registry.names()}
@@ -269,6 +273,15 @@ def _part_lines(form: Form, s: dict) -> list[str]:
         bound = (f"{upward(max(bounds[part][mode]))} [{registry.part(part).unit}]"
                  if bounds and mode in bounds.get(part, {}) else "not bounded")
         lines.append(f"  {part:<16} {count:>7,}   {bound}")
+    floors = s.get("mass_matrix_eigenvalue_bound")
+    if floors:
+        lines.append("definite the mass matrix's smallest eigenvalue over the ranges is at least (derived: the exact M's "
+                     "bound less the")
+        lines.append("         largest row bound, Weyl): " + ", ".join(
+            f"{downward(b)} ({m}{'' if b > 0 else ': not proven positive definite'})" for m, b in floors.items())
+            + " [kg·m² or kg]")
+    else:
+        lines.append("definite the mass matrix's positive definiteness is checked at samples only (no derived bound)")
     return lines
 
 

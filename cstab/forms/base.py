@@ -73,6 +73,7 @@ class Form(HasJoints, ABC):
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
     kinematics = None  # the frames' kinematics (computed/kinematics: Kinematics, set after building), or None
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
+    eigenvalue_floor = None  # derived lower bound of lambda_min of the exact M over the ranges [kg·m² or kg] (definite.py)
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
 
     provenance: Provenance
@@ -429,6 +430,15 @@ class Form(HasJoints, ABC):
             magnitudes = {d: m + bounds[d] for d, m in magnitudes.items()}
             bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit)
         return bounds
+
+    def mass_matrix_eigenvalue_bound(self, mode: str | None = None) -> float | None:
+        """Derived lower bound of lambda_min(M_form(q)) over the ranges in `mode` [kg·m² or kg]: the exact
+        M's (`eigenvalue_floor`) less the form's largest mass-matrix row bound (Weyl, definite.py);
+        None without either."""
+        from .definite import form_floor
+
+        parts = self.certified_parts(mode)
+        return form_floor(self.eigenvalue_floor, None if parts is None else parts["mass_matrix"])
 
     def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
         """(K,) derived bound of |error| of each coefficient over the ranges (canonical order), all

@@ -37,7 +37,8 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
                 definite: bool = True) -> None:
     """Each part of the dynamics (gravity, mass matrix, Coriolis vector and matrix) against rnea's
     exact coefficients at `samples` seeded states, within the part's derived bound
-    (Form.certified_parts), and (`definite`) the mass matrix positive definite there; a miss
+    (Form.certified_parts), and (`definite`) the mass matrix positive definite there, no eigenvalue
+    below its derived lower bound (Form.mass_matrix_eigenvalue_bound, the promise: the samples test it); a miss
     raises an internal error naming the part and the joint. Nothing to check without a derived
     bound. Grids prove their mass matrix positive definite at every node instead (a cubic
     interpolant, whose weights can be negative, need not stay so between nodes)."""
@@ -62,6 +63,10 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
             raise RefutedBound(f"the {what}'s {part} misses row {p.row_names(robot.joints)[worst]} by "
                                f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
     smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode, native=False)).min(axis=1) if definite else np.ones(1)
+    floor = form.mass_matrix_eigenvalue_bound(mode) if definite else None
+    if floor is not None and smallest.min() < floor - SLACK * np.abs(smallest).max():  # the derived bound, refuted
+        raise RefutedBound(f"the {what}'s mass matrix has an eigenvalue {smallest.min():.6g} at a seeded state, "
+                           f"below its derived lower bound {floor:.6g}")
     if np.any(smallest <= 0):
         raise IndefiniteAtSample(f"the {what}'s mass matrix is not positive definite at a seeded state "
                                    f"(smallest eigenvalue {smallest.min():.3g})", float(smallest.min()))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import RefutedBound
+from ...errors import IndefiniteAtSample, IndefiniteMassMatrix, RefutedBound
 from ...model.memo import once
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
@@ -25,6 +25,7 @@ from ...reduce.stages import say_done, stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import EXACT, Target
 from ..base import Provenance
+from ..definite import robot_floor
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
@@ -323,15 +324,16 @@ def compile_computation(robot: Robot, max_error: Target = EXACT, samples: int = 
         try:
             with stage(f"{robot.name}: computed form", len(CONVENTIONS) * len(PARAMETER_SHARES)):
                 form = _compile(robot, max_error, samples, seed, values, parameters)
-        except RefutedBound as error:
+        except RefutedBound as error:  # IndefiniteAtSample among them
             if k == len(attempts) - 1:
                 raise
             refuted = error
             continue
         if k:
             what = "with no value of the program replaced" if parameters else "with nothing pruned"
-            form.notes = [f"the build's check against rnea refuted a pruning bound ({refuted.detail}); "
-                          f"built {what} instead: {form.program.size:,} operations"]
+            why = (f"the build's check against rnea refuted a pruning bound ({refuted.detail})"
+                   if isinstance(refuted, RefutedBound) else str(refuted))
+            form.notes = [f"{why}; built {what} instead: {form.program.size:,} operations"]
         return form
     raise AssertionError("unreachable")
 
@@ -385,6 +387,15 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
         payload=robot.payload, loaded=loaded,
         loaded_rounding=loaded_rounding(robot, loaded, chosen, regrouped, held),
     )
+    form.eigenvalue_floor, tight = robot_floor(robot, dyn) if form.parts else (None, False)
+    smallest = form.mass_matrix_eigenvalue_bound("double")
+    if tight and smallest is not None and smallest <= 0:  # the derived promise fails: pruning less repairs it, or refused
+        text = (f"the computed form's mass matrix is not proven positive definite: its derived smallest eigenvalue "
+                f"bound is {smallest:.3g} kg·m² (the exact M's {form.eigenvalue_floor:.3g} less its mass-matrix row "
+                "bound)")
+        if not (values or parameters):
+            raise IndefiniteMassMatrix(text + " with nothing pruned")
+        raise IndefiniteAtSample(text, smallest)
     with stage(f"{robot.name}: computed form checked against rnea"):
         form.measured = check_against_rnea(form, dyn, robot, form.certified_error("double"),
                                            {"samples": seed, "held_out": seed + 1}, samples, what="computed form")

@@ -26,6 +26,7 @@ from ...reduce.step import reduce_robot
 from ...reduce.target import Target
 from ...units import human_size
 from ..base import Provenance
+from ..definite import robot_floor
 from ..payload import BASIS
 from ..verify import check_against_rnea, check_parts
 from .axes import uniform
@@ -167,6 +168,7 @@ def build(
         tolerance_spec=str(tolerance),
     )
     table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
+    table.eigenvalue_floor = robot_floor(robot, dyn)[0] if definite and table.certified else None
     table.measured = check_certified(table, dyn, robot)
     for mode in table.coefficient_bounds:  # M is positive definite at every node (indefinite_node) already
         check_parts(table, dyn, robot, 200, 2, mode, what=f"{mode} table", definite=False)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...errors import IndefiniteAtSample, ModelError, OutmatchedError, UnmetTarget
+from ...errors import IndefiniteAtSample, IndefiniteMassMatrix, ModelError, OutmatchedError, UnmetTarget
 from ...model.coefficients import CoefficientSet, I
 from ...model.expansion import EXACT, MAX_NODES, exact_fit, multi_indices
 from ...model.robots import Robot
@@ -16,6 +16,7 @@ from ...reduce.stages import stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import Target
 from ..base import Provenance
+from ..definite import robot_floor
 from ..verify import check_against_rnea, check_parts
 from .plan import Plan
 from .storage import STORAGE, STORAGE_BYTES, quantize
@@ -82,7 +83,9 @@ def compile_plan(
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
     diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
 
-    def pruned(protect: np.ndarray) -> Plan:
+    floor, tight = robot_floor(robot, dyn) if definite else (None, False)  # [kg·m² or kg] the exact M's (definite.py)
+
+    def pruned(protect: np.ndarray, last: bool = False) -> Plan:
         """The exact expansion pruned within the budget, `protect`ed terms kept, stored and checked
         (IndefiniteAtSample where its mass matrix is not positive definite at a seeded state)."""
         keep = _prune(bound, PRUNE_SHARE * left, protect=protect)  # I_ii's constant term stays
@@ -114,6 +117,14 @@ def compile_plan(
             raise UnmetTarget(f" {max_error}: the plan's bound reaches {derived[worst]:.3g} on "
                               f"{robot.joints[worst].name} (pruning, storage and the dropped joints), over the target "
                               f"{target[worst]:.3g}; raise --max-error", "max_error", max_error, option="--max-error")
+        plan.eigenvalue_floor = floor
+        smallest = plan.mass_matrix_eigenvalue_bound()
+        if tight and smallest is not None and smallest <= 0:  # the derived promise fails: keep more of M, or refuse
+            text = (f"the plan's mass matrix is not proven positive definite: its derived smallest eigenvalue bound "
+                    f"is {smallest:.3g} kg·m² (the exact M's {floor:.3g} less its mass-matrix row bound)")
+            if last:
+                raise IndefiniteMassMatrix(text + " even with every inertia term kept; lower --max-error")
+            raise IndefiniteAtSample(text, smallest)
         plan.measured = check_against_rnea(plan, dyn, robot, derived, {"samples": seed, "held_out": seed + 1}, samples,
                                            what="plan")  # its own bound, which the target holds
         check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
@@ -122,9 +133,10 @@ def compile_plan(
     try:
         return pruned(diagonal)
     except IndefiniteAtSample:  # huge velocity limits make inertia terms small beside the target, and pruning
-        pass                       # them can leave M indefinite: keep every inertia term, as grids do
-    plan = pruned(diagonal | (CoefficientSet(robot.dof).ids[cols, 0] == I))
-    plan.notes = ("pruning the mass matrix's terms left it indefinite at a seeded state: every inertia term is kept",)
+        pass                       # them can leave M indefinite (or unproven): keep every inertia term, as grids do
+    plan = pruned(diagonal | (CoefficientSet(robot.dof).ids[cols, 0] == I), last=True)
+    plan.notes = (("pruning the mass matrix's terms left it indefinite at a seeded state or its derived eigenvalue "
+                   "bound not positive: every inertia term is kept"),)
     return plan
 
 

@@ -1,0 +1,126 @@
+"""The mass matrix's derived lower eigenvalue bound (forms/definite.py) against Pinocchio's crba."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import jsonschema
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import robot
+from random_robots import is_tree, random_urdf_file
+from scipy.optimize import minimize
+
+from cstab.errors import IndefiniteMassMatrix
+from cstab.files.summary import summary
+from cstab.forms import definite
+from cstab.forms.plan import compile as plan_compile
+from cstab.model.dynamics import Dynamics
+from cstab.model.robots import load_robot
+from cstab.reduce.target import Target
+from cstab.resources import data_dir
+
+ARMS = ["ur5", "panda", "kinova", "z1", "xarm7"]
+
+
+def crba_smallest(r, q: np.ndarray) -> np.ndarray:
+    """(N,) the smallest eigenvalue of Pinocchio's crba at joint values q (N, n) [kg·m² or kg]."""
+    model, data = r.model, r.model.createData()
+    out = []
+    for row in q:
+        x = pin.neutral(model)
+        for jid in range(1, model.njoints):
+            joint, value = model.joints[jid], row[jid - 1]
+            x[joint.idx_q : joint.idx_q + joint.nq] = [np.cos(value), np.sin(value)] if joint.nq == 2 else [value]
+        m = pin.crba(model, data, x)
+        out.append(np.linalg.eigvalsh(np.triu(m) + np.triu(m, 1).T).min())
+    return np.array(out)
+
+
+def seeded_and_corners(r, count: int, seed: int) -> np.ndarray:
+    """`count` seeded joint values in the ranges and every corner of the box (up to 64 of them)."""
+    lower = np.array([j.lower for j in r.joints])
+    upper = np.array([j.upper for j in r.joints])
+    q = np.random.default_rng(seed).uniform(lower, upper, (count, r.dof))
+    corners = np.array(list(itertools.product(*zip(lower, upper))))[:64]
+    return np.vstack([q, corners])
+
+
+def locally_minimised(r, q: np.ndarray) -> float:
+    """The smallest eigenvalue of crba a local minimiser (Nelder-Mead, in the ranges) reaches from the
+    lowest of the states q (N, n) [kg·m² or kg]."""
+    lower = np.array([j.lower for j in r.joints])
+    upper = np.array([j.upper for j in r.joints])
+    start = q[np.argmin(crba_smallest(r, q))]
+    found = minimize(lambda x: crba_smallest(r, np.clip(x, lower, upper)[None, :])[0], start, method="Nelder-Mead",
+                     options={"maxfev": 400, "xatol": 1e-6, "fatol": 1e-12})
+    return min(float(found.fun), float(crba_smallest(r, start[None, :])[0]))
+
+
+def random_robot(directory):
+    """tests/random_robots.py's chain of seed 11 with all but its first three joints locked (a search of seconds)."""
+    path = random_urdf_file(11, directory)
+    names = load_robot(path).joint_names
+    return load_robot(path, lock=tuple(f"{n}=0.3" for n in names[3:]))
+
+
+@pytest.mark.parametrize("name", ["rod3", "double_pendulum", "random"])
+def test_the_derived_eigenvalue_bound_is_positive_and_below_every_sampled_eigenvalue_of_crba(name, tmp_path):
+    r = random_robot(tmp_path) if name == "random" else robot(name)
+    found = definite.exact_floor(r, Dynamics(r, threads=1))
+    q = seeded_and_corners(r, 2000, 5)
+    assert found is not None and 0 < found.bound <= crba_smallest(r, q).min()
+    assert found.bound <= found.sampled and found.bound <= locally_minimised(r, q)
+
+
+def test_the_eigenvalue_bound_of_a_budget_cut_search_is_still_below_crba_on_ur5():
+    r = robot("ur5")
+    found = definite.exact_floor(r, Dynamics(r, threads=1), max_cells=2000, max_seconds=2.0)
+    assert found is not None and found.bound <= crba_smallest(r, seeded_and_corners(r, 300, 6)).min()
+
+
+def test_a_plan_whose_eigenvalue_bound_is_not_positive_is_refused_with_the_figure(monkeypatch):
+    monkeypatch.setattr(plan_compile, "robot_floor", lambda r, dyn: (1e-12, True))  # an exact M barely positive definite, tightly
+    with pytest.raises(IndefiniteMassMatrix, match=r"smallest eigenvalue bound is -?\d"):
+        plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+
+
+def test_inspect_json_has_the_mass_matrix_eigenvalue_bound_and_is_schema_valid():
+    plan = plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+    s = json.loads(json.dumps(summary(plan)))
+    jsonschema.validate(s, json.loads((data_dir("schemas") / "inspect.schema.json").read_text()))
+    bound = s["mass_matrix_eigenvalue_bound"]["exact"]
+    assert 0 < bound <= crba_smallest(robot("rod3"), seeded_and_corners(robot("rod3"), 500, 7)).min()
+
+
+@pytest.mark.parametrize("name", ARMS + ["random0", "random1", "random3", "random4"])
+def test_the_chain_bound_is_positive_and_below_every_seeded_corner_and_locally_minimised_eigenvalue_of_crba(
+        name, tmp_path):
+    r = load_robot(random_urdf_file(int(name[6:]), tmp_path)) if name.startswith("random") else robot(name)
+    bound = definite.chain_floor(r)
+    q = seeded_and_corners(r, 400, 8)
+    assert bound is not None and 0 < bound <= crba_smallest(r, q).min()
+    assert bound <= locally_minimised(r, q)
+
+
+def test_a_tree_has_no_chain_bound(tmp_path):
+    seed = 2
+    assert is_tree(seed)
+    assert definite.chain_floor(load_robot(random_urdf_file(seed, tmp_path))) is None
+
+
+def test_an_arm_whose_mass_matrix_depends_on_five_joints_gets_the_chain_bound_without_a_search(monkeypatch):
+    r = robot("ur5")
+    monkeypatch.setattr(definite, "_FOUND", {})
+    monkeypatch.setattr(definite, "exact_floor", lambda *a, **k: pytest.fail("searched"))
+    bound, tight = definite.robot_floor(r, Dynamics(r, threads=1))
+    assert bound == definite.chain_floor(r) and bound > 0 and not tight
+
+
+def test_a_form_bound_is_the_exact_bound_less_its_largest_mass_matrix_row_rounded_down():
+    rows = np.array([0.25, 0.5, 0.125])
+    value = definite.form_floor(1.0, rows)
+    assert value < 0.5 and value > 0.5 - 1e-14
+    assert definite.form_floor(None, rows) is None and definite.form_floor(1.0, None) is None
