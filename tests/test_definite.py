@@ -77,7 +77,7 @@ def test_the_derived_eigenvalue_bound_is_positive_and_below_every_sampled_eigenv
 
 def test_the_eigenvalue_bound_of_a_budget_cut_search_is_still_below_crba_on_ur5():
     r = robot("ur5")
-    found = definite.exact_floor(r, Dynamics(r, threads=1), max_cells=2000, max_seconds=2.0)
+    found = definite.exact_floor(r, Dynamics(r, threads=1), max_cells=1000, max_seconds=1.0)
     assert found is not None and found.bound <= crba_smallest(r, seeded_and_corners(r, 300, 6)).min()
 
 
@@ -124,3 +124,19 @@ def test_a_form_bound_is_the_exact_bound_less_its_largest_mass_matrix_row_rounde
     value = definite.form_floor(1.0, rows)
     assert value < 0.5 and value > 0.5 - 1e-14
     assert definite.form_floor(None, rows) is None and definite.form_floor(1.0, None) is None
+
+
+@pytest.mark.parametrize("name", ["rod3", "random"])
+@pytest.mark.parametrize("certificate", ["first_order", "second_order_cells"])
+def test_each_cell_certificate_is_below_crba_at_states_inside_its_cell(name, certificate, tmp_path):
+    r = random_robot(tmp_path) if name == "random" else robot(name)
+    model, chosen = definite.search_model(r, Dynamics(r, threads=1))
+    rng = np.random.default_rng(9)
+    q = seeded_and_corners(r, 300, 10)
+    inside = np.array([[sum(row[j] for j in b.joints) for b in chosen] for row in q])  # each state's axis values
+    for width in (0.02, 0.1, 0.3):
+        halves = np.full_like(inside, width)
+        centres = inside + rng.uniform(-1, 1, inside.shape) * halves  # a cell holding the state, off its centre
+        bound, _, _ = getattr(model, certificate)(centres, halves)
+        assert np.all(bound <= crba_smallest(r, q)), (width, float(np.max(bound - crba_smallest(r, q))))
+    assert np.any(bound > 0)

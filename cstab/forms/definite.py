@@ -26,6 +26,14 @@ nearly tight. The first-order term is the signed derivative in the eigenbasis, s
 of lambda_min the bound converges quadratically as cells shrink (the eigenvector's own change
 enters only through the couplings to the other eigenvalues).
 
+A second certificate per cell keeps the second-order terms signed: M(q) = M(c) + sum_k G_k d_k +
+sum_{k<=l} Q_kl d_k d_l + R, each factor of a term expanded to its second order at c with a
+third-order remainder (the third derivative bounded by derivative_factor); Z takes off
+h_k h_l |V^T Q_kl V| for k < l and h_k^2 |V^T Q_kk V| off the diagonal, but on the diagonal only
+what is negative (d_k^2 >= 0). A cell's bound is the larger of the two (at UR5's minimiser,
+half-widths 0.2 rad: 0.015784 against the first-order 0.015274 of lambda_min 0.015825; rod3's
+search stops after 879 cells, not 1,367, each cell some 2.4 times the first certificate's work).
+
 Rounding outward: every floating-point value the bound is formed from is taken off by a bound of
 its rounding error (gamma_m = m u / (1 - m u) of the magnitudes it sums, u = 2^-53, with m the
 number of terms and a factor 2 to spare), and the bound lowered by a further 64 n u of Z's
@@ -84,27 +92,11 @@ class Floor:
 def exact_floor(robot, dyn, max_cells: int = MAX_CELLS, max_seconds: float = MAX_SECONDS) -> Floor | None:
     """The Floor of `robot`'s exact mass matrix over its joint ranges (dyn: its model.dynamics.Dynamics),
     or None where its coefficients have no exact expansion (model.expansion)."""
-    found = expansion(robot, dyn)
+    found = search_model(robot, dyn)
     if found is None:
         return None
+    model, chosen = found
     start = time.perf_counter()
-    bases, alpha, coef, zeroed = found
-    n = robot.dof
-    ids = CoefficientSet(n).ids
-    columns = np.flatnonzero(ids[:, 0] == I)
-    rows_i, rows_j = ids[columns, 1], ids[columns, 2]
-    A = coef[:, columns]  # (T, E) the exact expansion of each I_ij
-    magnitude = np.abs(A)
-    constant = ~alpha.any(axis=1) if len(alpha) else np.zeros(0, bool)
-    diagonal = rows_i == rows_j
-    scale = float(np.abs(A[constant][:, diagonal]).sum(axis=0).min()) if constant.any() else 0.0
-    used = [a for a in range(len(bases)) if magnitude[alpha[:, a] != 0].sum() > IGNORED * max(scale, 1e-300)]
-    rest = np.ones(len(alpha), bool) if not len(alpha) else ~alpha[:, [a for a in range(len(bases)) if a not in used]].any(axis=1)
-    residual = magnitude[~rest].sum(axis=0) + np.abs(zeroed[columns])  # (E,) what is not branched on
-    keep = rest & magnitude.any(axis=1)
-    A, magnitude, alpha = A[keep], magnitude[keep], alpha[keep][:, used]
-    chosen = [bases[a] for a in used]
-    model = _Model(chosen, alpha, A, magnitude, residual, n, rows_i, rows_j)
     lower, upper = _box(robot, chosen)
     d = len(chosen)
     centres = ((lower + upper) / 2)[None, :]
@@ -133,6 +125,32 @@ def exact_floor(robot, dyn, max_cells: int = MAX_CELLS, max_seconds: float = MAX
     low = float(bound.min())
     converged = bool(low >= ((1 - TIGHTNESS) * best if best > 0 else best))
     return Floor(low, best, evaluated, tuple(sorted({j for b in chosen for j in b.joints})), converged, time.perf_counter() - start)
+
+
+def search_model(robot, dyn):
+    """(the cells' model, the bases it branches on) of `robot`'s exact M, or None where there is no
+    exact expansion: a term on a joint M barely depends on goes to the constant radius r_ij."""
+    found = expansion(robot, dyn)
+    if found is None:
+        return None
+    bases, alpha, coef, zeroed = found
+    n = robot.dof
+    ids = CoefficientSet(n).ids
+    columns = np.flatnonzero(ids[:, 0] == I)
+    rows_i, rows_j = ids[columns, 1], ids[columns, 2]
+    A = coef[:, columns]  # (T, E) the exact expansion of each I_ij
+    magnitude = np.abs(A)
+    constant = ~alpha.any(axis=1) if len(alpha) else np.zeros(0, bool)
+    diagonal = rows_i == rows_j
+    scale = float(np.abs(A[constant][:, diagonal]).sum(axis=0).min()) if constant.any() else 0.0
+    used = [a for a in range(len(bases)) if magnitude[alpha[:, a] != 0].sum() > IGNORED * max(scale, 1e-300)]
+    rest = np.ones(len(alpha), bool) if not len(alpha) else ~alpha[:, [a for a in range(len(bases)) if a not in used]].any(axis=1)
+    residual = magnitude[~rest].sum(axis=0) + np.abs(zeroed[columns])  # (E,) what is not branched on
+    keep = rest & magnitude.any(axis=1)
+    A, magnitude, alpha = A[keep], magnitude[keep], alpha[keep][:, used]
+    chosen = [bases[a] for a in used]
+    model = _Model(chosen, alpha, A, magnitude, residual, n, rows_i, rows_j)
+    return model, chosen
 
 
 def expansion(robot, dyn):
@@ -172,8 +190,9 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     The search is left out where M depends on more than SEARCHED_JOINTS joints: on UR5 (5) a cell at
     the minimiser needs half-widths near 0.1 rad before its bound is positive (0.01580 kg·m² there of
     lambda_min's 0.015825; -0.21 at 0.3 rad, the pan entry's second-order remainder alone 0.43), some
-    10^6 to 10^7 cells over its five full turns, and 3 s of search end at -0.57 kg·m² (60,415 cells):
-    the chain's bound, instant and positive but far looser, is the one such a robot has."""
+    10^6 to 10^7 cells over its five full turns: 3 s of search end at -2.12 kg·m² (8,191 cells), 20 s
+    at -0.376 (57,855; the first-order certificate alone, -0.57 after 60,415 cells in 3 s). The
+    chain's bound, instant and positive but far looser, is the one such a robot has."""
     if robot.payload is not None:  # its point forms' mass matrices are semi-definite: the loaded one is not bounded here
         return None, False
     model = robot.model
@@ -304,6 +323,7 @@ class _Model:
                 factor = second[k] if k == m else first[k] * first[m]
                 curvature[k, m] = factor @ magnitude
         self.curvature, self.second, self.magnitude = curvature, second, magnitude
+        self.third = [derivative_factor(b, 3)[alpha[:, k]] for k, b in enumerate(bases)]
         self.gamma = 2 * (terms + 2 * d + 8) * UNIT  # the sums over terms, each a product of d basis values
         self.value_error = self.gamma * magnitude.sum(axis=0)  # (E,)
         self.slope_error = np.array([self.gamma * (f @ magnitude) for f in first]).reshape(d, A.shape[1])  # (d, E)
@@ -339,7 +359,7 @@ class _Model:
         beyond = np.maximum(whole - np.abs(before[-1]) - linear, 0.0) + 4 * (d + 2) * UNIT * whole
         return before[-1] @ self.A, np.array(grads).reshape(d, N, self.A.shape[1]), beyond @ self.magnitude
 
-    def cells(self, c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def first_order(self, c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(bound (N,), eigenvalue at the centre (N,), split score (N, d)) of cells c +- h (N, d)."""
         n, d = self.n, len(self.bases)
         values, grads, beyond = self.evaluate(c, h)
@@ -370,6 +390,124 @@ class _Model:
         bound, w = _collatz_wielandt(z)
         # how much each joint's share lowers lambda_min(Z), to first order: w^T P_k w, w its lowest eigenvector
         score = np.stack([np.einsum("Ni,Nij,Nj->N", w, p, w) for p in parts] or [np.zeros(len(c))], axis=1)[:, :d]
+        defect = np.abs(T(V) @ V - np.eye(n)).sum(axis=2).max(axis=1) + gamma * (T(absV) @ absV).sum(axis=2).max(axis=1)
+        bound = np.where(bound >= 0, bound / (1 + defect), bound / np.maximum(1 - defect, 1e-300))
+        bound = np.where(defect < 0.5, bound, -np.inf)
+        return bound, eigenvalues[:, 0], score
+
+    def _second_derivatives(self, basis, x):
+        """(N, size) d^2 phi_k / dq^2 at positions x (N,): -k^2 cos kx, -k^2 sin kx; for a Chebyshev
+        basis T_k'' = k ((k+1) T_k - U_k) / (u^2 - 1), taken from its derivative's recurrence."""
+        if basis.kind == "trig":
+            cols = [np.zeros_like(x)]
+            for k in range(1, basis.degree + 1):
+                cols += [-k * k * np.cos(k * x), -k * k * np.sin(k * x)]
+            return np.stack(cols, axis=1)
+        scale = 2.0 / (basis.upper - basis.lower)
+        u = np.clip((2 * x - basis.lower - basis.upper) / (basis.upper - basis.lower), -1.0, 1.0)
+        t = [np.ones_like(u), u]  # T_k
+        d1 = [np.zeros_like(u), np.ones_like(u)]  # T_k'
+        d2 = [np.zeros_like(u), np.zeros_like(u)]  # T_k''
+        for _ in range(2, basis.size):  # T_{k+1} = 2u T_k - T_{k-1}, differentiated twice
+            t.append(2 * u * t[-1] - t[-2])
+            d1.append(2 * t[-2] + 2 * u * d1[-1] - d1[-2])
+            d2.append(4 * d1[-2] + 2 * u * d2[-1] - d2[-2])
+        return np.stack(d2[: basis.size], axis=1) * scale**2
+
+    def second_order(self, c: np.ndarray, h: np.ndarray):
+        """(M (N, E), dM/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at centres c (N, d) of cells of
+        half-widths h: M(c + t) = M(c) + sum_k G_k t_k + sum_{k<=l} Q_kl t_k t_l + R, |R| <= remainder.
+        Each factor phi_k(c_k + t) = a + b t + e t^2 / 2 + r, |r| <= max|phi'''| h^3 / 6; a product's
+        terms beyond the second order are at most prod(|a| + |b| h + |e| h^2 / 2 + rho) less the
+        magnitudes of its terms up to the second (those of the expanded product that are not)."""
+        N, d = len(c), len(self.bases)
+        a = [b.values(c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        s = [_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        e = [self._second_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        T = len(self.A)
+        # prod_{m not in S} a_m for |S| <= 2, by explicit loops over the d <= 7 axes
+        def without(skip):
+            out = np.ones((N, T))
+            for m in range(d):
+                if m not in skip:
+                    out = out * a[m]
+            return out
+        value = without(())
+        grads = np.zeros((d, N, self.A.shape[1]))
+        Q = np.zeros((d, d, N, self.A.shape[1]))
+        kept = np.abs(value)
+        for k in range(d):
+            rest = without((k,))
+            grads[k] = (s[k] * rest) @ self.A
+            kept = kept + np.abs(s[k] * rest) * h[:, k, None]
+            diag = 0.5 * e[k] * rest
+            Q[k, k] = diag @ self.A
+            kept = kept + np.abs(diag) * h[:, k, None] ** 2
+            for m in range(k + 1, d):
+                mixed = s[k] * s[m] * without((k, m))
+                Q[k, m] = mixed @ self.A
+                kept = kept + np.abs(mixed) * (h[:, k] * h[:, m])[:, None]
+        whole = np.ones((N, T))
+        for k in range(d):
+            whole = whole * (np.abs(a[k]) + np.abs(s[k]) * h[:, k, None] + 0.5 * np.abs(e[k]) * h[:, k, None] ** 2
+                             + self.third[k] * h[:, k, None] ** 3 / 6)
+        beyond = np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole
+        return value @ self.A, grads, Q, beyond @ self.magnitude
+
+    def cells(self, c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(bound (N,), eigenvalue at the centre (N,), split score (N, d)) of cells c +- h (N, d): the
+        larger of the first-order certificate's bound (first_order) and the second-order one's."""
+        bound, eigenvalue, score = self.first_order(c, h)
+        if len(self.bases):
+            second, _, score2 = self.second_order_cells(c, h)
+            better = second > bound
+            bound = np.where(better, second, bound)
+            score = np.where(better[:, None], score2, score)
+        return bound, eigenvalue, score
+
+    def second_order_cells(self, c: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The second-order certificate: as first_order's, with the signed second-order terms in M(c)'s
+        eigenbasis (a square t_k^2 >= 0 takes off a diagonal entry only where it is negative) and a
+        third-order remainder."""
+        n, d = self.n, len(self.bases)
+        values, grads, Q, remainder = self.second_order(c, h)
+        m = self._matrix(values)
+        eigenvalues, V = np.linalg.eigh(m)
+        absV = np.abs(V)
+        gamma = 2 * (2 * n + 4) * UNIT
+        T = lambda a: np.swapaxes(a, -1, -2)
+        spread = lambda a: T(absV) @ a @ absV
+        g = T(V) @ m @ V
+        err_g = gamma * spread(np.abs(m)) + spread(self._matrix(np.broadcast_to(self.value_error, values.shape)))
+        hh = np.einsum("Nk,Nl->Nkl", h, h)
+        rounding = h @ self.slope_error + np.einsum("klE,Nkl->NE", self.curvature, hh) * self.gamma
+        z = -spread(self._matrix(remainder + self.residual + rounding)) - err_g
+        diag = np.arange(n)
+        parts = [np.zeros_like(z) for _ in range(d)]
+        for k in range(d):
+            gk = self._matrix(grads[k])
+            first = np.abs(T(V) @ gk @ V) + gamma * spread(np.abs(gk))
+            z -= h[:, k, None, None] * first
+            parts[k] += h[:, k, None, None] * first
+            for l in range(k, d):
+                qk = self._matrix(Q[k, l])
+                p = T(V) @ qk @ V
+                slack = gamma * spread(np.abs(qk))
+                if l == k:  # t_k^2 in [0, h_k^2]: a diagonal entry's term only lowers where it is negative
+                    off = np.abs(p)
+                    off[:, diag, diag] = -np.minimum(p[:, diag, diag], 0.0)
+                    take = hh[:, k, k, None, None] * (off + slack)
+                else:
+                    take = hh[:, k, l, None, None] * (np.abs(p) + slack)
+                z -= take
+                parts[k] += 0.5 * take
+                parts[l] += 0.5 * take
+        off = np.abs(g)
+        off[:, diag, diag] = 0.0
+        z -= off
+        z[:, diag, diag] += g[:, diag, diag]
+        bound, w = _collatz_wielandt(z)
+        score = np.stack([np.einsum("Ni,Nij,Nj->N", w, p, w) for p in parts], axis=1)
         defect = np.abs(T(V) @ V - np.eye(n)).sum(axis=2).max(axis=1) + gamma * (T(absV) @ absV).sum(axis=2).max(axis=1)
         bound = np.where(bound >= 0, bound / (1 + defect), bound / np.maximum(1 - defect, 1e-300))
         bound = np.where(defect < 0.5, bound, -np.inf)
