@@ -239,7 +239,9 @@ def chain_floor(robot) -> float | None:
     axes = [np.asarray(pin.getJointJacobian(model, data, i, pin.LOCAL)).reshape(6, n)[:, model.joints[i].idx_v]
             for i in range(1, n + 1)]  # each joint's axis in its own frame (a 1-joint Jacobian comes as a vector)
     links = [model.inertias[i] for i in range(1, n + 1)]
-    delta = np.array([a @ link.matrix() @ a for a, link in zip(axes, links)]) * (1 - 2.0**-40)
+    # S^T I S less a bound of its rounding: 36 products of the 6 x 6 spatial inertia, which may cancel
+    delta = np.array([a @ link.matrix() @ a - 64 * UNIT * (np.abs(a) @ np.abs(link.matrix()) @ np.abs(a))
+                      for a, link in zip(axes, links)]) * (1 - 2.0**-40)
     prismatic = [not np.any(a[3:]) for a in axes]
     travel = [max(abs(j.lower), abs(j.upper)) if p else 0.0 for j, p in zip(robot.joints, prismatic)]
     if np.any(~(delta > 0)) or not np.all(np.isfinite(travel)):
