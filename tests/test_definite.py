@@ -9,7 +9,7 @@ import jsonschema
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import robot
+from conftest import robot, table
 from random_robots import is_tree, random_urdf_file
 from scipy.optimize import minimize
 
@@ -140,3 +140,24 @@ def test_each_cell_certificate_is_below_crba_at_states_inside_its_cell(name, cer
         bound, _, _ = getattr(model, certificate)(centres, halves)
         assert np.all(bound <= crba_smallest(r, q)), (width, float(np.max(bound - crba_smallest(r, q))))
     assert np.any(bound > 0)
+
+
+@pytest.mark.parametrize("name", ["rod3", "double_pendulum"])
+def test_a_grid_bound_in_nearest_and_linear_is_its_least_node_and_below_every_sampled_eigenvalue(name):
+    t = table(name)
+    q = seeded_and_corners(robot(name), 400, 12)
+    assert t.node_floor is not None and t.node_floor > 0
+    for mode in ("nearest", "linear"):
+        bound = t.mass_matrix_eigenvalue_bound(mode)
+        assert bound >= t.node_floor > 0
+        assert bound <= np.linalg.eigvalsh(t.mass_matrix(q, mode, native=False)).min()
+        assert bound <= locally_minimised_form(t, mode, q)
+    assert t.mass_matrix_eigenvalue_bound("cubic") < t.node_floor  # no convex mix: the exact M's, by Weyl
+
+
+def locally_minimised_form(form, mode: str, q: np.ndarray) -> float:
+    """The smallest eigenvalue of the form's own M that a local minimiser reaches from the lowest of q."""
+    smallest = lambda x: float(np.linalg.eigvalsh(form.mass_matrix(x[None, :], mode, native=False)).min())
+    start = q[np.argmin([smallest(x) for x in q])]
+    found = minimize(smallest, start, method="Nelder-Mead", options={"maxfev": 300})
+    return min(float(found.fun), smallest(start))

@@ -243,7 +243,7 @@ def signature(p: str, part: str, end: str) -> str:
     return "\n".join(lines + [line])
 
 
-def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[str]:
+def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts, interp: str | None = None) -> list[str]:
     """The header comment's rows of each part's certified bound (the torque's has its own rows)."""
     parts = [name for name in registry.names() if name in parts and name != "torque"]
     if not parts:
@@ -255,12 +255,12 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts) -> list[s
         rows.append(f"  {name} [{registry.part(name).unit}]:")
         rows.append("    " + (row_text(form, name, bounds[name]) if name in bounds else "not bounded"))
     if "mass_matrix" in parts:
-        from ..forms.definite import form_floor
-
-        floor = form_floor(form.eigenvalue_floor, bounds["mass_matrix"])
+        floor = form.mass_matrix_eigenvalue_bound(interp, rows=bounds["mass_matrix"])
+        how = ("the least grid node's, or the exact M's bound less the largest row's" if interp in form.convex_modes
+               and form.node_floor is not None else "the exact M's bound less the largest row's")
         rows.append("  mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: "
                     + ("not bounded (checked at samples only)" if floor is None else
-                       f">= {downward(floor)} (derived: the exact M's bound less the largest row's)"
+                       f">= {downward(floor)} (derived: {how})"
                        + ("; not proven positive definite" if floor <= 0 else "")))
     return rows
 
@@ -296,7 +296,7 @@ def skeleton(form: Form, name: str, real: str, filename: str | None, *, title: s
     wrap = wrap_helper(form, p, P, real, every=framed)
     frames = _FRAMES[0](form, p, P, real, parts, bool(wrap), f"void {p}_sincos(" in grid, fracs) if framed else None
     bodies, part_bounds = derived_parts(form, p, real, interp, bodies, part_bounds, parts)
-    about = about + part_rows(form, part_bounds, bodies) + (frames.rows if frames else [])
+    about = about + part_rows(form, part_bounds, bodies, interp) + (frames.rows if frames else [])
     friction = form.provenance.friction
     bodies = dict(bodies)
     if friction is not None:

@@ -115,6 +115,8 @@ def write_robot(f, t):
     f.attrs["dof"] = t.dof
     if t.eigenvalue_floor is not None:  # [kg·m² or kg] the exact M's derived lambda_min lower bound (forms/definite.py)
         f.attrs["mass_matrix_floor"] = float(t.eigenvalue_floor)
+    if t.node_floor is not None:  # [kg·m² or kg] a grid's least node eigenvalue, rounding taken off
+        f.attrs["mass_matrix_node_floor"] = float(t.node_floor)
     j = group(f, "joints")
     dataset(j, "name", t.joint_names, "str")
     dataset(j, "type", [x.type for x in t.joints], "str")
@@ -296,6 +298,8 @@ def _read(f, path: Path) -> Form:
         form.kinematics = _FRAMES[0][1](f["frames"], path, joints)
     if "mass_matrix_floor" in f.attrs:
         form.eigenvalue_floor = float(f.attrs["mass_matrix_floor"])
+    if "mass_matrix_node_floor" in f.attrs:
+        form.node_floor = float(f.attrs["mass_matrix_node_floor"])
     if "payload_basis" in f:
         from ..forms.payload import BASIS, PayloadBasis
 

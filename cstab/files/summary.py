@@ -276,8 +276,8 @@ def _part_lines(form: Form, s: dict) -> list[str]:
     floors = s.get("mass_matrix_eigenvalue_bound")
     if floors:
         lines.append("definite the mass matrix's smallest eigenvalue over the ranges is at least (derived: the exact M's "
-                     "bound less the")
-        lines.append("         largest row bound, Weyl): " + ", ".join(
+                     "bound less the largest row")
+        lines.append("         bound, Weyl; a grid's nearest and linear, the least node's where larger): " + ", ".join(
             f"{downward(b)} ({m}{'' if b > 0 else ': not proven positive definite'})" for m, b in floors.items())
             + " [kg·m² or kg]")
     else:

@@ -74,6 +74,8 @@ class Form(HasJoints, ABC):
     kinematics = None  # the frames' kinematics (computed/kinematics: Kinematics, set after building), or None
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
     eigenvalue_floor = None  # derived lower bound of lambda_min of the exact M over the ranges [kg·m² or kg] (definite.py)
+    node_floor = None  # a grid's: derived lower bound of lambda_min of every node's stored M, rounding included [kg·m² or kg]
+    convex_modes: ClassVar[tuple[str, ...]] = ()  # modes whose M mixes node matrices with non-negative weights
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
 
     provenance: Provenance
@@ -431,14 +433,21 @@ class Form(HasJoints, ABC):
             bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit)
         return bounds
 
-    def mass_matrix_eigenvalue_bound(self, mode: str | None = None) -> float | None:
+    def mass_matrix_eigenvalue_bound(self, mode: str | None = None, rows: np.ndarray | None = None) -> float | None:
         """Derived lower bound of lambda_min(M_form(q)) over the ranges in `mode` [kg·m² or kg]: the exact
-        M's (`eigenvalue_floor`) less the form's largest mass-matrix row bound (Weyl, definite.py);
+        M's (`eigenvalue_floor`) less the form's largest mass-matrix row bound (`rows`, by default
+        the mode's certified one: Weyl, definite.py), or in a mode mixing node matrices with
+        non-negative weights the least node's (`node_floor`, lambda_min being concave) where larger;
         None without either."""
         from .definite import form_floor
 
-        parts = self.certified_parts(mode)
-        return form_floor(self.eigenvalue_floor, None if parts is None else parts["mass_matrix"])
+        if rows is None:
+            parts = self.certified_parts(mode)
+            rows = None if parts is None else parts["mass_matrix"]
+        found = [b for b in (form_floor(self.eigenvalue_floor, rows),
+                             self.node_floor if (mode or self.modes[0]) in self.convex_modes else None)
+                 if b is not None]
+        return max(found) if found else None
 
     def coefficient_errors(self, mode: str | None = None) -> np.ndarray | None:
         """(K,) derived bound of |error| of each coefficient over the ranges (canonical order), all

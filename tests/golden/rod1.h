@@ -23,7 +23,7 @@
  *     theta 0
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta 0
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.333 (derived: the exact M's bound less the largest row's)
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.333 (derived: the least grid node's, or the exact M's bound less the largest row's)
  *
  * Use: in exactly one C or C++ file
  *     #define CSTAB_ROD1_IMPLEMENTATION
@@ -38,12 +38,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_27732D13168E)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_E38A79FD70C2)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_27732D13168E 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_E38A79FD70C2 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

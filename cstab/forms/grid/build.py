@@ -143,11 +143,12 @@ def build(
     weights = coefficient_weights(robot)
     budget = np.maximum(step.left, 0.0)
     pruning = prune(low, high, weights, budget, effects.peak, keep=diagonal_inertia(cset.ids))
-    if definite and indefinite_node(full, pruning, cset.ids, robot.dof) is not None:  # pruning broke M:
+    least = least_node(full, pruning, cset.ids, robot.dof) if definite else None
+    if least is not None and least[1] <= 0:  # pruning broke M:
         pruning = prune(low, high, weights, budget, effects.peak, keep=cset.ids[:, 0] == I)  # keep all of I
-        found = indefinite_node(full, pruning, cset.ids, robot.dof)
-        if found is not None:
-            node, smallest = found
+        least = least_node(full, pruning, cset.ids, robot.dof)
+        node, smallest, _ = least
+        if smallest <= 0:
             q = {robot.joints[a.joint].name: round(float(a.values()[k]), 3)
                  for a, k in zip(grid.axes, np.unravel_index(node, grid.shape))}
             raise IndefiniteMassMatrix(f"the table's mass matrix is not positive definite at grid node {q} (smallest "
@@ -169,8 +170,9 @@ def build(
     )
     table.certified, table.coefficient_bounds = certify(table, dyn, robot, step.expansion)
     table.eigenvalue_floor = robot_floor(robot, dyn)[0] if definite and table.certified else None
+    table.node_floor = None if least is None else node_floor(least[1], least[2], len(grid.axes))
     table.measured = check_certified(table, dyn, robot)
-    for mode in table.coefficient_bounds:  # M is positive definite at every node (indefinite_node) already
+    for mode in table.coefficient_bounds:  # M is positive definite at every node (least_node) already
         check_parts(table, dyn, robot, 200, 2, mode, what=f"{mode} table", definite=False)
     return table, BuildReport(effects, dyn.rnea_calls, dyn.rnea_seconds, chosen)
 
@@ -206,11 +208,11 @@ def fitting_resolution(robot: Robot, overrides: Sequence[str], gone: set[int], n
                       "give --resolution M, or compile a small certified form with --max-error 1%")
 
 
-def indefinite_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: int = 65536):
-    """(node, smallest eigenvalue) of the first grid node whose mass matrix, as `pruning` leaves
-    it (tabulated, frozen or 0), is not positive definite, or None: M positive definite at every
-    node is M positive definite everywhere under nearest and linear interpolation, whose
-    interpolant is a convex combination of node matrices."""
+def least_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: int = 65536) -> tuple[int, float, float]:
+    """(node, smallest eigenvalue, largest absolute row sum) over the grid nodes' mass matrices as
+    `pruning` leaves them (tabulated, frozen or 0) [kg·m² or kg]: M positive definite at every node
+    is M positive definite everywhere under nearest and linear interpolation, whose interpolant is
+    a convex combination of node matrices."""
     inertia = np.flatnonzero(ids[:, 0] == I)
     tabulated = [k for k in inertia if pruning.status[k] == TABULATED]
     fixed = np.zeros((n, n))
@@ -218,6 +220,7 @@ def indefinite_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: i
         if pruning.status[k] == CONSTANT:
             i, j = ids[k, 1:3]
             fixed[i, j] = fixed[j, i] = pruning.value[k]
+    node, low, size = 0, np.inf, 0.0
     for start in range(0, len(full), chunk):
         block = np.asarray(full[start : start + chunk][:, tabulated], dtype=np.float64)
         m = np.broadcast_to(fixed, (len(block), n, n)).copy()
@@ -225,11 +228,20 @@ def indefinite_node(full: np.ndarray, pruning, ids: np.ndarray, n: int, chunk: i
             i, j = ids[k, 1:3]
             m[:, i, j] = m[:, j, i] = block[:, col]
         smallest = np.linalg.eigvalsh(m).min(axis=1)
-        if np.any(smallest <= 0):
-            worst = int(np.argmin(smallest))
-            return start + worst, float(smallest[worst])
-    return None
+        size = max(size, float(np.abs(m).sum(axis=2).max()))
+        if smallest.min() < low:
+            node, low = start + int(np.argmin(smallest)), float(smallest.min())
+    return node, low, size
 
+
+def node_floor(smallest: float, size: float, axes: int) -> float:
+    """The least node eigenvalue `smallest` as a derived lower bound of lambda_min of a nearest or linear
+    interpolant in float or double [kg·m² or kg]: less eigvalsh's error (64 n u of `size` for n <= 64, the largest
+    absolute row sum, which bounds every node's 2-norm), the data's storage in float32 (2^-24 of it,
+    by Weyl) and the interpolation's rounding in float (its weights' sum off 1 and the 2^axes terms'
+    sum: (2^axes + axes + 4) 2^-24 of it); that 2^-24 covers the dimension too (n <= 2^20)."""
+    unit = 2.0**-24
+    return smallest - size * (64 * 2.0**-53 * 64 + unit + (2**axes + axes + 4) * unit) * (1 + 2.0**-20)
 
 def check_certified(table: Table, dyn: Dynamics, robot: Robot, samples: int = 500, seed: int = 0) -> dict:
     """Max |error| per joint against rnea at seeded states, per certified mode (verify.py)."""

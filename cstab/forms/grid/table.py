@@ -34,6 +34,7 @@ class Table(Form):
 
     kind: ClassVar[str] = "grid"
     modes: ClassVar[tuple[str, ...]] = ("linear",) + tuple(m for m in INTERPOLATIONS if m != "linear")
+    convex_modes: ClassVar[tuple[str, ...]] = ("nearest", "linear")  # a node's matrix, or non-negative weights of them
 
     @property
     def counts(self) -> dict[str, int]:
