@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 
 import jsonschema
 import numpy as np
@@ -13,7 +14,6 @@ from conftest import robot, table
 from random_robots import is_tree, random_urdf_file
 from scipy.optimize import minimize
 
-from cstab.errors import IndefiniteMassMatrix
 from cstab.files.summary import summary
 from cstab.forms import definite
 from cstab.forms.plan import compile as plan_compile
@@ -81,10 +81,11 @@ def test_the_eigenvalue_bound_of_a_budget_cut_search_is_still_below_crba_on_ur5(
     assert found is not None and found.bound <= crba_smallest(r, seeded_and_corners(r, 300, 6)).min()
 
 
-def test_a_plan_whose_eigenvalue_bound_is_not_positive_is_refused_with_the_figure(monkeypatch):
+def test_a_plan_whose_eigenvalue_bound_is_not_positive_even_unpruned_is_the_pruned_one_and_says_its_figure(monkeypatch):
     monkeypatch.setattr(plan_compile, "robot_floor", lambda r, dyn: (1e-12, True))  # an exact M barely positive definite, tightly
-    with pytest.raises(IndefiniteMassMatrix, match=r"smallest eigenvalue bound is -?\d"):
-        plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+    plan = plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+    assert plan.mass_matrix_eigenvalue_bound() <= 0
+    assert len(plan.notes) == 1 and re.search(r"bound is -?\d.*not proven positive definite", plan.notes[0])
 
 
 def test_inspect_json_has_the_mass_matrix_eigenvalue_bound_and_is_schema_valid():

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...errors import IndefiniteAtSample, IndefiniteMassMatrix, ModelError, OutmatchedError, UnmetTarget
+from ...errors import IndefiniteAtSample, ModelError, OutmatchedError, UnmetTarget
 from ...model.coefficients import CoefficientSet, I
 from ...model.expansion import EXACT, MAX_NODES, exact_fit, multi_indices
 from ...model.robots import Robot
@@ -119,24 +119,38 @@ def compile_plan(
                               f"{target[worst]:.3g}; raise --max-error", "max_error", max_error, option="--max-error")
         plan.eigenvalue_floor = floor
         smallest = plan.mass_matrix_eigenvalue_bound()
-        if tight and smallest is not None and smallest <= 0:  # the derived promise fails: keep more of M, or refuse
-            text = (f"the plan's mass matrix is not proven positive definite: its derived smallest eigenvalue bound "
-                    f"is {smallest:.3g} kg·m² (the exact M's {floor:.3g} less its mass-matrix row bound)")
-            if last:
-                raise IndefiniteMassMatrix(text + " even with every inertia term kept; lower --max-error")
-            raise IndefiniteAtSample(text, smallest)
+        if tight and smallest is not None and smallest <= 0 and not last:  # the derived promise fails: keep more of M
+            error = IndefiniteAtSample(f"the plan's mass matrix is not proven positive definite: its derived smallest "
+                                       f"eigenvalue bound is {smallest:.3g} kg·m²", smallest)
+            error.derived = True  # by the bound, not at a sampled state
+            raise error
         plan.measured = check_against_rnea(plan, dyn, robot, derived, {"samples": seed, "held_out": seed + 1}, samples,
                                            what="plan")  # its own bound, which the target holds
         check_parts(plan, dyn, robot, 200, seed + 2, what="plan", definite=definite)
         return plan
 
+    def unproven(plan: Plan) -> tuple[str, ...]:
+        """The note of a plan whose mass matrix's derived bound is not positive, though a converged search's."""
+        smallest = plan.mass_matrix_eigenvalue_bound()
+        if not (tight and smallest is not None and smallest <= 0):
+            return ()
+        return ((f"its mass matrix's derived smallest eigenvalue bound is {smallest:.3g} kg·m² (the exact M's "
+                 f"{floor:.3g} less its mass-matrix row bound): not proven positive definite"),)
+
     try:
         return pruned(diagonal)
-    except IndefiniteAtSample:  # huge velocity limits make inertia terms small beside the target, and pruning
-        pass                       # them can leave M indefinite (or unproven): keep every inertia term, as grids do
+    except IndefiniteAtSample as error:  # huge velocity limits make inertia terms small beside the target, and pruning
+        first = error                    # them can leave M indefinite (or unproven): keep every inertia term, as grids do
     plan = pruned(diagonal | (CoefficientSet(robot.dof).ids[cols, 0] == I), last=True)
+    if unproven(plan) and getattr(first, "derived", False):  # keeping every term does not prove it: the pruned plan
+        try:
+            pruned_plan = pruned(diagonal, last=True)
+            pruned_plan.notes = unproven(pruned_plan)
+            return pruned_plan
+        except IndefiniteAtSample:  # indefinite at a seeded state: the plan with every inertia term, as below
+            pass
     plan.notes = (("pruning the mass matrix's terms left it indefinite at a seeded state or its derived eigenvalue "
-                   "bound not positive: every inertia term is kept"),)
+                   "bound not positive: every inertia term is kept"),) + unproven(plan)
     return plan
 
 
