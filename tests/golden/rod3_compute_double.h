@@ -26,6 +26,7 @@
  *     theta1 7.42e-12, theta2 4.89e-12, theta3 2.14e-12
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 5.04e-12, theta2 3.87e-12, theta3 1.75e-12
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -51,12 +52,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_EC04E194C3A2)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_972416E4D14A)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_EC04E194C3A2 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_972416E4D14A 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

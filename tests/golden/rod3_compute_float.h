@@ -26,6 +26,7 @@
  *     theta1 0.00132, theta2 0.000372, theta3 0.00011
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.000383, theta2 0.000119, theta3 3.55e-05
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -51,12 +52,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_A0AE3476BBE1)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_16FFB1E58640)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_A0AE3476BBE1 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_16FFB1E58640 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

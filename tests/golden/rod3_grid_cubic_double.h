@@ -26,6 +26,7 @@
  *     theta1 6.94, theta2 2.43, theta3 1.22
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 2.21, theta2 0.774, theta3 0.387
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= -0.181 (derived: the exact M's bound less the largest row's); not proven positive definite
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -50,12 +51,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_4C2C4884D099)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_2521B4DABAC5)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_4C2C4884D099 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_2521B4DABAC5 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -26,6 +26,7 @@
  *     theta1 17.4, theta2 6.61, theta3 3.31
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 5.54, theta2 2.11, theta3 1.06
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0617 (derived: the least grid node's, or the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -50,12 +51,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_7F49D879DB52)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B51ED519AC92)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_7F49D879DB52 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_B51ED519AC92 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -26,6 +26,7 @@
  *     theta1 0.248, theta2 0.000151, theta3 5.03e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.0787, theta2 4.8e-05, theta3 1.6e-05
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0584 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -51,12 +52,12 @@
  * |q| <= 4.1943e+06 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_3F5B358237BA)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_24A5405A644F)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_3F5B358237BA 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_24A5405A644F 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
