@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import os
+import types
 from pathlib import Path
 
 import fuzz_record
@@ -85,6 +86,25 @@ def run_cli(*args, ok: bool = False, input: str | None = None):
 
 
 run = run_cli  # the short name some tests call it by
+
+
+@pytest.fixture(autouse=True)
+def _forms_compiled_afresh_under_a_patch(monkeypatch):
+    """A test that patches cstab itself compiles its forms afresh and keeps none: a form kept by
+    what it is made from (cstab/model/memo.py `form`) must neither skip the patched code nor
+    outlive the patch. Patching anything else (a directory, the environment) keeps them."""
+    from cstab.model import memo
+
+    original = monkeypatch.setattr
+
+    def setattr_(target, *args, **kwargs):
+        where = target if isinstance(target, str) else getattr(target, "__name__", "") if isinstance(
+            target, types.ModuleType) else getattr(target, "__module__", "")
+        if str(where).startswith("cstab"):
+            original(memo, "FORMS_KEPT", 0)
+        return original(target, *args, **kwargs)
+
+    monkeypatch.setattr = setattr_
 
 
 @pytest.fixture

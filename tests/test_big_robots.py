@@ -15,6 +15,7 @@ from cstab.errors import ModelError
 from cstab.forms.plan import compile as plan_compile
 from cstab.model.coefficients import C
 from cstab.model.dynamics import Dynamics
+from cstab.model import memo
 from cstab.model.expansion import MAX_NODES
 from cstab.model.robots import load_robot
 from cstab.reduce import step
@@ -99,7 +100,8 @@ def test_the_count_of_never_pruned_terms_is_the_one_of_the_terms_by_joints_array
         assert plan_compile._never_pruned(coef, alpha, weights, limit, block_bytes=100) == dense
 
 
-def test_build_with_v_times_every_stage_on_stderr(tmp_path):
+def test_build_with_v_times_every_stage_on_stderr(tmp_path, monkeypatch):
+    monkeypatch.setattr(memo, "FORMS_KEPT", 0)  # a form another test compiled would be copied, no stage run
     result = run_cli("-v", "build", "rod3", "--max-error", "1%", "-o", tmp_path / "rod3.h", ok=True)
     for stage in ("joint effects at sampled configurations", "computed form", "plan", "exact expansion",
                   "the grid the target would need"):
@@ -112,6 +114,7 @@ def test_a_plans_fit_over_the_reductions_joints_is_the_reductions_read_back(monk
 
     calls = []
     original = expansion.fit
+    monkeypatch.setattr(memo, "FORMS_KEPT", 0)  # compiled here, not copied from a form another test compiled
     monkeypatch.setattr(expansion, "fit", lambda *a: calls.append(a[2]) or original(*a))
     fresh = dataclasses.replace(robot("rod1"))  # one joint, no chain: the plan's bases are the expansion's
     plan = plan_compile.compile_plan(fresh, Target.parse("1%"))

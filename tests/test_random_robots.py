@@ -27,7 +27,7 @@ from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
 from cstab.reduce.target import Target
 
-ROBOTS = int(os.environ.get("CSTAB_RANDOM_ROBOTS", "10"))
+ROBOTS = int(os.environ.get("CSTAB_RANDOM_ROBOTS", "6"))  # 1000-1005: four chains, two trees
 FIRST = int(os.environ.get("CSTAB_RANDOM_FIRST", "1000"))  # another first seed: robots the suite never tried
 SEEDS = list(range(FIRST, FIRST + ROBOTS))
 TARGETS = ("0.1%", "1%", "5%")

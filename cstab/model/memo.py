@@ -6,16 +6,31 @@ expansion, which on a big robot take most of the build. A robot is never changed
 (payloads, fits and locks make new ones), so what is derived from it holds while it lives;
 the entries go with it. A plan's exact fit over the same joints as the reduction's expansion
 is the same samples solved the same way: it is read back (model.expansion.exact_fit).
+
+A compiled form is kept by what it is made from (`form`): another robot object read from the same
+URDF with the same options (a second `cstab build` in one process, the CLI's commands called from
+Python) gets a copy of the form compiled before, not a second compilation. The key is the robot's
+content (`fingerprint`: its URDF's sha256, the model's inertias and placements as built, its joints
+with their ranges and state bounds, gravity, the payload box) and the compile's arguments; a
+fitted robot (friction, identification) and a big one are not kept. Each caller gets its own deep copy: a form
+is changed after compiling (its frames, notes) and the kept one must not be.
 """
 
 from __future__ import annotations
 
+import copy
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import TypeVar
 
+import numpy as np
+
 T = TypeVar("T")
 _ENTRIES: dict[int, dict] = {}
+_FORMS: OrderedDict = OrderedDict()
+FORMS_KEPT = 16  # compiled forms a process keeps; 0 keeps none
+KEPT_JOINTS = 12  # of robots of at most this many joints (an arm's forms take a few MB; a humanoid's far more)
 
 
 def _entries(robot) -> dict:
@@ -42,3 +57,41 @@ def latest(robot, slot: str, key: Hashable, make: Callable[[], T]) -> T:
     if held is None or held[0] != key:
         held = entries[slot] = (key, make())
     return held[1]
+
+
+def fingerprint(robot) -> tuple | None:
+    """What a robot's forms are made from, as a key (None: not kept, a fitted robot or one of more
+    than KEPT_JOINTS joints): two robot objects with the same fingerprint give the same forms byte
+    for byte."""
+    if robot.friction is not None or robot.identified is not None or robot.dof > KEPT_JOINTS:
+        return None
+    model = robot.model
+    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters(), dtype=float)
+                               for i in range(model.njoints)])
+    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous, dtype=float).ravel()
+                                 for i in range(model.njoints)])
+    kinds = tuple(model.joints[i].shortname() for i in range(model.njoints))
+    spec = robot.payload
+    payload = None if spec is None else (spec.frame, spec.joint, np.asarray(spec.rotation, dtype=float).tobytes(),
+                                         np.asarray(spec.translation, dtype=float).tobytes(), spec.max_mass,
+                                         spec.radius)
+    return (robot.name, robot.source, robot.sha256, tuple(sorted(robot.parameters.items())),
+            tuple(sorted(robot.locked.items())), robot.joints, np.asarray(robot.gravity, dtype=float).tobytes(),
+            inertias.tobytes(), placements.tobytes(), kinds, tuple(robot.model.names), payload)
+
+
+def form(robot, key: Hashable, make: Callable[[], T]) -> T:
+    """A copy of the form `make()` compiles for `robot` and `key` (the compile's arguments),
+    compiled once per process for robots of the same fingerprint (the last FORMS_KEPT kept)."""
+    print_ = fingerprint(robot) if FORMS_KEPT > 0 else None
+    if print_ is None:
+        return make()
+    full = (print_, key)
+    if full not in _FORMS:
+        made = make()
+        _FORMS[full] = copy.deepcopy(made)
+        while len(_FORMS) > FORMS_KEPT:
+            _FORMS.popitem(last=False)
+        return made
+    _FORMS.move_to_end(full)
+    return copy.deepcopy(_FORMS[full])

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import IndefiniteAtSample, IndefiniteMassMatrix, RefutedBound
+from ...model.memo import form as form_once
 from ...model.memo import once
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first
@@ -318,7 +319,16 @@ def compile_computation(robot: Robot, max_error: Target = EXACT, samples: int = 
     Every bound is derived, and the build checks it against rnea (verify.py). Should that check
     refute one, the form is built again with no value replaced, then with nothing pruned, and
     `form.notes` says so: a user's arm gets a sound form, and the internal error is left for
-    what neither can fix."""
+    what neither can fix.
+
+    Compiled once a process per robot content and arguments (model/memo.py's `form`): a copy is
+    returned."""
+    return form_once(robot, ("computed", max_error, samples, seed),
+                     lambda: _attempts(robot, max_error, samples, seed))
+
+
+def _attempts(robot: Robot, max_error: Target, samples: int, seed: int) -> Computation:
+    """compile_computation's attempts: with values replaced and parameters pruned, then without."""
     attempts = ((True, True), (False, True), (False, False))  # (values replaced, parameters pruned)
     for k, (values, parameters) in enumerate(attempts):
         try:

@@ -10,6 +10,7 @@ import numpy as np
 from ...errors import IndefiniteAtSample, ModelError, OutmatchedError, UnmetTarget
 from ...model.coefficients import CoefficientSet, I
 from ...model.expansion import EXACT, MAX_NODES, exact_fit, multi_indices
+from ...model.memo import form as form_once
 from ...model.robots import Robot
 from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia, structural_independence
 from ...reduce.stages import stage
@@ -51,7 +52,17 @@ def compile_plan(
     payload, its point plans compiled one by one, is not cut.) Before any expansion, a plan
     whose expansion would exceed MAX_NODES samples on the joints it cannot drop is refused
     (_within_size): a tree's hand cannot be expanded.
+    
+    Compiled once a process per robot content and arguments (model/memo.py's `form`): a copy is
+    returned.
     """
+    return form_once(robot, ("plan", max_error, budget, samples, seed, tuple(storage), definite, beat),
+                     lambda: _compile(robot, max_error, budget, samples, seed, storage, definite, beat))
+
+
+def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, seed: int, storage: Sequence[str],
+             definite: bool, beat: int | None) -> Plan:
+    """compile_plan's compilation."""
     if robot.payload is not None:
         from ..payload import with_payload
 
