@@ -13,14 +13,14 @@ from random_robots import is_tree, random_urdf_file
 
 from cstab.errors import ModelError
 from cstab.forms.plan import compile as plan_compile
+from cstab.model import memo
 from cstab.model.coefficients import C
 from cstab.model.dynamics import Dynamics
-from cstab.model import memo
 from cstab.model.expansion import MAX_NODES
 from cstab.model.robots import load_robot
 from cstab.reduce import step
-from cstab.reduce.target import Target
 from cstab.reduce.economies import JointEffects, row_weights, torque_bounds
+from cstab.reduce.target import Target
 
 TREE_SEED = 2  # random_urdf(2): 8 joints, a tree
 

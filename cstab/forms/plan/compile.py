@@ -12,7 +12,12 @@ from ...model.coefficients import CoefficientSet, I
 from ...model.expansion import EXACT, MAX_NODES, exact_fit, multi_indices
 from ...model.memo import form as form_once
 from ...model.robots import Robot
-from ...reduce.economies import cheapest_first, coefficient_weights, diagonal_inertia, structural_independence
+from ...reduce.economies import (
+    cheapest_first,
+    coefficient_weights,
+    diagonal_inertia,
+    structural_independence,
+)
 from ...reduce.stages import stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import Target
