@@ -8,6 +8,8 @@
 //   gravity   q -> computeGeneralizedGravity(q)
 //   crba      q -> M's upper triangle, row by row (CodeGenCRBA)
 //   coriolis  (q, v) -> nonLinearEffects(q, v) of the model with gravity off: rnea(q, v, 0) - g
+//   aba       (q, v, tau) -> qdd (CodeGenABA)
+//   minv      q -> M^-1's upper triangle, row by row (CodeGenMinv: computeMinverse)
 // or, with --frame FRAME, the kinematics of that frame instead (in the base frame, world-aligned axes):
 //   pose_jacobian    q -> forwardKinematics + computeJointJacobians + updateFramePlacement +
 //                    getFrameJacobian(LOCAL_WORLD_ALIGNED): oR_f (9, row-major), op_f (3) [m], then
@@ -44,6 +46,21 @@ void save(Generator &generator, const std::string &dir)
 struct CrbaSources : pinocchio::CodeGenCRBA<double>
 {
     explicit CrbaSources(const pinocchio::Model &model) : pinocchio::CodeGenCRBA<double>(model) {}
+    CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
+};
+
+struct AbaSources : pinocchio::CodeGenABA<double>
+{
+    explicit AbaSources(const pinocchio::Model &model) : pinocchio::CodeGenABA<double>(model)
+    {
+        build_jacobian = false;
+    }
+    CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
+};
+
+struct MinvSources : pinocchio::CodeGenMinv<double>
+{
+    explicit MinvSources(const pinocchio::Model &model) : pinocchio::CodeGenMinv<double>(model) {}
     CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
 };
 
@@ -184,5 +201,9 @@ int main(int argc, char **argv)
     weightless.gravity.setZero();
     CoriolisSources coriolis(weightless);
     save(coriolis, argv[2]);
+    AbaSources aba(model);
+    save(aba, argv[2]);
+    MinvSources minv(model);
+    save(minv, argv[2]);
     return 0;
 }

@@ -4,11 +4,13 @@
    built with one set of flags.
    Usage: compute_bench header|peer|diff PART STATES PEER_STATES REPEATS
    PART is torque (peer: rnea), gravity (computeGeneralizedGravity), mass_matrix (crba, M's upper
-   triangle) or coriolis (nonLinearEffects with gravity off). diff prints, per row, the largest
-   |header - peer| over the states (the mass matrix: sum_j |dM_ij|, the upper triangle mirrored).
-   STATES holds 3n numbers per line (q, qd, qdd); PEER_STATES the same states as Pinocchio
+   triangle) or coriolis (nonLinearEffects with gravity off); with -DFORWARD (a header that has
+   them) also forward_dynamics (aba: the state's third vector is the torque) and
+   mass_matrix_inverse (computeMinverse, M^-1's upper triangle). diff prints, per row, the largest
+   |header - peer| over the states (a matrix: sum_j |d_ij|, the upper triangle mirrored).
+   STATES holds 3n numbers per line (q, qd, qdd or tau); PEER_STATES the same states as Pinocchio
    takes them (nq + 2n numbers: a continuous joint's q as cos, sin).
-   Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n -DNQ=nq. */
+   Built by bench/run.py with -DCSTAB_HEADER="x.h" -DPREFIX=cstab_x -DDOF=n -DNQ=nq [-DFORWARD]. */
 #include CSTAB_HEADER
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,10 +27,20 @@ void rnea_forward_zero(double const *const *in, double *const *out, struct LangC
 void gravity_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void crba_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 void coriolis_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void aba_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
+void minv_forward_zero(double const *const *in, double *const *out, struct LangCAtomicFun atomicFun);
 
-enum { TORQUE, GRAVITY, MASS_MATRIX, CORIOLIS };
-static const char *const NAMES[] = {"torque", "gravity", "mass_matrix", "coriolis"};
+enum { TORQUE, GRAVITY, MASS_MATRIX, CORIOLIS, FORWARD_DYNAMICS, MASS_MATRIX_INVERSE };
+static const char *const NAMES[] = {"torque", "gravity", "mass_matrix", "coriolis", "forward_dynamics",
+                                    "mass_matrix_inverse"};
+#ifdef FORWARD
+#define PARTS 6
+static const generated_fn PEERS[] = {rnea_forward_zero, gravity_forward_zero, crba_forward_zero, coriolis_forward_zero,
+                                     aba_forward_zero, minv_forward_zero};
+#else
+#define PARTS 4
 static const generated_fn PEERS[] = {rnea_forward_zero, gravity_forward_zero, crba_forward_zero, coriolis_forward_zero};
+#endif
 
 static REAL states[MAX_STATES][3][DOF];
 static double peer_states[MAX_STATES][NQ + 2 * DOF];
@@ -47,16 +59,22 @@ static void call_header(int part, int i, REAL *out)
         CAT(PREFIX, _gravity)(states[i][0], out);
     else if (part == MASS_MATRIX)
         CAT(PREFIX, _mass_matrix)(states[i][0], out);
+#ifdef FORWARD
+    else if (part == FORWARD_DYNAMICS)
+        CAT(PREFIX, _forward_dynamics)(states[i][0], states[i][1], states[i][2], out);
+    else if (part == MASS_MATRIX_INVERSE)
+        CAT(PREFIX, _mass_matrix_inverse)(states[i][0], out);
+#endif
     else
         CAT(PREFIX, _coriolis)(states[i][0], states[i][1], out);
 }
 
-/* Row j of the part's difference: |d| for vectors, sum_k |dM_jk| for the mass matrix. */
+/* Row j of the part's difference: |d| for vectors, sum_k |dM_jk| for a matrix (the peer's upper triangle). */
 static double row_difference(int part, int j, const REAL *mine, const double *peer)
 {
     double row = 0;
     int k;
-    if (part != MASS_MATRIX) {
+    if (part != MASS_MATRIX && part != MASS_MATRIX_INVERSE) {
         const double d = (double)mine[j] - peer[j];
         return d > 0 ? d : -d;
     }
@@ -76,7 +94,7 @@ int main(int argc, char **argv)
     struct timespec t0, t1;
     REAL mine[DOF * DOF];
     double peer[DOF * DOF];
-    if (harness_arguments(argc, argv, "compute_bench header|peer|diff PART STATES PEER_STATES REPEATS", NAMES, 4, &part) != 0)
+    if (harness_arguments(argc, argv, "compute_bench header|peer|diff PART STATES PEER_STATES REPEATS", NAMES, PARTS, &part) != 0)
         return 2;
     count = read_states(argv[3], raw, 3 * DOF, argv[4], &peer_states[0][0], NQ + 2 * DOF, MAX_STATES);
     if (count < 0)

@@ -14,7 +14,9 @@
    of each effort limit of it, <= 16 KB of Cortex-M4F flash, build < 60 s).
    Then each part of the same header (gravity, mass matrix, Coriolis vector) against CppADCodeGen's
    generated source of the same quantity (computeGeneralizedGravity; crba; nonLinearEffects with
-   gravity off), in the same harness, the same way (target: >= 1.2x faster at -O2).
+   gravity off), in the same harness, the same way (target: >= 1.2x faster at -O2); forward
+   dynamics and M^-1, where the header has them, against CodeGenABA and CodeGenMinv (target:
+   >= 1.2x faster at -O2 and -O3).
 6. `cstab report ur5 --sweep 4,8,16` wall time (target: under a minute on 2 cores).
 7. A payload known at run time: each arm's header with --payload LINK --payload-mass 5, its
    torque_loaded against its torque in one harness (target: <= 1.3x at -O2), and the compiled
@@ -392,37 +394,51 @@ def bench_arms() -> None:
         print("targets: ratio >= 1.6x at -O2, max diff (of each effort limit) <= 1%, flash (--parts torque) "
               "<= 16,384 bytes, build < 60 s")
         print("\n   parts of the same headers vs CppADCodeGen's generated source of the same quantity (double;")
-        print("   peers: computeGeneralizedGravity, crba (upper triangle), nonLinearEffects with gravity off;")
-        print("   ratio = peer time / header time; max diff per row: |dg|, sum_j |dM_ij| [kg·m²], |dc|)")
-        print(f"{'arm':<14}{'part':<13}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}{'-O3 ns':>8}{'peer':>8}{'ratio':>7}"
+        print("   peers: computeGeneralizedGravity, crba (upper triangle), nonLinearEffects with gravity off,")
+        print("   CodeGenABA (forward_dynamics), CodeGenMinv (mass_matrix_inverse, upper triangle); ratio = peer")
+        print("   time / header time; max diff per row: |dg|, sum_j |dM_ij| [kg·m²], |dc|, |dqdd|, sum_j |dMinv_ij|)")
+        print(f"{'arm':<14}{'part':<21}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}{'-O3 ns':>8}{'peer':>8}{'ratio':>7}"
               f"{'max diff':>11}")
         for name, rows in parts_rows:
             for part, row in rows.items():
-                cells = [f"{name:<14}{part:<13}"]
+                cells = [f"{name:<14}{part:<21}"]
                 for level in ("-O2", "-O3"):
                     mine, peer = row[level]
                     cells.append(f"{mine:>8.1f}{peer:>8.1f}{peer / mine:>6.2f}x")
                 cells.append(f"{row['diff']:>11.3g}")
                 print("".join(cells), flush=True)
-        print("target: every part >= 1.2x faster than its peer at -O2")
+                for level in ("-O2", "-O3") if part in FORWARD_PEERS else ():
+                    mine, peer = row[level]
+                    if peer / mine < 1.2:
+                        MISSED.append(f"section 5: {name} {part} {peer / mine:.2f}x {FORWARD_PEERS[part]} at {level} "
+                                      "(target >= 1.2x)")
+        print("target: every part >= 1.2x faster than its peer at -O2 (forward_dynamics, mass_matrix_inverse: "
+              "at -O2 and -O3)")
 
 
 PEERS = {"torque": "rnea", "gravity": "gravity", "mass_matrix": "crba", "coriolis": "coriolis"}
+FORWARD_PEERS = {"forward_dynamics": "aba", "mass_matrix_inverse": "minv"}  # CodeGenABA, CodeGenMinv
 
 
 def bench_parts(d: Path, robot, args: list[str]) -> dict:
     """The torque and each part of d/arm.h against its CppADCodeGen peer (in d, from
     codegen_sources) in bench/compute_bench.c at -O2 and -O3: part -> {level: (fastest header
-    ns, fastest peer ns), "diff": the largest row difference, "diff_rows": per row}."""
-    sources = [str(d / f"{peer}_forward_zero.c") for peer in PEERS.values()]
+    ns, fastest peer ns), "diff": the largest row difference, "diff_rows": per row}. Forward
+    dynamics and M^-1 (against CodeGenABA, CodeGenMinv) where the header has them; forward
+    dynamics at the states' third vector taken as the torque."""
+    text = (d / "arm.h").read_text()
+    forward = all(f"cstab_arm_{part}(" in text for part in FORWARD_PEERS)
+    peers = {**PEERS, **(FORWARD_PEERS if forward else {})}
+    sources = [str(d / f"{peer}_forward_zero.c") for peer in peers.values()]
     exes = {}
     for level in ("-O2", "-O3"):
         exes[level] = d / f"bench{level}"
         subprocess.run(["cc", "-std=c99", level, f"-I{d}", '-DCSTAB_HEADER="arm.h"', "-DPREFIX=cstab_arm",
-                        f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "compute_bench.c"),
-                        str(d / "impl.c"), *sources, "-lm", "-o", str(exes[level])], check=True)
+                        f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", *(["-DFORWARD"] if forward else []),
+                        str(HERE / "compute_bench.c"), str(d / "impl.c"), *sources, "-lm", "-o", str(exes[level])],
+                       check=True)
     out = {}
-    for part in PEERS:
+    for part in peers:
         row = {}
         for level, exe in exes.items():
             mine, peer = [], []
