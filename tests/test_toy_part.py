@@ -46,7 +46,7 @@ def states(count: int, seed: int):
 
 
 def test_the_toy_part_registered_on_import_is_one_of_the_parts(toy):
-    assert registry.names()[-1] == NAME and registry.derived() == (NAME,)
+    assert registry.names()[-1] == NAME and registry.derived()[-1] == NAME and NAME not in registry.BUILTIN
     assert registry.part("kinetic-energy") is toy and toy.quantity == "kinetic-energy" and not toy.loadable
     with pytest.raises(UnknownPart, match="did you mean kinetic_energy"):
         registry.part("kinetic_enrgy")

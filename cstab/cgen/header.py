@@ -253,7 +253,9 @@ def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts, interp: s
     rows = ["parts:        certified per row over the ranges and state bounds, this header's rounding included:"]
     for name in parts:
         rows.append(f"  {name} [{registry.part(name).unit}]:")
-        rows.append("    " + (row_text(form, name, bounds[name]) if name in bounds else "not bounded"))
+        bounded = name in bounds and np.all(np.isfinite(bounds[name]))
+        rows.append("    " + (row_text(form, name, bounds[name]) if bounded else "not bounded" if name not in bounds
+                              else f"not bounded ({registry.part(name).unbounded})"))
     if "mass_matrix" in parts:
         floor = form.mass_matrix_eigenvalue_bound(interp, rows=bounds["mass_matrix"])
         how = ("the least grid node's, or the exact M's bound less the largest row's" if interp in form.convex_modes
@@ -385,7 +387,8 @@ def derived_parts(form: Form, p: str, real: str, interp: str, bodies: dict[str, 
         if any(m is None for m in magnitudes.values()):
             continue
         magnitudes = {x: m + bounds[x] for x, m in magnitudes.items()}
-        bounds[d.name] = registry.derived_bound(d, bounds, magnitudes, velocity, acceleration, REAL_TYPES[real].unit)
+        bounds[d.name] = registry.derived_bound(d, bounds, magnitudes, velocity, acceleration, REAL_TYPES[real].unit,
+                                                form, mode)
     return bodies, bounds
 
 

@@ -10,7 +10,15 @@ import numpy as np
 
 from ..errors import OptionError
 from .context import library_errors
-from .options import format_option, frame_option, interp_option, load_option, no_payload_option, table_path_argument
+from .options import (
+    format_option,
+    frame_option,
+    interp_option,
+    load_option,
+    no_payload_option,
+    table_path_argument,
+    tau_option,
+)
 
 
 GAINS = "gains"  # --quantity of a gains table (cstab gains): K(q), not a part of the dynamics
@@ -105,11 +113,13 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, every: bool = Fa
 @interp_option("How a grid table interpolates between nodes: --mode for grids.", default=None)
 @click.option("--quantity", default="torque", show_default=True, callback=parse_quantity, metavar="PART",
               help="What to evaluate: the torque, or one part of it: gravity G(q), the mass matrix M(q), the "
-                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd) (torque, gravity, "
-                   "mass-matrix, coriolis, coriolis-matrix, or any part registered; - or _ alike); matrices print "
+                   "Coriolis vector c(q, qd) or the Coriolis (Christoffel) matrix C(q, qd), M(q)^-1, the forward dynamics "
+                   "qdd(q, qd, tau) (--tau) (torque, gravity, mass-matrix, coriolis, coriolis-matrix, "
+                   "mass-matrix-inverse, forward-dynamics, or any part registered; - or _ alike); matrices print "
                    "n*n values a row, row-major. pose, jacobian, jacobian-dot-qd: a frame's 4x4 transform (16 "
                    "values, row-major), 6 x n world-aligned Jacobian, J̇ q̇ (6) (--frame). gains: K(q) of a table "
                    "from `cstab gains`, n*2n values a row.")
+@tau_option()
 @frame_option("With --quantity pose, jacobian or jacobian-dot-qd: the frame (its name, among those the form was "
               "built with; default the first).")
 @load_option("The load carried, for a form built with --payload LINK: mass [kg], com [m] in LINK's frame and "
@@ -118,7 +128,7 @@ def _outside(t, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, every: bool = Fa
                    "LINK); give the load itself as --load MASS,CX,CY,CZ")
 @format_option(("csv", "json"))
 @library_errors
-def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, frames, load,
+def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None, quantity: str, tau, frames, load,
           fmt: str) -> None:
     """Torques [N·m or N] from TABLE, or another part of the dynamics (--quantity): one CSV row
     per state, on stdout, under a header row of the joint names (ROW:COLUMN pairs for a matrix).
@@ -134,6 +144,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
       cstab eval ur5_compute.h5 --q 0,-1,1,0,1,0 --mode float   # a computed form as a float header computes
       cstab eval ur5_tool.h5 --q 0,-1,1,0,1,0 --load 2,0,0,0.05  # built with --payload tool0: 2 kg on it
       cstab eval ur5.h5 --q 0,-1,1,0,1,0 --quantity pose --frame tool0   # 16 values: T row-major
+      cstab eval ur5.h5 --q 0,-1,1,0,1,0 --qd 0,1,0,0,0,0 --quantity forward-dynamics --tau 0,-40,-10,0,1,0
     """
     from ..files.hdf5 import read
 
@@ -151,6 +162,7 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
     if _gains(t, table, quantity, q, mode or interp, fmt):
         return
     from ..forms.parts import FRAME_PARTS
+    from ..forms.parts import part as part_named
 
     outside = _outside(t, q, qd, qdd, every=quantity in FRAME_PARTS)
     if outside:
@@ -171,6 +183,22 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         if not t.payload_in_range(load):
             click.echo(f"warning: {t.payload.describe(load)}", err=True)
     part = quantity
+    reads_tau = part not in FRAME_PARTS and part != "torque" and "tau" in part_named(part).inputs
+    if tau is not None and not reads_tau:
+        raise OptionError(f"--tau goes with --quantity forward-dynamics (a part that reads torques), not {part}")
+    if reads_tau:
+        if tau is None:
+            raise OptionError(f"--tau is missing: --quantity {part_named(part).quantity} reads torques; give {n} "
+                              "comma-separated values [N·m or N]")
+        if states is not None:
+            raise OptionError("--tau gives one state's torques: use --q/--qd, not --states")
+        torques = _vector(tau, "--tau", n)[None]
+        if not np.all(np.isfinite(torques)):
+            raise OptionError("--tau contains NaN or infinity")
+        limits = [j.effort for j in t.joints]
+        if any(e is None or abs(x) > e for x, e in zip(torques[0], limits)):
+            click.echo("warning: --tau lies outside the joints' effort limits; the forward dynamics' error bound "
+                       "does not cover it", err=True)
     if frames and part not in FRAME_PARTS:
         raise OptionError(f"--frame goes with --quantity {', '.join(p.quantity for p in FRAME_PARTS.values())}")
     if part in FRAME_PARTS:
@@ -183,6 +211,8 @@ def eval_(table: Path, q, qd, qdd, states, mode: str | None, interp: str | None,
         columns = frame_columns(t.joint_names, part)
     elif part == "torque":
         values = t.torque(q, qd, qdd, mode, load)
+    elif reads_tau:
+        values = t.part(part, q, qd, mode, load, tau=torques)
     else:
         values = t.part(part, q, qd, mode, load)
     if part not in FRAME_PARTS:

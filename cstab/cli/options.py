@@ -30,6 +30,7 @@ the declarations agree). The options more than one command takes:
     --interp              how a grid interpolates between nodes (eval: as --mode for grids)
     --name NAME           the C prefix of a header
     --parts PART,...      the functions a header holds
+    --tau T1,...,Tn       joint torques [N·m or N] a part reads (eval --quantity forward-dynamics)
     --frame NAME          a frame or link of the robot (repeatable): build compiles its pose,
                           Jacobian and J̇ q̇ into every form (default: the chain's tip;
                           `--frame none`: no frames); eval evaluates one of the form's;
@@ -466,6 +467,13 @@ def parse_parts(ctx, param, value: str | None) -> tuple[str, ...] | None:
     if unknown or not names:
         raise click.BadParameter(f"{value!r}: give a comma-separated list of {', '.join(known)}")
     return tuple(part for part in known if part in names)
+
+
+def tau_option(what: str = "Joint torques [N·m or N], all joints, for --quantity forward-dynamics (e.g. "
+                            "--tau 10,-5,2): the accelerations M(q) qdd = tau - c - g gives; certified within "
+                            "the effort limits."):
+    """--tau T1,...,Tn: the torques a part reading them takes (eval --quantity forward-dynamics)."""
+    return click.option("--tau", metavar="T1,...,Tn", help=what)
 
 
 def frame_option(what: str):

@@ -32,8 +32,8 @@ def summary(form: Form) -> dict:
     bounds = {mode: form.certified_parts(mode) for mode in form.modes}
     bounds = {mode: b for mode, b in bounds.items() if b is not None}
     if bounds:
-        out["certified_error_parts"] = {part: {mode: [float(x) for x in b[part]] for mode, b in bounds.items()
-                                               if part in b}
+        out["certified_error_parts"] = {part: {mode: [float(x) if np.isfinite(x) else None for x in b[part]]
+                                               for mode, b in bounds.items() if part in b}
                                         for part in registry.names() if any(part in b for b in bounds.values())}
     floors = {mode: form.mass_matrix_eigenvalue_bound(mode) for mode in form.modes if bounds.get(mode) is not None}
     floors = {mode: b for mode, b in floors.items() if b is not None}
@@ -268,11 +268,13 @@ def _part_lines(form: Form, s: dict) -> list[str]:
         return []
     mode = form.modes[0]
     lines = [f"parts    operations per call (float) and the largest certified bound per row ({mode}):"]
+    width = max(16, *(len(part) for part in registry.names()))
     for part in registry.names():
         count = ops[part]["multiplications"] + ops[part]["additions"]
-        bound = (f"{upward(max(bounds[part][mode]))} [{registry.part(part).unit}]"
-                 if bounds and mode in bounds.get(part, {}) else "not bounded")
-        lines.append(f"  {part:<16} {count:>7,}   {bound}")
+        rows = bounds.get(part, {}).get(mode) if bounds else None
+        bound = ("not bounded" if rows is None else f"{upward(max(rows))} [{registry.part(part).unit}]"
+                 if None not in rows else f"not bounded ({registry.part(part).unbounded})")
+        lines.append(f"  {part:<{width}} {count:>7,}   {bound}")
     floors = s.get("mass_matrix_eigenvalue_bound")
     if floors:
         lines.append("definite the mass matrix's smallest eigenvalue over the ranges is at least (derived: the exact M's "

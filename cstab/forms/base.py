@@ -329,6 +329,16 @@ class Form(HasJoints, ABC):
         """The Christoffel matrix C(q, qd), (n, n) or (N, n, n): C qd = c, C + C^T = dM/dt."""
         return self.part("coriolis_matrix", q, qd, mode, payload, native)
 
+    def mass_matrix_inverse(self, q, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
+        """M(q)^-1, (n, n) or (N, n, n), symmetric [1/(kg·m²) or 1/kg]: an LDL^T of the form's own M
+        (forms/inverse.py), in the mode's real type."""
+        return self.part("mass_matrix_inverse", q, None, mode, payload, native)
+
+    def forward_dynamics(self, q, qd, tau, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
+        """qdd [rad/s² or m/s²] solving M(q) qdd = tau - c(q, qd) - g(q) at torques tau [N·m or N], each
+        (n,) or (N, n): the form's own M, c and g (no friction), factorised (forms/inverse.py)."""
+        return self.part("forward_dynamics", q, qd, mode, payload, native, tau=tau)
+
     def friction(self, qd) -> np.ndarray:
         """A fitted robot's joint friction [N·m or N] at qd ((n,) or (N, n)); 0 without friction.
         torque() includes it; the other parts do not."""
@@ -338,12 +348,13 @@ class Form(HasJoints, ABC):
         out = np.zeros_like(qd) if fr is None else fr.torque(qd)
         return out[0] if single else out
 
-    def part(self, part: str, q, qd=None, mode: str | None = None, payload=None, native: bool = True) -> np.ndarray:
+    def part(self, part: str, q, qd=None, mode: str | None = None, payload=None, native: bool = True,
+             tau=None) -> np.ndarray:
         """One of the parts (forms/parts.py) but the torque, which has its own call, at states q (and
-        qd for the parts that read it), each (n,) or (N, n); with `payload` (a form built with one),
-        carrying that load; with `native`, by the form's header compiled for this host, as `torque`.
-        A derived part is computed from its dependencies' values (in the mode's real type, for a
-        computed form's float or double)."""
+        qd, and torques tau [N·m or N], for the parts that read them), each (n,) or (N, n); with
+        `payload` (a form built with one), carrying that load; with `native`, by the form's header
+        compiled for this host, as `torque`. A derived part is computed from its dependencies'
+        values (in the mode's real type, for a computed form's float or double)."""
         p = registry.part(part)
         part = p.name
         if part == "torque":
@@ -352,7 +363,14 @@ class Form(HasJoints, ABC):
         mode = self.mode(mode)
         if p.derived:
             values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
-            out = p.combine(values, q, qd, self._dtype(mode))
+            extra = {}
+            if "tau" in p.inputs:
+                if tau is None:
+                    raise InputError(f" is missing: {part} reads torques, {self.dof} per state [N·m or N]", "tau")
+                extra["tau"] = self._states(tau, "tau")
+                if extra["tau"].shape != q.shape:
+                    raise InputError(f" has {len(extra['tau'])} states but q has {len(q)}", "tau")
+            out = p.combine(values, q, qd, self._dtype(mode), **extra)
             return out[0] if single else out
         load = self._load(payload)
         out = self._native(part, mode, q, qd, None, load) if native else None
@@ -430,7 +448,7 @@ class Form(HasJoints, ABC):
             if any(m is None for m in magnitudes.values()):
                 continue
             magnitudes = {d: m + bounds[d] for d, m in magnitudes.items()}
-            bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit)
+            bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit, self, mode)
         return bounds
 
     def mass_matrix_eigenvalue_bound(self, mode: str | None = None, rows: np.ndarray | None = None) -> float | None:

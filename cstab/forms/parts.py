@@ -31,8 +31,11 @@ import numpy as np
 from ..errors import CstabError, UnknownPart
 from ..model.coefficients import C, CoefficientSet, G, I
 
+from . import inverse
+
 INPUTS = ("q", "qd", "qdd", "tau", "payload")  # what a part may read, in the order of its C arguments
 LOADED = "_loaded"  # suffix of a part's function that carries a payload (build --payload)
+FACTS = inverse.FACTS  # what a derived part's bound may read of the form (`facts`)
 
 
 @dataclass(frozen=True)
@@ -47,14 +50,16 @@ class Part:
     unit: str  # of its per-row measure
     kinds: tuple[int, ...] = ()  # the coefficients (G, I, C) it is made of, for grids and plans
     weights: Callable | None = None  # (CoefficientSet, velocity, acceleration) -> (K, rows) error weights
-    reference: Callable | None = None  # (robot, q, qd, qdd) -> (N, *shape): Pinocchio's value
+    reference: Callable | None = None  # (robot, q, qd, qdd or tau: its third input) -> (N, *shape): Pinocchio's
     symmetric: bool = False  # a square matrix computed (and stored) as its upper triangle, row by row
     depends: tuple[str, ...] = ()  # a derived part: the parts it is computed from
-    combine: Callable | None = None  # derived: (values: part -> (N, *shape), q, qd, dtype) -> (N, *shape)
+    combine: Callable | None = None  # derived: (values: part -> (N, *shape), q, qd, dtype[, tau=]) -> (N, *shape)
     c_body: Callable | None = None  # derived: (prefix, n, real: Real) -> C body calling <prefix>_<depends>()
     bound: Callable | None = None  # derived: (bounds, magnitudes, velocity, acceleration, unit) -> (rows,)
     operations: Callable | None = None  # derived: n -> {"multiplications", "additions"} of its own arithmetic
     reals: tuple[str, ...] = ("float", "double", "fixed32")  # the real types its C function exists in
+    facts: tuple[str, ...] = ()  # derived: what its bound reads of the form beyond its parts' bounds (FACTS)
+    unbounded: str = "no derived bound"  # why, where its bound is infinite (printed: 'not bounded (why)')
 
     @property
     def derived(self) -> bool:
@@ -133,6 +138,8 @@ def register_part(part: Part) -> Part:
         raise ValueError(f"part {part.name}: it depends on {', '.join(missing)}, which are not primitive parts")
     if part.derived and None in (part.combine, part.c_body, part.bound, part.operations):
         raise ValueError(f"part {part.name}: a derived part says how to combine, emit, bound and count it")
+    if not set(part.facts) <= set(FACTS):
+        raise ValueError(f"part {part.name}: its bound reads {part.facts}, of which cstab knows {', '.join(FACTS)}")
     _PARTS[part.name] = part
     return part
 
@@ -200,12 +207,31 @@ def base_name(function: str) -> str:
 
 
 def derived_bound(p: Part, bounds: dict, magnitudes: dict, velocity: np.ndarray, acceleration: np.ndarray,
-                  unit: float) -> np.ndarray:
+                  unit: float, form=None, mode: str | None = None) -> np.ndarray:
     """(rows,) certified bound of a derived part computed in arithmetic of unit roundoff `unit`
     from its dependencies' values, each within bounds[d] (per row) of the model's, and at most
-    magnitudes[d] (per row, the part's measure of |value| as computed: its error included)."""
+    magnitudes[d] (per row, the part's measure of |value| as computed: its error included); a part
+    whose bound reads facts of the form (`Part.facts`) gets them from `form` in `mode` (facts)."""
+    extra = facts(form, mode, bounds, p.facts) if p.facts else {}
     return np.asarray(p.bound({d: bounds[d] for d in p.depends}, {d: magnitudes[d] for d in p.depends},
-                              velocity, acceleration, unit), dtype=float)
+                              velocity, acceleration, unit, **extra), dtype=float)
+
+
+def facts(form, mode: str | None, bounds: dict, wanted) -> dict:
+    """What a derived part's bound reads of the form (FACTS): `floor`, the derived lower bound of
+    lambda_min of the form's M as computed, within bounds["mass_matrix"] of the exact one
+    (Form.mass_matrix_eigenvalue_bound) [kg·m² or kg]; `exact_floor`, the exact M's
+    (Form.eigenvalue_floor); `effort`, the joints' effort limits [N·m or N] (None where a URDF has
+    none). None where the form has none."""
+    out = {}
+    if "floor" in wanted:
+        rows = bounds.get("mass_matrix")
+        out["floor"] = None if form is None or rows is None else form.mass_matrix_eigenvalue_bound(mode, rows=rows)
+    if "exact_floor" in wanted:
+        out["exact_floor"] = getattr(form, "eigenvalue_floor", None)
+    if "effort" in wanted:
+        out["effort"] = None if form is None else [j.effort for j in form.joints]
+    return out
 
 
 # --- cstab's own parts -----------------------------------------------------------------------------
@@ -317,6 +343,22 @@ BUILTIN = tuple(register_part(p).name for p in (
                             "C_ijj),\n   so C qd = c and C + C^T = dM/dt.",
          ("q", "qd"), "C", _square, "N·m·s or N·s, per row: sum_j |dC_ij|", (C,), _weights(_christoffel_rule),
          _christoffel),
+    Part("mass_matrix_inverse", "Inverse mass matrix M(q)^-1 [1/(kg·m²) or 1/kg], row-major, symmetric: an LDL^T of\n"
+                                "   cstab_{name}_mass_matrix's M, inverted (forms/inverse.py; no libm).",
+         ("q",), "Minv", _square, "1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|",
+         reference=inverse.inverse_reference, depends=("mass_matrix",),
+         combine=lambda values, q, qd, dtype: inverse.inverse_values(values["mass_matrix"], dtype),
+         c_body=inverse.inverse_body, bound=inverse.inverse_bound, operations=inverse.inverse_operations,
+         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED),
+    Part("forward_dynamics", "Forward dynamics: accelerations qdd [rad/s² or m/s²] solving M(q) qdd = tau - c(q, qd) - g(q)\n"
+                             "   at torques tau [N·m or N] (no friction): an LDL^T of the header's M\n"
+                             "   (forms/inverse.py); certified for |tau| within the joints' effort limits.",
+         ("q", "qd", "tau"), "qdd", _vector, "rad/s² or m/s², over |tau_i| <= effort_i", reference=inverse.forward_reference,
+         depends=("mass_matrix", "gravity", "coriolis"),
+         combine=lambda values, q, qd, dtype, tau: inverse.forward_values(
+             values["mass_matrix"], values["gravity"], values["coriolis"], tau, dtype),
+         c_body=inverse.forward_body, bound=inverse.forward_bound, operations=inverse.forward_operations,
+         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED + ", or a joint without an effort limit"),
 ))
 
 

@@ -36,7 +36,9 @@ def check_against_rnea(form, dyn, robot, bound: np.ndarray, sets: dict[str, int]
 def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = None, what: str = "form",
                 definite: bool = True) -> None:
     """Each part of the dynamics (gravity, mass matrix, Coriolis vector and matrix) against rnea's
-    exact coefficients at `samples` seeded states, within the part's derived bound
+    exact coefficients at `samples` seeded states (a derived part against its Pinocchio reference:
+    M^-1 against computeMinverse, the forward dynamics against aba at seeded torques within the
+    effort limits, sample_torques), within the part's derived bound
     (Form.certified_parts), and (`definite`) the mass matrix positive definite there, no eigenvalue
     below its derived lower bound (Form.mass_matrix_eigenvalue_bound, the promise: the samples test it); a miss
     raises an internal error naming the part and the joint. Nothing to check without a derived
@@ -48,15 +50,21 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if bounds is None:
         return
     q, qd, _ = sample_states(robot, samples, seed)
+    tau = sample_torques(robot, samples, seed)
     values, ids = dyn.evaluate(q), dyn.coefficients.ids
     truths = {}
     for part in registry.names()[1:]:
         p = registry.part(part)
         if part not in bounds:
             continue
-        truths[part] = truth = (p.combine(truths, q, qd, np.float64) if p.derived
-                                else dyn.coefficients.part(part, values, ids, qd))
-        err = p.measure(form.part(part, q, qd, mode, native=False) - truth).max(axis=0)
+        extra = {"tau": tau} if "tau" in p.inputs else {}
+        if p.derived:  # Pinocchio's own (aba, computeMinverse), else from the exact parts
+            truth = (p.reference(robot, q, qd, tau if extra else None) if p.reference is not None
+                     else p.combine(truths, q, qd, np.float64, **extra))
+        else:
+            truth = dyn.coefficients.part(part, values, ids, qd)
+        truths[part] = truth
+        err = p.measure(form.part(part, q, qd, mode, native=False, **extra) - truth).max(axis=0)
         slack = SLACK * np.abs(truth).max() + SLACK
         if np.any(err > bounds[part] + slack):
             worst = int(np.argmax(err - bounds[part]))
@@ -70,6 +78,17 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if np.any(smallest <= 0):
         raise IndefiniteAtSample(f"the {what}'s mass matrix is not positive definite at a seeded state "
                                    f"(smallest eigenvalue {smallest.min():.3g})", float(smallest.min()))
+
+
+def sample_torques(robot, samples: int, seed: int) -> np.ndarray:
+    """(samples, n) seeded torques [N·m or N] within the joints' effort limits (the box the forward
+    dynamics' bound holds over), the first at the limits' corners; 1 where a joint has none."""
+    limit = np.array([j.effort if j.effort else 1.0 for j in robot.joints])
+    rng = np.random.default_rng(seed + 7)
+    tau = rng.uniform(-1.0, 1.0, (samples, robot.dof))
+    corners = min(samples, 8)
+    tau[:corners] = np.where(rng.integers(0, 2, (corners, robot.dof)).astype(bool), 1.0, -1.0)
+    return tau * limit
 
 
 def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,
