@@ -15,10 +15,12 @@ from conftest import adversarial_states, eval_values, robot, run_cli, table
 from test_compute import computed, subject
 
 from cstab.cgen import generate, header_rounding
-from cstab.forms.parts import BUILTIN as PARTS
+from cstab.forms.parts import BUILTIN, primitive
 from cstab.forms.plan.compile import compile_plan
 from cstab.model.dynamics import Dynamics
 from cstab.reduce.target import Target
+
+PARTS = tuple(p for p in BUILTIN if p in primitive())  # the derived ones: tests/test_forward_dynamics.py
 
 # The worker that runs test_compute.py runs this module (pytest-xdist --dist loadgroup): its forms, and the computed
 # forms it shares with test_compute.computed (the chain and UR5 at 1%), are built once, not once per worker.
@@ -80,7 +82,7 @@ def test_every_part_is_within_its_certified_bound_of_pinocchio_at_seeded_and_cor
     want = truth(r, q, qd)
     want["coriolis_matrix"] = christoffel(r, q, qd)
     bound = f.certified_parts(mode)
-    assert bound is not None and set(bound) == set(PARTS)
+    assert bound is not None and set(bound) == set(BUILTIN)
     for part in PARTS[1:]:
         got = f.part(part, q, qd if part.startswith("coriolis") else None, mode)
         err = row_error(part, got, want[part]).max(axis=0)
@@ -202,7 +204,7 @@ def test_inspect_json_keys_each_parts_bound_by_mode_and_counts_its_operations(tm
     t = form("grid")
     write(t, tmp_path / "g.h5")
     s = json.loads(run_cli("inspect", tmp_path / "g.h5", "--format", "json", ok=True).output)
-    assert set(s["certified_error_parts"]) == set(PARTS)
+    assert set(s["certified_error_parts"]) == set(BUILTIN)
     assert set(s["certified_error_parts"]["gravity"]) == {"nearest", "linear", "cubic"}
     assert s["certified_error_parts"]["torque"]["linear"] == pytest.approx(t.certified["linear"].tolist(), rel=1e-12)
     assert s["operations_parts"]["gravity"]["multiplications"] < s["operations_parts"]["torque"]["multiplications"]

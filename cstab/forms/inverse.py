@@ -110,6 +110,8 @@ class Text:
         return f"{self.one} / {a}"
 
     def name(self, x, label: str):
+        if x.isidentifier():  # a copy (y_0 = b_0, x_jj = r_j): the name it has
+            return x
         self.lines.append(f"    const {self.real_type} {label} = {x};")
         return label
 

@@ -30,7 +30,6 @@ import numpy as np
 
 from ..errors import CstabError, UnknownPart
 from ..model.coefficients import C, CoefficientSet, G, I
-
 from . import inverse
 
 INPUTS = ("q", "qd", "qdd", "tau", "payload")  # what a part may read, in the order of its C arguments

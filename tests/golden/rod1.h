@@ -23,6 +23,10 @@
  *     theta 0
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta 0
+ *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
+ *     theta 2.51e-06
+ *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
+ *     theta 1.05
  *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.333 (derived: the least grid node's, or the exact M's bound less the largest row's)
  *
  * Use: in exactly one C or C++ file
@@ -38,12 +42,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_E38A79FD70C2)
+#if defined(CSTAB_ROD1_H) && !defined(CSTAB_ROD1_HEADER_0E33365EC61E)
 #error "two different cstab headers with the prefix cstab_rod1 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD1_H
 #define CSTAB_ROD1_H
-#define CSTAB_ROD1_HEADER_E38A79FD70C2 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD1_HEADER_0E33365EC61E 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -65,6 +69,8 @@ extern "C" {
 #define CSTAB_ROD1_HAS_MASS_MATRIX 1
 #define CSTAB_ROD1_HAS_CORIOLIS 1
 #define CSTAB_ROD1_HAS_CORIOLIS_MATRIX 1
+#define CSTAB_ROD1_HAS_MASS_MATRIX_INVERSE 1
+#define CSTAB_ROD1_HAS_FORWARD_DYNAMICS 1
 
 typedef float cstab_rod1_real;
 
@@ -103,6 +109,16 @@ void cstab_rod1_coriolis(const cstab_rod1_real q[], const cstab_rod1_real qd[],
    so C qd = c and C + C^T = dM/dt. */
 void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real qd[],
                                 cstab_rod1_real C[]);
+
+/* Inverse mass matrix M(q)^-1 [1/(kg·m²) or 1/kg], row-major, symmetric: an LDL^T of
+   cstab_rod1_mass_matrix's M, inverted (forms/inverse.py; no libm). */
+void cstab_rod1_mass_matrix_inverse(const cstab_rod1_real q[], cstab_rod1_real Minv[]);
+
+/* Forward dynamics: accelerations qdd [rad/s² or m/s²] solving M(q) qdd = tau - c(q, qd) - g(q)
+   at torques tau [N·m or N] (no friction): an LDL^T of the header's M
+   (forms/inverse.py); certified for |tau| within the joints' effort limits. */
+void cstab_rod1_forward_dynamics(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                                 const cstab_rod1_real tau[], cstab_rod1_real qdd[]);
 
 /* 1 if the state (q, qd, qdd) lies in the box the certified error bound holds over, else 0:
    every bounded joint within its range (dropped ones too), a periodic joint's |q| <= 65536 rad (it is wrapped),
@@ -330,6 +346,29 @@ void cstab_rod1_coriolis_matrix(const cstab_rod1_real q[], const cstab_rod1_real
     (void)q;
     (void)qd;
     C[0] = 0;
+}
+
+void cstab_rod1_mass_matrix_inverse(const cstab_rod1_real q[], cstab_rod1_real Minv[])
+{
+    cstab_rod1_real M[1];
+    cstab_rod1_mass_matrix(q, M);
+    const cstab_rod1_real d0 = M[0];
+    const cstab_rod1_real r0 = 1.0f / d0;
+    Minv[0] = r0;
+}
+
+void cstab_rod1_forward_dynamics(const cstab_rod1_real q[], const cstab_rod1_real qd[],
+                                 const cstab_rod1_real tau[], cstab_rod1_real qdd[])
+{
+    cstab_rod1_real M[1], g[1], cor[1];
+    cstab_rod1_mass_matrix(q, M);
+    cstab_rod1_gravity(q, g);
+    cstab_rod1_coriolis(q, qd, cor);
+    const cstab_rod1_real b0 = tau[0] - (cor[0] + g[0]);
+    const cstab_rod1_real d0 = M[0];
+    const cstab_rod1_real r0 = 1.0f / d0;
+    const cstab_rod1_real x0 = b0 * r0;
+    qdd[0] = x0;
 }
 
 int cstab_rod1_state_in_range(const cstab_rod1_real q[CSTAB_ROD1_DOF], const cstab_rod1_real qd[CSTAB_ROD1_DOF],

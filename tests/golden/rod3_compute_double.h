@@ -26,6 +26,10 @@
  *     theta1 7.42e-12, theta2 4.89e-12, theta3 2.14e-12
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 5.04e-12, theta2 3.87e-12, theta3 1.75e-12
+ *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
+ *     theta1 9.21e-11, theta2 9.21e-11, theta3 9.21e-11
+ *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
+ *     theta1 2.29e-08, theta2 2.29e-08, theta3 2.29e-08
  *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
@@ -52,12 +56,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_972416E4D14A)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_8BBC1FCF114C)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_972416E4D14A 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_8BBC1FCF114C 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -79,6 +83,8 @@ extern "C" {
 #define CSTAB_ROD3_HAS_MASS_MATRIX 1
 #define CSTAB_ROD3_HAS_CORIOLIS 1
 #define CSTAB_ROD3_HAS_CORIOLIS_MATRIX 1
+#define CSTAB_ROD3_HAS_MASS_MATRIX_INVERSE 1
+#define CSTAB_ROD3_HAS_FORWARD_DYNAMICS 1
 #define CSTAB_ROD3_FRAMES 1 /* frames f = 0 .. CSTAB_ROD3_FRAMES - 1 of the pose, jacobian and jacobian_dot_qd */
 enum { CSTAB_ROD3_FRAME_LINK3 = 0 };
 #define CSTAB_ROD3_HAS_POSE 1
@@ -123,6 +129,16 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
    so C qd = c and C + C^T = dM/dt. */
 void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real qd[],
                                 cstab_rod3_real C[]);
+
+/* Inverse mass matrix M(q)^-1 [1/(kg·m²) or 1/kg], row-major, symmetric: an LDL^T of
+   cstab_rod3_mass_matrix's M, inverted (forms/inverse.py; no libm). */
+void cstab_rod3_mass_matrix_inverse(const cstab_rod3_real q[], cstab_rod3_real Minv[]);
+
+/* Forward dynamics: accelerations qdd [rad/s² or m/s²] solving M(q) qdd = tau - c(q, qd) - g(q)
+   at torques tau [N·m or N] (no friction): an LDL^T of the header's M
+   (forms/inverse.py); certified for |tau| within the joints' effort limits. */
+void cstab_rod3_forward_dynamics(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                 const cstab_rod3_real tau[], cstab_rod3_real qdd[]);
 
 /* Frame f's pose at q: the 4x4 homogeneous transform from the frame to the base, row-major
    (T[0..2][0..2] its rotation [1], T[0..2][3] its origin [m], the last row 0 0 0 1).
@@ -1651,6 +1667,70 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     C[7] = t183;
     C[8] = t184;
 #endif /* CSTAB_ROD3_COMPACT */
+}
+
+void cstab_rod3_mass_matrix_inverse(const cstab_rod3_real q[], cstab_rod3_real Minv[])
+{
+    cstab_rod3_real M[9];
+    cstab_rod3_mass_matrix(q, M);
+    const cstab_rod3_real d0 = M[0];
+    const cstab_rod3_real r0 = 1.0 / d0;
+    const cstab_rod3_real L1_0 = M[1] * r0;
+    const cstab_rod3_real L2_0 = M[2] * r0;
+    const cstab_rod3_real w1_0 = L1_0 * d0;
+    const cstab_rod3_real d1 = M[4] - L1_0 * w1_0;
+    const cstab_rod3_real r1 = 1.0 / d1;
+    const cstab_rod3_real L2_1 = (M[5] - L2_0 * w1_0) * r1;
+    const cstab_rod3_real w2_0 = L2_0 * d0;
+    const cstab_rod3_real w2_1 = L2_1 * d1;
+    const cstab_rod3_real d2 = M[8] - L2_0 * w2_0 - L2_1 * w2_1;
+    const cstab_rod3_real r2 = 1.0 / d2;
+    const cstab_rod3_real y1_0 = -L1_0;
+    const cstab_rod3_real y2_0 = -L2_0 - L2_1 * y1_0;
+    const cstab_rod3_real x2_0 = y2_0 * r2;
+    const cstab_rod3_real x1_0 = y1_0 * r1 - L2_1 * x2_0;
+    const cstab_rod3_real x0_0 = r0 - L1_0 * x1_0 - L2_0 * x2_0;
+    const cstab_rod3_real y2_1 = -L2_1;
+    const cstab_rod3_real x2_1 = y2_1 * r2;
+    const cstab_rod3_real x1_1 = r1 - L2_1 * x2_1;
+    Minv[0] = x0_0;
+    Minv[3] = Minv[1] = x1_0;
+    Minv[4] = x1_1;
+    Minv[6] = Minv[2] = x2_0;
+    Minv[7] = Minv[5] = x2_1;
+    Minv[8] = r2;
+}
+
+void cstab_rod3_forward_dynamics(const cstab_rod3_real q[], const cstab_rod3_real qd[],
+                                 const cstab_rod3_real tau[], cstab_rod3_real qdd[])
+{
+    cstab_rod3_real M[9], g[3], cor[3];
+    cstab_rod3_mass_matrix(q, M);
+    cstab_rod3_gravity(q, g);
+    cstab_rod3_coriolis(q, qd, cor);
+    const cstab_rod3_real b0 = tau[0] - (cor[0] + g[0]);
+    const cstab_rod3_real b1 = tau[1] - (cor[1] + g[1]);
+    const cstab_rod3_real b2 = tau[2] - (cor[2] + g[2]);
+    const cstab_rod3_real d0 = M[0];
+    const cstab_rod3_real r0 = 1.0 / d0;
+    const cstab_rod3_real L1_0 = M[1] * r0;
+    const cstab_rod3_real L2_0 = M[2] * r0;
+    const cstab_rod3_real w1_0 = L1_0 * d0;
+    const cstab_rod3_real d1 = M[4] - L1_0 * w1_0;
+    const cstab_rod3_real r1 = 1.0 / d1;
+    const cstab_rod3_real L2_1 = (M[5] - L2_0 * w1_0) * r1;
+    const cstab_rod3_real w2_0 = L2_0 * d0;
+    const cstab_rod3_real w2_1 = L2_1 * d1;
+    const cstab_rod3_real d2 = M[8] - L2_0 * w2_0 - L2_1 * w2_1;
+    const cstab_rod3_real r2 = 1.0 / d2;
+    const cstab_rod3_real y1 = b1 - L1_0 * b0;
+    const cstab_rod3_real y2 = b2 - L2_0 * b0 - L2_1 * y1;
+    const cstab_rod3_real x2 = y2 * r2;
+    const cstab_rod3_real x1 = y1 * r1 - L2_1 * x2;
+    const cstab_rod3_real x0 = b0 * r0 - L1_0 * x1 - L2_0 * x2;
+    qdd[0] = x0;
+    qdd[1] = x1;
+    qdd[2] = x2;
 }
 
 void cstab_rod3_pose(int f, const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real T[16])
