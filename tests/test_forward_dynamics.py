@@ -274,3 +274,77 @@ def test_inspect_json_is_valid_and_keys_both_parts_by_mode(tmp_path):
         assert s["operations_parts"][part] == operation_count(f, part, interp=f.modes[0], real="float")
     text = run_cli("inspect", tmp_path / "g.h5", ok=True).output
     assert "  forward_dynamics " in text and "[rad/s² or m/s², over |tau_i| <= effort_i]" in text
+
+
+@pytest.mark.parametrize("kind,mode", [("compute:rod3", "float"), ("compute:rod3", "double"), ("plan", "exact")])
+def test_native_evaluation_is_the_headers_function_and_the_numpy_path(tmp_path, monkeypatch, kind, mode):
+    """form.forward_dynamics and form.mass_matrix_inverse through the form's own header compiled for the
+    host (forms/native.py, tau in qdd's place) give what numpy gives: the same operations (a computed
+    form's in its real type, bit for bit; a plan's double header to float64 rounding)."""
+    from cstab.forms import native
+
+    monkeypatch.setenv("CSTAB_NATIVE", "1")
+    monkeypatch.setenv("CSTAB_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native, "_FAILED", {})
+    f, r = copy.copy(subject_form(kind)), arm(kind)  # a copy: its own compiled header, not the cached form's
+    q, qd, tau = states(r, 20, 47, "float" if mode == "float" else "double")
+    called, evaluate = [], native.Library.evaluate
+
+    def spy(self, part, *args, **kwargs):
+        called.append(part)
+        return evaluate(self, part, *args, **kwargs)
+
+    monkeypatch.setattr(native.Library, "evaluate", spy)
+    for part, args, extra in (("forward_dynamics", (q, qd), {"tau": tau}), ("mass_matrix_inverse", (q, None), {})):
+        called.clear()
+        got = f.part(part, *args, mode, **extra)
+        assert called == [part]  # one call of the header's own function, not of its dependencies
+        python = f.part(part, *args, mode, native=False, **extra)
+        if kind.startswith("compute"):
+            assert np.array_equal(got, python), part
+        else:
+            assert np.abs(got - python).max() <= 1e-12 * np.abs(python).max(), part
+
+
+def test_the_form_plant_steps_the_arm_as_aba_does_within_the_forward_dynamics_bound():
+    """simulate --plant's step: the form's forward dynamics in place of aba, at states in the box the bound
+    covers (torques within the effort limits), within the certified q̈ bound of aba's."""
+    from cstab.analysis.simulate import closed_loop as sim
+
+    f, r = subject_form("plan"), robot("rod3")
+    plant = sim.make_plant(r)
+    ours = sim.form_plant(plant, f, r, 0.0)
+    q, qd, tau = states(r, 10, 48)
+    bound = f.certified_parts()["forward_dynamics"]
+    h = 1e-3  # one RK4 substep: the velocity change is h times a mean of four accelerations
+    data = plant.model.createData()
+    for x, v, t in zip(q, qd, tau):
+        (_, v1), (_, v2) = (sim.step(r, p, data, x, v, t, h, 1) for p in (plant, ours))
+        assert np.all(np.abs(v2 - v1) <= h * (bound + 1e-6 * (1 + np.abs(v).max())))
+    with pytest.raises(Exception, match="--plant: the form plays the arm without a load"):
+        sim.form_plant(plant, f, r, 1.0)
+
+
+def test_simulate_plant_runs_each_controller_on_the_form_beside_aba(fresh_dir):
+    from cstab.files.hdf5 import write
+
+    write(subject_form("plan"), fresh_dir / "rod3.h5")
+    t = np.linspace(0, 0.1, 101)  # 100 control periods of 1 ms, one RK4 step each: seconds, not minutes
+    q = np.stack([0.1 * np.sin(2 * np.pi * t), 0.3 * np.sin(np.pi * t), -0.2 * t], axis=1)
+    np.savetxt("traj.csv", np.hstack([t[:, None], q]), delimiter=",")
+    args = ["simulate", "rod3", "--table", "rod3.h5", "--trajectory", "traj.csv", "--controllers", "inverse",
+            "--substeps", "1"]
+    data = json.loads(run_cli(*args, "--plant", "rod3.h5", "--format", "json", "-q", ok=True).stdout)
+    assert list(data) == ["setup", "inverse", "inverse@plant"] and data["setup"]["plant"] == "rod3.h5"
+    gap = data["setup"]["plant_deviation"]["inverse@plant"]
+    assert len(gap) == 3 and 0 < max(gap) < 1e-3  # the form's motion is Pinocchio's, to its M, c, g errors
+    assert not data["inverse@plant"]["diverged"]
+    assert max(data["inverse@plant"]["max"]) < 2 * max(data["inverse"]["max"]) + 1e-6
+    text = run_cli(*args, "--plant", "rod3.h5", "-q", ok=True).output
+    assert "inverse@plant" in text and "max |q - q on aba| over the run:" in text and "(measured)" in text
+    bad = run_cli(*args, "--plant", "rod3.h5", "--load", "1")
+    assert bad.exit_code == 1 and "--plant: the form plays the arm without a load" in bad.output
+    assert len(bad.output.strip().splitlines()) == 1
+    other = run_cli("simulate", "rod1", "--trajectory", "traj.csv", "--plant", "rod3.h5")
+    assert other.exit_code == 1 and "--plant rod3.h5 was built for rod3" in other.output

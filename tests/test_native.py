@@ -20,7 +20,9 @@ from cstab.cgen import generate
 from cstab.forms import native
 from cstab.forms.computed.fixed import fixed_plan, formats, to_fixed
 from cstab.forms.grid.c import native_header
-from cstab.forms.parts import BUILTIN as PARTS
+from cstab.forms.parts import BUILTIN, primitive
+
+PARTS = tuple(p for p in BUILTIN if p in primitive())  # the derived ones: tests/test_forward_dynamics.py
 
 
 @pytest.fixture

@@ -30,6 +30,7 @@ the declarations agree). The options more than one command takes:
     --interp              how a grid interpolates between nodes (eval: as --mode for grids)
     --name NAME           the C prefix of a header
     --parts PART,...      the functions a header holds
+    --plant FORM.h5       simulate: a form whose forward dynamics plays the arm beside Pinocchio's aba
     --tau T1,...,Tn       joint torques [N·m or N] a part reads (eval --quantity forward-dynamics)
     --frame NAME          a frame or link of the robot (repeatable): build compiles its pose,
                           Jacobian and J̇ q̇ into every form (default: the chain's tip;
@@ -658,6 +659,12 @@ def gains_options(func):
         click.option("--torque-share", type=float, default=DEFAULT_TORQUE_SHARE, show_default=True, metavar="S",
                      help="Share of each effort limit the feedback may use: R weighs it 1/(S·effort)²."),
     ])
+
+
+def plant_form_option(what: str):
+    """--plant FORM.h5: a form whose forward dynamics plays the arm (simulate)."""
+    return click.option("--plant", "plant_path", type=click.Path(path_type=Path), default=None, metavar="FORM.h5",
+                        help=what)
 
 
 def gains_file_option(what: str):

@@ -20,6 +20,7 @@ from .options import (
     given,
     max_error_option,
     motion_options,
+    plant_form_option,
     plant_options,
     plot_options,
     renamed_option,
@@ -53,13 +54,16 @@ HALVINGS = 10  # without --dt and with --gains: the default period halved up to 
 @renamed_option("--payload-known", "--payload-known is now --load-known (the load's mass is --load MASS)", flag=True)
 @frame_option("With --controllers cartesian(-exact): the frame (or link) whose origin tracks the circle, one the "
               "--table carries; default: the form's first frame (built here: the tip).")
+@plant_form_option("A form (HDF5, from `cstab build`) whose forward dynamics plays the arm instead of Pinocchio's "
+                   "aba: each controller runs on both plants, side by side (<controller>@plant), with how far the "
+                   "form's motion strays from Pinocchio's (its M, c and g factorised, forms/inverse.py).")
 @format_option(("text", "json", "csv"))
 @plot_options("Tracking error (actual - desired position) per joint and controller, against time")
 @verbosity_options
 @click.pass_obj
 @library_errors
 def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, plant: PlantSpec, controllers,
-             gains_path, load_known, frames, fmt, plot, force) -> None:
+             gains_path, load_known, frames, plant_path, fmt, plot, force) -> None:
     """Closed-loop tracking with the table as inverse system (memo figures 4, 9, 10).
 
     Pinocchio's forward dynamics (aba) plays the arm. On the same trajectory it runs pd
@@ -84,6 +88,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
       cstab simulate ur5 --gains ur5_gains.h5            # lqr and scheduled beside the others
       cstab simulate ur5 --controllers cartesian,cartesian-exact
       cstab simulate ur5 --controllers cartesian --frame wrist_3_link   # the circle at another frame
+      cstab simulate ur5 --plant ur5.h5                  # the form's forward dynamics as the arm, beside aba
     """
     from ..analysis.simulate import cartesian as cart
     from ..analysis.simulate import closed_loop as sim
@@ -155,28 +160,50 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
     path = _path(table, table_path, bot, speed, dt, frames[0] if frames else None) \
         if any(c in cart.CARTESIAN for c in chosen) else None
     arm = sim.make_plant(bot, plant.load, plant.viscous, plant.coulomb)
+    arms = {"": arm}
+    if plant_path is not None:
+        from ..files.hdf5 import read
+
+        plays = read(plant_path)
+        if plays.sha256 != bot.sha256 and not force:
+            raise OptionError(f"--plant {plant_path} was built for {plays.robot} (sha256 {plays.sha256[:12]}…), not for "
+                              f"this {bot.name} (sha256 {bot.sha256[:12]}…); --force uses it anyway")
+        arms[sim.PLANT] = sim.form_plant(arm, plays, bot, plant.load)
     load = sim.plant_load(table.payload, plant.load) if load_known else None
     if load is not None and not table.payload_in_range(load):
         ctx.warn(table.payload.describe(load))
     update, close = ctx.progress(f"simulating {bot.name}")  # run_all gives the total, +load runs included
+    results, on_form = {}, {}
     try:
         joint = [c for c in chosen if c not in cart.CARTESIAN]
         tool = [c for c in chosen if c in cart.CARTESIAN]
-        results = sim.run_all(bot, table, traj, arm, joint, progress=update, load=load, omega=omega,
+        for suffix, body in arms.items():
+            ran = len(results) + len(on_form)  # the bar goes on counting: each run's total after the last
+
+            def counted(done, total, ran=ran):
+                if update is not None:
+                    update(ran + done, ran + total)
+            out = sim.run_all(bot, table, traj, body, joint, progress=counted, load=load, omega=omega,
                               substeps=substeps, gains=gains) if joint else {}
-        if tool:
-            ran = len(results)  # the bar goes on counting: the joint runs' total, then the Cartesian ones'
-            results |= cart.run_all(bot, table, path, arm, tool, load=load, omega=omega, substeps=substeps,
-                                    progress=None if update is None else lambda done, total: update(ran + done,
-                                                                                                    ran + total))
+            if tool:
+                more = len(out)
+                out |= cart.run_all(bot, table, path, body, tool, load=load, omega=omega, substeps=substeps,
+                                    progress=lambda done, total, more=more: counted(more + done, more + total))
+            if suffix:
+                on_form = {name + suffix: res for name, res in out.items()}
+            else:
+                results = out
     finally:
         close()
+    deviation = sim.plant_deviation(results, on_form)
+    results = {k: v for pair in zip(results.items(), on_form.items()) for k, v in pair} if on_form else results
     setup = {"robot": bot.name, "table": str(table_path) if table_path else f"{table.kind} --max-error {max_error}",
              "trajectory": str(trajectory) if trajectory else f"point-to-point, speed {speed:g}",
              "duration": float(traj.t[-1] - traj.t[0]), "dt": dt, "substeps": substeps, "omega": omega,
              "payload": plant.load, "viscous": plant.viscous, "coulomb": plant.coulomb, "joints": bot.joint_names,
              "payload_known": (f"{plant.load:g} kg on {table.payload.frame}" if load_known else None),
-             "cartesian_path": None if path is None else cart.describe(path, speed)}
+             "cartesian_path": None if path is None else cart.describe(path, speed),
+             "plant": str(plant_path) if plant_path else None, "plant_deviation": deviation or None}
     if plot is not None:
         from ..files.output import write_figure
 
@@ -188,8 +215,8 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
         click.echo(rep.csv_text(results, bot), nl=False)
     else:
         click.echo(rep.text(results, bot, setup))
-    failed = [name for name in results if name.removesuffix(sim.KNOWN) in ("feedforward", "inverse", "cartesian",
-                                                                          *sim.GAIN_CONTROLLERS)
+    failed = [name for name in results if name.removesuffix(sim.PLANT).removesuffix(sim.KNOWN) in (
+                  "feedforward", "inverse", "cartesian", *sim.GAIN_CONTROLLERS)
               and results[name]["diverged"]]
     if failed:
         raise OptionError(f"the {' and '.join(failed)} controller{'s' if len(failed) > 1 else ''} diverged with "

@@ -362,7 +362,6 @@ class Form(HasJoints, ABC):
         single, q, qd = self._positions(q, qd)
         mode = self.mode(mode)
         if p.derived:
-            values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
             extra = {}
             if "tau" in p.inputs:
                 if tau is None:
@@ -370,7 +369,11 @@ class Form(HasJoints, ABC):
                 extra["tau"] = self._states(tau, "tau")
                 if extra["tau"].shape != q.shape:
                     raise InputError(f" has {len(extra['tau'])} states but q has {len(q)}", "tau")
-            out = p.combine(values, q, qd, self._dtype(mode), **extra)
+            load = self._load(payload)  # the header's own function where it has one (no loaded derived parts)
+            out = self._native(part, mode, q, qd, extra.get("tau"), load) if native and load is None else None
+            if out is None:
+                values = {d: self.part(d, q, qd, mode, payload, native) for d in p.depends}
+                out = p.combine(values, q, qd, self._dtype(mode), **extra)
             return out[0] if single else out
         load = self._load(payload)
         out = self._native(part, mode, q, qd, None, load) if native else None

@@ -60,6 +60,7 @@ log = logging.getLogger(__name__)
 _LOCK = threading.Lock()
 _FAILED: dict[str, str] = {}  # source digest -> why it did not compile or load, in this process
 _LOADED: dict[str, ctypes.CDLL] = {}  # source digest -> the object, in this process
+_COMPILER: dict[str, str | None] = {}  # PATH -> the compiler found on it
 _BY_FORM: dict[int, dict] = {}  # id of a live form -> (target, compiler) -> its Library or None
 
 
@@ -88,12 +89,12 @@ def enabled() -> bool:
 
 
 def compiler() -> str | None:
-    """The system C compiler's path, or None where PATH has none."""
-    for name in COMPILERS:
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
+    """The system C compiler's path, or None where PATH has none (looked up once per PATH: a
+    simulation evaluates one state at a time, and searching PATH cost more than the call)."""
+    key = os.environ.get("PATH", "")
+    if key not in _COMPILER:
+        _COMPILER[key] = next((path for path in map(shutil.which, COMPILERS) if path), None)
+    return _COMPILER[key]
 
 
 def cache_dir() -> Path:
@@ -118,7 +119,8 @@ class Library:
     def evaluate(self, part: str, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None,
                  load: np.ndarray | None = None) -> np.ndarray | None:
         """`part` ((N, n) or (N, n, n)) at the states (N, n) [rad or m, /s, /s²], carrying `load` (10,),
-        as the header computes it; None where the header has no such function."""
+        as the header computes it (a part reading torques tau [N·m or N] takes them as `qdd`); None
+        where the header has no such function."""
         fn = self._functions.get(part if load is None else part + LOADED)
         if fn is None:
             return None
@@ -155,7 +157,8 @@ def source(form, target: NativeHeader) -> str:
 
 def wrapper(target: NativeHeader, dof: int) -> str:
     """`cstab_batch_<function>(count, q, qd, qdd, load, out)` for each of the header's part functions:
-    count states, row after row of doubles, through cstab_native_<function>."""
+    count states, row after row of doubles, through cstab_native_<function> (a part reading tau
+    takes it in qdd's place)."""
     p, P = f"cstab_{NAME}", f"CSTAB_{NAME.upper()}"
     fracs = dict(target.fracs)
 
@@ -174,7 +177,8 @@ def wrapper(target: NativeHeader, dof: int) -> str:
         size = registry.part(part).size(dof)
         body = [f"void cstab_batch_{function}(long long count, const double *q, const double *qd, const double *qdd,",
                 "                        const double *load, double *out)", "{", "    long long s;", "    int i;"]
-        unused = [a for a in ("q", "qd", "qdd", "load") if a not in names]
+        source = {"tau": "qdd"}  # a part reading torques (forward_dynamics) takes them where the others take qdd
+        unused = [a for a in ("q", "qd", "qdd", "load") if a not in names and a not in (source.get(x) for x in names)]
         body += [f"    {p}_real {a}_[{dof}];" for a in inputs] + [f"    {p}_real out_[{size}];"]
         if "load" in names:
             body += [f"    {p}_payload load_;", f"    load_.mass = ({p}_real)load[0];",
@@ -182,7 +186,7 @@ def wrapper(target: NativeHeader, dof: int) -> str:
                      f"    for (i = 0; i < 6; ++i) load_.inertia[i] = ({p}_real)load[4 + i];"]
         body += [f"    (void){a};" for a in unused]
         body += ["    for (s = 0; s < count; ++s) {", f"        for (i = 0; i < {dof}; ++i) {{"]
-        body += [f"            {a}_[i] = {to_real(f'{a}[s * {dof} + i]', a)};" for a in inputs]
+        body += [f"            {a}_[i] = {to_real(f'{source.get(a, a)}[s * {dof} + i]', a)};" for a in inputs]
         call = ", ".join("&load_" if a == "load" else f"{a}_" for a in names[:-1]) + ", out_"
         body += ["        }", f"        {p}_{function}({call});",
                  f"        for (i = 0; i < {size}; ++i)",

@@ -168,6 +168,11 @@ def derived() -> tuple[str, ...]:
     return tuple(name for name, p in _PARTS.items() if p.derived)
 
 
+def derivable(real: str, have) -> tuple[str, ...]:
+    """The derived parts a `real` header holding the parts `have` can add (forms/native.py's headers)."""
+    return tuple(name for name, p in _PARTS.items() if p.derived and real in p.reals and set(p.depends) <= set(have))
+
+
 def loadable() -> tuple[str, ...]:
     """The parts with a <part>_loaded function in a header built with --payload."""
     return tuple(name for name, p in _PARTS.items() if p.loadable)

@@ -36,6 +36,8 @@ class Plant:
     viscous: np.ndarray  # (n,) [N·m·s/rad or N·s/m]
     coulomb: np.ndarray  # (n,) [N·m or N]
     friction: object = None  # a fitted robot's identified friction (friction.Friction): the arm has it too
+    form: object = None  # a form whose forward dynamics plays the arm instead of aba (simulate --plant)
+    load: object = None  # the load (model.payload.Payload) that form carries, where it takes one
 
 
 def point_to_point(robot: Robot, speed: float = 1.0, dt: float = 1e-3, move: float = 2.0) -> Trajectory:
@@ -138,6 +140,37 @@ def make_plant(robot: Robot, payload: float = 0.0, viscous: float = 0.0, coulomb
     return Plant(model=model, viscous=np.full(n, viscous), coulomb=np.full(n, coulomb), friction=robot.friction)
 
 
+PLANT = "@plant"  # suffix of a controller run on the --plant form instead of Pinocchio's aba
+
+
+def form_plant(plant: Plant, form, robot: Robot, mass: float) -> Plant:
+    """`plant` with `form`'s forward dynamics playing the arm (the same friction the controllers do not
+    know; a load of `mass` [kg] as the form takes it, plant_load, where it was built with --payload)."""
+    from dataclasses import replace
+
+    if list(form.joint_names) != robot.joint_names:
+        raise InputError(f"the plant form's joints {form.joint_names} are not the robot's {robot.joint_names}; "
+                         "build it from the same robot (and --lock options)", "plant")
+    if mass > 0 and form.payload is None:
+        raise InputError(f": the form plays the arm without a load, and --load {mass:g} kg asks for one; build it "
+                         "with --payload LINK (on the last moving body), or give no --load", "plant")
+    return replace(plant, form=form, load=plant_load(form.payload, mass) if mass > 0 else None)
+
+
+def plant_deviation(pinocchio: dict, form: dict) -> dict:
+    """Per controller run on both plants: max |q_form - q_pinocchio| per joint over the run [rad or m]
+    (inf where either run diverged), what the form's forward dynamics changes in the arm's motion."""
+    out = {}
+    for name, res in form.items():
+        base = pinocchio.get(name.removesuffix(PLANT))
+        if base is None or "_actual" not in res:
+            continue
+        gap = np.abs(res["_actual"] - base["_actual"])
+        out[name] = ([float(x) for x in gap.max(axis=0)] if np.all(np.isfinite(gap)) else
+                     [math.inf] * gap.shape[1])
+    return out
+
+
 def pd_gains(robot: Robot, omega: float) -> tuple[np.ndarray, np.ndarray]:
     """Figure 4: alpha = I_jj omega^2, beta = 2 sqrt(alpha I_jj), I_jj at the nominal configuration."""
     from ...reduce.economies import reference_values
@@ -160,6 +193,8 @@ def step(robot: Robot, plant: Plant, data, q: np.ndarray, v: np.ndarray, tau: np
         net = tau - plant.viscous * vv - plant.coulomb * np.tanh(vv / 1e-2)
         if plant.friction is not None:
             net = net - plant.friction.torque(vv)
+        if plant.form is not None:  # the form's own M, c and g, factorised (forms/inverse.py)
+            return plant.form.forward_dynamics(qq, vv, net, payload=plant.load)
         return np.asarray(pin.aba(plant.model, data, robot.configuration_of(qq), vv, net))
 
     h = dt / substeps

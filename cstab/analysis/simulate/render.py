@@ -57,6 +57,9 @@ def joint_text(results: dict, robot, setup: dict) -> list[str]:
              f"{1000 * setup['dt']:g} ms, omega {setup['omega']:g} rad/s"
              + (f", payload {setup['payload']:g} kg" if setup["payload"] else "")
              + (f", friction {setup['viscous']:g} viscous / {setup['coulomb']:g} Coulomb" if setup["viscous"] or setup["coulomb"] else "")]
+    if setup.get("plant"):
+        lines.append(f"<controller>@plant: the same controller with {setup['plant']}'s forward dynamics playing the arm "
+                     "instead of Pinocchio's aba")
     if setup.get("payload_known"):
         lines.append(f"<controller>+load: the same controller, its inverse system knowing the payload ("
                      f"{setup['payload_known']})")
@@ -73,6 +76,10 @@ def joint_text(results: dict, robot, setup: dict) -> list[str]:
                          f"{res['max'][i]:>10.3g} {unit:<3}{res['peak_torque'][i]:>12.3g} {force:<3}  {flag}")
         if res["diverged"]:
             lines.append(f"{'':<{left}}(diverged)")
+        gap = (setup.get("plant_deviation") or {}).get(name)
+        if gap is not None:
+            lines.append(f"{'':<{left}}max |q - q on aba| over the run: "
+                         + ", ".join(f"{j.name} {g:.3g}" for j, g in zip(robot.joints, gap)) + " (measured)")
     return lines
 
 

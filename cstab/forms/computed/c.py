@@ -446,7 +446,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt, program: Program | None = No
 
 def native_header(form: Computation, mode: str) -> NativeHeader | None:
     """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
-    program for, and their loaded functions (float and double); a fixed32 header takes and gives
+    program for, the derived parts of these, and their loaded functions (float and double); a fixed32 header takes and gives
     its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
     parts = tuple(part for part in registry.primitive() if part == "torque" or part in form.parts)
     if not REALS[mode].floating:
@@ -454,4 +454,6 @@ def native_header(form: Computation, mode: str) -> NativeHeader | None:
             return None
         fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, _array(part)) for part in parts)
         return NativeHeader("fixed32", "exact", parts, parts, fracs)
-    return NativeHeader(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))
+    derived = registry.derivable(mode, parts)
+    return NativeHeader(mode, "exact", parts + derived,
+                        parts + derived + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))

@@ -187,8 +187,10 @@ def operation_count(t, interp: str, real: str = "float", part: str = "torque") -
 
 
 def native_header(t: Table, mode: str) -> NativeHeader:
-    """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
-    function, for a table built with --payload), interpolated by the mode."""
+    """The header evaluating `mode` for forms/native.py: in double, every part, the derived ones
+    included (and the primitive ones' loaded functions, for a table built with --payload),
+    interpolated by the mode."""
     primitive = registry.primitive()
     loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if t.payload_basis is not None else ()
-    return NativeHeader("double", mode, primitive, primitive + loaded)
+    derived = registry.derivable("double", primitive)
+    return NativeHeader("double", mode, primitive + derived, primitive + derived + loaded)

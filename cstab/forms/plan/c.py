@@ -188,8 +188,9 @@ def operation_count(plan, interp: str = "exact", real: str = "float", part: str 
 
 
 def native_header(plan: Plan, mode: str) -> NativeHeader:
-    """The header evaluating `mode` for forms/native.py: in double, every part (and its loaded
-    function, for a plan built with --payload)."""
+    """The header evaluating `mode` for forms/native.py: in double, every part, the derived ones
+    included (and the primitive ones' loaded functions, for a plan built with --payload)."""
     primitive = registry.primitive()
     loaded = tuple(registry.loaded_name(part) for part in registry.loadable()) if plan.payload_basis is not None else ()
-    return NativeHeader("double", "exact", primitive, primitive + loaded)
+    derived = registry.derivable("double", primitive)
+    return NativeHeader("double", "exact", primitive + derived, primitive + derived + loaded)
