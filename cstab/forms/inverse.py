@@ -77,9 +77,8 @@ class Numbers:
     def neg(self, a):
         return -a
 
-    def recip(self, a):
-        with np.errstate(divide="ignore", invalid="ignore"):  # outside the certified box d_j may be 0
-            return self.dtype(1) / a
+    def recip(self, a):  # outside the certified box d_j may be 0 (the callers ignore the warnings)
+        return self.dtype(1) / a
 
     def name(self, x, label: str):
         return x
@@ -178,11 +177,13 @@ def inverse_columns(ar, L, r, n: int) -> dict:
 
 # --- numpy: what form.mass_matrix_inverse and form.forward_dynamics compute -----------------------------
 def inverse_values(m: np.ndarray, dtype) -> np.ndarray:
-    """(N, n, n) M⁻¹ of M (N, n, n), in the header's operations rounded to `dtype`; as float64."""
+    """(N, n, n) M⁻¹ of M (N, n, n), in the header's operations rounded to `dtype`; as float64 (inf or
+    NaN where an M is singular, as the header's)."""
     ar, n = Numbers(dtype), m.shape[1]
     m = m.astype(dtype)
-    L, r = factor(ar, lambda i, j: m[:, i, j], n)
-    cols = inverse_columns(ar, L, r, n)
+    with np.errstate(all="ignore"):
+        L, r = factor(ar, lambda i, j: m[:, i, j], n)
+        cols = inverse_columns(ar, L, r, n)
     out = np.empty(m.shape, dtype=np.float64)
     for (i, j), x in cols.items():
         out[:, i, j] = out[:, j, i] = x
@@ -194,8 +195,9 @@ def forward_values(m: np.ndarray, g: np.ndarray, c: np.ndarray, tau: np.ndarray,
     ar, n = Numbers(dtype), m.shape[1]
     m, g, c, tau = (x.astype(dtype) for x in (m, g, c, tau))
     b = [tau[:, i] - (c[:, i] + g[:, i]) for i in range(n)]
-    L, r = factor(ar, lambda i, j: m[:, i, j], n)
-    return np.stack(solve(ar, L, r, b, n, "x"), axis=1).astype(np.float64)
+    with np.errstate(all="ignore"):
+        L, r = factor(ar, lambda i, j: m[:, i, j], n)
+        return np.stack(solve(ar, L, r, b, n, "x"), axis=1).astype(np.float64)
 
 
 # --- C: the bodies of cstab_<name>_mass_matrix_inverse and _forward_dynamics ----------------------------

@@ -55,8 +55,8 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     truths = {}
     for part in registry.names()[1:]:
         p = registry.part(part)
-        if part not in bounds:
-            continue
+        if part not in bounds or (p.derived and not np.any(np.isfinite(bounds[part]))):
+            continue  # nothing claimed (M⁻¹ of a mass matrix not proven positive definite): nothing to check
         extra = {"tau": tau} if "tau" in p.inputs else {}
         if p.derived:  # Pinocchio's own (aba, computeMinverse), else from the exact parts
             truth = (p.reference(robot, q, qd, tau if extra else None) if p.reference is not None
