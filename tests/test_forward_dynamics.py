@@ -7,6 +7,7 @@ unproven bound printed as not bounded; the build failing on a bound its check re
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import subprocess
 from dataclasses import replace
@@ -348,3 +349,58 @@ def test_simulate_plant_runs_each_controller_on_the_form_beside_aba(fresh_dir):
     assert len(bad.output.strip().splitlines()) == 1
     other = run_cli("simulate", "rod1", "--trajectory", "traj.csv", "--plant", "rod3.h5")
     assert other.exit_code == 1 and "--plant rod3.h5 was built for rod3" in other.output
+
+
+@functools.cache
+def loaded_subject(kind: str):
+    """rod3 carrying up to 2 kg within 5 cm of link3: a computed form, and a plan (ten point-mass plans)."""
+    from cstab.forms.computed.compile import compile_computation
+    from cstab.forms.plan.compile import compile_plan
+    from cstab.model.payload import payload_spec
+    from cstab.reduce.target import Target
+
+    r = robot("rod3")
+    loaded = replace(r, payload=payload_spec(r, "link3", 2.0, 0.05))
+    return (compile_computation if kind == "compute" else compile_plan)(loaded, Target.parse("1%"))
+
+
+LOADED_MAIN = MAIN.replace("PREFIX_forward_dynamics(q, qd, tau, qdd);", "PREFIX_forward_dynamics_loaded(q, qd, tau, &load, qdd);"
+                           ).replace("PREFIX_mass_matrix_inverse(q, Minv);", "PREFIX_mass_matrix_inverse_loaded(q, &load, Minv);"
+                                     ).replace("    int i;\n", "    int i;\n    PREFIX_payload load = {1.5, {0.01, -0.02, 0.03}, "
+                                               "{0.002, 0.0, 0.002, 0.0, 0.0, 0.002}};\n")
+
+
+@pytest.mark.parametrize("kind,real", [("compute", "double"), ("compute", "float"), ("plan", "double")])
+def test_the_loaded_functions_compute_what_python_computes_and_near_pinocchio_with_the_load_attached(tmp_path, kind, real):
+    """_loaded variants (build --payload): from the header's loaded M, g and c, compiled and run (C99), the
+    numbers Python's form.forward_dynamics(..., payload=) gives (to the real type's rounding), and aba's
+    and computeMinverse's of the arm with the load attached within ten times the plain parts' certified
+    bounds: a measured check only, as the header says the loaded ones are not bounded."""
+    from cstab.model.payload import Payload, attached
+
+    f, r = loaded_subject(kind), robot("rod3")
+    header = generate(f, name="arm", real=real)
+    assert "void cstab_arm_forward_dynamics_loaded(const cstab_arm_real q[], const cstab_arm_real qd[]," in header
+    assert "#define CSTAB_ARM_HAS_MASS_MATRIX_INVERSE_LOADED 1" in header
+    assert "forward_dynamics_loaded: not bounded (its bound over the payload box is not derived" in header
+    load = Payload(1.5, (0.01, -0.02, 0.03), (0.002, 0.0, 0.002, 0.0, 0.0, 0.002))
+    assert f.payload_in_range(load)
+    q, qd, tau = states(r, 15, 49, real)
+    text = "\n".join(" ".join(repr(float(x)) for x in row) for row in np.hstack([q, qd, tau])) + "\n"
+    exe = compile_program(tmp_path, header, "cstab_arm", LOADED_MAIN.replace("PREFIX", "cstab_arm").replace("DOF", "3"))
+    done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True, timeout=60)
+    out = np.array([[float(x) for x in line.split()] for line in done.stdout.splitlines()])
+    c_fd, c_inv = out[:, :3], out[:, 3:].reshape(-1, 3, 3)
+    mode = real if kind == "compute" else "exact"
+    py_fd, py_inv = f.forward_dynamics(q, qd, tau, mode, payload=load), f.mass_matrix_inverse(q, mode, payload=load)
+    tight = 1e-4 if real == "float" else 1e-11
+    assert np.allclose(c_fd, py_fd, rtol=tight, atol=tight * np.abs(py_fd).max())
+    assert np.allclose(c_inv, py_inv, rtol=tight, atol=tight * np.abs(py_inv).max())
+    truth = replace(r, model=attached(r, f.payload, load))
+    want_fd, want_inv = inverse.forward_reference(truth, q, qd, tau), inverse.inverse_reference(truth, q)
+    plain = f.certified_parts(mode)  # the unloaded parts' bounds: the loaded ones' are the same size here
+    assert np.abs(py_fd - want_fd).max() <= 10 * plain["forward_dynamics"].max()
+    assert np.abs(py_inv - want_inv).max() <= 10 * plain["mass_matrix_inverse"].max()
+    counts = operation_count(f, "forward_dynamics_loaded", interp="exact", real="float")
+    deps = [operation_count(f, d + "_loaded", interp="exact", real="float") for d in ("mass_matrix", "gravity", "coriolis")]
+    assert counts["multiplications"] == sum(d["multiplications"] for d in deps) + inverse.forward_operations(3)["multiplications"]

@@ -91,7 +91,8 @@ def generate(form, name: str | None = None, *, real: str = "float", interp: str 
     before, after = loaded.sections(
         form, name, real, loadable,
         lambda point, prefix, kept: _GENERATE(point, prefix, real, interp, f"{prefix}.h", tuple(kept)),
-        header_loaded(form, interp=interp, real=real))
+        header_loaded(form, interp=interp, real=real),
+        registry.derived_loaded(p for p in parts if p not in frames and real in registry.part(p).reals))
     return before + text + after
 
 
@@ -121,8 +122,9 @@ def operation_count(form, part: str = "torque", *, interp: str = "linear", real:
     """Multiplications and additions per call of the emitted cstab_<name>_<part> (the torque's by default)."""
     load_families()
     p = registry.part(registry.base_name(part))
-    if p.derived:  # its dependencies' functions, then its own arithmetic
-        counts = [operation_count(form, d, interp=interp, real=real) for d in p.depends] + [p.operations(form.dof)]
+    if p.derived:  # its dependencies' functions (loaded, for its loaded one), then its own arithmetic
+        suffix = registry.LOADED if part.endswith(registry.LOADED) else ""
+        counts = [operation_count(form, d + suffix, interp=interp, real=real) for d in p.depends] + [p.operations(form.dof)]
         return {k: sum(c[k] for c in counts) for k in ("multiplications", "additions")}
     basis = getattr(form, "payload_basis", None)
     if basis is not None and part.endswith(registry.LOADED):

@@ -381,6 +381,8 @@ def derived_parts(form: Form, p: str, real: str, interp: str, bodies: dict[str, 
     velocity, acceleration = state_bounds(form)
     for d in wanted:
         bodies[d.name] = d.c_body(p, form.dof, REAL_TYPES[real])
+        if d.loads and all(registry.loaded_name(x) in bodies for x in d.depends):  # a computed form's loaded parts
+            bodies[registry.loaded_name(d.name)] = d.c_body(p, form.dof, REAL_TYPES[real], loaded=True)
         if bounds is None:
             continue
         magnitudes = {x: form.part_magnitude(x, mode) for x in d.depends}

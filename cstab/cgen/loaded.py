@@ -23,9 +23,11 @@ def point_name(name: str, j: int) -> str:
     return f"{name}_p{j}"
 
 
-def sections(form, name: str, real: str, parts, generate, bounds: dict[str, np.ndarray] | None) -> tuple[str, str]:
+def sections(form, name: str, real: str, parts, generate, bounds: dict[str, np.ndarray] | None,
+             derived=()) -> tuple[str, str]:
     """(the text before the form's own header: its point forms' headers; the text after it: the
-    loaded functions), for `parts` (the torque and the others the header holds)."""
+    loaded functions), for `parts` (the torque and the others the header holds) and the `derived`
+    parts' loaded functions (forms/parts.py derived_loaded), calling those."""
     P = name.upper()
     basis = form.payload_basis
     before = [f"/* cstab_{name}'s payload: ten 1 kg point masses on {basis.spec.frame}, each a {form.kind} of its own "
@@ -35,10 +37,12 @@ def sections(form, name: str, real: str, parts, generate, bounds: dict[str, np.n
         before.append(f"#if defined(CSTAB_{P}_IMPLEMENTATION) && !defined({macro})\n#define {macro}\n#endif\n")
     for j, point in enumerate(basis.forms):
         before.append(generate(point, point_name(name, j), parts))
-    return "".join(before), loaded_section(form, name, real, [p for p in registry.loadable() if p in parts], bounds)
+    kept = [p for p in registry.loadable() if p in parts]
+    derived = [d for d in derived if all(x in kept for x in registry.part(d).depends)]
+    return "".join(before), loaded_section(form, name, real, kept, bounds, derived)
 
 
-def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
+def loaded_section(form, name: str, real: str, parts: list[str], bounds, derived=()) -> str:
     p, P = f"cstab_{name}", name.upper()
     basis = form.payload_basis
     n = form.dof
@@ -50,6 +54,8 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
     for part in parts:
         text = "not bounded" if bounds is None else per_joint(form.joints, bounds[part])
         rows.append(f" *   {part}_loaded: {text}")
+    for part in derived:
+        rows.append(f" *   {part}_loaded: not bounded (its bound over the payload box is not derived; the loaded M, g, c's are)")
     inverse = basis.inverse
     matrix = ",\n".join("        {" + ", ".join(literal(v, real) for v in row) + "}" for row in inverse)
     declarations, definitions = [], []
@@ -67,7 +73,15 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds) -> str:
         declarations.append(f"/* As cstab_{name}_{part}, carrying the load *load on {basis.spec.frame}. */\n"
                             f"{signature(p, loaded, ';')}\n")
         definitions.append(f"{signature(p, loaded, '')}\n{{\n" + "\n".join(body) + "\n}\n")
-    has = "".join(f"#define CSTAB_{P}_HAS_{part.upper()}_LOADED 1\n" for part in parts)
+    from ..forms.reals import REALS as REAL_TYPES
+
+    for part in derived:  # from the loaded parts above (forms/inverse.py)
+        loaded = registry.loaded_name(part)
+        declarations.append(f"/* As cstab_{name}_{part}, from the loaded parts: carrying the load *load. */\n"
+                            f"{signature(p, loaded, ';')}\n")
+        definitions.append(f"{signature(p, loaded, '')}\n{{\n"
+                           + registry.part(part).c_body(p, n, REAL_TYPES[real], loaded=True) + "}\n")
+    has = "".join(f"#define CSTAB_{P}_HAS_{part.upper()}_LOADED 1\n" for part in (*parts, *derived))
     weights = (
         f"/* w with sum_j w_j (point j's parameters) = the load's: pi = (m, m c, I_c + m (|c|² 1 - c c^T)), w = Phi^-1 pi. */\n"
         f"static void {p}_payload_weights(const {p}_payload *load, {p}_real w[10])\n{{\n"

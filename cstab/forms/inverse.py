@@ -207,27 +207,30 @@ def _c_factor(p: str, n: int, real) -> tuple[Text, dict, list]:
     return ar, L, r
 
 
-def inverse_body(p: str, n: int, real) -> str:
-    """cstab_<name>_mass_matrix_inverse(q, Minv): the header's mass matrix, factorised and inverted."""
+def inverse_body(p: str, n: int, real, loaded: bool = False) -> str:
+    """cstab_<name>_mass_matrix_inverse(q, Minv): the header's mass matrix, factorised and inverted
+    (`loaded`: _loaded(q, load, Minv), of the mass matrix carrying the load)."""
     ar, L, r = _c_factor(p, n, real)
     cols = inverse_columns(ar, L, r, n)
-    lines = [f"    {p}_real M[{n * n}];", f"    {p}_mass_matrix(q, M);", *ar.lines]
+    suffix, load = ("_loaded", "load, ") if loaded else ("", "")
+    lines = [f"    {p}_real M[{n * n}];", f"    {p}_mass_matrix{suffix}(q, {load}M);", *ar.lines]
     for (i, j), x in sorted(cols.items()):
         lines.append(f"    Minv[{i * n + j}] = {x};" if i == j else f"    Minv[{i * n + j}] = Minv[{j * n + i}] = {x};")
     return "\n".join(lines) + "\n"
 
 
-def forward_body(p: str, n: int, real) -> str:
+def forward_body(p: str, n: int, real, loaded: bool = False) -> str:
     """cstab_<name>_forward_dynamics(q, qd, tau, qdd): M, g and c from the header's own functions, then
-    M qdd = tau - (c + g) solved."""
+    M qdd = tau - (c + g) solved (`loaded`: _loaded(q, qd, tau, load, qdd), from the loaded M, g, c)."""
     ar = Text(f"{p}_real", "1.0" + real.suffix)
     b = [ar.name(f"tau[{i}] - (cor[{i}] + g[{i}])", f"b{i}") for i in range(n)]
     head = list(ar.lines)
     ar.lines.clear()
     L, r = factor(ar, lambda i, j: f"M[{j * n + i}]", n)
     x = solve(ar, L, r, b, n, "x")
-    lines = [f"    {p}_real M[{n * n}], g[{n}], cor[{n}];", f"    {p}_mass_matrix(q, M);", f"    {p}_gravity(q, g);",
-             f"    {p}_coriolis(q, qd, cor);", *head, *ar.lines]
+    s, load = ("_loaded", "load, ") if loaded else ("", "")
+    lines = [f"    {p}_real M[{n * n}], g[{n}], cor[{n}];", f"    {p}_mass_matrix{s}(q, {load}M);",
+             f"    {p}_gravity{s}(q, {load}g);", f"    {p}_coriolis{s}(q, qd, {load}cor);", *head, *ar.lines]
     lines += [f"    qdd[{i}] = {x[i]};" for i in range(n)]
     return "\n".join(lines) + "\n"
 

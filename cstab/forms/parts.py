@@ -53,12 +53,13 @@ class Part:
     symmetric: bool = False  # a square matrix computed (and stored) as its upper triangle, row by row
     depends: tuple[str, ...] = ()  # a derived part: the parts it is computed from
     combine: Callable | None = None  # derived: (values: part -> (N, *shape), q, qd, dtype[, tau=]) -> (N, *shape)
-    c_body: Callable | None = None  # derived: (prefix, n, real: Real) -> C body calling <prefix>_<depends>()
+    c_body: Callable | None = None  # derived: (prefix, n, real: Real[, loaded=]) -> C body calling <prefix>_<depends>()
     bound: Callable | None = None  # derived: (bounds, magnitudes, velocity, acceleration, unit) -> (rows,)
     operations: Callable | None = None  # derived: n -> {"multiplications", "additions"} of its own arithmetic
     reals: tuple[str, ...] = ("float", "double", "fixed32")  # the real types its C function exists in
     facts: tuple[str, ...] = ()  # derived: what its bound reads of the form beyond its parts' bounds (FACTS)
     unbounded: str = "no derived bound"  # why, where its bound is infinite (printed: 'not bounded (why)')
+    loads: bool = False  # derived: also a <name>_loaded function, c_body(..., loaded=True) calling the loaded parts
 
     @property
     def derived(self) -> bool:
@@ -171,6 +172,14 @@ def derived() -> tuple[str, ...]:
 def derivable(real: str, have) -> tuple[str, ...]:
     """The derived parts a `real` header holding the parts `have` can add (forms/native.py's headers)."""
     return tuple(name for name, p in _PARTS.items() if p.derived and real in p.reals and set(p.depends) <= set(have))
+
+
+def derived_loaded(have) -> tuple[str, ...]:
+    """The derived parts of `have` with a <name>_loaded function (Part.loads) in a header built with
+    --payload: uncertified (their bounds over the payload box are not derived), checked against
+    Pinocchio with the load attached by the tests."""
+    have = set(have)  # frames' parts among them are none of these
+    return tuple(name for name, p in _PARTS.items() if name in have and p.derived and p.loads)
 
 
 def loadable() -> tuple[str, ...]:
@@ -353,7 +362,7 @@ BUILTIN = tuple(register_part(p).name for p in (
          reference=inverse.inverse_reference, depends=("mass_matrix",),
          combine=lambda values, q, qd, dtype: inverse.inverse_values(values["mass_matrix"], dtype),
          c_body=inverse.inverse_body, bound=inverse.inverse_bound, operations=inverse.inverse_operations,
-         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED),
+         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED, loads=True),
     Part("forward_dynamics", "Forward dynamics: accelerations qdd [rad/s² or m/s²] solving M(q) qdd = tau - c(q, qd) - g(q)\n"
                              "   at torques tau [N·m or N] (no friction): an LDL^T of the header's M\n"
                              "   (forms/inverse.py); certified for |tau| within the joints' effort limits.",
@@ -362,7 +371,8 @@ BUILTIN = tuple(register_part(p).name for p in (
          combine=lambda values, q, qd, dtype, tau: inverse.forward_values(
              values["mass_matrix"], values["gravity"], values["coriolis"], tau, dtype),
          c_body=inverse.forward_body, bound=inverse.forward_bound, operations=inverse.forward_operations,
-         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED + ", or a joint without an effort limit"),
+         reals=("float", "double"), facts=FACTS, unbounded=inverse.UNBOUNDED + ", or a joint without an effort limit",
+         loads=True),
 ))
 
 

@@ -47,6 +47,9 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     bound = form.certified_error(real) + rounding(form, real, interp)
     rows.append("  " + per_joint(form.joints, bound))
     rows += _payload_rows(form, real, loaded)
+    rows += [f"  {part}{LOADED}: not bounded (its bound over the payload box is not derived; the loaded M, g, c's are)"
+             for part in registry.derived_loaded(parts) if real in registry.part(part).reals
+             and all(f"{x}{LOADED}" in loaded for x in registry.part(part).depends)]
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
