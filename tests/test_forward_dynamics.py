@@ -370,19 +370,21 @@ LOADED_MAIN = MAIN.replace("PREFIX_forward_dynamics(q, qd, tau, qdd);", "PREFIX_
                                                "{0.002, 0.0, 0.002, 0.0, 0.0, 0.002}};\n")
 
 
-@pytest.mark.parametrize("kind,real", [("compute", "double"), ("compute", "float"), ("plan", "double")])
-def test_the_loaded_functions_compute_what_python_computes_and_near_pinocchio_with_the_load_attached(tmp_path, kind, real):
-    """_loaded variants (build --payload): from the header's loaded M, g and c, compiled and run (C99), the
-    numbers Python's form.forward_dynamics(..., payload=) gives (to the real type's rounding), and aba's
-    and computeMinverse's of the arm with the load attached within ten times the plain parts' certified
-    bounds: a measured check only, as the header says the loaded ones are not bounded."""
+@pytest.mark.parametrize("kind,real", [("compute", "double"), ("compute", "float"), ("plan", "double"), ("plan", "float")])
+def test_the_loaded_functions_compute_what_python_computes_within_their_bound_of_pinocchio_where_derived(tmp_path, kind,
+                                                                                                         real):
+    """_loaded variants (build --payload), from the header's loaded M, g and c, compiled and run (C99): the
+    numbers Python's form.forward_dynamics(..., payload=) gives (to the real type's rounding) and, for a
+    plan, within the header's loaded bound (a physical load) of aba's and computeMinverse's with the load
+    attached; a computed form built with --payload has no eigenvalue bound (definite.robot_floor), and its
+    header says they are not bounded."""
+    from cstab.cgen import header_loaded
     from cstab.model.payload import Payload, attached
 
     f, r = loaded_subject(kind), robot("rod3")
     header = generate(f, name="arm", real=real)
     assert "void cstab_arm_forward_dynamics_loaded(const cstab_arm_real q[], const cstab_arm_real qd[]," in header
     assert "#define CSTAB_ARM_HAS_MASS_MATRIX_INVERSE_LOADED 1" in header
-    assert "forward_dynamics_loaded: not bounded (its bound over the payload box is not derived" in header
     load = Payload(1.5, (0.01, -0.02, 0.03), (0.002, 0.0, 0.002, 0.0, 0.0, 0.002))
     assert f.payload_in_range(load)
     q, qd, tau = states(r, 15, 49, real)
@@ -393,14 +395,19 @@ def test_the_loaded_functions_compute_what_python_computes_and_near_pinocchio_wi
     c_fd, c_inv = out[:, :3], out[:, 3:].reshape(-1, 3, 3)
     mode = real if kind == "compute" else "exact"
     py_fd, py_inv = f.forward_dynamics(q, qd, tau, mode, payload=load), f.mass_matrix_inverse(q, mode, payload=load)
-    tight = 1e-4 if real == "float" else 1e-11
-    assert np.allclose(c_fd, py_fd, rtol=tight, atol=tight * np.abs(py_fd).max())
-    assert np.allclose(c_inv, py_inv, rtol=tight, atol=tight * np.abs(py_inv).max())
+    if kind == "compute":  # the header's operations in its real type: the same numbers
+        assert np.array_equal(c_fd, py_fd) and np.array_equal(c_inv, py_inv)
+        assert np.all(np.isinf(f.certified_loaded(real)["forward_dynamics"]))
+        assert "forward_dynamics_loaded: not bounded (the mass matrix's eigenvalue bound is absent" in header
+        return
+    bounds = header_loaded(f, interp="exact", real=real)
+    row = header.split(" *   forward_dynamics_loaded: ")[1].splitlines()[0]
+    assert row.endswith("(a physical load)") and np.all(np.isfinite(bounds["forward_dynamics"]))
     truth = replace(r, model=attached(r, f.payload, load))
     want_fd, want_inv = inverse.forward_reference(truth, q, qd, tau), inverse.inverse_reference(truth, q)
-    plain = f.certified_parts(mode)  # the unloaded parts' bounds: the loaded ones' are the same size here
-    assert np.abs(py_fd - want_fd).max() <= 10 * plain["forward_dynamics"].max()
-    assert np.abs(py_inv - want_inv).max() <= 10 * plain["mass_matrix_inverse"].max()
+    for part, c, py, want in (("forward_dynamics", c_fd, py_fd, want_fd), ("mass_matrix_inverse", c_inv, py_inv, want_inv)):
+        assert within(row_error(part, c, want).max(axis=0), bounds[part], np.abs(want).max()), part
+        assert within(row_error(part, py, want).max(axis=0), f.certified_loaded(mode)[part], np.abs(want).max()), part
     counts = operation_count(f, "forward_dynamics_loaded", interp="exact", real="float")
     deps = [operation_count(f, d + "_loaded", interp="exact", real="float") for d in ("mass_matrix", "gravity", "coriolis")]
     assert counts["multiplications"] == sum(d["multiplications"] for d in deps) + inverse.forward_operations(3)["multiplications"]

@@ -103,12 +103,14 @@ def default_parts(real: str) -> tuple[str, ...]:
 
 def header_loaded(form, *, interp: str = "linear", real: str = "float") -> dict[str, np.ndarray] | None:
     """Part -> (n,) the certified error of the header's <part>_loaded in `real` over the payload box,
-    for a grid or plan built with --payload (forms/payload.py; a computed form's: certified_loaded)."""
+    for a grid or plan built with --payload (forms/payload.py; a computed form's: certified_loaded);
+    a derived part's (mass_matrix_inverse, forward_dynamics) from those, for a physical load."""
     from ..forms.payload import header_loaded_bounds
 
     load_families()
     mode = interp if interp in form.modes else form.modes[0]
-    return header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real=real, interp=mode, part=part))
+    out = header_loaded_bounds(form, real, mode, lambda f, part: _ROUNDING(f, real=real, interp=mode, part=part))
+    return None if out is None else form.with_derived(out, mode, loaded=True, unit=REAL_TYPES[real].unit)
 
 
 def check_parts(parts) -> None:

@@ -54,8 +54,11 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds, derived
     for part in parts:
         text = "not bounded" if bounds is None else per_joint(form.joints, bounds[part])
         rows.append(f" *   {part}_loaded: {text}")
-    for part in derived:
-        rows.append(f" *   {part}_loaded: not bounded (its bound over the payload box is not derived; the loaded M, g, c's are)")
+    for part in derived:  # for a physical load (its inertia positive semi-definite): forms/inverse.py
+        bound = None if bounds is None else bounds.get(part)
+        text = (f"not bounded ({registry.part(part).unbounded})" if bound is None or not np.all(np.isfinite(bound))
+                else per_joint(form.joints, bound) + " (a physical load)")
+        rows.append(f" *   {part}_loaded: {text}")
     inverse = basis.inverse
     matrix = ",\n".join("        {" + ", ".join(literal(v, real) for v in row) + "}" for row in inverse)
     declarations, definitions = [], []

@@ -239,8 +239,29 @@ class Form(HasJoints, ABC):
         points = [f.certified_parts(mode) for f in basis.forms]
         if own is None or any(p is None for p in points):
             return None
-        return {part: own[part] + sum(w * p[part] for w, p in zip(basis.weight_bounds, points))
-                for part in registry.loadable()}
+        return self.with_derived({part: own[part] + sum(w * p[part] for w, p in zip(basis.weight_bounds, points))
+                                   for part in registry.loadable()}, mode, loaded=True)
+
+    def loaded_magnitude(self, part: str, mode: str | None = None) -> np.ndarray | None:
+        """(rows,) derived bound of the loaded part's per-row measure of |value| over the ranges, the state
+        bounds and the payload box, its error apart: a grid's or plan's own part's and each point form's
+        times that point's weight bound (forms/payload.py); None without one."""
+        basis = self.payload_basis
+        if basis is None:
+            return None
+        sizes = [f.part_magnitude(part, mode) for f in (self, *basis.forms)]
+        if any(m is None for m in sizes):
+            return None
+        return sizes[0] + sum(w * m for w, m in zip(basis.weight_bounds, sizes[1:]))
+
+    def loaded_mass_matrix_eigenvalue_bound(self, rows: np.ndarray) -> float | None:
+        """Derived lower bound of lambda_min of the form's loaded M, within `rows` of the exact loaded M,
+        for a physical load (its inertia positive semi-definite) [kg·m² or kg]: the exact arm's
+        (`eigenvalue_floor`) less the largest row, a physical body adding a positive semi-definite
+        matrix (its kinetic energy is never negative); None without it."""
+        from .definite import form_floor
+
+        return form_floor(self.eigenvalue_floor, rows)
 
     def _payload_spec(self):
         if self.payload is None:
@@ -436,22 +457,26 @@ class Form(HasJoints, ABC):
         for part in registry.primitive()[1:]:
             weights = registry.part(part).weights(self.coefficients, velocity, acceleration)
             out[part] = errors @ weights + self._dropped_part(part)
-        return self._with_derived(out, mode)
+        return self.with_derived(out, mode)
 
-    def _with_derived(self, bounds: dict[str, np.ndarray], mode: str | None) -> dict[str, np.ndarray]:
+    def with_derived(self, bounds: dict[str, np.ndarray], mode: str | None, loaded: bool = False,
+                      unit: float | None = None) -> dict[str, np.ndarray]:
         """`bounds` (part -> (rows,)) and each derived part's, from its dependencies' bounds and
-        magnitudes, in the arithmetic its Python evaluation uses (the mode's real type, or double)."""
+        magnitudes, in the arithmetic its Python evaluation uses (the mode's real type, or double;
+        `unit`, a header's); `loaded`: of the loaded parts (those with a _loaded function, Part.loads)."""
         velocity, acceleration = state_bounds(self)
-        unit = float(np.finfo(self._dtype(self.mode(mode))).eps) / 2
+        unit = float(np.finfo(self._dtype(self.mode(mode))).eps) / 2 if unit is None else unit
+        size = self.loaded_magnitude if loaded else self.part_magnitude
         for name in registry.derived():
             p = registry.part(name)
-            if not all(d in bounds for d in p.depends):
+            if not all(d in bounds for d in p.depends) or (loaded and not p.loads):
                 continue
-            magnitudes = {d: self.part_magnitude(d, mode) for d in p.depends}
+            magnitudes = {d: size(d, mode) for d in p.depends}
             if any(m is None for m in magnitudes.values()):
                 continue
             magnitudes = {d: m + bounds[d] for d, m in magnitudes.items()}
-            bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit, self, mode)
+            bounds[name] = registry.derived_bound(p, bounds, magnitudes, velocity, acceleration, unit, self, mode,
+                                                  loaded=loaded)
         return bounds
 
     def mass_matrix_eigenvalue_bound(self, mode: str | None = None, rows: np.ndarray | None = None) -> float | None:

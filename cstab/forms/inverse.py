@@ -40,6 +40,12 @@ E / (F - E) β / F + B β / (F Fx) + ||Δb||_2 / Fx, with β >= ||b̂||_2 (from 
 g and c) and Δb_i = |Δg_i| + |Δc_i| + γ_2 (T_i + |g_i| + |c_i|) (b's own two roundings). Where
 F, Fx or an effort limit is missing, or a condition fails, the bound is infinite: nothing is
 claimed.
+
+With a payload (build --payload) each has a _loaded function from the loaded M, g and c, bounded
+the same way from the loaded parts' bounds and magnitudes over the payload box, for a physical
+load (its inertia positive semi-definite: it adds a positive semi-definite matrix to M, so the
+exact arm's Fx holds, and F is Fx less the loaded M's largest row,
+Form.loaded_mass_matrix_eigenvalue_bound).
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ in C from the other parts' C functions, and `bound` derives its certified bound 
 from a bound of their magnitude, for its own rounding), so that it needs no family's code at
 all: registering it (`register_part`) puts it in every form's header, Python, `eval --quantity`
 and `inspect`. Primitive parts carrying a payload (build --payload) have a `<part>_loaded`
-function; derived parts do not.
+function; derived parts do where they say so (`loads`: mass_matrix_inverse, forward_dynamics).
 """
 
 from __future__ import annotations
@@ -176,8 +176,8 @@ def derivable(real: str, have) -> tuple[str, ...]:
 
 def derived_loaded(have) -> tuple[str, ...]:
     """The derived parts of `have` with a <name>_loaded function (Part.loads) in a header built with
-    --payload: uncertified (their bounds over the payload box are not derived), checked against
-    Pinocchio with the load attached by the tests."""
+    --payload, from the loaded parts' functions (Form.certified_loaded bounds them, from the loaded
+    parts' bounds and magnitudes, for a physical load)."""
     have = set(have)  # frames' parts among them are none of these
     return tuple(name for name, p in _PARTS.items() if name in have and p.derived and p.loads)
 
@@ -220,26 +220,29 @@ def base_name(function: str) -> str:
 
 
 def derived_bound(p: Part, bounds: dict, magnitudes: dict, velocity: np.ndarray, acceleration: np.ndarray,
-                  unit: float, form=None, mode: str | None = None) -> np.ndarray:
+                  unit: float, form=None, mode: str | None = None, loaded: bool = False) -> np.ndarray:
     """(rows,) certified bound of a derived part computed in arithmetic of unit roundoff `unit`
     from its dependencies' values, each within bounds[d] (per row) of the model's, and at most
     magnitudes[d] (per row, the part's measure of |value| as computed: its error included); a part
-    whose bound reads facts of the form (`Part.facts`) gets them from `form` in `mode` (facts)."""
-    extra = facts(form, mode, bounds, p.facts) if p.facts else {}
+    whose bound reads facts of the form (`Part.facts`) gets them from `form` in `mode` (facts; `loaded`:
+    of its loaded function, the bounds and magnitudes those of the loaded parts)."""
+    extra = facts(form, mode, bounds, p.facts, loaded) if p.facts else {}
     return np.asarray(p.bound({d: bounds[d] for d in p.depends}, {d: magnitudes[d] for d in p.depends},
                               velocity, acceleration, unit, **extra), dtype=float)
 
 
-def facts(form, mode: str | None, bounds: dict, wanted) -> dict:
+def facts(form, mode: str | None, bounds: dict, wanted, loaded: bool = False) -> dict:
     """What a derived part's bound reads of the form (FACTS): `floor`, the derived lower bound of
     lambda_min of the form's M as computed, within bounds["mass_matrix"] of the exact one
-    (Form.mass_matrix_eigenvalue_bound) [kg·m² or kg]; `exact_floor`, the exact M's
-    (Form.eigenvalue_floor); `effort`, the joints' effort limits [N·m or N] (None where a URDF has
-    none). None where the form has none."""
+    (Form.mass_matrix_eigenvalue_bound; `loaded`: of the loaded M, for a physical load,
+    Form.loaded_mass_matrix_eigenvalue_bound) [kg·m² or kg]; `exact_floor`, the exact M's
+    (Form.eigenvalue_floor: the exact arm's, which a physical load only raises); `effort`, the
+    joints' effort limits [N·m or N] (None where a URDF has none). None where the form has none."""
     out = {}
     if "floor" in wanted:
         rows = bounds.get("mass_matrix")
-        out["floor"] = None if form is None or rows is None else form.mass_matrix_eigenvalue_bound(mode, rows=rows)
+        out["floor"] = (None if form is None or rows is None else form.loaded_mass_matrix_eigenvalue_bound(rows)
+                        if loaded else form.mass_matrix_eigenvalue_bound(mode, rows=rows))
     if "exact_floor" in wanted:
         out["exact_floor"] = getattr(form, "eigenvalue_floor", None)
     if "effort" in wanted:

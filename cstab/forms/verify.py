@@ -94,7 +94,7 @@ def sample_torques(robot, samples: int, seed: int) -> np.ndarray:
 def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,
                  what: str = "form") -> list[float]:
     """Each loaded part (`form.certified_loaded`) against rnea, crba and the Coriolis probes of the
-    robot with the load attached (payload.attached), for `payloads` seeded loads in the form's
+    robot with the load attached (payload.attached; the derived ones against computeMinverse and aba), for `payloads` seeded loads in the form's
     payload box (its corners first) at `samples` seeded states each; a miss beyond the part's
     derived bound raises an internal error. Returns max |torque error| per joint."""
     from dataclasses import replace
@@ -124,4 +124,25 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
                 raise RefutedBound(f"the {what}'s loaded {part} misses row {robot.joints[j].name} by "
                                    f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
                                    f"{bounds[part][j]:.3g}")
+        _check_derived_loaded(form, truth_dyn.robot, load, q, qd, seed + 1 + k, bounds, mode, what)
     return [float(x) for x in worst]
+
+
+def _check_derived_loaded(form, truth, load, q, qd, seed: int, bounds: dict, mode, what: str) -> None:
+    """The derived parts' loaded values (M⁻¹, the forward dynamics at seeded torques within the effort
+    limits) against Pinocchio's computeMinverse and aba of `truth` (the robot with the load attached),
+    where a bound is claimed."""
+    from . import parts as registry
+
+    tau = sample_torques(truth, len(q), seed)
+    for part in registry.derived_loaded(bounds):
+        p = registry.part(part)
+        if not np.any(np.isfinite(bounds[part])):
+            continue
+        extra = {"tau": tau} if "tau" in p.inputs else {}
+        want = p.reference(truth, q, qd, tau if extra else None)
+        err = p.measure(form.part(part, q, qd, mode, payload=load, native=False, **extra) - want).max(axis=0)
+        if np.any(err > bounds[part] + SLACK * np.abs(want).max() + SLACK):
+            j = int(np.argmax(err - bounds[part]))
+            raise RefutedBound(f"the {what}'s loaded {part} misses row {p.row_names(truth.joints)[j]} by {err[j]:.3g} "
+                               f"with a {load.mass:.3g} kg payload, over its bound {bounds[part][j]:.3g}")

@@ -47,9 +47,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     bound = form.certified_error(real) + rounding(form, real, interp)
     rows.append("  " + per_joint(form.joints, bound))
     rows += _payload_rows(form, real, loaded)
-    rows += [f"  {part}{LOADED}: not bounded (its bound over the payload box is not derived; the loaded M, g, c's are)"
-             for part in registry.derived_loaded(parts) if real in registry.part(part).reals
-             and all(f"{x}{LOADED}" in loaded for x in registry.part(part).depends)]
+    rows += _derived_loaded_rows(form, real, parts, loaded)
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
@@ -72,6 +70,22 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
                                                                                          functions),
                     bodies=bodies, part_bounds=_own(form.certified_parts(real)),
                     payload=form.payload if loaded else None, parts=tuple(asked))
+
+
+def _derived_loaded_rows(form: Computation, real: str, parts, loaded: list[str]) -> list[str]:
+    """The comment's rows of the derived parts' loaded functions (forms/inverse.py): their bound over the
+    payload box for a physical load (its inertia positive semi-definite), or why there is none."""
+    bounds = form.certified_loaded(real) if loaded else None
+    rows = []
+    for part in registry.derived_loaded(parts):
+        p = registry.part(part)
+        if real not in p.reals or not all(f"{x}{LOADED}" in loaded for x in p.depends):
+            continue
+        bound = bounds.get(part)
+        text = (per_joint(form.joints, bound) + " (a physical load)" if bound is not None
+                and np.all(np.isfinite(bound)) else f"not bounded ({p.unbounded})")
+        rows.append(f"  {part}{LOADED}: {text}")
+    return rows
 
 
 def _own(bounds: dict | None) -> dict | None:

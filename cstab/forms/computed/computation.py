@@ -147,18 +147,24 @@ class Computation(Form):
                 out[part] = out[part] + self.part_pruning[part] + quantized + self.part_rounding[part]["double"]
             else:
                 out[part] = out[part] + self.part_pruning[part] + self.part_rounding[part][mode]
-        return self._with_derived(out, mode)
+        return self.with_derived(out, mode)
 
     def part_magnitude(self, part: str, mode: str | None = None) -> np.ndarray | None:
         """(rows,) bound of the part's per-row measure of |value| over the ranges and the state bounds:
         its program's magnitudes (program.magnitudes) at its outputs; its error apart."""
+        return self._magnitude(part, self.program if part == "torque" else self.parts.get(part), None)
+
+    def loaded_magnitude(self, part: str, mode: str | None = None) -> np.ndarray | None:
+        """part_magnitude of the loaded program, the load's numbers anywhere in the payload box."""
+        return self._magnitude(part, self.loaded.get(part), self.payload)
+
+    def _magnitude(self, part: str, program, payload) -> np.ndarray | None:
         from .program import magnitudes
         from .symbolic import input_box
 
-        program = self.program if part == "torque" else self.parts.get(part)
         if program is None:
             return None
-        bound = magnitudes(program, input_box(self, self.offsets)[0])
+        bound = magnitudes(program, input_box(self, self.offsets, payload)[0])
         out = np.array([0.0 if k == Program.ZERO else bound[k] if k >= 0 else abs(program.constants[-1 - k])
                         for k in program.outputs.tolist()])
         return out if part == "torque" else row_measure(part, self.dof, out)
@@ -174,7 +180,8 @@ class Computation(Form):
         if mode == "fixed32":
             raise UnsupportedReal("a payload is computed in float or double: fixed32 has no loaded programs")
         pruning = {"torque": self.pruning_cost, **self.part_pruning}
-        return {part: pruning[part] + self.loaded_rounding[part][mode] for part in registry.loadable()}
+        return self.with_derived({part: pruning[part] + self.loaded_rounding[part][mode] for part in registry.loadable()},
+                                  mode, loaded=True)
 
     def _loaded(self, part: str, q, qd, qdd, mode: str, load: np.ndarray) -> np.ndarray:
         """`part` by its loaded program, every operation rounded to `mode`, with the load's 10 numbers."""
