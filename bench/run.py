@@ -283,7 +283,7 @@ def bench_cortex_m3() -> None:
     (Cortex-M3, no FPU: float and double by libgcc's soft-float routines), at 1%, every part."""
     from cstab.analysis.firmware import measure, missing_tools
     from cstab.forms.computed.compile import compile_computation
-    from cstab.forms.parts import BUILTIN as PARTS
+    from cstab.forms.parts import primitive
     from cstab.model.robots import load_robot
 
     print("\n== 7. Cortex-M3 (QEMU mps2-an385, no FPU): fixed32 vs float vs double, computed form at 1% "
@@ -305,7 +305,7 @@ def bench_cortex_m3() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for name, (robot_arg, lock) in arms.items():
         form = compile_computation(load_robot(robot_arg, lock=lock), Target.parse("1%"))
-        rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=PARTS)
+        rows = {real: measure(form, count=16, real=real, target="cortex-m3", parts=primitive())
                 for real in ("fixed32", "float", "double")}
         for real, m in rows.items():
             ratio = m["instructions"] / rows["float"]["instructions"]
@@ -517,7 +517,7 @@ def bench_native(count: int = 10_000) -> None:
     from cstab.forms.computed.compile import compile_computation
     from cstab.forms.native import CACHE, compiler, enabled
     from cstab.forms.plan.compile import compile_plan
-    from cstab.forms.parts import BUILTIN as PARTS
+    from cstab.forms.parts import primitive
 
     print(f"\n== 8. Python at C speed: UR5, {count:,} states, form.<part>(...) through the form's header compiled")
     print("   for this host (ctypes) vs the numpy path (native=False) vs Pinocchio's Python loop, one call per")
@@ -562,7 +562,7 @@ def bench_native(count: int = 10_000) -> None:
         print(f"{'form':<13}{'part':<17}{'compile s':>10}{'native':>9}{'numpy':>9}{'loop':>9}"
               f"{'loop/native':>13}{'numpy/native':>14}{'max |native - numpy|':>22}")
         for label, form in forms.items():
-            for part in PARTS:
+            for part in primitive():
                 compile_s = fastest(call(form, part, True)) if part == "torque" else 0.0
                 runs = {"native": call(form, part, True), "numpy": call(form, part, False), "loop": loop(part)}
                 times = {key: [] for key in runs}

@@ -68,7 +68,9 @@ def test_double_header_fits_16_kib_of_flash_under_os(tmp_path):
 
 
 def test_every_part_runs_on_the_target_as_on_the_host_with_its_instructions_counted():
-    from cstab.forms.parts import BUILTIN as PARTS
+    from cstab.forms.parts import primitive
+
+    PARTS = primitive()  # the derived parts (M⁻¹, forward dynamics): tests/test_forward_dynamics.py
 
     m = measure(compile_plan(robot("rod3"), Target.parse("1%")), count=8, parts=PARTS)
     assert set(m["parts_measured"]) == set(PARTS)
@@ -140,7 +142,9 @@ def test_fixed32_on_the_cortex_m3_is_bit_exact_links_no_soft_float_and_beats_flo
     joint (revolute on unaligned axes, continuous, prismatic), in half the emulated work of panda's."""
     from test_compute import computed
 
-    from cstab.forms.parts import BUILTIN as PARTS
+    from cstab.forms.parts import primitive
+
+    PARTS = primitive()  # the derived parts (M⁻¹, forward dynamics): tests/test_forward_dynamics.py
 
     form = computed(name, "1%")
     fixed = measure(form, count=16, real="fixed32", target="cortex-m3", parts=PARTS, via_cli=False)

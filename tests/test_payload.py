@@ -83,7 +83,7 @@ def row_error(part: str, got, want):
 def test_every_loaded_part_is_within_its_certified_bound_of_pinocchio_with_the_load_attached(name, mode):
     f, r = loaded_form(name), subject(name)
     bound = f.certified_loaded(mode)
-    assert set(bound) == set(PARTS)
+    assert set(bound) == set(PARTS) | {"mass_matrix_inverse", "forward_dynamics"}  # derived: test_forward_dynamics
     for k, load in enumerate(sample_payloads(f.payload, 5, 21)):  # corners of the box first, then random loads
         assert f.payload_in_range(load)
         q, qd, qdd = adversarial_states(r, 8, 30 + k)
@@ -330,7 +330,7 @@ def stored_form(kind: str):
 def test_every_loaded_part_of_a_grid_or_plan_is_within_its_certified_bound_of_pinocchio(kind, mode):
     f, r = stored_form(kind), robot("rod3")
     bound = f.certified_loaded(mode)
-    assert set(bound) == set(PARTS) and len(f.payload_basis.forms) == 10
+    assert set(bound) == set(PARTS) | {"mass_matrix_inverse", "forward_dynamics"} and len(f.payload_basis.forms) == 10
     for k, load in enumerate(sample_payloads(f.payload, 5, 50)):
         q, qd, qdd = adversarial_states(r, 8, 51 + k)
         want = truth(r, f.payload, load, q, qd, qdd)

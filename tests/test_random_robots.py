@@ -20,8 +20,8 @@ from random_robots import is_tree, random_urdf_file
 
 from cstab.errors import UnmetTarget
 from cstab.forms.choose import choose
-from cstab.forms.parts import BUILTIN as PARTS
 from cstab.forms.parts import part as part_named
+from cstab.forms.parts import primitive
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.model.sampling import sample_states
@@ -162,7 +162,7 @@ def test_random_robot_parts_stay_within_their_bounds(seed):
             bounds = form.certified_parts(mode)
             if bounds is None:
                 continue
-            for part in PARTS[1:]:
+            for part in primitive()[1:]:
                 truth = dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(form.part(part, q, qd, mode) - truth)
                 err = part_named(part).measure(err).max(axis=0)

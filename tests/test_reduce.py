@@ -10,8 +10,8 @@ import pytest
 from conftest import exact, random_states, robot, table
 
 from cstab.forms.grid.build import build
-from cstab.forms.parts import BUILTIN as PARTS
 from cstab.forms.parts import part as part_named
+from cstab.forms.parts import primitive
 from cstab.model.coefficients import I
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
@@ -134,7 +134,7 @@ def test_a_joint_held_by_a_structure_true_to_1e_9_carries_a_derived_bound_that_h
         for mode in c.form.modes:
             assert torque_ratio(c.form, dyn, mode, q, qd, qdd).max() <= 1.0, (c.method, mode)
             bounds = c.form.certified_parts(mode)
-            for part in PARTS[1:]:
+            for part in primitive()[1:]:
                 truth = dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(c.form.part(part, q, qd, mode) - truth)
                 err = part_named(part).measure(err).max(axis=0)

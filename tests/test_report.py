@@ -203,7 +203,9 @@ def test_report_text_fits_100_columns(ur5_report):
 def test_the_parts_table_counts_each_parts_operations_and_recommends_per_part(rod3_report):
     """parts x forms: each part's operations as its C function is emitted, its certified bound as
     the form gives it, and per part the cheapest form whose bound meets the part's target."""
-    from cstab.forms.parts import BUILTIN as PARTS
+    from cstab.forms.parts import primitive
+
+    PARTS = primitive()  # the derived parts (M⁻¹, forward dynamics): tests/test_forward_dynamics.py
 
     parts = rod3_report["parts"]
     assert set(parts["forms"]) == {"configuration_space_optimized", "full_calculation_optimized",
