@@ -36,7 +36,9 @@ def check_against_rnea(form, dyn, robot, bound: np.ndarray, sets: dict[str, int]
 def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = None, what: str = "form",
                 definite: bool = True) -> None:
     """Each part of the dynamics (gravity, mass matrix, Coriolis vector and matrix) against rnea's
-    exact coefficients at `samples` seeded states, within the part's derived bound
+    exact coefficients at `samples` seeded states (a derived part against its Pinocchio reference:
+    M^-1 against computeMinverse, the forward dynamics against aba at seeded torques within the
+    effort limits, sample_torques), within the part's derived bound
     (Form.certified_parts), and (`definite`) the mass matrix positive definite there, no eigenvalue
     below its derived lower bound (Form.mass_matrix_eigenvalue_bound, the promise: the samples test it); a miss
     raises an internal error naming the part and the joint. Nothing to check without a derived
@@ -48,15 +50,21 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if bounds is None:
         return
     q, qd, _ = sample_states(robot, samples, seed)
+    tau = sample_torques(robot, samples, seed)
     values, ids = dyn.evaluate(q), dyn.coefficients.ids
     truths = {}
     for part in registry.names()[1:]:
         p = registry.part(part)
-        if part not in bounds:
-            continue
-        truths[part] = truth = (p.combine(truths, q, qd, np.float64) if p.derived
-                                else dyn.coefficients.part(part, values, ids, qd))
-        err = p.measure(form.part(part, q, qd, mode, native=False) - truth).max(axis=0)
+        if part not in bounds or (p.derived and not np.any(np.isfinite(bounds[part]))):
+            continue  # nothing claimed (M⁻¹ of a mass matrix not proven positive definite): nothing to check
+        extra = {"tau": tau} if "tau" in p.inputs else {}
+        if p.derived:  # Pinocchio's own (aba, computeMinverse), else from the exact parts
+            truth = (p.reference(robot, q, qd, tau if extra else None) if p.reference is not None
+                     else p.combine(truths, q, qd, np.float64, **extra))
+        else:
+            truth = dyn.coefficients.part(part, values, ids, qd)
+        truths[part] = truth
+        err = p.measure(form.part(part, q, qd, mode, native=False, **extra) - truth).max(axis=0)
         slack = SLACK * np.abs(truth).max() + SLACK
         if np.any(err > bounds[part] + slack):
             worst = int(np.argmax(err - bounds[part]))
@@ -72,10 +80,21 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
                                    f"(smallest eigenvalue {smallest.min():.3g})", float(smallest.min()))
 
 
+def sample_torques(robot, samples: int, seed: int) -> np.ndarray:
+    """(samples, n) seeded torques [N·m or N] within the joints' effort limits (the box the forward
+    dynamics' bound holds over), the first at the limits' corners; 1 where a joint has none."""
+    limit = np.array([j.effort if j.effort else 1.0 for j in robot.joints])
+    rng = np.random.default_rng(seed + 7)
+    tau = rng.uniform(-1.0, 1.0, (samples, robot.dof))
+    corners = min(samples, 8)
+    tau[:corners] = np.where(rng.integers(0, 2, (corners, robot.dof)).astype(bool), 1.0, -1.0)
+    return tau * limit
+
+
 def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str | None = None,
                  what: str = "form") -> list[float]:
     """Each loaded part (`form.certified_loaded`) against rnea, crba and the Coriolis probes of the
-    robot with the load attached (payload.attached), for `payloads` seeded loads in the form's
+    robot with the load attached (payload.attached; the derived ones against computeMinverse and aba), for `payloads` seeded loads in the form's
     payload box (its corners first) at `samples` seeded states each; a miss beyond the part's
     derived bound raises an internal error. Returns max |torque error| per joint."""
     from dataclasses import replace
@@ -105,4 +124,25 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
                 raise RefutedBound(f"the {what}'s loaded {part} misses row {robot.joints[j].name} by "
                                    f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
                                    f"{bounds[part][j]:.3g}")
+        _check_derived_loaded(form, truth_dyn.robot, load, q, qd, seed + 1 + k, bounds, mode, what)
     return [float(x) for x in worst]
+
+
+def _check_derived_loaded(form, truth, load, q, qd, seed: int, bounds: dict, mode, what: str) -> None:
+    """The derived parts' loaded values (M⁻¹, the forward dynamics at seeded torques within the effort
+    limits) against Pinocchio's computeMinverse and aba of `truth` (the robot with the load attached),
+    where a bound is claimed."""
+    from . import parts as registry
+
+    tau = sample_torques(truth, len(q), seed)
+    for part in registry.derived_loaded(bounds):
+        p = registry.part(part)
+        if not np.any(np.isfinite(bounds[part])):
+            continue
+        extra = {"tau": tau} if "tau" in p.inputs else {}
+        want = p.reference(truth, q, qd, tau if extra else None)
+        err = p.measure(form.part(part, q, qd, mode, payload=load, native=False, **extra) - want).max(axis=0)
+        if np.any(err > bounds[part] + SLACK * np.abs(want).max() + SLACK):
+            j = int(np.argmax(err - bounds[part]))
+            raise RefutedBound(f"the {what}'s loaded {part} misses row {p.row_names(truth.joints)[j]} by {err[j]:.3g} "
+                               f"with a {load.mass:.3g} kg payload, over its bound {bounds[part][j]:.3g}")

@@ -47,6 +47,7 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
     bound = form.certified_error(real) + rounding(form, real, interp)
     rows.append("  " + per_joint(form.joints, bound))
     rows += _payload_rows(form, real, loaded)
+    rows += _derived_loaded_rows(form, real, parts, loaded)
     rows.append(f"storage:      no table; {header_bytes(form, real)} bytes of {real} constants in the code; libm calls: none")
     evaluation = (
         " * tau = rnea(q, qd, qdd), computed: no table, no interpolation. The error bound\n"
@@ -69,6 +70,22 @@ def generate(form: Computation, name: str, real: str, interp: str, filename: str
                                                                                          functions),
                     bodies=bodies, part_bounds=_own(form.certified_parts(real)),
                     payload=form.payload if loaded else None, parts=tuple(asked))
+
+
+def _derived_loaded_rows(form: Computation, real: str, parts, loaded: list[str]) -> list[str]:
+    """The comment's rows of the derived parts' loaded functions (forms/inverse.py): their bound over the
+    payload box for a physical load (its inertia positive semi-definite), or why there is none."""
+    bounds = form.certified_loaded(real) if loaded else None
+    rows = []
+    for part in registry.derived_loaded(parts):
+        p = registry.part(part)
+        if real not in p.reals or not all(f"{x}{LOADED}" in loaded for x in p.depends):
+            continue
+        bound = bounds.get(part)
+        text = (per_joint(form.joints, bound) + " (a physical load)" if bound is not None
+                and np.all(np.isfinite(bound)) else f"not bounded ({p.unbounded})")
+        rows.append(f"  {part}{LOADED}: {text}")
+    return rows
 
 
 def _own(bounds: dict | None) -> dict | None:
@@ -446,7 +463,7 @@ def fixed_body(form, part: str, p: str, fixed, fmt, program: Program | None = No
 
 def native_header(form: Computation, mode: str) -> NativeHeader | None:
     """The header evaluating `mode` (a real type) for forms/native.py: every part the form has a
-    program for, and their loaded functions (float and double); a fixed32 header takes and gives
+    program for, the derived parts of these, and their loaded functions (float and double); a fixed32 header takes and gives
     its arrays in their binary points (CSTAB_<NAME>_<ARRAY>_FRAC), converted by its own macros."""
     parts = tuple(part for part in registry.primitive() if part == "torque" or part in form.parts)
     if not REALS[mode].floating:
@@ -454,4 +471,6 @@ def native_header(form: Computation, mode: str) -> NativeHeader | None:
             return None
         fracs = (("q", "Q"), ("qd", "QD"), ("qdd", "QDD")) + tuple((part, _array(part)) for part in parts)
         return NativeHeader("fixed32", "exact", parts, parts, fracs)
-    return NativeHeader(mode, "exact", parts, parts + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))
+    derived = registry.derivable(mode, parts)
+    return NativeHeader(mode, "exact", parts + derived,
+                        parts + derived + tuple(f"{part}{LOADED}" for part in parts if part in form.loaded))
