@@ -123,6 +123,10 @@ class Arithmetic(ABC):
     def placement(self, i: int) -> tuple:
         """(R_p, p_p [m]): body i's frame in its parent's."""
 
+    def inner_translation(self, i: int):
+        """p_p in body i's placement axes, R_p^T p_p [m], where the arithmetic has it and it is
+        shorter (the frames' kinematics: a Denavit-Hartenberg link's (a, 0, d)); None: use p_p."""
+
     @abstractmethod
     def axis(self, i: int): ...
 
@@ -191,6 +195,11 @@ def placed(ar: Arithmetic, i: int, parent: Body | None) -> tuple:
     else:
         pv, pw, pa, pdw = parent.v, parent.w, parent.a, parent.dw
     rp, pp = ar.placement(i)
+    inner = ar.inner_translation(i)
+    if inner is not None:  # R_p^T (x - p_p x y) = R_p^T x - (R_p^T p_p) x (R_p^T y)
+        w, dw = ar.turn_back(rp, pw), ar.turn_back(rp, pdw)
+        v, a = ar.sub(ar.turn_back(rp, pv), ar.cross(inner, w)), ar.sub(ar.turn_back(rp, pa), ar.cross(inner, dw))
+        return rp, pp, v, w, a, dw
     v, w = ar.turn_back(rp, ar.sub(pv, ar.cross(pp, pw))), ar.turn_back(rp, pw)
     a, dw = ar.turn_back(rp, ar.sub(pa, ar.cross(pp, pdw))), ar.turn_back(rp, pdw)
     return rp, pp, v, w, a, dw

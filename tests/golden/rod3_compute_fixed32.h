@@ -34,9 +34,9 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for fixed32 over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 75, jacobian_dot_qd 104, pose_jacobian 188 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 113, jacobian 71, jacobian_dot_qd 104, pose_jacobian 184 operations
  *     pose: rotation rows [1] 1.22e-07, 1.22e-07, 8.32e-08; origin [m] x 4.63e-08, y 4.63e-08, z 2.62e-08
- *     jacobian [m/s, rad/s per unit rate]: vx 8.79e-08, vy 8.79e-08, vz 2.71e-07, wx 4.44e-08, wy 4.44e-08, wz 4.2e-09
+ *     jacobian [m/s, rad/s per unit rate]: vx 8.79e-08, vy 8.79e-08, vz 1.36e-07, wx 4.44e-08, wy 4.44e-08, wz 4.2e-09
  *     jacobian_dot_qd [m/s², rad/s²]: vx 4.66e-06, vy 4.66e-06, vz 2.52e-06, wx 2.82e-06, wy 2.82e-06, wz 2.03e-06
  *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
  *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
@@ -57,12 +57,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_FCBB6DD470A4)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_3A32842E6851)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_FCBB6DD470A4 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_3A32842E6851 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -298,11 +298,7 @@ static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab
     const int32_t t11 = (int32_t)(((int64_t)s0 * t2) >> 30);
     const int32_t t12 = (int32_t)(((int64_t)c0 * t8) >> 30);
     const int32_t t13 = (int32_t)((uint32_t)(t11 >> 1) + (uint32_t)(t12 >> 1));
-    const int32_t t14 = (int32_t)((uint32_t)(t2 >> 1) - (uint32_t)(t0 >> 2));
-    const int32_t t15 = (int32_t)(((int64_t)s0 * t14) >> 30);
-    const int32_t t16 = (int32_t)(((int64_t)c0 * t7) >> 30);
-    const int32_t t17 = (int32_t)((uint32_t)t15 + (uint32_t)(t16 >> 6));
-    const int32_t t18 = (int32_t)(0u - (uint32_t)c0);
+    const int32_t t14 = (int32_t)(0u - (uint32_t)c0);
     J[0] = (t3 >> 1);
     J[1] = (t5 >> 2);
     J[2] = 0;
@@ -311,13 +307,13 @@ static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab
     J[5] = 0;
     J[6] = 0;
     J[7] = t13;
-    J[8] = t17;
+    J[8] = 0;
     J[9] = 0;
     J[10] = (s0 >> 2);
     J[11] = (s0 >> 2);
     J[12] = 0;
-    J[13] = (t18 >> 2);
-    J[14] = (t18 >> 2);
+    J[13] = (t14 >> 2);
+    J[14] = (t14 >> 2);
     J[15] = INT32_C(268435456);
     J[16] = 0;
     J[17] = 0;

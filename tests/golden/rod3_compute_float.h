@@ -30,9 +30,9 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 83, jacobian_dot_qd 112, pose_jacobian 135 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 125, jacobian 79, jacobian_dot_qd 112, pose_jacobian 131 operations
  *     pose: rotation rows [1] 5.75e-06, 5.75e-06, 3.65e-06; origin [m] x 2.07e-06, y 2.07e-06, z 1.02e-06
- *     jacobian [m/s, rad/s per unit rate]: vx 4.02e-06, vy 4.02e-06, vz 1.3e-05, wx 1.99e-06, wy 1.99e-06, wz 5.97e-08
+ *     jacobian [m/s, rad/s per unit rate]: vx 4.02e-06, vy 4.02e-06, vz 6.47e-06, wx 1.99e-06, wy 1.99e-06, wz 5.97e-08
  *     jacobian_dot_qd [m/s², rad/s²]: vx 0.000216, vy 0.000216, vz 0.000109, wx 0.000125, wy 0.000125, wz 8.27e-05
  *               body Jacobian: rows vx..vz and wx..wz each turned by R^T (R = T's rotation); a tool
  *               offset p_t [m] in the frame known at run time: origin + R p_t, v_t = v - (R p_t) x w,
@@ -52,12 +52,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_16FFB1E58640)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_77FB359CBF4B)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_16FFB1E58640 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_77FB359CBF4B 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -719,52 +719,52 @@ static void cstab_rod3_pose_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
+    T[1] = s0;
+    T[9] = 0;
+    T[12] = 0;
+    T[13] = 0;
+    T[14] = 0;
+    T[15] = 1.0f;
     const cstab_rod3_real t0 = c0 * c1;
     const cstab_rod3_real t1 = t0 * s2;
     const cstab_rod3_real t2 = c0 * s1;
     const cstab_rod3_real t3 = t2 * c2;
     const cstab_rod3_real t4 = t1 + t3;
     const cstab_rod3_real t5 = -t4;
+    T[0] = t5;
     const cstab_rod3_real t6 = t0 * c2;
     const cstab_rod3_real t7 = t2 * s2;
     const cstab_rod3_real t8 = t6 - t7;
+    T[2] = t8;
     const cstab_rod3_real t9 = 0.0500000007f * s0;
     const cstab_rod3_real t10 = t0 + t9;
+    T[3] = t10;
     const cstab_rod3_real t11 = s0 * c1;
     const cstab_rod3_real t12 = t11 * s2;
     const cstab_rod3_real t13 = s0 * s1;
     const cstab_rod3_real t14 = t13 * c2;
     const cstab_rod3_real t15 = t12 + t14;
     const cstab_rod3_real t16 = -t15;
+    T[4] = t16;
     const cstab_rod3_real t17 = -c0;
+    T[5] = t17;
     const cstab_rod3_real t18 = t11 * c2;
     const cstab_rod3_real t19 = t13 * s2;
     const cstab_rod3_real t20 = t18 - t19;
+    T[6] = t20;
     const cstab_rod3_real t21 = 0.0500000007f * c0;
     const cstab_rod3_real t22 = t11 - t21;
+    T[7] = t22;
     const cstab_rod3_real t23 = c1 * c2;
     const cstab_rod3_real t24 = s1 * s2;
     const cstab_rod3_real t25 = t23 - t24;
+    T[8] = t25;
     const cstab_rod3_real t26 = s1 * c2;
     const cstab_rod3_real t27 = c1 * s2;
     const cstab_rod3_real t28 = t26 + t27;
-    const cstab_rod3_real t29 = 0.5f + s1;
-    T[0] = t5;
-    T[1] = s0;
-    T[2] = t8;
-    T[3] = t10;
-    T[4] = t16;
-    T[5] = t17;
-    T[6] = t20;
-    T[7] = t22;
-    T[8] = t25;
-    T[9] = 0;
     T[10] = t28;
+    const cstab_rod3_real t29 = 0.5f + s1;
     T[11] = t29;
-    T[12] = 0;
-    T[13] = 0;
-    T[14] = 0;
-    T[15] = 1.0f;
 }
 
 static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab_rod3_real J[6 * CSTAB_ROD3_DOF])
@@ -773,43 +773,39 @@ static void cstab_rod3_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], cstab
     cstab_rod3_sincos(q[0] + 3.14159274f, &s0, &c0);
     cstab_rod3_real c1, s1;
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
-    const cstab_rod3_real t0 = s0 * c1;
-    const cstab_rod3_real t1 = 0.0500000007f * c0;
-    const cstab_rod3_real t2 = t0 - t1;
-    const cstab_rod3_real t3 = -t2;
-    const cstab_rod3_real t4 = c0 * s1;
-    const cstab_rod3_real t5 = -t4;
-    const cstab_rod3_real t6 = c0 * c1;
-    const cstab_rod3_real t7 = 0.0500000007f * s0;
-    const cstab_rod3_real t8 = t6 + t7;
-    const cstab_rod3_real t9 = s0 * s1;
-    const cstab_rod3_real t10 = -t9;
-    const cstab_rod3_real t11 = s0 * t2;
-    const cstab_rod3_real t12 = c0 * t8;
-    const cstab_rod3_real t13 = t11 + t12;
-    const cstab_rod3_real t14 = t2 - t0;
-    const cstab_rod3_real t15 = s0 * t14;
-    const cstab_rod3_real t16 = c0 * t7;
-    const cstab_rod3_real t17 = t15 + t16;
-    const cstab_rod3_real t18 = -c0;
-    J[0] = t3;
-    J[1] = t5;
     J[2] = 0;
-    J[3] = t8;
-    J[4] = t10;
     J[5] = 0;
     J[6] = 0;
-    J[7] = t13;
-    J[8] = t17;
+    J[8] = 0;
     J[9] = 0;
     J[10] = s0;
     J[11] = s0;
     J[12] = 0;
-    J[13] = t18;
-    J[14] = t18;
     J[15] = 1.0f;
     J[16] = 0;
     J[17] = 0;
+    const cstab_rod3_real t0 = s0 * c1;
+    const cstab_rod3_real t1 = 0.0500000007f * c0;
+    const cstab_rod3_real t2 = t0 - t1;
+    const cstab_rod3_real t3 = -t2;
+    J[0] = t3;
+    const cstab_rod3_real t4 = c0 * s1;
+    const cstab_rod3_real t5 = -t4;
+    J[1] = t5;
+    const cstab_rod3_real t6 = c0 * c1;
+    const cstab_rod3_real t7 = 0.0500000007f * s0;
+    const cstab_rod3_real t8 = t6 + t7;
+    J[3] = t8;
+    const cstab_rod3_real t9 = s0 * s1;
+    const cstab_rod3_real t10 = -t9;
+    J[4] = t10;
+    const cstab_rod3_real t11 = s0 * t2;
+    const cstab_rod3_real t12 = c0 * t8;
+    const cstab_rod3_real t13 = t11 + t12;
+    J[7] = t13;
+    const cstab_rod3_real t14 = -c0;
+    J[13] = t14;
+    J[14] = t14;
 }
 
 static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], const cstab_rod3_real qd[CSTAB_ROD3_DOF], cstab_rod3_real a[6])
@@ -852,25 +848,25 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     const cstab_rod3_real t31 = t2 + t30;
     const cstab_rod3_real t32 = s0 * t31;
     const cstab_rod3_real t33 = t27 + t32;
+    a[0] = t33;
     const cstab_rod3_real t34 = s0 * t26;
     const cstab_rod3_real t35 = c0 * t31;
     const cstab_rod3_real t36 = t34 - t35;
+    a[1] = t36;
     const cstab_rod3_real t37 = s1 * t14;
     const cstab_rod3_real t38 = c1 * t24;
     const cstab_rod3_real t39 = t37 + t38;
+    a[2] = t39;
     const cstab_rod3_real t40 = c1 * t22;
     const cstab_rod3_real t41 = s1 * t4;
     const cstab_rod3_real t42 = t40 + t41;
     const cstab_rod3_real t43 = c0 * t42;
+    a[3] = t43;
     const cstab_rod3_real t44 = s0 * t42;
+    a[4] = t44;
     const cstab_rod3_real t45 = s1 * t22;
     const cstab_rod3_real t46 = c1 * t4;
     const cstab_rod3_real t47 = t45 - t46;
-    a[0] = t33;
-    a[1] = t36;
-    a[2] = t39;
-    a[3] = t43;
-    a[4] = t44;
     a[5] = t47;
 }
 
@@ -882,80 +878,76 @@ static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], 
     cstab_rod3_sincos(q[1] + 1.57079637f, &s1, &c1);
     cstab_rod3_real c2, s2;
     cstab_rod3_sincos(q[2], &s2, &c2);
+    T[1] = s0;
+    T[9] = 0;
+    T[12] = 0;
+    T[13] = 0;
+    T[14] = 0;
+    T[15] = 1.0f;
+    J[2] = 0;
+    J[5] = 0;
+    J[6] = 0;
+    J[8] = 0;
+    J[9] = 0;
+    J[10] = s0;
+    J[11] = s0;
+    J[12] = 0;
+    J[15] = 1.0f;
+    J[16] = 0;
+    J[17] = 0;
     const cstab_rod3_real t0 = c0 * c1;
     const cstab_rod3_real t1 = t0 * s2;
     const cstab_rod3_real t2 = c0 * s1;
     const cstab_rod3_real t3 = t2 * c2;
     const cstab_rod3_real t4 = t1 + t3;
     const cstab_rod3_real t5 = -t4;
+    T[0] = t5;
     const cstab_rod3_real t6 = t0 * c2;
     const cstab_rod3_real t7 = t2 * s2;
     const cstab_rod3_real t8 = t6 - t7;
+    T[2] = t8;
     const cstab_rod3_real t9 = 0.0500000007f * s0;
     const cstab_rod3_real t10 = t0 + t9;
+    T[3] = t10;
+    J[3] = t10;
     const cstab_rod3_real t11 = s0 * c1;
     const cstab_rod3_real t12 = t11 * s2;
     const cstab_rod3_real t13 = s0 * s1;
     const cstab_rod3_real t14 = t13 * c2;
     const cstab_rod3_real t15 = t12 + t14;
     const cstab_rod3_real t16 = -t15;
+    T[4] = t16;
     const cstab_rod3_real t17 = -c0;
+    T[5] = t17;
+    J[13] = t17;
+    J[14] = t17;
     const cstab_rod3_real t18 = t11 * c2;
     const cstab_rod3_real t19 = t13 * s2;
     const cstab_rod3_real t20 = t18 - t19;
+    T[6] = t20;
     const cstab_rod3_real t21 = 0.0500000007f * c0;
     const cstab_rod3_real t22 = t11 - t21;
+    T[7] = t22;
     const cstab_rod3_real t23 = c1 * c2;
     const cstab_rod3_real t24 = s1 * s2;
     const cstab_rod3_real t25 = t23 - t24;
+    T[8] = t25;
     const cstab_rod3_real t26 = s1 * c2;
     const cstab_rod3_real t27 = c1 * s2;
     const cstab_rod3_real t28 = t26 + t27;
+    T[10] = t28;
     const cstab_rod3_real t29 = 0.5f + s1;
+    T[11] = t29;
     const cstab_rod3_real t30 = -t22;
+    J[0] = t30;
     const cstab_rod3_real t31 = -t2;
+    J[1] = t31;
     const cstab_rod3_real t32 = -t13;
+    J[4] = t32;
     const cstab_rod3_real t33 = s0 * t22;
     const cstab_rod3_real t34 = c0 * t10;
     const cstab_rod3_real t35 = t33 + t34;
-    const cstab_rod3_real t36 = t22 - t11;
-    const cstab_rod3_real t37 = s0 * t36;
-    const cstab_rod3_real t38 = c0 * t9;
-    const cstab_rod3_real t39 = t37 + t38;
-    T[0] = t5;
-    T[1] = s0;
-    T[2] = t8;
-    T[3] = t10;
-    T[4] = t16;
-    T[5] = t17;
-    T[6] = t20;
-    T[7] = t22;
-    T[8] = t25;
-    T[9] = 0;
-    T[10] = t28;
-    T[11] = t29;
-    T[12] = 0;
-    T[13] = 0;
-    T[14] = 0;
-    T[15] = 1.0f;
-    J[0] = t30;
-    J[1] = t31;
-    J[2] = 0;
-    J[3] = t10;
-    J[4] = t32;
-    J[5] = 0;
-    J[6] = 0;
     J[7] = t35;
-    J[8] = t39;
-    J[9] = 0;
-    J[10] = s0;
-    J[11] = s0;
-    J[12] = 0;
-    J[13] = t17;
-    J[14] = t17;
-    J[15] = 1.0f;
-    J[16] = 0;
-    J[17] = 0;
 }
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])

@@ -273,15 +273,28 @@ def body(form, part: str, p: str, real: str, name: str) -> str:
     return "\n".join(lines + after) + "\n"
 
 
-def straight_line(program: Program, operand, p: str, targets: list[str]) -> list[str]:
+def straight_line(program: Program, operand, p: str, targets: list[str], early: bool = False) -> list[str]:
     """`program` in float or double C: one `const <p>_real tK = ...;` line per operation (operands
-    as `operand` names them), then each output into its target."""
-    lines = []
+    as `operand` names them), then each output into its target; `early`: each output computed by
+    an operation stored right after it, the others (inputs, constants) first, so that the compiler
+    need not keep every output live to the end (a frame's pose and Jacobian: 58 values on a 7-joint
+    arm, spilled to the stack and read back; the same numbers)."""
+    outputs = list(zip(targets, program.outputs.tolist()))
+    n = program.n_inputs
+    lines, after = [], {}
+    if early:
+        for target, k in outputs:
+            if k >= n:
+                after.setdefault(k - n, []).append(target)
+            else:
+                lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
     for t, (op, a, b) in enumerate(zip(program.op.tolist(), program.arg0.tolist(), program.arg1.tolist())):
         expr = f"-{operand(a)}" if op == NEG else f"{operand(a)} {C_OPERATORS[op]} {operand(b)}"
         lines.append(f"    const {p}_real t{t} = {expr};")
-    for target, k in zip(targets, program.outputs.tolist()):
-        lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
+        lines += [f"    {target} = t{t};" for target in after.get(t, ())]
+    if not early:
+        for target, k in outputs:
+            lines.append(f"    {target} = {0 if k == Program.ZERO else operand(k)};")
     return lines
 
 

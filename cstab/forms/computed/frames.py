@@ -13,6 +13,7 @@ such as rpy="1.5708 0 0" print 6e-17 for 0).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,11 @@ class Link:
     rotation_error: float = 0.0
     translation_error: float = 0.0
     axis_error: float = 0.0
+    # the frames' kinematics only (resnapped): p_p in the placement's own axes, R_p^T p_p [m], where it
+    # has fewer nonzero entries (a Denavit-Hartenberg link's (a, 0, d) for (a, -sin(alpha) d, cos(alpha) d)),
+    # else None; and how far it lies from the model's R^T p [m] (rounding, snapping, the link's errors)
+    inner: np.ndarray | None = None
+    inner_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -83,15 +89,30 @@ def snap(values, within: float = SNAP) -> np.ndarray:
 def resnapped(frames: Frames, within: float) -> Frames:
     """The same body frames with each link's placement rotation and translation snapped `within`,
     each change added to the link's rotation_error (Frobenius) or translation_error [m], which the
-    bounds carry (the axes stay: a unit axis must stay unit)."""
+    bounds carry (the axes stay: a unit axis must stay unit); an angle offset within `within` of 0
+    made 0 (arctan2's 1e-17 rad: an addition before its sincos), the change in rotation_error
+    (|R_p (Rz(o) - I)|_F <= sqrt2 |o| |R_p|_2, taken twice); and the translation in the placement's own axes (`Link.inner`)
+    where it has fewer nonzero entries, snapped `within` too, its error
+    |fl(R^T p) - R_m^T p_m| <= rho |p| + tau + 16 EPS |p| (R_m, p_m the model's: rho, tau the link's
+    errors, R^T p rounded in float64) plus the snapping's change."""
     from dataclasses import replace
 
     links = []
     for link in frames.links:
         rotation, translation = snap(link.rotation, within), snap(link.translation, within)
-        links.append(replace(link, rotation=rotation, translation=translation,
-                             rotation_error=link.rotation_error + moved(link.rotation, rotation),
-                             translation_error=link.translation_error + moved(link.translation, translation)))
+        rotation_error = link.rotation_error + moved(link.rotation, rotation)
+        translation_error = link.translation_error + moved(link.translation, translation)
+        offset = link.offset
+        if offset != 0.0 and abs(offset) <= within:
+            offset, rotation_error = 0.0, rotation_error + 2.0 * math.sqrt(2.0) * abs(offset)
+        computed = rotation.T @ translation
+        inner = snap(computed, within)
+        length = float(np.linalg.norm(translation))
+        inner_error = (rotation_error * length + translation_error + 16 * EPS * length + moved(computed, inner))
+        shorter = np.count_nonzero(inner) < np.count_nonzero(translation)
+        links.append(replace(link, rotation=rotation, translation=translation, offset=offset,
+                             rotation_error=rotation_error, translation_error=translation_error,
+                             inner=inner if shorter else None, inner_error=inner_error if shorter else 0.0))
     return replace(frames, links=tuple(links))
 
 
@@ -183,9 +204,15 @@ def _unit_perpendicular(v: np.ndarray, z: np.ndarray) -> np.ndarray | None:
     return v / norm if norm > 1e-9 else None
 
 
-def dh_frames(robot) -> Frames:
+def dh_frames(robot, leaves: dict | None = None) -> Frames:
     """Modified Denavit-Hartenberg frames: z along each joint's axis, x along the common normal
-    to the first child's axis (or as close to the parent's x as possible where there is none)."""
+    to the first child's axis (or as close to the parent's x as possible where there is none).
+    `leaves` (the frames' kinematics: body -> (rotation, origin [m]) at q = 0, in the world, of a
+    frame it carries) turns a body without a child, on a revolute joint, by that frame instead: its x along z x z_f (z_f
+    the frame's z), or the frame's x made normal to z where z_f is parallel to z, so that the frame
+    sits at Rx(beta) Rz(delta) in it (at the identity where z_f = z: its turn about z taken into
+    the joint's angle offset), a 3 x 3 product fewer. (Its origin stays the axis's point nearest
+    the parent's: a placement along x alone, which J̇ q̇'s pass moves every vector through.)"""
     data = _joint_data(robot)
     n = len(data)
     lines = [(np.asarray(om.translation), np.asarray(om.rotation) @ axis) for _, _, axis, om, _, _ in data]
@@ -207,6 +234,13 @@ def dh_frames(robot) -> Frames:
                     x = np.cross(z, c_z) / np.linalg.norm(np.cross(z, c_z))
             else:  # parallel axes: the normal through the point nearest the parent's origin
                 x = _unit_perpendicular(c_point - near, z)
+        if child[i] is None and leaves and i in leaves and not data[i][1]:  # revolute: the turn about z folds
+            frame_rot = np.asarray(leaves[i][0], dtype=float)
+            normal = np.cross(z, frame_rot[:, 2])
+            if np.linalg.norm(normal) > 1e-9:
+                x = normal / np.linalg.norm(normal)
+            else:
+                x = _unit_perpendicular(frame_rot[:, 0], z)
         if x is None:
             x = _unit_perpendicular(parent_rot[:, 0], z)
         if x is None:
@@ -244,5 +278,6 @@ def dh_frames(robot) -> Frames:
     return Frames("dh", tuple(links), np.array(params), tuple(joint_frames))
 
 
-def frames(robot, convention: str) -> Frames:
-    return {"pinocchio": pinocchio_frames, "dh": dh_frames}[convention](robot)
+def frames(robot, convention: str, leaves: dict | None = None) -> Frames:
+    """The body frames of `convention`; `leaves`: dh_frames' (the pinocchio convention has no choice)."""
+    return dh_frames(robot, leaves) if convention == "dh" else pinocchio_frames(robot)

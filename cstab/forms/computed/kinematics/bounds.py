@@ -41,16 +41,29 @@ from ..symbolic import input_box
 from . import chain
 
 
+class Unturned(float):
+    """A frame's rotation the program leaves out (snapped to the identity), the model's this far
+    from it (Frobenius): composing with it multiplies nothing, |Ã - A R|_F <= rho_a + |A (I - R)|_F
+    = rho_a + this (A orthonormal)."""
+
+
 class KinematicBalls(Balls):
     """rounding.Balls with rotations composed and frames placed (the module's docstring)."""
 
     def compose(self, a, b):
+        if isinstance(b, Unturned):
+            return a + float(b)
         return a * (1.0 + b) + b + self.r.g3 * (ROOT3 + a) * (ROOT3 + b)
 
     def frame_placement(self, frame) -> tuple:
         unturned = np.array_equal(frame.rotation, np.eye(3))
-        return (None if unturned else self.r.placement_rho(frame.rotation_error),
-                self.r.constant(frame.translation, frame.translation_error))
+        rotation = Unturned(frame.rotation_error) if unturned else self.r.placement_rho(frame.rotation_error)
+        return rotation, self.r.constant(frame.translation, frame.translation_error)
+
+    def inner_translation(self, i: int):
+        """p_p in body i's placement axes (frames.Link.inner: its error against the model's R^T p), or None."""
+        link = self.links[i]
+        return None if link.inner is None else self.r.constant(link.inner, link.inner_error)
 
 
 def _errors(ball: Ball | None) -> list[float]:

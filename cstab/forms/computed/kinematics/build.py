@@ -18,7 +18,7 @@ import numpy as np
 from ....errors import CstabError, InputError
 from ....model.memo import once
 from ....model.robots import HasJoints
-from ..fixed import Fixed
+from ..fixed import Fixed, formats
 from ..frames import KINEMATICS_SNAP, Frames, resnapped
 from ..frames import frames as chosen_frames
 from ..program import Program
@@ -158,6 +158,49 @@ def requested(robot, names=None) -> tuple[str, ...] | None:
     return names
 
 
+def leaf_placements(robot, plain: Frames, names=None) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Body -> (rotation, origin [m]) in the world at q = 0 of the first of the frames `names`
+    (default: the tip frame) on it, where that frame sits turned in the `plain` body frames:
+    what frames.dh_frames turns a body without a child by. Not where the frame's rotation is a
+    signed permutation (its product costs nothing, the offset an addition) other than a turn
+    about z (UR5's tool0: Rz(pi), six negations for one addition)."""
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    snapped = resnapped(plain, KINEMATICS_SNAP)
+    out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    seen: set[int] = set()
+    for frame in placements(robot, snapped, names):
+        if frame.body < 0 or frame.body in seen:
+            continue
+        seen.add(frame.body)
+        rotation = frame.rotation
+        turned = not np.all(np.isin(rotation, (0.0, 1.0, -1.0)))  # a signed permutation costs no product,
+        about_z = rotation[2, 2] == 1.0 and not np.array_equal(rotation, np.eye(3))  # but a quarter turn its negations
+        if turned or about_z:
+            placed = data.oMf[model.getFrameId(frame.name)]
+            out[frame.body] = (np.array(placed.rotation), np.array(placed.translation))
+    return out
+
+
+def body_frames(robot, convention: str, names=None) -> Frames:
+    """The body frames the frames `names` are compiled in: `convention`'s; in "dh" a body without a
+    child turned by the first frame it carries (leaf_placements: that frame's turn about the joint's
+    axis taken into the joint's angle offset), unless that moves a fixed32 header's binary point of
+    q (its angle offsets change), which the dynamics' programs share."""
+    plain = chosen_frames(robot, convention)
+    if convention != "dh":
+        return plain
+    leaves = leaf_placements(robot, plain, names)
+    if not leaves:
+        return plain
+    placed = chosen_frames(robot, convention, leaves)
+    same = formats(bounds.chain_of(robot, placed)).q == formats(bounds.chain_of(robot, plain)).q
+    return placed if same else plain
+
+
 def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematics | None:
     """The kinematics a form of `robot` carries: the frames `names` (default: the tip frame;
     (NONE,): none, None returned) in the body frames `convention` (form.kinematics_convention),
@@ -170,7 +213,7 @@ def kinematics_for(robot, names=None, convention: str = CONVENTION) -> Kinematic
     def make() -> Kinematics:
         from .check import check
 
-        kin = compile_kinematics(robot, chosen_frames(robot, convention), list(names) or None)
+        kin = compile_kinematics(robot, body_frames(robot, convention, list(names) or None), list(names) or None)
         kin.measured.update(check(robot, kin))  # every part within its bound, or an internal error
         return kin
 

@@ -41,17 +41,24 @@ def turned(ar: Arithmetic, rotation, x):
 
 
 def world_poses(ar: Arithmetic, bodies: Iterable[Body]) -> list[tuple]:
-    """(oR_i or None, op_i [m]) of every body's frame after its joint, in the base frame."""
+    """(oR_i or None, op_i [m]) of every body's frame after its joint, in the base frame. A link's
+    offset is turned into world axes by its parent's oR_p (p_p), or, where `ar.inner_translation`
+    gives it in the placement's own axes (R_p^T p_p: fewer nonzero entries), by oR_p R_p, which
+    the rotation needs anyway: a Denavit-Hartenberg link's a x_p + d z_i, two products of a column
+    where oR_p (a, -sin(alpha) d, cos(alpha) d) is three."""
     poses: list[tuple] = []
     for body in bodies:
         link = ar.links[body.index]
         parent_rotation, parent_origin = poses[link.parent] if link.parent >= 0 else (None, None)
         placed = compose(ar, parent_rotation, body.rotation)
-        if link.prismatic:
-            rotation, offset = placed, ar.add(body.translation, ar.turn(body.rotation, body.joint))
+        rotation = placed if link.prismatic else compose(ar, placed, body.joint)
+        inner = ar.inner_translation(body.index) if parent_rotation is not None else None
+        if inner is not None:  # in the placement's axes: R_p^T p_p (+ t, the slide, given in them)
+            moved = turned(ar, placed, ar.add(inner, body.joint) if link.prismatic else inner)
         else:
-            rotation, offset = compose(ar, placed, body.joint), body.translation
-        moved = turned(ar, parent_rotation, offset)
+            offset = ar.add(body.translation, ar.turn(body.rotation, body.joint)) if link.prismatic \
+                else body.translation
+            moved = turned(ar, parent_rotation, offset)
         poses.append((rotation, moved if parent_origin is None else ar.add(parent_origin, moved)))
     return poses
 
@@ -85,6 +92,8 @@ def frame_jacobian(ar: Arithmetic, poses: list[tuple], frame, origin) -> dict[in
         z = turned(ar, rotation, ar.axis(j))
         if ar.links[j].prismatic:
             columns[j] = (z, None)
+        elif j == frame.body:  # z x (oR_b p_f) = oR_b (u x p_f): a constant turned (0 where p_f lies on the axis)
+            columns[j] = (turned(ar, rotation, ar.cross(ar.axis(j), ar.frame_placement(frame)[1])), z)
         else:
             columns[j] = (ar.cross(z, ar.sub(origin, joint_origin)), z)
     return columns

@@ -36,6 +36,11 @@ class Kinematic(Symbolic):
         unturned = np.array_equal(frame.rotation, np.eye(3))
         return (None if unturned else constant_matrix(frame.rotation)), [float(t) for t in frame.translation]
 
+    def inner_translation(self, i: int):
+        """p_p in body i's placement axes (frames.Link.inner), or None where the parent's are kept."""
+        inner = self.links[i].inner
+        return None if inner is None else [float(t) for t in inner]
+
 
 def _identity(rotation):
     return constant_matrix(np.eye(3)) if rotation is None else rotation
