@@ -16,9 +16,11 @@ from cbuild import C_FLAGS
 from conftest import adversarial_states, robot
 from random_robots import is_tree, random_urdf_file
 
-from cstab.forms.computed.frames import CONVENTIONS, frames
+from cstab.forms.computed.frames import CONVENTIONS, KINEMATICS_SNAP, frames, resnapped
 from cstab.forms.computed.program import NEG
 from cstab.forms.computed.kinematics import PARTS, compile_kinematics, evaluate, tip_frame
+from cstab.forms.computed.kinematics.build import body_frames
+from cstab.forms.computed.kinematics.c import fused_program
 from cstab.forms.computed.kinematics.check import reference  # Pinocchio's, as the build checks
 from cstab.model.robots import load_robot
 
@@ -45,9 +47,10 @@ def _frames(r) -> list[str]:
 
 def _cases(r, q, qd):
     """(convention, kinematics, frame index, its FrameKinematics, part, Pinocchio's values of the
-    part at the states) for every frame convention, frame of _frames and part."""
+    part at the states) for every frame convention, frame of _frames and part, in the body frames
+    a build compiles them in (body_frames: "dh" with a leaf turned by the tip frame)."""
     for convention in CONVENTIONS:
-        kin = compile_kinematics(r, frames(r, convention), _frames(r))
+        kin = compile_kinematics(r, body_frames(r, convention, _frames(r)), _frames(r))
         for f, fk in enumerate(kin.frames):
             truth = reference(r, fk.frame.name, q, qd)
             for part in PARTS:
@@ -77,6 +80,42 @@ def test_every_output_stays_within_its_derived_bound_in_double_float_and_fixed32
                                                    np.max(miss / (bound + slack)))
         rows = fk.rows(part, "float", r.dof)
         assert rows.shape == {"pose": (16,), "jacobian": (6,), "jacobian_dot_qd": (6,)}[part]
+
+
+CHAIN_SEED = 4003  # a random chain (no tree), revolute, prismatic and continuous joints, 5 of them
+
+
+def test_the_minimal_parameter_chain_of_a_random_chain_gives_pinocchios_pose_jacobian_and_jdot_qd_within_its_bounds():
+    """A random chain in minimal parameters (body_frames, as a build compiles it): each link a turn
+    about x and one about the joint's z, its offset along x and z in the placement's own axes, the
+    tip frame's turn about the leaf joint's axis in that joint's angle offset; fewer operations than
+    in the plain Denavit-Hartenberg frames, and Pinocchio's pose, Jacobian and J̇ q̇ within every
+    output's derived bound in double, float and fixed32 (and to 1e-9 in double) at seeded states
+    and at range and velocity corners, for the tip and a frame halfway up."""
+    r = load_robot(random_urdf_file(CHAIN_SEED))
+    assert not is_tree(CHAIN_SEED) and {j.type for j in r.joints} == {"revolute", "prismatic", "continuous"}
+    names = _frames(r)
+    chosen = body_frames(r, "dh", names)
+    links = resnapped(chosen, KINEMATICS_SNAP).links
+    inner = [link for link in links[1:] if link.inner is not None]
+    assert inner and all(link.inner[1] == 0.0 for link in inner)  # (a, 0, d) where (a, -sin(alpha) d, cos(alpha) d)
+    for link in links[1:]:
+        if not link.prismatic:  # Rx(alpha): the joint's own turn about z is its angle offset
+            assert np.array_equal(link.rotation[0], [1.0, 0.0, 0.0]) and link.rotation[1, 0] == link.rotation[2, 0] == 0.0
+    kin = compile_kinematics(r, chosen, names)
+    plain = compile_kinematics(r, frames(r, "dh"), names)
+    tip = kin.frames[0]
+    assert tip.frame.body == r.dof - 1 and tip.frame.rotation[0, 2] == 0.0  # Rx(beta) Rz(delta): x normal to its z
+    assert fused_program(tip).size < fused_program(plain.frames[0]).size
+    q, qd = _states(r)
+    for f, fk in enumerate(kin.frames):
+        truth = reference(r, fk.frame.name, q, qd)
+        for part in PARTS:
+            slack = REFERENCE * (np.abs(truth[part]).max() + 1.0)
+            assert np.max(np.abs(evaluate(kin, f, part, q, qd, "double") - truth[part])) <= 1e-9, (fk.frame.name, part)
+            for real in ("double", "float", "fixed32"):
+                miss = np.abs(evaluate(kin, f, part, q, qd, real) - truth[part]).reshape(len(q), -1)
+                assert np.all(miss <= fk.certified(part, real) + slack), (fk.frame.name, part, real)
 
 
 def test_the_random_robot_is_a_tree_with_a_prismatic_joint():
