@@ -23,7 +23,7 @@
    Python on 10,000 states, every part, through the form's own header compiled for the host
    (forms/native.py) against the numpy path and Pinocchio's Python loop (rnea, computeGeneralizedGravity,
    crba, rnea without gravity, computeCoriolisMatrix per state) (target: >= 10x the loop).
-9. Frame kinematics: each arm's (and two random chains' of tests/random_robots.py, seeds no test uses)
+9. Frame kinematics: each arm's (and five random chains' of tests/random_robots.py, seeds no test uses)
    default header's pose + Jacobian (LOCAL_WORLD_ALIGNED), and J̇ q̇, of its tip frame against
    CppADCodeGen's generated source of the same quantities (forwardKinematics + computeJointJacobians +
    updateFramePlacement + getFrameJacobian; forwardKinematics(q, v, 0) + getFrameClassicalAcceleration)
@@ -579,7 +579,7 @@ def bench_native(count: int = 10_000) -> None:
     print("load the cached object. max |native - numpy|: 0 for the computed form (the same arithmetic, bit for bit)")
 
 KINEMATICS_PARTS = {"pose_jacobian": "pose + J", "jacobian_dot_qd": "J̇ q̇"}
-KINEMATICS_SEEDS = (3141, 2719)  # tests/random_robots.py chains (not trees) no test names
+KINEMATICS_SEEDS = (3141, 2719, 4008, 4011, 4002)  # tests/random_robots.py chains (not trees, 7, 7, 7, 6, 5 joints) no test names
 KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much faster than the generated peer
 KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double,
 # relative to the part's largest |value| (at least 1): the header's frames snap placements to 1e-9 (J̇ q̇ of
