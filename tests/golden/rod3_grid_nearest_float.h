@@ -51,12 +51,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_7206EFED4EEB)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_B27E6B0E3F50)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_7206EFED4EEB 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_B27E6B0E3F50 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -376,25 +376,25 @@ static void cstab_rod3_jacobian_dot_qd_0(const cstab_rod3_real q[CSTAB_ROD3_DOF]
     const cstab_rod3_real t31 = t2 + t30;
     const cstab_rod3_real t32 = s0 * t31;
     const cstab_rod3_real t33 = t27 + t32;
-    a[0] = t33;
     const cstab_rod3_real t34 = s0 * t26;
     const cstab_rod3_real t35 = c0 * t31;
     const cstab_rod3_real t36 = t34 - t35;
-    a[1] = t36;
     const cstab_rod3_real t37 = s1 * t14;
     const cstab_rod3_real t38 = c1 * t24;
     const cstab_rod3_real t39 = t37 + t38;
-    a[2] = t39;
     const cstab_rod3_real t40 = c1 * t22;
     const cstab_rod3_real t41 = s1 * t4;
     const cstab_rod3_real t42 = t40 + t41;
     const cstab_rod3_real t43 = c0 * t42;
-    a[3] = t43;
     const cstab_rod3_real t44 = s0 * t42;
-    a[4] = t44;
     const cstab_rod3_real t45 = s1 * t22;
     const cstab_rod3_real t46 = c1 * t4;
     const cstab_rod3_real t47 = t45 - t46;
+    a[0] = t33;
+    a[1] = t36;
+    a[2] = t39;
+    a[3] = t43;
+    a[4] = t44;
     a[5] = t47;
 }
 

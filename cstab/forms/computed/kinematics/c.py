@@ -107,7 +107,7 @@ def _float_body(kin, program: Program, part: str, p: str, real: str, targets=Non
     lines = [line for i in trig for line in _sincos(kin, p, real, i)]
     lines += _unused_arguments(kin, part, used, trig, FRAME_PARTS[part].inputs)
     lines += straight_line(program, _operand(program, names, real), p, _targets(part, kin.dof) if targets is None
-                           else targets, early=True)
+                           else targets, early=part != "jacobian_dot_qd")
     return "\n".join(lines) + "\n"
 
 
