@@ -127,10 +127,12 @@ def exact_floor(robot, dyn, max_cells: int = MAX_CELLS, max_seconds: float = MAX
     return Floor(low, best, evaluated, tuple(sorted({j for b in chosen for j in b.joints})), converged, time.perf_counter() - start)
 
 
-def search_model(robot, dyn):
+def search_model(robot, dyn, chains: bool = True):
     """(the cells' model, the bases it branches on) of `robot`'s exact M, or None where there is no
-    exact expansion: a term on a joint M barely depends on goes to the constant radius r_ij."""
-    found = expansion(robot, dyn)
+    exact expansion: a term on a joint M barely depends on goes to the constant radius r_ij.
+    `chains`: cumulative angles along parallel chains (fewest terms), or each axis one joint's angle
+    (the blocks beyond a joint then depend on the joints beyond it alone: pivots.py)."""
+    found = expansion(robot, dyn, chains)
     if found is None:
         return None
     bases, alpha, coef, zeroed = found
@@ -153,7 +155,7 @@ def search_model(robot, dyn):
     return model, chosen
 
 
-def expansion(robot, dyn):
+def expansion(robot, dyn, chains: bool = True):
     """(bases, alpha, coef, zeroed) of every coefficient over the joints the dynamics may depend on,
     with cumulative angles along parallel chains (in which the mass matrix has the fewest terms),
     or None (model.expansion.exact_fit)."""
@@ -170,7 +172,7 @@ def expansion(robot, dyn):
     peak = np.abs(dyn.evaluate(reference[None, :])).max() + 1e-300
     try:
         bases, coef, zeroed = exact_fit(dyn, robot, joints, reference, coefficient_weights(robot),
-                                        np.full(robot.dof, 1e-9 * peak), seed=0)
+                                        np.full(robot.dof, 1e-9 * peak), seed=0, chains=chains)
     except ModelError:
         return None
     return bases, multi_indices(bases), coef, zeroed
@@ -204,11 +206,26 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
 
         depends = robot.dof - len(structural_independence(robot))
         searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
+        pivoted = pivot_search(robot, dyn) if depends > SEARCHED_JOINTS else None
         chained = chain_floor(robot)
-        found = [b for b in (None if searched is None else searched.bound, chained) if b is not None and b > 0]
+        found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted[0],
+                             chained) if b is not None and b > 0]
         _FOUND[key] = (max(found) if found else None,
-                       bool(searched is not None and searched.converged and searched.bound > 0))
+                       bool(searched is not None and searched.converged and searched.bound > 0)
+                       or bool(pivoted is not None and pivoted[0] >= TIGHT_SHARE * pivoted[1]))
     return _FOUND[key]
+
+
+TIGHT_SHARE = 0.5  # a pivot bound at least this share of the smallest eigenvalue seen is tight (robot_floor)
+
+
+def pivot_search(robot, dyn) -> tuple[float, float, int] | None:
+    """(bound, seen, cells) of the tip-first pivots' proof (pivots.pivot_floor) over the exact M's
+    expansion with one axis per joint, or None where it has none or no share was proven in time."""
+    from .pivots import pivot_floor
+
+    found = search_model(robot, dyn, chains=False)
+    return None if found is None else pivot_floor(robot, found[0])
 
 
 def chain_floor(robot) -> float | None:

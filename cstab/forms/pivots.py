@@ -1,0 +1,245 @@
+"""The mass matrix's smallest eigenvalue bounded from below pivot by pivot from the tip [kg·m² or kg].
+
+M - mu I is positive definite iff every tip-first Schur pivot is positive: with W_k = M[k:, k:]
+(the block of joints k..n-1), W_k - mu I > 0 iff W_{k+1} - mu I > 0 and
+d_k(mu) = M_kk - mu - b^T (W_{k+1} - mu I)^-1 b > 0, b = M[k+1:, k]. On a serial chain W_k depends
+only on the joints beyond k (joint k's angle moves links k.. rigidly), so the tip's blocks depend
+on few joints and the base's on many; and where the smallest eigenvalue is the wrist's (UR5: the
+last link's own inertia), a base pivot has a large margin and is proven on coarse cells.
+
+A decreasing sequence mu_{n-1} > ... > mu_0 = mu is proven level by level from the tip: W_k -
+mu_k I > 0 over the whole box, knowing P(q) = W_{k+1}(q) - mu_k I >= (mu_{k+1} - mu_k) I from the
+level before. On a cell c +- h, for any fixed vector v (the centre's (W_{k+1}(c) - mu_k)^-1 b(c))
+and u = (1, -v), exactly
+
+    d_k(q) = phi(q) - r(q)^T P(q)^-1 r(q),  phi = u^T (W_k(q) - mu_k I) u,  r = ((W_k(q) - mu_k I) u)[1:],
+
+phi and r are fixed linear combinations of W_k's entries (trigonometric polynomials, zero r at
+the centre up to rounding), so phi >= phi(c) - sum_j h_j |d phi / dq_j (c)| - |u|^T R |u| with R
+the entries' first-order remainders over the cell (the exact expansion's, definite._Model.evaluate,
+its residual and rounding), and |V_i^T r(q)| <= rho_i over the cell in the eigenbasis V of P(c).
+P(q) is bounded below in that basis by Gershgorin on V^T P(q) V (its diagonal less its row's
+off-diagonal moduli and the cell's change |V|^T (sum_j h_j |dP/dq_j| + R) |V|), and by the level
+before's (mu_{k+1} - mu_k) I; any convex mix of the two is one too, so
+r^T P^-1 r <= min_theta sum_i rho_i^2 / (theta q_i + (1 - theta) gap (1 - defect)). A cell holds
+where phi's bound exceeds that; a level holds where every cell of its box does (branch and bound:
+a failed cell is split along the axis that costs it most). mu is chosen from the smallest
+eigenvalues seen at cell centres (only the choice: the bound is mu, proven or not printed), the
+level targets mu_k = mu + (lambda_k - mu) k / n between mu and block k's seen minimum lambda_k, and
+lowered (mu a smaller share of lambda_0) until every level holds or the time runs out.
+
+Every floating-point value is taken off by a bound of its rounding (gamma_m = 2 (2m + 4) u of the
+magnitudes it sums, u = 2^-53, as definite.py's cells), and the cell's bound lowered by 64 m u of
+its largest magnitude.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .definite import UNIT, _box, _Model
+
+SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
+MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
+BATCH = 4096  # cells split at once
+SEEN = 2048  # states at which each block's smallest eigenvalue is looked at (the choice of the targets only)
+
+
+def pivot_floor(robot, model: _Model, max_seconds: float = MAX_SECONDS) -> tuple[float, float, int] | None:
+    """(bound, seen, cells): a lower bound of lambda_min(M(q)) over the box of `model`'s axes (the
+    exact M's search model, definite.search_model) [kg·m² or kg], the smallest eigenvalue seen at
+    the states looked at (an upper bound of the minimum) and the cells evaluated; None where no
+    share of SHARES was proven within the time."""
+    start = time.perf_counter()
+    levels = [_level(robot, model, k) for k in range(model.n)]
+    seen = _seen(robot, model)
+    cells = 0
+    for share in SHARES:
+        mu = share * seen[0]
+        if not mu > 0:
+            return None
+        targets = [mu + (seen[k] - mu) * k / model.n for k in range(model.n)]
+        held, count = _all_levels(levels, targets, start, max_seconds)
+        cells += count
+        if held:
+            return float(mu), float(seen[0]), cells
+        if time.perf_counter() - start > max_seconds:
+            return None
+    return None
+
+
+def _all_levels(levels, targets, start, max_seconds) -> tuple[bool, int]:
+    """Does every level hold at its target (tip first), and how many cells were evaluated."""
+    cells = 0
+    gap = np.inf
+    for k in reversed(range(len(levels))):
+        if k + 1 < len(levels):
+            gap = targets[k + 1] - targets[k]
+            if not gap > 0:
+                return False, cells
+        held, count = _prove(*levels[k], targets[k], gap, start, max_seconds)
+        cells += count
+        import os
+        if os.environ.get("PIVDEBUG"):
+            print("  level", k, "target", targets[k], "gap", gap, "held", held, "cells", count, round(time.perf_counter() - start, 2))
+        if not held:
+            return False, cells
+    return True, cells
+
+
+def _level(robot, model: _Model, k: int):
+    """(block k's model over the axes its entries depend on, their box's lower and upper ends)."""
+    cols = np.flatnonzero((model.rows_i >= k) & (model.rows_j >= k))
+    terms = np.flatnonzero(model.A[:, cols].any(axis=1))
+    alpha = model.alpha[terms]
+    axes = [a for a in range(len(model.bases)) if alpha[:, a].any()]
+    bases = [model.bases[a] for a in axes]
+    sub = _Model(bases, alpha[:, axes], model.A[np.ix_(terms, cols)], model.magnitude[np.ix_(terms, cols)],
+                 model.residual[cols], model.n - k, model.rows_i[cols] - k, model.rows_j[cols] - k)
+    lower, upper = _box(robot, bases)
+    return sub, lower, upper
+
+
+def _seen(robot, model: _Model) -> np.ndarray:
+    """(n,) each block W_k's smallest eigenvalue at SEEN seeded states of the box and its centre (only
+    what the targets are chosen from)."""
+    lower, upper = _box(robot, model.bases)
+    x = np.random.default_rng(0).uniform(lower, upper, (SEEN, len(model.bases)))
+    x = np.vstack([x, (lower + upper)[None, :] / 2])
+    values, _, _ = model.evaluate(x, np.zeros_like(x))
+    m = model._matrix(values)
+    return np.array([np.linalg.eigvalsh(m[:, k:, k:])[:, 0].min() for k in range(model.n)])
+
+
+def _prove(sub: _Model, lower, upper, mu: float, gap: float, start: float, max_seconds: float) -> tuple[bool, int]:
+    """Does W - mu I > 0 hold on the whole box (W_{k+1} - mu I >= gap I given), by branch and
+    bound; and the cells evaluated. False at once where a cell's centre is not positive definite."""
+    centres = ((lower + upper) / 2)[None, :]
+    halves = ((upper - lower) / 2)[None, :]
+    cells = 0
+    while len(centres):
+        bound, centre_ok, score = _cells(sub, centres, halves, mu, gap)
+        cells += len(centres)
+        if not np.all(centre_ok):
+            import os
+            if os.environ.get("PIVDEBUG"):
+                print("   centre not PD")
+            return False, cells
+        failed = np.flatnonzero(~(bound > 0))
+        if not len(failed):
+            return True, cells
+        if time.perf_counter() - start > max_seconds or not halves.shape[1]:
+            import os
+            if os.environ.get("PIVDEBUG"):
+                print("   failing", len(failed), "halves min", halves[failed].min(axis=0), "max", halves[failed].max(axis=0), "bound", bound[failed].min())
+            return False, cells
+        failed = failed[np.argsort(bound[failed])[:BATCH]]
+        c, h = centres[failed], halves[failed].copy()
+        axis = _split_axes(sub, c, h, mu, gap)
+        rows = np.arange(len(failed))
+        h[rows, axis] /= 2
+        step = np.zeros_like(h)
+        step[rows, axis] = h[rows, axis]
+        centres, halves = np.vstack([c - step, c + step]), np.vstack([h, h])
+    return True, cells
+
+
+def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float) -> np.ndarray:
+    """(N,) the axis of each cell c +- h (N, d) whose half-width halved raises its bound most (at the
+    same centre: a child's bound to first order)."""
+    d = h.shape[1]
+    if d == 1:
+        return np.zeros(len(c), int)
+    tried = []
+    for j in range(d):
+        narrower = h.copy()
+        narrower[:, j] /= 2
+        tried.append(_cells(sub, c, narrower, mu, gap)[0])
+    return np.argmax(np.stack(tried, axis=1), axis=1)
+
+
+def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
+    """(bound (N,), centre positive definite (N,), split score (N, d)) of the pivot certificate of
+    W - mu I on cells c +- h (N, d): a positive bound proves W(q) - mu I > 0 on the cell."""
+    N, d = c.shape
+    m = sub.n
+    gamma = 2 * (2 * m + 4) * UNIT
+    values, grads, beyond = sub.evaluate(c, h)
+    # what W(q) may differ from W(c) + sum_j t_j dW/dq_j(c) on the cell, entry by entry (definite._Model.first_order)
+    remainder = np.minimum(beyond, 0.5 * np.einsum("klE,Nk,Nl->NE", sub.curvature, h, h)) + sub.residual \
+        + h @ sub.slope_error + sub.value_error
+    W = sub._matrix(values) - mu * np.eye(m)
+    R = sub._matrix(remainder)
+    G = np.array([sub._matrix(g) for g in grads]).reshape(d, N, m, m)
+    size = np.abs(sub._matrix(values)) + abs(mu) * np.eye(m)  # the magnitudes W - mu I is formed from
+    ok = np.ones(N, bool)
+    if m > 1:
+        P, b = W[:, 1:, 1:], W[:, 1:, 0]
+        try:
+            v = np.linalg.solve(P, b[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:  # a singular centre: any v is sound, and this cell fails below
+            v = np.zeros((N, m - 1))
+        v = np.where(np.isfinite(v), v, 0.0)
+        u = np.concatenate([np.ones((N, 1)), -v], axis=1)
+    else:
+        u = np.ones((N, 1))
+    au = np.abs(u)
+    Wu = (W @ u[:, :, None])[:, :, 0]
+    err_Wu = gamma * (size @ au[:, :, None])[:, :, 0]
+    phi = np.einsum("Ni,Ni->N", u, Wu)
+    err_phi = np.einsum("Ni,Ni->N", au, err_Wu) + gamma * np.abs(phi)
+    Gu = np.einsum("dNij,Nj->dNi", G, u)  # (d, N, m)
+    err_Gu = gamma * np.einsum("dNij,Nj->dNi", np.abs(G), au)
+    slope = np.einsum("Ni,dNi->dN", u, Gu)  # d phi / dq_j at the centre
+    err_slope = np.einsum("Ni,dNi->dN", au, err_Gu) + gamma * np.abs(slope)
+    Ru = (R @ au[:, :, None])[:, :, 0]
+    phi_low = phi - err_phi - np.einsum("dN,Nd->N", np.abs(slope) + err_slope, h) - np.einsum("Ni,Ni->N", au, Ru)
+    score = h * (np.abs(slope) + err_slope).T  # (N, d) what each half-width takes off phi
+    if m > 1:
+        Pc = W[:, 1:, 1:]
+        lam, V = np.linalg.eigh(Pc)
+        absV = np.abs(V)
+        T = lambda a: np.swapaxes(a, -1, -2)
+        # r(q) = (W(q) u)[1:] in P(c)'s eigenbasis: its centre value, first-order change and remainder
+        rho = np.abs(np.einsum("Nji,Nj->Ni", V, Wu[:, 1:])) + np.einsum("Nji,Nj->Ni", absV, err_Wu[:, 1:]) \
+            + np.einsum("Nji,Nj->Ni", absV, Ru[:, 1:])
+        change = np.abs(np.einsum("Nji,dNj->dNi", V, Gu[:, :, 1:])) + np.einsum("Nji,dNj->dNi", absV, err_Gu[:, :, 1:])
+        rho = rho + np.einsum("dNi,Nd->Ni", change, h)
+        rho = rho * (1 + 4 * (m + d + 4) * UNIT)
+        # P(q) >= V^-T diag(q_i) V^-1 on the cell: Gershgorin on V^T P(q) V
+        Gp = T(V) @ Pc @ V
+        spread = lambda a: T(absV) @ a @ absV
+        moved = spread(np.einsum("dNij,Nd->Nij", np.abs(G[:, :, 1:, 1:]), h) + R[:, 1:, 1:]
+                       + gamma * size[:, 1:, 1:]) + gamma * spread(np.abs(Pc))
+        diag = np.arange(m - 1)
+        off = np.abs(Gp)
+        off[:, diag, diag] = 0.0
+        # z^T A z >= sum_i (A_ii - sum_j!=i |A_ij| w_j / w_i) z_i^2 for any w > 0 (2|z_i z_j| <= t z_i^2 + z_j^2 / t):
+        # w_i = 1 / sqrt(P(c)'s i-th eigenvalue) charges a small eigenvalue's couplings to the large ones
+        lam = np.maximum(Gp[:, diag, diag], 1e-6 * np.abs(Gp[:, diag, diag]).max(axis=1, keepdims=True) + 1e-300)
+        w = 1 / np.sqrt(lam)
+        ratio = w[:, None, :] / w[:, :, None]  # w_j / w_i
+        couple = off + moved
+        couple[:, diag, diag] = 0.0
+        q = Gp[:, diag, diag] - moved[:, diag, diag] - (couple * ratio).sum(axis=2) * (1 + 8 * m * UNIT)
+        q = q - 16 * m * UNIT * (np.abs(Gp).sum(axis=2) + moved.sum(axis=2))
+        defect = np.abs(T(V) @ V - np.eye(m - 1)).sum(axis=2).max(axis=1) \
+            + gamma * (T(absV) @ absV).sum(axis=2).max(axis=1)
+        floor = gap * (1 - defect) if np.isfinite(gap) else np.zeros(N)
+        floor = np.where(defect < 0.5, floor, 0.0)
+        best = np.full(N, np.inf)
+        for theta in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0):
+            if theta < 1 and not np.isfinite(gap):
+                continue
+            den = theta * q + (1 - theta) * floor[:, None]
+            den = np.where(defect[:, None] < 0.5, den, -1.0)  # a V far from orthogonal: V^-T V^-1 unbounded here
+            total = np.where(np.all(den > 0, axis=1), (rho ** 2 / np.where(den > 0, den, 1.0)).sum(axis=1), np.inf)
+            best = np.minimum(best, total * (1 + 8 * m * UNIT))
+        phi_low = phi_low - best
+        ok = np.linalg.eigvalsh(Pc)[:, 0] > 0
+        score = score + h * np.einsum("dNi->Nd", change) * (1 + np.abs(v).sum(axis=1))[:, None]
+    bound = phi_low - 64 * m * UNIT * (np.abs(phi) + np.einsum("Ni,Ni->N", au, Ru) + 1e-300)
+    ok = ok & (phi > 0)
+    return np.where(np.isfinite(bound), bound, -np.inf), ok, score
