@@ -39,11 +39,15 @@ import time
 
 import numpy as np
 
-from .definite import UNIT, _box, _Model
+from ..model.expansion import derivative_factor
+from .definite import UNIT, _box, _derivatives, _Model
 
 SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
 MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
+WIDE = 0.6  # a half-width [rad or m] beyond which an axis is enclosed, not expanded (_taylor)
 BATCH = 4096  # cells split at once
+_DEBUG = []
+_PARTS = {}
 SEEN = 2048  # states at which each block's smallest eigenvalue is looked at (the choice of the targets only)
 
 
@@ -119,6 +123,7 @@ def _prove(sub: _Model, lower, upper, mu: float, gap: float, start: float, max_s
     centres = ((lower + upper) / 2)[None, :]
     halves = ((upper - lower) / 2)[None, :]
     cells = 0
+    _DEBUG.clear()
     while len(centres):
         bound, centre_ok, score = _cells(sub, centres, halves, mu, gap)
         cells += len(centres)
@@ -128,7 +133,17 @@ def _prove(sub: _Model, lower, upper, mu: float, gap: float, start: float, max_s
                 print("   centre not PD")
             return False, cells
         failed = np.flatnonzero(~(bound > 0))
+        import os
+        if os.environ.get("PIVDEBUG"):
+            passed = halves[bound > 0]
+            _DEBUG.append(passed)
         if not len(failed):
+            if os.environ.get("PIVDEBUG") and halves.shape[1]:
+                allp = np.vstack(_DEBUG)
+                for j in range(allp.shape[1]):
+                    vals, counts = np.unique(np.round(np.log2(allp[:, j] / np.pi)), return_counts=True)
+                    print("    axis", j, dict(zip(vals.tolist(), counts.tolist())))
+                _DEBUG.clear()
             return True, cells
         if time.perf_counter() - start > max_seconds or not halves.shape[1]:
             import os
@@ -160,19 +175,70 @@ def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float
     return np.argmax(np.stack(tried, axis=1), axis=1)
 
 
+def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
+    """(W (N, E), dW/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at cells c +- h (N, d), as
+    definite._Model.second_order, except on a wide axis (h > WIDE): there a basis function is not
+    expanded but enclosed, |phi(q) - phi(c)| <= min(|phi(c)| + 1, max|phi'| h) (every |phi| <= 1), its
+    whole change in the remainder (a Taylor polynomial over most of a turn bounds nothing)."""
+    N, d = c.shape
+    wide = h > WIDE
+    a = [b.values(c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
+    s = [np.where(wide[:, k, None], 0.0, _derivatives(b, c[:, k])[:, sub.alpha[:, k]]) for k, b in enumerate(sub.bases)]
+    e = [np.where(wide[:, k, None], 0.0, sub._second_derivatives(b, c[:, k])[:, sub.alpha[:, k]])
+         for k, b in enumerate(sub.bases)]
+    first = [derivative_factor(b, 1)[sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
+    terms = len(sub.A)
+    prefix = [np.ones((N, terms))]  # prod_{j < k} a_j
+    for k in range(d):
+        prefix.append(prefix[-1] * a[k])
+    suffix = [np.ones((N, terms))]  # prod_{j >= k} a_j, from the end
+    for k in reversed(range(d)):
+        suffix.insert(0, suffix[0] * a[k])
+    value = prefix[-1]
+    grads = np.zeros((d, N, sub.A.shape[1]))
+    Q = np.zeros((d, d, N, sub.A.shape[1]))
+    kept = np.abs(value)
+    for k in range(d):
+        rest = prefix[k] * suffix[k + 1]
+        grads[k] = (s[k] * rest) @ sub.A
+        diag = 0.5 * e[k] * rest
+        Q[k, k] = diag @ sub.A
+        kept = kept + np.abs(s[k] * rest) * h[:, k, None] + np.abs(diag) * h[:, k, None] ** 2
+        between = prefix[k] * s[k]
+        for j in range(k + 1, d):
+            mixed = between * s[j] * suffix[j + 1]
+            Q[k, j] = mixed @ sub.A
+            kept = kept + np.abs(mixed) * (h[:, k] * h[:, j])[:, None]
+            between = between * a[j]
+    whole = np.ones((N, terms))
+    for k in range(d):
+        hk = h[:, k, None]
+        expanded = np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + sub.third[k] * hk ** 3 / 6
+        enclosed = np.minimum(np.abs(a[k]) + 1.0, first[k] * hk)
+        whole = whole * (np.abs(a[k]) + np.where(wide[:, k, None], enclosed, expanded))
+    beyond = np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole
+    return value @ sub.A, grads, Q, beyond @ sub.magnitude
+
+
 def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
     """(bound (N,), centre positive definite (N,), split score (N, d)) of the pivot certificate of
-    W - mu I on cells c +- h (N, d): a positive bound proves W(q) - mu I > 0 on the cell."""
+    W - mu I on cells c +- h (N, d): a positive bound proves W(q) - mu I > 0 on the cell. W's entries
+    to second order at the centre, W(c + t) = W(c) + sum_k G_k t_k + sum_{k<=l} Q_kl t_k t_l + R
+    (definite._Model.second_order: |R| a third-order remainder)."""
     N, d = c.shape
     m = sub.n
     gamma = 2 * (2 * m + 4) * UNIT
-    values, grads, beyond = sub.evaluate(c, h)
-    # what W(q) may differ from W(c) + sum_j t_j dW/dq_j(c) on the cell, entry by entry (definite._Model.first_order)
-    remainder = np.minimum(beyond, 0.5 * np.einsum("klE,Nk,Nl->NE", sub.curvature, h, h)) + sub.residual \
-        + h @ sub.slope_error + sub.value_error
+    values, grads, Qs, third = _taylor(sub, c, h)
+    hh = np.einsum("Nk,Nl->Nkl", h, h)
+    # each entry's radius: the third-order remainder, what is not branched on, the centre's, the gradient's and
+    # the second-order terms' rounding
+    Rc = sub._matrix(third + sub.residual + h @ sub.slope_error + sub.value_error
+                     + np.einsum("klE,Nkl->NE", sub.curvature, hh) * sub.gamma)
     W = sub._matrix(values) - mu * np.eye(m)
-    R = sub._matrix(remainder)
     G = np.array([sub._matrix(g) for g in grads]).reshape(d, N, m, m)
+    pairs = [(k, l) for k in range(d) for l in range(k, d)]
+    Q = np.array([sub._matrix(Qs[k, l]) for k, l in pairs]).reshape(len(pairs), N, m, m)
+    width = np.array([hh[:, k, l] for k, l in pairs]).reshape(len(pairs), N)  # h_k h_l
     size = np.abs(sub._matrix(values)) + abs(mu) * np.eye(m)  # the magnitudes W - mu I is formed from
     ok = np.ones(N, bool)
     if m > 1:
@@ -192,27 +258,47 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
     err_phi = np.einsum("Ni,Ni->N", au, err_Wu) + gamma * np.abs(phi)
     Gu = np.einsum("dNij,Nj->dNi", G, u)  # (d, N, m)
     err_Gu = gamma * np.einsum("dNij,Nj->dNi", np.abs(G), au)
-    slope = np.einsum("Ni,dNi->dN", u, Gu)  # d phi / dq_j at the centre
+    Qu = np.einsum("pNij,Nj->pNi", Q, u)
+    err_Qu = gamma * np.einsum("pNij,Nj->pNi", np.abs(Q), au)
+    slope = np.einsum("Ni,dNi->dN", u, Gu)  # d phi / dq_k at the centre
     err_slope = np.einsum("Ni,dNi->dN", au, err_Gu) + gamma * np.abs(slope)
-    Ru = (R @ au[:, :, None])[:, :, 0]
-    phi_low = phi - err_phi - np.einsum("dN,Nd->N", np.abs(slope) + err_slope, h) - np.einsum("Ni,Ni->N", au, Ru)
+    curve = np.einsum("Ni,pNi->pN", u, Qu)  # phi's t_k t_l coefficients
+    err_curve = np.einsum("Ni,pNi->pN", au, err_Qu) + gamma * np.abs(curve)
+    Rcu = (Rc @ au[:, :, None])[:, :, 0]
+    # phi's least over the box: each axis' g t + q t^2 minimised exactly on [-h, h], each mixed term at its worst
+    low = -err_phi - np.einsum("Ni,Ni->N", au, Rcu) - np.einsum("pN,pN->N", err_curve, width) \
+        - np.einsum("dN,Nd->N", err_slope, h)
+    for p, (k, l) in enumerate(pairs):
+        if k != l:
+            low = low - np.abs(curve[p]) * width[p]
+            continue
+        g, q, t = slope[k], curve[p], h[:, k]
+        ends = q * t * t - np.abs(g) * t
+        inside = (q > 0) & (np.abs(g) < 2 * q * t)
+        low = low + np.where(inside, -g * g / (4 * np.where(q > 0, q, 1.0)) * (1 + 4 * UNIT), ends)
+    phi_low = phi + low * (1 + 8 * UNIT)
     score = h * (np.abs(slope) + err_slope).T  # (N, d) what each half-width takes off phi
+    best = np.zeros(N)
     if m > 1:
         Pc = W[:, 1:, 1:]
-        lam, V = np.linalg.eigh(Pc)
+        _, V = np.linalg.eigh(Pc)
         absV = np.abs(V)
         T = lambda a: np.swapaxes(a, -1, -2)
-        # r(q) = (W(q) u)[1:] in P(c)'s eigenbasis: its centre value, first-order change and remainder
-        rho = np.abs(np.einsum("Nji,Nj->Ni", V, Wu[:, 1:])) + np.einsum("Nji,Nj->Ni", absV, err_Wu[:, 1:]) \
-            + np.einsum("Nji,Nj->Ni", absV, Ru[:, 1:])
+        spread = lambda a: T(absV) @ a @ absV
+        # r(q) = (W(q) u)[1:] in P(c)'s eigenbasis: its centre value, first- and second-order change, remainder
+        rho = np.abs(np.einsum("Nji,Nj->Ni", V, Wu[:, 1:])) + np.einsum("Nji,Nj->Ni", absV, err_Wu[:, 1:] + Rcu[:, 1:])
         change = np.abs(np.einsum("Nji,dNj->dNi", V, Gu[:, :, 1:])) + np.einsum("Nji,dNj->dNi", absV, err_Gu[:, :, 1:])
-        rho = rho + np.einsum("dNi,Nd->Ni", change, h)
+        bend = np.abs(np.einsum("Nji,pNj->pNi", V, Qu[:, :, 1:])) + np.einsum("Nji,pNj->pNi", absV, err_Qu[:, :, 1:])
+        rho = rho + np.einsum("dNi,Nd->Ni", change, h) + np.einsum("pNi,pN->Ni", bend, width)
         rho = rho * (1 + 4 * (m + d + 4) * UNIT)
         # P(q) >= V^-T diag(q_i) V^-1 on the cell: Gershgorin on V^T P(q) V
         Gp = T(V) @ Pc @ V
-        spread = lambda a: T(absV) @ a @ absV
-        moved = spread(np.einsum("dNij,Nd->Nij", np.abs(G[:, :, 1:, 1:]), h) + R[:, 1:, 1:]
-                       + gamma * size[:, 1:, 1:]) + gamma * spread(np.abs(Pc))
+        # |V^T (P(q) - P(c)) V| entry by entry: each first- and second-order term signed in the eigenbasis
+        GP, QP = G[:, :, 1:, 1:], Q[:, :, 1:, 1:]
+        turned = np.abs(T(V)[None] @ GP @ V[None]) + gamma * (T(absV)[None] @ np.abs(GP) @ absV[None])
+        bent = np.abs(T(V)[None] @ QP @ V[None]) + gamma * (T(absV)[None] @ np.abs(QP) @ absV[None])
+        moved = np.einsum("dNij,Nd->Nij", turned, h) + np.einsum("pNij,pN->Nij", bent, width) \
+            + spread(Rc[:, 1:, 1:] + gamma * size[:, 1:, 1:]) + gamma * spread(np.abs(Pc))
         diag = np.arange(m - 1)
         off = np.abs(Gp)
         off[:, diag, diag] = 0.0
@@ -228,7 +314,6 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
         defect = np.abs(T(V) @ V - np.eye(m - 1)).sum(axis=2).max(axis=1) \
             + gamma * (T(absV) @ absV).sum(axis=2).max(axis=1)
         floor = gap * (1 - defect) if np.isfinite(gap) else np.zeros(N)
-        floor = np.where(defect < 0.5, floor, 0.0)
         best = np.full(N, np.inf)
         for theta in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0):
             if theta < 1 and not np.isfinite(gap):
@@ -240,6 +325,7 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
         phi_low = phi_low - best
         ok = np.linalg.eigvalsh(Pc)[:, 0] > 0
         score = score + h * np.einsum("dNi->Nd", change) * (1 + np.abs(v).sum(axis=1))[:, None]
-    bound = phi_low - 64 * m * UNIT * (np.abs(phi) + np.einsum("Ni,Ni->N", au, Ru) + 1e-300)
+    _PARTS.update(phi=phi, low=low, corr=best, v=np.abs(u).sum(axis=1))
+    bound = phi_low - 64 * m * UNIT * (np.abs(phi) + np.abs(low) + 1e-300)
     ok = ok & (phi > 0)
     return np.where(np.isfinite(bound), bound, -np.inf), ok, score
