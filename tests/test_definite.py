@@ -15,7 +15,8 @@ from random_robots import is_tree, random_urdf_file
 from scipy.optimize import minimize
 
 from cstab.files.summary import summary
-from cstab.forms import definite
+from cstab.forms import definite, pivots
+from cstab.units import downward
 from cstab.forms.plan import compile as plan_compile
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
@@ -162,3 +163,104 @@ def locally_minimised_form(form, mode: str, q: np.ndarray) -> float:
     start = q[np.argmin([smallest(x) for x in q])]
     found = minimize(smallest, start, method="Nelder-Mead", options={"maxfev": 300})
     return min(float(found.fun), smallest(start))
+
+
+def inside(r, q: np.ndarray, bases) -> np.ndarray:
+    """(N, d) each state's value on each axis of `bases`."""
+    return np.array([[sum(row[j] for j in b.joints) for b in bases] for row in q])
+
+
+def crba_matrices(r, q: np.ndarray) -> np.ndarray:
+    """(N, n, n) Pinocchio's crba at joint values q (N, n), symmetric."""
+    model, data = r.model, r.model.createData()
+    out = []
+    for row in q:
+        x = pin.neutral(model)
+        for jid in range(1, model.njoints):
+            joint, value = model.joints[jid], row[jid - 1]
+            x[joint.idx_q : joint.idx_q + joint.nq] = [np.cos(value), np.sin(value)] if joint.nq == 2 else [value]
+        m = pin.crba(model, data, x)
+        out.append(np.triu(m) + np.triu(m, 1).T)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_a_pivot_cell_whose_certificate_is_positive_holds_at_crba_states_inside_it(name):
+    r = robot(name)
+    model, _ = definite.search_model(r, Dynamics(r, threads=1), chains=False)
+    rng = np.random.default_rng(13)
+    q = seeded_and_corners(r, 200, 14)
+    matrices = crba_matrices(r, q)
+    blocks = [np.linalg.eigvalsh(matrices[:, k:, k:])[:, 0] for k in range(r.dof)] + [np.full(len(q), np.inf)]
+    held = 0
+    for k in range(r.dof):
+        sub, lower, upper = pivots._level(r, model, k)
+        smallest = blocks[k]
+        mu = 0.8 * smallest.min()
+        for width in (0.05, 0.3):
+            halves = np.full((len(q), len(sub.bases)), width)
+            centres = inside(r, q, sub.bases) + rng.uniform(-1, 1, halves.shape) * halves  # a cell holding the state
+            # the level before's gap: what the block beyond k is at least, less mu (proven there; here Pinocchio's)
+            gap = (blocks[k + 1].min() - mu) * 0.9
+            bound, _ = pivots._cells(sub, centres, halves, mu, gap)
+            assert np.all(smallest[bound > 0] > mu), (k, width)
+            held += int(np.sum(bound > 0))
+    assert held > 0
+
+
+def random_chain(directory, seed: int = 9, free: int = 5):
+    """tests/random_robots.py's chain of `seed` with the joints beyond the first `free` locked."""
+    path = random_urdf_file(seed, directory)
+    names = load_robot(path).joint_names
+    return load_robot(path, lock=tuple(f"{n}=0.3" for n in names[free:]))
+
+
+@pytest.mark.parametrize("name", ["double_pendulum", "rod3", "random"])
+def test_the_pivot_bound_is_below_crba_at_10_4_states_and_the_corners_and_within_a_factor_1_3_of_their_least(
+        name, tmp_path):
+    r = random_chain(tmp_path) if name == "random" else robot(name)
+    found = definite.pivot_search(r, Dynamics(r, threads=1), max_seconds=60)
+    q = seeded_and_corners(r, 10_000, 15)
+    least = crba_smallest(r, q).min()
+    assert found.bound is not None and found.share == pivots.SHARES[0] == 0.8
+    assert 0 < found.bound <= least <= 1.3 * found.bound
+    assert found.bound <= locally_minimised(r, q)
+    assert len(found.cells) == r.dof  # every level proven, tip first
+
+
+def test_a_build_takes_the_pivot_bound_where_the_search_is_left_out_and_it_is_tight(monkeypatch, tmp_path):
+    r = random_chain(tmp_path, free=4)
+    dyn = Dynamics(r, threads=1)
+    monkeypatch.setattr(definite, "_FOUND", {})
+    monkeypatch.setattr(definite, "SEARCHED_JOINTS", 3)
+    monkeypatch.setattr(definite, "PIVOT_SECONDS", 60.0)
+    monkeypatch.setattr(definite, "exact_floor", lambda *a, **k: pytest.fail("searched"))
+    bound, tight = definite.robot_floor(r, dyn)
+    assert bound == definite.pivot_search(r, dyn, 60).bound > 1e3 * definite.chain_floor(r) and tight
+
+
+def test_a_pivot_search_out_of_time_proves_nothing_and_leaves_the_chain_bound(monkeypatch):
+    r = robot("ur5")
+    found = definite.pivot_search(r, Dynamics(r, threads=1), max_seconds=0.2)
+    assert found.bound is None and found.share is None and found.seen > 0
+    monkeypatch.setattr(definite, "_FOUND", {})
+    monkeypatch.setattr(definite, "PIVOT_SECONDS", 0.2)
+    assert definite.robot_floor(r, Dynamics(r, threads=1)) == (definite.chain_floor(r), False)
+
+
+def test_the_printed_eigenvalue_bounds_are_inspect_json_mass_matrix_eigenvalue_bound_rounded_down():
+    from cstab.files.summary import summary_text
+
+    plan = plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+    s = summary(plan)
+    line = next(x for x in summary_text(plan).splitlines() if "Weyl" in x and "(" in x.split(":")[-1])
+    printed = re.findall(r"(-?[\d.]+(?:e[-+]?\d+)?) \((\w+)", line.split("larger):")[1])
+    assert printed and {m: v for v, m in printed} == {m: downward(b) for m, b in s["mass_matrix_eigenvalue_bound"].items()}
+    assert s["mass_matrix_floor"] == plan.eigenvalue_floor > 0
+
+
+def test_a_mode_not_proven_positive_definite_says_its_row_bound_and_the_exact_bound():
+    from cstab.files.summary import _unproven
+
+    s = {"certified_error_parts": {"mass_matrix": {"float": [1e-5, 7.1e-5]}}, "mass_matrix_floor": 5.29e-8}
+    assert _unproven(s, "float") == ": its mass-matrix row bound 7.1e-05 is not below the exact M's 5.29e-08"

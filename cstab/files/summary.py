@@ -39,6 +39,8 @@ def summary(form: Form) -> dict:
     floors = {mode: b for mode, b in floors.items() if b is not None}
     if floors:  # [kg·m² or kg] derived lower bound of lambda_min(M_form(q)) over the ranges, per mode
         out["mass_matrix_eigenvalue_bound"] = floors
+    if floors and form.eigenvalue_floor is not None:  # [kg·m² or kg] the exact M's, which each mode's starts from
+        out["mass_matrix_floor"] = float(form.eigenvalue_floor)
     try:
         out["operations_parts"] = {part: operation_count(form, part, interp=form.modes[0], real="float")
                                    for part in registry.names()}
@@ -280,11 +282,21 @@ def _part_lines(form: Form, s: dict) -> list[str]:
         lines.append("definite the mass matrix's smallest eigenvalue over the ranges is at least (derived: the exact M's "
                      "bound less the largest row")
         lines.append("         bound, Weyl; a grid's nearest and linear, the least node's where larger): " + ", ".join(
-            f"{downward(b)} ({m}{'' if b > 0 else ': not proven positive definite'})" for m, b in floors.items())
-            + " [kg·m² or kg]")
+            f"{downward(b)} ({m}{'' if b > 0 else ': not proven positive definite' + _unproven(s, m)})"
+            for m, b in floors.items()) + " [kg·m² or kg]")
     else:
         lines.append("definite the mass matrix's positive definiteness is checked at samples only (no derived bound)")
     return lines
+
+
+def _unproven(s: dict, mode: str) -> str:
+    """Why a mode's mass matrix is not proven positive definite: its largest mass-matrix row bound
+    is not below the exact M's derived bound (the row bound printed rounded up, the exact M's down)."""
+    rows = s.get("certified_error_parts", {}).get("mass_matrix", {}).get(mode)
+    exact = s.get("mass_matrix_floor")
+    if rows is None or exact is None:
+        return ""
+    return f": its mass-matrix row bound {upward(max(rows))} is not below the exact M's {downward(exact)}"
 
 
 def coefficient_lines(s: dict) -> list[str]:

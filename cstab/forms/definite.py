@@ -206,26 +206,29 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
 
         depends = robot.dof - len(structural_independence(robot))
         searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
-        pivoted = pivot_search(robot, dyn) if depends > SEARCHED_JOINTS else None
+        pivoted = pivot_search(robot, dyn, PIVOT_SECONDS) if depends > SEARCHED_JOINTS and PIVOT_SECONDS > 0 else None
         chained = chain_floor(robot)
-        found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted[0],
+        found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted.bound,
                              chained) if b is not None and b > 0]
         _FOUND[key] = (max(found) if found else None,
                        bool(searched is not None and searched.converged and searched.bound > 0)
-                       or bool(pivoted is not None and pivoted[0] >= TIGHT_SHARE * pivoted[1]))
+                       or bool(pivoted is not None and pivoted.bound is not None and pivoted.share >= TIGHT_SHARE))
     return _FOUND[key]
 
 
 TIGHT_SHARE = 0.5  # a pivot bound at least this share of the smallest eigenvalue seen is tight (robot_floor)
+# the pivots' search in a build [s] where M depends on more than SEARCHED_JOINTS joints: 0 leaves it out, for on
+# this machine no listed arm's proof ends within seconds (UR5: share 0.8 after some 90,000 cells, about a minute)
+PIVOT_SECONDS = 0.0
 
 
-def pivot_search(robot, dyn) -> tuple[float, float, int] | None:
-    """(bound, seen, cells) of the tip-first pivots' proof (pivots.pivot_floor) over the exact M's
-    expansion with one axis per joint, or None where it has none or no share was proven in time."""
-    from .pivots import pivot_floor
+def pivot_search(robot, dyn, max_seconds: float | None = None):
+    """The tip-first pivots' proof (pivots.pivot_floor: a pivots.Pivots) over the exact M's expansion
+    with one axis per joint, or None where there is no exact expansion."""
+    from .pivots import MAX_SECONDS, pivot_floor
 
     found = search_model(robot, dyn, chains=False)
-    return None if found is None else pivot_floor(robot, found[0])
+    return None if found is None else pivot_floor(robot, found[0], MAX_SECONDS if max_seconds is None else max_seconds)
 
 
 def chain_floor(robot) -> float | None:

@@ -36,61 +36,65 @@ its largest magnitude.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.expansion import derivative_factor
 from .definite import UNIT, _box, _derivatives, _Model
 
 SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
 MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
-WIDE = 0.6  # a half-width [rad or m] beyond which an axis is enclosed, not expanded (_taylor)
 BATCH = 4096  # cells split at once
-_DEBUG = []
-_PARTS = {}
 SEEN = 2048  # states at which each block's smallest eigenvalue is looked at (the choice of the targets only)
 
 
-def pivot_floor(robot, model: _Model, max_seconds: float = MAX_SECONDS) -> tuple[float, float, int] | None:
-    """(bound, seen, cells): a lower bound of lambda_min(M(q)) over the box of `model`'s axes (the
-    exact M's search model, definite.search_model) [kg·m² or kg], the smallest eigenvalue seen at
-    the states looked at (an upper bound of the minimum) and the cells evaluated; None where no
-    share of SHARES was proven within the time."""
+@dataclass(frozen=True)
+class Pivots:
+    """What the pivots' proof found: `bound` [kg·m² or kg] (None where no share held in time), the
+    smallest eigenvalue `seen` at the states looked at (an upper bound of the minimum), the share
+    of it proven, the cells evaluated per level (tip first) and the wall time [s]."""
+
+    bound: float | None
+    seen: float
+    share: float | None
+    cells: tuple[int, ...]
+    seconds: float
+
+
+def pivot_floor(robot, model: _Model, max_seconds: float = MAX_SECONDS) -> Pivots:
+    """The pivots' lower bound of lambda_min(M(q)) over the box of `model`'s axes (the exact M's search
+    model, definite.search_model, best with one axis per joint): the largest share of SHARES of the
+    smallest eigenvalue seen whose every level held within `max_seconds`."""
     start = time.perf_counter()
     levels = [_level(robot, model, k) for k in range(model.n)]
     seen = _seen(robot, model)
-    cells = 0
+    cells: list[int] = []
     for share in SHARES:
         mu = share * seen[0]
         if not mu > 0:
-            return None
+            break
         targets = [mu + (seen[k] - mu) * k / model.n for k in range(model.n)]
-        held, count = _all_levels(levels, targets, start, max_seconds)
-        cells += count
+        held = _all_levels(levels, targets, start, max_seconds, cells)
         if held:
-            return float(mu), float(seen[0]), cells
+            return Pivots(float(mu), float(seen[0]), share, tuple(cells), time.perf_counter() - start)
         if time.perf_counter() - start > max_seconds:
-            return None
-    return None
+            break
+    return Pivots(None, float(seen[0]), None, tuple(cells), time.perf_counter() - start)
 
 
-def _all_levels(levels, targets, start, max_seconds) -> tuple[bool, int]:
-    """Does every level hold at its target (tip first), and how many cells were evaluated."""
-    cells = 0
+def _all_levels(levels, targets, start, max_seconds, cells: list[int]) -> bool:
+    """Does every level hold at its target (tip first)? Each level's cells evaluated go to `cells`."""
     gap = np.inf
     for k in reversed(range(len(levels))):
         if k + 1 < len(levels):
             gap = targets[k + 1] - targets[k]
             if not gap > 0:
-                return False, cells
+                return False
         held, count = _prove(*levels[k], targets[k], gap, start, max_seconds)
-        cells += count
-        import os
-        if os.environ.get("PIVDEBUG"):
-            print("  level", k, "target", targets[k], "gap", gap, "held", held, "cells", count, round(time.perf_counter() - start, 2))
+        cells.append(count)
         if not held:
-            return False, cells
-    return True, cells
+            return False
+    return True
 
 
 def _level(robot, model: _Model, k: int):
@@ -119,46 +123,34 @@ def _seen(robot, model: _Model) -> np.ndarray:
 
 def _prove(sub: _Model, lower, upper, mu: float, gap: float, start: float, max_seconds: float) -> tuple[bool, int]:
     """Does W - mu I > 0 hold on the whole box (W_{k+1} - mu I >= gap I given), by branch and
-    bound; and the cells evaluated. False at once where a cell's centre is not positive definite."""
-    centres = ((lower + upper) / 2)[None, :]
+    bound; and the cells evaluated. False at once where a cell's centre is not positive definite,
+    or where the time runs out with a cell not proven."""
+    centres = ((lower + upper) / 2)[None, :]  # the cells not proven yet, and their bounds
     halves = ((upper - lower) / 2)[None, :]
-    cells = 0
-    _DEBUG.clear()
-    while len(centres):
-        bound, centre_ok, score = _cells(sub, centres, halves, mu, gap)
-        cells += len(centres)
+    bound, centre_ok = _cells(sub, centres, halves, mu, gap)
+    cells = 1
+    while True:
         if not np.all(centre_ok):
-            import os
-            if os.environ.get("PIVDEBUG"):
-                print("   centre not PD")
             return False, cells
-        failed = np.flatnonzero(~(bound > 0))
-        import os
-        if os.environ.get("PIVDEBUG"):
-            passed = halves[bound > 0]
-            _DEBUG.append(passed)
-        if not len(failed):
-            if os.environ.get("PIVDEBUG") and halves.shape[1]:
-                allp = np.vstack(_DEBUG)
-                for j in range(allp.shape[1]):
-                    vals, counts = np.unique(np.round(np.log2(allp[:, j] / np.pi)), return_counts=True)
-                    print("    axis", j, dict(zip(vals.tolist(), counts.tolist())))
-                _DEBUG.clear()
+        open_ = ~(bound > 0)
+        centres, halves, bound = centres[open_], halves[open_], bound[open_]
+        if not len(centres):
             return True, cells
         if time.perf_counter() - start > max_seconds or not halves.shape[1]:
-            import os
-            if os.environ.get("PIVDEBUG"):
-                print("   failing", len(failed), "halves min", halves[failed].min(axis=0), "max", halves[failed].max(axis=0), "bound", bound[failed].min())
             return False, cells
-        failed = failed[np.argsort(bound[failed])[:BATCH]]
-        c, h = centres[failed], halves[failed].copy()
+        pick = np.argsort(bound)[:BATCH]
+        rest = np.setdiff1d(np.arange(len(bound)), pick)
+        c, h = centres[pick], halves[pick].copy()
         axis = _split_axes(sub, c, h, mu, gap)
-        rows = np.arange(len(failed))
+        rows = np.arange(len(pick))
         h[rows, axis] /= 2
         step = np.zeros_like(h)
         step[rows, axis] = h[rows, axis]
-        centres, halves = np.vstack([c - step, c + step]), np.vstack([h, h])
-    return True, cells
+        children_c, children_h = np.vstack([c - step, c + step]), np.vstack([h, h])
+        b, centre_ok = _cells(sub, children_c, children_h, mu, gap)
+        cells += len(children_c)
+        centres, halves = np.vstack([centres[rest], children_c]), np.vstack([halves[rest], children_h])
+        bound = np.concatenate([bound[rest], b])
 
 
 def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float) -> np.ndarray:
@@ -176,17 +168,13 @@ def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float
 
 
 def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
-    """(W (N, E), dW/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at cells c +- h (N, d), as
-    definite._Model.second_order, except on a wide axis (h > WIDE): there a basis function is not
-    expanded but enclosed, |phi(q) - phi(c)| <= min(|phi(c)| + 1, max|phi'| h) (every |phi| <= 1), its
-    whole change in the remainder (a Taylor polynomial over most of a turn bounds nothing)."""
+    """(W (N, E), dW/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at cells c +- h (N, d): the numbers
+    of definite._Model.second_order (the same sums, its bound), each term's products of all basis
+    functions but one or two formed from prefix and suffix products (d^2 array products, not d^3)."""
     N, d = c.shape
-    wide = h > WIDE
     a = [b.values(c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
-    s = [np.where(wide[:, k, None], 0.0, _derivatives(b, c[:, k])[:, sub.alpha[:, k]]) for k, b in enumerate(sub.bases)]
-    e = [np.where(wide[:, k, None], 0.0, sub._second_derivatives(b, c[:, k])[:, sub.alpha[:, k]])
-         for k, b in enumerate(sub.bases)]
-    first = [derivative_factor(b, 1)[sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
+    s = [_derivatives(b, c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
+    e = [sub._second_derivatives(b, c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
     terms = len(sub.A)
     prefix = [np.ones((N, terms))]  # prod_{j < k} a_j
     for k in range(d):
@@ -213,18 +201,20 @@ def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
     whole = np.ones((N, terms))
     for k in range(d):
         hk = h[:, k, None]
-        expanded = np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + sub.third[k] * hk ** 3 / 6
-        enclosed = np.minimum(np.abs(a[k]) + 1.0, first[k] * hk)
-        whole = whole * (np.abs(a[k]) + np.where(wide[:, k, None], enclosed, expanded))
+        whole = whole * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + sub.third[k] * hk ** 3 / 6)
     beyond = np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole
     return value @ sub.A, grads, Q, beyond @ sub.magnitude
 
 
 def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
-    """(bound (N,), centre positive definite (N,), split score (N, d)) of the pivot certificate of
+    """(bound (N,), centre positive definite (N,)) of the pivot certificate of
     W - mu I on cells c +- h (N, d): a positive bound proves W(q) - mu I > 0 on the cell. W's entries
     to second order at the centre, W(c + t) = W(c) + sum_k G_k t_k + sum_{k<=l} Q_kl t_k t_l + R
-    (definite._Model.second_order: |R| a third-order remainder)."""
+    (definite._Model.second_order's numbers: |R| a third-order remainder). phi(c + t) and r(c + t)'s
+    linear part l_i(t) = r_i(c) + a_i . t in P(c)'s eigenbasis make one quadratic in t,
+    phi(c) - sum_i r_i(c)^2 / den_i + (g - 2 sum_i r_i(c) a_i / den_i) . t + t^T (H_phi - sum_i a_i a_i^T / den_i) t,
+    bounded below over the box (each axis' g t + H t^2 minimised exactly, each mixed term at its
+    worst), less r's second-order part and remainder e_i: (l_i + e_i)^2 <= l_i^2 + 2 |l_i|max |e_i| + e_i^2."""
     N, d = c.shape
     m = sub.n
     gamma = 2 * (2 * m + 4) * UNIT
@@ -265,32 +255,25 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
     curve = np.einsum("Ni,pNi->pN", u, Qu)  # phi's t_k t_l coefficients
     err_curve = np.einsum("Ni,pNi->pN", au, err_Qu) + gamma * np.abs(curve)
     Rcu = (Rc @ au[:, :, None])[:, :, 0]
-    # phi's least over the box: each axis' g t + q t^2 minimised exactly on [-h, h], each mixed term at its worst
-    low = -err_phi - np.einsum("Ni,Ni->N", au, Rcu) - np.einsum("pN,pN->N", err_curve, width) \
-        - np.einsum("dN,Nd->N", err_slope, h)
-    for p, (k, l) in enumerate(pairs):
-        if k != l:
-            low = low - np.abs(curve[p]) * width[p]
-            continue
-        g, q, t = slope[k], curve[p], h[:, k]
-        ends = q * t * t - np.abs(g) * t
-        inside = (q > 0) & (np.abs(g) < 2 * q * t)
-        low = low + np.where(inside, -g * g / (4 * np.where(q > 0, q, 1.0)) * (1 + 4 * UNIT), ends)
-    phi_low = phi + low * (1 + 8 * UNIT)
-    score = h * (np.abs(slope) + err_slope).T  # (N, d) what each half-width takes off phi
-    best = np.zeros(N)
-    if m > 1:
+    # what phi's quadratic may be off by: its rounding and remainder
+    slack = err_phi + np.einsum("Ni,Ni->N", au, Rcu) + np.einsum("pN,pN->N", err_curve, width) \
+        + np.einsum("dN,Nd->N", err_slope, h)
+    if m == 1:
+        bound = phi + _least(slope, curve, pairs, h, width) - slack
+    else:
         Pc = W[:, 1:, 1:]
         _, V = np.linalg.eigh(Pc)
         absV = np.abs(V)
         T = lambda a: np.swapaxes(a, -1, -2)
         spread = lambda a: T(absV) @ a @ absV
-        # r(q) = (W(q) u)[1:] in P(c)'s eigenbasis: its centre value, first- and second-order change, remainder
-        rho = np.abs(np.einsum("Nji,Nj->Ni", V, Wu[:, 1:])) + np.einsum("Nji,Nj->Ni", absV, err_Wu[:, 1:] + Rcu[:, 1:])
-        change = np.abs(np.einsum("Nji,dNj->dNi", V, Gu[:, :, 1:])) + np.einsum("Nji,dNj->dNi", absV, err_Gu[:, :, 1:])
+        # r(c + t) = (W(c + t) u)[1:] in P(c)'s eigenbasis: l_i(t) = centre + a_i . t, and e_i its rest
+        centre = np.einsum("Nji,Nj->Ni", V, Wu[:, 1:])
+        a = np.einsum("Nji,dNj->dNi", V, Gu[:, :, 1:])  # (d, N, m - 1)
+        err_a = np.einsum("Nji,dNj->dNi", absV, err_Gu[:, :, 1:])
+        rest = np.einsum("Nji,Nj->Ni", absV, err_Wu[:, 1:] + Rcu[:, 1:]) + np.einsum("dNi,Nd->Ni", err_a, h)
         bend = np.abs(np.einsum("Nji,pNj->pNi", V, Qu[:, :, 1:])) + np.einsum("Nji,pNj->pNi", absV, err_Qu[:, :, 1:])
-        rho = rho + np.einsum("dNi,Nd->Ni", change, h) + np.einsum("pNi,pN->Ni", bend, width)
-        rho = rho * (1 + 4 * (m + d + 4) * UNIT)
+        rest = (rest + np.einsum("pNi,pN->Ni", bend, width)) * (1 + 4 * (m + d + 4) * UNIT)
+        reach = (np.abs(centre) + np.einsum("dNi,Nd->Ni", np.abs(a), h)) * (1 + 4 * (d + 2) * UNIT)  # |l_i| at most
         # P(q) >= V^-T diag(q_i) V^-1 on the cell: Gershgorin on V^T P(q) V
         Gp = T(V) @ Pc @ V
         # |V^T (P(q) - P(c)) V| entry by entry: each first- and second-order term signed in the eigenbasis
@@ -314,18 +297,41 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
         defect = np.abs(T(V) @ V - np.eye(m - 1)).sum(axis=2).max(axis=1) \
             + gamma * (T(absV) @ absV).sum(axis=2).max(axis=1)
         floor = gap * (1 - defect) if np.isfinite(gap) else np.zeros(N)
-        best = np.full(N, np.inf)
+        bound = np.full(N, -np.inf)
         for theta in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0):
             if theta < 1 and not np.isfinite(gap):
                 continue
             den = theta * q + (1 - theta) * floor[:, None]
-            den = np.where(defect[:, None] < 0.5, den, -1.0)  # a V far from orthogonal: V^-T V^-1 unbounded here
-            total = np.where(np.all(den > 0, axis=1), (rho ** 2 / np.where(den > 0, den, 1.0)).sum(axis=1), np.inf)
-            best = np.minimum(best, total * (1 + 8 * m * UNIT))
-        phi_low = phi_low - best
+            usable = np.all(den > 0, axis=1) & (defect < 0.5)  # a V far from orthogonal: V^-T V^-1 unbounded here
+            inv = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0) * (1 + 8 * UNIT)
+            constant = phi - (centre ** 2 * inv).sum(axis=1) * (1 + 4 * m * UNIT)
+            linear = slope - 2 * np.einsum("Ni,dNi,Ni->dN", centre, a, inv)
+            quad = curve.copy()
+            for p, (k, l) in enumerate(pairs):
+                quad[p] -= (1 if k == l else 2) * np.einsum("Ni,Ni,Ni->N", a[k], a[l], inv)
+            # the rounding of the combined coefficients: a relative 16 m u of their magnitudes
+            spans = np.einsum("dNi,Nd->Ni", np.abs(a), h)  # sum_k |a_ik| h_k
+            fuzz = 16 * m * UNIT * ((np.abs(centre) * spans * inv).sum(axis=1) + (spans ** 2 * inv).sum(axis=1))
+            others = (2 * reach * rest + rest ** 2) * inv
+            value = constant + _least(linear, quad, pairs, h, width) - slack - others.sum(axis=1) * (1 + 4 * m * UNIT) \
+                - fuzz
+            bound = np.maximum(bound, np.where(usable, value, -np.inf))
         ok = np.linalg.eigvalsh(Pc)[:, 0] > 0
-        score = score + h * np.einsum("dNi->Nd", change) * (1 + np.abs(v).sum(axis=1))[:, None]
-    _PARTS.update(phi=phi, low=low, corr=best, v=np.abs(u).sum(axis=1))
-    bound = phi_low - 64 * m * UNIT * (np.abs(phi) + np.abs(low) + 1e-300)
+    bound = bound - 64 * m * UNIT * (np.abs(phi) + slack + 1e-300)
     ok = ok & (phi > 0)
-    return np.where(np.isfinite(bound), bound, -np.inf), ok, score
+    return np.where(np.isfinite(bound), bound, -np.inf), ok
+
+
+def _least(linear: np.ndarray, quad: np.ndarray, pairs, h: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """(N,) a lower bound of sum_k g_k t_k + sum_{k<=l} H_kl t_k t_l over |t_k| <= h_k: each axis'
+    g t + H t^2 minimised exactly on [-h, h], each mixed term at its worst, -|H_kl| h_k h_l."""
+    low = np.zeros(h.shape[0])
+    for p, (k, l) in enumerate(pairs):
+        if k != l:
+            low = low - np.abs(quad[p]) * width[p]
+            continue
+        g, q, t = linear[k], quad[p], h[:, k]
+        ends = q * t * t - np.abs(g) * t
+        inside = (q > 0) & (np.abs(g) < 2 * q * t)
+        low = low + np.where(inside, -g * g / (4 * np.where(q > 0, q, 1.0)), ends)
+    return low - 8 * UNIT * np.abs(low)
