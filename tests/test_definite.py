@@ -16,28 +16,19 @@ from scipy.optimize import minimize
 
 from cstab.files.summary import summary
 from cstab.forms import definite, pivots
-from cstab.units import downward
 from cstab.forms.plan import compile as plan_compile
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
 from cstab.reduce.target import Target
 from cstab.resources import data_dir
+from cstab.units import downward
 
 ARMS = ["ur5", "panda", "kinova", "z1", "xarm7"]
 
 
 def crba_smallest(r, q: np.ndarray) -> np.ndarray:
     """(N,) the smallest eigenvalue of Pinocchio's crba at joint values q (N, n) [kg·m² or kg]."""
-    model, data = r.model, r.model.createData()
-    out = []
-    for row in q:
-        x = pin.neutral(model)
-        for jid in range(1, model.njoints):
-            joint, value = model.joints[jid], row[jid - 1]
-            x[joint.idx_q : joint.idx_q + joint.nq] = [np.cos(value), np.sin(value)] if joint.nq == 2 else [value]
-        m = pin.crba(model, data, x)
-        out.append(np.linalg.eigvalsh(np.triu(m) + np.triu(m, 1).T).min())
-    return np.array(out)
+    return np.linalg.eigvalsh(crba_matrices(r, q))[:, 0]
 
 
 def seeded_and_corners(r, count: int, seed: int) -> np.ndarray:
@@ -194,7 +185,7 @@ def test_a_pivot_cell_whose_certificate_is_positive_holds_at_crba_states_inside_
     blocks = [np.linalg.eigvalsh(matrices[:, k:, k:])[:, 0] for k in range(r.dof)] + [np.full(len(q), np.inf)]
     held = 0
     for k in range(r.dof):
-        sub, lower, upper = pivots._level(r, model, k)
+        sub, _, _ = pivots._level(r, model, k)
         smallest = blocks[k]
         mu = 0.8 * smallest.min()
         for width in (0.05, 0.3):

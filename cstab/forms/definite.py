@@ -49,6 +49,12 @@ A form's bound. lambda_min(M_form(q)) >= lambda_min(M(q)) - ||M_form(q) - M(q)||
 the symmetric difference ||.||_2 <= its largest row sum, the per-row bound the forms derive
 (Form.certified_parts(mode)["mass_matrix"]).
 
+The pivots' bound (pivots.py, pivot_search) proves M - mu I > 0 level by level from the tip with
+the tip-first Schur pivots, each over the joints beyond its own: share 0.8 of the least eigenvalue
+seen on every robot it finishes (rod3, random chains of 4 and 5 joints), but a 6-joint arm's base
+pivot takes some 10^5 cells (UR5: about a minute here), so a build runs it only where PIVOT_SECONDS
+says (0: not at all).
+
 A chain's bound (chain_floor) needs no search: from the tip-first factorisation M = L^T D L, its
 pivots at least each link's own inertia about its joint and L's entries bounded by Cauchy-Schwarz;
 positive for every serial chain, far looser than a converged search (UR5: 5.29e-08 of 0.0158
@@ -188,6 +194,9 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     neither is positive; tight where the search's converged (within TIGHTNESS of the smallest
     eigenvalue it computed), so that a form's bound it leaves not positive says the form's own error
     is as large as lambda_min, not that the bound is loose: only then is a form repaired or refused.
+
+    Where M depends on more than SEARCHED_JOINTS joints the pivots' proof (pivot_search) runs instead
+    when PIVOT_SECONDS > 0, tight where it proved at least TIGHT_SHARE of the least eigenvalue seen.
 
     The search is left out where M depends on more than SEARCHED_JOINTS joints: on UR5 (5) a cell at
     the minimiser needs half-widths near 0.1 rad before its bound is positive (0.01580 kg·m² there of

@@ -2,35 +2,41 @@
 
 M - mu I is positive definite iff every tip-first Schur pivot is positive: with W_k = M[k:, k:]
 (the block of joints k..n-1), W_k - mu I > 0 iff W_{k+1} - mu I > 0 and
-d_k(mu) = M_kk - mu - b^T (W_{k+1} - mu I)^-1 b > 0, b = M[k+1:, k]. On a serial chain W_k depends
-only on the joints beyond k (joint k's angle moves links k.. rigidly), so the tip's blocks depend
-on few joints and the base's on many; and where the smallest eigenvalue is the wrist's (UR5: the
-last link's own inertia), a base pivot has a large margin and is proven on coarse cells.
+d_k = M_kk - mu - b^T (W_{k+1} - mu I)^-1 b > 0, b = M[k+1:, k]. On a serial chain W_k depends only
+on the joints beyond k (joint k's angle moves links k.. rigidly), so the tip's blocks depend on few
+joints and the base's on many, and where the smallest eigenvalue is the wrist's (UR5: the last
+link's own inertia) a base pivot has a large margin. Each level's box is over the axes its
+entries' terms use (the exact expansion with one axis per joint: definite.search_model(chains=False)).
 
-A decreasing sequence mu_{n-1} > ... > mu_0 = mu is proven level by level from the tip: W_k -
-mu_k I > 0 over the whole box, knowing P(q) = W_{k+1}(q) - mu_k I >= (mu_{k+1} - mu_k) I from the
-level before. On a cell c +- h, for any fixed vector v (the centre's (W_{k+1}(c) - mu_k)^-1 b(c))
-and u = (1, -v), exactly
+Levels. A decreasing sequence mu_{n-1} > ... > mu_0 = mu is proven from the tip: W_k - mu_k I > 0
+over the box, knowing P(q) = W_{k+1}(q) - mu_k I >= gap I, gap = mu_{k+1} - mu_k, from the level
+before. The targets are mu_k = mu + (lambda_k - mu) k / n, lambda_k block k's smallest eigenvalue
+seen at SEEN seeded states (only the choice: the bound is mu, proven, or nothing), and mu the
+first share of SHARES of lambda_0 whose every level holds in the time.
 
-    d_k(q) = phi(q) - r(q)^T P(q)^-1 r(q),  phi = u^T (W_k(q) - mu_k I) u,  r = ((W_k(q) - mu_k I) u)[1:],
+A cell c +- h. For any fixed v (the centre's P(c)^-1 b(c)) and u = (1, -v), exactly
+d_k(q) = phi(q) - r(q)^T P(q)^-1 r(q), phi = u^T (W_k(q) - mu_k I) u, r = ((W_k(q) - mu_k I) u)[1:]:
+phi and r are fixed combinations of W_k's entries, expanded to second order at the centre with a
+third-order remainder (definite._Model.second_order's numbers, each term signed). In P(c)'s
+eigenbasis V, r_i(c + t) = r_i(c) + a_i . t + e_i with |e_i| bounded; P(q) >= V^-T diag(den) V^-1
+with den a convex mix of a Gershgorin bound of V^T P(q) V (weights 1 / sqrt(P(c)'s eigenvalues),
+which charge a small eigenvalue's couplings to the large ones) and the level before's gap. So
+d_k(c + t) >= phi(c) - sum_i r_i(c)^2 / den_i + (g - 2 sum_i r_i(c) a_i / den_i) . t
+              + t^T (H_phi - sum_i a_i a_i^T / den_i) t - sum_i (2 |l_i|max |e_i| + e_i^2) / den_i - remainders,
+one quadratic in t (phi's curvature and the correction's cancel where u's direction moves), bounded
+below over the box with each axis' g t + H t^2 minimised exactly and each mixed term at its worst.
+A cell holds where that is positive; a level where every cell does (branch and bound: a cell not
+proven is split along the axis whose halving raises its bound most, tried at its centre).
 
-phi and r are fixed linear combinations of W_k's entries (trigonometric polynomials, zero r at
-the centre up to rounding), so phi >= phi(c) - sum_j h_j |d phi / dq_j (c)| - |u|^T R |u| with R
-the entries' first-order remainders over the cell (the exact expansion's, definite._Model.evaluate,
-its residual and rounding), and |V_i^T r(q)| <= rho_i over the cell in the eigenbasis V of P(c).
-P(q) is bounded below in that basis by Gershgorin on V^T P(q) V (its diagonal less its row's
-off-diagonal moduli and the cell's change |V|^T (sum_j h_j |dP/dq_j| + R) |V|), and by the level
-before's (mu_{k+1} - mu_k) I; any convex mix of the two is one too, so
-r^T P^-1 r <= min_theta sum_i rho_i^2 / (theta q_i + (1 - theta) gap (1 - defect)). A cell holds
-where phi's bound exceeds that; a level holds where every cell of its box does (branch and bound:
-a failed cell is split along the axis that costs it most). mu is chosen from the smallest
-eigenvalues seen at cell centres (only the choice: the bound is mu, proven or not printed), the
-level targets mu_k = mu + (lambda_k - mu) k / n between mu and block k's seen minimum lambda_k, and
-lowered (mu a smaller share of lambda_0) until every level holds or the time runs out.
+Rounding outward: every floating-point value is taken off by a bound of its rounding (gamma_m =
+2 (2m + 4) u of the magnitudes it sums, u = 2^-53, as definite.py's cells), the quadratic's
+coefficients by 16 m u of theirs, and the cell's bound by 64 m u of its largest magnitude.
 
-Every floating-point value is taken off by a bound of its rounding (gamma_m = 2 (2m + 4) u of the
-magnitudes it sums, u = 2^-53, as definite.py's cells), and the cell's bound lowered by 64 m u of
-its largest magnitude.
+Measured (this machine, 2 cores shared with other jobs): share 0.8 (the bound 0.8 of the least seen,
+1.21-1.26 below the least of crba at 10^4-10^5 states) on rod3 in 0.2-0.4 s, random 4-joint chains
+in 0.2-0.7 s, random 5-joint chains in 5-7 s when it ends; UR5's levels 5..1 in 1,400 cells (1 s),
+its base level some 90,000 cells (about a minute): no listed arm within a build's seconds, which is
+why a build leaves the search out (definite.PIVOT_SECONDS).
 """
 
 from __future__ import annotations
