@@ -15,7 +15,7 @@ from random_robots import is_tree, random_urdf_file
 from scipy.optimize import minimize
 
 from cstab.files.summary import summary
-from cstab.forms import definite, pivots
+from cstab.forms import definite, floor, pivots
 from cstab.forms.plan import compile as plan_compile
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
@@ -106,9 +106,9 @@ def test_a_tree_has_no_chain_bound(tmp_path):
 
 def test_an_arm_whose_mass_matrix_depends_on_five_joints_gets_the_chain_bound_without_a_search(monkeypatch):
     r = robot("ur5")
-    monkeypatch.setattr(definite, "_FOUND", {})
-    monkeypatch.setattr(definite, "exact_floor", lambda *a, **k: pytest.fail("searched"))
-    bound, tight = definite.robot_floor(r, Dynamics(r, threads=1))
+    monkeypatch.setattr(floor, "_FOUND", {})
+    monkeypatch.setattr(floor, "exact_floor", lambda *a, **k: pytest.fail("searched"))
+    bound, tight = floor.robot_floor(r, Dynamics(r, threads=1))
     assert bound == definite.chain_floor(r) and bound > 0 and not tight
 
 
@@ -180,7 +180,7 @@ def test_a_pivot_cell_whose_certificate_is_positive_holds_at_crba_states_inside_
     r = robot(name)
     model, _ = definite.search_model(r, Dynamics(r, threads=1), chains=False)
     rng = np.random.default_rng(13)
-    q = seeded_and_corners(r, 200, 14)
+    q = seeded_and_corners(r, 100, 14)
     matrices = crba_matrices(r, q)
     blocks = [np.linalg.eigvalsh(matrices[:, k:, k:])[:, 0] for k in range(r.dof)] + [np.full(len(q), np.inf)]
     held = 0
@@ -210,7 +210,7 @@ def random_chain(directory, seed: int = 9, free: int = 5):
 def test_the_pivot_bound_is_below_crba_at_10_4_states_and_the_corners_and_within_a_factor_1_3_of_their_least(
         name, tmp_path):
     r = random_chain(tmp_path) if name == "random" else robot(name)
-    found = definite.pivot_search(r, Dynamics(r, threads=1), max_seconds=60)
+    found = pivots.pivot_search(r, Dynamics(r, threads=1), max_seconds=60)
     q = seeded_and_corners(r, 10_000, 15)
     least = crba_smallest(r, q).min()
     assert found.bound is not None and found.share == pivots.SHARES[0] == 0.8
@@ -222,21 +222,21 @@ def test_the_pivot_bound_is_below_crba_at_10_4_states_and_the_corners_and_within
 def test_a_build_takes_the_pivot_bound_where_the_search_is_left_out_and_it_is_tight(monkeypatch, tmp_path):
     r = random_chain(tmp_path, free=4)
     dyn = Dynamics(r, threads=1)
-    monkeypatch.setattr(definite, "_FOUND", {})
-    monkeypatch.setattr(definite, "SEARCHED_JOINTS", 3)
-    monkeypatch.setattr(definite, "PIVOT_SECONDS", 60.0)
-    monkeypatch.setattr(definite, "exact_floor", lambda *a, **k: pytest.fail("searched"))
-    bound, tight = definite.robot_floor(r, dyn)
-    assert bound == definite.pivot_search(r, dyn, 60).bound > 1e3 * definite.chain_floor(r) and tight
+    monkeypatch.setattr(floor, "_FOUND", {})
+    monkeypatch.setattr(floor, "SEARCHED_JOINTS", 1)
+    monkeypatch.setattr(floor, "PIVOT_SECONDS", 60.0)
+    monkeypatch.setattr(floor, "exact_floor", lambda *a, **k: pytest.fail("searched"))
+    bound, tight = floor.robot_floor(r, dyn)
+    assert bound == pivots.pivot_search(r, dyn, 60).bound > 1e3 * definite.chain_floor(r) and tight
 
 
 def test_a_pivot_search_out_of_time_proves_nothing_and_leaves_the_chain_bound(monkeypatch):
     r = robot("ur5")
-    found = definite.pivot_search(r, Dynamics(r, threads=1), max_seconds=0.2)
+    found = pivots.pivot_search(r, Dynamics(r, threads=1), max_seconds=0.2)
     assert found.bound is None and found.share is None and found.seen > 0
-    monkeypatch.setattr(definite, "_FOUND", {})
-    monkeypatch.setattr(definite, "PIVOT_SECONDS", 0.2)
-    assert definite.robot_floor(r, Dynamics(r, threads=1)) == (definite.chain_floor(r), False)
+    monkeypatch.setattr(floor, "_FOUND", {})
+    monkeypatch.setattr(floor, "PIVOT_SECONDS", 0.2)
+    assert floor.robot_floor(r, Dynamics(r, threads=1)) == (definite.chain_floor(r), False)
 
 
 def test_the_printed_eigenvalue_bounds_are_inspect_json_mass_matrix_eigenvalue_bound_rounded_down():

@@ -52,8 +52,8 @@ the symmetric difference ||.||_2 <= its largest row sum, the per-row bound the f
 The pivots' bound (pivots.py, pivot_search) proves M - mu I > 0 level by level from the tip with
 the tip-first Schur pivots, each over the joints beyond its own: share 0.8 of the least eigenvalue
 seen on every robot it finishes (rod3, random chains of 4 and 5 joints), but a 6-joint arm's base
-pivot takes some 10^5 cells (UR5: about a minute here), so a build runs it only where PIVOT_SECONDS
-says (0: not at all).
+pivot takes some 10^5 cells (UR5: about a minute here), so a build runs it only where
+floor.PIVOT_SECONDS says (0: not at all); floor.robot_floor is the bound a build takes.
 
 A chain's bound (chain_floor) needs no search: from the tip-first factorisation M = L^T D L, its
 pivots at least each link's own inertia about its joint and L's entries bounded by Cauchy-Schwarz;
@@ -182,62 +182,6 @@ def expansion(robot, dyn, chains: bool = True):
     except ModelError:
         return None
     return bases, multi_indices(bases), coef, zeroed
-
-
-_FOUND: dict[tuple, tuple[float | None, bool]] = {}  # a build compiles several forms of one robot: its search runs once
-SEARCHED_JOINTS = 4  # the search runs on at most this many joints M depends on (see robot_floor)
-
-
-def robot_floor(robot, dyn) -> tuple[float | None, bool]:
-    """(bound, tight): the derived lower bound of lambda_min of `robot`'s exact M over its ranges
-    [kg·m² or kg], the larger of the search's (exact_floor) and the chain's (chain_floor), None where
-    neither is positive; tight where the search's converged (within TIGHTNESS of the smallest
-    eigenvalue it computed), so that a form's bound it leaves not positive says the form's own error
-    is as large as lambda_min, not that the bound is loose: only then is a form repaired or refused.
-
-    Where M depends on more than SEARCHED_JOINTS joints the pivots' proof (pivot_search) runs instead
-    when PIVOT_SECONDS > 0, tight where it proved at least TIGHT_SHARE of the least eigenvalue seen.
-
-    The search is left out where M depends on more than SEARCHED_JOINTS joints: on UR5 (5) a cell at
-    the minimiser needs half-widths near 0.1 rad before its bound is positive (0.01580 kg·m² there of
-    lambda_min's 0.015825; -0.21 at 0.3 rad, the pan entry's second-order remainder alone 0.43), some
-    10^6 to 10^7 cells over its five full turns: 3 s of search end at -2.12 kg·m² (8,191 cells), 20 s
-    at -0.376 (57,855; the first-order certificate alone, -0.57 after 60,415 cells in 3 s). The
-    chain's bound, instant and positive but far looser, is the one such a robot has."""
-    if robot.payload is not None:  # its point forms' mass matrices are semi-definite: the loaded one is not bounded here
-        return None, False
-    model = robot.model
-    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters()) for i in range(model.njoints)])
-    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous).ravel() for i in range(model.njoints)])
-    key = (inertias.tobytes(), placements.tobytes(), repr(robot.joints))
-    if key not in _FOUND:
-        from ..reduce.economies import structural_independence
-
-        depends = robot.dof - len(structural_independence(robot))
-        searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
-        pivoted = pivot_search(robot, dyn, PIVOT_SECONDS) if depends > SEARCHED_JOINTS and PIVOT_SECONDS > 0 else None
-        chained = chain_floor(robot)
-        found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted.bound,
-                             chained) if b is not None and b > 0]
-        _FOUND[key] = (max(found) if found else None,
-                       bool(searched is not None and searched.converged and searched.bound > 0)
-                       or bool(pivoted is not None and pivoted.bound is not None and pivoted.share >= TIGHT_SHARE))
-    return _FOUND[key]
-
-
-TIGHT_SHARE = 0.5  # a pivot bound at least this share of the smallest eigenvalue seen is tight (robot_floor)
-# the pivots' search in a build [s] where M depends on more than SEARCHED_JOINTS joints: 0 leaves it out, for on
-# this machine no listed arm's proof ends within seconds (UR5: share 0.8 after some 90,000 cells, about a minute)
-PIVOT_SECONDS = 0.0
-
-
-def pivot_search(robot, dyn, max_seconds: float | None = None):
-    """The tip-first pivots' proof (pivots.pivot_floor: a pivots.Pivots) over the exact M's expansion
-    with one axis per joint, or None where there is no exact expansion."""
-    from .pivots import MAX_SECONDS, pivot_floor
-
-    found = search_model(robot, dyn, chains=False)
-    return None if found is None else pivot_floor(robot, found[0], MAX_SECONDS if max_seconds is None else max_seconds)
 
 
 def chain_floor(robot) -> float | None:

@@ -36,7 +36,7 @@ Measured (this machine, 2 cores shared with other jobs): share 0.8 (the bound 0.
 1.21-1.26 below the least of crba at 10^4-10^5 states) on rod3 in 0.2-0.4 s, random 4-joint chains
 in 0.2-0.7 s, random 5-joint chains in 5-7 s when it ends; UR5's levels 5..1 in 1,400 cells (1 s),
 its base level some 90,000 cells (about a minute): no listed arm within a build's seconds, which is
-why a build leaves the search out (definite.PIVOT_SECONDS).
+why a build leaves the search out (floor.PIVOT_SECONDS).
 """
 
 from __future__ import annotations
@@ -46,11 +46,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .definite import UNIT, _box, _derivatives, _Model
+from .definite import UNIT, _box, _derivatives, _Model, search_model
 
 SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
 MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
-BATCH = 4096  # cells split at once
+BATCH = 512  # cells split at once (a few tenths of a second: the time is checked between batches)
 SEEN = 2048  # states at which each block's smallest eigenvalue is looked at (the choice of the targets only)
 
 
@@ -86,6 +86,13 @@ def pivot_floor(robot, model: _Model, max_seconds: float = MAX_SECONDS) -> Pivot
         if time.perf_counter() - start > max_seconds:
             break
     return Pivots(None, float(seen[0]), None, tuple(cells), time.perf_counter() - start)
+
+
+def pivot_search(robot, dyn, max_seconds: float | None = None):
+    """The tip-first pivots' proof (pivots.pivot_floor: a pivots.Pivots) over the exact M's expansion
+    with one axis per joint, or None where there is no exact expansion."""
+    found = search_model(robot, dyn, chains=False)
+    return None if found is None else pivot_floor(robot, found[0], MAX_SECONDS if max_seconds is None else max_seconds)
 
 
 def _all_levels(levels, targets, start, max_seconds, cells: list[int]) -> bool:

@@ -26,7 +26,7 @@ from ...reduce.stages import say_done, stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import EXACT, Target
 from ..base import Provenance
-from ..definite import robot_floor
+from ..floor import robot_floor
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames

@@ -22,7 +22,7 @@ from ...reduce.stages import stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import Target
 from ..base import Provenance
-from ..definite import robot_floor
+from ..floor import robot_floor
 from ..verify import check_against_rnea, check_parts
 from .plan import Plan
 from .storage import STORAGE, STORAGE_BYTES, quantize
