@@ -212,11 +212,21 @@ def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
             kept = kept + np.abs(mixed) * (h[:, k] * h[:, j])[:, None]
             between = between * a[j]
     whole = np.ones((N, terms))
+    once = np.ones((N, terms))  # the first-order expansion's product bound (definite._Model.evaluate)
+    linear = np.zeros((N, terms))
     for k in range(d):
         hk = h[:, k, None]
         whole = whole * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + sub.third[k] * hk ** 3 / 6)
-    beyond = np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole
-    return value @ sub.A, grads, Q, beyond @ sub.magnitude
+        once = once * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * sub.second[k] * hk ** 2)
+        linear = linear + np.abs(s[k] * prefix[k] * suffix[k + 1]) * hk
+    beyond = (np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole) @ sub.magnitude
+    # or the first-order remainder (its product bound, or half the second derivatives' bound times h h) and the
+    # second-order terms at their largest: the smaller holds too (on wide cells the third-order bound is the worse)
+    first = np.minimum((np.maximum(once - np.abs(value) - linear, 0.0) + 4 * (d + 2) * UNIT * once) @ sub.magnitude,
+                       0.5 * np.einsum("klE,Nk,Nl->NE", sub.curvature, h, h))
+    hh = np.einsum("Nk,Nl->Nkl", h, h)
+    first = first + sum(np.abs(Q[k, j]) * hh[:, k, j, None] for k in range(d) for j in range(k, d)) * (1 + 4 * d * d * UNIT)
+    return value @ sub.A, grads, Q, np.minimum(beyond, first)
 
 
 def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
