@@ -32,11 +32,13 @@ Rounding outward: every floating-point value is taken off by a bound of its roun
 2 (2m + 4) u of the magnitudes it sums, u = 2^-53, as definite.py's cells), the quadratic's
 coefficients by 16 m u of theirs, and the cell's bound by 64 m u of its largest magnitude.
 
-Measured (this machine, 2 cores shared with other jobs): share 0.8 (the bound 0.8 of the least seen,
-1.21-1.26 below the least of crba at 10^4-10^5 states) on rod3 in 0.2-0.4 s, random 4-joint chains
-in 0.2-0.7 s, random 5-joint chains in 5-7 s when it ends; UR5's levels 5..1 in 1,400 cells (1 s),
-its base level some 90,000 cells (about a minute): no listed arm within a build's seconds, which is
-why a build leaves the search out (floor.PIVOT_SECONDS).
+Measured (2 cores shared with other jobs): share 0.8 wherever it ends, i.e. 1.18-1.26 below the
+least eigenvalue of Pinocchio's crba at 10^4-10^5 seeded states and the corners, none below it: rod3
+in 0.2-0.4 s, random 4-joint chains in 0.2-0.7 s, random 5-joint robots (20 seeds no test uses,
+the joints beyond the fifth locked, trees among them) in 1.2-36 s for 15 of 20, 5 not within 40-60 s.
+UR5's levels 5..1 take 1,400 cells (1 s), its base level 10^5 cells and more (proven at 0.8 once
+in 50 s, 92,000 cells; not within 500 s on a busier machine): no listed arm within a build's seconds, which is why a build leaves the search out
+(floor.PIVOT_SECONDS).
 """
 
 from __future__ import annotations
