@@ -174,12 +174,10 @@ def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float
     d = h.shape[1]
     if d == 1:
         return np.zeros(len(c), int)
-    tried = []
-    for j in range(d):
-        narrower = h.copy()
-        narrower[:, j] /= 2
-        tried.append(_cells(sub, c, narrower, mu, gap)[0])
-    return np.argmax(np.stack(tried, axis=1), axis=1)
+    narrower = np.repeat(h[None], d, axis=0)  # (d, N, d): axis j's half-width halved in the j-th copy
+    narrower[np.arange(d), :, np.arange(d)] /= 2
+    tried = _cells(sub, np.tile(c, (d, 1)), narrower.reshape(-1, d), mu, gap)[0]  # one batch: fewer array calls
+    return np.argmax(tried.reshape(d, len(c)), axis=0)
 
 
 def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
