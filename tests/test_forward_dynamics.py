@@ -376,7 +376,7 @@ def test_the_loaded_functions_compute_what_python_computes_within_their_bound_of
     """_loaded variants (build --payload), from the header's loaded M, g and c, compiled and run (C99): the
     numbers Python's form.forward_dynamics(..., payload=) gives (to the real type's rounding) and, for a
     plan, within the header's loaded bound (a physical load) of aba's and computeMinverse's with the load
-    attached; a computed form built with --payload has no eigenvalue bound (definite.robot_floor), and its
+    attached; a computed form built with --payload has no eigenvalue bound (floor.robot_floor), and its
     header says they are not bounded."""
     from cstab.cgen import header_loaded
     from cstab.model.payload import Payload, attached

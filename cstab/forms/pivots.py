@@ -37,8 +37,8 @@ least eigenvalue of Pinocchio's crba at 10^4-10^5 seeded states and the corners,
 in 0.2-0.4 s, random 4-joint chains in 0.2-0.7 s, random 5-joint robots (20 seeds no test uses,
 the joints beyond the fifth locked, trees among them) in 1.2-36 s for 15 of 20, 5 not within 40-60 s.
 UR5's levels 5..1 take 1,400 cells (1 s), its base level 10^5 cells and more (proven at 0.8 once
-in 50 s, 92,000 cells; not within 500 s on a busier machine): no listed arm within a build's seconds, which is why a build leaves the search out
-(floor.PIVOT_SECONDS).
+in 50 s, 92,000 cells; not within 500 s on a busier machine): no listed arm within a build's
+seconds, which is why a build leaves the search out (floor.PIVOT_SECONDS).
 """
 
 from __future__ import annotations
