@@ -49,6 +49,12 @@ A form's bound. lambda_min(M_form(q)) >= lambda_min(M(q)) - ||M_form(q) - M(q)||
 the symmetric difference ||.||_2 <= its largest row sum, the per-row bound the forms derive
 (Form.certified_parts(mode)["mass_matrix"]).
 
+The pivots' bound (pivots.py, pivot_search) proves M - mu I > 0 level by level from the tip with
+the tip-first Schur pivots, each over the joints beyond its own: share 0.8 of the least eigenvalue
+seen on every robot it finishes (rod3, random chains of 4 and 5 joints), but a 6-joint arm's base
+pivot takes some 10^5 cells (UR5: about a minute here), so a build runs it only where
+floor.PIVOT_SECONDS says (0: not at all); floor.robot_floor is the bound a build takes.
+
 A chain's bound (chain_floor) needs no search: from the tip-first factorisation M = L^T D L, its
 pivots at least each link's own inertia about its joint and L's entries bounded by Cauchy-Schwarz;
 positive for every serial chain, far looser than a converged search (UR5: 5.29e-08 of 0.0158
@@ -127,10 +133,12 @@ def exact_floor(robot, dyn, max_cells: int = MAX_CELLS, max_seconds: float = MAX
     return Floor(low, best, evaluated, tuple(sorted({j for b in chosen for j in b.joints})), converged, time.perf_counter() - start)
 
 
-def search_model(robot, dyn):
+def search_model(robot, dyn, chains: bool = True):
     """(the cells' model, the bases it branches on) of `robot`'s exact M, or None where there is no
-    exact expansion: a term on a joint M barely depends on goes to the constant radius r_ij."""
-    found = expansion(robot, dyn)
+    exact expansion: a term on a joint M barely depends on goes to the constant radius r_ij.
+    `chains`: cumulative angles along parallel chains (fewest terms), or each axis one joint's angle
+    (the blocks beyond a joint then depend on the joints beyond it alone: pivots.py)."""
+    found = expansion(robot, dyn, chains)
     if found is None:
         return None
     bases, alpha, coef, zeroed = found
@@ -153,7 +161,7 @@ def search_model(robot, dyn):
     return model, chosen
 
 
-def expansion(robot, dyn):
+def expansion(robot, dyn, chains: bool = True):
     """(bases, alpha, coef, zeroed) of every coefficient over the joints the dynamics may depend on,
     with cumulative angles along parallel chains (in which the mass matrix has the fewest terms),
     or None (model.expansion.exact_fit)."""
@@ -170,45 +178,10 @@ def expansion(robot, dyn):
     peak = np.abs(dyn.evaluate(reference[None, :])).max() + 1e-300
     try:
         bases, coef, zeroed = exact_fit(dyn, robot, joints, reference, coefficient_weights(robot),
-                                        np.full(robot.dof, 1e-9 * peak), seed=0)
+                                        np.full(robot.dof, 1e-9 * peak), seed=0, chains=chains)
     except ModelError:
         return None
     return bases, multi_indices(bases), coef, zeroed
-
-
-_FOUND: dict[tuple, tuple[float | None, bool]] = {}  # a build compiles several forms of one robot: its search runs once
-SEARCHED_JOINTS = 4  # the search runs on at most this many joints M depends on (see robot_floor)
-
-
-def robot_floor(robot, dyn) -> tuple[float | None, bool]:
-    """(bound, tight): the derived lower bound of lambda_min of `robot`'s exact M over its ranges
-    [kg·m² or kg], the larger of the search's (exact_floor) and the chain's (chain_floor), None where
-    neither is positive; tight where the search's converged (within TIGHTNESS of the smallest
-    eigenvalue it computed), so that a form's bound it leaves not positive says the form's own error
-    is as large as lambda_min, not that the bound is loose: only then is a form repaired or refused.
-
-    The search is left out where M depends on more than SEARCHED_JOINTS joints: on UR5 (5) a cell at
-    the minimiser needs half-widths near 0.1 rad before its bound is positive (0.01580 kg·m² there of
-    lambda_min's 0.015825; -0.21 at 0.3 rad, the pan entry's second-order remainder alone 0.43), some
-    10^6 to 10^7 cells over its five full turns: 3 s of search end at -2.12 kg·m² (8,191 cells), 20 s
-    at -0.376 (57,855; the first-order certificate alone, -0.57 after 60,415 cells in 3 s). The
-    chain's bound, instant and positive but far looser, is the one such a robot has."""
-    if robot.payload is not None:  # its point forms' mass matrices are semi-definite: the loaded one is not bounded here
-        return None, False
-    model = robot.model
-    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters()) for i in range(model.njoints)])
-    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous).ravel() for i in range(model.njoints)])
-    key = (inertias.tobytes(), placements.tobytes(), repr(robot.joints))
-    if key not in _FOUND:
-        from ..reduce.economies import structural_independence
-
-        depends = robot.dof - len(structural_independence(robot))
-        searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
-        chained = chain_floor(robot)
-        found = [b for b in (None if searched is None else searched.bound, chained) if b is not None and b > 0]
-        _FOUND[key] = (max(found) if found else None,
-                       bool(searched is not None and searched.converged and searched.bound > 0))
-    return _FOUND[key]
 
 
 def chain_floor(robot) -> float | None:
