@@ -38,6 +38,7 @@ import numpy as np
 
 from ..errors import CstabError
 from ..forms.computed.kinematics.c import FUSED, fused_in
+from ..forms import parts as registry
 from ..forms.parts import FRAME_PARTS, primitive
 from ..forms.parts import part as part_named
 from ..resources import data_dir
@@ -242,6 +243,8 @@ def _host(form, part: str, q, qd, qdd, mode: str | None = None, real: str = "dou
         return np.hstack([_host(form, x, q, qd, qdd, mode, real).reshape(len(q), -1) for x in ("pose", "jacobian")])
     if part in FRAME_PARTS:  # frame 0's, as the header computes it in `real`
         return getattr(form, part)(q, *((qd,) if "qd" in FRAME_PARTS[part].inputs else ()), frame=0, real=real)
+    if part == "forward_dynamics":  # the firmware passes the state's third vector as the torque
+        return form.forward_dynamics(q, qd, qdd, mode, native=False)
     return (form.torque(q, qd, qdd, mode, native=False) if part == "torque" else
             form.part(part, q, qd, mode, native=False))
 
@@ -259,6 +262,9 @@ def with_frames(form, robot, real: str):
     have = tuple(p for p in FRAME_PARTS if real != "fixed32" or p in form.kinematics.frames[0].fixed)
     fused = real != "fixed32" and fused_in(have)  # fixed32's is the two calls
     return form, have + ((FUSED,) if fused else ())
+
+
+SOLVED = ("mass_matrix_inverse", "forward_dynamics")  # the derived parts make firmware measures on their own
 
 
 def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> list[str]:
@@ -280,6 +286,12 @@ def check(robot, max_error, real: str = "float", target: str = "cortex-m4f") -> 
         lines.append("  per part: " + ", ".join(f"{part} {p['instructions']:,.0f} instructions (max |target - host| "
                                                 f"{p['max_difference']:.2g})" for part, p in m["parts_measured"].items()
                                                 if part not in FRAME_PARTS))
+        solved = tuple(p for p in SOLVED if real in registry.part(p).reals)
+        if solved:  # M^-1 and forward dynamics, in a header of their own (their dependencies in it too)
+            s = measure(form, real=real, parts=solved, target=target)
+            lines.append("  " + ", ".join(f"{part} {s['parts_measured'][part]['instructions']:,.0f} instructions "
+                                          f"(max |target - host| {s['parts_measured'][part]['max_difference']:.2g})"
+                                          for part in solved) + f"; {s['flash']:,} bytes flash for their header")
         if k is not None:
             measured = k["parts_measured"]
             lines.append(f"  frame {framed.frame_names[0]}: " + ", ".join(

@@ -57,6 +57,22 @@ static void coriolis_matrix_part(const cstab_arm_real q[], const cstab_arm_real 
     cstab_arm_coriolis_matrix(q, qd, out);
 }
 #endif
+#ifdef CSTAB_ARM_HAS_MASS_MATRIX_INVERSE
+static void mass_matrix_inverse_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                                     cstab_arm_real out[])
+{
+    (void)qd, (void)qdd;
+    cstab_arm_mass_matrix_inverse(q, out);
+}
+#endif
+#ifdef CSTAB_ARM_HAS_FORWARD_DYNAMICS
+/* The state's third vector taken as the torque [N·m or N]. */
+static void forward_dynamics_part(const cstab_arm_real q[], const cstab_arm_real qd[], const cstab_arm_real qdd[],
+                                  cstab_arm_real out[])
+{
+    cstab_arm_forward_dynamics(q, qd, qdd, out);
+}
+#endif
 
 /* The kinematics parts of frame 0 (the header's first --frame), called the same way. */
 #ifdef CSTAB_ARM_HAS_POSE
@@ -179,6 +195,12 @@ int main(void)
 #endif
 #ifdef CSTAB_ARM_HAS_CORIOLIS_MATRIX
     check_part("coriolis_matrix", coriolis_matrix_part, N_MATRIX);
+#endif
+#ifdef CSTAB_ARM_HAS_MASS_MATRIX_INVERSE
+    check_part("mass_matrix_inverse", mass_matrix_inverse_part, N_MATRIX);
+#endif
+#ifdef CSTAB_ARM_HAS_FORWARD_DYNAMICS
+    check_part("forward_dynamics", forward_dynamics_part, CSTAB_ARM_DOF);
 #endif
 #ifdef CSTAB_ARM_HAS_POSE
     check_part("pose", pose_part, 16);
