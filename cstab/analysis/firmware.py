@@ -37,8 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CstabError
-from ..forms.computed.kinematics.c import FUSED, fused_in
 from ..forms import parts as registry
+from ..forms.computed.kinematics.c import FUSED, fused_in
 from ..forms.parts import FRAME_PARTS, primitive
 from ..forms.parts import part as part_named
 from ..resources import data_dir
