@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import robot, table
-from random_robots import is_tree, random_urdf_file
+from random_robots import is_tree, random_urdf, random_urdf_file
 from scipy.optimize import minimize
 
 from cstab.files.summary import summary
@@ -110,6 +110,24 @@ def test_an_arm_whose_mass_matrix_depends_on_five_joints_gets_the_chain_bound_wi
     monkeypatch.setattr(floor, "exact_floor", lambda *a, **k: pytest.fail("searched"))
     bound, tight = floor.robot_floor(r, Dynamics(r, threads=1))
     assert bound == definite.chain_floor(r) and bound > 0 and not tight
+
+
+def test_a_robot_differing_only_in_its_joint_axes_gets_its_own_bound_not_the_one_found_before(monkeypatch, tmp_path):
+    """robot_floor's once-per-robot search, keyed by what M is made of: the same bodies and placements with two
+    joints turning about other axes (random seed 9014, a 5-joint tree the search proves tightly) is another
+    robot; its bound found first, the original's must still be below every seeded eigenvalue of its crba."""
+    monkeypatch.setattr(floor, "_FOUND", {})
+    text = random_urdf(9014)
+    turned = text.replace('<axis xyz="0.0 1.0 0.0"/>', '<axis xyz="1.0 0.0 0.0"/>').replace(
+        '<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0.0 1.0 0.0"/>')
+    assert turned != text
+    (tmp_path / "turned.urdf").write_text(turned)
+    (tmp_path / "original.urdf").write_text(text)
+    other, r = load_robot(str(tmp_path / "turned.urdf")), load_robot(str(tmp_path / "original.urdf"))
+    first, _ = floor.robot_floor(other, Dynamics(other, threads=1))
+    bound, tight = floor.robot_floor(r, Dynamics(r, threads=1))
+    assert bound is not None and first is not None and tight and bound != first
+    assert 0 < bound <= crba_smallest(r, seeded_and_corners(r, 2000, 5)).min()
 
 
 def test_a_form_bound_is_the_exact_bound_less_its_largest_mass_matrix_row_rounded_down():

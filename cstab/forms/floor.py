@@ -44,7 +44,11 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     model = robot.model
     inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters()) for i in range(model.njoints)])
     placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous).ravel() for i in range(model.njoints)])
-    key = (inertias.tobytes(), placements.tobytes(), repr(robot.joints))
+    # the joints' kinds and axes too: two robots of the same bodies and placements whose joints turn about other
+    # axes have other mass matrices (a Pinocchio URDF joint's axis is in its model, not in its placement)
+    axes = tuple((j.shortname(), tuple(np.asarray(getattr(j.extract(), "axis", ()), dtype=float).tolist()))
+                 for j in model.joints)
+    key = (inertias.tobytes(), placements.tobytes(), axes, repr(robot.joints))
     if key not in _FOUND:
         from ..reduce.economies import structural_independence
 
