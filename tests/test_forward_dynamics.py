@@ -203,6 +203,25 @@ def test_fixed32_offers_neither_part_and_says_so_in_one_line(fresh_dir):
     assert len(bad.output.strip().splitlines()) == 1
 
 
+def test_python_and_eval_have_neither_part_in_fixed32_mode_and_inspect_claims_no_fixed32_bound(fresh_dir):
+    """No fixed32 header has them, so Python's fixed32 mode (the header's arithmetic) does not either."""
+    f = subject_form("compute:rod3")
+    q = np.zeros((2, 3))
+    with pytest.raises(PartError, match="not computed in fixed32"):
+        f.forward_dynamics(q, q, q, mode="fixed32")
+    with pytest.raises(PartError, match="not computed in fixed32"):
+        f.mass_matrix_inverse(q, mode="fixed32")
+    assert np.all(np.isfinite(f.mass_matrix_inverse(q, mode="float")))
+    bounds = f.certified_parts("fixed32")
+    assert "mass_matrix" in bounds and "mass_matrix_inverse" not in bounds and "forward_dynamics" not in bounds
+    assert "forward_dynamics" in f.certified_parts("double")
+    run_cli("build", "rod3", "--max-error", "1%", "--method", "compute", "-o", "r.h5", "-q", ok=True)
+    bad = run_cli("eval", "r.h5", "--q", "0,0,0", "--qd", "0,0,0", "--tau", "0,0,0", "--mode", "fixed32",
+                  "--quantity", "forward-dynamics")
+    assert bad.exit_code != 0 and "not computed in fixed32" in bad.output and "Traceback" not in bad.output
+    assert len(bad.output.strip().splitlines()) == 1
+
+
 def test_without_a_positive_eigenvalue_bound_or_effort_limits_nothing_is_claimed():
     f = copy.copy(subject_form("plan"))
     f.eigenvalue_floor = None  # no derived floor: M⁻¹ and q̈ unbounded

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import InputError, UnknownPart
+from ..errors import InputError, PartError, UnknownPart
 from ..model.coefficients import CoefficientSet
 from ..model.friction import Friction
 from ..model.robots import HasJoints, Joint
@@ -383,6 +383,9 @@ class Form(HasJoints, ABC):
         single, q, qd = self._positions(q, qd)
         mode = self.mode(mode)
         if p.derived:
+            if mode in REALS and mode not in p.reals:  # a mode that is a header's real type: only where it has the part
+                raise PartError(f" {part}: not computed in {mode} (no {mode} header has it); use mode "
+                                f"{' or '.join(p.reals)}", "quantity", part)
             extra = {}
             if "tau" in p.inputs:
                 if tau is None:
@@ -469,7 +472,8 @@ class Form(HasJoints, ABC):
         size = self.loaded_magnitude if loaded else self.part_magnitude
         for name in registry.derived():
             p = registry.part(name)
-            if not all(d in bounds for d in p.depends) or (loaded and not p.loads):
+            if not all(d in bounds for d in p.depends) or (loaded and not p.loads) or (
+                    mode in REALS and mode not in p.reals):  # as part(): a real type without the part has no bound of it
                 continue
             magnitudes = {d: size(d, mode) for d in p.depends}
             if any(m is None for m in magnitudes.values()):
