@@ -10,8 +10,7 @@ form whose own bound it leaves not positive repaired or refused.
 
 from __future__ import annotations
 
-import numpy as np
-
+from ..model.memo import model_key
 from .definite import chain_floor, exact_floor
 from .pivots import pivot_search
 
@@ -41,14 +40,9 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     chain's bound, instant and positive but far looser, is the one such a robot has."""
     if robot.payload is not None:  # its point forms' mass matrices are semi-definite: the loaded one is not bounded here
         return None, False
-    model = robot.model
-    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters()) for i in range(model.njoints)])
-    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous).ravel() for i in range(model.njoints)])
-    # the joints' kinds and axes too: two robots of the same bodies and placements whose joints turn about other
-    # axes have other mass matrices (a Pinocchio URDF joint's axis is in its model, not in its placement)
-    axes = tuple((j.shortname(), tuple(np.asarray(getattr(j.extract(), "axis", ()), dtype=float).tolist()))
-                 for j in model.joints)
-    key = (inertias.tobytes(), placements.tobytes(), axes, repr(robot.joints))
+    # the joints' kinds and axes too (model_key): two robots of the same bodies and placements whose joints turn
+    # about other axes have other mass matrices
+    key = (model_key(robot.model), repr(robot.joints))
     if key not in _FOUND:
         from ..reduce.economies import structural_independence
 

@@ -10,8 +10,8 @@ is the same samples solved the same way: it is read back (model.expansion.exact_
 A compiled form is kept by what it is made from (`form`): another robot object read from the same
 URDF with the same options (a second `cstab build` in one process, the CLI's commands called from
 Python) gets a copy of the form compiled before, not a second compilation. The key is the robot's
-content (`fingerprint`: its URDF's sha256, the model's inertias and placements as built, its joints
-with their ranges and state bounds, gravity, the payload box) and the compile's arguments; a
+content (`fingerprint`: its URDF's sha256, the model as built (`model_key`: inertias, placements,
+joint kinds and axes), its joints with their ranges and state bounds, gravity, the payload box) and the compile's arguments; a
 fitted robot (friction, identification) and a big one are not kept. Each caller gets its own deep copy: a form
 is changed after compiling (its frames, notes) and the kept one must not be.
 """
@@ -59,25 +59,31 @@ def latest(robot, slot: str, key: Hashable, make: Callable[[], T]) -> T:
     return held[1]
 
 
+def model_key(model) -> tuple:
+    """A Pinocchio model's dynamics as a key: its bodies' inertias, its joints' placements, kinds and
+    axes (a URDF joint's axis is in its joint model, not in its placement) and names."""
+    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters(), dtype=float)
+                               for i in range(model.njoints)])
+    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous, dtype=float).ravel()
+                                 for i in range(model.njoints)])
+    axes = tuple((j.shortname(), tuple(np.asarray(getattr(j.extract(), "axis", ()), dtype=float).tolist()))
+                 for j in model.joints)
+    return inertias.tobytes(), placements.tobytes(), axes, tuple(model.names)
+
+
 def fingerprint(robot) -> tuple | None:
     """What a robot's forms are made from, as a key (None: not kept, a fitted robot or one of more
     than KEPT_JOINTS joints): two robot objects with the same fingerprint give the same forms byte
     for byte."""
     if robot.friction is not None or robot.identified is not None or robot.dof > KEPT_JOINTS:
         return None
-    model = robot.model
-    inertias = np.concatenate([np.asarray(model.inertias[i].toDynamicParameters(), dtype=float)
-                               for i in range(model.njoints)])
-    placements = np.concatenate([np.asarray(model.jointPlacements[i].homogeneous, dtype=float).ravel()
-                                 for i in range(model.njoints)])
-    kinds = tuple(model.joints[i].shortname() for i in range(model.njoints))
     spec = robot.payload
     payload = None if spec is None else (spec.frame, spec.joint, np.asarray(spec.rotation, dtype=float).tobytes(),
                                          np.asarray(spec.translation, dtype=float).tobytes(), spec.max_mass,
                                          spec.radius)
     return (robot.name, robot.source, robot.sha256, tuple(sorted(robot.parameters.items())),
             tuple(sorted(robot.locked.items())), robot.joints, np.asarray(robot.gravity, dtype=float).tobytes(),
-            inertias.tobytes(), placements.tobytes(), kinds, tuple(robot.model.names), payload)
+            model_key(robot.model), payload)
 
 
 def form(robot, key: Hashable, make: Callable[[], T]) -> T:
