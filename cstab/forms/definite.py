@@ -389,43 +389,54 @@ class _Model:
             d2.append(4 * d1[-2] + 2 * u * d2[-1] - d2[-2])
         return np.stack(d2[: basis.size], axis=1) * scale**2
 
+    def second_order_terms(self, c: np.ndarray, h: np.ndarray):
+        """At centres c (N, d) of cells of half-widths h: each factor's value a, first and second
+        derivatives s and e at c (d lists of (N, T)), the prefix and suffix products of the a's
+        (prefix[k] = prod_{j < k} a_j, suffix[k] = prod_{j >= k} a_j), and M(c), dM/dq (d, N, E),
+        Q (d, d, N, E) and the terms' magnitudes up to the second order `kept` (N, T): each term's
+        products of all factors but one or two from the prefix and suffix products (d^2 array
+        products, not d^3), and `whole` (N, T), the bound of each product over the cell."""
+        N, d = len(c), len(self.bases)
+        a = [b.values(c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        s = [_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        e = [self._second_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
+        terms = len(self.A)
+        prefix = [np.ones((N, terms))]
+        for k in range(d):
+            prefix.append(prefix[-1] * a[k])
+        suffix = [np.ones((N, terms))]
+        for k in reversed(range(d)):
+            suffix.insert(0, suffix[0] * a[k])
+        value = prefix[-1]
+        grads = np.zeros((d, N, self.A.shape[1]))
+        Q = np.zeros((d, d, N, self.A.shape[1]))
+        kept = np.abs(value)
+        for k in range(d):
+            rest = prefix[k] * suffix[k + 1]
+            grads[k] = (s[k] * rest) @ self.A
+            diag = 0.5 * e[k] * rest
+            Q[k, k] = diag @ self.A
+            kept = kept + np.abs(s[k] * rest) * h[:, k, None] + np.abs(diag) * h[:, k, None] ** 2
+            between = prefix[k] * s[k]
+            for j in range(k + 1, d):
+                mixed = between * s[j] * suffix[j + 1]
+                Q[k, j] = mixed @ self.A
+                kept = kept + np.abs(mixed) * (h[:, k] * h[:, j])[:, None]
+                between = between * a[j]
+        whole = np.ones((N, terms))  # prod(|a| + |b| h + |e| h^2 / 2 + rho): every term of the product at most
+        for k in range(d):
+            hk = h[:, k, None]
+            whole = whole * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + self.third[k] * hk ** 3 / 6)
+        return a, s, e, prefix, suffix, value, grads, Q, kept, whole
+
     def second_order(self, c: np.ndarray, h: np.ndarray):
         """(M (N, E), dM/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at centres c (N, d) of cells of
         half-widths h: M(c + t) = M(c) + sum_k G_k t_k + sum_{k<=l} Q_kl t_k t_l + R, |R| <= remainder.
         Each factor phi_k(c_k + t) = a + b t + e t^2 / 2 + r, |r| <= max|phi'''| h^3 / 6; a product's
         terms beyond the second order are at most prod(|a| + |b| h + |e| h^2 / 2 + rho) less the
         magnitudes of its terms up to the second (those of the expanded product that are not)."""
-        N, d = len(c), len(self.bases)
-        a = [b.values(c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
-        s = [_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
-        e = [self._second_derivatives(b, c[:, k])[:, self.alpha[:, k]] for k, b in enumerate(self.bases)]
-        T = len(self.A)
-        # prod_{m not in S} a_m for |S| <= 2, by explicit loops over the d <= 7 axes
-        def without(skip):
-            out = np.ones((N, T))
-            for m in range(d):
-                if m not in skip:
-                    out = out * a[m]
-            return out
-        value = without(())
-        grads = np.zeros((d, N, self.A.shape[1]))
-        Q = np.zeros((d, d, N, self.A.shape[1]))
-        kept = np.abs(value)
-        for k in range(d):
-            rest = without((k,))
-            grads[k] = (s[k] * rest) @ self.A
-            kept = kept + np.abs(s[k] * rest) * h[:, k, None]
-            diag = 0.5 * e[k] * rest
-            Q[k, k] = diag @ self.A
-            kept = kept + np.abs(diag) * h[:, k, None] ** 2
-            for m in range(k + 1, d):
-                mixed = s[k] * s[m] * without((k, m))
-                Q[k, m] = mixed @ self.A
-                kept = kept + np.abs(mixed) * (h[:, k] * h[:, m])[:, None]
-        whole = np.ones((N, T))
-        for k in range(d):
-            whole = whole * (np.abs(a[k]) + np.abs(s[k]) * h[:, k, None] + 0.5 * np.abs(e[k]) * h[:, k, None] ** 2
-                             + self.third[k] * h[:, k, None] ** 3 / 6)
+        *_, value, grads, Q, kept, whole = self.second_order_terms(c, h)
+        d = len(self.bases)
         beyond = np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole
         return value @ self.A, grads, Q, beyond @ self.magnitude
 

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .definite import UNIT, _box, _derivatives, _Model, search_model
+from .definite import UNIT, _box, _Model, search_model
 
 SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
 MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
@@ -182,41 +182,15 @@ def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float
 
 def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
     """(W (N, E), dW/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at cells c +- h (N, d): the numbers
-    of definite._Model.second_order (the same sums, its bound), each term's products of all basis
-    functions but one or two formed from prefix and suffix products (d^2 array products, not d^3)."""
+    of definite._Model.second_order (the same sums, its bound: _Model.second_order_terms), with the
+    first-order remainder's bound beside it, the smaller taken."""
     N, d = c.shape
-    a = [b.values(c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
-    s = [_derivatives(b, c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
-    e = [sub._second_derivatives(b, c[:, k])[:, sub.alpha[:, k]] for k, b in enumerate(sub.bases)]
+    a, s, _, prefix, suffix, value, grads, Q, kept, whole = sub.second_order_terms(c, h)
     terms = len(sub.A)
-    prefix = [np.ones((N, terms))]  # prod_{j < k} a_j
-    for k in range(d):
-        prefix.append(prefix[-1] * a[k])
-    suffix = [np.ones((N, terms))]  # prod_{j >= k} a_j, from the end
-    for k in reversed(range(d)):
-        suffix.insert(0, suffix[0] * a[k])
-    value = prefix[-1]
-    grads = np.zeros((d, N, sub.A.shape[1]))
-    Q = np.zeros((d, d, N, sub.A.shape[1]))
-    kept = np.abs(value)
-    for k in range(d):
-        rest = prefix[k] * suffix[k + 1]
-        grads[k] = (s[k] * rest) @ sub.A
-        diag = 0.5 * e[k] * rest
-        Q[k, k] = diag @ sub.A
-        kept = kept + np.abs(s[k] * rest) * h[:, k, None] + np.abs(diag) * h[:, k, None] ** 2
-        between = prefix[k] * s[k]
-        for j in range(k + 1, d):
-            mixed = between * s[j] * suffix[j + 1]
-            Q[k, j] = mixed @ sub.A
-            kept = kept + np.abs(mixed) * (h[:, k] * h[:, j])[:, None]
-            between = between * a[j]
-    whole = np.ones((N, terms))
     once = np.ones((N, terms))  # the first-order expansion's product bound (definite._Model.evaluate)
     linear = np.zeros((N, terms))
     for k in range(d):
         hk = h[:, k, None]
-        whole = whole * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * np.abs(e[k]) * hk ** 2 + sub.third[k] * hk ** 3 / 6)
         once = once * (np.abs(a[k]) + np.abs(s[k]) * hk + 0.5 * sub.second[k] * hk ** 2)
         linear = linear + np.abs(s[k] * prefix[k] * suffix[k + 1]) * hk
     beyond = (np.maximum(whole - kept, 0.0) + 8 * (d + 2) ** 2 * UNIT * whole) @ sub.magnitude
