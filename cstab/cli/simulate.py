@@ -166,8 +166,7 @@ def simulate(ctx, robot: RobotSpec, table_path, max_error, motion: MotionSpec, p
 
         plays = read(plant_path)
         if plays.sha256 != bot.sha256 and not force:
-            raise OptionError(f"--plant {plant_path} was built for {plays.robot} (sha256 {plays.sha256[:12]}…), not for "
-                              f"this {bot.name} (sha256 {bot.sha256[:12]}…); --force uses it anyway")
+            raise OptionError(_built_for_another("--plant", plant_path, plays, bot) + "; --force uses it anyway")
         arms[sim.PLANT] = sim.form_plant(arm, plays, bot, plant.load)
     load = sim.plant_load(table.payload, plant.load) if load_known else None
     if load is not None and not table.payload_in_range(load):
@@ -242,6 +241,12 @@ def _path(table, table_path, bot, speed: float, dt: float, frame: str | None):
     return cart.circle(bot, frame or table.frame_names[0], speed, dt)
 
 
+def _built_for_another(option: str, path: Path, table, bot) -> str:
+    """The refusal of a file (`option` PATH) built for another robot than `bot`: whose it is, by sha256."""
+    return (f"{option} {path} was built for {table.robot} (sha256 {table.sha256[:12]}…), not for this {bot.name} "
+            f"(sha256 {bot.sha256[:12]}…)")
+
+
 def _gains(path: Path, bot, dt: float, ctx, chosen: bool):
     """((K0, K(q)), dt) of --gains for the lqr and scheduled controllers, refusing another robot's
     table, a file that is no gains table, and a control period at which the LQR loop, sampled, is
@@ -257,8 +262,7 @@ def _gains(path: Path, bot, dt: float, ctx, chosen: bool):
     if not isinstance(table, GainTable):
         raise OptionError(f"--gains {path}: no gains table (`cstab gains ROBOT -o FILE.h5` makes one)")
     if table.sha256 != bot.sha256:
-        raise OptionError(f"--gains {path} was built for {table.robot} (sha256 {table.sha256[:12]}…), not for this "
-                          f"{bot.name} (sha256 {bot.sha256[:12]}…)")
+        raise OptionError(_built_for_another("--gains", path, table, bot))
     nominal, lookup = sim.table_gains(table, bot)
     radius = sampled_radius(bot, reference_values(bot), nominal, dt)
     if radius < 1:

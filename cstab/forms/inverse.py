@@ -228,15 +228,13 @@ def inverse_body(p: str, n: int, real, loaded: bool = False) -> str:
 def forward_body(p: str, n: int, real, loaded: bool = False) -> str:
     """cstab_<name>_forward_dynamics(q, qd, tau, qdd): M, g and c from the header's own functions, then
     M qdd = tau - (c + g) solved (`loaded`: _loaded(q, qd, tau, load, qdd), from the loaded M, g, c)."""
-    ar = Text(f"{p}_real", "1.0" + real.suffix)
-    b = [ar.name(f"tau[{i}] - (cor[{i}] + g[{i}])", f"b{i}") for i in range(n)]
-    head = list(ar.lines)
-    ar.lines.clear()
-    L, r = factor(ar, lambda i, j: f"M[{j * n + i}]", n)
+    rhs = Text(f"{p}_real", "1.0" + real.suffix)
+    b = [rhs.name(f"tau[{i}] - (cor[{i}] + g[{i}])", f"b{i}") for i in range(n)]
+    ar, L, r = _c_factor(p, n, real)
     x = solve(ar, L, r, b, n, "x")
     s, load = ("_loaded", "load, ") if loaded else ("", "")
     lines = [f"    {p}_real M[{n * n}], g[{n}], cor[{n}];", f"    {p}_mass_matrix{s}(q, {load}M);",
-             f"    {p}_gravity{s}(q, {load}g);", f"    {p}_coriolis{s}(q, qd, {load}cor);", *head, *ar.lines]
+             f"    {p}_gravity{s}(q, {load}g);", f"    {p}_coriolis{s}(q, qd, {load}cor);", *rhs.lines, *ar.lines]
     lines += [f"    qdd[{i}] = {x[i]};" for i in range(n)]
     return "\n".join(lines) + "\n"
 

@@ -57,7 +57,7 @@ def compile_plan(
     payload, its point plans compiled one by one, is not cut.) Before any expansion, a plan
     whose expansion would exceed MAX_NODES samples on the joints it cannot drop is refused
     (_within_size): a tree's hand cannot be expanded.
-    
+
     Compiled once a process per robot content and arguments (model/memo.py's `form`): a copy is
     returned.
     """
