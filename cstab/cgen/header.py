@@ -243,6 +243,14 @@ def signature(p: str, part: str, end: str) -> str:
     return "\n".join(lines + [line])
 
 
+def loaded_bound_text(form: Form, part: str, bound: np.ndarray | None) -> str:
+    """A derived part's loaded bound as the comment prints it: per joint, claimed for a physical load
+    (its inertia positive semi-definite: forms/inverse.py), or why there is none."""
+    if bound is None or not np.all(np.isfinite(bound)):
+        return f"not bounded ({registry.part(part).unbounded})"
+    return per_joint(form.joints, bound) + " (a physical load)"
+
+
 def part_rows(form: Form, bounds: dict[str, np.ndarray] | None, parts, interp: str | None = None) -> list[str]:
     """The header comment's rows of each part's certified bound (the torque's has its own rows)."""
     parts = [name for name in registry.names() if name in parts and name != "torque"]

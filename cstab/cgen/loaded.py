@@ -14,7 +14,7 @@ import numpy as np
 
 from ..forms import parts as registry
 from ..units import per_joint
-from .header import literal, payload_struct, signature
+from .header import literal, loaded_bound_text, payload_struct, signature
 
 WEIGHTS_OPERATIONS = {"multiplications": 3 + 3 + 9 + 6 + 100, "additions": 2 + 6 + 3 + 100}  # pi(load), then Phi^-1 pi
 
@@ -55,10 +55,7 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds, derived
         text = "not bounded" if bounds is None else per_joint(form.joints, bounds[part])
         rows.append(f" *   {part}_loaded: {text}")
     for part in derived:  # for a physical load (its inertia positive semi-definite): forms/inverse.py
-        bound = None if bounds is None else bounds.get(part)
-        text = (f"not bounded ({registry.part(part).unbounded})" if bound is None or not np.all(np.isfinite(bound))
-                else per_joint(form.joints, bound) + " (a physical load)")
-        rows.append(f" *   {part}_loaded: {text}")
+        rows.append(f" *   {part}_loaded: {loaded_bound_text(form, part, None if bounds is None else bounds.get(part))}")
     inverse = basis.inverse
     matrix = ",\n".join("        {" + ", ".join(literal(v, real) for v in row) + "}" for row in inverse)
     declarations, definitions = [], []

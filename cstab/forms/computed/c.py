@@ -10,6 +10,7 @@ from ...cgen.header import (
     friction_rounding,
     header_bytes,
     literal,
+    loaded_bound_text,
     provenance_rows,
     skeleton,
 )
@@ -81,10 +82,7 @@ def _derived_loaded_rows(form: Computation, real: str, parts, loaded: list[str])
         p = registry.part(part)
         if real not in p.reals or not all(f"{x}{LOADED}" in loaded for x in p.depends):
             continue
-        bound = bounds.get(part)
-        text = (per_joint(form.joints, bound) + " (a physical load)" if bound is not None
-                and np.all(np.isfinite(bound)) else f"not bounded ({p.unbounded})")
-        rows.append(f"  {part}{LOADED}: {text}")
+        rows.append(f"  {part}{LOADED}: {loaded_bound_text(form, part, bounds.get(part))}")
     return rows
 
 
