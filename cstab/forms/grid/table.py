@@ -31,6 +31,7 @@ class Table(Form):
     measured: dict[str, list[float]] = measured_field()  # mode -> max |error| per joint vs rnea
     coefficient_bounds: dict[str, np.ndarray] = field(default_factory=dict)  # mode -> (K,) per coefficient
     _flat: np.ndarray | None = field(default=None, repr=False)
+    _node_max: tuple | None = field(default=None, repr=False)  # (the data it is of, (k,) largest |node value|)
 
     kind: ClassVar[str] = "grid"
     modes: ClassVar[tuple[str, ...]] = ("linear",) + tuple(m for m in INTERPOLATIONS if m != "linear")
@@ -77,11 +78,20 @@ class Table(Form):
         size = np.zeros(len(self.ids))
         over = CUBIC_LEBESGUE ** len(self.grid.axes) if mode == "cubic" else 1.0
         tab = np.flatnonzero(self.status == TABULATED)
-        flat = np.asarray(self.data).reshape(-1, len(tab)) if len(tab) else np.zeros((1, 0))
-        size[tab] = over * np.abs(flat).max(axis=0) if flat.size else 0.0
+        size[tab] = over * self._largest_node_values(len(tab))
         const = self.status == CONSTANT
         size[const] = np.abs(self.constant[const])
         return size
+
+    def _largest_node_values(self, kept: int) -> np.ndarray:
+        """(kept,) the largest |node value| of each tabulated coefficient, found once per data array
+        (a derived part's bound asks it per part and mode; M = 16 on UR5 is 600 MB of nodes)."""
+        if self._node_max is None or self._node_max[0] is not self.data:
+            flat = np.asarray(self.data).reshape(-1, kept) if kept else np.zeros((1, 0))
+            # the largest and the least, not |data|: no temporary copy of the nodes
+            found = np.maximum(flat.max(axis=0), -flat.min(axis=0)) if flat.size else np.zeros(kept)
+            self._node_max = (self.data, found)
+        return self._node_max[1]
 
     def memo_entries(self, sections: int | None = None) -> int:
         """The memo's [n(n+1)(n+2)/2] m^n entries for this robot at m sections per joint."""
