@@ -116,7 +116,7 @@ def text(report: dict, markdown: bool = False) -> str:
         blocks.append(parts_text(report))
     m4f = report["cortex_m4f"]
     if not m4f["measured"]:
-        blocks.append(f"Cortex-M4F: {m4f['reason']}")
+        blocks.append(textwrap.fill(f"Cortex-M4F: {m4f['reason']}", WIDTH, subsequent_indent="  "))
     else:
         lines = [f"Cortex-M4F (QEMU mps2-an386, arm-none-eabi-gcc -O2, {report['real']}; instructions counted",
                  "under -icount, flash = the header's symbols in the linked image):"]
