@@ -15,7 +15,8 @@ from random_robots import is_tree, random_urdf, random_urdf_file
 from scipy.optimize import minimize
 
 from cstab.files.summary import summary
-from cstab.forms import definite, floor, pivots
+from cstab.forms.definite import floor, pivots
+from cstab.forms.definite import search as definite
 from cstab.forms.plan import compile as plan_compile
 from cstab.model.dynamics import Dynamics
 from cstab.model.robots import load_robot
@@ -74,8 +75,10 @@ def test_the_eigenvalue_bound_of_a_budget_cut_search_is_still_below_crba_on_ur5(
 
 
 def test_a_plan_whose_eigenvalue_bound_is_not_positive_even_unpruned_is_the_pruned_one_and_says_its_figure(monkeypatch):
-    monkeypatch.setattr(plan_compile, "robot_floor", lambda r, dyn: (1e-12, True))  # an exact M barely positive definite, tightly
-    plan = plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100)
+    # an exact M barely positive definite, tightly, and every coefficient stored in int16: even unpruned, M's
+    # rounding alone is over the bound, so no pruning of M fits within it either
+    monkeypatch.setattr(plan_compile, "robot_floor", lambda r, dyn: (1e-12, True))
+    plan = plan_compile.compile_plan(robot("rod3"), Target.parse("1%"), samples=100, storage=("int16",))
     assert plan.mass_matrix_eigenvalue_bound() <= 0
     assert len(plan.notes) == 1 and re.search(r"bound is -?\d.*not proven positive definite", plan.notes[0])
 
@@ -104,10 +107,12 @@ def test_a_tree_has_no_chain_bound(tmp_path):
     assert definite.chain_floor(load_robot(random_urdf_file(seed, tmp_path))) is None
 
 
-def test_an_arm_whose_mass_matrix_depends_on_five_joints_gets_the_chain_bound_without_a_search(monkeypatch):
+def test_an_arm_whose_mass_matrix_depends_on_five_joints_gets_no_search_and_without_the_recursion_the_chain_bound(
+        monkeypatch):
     r = robot("ur5")
     monkeypatch.setattr(floor, "_FOUND", {})
     monkeypatch.setattr(floor, "exact_floor", lambda *a, **k: pytest.fail("searched"))
+    monkeypatch.setattr(floor, "articulated_floor", lambda robot: None)  # tests/test_articulated.py has it
     bound, tight = floor.robot_floor(r, Dynamics(r, threads=1))
     assert bound == definite.chain_floor(r) and bound > 0 and not tight
 
@@ -254,6 +259,7 @@ def test_a_pivot_search_out_of_time_proves_nothing_and_leaves_the_chain_bound(mo
     assert found.bound is None and found.share is None and found.seen > 0
     monkeypatch.setattr(floor, "_FOUND", {})
     monkeypatch.setattr(floor, "PIVOT_SECONDS", 0.2)
+    monkeypatch.setattr(floor, "articulated_floor", lambda robot: None)  # the recursion's: tests/test_articulated.py
     assert floor.robot_floor(r, Dynamics(r, threads=1)) == (definite.chain_floor(r), False)
 
 

@@ -187,12 +187,28 @@ def test_a_header_too_long_to_compile_is_refused_up_front(tmp_path, monkeypatch)
     assert run_cli("build", "rod3", "--method", "plan", "--max-error", "1%", "-o", tmp_path / "rod3.h5").exit_code == 0
 
 
-def test_a_plan_whose_pruning_breaks_the_mass_matrix_keeps_every_inertia_term():
+def test_a_plan_whose_pruning_breaks_the_mass_matrix_prunes_its_terms_within_the_eigenvalue_bound():
     """500-2000 rad/s limits make the need (and so 1%) huge beside the inertia terms: pruned as the
-    target allows, M is indefinite at a seeded state; the plan keeps every inertia term instead, says
-    so, and its M is positive definite at fresh states."""
+    target allows, M is indefinite at a seeded state; the plan prunes M's terms within half of the
+    exact M's (tight) eigenvalue bound instead, says so, its derived bound is positive and its M
+    positive definite at fresh states, no eigenvalue below that bound."""
     r = load_robot(str(Path(__file__).parent / "urdf" / "fast_three_link.urdf"))
     p = compile_plan(r, Target.parse("1%"))
+    assert p.notes and "pruned within 0.5 of the exact M's eigenvalue bound" in p.notes[0]
+    bound = p.mass_matrix_eigenvalue_bound()
+    assert bound is not None and bound >= 0.5 * p.eigenvalue_floor * (1 - 1e-9)
+    q, _, _ = sample_states(r, 2000, seed=11)
+    assert np.linalg.eigvalsh(p.mass_matrix(q)).min() >= bound
+
+
+def test_a_plan_whose_mass_matrix_cannot_be_pruned_within_the_bound_keeps_every_inertia_term(monkeypatch):
+    """The same arm with the exact M's bound taken as 1e-12 and every coefficient stored in float32: M's
+    rounding alone is over half of it, so no pruning of M fits; every inertia term is kept, the note says so."""
+    from cstab.forms.plan import compile as plan_compile
+
+    monkeypatch.setattr(plan_compile, "robot_floor", lambda r, dyn: (1e-12, True))
+    r = load_robot(str(Path(__file__).parent / "urdf" / "fast_three_link.urdf"))
+    p = compile_plan(r, Target.parse("1%"), storage=("float32",))
     assert p.notes and "every inertia term is kept" in p.notes[0]
     q, qd, qdd = sample_states(r, 2000, seed=11)
     assert np.linalg.eigvalsh(p.mass_matrix(q)).min() > 0

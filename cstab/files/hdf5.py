@@ -113,7 +113,7 @@ def write_robot(f, t):
     f.attrs["locked"] = json.dumps(t.locked, sort_keys=True)
     f.attrs["gravity"] = np.asarray(t.gravity_vector, dtype=np.float64)
     f.attrs["dof"] = t.dof
-    if getattr(t, "eigenvalue_floor", None) is not None:  # a form's (a gain table has none)  # [kg·m² or kg] the exact M's derived lambda_min lower bound (forms/definite.py)
+    if getattr(t, "eigenvalue_floor", None) is not None:  # a form's (a gain table has none)  # [kg·m² or kg] the exact M's derived lambda_min lower bound (forms/definite/)
         f.attrs["mass_matrix_floor"] = float(t.eigenvalue_floor)
     if getattr(t, "node_floor", None) is not None:  # [kg·m² or kg] a grid's least node eigenvalue, rounding taken off
         f.attrs["mass_matrix_node_floor"] = float(t.node_floor)

@@ -73,7 +73,7 @@ class Form(HasJoints, ABC):
     payload_basis = None  # forms.payload.PayloadBasis of a grid or plan built with --payload (set after building)
     kinematics = None  # the frames' kinematics (computed/kinematics: Kinematics, set after building), or None
     notes = ()  # one-line notices of its build that a user should read (a fallback taken); not stored
-    eigenvalue_floor = None  # derived lower bound of lambda_min of the exact M over the ranges [kg·m² or kg] (definite.py)
+    eigenvalue_floor = None  # derived lower bound of lambda_min of the exact M over the ranges [kg·m² or kg] (forms/definite/)
     node_floor = None  # a grid's: derived lower bound of lambda_min of every node's stored M, rounding included [kg·m² or kg]
     convex_modes: ClassVar[tuple[str, ...]] = ()  # modes whose M mixes node matrices with non-negative weights
     modes: ClassVar[tuple[str, ...]]  # evaluation modes; the first is the default
@@ -259,7 +259,7 @@ class Form(HasJoints, ABC):
         for a physical load (its inertia positive semi-definite) [kg·m² or kg]: the exact arm's
         (`eigenvalue_floor`) less the largest row, a physical body adding a positive semi-definite
         matrix (its kinetic energy is never negative); None without it."""
-        from .definite import form_floor
+        from .definite.search import form_floor
 
         return form_floor(self.eigenvalue_floor, rows)
 
@@ -486,10 +486,10 @@ class Form(HasJoints, ABC):
     def mass_matrix_eigenvalue_bound(self, mode: str | None = None, rows: np.ndarray | None = None) -> float | None:
         """Derived lower bound of lambda_min(M_form(q)) over the ranges in `mode` [kg·m² or kg]: the exact
         M's (`eigenvalue_floor`) less the form's largest mass-matrix row bound (`rows`, by default
-        the mode's certified one: Weyl, definite.py), or in a mode mixing node matrices with
+        the mode's certified one: Weyl, definite/search.py), or in a mode mixing node matrices with
         non-negative weights the least node's (`node_floor`, lambda_min being concave) where larger;
         None without either."""
-        from .definite import form_floor
+        from .definite.search import form_floor
 
         if rows is None:
             parts = self.certified_parts(mode)

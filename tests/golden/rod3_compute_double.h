@@ -27,10 +27,10 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 5.04e-12, theta2 3.87e-12, theta3 1.75e-12
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 9.21e-11, theta2 9.21e-11, theta3 9.21e-11
+ *     theta1 8.37e-11, theta2 8.37e-11, theta3 8.37e-11
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 2.29e-08, theta2 2.29e-08, theta3 2.29e-08
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
+ *     theta1 2.08e-08, theta2 2.08e-08, theta3 2.08e-08
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0613 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -56,12 +56,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_2FE0568BC98C)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_6525ACE09B76)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_2FE0568BC98C 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_6525ACE09B76 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

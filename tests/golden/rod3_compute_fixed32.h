@@ -30,7 +30,7 @@
  *     theta1 3.11e-05, theta2 8.99e-06, theta3 2.97e-06
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 8.78e-06, theta2 2.85e-06, theta3 9.52e-07
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0613 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for fixed32 over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -57,12 +57,12 @@
  * values must be arithmetic (checked when compiled).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_3A32842E6851)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_490CE711A435)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_3A32842E6851 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_490CE711A435 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

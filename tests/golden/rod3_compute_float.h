@@ -27,10 +27,10 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.000383, theta2 0.000119, theta3 3.55e-05
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 0.0184, theta2 0.0184, theta3 0.0184
+ *     theta1 0.0167, theta2 0.0167, theta3 0.0167
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 3.51, theta2 3.51, theta3 3.51
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0585 (derived: the exact M's bound less the largest row's)
+ *     theta1 3.19, theta2 3.19, theta3 3.19
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0613 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -56,12 +56,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_F52F48941682)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_9170181B35BD)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_F52F48941682 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_9170181B35BD 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

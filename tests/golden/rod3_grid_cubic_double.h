@@ -30,7 +30,7 @@
  *     not bounded (the mass matrix's eigenvalue bound is absent, not positive or too small for the rounding)
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
  *     not bounded (the mass matrix's eigenvalue bound is absent, not positive or too small for the rounding, or a joint without an effort limit)
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= -0.181 (derived: the exact M's bound less the largest row's); not proven positive definite
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= -0.178 (derived: the exact M's bound less the largest row's); not proven positive definite
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -55,12 +55,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_6A116BAD312F)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_E76637CFE569)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_6A116BAD312F 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_E76637CFE569 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

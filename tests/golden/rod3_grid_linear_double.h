@@ -27,9 +27,9 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 5.54, theta2 2.11, theta3 1.06
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 298, theta2 298, theta3 298
+ *     theta1 284, theta2 284, theta3 284
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 2.88e+04, theta2 2.88e+04, theta3 2.88e+04
+ *     theta1 2.75e+04, theta2 2.75e+04, theta3 2.75e+04
  *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0617 (derived: the least grid node's, or the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
@@ -55,12 +55,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_80B67EE172B2)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_FFF7A7592456)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_80B67EE172B2 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_FFF7A7592456 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

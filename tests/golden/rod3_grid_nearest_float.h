@@ -27,9 +27,9 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 20.4, theta2 8.2, theta3 4.1
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 1.13e+03, theta2 1.13e+03, theta3 1.13e+03
+ *     theta1 1.07e+03, theta2 1.07e+03, theta3 1.07e+03
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 1.45e+05, theta2 1.45e+05, theta3 1.45e+05
+ *     theta1 1.39e+05, theta2 1.39e+05, theta3 1.39e+05
  *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0617 (derived: the least grid node's, or the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
@@ -55,12 +55,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_6AB698ABA752)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_AA631F275097)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_6AB698ABA752 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_AA631F275097 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -19,7 +19,7 @@
  * storage:      312 bytes of double in this header (the HDF5 table may hold another type); evaluation exact; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 7.87e-16, theta2 0.00015, theta3 2.21e-14
+ *     theta1 7.87e-16, theta2 0.00015, theta3 2.14e-14
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 1.98e-05, theta2 2.62e-05, theta3 5.09e-06
  *   coriolis [N·m or N]:
@@ -27,10 +27,10 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.0787, theta2 4.8e-05, theta3 1.6e-05
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 0.0133, theta2 0.0133, theta3 0.0133
+ *     theta1 0.0121, theta2 0.0121, theta3 0.0121
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 5.53, theta2 5.53, theta3 5.53
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0584 (derived: the exact M's bound less the largest row's)
+ *     theta1 5.22, theta2 5.22, theta3 5.22
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0613 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -56,12 +56,12 @@
  * |q| <= 4.1943e+06 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_8811DBDA46F3)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_8BD8748B2954)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_8811DBDA46F3 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_8BD8748B2954 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -471,7 +471,7 @@ static void cstab_rod3_pose_jacobian_0(const cstab_rod3_real q[CSTAB_ROD3_DOF], 
 }
 
 /* Coefficients that do not vary over the grid: I33 */
-static const cstab_rod3_real cstab_rod3_constants[1] = {0.33333333333333337};
+static const cstab_rod3_real cstab_rod3_constants[1] = {0.33333333333333331};
 
 int cstab_rod3_in_range(const cstab_rod3_real q[])
 {
@@ -505,33 +505,33 @@ void cstab_rod3_torque(const cstab_rod3_real q[], const cstab_rod3_real qd[],
     const cstab_rod3_real b10 = p1[2] * p2[2];
     c[0] = -4.9048503067110207 * p2[2]
              + -14.715000000000002 * p1[2]; /* G2 */
-    c[1] = -4.9049999999999994 * p2[2]; /* G3 */
+    c[1] = -4.9050000000000011 * p2[2]; /* G3 */
     c[2] = 0.94582964568010497
              + -0.16666158024842068 * p2[3]
              + 1.0 * b10
              + -0.6666768395031587 * p1[3]; /* I11 */
-    c[3] = -0.025000762962736903 * p2[1]
-             + -0.10000000000000002 * p1[1]; /* I12 */
-    c[4] = -0.025000000000000001 * p2[1]; /* I13 */
+    c[3] = -0.0250007629627369 * p2[1]
+             + -0.10000000000000001 * p1[1]; /* I12 */
+    c[4] = -0.025000000000000005 * p2[1]; /* I13 */
     c[5] = 1.6666666666666667
              + 0.99998982716350804 * b6
              + 0.99998982716350804 * b10; /* I22 */
     c[6] = 0.33333841975157935
              + 0.5 * b6
              + 0.5 * b10; /* I23 */
-    c[7] = 0.33334350616982533 * p2[4]
-             + 0.99998982716350804 * b7
-             + 0.99998982716350804 * b9
-             + 1.3333333333333333 * p1[4]; /* C112 */
+    c[7] = 0.33334350616982528 * p2[4]
+             + 0.99998982716350782 * b7
+             + 0.99998982716350782 * b9
+             + 1.333333333333333 * p1[4]; /* C112 */
     c[8] = 0.33332316049684135 * p2[4]
              + 1.0 * b9; /* C113 */
     c[9] = 0.10000000000000002 * p1[2]; /* C122 */
-    c[10] = 0.049999999999999996 * p2[2]; /* C123 */
-    c[11] = 0.024999999999999994 * p2[2]; /* C133 */
-    c[12] = -0.16667175308491267 * p2[4]
-             + -0.49999491358175402 * b7
-             + -0.49999491358175402 * b9
-             + -0.66666666666666663 * p1[4]; /* C211 */
+    c[10] = 0.050000000000000003 * p2[2]; /* C123 */
+    c[11] = 0.025000000000000001 * p2[2]; /* C133 */
+    c[12] = -0.16667175308491264 * p2[4]
+             + -0.49999491358175391 * b7
+             + -0.49999491358175391 * b9
+             + -0.66666666666666652 * p1[4]; /* C211 */
     c[13] = -1.0 * b7
              + 1.0 * b9; /* C223 */
     c[14] = -0.5 * b7
@@ -590,7 +590,7 @@ void cstab_rod3_gravity(const cstab_rod3_real q[], cstab_rod3_real g[])
     p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
     c[0] = -4.9048503067110207 * p2[2]
              + -14.715000000000002 * p1[2]; /* G2 */
-    c[1] = -4.9049999999999994 * p2[2]; /* G3 */
+    c[1] = -4.9050000000000011 * p2[2]; /* G3 */
     g[0] = 0;
     g[1] = c[0];
     g[2] = c[1];
@@ -621,9 +621,9 @@ void cstab_rod3_mass_matrix(const cstab_rod3_real q[], cstab_rod3_real M[])
              + -0.16666158024842068 * p2[3]
              + 1.0 * b10
              + -0.6666768395031587 * p1[3]; /* I11 */
-    c[3] = -0.025000762962736903 * p2[1]
-             + -0.10000000000000002 * p1[1]; /* I12 */
-    c[4] = -0.025000000000000001 * p2[1]; /* I13 */
+    c[3] = -0.0250007629627369 * p2[1]
+             + -0.10000000000000001 * p1[1]; /* I12 */
+    c[4] = -0.025000000000000005 * p2[1]; /* I13 */
     c[5] = 1.6666666666666667
              + 0.99998982716350804 * b6
              + 0.99998982716350804 * b10; /* I22 */
@@ -663,19 +663,19 @@ void cstab_rod3_coriolis(const cstab_rod3_real q[], const cstab_rod3_real qd[],
     p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
     const cstab_rod3_real b7 = p1[1] * p2[2];
     const cstab_rod3_real b9 = p1[2] * p2[1];
-    c[7] = 0.33334350616982533 * p2[4]
-             + 0.99998982716350804 * b7
-             + 0.99998982716350804 * b9
-             + 1.3333333333333333 * p1[4]; /* C112 */
+    c[7] = 0.33334350616982528 * p2[4]
+             + 0.99998982716350782 * b7
+             + 0.99998982716350782 * b9
+             + 1.333333333333333 * p1[4]; /* C112 */
     c[8] = 0.33332316049684135 * p2[4]
              + 1.0 * b9; /* C113 */
     c[9] = 0.10000000000000002 * p1[2]; /* C122 */
-    c[10] = 0.049999999999999996 * p2[2]; /* C123 */
-    c[11] = 0.024999999999999994 * p2[2]; /* C133 */
-    c[12] = -0.16667175308491267 * p2[4]
-             + -0.49999491358175402 * b7
-             + -0.49999491358175402 * b9
-             + -0.66666666666666663 * p1[4]; /* C211 */
+    c[10] = 0.050000000000000003 * p2[2]; /* C123 */
+    c[11] = 0.025000000000000001 * p2[2]; /* C133 */
+    c[12] = -0.16667175308491264 * p2[4]
+             + -0.49999491358175391 * b7
+             + -0.49999491358175391 * b9
+             + -0.66666666666666652 * p1[4]; /* C211 */
     c[13] = -1.0 * b7
              + 1.0 * b9; /* C223 */
     c[14] = -0.5 * b7
@@ -717,19 +717,19 @@ void cstab_rod3_coriolis_matrix(const cstab_rod3_real q[], const cstab_rod3_real
     p2[4] = p2[2] * p2[1] + p2[1] * p2[2];
     const cstab_rod3_real b7 = p1[1] * p2[2];
     const cstab_rod3_real b9 = p1[2] * p2[1];
-    c[7] = 0.33334350616982533 * p2[4]
-             + 0.99998982716350804 * b7
-             + 0.99998982716350804 * b9
-             + 1.3333333333333333 * p1[4]; /* C112 */
+    c[7] = 0.33334350616982528 * p2[4]
+             + 0.99998982716350782 * b7
+             + 0.99998982716350782 * b9
+             + 1.333333333333333 * p1[4]; /* C112 */
     c[8] = 0.33332316049684135 * p2[4]
              + 1.0 * b9; /* C113 */
     c[9] = 0.10000000000000002 * p1[2]; /* C122 */
-    c[10] = 0.049999999999999996 * p2[2]; /* C123 */
-    c[11] = 0.024999999999999994 * p2[2]; /* C133 */
-    c[12] = -0.16667175308491267 * p2[4]
-             + -0.49999491358175402 * b7
-             + -0.49999491358175402 * b9
-             + -0.66666666666666663 * p1[4]; /* C211 */
+    c[10] = 0.050000000000000003 * p2[2]; /* C123 */
+    c[11] = 0.025000000000000001 * p2[2]; /* C133 */
+    c[12] = -0.16667175308491264 * p2[4]
+             + -0.49999491358175391 * b7
+             + -0.49999491358175391 * b9
+             + -0.66666666666666652 * p1[4]; /* C211 */
     c[13] = -1.0 * b7
              + 1.0 * b9; /* C223 */
     c[14] = -0.5 * b7

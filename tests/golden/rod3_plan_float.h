@@ -27,10 +27,10 @@
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
  *     theta1 0.0788, theta2 9.21e-05, theta3 3.17e-05
  *   mass_matrix_inverse [1/(kg·m²) or 1/kg, per row: sum_j |dMinv_ij|]:
- *     theta1 0.0297, theta2 0.0297, theta3 0.0297
+ *     theta1 0.027, theta2 0.027, theta3 0.027
  *   forward_dynamics [rad/s² or m/s², over |tau_i| <= effort_i]:
- *     theta1 6.68, theta2 6.68, theta3 6.68
- *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0584 (derived: the exact M's bound less the largest row's)
+ *     theta1 6.26, theta2 6.26, theta3 6.26
+ *   mass_matrix smallest eigenvalue over the ranges [kg·m² or kg]: >= 0.0613 (derived: the exact M's bound less the largest row's)
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for float over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
@@ -56,12 +56,12 @@
  * |q| <= 65536 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_052EE76BB24A)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_74EF2F7C8095)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_052EE76BB24A 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_74EF2F7C8095 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

@@ -26,7 +26,7 @@ from ...reduce.stages import say_done, stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import EXACT, Target
 from ..base import Provenance
-from ..floor import robot_floor
+from ..definite.floor import robot_floor
 from ..verify import check_against_rnea, check_loaded, check_parts
 from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
@@ -49,6 +49,7 @@ from .symbolic import crba_expression, input_box, rnea_expression, row_measure
 PARAMETER_SHARES = (1.0, 0.5, 0.25, 0.0)
 AXIAL = (4, 6, 9)  # I_xx, I_yy, I_zz among the dynamic parameters: the inertia about x, y or z
 ROUNDING_SHARE = 0.1  # of the target kept for rounding (the float rounding bound must fit in it)
+MASS_SHARE = 0.01  # of a tight eigenvalue bound of the exact M that pruning may take from the parts' M (a row's bound)
 BALL_PARTS = ("torque", "gravity", "coriolis")  # parts whose programs are RNEA (rounding.part_flags)
 
 
@@ -275,18 +276,25 @@ def positive_definite(parameters: np.ndarray) -> bool:
 
 
 def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.ndarray,
-                     links) -> tuple[np.ndarray, np.ndarray]:
+                     links, mass: tuple[np.ndarray, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(kept parameters, cost (n,)): zero the parameters whose bound fits the budget, cheapest
     first, never making a body's spatial inertia indefinite, and never dropping a body's mass
-    or its inertia about its own joint axis (the joint's own term of the mass matrix)."""
+    or its inertia about its own joint axis (the joint's own term of the mass matrix). With `mass`
+    (M's weights (n, 10, n), part_weights' "mass_matrix", and a bound [kg·m² or kg]), no row of the
+    mass matrix's pruning bound (sum_j |dM_ij|) goes over that bound either: the form's mass matrix
+    stays within it of the exact one, so its eigenvalue bound stays positive (floor.robot_floor)."""
     out = parameters.copy()
     axial = {body: AXIAL[int(np.argmax(np.abs(link.axis)))] for body, link in enumerate(links)}
     cost_each = np.abs(parameters)[:, :, None] * weights  # (n, 10, n)
+    mass_each = None if mass is None else np.abs(parameters)[:, :, None] * mass[0]
     spent = np.zeros(budget.shape)
+    mass_spent = np.zeros(budget.shape)
     safe = np.where(budget > 0, budget, np.inf)
     for flat in cheapest_first((cost_each / safe).max(axis=2)):
         body, k = divmod(int(flat), PARAMETERS_PER_BODY)
         if out[body, k] == 0.0 or k in (0, axial[body]) or np.any(spent + cost_each[body, k] > budget):
+            continue
+        if mass_each is not None and np.any(mass_spent + mass_each[body, k] > mass[1]):
             continue
         trial = out[body].copy()
         trial[k] = 0.0
@@ -294,7 +302,27 @@ def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.nda
             continue
         out[body] = trial
         spent = spent + cost_each[body, k]
+        if mass_each is not None:
+            mass_spent = mass_spent + mass_each[body, k]
     return out, spent
+
+
+def _parts_parameters(robot: Robot, dyn, chosen: Frames, kept: np.ndarray, mass_weights: np.ndarray,
+                      budget: np.ndarray) -> np.ndarray:
+    """The parameters the parts (M, g, c and what derives from them: M^-1, the forward dynamics) are
+    computed from: the torque's `kept`, unless a tight bound of the exact M's least eigenvalue
+    (floor.robot_floor) is there and `kept` takes more than MASS_SHARE of it from a row of M; then
+    pruned again within the torque's `budget` and that share, so that the parts' M is proven positive
+    definite whatever the torque's own pruning took (the torque keeps its fewest operations)."""
+    floor, tight = robot_floor(robot, dyn)
+    if not tight or floor is None:
+        return kept
+    bound = MASS_SHARE * floor
+    if np.einsum("jk,jki->i", np.abs(chosen.parameters - kept), mass_weights).max(initial=0.0) <= bound:
+        return kept
+    found, _ = prune_parameters(chosen.parameters, parameter_weights(robot, chosen.links), budget, chosen.links,
+                                (mass_weights, bound))
+    return found
 
 
 def _fewest(robot: Robot, found: list, held: dict[int, float], target: np.ndarray) -> tuple:
@@ -353,7 +381,7 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
     step = reduce_robot(robot, max_error, drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
-    found = []
+    found, reserves = [], {}
     for convention in CONVENTIONS:
         chosen = frames(robot, convention)
         gravity = robot.gravity
@@ -363,6 +391,7 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
             loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
         weights = parameter_weights(robot, chosen.links)
+        reserves[convention] = reserve
         tried = set()
         for share in PARAMETER_SHARES if np.any(target > reserve) and parameters and values else (1.0,):
             kept, cost = prune_parameters(chosen.parameters, weights,
@@ -383,15 +412,23 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
     # the loaded programs take robot.payload's 10 numbers as inputs after the state
     loaded = {} if loaded_torque is None else {"torque": loaded_torque,
                                                **part_programs(robot, chosen, regrouped, held, robot.payload)}
-    removed = np.abs(chosen.parameters - kept)  # (n, 10) what pruning took away
-    part_pruning = {part: np.einsum("jk,jki->i", removed, w) for part, w in part_weights(robot, chosen.links).items()}
+    sensitivity = part_weights(robot, chosen.links)
+    parts_kept = _parts_parameters(robot, dyn, chosen, kept, sensitivity["mass_matrix"],
+                                   np.maximum(target - reserves[chosen.convention], 0.0) * parameters)
+    parts_regrouped = regrouped
+    if parts_kept is not kept:
+        parts_regrouped = regroup(chosen.links, parts_kept, robot.gravity)
+        parts = part_programs(robot, chosen, parts_regrouped, held)
+    removed = np.abs(chosen.parameters - parts_kept)  # (n, 10) what pruning took away from the parts
+    part_pruning = {part: np.einsum("jk,jki->i", removed, w) for part, w in sensitivity.items()}
     form = Computation(
         provenance=Provenance.of(robot), program=program,
         frames=chosen.convention, offsets=chosen.offsets,
         inertial=kept, pruned=(kept == 0.0) & (chosen.parameters != 0.0), pruning_cost=cost,
         value_cost=spent, values_replaced=replaced,
         rounding=rounding,
-        parts=parts, part_pruning=part_pruning, part_rounding=part_rounding(robot, parts, chosen, regrouped, held),
+        parts=parts, part_pruning=part_pruning,
+        part_rounding=part_rounding(robot, parts, chosen, parts_regrouped, held),
         dropped=step.dropped,
         reference=reference, tolerance=target, tolerance_spec=str(max_error),
         payload=robot.payload, loaded=loaded,

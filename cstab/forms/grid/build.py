@@ -26,7 +26,7 @@ from ...reduce.step import reduce_robot
 from ...reduce.target import Target
 from ...units import human_size
 from ..base import Provenance
-from ..floor import robot_floor
+from ..definite.floor import robot_floor
 from ..payload import BASIS
 from ..verify import check_against_rnea, check_parts
 from .axes import uniform

@@ -22,12 +22,13 @@ from ...reduce.stages import stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import Target
 from ..base import Provenance
-from ..floor import robot_floor
+from ..definite.floor import robot_floor
 from ..verify import check_against_rnea, check_parts
 from .plan import Plan
 from .storage import STORAGE, STORAGE_BYTES, quantize
 
 PRUNE_SHARE = 0.6  # of the budget left after dropped joints; the rest pays for rounding
+MASS_SHARE = 0.5  # of a tight eigenvalue bound of the exact M a repaired plan's mass-matrix rows may take
 DROP_SHARE = 0.5  # of the target the dropped joints may take
 
 
@@ -99,16 +100,39 @@ def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, 
     bound = np.abs(coef[rows, cols])[:, None] * weights[cols]  # (T, n) worst torque of each term
     diagonal = diagonal_inertia(CoefficientSet(robot.dof).ids)[cols] & ~alpha[rows].any(axis=1)
 
-    floor, tight = robot_floor(robot, dyn) if definite else (None, False)  # [kg·m² or kg] the exact M's (definite.py)
+    floor, tight = robot_floor(robot, dyn) if definite else (None, False)  # [kg·m² or kg] the exact M's (forms/definite/)
 
-    def pruned(protect: np.ndarray, last: bool = False) -> Plan:
+    ids = CoefficientSet(robot.dof).ids
+    inertia = ids[cols, 0] == I
+    mass_rows = np.zeros((len(cols), robot.dof))  # (T, n) each term's share of the mass matrix's row bounds
+    magnitude = np.abs(coef[rows, cols])
+    np.add.at(mass_rows, (np.flatnonzero(inertia), ids[cols[inertia], 1]), magnitude[inertia])
+    off = inertia & (ids[cols, 1] != ids[cols, 2])
+    np.add.at(mass_rows, (np.flatnonzero(off), ids[cols[off], 2]), magnitude[off])
+
+    def pruned(protect: np.ndarray, last: bool = False, mass: bool = False) -> Plan:
         """The exact expansion pruned within the budget, `protect`ed terms kept, stored and checked
-        (IndefiniteAtSample where its mass matrix is not positive definite at a seeded state)."""
-        keep = _prune(bound, PRUNE_SHARE * left, protect=protect)  # I_ii's constant term stays
+        (IndefiniteAtSample where its mass matrix is not positive definite at a seeded state); with
+        `mass`, the mass matrix's row bounds kept within MASS_SHARE of the exact M's tight eigenvalue
+        bound too (pruning, the fit's noise and storage: its derived bound stays positive)."""
+        mass_left = None
+        if mass:
+            noise = np.zeros(robot.dof)  # the fit's noise in M's rows
+            for c in np.flatnonzero(ids[:, 0] == I):
+                noise[ids[c, 1]] += zeroed[c]
+                if ids[c, 1] != ids[c, 2]:
+                    noise[ids[c, 2]] += zeroed[c]
+            mass_left = MASS_SHARE * floor - noise
+            keep = _prune(np.hstack([bound, mass_rows]), np.concatenate([PRUNE_SHARE * left, PRUNE_SHARE * np.maximum(mass_left, 0.0)]),
+                          protect=protect)
+            mass_left = mass_left - mass_rows[~keep].sum(axis=0)
+        else:
+            keep = _prune(bound, PRUNE_SHARE * left, protect=protect)  # I_ii's constant term stays
         cost = zeroed[:, None] * weights  # nothing: the fit's noise terms are pruned here, at their cost
         np.add.at(cost, cols[~keep], bound[~keep])
         kept_rows, kept_cols = rows[keep], cols[keep]
-        values, kinds, scales, rounding = _choose_storage(coef, kept_rows, kept_cols, weights, left - cost.sum(axis=0), storage)
+        values, kinds, scales, rounding = _choose_storage(coef, kept_rows, kept_cols, weights, left - cost.sum(axis=0),
+                                                          storage, None if mass_left is None else (ids, mass_left))
         cost += rounding
         order = np.lexsort((kept_rows, kept_cols))
         kept_rows, kept_cols, values = kept_rows[order], kept_cols[order], values[order]
@@ -156,7 +180,17 @@ def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, 
     try:
         return pruned(diagonal)
     except IndefiniteAtSample as error:  # huge velocity limits make inertia terms small beside the target, and pruning
-        first = error                    # them can leave M indefinite (or unproven): keep every inertia term, as grids do
+        first = error                    # them can leave M indefinite (or unproven): prune M within the bound, or keep
+    if tight and floor is not None:      # every inertia term, as grids do
+        try:
+            plan = pruned(diagonal, mass=True)
+        except IndefiniteAtSample:
+            pass
+        else:
+            plan.notes = (("pruning the mass matrix's terms as the target allows left it indefinite at a seeded state "
+                           "or its derived eigenvalue bound not positive: its terms are pruned within "
+                           f"{MASS_SHARE:g} of the exact M's eigenvalue bound {floor:.3g} kg·m²"),)
+            return plan
     plan = pruned(diagonal | (CoefficientSet(robot.dof).ids[cols, 0] == I), last=True)
     if unproven(plan) and getattr(first, "derived", False):  # keeping every term does not prove it: the pruned plan
         try:
@@ -227,8 +261,10 @@ def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.nda
     return keep
 
 
-def _choose_storage(coef, rows, cols, weights, budget, storage):
-    """Per coefficient the smallest storage type whose rounding fits what is left of the budget."""
+def _choose_storage(coef, rows, cols, weights, budget, storage, mass=None):
+    """Per coefficient the smallest storage type whose rounding fits what is left of the budget (and,
+    with `mass` = (the coefficient ids, (n,) what is left of the mass matrix's row bounds), of those
+    too for an inertia coefficient: its rounding moves rows i and j of M)."""
     values = np.empty(len(rows))
     kinds = [""] * coef.shape[1]
     scales = np.ones(coef.shape[1])
@@ -239,14 +275,18 @@ def _choose_storage(coef, rows, cols, weights, budget, storage):
     for c in order:
         sel = cols == c
         exact = coef[rows[sel], c]
+        inertia_rows = () if mass is None or mass[0][c, 0] != I else tuple({int(mass[0][c, 1]), int(mass[0][c, 2])})
         for kind in storage:
             stored, scale = quantize(exact, kind)
-            err = np.abs(stored - exact).sum() * weights[c]
-            if np.all(err <= left) or kind == storage[-1]:
+            size = np.abs(stored - exact).sum()
+            err = size * weights[c]
+            if (np.all(err <= left) and all(size <= mass[1][r] for r in inertia_rows)) or kind == storage[-1]:
                 break
         values[sel], kinds[c], scales[c] = stored, kind, scale
         rounding[c] = err
         left = np.maximum(left - err, 0.0)
+        for r in inertia_rows:
+            mass[1][r] = mass[1][r] - size
     return values, kinds, scales, rounding
 
 

@@ -58,7 +58,8 @@ floor.PIVOT_SECONDS says (0: not at all); floor.robot_floor is the bound a build
 A chain's bound (chain_floor) needs no search: from the tip-first factorisation M = L^T D L, its
 pivots at least each link's own inertia about its joint and L's entries bounded by Cauchy-Schwarz;
 positive for every serial chain, far looser than a converged search (UR5: 5.29e-08 of 0.0158
-kg·m²), the one robots whose M depends on more joints than a search of seconds can take have.
+kg·m²), the one trees and chains with a prismatic joint whose M depends on more joints than a
+search of seconds can take have (a chain of revolute joints has articulated.py's, nearly tight).
 """
 
 from __future__ import annotations
@@ -69,8 +70,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.coefficients import CoefficientSet, I
-from ..model.expansion import Basis, derivative_factor
+from ...model.coefficients import CoefficientSet, I
+from ...model.expansion import Basis, derivative_factor
 
 TIGHTNESS = 0.1  # stop when every cell's bound is within this share of the smallest centre eigenvalue
 MAX_CELLS = 60_000  # cells evaluated at most (each a few n x n products)
@@ -165,9 +166,9 @@ def expansion(robot, dyn, chains: bool = True):
     """(bases, alpha, coef, zeroed) of every coefficient over the joints the dynamics may depend on,
     with cumulative angles along parallel chains (in which the mass matrix has the fewest terms),
     or None (model.expansion.exact_fit)."""
-    from ..errors import ModelError
-    from ..model.expansion import exact_fit, multi_indices
-    from ..reduce.economies import (
+    from ...errors import ModelError
+    from ...model.expansion import exact_fit, multi_indices
+    from ...reduce.economies import (
         coefficient_weights,
         reference_values,
         structural_independence,

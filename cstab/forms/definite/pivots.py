@@ -6,7 +6,7 @@ d_k = M_kk - mu - b^T (W_{k+1} - mu I)^-1 b > 0, b = M[k+1:, k]. On a serial cha
 on the joints beyond k (joint k's angle moves links k.. rigidly), so the tip's blocks depend on few
 joints and the base's on many, and where the smallest eigenvalue is the wrist's (UR5: the last
 link's own inertia) a base pivot has a large margin. Each level's box is over the axes its
-entries' terms use (the exact expansion with one axis per joint: definite.search_model(chains=False)).
+entries' terms use (the exact expansion with one axis per joint: search.search_model(chains=False)).
 
 Levels. A decreasing sequence mu_{n-1} > ... > mu_0 = mu is proven from the tip: W_k - mu_k I > 0
 over the box, knowing P(q) = W_{k+1}(q) - mu_k I >= gap I, gap = mu_{k+1} - mu_k, from the level
@@ -17,7 +17,7 @@ first share of SHARES of lambda_0 whose every level holds in the time.
 A cell c +- h. For any fixed v (the centre's P(c)^-1 b(c)) and u = (1, -v), exactly
 d_k(q) = phi(q) - r(q)^T P(q)^-1 r(q), phi = u^T (W_k(q) - mu_k I) u, r = ((W_k(q) - mu_k I) u)[1:]:
 phi and r are fixed combinations of W_k's entries, expanded to second order at the centre with a
-third-order remainder (definite._Model.second_order's numbers, each term signed). In P(c)'s
+third-order remainder (search._Model.second_order's numbers, each term signed). In P(c)'s
 eigenbasis V, r_i(c + t) = r_i(c) + a_i . t + e_i with |e_i| bounded; P(q) >= V^-T diag(den) V^-1
 with den a convex mix of a Gershgorin bound of V^T P(q) V (weights 1 / sqrt(P(c)'s eigenvalues),
 which charge a small eigenvalue's couplings to the large ones) and the level before's gap. So
@@ -29,7 +29,7 @@ A cell holds where that is positive; a level where every cell does (branch and b
 proven is split along the axis whose halving raises its bound most, tried at its centre).
 
 Rounding outward: every floating-point value is taken off by a bound of its rounding (gamma_m =
-2 (2m + 4) u of the magnitudes it sums, u = 2^-53, as definite.py's cells), the quadratic's
+2 (2m + 4) u of the magnitudes it sums, u = 2^-53, as search.py's cells), the quadratic's
 coefficients by 16 m u of theirs, and the cell's bound by 64 m u of its largest magnitude.
 
 Measured (2 cores shared with other jobs): share 0.8 wherever it ends, i.e. 1.18-1.26 below the
@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .definite import UNIT, _box, _Model, search_model
+from .search import UNIT, _box, _Model, search_model
 
 SHARES = (0.8, 0.5, 0.3, 0.15)  # mu tried as these shares of the smallest eigenvalue seen
 MAX_SECONDS = 1.5  # wall time of the whole search at most [s]
@@ -71,7 +71,7 @@ class Pivots:
 
 def pivot_floor(robot, model: _Model, max_seconds: float = MAX_SECONDS) -> Pivots:
     """The pivots' lower bound of lambda_min(M(q)) over the box of `model`'s axes (the exact M's search
-    model, definite.search_model, best with one axis per joint): the largest share of SHARES of the
+    model, search.search_model, best with one axis per joint): the largest share of SHARES of the
     smallest eigenvalue seen whose every level held within `max_seconds`."""
     start = time.perf_counter()
     levels = [_level(robot, model, k) for k in range(model.n)]
@@ -182,12 +182,12 @@ def _split_axes(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float
 
 def _taylor(sub: _Model, c: np.ndarray, h: np.ndarray):
     """(W (N, E), dW/dq (d, N, E), Q (d, d, N, E), remainder (N, E)) at cells c +- h (N, d): the numbers
-    of definite._Model.second_order (the same sums, its bound: _Model.second_order_terms), with the
+    of search._Model.second_order (the same sums, its bound: _Model.second_order_terms), with the
     first-order remainder's bound beside it, the smaller taken."""
     N, d = c.shape
     a, s, _, prefix, suffix, value, grads, Q, kept, whole = sub.second_order_terms(c, h)
     terms = len(sub.A)
-    once = np.ones((N, terms))  # the first-order expansion's product bound (definite._Model.evaluate)
+    once = np.ones((N, terms))  # the first-order expansion's product bound (search._Model.evaluate)
     linear = np.zeros((N, terms))
     for k in range(d):
         hk = h[:, k, None]
@@ -207,7 +207,7 @@ def _cells(sub: _Model, c: np.ndarray, h: np.ndarray, mu: float, gap: float):
     """(bound (N,), centre positive definite (N,)) of the pivot certificate of
     W - mu I on cells c +- h (N, d): a positive bound proves W(q) - mu I > 0 on the cell. W's entries
     to second order at the centre, W(c + t) = W(c) + sum_k G_k t_k + sum_{k<=l} Q_kl t_k t_l + R
-    (definite._Model.second_order's numbers: |R| a third-order remainder). phi(c + t) and r(c + t)'s
+    (search._Model.second_order's numbers: |R| a third-order remainder). phi(c + t) and r(c + t)'s
     linear part l_i(t) = r_i(c) + a_i . t in P(c)'s eigenbasis make one quadratic in t,
     phi(c) - sum_i r_i(c)^2 / den_i + (g - 2 sum_i r_i(c) a_i / den_i) . t + t^T (H_phi - sum_i a_i a_i^T / den_i) t,
     bounded below over the box (each axis' g t + H t^2 minimised exactly, each mixed term at its

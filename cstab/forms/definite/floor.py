@@ -1,18 +1,21 @@
 """The exact mass matrix's smallest-eigenvalue bound a build takes [kg·m² or kg], once per robot.
 
-The largest of what forms/definite.py and forms/pivots.py derive: the branch and bound over the
-exact expansion (definite.exact_floor) where M depends on at most SEARCHED_JOINTS joints, the
-tip-first pivots' proof (pivots.pivot_search) beyond, where PIVOT_SECONDS allows it, and a serial
-chain's bound from its link inertias (definite.chain_floor), with whether it is tight (a converged
-search's, or a pivots' bound of at least TIGHT_SHARE of the least eigenvalue seen): only then is a
-form whose own bound it leaves not positive repaired or refused.
+The largest of what search.py, articulated.py and pivots.py derive: the branch
+and bound over the exact expansion (search.exact_floor) where M depends on at most SEARCHED_JOINTS
+joints, the articulated-body recursion's bound of a serial chain of revolute joints
+(articulated.articulated_floor, no search: under a second), the tip-first pivots' proof
+(pivots.pivot_search) where PIVOT_SECONDS allows it, and a serial chain's bound from its link
+inertias (search.chain_floor), with whether it is tight (a converged search's, or a recursion's or
+pivots' bound of at least TIGHT_SHARE of the least eigenvalue seen): only then is a form whose own
+bound it leaves not positive repaired or refused.
 """
 
 from __future__ import annotations
 
-from ..model.memo import model_key
-from .definite import chain_floor, exact_floor
+from ...model.memo import model_key
+from .articulated import articulated_floor
 from .pivots import pivot_search
+from .search import chain_floor, exact_floor
 
 _FOUND: dict[tuple, tuple[float | None, bool]] = {}  # a build compiles several forms of one robot: its search runs once
 SEARCHED_JOINTS = 4  # the search runs on at most this many joints M depends on (see robot_floor)
@@ -24,12 +27,14 @@ PIVOT_SECONDS = 0.0
 
 def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     """(bound, tight): the derived lower bound of lambda_min of `robot`'s exact M over its ranges
-    [kg·m² or kg], the largest of the search's (exact_floor), the pivots' (pivot_search) and the
-    chain's (chain_floor), None where none is positive; tight where the search's converged (within TIGHTNESS of the smallest
-    eigenvalue it computed), so that a form's bound it leaves not positive says the form's own error
-    is as large as lambda_min, not that the bound is loose: only then is a form repaired or refused.
+    [kg·m² or kg], the largest of the search's (exact_floor), the recursion's (articulated_floor),
+    the pivots' (pivot_search) and the chain's (chain_floor), None where none is positive; tight
+    where the search's converged (within TIGHTNESS of the smallest eigenvalue it computed) or the
+    recursion's proved at least TIGHT_SHARE of the least eigenvalue it saw, so that a form's bound it
+    leaves not positive says the form's own error is as large as lambda_min, not that the bound is
+    loose: only then is a form repaired or refused.
 
-    Where M depends on more than SEARCHED_JOINTS joints the pivots' proof (pivot_search) runs instead
+    Where M depends on more than SEARCHED_JOINTS joints the pivots' proof (pivot_search) runs too
     when PIVOT_SECONDS > 0, tight where it proved at least TIGHT_SHARE of the least eigenvalue seen.
 
     The search is left out where M depends on more than SEARCHED_JOINTS joints: on UR5 (5) a cell at
@@ -44,15 +49,17 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     # about other axes have other mass matrices
     key = (model_key(robot.model), repr(robot.joints))
     if key not in _FOUND:
-        from ..reduce.economies import structural_independence
+        from ...reduce.economies import structural_independence
 
         depends = robot.dof - len(structural_independence(robot))
         searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
         pivoted = pivot_search(robot, dyn, PIVOT_SECONDS) if depends > SEARCHED_JOINTS and PIVOT_SECONDS > 0 else None
         chained = chain_floor(robot)
+        recursed = articulated_floor(robot)
         found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted.bound,
-                             chained) if b is not None and b > 0]
+                             None if recursed is None else recursed.bound, chained) if b is not None and b > 0]
         _FOUND[key] = (max(found) if found else None,
                        bool(searched is not None and searched.converged and searched.bound > 0)
-                       or bool(pivoted is not None and pivoted.bound is not None and pivoted.share >= TIGHT_SHARE))
+                       or any(x is not None and x.bound is not None and x.share >= TIGHT_SHARE
+                              for x in (pivoted, recursed)))
     return _FOUND[key]
