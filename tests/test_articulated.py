@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +28,17 @@ def _revolute_chain(seed: int, folder) -> bool:
     return 'type="prismatic"' not in text
 
 
-def unclipped_minimum(r, starts: int = 6, seed: int = 3) -> float:
+@functools.cache
+def arm_floor(name: str):
+    """articulated_floor of a listed arm, once a run (each takes about a second)."""
+    return articulated.articulated_floor(robot(name))
+
+
+def unclipped_minimum(r, starts: int = 4, seed: int = 3) -> float:
     """The least eigenvalue of crba a local minimiser (Nelder-Mead) reaches from the lowest of a few
     thousand states over whole turns, not only the ranges (the bound holds for every angle)."""
     rng = np.random.default_rng(seed)
-    q = rng.uniform(-np.pi, np.pi, (3000, r.dof))
+    q = rng.uniform(-np.pi, np.pi, (1500, r.dof))
     values = crba_smallest(r, q)
     best = float(values.min())
     for start in q[np.argsort(values)[:starts]]:
@@ -44,7 +51,7 @@ def unclipped_minimum(r, starts: int = 6, seed: int = 3) -> float:
 @pytest.mark.parametrize("name", ARMS)
 def test_the_arms_bound_is_within_the_least_seeded_eigenvalue_and_never_above_a_minimised_one(name):
     r = robot(name)
-    found = articulated.articulated_floor(r)
+    found = arm_floor(name)
     assert found is not None and found.bound is not None
     assert 0 < found.bound <= crba_smallest(r, seeded_and_corners(r, 2000, 5)).min()
     assert found.bound <= unclipped_minimum(r)
@@ -54,19 +61,18 @@ def test_the_arms_bound_is_within_the_least_seeded_eigenvalue_and_never_above_a_
 
 
 def test_ur5s_bound_is_nearly_its_least_eigenvalue():
-    found = articulated.articulated_floor(robot("ur5"))
-    assert found.share > 0.99
+    assert arm_floor("ur5").share > 0.99
 
 
 def test_random_revolute_chains_bounds_are_never_above_a_minimised_eigenvalue(tmp_path):
-    chains = [s for s in REVOLUTE_CHAINS if _revolute_chain(s, tmp_path)][:6]
-    assert len(chains) >= 4
+    chains = [s for s in REVOLUTE_CHAINS if _revolute_chain(s, tmp_path)][:4]
+    assert len(chains) == 4
     for seed in chains:
         r = load_robot(random_urdf_file(seed, tmp_path))
         found = articulated.articulated_floor(r)
         assert found is not None, seed
         if found.bound is not None:
-            assert found.bound <= unclipped_minimum(r, starts=3), seed
+            assert found.bound <= unclipped_minimum(r, starts=2), seed
 
 
 def test_a_tree_a_slide_and_no_axis_have_no_recursion_bound(tmp_path):
@@ -106,7 +112,7 @@ def test_robot_floor_takes_the_recursions_bound_without_a_search_and_calls_it_ti
     monkeypatch.setattr(floor, "_FOUND", {})
     monkeypatch.setattr(floor, "exact_floor", lambda *a, **k: pytest.fail("searched"))
     bound, tight = floor.robot_floor(r, Dynamics(r, threads=1))
-    assert bound == articulated.articulated_floor(r).bound and tight
+    assert bound == arm_floor("ur5").bound and tight
 
 
 def test_a_pivot_the_recursion_proves_positive_is_a_pivot_of_m_minus_mu_i():

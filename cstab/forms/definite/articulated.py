@@ -28,7 +28,8 @@ L_z = A_zz - A_zp (K + |K| + tau P)^-1 A_pz make A - L's Schur complement zero, 
 tau > 0 and invariant P = diag(I, l^2 I) (CANDIDATES: TAUS x LENGTHS, and A's own bound shifted,
 min(0, lambda_min) of A in N's metric times N). Which L serves the ancestors best is chosen by a
 coordinate ascent over one candidate per joint (SWEEPS passes), each policy's largest mu found by
-bisection (BISECTIONS steps below the least eigenvalue seen at SEEN seeded states); every mu tested
+bisection (SEARCH_BISECTIONS steps below the least eigenvalue seen at SEEN seeded states, BISECTIONS
+for the policy chosen); every mu tested
 is proven or not by the same outward-rounded recursion, so the bound is sound whatever the search
 picks, only looser.
 
@@ -57,12 +58,13 @@ import numpy as np
 
 SLACK = 2.0**-40  # relative allowance for a step's rounding (see the module's docstring)
 METRIC_LENGTH = 0.3  # N = diag(I, l^2 I), l this share of the chain's reach: the metric of the rounding allowances
-TAUS = tuple(10.0**k for k in range(-8, 2))  # tau, a share of the plane block's largest entry
+TAUS = (1e-8, 1e-4, 1e-3, 1e-2, 0.1, 1.0)  # tau, a share of the plane block's largest entry (others never chosen)
 LENGTHS = (0.03, 0.1, 0.3, 1.0, 3.0)  # P = diag(I, l^2 I) on the plane, l these shares of the chain's reach
 REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned", "JointModelRUBX",
             "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned")  # one turn about an axis
 SWEEPS = 3  # coordinate-ascent passes over the joints
-BISECTIONS = 14  # a policy's largest mu to 2^-14 of the least eigenvalue seen
+BISECTIONS = 14  # the chosen policy's largest mu to 2^-14 of what the search left below the least eigenvalue seen
+SEARCH_BISECTIONS = 7  # each candidate policy's, while searching: only whether and roughly how much it beats the best
 SEEN = 2048  # seeded states the least eigenvalue is looked at (the bisection's upper end; and a check)
 ORTHOGONAL = 2.0**-48  # an axis frame further from orthonormal than this is refused (its turns' defect)
 _QUARTER = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -92,7 +94,7 @@ def articulated_floor(robot) -> Articulated | None:
     if not seen > 0:
         return Articulated(None, seen, None, (), time.perf_counter() - start)
     policy = [0] * (chain.n - 1)  # every joint's candidate: the shifted bound first
-    best = _largest(chain, policy, seen)
+    best = _largest(chain, policy, 0.0, seen, SEARCH_BISECTIONS)
     for _ in range(SWEEPS):
         improved = False
         for k in range(chain.n - 1):
@@ -100,13 +102,15 @@ def articulated_floor(robot) -> Articulated | None:
                 if c == policy[k]:
                     continue
                 trial = policy[:k] + [c] + policy[k + 1 :]
-                if not chain.proves(best * (1 + 2.0**-BISECTIONS) if best > 0 else 0.0, trial):
+                above = best + (seen - best) * 2.0**-SEARCH_BISECTIONS if best > 0 else 0.0
+                if not chain.proves(above, trial):
                     continue  # cannot beat the best: no bisection
-                found = _largest(chain, trial, seen)
+                found = _largest(chain, trial, above, seen, SEARCH_BISECTIONS)
                 if found > best:
                     best, policy, improved = found, trial, True
         if not improved:
             break
+    best = _largest(chain, policy, best, seen, BISECTIONS)  # the chosen policy's mu, finer
     bound = best if best > 0 else None
     return Articulated(bound, seen, None if bound is None else bound / seen, tuple(policy),
                        time.perf_counter() - start)
@@ -116,12 +120,12 @@ def _candidates() -> int:
     return 1 + len(TAUS) * len(LENGTHS)
 
 
-def _largest(chain: _Chain, policy: list[int], seen: float) -> float:
-    """The largest mu in [0, seen) that `policy` proves, to 2^-BISECTIONS of `seen`; 0 if none."""
-    low, high = 0.0, seen
-    if not chain.proves(0.0, policy):
+def _largest(chain: _Chain, policy: list[int], low: float, high: float, steps: int) -> float:
+    """The largest mu in [low, high) that `policy` proves, to 2^-steps of the interval (`low` proven or 0);
+    0 if none."""
+    if not chain.proves(low, policy):
         return 0.0
-    for _ in range(BISECTIONS):
+    for _ in range(steps):
         mid = (low + high) / 2
         if chain.proves(mid, policy):
             low = mid
