@@ -13,6 +13,7 @@ bound it leaves not positive repaired or refused.
 from __future__ import annotations
 
 from ...model.memo import model_key
+from ...reduce.stages import stage
 from .articulated import articulated_floor
 from .pivots import pivot_search
 from .search import chain_floor, exact_floor
@@ -49,17 +50,22 @@ def robot_floor(robot, dyn) -> tuple[float | None, bool]:
     # about other axes have other mass matrices
     key = (model_key(robot.model), repr(robot.joints))
     if key not in _FOUND:
-        from ...reduce.economies import structural_independence
-
-        depends = robot.dof - len(structural_independence(robot))
-        searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
-        pivoted = pivot_search(robot, dyn, PIVOT_SECONDS) if depends > SEARCHED_JOINTS and PIVOT_SECONDS > 0 else None
-        chained = chain_floor(robot)
-        recursed = articulated_floor(robot)
-        found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted.bound,
-                             None if recursed is None else recursed.bound, chained) if b is not None and b > 0]
-        _FOUND[key] = (max(found) if found else None,
-                       bool(searched is not None and searched.converged and searched.bound > 0)
-                       or any(x is not None and x.bound is not None and x.share >= TIGHT_SHARE
-                              for x in (pivoted, recursed)))
+        with stage(f"{robot.name}: the mass matrix's smallest eigenvalue bound"):
+            _FOUND[key] = _found(robot, dyn)
     return _FOUND[key]
+
+
+def _found(robot, dyn) -> tuple[float | None, bool]:
+    """robot_floor's (bound, tight), computed."""
+    from ...reduce.economies import structural_independence
+
+    depends = robot.dof - len(structural_independence(robot))
+    searched = exact_floor(robot, dyn) if depends <= SEARCHED_JOINTS else None
+    pivoted = pivot_search(robot, dyn, PIVOT_SECONDS) if depends > SEARCHED_JOINTS and PIVOT_SECONDS > 0 else None
+    chained = chain_floor(robot)
+    recursed = articulated_floor(robot)
+    found = [b for b in (None if searched is None else searched.bound, None if pivoted is None else pivoted.bound,
+                         None if recursed is None else recursed.bound, chained) if b is not None and b > 0]
+    return (max(found) if found else None,
+            bool(searched is not None and searched.converged and searched.bound > 0)
+            or any(x is not None and x.bound is not None and x.share >= TIGHT_SHARE for x in (pivoted, recursed)))
