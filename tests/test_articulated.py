@@ -56,7 +56,7 @@ def test_the_arms_bound_is_within_the_least_seeded_eigenvalue_and_never_above_a_
     assert 0 < found.bound <= crba_smallest(r, seeded_and_corners(r, 2000, 5)).min()
     assert found.bound <= unclipped_minimum(r)
     assert found.bound <= found.seen and found.share == pytest.approx(found.bound / found.seen)
-    assert found.share >= 0.6  # measured 0.70 (Panda) to 0.999 (UR5); the chain bound's was below 1e-5
+    assert found.share >= 0.6  # measured 0.78 (Panda) to 0.999 (UR5); the chain bound's was below 1e-5
     assert found.bound > 1e4 * definite.chain_floor(r)
 
 

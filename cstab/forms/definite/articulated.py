@@ -34,7 +34,7 @@ is proven or not by the same outward-rounded recursion, so the bound is sound wh
 picks, only looser.
 
 Measured (the least eigenvalue of crba at seeded states, the share of it proven, time on 2 shared
-cores): UR5 0.999, Panda 0.70, Kinova 0.92, z1 0.98, xArm7 0.94, each in about a second; none of them had
+cores): UR5 0.999, Panda 0.78, Kinova 0.92, z1 0.98, xArm7 0.95, each in under a second; none of them had
 a bound above 5e-8 of it before (search.chain_floor). The lengths scale with the chain's reach, so a
 robot scaled in size gets the same shares. An adversary's search (11 named arms, 55 random revolute chains,
 30 hand-made ones: thin rods, far-off-axis masses, tiny wrists, skew axes; 1.5 million crba evaluations,
