@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..forms import parts as registry
+from ..forms.reals import REALS as REAL_TYPES
 from ..units import per_joint
 from .header import literal, loaded_bound_text, payload_struct, signature
 
@@ -73,8 +74,6 @@ def loaded_section(form, name: str, real: str, parts: list[str], bounds, derived
         declarations.append(f"/* As cstab_{name}_{part}, carrying the load *load on {basis.spec.frame}. */\n"
                             f"{signature(p, loaded, ';')}\n")
         definitions.append(f"{signature(p, loaded, '')}\n{{\n" + "\n".join(body) + "\n}\n")
-    from ..forms.reals import REALS as REAL_TYPES
-
     for part in derived:  # from the loaded parts above (forms/inverse.py)
         loaded = registry.loaded_name(part)
         declarations.append(f"/* As cstab_{name}_{part}, from the loaded parts: carrying the load *load. */\n"

@@ -65,9 +65,8 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
             truth = dyn.coefficients.part(part, values, ids, qd)
         truths[part] = truth
         err = p.measure(form.part(part, q, qd, mode, native=False, **extra) - truth).max(axis=0)
-        slack = SLACK * np.abs(truth).max() + SLACK
-        if np.any(err > bounds[part] + slack):
-            worst = int(np.argmax(err - bounds[part]))
+        worst = _refuted_row(err, bounds[part], truth)
+        if worst is not None:
             raise RefutedBound(f"the {what}'s {part} misses row {p.row_names(robot.joints)[worst]} by "
                                f"{err[worst]:.3g}, over its bound {bounds[part][worst]:.3g}")
     smallest = np.linalg.eigvalsh(form.mass_matrix(q, mode, native=False)).min(axis=1) if definite else np.ones(1)
@@ -78,6 +77,14 @@ def check_parts(form, dyn, robot, samples: int, seed: int, mode: str | None = No
     if np.any(smallest <= 0):
         raise IndefiniteAtSample(f"the {what}'s mass matrix is not positive definite at a seeded state "
                                    f"(smallest eigenvalue {smallest.min():.3g})", float(smallest.min()))
+
+
+def _refuted_row(err: np.ndarray, bound: np.ndarray, truth: np.ndarray) -> int | None:
+    """The row (the worst) whose measured error `err` is over its derived `bound` by more than SLACK of
+    the truth's largest |value| (and SLACK): a part's bound refuted; None where every row holds."""
+    if np.any(err > bound + SLACK * np.abs(truth).max() + SLACK):
+        return int(np.argmax(err - bound))
+    return None
 
 
 def sample_torques(robot, samples: int, seed: int) -> np.ndarray:
@@ -118,9 +125,8 @@ def check_loaded(form, robot, payloads: int, samples: int, seed: int, mode: str 
                 truth = truth_dyn.coefficients.part(part, values, ids, qd)
                 err = np.abs(form.part(part, q, qd, mode, payload=load, native=False) - truth)
                 err = registry.part(part).measure(err).max(axis=0)
-            slack = SLACK * np.abs(truth).max() + SLACK
-            if np.any(err > bounds[part] + slack):
-                j = int(np.argmax(err - bounds[part]))
+            j = _refuted_row(err, bounds[part], truth)
+            if j is not None:
                 raise RefutedBound(f"the {what}'s loaded {part} misses row {robot.joints[j].name} by "
                                    f"{err[j]:.3g} with a {load.mass:.3g} kg payload, over its bound "
                                    f"{bounds[part][j]:.3g}")
@@ -142,7 +148,7 @@ def _check_derived_loaded(form, truth, load, q, qd, seed: int, bounds: dict, mod
         extra = {"tau": tau} if "tau" in p.inputs else {}
         want = p.reference(truth, q, qd, tau if extra else None)
         err = p.measure(form.part(part, q, qd, mode, payload=load, native=False, **extra) - want).max(axis=0)
-        if np.any(err > bounds[part] + SLACK * np.abs(want).max() + SLACK):
-            j = int(np.argmax(err - bounds[part]))
+        j = _refuted_row(err, bounds[part], want)
+        if j is not None:
             raise RefutedBound(f"the {what}'s loaded {part} misses row {p.row_names(truth.joints)[j]} by {err[j]:.3g} "
                                f"with a {load.mass:.3g} kg payload, over its bound {bounds[part][j]:.3g}")

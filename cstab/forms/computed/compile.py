@@ -307,12 +307,12 @@ def prune_parameters(parameters: np.ndarray, weights: np.ndarray, budget: np.nda
     return out, spent
 
 
-def _parts_parameters(robot: Robot, dyn, chosen: Frames, kept: np.ndarray, mass_weights: np.ndarray,
-                      budget: np.ndarray) -> np.ndarray:
+def _parts_parameters(robot: Robot, dyn, chosen: Frames, kept: np.ndarray, weights: np.ndarray,
+                      mass_weights: np.ndarray, budget: np.ndarray) -> np.ndarray:
     """The parameters the parts (M, g, c and what derives from them: M^-1, the forward dynamics) are
     computed from: the torque's `kept`, unless a tight bound of the exact M's least eigenvalue
     (floor.robot_floor) is there and `kept` takes more than MASS_SHARE of it from a row of M; then
-    pruned again within the torque's `budget` and that share, so that the parts' M is proven positive
+    pruned again (the torque's `weights`) within the torque's `budget` and that share, so that the parts' M is proven positive
     definite whatever the torque's own pruning took (the torque keeps its fewest operations)."""
     floor, tight = robot_floor(robot, dyn)
     if not tight or floor is None:
@@ -320,8 +320,7 @@ def _parts_parameters(robot: Robot, dyn, chosen: Frames, kept: np.ndarray, mass_
     bound = MASS_SHARE * floor
     if np.einsum("jk,jki->i", np.abs(chosen.parameters - kept), mass_weights).max(initial=0.0) <= bound:
         return kept
-    found, _ = prune_parameters(chosen.parameters, parameter_weights(robot, chosen.links), budget, chosen.links,
-                                (mass_weights, bound))
+    found, _ = prune_parameters(chosen.parameters, weights, budget, chosen.links, (mass_weights, bound))
     return found
 
 
@@ -381,7 +380,7 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
     step = reduce_robot(robot, max_error, drop_share=None)  # target 0: exact, nothing pruned
     dyn, target, reference = step.dyn, step.target, step.reference
     held = {d.joint: float(reference[d.joint]) for d in step.dropped}
-    found, reserves = [], {}
+    found, reserves = [], {}  # convention -> (its rounding reserve, its parameter weights)
     for convention in CONVENTIONS:
         chosen = frames(robot, convention)
         gravity = robot.gravity
@@ -391,7 +390,7 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
             loaded = {"torque": program_for(robot, chosen, regrouped, held, robot.payload)}
             reserve = np.maximum(reserve, loaded_rounding(robot, loaded, chosen, regrouped, held)["torque"]["float"])
         weights = parameter_weights(robot, chosen.links)
-        reserves[convention] = reserve
+        reserves[convention] = reserve, weights
         tried = set()
         for share in PARAMETER_SHARES if np.any(target > reserve) and parameters and values else (1.0,):
             kept, cost = prune_parameters(chosen.parameters, weights,
@@ -413,8 +412,9 @@ def _compile(robot: Robot, max_error: Target, samples: int, seed: int, values: b
     loaded = {} if loaded_torque is None else {"torque": loaded_torque,
                                                **part_programs(robot, chosen, regrouped, held, robot.payload)}
     sensitivity = part_weights(robot, chosen.links)
-    parts_kept = _parts_parameters(robot, dyn, chosen, kept, sensitivity["mass_matrix"],
-                                   np.maximum(target - reserves[chosen.convention], 0.0) * parameters)
+    reserve, weights = reserves[chosen.convention]
+    parts_kept = _parts_parameters(robot, dyn, chosen, kept, weights, sensitivity["mass_matrix"],
+                                   np.maximum(target - reserve, 0.0) * parameters)
     parts_regrouped = regrouped
     if parts_kept is not kept:
         parts_regrouped = regroup(chosen.links, parts_kept, robot.gravity)

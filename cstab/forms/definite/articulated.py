@@ -160,6 +160,7 @@ class _Chain:
         self.n = len(inertias)
         self.reach = reach  # [m] the placements' lengths and the last link's centre of mass: the lengths' scale
         self.metric = np.array([1.0, 1.0, 1.0] + [(METRIC_LENGTH * reach) ** 2] * 3)
+        self.n_matrix = np.diag(self.metric)  # N
         self.half = 1.0 / np.sqrt(self.metric)  # N^-1/2's diagonal
         self._passed: dict[tuple, np.ndarray | None] = {}  # (mu, policy[k-1:]) -> what level k passed on
         self._below: dict[int, tuple] = {}  # id(a bound) -> (it, every candidate below it, outward-rounded)
@@ -216,8 +217,7 @@ class _Chain:
                     return False
                 x = self.placements[k + 1]
                 whole = own + x.T @ low @ x
-                whole = whole - SLACK * _norm(self.half, np.abs(own) + np.abs(x).T @ np.abs(low) @ np.abs(x)) * np.diag(
-                    self.metric)
+                whole = whole - SLACK * _norm(self.half, np.abs(own) + np.abs(x).T @ np.abs(low) @ np.abs(x)) * self.n_matrix
             size = np.abs(s) @ np.abs(whole) @ np.abs(s) + mu
             pivot = s @ whole @ s - mu
             low_pivot = pivot - SLACK * size
@@ -234,7 +234,7 @@ class _Chain:
             e, m = SLACK * (np.abs(whole) @ np.abs(s)), np.abs(u)
             error = ((np.outer(m, e) + np.outer(e, m) + np.outer(e, e)) / low_pivot
                      + np.outer(m, m) * (SLACK * size / (low_pivot * pivot) + SLACK / pivot) + SLACK * np.abs(whole))
-            bound = schur - _norm(self.half, error) * (1 + SLACK) * np.diag(self.metric)
+            bound = schur - _norm(self.half, error) * (1 + SLACK) * self.n_matrix
             if not np.all(np.isfinite(bound)):
                 self._keep(mu, policy, k, None)
                 return False
@@ -272,7 +272,7 @@ class _Chain:
         size = _norm(self.half, np.abs(a)) + np.linalg.norm(self.half[None, :, None] * spread * self.half[None, None, :],
                                                             axis=(1, 2))
         shift = np.maximum(0.0, -least) * (1 + SLACK) + SLACK * size
-        lowered = low - (shift * (1 + SLACK))[:, None, None] * np.diag(self.metric)[None]
+        lowered = low - (shift * (1 + SLACK))[:, None, None] * self.n_matrix[None]
         return [x if good else None for x, good in zip(lowered, ok)]
 
 

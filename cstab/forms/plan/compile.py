@@ -16,11 +16,13 @@ from ...reduce.economies import (
     cheapest_first,
     coefficient_weights,
     diagonal_inertia,
+    state_bounds,
     structural_independence,
 )
 from ...reduce.stages import stage
 from ...reduce.step import reduce_robot
 from ...reduce.target import Target
+from .. import parts as registry
 from ..base import Provenance
 from ..definite.floor import robot_floor
 from ..verify import check_against_rnea, check_parts
@@ -102,13 +104,10 @@ def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, 
 
     floor, tight = robot_floor(robot, dyn) if definite else (None, False)  # [kg·m² or kg] the exact M's (forms/definite/)
 
-    ids = CoefficientSet(robot.dof).ids
-    inertia = ids[cols, 0] == I
-    mass_rows = np.zeros((len(cols), robot.dof))  # (T, n) each term's share of the mass matrix's row bounds
-    magnitude = np.abs(coef[rows, cols])
-    np.add.at(mass_rows, (np.flatnonzero(inertia), ids[cols[inertia], 1]), magnitude[inertia])
-    off = inertia & (ids[cols, 1] != ids[cols, 2])
-    np.add.at(mass_rows, (np.flatnonzero(off), ids[cols[off], 2]), magnitude[off])
+    # (K, n) how much an error of 1 in each coefficient moves each row of M's bound (sum_j |dM_ij|: rows i and j of
+    # I_ij), and so (T, n) each term's share of them
+    mass_weights = registry.part("mass_matrix").weights(CoefficientSet(robot.dof), *state_bounds(robot))
+    mass_rows = np.abs(coef[rows, cols])[:, None] * mass_weights[cols]
 
     def pruned(protect: np.ndarray, last: bool = False, mass: bool = False) -> Plan:
         """The exact expansion pruned within the budget, `protect`ed terms kept, stored and checked
@@ -117,12 +116,7 @@ def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, 
         bound too (pruning, the fit's noise and storage: its derived bound stays positive)."""
         mass_left = None
         if mass:
-            noise = np.zeros(robot.dof)  # the fit's noise in M's rows
-            for c in np.flatnonzero(ids[:, 0] == I):
-                noise[ids[c, 1]] += zeroed[c]
-                if ids[c, 1] != ids[c, 2]:
-                    noise[ids[c, 2]] += zeroed[c]
-            mass_left = MASS_SHARE * floor - noise
+            mass_left = MASS_SHARE * floor - zeroed @ mass_weights  # less the fit's noise in M's rows
             keep = _prune(np.hstack([bound, mass_rows]), np.concatenate([PRUNE_SHARE * left, PRUNE_SHARE * np.maximum(mass_left, 0.0)]),
                           protect=protect)
             mass_left = mass_left - mass_rows[~keep].sum(axis=0)
@@ -132,7 +126,7 @@ def _compile(robot: Robot, max_error: Target, budget: int | None, samples: int, 
         np.add.at(cost, cols[~keep], bound[~keep])
         kept_rows, kept_cols = rows[keep], cols[keep]
         values, kinds, scales, rounding = _choose_storage(coef, kept_rows, kept_cols, weights, left - cost.sum(axis=0),
-                                                          storage, None if mass_left is None else (ids, mass_left))
+                                                          storage, None if mass_left is None else (mass_weights, mass_left))
         cost += rounding
         order = np.lexsort((kept_rows, kept_cols))
         kept_rows, kept_cols, values = kept_rows[order], kept_cols[order], values[order]
@@ -263,8 +257,8 @@ def _prune(bound: np.ndarray, budget: np.ndarray, protect: np.ndarray) -> np.nda
 
 def _choose_storage(coef, rows, cols, weights, budget, storage, mass=None):
     """Per coefficient the smallest storage type whose rounding fits what is left of the budget (and,
-    with `mass` = (the coefficient ids, (n,) what is left of the mass matrix's row bounds), of those
-    too for an inertia coefficient: its rounding moves rows i and j of M)."""
+    with `mass` = ((K, n) M's row weights of each coefficient, (n,) what is left of the mass matrix's
+    row bounds), of those too: an inertia coefficient's rounding moves rows i and j of M)."""
     values = np.empty(len(rows))
     kinds = [""] * coef.shape[1]
     scales = np.ones(coef.shape[1])
@@ -275,18 +269,19 @@ def _choose_storage(coef, rows, cols, weights, budget, storage, mass=None):
     for c in order:
         sel = cols == c
         exact = coef[rows[sel], c]
-        inertia_rows = () if mass is None or mass[0][c, 0] != I else tuple({int(mass[0][c, 1]), int(mass[0][c, 2])})
+        moved = None if mass is None else mass[0][c]  # the rows of M this coefficient's rounding moves
         for kind in storage:
             stored, scale = quantize(exact, kind)
             size = np.abs(stored - exact).sum()
             err = size * weights[c]
-            if (np.all(err <= left) and all(size <= mass[1][r] for r in inertia_rows)) or kind == storage[-1]:
+            if (np.all(err <= left) and (moved is None or np.all((size * moved <= mass[1]) | (moved == 0)))
+                    or kind == storage[-1]):
                 break
         values[sel], kinds[c], scales[c] = stored, kind, scale
         rounding[c] = err
         left = np.maximum(left - err, 0.0)
-        for r in inertia_rows:
-            mass[1][r] = mass[1][r] - size
+        if moved is not None:
+            mass[1][:] = mass[1] - size * moved
     return values, kinds, scales, rounding
 
 
