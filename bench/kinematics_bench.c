@@ -75,21 +75,25 @@ static double peer_first(int part, int i)
     return out[0];
 }
 
-/* Calls call(part, i) for every state, `repeats` times; prints ns per call (of this thread's CPU
-   time: on a shared machine, the time it is not running is not counted) and the sum of what the
-   calls returned (their first outputs: nothing is optimised away). */
+/* Calls call(part, i) for every state, `repeats` times; prints ns per call of the fastest pass over
+   the states (of this thread's CPU time: on a shared machine, the time it is not running is not
+   counted, and a pass another program slowed is not the fastest) and the sum of what the calls
+   returned (their first outputs: nothing is optimised away). */
 static void time_calls(double (*call)(int, int), int part, int count, int repeats)
 {
     struct timespec t0, t1;
-    double sink = 0, ns;
+    double sink = 0, ns, best = -1;
     int r, i;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
-    for (r = 0; r < repeats; ++r)
+    for (r = 0; r < repeats; ++r) {
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
         for (i = 0; i < count; ++i)
             sink += call(part, i);
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
-    ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
-    printf("%.3f %.17g\n", ns / ((double)repeats * count), sink);
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+        ns = (double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec);
+        if (best < 0 || ns < best)
+            best = ns;
+    }
+    printf("%.3f %.17g\n", best / (double)count, sink);
 }
 
 int main(int argc, char **argv)

@@ -600,15 +600,16 @@ KINEMATICS_RATIO = 1.5  # section 9's target: the header at least this much fast
 KINEMATICS_AGREE = 1e-9  # the peer against Pinocchio's Python, and the header against the peer, in double,
 # relative to the part's largest |value| (at least 1): the header's frames snap placements to 1e-9 (J̇ q̇ of
 # xarm7 near its velocity limits is ~10 m/s², 2e-9 off Pinocchio's, within its certified bound)
-KINEMATICS_ROUNDS = 15  # short timings, many: on a shared machine the fastest is the least disturbed
+KINEMATICS_ROUNDS = 41  # timings (processes), each its fastest pass: on a shared machine the fastest is the least disturbed
 KINEMATICS_INTRO = """
 == 9. frame kinematics of the default header (--max-error 1%, double; its default tip frame) vs
    CppADCodeGen's generated source of the same quantities, compiled into bench/kinematics_bench.c with
    the same flags: pose + J = cstab_arm_pose_jacobian (both in one call; LOCAL_WORLD_ALIGNED) against one
    traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;
    J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;
-   1000 states in the joint ranges and velocity limits; fastest of 15 interleaved rounds [ns of CPU time
-   per call]; ratio = peer time / header time; instr: instructions per call at -O2 (callgrind, inclusive:
+   1000 states in the joint ranges and velocity limits; the fastest pass over them of 41 rounds of 30
+   passes, each round timing the header and the peer at -O2 and -O3 [ns of CPU time per call];
+   ratio = peer time / header time; instr: instructions per call at -O2 (callgrind, inclusive:
    the header's sincos, the peer's libm sin and cos), and their ratio"""
 
 
@@ -705,7 +706,7 @@ def bench_kinematics() -> None:
                                 f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
                                 str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
                                 "-lm", "-o", str(exes[level])], check=True)
-            args = [str(d / "states.txt"), str(d / "peer.txt"), "30"]  # 30,000 calls a timing
+            args = [str(d / "states.txt"), str(d / "peer.txt"), "30"]  # 30 passes of 1000 calls a timing: the fastest pass
             checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
             counts = kinematics_operations(d / header)
             truth = kinematics_reference(robot, frame, q[:checked], qd[:checked])
@@ -719,13 +720,12 @@ def bench_kinematics() -> None:
                 to_pinocchio = float(np.abs(peer[:checked] - truth[:, offset:offset + size]).max()) / scale
                 offset += size
                 to_peer = float(np.abs(mine - peer).max()) / scale
-                row = {}
-                for level, exe in exes.items():
-                    times = {"header": [], "peer": []}
-                    for _ in range(KINEMATICS_ROUNDS):
+                times = {(level, who): [] for level in exes for who in ("header", "peer")}
+                for _ in range(KINEMATICS_ROUNDS):  # each round times all four, so a busy spell meets them all
+                    for level, exe in exes.items():
                         for who in ("header", "peer"):
-                            times[who].append(timed([str(exe), who, part, *args]))
-                    row[level] = (min(times["header"]), min(times["peer"]))  # noise only adds time
+                            times[level, who].append(timed([str(exe), who, part, *args]))
+                row = {level: (min(times[level, "header"]), min(times[level, "peer"])) for level in exes}  # noise only adds time
                 shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
                 cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts[part]:>8}"]
                 for level in ("-O2", "-O3"):

@@ -211,6 +211,27 @@ def test_golden_exact_computed_header_runs_like_rnea(tmp_path):
     assert np.abs(tau - exact("rod3", q, qd, qdd)).max() <= 1e-10
 
 
+def _template_operations(real: str) -> tuple[int, int]:
+    """(multiplications, additions) written in templates/sincos_<real>.c.in's function, the
+    -ffast-math fallback and the quadrant table left out: binary * and + - between spaces."""
+    import re
+
+    from cstab.resources import render
+
+    text = render(f"sincos_{real}.c.in", p="p").split("{\n", 1)[1]
+    text = re.sub(r"#if defined\(__FAST_MATH__\).*?#else", "", text, flags=re.DOTALL)
+    code = " ".join(line.split("/*")[0].strip() for line in text.splitlines() if not line.lstrip().startswith("#"))
+    return code.count(" * "), code.count(" + ") + code.count(" - ")
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_sincos_operations_are_the_templates(real):
+    from cstab.cgen.header import SINCOS_OPERATIONS
+
+    counted = SINCOS_OPERATIONS[real]
+    assert (counted["multiplications"], counted["additions"]) == _template_operations(real)
+
+
 @pytest.mark.parametrize("part", ["torque", "gravity", "mass_matrix", "coriolis", "coriolis_matrix"])
 def test_operation_count_is_what_the_header_emits(part):
     """One C line per program instruction and one sincos call per angle the count charges for,
@@ -221,7 +242,7 @@ def test_operation_count_is_what_the_header_emits(part):
     assert body.count("const cstab_ur5_real t") == program.size
     ops = operation_count(form, part, interp="exact", real="double")
     calls = body.count("cstab_ur5_sincos(q[")
-    assert ops["multiplications"] == program.counts()["multiplications"] + 23 * calls
+    assert ops["multiplications"] == program.counts()["multiplications"] + _template_operations("double")[0] * calls
     if part == "torque":
         assert sum(ops.values()) < 150 * 6 - 48 + 131 * 6 - 48  # fewer than Luh-Walker-Paul's RNEA count
 

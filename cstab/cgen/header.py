@@ -25,8 +25,10 @@ REALS = {name: (r.dtype, r.digits, r.suffix) for name, r in REAL_TYPES.items() i
 # Operations of one call of the header's own sincos (templates/sincos_<real>.c.in): argument
 # reduction, the two minimax polynomials, and the branchless quadrant. It is static inline: UR5's
 # torque on a Cortex-M4F takes 771 instructions with it called (its results stored and loaded
-# again), 667 inlined.
-SINCOS_OPERATIONS = {"double": {"multiplications": 23, "additions": 18},
+# again), 667 inlined. Double's rounding of x 2/pi is two additions, its polynomials Estrin's (z^4
+# once more): one multiplication and one addition more than Horner's through an integer, and about
+# a quarter shorter in latency, which is what a chain's kinematics waits on.
+SINCOS_OPERATIONS = {"double": {"multiplications": 24, "additions": 19},
                      "float": {"multiplications": 18, "additions": 13},
                      # integer (templates/sincos_fixed32.c.in): phase, theta, theta^2; sin; cos; quadrant
                      "fixed32": {"multiplications": 13, "additions": 14}}

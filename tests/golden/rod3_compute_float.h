@@ -15,11 +15,11 @@
  * dropped:      theta1: base joint axis parallel to gravity (held at 0, exact)
  * error bound:  certified for float over the ranges and state bounds, per joint [N·m or N]
  *               (pruning + rounding, derived, not sampled):
- *   theta1 0.00152, theta2 0.000447, theta3 0.000143
+ *   theta1 0.00152, theta2 0.000447, theta3 0.000144
  * storage:      no table; 32 bytes of float constants in the code; libm calls: none
  * parts:        certified per row over the ranges and state bounds, this header's rounding included:
  *   gravity [N·m or N]:
- *     theta1 5.92e-11, theta2 3.67e-05, theta3 2.02e-05
+ *     theta1 5.92e-11, theta2 3.67e-05, theta3 2.03e-05
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
  *     theta1 1.47e-05, theta2 1.89e-06, theta3 6.48e-07
  *   coriolis [N·m or N]:
@@ -56,12 +56,12 @@
  * in the same order, are read from a table: far less code, slower.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_9170181B35BD)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_D496ABA6FB0A)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_9170181B35BD 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_D496ABA6FB0A 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

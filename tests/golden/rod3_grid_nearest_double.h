@@ -34,7 +34,7 @@
  * frames:       1: pose, jacobian, jacobian_dot_qd of frame f (cstab_<name>_<part>(f, ...)), exact programs;
  *               certified per row for double over the ranges and velocity bounds (the rounding and the
  *               model's snapped placements, derived, not sampled; rounded up):
- *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 155, jacobian 99, jacobian_dot_qd 132, pose_jacobian 161 operations
+ *   [0] link3 (CSTAB_ROD3_FRAME_LINK3): pose 161, jacobian 103, jacobian_dot_qd 136, pose_jacobian 167 operations
  *     pose: rotation rows [1] 2.31e-14, 2.31e-14, 2.03e-14; origin [m] x 2.21e-14, y 2.21e-14, z 2.01e-14
  *     jacobian [m/s, rad/s per unit rate]: vx 7.27e-14, vy 7.27e-14, vz 7.78e-14, wx 2.51e-14, wy 2.51e-14, wz 2.14e-14
  *     jacobian_dot_qd [m/s², rad/s²]: vx 2.65e-12, vy 2.65e-12, vz 2.43e-12, wx 6.56e-13, wy 6.56e-13, wz 5.74e-13
@@ -55,12 +55,12 @@
  * must be finite (|q| < 1e6 rad or m).
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_10D24AD40B66)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_F79EAF63F6DE)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_10D24AD40B66 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_F79EAF63F6DE 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -240,20 +240,30 @@ static inline const cstab_rod3_real *cstab_rod3_wrapped(const cstab_rod3_real q[
 }
 
 /* sin and cos of x [rad] without libm: x = k pi/2 + r with |r| <= pi/4 (pi/2 in two parts),
-   then minimax polynomials (Cephes sin, cos); accurate to double rounding for |x| < 1e5. */
+   then minimax polynomials (Cephes sin, cos) in Estrin's scheme; accurate to double rounding for
+   |x| < 1e5. k is x 2/pi rounded by adding and taking away 1.5 2^52 (IEEE double, round to
+   nearest): no conversion to an integer and back on the way to r; under -ffast-math, which may
+   fold that sum away, through an integer instead. */
 static const double cstab_rod3_quadrant[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
 static inline void cstab_rod3_sincos(double x, double *s, double *c)
 {
-    const int32_t k = (int32_t)(x * 0.63661977236758134 + (x >= 0 ? 0.5 : -0.5));
-    const double kd = (double)k;
+    const double t = x * 0.63661977236758134;
+#if defined(__FAST_MATH__)
+    const double kd = (double)(int32_t)(t + (t >= 0 ? 0.5 : -0.5));
+#else
+    const double big = t + 6755399441055744.0;
+    const double kd = big - 6755399441055744.0;
+#endif
+    const int32_t k = (int32_t)kd;
     const double r = (x - kd * 1.57079632673412561417) - kd * 6.07710050650619224932e-11;
     const double z = r * r;
-    const double sr = r + r * z * (-1.66666666666666307295e-1 + z * (8.33333333332211858878e-3
-        + z * (-1.98412698295895385996e-4 + z * (2.75573136213857245213e-6
-        + z * (-2.50507477628578072866e-8 + z * 1.58962301576546568060e-10)))));
-    const double cr = 1.0 - 0.5 * z + z * z * (4.16666666666665929218e-2 + z * (-1.38888888888730564116e-3
-        + z * (2.48015872888517045348e-5 + z * (-2.75573141792967388112e-7
-        + z * (2.08757008419747316778e-9 + z * -1.13585365213876817300e-11)))));
+    const double z2 = z * z, z4 = z2 * z2;
+    const double sr = r + r * z * ((-1.66666666666666307295e-1 + z * 8.33333333332211858878e-3)
+        + z2 * (-1.98412698295895385996e-4 + z * 2.75573136213857245213e-6)
+        + z4 * (-2.50507477628578072866e-8 + z * 1.58962301576546568060e-10));
+    const double cr = 1.0 - 0.5 * z + z2 * ((4.16666666666665929218e-2 + z * -1.38888888888730564116e-3)
+        + z2 * (2.48015872888517045348e-5 + z * -2.75573141792967388112e-7)
+        + z4 * (2.08757008419747316778e-9 + z * -1.13585365213876817300e-11));
     /* the quadrant without a branch: (s, c) = (a sr + b cr, a cr - b sr), a, b in {0, 1, -1}, exact */
     const double a = cstab_rod3_quadrant[k & 3][0], b = cstab_rod3_quadrant[k & 3][1];
     *s = a * sr + b * cr;

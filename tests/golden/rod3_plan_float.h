@@ -21,7 +21,7 @@
  *   gravity [N·m or N]:
  *     theta1 7.87e-16, theta2 0.000178, theta3 8.77e-06
  *   mass_matrix [kg·m² or kg, per row: sum_j |dM_ij|]:
- *     theta1 2.51e-05, theta2 3.64e-05, theta3 8.4e-06
+ *     theta1 2.51e-05, theta2 3.64e-05, theta3 8.41e-06
  *   coriolis [N·m or N]:
  *     theta1 0.248, theta2 0.00029, theta3 9.95e-05
  *   coriolis_matrix [N·m·s or N·s, per row: sum_j |dC_ij|]:
@@ -56,12 +56,12 @@
  * |q| <= 65536 rad, cstab_rod3_state_in_range()); dropped joints are not read.
  * Freestanding C99: no heap, no stdio, no libm; <stddef.h> and <stdint.h> only.
  */
-#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_74EF2F7C8095)
+#if defined(CSTAB_ROD3_H) && !defined(CSTAB_ROD3_HEADER_9FB90F70E97E)
 #error "two different cstab headers with the prefix cstab_rod3 in one translation unit: build one with another --name"
 #endif
 #ifndef CSTAB_ROD3_H
 #define CSTAB_ROD3_H
-#define CSTAB_ROD3_HEADER_74EF2F7C8095 1 /* this header's own mark: the same header may be included again */
+#define CSTAB_ROD3_HEADER_9FB90F70E97E 1 /* this header's own mark: the same header may be included again */
 
 #include <stddef.h>
 #include <stdint.h>

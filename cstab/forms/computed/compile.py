@@ -28,7 +28,7 @@ from ...reduce.target import EXACT, Target
 from ..base import Provenance
 from ..definite.floor import robot_floor
 from ..verify import check_against_rnea, check_loaded, check_parts
-from .computation import SINCOS_ULPS, UNIT_ROUNDOFF, Computation
+from .computation import UNIT_ROUNDOFF, Computation, sincos_error
 from .frames import CONVENTIONS, PARAMETERS_PER_BODY, Frames, express_map, frames
 from .program import Program, from_casadi, rounding_bound, shapes
 from .pruning.parameters import parameter_weights, part_weights
@@ -147,19 +147,18 @@ def part_rounding(robot, programs: dict[str, Program], chosen: Frames, parameter
 
 def input_errors(robot, offsets: np.ndarray, real: str, size: int) -> np.ndarray:
     """(size,) bound of each program input's error as the header of `real` computes it [1]: cos and
-    sin of q + offset are off by the rounding of the sum (<= |q + offset| u) plus SINCOS_ULPS u; a
+    sin of q + offset are off by the rounding of the sum and the sincos's own error (sincos_error); a
     periodic joint's q is wrapped first (forms/wrap.py), so its |q| is at most wrap.angle_size and
     its angle off by the wrap's error besides. Other inputs are exact (0)."""
     from ..wrap import angle_size, wrap_of
 
     _, angle = input_box(robot, offsets)
-    unit = UNIT_ROUNDOFF[real]
     errors = np.zeros(size)
-    errors[: len(angle)] = np.where(angle > 0, (SINCOS_ULPS + angle) * unit, 0.0)
+    errors[: len(angle)] = np.where(angle > 0, sincos_error(real, angle), 0.0)
     for i, joint in enumerate(robot.joints):
         if joint.periodic and joint.type != "prismatic":
             size_i = angle_size(joint, real) + abs(float(offsets[i]))
-            errors[2 * i : 2 * i + 2] = (SINCOS_ULPS + size_i) * unit + wrap_of(real).error
+            errors[2 * i : 2 * i + 2] = sincos_error(real, size_i) + wrap_of(real).error
     return errors
 
 

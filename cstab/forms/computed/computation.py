@@ -19,7 +19,19 @@ from .sincos import header_sincos
 from .symbolic import inputs, row_measure
 
 UNIT_ROUNDOFF = {real: REALS[real].unit for real in FLOATING}  # the real types the programs are bounded in
-SINCOS_ULPS = 4  # |error| of the header's own sin and cos, in units of roundoff, |q| within the documented range
+SINCOS_ULPS = 4  # |error| of the header's own sin and cos of an exact x, in units of roundoff (tests/test_sincos.py)
+# [1/rad] what the argument reduction's rounding adds to that per radian of |x|, in units of roundoff,
+# once k pi/2's later parts are no longer multiplied exactly: float's k P2 (11 bits) past |k| = 2^13,
+# P3's product and the parts' own error; double's k P2 and the error of P1 + P2 (templates/sincos_*.c.in)
+SINCOS_REDUCTION = {"float": 2.0**-11, "double": 2.0**-33}
+
+
+def sincos_error(real: str, angle, summed: bool = True):
+    """[1] bound of the header's cos and sin of q + offset, |q + offset| <= `angle` [rad] (a float or
+    an array): the sum's rounding (angle u) and the sincos's own error; with `summed` False, of an
+    exact angle: the sincos's own error alone."""
+    per_radian = SINCOS_REDUCTION[real] + (1.0 if summed else 0.0)
+    return (SINCOS_ULPS + np.asarray(angle) * per_radian) * UNIT_ROUNDOFF[real]
 
 
 @dataclass(repr=False)

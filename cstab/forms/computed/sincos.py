@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 QUADRANT = ((1, 0), (0, 1), (-1, 0), (0, -1))  # (a, b): (s, c) = (a sr + b cr, a cr - b sr)
+ROUNDER = 6755399441055744.0  # 1.5 2^52: x + ROUNDER - ROUNDER is x rounded to an integer, |x| < 2^51
 
 # each template's constants, as its C source writes them (parsed to the type as C does: these
 # decimal strings round to the same float32 through float64 as directly, tests check it)
@@ -26,11 +27,18 @@ DOUBLE = {"two_over_pi": "0.63661977236758134", "pi2": ("1.57079632673412561417"
 
 
 def _horner(z, coefficients, t):
-    """c0 + z (c1 + z (c2 + ...)), innermost first, as the templates nest it."""
+    """c0 + z (c1 + z (c2 + ...)), innermost first, as the float template nests it."""
     out = t(coefficients[-1])
     for c in reversed(coefficients[:-1]):
         out = t(c) + z * out
     return out
+
+
+def _estrin(z, coefficients, t):
+    """((c0 + z c1) + z^2 (c2 + z c3)) + z^4 (c4 + z c5), as the double template groups it."""
+    z2 = z * z
+    c = [t(v) for v in coefficients]
+    return ((c[0] + z * c[1]) + z2 * (c[2] + z * c[3])) + (z2 * z2) * (c[4] + z * c[5])
 
 
 def header_sincos(x: np.ndarray, dtype) -> tuple[np.ndarray, np.ndarray]:
@@ -40,15 +48,20 @@ def header_sincos(x: np.ndarray, dtype) -> tuple[np.ndarray, np.ndarray]:
     consts = FLOAT if t is np.float32 else DOUBLE
     x = np.asarray(x, dtype=t)
     with np.errstate(over="ignore", invalid="ignore"):
-        k = (x * t(consts["two_over_pi"]) + np.where(x >= 0, t(0.5), t(-0.5))).astype(np.int64)
-        k = k.astype(np.int32)  # the header's (int32_t) truncation
-        kf = k.astype(t)
+        if t is np.float32:  # the header's (int32_t) truncation of x 2/pi +- 1/2
+            half = np.where(x >= 0, t(0.5), t(-0.5))
+            kf = (x * t(consts["two_over_pi"]) + half).astype(np.int64).astype(np.int32).astype(t)
+            polynomial = _horner
+        else:  # x 2/pi to the nearest integer: 1.5 2^52 added and taken away, as the template does
+            kf = (x * t(consts["two_over_pi"]) + t(ROUNDER)) - t(ROUNDER)
+            polynomial = _estrin
+        k = kf.astype(np.int64).astype(np.int32)
         r = x
         for part in consts["pi2"]:
             r = r - kf * t(part)
         z = r * r
-        sr = r + r * z * _horner(z, consts["sin"], t)
-        cr = t(1.0) - t(0.5) * z + z * z * _horner(z, consts["cos"], t)
+        sr = r + r * z * polynomial(z, consts["sin"], t)
+        cr = t(1.0) - t(0.5) * z + z * z * polynomial(z, consts["cos"], t)
     quadrant = np.array(QUADRANT, dtype=t)[k & 3]
     a, b = quadrant[..., 0], quadrant[..., 1]
     return a * sr + b * cr, a * cr - b * sr

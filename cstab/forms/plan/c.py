@@ -69,10 +69,10 @@ def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
     """The plan's `rounding_bound` of `part`: S = the terms of each coefficient, each at most |value|;
     and the basis values' own error where q is read: the header's sincos of an angle of size
     at most a (the ranges' ends, summed along a chain; a periodic joint's wrapped size, and the
-    wrap's error added: forms/wrap.py) is off by (SINCOS_ULPS + a) u, and each
+    wrap's error added: forms/wrap.py) is off by computation.sincos_error (about (4 + a) u), and each
     step of the recurrence to cos kx, sin kx adds 3 u to it (Chebyshev terms: 3 u a step), so
     a product of basis values is off by at most the sum of its factors' errors (|values| <= 1)."""
-    from ..computed.computation import SINCOS_ULPS
+    from ..computed.computation import sincos_error
 
     size = t.coefficient_magnitudes()
     spread = np.bincount(t.term_coefficient, minlength=len(t.ids)).astype(float)
@@ -84,7 +84,7 @@ def rounding(t: Plan, real: str, part: str = "torque") -> np.ndarray:
         angle = sum(angle_size(j, real) if j.periodic else max(abs(j.lower), abs(j.upper)) for j in joints)
         wrapping = sum(wrap_of(real).error for j in joints if j.periodic)
         k = np.arange(b.size) if b.kind != "trig" else np.array([0] + [m for m in range(1, b.degree + 1) for _ in (0, 1)])
-        first = (SINCOS_ULPS + angle + 2) * unit + wrapping if b.kind == "trig" else 4 * unit
+        first = float(sincos_error(real, angle)) + 2 * unit + wrapping if b.kind == "trig" else 4 * unit
         error.append(np.where(k > 0, first + 3 * unit * np.maximum(k - 1, 0), 0.0))
     term_error = np.array([sum(error[a][f] for a, f in enumerate(row) if f) for row in t.alpha]) if len(t.alpha) \
         else np.zeros(0)
