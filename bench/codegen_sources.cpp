@@ -16,6 +16,10 @@
 //                    J (6 x nv, row-major: vx vy vz wx wy wz)
 //   jacobian_dot_qd  (q, v) -> forwardKinematics(q, v, 0) + getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED):
 //                    J̇ q̇ (6: linear [m/s²], then angular [rad/s²])
+// and each again traced from the joint angles, as cstab's headers take them: pose_jacobian_angles (θ)
+// and jacobian_dot_qd_angles (θ, v), θ [rad or m] one number a joint, a continuous joint's
+// configuration (cos θ, sin θ) traced inside (CppAD's cos and sin: the generated source calls them, as
+// it does for a revolute joint), the others' θ as q.
 #include <pinocchio/codegen/cppadcg-algo.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -102,18 +106,39 @@ struct CoriolisSources : pinocchio::CodeGenBase<double>
     CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
 };
 
+// Pinocchio's configuration q (nq) of the joint angles theta (nv): a joint with one more number in q
+// than in v (continuous: cos, sin) takes (cos theta, sin theta), the others theta itself.
+template <typename ADModel, typename Vector>
+typename ADModel::ConfigVectorType configuration(const ADModel &model, const Vector &theta)
+{
+    typename ADModel::ConfigVectorType q(model.nq);
+    for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)model.njoints; ++j) {
+        const int iq = model.idx_qs[j], iv = model.idx_vs[j], nq = model.nqs[j], nv = model.nvs[j];
+        if (nq == 2 && nv == 1) {
+            q[iq] = CppAD::cos(theta[iv]);
+            q[iq + 1] = CppAD::sin(theta[iv]);
+        } else {
+            for (int k = 0; k < nq; ++k)
+                q[iq + k] = theta[iv + k];
+        }
+    }
+    return q;
+}
+
 struct PoseJacobianSources : pinocchio::CodeGenBase<double>
 {
     typedef pinocchio::CodeGenBase<double> Base;
-    PoseJacobianSources(const pinocchio::Model &model, pinocchio::FrameIndex frame)
-    : Base(model, model.nq, 12 + 6 * model.nv, "pose_jacobian", "cg_pose_jacobian"), frame(frame)
+    PoseJacobianSources(const pinocchio::Model &model, pinocchio::FrameIndex frame, bool angles)
+    : Base(model, angles ? model.nv : model.nq, 12 + 6 * model.nv, angles ? "pose_jacobian_angles" : "pose_jacobian",
+           angles ? "cg_pose_jacobian_angles" : "cg_pose_jacobian"),
+      frame(frame), angles(angles)
     {
         build_jacobian = false;
     }
     void buildMap()
     {
         CppAD::Independent(ad_X);
-        ad_q = ad_X.segment(0, ad_model.nq);
+        ad_q = angles ? configuration(ad_model, ad_X.segment(0, ad_model.nv)) : ADConfigVectorType(ad_X.segment(0, ad_model.nq));
         pinocchio::forwardKinematics(ad_model, ad_data, ad_q);
         pinocchio::computeJointJacobians(ad_model, ad_data, ad_q);
         const auto &placement = pinocchio::updateFramePlacement(ad_model, ad_data, frame);
@@ -133,21 +158,25 @@ struct PoseJacobianSources : pinocchio::CodeGenBase<double>
     }
     CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
     pinocchio::FrameIndex frame;
+    bool angles;
 };
 
 struct JacobianDotQdSources : pinocchio::CodeGenBase<double>
 {
     typedef pinocchio::CodeGenBase<double> Base;
-    JacobianDotQdSources(const pinocchio::Model &model, pinocchio::FrameIndex frame)
-    : Base(model, model.nq + model.nv, 6, "jacobian_dot_qd", "cg_jacobian_dot_qd"), frame(frame)
+    JacobianDotQdSources(const pinocchio::Model &model, pinocchio::FrameIndex frame, bool angles)
+    : Base(model, (angles ? model.nv : model.nq) + model.nv, 6, angles ? "jacobian_dot_qd_angles" : "jacobian_dot_qd",
+           angles ? "cg_jacobian_dot_qd_angles" : "cg_jacobian_dot_qd"),
+      frame(frame), angles(angles)
     {
         build_jacobian = false;
     }
     void buildMap()
     {
         CppAD::Independent(ad_X);
-        ad_q = ad_X.segment(0, ad_model.nq);
-        ad_v = ad_X.segment(ad_model.nq, ad_model.nv);
+        const int nx = angles ? ad_model.nv : ad_model.nq;
+        ad_q = angles ? configuration(ad_model, ad_X.segment(0, ad_model.nv)) : ADConfigVectorType(ad_X.segment(0, ad_model.nq));
+        ad_v = ad_X.segment(nx, ad_model.nv);
         pinocchio::forwardKinematics(ad_model, ad_data, ad_q, ad_v, ADTangentVectorType::Zero(ad_model.nv));
         ad_Y = pinocchio::getFrameClassicalAcceleration(ad_model, ad_data, frame, pinocchio::LOCAL_WORLD_ALIGNED)
                    .toVector();
@@ -156,6 +185,7 @@ struct JacobianDotQdSources : pinocchio::CodeGenBase<double>
     }
     CppAD::cg::ModelLibraryCSourceGen<double> *library() { return libcgen_ptr.get(); }
     pinocchio::FrameIndex frame;
+    bool angles;
 };
 
 int main(int argc, char **argv)
@@ -186,10 +216,12 @@ int main(int argc, char **argv)
             std::fprintf(stderr, "codegen_sources: no frame %s\n", frame.c_str());
             return 2;
         }
-        PoseJacobianSources pose(model, model.getFrameId(frame));
-        save(pose, argv[2]);
-        JacobianDotQdSources jdot(model, model.getFrameId(frame));
-        save(jdot, argv[2]);
+        for (const bool angles : {false, true}) {
+            PoseJacobianSources pose(model, model.getFrameId(frame), angles);
+            save(pose, argv[2]);
+            JacobianDotQdSources jdot(model, model.getFrameId(frame), angles);
+            save(jdot, argv[2]);
+        }
         return 0;
     }
     RneaSources(model).save(argv[2]);

@@ -30,7 +30,9 @@
    CppADCodeGen's generated source of the same quantities (forwardKinematics + computeJointJacobians +
    updateFramePlacement + getFrameJacobian; forwardKinematics(q, v, 0) + getFrameClassicalAcceleration)
    in one harness with the same flags, -O2 and -O3, double, the peer first checked against Pinocchio's
-   Python and the header against the peer (target: >= 1.5x faster, both levels; agreement to 1e-9).
+   Python and the header against the peer (target: >= 1.5x faster, both levels, than the peer traced
+   from the same joint angles; agreement to 1e-9); the ratios against the peer handed Pinocchio's
+   configuration (a continuous joint's cos and sin computed outside its call) are printed beside them.
 
 `python bench/run.py SECTION ...` runs some sections (tables, arms, report, cortex-m3, payload,
 native, kinematics); the C++ source generator of sections 5 and 9 is compiled once a run.
@@ -365,7 +367,7 @@ def bench_arms() -> None:
                 continue
             info = json.loads(done.stdout)
             robot = load_robot(arg, lock=lock)
-            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])  # writes both peers
             subprocess.run([str(generator), urdf, str(d), *lock], check=True, capture_output=True)
             q, qd, qdd = sample_states(robot, 1000, 5)
             np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
@@ -607,10 +609,13 @@ KINEMATICS_INTRO = """
    the same flags: pose + J = cstab_arm_pose_jacobian (both in one call; LOCAL_WORLD_ALIGNED) against one
    traced forwardKinematics + computeJointJacobians + updateFramePlacement + getFrameJacobian;
    J̇ q̇ = cstab_arm_jacobian_dot_qd against forwardKinematics(q, v, 0) + getFrameClassicalAcceleration;
-   1000 states in the joint ranges and velocity limits; the fastest pass over them of 41 rounds of 30
-   passes, each round timing the header and the peer at -O2 and -O3 [ns of CPU time per call];
-   ratio = peer time / header time; instr: instructions per call at -O2 (callgrind, inclusive:
-   the header's sincos, the peer's libm sin and cos), and their ratio"""
+   the peer traced from the joint angles, as the header takes them (a continuous joint's cos and sin
+   in its source); 1000 states in the joint ranges and velocity limits; the fastest pass over them of
+   41 rounds of 30 passes, each round timing the header and both peers at -O2 and -O3 [ns of CPU time
+   per call]; ratio = peer time / header time; cos/sin: the ratios against the peer handed Pinocchio's
+   configuration instead (each continuous joint's cos and sin computed outside the timed call; cont:
+   how many joints are continuous); instr: instructions per call at -O2 (callgrind, inclusive: the
+   header's sincos, the peer's libm sin and cos), and their ratio"""
 
 
 def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str, str]:
@@ -679,21 +684,21 @@ def bench_kinematics() -> None:
         arms = dict(ARMS)
         for seed in KINEMATICS_SEEDS:
             arms[f"random-{seed}"] = (random_urdf_file(seed, work), ())
-        print(f"{'arm':<13}{'frame':<27}{'cstab C':<21}{'part':<10}{'ops':>8}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
-              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'instr':>7}{'peer':>7}{'ratio':>7}{'|C - peer|':>12}"
-              f"{'|peer - pin|':>13}")
+        print(f"{'arm':<13}{'frame':<27}{'cont':>4} {'part':<10}{'ops':>8}{'-O2 ns':>8}{'peer':>8}{'ratio':>7}"
+              f"{'-O3 ns':>8}{'peer':>8}{'ratio':>7}{'cos/sin':>9}{'-O3':>7}{'instr':>7}{'peer':>7}{'ratio':>7}"
+              f"{'|C - peer|':>12}{'|peer - pin|':>13}")
         for name, (arg, lock) in arms.items():
             d = work / name
             d.mkdir()
             locks = [x for item in lock for x in ("--lock", item)]
             robot = load_robot(arg, lock=lock)
             try:
-                header, source, frame = kinematics_header(d, arg, locks)
+                header, _, frame = kinematics_header(d, arg, locks)
             except RuntimeError as error:
                 print(f"{name:<13}build failed: {error}")
                 MISSED.append(f"section 9: {name} did not build")
                 continue
-            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])  # writes both peers
             subprocess.run([str(generator), urdf, str(d), "--frame", frame, *lock], check=True, capture_output=True)
             q, qd, qdd = sample_states(robot, 1000, 9)
             np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
@@ -704,7 +709,8 @@ def bench_kinematics() -> None:
                 exes[level] = d / f"kinematics{level}"
                 subprocess.run(["cc", "-std=c99", level, f"-I{d}", f'-DCSTAB_HEADER="{header}"', "-DPREFIX=cstab_arm",
                                 f"-DDOF={robot.dof}", f"-DNQ={robot.model.nq}", str(HERE / "kinematics_bench.c"),
-                                str(d / "impl.c"), *(str(d / f"{part}_forward_zero.c") for part in KINEMATICS_PARTS),
+                                str(d / "impl.c"), *(str(d / f"{part}{kind}_forward_zero.c") for part in KINEMATICS_PARTS
+                                                     for kind in ("", "_angles")),
                                 "-lm", "-o", str(exes[level])], check=True)
             args = [str(d / "states.txt"), str(d / "peer.txt"), "30"]  # 30 passes of 1000 calls a timing: the fastest pass
             checked = 20  # states the peer is checked at against Pinocchio's Python before it is timed
@@ -714,42 +720,48 @@ def bench_kinematics() -> None:
             for part, label in KINEMATICS_PARTS.items():
                 values = np.loadtxt(subprocess.run([str(exes["-O2"]), "values", part, *args], capture_output=True,
                                                    text=True, check=True).stdout.splitlines())
-                size = values.shape[1] // 2
-                mine, peer = values[:, :size], values[:, size:]
+                size = values.shape[1] // 3
+                mine, handed, peer = values[:, :size], values[:, size:2 * size], values[:, 2 * size:]
                 scale = max(1.0, float(np.abs(peer).max()))
                 to_pinocchio = float(np.abs(peer[:checked] - truth[:, offset:offset + size]).max()) / scale
                 offset += size
                 to_peer = float(np.abs(mine - peer).max()) / scale
-                times = {(level, who): [] for level in exes for who in ("header", "peer")}
-                for _ in range(KINEMATICS_ROUNDS):  # each round times all four, so a busy spell meets them all
+                to_handed = float(np.abs(handed - peer).max()) / scale
+                times = {(level, who): [] for level in exes for who in ("header", "angles", "peer")}
+                for _ in range(KINEMATICS_ROUNDS):  # each round times all six, so a busy spell meets them all
                     for level, exe in exes.items():
-                        for who in ("header", "peer"):
+                        for who in ("header", "angles", "peer"):
                             times[level, who].append(timed([str(exe), who, part, *args]))
-                row = {level: (min(times[level, "header"]), min(times[level, "peer"])) for level in exes}  # noise only adds time
+                best = {key: min(t) for key, t in times.items()}  # noise only adds time
                 shown = label + " " * (10 - sum(not unicodedata.combining(ch) for ch in label))  # J̇ q̇: 3 wide
-                cells = [f"{name:<13}{frame[:26]:<27}{source:<21}{shown}{counts[part]:>8}"]
+                continuous = robot.model.nq - robot.model.nv
+                cells = [f"{name:<13}{frame[:26]:<27}{continuous:>4} {shown}{counts[part]:>8}"]
                 for level in ("-O2", "-O3"):
-                    mine_ns, peer_ns = row[level]
+                    mine_ns, peer_ns = best[level, "header"], best[level, "angles"]
                     cells.append(f"{mine_ns:>8.1f}{peer_ns:>8.1f}{peer_ns / mine_ns:>6.2f}x")
                     if peer_ns / mine_ns < KINEMATICS_RATIO:
                         MISSED.append(f"section 9: {name} {label} {peer_ns / mine_ns:.2f}x at {level} "
                                       f"(target >= {KINEMATICS_RATIO}x)")
+                cells.append("".join(f"{best[level, 'peer'] / best[level, 'header']:>{w}.2f}x"
+                                     for level, w in (("-O2", 8), ("-O3", 6))))
                 once = [str(d / "states.txt"), str(d / "peer.txt"), "1"]  # 1000 calls under callgrind, -O2
                 instr = {who: instructions([str(exes["-O2"]), who, part, *once], pattern, 1000, d)
-                         for who, pattern in (("header", "cstab_arm_*"), ("peer", "*_forward_zero"))}
+                         for who, pattern in (("header", "cstab_arm_*"), ("angles", "*_forward_zero"))}
                 if None in instr.values():
                     cells.append(f"{'-':>7}{'-':>7}{'-':>7}")
                 else:
-                    cells.append(f"{instr['header']:>7.0f}{instr['peer']:>7.0f}{instr['peer'] / instr['header']:>6.2f}x")
+                    cells.append(f"{instr['header']:>7.0f}{instr['angles']:>7.0f}{instr['angles'] / instr['header']:>6.2f}x")
                 cells.append(f"{to_peer:>12.2g}{to_pinocchio:>13.2g}")
                 print("".join(cells), flush=True)
                 for what, value in (("the header against the peer", to_peer),
-                                    ("the peer against Pinocchio's Python", to_pinocchio)):
+                                    ("the peer against Pinocchio's Python", to_pinocchio),
+                                    ("the peer handed cos and sin against the peer", to_handed)):
                     if not value <= KINEMATICS_AGREE:
                         MISSED.append(f"section 9: {name} {label}: {what} differ by {value:.2g} "
                                       f"(> {KINEMATICS_AGREE:g})")
-        print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3; |C - peer| (all 1000 states) and |peer - pin| "
-              f"(Pinocchio's Python, the first 20), each over max(1, the part's largest |value|), <= {KINEMATICS_AGREE:g}")
+        print(f"targets: ratio >= {KINEMATICS_RATIO}x at -O2 and -O3 (against the peer from the same angles); |C - peer| "
+              f"(all 1000 states), |peer - pin| (Pinocchio's Python, the first 20) and the two peers' difference, each "
+              f"over max(1, the part's largest |value|), <= {KINEMATICS_AGREE:g}")
         print("ops: the header's operations per call (+ - *) + its sincos calls")
 
 
