@@ -24,6 +24,7 @@
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -117,9 +118,11 @@ typename ADModel::ConfigVectorType configuration(const ADModel &model, const Vec
         if (nq == 2 && nv == 1) {
             q[iq] = CppAD::cos(theta[iv]);
             q[iq + 1] = CppAD::sin(theta[iv]);
-        } else {
+        } else if (nq == nv) {
             for (int k = 0; k < nq; ++k)
                 q[iq + k] = theta[iv + k];
+        } else {  // spherical, planar, free-flyer: no angles to take (cstab's chains have none)
+            throw std::invalid_argument("codegen_sources: joint " + model.names[j] + " has no joint angles");
         }
     }
     return q;

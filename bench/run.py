@@ -367,7 +367,7 @@ def bench_arms() -> None:
                 continue
             info = json.loads(done.stdout)
             robot = load_robot(arg, lock=lock)
-            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])  # writes both peers
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])
             subprocess.run([str(generator), urdf, str(d), *lock], check=True, capture_output=True)
             q, qd, qdd = sample_states(robot, 1000, 5)
             np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
@@ -698,7 +698,7 @@ def bench_kinematics() -> None:
                 print(f"{name:<13}build failed: {error}")
                 MISSED.append(f"section 9: {name} did not build")
                 continue
-            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])  # writes both peers
+            urdf = arg if arg.endswith(".urdf") else str(erd_robots()[{"ur5": "ur5_robot"}.get(arg, arg)])  # writes both peers of each part
             subprocess.run([str(generator), urdf, str(d), "--frame", frame, *lock], check=True, capture_output=True)
             q, qd, qdd = sample_states(robot, 1000, 9)
             np.savetxt(d / "states.txt", np.hstack([q, qd, qdd]), fmt="%.17g")
