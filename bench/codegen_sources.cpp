@@ -128,12 +128,28 @@ typename ADModel::ConfigVectorType configuration(const ADModel &model, const Vec
     return q;
 }
 
+// What a frame's traced function reads first: with `angles`, the nv joint angles (configuration()
+// maps them to q); else Pinocchio's configuration itself, nq numbers.
+int configuration_inputs(const pinocchio::Model &model, bool angles) { return angles ? model.nv : model.nq; }
+
+// q of the traced inputs X, as configuration_inputs lays them out.
+template <typename ADModel, typename Vector>
+typename ADModel::ConfigVectorType traced_configuration(const ADModel &model, const Vector &X, bool angles)
+{
+    if (angles)
+        return configuration(model, X.segment(0, model.nv));
+    return X.segment(0, model.nq);
+}
+
+// A frame function's name: `part`, with "_angles" where it reads the joint angles.
+std::string frame_function(const std::string &part, bool angles) { return angles ? part + "_angles" : part; }
+
 struct PoseJacobianSources : pinocchio::CodeGenBase<double>
 {
     typedef pinocchio::CodeGenBase<double> Base;
     PoseJacobianSources(const pinocchio::Model &model, pinocchio::FrameIndex frame, bool angles)
-    : Base(model, angles ? model.nv : model.nq, 12 + 6 * model.nv, angles ? "pose_jacobian_angles" : "pose_jacobian",
-           angles ? "cg_pose_jacobian_angles" : "cg_pose_jacobian"),
+    : Base(model, configuration_inputs(model, angles), 12 + 6 * model.nv, frame_function("pose_jacobian", angles),
+           "cg_" + frame_function("pose_jacobian", angles)),
       frame(frame), angles(angles)
     {
         build_jacobian = false;
@@ -141,7 +157,7 @@ struct PoseJacobianSources : pinocchio::CodeGenBase<double>
     void buildMap()
     {
         CppAD::Independent(ad_X);
-        ad_q = angles ? configuration(ad_model, ad_X.segment(0, ad_model.nv)) : ADConfigVectorType(ad_X.segment(0, ad_model.nq));
+        ad_q = traced_configuration(ad_model, ad_X, angles);
         pinocchio::forwardKinematics(ad_model, ad_data, ad_q);
         pinocchio::computeJointJacobians(ad_model, ad_data, ad_q);
         const auto &placement = pinocchio::updateFramePlacement(ad_model, ad_data, frame);
@@ -168,8 +184,8 @@ struct JacobianDotQdSources : pinocchio::CodeGenBase<double>
 {
     typedef pinocchio::CodeGenBase<double> Base;
     JacobianDotQdSources(const pinocchio::Model &model, pinocchio::FrameIndex frame, bool angles)
-    : Base(model, (angles ? model.nv : model.nq) + model.nv, 6, angles ? "jacobian_dot_qd_angles" : "jacobian_dot_qd",
-           angles ? "cg_jacobian_dot_qd_angles" : "cg_jacobian_dot_qd"),
+    : Base(model, configuration_inputs(model, angles) + model.nv, 6, frame_function("jacobian_dot_qd", angles),
+           "cg_" + frame_function("jacobian_dot_qd", angles)),
       frame(frame), angles(angles)
     {
         build_jacobian = false;
@@ -177,9 +193,8 @@ struct JacobianDotQdSources : pinocchio::CodeGenBase<double>
     void buildMap()
     {
         CppAD::Independent(ad_X);
-        const int nx = angles ? ad_model.nv : ad_model.nq;
-        ad_q = angles ? configuration(ad_model, ad_X.segment(0, ad_model.nv)) : ADConfigVectorType(ad_X.segment(0, ad_model.nq));
-        ad_v = ad_X.segment(nx, ad_model.nv);
+        ad_q = traced_configuration(ad_model, ad_X, angles);
+        ad_v = ad_X.segment(ad_X.size() - ad_model.nv, ad_model.nv);
         pinocchio::forwardKinematics(ad_model, ad_data, ad_q, ad_v, ADTangentVectorType::Zero(ad_model.nv));
         ad_Y = pinocchio::getFrameClassicalAcceleration(ad_model, ad_data, frame, pinocchio::LOCAL_WORLD_ALIGNED)
                    .toVector();

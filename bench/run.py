@@ -618,8 +618,8 @@ KINEMATICS_INTRO = """
    header's sincos, the peer's libm sin and cos), and their ratio"""
 
 
-def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str, str]:
-    """(header file name in d, what it is, its frame 0) of `cstab build ARG --max-error 1% --real
+def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str]:
+    """(header file name in d, its frame 0) of `cstab build ARG --max-error 1% --real
     double`, whose frame 0 is the default (tip) frame: what users get."""
     done = subprocess.run([sys.executable, "-m", "cstab", "build", arg, *locks, "--max-error", "1%", "--real",
                            "double", "--name", "arm", "-o", str(d / "arm.h"), "--summary", "json"],
@@ -629,7 +629,7 @@ def kinematics_header(d: Path, arg: str, locks: list[str]) -> tuple[str, str, st
     info = json.loads(done.stdout)
     if "cstab_arm_jacobian_dot_qd" not in (d / "arm.h").read_text():
         raise RuntimeError(f"{arg}'s header carries no frame kinematics")
-    return "arm.h", "header", info["frames"][0]["name"]
+    return "arm.h", info["frames"][0]["name"]
 
 
 def kinematics_operations(header: Path) -> dict[str, str]:
@@ -693,7 +693,7 @@ def bench_kinematics() -> None:
             locks = [x for item in lock for x in ("--lock", item)]
             robot = load_robot(arg, lock=lock)
             try:
-                header, _, frame = kinematics_header(d, arg, locks)
+                header, frame = kinematics_header(d, arg, locks)
             except RuntimeError as error:
                 print(f"{name:<13}build failed: {error}")
                 MISSED.append(f"section 9: {name} did not build")
